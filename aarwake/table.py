@@ -1,0 +1,236 @@
+"""The wake-table file: load, validate, interpolate, save atomically. numpy only.
+
+File contract (CONVENTIONS.md), an ``.npz`` archive:
+
+    x, y, z     (n,) each        strictly increasing grid coordinates, m, tanker axes
+    vel         (nx, ny, nz, 3)  induced (U, V, W) / V_ref, tanker axes
+    grad        (nx, ny, nz, 3, 3)  grad[..., i, j] = d(v_j / V_ref) / d x_i, 1/m
+    segments    (N, 2, 3)        the straight vortex segments (start, end), m, tanker axes
+    gamma       (N,)             segment circulation / V_ref, m
+    meta        scalar string    JSON: flight condition, geometry, generator settings
+
+Interpolation is trilinear on the (possibly non-uniform) tensor grid, velocity and gradient
+alike. Outside the grid the position is clamped to the nearest point of the grid's box (the
+values there are used), so the outputs stay finite and continuous; ``in_table`` is False.
+Velocities scale with V_tanker / V_ref (exact at fixed CL and Mach).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["WakeTableError", "WakeTable", "load_table", "REQUIRED_META"]
+
+#: meta fields every table must carry (more are allowed)
+REQUIRED_META = ("V_ref_mps", "span_m")
+
+
+class WakeTableError(ValueError):
+    """A wake-table file is missing, unreadable or breaks the file contract."""
+
+
+def _fail(path, problem):
+    raise WakeTableError(f"wake table {path}: {problem}")
+
+
+@dataclass
+class WakeTable:
+    """A tabulated tanker wake (see the module docstring for the arrays and their units)."""
+
+    x_m: np.ndarray
+    y_m: np.ndarray
+    z_m: np.ndarray
+    vel: np.ndarray
+    grad: np.ndarray
+    segments_m: np.ndarray
+    gamma_m: np.ndarray
+    meta: dict
+    source: str = "<memory>"
+    _values: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        self.validate()
+        nx, ny, nz = self.shape
+        # one (nx, ny, nz, 12) array: a single gather serves velocity and gradient
+        self._values = np.ascontiguousarray(
+            np.concatenate((self.vel.reshape(nx, ny, nz, 3), self.grad.reshape(nx, ny, nz, 9)), axis=3),
+            dtype=np.float64)
+        self._axes = (np.asarray(self.x_m, float), np.asarray(self.y_m, float), np.asarray(self.z_m, float))
+        self._lo = np.array([a[0] for a in self._axes])
+        self._hi = np.array([a[-1] for a in self._axes])
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def shape(self):
+        return (len(self.x_m), len(self.y_m), len(self.z_m))
+
+    @property
+    def V_ref_mps(self) -> float:
+        return float(self.meta["V_ref_mps"])
+
+    @property
+    def span_m(self) -> float:
+        return float(self.meta["span_m"])
+
+    @property
+    def bounds_m(self):
+        """((x_min, x_max), (y_min, y_max), (z_min, z_max)) of the grid, m, tanker axes."""
+        return tuple((float(a[0]), float(a[-1])) for a in self._axes)
+
+    # ------------------------------------------------------------------ checks
+    def validate(self):
+        """Raise :class:`WakeTableError` naming the problem if the arrays break the contract."""
+        src = self.source
+        for name in ("x_m", "y_m", "z_m"):
+            a = np.asarray(getattr(self, name))
+            key = name[0]
+            if a.ndim != 1 or a.size < 2:
+                _fail(src, f"grid axis '{key}' must be 1-D with at least 2 points, got shape {a.shape}")
+            if not np.all(np.isfinite(a)):
+                _fail(src, f"grid axis '{key}' has non-finite values")
+            if not np.all(np.diff(a) > 0):
+                _fail(src, f"grid axis '{key}' is not strictly increasing")
+        nx, ny, nz = self.shape
+        if np.shape(self.vel) != (nx, ny, nz, 3):
+            _fail(src, f"'vel' has shape {np.shape(self.vel)}, expected {(nx, ny, nz, 3)} from the grid")
+        if np.shape(self.grad) != (nx, ny, nz, 3, 3):
+            _fail(src, f"'grad' has shape {np.shape(self.grad)}, expected {(nx, ny, nz, 3, 3)} from the grid")
+        for key, arr in (("vel", self.vel), ("grad", self.grad)):
+            if not np.all(np.isfinite(arr)):
+                _fail(src, f"'{key}' has non-finite values")
+        seg = np.asarray(self.segments_m)
+        if seg.ndim != 3 or seg.shape[1:] != (2, 3):
+            _fail(src, f"'segments' has shape {seg.shape}, expected (N, 2, 3)")
+        if np.shape(self.gamma_m) != (seg.shape[0],):
+            _fail(src, f"'gamma' has shape {np.shape(self.gamma_m)}, expected ({seg.shape[0]},) to match 'segments'")
+        if not isinstance(self.meta, dict):
+            _fail(src, "'meta' must be a JSON object")
+        for key in REQUIRED_META:
+            if key not in self.meta:
+                _fail(src, f"'meta' lacks the field '{key}'")
+            try:
+                value = float(self.meta[key])
+            except (TypeError, ValueError):
+                _fail(src, f"meta field '{key}' is not a number: {self.meta[key]!r}")
+            if not (np.isfinite(value) and value > 0):
+                _fail(src, f"meta field '{key}' must be positive and finite, got {value}")
+
+    # ------------------------------------------------------------------ sampling
+    def contains(self, position_T_m):
+        """True where a position (..., 3), m, tanker axes, lies inside the grid's box."""
+        p = np.asarray(position_T_m, dtype=float)
+        return np.all((p >= self._lo) & (p <= self._hi), axis=-1)
+
+    def interpolate(self, position_T_m):
+        """Trilinear interpolation at positions (..., 3), m, tanker axes.
+
+        Returns (vel (..., 3), grad (..., 3, 3), inside (...)): velocity / V_ref and
+        gradient / V_ref (1/m) in tanker axes, and whether each position was inside the grid.
+        Positions outside are clamped to the grid's box (documented rule); NaN positions
+        raise ValueError (the caller decides what a bad input means).
+        """
+        p = np.asarray(position_T_m, dtype=float)
+        if p.shape[-1:] != (3,):
+            raise ValueError(f"positions must have shape (..., 3), got {p.shape}")
+        if not np.all(np.isfinite(p)):
+            raise ValueError("positions must be finite")
+        lead = p.shape[:-1]
+        q = p.reshape(-1, 3)
+        inside = np.all((q >= self._lo) & (q <= self._hi), axis=1)
+        q = np.clip(q, self._lo, self._hi)
+        idx = []
+        frac = []
+        for k, axis in enumerate(self._axes):
+            i = np.searchsorted(axis, q[:, k], side="right") - 1
+            i = np.clip(i, 0, axis.size - 2)
+            t = (q[:, k] - axis[i]) / (axis[i + 1] - axis[i])
+            idx.append(i)
+            frac.append(t)
+        (ix, iy, iz), (tx, ty, tz) = idx, frac
+        V = self._values
+        # interpolate in z, then y, then x: 7 lerps of 12-vectors
+        c00 = V[ix, iy, iz] + tz[:, None] * (V[ix, iy, iz + 1] - V[ix, iy, iz])
+        c01 = V[ix, iy + 1, iz] + tz[:, None] * (V[ix, iy + 1, iz + 1] - V[ix, iy + 1, iz])
+        c10 = V[ix + 1, iy, iz] + tz[:, None] * (V[ix + 1, iy, iz + 1] - V[ix + 1, iy, iz])
+        c11 = V[ix + 1, iy + 1, iz] + tz[:, None] * (V[ix + 1, iy + 1, iz + 1] - V[ix + 1, iy + 1, iz])
+        c0 = c00 + ty[:, None] * (c01 - c00)
+        c1 = c10 + ty[:, None] * (c11 - c10)
+        c = c0 + tx[:, None] * (c1 - c0)
+        vel = c[:, :3].reshape(lead + (3,))
+        grad = c[:, 3:].reshape(lead + (3, 3))
+        return vel, grad, inside.reshape(lead)
+
+    # ------------------------------------------------------------------ files
+    def save(self, path):
+        """Write the table to ``path`` (.npz) atomically: a complete file or none at all."""
+        path = Path(path)
+        arrays = dict(
+            x=np.asarray(self.x_m, float), y=np.asarray(self.y_m, float), z=np.asarray(self.z_m, float),
+            vel=np.asarray(self.vel), grad=np.asarray(self.grad),
+            segments=np.asarray(self.segments_m, float), gamma=np.asarray(self.gamma_m, float),
+            meta=np.array(json.dumps(self.meta, sort_keys=True)),
+        )
+        write_npz_atomically(path, arrays)
+
+    @classmethod
+    def load(cls, path) -> "WakeTable":
+        return load_table(path)
+
+
+def write_npz_atomically(path, arrays: dict):
+    """np.savez_compressed into a temporary file beside ``path``, then rename over it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def load_table(path) -> WakeTable:
+    """Load and validate a wake-table file; :class:`WakeTableError` names the file and problem."""
+    path = Path(path)
+    if not path.is_file():
+        _fail(path, "no such file (give the path of a .npz table written by 'aarwake regenerate')")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            data = {k: npz[k] for k in npz.files}
+    except Exception as exc:  # zipfile, pickle and format errors alike
+        _fail(path, f"not a readable .npz archive ({type(exc).__name__}: {exc})")
+    missing = [k for k in ("x", "y", "z", "vel", "grad", "segments", "gamma", "meta") if k not in data]
+    if missing:
+        _fail(path, f"missing key(s) {', '.join(missing)}")
+    try:
+        meta = json.loads(str(data["meta"][()]))
+    except (ValueError, TypeError) as exc:
+        _fail(path, f"'meta' is not valid JSON ({exc})")
+    return WakeTable(
+        x_m=data["x"], y_m=data["y"], z_m=data["z"], vel=data["vel"], grad=data["grad"],
+        segments_m=data["segments"], gamma_m=data["gamma"], meta=meta, source=str(path),
+    )
+
+
+#: file name of the shipped VC10 table inside ``wake_tables/``
+DEFAULT_TABLE_NAME = "vc10_m0544_cl0335.npz"
+
+
+def default_table_path() -> Path:
+    """Path of the shipped default table (VC10, M = 0.544, CL = 0.335)."""
+    from importlib.resources import files  # lazy: the FMU's runtime never needs it
+
+    return Path(str(files("aarwake.wake_tables") / DEFAULT_TABLE_NAME))

@@ -1,0 +1,86 @@
+"""The smoothed Biot-Savart kernel against analytic limits and finite differences."""
+
+import numpy as np
+import pytest
+
+from aarwake.kernel import induced_velocity, induced_velocity_gradient
+
+GAMMA = 3.7  # m^2/s
+
+
+def long_vortex(length=1e5):
+    """A straight vortex along +x, long enough to stand for an infinite line."""
+    return np.array([[[-length, 0.0, 0.0], [length, 0.0, 0.0]]])
+
+
+@pytest.mark.parametrize("r", [0.5, 2.0, 10.0])
+def test_long_vortex_far_from_core_is_gamma_over_2_pi_r(r):
+    v = induced_velocity([[0.0, 0.0, r]], long_vortex(), [GAMMA], delta=0.0)[0]
+    # right-hand rule about +x: at +z the air moves along -y
+    assert v[0] == pytest.approx(0.0, abs=1e-12)
+    assert v[1] == pytest.approx(-GAMMA / (2 * np.pi * r), rel=1e-6)
+    assert v[2] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("r", [0.0, 0.01, 0.1, 0.3, 1.0, 5.0])
+def test_smoothed_long_vortex_is_finite_and_matches_the_smoothed_profile(r):
+    delta = 0.3
+    v = induced_velocity([[0.0, r, 0.0]], long_vortex(), [GAMMA], delta=delta)[0]
+    assert np.all(np.isfinite(v))
+    # for an infinite line the kernel reduces to Gamma r / (2 pi (r^2 + delta^2))
+    assert v[2] == pytest.approx(GAMMA * r / (2 * np.pi * (r * r + delta * delta)), rel=1e-6, abs=1e-12)
+    assert abs(v[2]) <= GAMMA / (4 * np.pi * delta) * (1 + 1e-9)
+
+
+def test_point_on_the_segment_line_and_at_its_end_points_gives_zero():
+    seg = np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]])
+    pts = [[2.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.0, 0.0]]
+    for delta in (0.0, 0.1):
+        v = induced_velocity(pts, seg, [1.0], delta)
+        assert np.all(np.isfinite(v))
+        assert np.allclose(v, 0.0)
+
+
+def test_closed_ring_field_matches_the_analytic_centre_value():
+    # circular ring of radius R, N segments: centre velocity Gamma / (2 R)
+    R, N = 2.0, 2000
+    th = np.linspace(0, 2 * np.pi, N + 1)
+    pts = np.stack((R * np.cos(th), R * np.sin(th), 0 * th), axis=1)
+    seg = np.stack((pts[:-1], pts[1:]), axis=1)
+    v = induced_velocity([[0.0, 0.0, 0.0]], seg, np.full(N, GAMMA), 0.0)[0]
+    assert v[2] == pytest.approx(GAMMA / (2 * R), rel=1e-5)
+
+
+@pytest.mark.parametrize("delta", [0.0, 0.25])
+def test_gradient_matches_central_differences(delta):
+    rng = np.random.default_rng(7)
+    seg = rng.normal(size=(40, 2, 3))
+    gam = rng.normal(size=40)
+    p = rng.normal(size=(25, 3)) * 2.0
+    v, G = induced_velocity_gradient(p, seg, gam, delta)
+    assert np.allclose(v, induced_velocity(p, seg, gam, delta), rtol=1e-12, atol=1e-14)
+    h = 1e-6
+    for i in range(3):
+        e = np.zeros(3)
+        e[i] = h
+        fd = (induced_velocity(p + e, seg, gam, delta) - induced_velocity(p - e, seg, gam, delta)) / (2 * h)
+        np.testing.assert_allclose(G[:, i, :], fd, rtol=1e-5, atol=1e-7)
+
+
+def test_closed_unsmoothed_loop_field_is_solenoidal_and_irrotational():
+    # a closed polygon with delta = 0 is a potential flow away from the filament
+    sq = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 0]], float)
+    seg = np.stack((sq[:-1], sq[1:]), axis=1)
+    p = np.array([[0.3, 0.4, 0.5], [2.0, -1.0, 0.3], [0.5, 0.5, -0.2]])
+    _, G = induced_velocity_gradient(p, seg, np.ones(4), 0.0)
+    assert np.allclose(np.trace(G, axis1=1, axis2=2), 0.0, atol=1e-12)
+    assert np.allclose(G - np.swapaxes(G, 1, 2), 0.0, atol=1e-12)
+
+
+def test_bad_arguments_are_named():
+    with pytest.raises(ValueError, match="delta"):
+        induced_velocity([[0, 0, 0]], long_vortex(), [1.0], delta=-1.0)
+    with pytest.raises(ValueError, match="segments"):
+        induced_velocity([[0, 0, 0]], np.zeros((3, 3)), [1.0])
+    with pytest.raises(ValueError, match="gamma"):
+        induced_velocity([[0, 0, 0]], long_vortex(), [1.0, 2.0])

@@ -5,9 +5,9 @@ point p, with r0 = x2 - x1, r1 = p - x1, r2 = p - x2:
 
     v(p) = Gamma/(4 pi) * (r1 x r2) / (|r1 x r2|^2 + delta^2 |r0|^2) * r0 . (r1/|r1| - r2/|r2|)
 
-delta is the Krasny smoothing length (m); delta = 0 is the classical singular kernel. A tiny
-relative floor (``_FLOOR`` * |r0|^4) in the denominator makes points on the segment's line
-give exactly zero instead of 0/0 when delta = 0; it is 1e-30 relative and changes nothing else.
+delta is the Krasny smoothing length (m); delta = 0 is the classical singular kernel. With
+delta = 0 a point on the segment's line (|r1 x r2|^2 <= 1e-20 |r1|^2 |r2|^2) gets exactly zero
+from that segment, the exact value, instead of 0/0 or amplified rounding noise.
 
 The gradient is analytic, G[i, j] = d v_j / d p_i (the project's convention, CONVENTIONS.md).
 With c = r1 x r2, s = r0 . (r1/|r1| - r2/|r2|), D = |c|^2 + delta^2 |r0|^2:
@@ -37,8 +37,9 @@ __all__ = [
 ]
 
 _FOUR_PI = 4.0 * math.pi
-_FLOOR = 1e-30
 _TINY = 1e-300
+#: sin^2 of the angle below which an unsmoothed point counts as on the segment's line
+_ON_LINE = 1e-20
 _FASTMATH = {"reassoc", "contract"}
 
 
@@ -58,15 +59,22 @@ def _pair_velocity(xi, yi, zi, ax, ay, az, bx, by, bz, gamma, d2):
     cy = r1z * r2x - r1x * r2z
     cz = r1x * r2y - r1y * r2x
     r0sq = r0x * r0x + r0y * r0y + r0z * r0z
-    den = cx * cx + cy * cy + cz * cz + d2 * r0sq + _FLOOR * r0sq * r0sq
+    c2 = cx * cx + cy * cy + cz * cz
+    den = c2 + d2 * r0sq
     # _TINY keeps a point exactly on an end point finite (there c = 0 anyway)
-    n1 = math.sqrt(r1x * r1x + r1y * r1y + r1z * r1z + _TINY)
-    n2 = math.sqrt(r2x * r2x + r2y * r2y + r2z * r2z + _TINY)
+    r1sq = r1x * r1x + r1y * r1y + r1z * r1z + _TINY
+    r2sq = r2x * r2x + r2y * r2y + r2z * r2z + _TINY
+    n1 = math.sqrt(r1sq)
+    n2 = math.sqrt(r2sq)
     d01 = r0x * r1x + r0y * r1y + r0z * r1z
     d02 = r0x * r2x + r0y * r2y + r0z * r2z
     # s / den = (d01 n2 - d02 n1) / (den n1 n2): one division instead of three,
     # which is what lets the vectorised loop reach ~0.8 G pairs/s
     f = gamma * (d01 * n2 - d02 * n1) / (den * n1 * n2)
+    # unsmoothed, a point on the segment's line (to round-off) gets nothing: the exact value
+    # there is 0, and 0/0 or rounding noise / tiny would otherwise leak in
+    if not (c2 > _ON_LINE * r1sq * r2sq or d2 > 0.0):
+        f = 0.0
     return f * cx, f * cy, f * cz
 
 
@@ -165,14 +173,21 @@ def segment_velocity_gradient(px, py, pz, ax, ay, az, bx, by, bz, gamma, delta):
             cy = r1z * r2x - r1x * r2z
             cz = r1x * r2y - r1y * r2x
             r0sq = r0x * r0x + r0y * r0y + r0z * r0z
-            den = cx * cx + cy * cy + cz * cz + d2 * r0sq + _FLOOR * r0sq * r0sq
-            n1 = math.sqrt(r1x * r1x + r1y * r1y + r1z * r1z + _TINY)
-            n2 = math.sqrt(r2x * r2x + r2y * r2y + r2z * r2z + _TINY)
+            c2 = cx * cx + cy * cy + cz * cz
+            r1sq = r1x * r1x + r1y * r1y + r1z * r1z + _TINY
+            r2sq = r2x * r2x + r2y * r2y + r2z * r2z + _TINY
+            on_line = not (c2 > _ON_LINE * r1sq * r2sq or d2 > 0.0)
+            # on the line (unsmoothed) the pair is dropped; den = 1 keeps the arithmetic finite
+            den = c2 + d2 * r0sq if not on_line else 1.0
+            n1 = math.sqrt(r1sq)
+            n2 = math.sqrt(r2sq)
             # one division gives 1/den, 1/n1 and 1/n2
             q = 1.0 / (den * n1 * n2)
             invden = n1 * n2 * q
             inv1 = den * n2 * q
             inv2 = den * n1 * q
+            if on_line:
+                invden = 0.0
             t1x = r1x * inv1
             t1y = r1y * inv1
             t1z = r1z * inv1

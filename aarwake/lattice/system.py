@@ -1,0 +1,130 @@
+"""Onset velocities, the influence matrix with Prandtl-Glauert, and the circulation solve.
+
+Boundary condition: no flow through each panel at its control point,
+
+    n_i . (onset_i + sum_j A_ij Gamma_j) = 0,
+
+where onset is the velocity of the air relative to the aircraft (body axes, m/s): the
+freestream, minus the rotation Omega x r, plus any wake velocity, as the caller composes it.
+
+Compressibility (Prandtl-Glauert, as AVL does): the linearised compressible potential is
+phi(x, y, z) = Phi(x / beta, y, z) with Phi harmonic, so the influence of the vortices is the
+incompressible Biot-Savart kernel evaluated with every x stretched by 1/beta, and the
+perturbation velocity is (u' / beta, v', w'). Circulation is the same in both spaces, so
+loads follow from Kutta-Joukowski with the physical velocities. Only the lattice's own
+vortices are corrected; onset (freestream, rotation, wake) is taken as given.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ..kernel import influence_matrix as _influence_kernel, segment_velocity
+from .panels import Lattice
+
+__all__ = ["prandtl_glauert_beta", "freestream_onset", "rotation_onset", "LatticeSystem",
+           "SolvedLattice", "solve_circulation"]
+
+#: the free trailing legs run this many lattice extents aft: the semi-infinite legs' stand-in
+FAR_FACTOR = 1.0e4
+
+
+def prandtl_glauert_beta(mach):
+    """beta = sqrt(1 - M^2); subsonic only."""
+    mach = float(mach)
+    if not (0.0 <= mach < 0.95):
+        raise ValueError(f"Mach number must be in [0, 0.95) for Prandtl-Glauert, got {mach}")
+    return float(np.sqrt(1.0 - mach * mach))
+
+
+def freestream_onset(V_mps, alpha_rad, beta_rad=0.0):
+    """Velocity of the air relative to the aircraft, body axes (3,), for flight at alpha, beta."""
+    ca, sa = np.cos(alpha_rad), np.sin(alpha_rad)
+    cb, sb = np.cos(beta_rad), np.sin(beta_rad)
+    return -float(V_mps) * np.array([ca * cb, sb, sa * cb])
+
+
+def rotation_onset(omega_body_radps, points_m, about_m):
+    """Air velocity relative to an aircraft rotating at Omega about ``about_m``: -Omega x r."""
+    r = np.asarray(points_m, float) - np.asarray(about_m, float)
+    return -np.cross(np.asarray(omega_body_radps, float), r)
+
+
+def _columns(points):
+    p = np.asarray(points, float).reshape(-1, 3)
+    return [np.ascontiguousarray(p[:, k]) for k in range(3)]
+
+
+class LatticeSystem:
+    """A lattice with its factorised influence matrix at one Mach number (reuse it for many onsets)."""
+
+    def __init__(self, lattice: Lattice, mach=0.0):
+        self.lattice = lattice
+        self.mach = float(mach)
+        self.beta = prandtl_glauert_beta(mach)
+        extent = float(np.ptp(np.concatenate((lattice.te_a_m, lattice.te_b_m, lattice.control_m)), axis=0).max())
+        self.far_m = FAR_FACTOR * max(extent, 1e-3)
+        seg = lattice.horseshoe_segments(self.far_m)                     # (n, 5, 2, 3)
+        self._seg_flat = seg.reshape(-1, 2, 3)
+        self._owner = np.repeat(np.arange(lattice.n), seg.shape[1])
+        A = self.influence(lattice.control_m)                            # (n, n, 3)
+        self.normalwash = np.einsum("ik,ijk->ij", lattice.normal, A)
+        self._lu = scipy.linalg.lu_factor(self.normalwash)
+
+    def _stretched(self, points):
+        p = np.array(points, float).reshape(-1, 3)
+        p[:, 0] /= self.beta
+        return p
+
+    def influence(self, points_m):
+        """Physical velocity (npts, n, 3) at points per unit circulation of each horseshoe."""
+        p = _columns(self._stretched(points_m))
+        s = self._seg_flat.copy()
+        s[:, :, 0] /= self.beta
+        a, b = _columns(s[:, 0]), _columns(s[:, 1])
+        out = _influence_kernel(*p, *a, *b, self._owner, self.lattice.n, 0.0)
+        out[:, :, 0] /= self.beta
+        return out
+
+    def induced_velocity(self, points_m, gamma_m2ps):
+        """Physical velocity (npts, 3) induced at points by the lattice's horseshoes."""
+        pts = np.asarray(points_m, float)
+        p = _columns(self._stretched(pts))
+        s = self._seg_flat.copy()
+        s[:, :, 0] /= self.beta
+        a, b = _columns(s[:, 0]), _columns(s[:, 1])
+        g = np.ascontiguousarray(np.repeat(np.asarray(gamma_m2ps, float), 5))
+        u, v, w = segment_velocity(*p, *a, *b, g, 0.0)
+        return np.stack((u / self.beta, v, w), axis=1).reshape(pts.shape)
+
+    def solve(self, onset_mps):
+        """Circulation (n,), m^2/s, for the onset (n, 3) or (3,) at the control points."""
+        onset = np.broadcast_to(np.asarray(onset_mps, float), (self.lattice.n, 3))
+        if not np.all(np.isfinite(onset)):
+            raise ValueError("onset velocities must be finite")
+        rhs = -np.einsum("ik,ik->i", self.lattice.normal, onset)
+        return SolvedLattice(self, scipy.linalg.lu_solve(self._lu, rhs))
+
+
+@dataclass(frozen=True)
+class SolvedLattice:
+    """A lattice system with its solved circulation (m^2/s, one value per horseshoe)."""
+
+    system: LatticeSystem
+    gamma_m2ps: np.ndarray
+
+    @property
+    def lattice(self):
+        return self.system.lattice
+
+    def strip_circulation(self):
+        """Circulation of each spanwise strip (sum over its chordwise horseshoes), m^2/s."""
+        return self.lattice.strip_sum(self.gamma_m2ps)
+
+
+def solve_circulation(lattice: Lattice, onset_mps, mach=0.0) -> SolvedLattice:
+    """One-off solve; build a :class:`LatticeSystem` yourself to reuse the factorisation."""
+    return LatticeSystem(lattice, mach).solve(onset_mps)

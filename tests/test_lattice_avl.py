@@ -1,0 +1,119 @@
+"""The vortex-lattice core against AVL 3.x (numbers pinned in VortexLattice.jl's test suite).
+
+Geometries and reference values are those of CONVENTIONS.md: one chordwise panel, uniform
+spacing, finite core off; stability-axis coefficients and derivatives about Xref.
+"""
+
+import numpy as np
+import pytest
+
+from aarwake.lattice import LatticeSystem, build_lattice
+from aarwake.lattice.geometry import aircraft_from_dict
+from aarwake.lattice.stability import flight_coefficients, stability_derivatives
+
+SIMPLE_WING = {
+    "aircraft": {"name": "simple wing", "S_ref_m2": 30.0, "c_ref_m": 2.0, "b_ref_m": 15.0, "ref_point_m": [0.5, 0, 0]},
+    "surfaces": [{"name": "wing", "kind": "wing", "n_span": 12, "n_chord": 1, "mirror": True, "sections": [
+        {"le_m": [0.0, 0.0, 0.0], "chord_m": 2.2, "incidence_deg": 2.0},
+        {"le_m": [0.4, 7.5, 0.0], "chord_m": 1.8, "incidence_deg": 2.0}]}],
+}
+
+WING_TAIL_FIN = {
+    "aircraft": {"name": "wing tail fin", "S_ref_m2": 9.0, "c_ref_m": 0.9, "b_ref_m": 10.0, "ref_point_m": [0.5, 0, 0]},
+    "surfaces": [
+        {"name": "wing", "kind": "wing", "n_span": 12, "n_chord": 1, "mirror": True, "sections": [
+            {"le_m": [0.0, 0.0, 0.0], "chord_m": 1.0, "incidence_deg": 2.0},
+            {"le_m": [0.2, 5.0, 1.0], "chord_m": 0.6, "incidence_deg": 2.0}]},
+        {"name": "tailplane", "kind": "tailplane", "n_span": 6, "n_chord": 1, "mirror": True, "sections": [
+            {"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 1.25, 0.0], "chord_m": 0.42}]},
+        {"name": "fin", "kind": "fin", "n_span": 5, "n_chord": 1, "mirror": False, "sections": [
+            {"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 0.0, 1.0], "chord_m": 0.42}]},
+    ],
+}
+
+
+@pytest.fixture(scope="module")
+def simple_wing():
+    ac = aircraft_from_dict(SIMPLE_WING)
+    return ac, LatticeSystem(build_lattice(ac.surfaces), mach=0.0)
+
+
+def test_simple_wing_coefficients_match_avl(simple_wing):
+    ac, system = simple_wing
+    c = flight_coefficients(system, ac, np.radians(1.0))
+    assert c["CL"] == pytest.approx(0.24324, rel=2e-3)
+    assert c["CD"] == pytest.approx(0.00243, rel=1e-2)
+    assert c["Cm"] == pytest.approx(-0.02252, rel=5e-3)
+    assert abs(c["CY"]) < 1e-12 and abs(c["Cl"]) < 1e-12 and abs(c["Cn"]) < 1e-12
+
+
+def test_simple_wing_derivatives_match_avl(simple_wing):
+    ac, system = simple_wing
+    d = stability_derivatives(system, ac, np.radians(1.0))
+    close = {"CLa": 4.638, "Cma": -0.4292, "Clp": -0.5187, "Cmq": -0.5171, "Clr": 0.06424, "Cnp": -0.01985}
+    for name, avl in close.items():
+        assert d[name] == pytest.approx(avl, rel=1.5e-2), name
+    assert d["Cnr"] == pytest.approx(-0.000898, abs=5e-5)
+    # sideslip roll: in uniform flow each horseshoe's on-surface legs sum to its trailing-edge
+    # segment, so Clb is a difference of induced-velocity effects; AVL samples the trailing
+    # legs differently and we land 4.6 % below it (measured; see docs/lattice.md)
+    assert d["Clb"] == pytest.approx(-0.02575, rel=6e-2)
+
+
+def test_simple_wing_in_sideslip_matches_avl(simple_wing):
+    ac, system = simple_wing
+    c = flight_coefficients(system, ac, np.radians(1.0), np.radians(15.0))
+    assert c["CL"] == pytest.approx(0.22695, rel=2e-3)
+    assert c["Cl"] == pytest.approx(-0.00644, rel=6e-2)
+    assert c["Cn"] == pytest.approx(0.00012, abs=3e-5)
+
+
+def test_wing_tail_fin_matches_avl():
+    ac = aircraft_from_dict(WING_TAIL_FIN)
+    system = LatticeSystem(build_lattice(ac.surfaces))
+    c = flight_coefficients(system, ac, np.radians(5.0))
+    assert c["CL"] == pytest.approx(0.60408, rel=5e-3)
+    assert c["CD"] == pytest.approx(0.01058, rel=2e-2)
+    assert c["Cm"] == pytest.approx(-0.02778, rel=3e-2)
+    # the fin is not mirrored but sits on the plane of symmetry: no lateral load
+    assert abs(c["CY"]) < 1e-12 and abs(c["Cl"]) < 1e-12 and abs(c["Cn"]) < 1e-12
+
+
+def test_solid_body_rotation_gives_no_load():
+    """Air turning as a solid body at Omega and the aircraft turning at Omega: no load."""
+    from aarwake.lattice import compute_loads, rotation_onset
+
+    ac = aircraft_from_dict(WING_TAIL_FIN)
+    lat = build_lattice(ac.surfaces)
+    system = LatticeSystem(lat, mach=0.5)
+    omega = np.array([0.3, -0.2, 0.25])
+    about = np.array([-0.5, 0.0, 0.0])
+    # relative air velocity: air's own rotation Omega x r minus the aircraft's Omega x r
+    wake_cp = np.cross(omega, lat.control_m - about)
+    wake_fp = np.cross(omega, lat.force_points_m - about)
+    solved = system.solve(wake_cp + rotation_onset(omega, lat.control_m, about))
+    assert np.allclose(solved.gamma_m2ps, 0.0, atol=1e-13)
+    loads = compute_loads(solved, wake_fp + rotation_onset(omega, lat.force_points_m, about), 1.2, about)
+    assert np.allclose(loads.force_N, 0.0, atol=1e-12) and np.allclose(loads.moment_Nm, 0.0, atol=1e-12)
+    # and each half alone does load the aircraft (the check is not vacuous)
+    alone = system.solve(wake_cp)
+    assert np.abs(alone.gamma_m2ps).max() > 1e-3
+
+
+def test_prandtl_glauert_raises_lift_slope_of_a_high_aspect_ratio_wing():
+    # lifting-line limit: a_c / a_i -> 1 / beta for a high aspect-ratio wing; Gothert rule holds exactly
+    doc = {"aircraft": {"name": "AR 20", "S_ref_m2": 20.0, "c_ref_m": 1.0, "b_ref_m": 20.0},
+           "surfaces": [{"name": "w", "kind": "wing", "n_span": 20, "n_chord": 2, "sections": [
+               {"le_m": [0, 0, 0], "chord_m": 1.0}, {"le_m": [0, 10, 0], "chord_m": 1.0}]}]}
+    stretched = {"aircraft": dict(doc["aircraft"], S_ref_m2=20.0 / 0.8, c_ref_m=1 / 0.8),
+                 "surfaces": [dict(doc["surfaces"][0], sections=[
+                     {"le_m": [0, 0, 0], "chord_m": 1.0 / 0.8}, {"le_m": [0, 10, 0], "chord_m": 1.0 / 0.8}])]}
+    ac, ac_s = aircraft_from_dict(doc), aircraft_from_dict(stretched)
+    a = np.radians(2.0)
+    cl_c = flight_coefficients(LatticeSystem(build_lattice(ac.surfaces), mach=0.6), ac, a)["CL"]
+    cl_i = flight_coefficients(LatticeSystem(build_lattice(ac.surfaces), mach=0.0), ac, a)["CL"]
+    # Gothert: the compressible wing carries the lift of the incompressible x-stretched wing
+    # (to linear order: the Kutta-Joukowski force sees u' / beta on the compressible wing)
+    lift_stretched = flight_coefficients(LatticeSystem(build_lattice(ac_s.surfaces)), ac_s, a)["CL"] * ac_s.S_ref_m2
+    assert cl_c * ac.S_ref_m2 == pytest.approx(lift_stretched, rel=1e-3)
+    assert 1.0 < cl_c / cl_i < 1 / 0.8

@@ -8,29 +8,9 @@ import numpy as np
 import pytest
 
 from aarwake.lattice import LatticeSystem, build_lattice
+from aarwake.lattice.avl_cases import SIMPLE_WING, WING_TAIL_FIN
 from aarwake.lattice.geometry import aircraft_from_dict
 from aarwake.lattice.stability import flight_coefficients, stability_derivatives
-
-SIMPLE_WING = {
-    "aircraft": {"name": "simple wing", "S_ref_m2": 30.0, "c_ref_m": 2.0, "b_ref_m": 15.0, "ref_point_m": [0.5, 0, 0]},
-    "surfaces": [{"name": "wing", "kind": "wing", "n_span": 12, "n_chord": 1, "mirror": True, "sections": [
-        {"le_m": [0.0, 0.0, 0.0], "chord_m": 2.2, "incidence_deg": 2.0},
-        {"le_m": [0.4, 7.5, 0.0], "chord_m": 1.8, "incidence_deg": 2.0}]}],
-}
-
-WING_TAIL_FIN = {
-    "aircraft": {"name": "wing tail fin", "S_ref_m2": 9.0, "c_ref_m": 0.9, "b_ref_m": 10.0, "ref_point_m": [0.5, 0, 0]},
-    "surfaces": [
-        {"name": "wing", "kind": "wing", "n_span": 12, "n_chord": 1, "mirror": True, "sections": [
-            {"le_m": [0.0, 0.0, 0.0], "chord_m": 1.0, "incidence_deg": 2.0},
-            {"le_m": [0.2, 5.0, 1.0], "chord_m": 0.6, "incidence_deg": 2.0}]},
-        {"name": "tailplane", "kind": "tailplane", "n_span": 6, "n_chord": 1, "mirror": True, "sections": [
-            {"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 1.25, 0.0], "chord_m": 0.42}]},
-        {"name": "fin", "kind": "fin", "n_span": 5, "n_chord": 1, "mirror": False, "sections": [
-            {"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 0.0, 1.0], "chord_m": 0.42}]},
-    ],
-}
-
 
 @pytest.fixture(scope="module")
 def simple_wing():

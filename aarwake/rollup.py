@@ -1,0 +1,203 @@
+"""Free-wake roll-up of the tanker's trailing line vortices, marched downstream (steady wake).
+
+The model (the note's, after Bloy and West): the wing's lattice solution sheds one line vortex
+from each strip edge of its trailing edge, of strength equal to the jump of the strip's bound
+circulation there. Each line vortex is a chain of straight segments; its points are marched
+downstream in tanker axes T (x forward, y starboard, z down, origin at the wing apex; the air
+streams along -x at V) one step ``step_m`` at a time in -x, as a steady streamline trace:
+
+    dy/ds = v / (V - u),   dz/ds = w / (V - u),   x decreases by ds each step,
+
+where (u, v, w) is the velocity induced at the newest row of points by everything known so far:
+the wing's bound vortices and on-wing trailing legs, every wake segment already marched, and a
+long straight continuation of each line vortex from the newest row straight downstream (the part
+of the wake not yet computed; without it the newest row would feel only half of the 2-D
+cross-flow of a vortex that ends there). The trace is second order (Heun's predictor-corrector:
+the corrector re-evaluates the velocity at the predicted row with the predicted segments).
+Krasny's smoothing length ``delta`` keeps the sheet's roll-up regular. The kernel is
+:mod:`aarwake.kernel` (incompressible: far downstream the cross-flow obeys a 2-D Laplace
+equation whatever the Mach number; Prandtl-Glauert belongs to the lifting-surface solution).
+
+Beyond the marched length a far-wake extension continues each line vortex straight downstream
+(along -x) for ``extension_m``, so that the field near the end of the table's domain is not
+disturbed by an abrupt end of the wake.
+
+Cost: step k evaluates n_f points against n_w + (k + 1) n_f segments, twice, so the whole march
+is about n_f^2 n_steps^2 point-segment pairs: quadratic in both the number of line vortices and
+the number of steps (measured in benchmarks/bench_regenerate.py).
+
+The march is deterministic: the kernel sums each point's segments in a fixed order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .kernel import segment_velocity
+
+__all__ = ["RolledUpWake", "march_wake", "filament_strengths"]
+
+
+@dataclass
+class RolledUpWake:
+    """The rolled-up wake in tanker axes, m, and the wing's on-surface vortex segments.
+
+    ``points_T_m`` (n_rows, n_filaments, 3): row 0 is the trailing edge, row k is k steps
+    downstream. ``gamma_m2ps`` (n_filaments,): each line vortex's circulation, positive by the
+    right-hand rule about its downstream direction (-x). ``extension_end_T_m`` (n_filaments, 3):
+    the far ends of the straight far-wake extensions from the last row.
+    """
+
+    points_T_m: np.ndarray
+    gamma_m2ps: np.ndarray
+    extension_end_T_m: np.ndarray
+    wing_segments_T_m: np.ndarray
+    wing_gamma_m2ps: np.ndarray
+    step_m: float
+    delta_m: float
+    V_mps: float
+
+    @property
+    def n_steps(self) -> int:
+        return self.points_T_m.shape[0] - 1
+
+    @property
+    def n_filaments(self) -> int:
+        return self.points_T_m.shape[1]
+
+    def wake_segments(self):
+        """Marched segments (n_steps * n_filaments, 2, 3), row-major, and their circulations."""
+        p = self.points_T_m
+        seg = np.stack((p[:-1], p[1:]), axis=2).reshape(-1, 2, 3)
+        gam = np.tile(self.gamma_m2ps, self.n_steps)
+        return seg, gam
+
+    def extension_segments(self):
+        """The far-wake extensions (n_filaments, 2, 3) and their circulations."""
+        return np.stack((self.points_T_m[-1], self.extension_end_T_m), axis=1), self.gamma_m2ps.copy()
+
+    def all_segments(self):
+        """Wing, marched wake and far-wake extension: the segments (N, 2, 3) whose field is the wake's."""
+        ws, wg = self.wake_segments()
+        es, eg = self.extension_segments()
+        seg = np.concatenate((self.wing_segments_T_m, ws, es), axis=0)
+        gam = np.concatenate((self.wing_gamma_m2ps, wg, eg))
+        return seg, gam
+
+    def starboard_circulation_m2ps(self) -> float:
+        """Sum of the strengths of the line vortices with y > 0 at the last row."""
+        return float(self.gamma_m2ps[self.points_T_m[-1, :, 1] > 0].sum())
+
+
+def filament_strengths(te_a_T_m, te_b_T_m, gamma_m2ps, te_points_T_m, tol_m=1e-6):
+    """Strength of the line vortex leaving each trailing-edge point, from the horseshoes.
+
+    A horseshoe of circulation gamma runs in from far downstream to its ``te_a`` point, across
+    the wing, and out from its ``te_b`` point downstream; so the line vortex at a trailing-edge
+    point carries (sum of gamma over horseshoes whose te_b is there) minus (those whose te_a
+    is there), oriented downstream. Each te point must match one of ``te_points_T_m``.
+    """
+    te_points = np.asarray(te_points_T_m, float)
+    out = np.zeros(te_points.shape[0])
+    for ends, sign in ((te_b_T_m, 1.0), (te_a_T_m, -1.0)):
+        ends = np.asarray(ends, float)
+        d = np.linalg.norm(ends[:, None, :] - te_points[None, :, :], axis=2)
+        j = np.argmin(d, axis=1)
+        if np.any(d[np.arange(len(j)), j] > tol_m):
+            raise ValueError("a horseshoe's trailing-edge point matches none of the trailing-edge points given")
+        np.add.at(out, j, sign * np.asarray(gamma_m2ps, float))
+    return out
+
+
+class _SegmentStore:
+    """Preallocated contiguous coordinate arrays, so each step passes slices without copies."""
+
+    def __init__(self, capacity):
+        self.cols = [np.empty(capacity) for _ in range(6)]
+        self.gamma = np.empty(capacity)
+        self.n = 0
+
+    def append(self, a, b, gamma):
+        k = a.shape[0]
+        sl = slice(self.n, self.n + k)
+        for c in range(3):
+            self.cols[c][sl] = a[:, c]
+            self.cols[3 + c][sl] = b[:, c]
+        self.gamma[sl] = gamma
+        self.n += k
+
+    def view(self, n=None):
+        n = self.n if n is None else n
+        return [c[:n] for c in self.cols], self.gamma[:n]
+
+
+def _velocity(points, store_cols, store_gamma, ext_a, ext_b, ext_gamma, delta):
+    """Induced velocity (n, 3) at ``points`` from the stored segments plus the extensions."""
+    px, py, pz = (np.ascontiguousarray(points[:, c]) for c in range(3))
+    u, v, w = segment_velocity(px, py, pz, *store_cols, store_gamma, delta)
+    cols = [np.ascontiguousarray(ext_a[:, c]) for c in range(3)] + [np.ascontiguousarray(ext_b[:, c]) for c in range(3)]
+    ue, ve, we = segment_velocity(px, py, pz, *cols, ext_gamma, delta)
+    return np.stack((u + ue, v + ve, w + we), axis=1)
+
+
+def march_wake(te_points_T_m, gamma_m2ps, wing_segments_T_m, wing_gamma_m2ps, V_mps, step_m, n_steps,
+               delta_m, extension_m, progress=None):
+    """March the trailing line vortices ``n_steps`` steps of ``step_m`` downstream (see module doc).
+
+    ``te_points_T_m`` (n_f, 3) trailing-edge points, ``gamma_m2ps`` (n_f,) line-vortex
+    strengths, ``wing_segments_T_m`` (n_w, 2, 3) / ``wing_gamma_m2ps`` (n_w,) the wing's
+    on-surface segments, all in tanker axes. ``progress``: optional callable(n) called after
+    each step (e.g. a tqdm bar's ``update``). Returns a :class:`RolledUpWake`.
+    """
+    te = np.array(te_points_T_m, dtype=float)
+    gam = np.asarray(gamma_m2ps, dtype=float).copy()
+    wing_seg = np.asarray(wing_segments_T_m, dtype=float).reshape(-1, 2, 3)
+    wing_gam = np.asarray(wing_gamma_m2ps, dtype=float).reshape(-1)
+    for name, value in (("V_mps", V_mps), ("step_m", step_m), ("extension_m", extension_m)):
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"march_wake: {name} must be positive, got {value!r}")
+    if not (np.isfinite(delta_m) and delta_m > 0):
+        raise ValueError(f"march_wake: delta_m must be positive, got {delta_m!r}")
+    if int(n_steps) != n_steps or n_steps < 1:
+        raise ValueError(f"march_wake: n_steps must be a whole number >= 1, got {n_steps!r}")
+    n_steps = int(n_steps)
+    n_f = te.shape[0]
+    if te.shape != (n_f, 3) or gam.shape != (n_f,):
+        raise ValueError(f"march_wake: te points {te.shape} and strengths {gam.shape} do not match")
+    far = np.array([-extension_m, 0.0, 0.0])
+
+    store = _SegmentStore(wing_seg.shape[0] + n_f * n_steps)
+    store.append(wing_seg[:, 0], wing_seg[:, 1], wing_gam)
+    rows = np.empty((n_steps + 1, n_f, 3))
+    rows[0] = te
+    ds = float(step_m)
+    V = float(V_mps)
+
+    def slope(p, vel):
+        # dp/ds along the streamline, with the march's x step fixed at -ds
+        dxds = np.full(p.shape[0], -1.0)
+        denom = V - vel[:, 0]
+        return np.stack((dxds, vel[:, 1] / denom, vel[:, 2] / denom), axis=1)
+
+    for k in range(n_steps):
+        p = rows[k]
+        cols, g = store.view()
+        f0 = slope(p, _velocity(p, cols, g, p, p + far, gam, delta_m))
+        pred = p + ds * f0
+        # the predicted row's segments join the store only for the corrector evaluation
+        n_keep = store.n
+        store.append(p, pred, gam)
+        cols, g = store.view()
+        f1 = slope(pred, _velocity(pred, cols, g, pred, pred + far, gam, delta_m))
+        store.n = n_keep
+        new = p + 0.5 * ds * (f0 + f1)
+        store.append(p, new, gam)
+        rows[k + 1] = new
+        if progress is not None:
+            progress(1)
+
+    return RolledUpWake(points_T_m=rows, gamma_m2ps=gam, extension_end_T_m=rows[-1] + far,
+                        wing_segments_T_m=wing_seg, wing_gamma_m2ps=wing_gam, step_m=ds,
+                        delta_m=float(delta_m), V_mps=V)

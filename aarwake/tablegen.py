@@ -1,0 +1,535 @@
+"""Regenerate a wake table: tanker lattice, free-wake roll-up, grid design, sampling, file.
+
+``regenerate(tanker_path, out_path)`` is the one command behind the shipped table
+``wake_tables/vc10_m0544_cl0335.npz``:
+
+1. read the tanker file (planform, flight condition, ``[wake]`` and ``[grid]`` settings;
+   a bad field stops here with an error naming it and the file, before anything is written);
+2. solve the wing on the lattice core (:func:`aarwake.tanker.solve_tanker`);
+3. march the free wake (:func:`aarwake.rollup.march_wake`);
+4. design a non-uniform tensor grid from the computed wake (:func:`design_grid`);
+5. sample the induced velocity and its analytic gradient at every node with the kernel of
+   CONVENTIONS.md summed over exactly the segments stored in the file (wing on-surface legs,
+   marched wake, far-wake extension), divided by V_ref;
+6. write the table atomically (:meth:`aarwake.table.WakeTable.save`), every setting in meta.
+
+The run is deterministic: no random numbers, and the kernel sums each point's segments in a
+fixed order. Velocities are stored in float32 (relative rounding 6e-8, far below the grid's
+interpolation error); grid coordinates, segments and circulations in float64.
+
+Compressibility: Prandtl-Glauert is applied in the wing's lifting-surface solution only. The
+wake's field in the table is the plain (incompressible) kernel sum over the physical
+segments, as the table contract says; far downstream the cross-flow obeys a 2-D Laplace
+equation independent of Mach, and the Prandtl-Glauert stretching of x by 1/beta changes only
+the field's streamwise variation near the wing, well upstream of the table's domain.
+
+Command line (until the shared ``aarwake`` CLI exists)::
+
+    python -m aarwake.tablegen [TANKER.toml] [-o OUT.npz] [--set wake.rollup_spans=3 ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numba import njit, prange
+
+from . import __version__
+from .kernel import segment_velocity_gradient
+from .rollup import RolledUpWake, filament_strengths, march_wake
+from .table import WakeTable, default_table_path
+from .tanker import (TankerError, TankerFile, TankerSolution, default_tanker_path, load_tanker, read_toml_document,
+                     solve_tanker, tanker_from_dict)
+
+__all__ = ["WakeSettings", "GridSettings", "read_settings", "compute_wake", "design_grid", "sample_grid",
+           "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "main"]
+
+
+# ---------------------------------------------------------------------------------- settings
+@dataclass(frozen=True)
+class WakeSettings:
+    """Roll-up settings, in units of the mean chord S/b and the span b."""
+
+    step_mean_chords: float = 0.125
+    rollup_spans: float = 5.0
+    delta_spans: float = 0.01
+    extension_spans: float = 100.0
+
+
+@dataclass(frozen=True)
+class GridSettings:
+    """Table domain (spans, tanker axes) and the spacing rule of :func:`design_grid` (m)."""
+
+    x_spans: tuple = (-3.0, -0.5)
+    y_max_spans: float = 0.8
+    z_spans: tuple = (-0.3, 0.5)
+    band_margin_m: float = 2.0
+    h_fine_y_m: float = 0.4
+    h_fine_z_m: float = 0.4
+    growth_y: float = 0.1
+    growth_z: float = 0.1
+    h_max_y_m: float = 2.5
+    h_max_z_m: float = 2.5
+    h_x_upstream_m: float = 2.0
+    h_x_downstream_m: float = 8.0
+
+
+def _positive(table, key, where, default):
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise TankerError(f"{where}: field '{key}' must be a finite number, got {value!r}")
+    if not value > 0:
+        raise TankerError(f"{where}: field '{key}' must be > 0, got {value!r}")
+    return float(value)
+
+
+def _pair(table, key, where, default):
+    value = table.get(key, list(default))
+    if not (isinstance(value, (list, tuple)) and len(value) == 2
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
+        raise TankerError(f"{where}: field '{key}' must be a list of 2 numbers [low, high], got {value!r}")
+    if not value[0] < value[1]:
+        raise TankerError(f"{where}: field '{key}' must have low < high, got {value!r}")
+    return (float(value[0]), float(value[1]))
+
+
+def read_settings(tanker: TankerFile):
+    """(WakeSettings, GridSettings) from the tanker file's [wake] and [grid] tables (defaults if absent)."""
+    where = f"tanker file {tanker.source}"
+    raw_w = tanker.settings.get("wake", {})
+    raw_g = tanker.settings.get("grid", {})
+    for name, raw, cls in (("wake", raw_w, WakeSettings), ("grid", raw_g, GridSettings)):
+        if not isinstance(raw, dict):
+            raise TankerError(f"{where}: [{name}] must be a table")
+        unknown = sorted(set(raw) - set(cls.__dataclass_fields__))
+        if unknown:
+            raise TankerError(f"{where}: [{name}] has unknown field(s) {', '.join(unknown)}; "
+                              f"known: {', '.join(cls.__dataclass_fields__)}")
+    dw, dg = WakeSettings(), GridSettings()
+    ww, wg = f"{where}: [wake]", f"{where}: [grid]"
+    wake = WakeSettings(**{k: _positive(raw_w, k, ww, getattr(dw, k)) for k in WakeSettings.__dataclass_fields__})
+    kw = {}
+    for k in GridSettings.__dataclass_fields__:
+        if k in ("x_spans", "z_spans"):
+            kw[k] = _pair(raw_g, k, wg, getattr(dg, k))
+        else:
+            kw[k] = _positive(raw_g, k, wg, getattr(dg, k))
+    grid = GridSettings(**kw)
+    if grid.x_spans[1] > 0:
+        raise TankerError(f"{wg}: field 'x_spans' must lie behind the apex (x <= 0), got {list(grid.x_spans)}")
+    if -grid.x_spans[0] > wake.rollup_spans:
+        raise TankerError(f"{wg}: field 'x_spans' reaches {grid.x_spans[0]} spans, beyond the marched wake "
+                          f"([wake] rollup_spans = {wake.rollup_spans}); shorten the grid or march further")
+    return wake, grid
+
+
+# ---------------------------------------------------------------------------------- wake
+@dataclass
+class WakeModel:
+    """A solved tanker and its rolled-up wake, with the settings that made them."""
+
+    solution: TankerSolution
+    wake: RolledUpWake
+    wake_settings: WakeSettings
+    timings_s: dict
+
+    @property
+    def tanker(self) -> TankerFile:
+        return self.solution.tanker
+
+    def segments(self):
+        """All segments (N, 2, 3), m, tanker axes, and their circulations (N,), m^2/s."""
+        return self.wake.all_segments()
+
+
+def compute_wake(tanker: TankerFile, wake_settings: WakeSettings, progress=True) -> WakeModel:
+    """Solve the tanker wing and march its free wake."""
+    t0 = time.perf_counter()
+    sol = solve_tanker(tanker)
+    t1 = time.perf_counter()
+    lat = sol.lattice
+    te = sol.trailing_edge_points_T_m()
+    gam = filament_strengths(sol.to_T(lat.te_a_m), sol.to_T(lat.te_b_m), sol.gamma_m2ps, te)
+    wing_seg, wing_gam = sol.wing_segments_T_m()
+    b = tanker.span_m
+    step = wake_settings.step_mean_chords * tanker.mean_chord_m
+    n_steps = int(math.ceil(wake_settings.rollup_spans * b / step - 1e-9))
+    bar = _bar(n_steps, "roll-up (steps)", progress)
+    try:
+        wake = march_wake(te, gam, wing_seg, wing_gam, tanker.flight.V_mps, step, n_steps,
+                          wake_settings.delta_spans * b, wake_settings.extension_spans * b,
+                          progress=bar.update if bar else None)
+    finally:
+        if bar:
+            bar.close()
+    t2 = time.perf_counter()
+    return WakeModel(sol, wake, wake_settings, {"lattice": t1 - t0, "rollup": t2 - t1})
+
+
+def _bar(total, desc, progress):
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="", leave=False, file=sys.stderr)
+
+
+# ---------------------------------------------------------------------------------- grid
+def _graded_axis(lo, hi, bands, h_fine, growth, h_max):
+    """Nodes from lo to hi (both included) with spacing h(s) = min(h_max, h_fine + growth * d(s)),
+    d the distance of s from the nearest band [a, b]; no bands means h_max everywhere."""
+
+    def h(s):
+        if not bands:
+            return h_max
+        d = min(max(a - s, 0.0, s - b2) for a, b2 in bands)
+        return min(h_max, h_fine + growth * d)
+
+    nodes = [lo]
+    s = lo
+    while s < hi:
+        # midpoint rule for the step: h evaluated half a step ahead
+        step = h(s + 0.5 * h(s))
+        s = s + step
+        nodes.append(s)
+    nodes = np.asarray(nodes)
+    # stretch so that the last node lands on hi exactly
+    nodes = lo + (nodes - lo) * (hi - lo) / (nodes[-1] - lo)
+    if nodes.size >= 3 and nodes[-1] - nodes[-2] < 0.25 * (nodes[-2] - nodes[-3]):
+        nodes = np.delete(nodes, -2)
+    return nodes
+
+
+def _merge(bands):
+    out = []
+    for a, b in sorted(bands):
+        if out and a <= out[-1][1]:
+            out[-1] = (out[-1][0], max(out[-1][1], b))
+        else:
+            out.append((a, b))
+    return out
+
+
+def wake_bands(wake: RolledUpWake, x_range_m, margin_m):
+    """Refinement bands from the computed wake over ``x_range_m`` (lo, hi) of tanker x.
+
+    y: where the starboard tip vortex rolls up, i.e. the y range (over the domain's x range)
+    of the line vortices outboard of the starboard circulation centroid, mirrored to port;
+    z: the z range of every line vortex over the domain's x range (sheet and vortices).
+    Each band is widened by ``margin_m`` on both sides. Returns (y_bands, z_bands) as lists
+    of (lo, hi) in m.
+    """
+    p = wake.points_T_m
+    x = p[..., 0]
+    sel = (x >= x_range_m[0] - margin_m) & (x <= x_range_m[1] + margin_m)
+    if not np.any(sel):
+        raise ValueError("the wake does not reach the grid's x range; march it further")
+    gam = wake.gamma_m2ps
+    y_lo, y_hi = np.inf, -np.inf
+    for k in np.unique(np.nonzero(sel)[0]):
+        row = p[k]
+        st = row[:, 1] > 0
+        w = gam * st
+        yc = float((w * row[:, 1]).sum() / w.sum())
+        outer = st & (row[:, 1] >= yc) & sel[k]
+        # the centroid itself belongs to the band: the core forms around it
+        y_lo = min(y_lo, yc, float(row[outer, 1].min()) if np.any(outer) else yc)
+        y_hi = max(y_hi, yc, float(row[outer, 1].max()) if np.any(outer) else yc)
+    z = p[..., 2][sel]
+    yb = _merge([(-y_hi - margin_m, -y_lo + margin_m), (y_lo - margin_m, y_hi + margin_m)])
+    zb = [(float(z.min()) - margin_m, float(z.max()) + margin_m)]
+    return yb, zb
+
+
+def design_grid(wake: RolledUpWake, span_m, grid: GridSettings):
+    """The table's x, y, z nodes (m, tanker axes), refined where the computed wake is."""
+    b = float(span_m)
+    x_lo, x_hi = grid.x_spans[0] * b, grid.x_spans[1] * b
+    y_max = grid.y_max_spans * b
+    z_lo, z_hi = grid.z_spans[0] * b, grid.z_spans[1] * b
+    yb, zb = wake_bands(wake, (x_lo, x_hi), grid.band_margin_m)
+    # x: the roll-up changes fastest just behind the wing, so the spacing grows linearly from
+    # h_x_upstream at the upstream end to h_x_downstream at the downstream end
+    h0, h1 = grid.h_x_upstream_m, grid.h_x_downstream_m
+    xs = [x_hi]
+    while xs[-1] > x_lo:
+        f = (x_hi - xs[-1]) / (x_hi - x_lo)
+        xs.append(xs[-1] - (h0 + (h1 - h0) * f))
+    xs = np.asarray(xs)
+    xs = x_hi + (xs - x_hi) * (x_hi - x_lo) / (x_hi - xs[-1])
+    x = np.sort(xs)
+    y = _graded_axis(-y_max, y_max, yb, grid.h_fine_y_m, grid.growth_y, grid.h_max_y_m)
+    # exact symmetry about y = 0 keeps V, W's symmetry properties in the table
+    y = 0.5 * (y - y[::-1])
+    z = _graded_axis(z_lo, z_hi, zb, grid.h_fine_z_m, grid.growth_z, grid.h_max_z_m)
+    return x, y, z
+
+
+def sample_grid(x_m, y_m, z_m, segments_m, gamma_m2ps, delta_m, progress=True):
+    """Velocity (nx, ny, nz, 3) and gradient (nx, ny, nz, 3, 3) of the segments at the nodes, float64."""
+    seg = np.asarray(segments_m, float)
+    g = np.ascontiguousarray(np.asarray(gamma_m2ps, float))
+    cols = [np.ascontiguousarray(seg[:, e, k]) for e in range(2) for k in range(3)]
+    Y, Z = np.meshgrid(y_m, z_m, indexing="ij")
+    py, pz = np.ascontiguousarray(Y.ravel()), np.ascontiguousarray(Z.ravel())
+    nx, ny, nz = len(x_m), len(y_m), len(z_m)
+    vel = np.empty((nx, ny, nz, 3))
+    grad = np.empty((nx, ny, nz, 3, 3))
+    bar = _bar(nx, "grid (x planes)", progress)
+    try:
+        for i, xi in enumerate(x_m):
+            px = np.full(py.size, float(xi))
+            u, v, w, G = segment_velocity_gradient(px, py, pz, *cols, g, float(delta_m))
+            vel[i] = np.stack((u, v, w), axis=1).reshape(ny, nz, 3)
+            grad[i] = G.reshape(ny, nz, 3, 3)
+            if bar:
+                bar.update(1)
+    finally:
+        if bar:
+            bar.close()
+    return vel, grad
+
+
+# ---------------------------------------------------------------------------------- table
+def build_table(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettings, progress=True,
+                source="<memory>") -> WakeTable:
+    """Everything but the file: the :class:`WakeTable` for a tanker and settings."""
+    model = compute_wake(tanker, wake_settings, progress)
+    t0 = time.perf_counter()
+    x, y, z = design_grid(model.wake, tanker.span_m, grid)
+    seg, gam = model.segments()
+    delta = model.wake.delta_m
+    V = tanker.flight.V_mps
+    vel, grad = sample_grid(x, y, z, seg, gam, delta, progress)
+    t1 = time.perf_counter()
+    sol = model.solution
+    a = tanker.aircraft
+    meta = {
+        "tanker": a.name,
+        "tanker_file": Path(str(tanker.source)).name,
+        "span_m": tanker.span_m,
+        "area_m2": a.S_ref_m2,
+        "mean_chord_m": tanker.mean_chord_m,
+        "mach": tanker.flight.mach,
+        "CL": tanker.flight.CL,
+        "CL_lattice": float(sol.coefficients["CL"]),
+        "alpha_deg": math.degrees(sol.alpha_rad),
+        "altitude_m": tanker.flight.altitude_m,
+        "rho_kgpm3": tanker.flight.rho_kgpm3,
+        "V_ref_mps": V,
+        "delta_m": delta,
+        "n_spanwise": int(sum(s.n_span * (2 if s.mirror else 1) for s in a.surfaces)),
+        "n_chordwise": int(a.surfaces[0].n_chord),
+        "n_line_vortices": model.wake.n_filaments,
+        "n_steps": model.wake.n_steps,
+        "step_m": model.wake.step_m,
+        "rollup_length_m": model.wake.n_steps * model.wake.step_m,
+        "extension_m": wake_settings.extension_spans * tanker.span_m,
+        "n_segments": int(seg.shape[0]),
+        "segments_layout": "wing on-surface legs (3 per horseshoe), then the marched wake row by row, "
+                           "then one far-wake extension per line vortex",
+        "compressibility": "Prandtl-Glauert in the wing solution only; the table is the incompressible "
+                           "kernel sum over the physical segments",
+        "generator": f"aarwake.tablegen {__version__}",
+        "settings": {"wake": wake_settings.__dict__, "grid": {k: (list(v) if isinstance(v, tuple) else v)
+                                                              for k, v in grid.__dict__.items()}},
+        "grid_shape": [len(x), len(y), len(z)],
+    }
+    table = WakeTable(x_m=x, y_m=y, z_m=z, vel=(vel / V).astype(np.float32), grad=(grad / V).astype(np.float32),
+                      segments_m=seg, gamma_m=gam / V, meta=meta, source=str(source))
+    table.timings_s = dict(model.timings_s, grid=t1 - t0)
+    return table
+
+
+def read_tanker(path, overrides=None) -> TankerFile:
+    """Load a tanker file with ``overrides`` ({table: {field: value}}) merged over its tables."""
+    path = Path(path)
+    if not overrides:
+        return load_tanker(path)
+    load_tanker(path)  # the file itself must be valid (same errors as without overrides)
+    doc = copy.deepcopy(read_toml_document(path))
+    for section, values in overrides.items():
+        if not isinstance(values, dict):
+            raise TankerError(f"override for [{section}] must be a table of field = value, got {values!r}")
+        doc.setdefault(section, {}).update(values)
+    return tanker_from_dict(doc, f"{path} (with overrides {json.dumps(overrides, sort_keys=True)})")
+
+
+def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True) -> WakeTable:
+    """Regenerate a wake table from a tanker file and write it atomically to ``out_path``.
+
+    ``geometry_path`` defaults to the shipped VC10 file, ``out_path`` to the shipped table's
+    path. ``overrides`` ({"wake": {...}, "grid": {...}, "planform": {...}, "flight": {...}})
+    replace fields of the file for this run (e.g. a coarser grid in tests); they are recorded
+    in meta. Every input is checked before any work starts; the file is written only at the
+    end, complete (a temporary file renamed over the target).
+    """
+    geometry_path = default_tanker_path() if geometry_path is None else Path(geometry_path)
+    out_path = default_table_path() if out_path is None else Path(out_path)
+    tanker = read_tanker(geometry_path, overrides)
+    wake_settings, grid = read_settings(tanker)
+    t0 = time.perf_counter()
+    table = build_table(tanker, wake_settings, grid, progress, source=str(out_path))
+    table.meta["overrides"] = overrides or {}
+    t1 = time.perf_counter()
+    table.save(out_path)
+    table.timings_s["write"] = time.perf_counter() - t1
+    table.timings_s["total"] = time.perf_counter() - t0
+    return table
+
+
+# ---------------------------------------------------------------------------------- accuracy
+@njit(parallel=True, cache=True)
+def _min_distance(px, py, pz, ax, ay, az, bx, by, bz):
+    n = px.size
+    out = np.empty(n)
+    for i in prange(n):
+        best = np.inf
+        for j in range(ax.size):
+            dx = bx[j] - ax[j]
+            dy = by[j] - ay[j]
+            dz = bz[j] - az[j]
+            rx = px[i] - ax[j]
+            ry = py[i] - ay[j]
+            rz = pz[i] - az[j]
+            ll = dx * dx + dy * dy + dz * dz
+            t = (rx * dx + ry * dy + rz * dz) / ll if ll > 0 else 0.0
+            t = min(1.0, max(0.0, t))
+            ex = rx - t * dx
+            ey = ry - t * dy
+            ez = rz - t * dz
+            d = ex * ex + ey * ey + ez * ez
+            if d < best:
+                best = d
+        out[i] = math.sqrt(best)
+    return out
+
+
+def min_distance_to_segments(points_m, segments_m):
+    """Distance (n,) from each point to the nearest segment, m."""
+    p = np.asarray(points_m, float).reshape(-1, 3)
+    s = np.asarray(segments_m, float)
+    cols = [np.ascontiguousarray(p[:, k]) for k in range(3)]
+    cols += [np.ascontiguousarray(s[:, e, k]) for e in range(2) for k in range(3)]
+    return _min_distance(*cols)
+
+
+#: Tornado taileron span / 2 = semispan used to turn dW/dy into a rolling-rate term (CONVENTIONS.md)
+ROLL_ARM_M = 6.955
+
+
+def accuracy_points(table: WakeTable, n_points, seed=20240611, clearance_deltas=3.0):
+    """``n_points`` random points of the accuracy domain at least ``clearance_deltas`` delta from every segment.
+
+    The domain is the grid settings' box (x, y, z spans) recorded in meta; points are drawn
+    uniformly (seeded, so the set is reproducible) and those too close to a segment redrawn.
+    """
+    b = table.span_m
+    g = table.meta["settings"]["grid"]
+    lo = np.array([g["x_spans"][0] * b, -g["y_max_spans"] * b, g["z_spans"][0] * b])
+    hi = np.array([g["x_spans"][1] * b, g["y_max_spans"] * b, g["z_spans"][1] * b])
+    clearance = clearance_deltas * float(table.meta["delta_m"])
+    rng = np.random.default_rng(seed)
+    kept = []
+    n_kept = 0
+    while n_kept < n_points:
+        cand = lo + (hi - lo) * rng.random((max(2 * (n_points - n_kept), 64), 3))
+        ok = min_distance_to_segments(cand, table.segments_m) >= clearance
+        kept.append(cand[ok])
+        n_kept += int(ok.sum())
+    return np.concatenate(kept)[:n_points]
+
+
+def accuracy_report(table: WakeTable, n_points=10_000, seed=20240611):
+    """Interpolated table against the direct kernel sum at random points (see :func:`accuracy_points`).
+
+    Returns a dict of percentiles (50, 95, 99, max) of |dv| / V and of |d(dW/dy)| * 6.955 m / V,
+    and the same for every gradient component scaled by 6.955 m / V, plus the points used.
+    """
+    pts = accuracy_points(table, n_points, seed)
+    V = table.V_ref_mps
+    delta = float(table.meta["delta_m"])
+    v_ex, g_ex = _direct(pts, table.segments_m, table.gamma_m * V, delta)
+    v_in, g_in, inside = table.interpolate(pts)
+    assert np.all(inside)
+    dv = np.linalg.norm(v_in * V - v_ex, axis=1) / V
+    dg = np.abs(g_in * V - g_ex) * ROLL_ARM_M / V
+    q = (50, 95, 99, 100)
+    report = {"n_points": int(len(pts)), "seed": seed,
+              "velocity": dict(zip(("p50", "p95", "p99", "max"), map(float, np.percentile(dv, q)))),
+              "dWdy": dict(zip(("p50", "p95", "p99", "max"), map(float, np.percentile(dg[:, 1, 2], q))))}
+    names = "xyz"
+    comp = "UVW"
+    for i in range(3):
+        for j in range(3):
+            report[f"d{comp[j]}d{names[i]}"] = dict(zip(("p50", "p95", "p99", "max"),
+                                                        map(float, np.percentile(dg[:, i, j], q))))
+    return report, pts
+
+
+def _direct(points, segments, gamma_m2ps, delta):
+    p = np.asarray(points, float)
+    s = np.asarray(segments, float)
+    cols = [np.ascontiguousarray(p[:, k]) for k in range(3)]
+    cols += [np.ascontiguousarray(s[:, e, k]) for e in range(2) for k in range(3)]
+    u, v, w, G = segment_velocity_gradient(*cols, np.ascontiguousarray(gamma_m2ps, dtype=float), float(delta))
+    return np.stack((u, v, w), axis=1), G
+
+
+# ---------------------------------------------------------------------------------- command line
+def _parse_set(items):
+    from .tanker import tomllib
+
+    out = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        section, dot, name = key.strip().partition(".")
+        if not (sep and dot and section and name):
+            raise SystemExit(f"--set expects table.field=value, got {item!r}")
+        try:
+            parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+        except tomllib.TOMLDecodeError as exc:
+            raise SystemExit(f"--set {item!r}: the value is not a TOML value ({exc})") from None
+        out.setdefault(section, {})[name] = parsed
+    return out
+
+
+def main(argv=None):
+    """``python -m aarwake.tablegen``: regenerate a wake table from a tanker file."""
+    ap = argparse.ArgumentParser(prog="python -m aarwake.tablegen", description=__doc__.split("\n\n")[0])
+    ap.add_argument("tanker", nargs="?", default=None,
+                    help=f"tanker TOML file (default: the shipped {default_tanker_path().name})")
+    ap.add_argument("-o", "--output", default=None,
+                    help=f"table to write (default: the shipped {default_table_path().name})")
+    ap.add_argument("--set", action="append", metavar="TABLE.FIELD=VALUE",
+                    help="override a field of the tanker file for this run, e.g. --set grid.h_fine_y_m=0.6")
+    ap.add_argument("--accuracy", type=int, default=0, metavar="N",
+                    help="afterwards, check N random points against the direct kernel sum and print the error table")
+    ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    args = ap.parse_args(argv)
+    try:
+        table = regenerate(args.tanker, args.output, _parse_set(args.set), progress=not args.quiet)
+    except TankerError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.output) if args.output else default_table_path()
+    nx, ny, nz = table.shape
+    print(f"wrote {out}: grid {nx} x {ny} x {nz}, {table.segments_m.shape[0]} segments, "
+          f"{out.stat().st_size / 1e6:.2f} MB")
+    print("timings (s): " + ", ".join(f"{k} {v:.2f}" for k, v in table.timings_s.items()))
+    if args.accuracy:
+        report, _ = accuracy_report(table, args.accuracy)
+        print(json.dumps(report, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

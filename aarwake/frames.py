@@ -14,9 +14,25 @@ N matrices in one call.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["dcm_receiver_from_tanker", "velocity_to_receiver", "gradient_to_receiver"]
+__all__ = ["dcm_receiver_from_tanker", "velocity_to_receiver", "gradient_to_receiver",
+           "dcm_rows", "to_receiver_point"]
+
+
+def _dcm_rows(cf, sf, ct, st, cp, sp):
+    """The nine entries of eq. (3), row by row, from the cosines and sines of phi, theta, psi."""
+    return ((ct * cp, ct * sp, -st),
+            (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
+            (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct))
+
+
+def dcm_rows(phi_rad: float, theta_rad: float, psi_rad: float):
+    """L_RT of one attitude as three row tuples of floats (math, no arrays: the one-point path)."""
+    return _dcm_rows(math.cos(phi_rad), math.sin(phi_rad), math.cos(theta_rad), math.sin(theta_rad),
+                     math.cos(psi_rad), math.sin(psi_rad))
 
 
 def dcm_receiver_from_tanker(phi_rad, theta_rad, psi_rad):
@@ -24,19 +40,11 @@ def dcm_receiver_from_tanker(phi_rad, theta_rad, psi_rad):
     phi, theta, psi = np.broadcast_arrays(
         np.asarray(phi_rad, dtype=float), np.asarray(theta_rad, dtype=float),
         np.asarray(psi_rad, dtype=float))
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
+    rows = _dcm_rows(np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi))
     L = np.empty(phi.shape + (3, 3))
-    L[..., 0, 0] = ct * cp
-    L[..., 0, 1] = ct * sp
-    L[..., 0, 2] = -st
-    L[..., 1, 0] = sf * st * cp - cf * sp
-    L[..., 1, 1] = sf * st * sp + cf * cp
-    L[..., 1, 2] = sf * ct
-    L[..., 2, 0] = cf * st * cp + sf * sp
-    L[..., 2, 1] = cf * st * sp - sf * cp
-    L[..., 2, 2] = cf * ct
+    for i, row in enumerate(rows):
+        for j, entry in enumerate(row):
+            L[..., i, j] = entry
     return L
 
 
@@ -48,3 +56,30 @@ def velocity_to_receiver(L_RT, velocity_T):
 def gradient_to_receiver(L_RT, gradient_T):
     """G_R = L_RT G_T L_RT^T for (..., 3, 3) gradients with G[i, j] = d v_j / d x_i."""
     return np.einsum("...ik,...kl,...jl->...ij", L_RT, gradient_T, L_RT)
+
+
+def to_receiver_point(L_rows, velocity_gradient_T):
+    """v_R = L v_T and G_R = L G_T L^T for one attitude, in plain floats (the FMU's every step).
+
+    ``L_rows`` is :func:`dcm_rows`' result, ``velocity_gradient_T`` the 12 floats v_T then G_T
+    row by row. Returns (v_R as 3 floats, G_R as 9 floats row by row). Written out because for
+    one point CPython arithmetic costs half of what the numpy calls do; equal to
+    :func:`velocity_to_receiver` and :func:`gradient_to_receiver` to round-off (tests/test_fmu.py checks it).
+    """
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = L_rows
+    u, v, w, g00, g01, g02, g10, g11, g12, g20, g21, g22 = velocity_gradient_T
+    # H = G_T L^T, column j is G_T (row j of L)
+    h00 = g00 * a00 + g01 * a01 + g02 * a02
+    h10 = g10 * a00 + g11 * a01 + g12 * a02
+    h20 = g20 * a00 + g21 * a01 + g22 * a02
+    h01 = g00 * a10 + g01 * a11 + g02 * a12
+    h11 = g10 * a10 + g11 * a11 + g12 * a12
+    h21 = g20 * a10 + g21 * a11 + g22 * a12
+    h02 = g00 * a20 + g01 * a21 + g02 * a22
+    h12 = g10 * a20 + g11 * a21 + g12 * a22
+    h22 = g20 * a20 + g21 * a21 + g22 * a22
+    velocity_R = (a00 * u + a01 * v + a02 * w, a10 * u + a11 * v + a12 * w, a20 * u + a21 * v + a22 * w)
+    gradient_R = (a00 * h00 + a01 * h10 + a02 * h20, a00 * h01 + a01 * h11 + a02 * h21, a00 * h02 + a01 * h12 + a02 * h22,
+                  a10 * h00 + a11 * h10 + a12 * h20, a10 * h01 + a11 * h11 + a12 * h21, a10 * h02 + a11 * h12 + a12 * h22,
+                  a20 * h00 + a21 * h10 + a22 * h20, a20 * h01 + a21 * h11 + a22 * h21, a20 * h02 + a21 * h12 + a22 * h22)
+    return velocity_R, gradient_R

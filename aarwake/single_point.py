@@ -24,9 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frames import dcm_receiver_from_tanker, gradient_to_receiver, velocity_to_receiver
+from .frames import (dcm_receiver_from_tanker, dcm_rows, gradient_to_receiver, to_receiver_point,
+                     velocity_to_receiver)
 
-__all__ = ["EquivalentRates", "equivalent_rates", "SinglePointSample", "single_point"]
+__all__ = ["EquivalentRates", "equivalent_rates", "SinglePointSample", "single_point", "POINT_OUTPUTS",
+           "single_point_floats"]
 
 
 @dataclass(frozen=True)
@@ -40,16 +42,16 @@ class EquivalentRates:
     r2_radps: np.ndarray
 
 
+#: (i, j, sign) of P1w, P2w, Q_w, R1w, R2w = sign * G[i, j]: the one place the signs are written
+_RATE_TERMS = ((1, 2, 1.0), (2, 1, -1.0), (0, 2, -1.0), (1, 0, -1.0), (0, 1, 1.0))
+#: the same as (index into G flattened row by row, sign)
+_RATE_TERMS_FLAT = tuple((3 * i + j, sign) for i, j, sign in _RATE_TERMS)
+
+
 def equivalent_rates(gradient_R_per_s) -> EquivalentRates:
     """Equivalent rates from the wake velocity gradient in receiver axes (..., 3, 3), 1/s."""
     G = np.asarray(gradient_R_per_s, dtype=float)
-    return EquivalentRates(
-        p1_radps=G[..., 1, 2],
-        p2_radps=-G[..., 2, 1],
-        q_radps=-G[..., 0, 2],
-        r1_radps=-G[..., 1, 0],
-        r2_radps=G[..., 0, 1],
-    )
+    return EquivalentRates(*(sign * G[..., i, j] for i, j, sign in _RATE_TERMS))
 
 
 @dataclass(frozen=True)
@@ -90,3 +92,22 @@ def single_point(table, position_T_m, phi_rad, theta_rad, psi_rad, V_tanker_mps=
         rates=equivalent_rates(gradient_R),
         in_table=inside,
     )
+
+
+#: the order of :func:`single_point_floats`' outputs (the FMU's Real output names)
+POINT_OUTPUTS = ("u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT")
+
+
+def single_point_floats(table, x_m, y_m, z_m, phi_rad, theta_rad, psi_rad, V_tanker_mps):
+    """:func:`single_point` for one position and attitude, floats in and out: the FMU's step.
+
+    The same rate signs as :func:`single_point`; the table's one-point interpolation and the
+    frames' one-point transform, equal to the array ones to round-off, on a path that costs a
+    few microseconds. Returns (outputs, in_table): ``outputs`` is a list of floats in the order of
+    :data:`POINT_OUTPUTS`: wake velocity in receiver axes (m/s), the equivalent rates P1w, P2w,
+    Q_w, R1w, R2w (rad/s), wake velocity in tanker axes (m/s).
+    """
+    values, inside = table.interpolate_point(x_m, y_m, z_m, V_tanker_mps)
+    velocity_gradient_T = values.tolist()
+    velocity_R, gradient_R = to_receiver_point(dcm_rows(phi_rad, theta_rad, psi_rad), velocity_gradient_T)
+    return [*velocity_R, *[sign * gradient_R[k] for k, sign in _RATE_TERMS_FLAT], *velocity_gradient_T[:3]], inside

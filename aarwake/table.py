@@ -18,14 +18,16 @@ Velocities scale with V_tanker / V_ref (exact at fixed CL and Mach).
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
+from bisect import bisect_right
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["WakeTableError", "WakeTable", "load_table", "REQUIRED_META"]
+__all__ = ["WakeTableError", "WakeTable", "load_table", "read_table_meta", "REQUIRED_META"]
 
 #: meta fields every table must carry (more are allowed)
 REQUIRED_META = ("V_ref_mps", "span_m")
@@ -64,6 +66,9 @@ class WakeTable:
         self._axes = (np.asarray(self.x_m, float), np.asarray(self.y_m, float), np.asarray(self.z_m, float))
         self._lo = np.array([a[0] for a in self._axes])
         self._hi = np.array([a[-1] for a in self._axes])
+        # Python lists for the one-point path: bisect on a list costs ~0.1 us, searchsorted ~1 us
+        self._axes_list = tuple(a.tolist() for a in self._axes)
+        self._last_cell = None
 
     # ------------------------------------------------------------------ properties
     @property
@@ -109,17 +114,7 @@ class WakeTable:
             _fail(src, f"'segments' has shape {seg.shape}, expected (N, 2, 3)")
         if np.shape(self.gamma_m) != (seg.shape[0],):
             _fail(src, f"'gamma' has shape {np.shape(self.gamma_m)}, expected ({seg.shape[0]},) to match 'segments'")
-        if not isinstance(self.meta, dict):
-            _fail(src, "'meta' must be a JSON object")
-        for key in REQUIRED_META:
-            if key not in self.meta:
-                _fail(src, f"'meta' lacks the field '{key}'")
-            try:
-                value = float(self.meta[key])
-            except (TypeError, ValueError):
-                _fail(src, f"meta field '{key}' is not a number: {self.meta[key]!r}")
-            if not (np.isfinite(value) and value > 0):
-                _fail(src, f"meta field '{key}' must be positive and finite, got {value}")
+        _check_meta(src, self.meta)
 
     # ------------------------------------------------------------------ sampling
     def contains(self, position_T_m):
@@ -166,6 +161,46 @@ class WakeTable:
         grad = c[:, 3:].reshape(lead + (3, 3))
         return vel, grad, inside.reshape(lead)
 
+    def interpolate_point(self, x_m, y_m, z_m, scale=1.0):
+        """:meth:`interpolate` for one position given as three floats, m, tanker axes: the fast path.
+
+        Same cells, weights and clamp rule as :meth:`interpolate` (which it matches to round-off),
+        written for one point so that a co-simulation step costs a few microseconds (the FMU
+        calls it every step). Returns (values (12,), inside): values[:3] is velocity / V_ref,
+        values[3:] the gradient / V_ref flattened row by row (grad[i, j] at 3 + 3 i + j), 1/m,
+        both times ``scale`` (pass V_tanker to get m/s and 1/s). Non-finite coordinates raise
+        ValueError.
+
+        The cell of the last inside position and its 8 corner values are kept: a receiver moves
+        centimetres per step, so most steps reuse them and skip the search and the gather.
+        """
+        if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(z_m)):
+            raise ValueError("positions must be finite")
+        cell = self._last_cell
+        if (cell is not None and cell[0] <= x_m <= cell[1] and cell[2] <= y_m <= cell[3]
+                and cell[4] <= z_m <= cell[5]):
+            tx = (x_m - cell[0]) * cell[6]
+            ty = (y_m - cell[2]) * cell[7]
+            tz = (z_m - cell[4]) * cell[8]
+            block = cell[9]
+            inside = True
+        else:
+            ax, ay, az = self._axes_list
+            inside = ax[0] <= x_m <= ax[-1] and ay[0] <= y_m <= ay[-1] and az[0] <= z_m <= az[-1]
+            ix, tx = _cell(ax, x_m)
+            iy, ty = _cell(ay, y_m)
+            iz, tz = _cell(az, z_m)
+            # corner order z fastest, then y, then x (the weights below follow it)
+            block = self._values[ix:ix + 2, iy:iy + 2, iz:iz + 2].reshape(8, 12)
+            if inside:
+                self._last_cell = (ax[ix], ax[ix + 1], ay[iy], ay[iy + 1], az[iz], az[iz + 1],
+                                   1.0 / (ax[ix + 1] - ax[ix]), 1.0 / (ay[iy + 1] - ay[iy]),
+                                   1.0 / (az[iz + 1] - az[iz]), block)
+        sx, sy, sz = 1.0 - tx, 1.0 - ty, 1.0 - tz
+        sxy, sxty, txsy, txty = scale * sx * sy, scale * sx * ty, scale * tx * sy, scale * tx * ty
+        weights = np.array((sxy * sz, sxy * tz, sxty * sz, sxty * tz, txsy * sz, txsy * tz, txty * sz, txty * tz))
+        return np.dot(weights, block), inside
+
     # ------------------------------------------------------------------ files
     def save(self, path):
         """Write the table to ``path`` (.npz) atomically: a complete file or none at all."""
@@ -181,6 +216,18 @@ class WakeTable:
     @classmethod
     def load(cls, path) -> "WakeTable":
         return load_table(path)
+
+
+def _cell(axis, q):
+    """(index i of the cell [axis[i], axis[i+1]] holding q clamped to the axis, fraction in it)."""
+    last = len(axis) - 2
+    if q <= axis[0]:
+        return 0, 0.0
+    if q >= axis[-1]:
+        return last, 1.0
+    i = min(bisect_right(axis, q) - 1, last)
+    a = axis[i]
+    return i, (q - a) / (axis[i + 1] - a)
 
 
 def write_npz_atomically(path, arrays: dict):
@@ -202,6 +249,55 @@ def write_npz_atomically(path, arrays: dict):
         raise
 
 
+_KEYS = ("x", "y", "z", "vel", "grad", "segments", "gamma", "meta")
+
+
+def _check_meta(src, meta):
+    if not isinstance(meta, dict):
+        _fail(src, "'meta' must be a JSON object")
+    for key in REQUIRED_META:
+        if key not in meta:
+            _fail(src, f"'meta' lacks the field '{key}'")
+        try:
+            value = float(meta[key])
+        except (TypeError, ValueError):
+            _fail(src, f"meta field '{key}' is not a number: {meta[key]!r}")
+        if not (np.isfinite(value) and value > 0):
+            _fail(src, f"meta field '{key}' must be positive and finite, got {value}")
+
+
+def _parse_meta(path, meta_array) -> dict:
+    try:
+        meta = json.loads(str(meta_array[()]))
+    except (ValueError, TypeError) as exc:
+        _fail(path, f"'meta' is not valid JSON ({exc})")
+    return meta
+
+
+def read_table_meta(path) -> dict:
+    """The meta dict of a table file, checked for the required fields, without reading the grid.
+
+    Cheap (only the 'meta' member of the archive is decompressed): the FMU uses it at
+    instantiation to check its embedded table and take V_ref as V_tanker's default.
+    """
+    path = Path(path)
+    if not path.is_file():
+        _fail(path, "no such file (give the path of a .npz table written by 'aarwake regenerate')")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            missing = [k for k in _KEYS if k not in npz.files]
+            if missing:
+                _fail(path, f"missing key(s) {', '.join(missing)}")
+            meta_array = npz["meta"]
+    except WakeTableError:
+        raise
+    except Exception as exc:  # zipfile, pickle and format errors alike
+        _fail(path, f"not a readable .npz archive ({type(exc).__name__}: {exc})")
+    meta = _parse_meta(path, meta_array)
+    _check_meta(path, meta)
+    return meta
+
+
 def load_table(path) -> WakeTable:
     """Load and validate a wake-table file; :class:`WakeTableError` names the file and problem."""
     path = Path(path)
@@ -212,13 +308,10 @@ def load_table(path) -> WakeTable:
             data = {k: npz[k] for k in npz.files}
     except Exception as exc:  # zipfile, pickle and format errors alike
         _fail(path, f"not a readable .npz archive ({type(exc).__name__}: {exc})")
-    missing = [k for k in ("x", "y", "z", "vel", "grad", "segments", "gamma", "meta") if k not in data]
+    missing = [k for k in _KEYS if k not in data]
     if missing:
         _fail(path, f"missing key(s) {', '.join(missing)}")
-    try:
-        meta = json.loads(str(data["meta"][()]))
-    except (ValueError, TypeError) as exc:
-        _fail(path, f"'meta' is not valid JSON ({exc})")
+    meta = _parse_meta(path, data["meta"])
     return WakeTable(
         x_m=data["x"], y_m=data["y"], z_m=data["z"], vel=data["vel"], grad=data["grad"],
         segments_m=data["segments"], gamma_m=data["gamma"], meta=meta, source=str(path),

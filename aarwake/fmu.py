@@ -1,0 +1,273 @@
+"""Build the AARWake FMI 2.0 co-simulation FMU from a wake table, and helpers to run it.
+
+:func:`build_fmu` is what ``python build_fmu.py`` runs:
+
+1. the table is loaded and validated (a bad table fails here, naming the file and problem);
+2. the package's numpy-only modules ``table.py``, ``frames.py`` and ``single_point.py`` are
+   copied verbatim into ``resources/aarwake_fmu_runtime/`` and the table into
+   ``resources/wake_table.npz`` (the FMU runs this code and nothing else of the package: one
+   implementation of the physics, no numba at run time);
+3. pythonfmu 0.7.0 builds the FMU from the slave ``fmu_src/aarwake_wake_slave.py``;
+4. :func:`complete_model_description` adds what pythonfmu leaves out (UnitDefinitions, a unit on
+   every Real, InitialUnknowns, the DefaultExperiment check) so that ``fmpy.validate_fmu`` reports
+   no problems, and rewrites the archive atomically;
+5. the finished FMU replaces the output file atomically (a complete FMU or none).
+
+Helpers: :func:`input_signals` makes the structured array ``fmpy.simulate_fmu`` takes as input,
+:func:`simulate` runs the FMU through fmpy with it. The FMU's variables and behaviour are
+documented in ``docs/fmu.md``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import numpy as np
+
+from . import __version__
+from . import frames, single_point, table
+from .table import load_table
+
+__all__ = [
+    "MODEL_NAME", "INPUT_NAMES", "OUTPUT_NAMES", "UNITS", "FmuBuildError",
+    "default_fmu_path", "slave_source_path", "build_fmu", "complete_model_description",
+    "input_signals", "simulate", "horseshoe_table",
+]
+
+#: model name and model identifier (the FMU's binary is named after it)
+MODEL_NAME = "AARWake"
+INPUT_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+OUTPUT_NAMES = single_point.POINT_OUTPUTS + ("in_table",)
+#: the units in UnitDefinitions: name -> SI base-unit exponents
+UNITS = {"m": {"m": "1"}, "rad": {"rad": "1"}, "m/s": {"m": "1", "s": "-1"}, "rad/s": {"rad": "1", "s": "-1"}}
+#: the package modules embedded in the FMU (copied verbatim)
+RUNTIME_MODULES = (table, frames, single_point)
+RUNTIME_DIR = "aarwake_fmu_runtime"
+TABLE_FILE = "wake_table.npz"
+SLAVE_MODULE = "aarwake_wake_slave"
+
+
+class FmuBuildError(RuntimeError):
+    """The FMU could not be built (the message says what is wrong and how to fix it)."""
+
+
+def default_fmu_path() -> Path:
+    """``build/AARWake.fmu`` in the current directory (the contract's default output)."""
+    return Path("build") / f"{MODEL_NAME}.fmu"
+
+
+def slave_source_path() -> Path:
+    """``fmu_src/aarwake_wake_slave.py`` of the source tree the package is installed from."""
+    path = Path(__file__).resolve().parent.parent / "fmu_src" / f"{SLAVE_MODULE}.py"
+    if not path.is_file():
+        raise FmuBuildError(f"the FMU's slave source {path} is missing: build the FMU from a source "
+                            "checkout of aarwake (pip install -e .)")
+    return path
+
+
+def _slave_units(slave_path: Path) -> dict:
+    """REAL_UNITS of the slave source (name -> unit), read without touching sys.modules."""
+    spec = importlib.util.spec_from_file_location("_aarwake_slave_units", slave_path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return dict(module.REAL_UNITS)
+
+
+def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
+    """Build the AARWake FMU from a wake table and return the FMU's path.
+
+    table_path: a ``.npz`` wake table (default: the shipped ``wake_tables/vc10_m0544_cl0335.npz``).
+    output_path: where to write the FMU (default ``build/AARWake.fmu``); its folder is created.
+    """
+    from pythonfmu import FmuBuilder  # lazy: only building needs it
+
+    table_path = Path(table.default_table_path() if table_path is None else table_path)
+    output_path = Path(default_fmu_path() if output_path is None else output_path)
+    if output_path.suffix != ".fmu":
+        raise FmuBuildError(f"output path {output_path} must end in .fmu")
+    loaded = load_table(table_path)  # fails here, naming the file and problem, if the table is bad
+    slave_path = slave_source_path()
+    output_path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="aarwake_fmu_") as work:
+        work = Path(work)
+        runtime = work / RUNTIME_DIR
+        runtime.mkdir()
+        (runtime / "__init__.py").write_text(
+            f'"""aarwake {__version__} numpy-only runtime embedded in the {MODEL_NAME} FMU: verbatim copies of '
+            f'the package\'s {", ".join(Path(m.__file__).name for m in RUNTIME_MODULES)}."""\n')
+        for module in RUNTIME_MODULES:
+            shutil.copy2(module.__file__, runtime / Path(module.__file__).name)
+        embedded_table = work / TABLE_FILE
+        shutil.copy2(table_path, embedded_table)
+        (work / "aarwake_fmu_build.json").write_text(json.dumps({
+            "aarwake_version": __version__, "table_source": str(table_path.resolve()),
+            "table_meta": loaded.meta, "grid_shape": list(loaded.shape), "bounds_m": loaded.bounds_m,
+        }, indent=2, sort_keys=True, default=str))
+        raw_fmu = work / f"{MODEL_NAME}.fmu"
+        saved_path, saved_module = list(sys.path), sys.modules.get(SLAVE_MODULE)
+        try:
+            FmuBuilder.build_FMU(slave_path, dest=raw_fmu,
+                                 project_files=[runtime, embedded_table, work / "aarwake_fmu_build.json"])
+        finally:
+            # pythonfmu puts fmu_src on sys.path and imports the slave: undo, so the host's
+            # imports stay as they were
+            sys.path[:] = saved_path
+            if saved_module is None:
+                sys.modules.pop(SLAVE_MODULE, None)
+            else:
+                sys.modules[SLAVE_MODULE] = saved_module
+        complete_model_description(raw_fmu, units=_slave_units(slave_path))
+        fd, tmp = tempfile.mkstemp(prefix=output_path.name + ".", suffix=".part", dir=output_path.parent)
+        os.close(fd)
+        try:
+            shutil.copyfile(raw_fmu, tmp)
+            os.replace(tmp, output_path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    if not quiet:
+        print(f"wrote {output_path} from {table_path} (grid {loaded.shape[0]} x {loaded.shape[1]} x "
+              f"{loaded.shape[2]}, V_ref {loaded.V_ref_mps:g} m/s)")
+    return output_path
+
+
+# ---------------------------------------------------------------------- model description
+def complete_model_description(fmu_path, units: dict) -> None:
+    """Complete pythonfmu's modelDescription.xml inside ``fmu_path`` and rewrite the zip atomically.
+
+    Adds UnitDefinitions (m, rad, m/s, rad/s), the unit of every Real (``units``: name -> unit),
+    ModelStructure/InitialUnknowns (every output, which is calculated at initialization), and
+    checks that every variable has a description and that a DefaultExperiment is present.
+    """
+    fmu_path = Path(fmu_path)
+    with zipfile.ZipFile(fmu_path) as zf:
+        entries = [(info, zf.read(info)) for info in zf.infolist()]
+    md_index = next((i for i, (info, _) in enumerate(entries) if info.filename == "modelDescription.xml"), None)
+    if md_index is None:
+        raise FmuBuildError(f"{fmu_path} has no modelDescription.xml")
+    root = ET.fromstring(entries[md_index][1])
+
+    unit_defs = ET.Element("UnitDefinitions")
+    for name, exponents in UNITS.items():
+        unit = ET.SubElement(unit_defs, "Unit", name=name)
+        ET.SubElement(unit, "BaseUnit", exponents)
+    # schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, DefaultExperiment, ...
+    cosim_at = [child.tag for child in root].index("CoSimulation")
+    for old in root.findall("UnitDefinitions"):
+        root.remove(old)
+    root.insert(cosim_at + 1, unit_defs)
+
+    if root.find("DefaultExperiment") is None:
+        raise FmuBuildError("the slave defines no DefaultExperiment")
+    variables = root.find("ModelVariables")
+    output_indices = []
+    for index, var in enumerate(variables, start=1):
+        name = var.get("name")
+        if not var.get("description"):
+            raise FmuBuildError(f"variable '{name}' has no description in the slave")
+        real = var.find("Real")
+        if real is not None:
+            if name not in units:
+                raise FmuBuildError(f"Real variable '{name}' has no unit in the slave's REAL_UNITS")
+            if units[name] not in UNITS:
+                raise FmuBuildError(f"unit '{units[name]}' of '{name}' is not among {sorted(UNITS)}")
+            real.set("unit", units[name])
+        if var.get("causality") == "output":
+            output_indices.append(index)
+
+    structure = root.find("ModelStructure")
+    for old in structure.findall("InitialUnknowns"):
+        structure.remove(old)
+    outputs = structure.find("Outputs")
+    listed = sorted(int(u.get("index")) for u in outputs) if outputs is not None else []
+    if listed != output_indices:
+        raise FmuBuildError(f"ModelStructure/Outputs lists {listed}, the variables say {output_indices}")
+    initial = ET.Element("InitialUnknowns")
+    for index in output_indices:
+        ET.SubElement(initial, "Unknown", index=str(index))
+    # schema order: Outputs, Derivatives, InitialUnknowns
+    structure.append(initial)
+
+    ET.indent(root)
+    xml = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    fd, tmp = tempfile.mkstemp(prefix=fmu_path.name + ".", suffix=".part", dir=fmu_path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as out:
+            for i, (info, data) in enumerate(entries):
+                out.writestr(info.filename, xml if i == md_index else data, compress_type=zipfile.ZIP_DEFLATED)
+        os.replace(tmp, fmu_path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+# ---------------------------------------------------------------------- running
+def input_signals(time_s, x_m, y_m, z_m, phi_rad=0.0, theta_rad=0.0, psi_rad=0.0) -> np.ndarray:
+    """The structured array (fields 'time' and the six inputs) that ``fmpy.simulate_fmu`` takes.
+
+    Every argument broadcasts against ``time_s`` (s, increasing). fmpy interpolates the inputs
+    linearly between the given times; to hold each value over a step, give each time twice.
+    """
+    time_s = np.asarray(time_s, dtype=float)
+    columns = np.broadcast_arrays(time_s, x_m, y_m, z_m, phi_rad, theta_rad, psi_rad)
+    signal = np.zeros(time_s.shape, dtype=[(name, np.float64) for name in ("time",) + INPUT_NAMES])
+    for name, column in zip(("time",) + INPUT_NAMES, columns):
+        signal[name] = column
+    return signal
+
+
+def simulate(fmu_path, signals: np.ndarray, step_size_s: float, *, start_values=None, **fmpy_options):
+    """Run the FMU through ``fmpy.simulate_fmu`` over the span of ``signals`` (see :func:`input_signals`).
+
+    Returns fmpy's structured result with 'time' and every output. ``start_values`` sets
+    parameters (e.g. {"V_tanker": 170.0, "table": "other.npz"}); other keywords go to fmpy.
+    """
+    import fmpy  # lazy: the package itself never needs fmpy
+
+    return fmpy.simulate_fmu(
+        str(fmu_path), start_time=float(signals["time"][0]), stop_time=float(signals["time"][-1]),
+        step_size=step_size_s, output_interval=step_size_s, input=signals,
+        output=list(OUTPUT_NAMES), start_values=dict(start_values or {}), **fmpy_options)
+
+
+# ---------------------------------------------------------------------- a stand-in table
+def horseshoe_table(path, spacing_m=0.75, *, V_ref_mps=179.0, span_m=44.55, CL=0.335, area_m2=272.0,
+                    delta_m=0.45, x_range_m=(-60.0, -30.0), y_range_m=(-30.0, 30.0), z_range_m=(-10.0, 10.0)):
+    """Write a wake table of one smoothed horseshoe vortex (no roll-up) and return it.
+
+    For tests, the benchmark and the examples while the shipped VC10 table is absent: the field
+    is the package's kernel on three segments (bound vortex at the apex, trailing vortices at
+    +-pi/4 of the semi-span, 5 spans long) of the circulation an elliptic wing of this CL
+    would have, sampled on a uniform grid of ``spacing_m`` around one span behind the tanker.
+    """
+    from .kernel import induced_velocity_gradient  # numba: only here, never in the FMU
+    from .table import WakeTable
+
+    semi_m = np.pi / 4 * span_m / 2
+    length_m = 5 * span_m
+    gamma_mps = 2 * CL * V_ref_mps * area_m2 / (np.pi * span_m)
+    segments_m = np.array([[[-length_m, -semi_m, 0.0], [0.0, -semi_m, 0.0]],
+                           [[0.0, -semi_m, 0.0], [0.0, semi_m, 0.0]],
+                           [[0.0, semi_m, 0.0], [-length_m, semi_m, 0.0]]])
+    gamma_m = np.full(3, gamma_mps / V_ref_mps)
+    axes = [np.linspace(lo, hi, int(round((hi - lo) / spacing_m)) + 1) for lo, hi in (x_range_m, y_range_m, z_range_m)]
+    points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    vel, grad = induced_velocity_gradient(points, segments_m, gamma_m, delta_m)
+    shape = tuple(len(a) for a in axes)
+    result = WakeTable(
+        x_m=axes[0], y_m=axes[1], z_m=axes[2], vel=vel.reshape(shape + (3,)), grad=grad.reshape(shape + (3, 3)),
+        segments_m=segments_m, gamma_m=gamma_m,
+        meta={"tanker": "horseshoe stand-in (not the VC10 table)", "V_ref_mps": V_ref_mps, "span_m": span_m,
+              "area_m2": area_m2, "CL": CL, "delta_m": delta_m, "generator": f"aarwake.fmu.horseshoe_table {__version__}",
+              "settings": {"spacing_m": spacing_m}},
+        source=str(path))
+    result.save(path)
+    return result

@@ -1,0 +1,180 @@
+"""Benchmark: the AARWake FMU's co-simulation cycle against a trivial pythonfmu FMU, through fmpy.
+
+Run by hand (not part of the test suite): ``python benchmarks/bench_fmu.py [--table PATH] [--cycles N]``.
+
+What is measured, in one process, side by side:
+
+- one cycle = set inputs (one fmi2SetReal call), fmi2DoStep, get outputs (fmi2GetReal, plus
+  fmi2GetBoolean for AARWake's in_table) through fmpy's ``FMU2Slave``. The trivial FMU (one Real
+  input, one Real output, y = u), which this script builds, runs the same cycle with its one
+  input and output. The two cycles are interleaved (alternating which goes first) so that both
+  see the same machine load; the figures are medians over all cycles. AARWake moves the
+  receiver along a lateral traverse one span behind the tanker (a new position every cycle,
+  attitude varying too), so the table lookup does its full work each step.
+- instantiation + initialization (fmi2Instantiate, SetupExperiment, Enter/ExitInitializationMode,
+  which loads the table and computes the first outputs): the first instance in the process
+  and the median of later instances.
+
+The issue's targets: cycle ratio <= 3.0, instantiation + initialization <= 0.5 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+
+from aarwake.fmu import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table
+from aarwake.table import default_table_path
+
+TRIVIAL_SLAVE = textwrap.dedent('''
+    """Trivial pythonfmu FMU for aarwake's benchmark: one input, one output, y = u."""
+    from pythonfmu import Fmi2Causality, Fmi2Slave, Real
+
+
+    class AARWakeBenchTrivial(Fmi2Slave):
+        def __init__(self, **kwargs):
+            super().__init__(**kwargs)
+            self.u = 0.0
+            self.y = 0.0
+            self.register_variable(Real("u", causality=Fmi2Causality.input))
+            self.register_variable(Real("y", causality=Fmi2Causality.output))
+
+        def do_step(self, current_time, step_size):
+            self.y = self.u
+            return True
+''')
+
+
+def build_trivial(folder: Path) -> Path:
+    from pythonfmu import FmuBuilder
+
+    source = folder / "aarwake_bench_trivial_slave.py"
+    source.write_text(TRIVIAL_SLAVE)
+    saved = list(sys.path)
+    try:
+        return Path(FmuBuilder.build_FMU(source, dest=folder / "AARWakeBenchTrivial.fmu"))
+    finally:
+        sys.path[:] = saved
+
+
+class Instance:
+    """An fmpy FMU2Slave of one FMU, instantiated and initialized; value references by name."""
+
+    def __init__(self, fmu_path: Path, name: str):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self.md = read_model_description(str(fmu_path))
+        self.unzipped = extract(str(fmu_path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self._FMU2Slave = FMU2Slave
+        self.name = name
+
+    def start(self):
+        """Instantiate and initialize a new slave; returns the seconds that took."""
+        t0 = time.perf_counter()
+        slave = self._FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
+                                modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        elapsed = time.perf_counter() - t0
+        return slave, elapsed
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--table", type=Path, default=None,
+                        help="wake table to build the FMU from (default: the shipped table, or a "
+                             "horseshoe stand-in when it is absent)")
+    parser.add_argument("--cycles", type=int, default=20000, help="cycles per FMU (default 20000)")
+    parser.add_argument("--instances", type=int, default=10, help="instantiations timed (default 10)")
+    args = parser.parse_args(argv)
+
+    with tempfile.TemporaryDirectory(prefix="aarwake_bench_") as work:
+        work = Path(work)
+        table_path = args.table
+        if table_path is None:
+            table_path = default_table_path()
+            if not table_path.is_file():
+                table_path = work / "horseshoe.npz"
+                horseshoe_table(table_path)
+        size_mb = table_path.stat().st_size / 1e6
+        aar_fmu = build_fmu(table_path, work / "AARWake.fmu")
+        trivial_fmu = build_trivial(work)
+
+        aar = Instance(aar_fmu, "aarwake")
+        trivial = Instance(trivial_fmu, "trivial")
+        init_times = []
+        for _ in range(args.instances):
+            slave, elapsed = aar.start()
+            init_times.append(elapsed)
+            slave.terminate()
+            slave.freeInstance()
+        aar_slave, _ = aar.start()
+        trivial_slave, trivial_init = trivial.start()
+
+        vr_in = [aar.vr[n] for n in INPUT_NAMES]
+        vr_real_out = [aar.vr[n] for n in OUTPUT_NAMES if n != "in_table"]
+        vr_bool_out = [aar.vr["in_table"]]
+        vr_u, vr_y = [trivial.vr["u"]], [trivial.vr["y"]]
+        span = 44.55
+        n = args.cycles
+        y_m = np.linspace(-0.6 * span, 0.6 * span, n).tolist()
+        phi_rad = (0.2 * np.sin(np.linspace(0.0, 20.0, n))).tolist()
+        h = 0.01
+        t_aar, t_trivial = [], []
+        clock = time.perf_counter
+
+        def cycle_aar(k, t):
+            a = clock()
+            aar_slave.setReal(vr_in, [-span, y_m[k], 3.0, phi_rad[k], 0.03, -0.01])
+            aar_slave.doStep(t, h)
+            aar_slave.getReal(vr_real_out)
+            aar_slave.getBoolean(vr_bool_out)
+            t_aar.append(clock() - a)
+
+        def cycle_trivial(k, t):
+            a = clock()
+            trivial_slave.setReal(vr_u, [y_m[k]])
+            trivial_slave.doStep(t, h)
+            trivial_slave.getReal(vr_y)
+            t_trivial.append(clock() - a)
+
+        for k in range(n):
+            t = k * h
+            if k % 2:
+                cycle_aar(k, t)
+                cycle_trivial(k, t)
+            else:
+                cycle_trivial(k, t)
+                cycle_aar(k, t)
+
+        med_aar = statistics.median(t_aar)
+        med_trivial = statistics.median(t_trivial)
+        print(f"table: {table_path.name} ({size_mb:.1f} MB)")
+        print(f"cycles: {n} per FMU, interleaved")
+        print(f"| quantity | value | target |")
+        print(f"| --- | --- | --- |")
+        print(f"| trivial FMU cycle, median | {med_trivial * 1e6:.1f} us | |")
+        print(f"| AARWake cycle, median | {med_aar * 1e6:.1f} us | |")
+        print(f"| ratio AARWake / trivial | {med_aar / med_trivial:.2f} | <= 3.0 |")
+        print(f"| AARWake instantiation + initialization, first in process | {init_times[0]:.3f} s | <= 0.5 s |")
+        print(f"| AARWake instantiation + initialization, median of next {len(init_times) - 1} | "
+              f"{statistics.median(init_times[1:]):.3f} s | <= 0.5 s |")
+        print(f"| trivial FMU instantiation + initialization | {trivial_init:.3f} s | |")
+        for slave in (aar_slave, trivial_slave):
+            slave.terminate()
+            slave.freeInstance()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,34 @@
+#!/usr/bin/env python
+"""Build the AARWake FMI 2.0 co-simulation FMU: ``python build_fmu.py [--table PATH] [-o PATH]``.
+
+A thin command line over :func:`aarwake.fmu.build_fmu`; docs/fmu.md describes the FMU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def main(argv=None) -> int:
+    from aarwake.fmu import FmuBuildError, build_fmu, default_fmu_path
+    from aarwake.table import WakeTableError, default_table_path
+
+    parser = argparse.ArgumentParser(
+        description="Build the AARWake FMU (FMI 2.0 co-simulation, pythonfmu) from a wake table.")
+    parser.add_argument("--table", type=Path, default=None, metavar="PATH",
+                        help=f"wake table (.npz) to embed (default: the shipped {default_table_path().name})")
+    parser.add_argument("-o", "--output", type=Path, default=default_fmu_path(), metavar="PATH",
+                        help=f"FMU file to write (default: {default_fmu_path()})")
+    args = parser.parse_args(argv)
+    try:
+        build_fmu(args.table, args.output, quiet=False)
+    except (WakeTableError, FmuBuildError) as exc:
+        print(f"build_fmu.py: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,221 @@
+"""The AARWake FMU's slave: a pythonfmu FMI 2.0 co-simulation model of the tanker wake.
+
+This file is the FMU's entry point (pythonfmu copies it into the FMU's resources and the FMU's
+binary imports it by its module name, which is unique to this project so that it cannot collide
+with another pythonfmu FMU's slave in one process). It holds no physics: every step calls the
+package's own numpy-only modules ``aarwake/table.py``, ``aarwake/frames.py`` and
+``aarwake/single_point.py``, which the build (:func:`aarwake.fmu.build_fmu`) copies verbatim into
+``resources/aarwake_fmu_runtime/``. They are loaded from there under a private package name
+derived from the resources path, so an ``aarwake`` installed in the host, or a second AARWake FMU
+built from another table, never shadows them. The embedded table is ``resources/wake_table.npz``.
+
+Behaviour (docs/fmu.md has the full account):
+
+- outputs are computed in exitInitializationMode and in every doStep from the current inputs;
+- the ``table`` parameter (a path; empty = the embedded table) and ``V_tanker`` (default: the
+  table's V_ref) are read at exitInitializationMode; a missing or corrupt table fails there
+  (a missing or corrupt embedded table fails instantiation) with a logged message naming the
+  file and the problem;
+- a non-finite input makes doStep return Discard with a logged reason, the outputs keeping
+  their last (finite) values; no Python exception escapes from a step;
+- outside the table's grid the position is clamped to the grid's box, ``in_table`` is false,
+  and one warning is logged per excursion (at its first step), not one per step.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, String
+from pythonfmu.enums import Fmi2Status
+
+#: folder in the FMU's resources that holds the embedded copies of the package's numpy modules
+RUNTIME_DIR = "aarwake_fmu_runtime"
+#: the embedded table in the FMU's resources
+TABLE_FILE = "wake_table.npz"
+
+_INPUTS = (
+    ("x", "m", "receiver CG position along the tanker's x axis (forward), tanker axes"),
+    ("y", "m", "receiver CG position along the tanker's y axis (starboard), tanker axes"),
+    ("z", "m", "receiver CG position along the tanker's z axis (down), tanker axes"),
+    ("phi", "rad", "receiver bank angle relative to tanker axes (Euler roll, applied last)"),
+    ("theta", "rad", "receiver pitch angle relative to tanker axes (Euler pitch)"),
+    ("psi", "rad", "receiver yaw angle relative to tanker axes (Euler yaw, applied first)"),
+)
+_OUTPUTS = (
+    ("u_w", "m/s", "wake velocity U_w along the receiver's x axis (receiver axes)"),
+    ("v_w", "m/s", "wake velocity V_w along the receiver's y axis (receiver axes)"),
+    ("w_w", "m/s", "wake velocity W_w along the receiver's z axis, positive = downwash (receiver axes)"),
+    ("p_w", "rad/s", "P1w = dW_w/dy, equivalent roll rate for wing and tailplane (receiver axes)"),
+    ("p2_w", "rad/s", "P2w = -dV_w/dz, equivalent roll rate for the fin (receiver axes)"),
+    ("q_w", "rad/s", "Q_w = -dW_w/dx, equivalent pitch rate for all surfaces (receiver axes)"),
+    ("r_w", "rad/s", "R1w = -dU_w/dy, equivalent yaw rate for wing and tailplane (receiver axes)"),
+    ("r2_w", "rad/s", "R2w = dV_w/dx, equivalent yaw rate for the fin (receiver axes)"),
+    ("u_wT", "m/s", "wake velocity along the tanker's x axis (tanker axes)"),
+    ("v_wT", "m/s", "wake velocity along the tanker's y axis (tanker axes)"),
+    ("w_wT", "m/s", "wake velocity along the tanker's z axis, positive = downwash (tanker axes)"),
+)
+#: value references are the registration order: inputs, Real outputs, in_table, V_tanker, table
+_N_IN = len(_INPUTS)
+_N_OUT = len(_OUTPUTS)
+_VR_IN_TABLE = _N_IN + _N_OUT
+_VR_V_TANKER = _VR_IN_TABLE + 1
+#: (name, unit) of every Real, for aarwake.fmu's completion of the model description
+REAL_UNITS = {name: unit for name, unit, _ in _INPUTS + _OUTPUTS} | {"V_tanker": "m/s"}
+
+
+def load_runtime(resources):
+    """The embedded numpy modules (table, single_point) of the FMU whose resources folder is given.
+
+    They are imported as a package under a name private to this resources folder, so nothing
+    installed in the host (an ``aarwake`` of another version) nor another FMU's copy is used.
+    """
+    root = Path(resources) / RUNTIME_DIR
+    init = root / "__init__.py"
+    if not init.is_file():
+        raise RuntimeError(f"AARWake FMU resources are incomplete: {init} is missing (rebuild the FMU "
+                           "with 'python build_fmu.py')")
+    name = "_aarwake_fmu_rt_" + hashlib.sha1(str(root.resolve()).encode()).hexdigest()[:16]
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, init, submodule_search_locations=[str(root)])
+        package = importlib.util.module_from_spec(spec)
+        sys.modules[name] = package
+        try:
+            spec.loader.exec_module(package)
+        except BaseException:
+            del sys.modules[name]
+            raise
+    return importlib.import_module(name + ".table"), importlib.import_module(name + ".single_point")
+
+
+class AARWake(Fmi2Slave):
+    """Tanker wake at the receiver's CG: wake velocity (receiver and tanker axes) and Etkin's rates."""
+
+    author = "aarwake developers"
+    license = "MIT"
+    description = ("Tanker wake for air-to-air refuelling: wake velocity and Etkin's equivalent rates "
+                   "at the receiver CG, from a tabulated vortex-lattice free wake (aarwake)")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._table_module, self._single_point = load_runtime(self.resources)
+        self._embedded_table = str(Path(self.resources) / TABLE_FILE)
+        # a broken embedded table fails instantiation: read its meta now (cheap, no grid arrays)
+        meta = self._table_module.read_table_meta(self._embedded_table)
+        # inputs start one tanker span behind the apex (the note's contact position)
+        starts = {"x": -float(meta["span_m"])}
+        # every Real lives in this list at its value reference: one slice serves get/set of all
+        # inputs or all outputs, which keeps a co-simulation cycle a few microseconds
+        self._real = [None] * (_VR_V_TANKER + 1)
+        for name, unit, text in _INPUTS:
+            self._register_real(name, Fmi2Causality.input, f"{text}, {unit}", starts.get(name, 0.0))
+        for name, unit, text in _OUTPUTS:
+            self._register_real(name, Fmi2Causality.output, f"{text}, {unit}", 0.0)
+        self.in_table = False
+        self.register_variable(Boolean(
+            "in_table", causality=Fmi2Causality.output, variability=Fmi2Variability.discrete,
+            description="true when the receiver CG lies inside the table's grid box; outside, the "
+                        "position is clamped to the box"))
+        self._V_tanker_set = False
+        self._register_real(
+            "V_tanker", Fmi2Causality.parameter,
+            "tanker true airspeed, m/s; velocities and rates scale with V_tanker / V_ref; "
+            "unset = the V_ref of the table in use", float(meta["V_ref_mps"]),
+            variability=Fmi2Variability.fixed, on_set=self._mark_V_tanker_set)
+        self.table = ""
+        self.register_variable(String(
+            "table", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+            description="path of a wake-table .npz file to use instead of the embedded one; empty = embedded"))
+        self._input_vrs = list(range(_N_IN))
+        self._output_vrs = list(range(_N_IN, _N_IN + _N_OUT))
+        self._table = None
+        self._was_inside = True
+
+    # ------------------------------------------------------------------ variables
+    def _register_real(self, name, causality, description, start, variability=None, on_set=None):
+        vr = len(self.vars)
+        real = self._real
+        real[vr] = start
+
+        def setter(value, vr=vr):
+            real[vr] = value
+            if on_set is not None:
+                on_set()
+
+        self.register_variable(Real(name, causality=causality, description=description,
+                                    variability=variability, getter=lambda vr=vr: real[vr], setter=setter))
+
+    def _mark_V_tanker_set(self):
+        self._V_tanker_set = True
+
+    def set_real(self, vrs, values):
+        if vrs == self._input_vrs:  # the host's every-step call: one slice
+            self._real[:_N_IN] = values
+        else:
+            super().set_real(vrs, values)
+
+    def get_boolean(self, vrs):
+        if vrs == [_VR_IN_TABLE]:
+            return [self.in_table]
+        return super().get_boolean(vrs)
+
+    def get_real(self, vrs):
+        if vrs == self._output_vrs:
+            return self._real[_N_IN:_N_IN + _N_OUT]
+        return super().get_real(vrs)
+
+    # ------------------------------------------------------------------ FMI calls
+    def exit_initialization_mode(self):
+        path = self.table if self.table else self._embedded_table
+        try:
+            self._table = self._table_module.load_table(path)
+        except Exception as exc:
+            self.log(f"AARWake '{self.instance_name}': cannot use the wake table: {exc}", Fmi2Status.error)
+            raise
+        if not self._V_tanker_set:
+            self._real[_VR_V_TANKER] = self._table.V_ref_mps
+        V = self._real[_VR_V_TANKER]
+        if not (isinstance(V, float) and math.isfinite(V) and V > 0.0):
+            message = f"AARWake '{self.instance_name}': V_tanker must be a positive finite speed in m/s, got {V!r}"
+            self.log(message, Fmi2Status.error)
+            raise ValueError(message)
+        if not self._evaluate(0.0):
+            message = f"AARWake '{self.instance_name}': the initial inputs must be finite"
+            raise ValueError(message)
+
+    def do_step(self, current_time, step_size):
+        try:
+            return self._evaluate(current_time + step_size)
+        except Exception as exc:  # an exception here would be fmi2Fatal with its message lost
+            self.log(f"AARWake '{self.instance_name}' doStep at t = {current_time!r} s failed and keeps "
+                     f"its last outputs: {type(exc).__name__}: {exc}", Fmi2Status.discard)
+            return False
+
+    def _evaluate(self, time_s):
+        """Outputs from the current inputs; False (with a logged reason) if an input is not finite."""
+        real = self._real
+        x, y, z, phi, theta, psi = real[:_N_IN]
+        if not math.isfinite(x + y + z + phi + theta + psi):
+            bad = [f"{name} = {value!r}" for (name, _, _), value in zip(_INPUTS, real[:_N_IN])
+                   if not math.isfinite(value)]
+            if bad:
+                self.log(f"AARWake '{self.instance_name}' at t = {time_s!r} s: non-finite input "
+                         f"{', '.join(bad)}; step discarded, outputs keep their last values", Fmi2Status.discard)
+                return False
+        real[_N_IN:_N_IN + _N_OUT], inside = self._single_point.single_point_floats(
+            self._table, x, y, z, phi, theta, psi, real[_VR_V_TANKER])
+        self.in_table = inside
+        if not inside and self._was_inside:
+            (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m
+            self.log(f"AARWake '{self.instance_name}' at t = {time_s!r} s: receiver CG ({x:g}, {y:g}, {z:g}) m "
+                     f"left the table's grid x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m; "
+                     "outputs use the nearest point of the grid's box until it returns (warned once "
+                     "per excursion)", Fmi2Status.warning)
+        self._was_inside = inside
+        return True

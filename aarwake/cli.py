@@ -1,0 +1,572 @@
+"""The ``aarwake`` command line: one entry point, a subcommand for each job.
+
+    aarwake regenerate   tanker file -> wake table (.npz), with progress bars (aarwake.tablegen)
+    aarwake build-fmu    wake table -> FMI 2.0 co-simulation FMU (aarwake.fmu; as build_fmu.py)
+    aarwake study        accuracy of the single-point model against the lattice receiver (aarwake.study)
+    aarwake plot         PNG plots of a table's wake, the axes drawing and the study's figures
+    aarwake info         what a table (.npz) or an FMU (.fmu) holds
+    aarwake demo         build the FMU if needed and fly a receiver across the wake through fmpy
+
+``aarwake SUBCOMMAND --help`` explains each. A wrong argument, a missing file or a bad table
+gives one line on stderr that says what is wrong and how to fix it, and exit status 2; no
+traceback. Heavy modules (numba, pythonfmu, fmpy, matplotlib) are imported only by the
+subcommand that needs them, so ``--help`` and ``info`` are quick.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+__all__ = ["main", "CliError", "build_parser", "run_traverse", "describe_table", "describe_fmu"]
+
+PROG = "aarwake"
+
+
+class CliError(Exception):
+    """A user error: the message says what is wrong and how to fix it (printed on one line, exit 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line (and the hint to ask for --help) instead of usage + error."""
+
+    def error(self, message):
+        raise CliError(f"{message} (see '{self.prog} --help')")
+
+
+# ---------------------------------------------------------------------------------- helpers
+def _existing_file(path, what, hint):
+    """``path`` as a Path if it is a file, else a CliError naming it and how to get one."""
+    p = Path(path)
+    if not p.is_file():
+        raise CliError(f"{what} {p} does not exist; {hint}")
+    return p
+
+
+def _table_path(arg):
+    from .table import default_table_path
+
+    if arg is None:
+        return _existing_file(default_table_path(), "the shipped table",
+                              "regenerate it with 'aarwake regenerate' or give --table PATH")
+    return _existing_file(arg, "table", "give the path of a .npz table written by 'aarwake regenerate'")
+
+
+def _writable_dir(path, what):
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise CliError(f"{what} {p} is a file, not a folder; give a folder path")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliError(f"cannot create {what} {p} ({exc.strerror}); choose a folder you can write") from None
+    return p
+
+
+def _out_file(path, suffix, what):
+    p = Path(path)
+    if p.suffix != suffix:
+        raise CliError(f"{what} {p} must end in {suffix}; give a path like {p.with_suffix(suffix).name}")
+    if p.is_dir():
+        raise CliError(f"{what} {p} is a folder; give a file path ending in {suffix}")
+    _writable_dir(p.parent if str(p.parent) else ".", f"the folder of {what}")
+    return p
+
+
+def _finite(value, what):
+    if not math.isfinite(value):
+        raise CliError(f"{what} must be a finite number, got {value}")
+    return value
+
+
+def _human_size(n_bytes):
+    for unit in ("B", "kB", "MB", "GB"):
+        if n_bytes < 1000 or unit == "GB":
+            return f"{n_bytes:.0f} {unit}" if unit == "B" else f"{n_bytes:.2f} {unit}"
+        n_bytes /= 1000.0
+
+
+# ---------------------------------------------------------------------------------- regenerate
+def _cmd_regenerate(args):
+    from .tanker import default_tanker_path
+    from .table import default_table_path
+
+    tanker = _existing_file(args.tanker or default_tanker_path(), "tanker file",
+                            "copy aarwake/aircraft/vc10.toml, edit it and give its path with --tanker")
+    out = _out_file(args.output or default_table_path(), ".npz", "output table")
+    if args.accuracy < 0:
+        raise CliError(f"--accuracy must be >= 0 points, got {args.accuracy}")
+    from . import tablegen  # numba: imported only when a table is to be made
+
+    try:
+        overrides = tablegen._parse_set(args.set)
+    except SystemExit as exc:  # tablegen reports a malformed --set that way
+        raise CliError(f"{exc}; write it as TABLE.FIELD=VALUE, e.g. --set grid.h_fine_y_m=0.6") from None
+    table = tablegen.regenerate(tanker, out, overrides, progress=not args.quiet)
+    nx, ny, nz = table.shape
+    print(f"wrote {out}: grid {nx} x {ny} x {nz}, {table.segments_m.shape[0]} segments, "
+          f"{_human_size(out.stat().st_size)}")
+    timings = getattr(table, "timings_s", None)
+    if timings:
+        print("timings (s): " + ", ".join(f"{k} {v:.2f}" for k, v in timings.items()))
+    if args.accuracy:
+        report, _ = tablegen.accuracy_report(table, args.accuracy)
+        print(_format_accuracy(report))
+    return 0
+
+
+# ---------------------------------------------------------------------------------- build-fmu
+def _cmd_build_fmu(args):
+    from .fmu import build_fmu, default_fmu_path
+
+    table = _table_path(args.table)
+    out = _out_file(args.output or default_fmu_path(), ".fmu", "output FMU")
+    build_fmu(table, out, quiet=False)
+    return 0
+
+
+# ---------------------------------------------------------------------------------- study
+def _cmd_study(args):
+    try:
+        from . import study
+    except ImportError as exc:
+        raise CliError(f"the accuracy study is not available in this installation ({exc}); "
+                       "install aarwake from a full source checkout") from None
+    table = _table_path(args.table)
+    out_dir = _writable_dir(args.out_dir, "output folder")
+    return study.cli_run(table_path=table, out_dir=out_dir, quick=args.quick, progress=not args.quiet)
+
+
+# ---------------------------------------------------------------------------------- plot
+_PLOT_CHOICES = ("fig1", "sections", "oyz", "axes", "study", "all")
+
+
+def _cmd_plot(args):
+    which = args.which or ["all"]
+    if "all" in which:
+        which = ["fig1", "sections", "oyz", "axes", "study"]
+    out_dir = _writable_dir(args.out_dir, "output folder")
+    x_spans = -abs(_finite(args.x_spans, "--x-spans"))
+    from . import plots
+
+    written = []
+    wake = [w for w in which if w in plots.WAKE_PLOTS]
+    if wake:
+        table = plots.load_or_default(_table_path(args.table))
+        try:
+            written += plots.plot_wake(table, out_dir, wake, x_spans=x_spans)
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+    if "axes" in which:
+        written.append(plots.plot_axes_drawing(out_dir / "axes_and_signs.png"))
+    if "study" in which:
+        try:
+            written += list(plots.plot_study(_table_path(args.table), out_dir, quick=args.quick,
+                                             progress=not args.quiet))
+        except ImportError as exc:
+            raise CliError(f"the study plots need aarwake.study ({exc}); install aarwake from a full "
+                           "source checkout, or leave 'study' out of --which") from None
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+# ---------------------------------------------------------------------------------- info
+def _format_accuracy(report):
+    """Lines of the table-accuracy report (percentiles of the interpolation error)."""
+    lines = [f"accuracy against the direct kernel sum at {report.get('n_points', '?')} random points "
+             "(percentiles p50 / p95 / p99 / max):"]
+    for key, label in (("velocity", "|dv| / V"), ("dWdy", "|d(dW/dy)| * 6.955 m / V")):
+        if key in report:
+            q = report[key]
+            lines.append(f"  {label:28s} " + " / ".join(f"{q[k]:.2e}" for k in ("p50", "p95", "p99", "max")))
+    return "\n".join(lines)
+
+
+def describe_table(table_path, meta=None, size_bytes=None):
+    """Human-readable lines about a wake table: flight condition, grid, extent, size, accuracy."""
+    from .table import load_table
+
+    import numpy as np
+
+    table = load_table(table_path)
+    m = table.meta if meta is None else meta
+    b = table.span_m
+    nx, ny, nz = table.shape
+    lines = [f"table       {table_path}",
+             f"tanker      {m.get('tanker', '?')}: span {b:g} m, area {_num(m.get('area_m2'), '{:.1f}')} m^2, "
+             f"mean chord {_num(m.get('mean_chord_m'))} m"]
+    cond = [f"V_ref {table.V_ref_mps:.2f} m/s"]
+    for key, label, fmt in (("mach", "M", "{:g}"), ("CL", "CL", "{:g}"), ("alpha_deg", "alpha", "{:.3f} deg"),
+                            ("altitude_m", "altitude", "{:.0f} m"), ("rho_kgpm3", "rho", "{:.4f} kg/m^3")):
+        if key in m:
+            cond.append(f"{label} {fmt.format(float(m[key]))}")
+    lines.append("flight      " + ", ".join(cond))
+    model = []
+    for key, label in (("n_spanwise", "spanwise"), ("n_chordwise", "chordwise"), ("n_line_vortices", "line vortices")):
+        if key in m:
+            model.append(f"{m[key]} {label}")
+    if "step_m" in m:
+        model.append(f"step {float(m['step_m']):.3f} m")
+    if "rollup_length_m" in m:
+        model.append(f"roll-up {float(m['rollup_length_m']):.1f} m ({float(m['rollup_length_m']) / b:.2f} spans)")
+    if "delta_m" in m:
+        model.append(f"delta {float(m['delta_m']):.4f} m")
+    lines.append("wake model  " + ", ".join(model))
+    lines.append(f"grid        {nx} x {ny} x {nz} = {nx * ny * nz} nodes, {table.segments_m.shape[0]} segments")
+    for name, axis in zip("xyz", (table.x_m, table.y_m, table.z_m)):
+        h = np.diff(axis)
+        lines.append(f"  {name}         {axis[0]:9.2f} .. {axis[-1]:8.2f} m ({axis[0] / b:+.2f} .. {axis[-1] / b:+.2f} "
+                     f"spans), spacing {h.min():.3f} .. {h.max():.3f} m")
+    size = Path(table_path).stat().st_size if size_bytes is None else size_bytes
+    lines.append(f"size        {_human_size(size)} on disk")
+    if "generator" in m:
+        lines.append(f"generator   {m['generator']}")
+    acc = m.get("accuracy")
+    if isinstance(acc, dict):
+        lines.append(_format_accuracy(acc))
+    else:
+        lines.append("accuracy    not stored in this table (run 'aarwake regenerate --accuracy 10000' to measure it)")
+    return lines
+
+
+def _num(value, fmt="{:.3f}"):
+    try:
+        return fmt.format(float(value))
+    except (TypeError, ValueError):
+        return "?"
+
+
+def describe_fmu(fmu_path):
+    """Human-readable lines about an AARWake FMU: its variables and the embedded table."""
+    from fmpy import read_model_description
+
+    try:
+        md = read_model_description(str(fmu_path))
+    except Exception as exc:  # fmpy raises zip, XML and schema errors alike
+        raise CliError(f"{fmu_path} is not a readable FMU ({type(exc).__name__}: {exc}); build one with "
+                       "'aarwake build-fmu'") from None
+    lines = [f"fmu         {fmu_path} ({_human_size(Path(fmu_path).stat().st_size)})",
+             f"model       {md.modelName}, FMI {md.fmiVersion}, "
+             f"{'co-simulation' if md.coSimulation else 'model exchange'}, generated by {md.generationTool}"]
+    lines.append("variables   name, causality, type, unit: description")
+    for v in md.modelVariables:
+        unit = v.unit or ("" if v.type != "Real" else "-")
+        start = f" (start {v.start})" if v.start not in (None, "") else ""
+        lines.append(f"  {v.name:9s} {v.causality:9s} {v.type:7s} {unit:6s} {v.description or ''}{start}")
+    with tempfile.TemporaryDirectory(prefix="aarwake_info_") as tmp:
+        try:
+            with zipfile.ZipFile(fmu_path) as zf:
+                names = zf.namelist()
+                if "resources/wake_table.npz" not in names:
+                    lines.append("table       none embedded (not an AARWake FMU?)")
+                    return lines
+                zf.extract("resources/wake_table.npz", tmp)
+                info = zf.infolist()[names.index("resources/wake_table.npz")]
+        except zipfile.BadZipFile as exc:
+            raise CliError(f"{fmu_path} is not a zip archive ({exc}); build one with 'aarwake build-fmu'") from None
+        lines.append("embedded table (resources/wake_table.npz):")
+        lines += ["  " + line for line in describe_table(Path(tmp) / "resources" / "wake_table.npz",
+                                                         size_bytes=info.file_size)[1:]]
+    return lines
+
+
+def _cmd_info(args):
+    path = _existing_file(args.path, "file", "give the path of a wake table (.npz) or an FMU (.fmu)")
+    if path.suffix == ".fmu":
+        lines = describe_fmu(path)
+    elif path.suffix == ".npz":
+        lines = describe_table(path)
+    else:
+        raise CliError(f"{path} is neither a .npz table nor a .fmu; give one of those")
+    print("\n".join(lines))
+    return 0
+
+
+# ---------------------------------------------------------------------------------- demo
+def _fmu_is_current(fmu_path: Path, table_path: Path) -> bool:
+    """True if ``fmu_path`` exists, is newer than the table and was built from that table."""
+    if not fmu_path.is_file() or fmu_path.stat().st_mtime < table_path.stat().st_mtime:
+        return False
+    try:
+        with zipfile.ZipFile(fmu_path) as zf:
+            build = json.loads(zf.read("resources/aarwake_fmu_build.json"))
+    except (KeyError, ValueError, zipfile.BadZipFile):
+        return False
+    return Path(build.get("table_source", "")) == table_path.resolve()
+
+
+def run_traverse(fmu_path, x_m, y_m, z_m, phi_rad=0.0, theta_rad=0.0, psi_rad=0.0, step_s=0.1,
+                 start_values=None):
+    """Fly the FMU through positions (y_m an array; the rest scalars or arrays) with fmpy, one step each.
+
+    The inputs of sample k are set, then one doStep is taken, then the outputs are read, so
+    every row pairs the outputs with the inputs that made them. Returns (times_s, a dict of the
+    FMU's outputs, name -> array). ``start_values`` sets parameters (V_tanker, table).
+    """
+    import numpy as np
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    from .fmu import INPUT_NAMES, OUTPUT_NAMES
+
+    y = np.asarray(y_m, float)
+    columns = np.broadcast_arrays(*(np.asarray(v, float) for v in (x_m, y, z_m, phi_rad, theta_rad, psi_rad)))
+    md = read_model_description(str(fmu_path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    real_out = [n for n in OUTPUT_NAMES if n != "in_table"]
+    unzip = extract(str(fmu_path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="aarwake_demo")
+    out = {n: np.empty(y.size) for n in real_out}
+    out["in_table"] = np.empty(y.size, dtype=bool)
+    times = np.arange(1, y.size + 1) * step_s
+    try:
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        for name, value in (start_values or {}).items():
+            if isinstance(value, str):
+                fmu.setString([vr[name]], [value])
+            else:
+                fmu.setReal([vr[name]], [float(value)])
+        in_vr = [vr[n] for n in INPUT_NAMES]
+        fmu.setReal(in_vr, [float(c[0]) for c in columns])
+        fmu.exitInitializationMode()
+        out_vr = [vr[n] for n in real_out]
+        for k in range(y.size):
+            fmu.setReal(in_vr, [float(c[k]) for c in columns])
+            fmu.doStep(currentCommunicationPoint=k * step_s, communicationStepSize=step_s)
+            for name, value in zip(real_out, fmu.getReal(out_vr)):
+                out[name][k] = value
+            out["in_table"][k] = fmu.getBoolean([vr["in_table"]])[0]
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+        shutil.rmtree(unzip, ignore_errors=True)
+    return times, out
+
+
+def _plot_traverse(y_m, out, title, path):
+    import numpy as np
+
+    from . import plots  # sets the Agg backend
+    import matplotlib.pyplot as plt
+
+    step_y = float(np.mean(np.diff(y_m))) if len(y_m) > 1 else 1.0
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8.5, 7.0), sharex=True, constrained_layout=True)
+    for name, label in (("w_w", "w_w: downwash (down +)"), ("v_w", "v_w: sidewash (starboard +)"),
+                        ("u_w", "u_w: along x_R (forward +)")):
+        ax1.plot(y_m, out[name], ".-", ms=4, label=label)
+    ax1.set_ylabel("wake velocity, receiver axes (m/s)")
+    ax1.legend(fontsize=8)
+    ax1.grid(True, alpha=0.3)
+    for name, label in (("p_w", "p_w = P1w = dW_w/dy (wing, tail)"), ("p2_w", "p2_w = P2w = -dV_w/dz (fin)"),
+                        ("q_w", "q_w = Q_w = -dW_w/dx"), ("r_w", "r_w = R1w = -dU_w/dy"),
+                        ("r2_w", "r2_w = R2w = dV_w/dx")):
+        ax2.plot(y_m, out[name], ".-", ms=4, label=label)
+    ax2.set_ylabel("equivalent wake rates (rad/s)")
+    outside = ~np.asarray(out["in_table"], bool)
+    for ax in (ax1, ax2):
+        for yk in np.asarray(y_m)[outside]:
+            ax.axvspan(yk - 0.5 * step_y, yk + 0.5 * step_y, color="0.9", zorder=0)
+    if outside.any():
+        ax1.plot([], [], "s", color="0.9", label="outside the table (clamped, in_table false)")
+        ax1.legend(fontsize=8)
+    ax2.set_xlabel("receiver CG y (m, starboard positive), tanker axes")
+    ax2.legend(fontsize=8)
+    ax2.grid(True, alpha=0.3)
+    fig.suptitle(title, fontsize=10)
+    return plots._save(fig, path)
+
+
+def _cmd_demo(args):
+    import numpy as np
+
+    from .fmu import default_fmu_path
+    from .single_point import POINT_OUTPUTS, single_point_floats
+    from .table import load_table
+
+    table_path = _table_path(args.table).resolve()
+    fmu_path = _out_file(args.fmu or default_fmu_path(), ".fmu", "FMU")
+    png = _out_file(args.output, ".png", "plot")
+    if args.points < 2:
+        raise CliError(f"--points must be at least 2, got {args.points}")
+    table = load_table(table_path)
+    b = table.span_m
+    x = -abs(_finite(args.x_spans, "--x-spans")) * b
+    z = 0.1 * b if args.z is None else _finite(args.z, "--z")
+    y_max = abs(_finite(args.y_max_spans, "--y-max-spans")) * b
+    if args.rebuild or not _fmu_is_current(fmu_path, table_path):
+        from .fmu import build_fmu
+
+        print(f"building {fmu_path} from {table_path} ...")
+        build_fmu(table_path, fmu_path, quiet=False)
+    else:
+        print(f"using {fmu_path} (built from {table_path})")
+    y = np.linspace(-y_max, y_max, args.points)
+    times, out = run_traverse(fmu_path, x, y, z, step_s=args.step)
+    # the same positions through the package's own single-point model: the FMU must agree
+    ref = np.array([single_point_floats(table, x, float(yk), z, 0.0, 0.0, 0.0, table.V_ref_mps)[0] for yk in y])
+    fmu_values = np.stack([out[n] for n in POINT_OUTPUTS], axis=1)
+    diff = float(np.max(np.abs(fmu_values - ref)))
+    print(f"\nlateral traverse at x = {x:.2f} m ({x / b:g} spans), z = {z:.2f} m below the apex, wings level, "
+          f"V_tanker = {table.V_ref_mps:.2f} m/s (fmpy, {args.points} steps of {args.step:g} s)")
+    head = f"{'t (s)':>6} {'y (m)':>8} {'u_w':>8} {'v_w':>8} {'w_w':>8} {'p_w':>9} {'p2_w':>9} {'q_w':>9} " \
+           f"{'r_w':>9} {'r2_w':>9} in_table"
+    print(head)
+    print(f"{'':>6} {'':>8} {'m/s':>8} {'m/s':>8} {'m/s':>8} {'rad/s':>9} {'rad/s':>9} {'rad/s':>9} {'rad/s':>9} "
+          f"{'rad/s':>9}")
+    for k in range(y.size):
+        print(f"{times[k]:6.2f} {y[k]:8.2f} {out['u_w'][k]:8.3f} {out['v_w'][k]:8.3f} {out['w_w'][k]:8.3f} "
+              f"{out['p_w'][k]:9.4f} {out['p2_w'][k]:9.4f} {out['q_w'][k]:9.4f} {out['r_w'][k]:9.4f} "
+              f"{out['r2_w'][k]:9.4f} {bool(out['in_table'][k])}")
+    print(f"\nFMU against the package's single-point model at the same inputs: max |difference| = {diff:.1e}")
+    title = (f"What a receiver sees flying across the wake at x = {x:.1f} m ({x / b:g} spans), z = {z:.1f} m "
+             f"(FMU through fmpy)\n{table.meta.get('tanker', 'tanker')}, V = {table.V_ref_mps:.1f} m/s")
+    _plot_traverse(y, out, title, png)
+    print(f"wrote {png}")
+    if diff > 1e-9 * max(1.0, float(np.max(np.abs(ref)))):
+        raise CliError(f"the FMU and the package disagree by {diff:.3e}; rebuild the FMU with --rebuild")
+    return 0
+
+
+# ---------------------------------------------------------------------------------- parser
+def _table_and_out_dir(p, default_dir, what):
+    p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")
+    p.add_argument("--out-dir", default=default_dir, metavar="DIR", help=f"{what} (default: {default_dir})")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of the ``aarwake`` command and its subcommands."""
+    ap = _Parser(prog=PROG, description="Tanker-wake aerodynamics for air-to-air refuelling simulation: wake "
+                 "tables, the Etkin single-point receiver model and an FMI 2.0 co-simulation FMU.",
+                 epilog="Run 'aarwake SUBCOMMAND --help' for the options of each. Start with 'aarwake demo'.")
+    from . import __version__
+
+    ap.add_argument("--version", action="version", version=f"aarwake {__version__}")
+    sub = ap.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=_Parser)
+
+    p = sub.add_parser("regenerate", help="regenerate a wake table from a tanker file (minutes; progress bars)",
+                       description="Solve the tanker wing on the vortex lattice, march its free wake and sample "
+                       "the induced velocity and its gradient on a grid into a .npz table (written atomically).")
+    p.add_argument("--tanker", metavar="TOML", help="tanker file (default: the shipped aarwake/aircraft/vc10.toml)")
+    p.add_argument("-o", "--output", metavar="NPZ",
+                   help="table to write (default: the shipped wake_tables/vc10_m0544_cl0335.npz)")
+    p.add_argument("--set", action="append", metavar="TABLE.FIELD=VALUE",
+                   help="override a field of the tanker file for this run (repeatable), e.g. "
+                   "--set wake.rollup_spans=3 --set grid.h_fine_y_m=0.6")
+    p.add_argument("--accuracy", type=int, default=0, metavar="N",
+                   help="afterwards, compare the table with the direct kernel sum at N random points")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_regenerate)
+
+    p = sub.add_parser("build-fmu", help="build the FMI 2.0 co-simulation FMU from a table",
+                       description="Build the AARWake FMU (pythonfmu) with the table embedded; the same as "
+                       "'python build_fmu.py'.")
+    p.add_argument("--table", metavar="NPZ", help="wake table to embed (default: the shipped table)")
+    p.add_argument("-o", "--output", metavar="FMU", help="FMU to write (default: build/AARWake.fmu)")
+    p.set_defaults(func=_cmd_build_fmu)
+
+    p = sub.add_parser("study", help="accuracy of the single-point model against the lattice receiver",
+                       description="Trim the lattice Tornado receiver at points of the Oyz plane one span "
+                       "behind the tanker, once in the full wake and once with the single-point model, and "
+                       "compare the loads (the note's Fig. 4 and the error map).")
+    _table_and_out_dir(p, "study", "folder for results and plots")
+    p.add_argument("--quick", action="store_true", help="a coarse set of points (for a first look; seconds)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_study)
+
+    p = sub.add_parser("plot", help="PNG plots of the wake, the axes drawing and the study's figures",
+                       description="Write PNG plots: fig1 (spanwise downwash one span behind, the note's Fig. 1), "
+                       "sections (the rolled-up wake at several stations), oyz (downwash and sidewash contours), "
+                       "axes (the axes and signs drawing), study (the note's Fig. 4 and the error map; runs the "
+                       "study), all (every one).")
+    _table_and_out_dir(p, "plots", "folder for the PNG files")
+    p.add_argument("--which", action="append", choices=_PLOT_CHOICES, metavar="NAME",
+                   help=f"which plot (repeatable; one of {', '.join(_PLOT_CHOICES)}; default all)")
+    p.add_argument("--x-spans", type=float, default=1.0, metavar="S",
+                   help="distance behind the apex, in tanker spans, of fig1 and oyz (default 1)")
+    p.add_argument("--quick", action="store_true", help="for 'study': the coarse set of points")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_plot)
+
+    p = sub.add_parser("info", help="what a table (.npz) or an FMU (.fmu) holds",
+                       description="Print the flight condition, grid, extent, size and (when stored) accuracy of "
+                       "a wake table, or the variables and embedded table of an FMU.")
+    p.add_argument("path", metavar="PATH", help="a wake table (.npz) or an AARWake FMU (.fmu)")
+    p.set_defaults(func=_cmd_info)
+
+    p = sub.add_parser("demo", help="build the FMU if needed and fly a receiver across the wake (fmpy)",
+                       description="Build build/AARWake.fmu from the table if it is missing or stale, run a short "
+                       "fmpy co-simulation of a lateral traverse one span behind the tanker, print what the "
+                       "receiver sees and plot it.")
+    p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")
+    p.add_argument("--fmu", metavar="FMU", help="FMU to use or build (default: build/AARWake.fmu)")
+    p.add_argument("-o", "--output", default="demo_traverse.png", metavar="PNG",
+                   help="plot to write (default: demo_traverse.png)")
+    p.add_argument("--x-spans", type=float, default=1.0, metavar="S",
+                   help="distance behind the apex in tanker spans (default 1)")
+    p.add_argument("--z", type=float, default=None, metavar="M",
+                   help="height of the traverse below the apex, m (default 0.1 span)")
+    p.add_argument("--y-max-spans", type=float, default=0.75, metavar="S",
+                   help="the traverse runs from -S to +S spans (default 0.75)")
+    p.add_argument("--points", type=int, default=31, metavar="N", help="number of co-simulation steps (default 31)")
+    p.add_argument("--step", type=float, default=0.1, metavar="S", help="communication step, s (default 0.1)")
+    p.add_argument("--rebuild", action="store_true", help="rebuild the FMU even if it is current")
+    p.set_defaults(func=_cmd_demo)
+    return ap
+
+
+def main(argv=None) -> int:
+    """Run the ``aarwake`` command; returns the exit status (0 done, 2 a user error)."""
+    from .table import WakeTableError
+
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 2
+        return int(args.func(args) or 0)
+    except CliError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except WakeTableError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # the reader of our output (e.g. '| head') has gone: not an error of ours
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except Exception as exc:
+        # the project's own input errors (tanker file, FMU build) name the file and field: one line
+        from .lattice.geometry import GeometryError
+
+        known = (GeometryError,)
+        try:
+            from .fmu import FmuBuildError
+
+            known += (FmuBuildError,)
+        except ImportError:
+            pass
+        if isinstance(exc, known):
+            print(f"{PROG}: error: {exc}", file=sys.stderr)
+            return 2
+        raise
+
+
+if __name__ == "__main__":
+    sys.exit(main())

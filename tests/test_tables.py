@@ -1,0 +1,152 @@
+"""The shipped wake table: contract, accuracy of the grid, regeneration, atomic writes."""
+
+import json
+
+import numpy as np
+import pytest
+
+from aarwake.table import default_table_path, load_table
+from aarwake.tablegen import accuracy_report, design_grid, main, min_distance_to_segments, regenerate, wake_bands
+from aarwake.tanker import TankerError, default_tanker_path
+
+#: a coarse grid with the shipped wake: seconds, not tens of seconds
+COARSE = {"grid": {"h_fine_y_m": 1.6, "h_fine_z_m": 1.6, "growth_y": 0.4, "growth_z": 0.4,
+                   "h_max_y_m": 8.0, "h_max_z_m": 8.0, "h_x_upstream_m": 10.0, "h_x_downstream_m": 20.0}}
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return load_table(default_table_path())
+
+
+@pytest.fixture(scope="module")
+def coarse(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tables") / "coarse.npz"
+    table = regenerate(default_tanker_path(), out, overrides=COARSE, progress=False)
+    return out, table
+
+
+def test_shipped_table_keeps_the_file_contract(shipped):
+    path = default_table_path()
+    assert path.stat().st_size <= 16e6
+    m = shipped.meta
+    for key in ("tanker", "span_m", "area_m2", "mean_chord_m", "mach", "CL", "alpha_deg", "V_ref_mps", "delta_m",
+                "n_spanwise", "n_chordwise", "step_m", "rollup_length_m", "generator", "settings"):
+        assert key in m, key
+    assert (m["mach"], m["CL"], m["n_spanwise"], m["n_chordwise"]) == (0.544, 0.335, 60, 2)
+    b = m["span_m"]
+    assert m["delta_m"] == pytest.approx(0.01 * b)
+    assert m["step_m"] == pytest.approx(m["mean_chord_m"] / 8)
+    assert m["rollup_length_m"] >= 5 * b
+    # the grid covers the domain of the issue: 0.5 to 3 spans behind, |y| <= 0.8 b, -0.3 b to 0.5 b in z
+    (x0, x1), (y0, y1), (z0, z1) = shipped.bounds_m
+    assert x0 <= -3 * b + 1e-9 and x1 >= -0.5 * b - 1e-9
+    assert y0 <= -0.8 * b + 1e-9 and y1 >= 0.8 * b - 1e-9
+    assert z0 <= -0.3 * b + 1e-9 and z1 >= 0.5 * b - 1e-9
+    # segments: wing legs, 61 line vortices x n_steps, one far-wake extension each
+    assert shipped.segments_m.shape[0] == 3 * 120 + 61 * m["n_steps"] + 61
+    assert shipped.vel.dtype == np.float32
+
+
+def test_interpolated_table_matches_the_direct_kernel_sum(shipped):
+    # the issue's targets; docs/tanker_wake.md gives the full 10,000-point table
+    report, pts = accuracy_report(shipped, n_points=2000)
+    assert len(pts) == 2000
+    d = min_distance_to_segments(pts, shipped.segments_m)
+    assert d.min() >= 3 * shipped.meta["delta_m"]
+    assert report["velocity"]["p95"] <= 1e-3
+    assert report["velocity"]["p99"] <= 5e-3
+    assert report["dWdy"]["p95"] <= 5e-4
+
+
+def test_regeneration_at_reduced_resolution_agrees_with_the_shipped_table(shipped, coarse):
+    out, table = coarse
+    again = load_table(out)
+    # same wake: the roll-up does not depend on the grid, and the run is deterministic
+    assert np.allclose(again.segments_m, shipped.segments_m, rtol=0, atol=1e-9)
+    assert np.allclose(again.gamma_m, shipped.gamma_m, rtol=1e-12, atol=0)
+    assert again.meta["overrides"] == COARSE
+    # the coarse table's nodes are exact samples; the shipped table interpolated there agrees
+    X, Y, Z = np.meshgrid(again.x_m, again.y_m, again.z_m, indexing="ij")
+    nodes = np.stack((X, Y, Z), axis=-1).reshape(-1, 3)
+    vel = again.vel.reshape(-1, 3)
+    grad = again.grad.reshape(-1, 3, 3)
+    far = min_distance_to_segments(nodes, shipped.segments_m) >= 3 * shipped.meta["delta_m"]
+    v_i, g_i, inside = shipped.interpolate(nodes[far])
+    assert np.all(inside)
+    dv = np.linalg.norm(v_i - vel[far], axis=1)
+    dp = np.abs(g_i[:, 1, 2] - grad[far][:, 1, 2]) * 6.955
+    assert np.percentile(dv, 95) <= 1e-3
+    assert np.percentile(dp, 95) <= 5e-4
+    assert np.allclose(again.x_m[[0, -1]], shipped.x_m[[0, -1]])
+
+
+def test_refinement_bands_follow_the_computed_wake(coarse):
+    # the bands come from the wake itself: they hold the starboard circulation centroid in y
+    # and the whole sheet in z over the table's x range
+    _, table = coarse
+    b = table.span_m
+    seg = table.segments_m
+    pts = seg[:, 0]
+    sel = (pts[:, 0] > -3 * b) & (pts[:, 0] < -0.5 * b)
+    assert np.all(pts[sel, 2] > table.z_m[0]) and np.all(pts[sel, 2] < table.z_m[-1])
+    dz = np.diff(table.z_m)
+    z_mid = 0.5 * (table.z_m[1:] + table.z_m[:-1])
+    fine = dz <= dz.min() * 1.001
+    assert z_mid[fine].min() <= pts[sel, 2].min() and z_mid[fine].max() >= pts[sel, 2].max()
+
+
+def test_bands_move_with_the_wake_for_another_tanker():
+    from aarwake.tablegen import compute_wake, read_settings, read_tanker
+
+    small = read_tanker(default_tanker_path(), {"planform": {"span_m": 30.0, "area_m2": 125.0, "kink_y_m": 5.0}})
+    ws, gs = read_settings(small)
+    model = compute_wake(small, ws, progress=False)
+    yb, zb = wake_bands(model.wake, (-3 * 30.0, -0.5 * 30.0), gs.band_margin_m)
+    p = model.wake.points_T_m
+    st = p[0, :, 1] > 0
+    yc = (p[:, st, 1] * model.wake.gamma_m2ps[st]).sum(axis=1) / model.wake.gamma_m2ps[st].sum()
+    (a, c) = yb[-1]
+    assert a < yc.mean() < c
+    assert c < 0.5 * 30.0 + gs.band_margin_m + 1.0
+    x, y, z = design_grid(model.wake, 30.0, gs)
+    assert x[0] == pytest.approx(-90.0) and x[-1] == pytest.approx(-15.0)
+    assert np.allclose(y, -y[::-1])
+
+
+def test_failed_regeneration_leaves_an_existing_table_untouched(tmp_path, coarse):
+    out, _ = coarse
+    target = tmp_path / "t.npz"
+    target.write_bytes(out.read_bytes())
+    before = target.read_bytes()
+    with pytest.raises(TankerError, match="delta_spans"):
+        regenerate(default_tanker_path(), target, overrides={"wake": {"delta_spans": -1.0}}, progress=False)
+    with pytest.raises(TankerError, match="x_spans"):
+        regenerate(default_tanker_path(), target, overrides={"grid": {"x_spans": [-6.0, -0.5]}}, progress=False)
+    assert target.read_bytes() == before
+    assert not list(tmp_path.glob("*.part"))
+
+
+def test_command_line_reports_bad_input_and_writes_nothing(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(default_tanker_path().read_text().replace("n_chord = 2", "n_chord = 0"))
+    out = tmp_path / "t.npz"
+    assert main([str(bad), "-o", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "n_chord" in err and str(bad) in err
+    assert not out.exists()
+
+
+def test_command_line_help_runs(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    assert "tanker" in capsys.readouterr().out
+
+
+def test_meta_is_json_with_the_settings(coarse):
+    out, _ = coarse
+    with np.load(out) as npz:
+        meta = json.loads(str(npz["meta"][()]))
+    assert meta["settings"]["wake"]["delta_spans"] == 0.01
+    assert meta["settings"]["grid"]["h_fine_y_m"] == COARSE["grid"]["h_fine_y_m"]

@@ -1,0 +1,166 @@
+"""The VC10 tanker: planform file, wing solution at M = 0.544, CL = 0.335, and bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+from aarwake.rollup import filament_strengths
+from aarwake.tablegen import regenerate
+from aarwake.tanker import (TankerError, default_tanker_path, isa_atmosphere, load_tanker, planform_sections,
+                            solve_tanker, tanker_from_dict)
+from aarwake.tanker import tomllib
+
+VC10 = default_tanker_path()
+
+
+@pytest.fixture(scope="module")
+def vc10():
+    tanker = load_tanker(VC10)
+    return tanker, solve_tanker(tanker)
+
+
+def test_planform_reproduces_the_file_values():
+    doc = tomllib.loads(VC10.read_text())["planform"]
+    secs, _ = planform_sections(doc["span_m"], doc["area_m2"], doc["sweep_quarter_chord_deg"], doc["taper"],
+                                doc["dihedral_deg"], doc["kink_y_m"])
+    le = np.array([s.le_m for s in secs])
+    c = np.array([s.chord_m for s in secs])
+    # projected area of the two trapezoids, both halves
+    area = 2 * sum(0.5 * (c[i] + c[i + 1]) * (le[i + 1, 1] - le[i, 1]) for i in range(2))
+    assert area == pytest.approx(doc["area_m2"], rel=1e-12)
+    assert 2 * le[-1, 1] == pytest.approx(doc["span_m"])
+    assert c[-1] / c[0] == pytest.approx(doc["taper"])
+    # outer-panel quarter-chord sweep
+    q = le[:, 0] + 0.25 * c
+    assert math.degrees(math.atan((q[2] - q[1]) / (le[2, 1] - le[1, 1]))) == pytest.approx(doc["sweep_quarter_chord_deg"])
+    # unswept trailing edge inboard of the kink
+    te = le[:, 0] + c
+    assert te[1] == pytest.approx(te[0])
+    assert math.degrees(math.atan(le[2, 2] / le[2, 1])) == pytest.approx(doc["dihedral_deg"])
+
+
+def test_isa_at_10000_ft_and_the_flight_speed():
+    T, p, rho, a = isa_atmosphere(3048.0)
+    # ISA tables: 268.34 K, 69.68 kPa, 0.9046 kg/m^3, 328.4 m/s
+    assert (T, p, rho, a) == pytest.approx((268.338, 69682.0, 0.90464, 328.39), rel=2e-4)
+    tanker = load_tanker(VC10)
+    assert tanker.flight.V_mps == pytest.approx(0.544 * a)
+
+
+def test_lift_from_the_circulation_equals_the_target_CL(vc10):
+    tanker, sol = vc10
+    assert sol.coefficients["CL"] == pytest.approx(0.335, abs=1e-9)
+    # independent of the loads module: Kutta-Joukowski on the bound legs with the freestream only,
+    # L = rho V sum(Gamma dy), turned into stability axes
+    lat = sol.lattice
+    a, b = sol.to_T(lat.bound_a_m), sol.to_T(lat.bound_b_m)
+    V = tanker.flight.V_mps
+    onset = np.array([-V, 0.0, 0.0])
+    force = np.cross(onset, b - a) * sol.gamma_m2ps[:, None]   # per unit density
+    lift = -force[:, 2].sum()
+    CL = 2 * lift / (V * V * tanker.aircraft.S_ref_m2)
+    assert CL == pytest.approx(0.335, rel=0.01)
+    # the wake's impulse: L = rho V sum(gamma_j y_j) over the line vortices leaving the trailing edge
+    te = sol.trailing_edge_points_T_m()
+    gam = filament_strengths(sol.to_T(lat.te_a_m), sol.to_T(lat.te_b_m), sol.gamma_m2ps, te)
+    assert 2 * np.sum(gam * te[:, 1]) / (V * tanker.aircraft.S_ref_m2) == pytest.approx(CL, rel=1e-9)
+
+
+def test_prandtl_glauert_raises_the_lift_slope_by_less_than_one_over_beta(vc10):
+    tanker, sol = vc10
+    doc = tomllib.loads(VC10.read_text())
+    doc["flight"]["mach"] = 0.01   # incompressible for practical purposes (beta = 0.99995)
+    sol0 = solve_tanker(tanker_from_dict(doc, "M0.01"))
+    # zero-lift angle is zero (untwisted flat wing), so CL_alpha ~ CL / alpha
+    ratio = sol0.alpha_rad / sol.alpha_rad
+    beta = math.sqrt(1 - 0.544 ** 2)
+    assert 1.05 < ratio < 1 / beta
+    assert 2.0 < math.degrees(sol.alpha_rad) < 8.0
+
+
+def test_span_loading_is_symmetric_positive_and_falls_to_the_tips(vc10):
+    tanker, sol = vc10
+    y, gam, ccl = sol.span_loading()
+    assert len(y) == 60
+    assert np.allclose(y, -y[::-1])
+    assert np.allclose(gam, gam[::-1], rtol=1e-9)
+    assert np.all(gam > 0)
+    half = gam[30:]
+    assert np.all(np.diff(half) < 0)
+    assert half[-1] < 0.35 * half[0]
+    assert np.allclose(ccl, 2 * gam / (tanker.flight.V_mps * tanker.mean_chord_m))
+
+
+def test_trailing_edge_points_are_the_61_strip_edges(vc10):
+    _, sol = vc10
+    te = sol.trailing_edge_points_T_m()
+    assert te.shape == (61, 3)
+    assert np.all(np.diff(te[:, 1]) > 0)
+    assert te[30, 1] == pytest.approx(0.0, abs=1e-12)
+    assert np.allclose(np.diff(te[:, 1]), 44.55 / 60)
+    # behind the apex, in stability axes
+    assert np.all(te[:, 0] < 0)
+
+
+# ---------------------------------------------------------------------------------- bad input
+def _write_variant(tmp_path, edit):
+    doc_text = VC10.read_text()
+    lines = doc_text.splitlines()
+    lines = edit(lines)
+    p = tmp_path / "tanker.toml"
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+def _replace(key, value):
+    def edit(lines):
+        out = []
+        for line in lines:
+            if line.split("=")[0].strip() == key:
+                if value is not None:
+                    out.append(f"{key} = {value}")
+            else:
+                out.append(line)
+        return out
+    return edit
+
+
+@pytest.mark.parametrize("key, value, expected", [
+    ("span_m", None, "missing field 'span_m'"),
+    ("span_m", "-44.55", "'span_m' must be > 0"),
+    ("kink_y_m", "30.0", "'kink_y_m' = 30.0 lies outside the semispan"),
+    ("kink_y_m", "-1.0", "'kink_y_m' = -1.0 lies outside the semispan"),
+    ("n_span_per_side", "0", "'n_span_per_side' must be a whole number >= 1"),
+    ("n_chord", "0", "'n_chord' must be a whole number >= 1"),
+    ("delta_spans", "0.0", "'delta_spans' must be > 0"),
+    ("delta_spans", "-0.01", "'delta_spans' must be > 0"),
+    ("mach", None, "missing field 'mach'"),
+    ("CL", "\"high\"", "'CL' must be a finite number"),
+    ("step_mean_chords", "0", "'step_mean_chords' must be > 0"),
+])
+def test_bad_field_names_field_and_file_and_writes_no_table(tmp_path, key, value, expected):
+    path = _write_variant(tmp_path, _replace(key, value))
+    out = tmp_path / "out" / "table.npz"
+    with pytest.raises(TankerError) as err:
+        regenerate(path, out, progress=False)
+    assert expected in str(err.value)
+    assert str(path) in str(err.value)
+    assert not out.exists()
+    assert not list(tmp_path.rglob("*.part"))
+
+
+def test_missing_and_unreadable_files_are_named(tmp_path):
+    with pytest.raises(TankerError, match="no such file"):
+        load_tanker(tmp_path / "nope.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[planform\nspan_m = 3")
+    with pytest.raises(TankerError, match=f"{bad}.*not valid TOML"):
+        load_tanker(bad)
+
+
+def test_unknown_setting_is_named(tmp_path):
+    path = _write_variant(tmp_path, lambda lines: [ln.replace("rollup_spans", "rolup_spans") for ln in lines])
+    with pytest.raises(TankerError, match="rolup_spans"):
+        regenerate(path, tmp_path / "t.npz", progress=False)
+    assert not (tmp_path / "t.npz").exists()

@@ -363,14 +363,16 @@ def read_tanker(path, overrides=None) -> TankerFile:
     return tanker_from_dict(doc, f"{path} (with overrides {json.dumps(overrides, sort_keys=True)})")
 
 
-def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True) -> WakeTable:
+def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True, accuracy_points=10_000) -> WakeTable:
     """Regenerate a wake table from a tanker file and write it atomically to ``out_path``.
 
     ``geometry_path`` defaults to the shipped VC10 file, ``out_path`` to the shipped table's
     path. ``overrides`` ({"wake": {...}, "grid": {...}, "planform": {...}, "flight": {...}})
     replace fields of the file for this run (e.g. a coarser grid in tests); they are recorded
-    in meta. Every input is checked before any work starts; the file is written only at the
-    end, complete (a temporary file renamed over the target).
+    in meta. ``accuracy_points`` random points (0: none) check the interpolated table against
+    the direct kernel sum (:func:`accuracy_report`); the report goes into meta["accuracy"].
+    Every input is checked before any work starts; the file is written only at the end,
+    complete (a temporary file renamed over the target).
     """
     geometry_path = default_tanker_path() if geometry_path is None else Path(geometry_path)
     out_path = default_table_path() if out_path is None else Path(out_path)
@@ -379,6 +381,10 @@ def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True)
     t0 = time.perf_counter()
     table = build_table(tanker, wake_settings, grid, progress, source=str(out_path))
     table.meta["overrides"] = overrides or {}
+    if accuracy_points:
+        ta = time.perf_counter()
+        table.meta["accuracy"], _ = accuracy_report(table, accuracy_points)
+        table.timings_s["accuracy"] = time.perf_counter() - ta
     t1 = time.perf_counter()
     table.save(out_path)
     table.timings_s["write"] = time.perf_counter() - t1
@@ -511,12 +517,14 @@ def main(argv=None):
                     help=f"table to write (default: the shipped {default_table_path().name})")
     ap.add_argument("--set", action="append", metavar="TABLE.FIELD=VALUE",
                     help="override a field of the tanker file for this run, e.g. --set grid.h_fine_y_m=0.6")
-    ap.add_argument("--accuracy", type=int, default=0, metavar="N",
-                    help="afterwards, check N random points against the direct kernel sum and print the error table")
+    ap.add_argument("--accuracy", type=int, default=10_000, metavar="N",
+                    help="check N random points against the direct kernel sum, store the error table in meta "
+                         "and print it (default 10000; 0 skips)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
     args = ap.parse_args(argv)
     try:
-        table = regenerate(args.tanker, args.output, _parse_set(args.set), progress=not args.quiet)
+        table = regenerate(args.tanker, args.output, _parse_set(args.set), progress=not args.quiet,
+                           accuracy_points=args.accuracy)
     except TankerError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -526,8 +534,10 @@ def main(argv=None):
           f"{out.stat().st_size / 1e6:.2f} MB")
     print("timings (s): " + ", ".join(f"{k} {v:.2f}" for k, v in table.timings_s.items()))
     if args.accuracy:
-        report, _ = accuracy_report(table, args.accuracy)
-        print(json.dumps(report, indent=1))
+        report = table.meta["accuracy"]
+        print(f"accuracy at {report['n_points']} random points (p50 / p95 / p99 / max):")
+        for key in ("velocity", "dWdy"):
+            print(f"  {key:9s} " + " / ".join(f"{report[key][q]:.2e}" for q in ("p50", "p95", "p99", "max")))
     return 0
 
 

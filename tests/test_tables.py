@@ -22,7 +22,7 @@ def shipped():
 @pytest.fixture(scope="module")
 def coarse(tmp_path_factory):
     out = tmp_path_factory.mktemp("tables") / "coarse.npz"
-    table = regenerate(default_tanker_path(), out, overrides=COARSE, progress=False)
+    table = regenerate(default_tanker_path(), out, overrides=COARSE, progress=False, accuracy_points=200)
     return out, table
 
 
@@ -46,6 +46,10 @@ def test_shipped_table_keeps_the_file_contract(shipped):
     # segments: wing legs, 61 line vortices x n_steps, one far-wake extension each
     assert shipped.segments_m.shape[0] == 3 * 120 + 61 * m["n_steps"] + 61
     assert shipped.vel.dtype == np.float32
+    # the generator's own 10,000-point error table travels with the file
+    acc = m["accuracy"]
+    assert acc["n_points"] == 10_000
+    assert acc["velocity"]["p95"] <= 1e-3 and acc["velocity"]["p99"] <= 5e-3 and acc["dWdy"]["p95"] <= 5e-4
 
 
 def test_interpolated_table_matches_the_direct_kernel_sum(shipped):

@@ -1,0 +1,204 @@
+"""The ``aarwake`` command line: help everywhere, one-line errors with exit 2, info, plot, demo.
+
+Every test works on a small horseshoe table written into tmp_path (aarwake.fmu.horseshoe_table),
+so none needs the shipped table; the FMU built from it takes about a second.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from aarwake.cli import build_parser, main
+from aarwake.fmu import horseshoe_table
+from aarwake.table import load_table
+
+SUBCOMMANDS = ("regenerate", "build-fmu", "study", "plot", "info", "demo")
+
+
+@pytest.fixture(scope="module")
+def small_table(tmp_path_factory):
+    path = tmp_path_factory.mktemp("table") / "small.npz"
+    horseshoe_table(path, spacing_m=2.5)
+    return path
+
+
+@pytest.fixture(scope="module")
+def small_fmu(small_table, tmp_path_factory):
+    out = tmp_path_factory.mktemp("fmu") / "Small.fmu"
+    assert main(["build-fmu", "--table", str(small_table), "-o", str(out)]) == 0
+    return out
+
+
+def _error_line(capsys):
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, f"expected a one-line error, got:\n{err}"
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def test_every_subcommand_is_registered():
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    assert set(sub.choices) == set(SUBCOMMANDS)
+
+
+@pytest.mark.parametrize("command", SUBCOMMANDS)
+def test_help_of_every_subcommand(command, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"usage: aarwake {command}")
+    assert "--help" in out
+
+
+def test_top_level_help_lists_every_subcommand(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for command in SUBCOMMANDS:
+        assert command in out
+
+
+@pytest.mark.parametrize("argv", [
+    ["info", "{missing}"],
+    ["build-fmu", "--table", "{missing}"],
+    ["plot", "--table", "{missing}", "--which", "fig1"],
+    ["demo", "--table", "{missing}"],
+    ["study", "--table", "{missing}"],
+])
+def test_missing_table_is_a_one_line_error_naming_the_path(argv, tmp_path, capsys):
+    missing = tmp_path / "no_such_table.npz"
+    code = main([a.format(missing=missing) for a in argv])
+    assert code == 2
+    line = _error_line(capsys)
+    assert str(missing) in line
+    assert "give" in line or "regenerate" in line  # says how to fix it
+
+
+def test_missing_tanker_file(tmp_path, capsys):
+    missing = tmp_path / "my_tanker.toml"
+    assert main(["regenerate", "--tanker", str(missing), "-o", str(tmp_path / "t.npz")]) == 2
+    line = _error_line(capsys)
+    assert str(missing) in line and "vc10.toml" in line
+
+
+def test_malformed_override(tmp_path, capsys):
+    assert main(["regenerate", "--set", "nonsense", "-o", str(tmp_path / "t.npz")]) == 2
+    assert "TABLE.FIELD=VALUE" in _error_line(capsys)
+
+
+def test_corrupt_table_names_the_file(tmp_path, capsys):
+    bad = tmp_path / "corrupt.npz"
+    bad.write_bytes(b"this is not a zip archive")
+    assert main(["info", str(bad)]) == 2
+    line = _error_line(capsys)
+    assert str(bad) in line and "not a readable .npz" in line
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["plot", "--which", "bogus"], "invalid choice"),
+    (["demo", "--points", "many"], "invalid int value"),
+    (["frobnicate"], "invalid choice"),
+    (["info"], "required"),
+])
+def test_bad_arguments_are_one_line_errors(argv, needle, capsys):
+    assert main(argv) == 2
+    line = _error_line(capsys)
+    assert needle in line and "--help" in line
+
+
+def test_wrong_suffixes(small_table, tmp_path, capsys):
+    assert main(["build-fmu", "--table", str(small_table), "-o", str(tmp_path / "x.zip")]) == 2
+    assert ".fmu" in _error_line(capsys)
+    other = tmp_path / "notes.txt"
+    other.write_text("hello")
+    assert main(["info", str(other)]) == 2
+    assert ".npz" in _error_line(capsys)
+
+
+def test_no_traceback_from_the_console_script(tmp_path):
+    """The installed entry point behaves as main() does: exit 2, one line, no traceback."""
+    missing = tmp_path / "absent.fmu"
+    proc = subprocess.run([sys.executable, "-m", "aarwake.cli", "info", str(missing)], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert str(missing) in proc.stderr
+
+
+def test_info_on_a_table(small_table, capsys):
+    assert main(["info", str(small_table)]) == 0
+    out = capsys.readouterr().out
+    t = load_table(small_table)
+    nx, ny, nz = t.shape
+    assert f"grid        {nx} x {ny} x {nz} = {nx * ny * nz} nodes" in out
+    assert f"V_ref {t.V_ref_mps:.2f} m/s" in out
+    assert f"{t.x_m[0]:9.2f} .. {t.x_m[-1]:8.2f} m" in out
+    assert "accuracy" in out and "size" in out
+
+
+def test_info_on_an_fmu(small_fmu, small_table, capsys):
+    assert main(["info", str(small_fmu)]) == 0
+    out = capsys.readouterr().out
+    for name in ("x", "phi", "V_tanker", "table", "u_w", "p2_w", "in_table"):
+        assert f"\n  {name} " in out
+    assert "embedded table" in out
+    nx, ny, nz = load_table(small_table).shape
+    assert f"{nx} x {ny} x {nz}" in out
+
+
+def test_plot_writes_pngs(small_table, tmp_path, capsys):
+    out_dir = tmp_path / "plots"
+    argv = ["plot", "--table", str(small_table), "--out-dir", str(out_dir)]
+    for which in ("fig1", "sections", "oyz", "axes"):
+        argv += ["--which", which]
+    assert main(argv) == 0
+    names = sorted(p.name for p in out_dir.iterdir())
+    assert names == ["axes_and_signs.png", "fig1_spanwise_downwash.png", "oyz_contours.png",
+                     "wake_cross_sections.png"]
+    for p in out_dir.iterdir():
+        data = p.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000  # a real, non-trivial PNG
+    assert capsys.readouterr().out.count("wrote ") == 4
+
+
+def test_plot_station_outside_the_table(small_table, tmp_path, capsys):
+    assert main(["plot", "--table", str(small_table), "--out-dir", str(tmp_path), "--which", "oyz",
+                 "--x-spans", "10"]) == 2
+    assert "outside the table's grid" in _error_line(capsys)
+
+
+def test_demo_runs_and_agrees_with_the_package(small_table, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["demo", "--table", str(small_table), "--points", "7", "-o", "traverse.png"]) == 0
+    out = capsys.readouterr().out
+    assert "building build/AARWake.fmu" in out
+    assert (tmp_path / "build" / "AARWake.fmu").is_file()
+    assert (tmp_path / "traverse.png").stat().st_size > 20_000
+    rows = [line for line in out.splitlines() if line.strip().endswith(("True", "False"))]
+    assert len(rows) == 7
+    assert "max |difference| = 0.0e+00" in out  # the FMU runs the package's own code
+    # second run: the FMU is current and reused
+    assert main(["demo", "--table", str(small_table), "--points", "3", "-o", "traverse.png"]) == 0
+    assert "using build/AARWake.fmu" in capsys.readouterr().out
+
+
+def test_demo_traverse_matches_single_point(small_fmu, small_table):
+    """The rows of the demo's fmpy run are the package's single-point model at the same inputs."""
+    from aarwake.cli import run_traverse
+    from aarwake.single_point import POINT_OUTPUTS, single_point_floats
+
+    t = load_table(small_table)
+    y = np.linspace(-25.0, 25.0, 9)
+    _, out = run_traverse(small_fmu, -44.55, y, 3.0, phi_rad=0.1, theta_rad=0.05, psi_rad=-0.02)
+    for k, yk in enumerate(y):
+        ref, inside = single_point_floats(t, -44.55, float(yk), 3.0, 0.1, 0.05, -0.02, t.V_ref_mps)
+        got = [out[n][k] for n in POINT_OUTPUTS]
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+        assert bool(out["in_table"][k]) == inside

@@ -112,34 +112,35 @@ def filament_strengths(te_a_T_m, te_b_T_m, gamma_m2ps, te_points_T_m, tol_m=1e-6
 
 
 class _SegmentStore:
-    """Preallocated contiguous coordinate arrays, so each step passes slices without copies."""
+    """Preallocated contiguous coordinate arrays, so each step passes slices without copies.
+
+    The far-wake continuation of the newest row is written just past the marched segments
+    (``evaluate``), where the next row will overwrite it: one kernel call per evaluation.
+    """
 
     def __init__(self, capacity):
         self.cols = [np.empty(capacity) for _ in range(6)]
         self.gamma = np.empty(capacity)
         self.n = 0
 
-    def append(self, a, b, gamma):
-        k = a.shape[0]
-        sl = slice(self.n, self.n + k)
+    def _put(self, start, a, b, gamma):
+        sl = slice(start, start + a.shape[0])
         for c in range(3):
             self.cols[c][sl] = a[:, c]
             self.cols[3 + c][sl] = b[:, c]
         self.gamma[sl] = gamma
-        self.n += k
+        return sl.stop
 
-    def view(self, n=None):
-        n = self.n if n is None else n
-        return [c[:n] for c in self.cols], self.gamma[:n]
+    def append(self, a, b, gamma):
+        self.n = self._put(self.n, a, b, gamma)
 
-
-def _velocity(points, store_cols, store_gamma, ext_a, ext_b, ext_gamma, delta):
-    """Induced velocity (n, 3) at ``points`` from the stored segments plus the extensions."""
-    px, py, pz = (np.ascontiguousarray(points[:, c]) for c in range(3))
-    u, v, w = segment_velocity(px, py, pz, *store_cols, store_gamma, delta)
-    cols = [np.ascontiguousarray(ext_a[:, c]) for c in range(3)] + [np.ascontiguousarray(ext_b[:, c]) for c in range(3)]
-    ue, ve, we = segment_velocity(px, py, pz, *cols, ext_gamma, delta)
-    return np.stack((u + ue, v + ve, w + we), axis=1)
+    def evaluate(self, points, far, gamma, delta):
+        """Velocity (n, 3) at ``points`` from the stored segments plus straight continuations
+        from ``points`` to ``points + far`` of strength ``gamma``."""
+        end = self._put(self.n, points, points + far, gamma)
+        px, py, pz = (np.ascontiguousarray(points[:, c]) for c in range(3))
+        u, v, w = segment_velocity(px, py, pz, *(c[:end] for c in self.cols), self.gamma[:end], delta)
+        return np.stack((u, v, w), axis=1)
 
 
 def march_wake(te_points_T_m, gamma_m2ps, wing_segments_T_m, wing_gamma_m2ps, V_mps, step_m, n_steps,
@@ -168,7 +169,7 @@ def march_wake(te_points_T_m, gamma_m2ps, wing_segments_T_m, wing_gamma_m2ps, V_
         raise ValueError(f"march_wake: te points {te.shape} and strengths {gam.shape} do not match")
     far = np.array([-extension_m, 0.0, 0.0])
 
-    store = _SegmentStore(wing_seg.shape[0] + n_f * n_steps)
+    store = _SegmentStore(wing_seg.shape[0] + n_f * (n_steps + 1))
     store.append(wing_seg[:, 0], wing_seg[:, 1], wing_gam)
     rows = np.empty((n_steps + 1, n_f, 3))
     rows[0] = te
@@ -183,14 +184,12 @@ def march_wake(te_points_T_m, gamma_m2ps, wing_segments_T_m, wing_gamma_m2ps, V_
 
     for k in range(n_steps):
         p = rows[k]
-        cols, g = store.view()
-        f0 = slope(p, _velocity(p, cols, g, p, p + far, gam, delta_m))
+        f0 = slope(p, store.evaluate(p, far, gam, delta_m))
         pred = p + ds * f0
         # the predicted row's segments join the store only for the corrector evaluation
         n_keep = store.n
         store.append(p, pred, gam)
-        cols, g = store.view()
-        f1 = slope(pred, _velocity(pred, cols, g, pred, pred + far, gam, delta_m))
+        f1 = slope(pred, store.evaluate(pred, far, gam, delta_m))
         store.n = n_keep
         new = p + 0.5 * ds * (f0 + f1)
         store.append(p, new, gam)

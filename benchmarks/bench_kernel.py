@@ -1,0 +1,71 @@
+"""Benchmark: the smoothed Biot-Savart kernel in point-segment pairs per second, float64.
+
+Run by hand (not part of the test suite): ``python benchmarks/bench_kernel.py [--points N]
+[--segments M] [--repeats R]``.
+
+What is measured, in one process, side by side: ``aarwake.kernel.segment_velocity`` (velocity)
+and ``segment_velocity_gradient`` (velocity and its analytic 3 x 3 gradient) on the same N
+random points and M random segments (a wake-like size: the default table samples ~18k
+segments), after a warm-up call that compiles them. The two are interleaved repeat by repeat
+so that both see the same machine load; the figures are medians over the repeats of
+N * M / wall time, with all of numba's threads (``numba.get_num_threads()``). The issue's
+target: velocity >= 0.8 G pairs/s on the project's two-core machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numba
+import numpy as np
+
+from aarwake.kernel import segment_velocity, segment_velocity_gradient
+
+
+def _columns(rng, n, m):
+    pts = [np.ascontiguousarray(rng.uniform(-50, 50, n)) for _ in range(3)]
+    a = rng.uniform(-50, 50, (m, 3))
+    b = a + rng.normal(0, 1.0, (m, 3))
+    seg = [np.ascontiguousarray(a[:, k]) for k in range(3)] + [np.ascontiguousarray(b[:, k]) for k in range(3)]
+    return pts, seg, np.ascontiguousarray(rng.normal(size=m))
+
+
+def run(n_points=4096, n_segments=18_000, repeats=7, delta=0.4455):
+    rng = np.random.default_rng(1)
+    pts, seg, gam = _columns(rng, n_points, n_segments)
+    funcs = {"velocity": segment_velocity, "velocity + gradient": segment_velocity_gradient}
+    for f in funcs.values():  # compile (or load the cache) outside the timing
+        f(*[p[:8] for p in pts], *seg, gam, delta)
+    times = {k: [] for k in funcs}
+    for r in range(repeats):
+        order = list(funcs) if r % 2 == 0 else list(funcs)[::-1]
+        for name in order:
+            t0 = time.perf_counter()
+            funcs[name](*pts, *seg, gam, delta)
+            times[name].append(time.perf_counter() - t0)
+    pairs = n_points * n_segments
+    return {name: {"median_s": statistics.median(t), "pairs_per_s": pairs / statistics.median(t)}
+            for name, t in times.items()}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--points", type=int, default=4096)
+    ap.add_argument("--segments", type=int, default=18_000)
+    ap.add_argument("--repeats", type=int, default=7)
+    args = ap.parse_args(argv)
+    res = run(args.points, args.segments, args.repeats)
+    print(f"kernel benchmark: {args.points} points x {args.segments} segments, float64, "
+          f"{numba.get_num_threads()} numba threads, median of {args.repeats} repeats")
+    print("| kernel | median time (s) | G pairs/s |")
+    print("| --- | --- | --- |")
+    for name, r in res.items():
+        print(f"| {name} | {r['median_s']:.4f} | {r['pairs_per_s'] / 1e9:.3f} |")
+    v, g = res["velocity"]["pairs_per_s"], res["velocity + gradient"]["pairs_per_s"]
+    print(f"ratio velocity / (velocity + gradient): {v / g:.2f}")
+
+
+if __name__ == "__main__":
+    main()

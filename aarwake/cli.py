@@ -132,15 +132,48 @@ def _cmd_build_fmu(args):
 
 
 # ---------------------------------------------------------------------------------- study
-def _cmd_study(args):
+#: --quick: a coarse map for a first look (seconds to a minute instead of many minutes)
+_QUICK_STUDY = ["--n-y=6", "--heights=-2,4", "--no-span-ratio"]
+
+
+def _floats(text):
     try:
-        from . import study
-    except ImportError as exc:
-        raise CliError(f"the accuracy study is not available in this installation ({exc}); "
-                       "install aarwake from a full source checkout") from None
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers like -2,0,4, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
+    return text
+
+
+def _cmd_study(args):
+    from .receiver import default_receiver_path
+
     table = _table_path(args.table)
+    receiver = _existing_file(args.receiver or default_receiver_path(), "receiver file",
+                              "copy aarwake/aircraft/tornado.toml, edit it and give its path with --receiver")
     out_dir = _writable_dir(args.out_dir, "output folder")
-    return study.cli_run(table_path=table, out_dir=out_dir, quick=args.quick, progress=not args.quiet)
+    if args.n_y is not None and args.n_y < 2:
+        raise CliError(f"--n-y must be at least 2, got {args.n_y}")
+    if args.heights is not None and len(args.heights.split(",")) < 2:
+        # the map's contours need two heights at least
+        raise CliError(f"--heights needs at least two heights, got {args.heights}; e.g. --heights=-2,4")
+    forward = ["--table", str(table), "--receiver", str(receiver), "-o", str(out_dir),
+               "--single-point", args.single_point]
+    if args.quick:
+        forward += _QUICK_STUDY
+    for flag, value in (("--n-y", args.n_y), ("--heights", args.heights), ("--span-ratios", args.span_ratios),
+                        ("--fmu", args.fmu)):
+        if value is not None:
+            forward.append(f"{flag}={value}")  # '=': a value like -2,4 must not look like an option
+    if args.no_span_ratio:
+        forward.append("--no-span-ratio")
+    if args.single_point == "fmu":
+        fmu = Path(args.fmu or "build/AARWake.fmu")
+        _existing_file(fmu, "FMU", "build it with 'aarwake build-fmu' or give --fmu PATH")
+    from . import study  # numba and the receiver model: only for this subcommand
+
+    return study.main(forward)
 
 
 # ---------------------------------------------------------------------------------- plot
@@ -150,7 +183,8 @@ _PLOT_CHOICES = ("fig1", "sections", "oyz", "axes", "study", "all")
 def _cmd_plot(args):
     which = args.which or ["all"]
     if "all" in which:
-        which = ["fig1", "sections", "oyz", "axes", "study"]
+        which = ["fig1", "sections", "oyz", "axes"] + (["study"] if (Path(args.study_dir) / "study.csv").is_file()
+                                                      else [])
     out_dir = _writable_dir(args.out_dir, "output folder")
     x_spans = -abs(_finite(args.x_spans, "--x-spans"))
     from . import plots
@@ -166,12 +200,15 @@ def _cmd_plot(args):
     if "axes" in which:
         written.append(plots.plot_axes_drawing(out_dir / "axes_and_signs.png"))
     if "study" in which:
-        try:
-            written += list(plots.plot_study(_table_path(args.table), out_dir, quick=args.quick,
-                                             progress=not args.quiet))
-        except ImportError as exc:
-            raise CliError(f"the study plots need aarwake.study ({exc}); install aarwake from a full "
-                           "source checkout, or leave 'study' out of --which") from None
+        study_dir = Path(args.study_dir)
+        if not (study_dir / "study.csv").is_file():
+            raise CliError(f"no study results in {study_dir} (study.csv); run 'aarwake study -o {study_dir}' "
+                           "first, or give --study-dir")
+        for made in plots.plot_study(study_dir):
+            made = Path(made)
+            written.append(made)
+            if made.parent.resolve() != out_dir.resolve():
+                written.append(Path(shutil.copy2(made, out_dir / made.name)))
     for path in written:
         print(f"wrote {path}")
     return 0
@@ -439,11 +476,6 @@ def _cmd_demo(args):
 
 
 # ---------------------------------------------------------------------------------- parser
-def _table_and_out_dir(p, default_dir, what):
-    p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")
-    p.add_argument("--out-dir", default=default_dir, metavar="DIR", help=f"{what} (default: {default_dir})")
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of the ``aarwake`` command and its subcommands."""
     ap = _Parser(prog=PROG, description="Tanker-wake aerodynamics for air-to-air refuelling simulation: wake "
@@ -479,23 +511,38 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Trim the lattice Tornado receiver at points of the Oyz plane one span "
                        "behind the tanker, once in the full wake and once with the single-point model, and "
                        "compare the loads (the note's Fig. 4 and the error map).")
-    _table_and_out_dir(p, "study", "folder for results and plots")
-    p.add_argument("--quick", action="store_true", help="a coarse set of points (for a first look; seconds)")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")
+    p.add_argument("--receiver", metavar="TOML", help="receiver file (default: the shipped aarwake/aircraft/tornado.toml)")
+    p.add_argument("-o", "--out-dir", default="study", metavar="DIR",
+                   help="folder for study.csv, study.json and the plots (default: study)")
+    p.add_argument("--quick", action="store_true",
+                   help=f"a coarse map for a first look ({' '.join(_QUICK_STUDY)}); later options override it")
+    p.add_argument("--n-y", type=int, default=None, metavar="N", help="positions across y (default 35)")
+    p.add_argument("--heights", type=_floats, default=None, metavar="Z1,Z2,...",
+                   help="heights below the wing apex, m (default -6,-4,...,10; write --heights=-2,4 when the first "
+                   "is negative)")
+    p.add_argument("--span-ratios", type=_floats, default=None, metavar="R1,R2,...",
+                   help="receiver / tanker span ratios of the span-ratio study (default 0.3,0.6,0.91,1.12)")
+    p.add_argument("--no-span-ratio", action="store_true", help="skip the span-ratio study")
+    p.add_argument("--single-point", choices=("direct", "fmu"), default="direct",
+                   help="single-point inputs from the package in-process (direct) or from the FMU through fmpy")
+    p.add_argument("--fmu", metavar="FMU", help="the FMU for --single-point fmu (default: build/AARWake.fmu)")
     p.set_defaults(func=_cmd_study)
 
     p = sub.add_parser("plot", help="PNG plots of the wake, the axes drawing and the study's figures",
                        description="Write PNG plots: fig1 (spanwise downwash one span behind, the note's Fig. 1), "
                        "sections (the rolled-up wake at several stations), oyz (downwash and sidewash contours), "
-                       "axes (the axes and signs drawing), study (the note's Fig. 4 and the error map; runs the "
-                       "study), all (every one).")
-    _table_and_out_dir(p, "plots", "folder for the PNG files")
+                       "axes (the axes and signs drawing), study (the note's Fig. 4 and the |dCl| error map, "
+                       "redrawn from the results of 'aarwake study'), all (every one).")
+    p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")
+    p.add_argument("--out-dir", default="plots", metavar="DIR", help="folder for the PNG files (default: plots)")
     p.add_argument("--which", action="append", choices=_PLOT_CHOICES, metavar="NAME",
                    help=f"which plot (repeatable; one of {', '.join(_PLOT_CHOICES)}; default all)")
     p.add_argument("--x-spans", type=float, default=1.0, metavar="S",
                    help="distance behind the apex, in tanker spans, of fig1 and oyz (default 1)")
-    p.add_argument("--quick", action="store_true", help="for 'study': the coarse set of points")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--study-dir", default="study", metavar="DIR",
+                   help="for 'study': the folder of an 'aarwake study' run; its plots are redrawn there "
+                   "(default: study)")
     p.set_defaults(func=_cmd_plot)
 
     p = sub.add_parser("info", help="what a table (.npz) or an FMU (.fmu) holds",

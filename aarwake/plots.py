@@ -466,8 +466,12 @@ def plot_wake(table=None, out_dir=".", which=None, x_spans=-1.0):
     return written
 
 
-def plot_study(*args, **kwargs):
-    """The note's Fig. 4 and the error map of the single-point model (from :mod:`aarwake.study`)."""
+def plot_study(study_dir="study"):
+    """The note's Fig. 4 and the |dCl| error map, redrawn from a study folder (:func:`aarwake.study.plot_study`).
+
+    ``study_dir`` holds the results of ``aarwake study`` (study.csv, study.json); the PNGs are
+    written there. Returns their paths.
+    """
     from . import study  # lazy: the study needs the receiver model and numba
 
-    return study.plot_study(*args, **kwargs)
+    return study.plot_study(study_dir)

@@ -202,3 +202,21 @@ def test_demo_traverse_matches_single_point(small_fmu, small_table):
         got = [out[n][k] for n in POINT_OUTPUTS]
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
         assert bool(out["in_table"][k]) == inside
+
+
+def test_study_and_its_plots(tmp_path, capsys):
+    """A two-position study on the shipped table, then its Fig. 4 and |dCl| map redrawn by 'plot'."""
+    from aarwake.table import default_table_path
+
+    if not default_table_path().is_file():
+        pytest.skip("the shipped table is not there (aarwake regenerate makes it)")
+    study_dir = tmp_path / "study"
+    assert main(["study", "-o", str(study_dir), "--n-y", "2", "--heights=-2,4", "--no-span-ratio"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert (study_dir / "study.csv").is_file() and (study_dir / "study.json").is_file()
+    assert main(["plot", "--which", "study", "--study-dir", str(study_dir), "--out-dir", str(tmp_path / "p")]) == 0
+    assert sorted(p.name for p in (tmp_path / "p").iterdir()) == ["dCl_map.png", "fig4_rolling_moment.png"]
+    assert main(["plot", "--which", "study", "--study-dir", str(tmp_path / "none")]) == 2
+    assert "run 'aarwake study" in _error_line(capsys)
+    assert main(["study", "-o", str(study_dir), "--heights=4"]) == 2
+    assert "at least two heights" in _error_line(capsys)

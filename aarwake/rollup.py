@@ -27,12 +27,21 @@ is about n_f^2 n_steps^2 point-segment pairs: quadratic in both the number of li
 the number of steps (measured in benchmarks/bench_regenerate.py).
 
 The march is deterministic: the kernel sums each point's segments in a fixed order.
+
+Threads: each evaluation is small (n_f = 61 points), so the march runs the kernel on one
+thread. With numba's OpenMP layer, a parallel region per evaluation (584 of them) costs a
+thread barrier each, and when other processes compete for the cores a barrier waits for a
+descheduled thread, which made the two-thread march several times slower than one thread on
+the project's loaded two-core machine (benchmarks/bench_regenerate.py measures both; figures
+in docs/tanker_wake.md). One thread is the robust choice; the grid sampling, with thousands
+of points per call, keeps all threads.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from .kernel import segment_velocity
@@ -144,13 +153,14 @@ class _SegmentStore:
 
 
 def march_wake(te_points_T_m, gamma_m2ps, wing_segments_T_m, wing_gamma_m2ps, V_mps, step_m, n_steps,
-               delta_m, extension_m, progress=None):
+               delta_m, extension_m, progress=None, threads=1):
     """March the trailing line vortices ``n_steps`` steps of ``step_m`` downstream (see module doc).
 
     ``te_points_T_m`` (n_f, 3) trailing-edge points, ``gamma_m2ps`` (n_f,) line-vortex
     strengths, ``wing_segments_T_m`` (n_w, 2, 3) / ``wing_gamma_m2ps`` (n_w,) the wing's
     on-surface segments, all in tanker axes. ``progress``: optional callable(n) called after
-    each step (e.g. a tqdm bar's ``update``). Returns a :class:`RolledUpWake`.
+    each step (e.g. a tqdm bar's ``update``). ``threads``: numba threads for the kernel during
+    the march (see the module docstring; None keeps numba's setting). Returns a :class:`RolledUpWake`.
     """
     te = np.array(te_points_T_m, dtype=float)
     gam = np.asarray(gamma_m2ps, dtype=float).copy()
@@ -182,20 +192,26 @@ def march_wake(te_points_T_m, gamma_m2ps, wing_segments_T_m, wing_gamma_m2ps, V_
         denom = V - vel[:, 0]
         return np.stack((dxds, vel[:, 1] / denom, vel[:, 2] / denom), axis=1)
 
-    for k in range(n_steps):
-        p = rows[k]
-        f0 = slope(p, store.evaluate(p, far, gam, delta_m))
-        pred = p + ds * f0
-        # the predicted row's segments join the store only for the corrector evaluation
-        n_keep = store.n
-        store.append(p, pred, gam)
-        f1 = slope(pred, store.evaluate(pred, far, gam, delta_m))
-        store.n = n_keep
-        new = p + 0.5 * ds * (f0 + f1)
-        store.append(p, new, gam)
-        rows[k + 1] = new
-        if progress is not None:
-            progress(1)
+    previous = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        for k in range(n_steps):
+            p = rows[k]
+            f0 = slope(p, store.evaluate(p, far, gam, delta_m))
+            pred = p + ds * f0
+            # the predicted row's segments join the store only for the corrector evaluation
+            n_keep = store.n
+            store.append(p, pred, gam)
+            f1 = slope(pred, store.evaluate(pred, far, gam, delta_m))
+            store.n = n_keep
+            new = p + 0.5 * ds * (f0 + f1)
+            store.append(p, new, gam)
+            rows[k + 1] = new
+            if progress is not None:
+                progress(1)
+    finally:
+        numba.set_num_threads(previous)
 
     return RolledUpWake(points_T_m=rows, gamma_m2ps=gam, extension_end_T_m=rows[-1] + far,
                         wing_segments_T_m=wing_seg, wing_gamma_m2ps=wing_gam, step_m=ds,

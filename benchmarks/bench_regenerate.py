@@ -13,7 +13,11 @@ What is measured, in one process:
    line vortices (10, 20, 30, 40 strips per side) at the default 292 steps, and for 73, 146 and
    292 steps (1.25, 2.5 and 5 spans) at 61 line vortices; medians of ``R`` runs each,
    interleaved, with the fitted exponent of time against each (the model: pairs ~ n_f^2 n_steps^2).
-3. with ``--convergence`` (not a timing): how much the wake's field in the table's domain moves
+3. the march on one numba thread (the default, ``march_wake(threads=1)``) against all threads,
+   interleaved, medians of ``R`` runs: with numba's OpenMP layer each of the march's 584 small
+   kernel calls ends in a thread barrier, which is cheap on an idle machine and costly when
+   other processes compete for the cores.
+4. with ``--convergence`` (not a timing): how much the wake's field in the table's domain moves
    when the march is refined or lengthened: step halved, roll-up to 6 instead of 5 spans,
    far-wake extension 300 instead of 100 spans; differences of the velocity (|dv| / V) and
    of dW/dy * 6.955 m / V at 4,000 random points of the planes x = -1 and -3 spans (points
@@ -104,6 +108,28 @@ def convergence():
     return rows
 
 
+def bench_threads(repeats):
+    import numba
+
+    from aarwake.rollup import march_wake
+
+    tanker = read_tanker(default_tanker_path())
+    ws, _ = read_settings(tanker)
+    model = compute_wake(tanker, ws, progress=False)
+    w = model.wake
+    te = w.points_T_m[0]
+    args = (te, w.gamma_m2ps, w.wing_segments_T_m, w.wing_gamma_m2ps, w.V_mps, w.step_m, w.n_steps, w.delta_m,
+            float(np.linalg.norm(w.extension_end_T_m[0] - w.points_T_m[-1, 0])))
+    counts = {"1 thread": 1, f"{numba.config.NUMBA_NUM_THREADS} threads": numba.config.NUMBA_NUM_THREADS}
+    times = {k: [] for k in counts}
+    for r in range(repeats):
+        for name in (list(counts) if r % 2 == 0 else list(counts)[::-1]):
+            t0 = time.perf_counter()
+            march_wake(*args, threads=counts[name])
+            times[name].append(time.perf_counter() - t0)
+    return {k: statistics.median(v) for k, v in times.items()}
+
+
 def _slope(xs, ys):
     return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
 
@@ -139,6 +165,9 @@ def main(argv=None):
         # the rows marched so far and the n_f extensions
         pairs = sum(nf * (12 * (nf - 1) + (2 * k + 3) * nf) for k in range(ns))
         print(f"| {kind} | {nf} | {ns} | {t:.3f} | {pairs:.3g} | {pairs / t / 1e9:.3f} |")
+    thr = bench_threads(args.repeats)
+    print(f"\nroll-up march by numba threads, median of {args.repeats} interleaved runs: "
+          + ", ".join(f"{k} {v:.3f} s" for k, v in thr.items()))
     fil = [(nf, t) for kind, nf, ns, t in rows if kind == "filaments"]
     default_ns = fil and [ns for kind, nf, ns, t in rows if kind == "filaments"][0]
     steps = [(ns, t) for kind, nf, ns, t in rows if kind == "steps"]

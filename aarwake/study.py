@@ -1,0 +1,575 @@
+"""The note's accuracy study of the single-point model, and its extension to larger receivers.
+
+The receiver (the Tornado of ``aarwake/aircraft/tornado.toml`` by default) is placed one tanker
+span behind the tanker's wing apex, zero yaw and bank, on a map of positions over the Oyz plane
+from the centreline to beyond the tanker's wing tip at several heights. At every position it
+is trimmed (pitch, controls neutral, lift = weight; :mod:`aarwake.trim`) in three models:
+
+- ``exact``: the wake's velocity at every lattice point (:mod:`aarwake.receiver`);
+- ``sp``: the single-point model, the FMU's outputs with per-surface rates (wing and tailplane
+  P1w, Q_w, R1w; fin P2w, Q_w, R2w);
+- ``sp1``: the single-point variant with P1w and R1w on every surface.
+
+and CL, CDi, CY, Cl, Cm, Cn and the pitch are recorded with the differences single point
+minus exact. The wake's features are read from the table's own segments (:func:`wake_features`):
+the starboard tip vortex's centre in the map's plane and the line vortex shed at the trailing
+edge's kink, followed to that plane. Positions are classed (:func:`classify`) as
+
+- ``tip``:  within one receiver span of the tip vortex's centre;
+- ``kink``: elsewhere, the kink's line vortex lies under the receiver's wing, |y - y_kink| < b_R / 2;
+- ``clear``: everything else, where the note's criterion |dCl| <= 0.001 is expected to hold.
+
+:func:`run_study` writes ``study.csv`` (one row per position), ``study.json`` (settings, wake
+features, region extents and the summary), ``span_ratio.csv`` and the plots ``fig4_rolling_moment.png``
+(the note's Fig. 4), ``dCl_map.png`` (|dCl| against the 0.001 criterion, regions drawn) and
+``span_ratio.png``. Command line (until the shared ``aarwake`` CLI calls :func:`run_study`)::
+
+    python -m aarwake.study [--table T.npz] [--receiver R.toml] [-o OUT_DIR] [--single-point direct|fmu]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .kernel import induced_velocity_gradient
+
+__all__ = ["WakeFeatures", "wake_features", "StudySettings", "map_positions", "run_map", "classify",
+           "summarise", "span_ratio_study", "run_study", "plot_study", "main", "CRITERION_CL"]
+
+#: the note's acceptable rolling-moment error (about 3 deg/s of steady roll for the Tornado)
+CRITERION_CL = 0.001
+
+
+# ---------------------------------------------------------------------------------- wake features
+@dataclass(frozen=True)
+class WakeFeatures:
+    """Where the table's wake is in the plane x = ``x_T_m`` (tanker axes, m), starboard side.
+
+    ``filaments_yz_m`` (n_f, 2): every line vortex's crossing of the plane, port to starboard
+    at the trailing edge; ``tip_centre_yz_m``: the starboard tip vortex's centre (centroid of
+    the streamwise vorticity above half its peak); ``kink_te_y_m``: the spanwise position of
+    the trailing-edge kink (where the trailing edge's sweep changes); ``kink_yz_m``: the line
+    vortex shed there, in the plane.
+    """
+
+    x_T_m: float
+    filaments_yz_m: np.ndarray
+    filament_gamma_m2ps: np.ndarray
+    tip_centre_yz_m: tuple
+    tip_filament_yz_m: tuple
+    kink_te_y_m: float
+    kink_yz_m: tuple
+    kink_index: int
+
+    def as_dict(self):
+        return {"x_T_m": self.x_T_m, "tip_centre_yz_m": list(self.tip_centre_yz_m),
+                "tip_filament_yz_m": list(self.tip_filament_yz_m), "kink_te_y_m": self.kink_te_y_m,
+                "kink_yz_m": list(self.kink_yz_m), "n_filaments": int(self.filaments_yz_m.shape[0])}
+
+
+def _filaments(table):
+    """(rows (n_steps + 1, n_f, 3) of the marched line vortices, their gamma m^2/s) from the table."""
+    meta = table.meta
+    need = ("n_spanwise", "n_chordwise", "n_line_vortices", "n_steps")
+    missing = [k for k in need if k not in meta]
+    if missing:
+        raise ValueError(f"wake table {table.source}: meta lacks {', '.join(missing)}; the study follows the "
+                         "line vortices through the table's segments and needs the generator's layout")
+    n_wing = 3 * int(meta["n_spanwise"]) * int(meta["n_chordwise"])
+    nf, ns = int(meta["n_line_vortices"]), int(meta["n_steps"])
+    seg = np.asarray(table.segments_m, float)
+    if seg.shape[0] < n_wing + ns * nf:
+        raise ValueError(f"wake table {table.source}: {seg.shape[0]} segments, fewer than the layout in meta")
+    rows = seg[n_wing:n_wing + ns * nf].reshape(ns, nf, 2, 3)
+    if not np.allclose(rows[1:, :, 0], rows[:-1, :, 1], atol=1e-9):
+        raise ValueError(f"wake table {table.source}: the marched segments are not chained row by row as "
+                         "meta 'segments_layout' says")
+    pts = np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0)
+    gamma = np.asarray(table.gamma_m, float)[n_wing:n_wing + nf] * table.V_ref_mps
+    return pts, gamma
+
+
+def _crossing(pts, x0):
+    """(n_f, 2) y, z where each line vortex (x decreasing along the rows) crosses x = x0."""
+    out = np.empty((pts.shape[1], 2))
+    for f in range(pts.shape[1]):
+        x = pts[:, f, 0]
+        if not (x[-1] <= x0 <= x[0]):
+            raise ValueError(f"the plane x = {x0:.2f} m is outside the marched wake ({x[-1]:.1f} to {x[0]:.1f} m)")
+        out[f, 0] = np.interp(x0, x[::-1], pts[::-1, f, 1])
+        out[f, 1] = np.interp(x0, x[::-1], pts[::-1, f, 2])
+    return out
+
+
+def wake_features(table, x_T_m=None, box_m=None, h_m=None) -> WakeFeatures:
+    """The tip-vortex centre and the kink's line vortex in the plane x = ``x_T_m`` (default: one span behind).
+
+    The tip-vortex centre is the centroid of the streamwise vorticity omega_x = dW/dy - dV/dz
+    (the kernel's analytic gradient over the table's segments) where it exceeds half its peak,
+    in a box of half-width ``box_m`` (default 0.1 tanker span) around the starboard tip's line
+    vortex, sampled every ``h_m`` (default delta / 3).
+    """
+    b = table.span_m
+    x0 = -b if x_T_m is None else float(x_T_m)
+    pts, gamma = _filaments(table)
+    cross = _crossing(pts, x0)
+    te = pts[0]
+    st = np.flatnonzero(te[:, 1] > 1e-9)
+    st = st[np.argsort(te[st, 1])]
+    # the kink: the largest change of trailing-edge sweep between neighbouring strip edges
+    ys, xs = te[st, 1], te[st, 0]
+    slope = np.diff(xs) / np.diff(ys)
+    k = int(np.argmax(np.abs(np.diff(slope)))) + 1
+    kink = int(st[k])
+    tip = int(st[-1])
+    delta = float(table.meta["delta_m"])
+    box = 0.1 * b if box_m is None else float(box_m)
+    h = delta / 3.0 if h_m is None else float(h_m)
+    yc, zc = cross[tip]
+    gy = np.arange(yc - box, yc + box + 0.5 * h, h)
+    gz = np.arange(zc - box, zc + box + 0.5 * h, h)
+    Y, Z = np.meshgrid(gy, gz, indexing="ij")
+    P = np.stack((np.full(Y.size, x0), Y.ravel(), Z.ravel()), axis=1)
+    _, G = induced_velocity_gradient(P, table.segments_m, np.asarray(table.gamma_m, float) * table.V_ref_mps, delta)
+    omega = G[:, 1, 2] - G[:, 2, 1]
+    omega = omega * np.sign(omega[np.argmax(np.abs(omega))])
+    core = omega >= 0.5 * omega.max()
+    centre = (float(np.average(P[core, 1], weights=omega[core])), float(np.average(P[core, 2], weights=omega[core])))
+    return WakeFeatures(x0, cross, gamma, centre, (float(yc), float(zc)), float(te[kink, 1]),
+                        (float(cross[kink, 0]), float(cross[kink, 1])), kink)
+
+
+# ---------------------------------------------------------------------------------- the map
+@dataclass
+class StudySettings:
+    """What the study computes. Lengths in m, tanker axes; ``x_spans`` in tanker spans behind the apex."""
+
+    x_spans: float = 1.0
+    y_max_spans: float = 0.75
+    n_y: int = 31
+    heights_m: tuple = (-6.0, -4.0, -2.0, 0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0)
+    fig4_heights_m: tuple = (0.0, 4.0, 8.0, 12.0)
+    span_ratios: tuple = (0.3, 0.6, 0.91, 1.12)
+    span_ratio_n_y: int = 18
+    span_ratio_heights_m: tuple = (-4.0, 2.0, 8.0, 14.0)
+    single_point: str = "direct"
+    fmu_path: str | None = None
+    tol_rad: float = 1e-8
+
+    def validate(self):
+        if not (self.n_y >= 2 and self.span_ratio_n_y >= 2):
+            raise ValueError(f"n_y and span_ratio_n_y must be >= 2, got {self.n_y}, {self.span_ratio_n_y}")
+        if not (self.x_spans > 0 and self.y_max_spans > 0):
+            raise ValueError("x_spans and y_max_spans must be > 0 (the map lies behind the tanker, to starboard)")
+        if not self.heights_m or not self.span_ratios:
+            raise ValueError("heights_m and span_ratios must not be empty")
+        if any(not r > 0 for r in self.span_ratios):
+            raise ValueError(f"span ratios must be > 0, got {self.span_ratios}")
+        if self.single_point not in ("direct", "fmu"):
+            raise ValueError(f"single_point must be 'direct' or 'fmu', got {self.single_point!r}")
+        return self
+
+
+def map_positions(table, x_spans, y_max_spans, n_y, heights_m):
+    """CG positions (n_y * n_z, 3), tanker axes: x = -x_spans b_T, y from 0 to y_max_spans b_T, z = heights."""
+    b = table.span_m
+    ys = np.linspace(0.0, y_max_spans * b, int(n_y))
+    zs = np.asarray(heights_m, float)
+    Y, Z = np.meshgrid(ys, zs, indexing="ij")
+    return np.stack((np.full(Y.size, -x_spans * b), Y.ravel(), Z.ravel()), axis=1)
+
+
+COEFFS = ("CL", "CDi", "CY", "Cl", "Cm", "Cn")
+MODELS = ("exact", "sp", "sp1")
+
+
+def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True, desc="map"):
+    """Trim the receiver at every position in the three models; a dict of (N,) arrays.
+
+    Keys: ``x_m, y_m, z_m``, ``in_table``, ``trimmed`` (all three trims converged), for each model m in (exact, sp, sp1) ``theta_deg_m`` and
+    ``<coeff>_m`` for CL, CDi, CY, Cl, Cm, Cn, the differences ``d<coeff>_sp`` = sp - exact (and
+    ``_sp1``), ``dtheta_deg_sp``, and ``timings_s`` (a dict), ``outer_iterations`` (a dict).
+    """
+    from .receiver import flight_condition
+    from .trim import ExactWake, SinglePointWake, trim
+
+    fc = flight_condition(table)
+    pos = np.asarray(positions_T_m, float).reshape(-1, 3)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(desc=f"{desc}: trim resamplings", unit="", leave=False, file=sys.stderr)
+    out = {"x_m": pos[:, 0], "y_m": pos[:, 1], "z_m": pos[:, 2]}
+    timings, iters = {}, {}
+    try:
+        results = {}
+        for name, variant in (("sp", "per_surface"), ("sp1", "p1_everywhere")):
+            t0 = time.perf_counter()
+            model = SinglePointWake(receiver, source, fc.V_mps, variant)
+            results[name] = trim(receiver, model, pos, fc.rho_kgpm3, fc.q_Pa, tol_rad=tol_rad, progress=bar,
+                                 allow_unconverged=True)
+            timings[name] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        # the single-point pitch is within a fraction of a degree of the exact one: a good start
+        results["exact"] = trim(receiver, ExactWake(receiver, table, fc.V_mps), pos, fc.rho_kgpm3, fc.q_Pa,
+                                theta0_rad=results["sp"].theta_rad, tol_rad=tol_rad, progress=bar,
+                                allow_unconverged=True)
+        timings["exact"] = time.perf_counter() - t0
+    finally:
+        if bar is not None:
+            bar.close()
+    out["in_table"] = np.asarray(results["sp"].sample["in_table"], bool)
+    # a trim that did not settle (a large receiver's single point in a vortex core, where the
+    # rates swing with the pitch) is flagged and left out of the statistics
+    out["trimmed"] = np.logical_and.reduce([results[m].converged for m in MODELS])
+    for name in MODELS:
+        r = results[name]
+        out[f"theta_deg_{name}"] = np.degrees(r.theta_rad)
+        for c in COEFFS:
+            out[f"{c}_{name}"] = np.asarray(r.coefficients[c])
+        iters[name] = r.outer_iterations
+    for name in ("sp", "sp1"):
+        out[f"dtheta_deg_{name}"] = out[f"theta_deg_{name}"] - out["theta_deg_exact"]
+        for c in COEFFS:
+            out[f"d{c}_{name}"] = out[f"{c}_{name}"] - out[f"{c}_exact"]
+    out["timings_s"] = timings
+    out["outer_iterations"] = iters
+    return out
+
+
+# ---------------------------------------------------------------------------------- regions
+def classify(y_m, z_m, features: WakeFeatures, receiver_span_m):
+    """Region of each position (array of 'tip', 'kink', 'clear'), see the module docstring."""
+    y, z = np.asarray(y_m, float), np.asarray(z_m, float)
+    yc, zc = features.tip_centre_yz_m
+    tip = np.hypot(np.abs(y) - yc, z - zc) < receiver_span_m
+    kink = ~tip & (np.abs(np.abs(y) - features.kink_yz_m[0]) < 0.5 * receiver_span_m)
+    return np.where(tip, "tip", np.where(kink, "kink", "clear"))
+
+
+def _stats(a):
+    a = np.abs(np.asarray(a, float))
+    if a.size == 0:
+        return {"max": None, "rms": None, "median": None}
+    return {"max": float(a.max()), "rms": float(np.sqrt(np.mean(a * a))), "median": float(np.median(a))}
+
+
+def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_CL):
+    """Per region: counts, errors of every coefficient in both variants, and where |dCl| > criterion."""
+    region = classify(res["y_m"], res["z_m"], features, receiver_span_m)
+    yc, zc = features.tip_centre_yz_m
+    yk, zk = features.kink_yz_m
+    out = {"criterion_Cl": criterion, "receiver_span_m": receiver_span_m, "regions": {}}
+    trimmed = np.asarray(res["trimmed"], bool)
+    out["n_untrimmed"] = int((~trimmed).sum())
+    bad_all = (np.abs(res["dCl_sp"]) > criterion) & trimmed
+    for name in ("clear", "tip", "kink", "all"):
+        m = (np.ones(region.shape, bool) if name == "all" else region == name) & trimmed
+        bad = m & bad_all
+        r = {"n_positions": int(m.sum()), "n_over_criterion": int(bad.sum())}
+        for c in COEFFS + ("theta_deg",):
+            key = "dtheta_deg" if c == "theta_deg" else f"d{c}"
+            r[f"{key}_sp"] = _stats(res[f"{key}_sp"][m])
+            r[f"{key}_sp1"] = _stats(res[f"{key}_sp1"][m])
+        for c in ("CY", "Cn"):
+            ref = np.abs(res[f"{c}_exact"][m]).max() if m.any() else 0.0
+            r[f"{c}_exact_max"] = float(ref)
+            for v in ("sp", "sp1"):
+                # error relative to the largest exact value in the region: the note's "up to 30 %"
+                r[f"{c}_max_rel_error_{v}"] = (float(np.abs(res[f"d{c}_{v}"][m]).max() / ref) if ref > 0 else None)
+        if bad.any():
+            y, z = res["y_m"][bad], res["z_m"][bad]
+            r["over_criterion_extent"] = {
+                "y_m": [float(y.min()), float(y.max())], "z_m": [float(z.min()), float(z.max())],
+                "max_distance_from_tip_centre_m": float(np.hypot(y - yc, z - zc).max()),
+                "y_minus_kink_m": [float((y - yk).min()), float((y - yk).max())],
+                "z_minus_kink_m": [float((z - zk).min()), float((z - zk).max())]}
+        out["regions"][name] = r
+    return out
+
+
+# ---------------------------------------------------------------------------------- span ratio
+def span_ratio_study(receiver_path, table, features, source, settings: StudySettings, progress=True):
+    """The map (coarser) for geometrically similar receivers of the given span ratios b_R / b_T.
+
+    The mass scales with the area (same wing loading, so the same trimmed lift coefficient).
+    Returns a list of rows (dicts): ratio, span, scale, the error statistics over the map and
+    per region, the fraction of positions over the criterion.
+    """
+    from .lattice import load_aircraft
+    from .receiver import Receiver, flight_condition
+
+    fc = flight_condition(table)
+    base = load_aircraft(receiver_path)
+    pos = map_positions(table, settings.x_spans, settings.y_max_spans, settings.span_ratio_n_y,
+                        settings.span_ratio_heights_m)
+    rows = []
+    for ratio in settings.span_ratios:
+        scale = ratio * table.span_m / base.b_ref_m
+        rec = Receiver.from_file(receiver_path, fc.mach, scale=scale)
+        res = run_map(rec, table, pos, source, settings.tol_rad, progress, desc=f"span ratio {ratio:g}")
+        summ = summarise(res, features, rec.span_m)
+        reg = summ["regions"]
+        over = (np.abs(res["dCl_sp"]) > CRITERION_CL)[res["trimmed"]]
+        rows.append({
+            "span_ratio": float(ratio), "span_m": rec.span_m, "scale": scale, "mass_kg": rec.mass_kg,
+            "n_positions": int(pos.shape[0]), "n_untrimmed": summ["n_untrimmed"],
+            "fraction_over_criterion": float(over.mean()),
+            "max_abs_dCl": reg["all"]["dCl_sp"]["max"], "median_abs_dCl": reg["all"]["dCl_sp"]["median"],
+            "p90_abs_dCl": float(np.percentile(np.abs(res["dCl_sp"][res["trimmed"]]), 90)),
+            "max_abs_dCl_clear": reg["clear"]["dCl_sp"]["max"], "n_clear": reg["clear"]["n_positions"],
+            "rms_dCY": reg["all"]["dCY_sp"]["rms"], "rms_dCn": reg["all"]["dCn_sp"]["rms"],
+            "max_abs_dtheta_deg": reg["all"]["dtheta_deg_sp"]["max"],
+            "max_abs_Cl_exact": float(np.abs(res["Cl_exact"][res["trimmed"]]).max()),
+        })
+    return rows
+
+
+# ---------------------------------------------------------------------------------- files
+def _atomic_write(path, data: bytes):
+    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _csv_bytes(rows, columns):
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in rows:
+        w.writerow([("" if r[c] is None else (f"{r[c]:.10g}" if isinstance(r[c], float) else r[c])) for c in columns])
+    return buf.getvalue().encode()
+
+
+def _map_rows(res, region):
+    keys = [k for k, v in res.items() if isinstance(v, np.ndarray)]
+    n = res["y_m"].shape[0]
+    rows = []
+    for i in range(n):
+        row = {k: (bool(res[k][i]) if res[k].dtype == bool else float(res[k][i])) for k in keys}
+        row["region"] = str(region[i])
+        rows.append(row)
+    return rows, keys + ["region"]
+
+
+def _savefig(fig, path):
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=130)
+    return _atomic_write(path, buf.getvalue())
+
+
+# ---------------------------------------------------------------------------------- plots
+def plot_study(out_dir, fig4_heights_m=None):
+    """Draw the study's PNGs from ``study.csv``, ``study.json`` and ``span_ratio.csv`` in ``out_dir``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+    from matplotlib.patches import Circle
+
+    out_dir = Path(out_dir)
+    doc = json.loads((out_dir / "study.json").read_text())
+    with open(out_dir / "study.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    col = {k: np.array([float(r[k]) if k != "region" else 0.0 for r in rows]) for k in rows[0] if k not in ("region", "in_table")}
+    feat = doc["wake_features"]
+    bR = doc["receiver"]["span_m"]
+    yc, zc = feat["tip_centre_yz_m"]
+    yk, zk = feat["kink_yz_m"]
+    heights = doc["settings"]["fig4_heights_m"] if fig4_heights_m is None else fig4_heights_m
+    paths = []
+
+    # the note's Fig. 4: rolling moment against y, exact and single point, several heights
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, zh in enumerate(heights):
+        m = np.isclose(col["z_m"], zh)
+        if not m.any():
+            continue
+        o = np.argsort(col["y_m"][m])
+        c = colours[k % len(colours)]
+        ax.plot(col["y_m"][m][o], col["Cl_exact"][m][o], "-", color=c, label=f"z = {zh:g} m, exact")
+        ax.plot(col["y_m"][m][o], col["Cl_sp"][m][o], "o--", ms=3, color=c, label=f"z = {zh:g} m, single point")
+    ax.axvline(yc, color="0.4", lw=0.8, ls=":")
+    ax.axvline(yk, color="0.4", lw=0.8, ls="-.")
+    ax.text(yc, ax.get_ylim()[1], " tip vortex", va="top", fontsize=8)
+    ax.text(yk, ax.get_ylim()[1], " kink", va="top", fontsize=8)
+    ax.set_xlabel("y, m (starboard of the tanker's centreline)")
+    ax.set_ylabel("rolling moment coefficient Cl")
+    ax.set_title(f"{doc['receiver']['name']} one span behind the {doc['table']['tanker']}", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    paths.append(_savefig(fig, out_dir / "fig4_rolling_moment.png"))
+    plt.close(fig)
+
+    # |dCl| over the Oyz plane against the 0.001 criterion, with the two regions
+    ys, zs = np.unique(col["y_m"]), np.unique(col["z_m"])
+    D = np.full((zs.size, ys.size), np.nan)
+    iy, iz = np.searchsorted(ys, col["y_m"]), np.searchsorted(zs, col["z_m"])
+    D[iz, iy] = np.abs(col["dCl_sp"])
+    fig, ax = plt.subplots(figsize=(8, 4.8))
+    floor = CRITERION_CL * 1e-2
+    pc = ax.pcolormesh(ys, zs, np.maximum(D, floor), shading="nearest", cmap="viridis",
+                       norm=LogNorm(vmin=floor, vmax=max(np.nanmax(D), 10 * CRITERION_CL)))
+    fig.colorbar(pc, ax=ax, label="|Cl single point - Cl exact|")
+    ax.contour(ys, zs, D, levels=[CRITERION_CL], colors="w", linewidths=1.5)
+    ax.add_patch(Circle((yc, zc), bR, fill=False, ec="r", lw=1.2, ls="--"))
+    ax.axvspan(yk - 0.5 * bR, yk + 0.5 * bR, color="orange", alpha=0.15)
+    fil = np.asarray(doc["wake_features"]["filaments_yz_m"])
+    st = fil[:, 0] >= 0
+    ax.plot(fil[st, 0], fil[st, 1], "k.", ms=2, label="line vortices (table segments)")
+    ax.plot([yc], [zc], "r+", ms=10, label="tip-vortex centre; circle: one receiver span")
+    ax.plot([yk], [zk], "x", color="orange", ms=8, label="kink's line vortex; band: +- b_R/2")
+    ax.plot([], [], "w-", label=f"|dCl| = {CRITERION_CL:g}")
+    ax.set_xlim(ys.min() - 0.5, ys.max() + 0.5)
+    ax.set_ylim(zs.max() + 0.5, zs.min() - 0.5)  # z down: keep down down
+    ax.set_aspect("equal")
+    ax.set_xlabel("y, m")
+    ax.set_ylabel("z, m (below the wing apex)")
+    ax.set_title("Single-point rolling-moment error, one span behind the tanker", fontsize=9)
+    ax.legend(fontsize=7, loc="lower left", facecolor="0.85")
+    fig.tight_layout()
+    paths.append(_savefig(fig, out_dir / "dCl_map.png"))
+    plt.close(fig)
+
+    sr_path = out_dir / "span_ratio.csv"
+    if sr_path.exists():
+        with open(sr_path, newline="") as fh:
+            sr = list(csv.DictReader(fh))
+        r = np.array([float(x["span_ratio"]) for x in sr])
+        fig, ax = plt.subplots(figsize=(6.5, 4.2))
+        ax.semilogy(r, [float(x["max_abs_dCl"]) for x in sr], "o-", label="max |dCl| over the map")
+        ax.semilogy(r, [float(x["p90_abs_dCl"]) for x in sr], "d-", label="90th percentile of |dCl|")
+        ax.semilogy(r, [float(x["median_abs_dCl"]) for x in sr], "s-", label="median |dCl|")
+        ax.axhline(CRITERION_CL, color="k", ls="--", lw=0.8, label=f"criterion {CRITERION_CL:g}")
+        ax2 = ax.twinx()
+        ax2.plot(r, [100 * float(x["fraction_over_criterion"]) for x in sr], "^:", color="C3")
+        ax2.set_ylabel("positions over the criterion, %", color="C3")
+        ax2.set_ylim(0, 100)
+        ax.set_xlabel("span ratio b_receiver / b_tanker")
+        ax.set_ylabel("|Cl single point - Cl exact|")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8, loc="upper left")
+        fig.tight_layout()
+        paths.append(_savefig(fig, out_dir / "span_ratio.png"))
+        plt.close(fig)
+    return paths
+
+
+# ---------------------------------------------------------------------------------- the command
+def run_study(table_path=None, receiver_path=None, out_dir="study", settings: StudySettings | None = None,
+              span_ratio=True, plots=True, progress=True):
+    """Run the study and write its files to ``out_dir``; returns the summary dict (also in study.json).
+
+    ``table_path`` defaults to the shipped VC10 table, ``receiver_path`` to the shipped Tornado.
+    """
+    from .receiver import Receiver, default_receiver_path, flight_condition
+    from .table import default_table_path, load_table
+    from .trim import free_flight_trim, single_point_source
+
+    settings = (settings or StudySettings()).validate()
+    table_path = default_table_path() if table_path is None else Path(table_path)
+    receiver_path = default_receiver_path() if receiver_path is None else Path(receiver_path)
+    table = load_table(table_path)
+    fc = flight_condition(table)
+    receiver = Receiver.from_file(receiver_path, fc.mach)
+    t_start = time.perf_counter()
+    features = wake_features(table, -settings.x_spans * table.span_m)
+    source = single_point_source(settings.single_point, table, settings.fmu_path, table_path)
+    pos = map_positions(table, settings.x_spans, settings.y_max_spans, settings.n_y, settings.heights_m)
+    res = run_map(receiver, table, pos, source, settings.tol_rad, progress)
+    summary = summarise(res, features, receiver.span_m)
+    region = classify(res["y_m"], res["z_m"], features, receiver.span_m)
+    out_dir = Path(out_dir)
+    rows, cols = _map_rows(res, region)
+    _atomic_write(out_dir / "study.csv", _csv_bytes(rows, cols))
+    doc = {
+        "settings": asdict(settings),
+        "table": {"path": str(table_path), "tanker": table.meta.get("tanker", "?"), "span_m": table.span_m,
+                  "V_mps": fc.V_mps, "rho_kgpm3": fc.rho_kgpm3, "mach": fc.mach},
+        "receiver": {"path": str(receiver_path), "name": receiver.aircraft.name, "span_m": receiver.span_m,
+                     "mass_kg": receiver.mass_kg, "n_panels": receiver.n,
+                     "free_flight_theta_deg": math.degrees(free_flight_trim(receiver, fc.V_mps, fc.rho_kgpm3))},
+        "wake_features": dict(features.as_dict(), filaments_yz_m=features.filaments_yz_m.tolist()),
+        "summary": summary,
+        "timings_s": res["timings_s"], "outer_iterations": res["outer_iterations"],
+        "single_point_source": settings.single_point,
+    }
+    if span_ratio:
+        sr = span_ratio_study(receiver_path, table, features, source, settings, progress)
+        _atomic_write(out_dir / "span_ratio.csv", _csv_bytes(sr, list(sr[0])))
+        doc["span_ratio"] = sr
+    doc["timings_s"]["total"] = time.perf_counter() - t_start
+    _atomic_write(out_dir / "study.json", json.dumps(doc, indent=1).encode())
+    if plots:
+        doc["plots"] = [str(p) for p in plot_study(out_dir)]
+    return doc
+
+
+def _floats(text):
+    try:
+        return tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def main(argv=None):
+    """``python -m aarwake.study``: the accuracy study of the single-point model."""
+    d = StudySettings()
+    ap = argparse.ArgumentParser(prog="python -m aarwake.study", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--table", default=None, help="wake table (.npz); default: the shipped VC10 table")
+    ap.add_argument("--receiver", default=None, help="receiver TOML; default: the shipped tornado.toml")
+    ap.add_argument("-o", "--out", default="study", help="output folder (default: ./study)")
+    ap.add_argument("--n-y", type=int, default=d.n_y, help=f"positions across y (default {d.n_y})")
+    ap.add_argument("--heights", type=_floats, default=d.heights_m, metavar="Z1,Z2,...",
+                    help="heights below the wing apex, m (default %(default)s)")
+    ap.add_argument("--span-ratios", type=_floats, default=d.span_ratios, metavar="R1,R2,...",
+                    help="receiver / tanker span ratios of the span-ratio study (default %(default)s)")
+    ap.add_argument("--no-span-ratio", action="store_true", help="skip the span-ratio study")
+    ap.add_argument("--single-point", choices=("direct", "fmu"), default=d.single_point,
+                    help="where the single-point inputs come from: in-process numpy or fmpy co-simulation")
+    ap.add_argument("--fmu", default=None, help="the FMU for --single-point fmu (default build/AARWake.fmu)")
+    a = ap.parse_args(argv)
+    fmu = a.fmu or ("build/AARWake.fmu" if a.single_point == "fmu" else None)
+    s = StudySettings(n_y=a.n_y, heights_m=a.heights, span_ratios=a.span_ratios, single_point=a.single_point,
+                      fmu_path=fmu, fig4_heights_m=tuple(h for h in d.fig4_heights_m if h in a.heights) or a.heights[:3])
+    try:
+        doc = run_study(a.table, a.receiver, a.out, s, span_ratio=not a.no_span_ratio)
+    except (ValueError, OSError) as exc:
+        print(f"aarwake study: {exc}", file=sys.stderr)
+        return 2
+    reg = doc["summary"]["regions"]
+    print(f"wrote {a.out}: {reg['all']['n_positions']} positions; |dCl| over {CRITERION_CL:g} at "
+          f"{reg['clear']['n_over_criterion']} of {reg['clear']['n_positions']} clear positions, "
+          f"{reg['tip']['n_over_criterion']} of {reg['tip']['n_positions']} in the tip region, "
+          f"{reg['kink']['n_over_criterion']} of {reg['kink']['n_positions']} in the kink band; "
+          f"{doc['timings_s']['total']:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

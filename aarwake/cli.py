@@ -557,8 +557,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "receiver sees and plot it.")
     p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")
     p.add_argument("--fmu", metavar="FMU", help="FMU to use or build (default: build/AARWake.fmu)")
-    p.add_argument("-o", "--output", default="demo_traverse.png", metavar="PNG",
-                   help="plot to write (default: demo_traverse.png)")
+    p.add_argument("-o", "--output", default="build/demo_traverse.png", metavar="PNG",
+                   help="plot to write (default: build/demo_traverse.png)")
     p.add_argument("--x-spans", type=float, default=1.0, metavar="S",
                    help="distance behind the apex in tanker spans (default 1)")
     p.add_argument("--z", type=float, default=None, metavar="M",

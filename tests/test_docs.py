@@ -1,0 +1,141 @@
+"""The documentation runs: its snippets, the command outputs it quotes, its links.
+
+- Every ``>>>`` example in README.md and docs/*.md runs as a doctest (``tmp`` is a scratch folder;
+  the working directory is the repository root).
+- Every fenced ```python block that follows a ``<!-- run -->`` line runs as a script in a
+  scratch folder that holds ``build/AARWake.fmu`` built from a small table and the table itself
+  as ``table.npz``, and must exit 0 (the FMU embedding snippets of docs/fmu.md).
+- Every block after ``<!-- output-of: aarwake ARGS -->`` must be what ``aarwake ARGS`` prints now
+  (run from the repository root). ``python tests/test_docs.py --update`` rewrites those blocks.
+- Every relative link and image in them points at a file that exists.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import doctest
+import io
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+OUTPUT_OF = re.compile(r"<!-- output-of: (aarwake [^>]*?) -->\n```text\n(.*?)```", re.S)
+RUN_BLOCK = re.compile(r"<!-- run -->\n```python\n(.*?)```", re.S)
+LINK = re.compile(r"!?\[[^\]]*\]\(([^)#\s]+)(?:#[^)]*)?\)")
+
+
+def _ids(path):
+    return str(path.relative_to(ROOT))
+
+
+def _aarwake_output(args: str) -> str:
+    """What ``aarwake ARGS`` prints to stdout, run in-process from the repository root."""
+    from aarwake.cli import main
+
+    buf = io.StringIO()
+    here, columns = os.getcwd(), os.environ.get("COLUMNS")
+    os.chdir(ROOT)  # contextlib.chdir is Python 3.11+, the project supports 3.10
+    os.environ["COLUMNS"] = "100"  # argparse wraps help to the terminal's width
+    try:
+        with contextlib.redirect_stdout(buf):
+            try:
+                code = main(shlex.split(args)[1:])
+            except SystemExit as exc:  # --help exits
+                code = exc.code
+    finally:
+        os.chdir(here)
+        if columns is None:
+            os.environ.pop("COLUMNS")
+        else:
+            os.environ["COLUMNS"] = columns
+    assert code == 0, f"'{args}' exited with {code}"
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize("path", [p for p in DOCS if ">>> " in p.read_text()], ids=_ids)
+def test_doctests(path, tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    result = doctest.testfile(str(path), module_relative=False, globs={"tmp": tmp_path},
+                              optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, verbose=False)
+    assert result.failed == 0, f"{result.failed} of {result.attempted} examples in {path.name} failed (output above)"
+
+
+def _output_blocks():
+    return [(p, m.group(1), m.group(2)) for p in DOCS for m in OUTPUT_OF.finditer(p.read_text())]
+
+
+@pytest.mark.parametrize("path, args, quoted", _output_blocks(),
+                         ids=[f"{p.name}: {a}" for p, a, _ in _output_blocks()])
+def test_quoted_command_output_is_current(path, args, quoted):
+    assert _aarwake_output(args) == quoted, (
+        f"{path.name} quotes an old output of '{args}'; run 'python tests/test_docs.py --update'")
+
+
+def _run_blocks():
+    return [(p, k, m.group(1)) for p in DOCS for k, m in enumerate(RUN_BLOCK.finditer(p.read_text()))]
+
+
+@pytest.fixture(scope="module")
+def fmu_folder(tmp_path_factory):
+    from aarwake.fmu import build_fmu, horseshoe_table
+
+    folder = tmp_path_factory.mktemp("snippets")
+    horseshoe_table(folder / "table.npz", spacing_m=2.5)
+    build_fmu(folder / "table.npz", folder / "build" / "AARWake.fmu")
+    return folder
+
+
+@pytest.mark.parametrize("path, k, code", _run_blocks(), ids=[f"{p.name}-{k}" for p, k, _ in _run_blocks()])
+def test_run_blocks(path, k, code, fmu_folder):
+    script = fmu_folder / f"snippet_{path.stem}_{k}.py"
+    script.write_text(code)
+    proc = subprocess.run([sys.executable, str(script)], cwd=fmu_folder, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, f"snippet {k} of {path.name} failed:\n{proc.stdout}\n{proc.stderr}"
+
+
+#: docs that other parts of the project are still writing; linked already, checked once they exist
+PENDING_DOCS = {"fmu.md", "tanker_wake.md", "accuracy.md"}
+
+
+@pytest.mark.parametrize("path", DOCS, ids=_ids)
+def test_relative_links_resolve(path):
+    text = re.sub(r"```.*?```", "", path.read_text(), flags=re.S)  # links inside code are not links
+    missing = [target for target in LINK.findall(text)
+               if not re.match(r"[a-z]+:", target) and not (path.parent / target).exists()]
+    pending = [m for m in missing if Path(m).name in PENDING_DOCS]
+    assert missing == pending, f"{path.name} links to missing files: {sorted(set(missing) - set(pending))}"
+    if pending:
+        pytest.xfail(f"{path.name} links to docs not written yet: {sorted(set(pending))}")
+
+
+def test_docs_index_lists_every_doc():
+    index = (ROOT / "docs" / "README.md").read_text()
+    for doc in sorted((ROOT / "docs").glob("*.md")):
+        if doc.name != "README.md":
+            assert f"({doc.name})" in index, f"docs/README.md does not link {doc.name}"
+
+
+def update():
+    """Rewrite every output-of block with what the command prints now."""
+    for path in DOCS:
+        text = path.read_text()
+        new = OUTPUT_OF.sub(lambda m: f"<!-- output-of: {m.group(1)} -->\n```text\n{_aarwake_output(m.group(1))}```",
+                            text)
+        if new != text:
+            path.write_text(new)
+            print(f"updated {path.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] == ["--update"]:
+        update()
+    else:
+        sys.exit("usage: python tests/test_docs.py --update   (rewrites the quoted command outputs)")

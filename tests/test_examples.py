@@ -1,0 +1,56 @@
+"""Every script in examples/ runs as a user would run it (a subprocess), at small settings.
+
+Each example takes ``--table`` so that the tests hand it a small horseshoe table in tmp_path;
+an example missing from SMALL_SETTINGS runs with no arguments (on the shipped table).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
+
+#: example file name -> (arguments, a line its output must contain); {table} and {out} are filled in
+SMALL_SETTINGS = {
+    "fmpy_traverse.py": (["--table", "{table}", "--rows", "3"], "lateral traverse"),
+    # the example itself fails unless libcosim's outputs equal the package's to 1e-9
+    "libcosim_cosim.py": (["--table", "{table}", "--points", "3"], "largest difference from aarwake.single_point"),
+    "plot_wake.py": (["--table", "{table}", "--out-dir", "{out}"], "vertical_profile.png"),
+    "single_point_in_python.py": (["--table", "{table}"], "gives the same numbers"),
+}
+
+
+@pytest.fixture(scope="module")
+def small_table(tmp_path_factory):
+    from aarwake.fmu import horseshoe_table
+
+    path = tmp_path_factory.mktemp("table") / "small.npz"
+    horseshoe_table(path, spacing_m=2.5)
+    return path
+
+
+def test_there_are_examples():
+    assert len(EXAMPLES) >= 4
+
+
+@pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
+def test_example_runs(script, small_table, tmp_path):
+    args, expected = SMALL_SETTINGS.get(script.name, ([], ""))
+    args = [a.format(table=small_table, out=tmp_path / "out") for a in args]
+    proc = subprocess.run([sys.executable, str(script), *args], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, f"{script.name} failed:\n{proc.stdout}\n{proc.stderr}"
+    assert expected in proc.stdout
+    assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
+def test_example_has_a_docstring_and_help(script):
+    proc = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and "usage:" in proc.stdout
+    assert script.read_text().lstrip().startswith('"""')

@@ -164,7 +164,7 @@ class StudySettings:
     span_ratios: tuple = (0.3, 0.6, 0.91, 1.12)
     span_ratio_n_y: int = 18
     span_ratio_heights_m: tuple = (-4.0, 2.0, 8.0, 14.0)
-    single_point: str = "direct"
+    single_point: str = "fmu"
     fmu_path: str | None = None
     tol_rad: float = 1e-8
 
@@ -489,7 +489,7 @@ def run_study(table_path=None, receiver_path=None, out_dir="study", settings: St
     """
     from .receiver import Receiver, default_receiver_path, flight_condition
     from .table import default_table_path, load_table
-    from .trim import free_flight_trim, single_point_source
+    from .trim import single_point_source
 
     settings = (settings or StudySettings()).validate()
     table_path = default_table_path() if table_path is None else Path(table_path)
@@ -499,7 +499,25 @@ def run_study(table_path=None, receiver_path=None, out_dir="study", settings: St
     receiver = Receiver.from_file(receiver_path, fc.mach)
     t_start = time.perf_counter()
     features = wake_features(table, -settings.x_spans * table.span_m)
-    source = single_point_source(settings.single_point, table, settings.fmu_path, table_path)
+    source = single_point_source(settings.single_point, table, settings.fmu_path, Path(table_path).resolve())
+    try:
+        doc = _study(receiver, table, table_path, receiver_path, source, settings, features, out_dir, span_ratio,
+                     progress)
+    finally:
+        if hasattr(source, "close"):
+            source.close()
+    doc["timings_s"]["total"] = time.perf_counter() - t_start
+    _atomic_write(Path(out_dir) / "study.json", json.dumps(doc, indent=1).encode())
+    if plots:
+        doc["plots"] = [str(p) for p in plot_study(out_dir)]
+    return doc
+
+
+def _study(receiver, table, table_path, receiver_path, source, settings, features, out_dir, span_ratio, progress):
+    from .receiver import flight_condition
+    from .trim import free_flight_trim
+
+    fc = flight_condition(table)
     pos = map_positions(table, settings.x_spans, settings.y_max_spans, settings.n_y, settings.heights_m)
     res = run_map(receiver, table, pos, source, settings.tol_rad, progress)
     summary = summarise(res, features, receiver.span_m)
@@ -523,10 +541,6 @@ def run_study(table_path=None, receiver_path=None, out_dir="study", settings: St
         sr = span_ratio_study(receiver_path, table, features, source, settings, progress)
         _atomic_write(out_dir / "span_ratio.csv", _csv_bytes(sr, list(sr[0])))
         doc["span_ratio"] = sr
-    doc["timings_s"]["total"] = time.perf_counter() - t_start
-    _atomic_write(out_dir / "study.json", json.dumps(doc, indent=1).encode())
-    if plots:
-        doc["plots"] = [str(p) for p in plot_study(out_dir)]
     return doc
 
 
@@ -551,10 +565,12 @@ def main(argv=None):
                     help="receiver / tanker span ratios of the span-ratio study (default %(default)s)")
     ap.add_argument("--no-span-ratio", action="store_true", help="skip the span-ratio study")
     ap.add_argument("--single-point", choices=("direct", "fmu"), default=d.single_point,
-                    help="where the single-point inputs come from: in-process numpy or fmpy co-simulation")
-    ap.add_argument("--fmu", default=None, help="the FMU for --single-point fmu (default build/AARWake.fmu)")
+                    help="where the single-point inputs come from: fmpy co-simulation of the FMU (default) or "
+                    "the same numpy code in-process")
+    ap.add_argument("--fmu", default=None, help="the FMU for --single-point fmu (default: built from the table "
+                    "into a temporary folder, about 2 s)")
     a = ap.parse_args(argv)
-    fmu = a.fmu or ("build/AARWake.fmu" if a.single_point == "fmu" else None)
+    fmu = a.fmu
     s = StudySettings(n_y=a.n_y, heights_m=a.heights, span_ratios=a.span_ratios, single_point=a.single_point,
                       fmu_path=fmu, fig4_heights_m=tuple(h for h in d.fig4_heights_m if h in a.heights) or a.heights[:3])
     try:

@@ -121,12 +121,23 @@ class FmuSinglePoint:
 
 
 def single_point_source(kind, table, fmu_path=None, table_path=""):
-    """``"direct"`` (in-process numpy) or ``"fmu"`` (fmpy co-simulation of ``fmu_path``)."""
+    """``"direct"`` (in-process numpy) or ``"fmu"`` (fmpy co-simulation of ``fmu_path``).
+
+    For ``"fmu"`` without ``fmu_path`` the FMU is built from the table's file (``table.source``)
+    into a temporary folder (:func:`aarwake.fmu.build_fmu`, about 2 s), so the single-point inputs
+    come from the very table the exact model uses.
+    """
     if kind == "direct":
         return DirectSinglePoint(table)
     if kind == "fmu":
         if fmu_path is None:
-            raise ValueError("the FMU single-point source needs fmu_path (build it with 'python build_fmu.py')")
+            import tempfile
+
+            from .fmu import build_fmu
+
+            folder = tempfile.mkdtemp(prefix="aarwake-study-fmu-")
+            fmu_path = build_fmu(table.source, f"{folder}/AARWake.fmu")
+            table_path = ""  # the FMU embeds this very table
         return FmuSinglePoint(fmu_path, table.V_ref_mps, table_path)
     raise ValueError(f"single-point source must be 'direct' or 'fmu', got {kind!r}")
 

@@ -158,19 +158,17 @@ def _cmd_study(args):
     if args.heights is not None and len(args.heights.split(",")) < 2:
         # the map's contours need two heights at least
         raise CliError(f"--heights needs at least two heights, got {args.heights}; e.g. --heights=-2,4")
-    forward = ["--table", str(table), "--receiver", str(receiver), "-o", str(out_dir),
-               "--single-point", args.single_point]
+    forward = ["--table", str(table), "--receiver", str(receiver), "-o", str(out_dir)]
     if args.quick:
         forward += _QUICK_STUDY
     for flag, value in (("--n-y", args.n_y), ("--heights", args.heights), ("--span-ratios", args.span_ratios),
-                        ("--fmu", args.fmu)):
+                        ("--single-point", args.single_point), ("--fmu", args.fmu)):
         if value is not None:
             forward.append(f"{flag}={value}")  # '=': a value like -2,4 must not look like an option
     if args.no_span_ratio:
         forward.append("--no-span-ratio")
-    if args.single_point == "fmu":
-        fmu = Path(args.fmu or "build/AARWake.fmu")
-        _existing_file(fmu, "FMU", "build it with 'aarwake build-fmu' or give --fmu PATH")
+    if args.fmu is not None:
+        _existing_file(args.fmu, "FMU", "build it with 'aarwake build-fmu' or leave --fmu out")
     from . import study  # numba and the receiver model: only for this subcommand
 
     return study.main(forward)
@@ -524,9 +522,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--span-ratios", type=_floats, default=None, metavar="R1,R2,...",
                    help="receiver / tanker span ratios of the span-ratio study (default 0.3,0.6,0.91,1.12)")
     p.add_argument("--no-span-ratio", action="store_true", help="skip the span-ratio study")
-    p.add_argument("--single-point", choices=("direct", "fmu"), default="direct",
-                   help="single-point inputs from the package in-process (direct) or from the FMU through fmpy")
-    p.add_argument("--fmu", metavar="FMU", help="the FMU for --single-point fmu (default: build/AARWake.fmu)")
+    p.add_argument("--single-point", choices=("direct", "fmu"), default=None,
+                   help="single-point inputs from the package in-process (direct) or from the FMU through fmpy "
+                   "(default: the study's own)")
+    p.add_argument("--fmu", metavar="FMU", help="the FMU for --single-point fmu (default: the study's own)")
     p.set_defaults(func=_cmd_study)
 
     p = sub.add_parser("plot", help="PNG plots of the wake, the axes drawing and the study's figures",

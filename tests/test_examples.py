@@ -34,8 +34,9 @@ def small_table(tmp_path_factory):
     return path
 
 
-def test_there_are_examples():
-    assert len(EXAMPLES) >= 4
+def test_the_examples_are_there():
+    names = {p.name for p in EXAMPLES}
+    assert {"libcosim_cosim.py", "plot_wake.py", "single_point_in_python.py"} <= names
 
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)

@@ -55,7 +55,11 @@ def _table_path(arg):
     if arg is None:
         return _existing_file(default_table_path(), "the shipped table",
                               "regenerate it with 'aarwake regenerate' or give --table PATH")
-    return _existing_file(arg, "table", "give the path of a .npz table written by 'aarwake regenerate'")
+    path = _existing_file(arg, "table", "give the path of a .npz table written by 'aarwake regenerate'")
+    if path.suffix != ".npz":
+        raise CliError(f"table {path} is not a .npz file; give the path of a .npz table written by "
+                       "'aarwake regenerate'")
+    return path
 
 
 def _writable_dir(path, what):

@@ -120,6 +120,9 @@ def test_wrong_suffixes(small_table, tmp_path, capsys):
     other.write_text("hello")
     assert main(["info", str(other)]) == 2
     assert ".npz" in _error_line(capsys)
+    assert main(["build-fmu", "--table", str(other)]) == 2
+    line = _error_line(capsys)
+    assert str(other) in line and "not a .npz file" in line
 
 
 def test_no_traceback_from_the_console_script(tmp_path):

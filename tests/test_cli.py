@@ -190,6 +190,12 @@ def test_demo_runs_and_agrees_with_the_package(small_table, tmp_path, monkeypatc
     # second run: the FMU is current and reused
     assert main(["demo", "--table", str(small_table), "--points", "3", "-o", "traverse.png"]) == 0
     assert "using build/AARWake.fmu" in capsys.readouterr().out
+    # another table: the FMU is rebuilt from it
+    other = tmp_path / "other.npz"
+    horseshoe_table(other, spacing_m=2.5, V_ref_mps=150.0)
+    assert main(["demo", "--table", str(other), "--points", "3", "-o", "traverse.png"]) == 0
+    out = capsys.readouterr().out
+    assert "building build/AARWake.fmu" in out and "V_tanker = 150.00 m/s" in out
 
 
 def test_demo_traverse_matches_single_point(small_fmu, small_table):

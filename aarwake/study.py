@@ -394,7 +394,14 @@ def plot_study(out_dir, fig4_heights_m=None):
     doc = json.loads((out_dir / "study.json").read_text())
     with open(out_dir / "study.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
-    col = {k: np.array([float(r[k]) if k != "region" else 0.0 for r in rows]) for k in rows[0] if k not in ("region", "in_table")}
+    col = {}
+    for k in rows[0]:
+        try:
+            col[k] = np.array([float(r[k]) for r in rows])
+        except ValueError:  # the region names and the True/False flags
+            continue
+    trimmed = np.array([r["trimmed"] == "True" for r in rows])
+    col = {k: v[trimmed] for k, v in col.items()}
     feat = doc["wake_features"]
     bR = doc["receiver"]["span_m"]
     yc, zc = feat["tip_centre_yz_m"]

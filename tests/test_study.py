@@ -1,0 +1,159 @@
+"""The accuracy study on the shipped VC10 table: the note's findings, as measured here, on a coarse map.
+
+The findings asserted (the note's, about the Tornado one span behind the VC10):
+
+- |dCl| <= 0.001 everywhere except within one receiver span of the tip vortex's centre and in a
+  band behind the trailing-edge kink, with larger errors inside both;
+- per-surface rates (fin: P2w, R2w) beat P1w and R1w on every surface for CY and Cn;
+- the single-point error grows with the span ratio.
+
+The regions come from the table's own segments (wake_features), the kink from the tanker file's
+planform is only used to check that they were found where the geometry puts them.
+"""
+
+import csv
+import json
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aarwake.receiver import Receiver, default_receiver_path, flight_condition
+from aarwake.study import (CRITERION_CL, StudySettings, classify, main, map_positions, run_map, run_study,
+                           span_ratio_study, summarise, wake_features)
+from aarwake.table import default_table_path, load_table
+from aarwake.trim import DirectSinglePoint, FmuSinglePoint
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def table():
+    return load_table(default_table_path())
+
+
+@pytest.fixture(scope="module")
+def features(table):
+    return wake_features(table)
+
+
+@pytest.fixture(scope="module")
+def tornado(table):
+    return Receiver.from_file(default_receiver_path(), flight_condition(table).mach)
+
+
+# positions chosen to visit every region: the centreline, behind the kink (in and near the sheet),
+# the tip vortex, and below and outboard of it (clear)
+Y_M = (0.0, 3.0, 6.0, 7.5, 16.0, 21.7, 26.0, 33.0)
+Z_M = (0.0, 1.5, 8.0, 16.0)
+
+
+@pytest.fixture(scope="module")
+def coarse(table, tornado):
+    pos = np.array([(-table.span_m, y, z) for y in Y_M for z in Z_M])
+    return run_map(tornado, table, pos, DirectSinglePoint(table), progress=False)
+
+
+def test_wake_features_are_where_the_tanker_geometry_puts_them(table, features):
+    planform = tomllib.loads((ROOT / "aarwake/aircraft/vc10.toml").read_text())["planform"]
+    assert features.kink_te_y_m == pytest.approx(planform["kink_y_m"], abs=1e-6)
+    semispan = 0.5 * table.span_m
+    yc, zc = features.tip_centre_yz_m
+    # one span behind, the tip vortex has moved inboard of the tip and lies near the wing's height
+    assert 0.85 * semispan < yc < semispan and abs(zc) < 0.05 * table.span_m
+    assert np.hypot(yc - features.tip_filament_yz_m[0], zc - features.tip_filament_yz_m[1]) < 1.0
+    # the kink's line vortex has hardly moved sideways; the sheet has descended
+    assert features.kink_yz_m[0] == pytest.approx(planform["kink_y_m"], abs=0.5)
+    assert features.kink_yz_m[1] > 0
+
+
+def test_trim_balances_weight_in_every_model(coarse, tornado, table):
+    fc = flight_condition(table)
+    CL_w = tornado.weight_N / (fc.q_Pa * tornado.aircraft.S_ref_m2)
+    assert coarse["trimmed"].all()
+    for m in ("exact", "sp", "sp1"):
+        assert np.allclose(coarse[f"CL_{m}"], CL_w, rtol=1e-9)
+        assert np.all(np.abs(coarse[f"theta_deg_{m}"]) < 15)
+    # the pitch differs between the models where the wake does (the trim is per model)
+    assert np.abs(coarse["dtheta_deg_sp"]).max() > 0.05
+
+
+def test_rolling_moment_error_is_within_the_criterion_outside_the_two_regions(coarse, features, tornado):
+    region = classify(coarse["y_m"], coarse["z_m"], features, tornado.span_m)
+    err = np.abs(coarse["dCl_sp"])
+    for name in ("clear", "tip", "kink"):
+        assert (region == name).sum() >= 3, name
+    clear = region == "clear"
+    # off the centreline too (where symmetry makes dCl vanish): a real test of the criterion
+    assert (clear & (coarse["y_m"] > 10)).sum() >= 2
+    assert err[clear].max() <= CRITERION_CL
+    assert np.abs(coarse["Cl_exact"][clear & (coarse["y_m"] > 10)]).max() > CRITERION_CL
+    # larger errors inside both regions
+    assert err[region == "tip"].max() > 10 * CRITERION_CL
+    assert err[region == "kink"].max() > 2 * CRITERION_CL
+
+
+def test_per_surface_rates_beat_p1_everywhere_for_side_force_and_yaw(coarse, features, tornado):
+    s = summarise(coarse, features, tornado.span_m)["regions"]["clear"]
+    for c in ("CY", "Cn"):
+        assert s[f"d{c}_sp"]["rms"] < 0.5 * s[f"d{c}_sp1"]["rms"], c
+        assert s[f"d{c}_sp"]["max"] < s[f"d{c}_sp1"]["max"], c
+    # the note's "errors of up to 30 %" with P1w on the fin: tens of per cent here as well
+    assert s["CY_max_rel_error_sp1"] > 0.1 and s["CY_max_rel_error_sp"] < 0.05
+
+
+def test_single_point_error_grows_with_span_ratio(table, features):
+    settings = StudySettings(span_ratios=(0.3, 0.91), span_ratio_n_y=4, span_ratio_heights_m=(4.0, 12.0))
+    rows = span_ratio_study(default_receiver_path(), table, features, DirectSinglePoint(table), settings,
+                            progress=False)
+    small, large = rows
+    assert large["span_m"] == pytest.approx(0.91 * table.span_m)
+    assert large["median_abs_dCl"] > 3 * small["median_abs_dCl"]
+    assert large["fraction_over_criterion"] > small["fraction_over_criterion"]
+
+
+def test_fmu_and_direct_single_point_agree(tmp_path, table):
+    from aarwake.fmu import build_fmu
+
+    fmu = build_fmu(default_table_path(), tmp_path / "AARWake.fmu")
+    rng = np.random.default_rng(7)
+    n = 12
+    pos = np.stack((rng.uniform(-60, -30, n), rng.uniform(-30, 30, n), rng.uniform(-5, 10, n)), axis=1)
+    att = [rng.uniform(-0.2, 0.2, n) for _ in range(3)]
+    source = FmuSinglePoint(fmu, table.V_ref_mps)
+    try:
+        got = source.sample(pos, *att)
+    finally:
+        source.close()
+    want = DirectSinglePoint(table).sample(pos, *att)
+    assert np.array_equal(got["in_table"], want["in_table"])
+    for k, v in want.items():
+        if k != "in_table":
+            assert np.allclose(got[k], v, rtol=1e-12, atol=1e-12 * np.abs(v).max()), k
+
+
+def test_run_study_writes_results_and_plots(tmp_path):
+    settings = StudySettings(n_y=4, heights_m=(2.0, 8.0), fig4_heights_m=(2.0, 8.0), span_ratios=(0.6,),
+                             span_ratio_n_y=2, span_ratio_heights_m=(4.0,), single_point="direct")
+    doc = run_study(None, None, tmp_path, settings, progress=False)
+    for name in ("study.csv", "study.json", "span_ratio.csv", "fig4_rolling_moment.png", "dCl_map.png",
+                 "span_ratio.png"):
+        assert (tmp_path / name).stat().st_size > 100, name
+    rows = list(csv.DictReader(open(tmp_path / "study.csv")))
+    assert len(rows) == 8 and {"Cl_exact", "Cl_sp", "dCl_sp", "theta_deg_exact", "region"} <= set(rows[0])
+    saved = json.loads((tmp_path / "study.json").read_text())
+    assert saved["summary"]["regions"]["all"]["n_positions"] == 8
+    assert saved["wake_features"]["kink_te_y_m"] == doc["wake_features"]["kink_te_y_m"]
+    assert not list(tmp_path.glob("*.part"))
+
+
+def test_command_line_help_and_bad_input(capsys, tmp_path):
+    with pytest.raises(SystemExit) as exit_:
+        main(["--help"])
+    assert exit_.value.code == 0 and "--single-point" in capsys.readouterr().out
+    assert main(["--table", str(tmp_path / "missing.npz"), "-o", str(tmp_path)]) == 2
+    assert "missing.npz" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="span ratios"):
+        StudySettings(span_ratios=(0.3, -1.0)).validate()

@@ -2,9 +2,9 @@
 
 - Every ``>>>`` example in README.md and docs/*.md runs as a doctest (``tmp`` is a scratch folder;
   the working directory is the repository root).
-- Every fenced ```python block that follows a ``<!-- run -->`` line runs as a script in a
-  scratch folder that holds ``build/AARWake.fmu`` built from a small table and the table itself
-  as ``table.npz``, and must exit 0 (the FMU embedding snippets of docs/fmu.md).
+- Every fenced ```python block runs as a script (unless the line before it is ``<!-- no-run -->``)
+  in a scratch folder that holds ``build/AARWake.fmu`` built from a small table, and that table
+  as ``table.npz``; it must exit 0 (the FMU embedding snippets of docs/fmu.md are such blocks).
 - Every block after ``<!-- output-of: aarwake ARGS -->`` must be what ``aarwake ARGS`` prints now
   (run from the repository root). ``python tests/test_docs.py --update`` rewrites those blocks.
 - Every relative link and image in them points at a file that exists.
@@ -19,6 +19,7 @@ import os
 import re
 import shlex
 import subprocess
+import textwrap
 import sys
 from pathlib import Path
 
@@ -27,7 +28,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 OUTPUT_OF = re.compile(r"<!-- output-of: (aarwake [^>]*?) -->\n```text\n(.*?)```", re.S)
-RUN_BLOCK = re.compile(r"<!-- run -->\n```python\n(.*?)```", re.S)
+RUN_BLOCK = re.compile(r"^([ ]*)```python\n(.*?)^[ ]*```", re.S | re.M)
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)#\s]+)(?:#[^)]*)?\)")
 
 
@@ -79,7 +80,13 @@ def test_quoted_command_output_is_current(path, args, quoted):
 
 
 def _run_blocks():
-    return [(p, k, m.group(1)) for p in DOCS for k, m in enumerate(RUN_BLOCK.finditer(p.read_text()))]
+    blocks = []
+    for p in DOCS:
+        text = p.read_text()
+        for k, m in enumerate(RUN_BLOCK.finditer(text)):
+            if not text[:m.start()].rstrip().endswith("<!-- no-run -->"):
+                blocks.append((p, k, textwrap.dedent(m.group(2))))
+    return blocks
 
 
 @pytest.fixture(scope="module")

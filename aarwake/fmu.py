@@ -124,7 +124,9 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
                 sys.modules.pop(SLAVE_MODULE, None)
             else:
                 sys.modules[SLAVE_MODULE] = saved_module
-        complete_model_description(raw_fmu, units=_slave_units(slave_path))
+        # pythonfmu writes starts with 16 digits; these two must round-trip exactly
+        complete_model_description(raw_fmu, units=_slave_units(slave_path),
+                                   starts={"V_tanker": loaded.V_ref_mps, "x": -loaded.span_m})
         fd, tmp = tempfile.mkstemp(prefix=output_path.name + ".", suffix=".part", dir=output_path.parent)
         os.close(fd)
         try:
@@ -140,13 +142,15 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
 
 
 # ---------------------------------------------------------------------- model description
-def complete_model_description(fmu_path, units: dict) -> None:
+def complete_model_description(fmu_path, units: dict, starts: dict | None = None) -> None:
     """Complete pythonfmu's modelDescription.xml inside ``fmu_path`` and rewrite the zip atomically.
 
     Adds UnitDefinitions (m, rad, m/s, rad/s), the unit of every Real (``units``: name -> unit),
-    ModelStructure/InitialUnknowns (every output, which is calculated at initialization), and
-    checks that every variable has a description and that a DefaultExperiment is present.
+    ModelStructure/InitialUnknowns (every output, which is calculated at initialization), writes
+    the Real start values in ``starts`` (name -> float) with all 17 digits, and checks that every
+    variable has a description and that a DefaultExperiment is present.
     """
+    starts = dict(starts or {})
     fmu_path = Path(fmu_path)
     with zipfile.ZipFile(fmu_path) as zf:
         entries = [(info, zf.read(info)) for info in zf.infolist()]
@@ -180,9 +184,18 @@ def complete_model_description(fmu_path, units: dict) -> None:
             if units[name] not in UNITS:
                 raise FmuBuildError(f"unit '{units[name]}' of '{name}' is not among {sorted(UNITS)}")
             real.set("unit", units[name])
+            if name in starts:
+                if real.get("start") is None:
+                    raise FmuBuildError(f"variable '{name}' has no start value to set")
+                if float(real.get("start")) != float(f"{starts[name]:.16g}"):  # pythonfmu's rounding
+                    raise FmuBuildError(f"start of '{name}' is {real.get('start')} in the slave, "
+                                        f"{starts[name]!r} from the table")
+                real.set("start", repr(float(starts.pop(name))))
         if var.get("causality") == "output":
             output_indices.append(index)
 
+    if starts:
+        raise FmuBuildError(f"no Real variables named {sorted(starts)} to set the start of")
     structure = root.find("ModelStructure")
     for old in structure.findall("InitialUnknowns"):
         structure.remove(old)
@@ -239,17 +252,21 @@ def simulate(fmu_path, signals: np.ndarray, step_size_s: float, *, start_values=
 
 
 # ---------------------------------------------------------------------- a stand-in table
-def horseshoe_table(path, spacing_m=0.75, *, V_ref_mps=179.0, span_m=44.55, CL=0.335, area_m2=272.0,
-                    delta_m=0.45, x_range_m=(-60.0, -30.0), y_range_m=(-30.0, 30.0), z_range_m=(-10.0, 10.0)):
+def horseshoe_table(path, spacing_m=1.5, *, core_spacing_m=0.25, growth=0.05, V_ref_mps=179.0, span_m=44.55,
+                    CL=0.335, area_m2=272.0, delta_m=0.45, x_range_m=(-60.0, -30.0), y_range_m=(-30.0, 30.0),
+                    z_range_m=(-10.0, 10.0)):
     """Write a wake table of one smoothed horseshoe vortex (no roll-up) and return it.
 
     For tests, the benchmark and the examples while the shipped VC10 table is absent: the field
     is the package's kernel on three segments (bound vortex at the apex, trailing vortices at
     +-pi/4 of the semi-span, 5 spans long) of the circulation an elliptic wing of this CL
-    would have, sampled on a uniform grid of ``spacing_m`` around one span behind the tanker.
+    would have, sampled around one span behind the tanker. The grid is the table generator's
+    graded one: ``core_spacing_m`` within 1 m of the trailing vortices in y and z, growing by
+    ``growth`` per metre away from them up to ``spacing_m`` (x is uniform at ``spacing_m``).
     """
     from .kernel import induced_velocity_gradient  # numba: only here, never in the FMU
     from .table import WakeTable
+    from .tablegen import _graded_axis
 
     semi_m = np.pi / 4 * span_m / 2
     length_m = 5 * span_m
@@ -258,7 +275,10 @@ def horseshoe_table(path, spacing_m=0.75, *, V_ref_mps=179.0, span_m=44.55, CL=0
                            [[0.0, -semi_m, 0.0], [0.0, semi_m, 0.0]],
                            [[0.0, semi_m, 0.0], [-length_m, semi_m, 0.0]]])
     gamma_m = np.full(3, gamma_mps / V_ref_mps)
-    axes = [np.linspace(lo, hi, int(round((hi - lo) / spacing_m)) + 1) for lo, hi in (x_range_m, y_range_m, z_range_m)]
+    axes = [_graded_axis(*x_range_m, [], core_spacing_m, growth, spacing_m),
+            _graded_axis(*y_range_m, [(-semi_m - 1, -semi_m + 1), (semi_m - 1, semi_m + 1)],
+                         core_spacing_m, growth, spacing_m),
+            _graded_axis(*z_range_m, [(-1.0, 1.0)], core_spacing_m, growth, spacing_m)]
     points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     vel, grad = induced_velocity_gradient(points, segments_m, gamma_m, delta_m)
     shape = tuple(len(a) for a in axes)
@@ -267,7 +287,7 @@ def horseshoe_table(path, spacing_m=0.75, *, V_ref_mps=179.0, span_m=44.55, CL=0
         segments_m=segments_m, gamma_m=gamma_m,
         meta={"tanker": "horseshoe stand-in (not the VC10 table)", "V_ref_mps": V_ref_mps, "span_m": span_m,
               "area_m2": area_m2, "CL": CL, "delta_m": delta_m, "generator": f"aarwake.fmu.horseshoe_table {__version__}",
-              "settings": {"spacing_m": spacing_m}},
+              "settings": {"spacing_m": spacing_m, "core_spacing_m": core_spacing_m, "growth": growth}},
         source=str(path))
     result.save(path)
     return result

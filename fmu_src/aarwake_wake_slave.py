@@ -67,6 +67,7 @@ _VR_IN_TABLE = _N_IN + _N_OUT
 _VR_V_TANKER = _VR_IN_TABLE + 1
 #: (name, unit) of every Real, for aarwake.fmu's completion of the model description
 REAL_UNITS = {name: unit for name, unit, _ in _INPUTS + _OUTPUTS} | {"V_tanker": "m/s"}
+_KEEP_ALIVE_AFTER_FATAL = []
 
 
 def load_runtime(resources):
@@ -176,46 +177,66 @@ class AARWake(Fmi2Slave):
         try:
             self._table = self._table_module.load_table(path)
         except Exception as exc:
-            self.log(f"AARWake '{self.instance_name}': cannot use the wake table: {exc}", Fmi2Status.error)
-            raise
+            self._fail_initialization(f"cannot use the wake table: {exc}")
         if not self._V_tanker_set:
             self._real[_VR_V_TANKER] = self._table.V_ref_mps
         V = self._real[_VR_V_TANKER]
         if not (isinstance(V, float) and math.isfinite(V) and V > 0.0):
-            message = f"AARWake '{self.instance_name}': V_tanker must be a positive finite speed in m/s, got {V!r}"
-            self.log(message, Fmi2Status.error)
-            raise ValueError(message)
-        if not self._evaluate(0.0):
-            message = f"AARWake '{self.instance_name}': the initial inputs must be finite"
-            raise ValueError(message)
+            self._fail_initialization(f"V_tanker must be a positive finite speed in m/s, got {V!r}")
+        if not self._evaluate(None):
+            self._fail_initialization("the initial inputs and outputs must be finite (see the message above)")
+
+    def _fail_initialization(self, problem):
+        """Log the problem and raise: pythonfmu turns the exception into fmi2Fatal for the host."""
+        self.log(f"AARWake '{self.instance_name}': initialization failed: {problem}", Fmi2Status.error)
+        # pythonfmu 0.7.0's binary releases the instance, its class and its log queue once when an
+        # exception escapes and again in fmi2FreeInstance; one extra reference each keeps a host
+        # that frees the failed instance from crashing later (a few objects leak, on failure only)
+        _KEEP_ALIVE_AFTER_FATAL.extend((self, type(self), self.log_queue))
+        raise RuntimeError(f"AARWake '{self.instance_name}': {problem}")
 
     def do_step(self, current_time, step_size):
         try:
-            return self._evaluate(current_time + step_size)
+            return self._evaluate(current_time)
         except Exception as exc:  # an exception here would be fmi2Fatal with its message lost
-            self.log(f"AARWake '{self.instance_name}' doStep at t = {current_time!r} s failed and keeps "
-                     f"its last outputs: {type(exc).__name__}: {exc}", Fmi2Status.discard)
+            self.log(f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: "
+                     f"{type(exc).__name__}: {exc}; step discarded, outputs keep their last values",
+                     Fmi2Status.discard)
             return False
 
-    def _evaluate(self, time_s):
-        """Outputs from the current inputs; False (with a logged reason) if an input is not finite."""
+    def _evaluate(self, step_start_s):
+        """Outputs from the current inputs; False (with a logged reason) if an input or output is not finite.
+
+        ``step_start_s`` is the start of the step (None at initialization), for the log only.
+        """
         real = self._real
         x, y, z, phi, theta, psi = real[:_N_IN]
         if not math.isfinite(x + y + z + phi + theta + psi):
             bad = [f"{name} = {value!r}" for (name, _, _), value in zip(_INPUTS, real[:_N_IN])
                    if not math.isfinite(value)]
-            if bad:
-                self.log(f"AARWake '{self.instance_name}' at t = {time_s!r} s: non-finite input "
-                         f"{', '.join(bad)}; step discarded, outputs keep their last values", Fmi2Status.discard)
+            if bad:  # (else the sum of finite inputs overflowed: they are usable)
+                self._discard(step_start_s, f"non-finite input {', '.join(bad)}")
                 return False
-        real[_N_IN:_N_IN + _N_OUT], inside = self._single_point.single_point_floats(
+        outputs, inside = self._single_point.single_point_floats(
             self._table, x, y, z, phi, theta, psi, real[_VR_V_TANKER])
+        if not math.isfinite(sum(outputs)):
+            self._discard(step_start_s, f"non-finite outputs {outputs} (is V_tanker = {real[_VR_V_TANKER]!r} m/s sane?)")
+            return False
+        real[_N_IN:_N_IN + _N_OUT] = outputs
         self.in_table = inside
         if not inside and self._was_inside:
             (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m
-            self.log(f"AARWake '{self.instance_name}' at t = {time_s!r} s: receiver CG ({x:g}, {y:g}, {z:g}) m "
-                     f"left the table's grid x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m; "
+            self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m "
+                     f"is outside the table's grid x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m; "
                      "outputs use the nearest point of the grid's box until it returns (warned once "
                      "per excursion)", Fmi2Status.warning)
         self._was_inside = inside
         return True
+
+    @staticmethod
+    def _when(step_start_s):
+        return "at initialization" if step_start_s is None else f"in the step from t = {step_start_s!r} s"
+
+    def _discard(self, step_start_s, reason):
+        self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: {reason}; step discarded, "
+                 "outputs keep their last values", Fmi2Status.discard if step_start_s is not None else Fmi2Status.error)

@@ -160,7 +160,7 @@ class StudySettings:
     y_max_spans: float = 0.75
     n_y: int = 31
     heights_m: tuple = (-6.0, -4.0, -2.0, 0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0)
-    fig4_heights_m: tuple = (0.0, 4.0, 8.0, 12.0)
+    fig4_heights_m: tuple = (4.0, 6.0, 8.0, 12.0)
     span_ratios: tuple = (0.3, 0.6, 0.91, 1.12)
     span_ratio_n_y: int = 18
     span_ratio_heights_m: tuple = (-4.0, 2.0, 8.0, 14.0)

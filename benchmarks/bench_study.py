@@ -1,0 +1,80 @@
+"""Benchmark: the accuracy study's full map, both models trimmed, against the issue's 60 s target.
+
+Run by hand (not part of the test suite): ``python benchmarks/bench_study.py [--repeats N] [--n-y N]``.
+
+What is measured, in one process, on the shipped VC10 table and the shipped Tornado:
+
+- the full map of the study's defaults (``StudySettings``: 31 positions across y x 11 heights =
+  341 positions one span behind the tanker), every position trimmed in the exact model and in
+  both single-point variants (:func:`aarwake.study.run_map`), with the single-point inputs from
+  the FMU through fmpy (the study's default) and, side by side, from the same numpy code in
+  process. Each configuration runs ``--repeats`` times, interleaved (FMU, direct, FMU, ...) so
+  both see the same machine load; the figures are medians.
+- the exact model's kernel throughput: point-segment pairs per second over its resamplings
+  (one batched kernel call per resampling, all positions' control and force points together).
+
+The issue's target: the full map (>= 300 positions, both models trimmed) in <= 60 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from aarwake.receiver import Receiver, default_receiver_path, flight_condition
+from aarwake.study import StudySettings, map_positions, run_map
+from aarwake.table import default_table_path, load_table
+from aarwake.trim import single_point_source
+
+TARGET_S = 60.0
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--n-y", type=int, default=StudySettings().n_y)
+    a = ap.parse_args(argv)
+    s = StudySettings(n_y=a.n_y)
+    table = load_table(default_table_path())
+    fc = flight_condition(table)
+    t0 = time.perf_counter()
+    receiver = Receiver.from_file(default_receiver_path(), fc.mach)
+    t_receiver = time.perf_counter() - t0
+    pos = map_positions(table, s.x_spans, s.y_max_spans, s.n_y, s.heights_m)
+    sources = {"fmu": single_point_source("fmu", table), "direct": single_point_source("direct", table)}
+    # warm-up: numba compilation and the first FMU extraction are not the map's cost
+    run_map(receiver, table, pos[:4], sources["direct"], progress=False)
+    runs = {k: [] for k in sources}
+    for _ in range(a.repeats):
+        for name, src in sources.items():
+            t = time.perf_counter()
+            res = run_map(receiver, table, pos, src, s.tol_rad, progress=False)
+            total = time.perf_counter() - t
+            runs[name].append((total, res["timings_s"], res["outer_iterations"]))
+    sources["fmu"].close()
+    n_points = receiver.sample_points_m().shape[0]
+    n_seg = table.segments_m.shape[0]
+    print(f"map: {pos.shape[0]} positions, receiver {receiver.n} panels ({n_points} wake points each), "
+          f"table {n_seg} segments; receiver set-up (lattice, LU, force influence) {t_receiver:.3f} s")
+    med = {}
+    for name, rr in runs.items():
+        tot = statistics.median(r[0] for r in rr)
+        ex = statistics.median(r[1]["exact"] for r in rr)
+        sp = statistics.median(r[1]["sp"] + r[1]["sp1"] for r in rr)
+        it = rr[0][2]
+        pairs = it["exact"] * pos.shape[0] * n_points * n_seg
+        med[name] = tot
+        print(f"single point from {name:6s}: total {tot:6.2f} s (median of {len(rr)}), exact trim {ex:6.2f} s "
+              f"({it['exact']} resamplings, {pairs / ex / 1e9:.2f} G pairs/s incl. the trim's solves), "
+              f"single-point trims {sp:5.2f} s ({it['sp']} + {it['sp1']} resamplings)")
+    print(f"ratio fmu / direct: {med['fmu'] / med['direct']:.2f}; target {TARGET_S:.0f} s: "
+          f"{'met' if max(med.values()) <= TARGET_S else 'NOT met'} (slowest median {max(med.values()):.2f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

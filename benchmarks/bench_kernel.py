@@ -15,6 +15,7 @@ target: velocity >= 0.8 G pairs/s on the project's two-core machine.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -56,7 +57,9 @@ def main(argv=None):
     ap.add_argument("--segments", type=int, default=18_000)
     ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args(argv)
+    load0 = os.getloadavg()
     res = run(args.points, args.segments, args.repeats)
+    load1 = os.getloadavg()
     print(f"kernel benchmark: {args.points} points x {args.segments} segments, float64, "
           f"{numba.get_num_threads()} numba threads, median of {args.repeats} repeats")
     print("| kernel | median time (s) | G pairs/s |")
@@ -65,6 +68,8 @@ def main(argv=None):
         print(f"| {name} | {r['median_s']:.4f} | {r['pairs_per_s'] / 1e9:.3f} |")
     v, g = res["velocity"]["pairs_per_s"], res["velocity + gradient"]["pairs_per_s"]
     print(f"ratio velocity / (velocity + gradient): {v / g:.2f}")
+    print(f"load average (1 min) before / after: {load0[0]:.2f} / {load1[0]:.2f} on {os.cpu_count()} cores "
+          "(other processes share the cores: figures are for this load)")
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
+import os
 import statistics
 import tempfile
 import time
@@ -147,6 +147,8 @@ def main(argv=None):
             print(f"| {x_spans:g} | {name} | " + " / ".join(f"{q:.1e}" for q in dv) + " | "
                   + " / ".join(f"{q:.1e}" for q in dp) + " |")
         return
+    print("load average (1, 5, 15 min) at start: " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
+          + f" on {os.cpu_count()} cores")
     stages, shape, n_seg = bench_default(args.repeats)
     print(f"default regeneration (grid {shape[0]} x {shape[1]} x {shape[2]}, {n_seg} segments), "
           f"median of {args.repeats} runs:")
@@ -159,7 +161,7 @@ def main(argv=None):
     rows = bench_scaling(args.repeats)
     print(f"\nroll-up scaling (march only), median of {args.repeats} runs:")
     print("| varied | line vortices | steps | roll-up (s) | point-segment pairs | G pairs/s |")
-    print("| --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- |")
     for kind, nf, ns, t in rows:
         # per step: predictor and corrector, n_f points each, against the wing's 6 (n_f - 1) legs,
         # the rows marched so far and the n_f extensions
@@ -172,6 +174,7 @@ def main(argv=None):
     default_ns = fil and [ns for kind, nf, ns, t in rows if kind == "filaments"][0]
     steps = [(ns, t) for kind, nf, ns, t in rows if kind == "steps"]
     steps.append((default_ns, [t for kind, nf, ns, t in rows if kind == "filaments" and nf == 61][0]))
+    print("load average at end: " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
     print(f"fitted exponent of roll-up time: vs line vortices {_slope(*zip(*fil)):.2f}, "
           f"vs steps {_slope(*zip(*sorted(steps))):.2f} (pair count model: 2 and 2)")
 

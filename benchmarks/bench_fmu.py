@@ -11,6 +11,8 @@ What is measured, in one process, side by side:
   see the same machine load; the figures are medians over all cycles. AARWake moves the
   receiver along a lateral traverse one span behind the tanker (a new position every cycle,
   attitude varying too), so the table lookup does its full work each step.
+- the model's step alone: the package's ``single_point_floats`` (what doStep runs) on the same
+  trajectory, outside FMI.
 - instantiation + initialization (fmi2Instantiate, SetupExperiment, Enter/ExitInitializationMode,
   which loads the table and computes the first outputs): the first instance in the process
   and the median of later instances.
@@ -158,6 +160,17 @@ def main(argv=None):
                 cycle_trivial(k, t)
                 cycle_aar(k, t)
 
+        # the model's own step outside FMI: the package's one-point path on the same trajectory
+        from aarwake.single_point import single_point_floats
+        from aarwake.table import load_table
+
+        table = load_table(table_path)
+        t_model = []
+        for k in range(n):
+            a = clock()
+            single_point_floats(table, -span, y_m[k], 3.0, phi_rad[k], 0.03, -0.01, table.V_ref_mps)
+            t_model.append(clock() - a)
+
         med_aar = statistics.median(t_aar)
         med_trivial = statistics.median(t_trivial)
         print(f"table: {table_path.name} ({size_mb:.1f} MB)")
@@ -167,6 +180,8 @@ def main(argv=None):
         print(f"| trivial FMU cycle, median | {med_trivial * 1e6:.1f} us | |")
         print(f"| AARWake cycle, median | {med_aar * 1e6:.1f} us | |")
         print(f"| ratio AARWake / trivial | {med_aar / med_trivial:.2f} | <= 3.0 |")
+        print(f"| the model's step alone (single_point_floats, no FMI), median | "
+              f"{statistics.median(t_model) * 1e6:.1f} us | |")
         print(f"| AARWake instantiation + initialization, first in process | {init_times[0]:.3f} s | <= 0.5 s |")
         print(f"| AARWake instantiation + initialization, median of next {len(init_times) - 1} | "
               f"{statistics.median(init_times[1:]):.3f} s | <= 0.5 s |")

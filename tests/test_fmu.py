@@ -697,3 +697,28 @@ def test_a_non_python_host_runs_the_fmu_with_libpython_preloaded(main_fmu, work,
         ref, inside = reference_outputs(main_table, np.array([[-44.55, y, 4.0]]), 0.0, 0.0, 0.0,
                                         main_table.V_ref_mps)
         assert np.allclose(values, ref[0, :3], rtol=1e-15, atol=1e-15) and row[9] == str(int(inside[0]))
+
+
+CLEAN_HOST = """
+import sys
+sys.path.insert(0, sys.argv[2])  # a broken 'aarwake' package first on the path, as a clashing install
+import fmpy
+import numpy as np
+signals = np.zeros(11, dtype=[(n, float) for n in ("time", "x", "y", "z", "phi", "theta", "psi")])
+signals["time"] = np.arange(11) * 0.01
+signals["x"], signals["y"], signals["z"] = -44.55, np.linspace(-5, 5, 11), 4.0
+result = fmpy.simulate_fmu(sys.argv[1], stop_time=0.1, step_size=0.01, input=signals, output=["w_w"])
+assert np.all(np.isfinite(result["w_w"])) and result["w_w"].max() > 0
+loaded = sorted(m for m in sys.modules if m.split(".")[0] in ("numba", "aarwake", "scipy"))
+print("LOADED", loaded)
+"""
+
+
+def test_the_fmu_needs_no_aarwake_and_no_numba_in_the_host(main_fmu, work):
+    fake = work / "clashing_install"
+    (fake / "aarwake").mkdir(parents=True, exist_ok=True)
+    (fake / "aarwake" / "__init__.py").write_text("raise ImportError('not the FMU runtime')\n")
+    done = subprocess.run([sys.executable, "-c", CLEAN_HOST, str(main_fmu), str(fake)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "LOADED []" in done.stdout

@@ -131,6 +131,7 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         os.close(fd)
         try:
             shutil.copyfile(raw_fmu, tmp)
+            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it 0600: give the FMU a normal file's mode
             os.replace(tmp, output_path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
@@ -139,6 +140,12 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         print(f"wrote {output_path} from {table_path} (grid {loaded.shape[0]} x {loaded.shape[1]} x "
               f"{loaded.shape[2]}, V_ref {loaded.V_ref_mps:g} m/s)")
     return output_path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 # ---------------------------------------------------------------------- model description

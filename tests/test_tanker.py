@@ -164,3 +164,37 @@ def test_unknown_setting_is_named(tmp_path):
     with pytest.raises(TankerError, match="rolup_spans"):
         regenerate(path, tmp_path / "t.npz", progress=False)
     assert not (tmp_path / "t.npz").exists()
+
+
+def test_a_sections_file_in_the_lattice_format_gives_the_same_tanker(tmp_path, vc10):
+    # the alternative to [planform]: [aircraft] and [[surfaces]] as the lattice core reads them
+    tanker, sol = vc10
+    secs = tanker.aircraft.surfaces[0].sections
+    rows = ",\n  ".join(f"{{ le_m = [{s.le_m[0]!r}, {s.le_m[1]!r}, {s.le_m[2]!r}], chord_m = {s.chord_m!r} }}"
+                        for s in secs)
+    text = f"""
+[aircraft]
+name = "VC10 by sections"
+S_ref_m2 = 272.4
+c_ref_m = {272.4 / 44.55!r}
+b_ref_m = 44.55
+
+[[surfaces]]
+name = "wing"
+kind = "wing"
+n_span = 30
+n_chord = 2
+sections = [
+  {rows},
+]
+
+[flight]
+mach = 0.544
+CL = 0.335
+altitude_m = 3048.0
+"""
+    path = tmp_path / "by_sections.toml"
+    path.write_text(text)
+    other = solve_tanker(load_tanker(path))
+    assert other.alpha_rad == pytest.approx(sol.alpha_rad, rel=1e-12)
+    assert np.allclose(other.gamma_m2ps, sol.gamma_m2ps, rtol=1e-12)

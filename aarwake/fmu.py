@@ -68,6 +68,11 @@ def slave_source_path() -> Path:
     """``fmu_src/aarwake_wake_slave.py`` of the source tree the package is installed from."""
     path = Path(__file__).resolve().parent.parent / "fmu_src" / f"{SLAVE_MODULE}.py"
     if not path.is_file():
+        # a non-editable install carries fmu_src/ as the package data aarwake.fmu_src
+        from importlib.resources import files
+
+        path = Path(str(files("aarwake.fmu_src") / f"{SLAVE_MODULE}.py"))
+    if not path.is_file():
         raise FmuBuildError(f"the FMU's slave source {path} is missing: build the FMU from a source "
                             "checkout of aarwake (pip install -e .)")
     return path

@@ -73,7 +73,7 @@ def _output_blocks():
 
 
 @pytest.mark.parametrize("path, args, quoted", _output_blocks(),
-                         ids=[f"{p.name}: {a}" for p, a, _ in _output_blocks()])
+                         ids=[f"{_ids(p)}: {a}" for p, a, _ in _output_blocks()])
 def test_quoted_command_output_is_current(path, args, quoted):
     assert _aarwake_output(args) == quoted, (
         f"{path.name} quotes an old output of '{args}'; run 'python tests/test_docs.py --update'")
@@ -108,19 +108,12 @@ def test_run_blocks(path, k, code, fmu_folder):
     assert proc.returncode == 0, f"snippet {k} of {path.name} failed:\n{proc.stdout}\n{proc.stderr}"
 
 
-#: docs that other parts of the project are still writing; linked already, checked once they exist
-PENDING_DOCS = {"fmu.md", "tanker_wake.md", "accuracy.md"}
-
-
 @pytest.mark.parametrize("path", DOCS, ids=_ids)
 def test_relative_links_resolve(path):
     text = re.sub(r"```.*?```", "", path.read_text(), flags=re.S)  # links inside code are not links
     missing = [target for target in LINK.findall(text)
                if not re.match(r"[a-z]+:", target) and not (path.parent / target).exists()]
-    pending = [m for m in missing if Path(m).name in PENDING_DOCS]
-    assert missing == pending, f"{path.name} links to missing files: {sorted(set(missing) - set(pending))}"
-    if pending:
-        pytest.xfail(f"{path.name} links to docs not written yet: {sorted(set(pending))}")
+    assert not missing, f"{path.name} links to missing files: {missing}"
 
 
 def test_docs_index_lists_every_doc():
@@ -146,3 +139,22 @@ if __name__ == "__main__":
         update()
     else:
         sys.exit("usage: python tests/test_docs.py --update   (rewrites the quoted command outputs)")
+
+
+FIGURES_FROM = re.compile(r"<!-- figures-from: (\S+) -->\n(.*?)<!-- end -->", re.S)
+NUMBER = re.compile(r"(?<![\w.])\d[\d,]*(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def _figure_blocks():
+    return [(p, m.group(1), m.group(2)) for p in DOCS for m in FIGURES_FROM.finditer(p.read_text())]
+
+
+@pytest.mark.parametrize("path, source, block", _figure_blocks(),
+                         ids=[f"{_ids(p)} <- {s}" for p, s, _ in _figure_blocks()])
+def test_copied_figures_are_in_their_source(path, source, block):
+    """Numbers a doc copies from another (README's summaries) must still be there, verbatim."""
+    text = (path.parent / source).read_text()
+    numbers = set(NUMBER.findall(block))
+    assert numbers, f"no figures in the block of {path.name} that copies from {source}"
+    stale = sorted(n for n in numbers if not re.search(rf"(?<![\w.]){re.escape(n)}(?![\d])", text))
+    assert not stale, f"{_ids(path)} quotes {stale}, which {source} no longer has: copy the current figures"

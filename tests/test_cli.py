@@ -152,6 +152,7 @@ def test_info_on_an_fmu(small_fmu, small_table, capsys):
     for name in ("x", "phi", "V_tanker", "table", "u_w", "p2_w", "in_table"):
         assert f"\n  {name} " in out
     assert "embedded table" in out
+    assert "validation  fmpy.validate_fmu: no problems" in out
     nx, ny, nz = load_table(small_table).shape
     assert f"{nx} x {ny} x {nz}" in out
 

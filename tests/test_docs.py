@@ -158,3 +158,13 @@ def test_copied_figures_are_in_their_source(path, source, block):
     assert numbers, f"no figures in the block of {path.name} that copies from {source}"
     stale = sorted(n for n in numbers if not re.search(rf"(?<![\w.]){re.escape(n)}(?![\d])", text))
     assert not stale, f"{_ids(path)} quotes {stale}, which {source} no longer has: copy the current figures"
+
+
+def test_every_meta_key_of_the_shipped_table_is_documented():
+    from aarwake.table import default_table_path, read_table_meta
+
+    if not default_table_path().is_file():
+        pytest.skip("the shipped table is not there (aarwake regenerate makes it)")
+    text = (ROOT / "docs" / "table_format.md").read_text()
+    undocumented = sorted(k for k in read_table_meta(default_table_path()) if f"`{k}`" not in text)
+    assert not undocumented, f"docs/table_format.md does not describe the meta key(s) {undocumented}"

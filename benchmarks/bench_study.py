@@ -19,11 +19,8 @@ The issue's target: the full map (>= 300 positions, both models trimmed) in <= 6
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import time
-
-import numpy as np
 
 from aarwake.receiver import Receiver, default_receiver_path, flight_condition
 from aarwake.study import StudySettings, map_positions, run_map
@@ -62,15 +59,14 @@ def main(argv=None):
           f"table {n_seg} segments; receiver set-up (lattice, LU, force influence) {t_receiver:.3f} s")
     med = {}
     for name, rr in runs.items():
-        tot = statistics.median(r[0] for r in rr)
-        ex = statistics.median(r[1]["exact"] for r in rr)
-        sp = statistics.median(r[1]["sp"] + r[1]["sp1"] for r in rr)
-        it = rr[0][2]
+        # the run with the median total, reported whole so that its parts add up
+        tot, t, it = sorted(rr, key=lambda r: r[0])[len(rr) // 2]
         pairs = it["exact"] * pos.shape[0] * n_points * n_seg
         med[name] = tot
-        print(f"single point from {name:6s}: total {tot:6.2f} s (median of {len(rr)}), exact trim {ex:6.2f} s "
-              f"({it['exact']} resamplings, {pairs / ex / 1e9:.2f} G pairs/s incl. the trim's solves), "
-              f"single-point trims {sp:5.2f} s ({it['sp']} + {it['sp1']} resamplings)")
+        print(f"single point from {name:6s}: total {tot:6.2f} s (median of {len(rr)}: "
+              f"{', '.join(f'{r[0]:.2f}' for r in rr)}); in that run exact trim {t['exact']:6.2f} s "
+              f"({it['exact']} resamplings, {pairs / t['exact'] / 1e9:.2f} G pairs/s incl. the trim's solves), "
+              f"single-point trims {t['sp']:5.2f} + {t['sp1']:5.2f} s ({it['sp']} + {it['sp1']} resamplings)")
     print(f"ratio fmu / direct: {med['fmu'] / med['direct']:.2f}; target {TARGET_S:.0f} s: "
           f"{'met' if max(med.values()) <= TARGET_S else 'NOT met'} (slowest median {max(med.values()):.2f} s)")
     return 0

@@ -120,6 +120,26 @@ def test_rate_derivatives_match_avl_through_the_receiver_path():
         assert derivs[name] == pytest.approx(avl, rel=1.5e-2), name
 
 
+def test_alpha_and_sideslip_match_avl_through_the_receiver_path():
+    """CLa, Cma, and the 15 deg sideslip case of AVL's simple wing, from the receiver's batched loads."""
+    rec = Receiver(aircraft_from_dict(SIMPLE_WING), mach=0.0)
+    q = 0.5 * RHO * V * V
+    a, h = math.radians(1.0), 1e-4
+
+    def coeffs(alpha, beta=0.0):
+        F, M, _ = rec.loads(*uniform_onsets(rec, alpha, beta), RHO)
+        return stability_coeffs(rec, F, M, alpha, q)
+
+    up, down = coeffs(a + h), coeffs(a - h)
+    assert (up["CL"][0] - down["CL"][0]) / (2 * h) == pytest.approx(4.638, rel=1.5e-2)
+    assert (up["Cm"][0] - down["Cm"][0]) / (2 * h) == pytest.approx(-0.4292, rel=1.5e-2)
+    slip = coeffs(a, math.radians(15.0))
+    assert slip["CL"][0] == pytest.approx(0.22695, rel=2e-3)
+    # the lattice core's known 4.6 % shortfall on the sideslip roll (docs/lattice.md)
+    assert slip["Cl"][0] == pytest.approx(-0.00644, rel=6e-2)
+    assert slip["Cn"][0] == pytest.approx(0.00012, abs=3e-5)
+
+
 def solid_body(omega_T, L):
     """Single-point sample (the FMU's outputs) for air turning as v = Omega x r, and Omega in R."""
     grad_T = np.cross(omega_T, np.eye(3))          # row i = d(Omega x r)/dx_i

@@ -13,7 +13,6 @@ planform is only used to check that they were found where the geometry puts them
 
 import csv
 import json
-import sys
 import tomllib
 from pathlib import Path
 
@@ -21,7 +20,7 @@ import numpy as np
 import pytest
 
 from aarwake.receiver import Receiver, default_receiver_path, flight_condition
-from aarwake.study import (CRITERION_CL, StudySettings, classify, main, map_positions, run_map, run_study,
+from aarwake.study import (CRITERION_CL, StudySettings, classify, main, run_map, run_study,
                            span_ratio_study, summarise, wake_features)
 from aarwake.table import default_table_path, load_table
 from aarwake.trim import DirectSinglePoint, FmuSinglePoint

@@ -156,3 +156,24 @@ def test_command_line_help_and_bad_input(capsys, tmp_path):
     assert "missing.npz" in capsys.readouterr().err
     with pytest.raises(ValueError, match="span ratios"):
         StudySettings(span_ratios=(0.3, -1.0)).validate()
+
+
+def test_documented_figures_are_the_committed_results():
+    """docs/accuracy.md's region and span-ratio tables quote docs/accuracy/study.json (to their digits)."""
+    doc = json.loads((ROOT / "docs/accuracy/study.json").read_text())
+    text = (ROOT / "docs/accuracy.md").read_text()
+    regions = doc["summary"]["regions"]
+    for name in ("clear", "tip", "kink", "all"):
+        r = regions[name]
+        row = next(line for line in text.splitlines() if line.startswith(f"| {name} | {r['n_positions']} |"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert int(cells[2]) == r["n_over_criterion"], name
+        for cell, value in zip(cells[3:5], (r["dCl_sp"]["max"], r["dCl_sp"]["rms"])):
+            assert float(cell) == pytest.approx(value, rel=0.06), (name, cell)
+    for sr in doc["span_ratio"]:
+        row = next(line for line in text.splitlines() if line.startswith(f"| {sr['span_ratio']:g} "))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert float(cells[1]) == pytest.approx(sr["span_m"], abs=0.01)
+        assert float(cells[2].rstrip(" %")) == pytest.approx(100 * sr["fraction_over_criterion"], abs=0.5)
+        assert float(cells[3]) == pytest.approx(sr["median_abs_dCl"], rel=0.06)
+        assert float(cells[5]) == pytest.approx(sr["max_abs_dCl"], rel=0.06)

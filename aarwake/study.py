@@ -582,7 +582,7 @@ def main(argv=None):
                       fmu_path=fmu, fig4_heights_m=tuple(h for h in d.fig4_heights_m if h in a.heights) or a.heights[:3])
     try:
         doc = run_study(a.table, a.receiver, a.out, s, span_ratio=not a.no_span_ratio)
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, RuntimeError) as exc:  # bad input, unreadable files, a failed trim or FMU run
         print(f"aarwake study: {exc}", file=sys.stderr)
         return 2
     reg = doc["summary"]["regions"]

@@ -86,12 +86,16 @@ class FmuSinglePoint:
         self.table_path = str(table_path or "")
         self._md = fmpy.read_model_description(self.fmu_path)
         self._unzipped = fmpy.extract(self.fmu_path)
+        self.owned_folder = None
         self.runs = 0
 
     def close(self):
+        """Remove the extracted FMU (and the FMU itself if :func:`single_point_source` built it)."""
         import shutil
 
         shutil.rmtree(self._unzipped, ignore_errors=True)
+        if self.owned_folder:
+            shutil.rmtree(self.owned_folder, ignore_errors=True)
 
     def sample(self, position_T_m, phi_rad, theta_rad, psi_rad):
         import fmpy
@@ -137,7 +141,9 @@ def single_point_source(kind, table, fmu_path=None, table_path=""):
 
             folder = tempfile.mkdtemp(prefix="aarwake-study-fmu-")
             fmu_path = build_fmu(table.source, f"{folder}/AARWake.fmu")
-            table_path = ""  # the FMU embeds this very table
+            source = FmuSinglePoint(fmu_path, table.V_ref_mps, "")  # the FMU embeds this very table
+            source.owned_folder = folder
+            return source
         return FmuSinglePoint(fmu_path, table.V_ref_mps, table_path)
     raise ValueError(f"single-point source must be 'direct' or 'fmu', got {kind!r}")
 

@@ -177,3 +177,22 @@ def test_documented_figures_are_the_committed_results():
         assert float(cells[2].rstrip(" %")) == pytest.approx(100 * sr["fraction_over_criterion"], abs=0.5)
         assert float(cells[3]) == pytest.approx(sr["median_abs_dCl"], rel=0.06)
         assert float(cells[5]) == pytest.approx(sr["max_abs_dCl"], rel=0.06)
+
+
+def test_the_differences_are_converged_in_the_receiver_lattice(table, tornado):
+    """Four times the panels (twice spanwise and chordwise): dCl moves by < 5 % of itself and no
+    position changes side of the criterion, so the study measures the model, not the lattice."""
+    import dataclasses
+
+    ac = tornado.aircraft
+    fine = Receiver(dataclasses.replace(ac, surfaces=tuple(
+        dataclasses.replace(s, n_span=2 * s.n_span, n_chord=2 * s.n_chord) for s in ac.surfaces)), tornado.mach)
+    assert fine.n == 4 * tornado.n
+    pos = np.array([(-table.span_m, y, z) for y, z in ((3, 2), (6, 0), (6, 4), (10, 8), (16, 2), (21.7, 4),
+                                                        (26, 8), (33, 14), (16, 14))])
+    coarse = run_map(tornado, table, pos, DirectSinglePoint(table), progress=False)
+    refined = run_map(fine, table, pos, DirectSinglePoint(table), progress=False)
+    d0, d1 = coarse["dCl_sp"], refined["dCl_sp"]
+    assert np.all(np.abs(d1 - d0) < 0.05 * np.abs(d0) + 2e-5)
+    assert np.array_equal(np.abs(d0) > CRITERION_CL, np.abs(d1) > CRITERION_CL)
+    assert (np.abs(d0) > CRITERION_CL).sum() >= 3 and (np.abs(d0) <= CRITERION_CL).sum() >= 3

@@ -13,12 +13,12 @@ planform is only used to check that they were found where the geometry puts them
 
 import csv
 import json
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from aarwake.lattice.geometry import tomllib  # tomli on Python 3.10
 from aarwake.receiver import Receiver, default_receiver_path, flight_condition
 from aarwake.study import (CRITERION_CL, StudySettings, classify, main, run_map, run_study,
                            span_ratio_study, summarise, wake_features)

@@ -101,6 +101,8 @@ def fmu_folder(tmp_path_factory):
 
 @pytest.mark.parametrize("path, k, code", _run_blocks(), ids=[f"{p.name}-{k}" for p, k, _ in _run_blocks()])
 def test_run_blocks(path, k, code, fmu_folder):
+    if "libcosimpy" in code:
+        pytest.importorskip("libcosimpy")  # not installed on Python 3.10 (pyproject.toml)
     script = fmu_folder / f"snippet_{path.stem}_{k}.py"
     script.write_text(code)
     proc = subprocess.run([sys.executable, str(script)], cwd=fmu_folder, capture_output=True, text=True,
@@ -114,6 +116,15 @@ def test_relative_links_resolve(path):
     missing = [target for target in LINK.findall(text)
                if not re.match(r"[a-z]+:", target) and not (path.parent / target).exists()]
     assert not missing, f"{path.name} links to missing files: {missing}"
+
+
+def test_docs_index_lists_every_subcommand_with_its_help():
+    from aarwake.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    rows = dict(re.findall(r"^\| `aarwake ([\w-]+)` \| (.*?) \|$", (ROOT / "docs" / "README.md").read_text(), re.M))
+    helps = {action.dest: action.help for action in sub._choices_actions}
+    assert rows == helps
 
 
 def test_docs_index_lists_every_doc():

@@ -39,8 +39,15 @@ def test_the_examples_are_there():
     assert {"libcosim_cosim.py", "plot_wake.py", "single_point_in_python.py"} <= names
 
 
+def _needs(script):
+    """The optional packages an example imports (libcosimpy is absent on Python 3.10)."""
+    return [m for m in ("libcosimpy",) if f"from {m}" in script.read_text() or f"import {m}" in script.read_text()]
+
+
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs(script, small_table, tmp_path):
+    for module in _needs(script):
+        pytest.importorskip(module)
     args, expected = SMALL_SETTINGS.get(script.name, ([], ""))
     args = [a.format(table=small_table, out=tmp_path / "out") for a in args]
     proc = subprocess.run([sys.executable, str(script), *args], cwd=tmp_path, capture_output=True, text=True,
@@ -52,6 +59,8 @@ def test_example_runs(script, small_table, tmp_path):
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_example_has_a_docstring_and_help(script):
+    for module in _needs(script):
+        pytest.importorskip(module)
     proc = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0 and "usage:" in proc.stdout
     assert script.read_text().lstrip().startswith('"""')

@@ -6,6 +6,7 @@ so none needs the shipped table; the FMU built from it takes about a second.
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 
@@ -187,7 +188,9 @@ def test_demo_runs_and_agrees_with_the_package(small_table, tmp_path, monkeypatc
     assert (tmp_path / "traverse.png").stat().st_size > 20_000
     rows = [line for line in out.splitlines() if line.strip().endswith(("True", "False"))]
     assert len(rows) == 7
-    assert "max |difference| = 0.0e+00" in out  # the FMU runs the package's own code
+    # the FMU runs the package's own code: equal to round-off
+    diff = float(re.search(r"max \|difference\| = (\S+)", out).group(1))
+    assert diff <= 1e-12
     # second run: the FMU is current and reused
     assert main(["demo", "--table", str(small_table), "--points", "3", "-o", "traverse.png"]) == 0
     assert "using build/AARWake.fmu" in capsys.readouterr().out

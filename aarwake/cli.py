@@ -471,6 +471,12 @@ def _cmd_demo(args):
         print(f"{times[k]:6.2f} {y[k]:8.2f} {out['u_w'][k]:8.3f} {out['v_w'][k]:8.3f} {out['w_w'][k]:8.3f} "
               f"{out['p_w'][k]:9.4f} {out['p2_w'][k]:9.4f} {out['q_w'][k]:9.4f} {out['r_w'][k]:9.4f} "
               f"{out['r2_w'][k]:9.4f} {bool(out['in_table'][k])}")
+    n_out = int(np.count_nonzero(~out["in_table"]))
+    if n_out:
+        (x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi) = table.bounds_m
+        print(f"\n{n_out} of {y.size} positions lie outside the table's grid (x {x_lo:.1f} .. {x_hi:.1f}, "
+              f"y {y_lo:.1f} .. {y_hi:.1f}, z {z_lo:.1f} .. {z_hi:.1f} m): there the FMU clamps the position to "
+              "the grid's box and in_table is False")
     print(f"\nFMU against the package's single-point model at the same inputs: max |difference| = {diff:.1e}")
     title = (f"What a receiver sees flying across the wake at x = {x:.1f} m ({x / b:g} spans), z = {z:.1f} m "
              f"(FMU through fmpy)\n{table.meta.get('tanker', 'tanker')}, V = {table.V_ref_mps:.1f} m/s")

@@ -188,6 +188,9 @@ def test_demo_runs_and_agrees_with_the_package(small_table, tmp_path, monkeypatc
     assert (tmp_path / "traverse.png").stat().st_size > 20_000
     rows = [line for line in out.splitlines() if line.strip().endswith(("True", "False"))]
     assert len(rows) == 7
+    # the small table spans y = -30 .. 30 m; the traverse's ends (+-33.4 m) are outside it
+    assert sum(r.strip().endswith("False") for r in rows) == 2
+    assert "2 of 7 positions lie outside the table's grid" in out
     # the FMU runs the package's own code: equal to round-off
     diff = float(re.search(r"max \|difference\| = (\S+)", out).group(1))
     assert diff <= 1e-12

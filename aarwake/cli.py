@@ -475,8 +475,8 @@ def _cmd_demo(args):
     if n_out:
         (x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi) = table.bounds_m
         print(f"\n{n_out} of {y.size} positions lie outside the table's grid (x {x_lo:.1f} .. {x_hi:.1f}, "
-              f"y {y_lo:.1f} .. {y_hi:.1f}, z {z_lo:.1f} .. {z_hi:.1f} m): there the FMU clamps the position to "
-              "the grid's box and in_table is False")
+              f"y {y_lo:.1f} .. {y_hi:.1f}, z {z_lo:.1f} .. {z_hi:.1f} m): there in_table is False and the FMU "
+              "uses the nearest point of the grid's box")
     print(f"\nFMU against the package's single-point model at the same inputs: max |difference| = {diff:.1e}")
     title = (f"What a receiver sees flying across the wake at x = {x:.1f} m ({x / b:g} spans), z = {z:.1f} m "
              f"(FMU through fmpy)\n{table.meta.get('tanker', 'tanker')}, V = {table.V_ref_mps:.1f} m/s")

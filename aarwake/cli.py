@@ -179,13 +179,13 @@ def _cmd_study(args):
 
 
 # ---------------------------------------------------------------------------------- plot
-_PLOT_CHOICES = ("fig1", "sections", "oyz", "axes", "study", "all")
+_PLOT_CHOICES = ("fig1", "sections", "tip", "oyz", "axes", "study", "all")
 
 
 def _cmd_plot(args):
     which = args.which or ["all"]
     if "all" in which:
-        which = ["fig1", "sections", "oyz", "axes"] + (["study"] if (Path(args.study_dir) / "study.csv").is_file()
+        which = ["fig1", "sections", "tip", "oyz", "axes"] + (["study"] if (Path(args.study_dir) / "study.csv").is_file()
                                                       else [])
     out_dir = _writable_dir(args.out_dir, "output folder")
     x_spans = -abs(_finite(args.x_spans, "--x-spans"))
@@ -544,7 +544,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plot", help="PNG plots of the wake, the axes drawing and the study's figures",
                        description="Write PNG plots: fig1 (spanwise downwash one span behind, the note's Fig. 1), "
-                       "sections (the rolled-up wake at several stations), oyz (downwash and sidewash contours), "
+                       "sections (the rolled-up wake at several stations), tip (its starboard tip there, true to scale), "
+                       "oyz (downwash and sidewash contours), "
                        "axes (the axes and signs drawing), study (the note's Fig. 4 and the |dCl| error map, "
                        "redrawn from the results of 'aarwake study'), all (every one).")
     p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")

@@ -8,7 +8,8 @@ Each ``plot_*`` function reads a :class:`aarwake.table.WakeTable` (the shipped o
   (the wake model itself), dots the table's trilinear interpolation (what the FMU returns);
   where they part, the grid is too coarse for the local gradient.
 - :func:`plot_wake_cross_sections`: where the table's vortex segments cross planes x = const
-  at several stations downstream: the sheet rolling up into the tip vortices.
+  at several stations downstream: the sheet rolling up into the tip vortices;
+  :func:`plot_tip_vortex_rollup` the starboard tip at those stations, true to scale.
 - :func:`plot_oyz_contours`: downwash W_w and sidewash V_w contours in an Oyz plane, from the
   table's interpolation, with the wake's crossing points on top.
 - :func:`plot_axes_drawing`: the tanker and receiver axes, the Euler angles and the sign of the
@@ -38,7 +39,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from .table import WakeTable, default_table_path, load_table  # noqa: E402
 
 __all__ = ["WAKE_PLOTS", "load_or_default", "spanwise_downwash", "wake_crossings", "plot_spanwise_downwash",
-           "plot_wake_cross_sections", "plot_oyz_contours", "plot_axes_drawing", "plot_wake", "plot_study"]
+           "plot_wake_cross_sections", "plot_tip_vortex_rollup", "plot_oyz_contours", "plot_axes_drawing", "plot_wake", "plot_study"]
 
 #: name -> (function, file name) of the plots that need only a table
 WAKE_PLOTS = {}
@@ -246,6 +247,49 @@ def plot_wake_cross_sections(table=None, path="wake_cross_sections.png", station
     return _save(fig, path)
 
 
+def plot_tip_vortex_rollup(table=None, path="tip_vortex_rollup.png", stations_spans=None, half_width_spans=0.08) -> Path:
+    """The starboard tip of the sheet at the same stations, true to scale: the tip vortex rolling up.
+
+    Each panel is a square of half-width ``half_width_spans`` spans (equal scales) centred on
+    the strongest starboard line vortex (the one shed at the tip, where the loading falls
+    fastest); the line joins the line vortices in order, so the spiral of the roll-up shows.
+    """
+    table = load_or_default(table)
+    b = table.span_m
+    if stations_spans is None:
+        stations_spans = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
+    data = [(abs(s),) + wake_crossings(table, -abs(s) * b) for s in stations_spans]
+    data = [d for d in data if d[1].size]
+    if not data:
+        raise ValueError("none of the stations crosses the table's segments; choose stations inside the wake")
+    h = half_width_spans * b
+    ncol = min(3, len(data))
+    nrow = math.ceil(len(data) / ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.0 * ncol, 4.0 * nrow + 0.6), squeeze=False,
+                             constrained_layout=True)
+    for ax, (s, y, z, g) in zip(axes.flat, data):
+        tip = int(np.argmax(np.where(y > 0, g, -np.inf)))
+        cy, cz = y[tip], z[tip]
+        near = (np.abs(y - cy) <= 1.5 * h) & (np.abs(z - cz) <= 1.5 * h) & (y > 0)
+        ax.plot(y[near], z[near], "-", color="tab:blue", lw=0.8)
+        sc = ax.scatter(y[near], z[near], c=g[near], cmap="viridis", s=12, zorder=3)
+        ax.plot(cy, cz, "o", mfc="none", mec="tab:red", ms=9, label="strongest line vortex (the tip's)")
+        ax.set_xlim(cy - h, cy + h)
+        ax.set_ylim(cz + h, cz - h)  # z down: "down" is down
+        ax.set_aspect("equal")
+        ax.set_title(f"x = {-s * b:.1f} m ({s:g} spans behind)", fontsize=9)
+        ax.set_xlabel("y (m, starboard)")
+        ax.set_ylabel("z (m, down)")
+        ax.grid(True, alpha=0.3)
+    for ax in axes.flat[len(data):]:
+        ax.set_visible(False)
+    fig.colorbar(sc, ax=axes, label="line-vortex strength (m^2/s, right-hand about -x)", shrink=0.8)
+    axes.flat[0].legend(fontsize=7, loc="lower left")
+    fig.suptitle(f"Roll-up of the starboard tip vortex, true to scale ({2 * h:.1f} m squares)\n{_condition(table)}",
+                 fontsize=10)
+    return _save(fig, path)
+
+
 # ---------------------------------------------------------------------------------- Oyz contours
 def _symmetric_levels(values, percentile=99.0):
     """Levels symmetric about 0 up to the ``percentile`` of |values|, at a round step."""
@@ -446,6 +490,7 @@ def plot_axes_drawing(path="axes_and_signs.png", span_m=44.55, receiver_span_m=1
 WAKE_PLOTS.update({
     "fig1": (plot_spanwise_downwash, "fig1_spanwise_downwash.png"),
     "sections": (plot_wake_cross_sections, "wake_cross_sections.png"),
+    "tip": (plot_tip_vortex_rollup, "tip_vortex_rollup.png"),
     "oyz": (plot_oyz_contours, "oyz_contours.png"),
 })
 

@@ -161,16 +161,16 @@ def test_info_on_an_fmu(small_fmu, small_table, capsys):
 def test_plot_writes_pngs(small_table, tmp_path, capsys):
     out_dir = tmp_path / "plots"
     argv = ["plot", "--table", str(small_table), "--out-dir", str(out_dir)]
-    for which in ("fig1", "sections", "oyz", "axes"):
+    for which in ("fig1", "sections", "tip", "oyz", "axes"):
         argv += ["--which", which]
     assert main(argv) == 0
     names = sorted(p.name for p in out_dir.iterdir())
     assert names == ["axes_and_signs.png", "fig1_spanwise_downwash.png", "oyz_contours.png",
-                     "wake_cross_sections.png"]
+                     "tip_vortex_rollup.png", "wake_cross_sections.png"]
     for p in out_dir.iterdir():
         data = p.read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000  # a real, non-trivial PNG
-    assert capsys.readouterr().out.count("wrote ") == 4
+    assert capsys.readouterr().out.count("wrote ") == 5
 
 
 def test_plot_station_outside_the_table(small_table, tmp_path, capsys):

@@ -93,7 +93,7 @@ def test_plots_write_readable_pngs(table, tmp_path):
 
     written = plots.plot_wake(table, tmp_path)
     written.append(plots.plot_axes_drawing(tmp_path / "axes.png"))
-    assert len(written) == 4
+    assert len(written) == 5
     for path in written:
         image = matplotlib.image.imread(path)
         assert image.shape[0] >= 600 and image.shape[1] >= 900
@@ -105,6 +105,8 @@ def test_plot_errors_name_the_problem(table, tmp_path):
         plots.plot_oyz_contours(table, tmp_path / "o.png", x_spans=-10.0)
     with pytest.raises(ValueError, match="none of the stations"):
         plots.plot_wake_cross_sections(table, tmp_path / "s.png", stations_spans=(8.0,))
+    with pytest.raises(ValueError, match="none of the stations"):
+        plots.plot_tip_vortex_rollup(table, tmp_path / "t.png", stations_spans=(8.0,))
     with pytest.raises(ValueError, match="unknown plot"):
         plots.plot_wake(table, tmp_path, which=["fig9"])
     assert not list(tmp_path.iterdir())  # nothing half-written

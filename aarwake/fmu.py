@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import os
 import shutil
 import sys
 import tempfile
@@ -34,7 +33,7 @@ import numpy as np
 
 from . import __version__
 from . import frames, single_point, table
-from .table import load_table
+from .table import atomic_output, load_table
 
 __all__ = [
     "MODEL_NAME", "INPUT_NAMES", "OUTPUT_NAMES", "UNITS", "FmuBuildError",
@@ -132,25 +131,12 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         # pythonfmu writes starts with 16 digits; these two must round-trip exactly
         complete_model_description(raw_fmu, units=_slave_units(slave_path),
                                    starts={"V_tanker": loaded.V_ref_mps, "x": -loaded.span_m})
-        fd, tmp = tempfile.mkstemp(prefix=output_path.name + ".", suffix=".part", dir=output_path.parent)
-        os.close(fd)
-        try:
-            shutil.copyfile(raw_fmu, tmp)
-            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it 0600: give the FMU a normal file's mode
-            os.replace(tmp, output_path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_output(output_path) as out, open(raw_fmu, "rb") as src:
+            shutil.copyfileobj(src, out)
     if not quiet:
         print(f"wrote {output_path} from {table_path} (grid {loaded.shape[0]} x {loaded.shape[1]} x "
               f"{loaded.shape[2]}, V_ref {loaded.V_ref_mps:g} m/s)")
     return output_path
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 # ---------------------------------------------------------------------- model description
@@ -223,15 +209,9 @@ def complete_model_description(fmu_path, units: dict, starts: dict | None = None
 
     ET.indent(root)
     xml = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-    fd, tmp = tempfile.mkstemp(prefix=fmu_path.name + ".", suffix=".part", dir=fmu_path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as out:
-            for i, (info, data) in enumerate(entries):
-                out.writestr(info.filename, xml if i == md_index else data, compress_type=zipfile.ZIP_DEFLATED)
-        os.replace(tmp, fmu_path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_output(fmu_path) as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as out:
+        for i, (info, data) in enumerate(entries):
+            out.writestr(info.filename, xml if i == md_index else data, compress_type=zipfile.ZIP_DEFLATED)
 
 
 # ---------------------------------------------------------------------- running

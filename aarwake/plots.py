@@ -25,8 +25,6 @@ origin at the wing apex; plots of the Oyz plane keep "down" down (z axis inverte
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +34,7 @@ import matplotlib
 matplotlib.use("Agg")  # PNG only: no display needed, works on a headless CI machine
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .table import WakeTable, default_table_path, load_table  # noqa: E402
+from .table import WakeTable, atomic_output, default_table_path, load_table  # noqa: E402
 
 __all__ = ["WAKE_PLOTS", "load_or_default", "spanwise_downwash", "wake_crossings", "plot_spanwise_downwash",
            "plot_wake_cross_sections", "plot_tip_vortex_rollup", "plot_oyz_contours", "plot_axes_drawing", "plot_wake", "plot_study"]
@@ -55,18 +53,11 @@ def load_or_default(table=None) -> WakeTable:
 
 
 def _save(fig, path) -> Path:
-    """Write a figure to ``path`` as PNG atomically (a temporary file renamed over it)."""
+    """Write a figure to ``path`` as PNG atomically (:func:`aarwake.table.atomic_output`) and close it."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
-    os.close(fd)
     try:
-        fig.savefig(tmp, format="png", dpi=_DPI)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; a plot is for everyone to read
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        with atomic_output(path) as fh:
+            fig.savefig(fh, format="png", dpi=_DPI)
     finally:
         plt.close(fig)
     return path

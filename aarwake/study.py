@@ -34,9 +34,7 @@ import csv
 import io
 import json
 import math
-import os
 import sys
-import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -44,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from .kernel import induced_velocity_gradient
+from .table import atomic_output
 
 __all__ = ["WakeFeatures", "wake_features", "StudySettings", "map_positions", "run_map", "classify",
            "summarise", "span_ratio_study", "run_study", "plot_study", "main", "CRITERION_CL"]
@@ -340,18 +339,10 @@ def span_ratio_study(receiver_path, table, features, source, settings: StudySett
 
 # ---------------------------------------------------------------------------------- files
 def _atomic_write(path, data: bytes):
-    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    """Write ``data`` to ``path`` atomically (:func:`aarwake.table.atomic_output`); returns the path."""
+    with atomic_output(path) as fh:
+        fh.write(data)
+    return Path(path)
 
 
 def _csv_bytes(rows, columns):
@@ -375,9 +366,9 @@ def _map_rows(res, region):
 
 
 def _savefig(fig, path):
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=130)
-    return _atomic_write(path, buf.getvalue())
+    with atomic_output(path) as fh:
+        fig.savefig(fh, format="png", dpi=130)
+    return Path(path)
 
 
 # ---------------------------------------------------------------------------------- plots

@@ -22,12 +22,14 @@ import math
 import os
 import tempfile
 from bisect import bisect_right
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["WakeTableError", "WakeTable", "load_table", "read_table_meta", "REQUIRED_META"]
+__all__ = ["WakeTableError", "WakeTable", "load_table", "read_table_meta", "REQUIRED_META", "atomic_output",
+           "write_npz_atomically"]
 
 #: meta fields every table must carry (more are allowed)
 REQUIRED_META = ("V_ref_mps", "span_m")
@@ -230,17 +232,24 @@ def _cell(axis, q):
     return i, (q - a) / (axis[i + 1] - a)
 
 
-def write_npz_atomically(path, arrays: dict):
-    """np.savez_compressed into a temporary file beside ``path``, then rename over it."""
+@contextmanager
+def atomic_output(path):
+    """Write a file atomically: ``with atomic_output(path) as fh: fh.write(...)``.
+
+    Yields a binary file open on a temporary file beside ``path`` (its folder is created). On a
+    clean exit the data is flushed to disk, the file gets the mode a plain ``open()`` would give
+    it (0666 & ~umask; mkstemp makes 0600) and is renamed over ``path``, so readers see the old
+    file or the complete new one, never a part. On an exception the temporary file is removed
+    and ``path`` is left as it was. Every file the package writes goes through here.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
+            yield fh
             fh.flush()
             os.fsync(fh.fileno())
-        # mkstemp makes the file 0600; give it the mode a plain open() would (0666 & ~umask)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
@@ -251,6 +260,12 @@ def write_npz_atomically(path, arrays: dict):
         except FileNotFoundError:
             pass
         raise
+
+
+def write_npz_atomically(path, arrays: dict):
+    """np.savez_compressed of ``arrays`` to ``path`` through :func:`atomic_output`."""
+    with atomic_output(path) as fh:
+        np.savez_compressed(fh, **arrays)
 
 
 _KEYS = ("x", "y", "z", "vel", "grad", "segments", "gamma", "meta")

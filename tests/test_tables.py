@@ -154,3 +154,24 @@ def test_meta_is_json_with_the_settings(coarse):
         meta = json.loads(str(npz["meta"][()]))
     assert meta["settings"]["wake"]["delta_spans"] == 0.01
     assert meta["settings"]["grid"]["h_fine_y_m"] == COARSE["grid"]["h_fine_y_m"]
+
+
+def test_atomic_output_writes_whole_files_or_nothing(tmp_path):
+    """The one atomic writer of the package: a complete file with a plain file's mode, or the old one."""
+    import os
+
+    from aarwake.table import atomic_output
+
+    target = tmp_path / "sub" / "f.bin"
+    with atomic_output(target) as fh:
+        fh.write(b"first")
+    assert target.read_bytes() == b"first"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~umask
+    with pytest.raises(RuntimeError, match="boom"):
+        with atomic_output(target) as fh:
+            fh.write(b"second, half-written")
+            raise RuntimeError("boom")
+    assert target.read_bytes() == b"first"
+    assert sorted(p.name for p in target.parent.iterdir()) == ["f.bin"]  # no temporary file left

@@ -34,7 +34,7 @@ import matplotlib
 matplotlib.use("Agg")  # PNG only: no display needed, works on a headless CI machine
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .table import WakeTable, atomic_output, default_table_path, load_table  # noqa: E402
+from .table import WakeTable, WakeTableError, atomic_output, default_table_path, load_table  # noqa: E402
 
 __all__ = ["WAKE_PLOTS", "load_or_default", "spanwise_downwash", "wake_crossings", "plot_spanwise_downwash",
            "plot_wake_cross_sections", "plot_tip_vortex_rollup", "plot_oyz_contours", "plot_axes_drawing", "plot_wake", "plot_study"]
@@ -137,39 +137,27 @@ def plot_spanwise_downwash(table=None, path="fig1_spanwise_downwash.png", x_span
 
 
 # ---------------------------------------------------------------------------------- cross-sections
-def _wake_layout(table: WakeTable):
-    """(index of the first marched segment, number of line vortices) from meta, or None.
-
-    The generator stores the wing's on-surface legs, then the marched wake row by row, then one
-    far-wake extension per line vortex (meta 'segments_layout'); with 'n_line_vortices' and
-    'n_steps' in meta that fixes which line vortex each segment belongs to.
-    """
-    m = table.meta
-    try:
-        n_f, n_steps = int(m["n_line_vortices"]), int(m["n_steps"])
-    except (KeyError, TypeError, ValueError):
-        return None
-    first = table.segments_m.shape[0] - n_f * (n_steps + 1)
-    return (first, n_f) if first >= 0 and n_f > 0 else None
-
-
 def wake_crossings(table: WakeTable, x_m, free_wake_only=True):
     """Where the table's segments cross the plane x = ``x_m``: (y_m (k,), z_m (k,), gamma_m2ps (k,)).
 
     gamma_m2ps is each crossing segment's circulation, positive by the right-hand rule about
     the downstream direction -x (so the starboard tip vortex is positive). When meta gives the
-    generator's segment layout, only the free (marched) wake is used with ``free_wake_only``
-    and the crossings are sorted by line vortex, port to starboard at the trailing edge, so that
-    joining them traces the sheet; otherwise they come in the file's segment order.
+    generator's segment layout (:meth:`aarwake.table.WakeTable.line_vortices`), only the free
+    (marched) wake is used with ``free_wake_only`` and the crossings are sorted by line vortex,
+    port to starboard at the trailing edge, so that joining them traces the sheet; otherwise
+    they come in the file's segment order.
     """
     seg = table.segments_m
     xa, xb = seg[:, 0, 0], seg[:, 1, 0]
     lo, hi = np.minimum(xa, xb), np.maximum(xa, xb)
     hit = (lo <= x_m) & (x_m < hi) & (hi > lo)
     index = np.nonzero(hit)[0]
-    layout = _wake_layout(table)
-    if layout is not None:
-        first, n_f = layout
+    try:
+        lines = table.line_vortices()
+    except WakeTableError:  # not a generator's table (e.g. a stand-in): the file's order
+        lines = None
+    if lines is not None:
+        first, n_f = lines.first_segment, lines.n
         if free_wake_only:
             index = index[index >= first]
         index = index[np.argsort((index - first) % n_f, kind="stable")]

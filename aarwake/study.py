@@ -78,28 +78,6 @@ class WakeFeatures:
                 "kink_yz_m": list(self.kink_yz_m), "n_filaments": int(self.filaments_yz_m.shape[0])}
 
 
-def _filaments(table):
-    """(rows (n_steps + 1, n_f, 3) of the marched line vortices, their gamma m^2/s) from the table."""
-    meta = table.meta
-    need = ("n_spanwise", "n_chordwise", "n_line_vortices", "n_steps")
-    missing = [k for k in need if k not in meta]
-    if missing:
-        raise ValueError(f"wake table {table.source}: meta lacks {', '.join(missing)}; the study follows the "
-                         "line vortices through the table's segments and needs the generator's layout")
-    n_wing = 3 * int(meta["n_spanwise"]) * int(meta["n_chordwise"])
-    nf, ns = int(meta["n_line_vortices"]), int(meta["n_steps"])
-    seg = np.asarray(table.segments_m, float)
-    if seg.shape[0] < n_wing + ns * nf:
-        raise ValueError(f"wake table {table.source}: {seg.shape[0]} segments, fewer than the layout in meta")
-    rows = seg[n_wing:n_wing + ns * nf].reshape(ns, nf, 2, 3)
-    if not np.allclose(rows[1:, :, 0], rows[:-1, :, 1], atol=1e-9):
-        raise ValueError(f"wake table {table.source}: the marched segments are not chained row by row as "
-                         "meta 'segments_layout' says")
-    pts = np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0)
-    gamma = np.asarray(table.gamma_m, float)[n_wing:n_wing + nf] * table.V_ref_mps
-    return pts, gamma
-
-
 def _crossing(pts, x0):
     """(n_f, 2) y, z where each line vortex (x decreasing along the rows) crosses x = x0."""
     out = np.empty((pts.shape[1], 2))
@@ -122,7 +100,8 @@ def wake_features(table, x_T_m=None, box_m=None, h_m=None) -> WakeFeatures:
     """
     b = table.span_m
     x0 = -b if x_T_m is None else float(x_T_m)
-    pts, gamma = _filaments(table)
+    lines = table.line_vortices()
+    pts, gamma = lines.points_T_m, lines.gamma_m2ps
     cross = _crossing(pts, x0)
     te = pts[0]
     st = np.flatnonzero(te[:, 1] > 1e-9)

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["WakeTableError", "WakeTable", "load_table", "read_table_meta", "REQUIRED_META", "atomic_output",
-           "write_npz_atomically"]
+           "write_npz_atomically", "LineVortices"]
 
 #: meta fields every table must carry (more are allowed)
 REQUIRED_META = ("V_ref_mps", "span_m")
@@ -203,6 +203,37 @@ class WakeTable:
         weights = np.array((sxy * sz, sxy * tz, sxty * sz, sxty * tz, txsy * sz, txsy * tz, txty * sz, txty * tz))
         return np.dot(weights, block), inside
 
+    # ------------------------------------------------------------------ the wake's line vortices
+    def line_vortices(self) -> "LineVortices":
+        """The marched line vortices, read back from the segments by the generator's layout.
+
+        ``aarwake regenerate`` stores the wing's on-surface legs, then the marched wake row by row
+        (``n_line_vortices`` segments a row, ``n_steps`` rows), then one far-wake extension per
+        line vortex (meta 'segments_layout'); with 'n_line_vortices' and 'n_steps' in meta that
+        says which line vortex each segment belongs to. :class:`WakeTableError` (a ValueError)
+        if meta lacks them or the segments do not follow the layout.
+        """
+        meta = self.meta
+        missing = [k for k in ("n_line_vortices", "n_steps") if k not in meta]
+        if missing:
+            _fail(self.source, f"meta lacks {', '.join(missing)}: the line vortices are read from the segment "
+                  "layout of 'aarwake regenerate' (meta 'segments_layout'), which this table does not record")
+        try:
+            n_f, n_steps = int(meta["n_line_vortices"]), int(meta["n_steps"])
+        except (TypeError, ValueError):
+            _fail(self.source, "meta 'n_line_vortices' and 'n_steps' must be whole numbers")
+        seg = np.asarray(self.segments_m, float)
+        first = seg.shape[0] - n_f * (n_steps + 1)
+        if n_f < 1 or n_steps < 1 or first < 0:
+            _fail(self.source, f"{seg.shape[0]} segments, fewer than the layout in meta needs "
+                  f"({n_f} line vortices x ({n_steps} steps + 1 extension))")
+        rows = seg[first:first + n_steps * n_f].reshape(n_steps, n_f, 2, 3)
+        if not np.allclose(rows[1:, :, 0], rows[:-1, :, 1], atol=1e-9):
+            _fail(self.source, "the marched segments are not chained row by row as meta 'segments_layout' says")
+        points = np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0)
+        gamma = np.asarray(self.gamma_m, float)[first:first + n_f] * self.V_ref_mps
+        return LineVortices(first, points, gamma)
+
     # ------------------------------------------------------------------ files
     def save(self, path):
         """Write the table to ``path`` (.npz) atomically: a complete file or none at all."""
@@ -218,6 +249,26 @@ class WakeTable:
     @classmethod
     def load(cls, path) -> "WakeTable":
         return load_table(path)
+
+
+@dataclass(frozen=True)
+class LineVortices:
+    """A table's marched line vortices (:meth:`WakeTable.line_vortices`), tanker axes.
+
+    first_segment: index in ``segments`` of the first marched segment (those before it are the
+    wing's on-surface legs); points_T_m (n_steps + 1, n_f, 3), m: row 0 at the trailing edge,
+    row k k steps downstream, line vortices in the generator's order (port to starboard at the
+    trailing edge); gamma_m2ps (n_f,): each one's circulation, positive by the right-hand rule
+    about the downstream direction -x.
+    """
+
+    first_segment: int
+    points_T_m: np.ndarray
+    gamma_m2ps: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.points_T_m.shape[1]
 
 
 def _cell(axis, q):

@@ -175,3 +175,24 @@ def test_atomic_output_writes_whole_files_or_nothing(tmp_path):
             raise RuntimeError("boom")
     assert target.read_bytes() == b"first"
     assert sorted(p.name for p in target.parent.iterdir()) == ["f.bin"]  # no temporary file left
+
+
+def test_line_vortices_follow_the_generator_layout(shipped):
+    """The marched line vortices read back from the shipped table's segments (meta 'segments_layout')."""
+    from dataclasses import replace
+
+    from aarwake.table import WakeTableError
+
+    m = shipped.meta
+    lines = shipped.line_vortices()
+    assert lines.first_segment == 3 * m["n_spanwise"] * m["n_chordwise"]  # the wing's legs come first
+    assert lines.points_T_m.shape == (m["n_steps"] + 1, m["n_line_vortices"], 3)
+    te = lines.points_T_m[0]
+    assert np.all(np.diff(te[:, 1]) > 0)  # port to starboard at the trailing edge
+    assert np.all(np.diff(lines.points_T_m[:, :, 0], axis=0) < 0)  # every row further downstream
+    # the line vortices are the steps of the span loading: they sum to zero, the tips are the strongest
+    assert abs(lines.gamma_m2ps.sum()) < 1e-9 * np.abs(lines.gamma_m2ps).max()
+    assert lines.gamma_m2ps[-1] == np.abs(lines.gamma_m2ps).max()
+    assert lines.gamma_m2ps[0] == pytest.approx(-lines.gamma_m2ps[-1], rel=1e-12)  # mirror image
+    with pytest.raises(WakeTableError, match="meta lacks n_steps"):
+        replace(shipped, meta={k: v for k, v in m.items() if k != "n_steps"}).line_vortices()

@@ -44,7 +44,7 @@ __all__ = [
 #: model name and model identifier (the FMU's binary is named after it)
 MODEL_NAME = "AARWake"
 INPUT_NAMES = ("x", "y", "z", "phi", "theta", "psi")
-OUTPUT_NAMES = single_point.POINT_OUTPUTS + ("in_table",)
+OUTPUT_NAMES = single_point.POINT_FIELDS
 #: the units in UnitDefinitions: name -> SI base-unit exponents
 UNITS = {"m": {"m": "1"}, "rad": {"rad": "1"}, "m/s": {"m": "1", "s": "-1"}, "rad/s": {"rad": "1", "s": "-1"}}
 #: the package modules embedded in the FMU (copied verbatim)

@@ -28,7 +28,7 @@ from .frames import (dcm_receiver_from_tanker, dcm_rows, gradient_to_receiver, t
                      velocity_to_receiver)
 
 __all__ = ["EquivalentRates", "equivalent_rates", "SinglePointSample", "single_point", "POINT_OUTPUTS",
-           "single_point_floats"]
+           "POINT_FIELDS", "single_point_floats"]
 
 
 @dataclass(frozen=True)
@@ -96,6 +96,8 @@ def single_point(table, position_T_m, phi_rad, theta_rad, psi_rad, V_tanker_mps=
 
 #: the order of :func:`single_point_floats`' outputs (the FMU's Real output names)
 POINT_OUTPUTS = ("u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT")
+#: every output of the FMU (CONVENTIONS.md): the Reals above and the Boolean in_table
+POINT_FIELDS = POINT_OUTPUTS + ("in_table",)
 
 
 def single_point_floats(table, x_m, y_m, z_m, phi_rad, theta_rad, psi_rad, V_tanker_mps):

@@ -34,10 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .receiver import Receiver, attitude_dcm, coefficients
-from .single_point import single_point
-
-#: the FMU's outputs (CONVENTIONS.md), the single-point model's inputs here
-POINT_FIELDS = ("u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT", "in_table")
+from .single_point import POINT_FIELDS, POINT_OUTPUTS, single_point
 
 __all__ = ["TrimResult", "ExactWake", "SinglePointWake", "DirectSinglePoint", "FmuSinglePoint",
            "single_point_source", "trim", "free_flight_trim", "TrimError", "POINT_FIELDS"]
@@ -61,9 +58,9 @@ class DirectSinglePoint:
         """The FMU's outputs (dict of (N,) arrays, :data:`POINT_FIELDS`) at positions and attitudes."""
         s = single_point(self.table, position_T_m, phi_rad, theta_rad, psi_rad, self.V_tanker_mps)
         r = s.rates
-        out = dict(zip(POINT_FIELDS[:3], s.velocity_R_mps.T))
-        out.update(p_w=r.p1_radps, p2_w=r.p2_radps, q_w=r.q_radps, r_w=r.r1_radps, r2_w=r.r2_radps)
-        out.update(zip(POINT_FIELDS[8:11], s.velocity_T_mps.T))
+        # the order of POINT_OUTPUTS: receiver-axes velocity, P1w, P2w, Q_w, R1w, R2w, tanker-axes velocity
+        out = dict(zip(POINT_OUTPUTS, (*s.velocity_R_mps.T, r.p1_radps, r.p2_radps, r.q_radps, r.r1_radps,
+                                       r.r2_radps, *s.velocity_T_mps.T)))
         out["in_table"] = np.asarray(s.in_table, bool)
         return out
 
@@ -119,7 +116,7 @@ class FmuSinglePoint:
         self.runs += 1
         if res.shape[0] != n + 1:
             raise TrimError(f"FMU {self.fmu_path}: the co-simulation returned {res.shape[0]} rows for {n} positions")
-        out = {k: np.asarray(res[k][1:], float) for k in POINT_FIELDS if k != "in_table"}
+        out = {k: np.asarray(res[k][1:], float) for k in POINT_OUTPUTS}
         out["in_table"] = np.asarray(res["in_table"][1:], bool)
         return out
 

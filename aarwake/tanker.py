@@ -20,7 +20,6 @@ about y into T; the origin (the wing apex) is common to both.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,13 +28,8 @@ import scipy.optimize
 
 from .lattice import Aircraft, GeometryError, LatticeSystem, Section, Surface, build_lattice, compute_loads
 from .lattice.forces import stability_axes, stability_coefficients
-from .lattice.geometry import aircraft_from_dict
+from .lattice.geometry import aircraft_from_dict, read_toml, tomllib  # noqa: F401 (tomllib: tomli on 3.10)
 from .lattice.system import freestream_onset
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = ["TankerError", "TankerFile", "FlightCondition", "TankerSolution", "load_tanker",
            "planform_sections", "isa_atmosphere", "solve_tanker", "default_tanker_path"]
@@ -213,13 +207,7 @@ def tanker_from_dict(doc: dict, source="<memory>") -> TankerFile:
 
 def read_toml_document(path) -> dict:
     """Parse a tanker TOML file; :class:`TankerError` names the file if it is absent or not TOML."""
-    path = Path(path)
-    if not path.is_file():
-        raise TankerError(f"tanker file {path}: no such file (copy aarwake/aircraft/vc10.toml and edit it)")
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise TankerError(f"tanker file {path}: not valid TOML ({exc})") from None
+    return read_toml(path, "tanker file", "copy aarwake/aircraft/vc10.toml and edit it", TankerError)
 
 
 def load_tanker(path) -> TankerFile:

@@ -41,7 +41,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["GeometryError", "Section", "Surface", "Aircraft", "load_aircraft", "SURFACE_KINDS"]
+__all__ = ["GeometryError", "Section", "Surface", "Aircraft", "load_aircraft", "read_toml", "SURFACE_KINDS"]
 
 SURFACE_KINDS = ("wing", "tailplane", "fin")
 
@@ -217,13 +217,23 @@ def aircraft_from_dict(doc: dict, source="<memory>") -> Aircraft:
         mass_kg=mass, cg_m=cg, extra=extra, source=str(source)).validate()
 
 
-def load_aircraft(path) -> Aircraft:
-    """Read an aircraft TOML file; :class:`GeometryError` names the file and the field."""
+def read_toml(path, what="aircraft file", hint="copy one of aarwake/aircraft/*.toml and edit it",
+              error=GeometryError) -> dict:
+    """The parsed TOML document at ``path``; ``error`` names the file (as ``what``) if it is absent or not TOML.
+
+    The one reader of the project's geometry files: aircraft files here, tanker files in
+    :func:`aarwake.tanker.read_toml_document` (with ``TankerError``). ``hint`` says how to get a
+    file when there is none.
+    """
     path = Path(path)
     if not path.is_file():
-        raise GeometryError(f"aircraft file {path}: no such file (copy one of aarwake/aircraft/*.toml and edit it)")
+        raise error(f"{what} {path}: no such file ({hint})")
     try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise GeometryError(f"aircraft file {path}: not valid TOML ({exc})") from None
-    return aircraft_from_dict(doc, source=path)
+        raise error(f"{what} {path}: not valid TOML ({exc}); fix the line it names") from None
+
+
+def load_aircraft(path) -> Aircraft:
+    """Read an aircraft TOML file; :class:`GeometryError` names the file and the field."""
+    return aircraft_from_dict(read_toml(path), source=Path(path))

@@ -108,11 +108,8 @@ def _cmd_regenerate(args):
         raise CliError(f"--accuracy must be >= 0 points, got {args.accuracy}")
     from . import tablegen  # numba: imported only when a table is to be made
 
-    try:
-        overrides = tablegen._parse_set(args.set)
-    except SystemExit as exc:  # tablegen reports a malformed --set that way
-        raise CliError(f"{exc}; write it as TABLE.FIELD=VALUE, e.g. --set grid.h_fine_y_m=0.6") from None
-    table = tablegen.regenerate(tanker, out, overrides, progress=not args.quiet)
+    table = tablegen.regenerate(tanker, out, tablegen.parse_overrides(args.set), progress=not args.quiet,
+                                accuracy_points=args.accuracy)
     nx, ny, nz = table.shape
     print(f"wrote {out}: grid {nx} x {ny} x {nz}, {table.segments_m.shape[0]} segments, "
           f"{_human_size(out.stat().st_size)}")
@@ -120,8 +117,7 @@ def _cmd_regenerate(args):
     if timings:
         print("timings (s): " + ", ".join(f"{k} {v:.2f}" for k, v in timings.items()))
     if args.accuracy:
-        report, _ = tablegen.accuracy_report(table, args.accuracy)
-        print(_format_accuracy(report))
+        print(_format_accuracy(table.meta["accuracy"]))
     return 0
 
 
@@ -507,8 +503,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="TABLE.FIELD=VALUE",
                    help="override a field of the tanker file for this run (repeatable), e.g. "
                    "--set wake.rollup_spans=3 --set grid.h_fine_y_m=0.6")
-    p.add_argument("--accuracy", type=int, default=0, metavar="N",
-                   help="afterwards, compare the table with the direct kernel sum at N random points")
+    p.add_argument("--accuracy", type=int, default=10_000, metavar="N",
+                   help="compare the table with the direct kernel sum at N random points, store the error "
+                   "table in the table's meta (read by 'aarwake info') and print it (default %(default)s; 0 skips)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_regenerate)
 

@@ -50,7 +50,7 @@ from .tanker import (TankerError, TankerFile, TankerSolution, default_tanker_pat
                      solve_tanker, tanker_from_dict)
 
 __all__ = ["WakeSettings", "GridSettings", "read_settings", "compute_wake", "design_grid", "sample_grid",
-           "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "main"]
+           "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "parse_overrides", "main"]
 
 
 # ---------------------------------------------------------------------------------- settings
@@ -491,19 +491,26 @@ def _direct(points, segments, gamma_m2ps, delta):
 
 
 # ---------------------------------------------------------------------------------- command line
-def _parse_set(items):
-    from .tanker import tomllib
+def parse_overrides(items) -> dict:
+    """``{table: {field: value}}`` from ``--set`` items ``TABLE.FIELD=VALUE`` (VALUE in TOML syntax).
+
+    For :func:`regenerate`'s ``overrides``; a malformed item raises :class:`TankerError` saying
+    what is wrong and how to write it.
+    """
+    from .lattice.geometry import tomllib
 
     out = {}
     for item in items or ():
         key, sep, value = item.partition("=")
         section, dot, name = key.strip().partition(".")
         if not (sep and dot and section and name):
-            raise SystemExit(f"--set expects table.field=value, got {item!r}")
+            raise TankerError(f"--set expects TABLE.FIELD=VALUE, got {item!r}; write it as TABLE.FIELD=VALUE, "
+                              "e.g. --set grid.h_fine_y_m=0.6")
         try:
             parsed = tomllib.loads(f"v = {value.strip()}")["v"]
         except tomllib.TOMLDecodeError as exc:
-            raise SystemExit(f"--set {item!r}: the value is not a TOML value ({exc})") from None
+            raise TankerError(f"--set {item!r}: the value is not a TOML value ({exc}); write a number as 0.6, "
+                              "a string in quotes, a list as [a, b]") from None
         out.setdefault(section, {})[name] = parsed
     return out
 
@@ -523,7 +530,7 @@ def main(argv=None):
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
     args = ap.parse_args(argv)
     try:
-        table = regenerate(args.tanker, args.output, _parse_set(args.set), progress=not args.quiet,
+        table = regenerate(args.tanker, args.output, parse_overrides(args.set), progress=not args.quiet,
                            accuracy_points=args.accuracy)
     except TankerError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -94,6 +94,32 @@ def test_malformed_override(tmp_path, capsys):
     assert "TABLE.FIELD=VALUE" in _error_line(capsys)
 
 
+def test_regenerate_stores_and_prints_one_accuracy_report(tmp_path, capsys):
+    """--accuracy N: the report printed is the one stored in meta (measured once, at N points)."""
+    out = tmp_path / "coarse.npz"
+    coarse = ["--set=planform.n_span_per_side=6", "--set=wake.step_mean_chords=2.0", "--set=wake.rollup_spans=3.5",
+              "--set=grid.x_spans=[-3.0, -0.5]", "--set=grid.h_fine_y_m=3.0", "--set=grid.h_fine_z_m=3.0",
+              "--set=grid.h_x_upstream_m=20.0", "--set=grid.h_x_downstream_m=30.0"]
+    assert main(["regenerate", "--quiet", "-o", str(out), "--accuracy", "40", *coarse]) == 0
+    printed = capsys.readouterr().out
+    report = load_table(out).meta["accuracy"]
+    assert report["n_points"] == 40
+    assert "at 40 random points" in printed
+    assert " / ".join(f"{report['velocity'][q]:.2e}" for q in ("p50", "p95", "p99", "max")) in printed
+
+
+def test_override_parser_names_the_problem():
+    from aarwake.tablegen import parse_overrides
+    from aarwake.tanker import TankerError
+
+    assert parse_overrides(["grid.h_fine_y_m=0.6", "grid.x_spans=[-2, -1]", "planform.name=\"x\""]) == {
+        "grid": {"h_fine_y_m": 0.6, "x_spans": [-2, -1]}, "planform": {"name": "x"}}
+    with pytest.raises(TankerError, match="TABLE.FIELD=VALUE"):
+        parse_overrides(["h_fine_y_m=0.6"])
+    with pytest.raises(TankerError, match="not a TOML value"):
+        parse_overrides(["grid.h_fine_y_m=0.6.1"])
+
+
 def test_corrupt_table_names_the_file(tmp_path, capsys):
     bad = tmp_path / "corrupt.npz"
     bad.write_bytes(b"this is not a zip archive")

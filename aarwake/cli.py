@@ -146,6 +146,11 @@ def _floats(text):
     return text
 
 
+def _listed(values):
+    """1.0, -2.5 -> '1,-2.5': a default as the comma list the option takes."""
+    return ",".join(f"{v:g}" for v in values)
+
+
 def _cmd_study(args):
     from .receiver import default_receiver_path
 
@@ -516,6 +521,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="FMU", help="FMU to write (default: build/AARWake.fmu)")
     p.set_defaults(func=_cmd_build_fmu)
 
+    from .study import StudySettings  # numpy only: its defaults are the help's
+
+    study_d = StudySettings()
     p = sub.add_parser("study", help="accuracy of the single-point model against the lattice receiver",
                        description="Trim the lattice Tornado receiver at points of the Oyz plane one span "
                        "behind the tanker, once in the full wake and once with the single-point model, and "
@@ -526,17 +534,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="folder for study.csv, study.json and the plots (default: study)")
     p.add_argument("--quick", action="store_true",
                    help=f"a coarse map for a first look ({' '.join(_QUICK_STUDY)}); later options override it")
-    p.add_argument("--n-y", type=int, default=None, metavar="N", help="positions across y (default 35)")
+    p.add_argument("--n-y", type=int, default=None, metavar="N", help=f"positions across y (default {study_d.n_y})")
     p.add_argument("--heights", type=_floats, default=None, metavar="Z1,Z2,...",
-                   help="heights below the wing apex, m (default -6,-4,...,10; write --heights=-2,4 when the first "
-                   "is negative)")
+                   help=f"heights below the wing apex, m (default {_listed(study_d.heights_m)}; write "
+                   "--heights=-2,4 when the first is negative)")
     p.add_argument("--span-ratios", type=_floats, default=None, metavar="R1,R2,...",
-                   help="receiver / tanker span ratios of the span-ratio study (default 0.3,0.6,0.91,1.12)")
+                   help="receiver / tanker span ratios of the span-ratio study "
+                   f"(default {_listed(study_d.span_ratios)})")
     p.add_argument("--no-span-ratio", action="store_true", help="skip the span-ratio study")
     p.add_argument("--single-point", choices=("direct", "fmu"), default=None,
-                   help="single-point inputs from the package in-process (direct) or from the FMU through fmpy "
-                   "(default: the study's own)")
-    p.add_argument("--fmu", metavar="FMU", help="the FMU for --single-point fmu (default: the study's own)")
+                   help="single-point inputs from the FMU through fmpy (fmu) or from the same numpy code "
+                   f"in-process (direct) (default {study_d.single_point})")
+    p.add_argument("--fmu", metavar="FMU", help="the FMU for --single-point fmu (default: built from --table "
+                   "into a temporary folder for the run, about 2 s)")
     p.set_defaults(func=_cmd_study)
 
     p = sub.add_parser("plot", help="PNG plots of the wake, the axes drawing and the study's figures",

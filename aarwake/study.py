@@ -41,7 +41,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .kernel import induced_velocity_gradient
 from .table import atomic_output
 
 __all__ = ["WakeFeatures", "wake_features", "StudySettings", "map_positions", "run_map", "classify",
@@ -98,6 +97,8 @@ def wake_features(table, x_T_m=None, box_m=None, h_m=None) -> WakeFeatures:
     in a box of half-width ``box_m`` (default 0.1 tanker span) around the starboard tip's line
     vortex, sampled every ``h_m`` (default delta / 3).
     """
+    from .kernel import induced_velocity_gradient  # numba: lazy, so the CLI's --help can read StudySettings
+
     b = table.span_m
     x0 = -b if x_T_m is None else float(x_T_m)
     lines = table.line_vortices()

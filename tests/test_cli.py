@@ -57,6 +57,20 @@ def test_help_of_every_subcommand(command, capsys):
     assert "--help" in out
 
 
+def test_study_help_states_the_study_defaults(capsys):
+    """The CLI's study help quotes aarwake.study's own defaults, which apply when an option is left out."""
+    from aarwake.study import StudySettings
+
+    d = StudySettings()
+    with pytest.raises(SystemExit):
+        main(["study", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert f"(default {d.n_y})" in out
+    assert "(default " + ",".join(f"{h:g}" for h in d.heights_m) + ";" in out
+    assert "(default " + ",".join(f"{r:g}" for r in d.span_ratios) + ")" in out
+    assert f"(default {d.single_point})" in out and d.single_point == "fmu"
+
+
 def test_top_level_help_lists_every_subcommand(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["--help"])

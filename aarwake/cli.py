@@ -160,9 +160,6 @@ def _cmd_study(args):
     out_dir = _writable_dir(args.out_dir, "output folder")
     if args.n_y is not None and args.n_y < 2:
         raise CliError(f"--n-y must be at least 2, got {args.n_y}")
-    if args.heights is not None and len(args.heights.split(",")) < 2:
-        # the map's contours need two heights at least
-        raise CliError(f"--heights needs at least two heights, got {args.heights}; e.g. --heights=-2,4")
     forward = ["--table", str(table), "--receiver", str(receiver), "-o", str(out_dir)]
     if args.quick:
         forward += _QUICK_STUDY

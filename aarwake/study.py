@@ -352,6 +352,18 @@ def _savefig(fig, path):
 
 
 # ---------------------------------------------------------------------------------- plots
+def _cell_edges(centres, single_width):
+    """Edges (n + 1,) of cells around sorted centres (n,): midpoints inside, half a spacing outside.
+
+    A single centre gets a cell ``single_width`` wide.
+    """
+    c = np.asarray(centres, float)
+    if c.size == 1:
+        return c[0] + np.array([-0.5, 0.5]) * single_width
+    mid = 0.5 * (c[1:] + c[:-1])
+    return np.concatenate(([c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]))
+
+
 def plot_study(out_dir, fig4_heights_m=None):
     """Draw the study's PNGs from ``study.csv``, ``study.json`` and ``span_ratio.csv`` in ``out_dir``."""
     import matplotlib
@@ -411,10 +423,14 @@ def plot_study(out_dir, fig4_heights_m=None):
     D[iz, iy] = np.abs(col["dCl_sp"])
     fig, ax = plt.subplots(figsize=(8, 4.8))
     floor = CRITERION_CL * 1e-2
-    pc = ax.pcolormesh(ys, zs, np.maximum(D, floor), shading="nearest", cmap="viridis",
+    # cells centred on the positions (what shading="nearest" draws), built here so that a map of
+    # one height or one y still has cells: one receiver span tall or wide
+    y_edges, z_edges = _cell_edges(ys, bR), _cell_edges(zs, bR)
+    pc = ax.pcolormesh(y_edges, z_edges, np.maximum(D, floor), shading="flat", cmap="viridis",
                        norm=LogNorm(vmin=floor, vmax=max(np.nanmax(D), 10 * CRITERION_CL)))
     fig.colorbar(pc, ax=ax, label="|Cl single point - Cl exact|")
-    ax.contour(ys, zs, D, levels=[CRITERION_CL], colors="w", linewidths=1.5)
+    if min(D.shape) >= 2:  # a contour needs a 2-D map
+        ax.contour(ys, zs, D, levels=[CRITERION_CL], colors="w", linewidths=1.5)
     ax.add_patch(Circle((yc, zc), bR, fill=False, ec="r", lw=1.2, ls="--"))
     ax.axvspan(yk - 0.5 * bR, yk + 0.5 * bR, color="orange", alpha=0.15)
     fil = np.asarray(doc["wake_features"]["filaments_yz_m"])
@@ -423,8 +439,9 @@ def plot_study(out_dir, fig4_heights_m=None):
     ax.plot([yc], [zc], "r+", ms=10, label="tip-vortex centre; circle: one receiver span")
     ax.plot([yk], [zk], "x", color="orange", ms=8, label="kink's line vortex; band: +- b_R/2")
     ax.plot([], [], "w-", label=f"|dCl| = {CRITERION_CL:g}")
-    ax.set_xlim(ys.min() - 0.5, ys.max() + 0.5)
-    ax.set_ylim(zs.max() + 0.5, zs.min() - 0.5)  # z down: keep down down
+    ax.set_xlim(*((y_edges[0], y_edges[-1]) if ys.size == 1 else (ys.min() - 0.5, ys.max() + 0.5)))
+    z_lo, z_hi = (z_edges[0], z_edges[-1]) if zs.size == 1 else (zs.min() - 0.5, zs.max() + 0.5)
+    ax.set_ylim(z_hi, z_lo)  # z down: keep down down
     ax.set_aspect("equal")
     ax.set_xlabel("y, m")
     ax.set_ylabel("z, m (below the wing apex)")

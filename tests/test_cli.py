@@ -274,5 +274,7 @@ def test_study_and_its_plots(tmp_path, capsys):
     assert sorted(p.name for p in (tmp_path / "p").iterdir()) == ["dCl_map.png", "fig4_rolling_moment.png"]
     assert main(["plot", "--which", "study", "--study-dir", str(tmp_path / "none")]) == 2
     assert "run 'aarwake study" in _error_line(capsys)
-    assert main(["study", "-o", str(study_dir), "--heights=4"]) == 2
-    assert "at least two heights" in _error_line(capsys)
+    # one height is a map of one row: the study and its plots still work (no contour of the criterion)
+    one = tmp_path / "one_height"
+    assert main(["study", "-o", str(one), "--n-y", "2", "--heights=4", "--no-span-ratio"]) == 0
+    assert sorted(p.name for p in one.glob("*.png")) == ["dCl_map.png", "fig4_rolling_moment.png"]

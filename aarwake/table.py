@@ -21,6 +21,7 @@ import json
 import math
 import os
 import tempfile
+import zipfile
 from bisect import bisect_right
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -344,15 +345,27 @@ def _parse_meta(path, meta_array) -> dict:
     return meta
 
 
+def _readable_archive(path) -> Path:
+    """``path`` as a Path if it is a zip archive (every .npz is one), else :class:`WakeTableError`.
+
+    Checked before numpy opens it: numpy takes any other file for a pickle and says so.
+    """
+    path = Path(path)
+    if not path.is_file():
+        _fail(path, "no such file (give the path of a .npz table written by 'aarwake regenerate')")
+    if not zipfile.is_zipfile(path):
+        _fail(path, "not a readable .npz archive: the file is not a zip archive, which every .npz is "
+              "(give the path of a .npz table written by 'aarwake regenerate')")
+    return path
+
+
 def read_table_meta(path) -> dict:
     """The meta dict of a table file, checked for the required fields, without reading the grid.
 
     Cheap (only the 'meta' member of the archive is decompressed): the FMU uses it at
     instantiation to check its embedded table and take V_ref as V_tanker's default.
     """
-    path = Path(path)
-    if not path.is_file():
-        _fail(path, "no such file (give the path of a .npz table written by 'aarwake regenerate')")
+    path = _readable_archive(path)
     try:
         with np.load(path, allow_pickle=False) as npz:
             missing = [k for k in _KEYS if k not in npz.files]
@@ -370,9 +383,7 @@ def read_table_meta(path) -> dict:
 
 def load_table(path) -> WakeTable:
     """Load and validate a wake-table file; :class:`WakeTableError` names the file and problem."""
-    path = Path(path)
-    if not path.is_file():
-        _fail(path, "no such file (give the path of a .npz table written by 'aarwake regenerate')")
+    path = _readable_archive(path)
     try:
         with np.load(path, allow_pickle=False) as npz:
             data = {k: npz[k] for k in npz.files}

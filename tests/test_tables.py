@@ -196,3 +196,15 @@ def test_line_vortices_follow_the_generator_layout(shipped):
     assert lines.gamma_m2ps[0] == pytest.approx(-lines.gamma_m2ps[-1], rel=1e-12)  # mirror image
     with pytest.raises(WakeTableError, match="meta lacks n_steps"):
         replace(shipped, meta={k: v for k, v in m.items() if k != "n_steps"}).line_vortices()
+
+
+def test_a_file_that_is_not_a_zip_archive_is_named_as_such(tmp_path):
+    """Not numpy's unpickling message: the table reader says the file is not an .npz (zip) archive."""
+    from aarwake.table import WakeTableError, read_table_meta
+
+    bad = tmp_path / "text.npz"
+    bad.write_text("x,y,z\n1,2,3\n")
+    for reader in (load_table, read_table_meta):
+        with pytest.raises(WakeTableError, match="not a zip archive") as exc:
+            reader(bad)
+        assert str(bad) in str(exc.value) and "pickle" not in str(exc.value)

@@ -177,14 +177,14 @@ def _cmd_study(args):
 
 
 # ---------------------------------------------------------------------------------- plot
-_PLOT_CHOICES = ("fig1", "sections", "tip", "oyz", "axes", "study", "all")
+_PLOT_CHOICES = ("fig1", "sections", "tip", "oyz", "span-loading", "axes", "study", "all")
 
 
 def _cmd_plot(args):
     which = args.which or ["all"]
     if "all" in which:
-        which = ["fig1", "sections", "tip", "oyz", "axes"] + (["study"] if (Path(args.study_dir) / "study.csv").is_file()
-                                                      else [])
+        which = ["fig1", "sections", "tip", "oyz", "span-loading", "axes"] + (
+            ["study"] if (Path(args.study_dir) / "study.csv").is_file() else [])
     out_dir = _writable_dir(args.out_dir, "output folder")
     x_spans = -abs(_finite(args.x_spans, "--x-spans"))
     from . import plots
@@ -197,6 +197,12 @@ def _cmd_plot(args):
             written += plots.plot_wake(table, out_dir, wake, x_spans=x_spans)
         except ValueError as exc:
             raise CliError(str(exc)) from None
+    if "span-loading" in which:
+        from .tanker import default_tanker_path
+
+        tanker = _existing_file(args.tanker or default_tanker_path(), "tanker file",
+                                "give the tanker TOML the table was made from with --tanker")
+        written.append(plots.plot_span_loading(tanker, out_dir / "span_loading.png"))
     if "axes" in which:
         written.append(plots.plot_axes_drawing(out_dir / "axes_and_signs.png"))
     if "study" in which:
@@ -550,12 +556,15 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Write PNG plots: fig1 (spanwise downwash one span behind, the note's Fig. 1), "
                        "sections (the rolled-up wake at several stations), tip (its starboard tip there, true to scale), "
                        "oyz (downwash and sidewash contours), "
-                       "axes (the axes and signs drawing), study (the note's Fig. 4 and the |dCl| error map, "
+                       "span-loading (the tanker's spanwise loading from its lattice solution, kink marked; "
+                       "from --tanker), axes (the axes and signs drawing), study (the note's Fig. 4 and the |dCl| error map, "
                        "redrawn from the results of 'aarwake study'), all (every one).")
     p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")
     p.add_argument("--out-dir", default="plots", metavar="DIR", help="folder for the PNG files (default: plots)")
     p.add_argument("--which", action="append", choices=_PLOT_CHOICES, metavar="NAME",
                    help=f"which plot (repeatable; one of {', '.join(_PLOT_CHOICES)}; default all)")
+    p.add_argument("--tanker", metavar="TOML",
+                   help="for 'span-loading': the tanker file (default: the shipped aarwake/aircraft/vc10.toml)")
     p.add_argument("--x-spans", type=float, default=1.0, metavar="S",
                    help="distance behind the apex, in tanker spans, of fig1 and oyz (default 1)")
     p.add_argument("--study-dir", default="study", metavar="DIR",

@@ -12,6 +12,9 @@ Each ``plot_*`` function reads a :class:`aarwake.table.WakeTable` (the shipped o
   :func:`plot_tip_vortex_rollup` the starboard tip at those stations, true to scale.
 - :func:`plot_oyz_contours`: downwash W_w and sidewash V_w contours in an Oyz plane, from the
   table's interpolation, with the wake's crossing points on top.
+- :func:`plot_span_loading`: the tanker's span loading c cl / c_mean (and Gamma / (V b))
+  against 2y/b from its lattice solution, the trailing-edge kink marked, with the elliptic
+  loading of the same CL (needs the tanker file, not the table).
 - :func:`plot_axes_drawing`: the tanker and receiver axes, the Euler angles and the sign of the
   wake velocity (the drawing of docs/conventions.md).
 
@@ -37,7 +40,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 from .table import WakeTable, WakeTableError, atomic_output, default_table_path, load_table  # noqa: E402
 
 __all__ = ["WAKE_PLOTS", "load_or_default", "spanwise_downwash", "wake_crossings", "plot_spanwise_downwash",
-           "plot_wake_cross_sections", "plot_tip_vortex_rollup", "plot_oyz_contours", "plot_axes_drawing", "plot_wake", "plot_study"]
+           "plot_wake_cross_sections", "plot_tip_vortex_rollup", "plot_oyz_contours", "plot_axes_drawing", "plot_wake", "plot_study",
+           "span_loading", "plot_span_loading"]
 
 #: name -> (function, file name) of the plots that need only a table
 WAKE_PLOTS = {}
@@ -318,6 +322,74 @@ def plot_oyz_contours(table=None, path="oyz_contours.png", x_spans=-1.0, n_y=241
     axes[1].set_xlabel("y (m, starboard positive); dotted: tanker wing tips")
     fig.suptitle(f"Wake velocity in the Oyz plane at x = {x:.1f} m ({x_spans:g} spans), seen from behind\n"
                  f"{_condition(table)}; colour scale clipped at the 99th percentile", fontsize=10)
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------------------------- span loading
+def span_loading(solution):
+    """The tanker's span loading from its lattice solution (:func:`aarwake.tanker.solve_tanker`), a dict.
+
+    Keys: ``eta`` (n_strips,) = 2y/b at the strip centres, port to starboard; ``ccl_over_cmean``
+    = c cl / c_mean = 2 Gamma / (V c_mean); ``gamma_over_Vb`` = Gamma / (V b); ``width_eta`` each
+    strip's width in 2y/b; ``elliptic`` the elliptic loading of the same CL at ``eta``,
+    (4 CL / pi) sqrt(1 - eta^2); ``breaks_eta`` the wing's interior sections (the trailing-edge kink
+    of a [planform] file) at +-2y/b; ``CL`` the lattice's lift coefficient.
+    """
+    t = solution.tanker
+    b, V = t.span_m, t.flight.V_mps
+    y, gamma, ccl = solution.span_loading()
+    lat = solution.lattice
+    width = lat.strip_width_m[np.argsort(lat.strip_centre_m[:, 1])]
+    eta = 2.0 * y / b
+    CL = float(solution.coefficients["CL"])
+    wing = next((s for s in t.aircraft.surfaces if s.kind == "wing"), t.aircraft.surfaces[0])
+    breaks = sorted({abs(float(sec.le_m[1])) for sec in wing.sections[1:-1]})
+    return {"eta": eta, "ccl_over_cmean": ccl, "gamma_over_Vb": gamma / (V * b), "width_eta": 2.0 * width / b,
+            "elliptic": 4.0 * CL / math.pi * np.sqrt(np.clip(1.0 - eta * eta, 0.0, None)),
+            "breaks_eta": [2.0 * yb / b for yb in breaks], "CL": CL}
+
+
+def plot_span_loading(tanker=None, path="span_loading.png") -> Path:
+    """The tanker's spanwise loading c cl / c_mean (and Gamma / (V b)) against 2y/b, kink marked.
+
+    ``tanker``: a tanker TOML path (default the shipped VC10 file) or a solved
+    :class:`aarwake.tanker.TankerSolution`. The wing is solved as for the table (lattice core,
+    Prandtl-Glauert, alpha for the file's CL); the elliptic loading of the same CL is drawn
+    for comparison.
+    """
+    from .tanker import TankerSolution, default_tanker_path, load_tanker, solve_tanker  # the lattice core
+
+    if isinstance(tanker, TankerSolution):
+        sol = tanker
+    else:
+        sol = solve_tanker(load_tanker(default_tanker_path() if tanker is None else tanker))
+    data = span_loading(sol)
+    t = sol.tanker
+    b, c_mean = t.span_m, t.mean_chord_m
+    fig, ax = plt.subplots(figsize=(8.5, 5.0), constrained_layout=True)
+    # each strip's value drawn across the strip (the strips tile the span, port to starboard)
+    edges = np.concatenate(([data["eta"][0] - 0.5 * data["width_eta"][0]], data["eta"] + 0.5 * data["width_eta"]))
+    ax.stairs(data["ccl_over_cmean"], edges, color="tab:blue", lw=1.4,
+              label=f"lattice, {data['eta'].size} strips (Prandtl-Glauert at M = {t.flight.mach:g})")
+    ax.plot(data["eta"], data["ccl_over_cmean"], ".", color="tab:blue", ms=3)
+    fine = np.linspace(-1.0, 1.0, 401)
+    ax.plot(fine, 4.0 * data["CL"] / math.pi * np.sqrt(1.0 - fine * fine), "--", color="0.45",
+            label="elliptic loading of the same CL")
+    for k, e in enumerate(data["breaks_eta"]):
+        for sign in (-1, 1):
+            ax.axvline(sign * e, color="tab:red", lw=1.0, ls="-.",
+                       label=f"section break (trailing-edge kink), 2y/b = +-{e:.3f}" if sign == 1 else None)
+    ax.set_xlim(-1.02, 1.02)
+    ax.set_ylim(0.0, None)
+    ax.set_xlabel("2y/b (starboard positive)")
+    ax.set_ylabel("c cl / c_mean = 2 Gamma / (V c_mean)")
+    # Gamma / (V b) = (c cl / c_mean) c_mean / (2 b): the same curve on a second scale
+    k = c_mean / (2.0 * b)
+    ax.secondary_yaxis("right", functions=(lambda v: v * k, lambda g: g / k)).set_ylabel("Gamma / (V b)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="lower center")
+    ax.set_title(f"Span loading of the {t.aircraft.name}\nM = {t.flight.mach:g}, CL = {data['CL']:.3f}, "
+                 f"alpha = {math.degrees(sol.alpha_rad):.3f} deg, b = {b:g} m, c_mean = {c_mean:.3f} m", fontsize=10)
     return _save(fig, path)
 
 

@@ -213,6 +213,19 @@ def test_plot_writes_pngs(small_table, tmp_path, capsys):
     assert capsys.readouterr().out.count("wrote ") == 5
 
 
+def test_plot_span_loading_from_a_tanker_file(tmp_path, capsys):
+    from aarwake.cli import _PLOT_CHOICES
+
+    assert main(["plot", "--which", "span-loading", "--out-dir", str(tmp_path)]) == 0
+    data = (tmp_path / "span_loading.png").read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    assert capsys.readouterr().out.strip() == f"wrote {tmp_path / 'span_loading.png'}"
+    assert "span-loading" in _PLOT_CHOICES
+    missing = tmp_path / "nowhere.toml"
+    assert main(["plot", "--which", "span-loading", "--tanker", str(missing), "--out-dir", str(tmp_path)]) == 2
+    assert str(missing) in _error_line(capsys)
+
+
 def test_plot_station_outside_the_table(small_table, tmp_path, capsys):
     assert main(["plot", "--table", str(small_table), "--out-dir", str(tmp_path), "--which", "oyz",
                  "--x-spans", "10"]) == 2

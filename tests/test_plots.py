@@ -110,3 +110,24 @@ def test_plot_errors_name_the_problem(table, tmp_path):
     with pytest.raises(ValueError, match="unknown plot"):
         plots.plot_wake(table, tmp_path, which=["fig9"])
     assert not list(tmp_path.iterdir())  # nothing half-written
+
+
+def test_span_loading_carries_the_lift_and_marks_the_kink(tmp_path):
+    """The tanker's span loading: it integrates to the lattice's CL, is symmetric, and the kink is the file's."""
+    import matplotlib.image
+
+    from aarwake.tanker import default_tanker_path, load_tanker, solve_tanker, tomllib
+
+    tanker = load_tanker(default_tanker_path())
+    sol = solve_tanker(tanker)
+    d = plots.span_loading(sol)
+    # the integral of c cl / c_mean over 2y/b is 2 CL (the strips tile the span)
+    assert np.sum(d["ccl_over_cmean"] * d["width_eta"]) == pytest.approx(2 * d["CL"], rel=2e-3)
+    np.testing.assert_allclose(d["ccl_over_cmean"], d["ccl_over_cmean"][::-1], rtol=1e-9)
+    np.testing.assert_allclose(d["gamma_over_Vb"], d["ccl_over_cmean"] * tanker.mean_chord_m / (2 * tanker.span_m))
+    planform = tomllib.loads(default_tanker_path().read_text())["planform"]
+    assert d["breaks_eta"] == pytest.approx([planform["kink_y_m"] / (planform["span_m"] / 2)])
+    path = plots.plot_span_loading(sol, tmp_path / "span_loading.png")
+    image = matplotlib.image.imread(path)
+    assert image.shape[0] >= 600 and image.shape[1] >= 900
+    assert image[..., :3].std() > 0.05  # something is drawn

@@ -428,7 +428,7 @@ def min_distance_to_segments(points_m, segments_m):
     return _min_distance(*cols)
 
 
-#: Tornado taileron span / 2 = semispan used to turn dW/dy into a rolling-rate term (CONVENTIONS.md)
+#: the Tornado's wing semispan, 13.91 m / 2 (CONVENTIONS.md's span): the arm that turns dW/dy into a rolling-rate term
 ROLL_ARM_M = 6.955
 
 

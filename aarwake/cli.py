@@ -492,6 +492,11 @@ def _cmd_demo(args):
 
 
 # ---------------------------------------------------------------------------------- parser
+def _add_table_option(p, what="wake table"):
+    """The --table option of every subcommand that reads a table (checked by :func:`_table_path`)."""
+    p.add_argument("--table", metavar="NPZ", help=f"{what} (default: the shipped table)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of the ``aarwake`` command and its subcommands."""
     ap = _Parser(prog=PROG, description="Tanker-wake aerodynamics for air-to-air refuelling simulation: wake "
@@ -520,7 +525,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("build-fmu", help="build the FMI 2.0 co-simulation FMU from a table",
                        description="Build the AARWake FMU (pythonfmu) with the table embedded; the same as "
                        "'python build_fmu.py'.")
-    p.add_argument("--table", metavar="NPZ", help="wake table to embed (default: the shipped table)")
+    _add_table_option(p, "wake table to embed")
     p.add_argument("-o", "--output", metavar="FMU", help="FMU to write (default: build/AARWake.fmu)")
     p.set_defaults(func=_cmd_build_fmu)
 
@@ -531,7 +536,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Trim the lattice Tornado receiver at points of the Oyz plane one span "
                        "behind the tanker, once in the full wake and once with the single-point model, and "
                        "compare the loads (the note's Fig. 4 and the error map).")
-    p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")
+    _add_table_option(p)
     p.add_argument("--receiver", metavar="TOML", help="receiver file (default: the shipped aarwake/aircraft/tornado.toml)")
     p.add_argument("-o", "--out-dir", default="study", metavar="DIR",
                    help="folder for study.csv, study.json and the plots (default: study)")
@@ -559,7 +564,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "span-loading (the tanker's spanwise loading from its lattice solution, kink marked; "
                        "from --tanker), axes (the axes and signs drawing), study (the note's Fig. 4 and the |dCl| error map, "
                        "redrawn from the results of 'aarwake study'), all (every one).")
-    p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")
+    _add_table_option(p)
     p.add_argument("--out-dir", default="plots", metavar="DIR", help="folder for the PNG files (default: plots)")
     p.add_argument("--which", action="append", choices=_PLOT_CHOICES, metavar="NAME",
                    help=f"which plot (repeatable; one of {', '.join(_PLOT_CHOICES)}; default all)")
@@ -582,7 +587,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Build build/AARWake.fmu from the table if it is missing or stale, run a short "
                        "fmpy co-simulation of a lateral traverse one span behind the tanker, print what the "
                        "receiver sees and plot it.")
-    p.add_argument("--table", metavar="NPZ", help="wake table (default: the shipped table)")
+    _add_table_option(p)
     p.add_argument("--fmu", metavar="FMU", help="FMU to use or build (default: build/AARWake.fmu)")
     p.add_argument("-o", "--output", default="build/demo_traverse.png", metavar="PNG",
                    help="plot to write (default: build/demo_traverse.png)")

@@ -361,13 +361,14 @@ def run_traverse(fmu_path, x_m, y_m, z_m, phi_rad=0.0, theta_rad=0.0, psi_rad=0.
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from .fmu import INPUT_NAMES, OUTPUT_NAMES
+    from .fmu import INPUT_NAMES
+    from .single_point import POINT_OUTPUTS
 
     y = np.asarray(y_m, float)
     columns = np.broadcast_arrays(*(np.asarray(v, float) for v in (x_m, y, z_m, phi_rad, theta_rad, psi_rad)))
     md = read_model_description(str(fmu_path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    real_out = [n for n in OUTPUT_NAMES if n != "in_table"]
+    real_out = list(POINT_OUTPUTS)
     unzip = extract(str(fmu_path))
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
                     instanceName="aarwake_demo")

@@ -22,7 +22,7 @@ edge's kink, followed to that plane. Positions are classed (:func:`classify`) as
 :func:`run_study` writes ``study.csv`` (one row per position), ``study.json`` (settings, wake
 features, region extents and the summary), ``span_ratio.csv`` and the plots ``fig4_rolling_moment.png``
 (the note's Fig. 4), ``dCl_map.png`` (|dCl| against the 0.001 criterion, regions drawn) and
-``span_ratio.png``. Command line (until the shared ``aarwake`` CLI calls :func:`run_study`)::
+``span_ratio.png``. Command line (``aarwake study`` checks its paths and forwards to it)::
 
     python -m aarwake.study [--table T.npz] [--receiver R.toml] [-o OUT_DIR] [--single-point direct|fmu]
 """

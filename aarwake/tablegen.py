@@ -23,7 +23,7 @@ segments, as the table contract says; far downstream the cross-flow obeys a 2-D 
 equation independent of Mach, and the Prandtl-Glauert stretching of x by 1/beta changes only
 the field's streamwise variation near the wing, well upstream of the table's domain.
 
-Command line (until the shared ``aarwake`` CLI exists)::
+Command line (``aarwake regenerate`` is the same through the shared CLI)::
 
     python -m aarwake.tablegen [TANKER.toml] [-o OUT.npz] [--set wake.rollup_spans=3 ...]
 """

@@ -24,8 +24,8 @@ If the air turns as a solid body, v = Omega x r, both the exact model and the si
 rates give the same onset Omega x r, and a receiver turning at Omega (``body_rate_radps``)
 feels no load: the tests check this.
 
-Loads: Kutta-Joukowski on the on-surface legs (as :func:`aarwake.lattice.compute_loads`, which
-the tests match to round-off), batched over many positions: the receiver's influence matrix is
+Loads: the lattice core's Kutta-Joukowski on the on-surface legs (:func:`aarwake.lattice.batch_loads`,
+the batched form of :func:`aarwake.lattice.compute_loads`), over many positions at once: the receiver's influence matrix is
 constant in body axes, so it is factorised once per receiver and Mach number, and the velocity
 the lattice induces at its force points is one matrix product for all positions. Prandtl-Glauert
 at the flight Mach number corrects the lattice's own influence (as in the tanker solution); the
@@ -43,11 +43,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg
 
 from .frames import dcm_receiver_from_tanker
 from .kernel import induced_velocity
-from .lattice import LatticeSystem, build_lattice, load_aircraft
+from .lattice import LatticeSystem, batch_loads, build_lattice, load_aircraft
+from .lattice.forces import cross3
 from .lattice.geometry import Aircraft
 from .lattice.panels import FILE_TO_BODY
 
@@ -109,13 +109,6 @@ def flight_condition(table, V_tanker_mps=None) -> FlightCondition:
     return FlightCondition(float(V), rho, mach)
 
 
-def _cross(a, b):
-    """np.cross for (..., 3) arrays without its overhead checks (hot in the trim loop)."""
-    return np.stack((a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]), axis=-1)
-
-
 class Receiver:
     """A receiver's lattice at one Mach number, ready for batched loads at many positions.
 
@@ -137,21 +130,15 @@ class Receiver:
         self.lattice = lat = build_lattice(aircraft.surfaces)
         self.system = LatticeSystem(lat, mach)
         self.mach = self.system.mach
-        self._lu = scipy.linalg.lu_factor(self.system.normalwash)
         self.cg_body_m = FILE_TO_BODY @ np.asarray(aircraft.cg_m, float)
         self.control_m = lat.control_m - self.cg_body_m                   # (n, 3)
-        seg = lat.surface_segments()                                      # (n, 3, 2, 3)
-        self.force_m = seg.mean(axis=2) - self.cg_body_m                  # (n, 3, 3)
-        self.leg_m = seg[:, :, 1] - seg[:, :, 0]                          # (n, 3, 3)
-        n = lat.n
+        self.force_m = lat.force_points_m - self.cg_body_m                # (n, 3, 3)
         # neighbouring strips share their side legs: sample the wake once per distinct point
         flat = self.force_m.reshape(-1, 3)
         _, first, inverse = np.unique(np.round(flat, 9), axis=0, return_index=True, return_inverse=True)
         self.force_unique_m = flat[first]
         self._force_inverse = inverse.reshape(-1)
-        # physical velocity at the force points per unit circulation, as one (3n*3, n) matrix
-        A = self.system.influence(lat.force_points_m.reshape(-1, 3))      # (3n, n, 3)
-        self._force_influence = np.ascontiguousarray(A.transpose(0, 2, 1).reshape(-1, n))
+        self.system.force_influence  # computed once here rather than at the first loads
         kinds = np.asarray(lat.surface_kinds)[lat.surface_index]
         self.is_fin = kinds == "fin"                                      # (n,)
 
@@ -238,8 +225,8 @@ class Receiver:
         omega_fin = np.stack((p2, q, r2), axis=-1) if variant == "per_surface" else omega_wt
         # (N, n, 3): each panel's rotation of the air
         omega = np.where(self.is_fin[None, :, None], omega_fin[:, None, :], omega_wt[:, None, :])
-        cp = uniform_B[:, None, :] + _cross(omega, self.control_m[None])
-        fp = uniform_B[:, None, None, :] + _cross(omega[:, :, None, :], self.force_m[None])
+        cp = uniform_B[:, None, :] + cross3(omega, self.control_m[None])
+        fp = uniform_B[:, None, None, :] + cross3(omega[:, :, None, :], self.force_m[None])
         return self._add_body_rate(cp, fp, body_rate_radps)
 
     def _add_body_rate(self, cp, fp, body_rate_radps):
@@ -247,32 +234,21 @@ class Receiver:
             return cp, fp
         w = np.broadcast_to(np.asarray(body_rate_radps, float), (cp.shape[0], 3))
         # the receiver turning at omega about its CG sees the air at -omega x r
-        cp = cp - _cross(w[:, None, :], self.control_m[None])
-        fp = fp - _cross(w[:, None, None, :], self.force_m[None])
+        cp = cp - cross3(w[:, None, :], self.control_m[None])
+        fp = fp - cross3(w[:, None, None, :], self.force_m[None])
         return cp, fp
 
     # ------------------------------------------------------------------ loads
     def solve(self, onset_control_mps):
         """Circulation (N, n), m^2/s, for onsets (N, n, 3) at the control points."""
-        rhs = -np.einsum("ik,Nik->iN", self.lattice.normal, onset_control_mps)
-        return scipy.linalg.lu_solve(self._lu, rhs, check_finite=False).T
+        return self.system.circulation(onset_control_mps)
 
     def loads(self, onset_control_mps, onset_force_mps, rho_kgpm3):
-        """Force (N, 3), N, and moment about the CG (N, 3), N m, body axes, for N onsets.
+        """Force (N, 3), N, moment about the CG (N, 3), N m, body axes, and circulation (N, n), for N onsets.
 
-        The Kutta-Joukowski force rho Gamma (V x l) on every on-surface leg, V the onset at the
-        leg's mid-point plus the velocity the lattice induces there (Prandtl-Glauert corrected).
+        The lattice core's Kutta-Joukowski loads on every on-surface leg (:func:`batch_loads`).
         """
-        onset_control_mps = np.asarray(onset_control_mps, float)
-        if not (np.all(np.isfinite(onset_control_mps)) and np.all(np.isfinite(onset_force_mps))):
-            raise ValueError("onset velocities must be finite")
-        gamma = self.solve(onset_control_mps)                                   # (N, n)
-        N, n = gamma.shape
-        induced = (self._force_influence @ gamma.T).T.reshape(N, n, 3, 3)
-        v = np.asarray(onset_force_mps, float) + induced
-        f = rho_kgpm3 * gamma[:, :, None, None] * _cross(v, self.leg_m[None])
-        m = _cross(self.force_m[None], f)
-        return f.sum(axis=(1, 2)), m.sum(axis=(1, 2)), gamma
+        return batch_loads(self.system, onset_control_mps, onset_force_mps, rho_kgpm3, self.cg_body_m)
 
 
 def coefficients(force_B_N, moment_B_Nm, L_RT, receiver: Receiver, q_Pa):

@@ -68,7 +68,9 @@ def test_regeneration_at_reduced_resolution_agrees_with_the_shipped_table(shippe
     again = load_table(out)
     # same wake: the roll-up does not depend on the grid, and the run is deterministic
     assert np.allclose(again.segments_m, shipped.segments_m, rtol=0, atol=1e-9)
-    assert np.allclose(again.gamma_m, shipped.gamma_m, rtol=1e-12, atol=0)
+    # the centre line vortex's circulation is zero by symmetry, i.e. round-off: an absolute floor
+    # of 1e-12 of the largest circulation keeps the 1e-12 relative test meaningful for the rest
+    assert np.allclose(again.gamma_m, shipped.gamma_m, rtol=1e-12, atol=1e-12 * np.abs(shipped.gamma_m).max())
     assert again.meta["overrides"] == COARSE
     # the coarse table's nodes are exact samples; the shipped table interpolated there agrees
     X, Y, Z = np.meshgrid(again.x_m, again.y_m, again.z_m, indexing="ij")

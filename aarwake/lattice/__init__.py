@@ -15,11 +15,11 @@ axes (x aft, y starboard, z up) and are converted on reading the lattice.
 from .geometry import Aircraft, GeometryError, Section, Surface, load_aircraft
 from .panels import Lattice, build_lattice
 from .system import SolvedLattice, freestream_onset, rotation_onset, solve_circulation, LatticeSystem
-from .forces import Loads, compute_loads, stability_coefficients
+from .forces import Loads, batch_loads, compute_loads, stability_coefficients
 
 __all__ = [
     "Aircraft", "GeometryError", "Section", "Surface", "load_aircraft",
     "Lattice", "build_lattice",
     "LatticeSystem", "SolvedLattice", "freestream_onset", "rotation_onset", "solve_circulation",
-    "Loads", "compute_loads", "stability_coefficients",
+    "Loads", "batch_loads", "compute_loads", "stability_coefficients",
 ]

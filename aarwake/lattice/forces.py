@@ -14,9 +14,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .system import SolvedLattice
+from .system import LatticeSystem, SolvedLattice
 
-__all__ = ["Loads", "compute_loads", "stability_axes", "stability_coefficients"]
+__all__ = ["Loads", "cross3", "compute_loads", "leg_forces", "batch_loads", "stability_axes", "stability_coefficients"]
+
+
+def cross3(a, b):
+    """np.cross for (..., 3) arrays without its argument checks (hot in a receiver's trim)."""
+    return np.stack((a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]), axis=-1)
 
 
 @dataclass(frozen=True)
@@ -35,19 +42,41 @@ class Loads:
                      self.panel_force_N[mask], self.panel_moment_Nm[mask], self.ref_point_m)
 
 
+def leg_forces(system: LatticeSystem, gamma_m2ps, onset_force_mps, rho_kgpm3):
+    """Kutta-Joukowski force (..., n, 3, 3), N, on every on-surface leg, for circulations (..., n).
+
+    ``onset_force_mps`` is the onset at ``lattice.force_points_m``, (..., n, 3, 3) or (3,);
+    the local velocity adds what the lattice itself induces there.
+    """
+    lat = system.lattice
+    gamma = np.asarray(gamma_m2ps, float)
+    seg = lat.surface_segments()                       # (n, 3, 2, 3)
+    dl = seg[:, :, 1] - seg[:, :, 0]                   # (n, 3, 3)
+    induced = (gamma @ system.force_influence.T).reshape(gamma.shape + (3, 3))
+    v_local = np.asarray(onset_force_mps, float) + induced
+    return rho_kgpm3 * gamma[..., None, None] * cross3(v_local, dl)
+
+
 def compute_loads(solved: SolvedLattice, onset_force_mps, rho_kgpm3, ref_point_m) -> Loads:
     """Loads for a solved lattice; ``onset_force_mps`` (n, 3, 3) or (3,) at ``lattice.force_points_m``."""
-    lat = solved.lattice
-    seg = lat.surface_segments()                       # (n, 3, 2, 3)
-    mid = seg.mean(axis=2)                             # (n, 3, 3)
-    dl = seg[:, :, 1] - seg[:, :, 0]                   # (n, 3, 3)
-    onset = np.broadcast_to(np.asarray(onset_force_mps, float), mid.shape)
-    v_local = onset + solved.system.induced_velocity(mid.reshape(-1, 3), solved.gamma_m2ps).reshape(mid.shape)
-    f_leg = rho_kgpm3 * solved.gamma_m2ps[:, None, None] * np.cross(v_local, dl)
+    f_leg = leg_forces(solved.system, solved.gamma_m2ps, onset_force_mps, rho_kgpm3)
     ref = np.asarray(ref_point_m, float)
-    m_leg = np.cross(mid - ref, f_leg)
+    m_leg = cross3(solved.lattice.force_points_m - ref, f_leg)
     pf, pm = f_leg.sum(axis=1), m_leg.sum(axis=1)
     return Loads(pf.sum(axis=0), pm.sum(axis=0), pf, pm, ref)
+
+
+def batch_loads(system: LatticeSystem, onset_control_mps, onset_force_mps, rho_kgpm3, ref_point_m):
+    """Total force (N, 3), N, and moment about ``ref_point_m`` (N, 3), N m, and circulation (N, n)
+    for N onsets at once: control points (N, n, 3), force points (N, n, 3, 3). Body axes."""
+    gamma = system.circulation(onset_control_mps)
+    onset_force = np.asarray(onset_force_mps, float)
+    if not np.all(np.isfinite(onset_force)):
+        raise ValueError("onset velocities must be finite")
+    f_leg = leg_forces(system, gamma, onset_force, rho_kgpm3)
+    arm = system.lattice.force_points_m - np.asarray(ref_point_m, float)
+    m_leg = cross3(arm, f_leg)
+    return f_leg.sum(axis=(-3, -2)), m_leg.sum(axis=(-3, -2)), gamma
 
 
 def stability_axes(alpha_rad):

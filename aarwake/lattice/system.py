@@ -18,6 +18,7 @@ vortices are corrected; onset (freestream, rotation, wake) is taken as given.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg
@@ -100,13 +101,41 @@ class LatticeSystem:
         u, v, w = segment_velocity(*p, *a, *b, g, 0.0)
         return np.stack((u / self.beta, v, w), axis=1).reshape(pts.shape)
 
-    def solve(self, onset_mps):
-        """Circulation (n,), m^2/s, for the onset (n, 3) or (3,) at the control points."""
-        onset = np.broadcast_to(np.asarray(onset_mps, float), (self.lattice.n, 3))
+    def circulation(self, onset_mps):
+        """Circulation (..., n), m^2/s, for onsets (..., n, 3) (or one (3,) for all) at the control points.
+
+        Any number of onsets share the one LU factorisation: a receiver at 300 positions is one solve.
+        """
+        n = self.lattice.n
+        onset = np.asarray(onset_mps, float)
+        if onset.shape == (3,):
+            onset = np.broadcast_to(onset, (n, 3))
+        if onset.shape[-2:] != (n, 3):
+            raise ValueError(f"onset velocities must have shape (..., {n}, 3) for this lattice, got {onset.shape}")
         if not np.all(np.isfinite(onset)):
             raise ValueError("onset velocities must be finite")
-        rhs = -np.einsum("ik,ik->i", self.lattice.normal, onset)
-        return SolvedLattice(self, scipy.linalg.lu_solve(self._lu, rhs))
+        rhs = -np.einsum("ik,...ik->...i", self.lattice.normal, onset)
+        lead = rhs.shape[:-1]
+        gamma = scipy.linalg.lu_solve(self._lu, rhs.reshape(-1, n).T, check_finite=False).T
+        return gamma.reshape(lead + (n,))
+
+    def solve(self, onset_mps):
+        """The solved lattice for one onset (n, 3) or (3,) at the control points."""
+        onset = np.asarray(onset_mps, float)
+        if onset.ndim > 2:
+            raise ValueError("solve takes one onset; use circulation() for a batch of onsets")
+        return SolvedLattice(self, self.circulation(onset))
+
+    @cached_property
+    def force_influence(self):
+        """(n * 3 * 3, n): physical velocity at the on-surface legs' mid-points per unit circulation.
+
+        Rows are (panel, leg, component) of ``lattice.force_points_m`` flattened; induced
+        velocities at the force points for circulations gamma (..., n) are ``gamma @ M.T``.
+        """
+        n = self.lattice.n
+        A = self.influence(self.lattice.force_points_m.reshape(-1, 3))      # (3n, n, 3)
+        return np.ascontiguousarray(A.transpose(0, 2, 1).reshape(-1, n))
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,9 @@ Behaviour (docs/fmu.md has the full account):
 - outputs are computed in exitInitializationMode and in every doStep from the current inputs;
 - the ``table`` parameter (a path; empty = the embedded table) and ``V_tanker`` (default: the
   table's V_ref) are read at exitInitializationMode; a missing or corrupt table fails there
-  (a missing or corrupt embedded table fails instantiation) with a logged message naming the
-  file and the problem;
+  (a missing or corrupt embedded table fails instantiation) with fmi2Fatal and one logged
+  fmi2Fatal message naming the file and the problem (the text of the exception raised, see
+  :meth:`AARWake._fail_initialization` for why nothing is queued in the log before it);
 - a non-finite input makes doStep return Discard with a logged reason, the outputs keeping
   their last (finite) values; no Python exception escapes from a step;
 - outside the table's grid the position is clamped to the grid's box, ``in_table`` is false,
@@ -94,6 +95,18 @@ def load_runtime(resources):
     return importlib.import_module(name + ".table"), importlib.import_module(name + ".single_point")
 
 
+class AARWakeInitializationError(RuntimeError):
+    """Instantiation or initialization failed; the message names the file or value and the problem.
+
+    Its repr is the message itself: pythonfmu 0.7.0's binary logs the repr of the exception that
+    escapes a call as the fmi2Fatal message, and the default repr would quote the text (doubling
+    every backslash of a Windows path).
+    """
+
+    def __repr__(self):
+        return str(self)
+
+
 class AARWake(Fmi2Slave):
     """Tanker wake at the receiver's CG: wake velocity (receiver and tanker axes) and Etkin's rates."""
 
@@ -105,10 +118,16 @@ class AARWake(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._table_module, self._single_point = load_runtime(self.resources)
-        self._embedded_table = str(Path(self.resources) / TABLE_FILE)
-        # a broken embedded table fails instantiation: read its meta now (cheap, no grid arrays)
-        meta = self._table_module.read_table_meta(self._embedded_table)
+        try:
+            self._table_module, self._single_point = load_runtime(self.resources)
+            self._embedded_table = str(Path(self.resources) / TABLE_FILE)
+            # a broken embedded table fails instantiation: read its meta now (cheap, no grid arrays)
+            meta = self._table_module.read_table_meta(self._embedded_table)
+        except Exception as exc:
+            # the binary logs this exception's repr as the fmi2Fatal message (see _fail_initialization)
+            raise AARWakeInitializationError(
+                f"AARWake '{self.instance_name}': instantiation failed: {exc}; the FMU itself is damaged: "
+                "rebuild it with 'python build_fmu.py'") from exc
         # inputs start one tanker span behind the apex (the note's contact position)
         starts = {"x": -float(meta["span_m"])}
         # every Real lives in this list at its value reference: one slice serves get/set of all
@@ -173,39 +192,69 @@ class AARWake(Fmi2Slave):
 
     # ------------------------------------------------------------------ FMI calls
     def exit_initialization_mode(self):
+        try:
+            problem = self._initialize()
+        except Exception as exc:  # anything unforeseen still reaches the host with its message
+            problem = f"{type(exc).__name__}: {exc}"
+        if problem is not None:
+            self._fail_initialization(problem)
+
+    def _initialize(self):
+        """Load the table in use, settle V_tanker and compute the outputs; None, or what is wrong."""
         path = self.table if self.table else self._embedded_table
         try:
             self._table = self._table_module.load_table(path)
         except Exception as exc:
-            self._fail_initialization(f"cannot use the wake table: {exc}")
+            return f"cannot use the wake table: {exc}"
         if not self._V_tanker_set:
             self._real[_VR_V_TANKER] = self._table.V_ref_mps
         V = self._real[_VR_V_TANKER]
         if not (isinstance(V, float) and math.isfinite(V) and V > 0.0):
-            self._fail_initialization(f"V_tanker must be a positive finite speed in m/s, got {V!r}")
-        if not self._evaluate(None):
-            self._fail_initialization("the initial inputs and outputs must be finite (see the message above)")
+            return f"V_tanker must be a positive finite speed in m/s, got {V!r}"
+        problem = self._evaluate(None)
+        if problem is not None:
+            return f"{problem} (the initial inputs and outputs must be finite)"
+        return None
 
     def _fail_initialization(self, problem):
-        """Log the problem and raise: pythonfmu turns the exception into fmi2Fatal for the host."""
-        self.log(f"AARWake '{self.instance_name}': initialization failed: {problem}", Fmi2Status.error)
+        """Raise the problem, which pythonfmu's binary reports as the fmi2Fatal message.
+
+        pythonfmu 0.7.0's binary, when a call raises, first forwards the log queue to the host's
+        logger with the exception still set (calling the Python C API with an exception set,
+        which the API does not allow), then fetches the exception and logs its repr as the
+        fmi2Fatal message. What survives depends on the Python version (measured, C and fmpy
+        hosts): on 3.10 to 3.12 the queued messages arrive but the exception is gone by the
+        time it is fetched (the fmi2Fatal message says "unknown error"); on 3.13 a C logger gets
+        both, but a logger that runs Python (fmpy's, any ctypes callback) fails with SystemError
+        on the first message, ctypes clears the error, and the host gets only "unknown error".
+        With the queue empty the exception is fetched intact on every version and with either
+        logger, so every message queued in this call moves into the exception's text, the
+        queue is left empty, and the host gets one fmi2Fatal message with the whole reason.
+        """
+        earlier = [message.msg for message in self.log_queue]
+        self.log_queue.clear()
+        text = f"AARWake '{self.instance_name}': initialization failed: {problem}"
+        if earlier:
+            text += " (logged before it in this call: " + "; ".join(earlier) + ")"
         # pythonfmu 0.7.0's binary releases the instance, its class and its log queue once when an
         # exception escapes and again in fmi2FreeInstance; one extra reference each keeps a host
         # that frees the failed instance from crashing later (a few objects leak, on failure only)
         _KEEP_ALIVE_AFTER_FATAL.extend((self, type(self), self.log_queue))
-        raise RuntimeError(f"AARWake '{self.instance_name}': {problem}")
+        raise AARWakeInitializationError(text)
 
     def do_step(self, current_time, step_size):
         try:
-            return self._evaluate(current_time)
+            problem = self._evaluate(current_time)
         except Exception as exc:  # an exception here would be fmi2Fatal with its message lost
-            self.log(f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: "
-                     f"{type(exc).__name__}: {exc}; step discarded, outputs keep their last values",
-                     Fmi2Status.discard)
-            return False
+            problem = f"{type(exc).__name__}: {exc}"
+        if problem is None:
+            return True
+        self.log(f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; "
+                 "step discarded, outputs keep their last values", Fmi2Status.discard)
+        return False
 
     def _evaluate(self, step_start_s):
-        """Outputs from the current inputs; False (with a logged reason) if an input or output is not finite.
+        """Outputs from the current inputs; None, or the reason why not if an input or output is not finite.
 
         ``step_start_s`` is the start of the step (None at initialization), for the log only.
         """
@@ -215,13 +264,11 @@ class AARWake(Fmi2Slave):
             bad = [f"{name} = {value!r}" for (name, _, _), value in zip(_INPUTS, real[:_N_IN])
                    if not math.isfinite(value)]
             if bad:  # (else the sum of finite inputs overflowed: they are usable)
-                self._discard(step_start_s, f"non-finite input {', '.join(bad)}")
-                return False
+                return f"non-finite input {', '.join(bad)}"
         outputs, inside = self._single_point.single_point_floats(
             self._table, x, y, z, phi, theta, psi, real[_VR_V_TANKER])
         if not math.isfinite(sum(outputs)):
-            self._discard(step_start_s, f"non-finite outputs {outputs} (is V_tanker = {real[_VR_V_TANKER]!r} m/s sane?)")
-            return False
+            return f"non-finite outputs {outputs} (is V_tanker = {real[_VR_V_TANKER]!r} m/s sane?)"
         real[_N_IN:_N_IN + _N_OUT] = outputs
         self.in_table = inside
         if not inside and self._was_inside:
@@ -231,12 +278,8 @@ class AARWake(Fmi2Slave):
                      "outputs use the nearest point of the grid's box until it returns (warned once "
                      "per excursion)", Fmi2Status.warning)
         self._was_inside = inside
-        return True
+        return None
 
     @staticmethod
     def _when(step_start_s):
         return "at initialization" if step_start_s is None else f"in the step from t = {step_start_s!r} s"
-
-    def _discard(self, step_start_s, reason):
-        self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: {reason}; step discarded, "
-                 "outputs keep their last values", Fmi2Status.discard if step_start_s is not None else Fmi2Status.error)

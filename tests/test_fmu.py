@@ -530,10 +530,15 @@ print(json.dumps({"failed": failed, "logs": logs}))
 
 
 def run_fatal_case(fmu_path, case):
+    """Outcome of one failing initialization in a child process; the host must not crash."""
     done = subprocess.run([sys.executable, "-c", FATAL_CASE, str(fmu_path), json.dumps(case)],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    # pythonfmu 0.7.0 lost the message this way on Python 3.13 (docs/fmu.md, "Missing or corrupt table")
+    assert "exception set" not in done.stderr, done.stderr
+    outcome = json.loads(done.stdout.strip().splitlines()[-1])
+    assert not any("unknown error" in m for _, m in outcome["logs"]), outcome["logs"]
+    return outcome
 
 
 def test_missing_or_corrupt_table_parameter_fails_initialization_naming_the_file(main_fmu, work):
@@ -603,13 +608,18 @@ def test_outside_the_grid_outputs_follow_the_clamp_rule_with_one_warning_per_exc
     s.close()
 
 
-def test_no_python_exception_escapes_from_a_step(main_fmu):
-    """In-process, on the slave class itself: a failure inside the model becomes Discard + a log."""
-    resources = Path(extract(str(main_fmu))) / "resources"
+def direct_slave(fmu_path):
+    """(slave module, resources folder, AARWake instance 'direct') of an unzipped FMU, in-process, no binary."""
+    resources = Path(extract(str(fmu_path))) / "resources"
     spec = importlib.util.spec_from_file_location("_aarwake_slave_under_test", resources / "aarwake_wake_slave.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    slave = module.AARWake(instance_name="direct", resources=str(resources))
+    return module, resources, module.AARWake(instance_name="direct", resources=str(resources))
+
+
+def test_no_python_exception_escapes_from_a_step(main_fmu):
+    """In-process, on the slave class itself: a failure inside the model becomes Discard + a log."""
+    _, _, slave = direct_slave(main_fmu)
     slave.exit_initialization_mode()
     good = slave.get_real(slave._output_vrs)
     slave._table = object()  # anything that makes the model raise
@@ -617,6 +627,21 @@ def test_no_python_exception_escapes_from_a_step(main_fmu):
     assert slave.get_real(slave._output_vrs) == good
     message = slave.log_queue[-1]
     assert message.status == 2 and "AttributeError" in message.msg
+
+
+def test_a_failing_initialization_raises_with_the_log_queue_empty(main_fmu):
+    """What the binary forwards with the exception set must be nothing: queued messages move into its text."""
+    module, resources, slave = direct_slave(main_fmu)
+    slave.table = str(resources / "no_table_here.npz")
+    slave.log("an earlier message of this call", module.Fmi2Status.warning)
+    with pytest.raises(module.AARWakeInitializationError) as caught:
+        slave.exit_initialization_mode()
+    assert slave.log_queue == []
+    text = str(caught.value)
+    assert text.startswith("AARWake 'direct': initialization failed: cannot use the wake table: wake table ")
+    assert str(resources / "no_table_here.npz") in text and "no such file" in text
+    assert text.endswith("(logged before it in this call: an earlier message of this call)")
+    assert repr(caught.value) == text  # the binary logs the repr: the path must appear as written
 
 
 # ---------------------------------------------------------------------- a second importer

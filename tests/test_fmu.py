@@ -693,8 +693,9 @@ def test_example_fmpy_traverse_prints_the_traverse(main_fmu):
     assert w[2] > 0  # downwash behind the middle of the tanker
 
 
-def test_a_non_python_host_runs_the_fmu_with_libpython_preloaded(main_fmu, work, main_table):
-    """The C host of docs/fmu.md, compiled and run: no Python in the process until it loads libpython."""
+@pytest.fixture(scope="session")
+def c_host(work):
+    """(command prefix, environment) of the C host of docs/fmu.md, compiled; skips without cc or libpython.so."""
     import shutil
     import sysconfig
 
@@ -708,12 +709,23 @@ def test_a_non_python_host_runs_the_fmu_with_libpython_preloaded(main_fmu, work,
     headers = Path(fmpy.__file__).parent / "c-code"
     subprocess.run([compiler, "-O1", "-I", str(headers), str(work / "host.c"), "-o", str(work / "host"), "-ldl"],
                    check=True, capture_output=True)
-    unzipped = extract(str(main_fmu))
     # the embedded interpreter finds its standard library and numpy through these
     env = {"PYTHONHOME": sys.base_prefix, "PYTHONPATH": ":".join(p for p in sys.path if p),
            "PATH": "/usr/bin:/bin"}
-    done = subprocess.run([str(work / "host"), str(libpython), unzipped], capture_output=True, text=True,
-                          env=env, timeout=120)
+    return [str(work / "host"), str(libpython)], env
+
+
+def test_the_c_hosts_value_references_are_the_fmus(main_fmu):
+    vr = {v.name: v.valueReference for v in read_model_description(str(main_fmu)).modelVariables}
+    assert [vr[n] for n in INPUT_NAMES] == list(range(6))
+    assert [vr[n] for n in ("u_w", "v_w", "w_w")] == [6, 7, 8]
+    assert (vr["in_table"], vr["table"]) == (17, 19)
+
+
+def test_a_non_python_host_runs_the_fmu_with_libpython_preloaded(main_fmu, main_table, c_host):
+    """The C host of docs/fmu.md, compiled and run: no Python in the process until it loads libpython."""
+    command, env = c_host
+    done = subprocess.run(command + [extract(str(main_fmu))], capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
     rows = [line.split() for line in done.stdout.splitlines() if line.startswith("y ")]
     assert len(rows) == 3
@@ -722,6 +734,21 @@ def test_a_non_python_host_runs_the_fmu_with_libpython_preloaded(main_fmu, work,
         ref, inside = reference_outputs(main_table, np.array([[-44.55, y, 4.0]]), 0.0, 0.0, 0.0,
                                         main_table.V_ref_mps)
         assert np.allclose(values, ref[0, :3], rtol=1e-15, atol=1e-15) and row[9] == str(int(inside[0]))
+
+
+def test_a_non_python_host_gets_the_reason_of_a_failed_initialization(main_fmu, work, c_host):
+    """A C logger, which runs no Python, gets the one fmi2Fatal message naming the file, and the host exits cleanly."""
+    command, env = c_host
+    missing = work / "no such dir" / "t.npz"
+    done = subprocess.run(command + [extract(str(main_fmu)), str(missing)], capture_output=True, text=True,
+                          env=env, timeout=120)
+    assert done.returncode == 1, done.stdout + done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[-1] == "initialization failed with status 4"
+    logged = done.stdout[:done.stdout.rindex("initialization failed with status")]
+    messages = [m for m in re.split(r"^log ", logged, flags=re.M) if m]
+    assert len(messages) == 1 and messages[0].startswith("4 "), lines
+    assert str(missing) in messages[0] and "no such file" in messages[0] and "unknown error" not in messages[0]
 
 
 CLEAN_HOST = """

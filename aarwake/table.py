@@ -404,7 +404,16 @@ DEFAULT_TABLE_NAME = "vc10_m0544_cl0335.npz"
 
 
 def default_table_path() -> Path:
-    """Path of the shipped default table (VC10, M = 0.544, CL = 0.335)."""
+    """Path of the shipped default table (VC10, M = 0.544, CL = 0.335).
+
+    In a source checkout the table is ``wake_tables/`` beside the package, which is where it is
+    found first: run from the checkout's root (``python build_fmu.py``, ``python -m aarwake...``),
+    the source ``aarwake/`` shadows an installed copy and has no ``aarwake.wake_tables``
+    subpackage, which only the installed package maps (pyproject's package-dir).
+    """
+    path = Path(__file__).resolve().parent.parent / "wake_tables" / DEFAULT_TABLE_NAME
+    if path.is_file():
+        return path
     from importlib.resources import files  # lazy: the FMU's runtime never needs it
 
     return Path(str(files("aarwake.wake_tables") / DEFAULT_TABLE_NAME))

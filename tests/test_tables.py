@@ -210,3 +210,32 @@ def test_a_file_that_is_not_a_zip_archive_is_named_as_such(tmp_path):
         with pytest.raises(WakeTableError, match="not a zip archive") as exc:
             reader(bad)
         assert str(bad) in str(exc.value) and "pickle" not in str(exc.value)
+
+
+def test_the_default_table_is_found_without_the_installed_subpackage(tmp_path):
+    """Run from a checkout with a non-editable install, the source aarwake/ shadows the installed
+    one and 'aarwake.wake_tables' (a package-dir mapping of the install) cannot be imported: the
+    shipped table, build_fmu.py's default, must still be found (it broke build_fmu.py --help)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parent.parent
+    blocker = (
+        "import sys, importlib.abc\n"
+        "class Block(importlib.abc.MetaPathFinder):\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name == 'aarwake.wake_tables':\n"
+        "            raise ModuleNotFoundError(name)\n"
+        "sys.meta_path.insert(0, Block())\n"
+        f"sys.path.insert(0, {str(repo)!r})\n"
+        "from aarwake.table import default_table_path\n"
+        "print(default_table_path())\n"
+        f"sys.argv = ['build_fmu.py', '--help']\n"
+        f"exec(compile(open({str(repo / 'build_fmu.py')!r}).read(), 'build_fmu.py', 'exec'), {{'__name__': '__main__'}})\n"
+    )
+    done = subprocess.run([sys.executable, "-c", blocker], capture_output=True, text=True, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    first, rest = done.stdout.split("\n", 1)
+    assert Path(first) == repo / "wake_tables" / "vc10_m0544_cl0335.npz" and Path(first).is_file()
+    assert "--table" in rest

@@ -243,6 +243,13 @@ class AARWake(Fmi2Slave):
         raise AARWakeInitializationError(text)
 
     def do_step(self, current_time, step_size):
+        # The Reference-FMUs answer a step size <= 0 with an error; pythonfmu's do_step can only
+        # say OK or Discard, so such a call is discarded with its reason logged.
+        if not (isinstance(step_size, (int, float)) and math.isfinite(step_size) and step_size > 0.0):
+            self.log(f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: the communication "
+                     f"step size must be a finite number > 0 s, got {step_size!r}; step discarded, outputs keep "
+                     "their last values", Fmi2Status.discard)
+            return False
         try:
             problem = self._evaluate(current_time)
         except Exception as exc:  # an exception here would be fmi2Fatal with its message lost

@@ -588,6 +588,21 @@ def test_non_finite_input_discards_the_step_with_a_logged_reason_and_finite_outp
     s.close()
 
 
+@pytest.mark.parametrize("step_s", [0.0, -STEP_S, float("nan")])
+def test_a_step_size_that_is_not_positive_is_discarded_with_a_logged_reason(main_fmu, step_s):
+    s = LoggedSlave(main_fmu).start(inputs=[-45.0, 3.0, 2.0, 0.1, 0.0, 0.0])
+    before, _ = s.outputs()
+    s.set_inputs([-45.0, 5.0, 2.0, 0.1, 0.0, 0.0])
+    with pytest.raises(FMICallException, match="discard"):
+        s.slave.doStep(0.0, step_s)
+    assert np.array_equal(s.outputs()[0], before)
+    assert any(status == 2 and "step size must be a finite number > 0" in m and repr(step_s) in m
+               for status, m in s.logs), s.logs
+    s.slave.doStep(0.0, STEP_S)  # a proper step goes on
+    assert not np.array_equal(s.outputs()[0], before)
+    s.close()
+
+
 def test_outside_the_grid_outputs_follow_the_clamp_rule_with_one_warning_per_excursion(main_fmu, main_table):
     (x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi) = main_table.bounds_m
     s = LoggedSlave(main_fmu).start(inputs=[0.5 * (x_lo + x_hi), 0.0, 1.0, 0, 0, 0])

@@ -132,7 +132,7 @@ def _cmd_build_fmu(args):
 
 
 # ---------------------------------------------------------------------------------- study
-#: --quick: a coarse map for a first look (seconds to a minute instead of many minutes)
+#: --quick: a coarse map for a first look (a few seconds instead of the full map and span-ratio study)
 _QUICK_STUDY = ["--n-y=6", "--heights=-2,4", "--no-span-ratio"]
 
 
@@ -447,6 +447,9 @@ def _cmd_demo(args):
     png = _out_file(args.output, ".png", "plot")
     if args.points < 2:
         raise CliError(f"--points must be at least 2, got {args.points}")
+    if not _finite(args.step, "--step") > 0:
+        raise CliError(f"--step is the communication step in s and must be > 0, got {args.step:g}; "
+                       "for instance --step 0.1")
     table = load_table(table_path)
     b = table.span_m
     x = -abs(_finite(args.x_spans, "--x-spans")) * b
@@ -508,7 +511,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--version", action="version", version=f"aarwake {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=_Parser)
 
-    p = sub.add_parser("regenerate", help="regenerate a wake table from a tanker file (minutes; progress bars)",
+    p = sub.add_parser("regenerate", help="regenerate a wake table from a tanker file (about 10 s for the VC10 on two cores; progress bars)",
                        description="Solve the tanker wing on the vortex lattice, march its free wake and sample "
                        "the induced velocity and its gradient on a grid into a .npz table (written atomically).")
     p.add_argument("--tanker", metavar="TOML", help="tanker file (default: the shipped aarwake/aircraft/vc10.toml)")

@@ -154,6 +154,14 @@ def test_bad_arguments_are_one_line_errors(argv, needle, capsys):
     assert needle in line and "--help" in line
 
 
+@pytest.mark.parametrize("step", ["0", "-1", "nan"])
+def test_demo_refuses_a_step_that_is_not_positive(step, tmp_path, capsys):
+    assert main(["demo", "--step", step, "-o", str(tmp_path / "t.png")]) == 2
+    line = _error_line(capsys)
+    assert "--step" in line
+    assert not (tmp_path / "t.png").exists()
+
+
 def test_wrong_suffixes(small_table, tmp_path, capsys):
     assert main(["build-fmu", "--table", str(small_table), "-o", str(tmp_path / "x.zip")]) == 2
     assert ".fmu" in _error_line(capsys)

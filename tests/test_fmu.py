@@ -229,8 +229,12 @@ def assert_issue2_accuracy(table, result, positions, phi, theta, psi):
     assert np.percentile(dv, 95) <= 0.001 and np.percentile(dv, 99) <= 0.005, np.percentile(dv, [95, 99])
     dv_T = np.linalg.norm(out[:, 8:11] - v_T, axis=1) / V
     assert np.percentile(dv_T, 95) <= 0.001 and np.percentile(dv_T, 99) <= 0.005
-    rolling = np.abs(out[:, 3] - rates[:, 0]) * ROLL_ARM_M / V
-    assert np.percentile(rolling, 95) <= 0.0005, np.percentile(rolling, 95)
+    # every equivalent rate against the lattice's own analytic gradient, as the rolling-rate
+    # term dW/dy * 6.955 m / V of issue 2 (the others scaled the same way, with the same bound)
+    for k, name in enumerate(RATE_NAMES):
+        err = np.abs(out[:, 3 + k] - rates[:, k]) * ROLL_ARM_M / V
+        assert np.percentile(err, 95) <= 0.0005, (name, np.percentile(err, [95, 99]))
+        assert np.percentile(err, 99) <= 0.005, (name, np.percentile(err, [95, 99]))
     return keep
 
 

@@ -425,15 +425,23 @@ def _view(ax, title, xlabel, ylabel, xlim, ylim):
     ax.set_ylabel(ylabel)
 
 
-def _planform_outline(span_m=44.55, sweep_le_deg=35.0, root_chord_m=10.0, taper=0.26):
-    """A schematic swept-wing outline (y, x) in tanker axes, nose at the origin (a drawing only)."""
-    s = 0.5 * span_m
-    t = math.tan(math.radians(sweep_le_deg))
-    tip_le = -s * t
-    tip_te = tip_le - taper * root_chord_m
-    y = [0.0, s, s, 0.0, -s, -s, 0.0]
-    x = [0.0, tip_le, tip_te, -root_chord_m, tip_te, tip_le, 0.0]
-    return np.array(y), np.array(x)
+def _plan_outlines(aircraft, kinds=("wing",), x_origin_m=0.0):
+    """Plan-view outlines [(y, x), ...] in tanker-axis directions (x forward), m, of the surfaces
+    of ``aircraft`` (AVL axes, x aft) of the given kinds, mirrored ones drawn on both sides, with
+    x measured forward of ``x_origin_m`` (AVL x): the drawing shows the modelled planform."""
+    outlines = []
+    for surface in aircraft.surfaces:
+        if surface.kind not in kinds:
+            continue
+        le = [(sec.le_m[1], x_origin_m - sec.le_m[0]) for sec in surface.sections]
+        te = [(sec.le_m[1], x_origin_m - sec.le_m[0] - sec.chord_m) for sec in surface.sections]
+        ring = le + te[::-1]
+        if surface.mirror:
+            ring = ring + [(-yy, xx) for yy, xx in te + le[::-1]]
+        ring.append(ring[0])
+        y, x = np.array(ring).T
+        outlines.append((y, x))
+    return outlines
 
 
 def _rotate(y, x, angle_rad):
@@ -442,16 +450,24 @@ def _rotate(y, x, angle_rad):
     return c * y + s * x, -s * y + c * x
 
 
-def plot_axes_drawing(path="axes_and_signs.png", span_m=44.55, receiver_span_m=13.91) -> Path:
+def plot_axes_drawing(path="axes_and_signs.png", tanker=None, receiver=None) -> Path:
     """Tanker axes T, receiver axes R, the Euler angles and the wake-velocity signs (3 views).
 
-    The receiver's attitude is exaggerated (psi 12, theta 8, phi 15 deg) so the angles show;
-    every arrow is drawn from the rows of L_RT (:func:`aarwake.frames.dcm_receiver_from_tanker`),
-    so the drawing cannot disagree with the code.
+    The planforms are those of the tanker and receiver files (default the shipped VC10 and
+    Tornado), the tanker's wing apex at the origin and the receiver's CG one span behind. The
+    receiver's attitude is exaggerated (psi 12, theta 8, phi 15 deg) so the angles show; every
+    arrow is drawn from the rows of L_RT (:func:`aarwake.frames.dcm_receiver_from_tanker`), so
+    the drawing cannot disagree with the code.
     """
     from .frames import dcm_receiver_from_tanker
+    from .lattice.geometry import load_aircraft
+    from .receiver import default_receiver_path
+    from .tanker import default_tanker_path, load_tanker
 
-    b, br = span_m, receiver_span_m
+    tanker_aircraft = load_tanker(default_tanker_path() if tanker is None else tanker).aircraft
+    receiver_aircraft = load_aircraft(default_receiver_path() if receiver is None else receiver)
+    b, br = tanker_aircraft.b_ref_m, receiver_aircraft.b_ref_m
+    cg_x_avl_m = (receiver_aircraft.cg_m or receiver_aircraft.ref_point_m)[0]
     L = 0.2 * b
     xr, zr = -b, 0.15 * b  # the receiver one span behind, below the apex
     fig = plt.figure(figsize=(15.0, 9.0), constrained_layout=True)
@@ -463,11 +479,11 @@ def plot_axes_drawing(path="axes_and_signs.png", span_m=44.55, receiver_span_m=1
     ax = top
     psi = math.radians(12.0)
     R = dcm_receiver_from_tanker(0.0, 0.0, psi)  # rows: x_R, y_R, z_R in tanker components
-    y, x = _planform_outline(b)
-    ax.fill(y, x, color="0.85", ec="0.4")
-    yr, xr_ = _planform_outline(br, root_chord_m=4.0)
-    yr, xr_ = _rotate(yr, xr_ + 2.0, psi)
-    ax.fill(yr, xr_ + xr, color="#cfe0f5", ec=blue)
+    for y, x in _plan_outlines(tanker_aircraft):
+        ax.fill(y, x, color="0.85", ec="0.4")
+    for y, x in _plan_outlines(receiver_aircraft, ("wing", "tailplane"), x_origin_m=cg_x_avl_m):
+        yr, xr_ = _rotate(y, x, psi)
+        ax.fill(yr, xr_ + xr, color="#cfe0f5", ec=blue)
     _arrow(ax, (0, 0), (0, L), "x_T", "k", (3.0, 0))
     _arrow(ax, (0, 0), (L, 0), "y_T", "k", (0, -2.5))
     _out_of_page(ax, (-9, 4), "z_T: down,\ninto the page", "k", into=True)

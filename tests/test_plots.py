@@ -131,3 +131,22 @@ def test_span_loading_carries_the_lift_and_marks_the_kink(tmp_path):
     image = matplotlib.image.imread(path)
     assert image.shape[0] >= 600 and image.shape[1] >= 900
     assert image[..., :3].std() > 0.05  # something is drawn
+
+
+def test_the_axes_drawing_shows_the_modelled_planforms():
+    """The drawing's outlines are the files' surfaces: the VC10's unswept inboard trailing edge
+    ends at the kink, the Tornado's wing spans its b_ref, the tanker's apex is at the origin."""
+    from aarwake.lattice.geometry import load_aircraft
+    from aarwake.receiver import default_receiver_path
+    from aarwake.tanker import default_tanker_path, load_tanker, read_toml_document
+
+    tanker = load_tanker(default_tanker_path()).aircraft
+    (y, x), = plots._plan_outlines(tanker)
+    assert x.max() == pytest.approx(0.0, abs=1e-9) and np.ptp(y) == pytest.approx(tanker.b_ref_m)
+    kink_y = read_toml_document(default_tanker_path())["planform"]["kink_y_m"]
+    root_te = x[np.isclose(y, 0.0)].min()
+    inboard_te = np.isclose(x, root_te) & (np.abs(y) > 0)  # trailing-edge points level with the root's
+    assert np.abs(y[inboard_te]) == pytest.approx(kink_y)
+    receiver = load_aircraft(default_receiver_path())
+    outlines = plots._plan_outlines(receiver, ("wing", "tailplane"))
+    assert len(outlines) == 2 and np.ptp(outlines[0][0]) == pytest.approx(receiver.b_ref_m)

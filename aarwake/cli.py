@@ -575,7 +575,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tanker", metavar="TOML",
                    help="for 'span-loading': the tanker file (default: the shipped aarwake/aircraft/vc10.toml)")
     p.add_argument("--x-spans", type=float, default=1.0, metavar="S",
-                   help="distance behind the apex, in tanker spans, of fig1 and oyz (default 1)")
+                   help="distance behind the apex, in tanker spans, of fig1 and oyz (default 1; it must lie inside the table's grid, 0.5 to 3 spans for the shipped table)")
     p.add_argument("--study-dir", default="study", metavar="DIR",
                    help="for 'study': the folder of an 'aarwake study' run; its plots are redrawn there "
                    "(default: study)")

@@ -107,6 +107,19 @@ def spanwise_downwash(table: WakeTable, x_m, z_m, n_points=801):
     return {"y_m": y, "z_m": z_m, "w_direct_mps": direct, "w_table_mps": interp}
 
 
+def _station_in_grid(table, x_spans):
+    """x = x_spans * b (m), or ValueError if that station is outside the table's grid: there the
+    table has nothing to show (and behind the marched wake the kernel sees only its straight
+    far-wake extension, no roll-up)."""
+    (x_lo, x_hi) = table.bounds_m[0]
+    b = table.span_m
+    x = x_spans * b
+    if not x_lo <= x <= x_hi:
+        raise ValueError(f"x = {x_spans:g} spans ({x:.1f} m) is outside the table's grid, x from {x_lo:.1f} "
+                         f"to {x_hi:.1f} m ({x_lo / b:.2f} to {x_hi / b:.2f} spans); choose a station inside it")
+    return x
+
+
 def plot_spanwise_downwash(table=None, path="fig1_spanwise_downwash.png", x_spans=-1.0, z_m=None) -> Path:
     """The note's Fig. 1: spanwise downwash at x = ``x_spans`` spans (default one span behind).
 
@@ -114,7 +127,7 @@ def plot_spanwise_downwash(table=None, path="fig1_spanwise_downwash.png", x_span
     """
     table = load_or_default(table)
     b = table.span_m
-    x = x_spans * b
+    x = _station_in_grid(table, x_spans)
     if z_m is None:
         z_m = [0.0, 0.05 * b, 0.1 * b, 0.2 * b]
     data = spanwise_downwash(table, x, z_m)
@@ -289,11 +302,8 @@ def plot_oyz_contours(table=None, path="oyz_contours.png", x_spans=-1.0, n_y=241
     """Downwash W_w and sidewash V_w (m/s) in the Oyz plane at x = ``x_spans`` spans, from the table."""
     table = load_or_default(table)
     b = table.span_m
-    (x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi) = table.bounds_m
-    x = x_spans * b
-    if not x_lo <= x <= x_hi:
-        raise ValueError(f"x = {x_spans:g} spans ({x:.1f} m) is outside the table's grid, x from {x_lo:.1f} "
-                         f"to {x_hi:.1f} m ({x_lo / b:.2f} to {x_hi / b:.2f} spans); choose a station inside it")
+    (_, _), (y_lo, y_hi), (z_lo, z_hi) = table.bounds_m
+    x = _station_in_grid(table, x_spans)
     y = np.linspace(y_lo, y_hi, n_y)
     z = np.linspace(z_lo, z_hi, n_z)
     Y, Z = np.meshgrid(y, z, indexing="xy")

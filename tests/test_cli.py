@@ -234,10 +234,12 @@ def test_plot_span_loading_from_a_tanker_file(tmp_path, capsys):
     assert str(missing) in _error_line(capsys)
 
 
-def test_plot_station_outside_the_table(small_table, tmp_path, capsys):
-    assert main(["plot", "--table", str(small_table), "--out-dir", str(tmp_path), "--which", "oyz",
+@pytest.mark.parametrize("which", ["oyz", "fig1"])
+def test_plot_station_outside_the_table(which, small_table, tmp_path, capsys):
+    assert main(["plot", "--table", str(small_table), "--out-dir", str(tmp_path), "--which", which,
                  "--x-spans", "10"]) == 2
     assert "outside the table's grid" in _error_line(capsys)
+    assert not list(tmp_path.glob("*.png"))
 
 
 def test_demo_runs_and_agrees_with_the_package(small_table, tmp_path, monkeypatch, capsys):

@@ -103,6 +103,8 @@ def test_plots_write_readable_pngs(table, tmp_path):
 def test_plot_errors_name_the_problem(table, tmp_path):
     with pytest.raises(ValueError, match="outside the table's grid"):
         plots.plot_oyz_contours(table, tmp_path / "o.png", x_spans=-10.0)
+    with pytest.raises(ValueError, match="outside the table's grid"):
+        plots.plot_spanwise_downwash(table, tmp_path / "f.png", x_spans=-10.0)
     with pytest.raises(ValueError, match="none of the stations"):
         plots.plot_wake_cross_sections(table, tmp_path / "s.png", stations_spans=(8.0,))
     with pytest.raises(ValueError, match="none of the stations"):

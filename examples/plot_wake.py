@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from aarwake import plots
-from aarwake.table import default_table_path, load_table
+from aarwake.table import atomic_output, default_table_path, load_table
 
 
 def main(argv=None):
@@ -44,7 +44,9 @@ def main(argv=None):
     ax.set_title(f"Downwash along a vertical line at x = {-args.x_spans:g} b, y = 0.47 b")
     ax.grid(True, alpha=0.3)
     path = args.out_dir / "vertical_profile.png"
-    fig.savefig(path, dpi=120)
+    with atomic_output(path) as fh:  # a complete PNG or none, as the package writes its own
+        fig.savefig(fh, format="png", dpi=120)
+    plt.close(fig)
     print(f"wrote {path}")
 
 

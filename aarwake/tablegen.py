@@ -4,7 +4,9 @@
 ``wake_tables/vc10_m0544_cl0335.npz``:
 
 1. read the tanker file (planform, flight condition, ``[wake]`` and ``[grid]`` settings;
-   a bad field stops here with an error naming it and the file, before anything is written);
+   a bad field stops here with an error naming it and the file, before anything is written),
+   and estimate the run's time and memory from the settings (:func:`check_cost`): a run beyond
+   :class:`CostLimits` (30 min, 8 GB by default) stops here too, naming the fields that drive it;
 2. solve the wing on the lattice core (:func:`aarwake.tanker.solve_tanker`);
 3. march the free wake (:func:`aarwake.rollup.march_wake`);
 4. design a non-uniform tensor grid from the computed wake (:func:`design_grid`);
@@ -14,7 +16,9 @@
 6. write the table atomically (:meth:`aarwake.table.WakeTable.save`), every setting in meta.
 
 The run is deterministic: no random numbers, and the kernel sums each point's segments in a
-fixed order. Velocities are stored in float32 (relative rounding 6e-8, far below the grid's
+fixed order, so the same code, machine and software give the same file bit for bit; a
+refactoring that reorders arithmetic, or another CPU or numpy/numba/LLVM build, agrees to
+round-off (docs/tanker_wake.md). Velocities are stored in float32 (relative rounding 6e-8, far below the grid's
 interpolation error); grid coordinates, segments and circulations in float64.
 
 Compressibility: Prandtl-Glauert is applied in the wing's lifting-surface solution only. The
@@ -26,6 +30,7 @@ the field's streamwise variation near the wing, well upstream of the table's dom
 Command line (``aarwake regenerate`` is the same through the shared CLI)::
 
     python -m aarwake.tablegen [TANKER.toml] [-o OUT.npz] [--set wake.rollup_spans=3 ...]
+                               [--max-minutes M] [--max-memory-gb G]
 """
 
 from __future__ import annotations
@@ -49,7 +54,8 @@ from .table import WakeTable, default_table_path
 from .tanker import (TankerError, TankerFile, TankerSolution, default_tanker_path, load_tanker, read_toml_document,
                      solve_tanker, tanker_from_dict)
 
-__all__ = ["WakeSettings", "GridSettings", "read_settings", "compute_wake", "design_grid", "sample_grid",
+__all__ = ["WakeSettings", "GridSettings", "read_settings", "CostLimits", "CostEstimate", "estimate_cost",
+           "check_cost", "compute_wake", "design_grid", "sample_grid",
            "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "parse_overrides", "main"]
 
 
@@ -128,7 +134,210 @@ def read_settings(tanker: TankerFile):
     if -grid.x_spans[0] > wake.rollup_spans:
         raise TankerError(f"{wg}: field 'x_spans' reaches {grid.x_spans[0]} spans, beyond the marched wake "
                           f"([wake] rollup_spans = {wake.rollup_spans}); shorten the grid or march further")
+    if grid.y_max_spans > MAX_Y_SPANS:
+        raise TankerError(f"{wg}: field 'y_max_spans' = {grid.y_max_spans:g} puts the grid's edge "
+                          f"{grid.y_max_spans - 0.5:g} spans outboard of the wing tip, far beyond the marched wake "
+                          f"(its line vortices leave the trailing edge within |y| <= 0.5 span and roll up inboard); "
+                          f"it must be <= {MAX_Y_SPANS:g} spans: use a smaller value (the default is "
+                          f"{GridSettings().y_max_spans:g})")
+    if max(abs(z) for z in grid.z_spans) > MAX_ABS_Z_SPANS:
+        raise TankerError(f"{wg}: field 'z_spans' = {list(grid.z_spans)} reaches {max(map(abs, grid.z_spans)):g} "
+                          f"spans from the wing's plane, far beyond the marched wake (it leaves the trailing edge "
+                          f"near that plane and descends slowly); both ends must lie within "
+                          f"[-{MAX_ABS_Z_SPANS:g}, {MAX_ABS_Z_SPANS:g}] spans: use a narrower range (the default "
+                          f"is {list(GridSettings().z_spans)})")
     return wake, grid
+
+
+# ---------------------------------------------------------------------------------- cost
+#: The grid's reach (spans). The marched line vortices start on the trailing edge (|y| <= 0.5
+#: span, z near the wing's plane) and roll up inboard; a table reaching further tabulates a
+#: field with no structure in it, at the cost of nodes.
+MAX_Y_SPANS = 3.0
+MAX_ABS_Z_SPANS = 3.0
+
+#: Kernel rates measured by benchmarks/ on the project's two-core machine otherwise idle
+#: (docs/tanker_wake.md, "Speed"): the grid's velocity + gradient on two threads (3.1e9 pairs
+#: in 8.10 s), and the march's velocity on one thread (the lowest rate of its table).
+GRID_PAIRS_PER_S = 0.39e9
+MARCH_PAIRS_PER_S = 0.37e9
+#: The tanker's lattice solve (influence matrices, the root finding for CL), seconds per
+#: panel^2, and its LU factorisation's rate, flop/s: measured once on the same machine (load
+#: average about 1) by solve_tanker at n_chord = 10 and 20 (600 and 1,200 panels: 1.0e-6 and
+#: 0.72e-6 s per panel^2) and scipy.linalg.lu_factor of a 3,000 x 3,000 matrix (2/3 n^3 flops
+#: in 0.55 s).
+LATTICE_S_PER_PANEL2 = 1.0e-6
+LU_FLOPS_PER_S = 30e9
+
+#: Peak bytes held per item, counted from the arrays the code allocates (and checked with
+#: tracemalloc: 141 B per segment on a 38,403-segment wake, 293 B per node on a 102,030-node
+#: grid): per panel^2 of the lattice, the force-influence matrix ((3n, n, 3) float64) and its
+#: contiguous copy beside the n x n normalwash and LU; per segment, the marched rows, the
+#: wake's segments stacked and then concatenated with the wing's; per grid node, the sampler's
+#: float64 velocity and gradient (96 B), their float32 copies (48 B), and the table's
+#: interpolation array, concatenated in float32 (48 B) and stored in float64 (96 B).
+LATTICE_BYTES_PER_PANEL2 = 160
+SEGMENT_BYTES = 144
+NODE_BYTES = 288
+
+
+@dataclass(frozen=True)
+class CostLimits:
+    """What :func:`regenerate` may spend: estimated minutes on the machine and peak memory (GB)."""
+
+    max_minutes: float = 30.0
+    max_memory_gb: float = 8.0
+
+
+@dataclass(frozen=True)
+class CostEstimate:
+    """The work of a regeneration, estimated from its settings before anything is computed.
+
+    ``grid_shape`` is an upper bound: each axis at its finest spacing over its whole length (the
+    refinement bands come from the wake, which is not known yet), so ``grid_pairs`` and the
+    grid's time and memory are upper bounds too; the roll-up's counts are exact.
+    """
+
+    n_panels: int
+    n_line_vortices: int
+    n_steps: float
+    n_segments: float
+    grid_shape: tuple
+    march_pairs: float
+    grid_pairs: float
+    accuracy_pairs: float
+    stage_seconds: dict
+    stage_bytes: dict
+
+    @property
+    def n_nodes(self) -> float:
+        nx, ny, nz = self.grid_shape
+        return float(nx) * ny * nz
+
+    @property
+    def seconds(self) -> float:
+        return sum(self.stage_seconds.values())
+
+    @property
+    def memory_bytes(self) -> float:
+        return sum(self.stage_bytes.values())
+
+
+def _finite_ceil(value):
+    return float(math.ceil(value)) if math.isfinite(value) else math.inf
+
+
+def _axis_bound(length_m, h_fine, h_max):
+    """Most nodes :func:`_graded_axis` can place on ``length_m``: every step is >= min(h_fine, h_max)."""
+    return _finite_ceil(length_m / min(h_fine, h_max)) + 1.0
+
+
+def _x_axis_bound(length_m, h0, h1):
+    """Most nodes of :func:`design_grid`'s x axis: steps growing linearly from h0 to h1 over the length.
+
+    The integral of ds / h is L ln(h1 / h0) / (h1 - h0); the step taken at its start point is
+    shorter than the integral's mean when h grows, by at most the factor 1 + (h1 - h0) / L.
+    """
+    if abs(h1 - h0) <= 1e-12 * max(h0, h1):
+        steps = length_m / h0
+    else:
+        steps = length_m * math.log(h1 / h0) / (h1 - h0) * max(1.0, 1.0 + (h1 - h0) / length_m)
+    return _finite_ceil(steps) + 2.0
+
+
+def estimate_cost(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettings,
+                  accuracy_points=10_000) -> CostEstimate:
+    """Counts, time (s, at the measured rates above) and peak memory of each stage of a regeneration.
+
+    Made from the settings alone (nothing is solved or marched), so it is cheap for any input.
+    """
+    surfaces = tanker.aircraft.surfaces
+    n_panels = sum(s.n_span * s.n_chord * (2 if s.mirror else 1) for s in surfaces)
+    # one line vortex per strip edge of the trailing edge; a mirrored surface shares its root's
+    n_f = sum(2 * s.n_span + 1 if s.mirror else s.n_span + 1 for s in surfaces)
+    n_w = 3 * n_panels
+    b = tanker.span_m
+    n_steps = _finite_ceil(wake_settings.rollup_spans * b / (wake_settings.step_mean_chords * tanker.mean_chord_m)
+                           - 1e-9)
+    n_seg = n_w + n_f * n_steps + n_f
+    # step k: n_f points against n_w + k n_f segments + n_f continuations (predictor) and
+    # against one row more (corrector), summed over k < n_steps (rollup.py's module doc)
+    march_pairs = n_f * n_steps * (2.0 * n_w + n_f * (n_steps + 2.0))
+    shape = (_x_axis_bound((grid.x_spans[1] - grid.x_spans[0]) * b, grid.h_x_upstream_m, grid.h_x_downstream_m),
+             _axis_bound(2.0 * grid.y_max_spans * b, grid.h_fine_y_m, grid.h_max_y_m),
+             _axis_bound((grid.z_spans[1] - grid.z_spans[0]) * b, grid.h_fine_z_m, grid.h_max_z_m))
+    n_nodes = shape[0] * shape[1] * shape[2]
+    grid_pairs = n_nodes * n_seg
+    # the accuracy check: about 2 candidates per point against every segment (clearance),
+    # then the direct kernel sum with the gradient at each point
+    accuracy_pairs = 3.0 * accuracy_points * n_seg
+    n2 = float(n_panels) ** 2
+    seconds = {"lattice": LATTICE_S_PER_PANEL2 * n2 + 2.0 / 3.0 * n2 * n_panels / LU_FLOPS_PER_S,
+               "roll-up": march_pairs / MARCH_PAIRS_PER_S,
+               "grid": grid_pairs / GRID_PAIRS_PER_S, "accuracy": accuracy_pairs / GRID_PAIRS_PER_S}
+    memory = {"lattice": LATTICE_BYTES_PER_PANEL2 * n2, "roll-up": SEGMENT_BYTES * n_seg,
+              "grid": NODE_BYTES * n_nodes, "accuracy": 0.0}
+    return CostEstimate(n_panels, n_f, n_steps, n_seg, shape, march_pairs, grid_pairs, accuracy_pairs,
+                        seconds, memory)
+
+
+def _stage_causes(tanker, wake_settings, grid, est, accuracy_points):
+    """What drives each stage's cost, naming its fields and values, and how to make it cheaper."""
+    w, g = wake_settings, grid
+    nx, ny, nz = (int(n) if math.isfinite(n) else n for n in est.grid_shape)
+    panels = (f"{est.n_panels:,} lattice panels ([planform] n_span_per_side x 2 x n_chord, or [[surfaces]] "
+              f"n_span x n_chord: {', '.join(f'{s.name} {s.n_span} x {s.n_chord}' for s in tanker.aircraft.surfaces)})")
+    steps = (f"{est.n_steps:,.0f} roll-up steps ([wake] step_mean_chords = {w.step_mean_chords:g} mean chords of "
+             f"{tanker.mean_chord_m:.3g} m over rollup_spans = {w.rollup_spans:g} spans) of {est.n_line_vortices} "
+             f"line vortices")
+    return {
+        "lattice": (f"{panels}: a {est.n_panels:,} x {est.n_panels:,} influence system",
+                    "use fewer panels (the note's lattice is n_span_per_side = 30, n_chord = 2)"),
+        "roll-up": (f"{steps}: {est.march_pairs:.3g} point-segment pairs, {est.n_segments:.3g} segments",
+                    f"make [wake] step_mean_chords larger or rollup_spans shorter (the note's step is "
+                    f"{WakeSettings().step_mean_chords:g}), or use fewer line vortices (n_span_per_side)"),
+        "grid": (f"up to {nx:,} x {ny:,} x {nz:,} grid nodes ([grid] x_spans = {list(g.x_spans)}, "
+                 f"h_x_upstream_m = {g.h_x_upstream_m:g}, h_x_downstream_m = {g.h_x_downstream_m:g}; "
+                 f"y_max_spans = {g.y_max_spans:g}, h_fine_y_m = {g.h_fine_y_m:g}, h_max_y_m = {g.h_max_y_m:g}; "
+                 f"z_spans = {list(g.z_spans)}, h_fine_z_m = {g.h_fine_z_m:g}, h_max_z_m = {g.h_max_z_m:g}) "
+                 f"against {est.n_segments:.3g} segments from the {steps}: {est.grid_pairs:.3g} point-segment pairs",
+                 "make the [grid] spacings (h_*) coarser or the domain smaller, or [wake] step_mean_chords "
+                 "larger (fewer segments)"),
+        "accuracy": (f"the accuracy check at {accuracy_points:,} points against {est.n_segments:.3g} segments",
+                     "check fewer points (--accuracy N, 0 skips)"),
+    }
+
+
+def check_cost(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettings, limits=CostLimits(),
+               accuracy_points=10_000) -> CostEstimate:
+    """:func:`estimate_cost`, refused with a :class:`TankerError` if it exceeds ``limits``.
+
+    The message names the file, the estimate and the limit, the stage that costs most with the
+    fields that drive it, and how to proceed. ``limits=None`` checks nothing (and returns the
+    estimate).
+    """
+    est = estimate_cost(tanker, wake_settings, grid, accuracy_points)
+    if limits is None:
+        return est
+    minutes, gb = est.seconds / 60.0, est.memory_bytes / 1e9
+    over = []
+    if not minutes <= limits.max_minutes:
+        over.append((f"about {minutes:.3g} min on two cores (limit {limits.max_minutes:g} min)", est.stage_seconds))
+    if not gb <= limits.max_memory_gb:
+        over.append((f"about {gb:.3g} GB of memory (limit {limits.max_memory_gb:g} GB)", est.stage_bytes))
+    if not over:
+        return est
+    causes = _stage_causes(tanker, wake_settings, grid, est, accuracy_points)
+    stages = []
+    for _, by_stage in over:
+        stage = max(by_stage, key=by_stage.get)
+        if stage not in stages:
+            stages.append(stage)
+    detail = "; ".join(f"the {s} stage costs most, from {causes[s][0]}; {causes[s][1]}" for s in stages)
+    raise TankerError(f"tanker file {tanker.source}: this regeneration would take "
+                      f"{' and '.join(text for text, _ in over)}, estimated from the settings before "
+                      f"starting: {detail}. For a deliberate big run raise the limits "
+                      f"(python -m aarwake.tablegen --max-minutes M --max-memory-gb G)")
 
 
 # ---------------------------------------------------------------------------------- wake
@@ -363,7 +572,8 @@ def read_tanker(path, overrides=None) -> TankerFile:
     return tanker_from_dict(doc, f"{path} (with overrides {json.dumps(overrides, sort_keys=True)})")
 
 
-def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True, accuracy_points=10_000) -> WakeTable:
+def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True, accuracy_points=10_000,
+               limits=CostLimits()) -> WakeTable:
     """Regenerate a wake table from a tanker file and write it atomically to ``out_path``.
 
     ``geometry_path`` defaults to the shipped VC10 file, ``out_path`` to the shipped table's
@@ -371,13 +581,15 @@ def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True,
     replace fields of the file for this run (e.g. a coarser grid in tests); they are recorded
     in meta. ``accuracy_points`` random points (0: none) check the interpolated table against
     the direct kernel sum (:func:`accuracy_report`); the report goes into meta["accuracy"].
-    Every input is checked before any work starts; the file is written only at the end,
-    complete (a temporary file renamed over the target).
+    Every input is checked before any work starts, and so is the run's estimated time and
+    memory against ``limits`` (:func:`check_cost`; None for no limit); the file is written only
+    at the end, complete (a temporary file renamed over the target).
     """
     geometry_path = default_tanker_path() if geometry_path is None else Path(geometry_path)
     out_path = default_table_path() if out_path is None else Path(out_path)
     tanker = read_tanker(geometry_path, overrides)
     wake_settings, grid = read_settings(tanker)
+    check_cost(tanker, wake_settings, grid, limits, accuracy_points)
     t0 = time.perf_counter()
     table = build_table(tanker, wake_settings, grid, progress, source=str(out_path))
     table.meta["overrides"] = overrides or {}
@@ -528,10 +740,21 @@ def main(argv=None):
                     help="check N random points against the direct kernel sum, store the error table in meta "
                          "and print it (default 10000; 0 skips)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    dl = CostLimits()
+    ap.add_argument("--max-minutes", type=float, default=dl.max_minutes, metavar="M",
+                    help="refuse, before starting, a run estimated (from the settings, at the kernel rates measured "
+                         "on two idle cores) to take longer than M minutes (default %(default)g); raise it for a "
+                         "deliberate big run")
+    ap.add_argument("--max-memory-gb", type=float, default=dl.max_memory_gb, metavar="G",
+                    help="refuse, before starting, a run estimated to need more than G GB of memory "
+                         "(default %(default)g); raise it for a deliberate big run")
     args = ap.parse_args(argv)
+    for flag, value in (("--max-minutes", args.max_minutes), ("--max-memory-gb", args.max_memory_gb)):
+        if not (math.isfinite(value) and value > 0):
+            ap.error(f"{flag} must be a positive number, got {value:g}")
     try:
         table = regenerate(args.tanker, args.output, parse_overrides(args.set), progress=not args.quiet,
-                           accuracy_points=args.accuracy)
+                           accuracy_points=args.accuracy, limits=CostLimits(args.max_minutes, args.max_memory_gb))
     except TankerError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -6,7 +6,10 @@ import numpy as np
 import pytest
 
 from aarwake.rollup import filament_strengths
-from aarwake.tablegen import regenerate
+from aarwake import tablegen
+from aarwake.table import default_table_path, read_table_meta
+from aarwake.tablegen import (CostLimits, GridSettings, check_cost, parse_overrides, read_settings, read_tanker,
+                              regenerate)
 from aarwake.tanker import (TankerError, default_tanker_path, isa_atmosphere, load_tanker, planform_sections,
                             solve_tanker, tanker_from_dict)
 from aarwake.tanker import tomllib
@@ -148,6 +151,80 @@ def test_bad_field_names_field_and_file_and_writes_no_table(tmp_path, key, value
     assert str(path) in str(err.value)
     assert not out.exists()
     assert not list(tmp_path.rglob("*.part"))
+
+
+# the reviewer's runaway settings (issue 2): each refused before any work, naming field, file, estimate, limit
+@pytest.mark.parametrize("item, expected", [
+    ("wake.step_mean_chords=1e-9", ["step_mean_chords = 1e-09", "min on two cores (limit 30 min)",
+                                    "GB of memory (limit 8 GB)", "make [wake] step_mean_chords larger"]),
+    ("planform.n_chord=1000", ["60,000 lattice panels", "wing 30 x 1000", "about 576 GB of memory (limit 8 GB)",
+                               "use fewer panels"]),
+    ("grid.y_max_spans=100", ["field 'y_max_spans' = 100", "must be <= 3 spans", "default is 0.8"]),
+    ("grid.z_spans=[-100,100]", ["field 'z_spans' = [-100.0, 100.0]", "within [-3, 3] spans"]),
+])
+def test_runaway_settings_are_refused_before_any_work(tmp_path, monkeypatch, item, expected):
+    def no_work(*args, **kwargs):
+        raise AssertionError("the run started although its settings should have been refused")
+
+    monkeypatch.setattr(tablegen, "build_table", no_work)
+    out = tmp_path / "out" / "table.npz"
+    with pytest.raises(TankerError) as err:
+        regenerate(VC10, out, parse_overrides([item]), progress=False)
+    message = str(err.value)
+    assert str(VC10) in message
+    for text in expected:
+        assert text in message, (text, message)
+    assert not out.exists()
+    assert not list(tmp_path.rglob("*.part"))
+
+
+def test_the_command_line_refuses_a_runaway_step_and_offers_the_override(tmp_path, capsys):
+    out = tmp_path / "t.npz"
+    assert tablegen.main(["--quiet", "-o", str(out), "--set", "wake.step_mean_chords=1e-9"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: tanker file ") and "step_mean_chords" in err and "--max-minutes" in err
+    assert not out.exists() and not list(tmp_path.rglob("*.part"))
+    with pytest.raises(SystemExit):
+        tablegen.main(["--help"])
+    help_text = capsys.readouterr().out
+    assert "--max-minutes" in help_text and "--max-memory-gb" in help_text
+
+
+def _estimate(overrides, limits=CostLimits()):
+    tanker = read_tanker(VC10, overrides)
+    return check_cost(tanker, *read_settings(tanker), limits=limits)
+
+
+def test_the_estimate_counts_what_the_shipped_regeneration_made():
+    meta = read_table_meta(default_table_path())
+    est = _estimate(None)
+    assert est.n_segments == meta["n_segments"] and est.n_steps == meta["n_steps"]
+    assert est.n_line_vortices == meta["n_line_vortices"]
+    # the grid's bound (finest spacing everywhere) holds the designed grid on every axis
+    assert all(bound >= n for bound, n in zip(est.grid_shape, meta["grid_shape"]))
+    assert est.n_nodes < 4 * np.prod(meta["grid_shape"])
+
+
+def test_a_table_refined_twice_in_every_setting_passes_the_check():
+    g = GridSettings()
+    refined = {"grid": {k: getattr(g, k) / 2 for k in ("h_fine_y_m", "h_fine_z_m", "h_max_y_m", "h_max_z_m",
+                                                       "h_x_upstream_m", "h_x_downstream_m")},
+               "wake": {"step_mean_chords": 0.0625}, "planform": {"n_span_per_side": 60, "n_chord": 4}}
+    default, est = _estimate(None), _estimate(refined)
+    limits = CostLimits()
+    assert est.n_panels == 4 * default.n_panels and abs(est.n_steps - 2 * default.n_steps) <= 1
+    # far costlier than the shipped run, yet inside the limits with room
+    assert est.seconds > 20 * default.seconds
+    assert est.seconds < 0.5 * 60 * limits.max_minutes
+    assert est.memory_bytes < 0.5 * 1e9 * limits.max_memory_gb
+
+
+def test_raised_limits_let_a_deliberate_big_run_through_the_check():
+    big = {"planform": {"n_chord": 1000}}
+    with pytest.raises(TankerError, match="n_chord"):
+        _estimate(big)
+    est = _estimate(big, CostLimits(max_minutes=1000.0, max_memory_gb=1000.0))
+    assert est.memory_bytes / 1e9 == pytest.approx(576.0, rel=0.01)
 
 
 def test_missing_and_unreadable_files_are_named(tmp_path):

@@ -50,24 +50,42 @@ def dcm_receiver_from_tanker(phi_rad, theta_rad, psi_rad):
 
 def velocity_to_receiver(L_RT, velocity_T):
     """v_R = L_RT v_T for (..., 3) velocities in tanker axes."""
-    return np.einsum("...ij,...j->...i", L_RT, velocity_T)
+    L, v = np.asarray(L_RT, dtype=float), np.asarray(velocity_T, dtype=float)
+    rows = tuple(tuple(L[..., i, j] for j in range(3)) for i in range(3))
+    return np.stack(np.broadcast_arrays(*_rotate_vector(rows, v[..., 0], v[..., 1], v[..., 2])), axis=-1)
 
 
 def gradient_to_receiver(L_RT, gradient_T):
     """G_R = L_RT G_T L_RT^T for (..., 3, 3) gradients with G[i, j] = d v_j / d x_i."""
-    return np.einsum("...ik,...kl,...jl->...ij", L_RT, gradient_T, L_RT)
+    L, G = np.asarray(L_RT, dtype=float), np.asarray(gradient_T, dtype=float)
+    rows = tuple(tuple(L[..., i, j] for j in range(3)) for i in range(3))
+    entries = np.broadcast_arrays(*_rotate_gradient(rows, *(G[..., i, j] for i in range(3) for j in range(3))))
+    return np.stack(entries, axis=-1).reshape(entries[0].shape + (3, 3))
 
 
 def to_receiver_point(L_rows, velocity_gradient_T):
     """v_R = L v_T and G_R = L G_T L^T for one attitude, in plain floats (the FMU's every step).
 
     ``L_rows`` is :func:`dcm_rows`' result, ``velocity_gradient_T`` the 12 floats v_T then G_T
-    row by row. Returns (v_R as 3 floats, G_R as 9 floats row by row). Written out because for
-    one point CPython arithmetic costs half of what the numpy calls do; equal to
-    :func:`velocity_to_receiver` and :func:`gradient_to_receiver` to round-off (tests/test_fmu.py checks it).
+    row by row. Returns (v_R as 3 floats, G_R as 9 floats row by row). The same written-out
+    arithmetic as :func:`velocity_to_receiver` and :func:`gradient_to_receiver`, on floats:
+    for one point CPython arithmetic costs half of what numpy calls do.
     """
+    u, v, w, *g = velocity_gradient_T
+    return _rotate_vector(L_rows, u, v, w), _rotate_gradient(L_rows, *g)
+
+
+# Eq. (4) written out once, entry by entry: the arithmetic works alike on floats (one point, the
+# FMU) and on arrays (any number of points), so both paths run the same formula.
+def _rotate_vector(L_rows, u, v, w):
+    """L v: (the three components of v_R) from L's rows and v_T's components."""
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = L_rows
-    u, v, w, g00, g01, g02, g10, g11, g12, g20, g21, g22 = velocity_gradient_T
+    return (a00 * u + a01 * v + a02 * w, a10 * u + a11 * v + a12 * w, a20 * u + a21 * v + a22 * w)
+
+
+def _rotate_gradient(L_rows, g00, g01, g02, g10, g11, g12, g20, g21, g22):
+    """L G L^T: the nine entries of G_R row by row from L's rows and G_T's entries."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = L_rows
     # H = G_T L^T, column j is G_T (row j of L)
     h00 = g00 * a00 + g01 * a01 + g02 * a02
     h10 = g10 * a00 + g11 * a01 + g12 * a02
@@ -78,8 +96,6 @@ def to_receiver_point(L_rows, velocity_gradient_T):
     h02 = g00 * a20 + g01 * a21 + g02 * a22
     h12 = g10 * a20 + g11 * a21 + g12 * a22
     h22 = g20 * a20 + g21 * a21 + g22 * a22
-    velocity_R = (a00 * u + a01 * v + a02 * w, a10 * u + a11 * v + a12 * w, a20 * u + a21 * v + a22 * w)
-    gradient_R = (a00 * h00 + a01 * h10 + a02 * h20, a00 * h01 + a01 * h11 + a02 * h21, a00 * h02 + a01 * h12 + a02 * h22,
-                  a10 * h00 + a11 * h10 + a12 * h20, a10 * h01 + a11 * h11 + a12 * h21, a10 * h02 + a11 * h12 + a12 * h22,
-                  a20 * h00 + a21 * h10 + a22 * h20, a20 * h01 + a21 * h11 + a22 * h21, a20 * h02 + a21 * h12 + a22 * h22)
-    return velocity_R, gradient_R
+    return (a00 * h00 + a01 * h10 + a02 * h20, a00 * h01 + a01 * h11 + a02 * h21, a00 * h02 + a01 * h12 + a02 * h22,
+            a10 * h00 + a11 * h10 + a12 * h20, a10 * h01 + a11 * h11 + a12 * h21, a10 * h02 + a11 * h12 + a12 * h22,
+            a20 * h00 + a21 * h10 + a22 * h20, a20 * h01 + a21 * h11 + a22 * h21, a20 * h02 + a21 * h12 + a22 * h22)

@@ -104,7 +104,7 @@ def single_point_floats(table, x_m, y_m, z_m, phi_rad, theta_rad, psi_rad, V_tan
     """:func:`single_point` for one position and attitude, floats in and out: the FMU's step.
 
     The same rate signs as :func:`single_point`; the table's one-point interpolation and the
-    frames' one-point transform, equal to the array ones to round-off, on a path that costs a
+    frames' one-point transform (the same formulas as the array ones, on floats), on a path that costs a
     few microseconds. Returns (outputs, in_table): ``outputs`` is a list of floats in the order of
     :data:`POINT_OUTPUTS`: wake velocity in receiver axes (m/s), the equivalent rates P1w, P2w,
     Q_w, R1w, R2w (rad/s), wake velocity in tanker axes (m/s).

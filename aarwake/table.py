@@ -141,25 +141,11 @@ class WakeTable:
         lead = p.shape[:-1]
         q = p.reshape(-1, 3)
         inside = np.all((q >= self._lo) & (q <= self._hi), axis=1)
-        q = np.clip(q, self._lo, self._hi)
-        idx = []
-        frac = []
-        for k, axis in enumerate(self._axes):
-            i = np.searchsorted(axis, q[:, k], side="right") - 1
-            i = np.clip(i, 0, axis.size - 2)
-            t = (q[:, k] - axis[i]) / (axis[i + 1] - axis[i])
-            idx.append(i)
-            frac.append(t)
-        (ix, iy, iz), (tx, ty, tz) = idx, frac
-        V = self._values
-        # interpolate in z, then y, then x: 7 lerps of 12-vectors
-        c00 = V[ix, iy, iz] + tz[:, None] * (V[ix, iy, iz + 1] - V[ix, iy, iz])
-        c01 = V[ix, iy + 1, iz] + tz[:, None] * (V[ix, iy + 1, iz + 1] - V[ix, iy + 1, iz])
-        c10 = V[ix + 1, iy, iz] + tz[:, None] * (V[ix + 1, iy, iz + 1] - V[ix + 1, iy, iz])
-        c11 = V[ix + 1, iy + 1, iz] + tz[:, None] * (V[ix + 1, iy + 1, iz + 1] - V[ix + 1, iy + 1, iz])
-        c0 = c00 + ty[:, None] * (c01 - c00)
-        c1 = c10 + ty[:, None] * (c11 - c10)
-        c = c0 + tx[:, None] * (c1 - c0)
+        (ix, tx), (iy, ty), (iz, tz) = (_cells(axis, q[:, k]) for k, axis in enumerate(self._axes))
+        # the 8 corners in the one-point path's order (z fastest, then y, then x) and its weights
+        di, dj, dk = (np.array(c)[:, None] for c in zip(*_CORNERS))
+        corners = self._values[ix + di, iy + dj, iz + dk]  # (8, n, 12)
+        c = np.einsum("kn,knc->nc", np.array(_corner_weights(tx, ty, tz)), corners)
         vel = c[:, :3].reshape(lead + (3,))
         grad = c[:, 3:].reshape(lead + (3, 3))
         return vel, grad, inside.reshape(lead)
@@ -167,8 +153,8 @@ class WakeTable:
     def interpolate_point(self, x_m, y_m, z_m, scale=1.0):
         """:meth:`interpolate` for one position given as three floats, m, tanker axes: the fast path.
 
-        Same cells, weights and clamp rule as :meth:`interpolate` (which it matches to round-off),
-        written for one point so that a co-simulation step costs a few microseconds (the FMU
+        The same clamp rule and the same weights (:func:`_corner_weights`) as :meth:`interpolate`,
+        evaluated on floats for one point so that a co-simulation step costs a few microseconds (the FMU
         calls it every step). Returns (values (12,), inside): values[:3] is velocity / V_ref,
         values[3:] the gradient / V_ref flattened row by row (grad[i, j] at 3 + 3 i + j), 1/m,
         both times ``scale`` (pass V_tanker to get m/s and 1/s). Non-finite coordinates raise
@@ -199,10 +185,7 @@ class WakeTable:
                 self._last_cell = (ax[ix], ax[ix + 1], ay[iy], ay[iy + 1], az[iz], az[iz + 1],
                                    1.0 / (ax[ix + 1] - ax[ix]), 1.0 / (ay[iy + 1] - ay[iy]),
                                    1.0 / (az[iz + 1] - az[iz]), block)
-        sx, sy, sz = 1.0 - tx, 1.0 - ty, 1.0 - tz
-        sxy, sxty, txsy, txty = scale * sx * sy, scale * sx * ty, scale * tx * sy, scale * tx * ty
-        weights = np.array((sxy * sz, sxy * tz, sxty * sz, sxty * tz, txsy * sz, txsy * tz, txty * sz, txty * tz))
-        return np.dot(weights, block), inside
+        return np.dot(_corner_weights(tx, ty, tz, scale), block), inside
 
     # ------------------------------------------------------------------ the wake's line vortices
     def line_vortices(self) -> "LineVortices":
@@ -270,6 +253,27 @@ class LineVortices:
     @property
     def n(self) -> int:
         return self.points_T_m.shape[1]
+
+
+#: the corners (di, dj, dk) of a grid cell in the order both interpolation paths use: z fastest,
+#: then y, then x (that of ``values[ix:ix + 2, iy:iy + 2, iz:iz + 2].reshape(8, 12)``)
+_CORNERS = tuple((i, j, k) for i in (0, 1) for j in (0, 1) for k in (0, 1))
+
+
+def _corner_weights(tx, ty, tz, scale=1.0):
+    """The trilinear weights of the 8 corners (order :data:`_CORNERS`) at fractions tx, ty, tz of
+    a cell, times ``scale``: the one interpolation formula, for floats (the FMU's step) or arrays."""
+    sx, sy, sz = 1.0 - tx, 1.0 - ty, 1.0 - tz
+    sxy, sxty, txsy, txty = scale * sx * sy, scale * sx * ty, scale * tx * sy, scale * tx * ty
+    return (sxy * sz, sxy * tz, sxty * sz, sxty * tz, txsy * sz, txsy * tz, txty * sz, txty * tz)
+
+
+def _cells(axis, q):
+    """:func:`_cell` for an array of coordinates: (cell indices, fractions), the same clamp rule."""
+    last = axis.size - 2
+    i = np.clip(np.searchsorted(axis, q, side="right") - 1, 0, last)
+    t = np.clip((q - axis[i]) / (axis[i + 1] - axis[i]), 0.0, 1.0)
+    return i, t
 
 
 def _cell(axis, q):

@@ -239,3 +239,37 @@ def test_the_default_table_is_found_without_the_installed_subpackage(tmp_path):
     first, rest = done.stdout.split("\n", 1)
     assert Path(first) == repo / "wake_tables" / "vc10_m0544_cl0335.npz" and Path(first).is_file()
     assert "--table" in rest
+
+
+def test_both_interpolation_paths_reproduce_a_trilinear_field_exactly_and_clamp_outside():
+    """Trilinear interpolation is exact for any field a + b x + c y + d z + e xy + f yz + g zx + h xyz
+    in each cell; on a non-uniform grid, inside and (clamped) outside, for the array path and for
+    the one-point path the FMU runs (whose cached cell is exercised by repeats)."""
+    from aarwake.table import WakeTable
+
+    rng = np.random.default_rng(5)
+    axes = [np.cumsum(rng.uniform(0.5, 3.0, n)) - 10.0 for n in (6, 9, 7)]
+    coef = rng.normal(size=(8, 12))
+
+    def field(x, y, z):
+        terms = np.stack(np.broadcast_arrays(np.ones_like(x), x, y, z, x * y, y * z, z * x, x * y * z), axis=-1)
+        return terms @ coef
+
+    X, Y, Z = np.meshgrid(*axes, indexing="ij")
+    values = field(X, Y, Z)
+    table = WakeTable(x_m=axes[0], y_m=axes[1], z_m=axes[2], vel=values[..., :3],
+                      grad=values[..., 3:].reshape(X.shape + (3, 3)), segments_m=np.zeros((1, 2, 3)),
+                      gamma_m=np.zeros(1), meta={"V_ref_mps": 100.0, "span_m": 10.0})
+    lo, hi = np.array([a[0] for a in axes]), np.array([a[-1] for a in axes])
+    inside_pts = lo + (hi - lo) * rng.random((200, 3))
+    outside_pts = lo - 4.0 + (hi - lo + 8.0) * rng.random((200, 3))
+    pts = np.concatenate([inside_pts, np.repeat(inside_pts[:3], 3, axis=0), outside_pts])
+    exact = field(*np.clip(pts, lo, hi).T)
+    scale = np.abs(values).max()
+    vel, grad, inside = table.interpolate(pts)
+    np.testing.assert_allclose(np.concatenate([vel, grad.reshape(-1, 9)], axis=1), exact, rtol=0, atol=1e-12 * scale)
+    assert np.array_equal(inside, np.all((pts >= lo) & (pts <= hi), axis=1))
+    for p, e, ins in zip(pts, exact, inside):
+        got, got_inside = table.interpolate_point(*p.tolist(), scale=2.0)
+        np.testing.assert_allclose(got, 2.0 * e, rtol=0, atol=2e-12 * scale)
+        assert got_inside == ins

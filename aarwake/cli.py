@@ -106,10 +106,16 @@ def _cmd_regenerate(args):
     out = _out_file(args.output or default_table_path(), ".npz", "output table")
     if args.accuracy < 0:
         raise CliError(f"--accuracy must be >= 0 points, got {args.accuracy}")
+    for flag, value in (("--max-minutes", args.max_minutes), ("--max-memory-gb", args.max_memory_gb)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise CliError(f"{flag} must be a positive number, got {value:g}")
     from . import tablegen  # numba: imported only when a table is to be made
 
+    d = tablegen.CostLimits()
+    limits = tablegen.CostLimits(d.max_minutes if args.max_minutes is None else args.max_minutes,
+                                 d.max_memory_gb if args.max_memory_gb is None else args.max_memory_gb)
     table = tablegen.regenerate(tanker, out, tablegen.parse_overrides(args.set), progress=not args.quiet,
-                                accuracy_points=args.accuracy)
+                                accuracy_points=args.accuracy, limits=limits)
     nx, ny, nz = table.shape
     print(f"wrote {out}: grid {nx} x {ny} x {nz}, {table.segments_m.shape[0]} segments, "
           f"{_human_size(out.stat().st_size)}")
@@ -524,6 +530,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="compare the table with the direct kernel sum at N random points, store the error "
                    "table in the table's meta (read by 'aarwake info') and print it (default %(default)s; 0 skips)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    # the defaults are tablegen.CostLimits' (written out: tablegen imports numba, --help must not)
+    p.add_argument("--max-minutes", type=float, default=None, metavar="M",
+                   help="refuse, before starting, a run estimated (from the settings, at the kernel rates measured "
+                        "on two idle cores) to take longer than M minutes (default 30); raise it for a deliberate "
+                        "big run")
+    p.add_argument("--max-memory-gb", type=float, default=None, metavar="G",
+                   help="refuse, before starting, a run estimated to need more than G GB of memory (default 8); "
+                        "raise it for a deliberate big run")
     p.set_defaults(func=_cmd_regenerate)
 
     p = sub.add_parser("build-fmu", help="build the FMI 2.0 co-simulation FMU from a table",

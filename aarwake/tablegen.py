@@ -337,7 +337,7 @@ def check_cost(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettin
     raise TankerError(f"tanker file {tanker.source}: this regeneration would take "
                       f"{' and '.join(text for text, _ in over)}, estimated from the settings before "
                       f"starting: {detail}. For a deliberate big run raise the limits "
-                      f"(python -m aarwake.tablegen --max-minutes M --max-memory-gb G)")
+                      f"(aarwake regenerate or python -m aarwake.tablegen with --max-minutes M --max-memory-gb G)")
 
 
 # ---------------------------------------------------------------------------------- wake

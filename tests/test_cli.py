@@ -103,6 +103,32 @@ def test_missing_tanker_file(tmp_path, capsys):
     assert str(missing) in line and "vc10.toml" in line
 
 
+def test_regenerate_refuses_a_runaway_setting_and_takes_raised_limits(tmp_path, capsys, monkeypatch):
+    from aarwake import tablegen
+
+    out = tmp_path / "t.npz"
+    assert main(["regenerate", "--set", "planform.n_chord=1000", "-o", str(out)]) == 2
+    line = _error_line(capsys)
+    assert "n_chord" in line and "limit 30 min" in line and "--max-minutes" in line
+    assert not out.exists() and not list(tmp_path.glob("*.part"))
+    assert main(["regenerate", "--max-minutes", "0", "-o", str(out)]) == 2
+    assert "--max-minutes must be a positive number" in _error_line(capsys)
+    # raised limits reach tablegen: the check passes and the run would start (stopped here)
+    seen = {}
+
+    def fake_regenerate(*args, limits=None, **kwargs):
+        seen["limits"] = limits
+        tanker = tablegen.read_tanker(args[0], args[2])
+        tablegen.check_cost(tanker, *tablegen.read_settings(tanker), limits)
+        raise tablegen.TankerError("stopped by the test after the cost check")
+
+    monkeypatch.setattr(tablegen, "regenerate", fake_regenerate)
+    assert main(["regenerate", "--set", "planform.n_chord=1000", "--max-minutes", "1e4", "--max-memory-gb", "1e4",
+                 "-o", str(out)]) == 2
+    assert "stopped by the test" in _error_line(capsys)
+    assert seen["limits"] == tablegen.CostLimits(1e4, 1e4)
+
+
 def test_malformed_override(tmp_path, capsys):
     assert main(["regenerate", "--set", "nonsense", "-o", str(tmp_path / "t.npz")]) == 2
     assert "TABLE.FIELD=VALUE" in _error_line(capsys)

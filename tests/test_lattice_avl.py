@@ -97,3 +97,20 @@ def test_prandtl_glauert_raises_lift_slope_of_a_high_aspect_ratio_wing():
     lift_stretched = flight_coefficients(LatticeSystem(build_lattice(ac_s.surfaces)), ac_s, a)["CL"] * ac_s.S_ref_m2
     assert cl_c * ac.S_ref_m2 == pytest.approx(lift_stretched, rel=1e-3)
     assert 1.0 < cl_c / cl_i < 1 / 0.8
+
+
+def test_weber_brebner_swept_wing_matches_the_converged_lattice_and_the_experiment():
+    """CONVENTIONS.md's Weber and Brebner wing (AR 5, 45 deg sweep, untapered): a converged VLM
+    gives about 3.20 per rad; the wind tunnel measured CL 0.238 at alpha 4.2 deg."""
+    def cl_at(alpha_deg, n_span, n_chord):
+        ac = aircraft_from_dict({"aircraft": {"name": "Weber-Brebner", "S_ref_m2": 5.0, "c_ref_m": 1.0,
+                                              "b_ref_m": 5.0},
+                                 "surfaces": [{"name": "w", "kind": "wing", "n_span": n_span, "n_chord": n_chord,
+                                               "sections": [{"le_m": [0, 0, 0], "chord_m": 1.0},
+                                                            {"le_m": [2.5, 2.5, 0], "chord_m": 1.0}]}]})
+        return flight_coefficients(LatticeSystem(build_lattice(ac.surfaces), mach=0.0), ac, np.radians(alpha_deg))["CL"]
+
+    coarse, fine = cl_at(4.2, 20, 4), cl_at(4.2, 40, 8)
+    assert fine < coarse  # converging from above as the lattice is refined
+    assert fine / np.radians(4.2) == pytest.approx(3.20, rel=0.01)
+    assert fine == pytest.approx(0.238, rel=0.03)

@@ -50,6 +50,7 @@ from .lattice import LatticeSystem, batch_loads, build_lattice, load_aircraft
 from .lattice.forces import cross3
 from .lattice.geometry import Aircraft
 from .lattice.panels import FILE_TO_BODY
+from .lattice.system import LatticeTooLargeError
 
 __all__ = ["Receiver", "FlightCondition", "flight_condition", "coefficients", "default_receiver_path",
            "SINGLE_POINT_VARIANTS", "GRAVITY_MPS2", "ReceiverError", "attitude_dcm"]
@@ -128,7 +129,10 @@ class Receiver:
         self.aircraft = aircraft
         self.mass_kg = float(mass)
         self.lattice = lat = build_lattice(aircraft.surfaces)
-        self.system = LatticeSystem(lat, mach)
+        try:
+            self.system = LatticeSystem(lat, mach)
+        except LatticeTooLargeError as exc:
+            raise LatticeTooLargeError(f"aircraft file {aircraft.source}: {exc}") from None
         self.mach = self.system.mach
         self.cg_body_m = FILE_TO_BODY @ np.asarray(aircraft.cg_m, float)
         self.control_m = lat.control_m - self.cg_body_m                   # (n, 3)

@@ -29,7 +29,7 @@ import scipy.optimize
 from .lattice import Aircraft, GeometryError, LatticeSystem, Section, Surface, build_lattice, compute_loads
 from .lattice.forces import stability_axes, stability_coefficients
 from .lattice.geometry import aircraft_from_dict, read_toml, tomllib  # noqa: F401 (tomllib: tomli on 3.10)
-from .lattice.system import freestream_onset
+from .lattice.system import LatticeTooLargeError, freestream_onset
 
 __all__ = ["TankerError", "TankerFile", "FlightCondition", "TankerSolution", "load_tanker",
            "planform_sections", "isa_atmosphere", "solve_tanker", "default_tanker_path"]
@@ -275,7 +275,10 @@ def _lift_coefficient(system, tanker, alpha):
 def solve_tanker(tanker: TankerFile) -> TankerSolution:
     """Solve the wing at the flight Mach number with alpha found so that CL = the file's CL."""
     lattice = build_lattice(tanker.aircraft.surfaces)
-    system = LatticeSystem(lattice, tanker.flight.mach)
+    try:
+        system = LatticeSystem(lattice, tanker.flight.mach)
+    except LatticeTooLargeError as exc:
+        raise TankerError(f"tanker file {tanker.source}: {exc}") from None
     target = tanker.flight.CL
 
     def residual(alpha):

@@ -275,3 +275,15 @@ altitude_m = 3048.0
     other = solve_tanker(load_tanker(path))
     assert other.alpha_rad == pytest.approx(sol.alpha_rad, rel=1e-12)
     assert np.allclose(other.gamma_m2ps, sol.gamma_m2ps, rtol=1e-12)
+
+
+def test_a_lattice_too_large_for_memory_is_refused_by_name_outside_regenerate_too(tmp_path):
+    """solve_tanker (the span-loading plot, the study) has no cost check of its own: the lattice
+    core refuses a system that would not fit in memory before allocating it, naming the file."""
+    src = default_tanker_path().read_text()
+    assert "\nn_chord = 2\n" in src
+    big = tmp_path / "big.toml"
+    big.write_text(src.replace("\nn_chord = 2\n", "\nn_chord = 1000\n"))
+    with pytest.raises(TankerError, match=r"big\.toml: a lattice of 60,000 panels needs about 144 GB") as caught:
+        solve_tanker(load_tanker(big))
+    assert "fewer spanwise or chordwise panels" in str(caught.value)

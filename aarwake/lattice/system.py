@@ -24,13 +24,23 @@ import numpy as np
 import scipy.linalg
 
 from ..kernel import influence_matrix as _influence_kernel, segment_velocity
+from .geometry import GeometryError
 from .panels import Lattice
 
 __all__ = ["prandtl_glauert_beta", "freestream_onset", "rotation_onset", "LatticeSystem",
-           "SolvedLattice", "solve_circulation"]
+           "SolvedLattice", "solve_circulation", "LatticeTooLargeError", "MAX_SYSTEM_BYTES"]
 
 #: the free trailing legs run this many lattice extents aft: the semi-infinite legs' stand-in
 FAR_FACTOR = 1.0e4
+
+#: memory the influence system may take, bytes: with the (n, n, 3) influence array, the normalwash
+#: matrix and its LU factors, 40 n^2 bytes, this admits about 14,000 panels
+MAX_SYSTEM_BYTES = 8.0e9
+_SYSTEM_BYTES_PER_PANEL2 = 40
+
+
+class LatticeTooLargeError(GeometryError):
+    """A lattice whose influence system would not fit in memory (the message says how to fix it)."""
 
 
 def prandtl_glauert_beta(mach):
@@ -63,6 +73,13 @@ class LatticeSystem:
     """A lattice with its factorised influence matrix at one Mach number (reuse it for many onsets)."""
 
     def __init__(self, lattice: Lattice, mach=0.0):
+        need = _SYSTEM_BYTES_PER_PANEL2 * float(lattice.n) ** 2
+        if need > MAX_SYSTEM_BYTES:
+            most = int((MAX_SYSTEM_BYTES / _SYSTEM_BYTES_PER_PANEL2) ** 0.5)
+            raise LatticeTooLargeError(
+                f"a lattice of {lattice.n:,} panels needs about {need / 1e9:,.0f} GB for its influence system "
+                f"(limit {MAX_SYSTEM_BYTES / 1e9:g} GB, about {most:,} panels); use fewer spanwise or chordwise "
+                "panels (n_span, n_chord or n_span_per_side in the aircraft file)")
         self.lattice = lattice
         self.mach = float(mach)
         self.beta = prandtl_glauert_beta(mach)

@@ -13,11 +13,17 @@ is trimmed (pitch, controls neutral, lift = weight; :mod:`aarwake.trim`) in thre
 and CL, CDi, CY, Cl, Cm, Cn and the pitch are recorded with the differences single point
 minus exact. The wake's features are read from the table's own segments (:func:`wake_features`):
 the starboard tip vortex's centre in the map's plane and the line vortex shed at the trailing
-edge's kink, followed to that plane. Positions are classed (:func:`classify`) as
+edge's kink, followed to that plane. Positions are classed (:func:`classify`), in this order, as
 
-- ``tip``:  within one receiver span of the tip vortex's centre;
-- ``kink``: elsewhere, the kink's line vortex lies under the receiver's wing, |y - y_kink| < b_R / 2;
+- ``tip``:   within ``TIP_RADIUS_SPANS`` (1) receiver span of the tip vortex's centre;
+- ``kink``:  within ``KINK_RADIUS_SPANS`` (0.3) receiver span of the kink's line vortex;
+- ``sheet``: the CG within ``SHEET_HALF_THICKNESS_SPANS`` (0.1) receiver span of the vortex sheet
+  (the polyline of the line vortices' crossings);
 - ``clear``: everything else, where the note's criterion |dCl| <= 0.001 is expected to hold.
+
+The three sizes are measured (docs/accuracy.md): the kink disc holds every over-criterion
+position that a control table without the kink clears; the sheet band holds those that the
+control also fails, whose CG lay within 0.044 receiver span of the sheet.
 
 :func:`run_study` writes ``study.csv`` (one row per position), ``study.json`` (settings, wake
 features, region extents and the summary), ``span_ratio.csv`` and the plots ``fig4_rolling_moment.png``
@@ -44,10 +50,23 @@ import numpy as np
 from .table import atomic_output
 
 __all__ = ["WakeFeatures", "wake_features", "StudySettings", "map_positions", "run_map", "classify",
-           "summarise", "span_ratio_study", "run_study", "plot_study", "main", "CRITERION_CL"]
+           "feature_distances", "summarise", "span_ratio_study", "run_study", "plot_study", "main", "CRITERION_CL",
+           "TIP_RADIUS_SPANS", "KINK_RADIUS_SPANS", "SHEET_HALF_THICKNESS_SPANS", "FIN_NEAR_FIELD_SPANS"]
 
 #: the note's acceptable rolling-moment error (about 3 deg/s of steady roll for the Tornado)
 CRITERION_CL = 0.001
+
+# The regions' sizes in receiver spans b_R (measured on the Tornado behind the VC10 and a control
+# VC10 with a straight trailing edge, docs/accuracy.md): the note's one span around the tip
+# vortex; around the kink's line vortex the farthest position over the criterion that the
+# control clears lies 0.284 b_R away; the control's sheet-only failures have the CG within
+# 0.044 b_R of the sheet, and the control's next positions out (0.106 b_R) pass.
+TIP_RADIUS_SPANS = 1.0
+KINK_RADIUS_SPANS = 0.3
+SHEET_HALF_THICKNESS_SPANS = 0.1
+#: Within this many b_R of the tip vortex's centre the fin (up to 0.27 b_R above the Tornado's
+#: CG) reaches as far from the CG as the vortex is: the side-force rates' exception (summarise)
+FIN_NEAR_FIELD_SPANS = 0.3
 
 
 # ---------------------------------------------------------------------------------- wake features
@@ -59,7 +78,7 @@ class WakeFeatures:
     at the trailing edge; ``tip_centre_yz_m``: the starboard tip vortex's centre (centroid of
     the streamwise vorticity above half its peak); ``kink_te_y_m``: the spanwise position of
     the trailing-edge kink (where the trailing edge's sweep changes); ``kink_yz_m``: the line
-    vortex shed there, in the plane.
+    vortex shed there, in the plane; ``delta_m``: the wake's smoothing length (the table's).
     """
 
     x_T_m: float
@@ -70,11 +89,13 @@ class WakeFeatures:
     kink_te_y_m: float
     kink_yz_m: tuple
     kink_index: int
+    delta_m: float
 
     def as_dict(self):
         return {"x_T_m": self.x_T_m, "tip_centre_yz_m": list(self.tip_centre_yz_m),
                 "tip_filament_yz_m": list(self.tip_filament_yz_m), "kink_te_y_m": self.kink_te_y_m,
-                "kink_yz_m": list(self.kink_yz_m), "n_filaments": int(self.filaments_yz_m.shape[0])}
+                "kink_yz_m": list(self.kink_yz_m), "n_filaments": int(self.filaments_yz_m.shape[0]),
+                "delta_m": self.delta_m}
 
 
 def _crossing(pts, x0):
@@ -127,7 +148,7 @@ def wake_features(table, x_T_m=None, box_m=None, h_m=None) -> WakeFeatures:
     core = omega >= 0.5 * omega.max()
     centre = (float(np.average(P[core, 1], weights=omega[core])), float(np.average(P[core, 2], weights=omega[core])))
     return WakeFeatures(x0, cross, gamma, centre, (float(yc), float(zc)), float(te[kink, 1]),
-                        (float(cross[kink, 0]), float(cross[kink, 1])), kink)
+                        (float(cross[kink, 0]), float(cross[kink, 1])), kink, delta)
 
 
 # ---------------------------------------------------------------------------------- the map
@@ -230,13 +251,39 @@ def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True,
 
 
 # ---------------------------------------------------------------------------------- regions
+def _polyline_distance(p, line):
+    """Distance (n,) from points p (n, 2) to the polyline through ``line`` (m, 2)."""
+    a, ab = line[:-1], np.diff(line, axis=0)
+    t = np.clip(np.einsum("nmk,mk->nm", p[:, None, :] - a, ab) / np.maximum(np.einsum("mk,mk->m", ab, ab), 1e-300),
+                0.0, 1.0)
+    return np.linalg.norm(p[:, None, :] - (a + t[..., None] * ab), axis=-1).min(axis=1)
+
+
+def feature_distances(y_m, z_m, features: WakeFeatures):
+    """Distances (m) of CG positions to the wake's features, each (n,): ``tip`` (the tip vortex's
+    centre), ``kink`` (the kink's line vortex), ``sheet`` (the polyline of the starboard line
+    vortices' crossings in trailing-edge order, which runs from the centreline through the
+    sheet into the rolled-up tip) and ``vortex`` (the nearest single crossing). Port positions
+    are mirrored: the wake is symmetric."""
+    p = np.stack((np.abs(np.asarray(y_m, float)), np.asarray(z_m, float)), axis=-1).reshape(-1, 2)
+    fil = np.asarray(features.filaments_yz_m, float)
+    starboard = fil[fil.shape[0] // 2:]  # port to starboard at the trailing edge: the centre one, then outward
+    return {"tip": np.hypot(*(p - np.asarray(features.tip_centre_yz_m)).T),
+            "kink": np.hypot(*(p - np.asarray(features.kink_yz_m)).T),
+            "sheet": _polyline_distance(p, starboard),
+            "vortex": np.linalg.norm(p[:, None, :] - starboard, axis=-1).min(axis=1)}
+
+
 def classify(y_m, z_m, features: WakeFeatures, receiver_span_m):
-    """Region of each position (array of 'tip', 'kink', 'clear'), see the module docstring."""
-    y, z = np.asarray(y_m, float), np.asarray(z_m, float)
-    yc, zc = features.tip_centre_yz_m
-    tip = np.hypot(np.abs(y) - yc, z - zc) < receiver_span_m
-    kink = ~tip & (np.abs(np.abs(y) - features.kink_yz_m[0]) < 0.5 * receiver_span_m)
-    return np.where(tip, "tip", np.where(kink, "kink", "clear"))
+    """Region of each position (array of 'tip', 'kink', 'sheet', 'clear'), see the module docstring."""
+    d = feature_distances(y_m, z_m, features)
+    tip = d["tip"] < TIP_RADIUS_SPANS * receiver_span_m
+    kink = ~tip & (d["kink"] < KINK_RADIUS_SPANS * receiver_span_m)
+    sheet = ~tip & ~kink & (d["sheet"] < SHEET_HALF_THICKNESS_SPANS * receiver_span_m)
+    return np.where(tip, "tip", np.where(kink, "kink", np.where(sheet, "sheet", "clear")))
+
+
+REGIONS = ("clear", "tip", "kink", "sheet")
 
 
 def _stats(a):
@@ -247,15 +294,23 @@ def _stats(a):
 
 
 def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_CL):
-    """Per region: counts, errors of every coefficient in both variants, and where |dCl| > criterion."""
+    """Per region: counts, errors of every coefficient in both variants, and where |dCl| > criterion.
+
+    Also ``side_force_rates``: where the per-surface variant loses to P1w-everywhere in rms over
+    the whole map (the positions with the CG within ``FIN_NEAR_FIELD_SPANS`` b_R of the tip
+    vortex's centre or within two smoothing lengths of a line vortex), their share of the sum of
+    squared errors, and the rms and medians of both variants on either side.
+    """
     region = classify(res["y_m"], res["z_m"], features, receiver_span_m)
-    yc, zc = features.tip_centre_yz_m
-    yk, zk = features.kink_yz_m
-    out = {"criterion_Cl": criterion, "receiver_span_m": receiver_span_m, "regions": {}}
+    dist = feature_distances(res["y_m"], res["z_m"], features)
+    out = {"criterion_Cl": criterion, "receiver_span_m": receiver_span_m,
+           "region_rule_spans": {"tip_radius": TIP_RADIUS_SPANS, "kink_radius": KINK_RADIUS_SPANS,
+                                 "sheet_half_thickness": SHEET_HALF_THICKNESS_SPANS},
+           "regions": {}}
     trimmed = np.asarray(res["trimmed"], bool)
     out["n_untrimmed"] = int((~trimmed).sum())
     bad_all = (np.abs(res["dCl_sp"]) > criterion) & trimmed
-    for name in ("clear", "tip", "kink", "all"):
+    for name in REGIONS + ("all",):
         m = (np.ones(region.shape, bool) if name == "all" else region == name) & trimmed
         bad = m & bad_all
         r = {"n_positions": int(m.sum()), "n_over_criterion": int(bad.sum())}
@@ -271,12 +326,26 @@ def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_
                 r[f"{c}_max_rel_error_{v}"] = (float(np.abs(res[f"d{c}_{v}"][m]).max() / ref) if ref > 0 else None)
         if bad.any():
             y, z = res["y_m"][bad], res["z_m"][bad]
+            yk, zk = features.kink_yz_m
             r["over_criterion_extent"] = {
                 "y_m": [float(y.min()), float(y.max())], "z_m": [float(z.min()), float(z.max())],
-                "max_distance_from_tip_centre_m": float(np.hypot(y - yc, z - zc).max()),
+                "max_distance_from_tip_centre_m": float(dist["tip"][bad].max()),
+                "max_distance_from_kink_m": float(dist["kink"][bad].max()),
+                "max_distance_from_sheet_m": float(dist["sheet"][bad].max()),
                 "y_minus_kink_m": [float((y - yk).min()), float((y - yk).max())],
                 "z_minus_kink_m": [float((z - zk).min()), float((z - zk).max())]}
         out["regions"][name] = r
+    near = ((dist["tip"] < FIN_NEAR_FIELD_SPANS * receiver_span_m)
+            | (dist["vortex"] < 2.0 * features.delta_m))
+    sf = {"near_rule": f"CG within {FIN_NEAR_FIELD_SPANS:g} b_R of the tip vortex's centre or within 2 delta of a "
+                       "line vortex", "n_near": int((near & trimmed).sum())}
+    for c in ("CY", "Cn"):
+        e = {v: np.asarray(res[f"d{c}_{v}"], float) for v in ("sp", "sp1")}
+        sq = np.sum(e["sp"][trimmed] ** 2)
+        sf[c] = {"share_of_sp_sum_of_squares_near": float(np.sum(e["sp"][near & trimmed] ** 2) / sq) if sq > 0 else None}
+        for side, m in (("near", near & trimmed), ("elsewhere", ~near & trimmed)):
+            sf[c][side] = {v: _stats(e[v][m]) for v in e}
+    out["side_force_rates"] = sf
     return out
 
 
@@ -431,13 +500,22 @@ def plot_study(out_dir, fig4_heights_m=None):
     fig.colorbar(pc, ax=ax, label="|Cl single point - Cl exact|")
     if min(D.shape) >= 2:  # a contour needs a 2-D map
         ax.contour(ys, zs, D, levels=[CRITERION_CL], colors="w", linewidths=1.5)
-    ax.add_patch(Circle((yc, zc), bR, fill=False, ec="r", lw=1.2, ls="--"))
-    ax.axvspan(yk - 0.5 * bR, yk + 0.5 * bR, color="orange", alpha=0.15)
+    rule = doc["summary"].get("region_rule_spans", {"tip_radius": TIP_RADIUS_SPANS, "kink_radius": KINK_RADIUS_SPANS,
+                                                   "sheet_half_thickness": SHEET_HALF_THICKNESS_SPANS})
+    ax.add_patch(Circle((yc, zc), rule["tip_radius"] * bR, fill=False, ec="r", lw=1.2, ls="--"))
+    ax.add_patch(Circle((yk, zk), rule["kink_radius"] * bR, fill=False, ec="orange", lw=1.2, ls="--"))
     fil = np.asarray(doc["wake_features"]["filaments_yz_m"])
+    sheet = fil[fil.shape[0] // 2:]
+    # the sheet's band drawn where the sheet is still a sheet (y increasing), before the roll-up
+    flat = sheet[: int(np.argmax(np.diff(sheet[:, 0]) <= 0)) + 1] if np.any(np.diff(sheet[:, 0]) <= 0) else sheet
+    h = rule["sheet_half_thickness"] * bR
+    for sign in (-1.0, 1.0):  # edges, not a fill: a fill vanishes on the colour map
+        ax.plot(flat[:, 0], flat[:, 1] + sign * h, color="c", lw=1.0, ls="--",
+                label=f"sheet band: +- {rule['sheet_half_thickness']:g} b_R" if sign > 0 else None)
     st = fil[:, 0] >= 0
     ax.plot(fil[st, 0], fil[st, 1], "k.", ms=2, label="line vortices (table segments)")
-    ax.plot([yc], [zc], "r+", ms=10, label="tip-vortex centre; circle: one receiver span")
-    ax.plot([yk], [zk], "x", color="orange", ms=8, label="kink's line vortex; band: +- b_R/2")
+    ax.plot([yc], [zc], "r+", ms=10, label=f"tip-vortex centre; circle: {rule['tip_radius']:g} b_R")
+    ax.plot([yk], [zk], "x", color="orange", ms=8, label=f"kink's line vortex; circle: {rule['kink_radius']:g} b_R")
     ax.plot([], [], "w-", label=f"|dCl| = {CRITERION_CL:g}")
     ax.set_xlim(*((y_edges[0], y_edges[-1]) if ys.size == 1 else (ys.min() - 0.5, ys.max() + 0.5)))
     z_lo, z_hi = (z_edges[0], z_edges[-1]) if zs.size == 1 else (zs.min() - 0.5, zs.max() + 0.5)
@@ -487,6 +565,8 @@ def run_study(table_path=None, receiver_path=None, out_dir="study", settings: St
     from .trim import single_point_source
 
     settings = (settings or StudySettings()).validate()
+    recorded = {"table": _recorded_path(table_path, default_table_path()),
+                "receiver": _recorded_path(receiver_path, default_receiver_path())}
     table_path = default_table_path() if table_path is None else Path(table_path)
     receiver_path = default_receiver_path() if receiver_path is None else Path(receiver_path)
     table = load_table(table_path)
@@ -496,7 +576,7 @@ def run_study(table_path=None, receiver_path=None, out_dir="study", settings: St
     features = wake_features(table, -settings.x_spans * table.span_m)
     source = single_point_source(settings.single_point, table, settings.fmu_path, Path(table_path).resolve())
     try:
-        doc = _study(receiver, table, table_path, receiver_path, source, settings, features, out_dir, span_ratio,
+        doc = _study(receiver, table, recorded, receiver_path, source, settings, features, out_dir, span_ratio,
                      progress)
     finally:
         if hasattr(source, "close"):
@@ -508,7 +588,19 @@ def run_study(table_path=None, receiver_path=None, out_dir="study", settings: St
     return doc
 
 
-def _study(receiver, table, table_path, receiver_path, source, settings, features, out_dir, span_ratio, progress):
+def _recorded_path(given, default):
+    """The path study.json records: a file inside the checkout (or the installed package's
+    parent folder) relative to it, any other as given; so committed results carry no machine's
+    folder, whether the path was the default, forwarded by the CLI as absolute, or typed."""
+    path = Path(default if given is None else given)
+    root = Path(__file__).resolve().parents[1]
+    try:
+        return path.resolve().relative_to(root).as_posix()
+    except ValueError:
+        return str(path)
+
+
+def _study(receiver, table, recorded, receiver_path, source, settings, features, out_dir, span_ratio, progress):
     from .receiver import flight_condition
     from .trim import free_flight_trim
 
@@ -522,9 +614,9 @@ def _study(receiver, table, table_path, receiver_path, source, settings, feature
     _atomic_write(out_dir / "study.csv", _csv_bytes(rows, cols))
     doc = {
         "settings": asdict(settings),
-        "table": {"path": str(table_path), "tanker": table.meta.get("tanker", "?"), "span_m": table.span_m,
+        "table": {"path": recorded["table"], "tanker": table.meta.get("tanker", "?"), "span_m": table.span_m,
                   "V_mps": fc.V_mps, "rho_kgpm3": fc.rho_kgpm3, "mach": fc.mach},
-        "receiver": {"path": str(receiver_path), "name": receiver.aircraft.name, "span_m": receiver.span_m,
+        "receiver": {"path": recorded["receiver"], "name": receiver.aircraft.name, "span_m": receiver.span_m,
                      "mass_kg": receiver.mass_kg, "n_panels": receiver.n,
                      "free_flight_theta_deg": math.degrees(free_flight_trim(receiver, fc.V_mps, fc.rho_kgpm3))},
         "wake_features": dict(features.as_dict(), filaments_yz_m=features.filaments_yz_m.tolist()),
@@ -577,7 +669,8 @@ def main(argv=None):
     print(f"wrote {a.out}: {reg['all']['n_positions']} positions; |dCl| over {CRITERION_CL:g} at "
           f"{reg['clear']['n_over_criterion']} of {reg['clear']['n_positions']} clear positions, "
           f"{reg['tip']['n_over_criterion']} of {reg['tip']['n_positions']} in the tip region, "
-          f"{reg['kink']['n_over_criterion']} of {reg['kink']['n_positions']} in the kink band; "
+          f"{reg['kink']['n_over_criterion']} of {reg['kink']['n_positions']} around the kink's vortex, "
+          f"{reg['sheet']['n_over_criterion']} of {reg['sheet']['n_positions']} in the sheet; "
           f"{doc['timings_s']['total']:.1f} s")
     return 0
 

@@ -1,10 +1,16 @@
-"""The accuracy study on the shipped VC10 table: the note's findings, as measured here, on a coarse map.
+"""The accuracy study on the shipped VC10 table: the note's findings, as measured here.
 
-The findings asserted (the note's, about the Tornado one span behind the VC10):
+The findings asserted (the note's, about the Tornado one span behind the VC10), on a coarse map
+computed live and on the committed full map (docs/accuracy/study.csv, study.json):
 
-- |dCl| <= 0.001 everywhere except within one receiver span of the tip vortex's centre and in a
-  band behind the trailing-edge kink, with larger errors inside both;
-- per-surface rates (fin: P2w, R2w) beat P1w and R1w on every surface for CY and Cn;
+- |dCl| <= 0.001 everywhere except within one receiver span of the tip vortex's centre, near
+  the kink's line vortex and with the CG in the vortex sheet, with larger errors inside them;
+  a control table without the kink (docs/accuracy/no_kink/) fails only in its sheet band and
+  tip disc, and the kink disc holds every position that the kink alone puts over;
+- per-surface rates (fin: P2w, R2w) beat P1w and R1w on every surface for CY and Cn: in rms and
+  maximum where the single point holds, in the median over the map, and in rms everywhere
+  except near the tip vortex's centre and with the CG in a line vortex's core, where the fin
+  leaves the range of the linear field and both variants are far off;
 - the single-point error grows with the span ratio.
 
 The regions come from the table's own segments (wake_features), the kink from the tanker file's
@@ -18,14 +24,31 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import aarwake
 from aarwake.lattice.geometry import tomllib  # tomli on Python 3.10
 from aarwake.receiver import Receiver, default_receiver_path, flight_condition
-from aarwake.study import (CRITERION_CL, StudySettings, classify, main, run_map, run_study,
+from aarwake.study import (CRITERION_CL, FIN_NEAR_FIELD_SPANS, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS,
+                           StudySettings, WakeFeatures, classify, feature_distances, main, run_map, run_study,
                            span_ratio_study, summarise, wake_features)
 from aarwake.table import default_table_path, load_table
 from aarwake.trim import DirectSinglePoint, FmuSinglePoint
 
 ROOT = Path(__file__).resolve().parents[1]
+COMMITTED = ROOT / "docs/accuracy"
+CONTROL = COMMITTED / "no_kink"
+
+
+def _committed(folder):
+    """A committed study: (the CSV's columns as arrays, the region column, study.json, its WakeFeatures)."""
+    doc = json.loads((folder / "study.json").read_text())
+    rows = list(csv.DictReader(open(folder / "study.csv", newline="")))
+    col = {k: np.array([float(r[k]) for r in rows]) for k in rows[0] if k not in ("region", "in_table", "trimmed")}
+    col["trimmed"] = np.array([r["trimmed"] == "True" for r in rows])
+    f = doc["wake_features"]
+    fil = np.asarray(f["filaments_yz_m"])
+    feat = WakeFeatures(f["x_T_m"], fil, np.zeros(fil.shape[0]), tuple(f["tip_centre_yz_m"]),
+                        tuple(f["tip_filament_yz_m"]), f["kink_te_y_m"], tuple(f["kink_yz_m"]), -1, f["delta_m"])
+    return col, np.array([r["region"] for r in rows]), doc, feat
 
 
 @pytest.fixture(scope="module")
@@ -79,28 +102,115 @@ def test_trim_balances_weight_in_every_model(coarse, tornado, table):
     assert np.abs(coarse["dtheta_deg_sp"]).max() > 0.05
 
 
-def test_rolling_moment_error_is_within_the_criterion_outside_the_two_regions(coarse, features, tornado):
+def test_rolling_moment_error_is_within_the_criterion_outside_the_regions(coarse, features, tornado):
     region = classify(coarse["y_m"], coarse["z_m"], features, tornado.span_m)
     err = np.abs(coarse["dCl_sp"])
     for name in ("clear", "tip", "kink"):
         assert (region == name).sum() >= 3, name
+    assert (region == "sheet").sum() >= 1
     clear = region == "clear"
-    # off the centreline too (where symmetry makes dCl vanish): a real test of the criterion
-    assert (clear & (coarse["y_m"] > 10)).sum() >= 2
+    # off the centreline too (where symmetry makes dCl vanish), and between the kink's disc and
+    # the sheet band (y = 3, 6 m off the sheet): a real test of the criterion
+    assert (clear & (coarse["y_m"] > 10)).sum() >= 2 and (clear & (coarse["y_m"] > 0) & (coarse["y_m"] < 10)).sum() >= 2
     assert err[clear].max() <= CRITERION_CL
     assert np.abs(coarse["Cl_exact"][clear & (coarse["y_m"] > 10)]).max() > CRITERION_CL
-    # larger errors inside both regions
+    # larger errors inside the tip disc and the kink disc
     assert err[region == "tip"].max() > 10 * CRITERION_CL
     assert err[region == "kink"].max() > 2 * CRITERION_CL
+    assert err[region == "sheet"].max() > CRITERION_CL
 
 
 def test_per_surface_rates_beat_p1_everywhere_for_side_force_and_yaw(coarse, features, tornado):
-    s = summarise(coarse, features, tornado.span_m)["regions"]["clear"]
+    s = summarise(coarse, features, tornado.span_m)
+    clear = s["regions"]["clear"]
     for c in ("CY", "Cn"):
-        assert s[f"d{c}_sp"]["rms"] < 0.5 * s[f"d{c}_sp1"]["rms"], c
-        assert s[f"d{c}_sp"]["max"] < s[f"d{c}_sp1"]["max"], c
+        assert clear[f"d{c}_sp"]["rms"] < 0.5 * clear[f"d{c}_sp1"]["rms"], c
+        assert clear[f"d{c}_sp"]["max"] < clear[f"d{c}_sp1"]["max"], c
+        assert s["regions"]["all"][f"d{c}_sp"]["median"] < s["regions"]["all"][f"d{c}_sp1"]["median"], c
     # the note's "errors of up to 30 %" with P1w on the fin: tens of per cent here as well
-    assert s["CY_max_rel_error_sp1"] > 0.1 and s["CY_max_rel_error_sp"] < 0.05
+    assert clear["CY_max_rel_error_sp1"] > 0.1 and clear["CY_max_rel_error_sp"] < 0.05
+
+
+def test_committed_map_holds_the_findings():
+    """The committed full map (341 positions): its regions are the current rule's, the criterion
+    holds in the clear region (which is not just the centreline), the errors are larger in the
+    others, and every over-criterion position lies in the tip disc, the kink disc or the sheet band."""
+    col, region, doc, feat = _committed(COMMITTED)
+    bR = doc["receiver"]["span_m"]
+    assert col["trimmed"].all() and region.size == doc["summary"]["regions"]["all"]["n_positions"]
+    assert np.array_equal(region, classify(col["y_m"], col["z_m"], feat, bR))
+    err = np.abs(col["dCl_sp"])
+    clear = region == "clear"
+    off_axis = clear & (col["y_m"] > 0.1 * bR)
+    assert off_axis.sum() >= 50 and np.abs(col["Cl_exact"][off_axis]).max() > 3 * CRITERION_CL
+    assert err[clear].max() <= CRITERION_CL
+    assert err[region == "tip"].max() > 100 * CRITERION_CL and err[region == "kink"].max() > 10 * CRITERION_CL
+    assert err[region == "sheet"].max() > 2 * CRITERION_CL
+    # the summary in study.json is the CSV's
+    for name in ("clear", "tip", "kink", "sheet"):
+        r = doc["summary"]["regions"][name]
+        m = region == name
+        assert r["n_positions"] == m.sum() and r["n_over_criterion"] == (err[m] > CRITERION_CL).sum(), name
+
+
+def test_committed_map_side_force_rates():
+    """Per-surface against P1w everywhere for CY and Cn on the committed map: better in rms and
+    maximum in the clear region and in the median over the map; worse in rms over the whole map
+    only because of the positions near the tip vortex's centre or with the CG in a line
+    vortex's core, which carry most of the squared error; better in rms everywhere else."""
+    col, region, doc, feat = _committed(COMMITTED)
+    bR = doc["receiver"]["span_m"]
+    d = feature_distances(col["y_m"], col["z_m"], feat)
+    near = (d["tip"] < FIN_NEAR_FIELD_SPANS * bR) | (d["vortex"] < 2 * feat.delta_m)
+    rms = lambda a: np.sqrt(np.mean(a * a))  # noqa: E731
+    for c in ("CY", "Cn"):
+        sp, sp1 = col[f"d{c}_sp"], col[f"d{c}_sp1"]
+        clear = region == "clear"
+        assert rms(sp[clear]) < 0.6 * rms(sp1[clear]), c
+        # the clear region's largest per-surface errors sit just below the sheet, where the fin
+        # (up to 0.27 b_R above the CG) reaches through it; farther from the sheet the maximum is
+        # per-surface's too
+        far = clear & (d["sheet"] >= FIN_NEAR_FIELD_SPANS * bR)
+        assert far.sum() >= 50 and np.abs(sp[far]).max() < 0.5 * np.abs(sp1[far]).max(), c
+        worst = np.argmax(np.where(clear, np.abs(sp), 0))
+        assert np.abs(sp[worst]) > np.abs(sp1[worst]) and d["sheet"][worst] < FIN_NEAR_FIELD_SPANS * bR, c
+        assert np.median(np.abs(sp)) < 0.2 * np.median(np.abs(sp1)), c
+        assert np.median(np.abs(sp[region == "tip"])) < np.median(np.abs(sp1[region == "tip"])), c
+        # the exception: over the whole map the rms favours P1w everywhere ...
+        assert rms(sp) > rms(sp1), c
+        # ... because of the few positions near the vortices, which hold > 90 % of the squared error
+        assert near.sum() < 0.15 * near.size and np.sum(sp[near] ** 2) > 0.9 * np.sum(sp ** 2), c
+        assert rms(sp[near]) > rms(sp1[near]) and rms(sp[~near]) < rms(sp1[~near]), c
+        sf = doc["summary"]["side_force_rates"][c]
+        assert sf["elsewhere"]["sp"]["rms"] == pytest.approx(rms(sp[~near]), rel=1e-6), c
+
+
+def test_control_without_the_kink_supports_the_regions():
+    """The control (docs/accuracy/no_kink/: the VC10 with a straight trailing edge, same span,
+    area and CL) fails the criterion outside its tip disc only in its sheet band; the positions
+    that only the kinked wing puts over the criterion, outside the tip disc, lie in the kink disc."""
+    kc, kreg, kdoc, kfeat = _committed(COMMITTED)
+    nc, nreg, ndoc, nfeat = _committed(CONTROL)
+    bR = kdoc["receiver"]["span_m"]
+    assert np.allclose(kc["y_m"], nc["y_m"]) and np.allclose(kc["z_m"], nc["z_m"])
+    assert ndoc["table"]["span_m"] == pytest.approx(kdoc["table"]["span_m"])
+    assert np.array_equal(nreg, classify(nc["y_m"], nc["z_m"], nfeat, bR))
+    n_over = np.abs(nc["dCl_sp"]) > CRITERION_CL
+    k_over = np.abs(kc["dCl_sp"]) > CRITERION_CL
+    nd = feature_distances(nc["y_m"], nc["z_m"], nfeat)
+    outside = nd["tip"] >= bR
+    assert n_over[outside].sum() >= 3  # the sheet alone does break the criterion
+    assert np.all(nd["sheet"][outside & n_over] < SHEET_HALF_THICKNESS_SPANS * bR)
+    # ... and no wider than they need: the control's next passing positions out lie beyond it
+    beyond = outside & ~n_over & (nd["sheet"] > nd["sheet"][outside & n_over].max())
+    assert nd["sheet"][beyond].min() > SHEET_HALF_THICKNESS_SPANS * bR
+    kink_only = k_over & ~n_over & (kreg != "tip")
+    kd = feature_distances(kc["y_m"], kc["z_m"], kfeat)
+    off_sheet = kink_only & (kd["sheet"] >= SHEET_HALF_THICKNESS_SPANS * bR)
+    assert set(kreg[kink_only]) <= {"kink", "sheet"}
+    assert off_sheet.sum() >= 3 and np.all(kd["kink"][off_sheet] < KINK_RADIUS_SPANS * bR)
+    # the kink disc is no wider than the measurements need: the farthest such position is beyond 0.8 of it
+    assert kd["kink"][off_sheet].max() > 0.8 * KINK_RADIUS_SPANS * bR
 
 
 def test_single_point_error_grows_with_span_ratio(table, features):
@@ -145,6 +255,10 @@ def test_run_study_writes_results_and_plots(tmp_path):
     saved = json.loads((tmp_path / "study.json").read_text())
     assert saved["summary"]["regions"]["all"]["n_positions"] == 8
     assert saved["wake_features"]["kink_te_y_m"] == doc["wake_features"]["kink_te_y_m"]
+    # the default files are recorded relative to the checkout (or package tree), not as this machine's path
+    for what in ("table", "receiver"):
+        assert not Path(saved[what]["path"]).is_absolute(), saved[what]["path"]
+        assert (Path(aarwake.__file__).resolve().parents[1] / saved[what]["path"]).is_file()
     assert not list(tmp_path.glob("*.part"))
 
 
@@ -163,7 +277,9 @@ def test_documented_figures_are_the_committed_results():
     doc = json.loads((ROOT / "docs/accuracy/study.json").read_text())
     text = (ROOT / "docs/accuracy.md").read_text()
     regions = doc["summary"]["regions"]
-    for name in ("clear", "tip", "kink", "all"):
+    for what in ("table", "receiver"):
+        assert not Path(doc[what]["path"]).is_absolute(), doc[what]["path"]
+    for name in ("clear", "tip", "kink", "sheet", "all"):
         r = regions[name]
         row = next(line for line in text.splitlines() if line.startswith(f"| {name} | {r['n_positions']} |"))
         cells = [c.strip() for c in row.strip("|").split("|")]

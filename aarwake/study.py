@@ -78,7 +78,8 @@ class WakeFeatures:
     at the trailing edge; ``tip_centre_yz_m``: the starboard tip vortex's centre (centroid of
     the streamwise vorticity above half its peak); ``kink_te_y_m``: the spanwise position of
     the trailing-edge kink (where the trailing edge's sweep changes); ``kink_yz_m``: the line
-    vortex shed there, in the plane; ``delta_m``: the wake's smoothing length (the table's).
+    vortex shed there, in the plane (both None, ``kink_index`` -1, for a trailing edge without a
+    kink, whose sweep changes by less than :data:`KINK_MIN_SLOPE_CHANGE`); ``delta_m``: the wake's smoothing length (the table's).
     """
 
     x_T_m: float
@@ -94,8 +95,13 @@ class WakeFeatures:
     def as_dict(self):
         return {"x_T_m": self.x_T_m, "tip_centre_yz_m": list(self.tip_centre_yz_m),
                 "tip_filament_yz_m": list(self.tip_filament_yz_m), "kink_te_y_m": self.kink_te_y_m,
-                "kink_yz_m": list(self.kink_yz_m), "n_filaments": int(self.filaments_yz_m.shape[0]),
+                "kink_yz_m": None if self.kink_yz_m is None else list(self.kink_yz_m), "n_filaments": int(self.filaments_yz_m.shape[0]),
                 "delta_m": self.delta_m}
+
+
+#: the smallest change of the trailing edge's dx/dy between neighbouring strip edges that counts
+#: as a kink (the VC10's is 0.46; a straight trailing edge shows round-off, 2.4e-15 for the control)
+KINK_MIN_SLOPE_CHANGE = 1e-6
 
 
 def _crossing(pts, x0):
@@ -128,11 +134,12 @@ def wake_features(table, x_T_m=None, box_m=None, h_m=None) -> WakeFeatures:
     te = pts[0]
     st = np.flatnonzero(te[:, 1] > 1e-9)
     st = st[np.argsort(te[st, 1])]
-    # the kink: the largest change of trailing-edge sweep between neighbouring strip edges
+    # the kink: the largest change of trailing-edge sweep between neighbouring strip edges, if
+    # there is one (a straight trailing edge has only round-off there)
     ys, xs = te[st, 1], te[st, 0]
     slope = np.diff(xs) / np.diff(ys)
-    k = int(np.argmax(np.abs(np.diff(slope)))) + 1
-    kink = int(st[k])
+    dslope = np.abs(np.diff(slope))
+    kink = int(st[int(np.argmax(dslope)) + 1]) if dslope.size and dslope.max() >= KINK_MIN_SLOPE_CHANGE else -1
     tip = int(st[-1])
     delta = float(table.meta["delta_m"])
     box = 0.1 * b if box_m is None else float(box_m)
@@ -147,6 +154,8 @@ def wake_features(table, x_T_m=None, box_m=None, h_m=None) -> WakeFeatures:
     omega = omega * np.sign(omega[np.argmax(np.abs(omega))])
     core = omega >= 0.5 * omega.max()
     centre = (float(np.average(P[core, 1], weights=omega[core])), float(np.average(P[core, 2], weights=omega[core])))
+    if kink < 0:
+        return WakeFeatures(x0, cross, gamma, centre, (float(yc), float(zc)), None, None, -1, delta)
     return WakeFeatures(x0, cross, gamma, centre, (float(yc), float(zc)), float(te[kink, 1]),
                         (float(cross[kink, 0]), float(cross[kink, 1])), kink, delta)
 
@@ -269,7 +278,8 @@ def feature_distances(y_m, z_m, features: WakeFeatures):
     fil = np.asarray(features.filaments_yz_m, float)
     starboard = fil[fil.shape[0] // 2:]  # port to starboard at the trailing edge: the centre one, then outward
     return {"tip": np.hypot(*(p - np.asarray(features.tip_centre_yz_m)).T),
-            "kink": np.hypot(*(p - np.asarray(features.kink_yz_m)).T),
+            "kink": (np.full(p.shape[0], np.inf) if features.kink_yz_m is None  # no kink: never near it
+                     else np.hypot(*(p - np.asarray(features.kink_yz_m)).T)),
             "sheet": _polyline_distance(p, starboard),
             "vortex": np.linalg.norm(p[:, None, :] - starboard, axis=-1).min(axis=1)}
 
@@ -326,14 +336,16 @@ def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_
                 r[f"{c}_max_rel_error_{v}"] = (float(np.abs(res[f"d{c}_{v}"][m]).max() / ref) if ref > 0 else None)
         if bad.any():
             y, z = res["y_m"][bad], res["z_m"][bad]
-            yk, zk = features.kink_yz_m
             r["over_criterion_extent"] = {
                 "y_m": [float(y.min()), float(y.max())], "z_m": [float(z.min()), float(z.max())],
                 "max_distance_from_tip_centre_m": float(dist["tip"][bad].max()),
-                "max_distance_from_kink_m": float(dist["kink"][bad].max()),
-                "max_distance_from_sheet_m": float(dist["sheet"][bad].max()),
-                "y_minus_kink_m": [float((y - yk).min()), float((y - yk).max())],
-                "z_minus_kink_m": [float((z - zk).min()), float((z - zk).max())]}
+                "max_distance_from_sheet_m": float(dist["sheet"][bad].max())}
+            if features.kink_yz_m is not None:
+                yk, zk = features.kink_yz_m
+                r["over_criterion_extent"].update({
+                    "max_distance_from_kink_m": float(dist["kink"][bad].max()),
+                    "y_minus_kink_m": [float((y - yk).min()), float((y - yk).max())],
+                    "z_minus_kink_m": [float((z - zk).min()), float((z - zk).max())]})
         out["regions"][name] = r
     near = ((dist["tip"] < FIN_NEAR_FIELD_SPANS * receiver_span_m)
             | (dist["vortex"] < 2.0 * features.delta_m))
@@ -457,7 +469,7 @@ def plot_study(out_dir, fig4_heights_m=None):
     feat = doc["wake_features"]
     bR = doc["receiver"]["span_m"]
     yc, zc = feat["tip_centre_yz_m"]
-    yk, zk = feat["kink_yz_m"]
+    kink = feat.get("kink_yz_m")  # None: a trailing edge without a kink
     heights = doc["settings"]["fig4_heights_m"] if fig4_heights_m is None else fig4_heights_m
     paths = []
 
@@ -473,9 +485,10 @@ def plot_study(out_dir, fig4_heights_m=None):
         ax.plot(col["y_m"][m][o], col["Cl_exact"][m][o], "-", color=c, label=f"z = {zh:g} m, exact")
         ax.plot(col["y_m"][m][o], col["Cl_sp"][m][o], "o--", ms=3, color=c, label=f"z = {zh:g} m, single point")
     ax.axvline(yc, color="0.4", lw=0.8, ls=":")
-    ax.axvline(yk, color="0.4", lw=0.8, ls="-.")
     ax.text(yc, ax.get_ylim()[1], " tip vortex", va="top", fontsize=8)
-    ax.text(yk, ax.get_ylim()[1], " kink", va="top", fontsize=8)
+    if kink is not None:
+        ax.axvline(kink[0], color="0.4", lw=0.8, ls="-.")
+        ax.text(kink[0], ax.get_ylim()[1], " kink", va="top", fontsize=8)
     ax.set_xlabel("y, m (starboard of the tanker's centreline)")
     ax.set_ylabel("rolling moment coefficient Cl")
     ax.set_title(f"{doc['receiver']['name']} one span behind the {doc['table']['tanker']}", fontsize=9)
@@ -503,7 +516,8 @@ def plot_study(out_dir, fig4_heights_m=None):
     rule = doc["summary"].get("region_rule_spans", {"tip_radius": TIP_RADIUS_SPANS, "kink_radius": KINK_RADIUS_SPANS,
                                                    "sheet_half_thickness": SHEET_HALF_THICKNESS_SPANS})
     ax.add_patch(Circle((yc, zc), rule["tip_radius"] * bR, fill=False, ec="r", lw=1.2, ls="--"))
-    ax.add_patch(Circle((yk, zk), rule["kink_radius"] * bR, fill=False, ec="orange", lw=1.2, ls="--"))
+    if kink is not None:
+        ax.add_patch(Circle(tuple(kink), rule["kink_radius"] * bR, fill=False, ec="orange", lw=1.2, ls="--"))
     fil = np.asarray(doc["wake_features"]["filaments_yz_m"])
     sheet = fil[fil.shape[0] // 2:]
     # the sheet's band drawn where the sheet is still a sheet (y increasing), before the roll-up
@@ -515,7 +529,9 @@ def plot_study(out_dir, fig4_heights_m=None):
     st = fil[:, 0] >= 0
     ax.plot(fil[st, 0], fil[st, 1], "k.", ms=2, label="line vortices (table segments)")
     ax.plot([yc], [zc], "r+", ms=10, label=f"tip-vortex centre; circle: {rule['tip_radius']:g} b_R")
-    ax.plot([yk], [zk], "x", color="orange", ms=8, label=f"kink's line vortex; circle: {rule['kink_radius']:g} b_R")
+    if kink is not None:
+        ax.plot([kink[0]], [kink[1]], "x", color="orange", ms=8,
+                label=f"kink's line vortex; circle: {rule['kink_radius']:g} b_R")
     ax.plot([], [], "w-", label=f"|dCl| = {CRITERION_CL:g}")
     ax.set_xlim(*((y_edges[0], y_edges[-1]) if ys.size == 1 else (ys.min() - 0.5, ys.max() + 0.5)))
     z_lo, z_hi = (z_edges[0], z_edges[-1]) if zs.size == 1 else (zs.min() - 0.5, zs.max() + 0.5)

@@ -47,7 +47,8 @@ def _committed(folder):
     f = doc["wake_features"]
     fil = np.asarray(f["filaments_yz_m"])
     feat = WakeFeatures(f["x_T_m"], fil, np.zeros(fil.shape[0]), tuple(f["tip_centre_yz_m"]),
-                        tuple(f["tip_filament_yz_m"]), f["kink_te_y_m"], tuple(f["kink_yz_m"]), -1, f["delta_m"])
+                        tuple(f["tip_filament_yz_m"]), f["kink_te_y_m"],
+                        None if f["kink_yz_m"] is None else tuple(f["kink_yz_m"]), -1, f["delta_m"])
     return col, np.array([r["region"] for r in rows]), doc, feat
 
 
@@ -89,6 +90,22 @@ def test_wake_features_are_where_the_tanker_geometry_puts_them(table, features):
     # the kink's line vortex has hardly moved sideways; the sheet has descended
     assert features.kink_yz_m[0] == pytest.approx(planform["kink_y_m"], abs=0.5)
     assert features.kink_yz_m[1] > 0
+
+
+def test_a_straight_trailing_edge_has_no_kink(tmp_path, tornado):
+    """The control tanker (docs/accuracy/no_kink/): its trailing edge's slope changes by round-off
+    only, so no kink is reported and no position is put in a kink region."""
+    from aarwake.tablegen import regenerate
+
+    coarse_grid = {"grid": {"h_fine_y_m": 2.0, "h_fine_z_m": 2.0, "growth_y": 0.5, "growth_z": 0.5,
+                            "h_max_y_m": 8.0, "h_max_z_m": 8.0, "h_x_upstream_m": 15.0, "h_x_downstream_m": 30.0}}
+    straight = regenerate(CONTROL / "vc10_straight_trailing_edge.toml", tmp_path / "straight.npz",
+                          overrides=coarse_grid, progress=False, accuracy_points=0)
+    f = wake_features(straight)
+    assert f.kink_te_y_m is None and f.kink_yz_m is None and f.kink_index == -1
+    assert f.as_dict()["kink_yz_m"] is None
+    y, z = np.meshgrid(np.linspace(0, 30, 16), np.linspace(-6, 14, 6))
+    assert "kink" not in set(classify(y.ravel(), z.ravel(), f, tornado.span_m))
 
 
 def test_trim_balances_weight_in_every_model(coarse, tornado, table):

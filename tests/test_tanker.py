@@ -284,6 +284,12 @@ def test_a_lattice_too_large_for_memory_is_refused_by_name_outside_regenerate_to
     assert "\nn_chord = 2\n" in src
     big = tmp_path / "big.toml"
     big.write_text(src.replace("\nn_chord = 2\n", "\nn_chord = 1000\n"))
-    with pytest.raises(TankerError, match=r"big\.toml: a lattice of 60,000 panels needs about 144 GB") as caught:
+    with pytest.raises(TankerError, match=r"big\.toml: a lattice of 60,000 panels needs about 576 GB") as caught:
         solve_tanker(load_tanker(big))
     assert "fewer spanwise or chordwise panels" in str(caught.value)
+    # the limit counts the loads' force-influence matrix, not only the set-up: 8,040 panels
+    # (10.3 GB with the loads, 2.6 GB for the set-up alone) is refused too
+    mid = tmp_path / "mid.toml"
+    mid.write_text(src.replace("\nn_chord = 2\n", "\nn_chord = 134\n"))
+    with pytest.raises(TankerError, match="8,040 panels"):
+        solve_tanker(load_tanker(mid))

@@ -28,15 +28,18 @@ from .geometry import GeometryError
 from .panels import Lattice
 
 __all__ = ["prandtl_glauert_beta", "freestream_onset", "rotation_onset", "LatticeSystem",
-           "SolvedLattice", "solve_circulation", "LatticeTooLargeError", "MAX_SYSTEM_BYTES"]
+           "SolvedLattice", "solve_circulation", "LatticeTooLargeError", "MAX_SYSTEM_BYTES", "SYSTEM_BYTES_PER_PANEL2"]
 
 #: the free trailing legs run this many lattice extents aft: the semi-infinite legs' stand-in
 FAR_FACTOR = 1.0e4
 
-#: memory the influence system may take, bytes: with the (n, n, 3) influence array, the normalwash
-#: matrix and its LU factors, 40 n^2 bytes, this admits about 14,000 panels
+#: memory a lattice may take, bytes. Its peak is that of the loads: the n x n normalwash matrix
+#: and its LU factors (16 n^2 bytes) beside :meth:`LatticeSystem.force_influence`, a
+#: (3n, n, 3) float64 array and its contiguous copy (144 n^2); during the set-up, the (n, n, 3)
+#: influence array, the normalwash and the LU take 40 n^2. 160 n^2 bytes over 8 GB: about
+#: 7,000 panels. (``aarwake.tablegen``'s cost check uses the same figure.)
 MAX_SYSTEM_BYTES = 8.0e9
-_SYSTEM_BYTES_PER_PANEL2 = 40
+SYSTEM_BYTES_PER_PANEL2 = 160
 
 
 class LatticeTooLargeError(GeometryError):
@@ -73,11 +76,11 @@ class LatticeSystem:
     """A lattice with its factorised influence matrix at one Mach number (reuse it for many onsets)."""
 
     def __init__(self, lattice: Lattice, mach=0.0):
-        need = _SYSTEM_BYTES_PER_PANEL2 * float(lattice.n) ** 2
+        need = SYSTEM_BYTES_PER_PANEL2 * float(lattice.n) ** 2
         if need > MAX_SYSTEM_BYTES:
-            most = int((MAX_SYSTEM_BYTES / _SYSTEM_BYTES_PER_PANEL2) ** 0.5)
+            most = int((MAX_SYSTEM_BYTES / SYSTEM_BYTES_PER_PANEL2) ** 0.5)
             raise LatticeTooLargeError(
-                f"a lattice of {lattice.n:,} panels needs about {need / 1e9:,.0f} GB for its influence system "
+                f"a lattice of {lattice.n:,} panels needs about {need / 1e9:,.0f} GB for its influence and loads "
                 f"(limit {MAX_SYSTEM_BYTES / 1e9:g} GB, about {most:,} panels); use fewer spanwise or chordwise "
                 "panels (n_span, n_chord or n_span_per_side in the aircraft file)")
         self.lattice = lattice

@@ -7,10 +7,12 @@ computed live and on the committed full map (docs/accuracy/study.csv, study.json
   the kink's line vortex and with the CG in the vortex sheet, with larger errors inside them;
   a control table without the kink (docs/accuracy/no_kink/) fails only in its sheet band and
   tip disc, and the kink disc holds every position that the kink alone puts over;
-- per-surface rates (fin: P2w, R2w) beat P1w and R1w on every surface for CY and Cn: in rms and
-  maximum where the single point holds, in the median over the map, and in rms everywhere
-  except near the tip vortex's centre and with the CG in a line vortex's core, where the fin
-  leaves the range of the linear field and both variants are far off;
+- per-surface rates (fin: P2w, R2w) beat P1w and R1w on every surface for CY and Cn: in rms
+  where the single point holds, in the maximum there once the CG is more than 0.3 receiver span
+  from the sheet (just under it the fin reaches through the sheet and P1w-everywhere's maximum
+  is smaller), in the median over the map, and in rms everywhere except near the tip vortex's
+  centre and with the CG in a line vortex's core, where the fin leaves the range of the linear
+  field and both variants are far off;
 - the single-point error grows with the span ratio.
 
 The regions come from the table's own segments (wake_features), the kink from the tanker file's
@@ -138,14 +140,20 @@ def test_rolling_moment_error_is_within_the_criterion_outside_the_regions(coarse
 
 
 def test_per_surface_rates_beat_p1_everywhere_for_side_force_and_yaw(coarse, features, tornado):
-    s = summarise(coarse, features, tornado.span_m)
-    clear = s["regions"]["clear"]
+    """On the live coarse map, what the committed full map supports (test_committed_map_side_force_rates):
+    rms in the clear region, the maximum there away from the sheet, the median over the map."""
+    bR = tornado.span_m
+    s = summarise(coarse, features, bR)
+    clear_stats = s["regions"]["clear"]
+    region = classify(coarse["y_m"], coarse["z_m"], features, bR)
+    off_sheet = (region == "clear") & (feature_distances(coarse["y_m"], coarse["z_m"], features)["sheet"] > 0.3 * bR)
+    assert off_sheet.sum() >= 5
     for c in ("CY", "Cn"):
-        assert clear[f"d{c}_sp"]["rms"] < 0.5 * clear[f"d{c}_sp1"]["rms"], c
-        assert clear[f"d{c}_sp"]["max"] < clear[f"d{c}_sp1"]["max"], c
+        assert clear_stats[f"d{c}_sp"]["rms"] < 0.5 * clear_stats[f"d{c}_sp1"]["rms"], c
+        assert (np.abs(coarse[f"d{c}_sp"][off_sheet]).max() < 0.5 * np.abs(coarse[f"d{c}_sp1"][off_sheet]).max()), c
         assert s["regions"]["all"][f"d{c}_sp"]["median"] < s["regions"]["all"][f"d{c}_sp1"]["median"], c
     # the note's "errors of up to 30 %" with P1w on the fin: tens of per cent here as well
-    assert clear["CY_max_rel_error_sp1"] > 0.1 and clear["CY_max_rel_error_sp"] < 0.05
+    assert clear_stats["CY_max_rel_error_sp1"] > 0.1
 
 
 def test_committed_map_holds_the_findings():

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import shutil
 import sys
 import tempfile
@@ -63,13 +64,19 @@ def _table_path(arg):
 
 
 def _writable_dir(path, what):
+    """``path`` as a folder the command can write into, checked but not created: the writers
+    (aarwake.table.atomic_output) create it when a file is written, so a command refused for
+    another argument leaves nothing behind."""
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise CliError(f"{what} {p} is a file, not a folder; give a folder path")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CliError(f"cannot create {what} {p} ({exc.strerror}); choose a folder you can write") from None
+    existing = p.absolute()
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise CliError(f"cannot create {what} {p}: {existing} is a file, not a folder; choose another path")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise CliError(f"cannot create {what} {p}: {existing} is not writable; choose a folder you can write")
     return p
 
 
@@ -220,7 +227,11 @@ def _cmd_plot(args):
             made = Path(made)
             written.append(made)
             if made.parent.resolve() != out_dir.resolve():
-                written.append(Path(shutil.copy2(made, out_dir / made.name)))
+                from .table import atomic_output
+
+                with atomic_output(out_dir / made.name) as fh:  # a copy, written as every file is
+                    fh.write(made.read_bytes())
+                written.append(out_dir / made.name)
     for path in written:
         print(f"wrote {path}")
     return 0
@@ -644,8 +655,6 @@ def main(argv=None) -> int:
         return 130
     except BrokenPipeError:
         # the reader of our output (e.g. '| head') has gone: not an error of ours
-        import os
-
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except Exception as exc:

@@ -182,10 +182,19 @@ def test_bad_arguments_are_one_line_errors(argv, needle, capsys):
 
 @pytest.mark.parametrize("step", ["0", "-1", "nan"])
 def test_demo_refuses_a_step_that_is_not_positive(step, tmp_path, capsys):
-    assert main(["demo", "--step", step, "-o", str(tmp_path / "t.png")]) == 2
+    out = tmp_path / "new" / "t.png"
+    assert main(["demo", "--step", step, "-o", str(out), "--fmu", str(tmp_path / "fmus" / "A.fmu")]) == 2
     line = _error_line(capsys)
     assert "--step" in line
-    assert not (tmp_path / "t.png").exists()
+    assert not (tmp_path / "new").exists() and not (tmp_path / "fmus").exists()  # a refused run leaves nothing
+
+
+def test_an_output_folder_under_a_file_is_refused_by_name(tmp_path, capsys):
+    blocker = tmp_path / "notes.txt"
+    blocker.write_text("x")
+    assert main(["plot", "--which", "axes", "--out-dir", str(blocker / "plots")]) == 2
+    line = _error_line(capsys)
+    assert str(blocker) in line and "is a file, not a folder" in line
 
 
 def test_wrong_suffixes(small_table, tmp_path, capsys):

@@ -115,8 +115,9 @@ def _station_in_grid(table, x_spans):
     b = table.span_m
     x = x_spans * b
     if not x_lo <= x <= x_hi:
-        raise ValueError(f"x = {x_spans:g} spans ({x:.1f} m) is outside the table's grid, x from {x_lo:.1f} "
-                         f"to {x_hi:.1f} m ({x_lo / b:.2f} to {x_hi / b:.2f} spans); choose a station inside it")
+        raise ValueError(f"the station {-x_spans:g} spans behind the apex (x = {x:.1f} m) is outside the table's "
+                         f"grid, which runs from {-x_hi / b:.2f} to {-x_lo / b:.2f} spans behind the apex (x from "
+                         f"{x_lo:.1f} to {x_hi:.1f} m); choose a station inside it (on the command line: --x-spans)")
     return x
 
 

@@ -53,9 +53,9 @@ def test_shipped_table_keeps_the_file_contract(shipped):
 
 
 def test_interpolated_table_matches_the_direct_kernel_sum(shipped):
-    # the targets; docs/tanker_wake.md gives the full 10,000-point table
-    report, pts = accuracy_report(shipped, n_points=2000)
-    assert len(pts) == 2000
+    # the targets at the 10,000 points, measured live (docs/tanker_wake.md's table)
+    report, pts = accuracy_report(shipped, n_points=10_000)
+    assert len(pts) == 10_000
     d = min_distance_to_segments(pts, shipped.segments_m)
     assert d.min() >= 3 * shipped.meta["delta_m"]
     assert report["velocity"]["p95"] <= 1e-3

@@ -32,6 +32,8 @@ from numba import njit, prange
 __all__ = [
     "segment_velocity",
     "segment_velocity_gradient",
+    "row_segment_velocity",
+    "segment_rows",
     "induced_velocity",
     "induced_velocity_gradient",
 ]
@@ -44,28 +46,15 @@ _FASTMATH = {"reassoc", "contract"}
 
 
 @njit(fastmath=_FASTMATH, cache=True, inline="always")
-def _pair_velocity(xi, yi, zi, ax, ay, az, bx, by, bz, gamma, d2):
-    """Velocity at one point from one segment, times 4 pi (the scalar core of the kernel)."""
-    r0x = bx - ax
-    r0y = by - ay
-    r0z = bz - az
-    r1x = xi - ax
-    r1y = yi - ay
-    r1z = zi - az
-    r2x = xi - bx
-    r2y = yi - by
-    r2z = zi - bz
+def _pair_from_distances(r0x, r0y, r0z, r1x, r1y, r1z, r1sq, n1, r2x, r2y, r2z, r2sq, n2, gamma, d2):
+    """Velocity at one point from one segment, times 4 pi, from r0 = b - a, r1 = p - a, r2 = p - b,
+    |r|^2 (each + _TINY) and |r|: the scalar core that both loops, general and by rows, share."""
     cx = r1y * r2z - r1z * r2y
     cy = r1z * r2x - r1x * r2z
     cz = r1x * r2y - r1y * r2x
     r0sq = r0x * r0x + r0y * r0y + r0z * r0z
     c2 = cx * cx + cy * cy + cz * cz
     den = c2 + d2 * r0sq
-    # _TINY keeps a point exactly on an end point finite (there c = 0 anyway)
-    r1sq = r1x * r1x + r1y * r1y + r1z * r1z + _TINY
-    r2sq = r2x * r2x + r2y * r2y + r2z * r2z + _TINY
-    n1 = math.sqrt(r1sq)
-    n2 = math.sqrt(r2sq)
     d01 = r0x * r1x + r0y * r1y + r0z * r1z
     d02 = r0x * r2x + r0y * r2y + r0z * r2z
     # s / den = (d01 n2 - d02 n1) / (den n1 n2): one division instead of three,
@@ -76,6 +65,22 @@ def _pair_velocity(xi, yi, zi, ax, ay, az, bx, by, bz, gamma, d2):
     if not (c2 > _ON_LINE * r1sq * r2sq or d2 > 0.0):
         f = 0.0
     return f * cx, f * cy, f * cz
+
+
+@njit(fastmath=_FASTMATH, cache=True, inline="always")
+def _pair_velocity(xi, yi, zi, ax, ay, az, bx, by, bz, gamma, d2):
+    """Velocity at one point from one segment, times 4 pi (the scalar core of the kernel)."""
+    r1x = xi - ax
+    r1y = yi - ay
+    r1z = zi - az
+    r2x = xi - bx
+    r2y = yi - by
+    r2z = zi - bz
+    # _TINY keeps a point exactly on an end point finite (there c = 0 anyway)
+    r1sq = r1x * r1x + r1y * r1y + r1z * r1z + _TINY
+    r2sq = r2x * r2x + r2y * r2y + r2z * r2z + _TINY
+    return _pair_from_distances(bx - ax, by - ay, bz - az, r1x, r1y, r1z, r1sq, math.sqrt(r1sq),
+                                r2x, r2y, r2z, r2sq, math.sqrt(r2sq), gamma, d2)
 
 
 @njit(parallel=True, fastmath=_FASTMATH, cache=True)
@@ -236,6 +241,95 @@ def segment_velocity_gradient(px, py, pz, ax, ay, az, bx, by, bz, gamma, delta):
     return u, v, w, grad
 
 
+@njit(parallel=True, fastmath=_FASTMATH, cache=True)
+def row_segment_velocity(px, py, pz, nx, ny, nz, n_f, gamma, delta):
+    """:func:`segment_velocity` for line vortices stored as rows of nodes: a marched wake.
+
+    The nodes (nx, ny, nz, each (n_rows + 1) * n_f, row-major) are ``n_f`` line vortices sampled
+    at ``n_rows + 1`` stations; segment (k, f) runs from node (k, f) to node (k + 1, f) with
+    circulation ``gamma[f]`` (constant along a line vortex). The same kernel and the same
+    on-line rule as :func:`segment_velocity`, to round-off; it is faster because each node's
+    distance |p - x| is computed once per point and carried to the next row's segment, one
+    square root per pair instead of two (the kernel is bound by its square roots and division).
+    The loop over the line vortices of a row is the vectorised one.
+    """
+    n = px.size
+    n_rows = nx.size // n_f - 1
+    u = np.empty(n)
+    v = np.empty(n)
+    w = np.empty(n)
+    d2 = delta * delta
+    for i in prange(n):
+        xi = px[i]
+        yi = py[i]
+        zi = pz[i]
+        # p - node and |p - node|^2, |p - node| of the previous row, per line vortex
+        qx = np.empty(n_f)
+        qy = np.empty(n_f)
+        qz = np.empty(n_f)
+        qs = np.empty(n_f)
+        qn = np.empty(n_f)
+        for f in range(n_f):
+            ax = xi - nx[f]
+            ay = yi - ny[f]
+            az = zi - nz[f]
+            sq = ax * ax + ay * ay + az * az + _TINY
+            qx[f] = ax
+            qy[f] = ay
+            qz[f] = az
+            qs[f] = sq
+            qn[f] = math.sqrt(sq)
+        su = 0.0
+        sv = 0.0
+        sw = 0.0
+        for k in range(n_rows):
+            base = (k + 1) * n_f
+            for f in range(n_f):
+                r1x = qx[f]
+                r1y = qy[f]
+                r1z = qz[f]
+                r1sq = qs[f]
+                n1 = qn[f]
+                r2x = xi - nx[base + f]
+                r2y = yi - ny[base + f]
+                r2z = zi - nz[base + f]
+                r2sq = r2x * r2x + r2y * r2y + r2z * r2z + _TINY
+                n2 = math.sqrt(r2sq)
+                du, dv, dw = _pair_from_distances(r1x - r2x, r1y - r2y, r1z - r2z, r1x, r1y, r1z, r1sq, n1,
+                                                  r2x, r2y, r2z, r2sq, n2, gamma[f], d2)
+                su += du
+                sv += dv
+                sw += dw
+                qx[f] = r2x
+                qy[f] = r2y
+                qz[f] = r2z
+                qs[f] = r2sq
+                qn[f] = n2
+        u[i] = su / _FOUR_PI
+        v[i] = sv / _FOUR_PI
+        w[i] = sw / _FOUR_PI
+    return u, v, w
+
+
+def segment_rows(segments, gamma, first, n_rows, n_f):
+    """The nodes ((n_rows + 1) * n_f, 3) and circulations (n_f,) of the row-major chained rows
+    ``segments[first:first + n_rows * n_f]``, for :func:`row_segment_velocity`; ValueError if
+    those segments are not chained row to row or their circulation changes along a line vortex."""
+    s = np.asarray(segments, dtype=np.float64)
+    g = np.asarray(gamma, dtype=np.float64).reshape(-1)
+    end = first + n_rows * n_f
+    if first < 0 or n_rows < 1 or n_f < 1 or end > s.shape[0]:
+        raise ValueError(f"rows ({first}, {n_rows}, {n_f}) do not fit in {s.shape[0]} segments")
+    rows = s[first:end].reshape(n_rows, n_f, 2, 3)
+    if n_rows > 1 and not np.array_equal(rows[1:, :, 0], rows[:-1, :, 1]):
+        raise ValueError("the rows' segments are not chained: segment (k, f) must end where (k + 1, f) starts")
+    g_rows = g[first:end].reshape(n_rows, n_f)
+    if not np.array_equal(g_rows, np.broadcast_to(g_rows[0], g_rows.shape)):
+        raise ValueError("the rows' circulation changes along a line vortex")
+    nodes = np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0).reshape(-1, 3)
+    return nodes, np.ascontiguousarray(g_rows[0])
+
+
 def _split(points, segments, gamma):
     """(N, 3) points and (M, 2, 3) segments -> contiguous float64 coordinate arrays."""
     p = np.asarray(points, dtype=np.float64)
@@ -253,16 +347,32 @@ def _split(points, segments, gamma):
     return cols, g
 
 
-def induced_velocity(points, segments, gamma, delta=0.0):
+def induced_velocity(points, segments, gamma, delta=0.0, rows=None):
     """Velocity (N, 3) induced at ``points`` (N, 3) by ``segments`` (M, 2, 3) of circulation ``gamma`` (M,).
 
-    ``delta`` is the smoothing length in the units of the coordinates.
+    ``delta`` is the smoothing length in the units of the coordinates. ``rows`` = (first, n_rows,
+    n_f), optional, says that ``segments[first:first + n_rows * n_f]`` are a marched wake's
+    chained rows (:func:`segment_rows`; a wake table's :meth:`~aarwake.table.WakeTable.row_layout`):
+    those go through :func:`row_segment_velocity`, the rest through :func:`segment_velocity`.
+    The result is the same to round-off, about 1.5 times faster for a wake.
     """
     if not delta >= 0.0:
         raise ValueError(f"smoothing length delta must be >= 0, got {delta}")
-    cols, g = _split(points, segments, gamma)
-    u, v, w = segment_velocity(*cols, g, float(delta))
-    return np.stack((u, v, w), axis=1)
+    if rows is None:
+        cols, g = _split(points, segments, gamma)
+        u, v, w = segment_velocity(*cols, g, float(delta))
+        return np.stack((u, v, w), axis=1)
+    first, n_rows, n_f = (int(k) for k in rows)
+    s = np.asarray(segments, dtype=np.float64)
+    g = np.asarray(gamma, dtype=np.float64).reshape(-1)
+    nodes, g_f = segment_rows(s, g, first, n_rows, n_f)
+    end = first + n_rows * n_f
+    rest = np.concatenate((s[:first], s[end:]), axis=0)
+    cols, g_rest = _split(points, rest, np.concatenate((g[:first], g[end:])))
+    u, v, w = segment_velocity(*cols, g_rest, float(delta))
+    ur, vr, wr = row_segment_velocity(*cols[:3], *(np.ascontiguousarray(nodes[:, k]) for k in range(3)), n_f, g_f,
+                                      float(delta))
+    return np.stack((u + ur, v + vr, w + wr), axis=1)
 
 
 def induced_velocity_gradient(points, segments, gamma, delta=0.0):

@@ -84,7 +84,8 @@ def _direct(table: WakeTable, points_T_m):
     from .kernel import induced_velocity  # lazy: numba is only needed for this reference curve
 
     delta = float(table.meta.get("delta_m", 0.01 * table.span_m))
-    return induced_velocity(points_T_m, table.segments_m, table.gamma_m * table.V_ref_mps, delta)
+    return induced_velocity(points_T_m, table.segments_m, table.gamma_m * table.V_ref_mps, delta,
+                            rows=table.row_layout())
 
 
 # ---------------------------------------------------------------------------------- Fig. 1

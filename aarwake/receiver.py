@@ -192,11 +192,12 @@ class Receiver:
         """Wake velocity (N, k, 3), m/s, tanker axes, at :meth:`points_T_m` from the table's segments.
 
         One kernel call for all positions: sum over the table's segments of the smoothed
-        kernel with the table's delta, scaled by V_tanker (the table stores gamma / V_ref).
+        kernel with the table's delta, scaled by V_tanker (the table stores gamma / V_ref); the
+        marched wake's rows through the row kernel (the table's row_layout), the same sum.
         """
         pts = self.points_T_m(position_T_m, L_RT)
         v = induced_velocity(pts.reshape(-1, 3), table.segments_m, np.asarray(table.gamma_m, float) * V_tanker_mps,
-                             float(table.meta["delta_m"]))
+                             float(table.meta["delta_m"]), rows=table.row_layout())
         return v.reshape(pts.shape)
 
     def exact_onset(self, wake_T_mps, L_RT, V_tanker_mps, body_rate_radps=None):

@@ -218,6 +218,17 @@ class WakeTable:
         gamma = np.asarray(self.gamma_m, float)[first:first + n_f] * self.V_ref_mps
         return LineVortices(first, points, gamma)
 
+    def row_layout(self):
+        """(first, n_rows, n_f) of the marched wake's chained rows in ``segments`` (the ``rows``
+        argument of :func:`aarwake.kernel.induced_velocity`), or None for a table whose meta does
+        not record the layout or whose segments do not follow it (then every segment goes
+        through the general kernel)."""
+        try:
+            lines = self.line_vortices()
+        except WakeTableError:
+            return None
+        return (lines.first_segment, lines.points_T_m.shape[0] - 1, lines.n)
+
     # ------------------------------------------------------------------ files
     def save(self, path):
         """Write the table to ``path`` (.npz) atomically: a complete file or none at all."""

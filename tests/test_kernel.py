@@ -84,3 +84,51 @@ def test_bad_arguments_are_named():
         induced_velocity([[0, 0, 0]], np.zeros((3, 3)), [1.0])
     with pytest.raises(ValueError, match="gamma"):
         induced_velocity([[0, 0, 0]], long_vortex(), [1.0, 2.0])
+
+
+def _marched_rows(rng, n_rows=9, n_f=6):
+    """A wake-like set of chained rows: n_f wavy line vortices marched aft in n_rows steps."""
+    y0 = np.linspace(-5.0, 5.0, n_f)
+    x = -np.arange(n_rows + 1)[:, None] * 0.8 + 0.0 * y0
+    nodes = np.stack([x + 0.0 * y0, y0 + 0.3 * np.sin(0.7 * x) + 0.05 * rng.normal(size=x.shape),
+                      0.2 * np.cos(0.5 * x + y0) + 0.05 * rng.normal(size=x.shape)], axis=-1)  # (n_rows + 1, n_f, 3)
+    segments = np.stack([nodes[:-1], nodes[1:]], axis=2).reshape(-1, 2, 3)
+    gamma_f = rng.normal(size=n_f)
+    return nodes, segments, np.tile(gamma_f, n_rows)
+
+
+@pytest.mark.parametrize("delta", [0.0, 0.3])
+def test_the_row_kernel_equals_the_general_kernel_on_a_marched_wake(delta):
+    """induced_velocity(rows=...) runs the marched rows through row_segment_velocity (one square
+    root per pair): the same field to round-off, with other segments before and after the rows,
+    at random points, at nodes and on a segment's line (the unsmoothed on-line rule)."""
+    rng = np.random.default_rng(4)
+    nodes, rows, gamma_rows = _marched_rows(rng)
+    legs = rng.normal(size=(5, 2, 3))
+    tail = rng.normal(size=(3, 2, 3)) - [8.0, 0.0, 0.0]
+    segments = np.concatenate([legs, rows, tail])
+    gamma = np.concatenate([rng.normal(size=5), gamma_rows, rng.normal(size=3)])
+    a, b = rows[10]
+    points = np.concatenate([rng.uniform(-9, 2, (200, 3)) * [1, 1, 0.3], nodes.reshape(-1, 3)[::7],
+                             [a + 0.37 * (b - a), a + 1.6 * (b - a)]])
+    ref = induced_velocity(points, segments, gamma, delta)
+    got = induced_velocity(points, segments, gamma, delta, rows=(5, 9, 6))
+    assert np.all(np.isfinite(got))
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    assert np.abs(ref).max() > 0.1  # the comparison means something
+
+
+def test_rows_that_are_not_a_marched_wake_are_refused():
+    rng = np.random.default_rng(5)
+    _, rows, gamma = _marched_rows(rng)
+    p = np.zeros((1, 3))
+    broken = rows.copy()
+    broken[20, 1] += 0.1  # segment (3, 2) no longer ends where (4, 2) starts
+    with pytest.raises(ValueError, match="not chained"):
+        induced_velocity(p, broken, gamma, 0.1, rows=(0, 9, 6))
+    varying = gamma.copy()
+    varying[13] += 1.0
+    with pytest.raises(ValueError, match="circulation changes along a line vortex"):
+        induced_velocity(p, rows, varying, 0.1, rows=(0, 9, 6))
+    with pytest.raises(ValueError, match="do not fit"):
+        induced_velocity(p, rows, gamma, 0.1, rows=(1, 9, 6))

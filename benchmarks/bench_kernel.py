@@ -10,6 +10,10 @@ segments), after a warm-up call that compiles them. The two are interleaved repe
 so that both see the same machine load; the figures are medians over the repeats of
 N * M / wall time, with all of numba's threads (``numba.get_num_threads()``). The issue's
 target: velocity >= 0.8 G pairs/s on the project's two-core machine.
+
+Then the same for the velocity of the shipped table's marched wake, the general kernel on its
+segments against ``row_segment_velocity`` on its nodes (one square root per pair instead of
+two), side by side.
 """
 
 from __future__ import annotations
@@ -51,6 +55,41 @@ def run(n_points=4096, n_segments=18_000, repeats=7, delta=0.4455):
             for name, t in times.items()}
 
 
+def run_wake(n_points=4096, repeats=7, table_path=None):
+    """The shipped table's marched wake (17,812 segments in 292 rows of 61) at random points of
+    its grid, side by side: the general kernel on its segments and the row kernel on its nodes,
+    the same sum (aarwake.kernel.row_segment_velocity), interleaved repeat by repeat."""
+    from aarwake.kernel import row_segment_velocity, segment_rows
+    from aarwake.table import default_table_path, load_table
+
+    table = load_table(table_path or default_table_path())
+    first, n_rows, n_f = table.row_layout()
+    gamma = np.asarray(table.gamma_m, float) * table.V_ref_mps
+    delta = float(table.meta["delta_m"])
+    nodes, gamma_f = segment_rows(table.segments_m, gamma, first, n_rows, n_f)
+    rows = np.asarray(table.segments_m, float)[first:first + n_rows * n_f]
+    rng = np.random.default_rng(2)
+    lo, hi = np.array([b[0] for b in table.bounds_m]), np.array([b[1] for b in table.bounds_m])
+    p = lo + (hi - lo) * rng.random((n_points, 3))
+    pts = [np.ascontiguousarray(p[:, k]) for k in range(3)]
+    seg = [np.ascontiguousarray(rows[:, e, k]) for e in (0, 1) for k in range(3)]
+    g_seg = np.ascontiguousarray(gamma[first:first + n_rows * n_f])
+    node_cols = [np.ascontiguousarray(nodes[:, k]) for k in range(3)]
+    funcs = {"velocity, general kernel": lambda: segment_velocity(*pts, *seg, g_seg, delta),
+             "velocity, row kernel": lambda: row_segment_velocity(*pts, *node_cols, n_f, gamma_f, delta)}
+    a, b = (f() for f in funcs.values())  # compile or load the cache; and the two agree
+    assert max(np.abs(x - y).max() for x, y in zip(a, b)) <= 1e-12 * max(np.abs(x).max() for x in a)
+    times = {k: [] for k in funcs}
+    for r in range(repeats):
+        for name in (list(funcs) if r % 2 == 0 else list(funcs)[::-1]):
+            t0 = time.perf_counter()
+            funcs[name]()
+            times[name].append(time.perf_counter() - t0)
+    pairs = n_points * rows.shape[0]
+    return rows.shape[0], {name: {"median_s": statistics.median(t), "pairs_per_s": pairs / statistics.median(t)}
+                           for name, t in times.items()}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--points", type=int, default=4096)
@@ -68,6 +107,14 @@ def main(argv=None):
         print(f"| {name} | {r['median_s']:.4f} | {r['pairs_per_s'] / 1e9:.3f} |")
     v, g = res["velocity"]["pairs_per_s"], res["velocity + gradient"]["pairs_per_s"]
     print(f"ratio velocity / (velocity + gradient): {v / g:.2f}")
+    m, wake = run_wake(args.points, args.repeats)
+    print(f"\nthe shipped table's marched wake: {args.points} points x {m} segments, median of {args.repeats} repeats")
+    print("| kernel | median time (s) | G pairs/s |")
+    print("| --- | --- | --- |")
+    for name, r in wake.items():
+        print(f"| {name} | {r['median_s']:.4f} | {r['pairs_per_s'] / 1e9:.3f} |")
+    gen, row = (wake[k]["pairs_per_s"] for k in wake)
+    print(f"ratio row kernel / general kernel: {row / gen:.2f}")
     print(f"load average (1 min) before / after: {load0[0]:.2f} / {load1[0]:.2f} on {os.cpu_count()} cores "
           "(other processes share the cores: figures are for this load)")
 

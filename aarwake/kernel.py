@@ -29,6 +29,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .table import segment_rows  # numpy only: a table's marched rows as nodes, validated
+
 __all__ = [
     "segment_velocity",
     "segment_velocity_gradient",
@@ -59,7 +61,8 @@ def _pair_from_distances(r0x, r0y, r0z, r1x, r1y, r1z, r1sq, n1, r2x, r2y, r2z, 
     d02 = r0x * r2x + r0y * r2y + r0z * r2z
     # s / den = (d01 n2 - d02 n1) / (den n1 n2): one division instead of three,
     # which is what lets the vectorised loop reach ~0.8 G pairs/s
-    f = gamma * (d01 * n2 - d02 * n1) / (den * n1 * n2)
+    # (+ _TINY: a zero-length segment, r0 = 0 and so a zero numerator, gives 0, not 0/0)
+    f = gamma * (d01 * n2 - d02 * n1) / (den * n1 * n2 + _TINY)
     # unsmoothed, a point on the segment's line (to round-off) gets nothing: the exact value
     # there is 0, and 0/0 or rounding noise / tiny would otherwise leak in
     if not (c2 > _ON_LINE * r1sq * r2sq or d2 > 0.0):
@@ -187,7 +190,7 @@ def segment_velocity_gradient(px, py, pz, ax, ay, az, bx, by, bz, gamma, delta):
             n1 = math.sqrt(r1sq)
             n2 = math.sqrt(r2sq)
             # one division gives 1/den, 1/n1 and 1/n2
-            q = 1.0 / (den * n1 * n2)
+            q = 1.0 / (den * n1 * n2 + _TINY)  # (+ _TINY: a zero-length segment gives 0, not 0/0)
             invden = n1 * n2 * q
             inv1 = den * n2 * q
             inv2 = den * n1 * q
@@ -253,6 +256,8 @@ def row_segment_velocity(px, py, pz, nx, ny, nz, n_f, gamma, delta):
     square root per pair instead of two (the kernel is bound by its square roots and division).
     The loop over the line vortices of a row is the vectorised one.
     """
+    if n_f < 1 or nx.size % n_f != 0 or nx.size < 2 * n_f:
+        raise ValueError("row_segment_velocity: the nodes must be (n_rows + 1) * n_f with n_rows >= 1")
     n = px.size
     n_rows = nx.size // n_f - 1
     u = np.empty(n)
@@ -309,25 +314,6 @@ def row_segment_velocity(px, py, pz, nx, ny, nz, n_f, gamma, delta):
         v[i] = sv / _FOUR_PI
         w[i] = sw / _FOUR_PI
     return u, v, w
-
-
-def segment_rows(segments, gamma, first, n_rows, n_f):
-    """The nodes ((n_rows + 1) * n_f, 3) and circulations (n_f,) of the row-major chained rows
-    ``segments[first:first + n_rows * n_f]``, for :func:`row_segment_velocity`; ValueError if
-    those segments are not chained row to row or their circulation changes along a line vortex."""
-    s = np.asarray(segments, dtype=np.float64)
-    g = np.asarray(gamma, dtype=np.float64).reshape(-1)
-    end = first + n_rows * n_f
-    if first < 0 or n_rows < 1 or n_f < 1 or end > s.shape[0]:
-        raise ValueError(f"rows ({first}, {n_rows}, {n_f}) do not fit in {s.shape[0]} segments")
-    rows = s[first:end].reshape(n_rows, n_f, 2, 3)
-    if n_rows > 1 and not np.array_equal(rows[1:, :, 0], rows[:-1, :, 1]):
-        raise ValueError("the rows' segments are not chained: segment (k, f) must end where (k + 1, f) starts")
-    g_rows = g[first:end].reshape(n_rows, n_f)
-    if not np.array_equal(g_rows, np.broadcast_to(g_rows[0], g_rows.shape)):
-        raise ValueError("the rows' circulation changes along a line vortex")
-    nodes = np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0).reshape(-1, 3)
-    return nodes, np.ascontiguousarray(g_rows[0])
 
 
 def _split(points, segments, gamma):

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["WakeTableError", "WakeTable", "load_table", "read_table_meta", "REQUIRED_META", "atomic_output",
-           "write_npz_atomically", "LineVortices"]
+           "write_npz_atomically", "LineVortices", "segment_rows"]
 
 #: meta fields every table must carry (more are allowed)
 REQUIRED_META = ("V_ref_mps", "span_m")
@@ -225,9 +225,11 @@ class WakeTable:
         through the general kernel)."""
         try:
             lines = self.line_vortices()
-        except WakeTableError:
+            layout = (lines.first_segment, lines.points_T_m.shape[0] - 1, lines.n)
+            segment_rows(self.segments_m, self.gamma_m, *layout)  # chained exactly, gamma constant
+        except (WakeTableError, ValueError):
             return None
-        return (lines.first_segment, lines.points_T_m.shape[0] - 1, lines.n)
+        return layout
 
     # ------------------------------------------------------------------ files
     def save(self, path):
@@ -297,6 +299,26 @@ def _cell(axis, q):
     i = min(bisect_right(axis, q) - 1, last)
     a = axis[i]
     return i, (q - a) / (axis[i + 1] - a)
+
+
+def segment_rows(segments, gamma, first, n_rows, n_f):
+    """The nodes ((n_rows + 1) * n_f, 3) and circulations (n_f,) of the row-major chained rows
+    ``segments[first:first + n_rows * n_f]``, for :func:`aarwake.kernel.row_segment_velocity`; ValueError if
+    those segments are not chained row to row or their circulation changes along a line vortex."""
+    s = np.asarray(segments, dtype=np.float64)
+    g = np.asarray(gamma, dtype=np.float64).reshape(-1)
+    end = first + n_rows * n_f
+    if first < 0 or n_rows < 1 or n_f < 1 or end > s.shape[0]:
+        raise ValueError(f"rows ({first}, {n_rows}, {n_f}) do not fit in {s.shape[0]} segments")
+    rows = s[first:end].reshape(n_rows, n_f, 2, 3)
+    if n_rows > 1 and not np.array_equal(rows[1:, :, 0], rows[:-1, :, 1]):
+        raise ValueError("the rows' segments are not chained: segment (k, f) must end where (k + 1, f) starts")
+    g_rows = g[first:end].reshape(n_rows, n_f)
+    if not np.array_equal(g_rows, np.broadcast_to(g_rows[0], g_rows.shape)):
+        raise ValueError("the rows' circulation changes along a line vortex")
+    nodes = np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0).reshape(-1, 3)
+    return nodes, np.ascontiguousarray(g_rows[0])
+
 
 
 @contextmanager

@@ -132,3 +132,53 @@ def test_rows_that_are_not_a_marched_wake_are_refused():
         induced_velocity(p, rows, varying, 0.1, rows=(0, 9, 6))
     with pytest.raises(ValueError, match="do not fit"):
         induced_velocity(p, rows, gamma, 0.1, rows=(1, 9, 6))
+
+
+def test_a_zero_length_segment_contributes_nothing_and_stays_finite():
+    p = np.array([[0.3, 0.2, -0.1], [1.0, 1.0, 1.0]])
+    zero = np.array([[[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]])
+    for delta in (0.0, 0.2):
+        v = induced_velocity(p, zero, [2.0], delta)
+        vg, g = induced_velocity_gradient(p, zero, [2.0], delta)
+        assert np.array_equal(v, np.zeros_like(v)) and np.array_equal(vg, np.zeros_like(vg))
+        assert np.array_equal(g, np.zeros_like(g))
+
+
+def test_the_row_kernel_refuses_nodes_that_are_not_whole_rows():
+    from aarwake.kernel import row_segment_velocity
+
+    x = np.zeros(1)
+    with pytest.raises(ValueError, match="n_rows"):
+        row_segment_velocity(x, x, x, np.zeros(7), np.zeros(7), np.zeros(7), 3, np.ones(3), 0.1)
+    with pytest.raises(ValueError, match="n_rows"):
+        row_segment_velocity(x, x, x, np.zeros(3), np.zeros(3), np.zeros(3), 3, np.ones(3), 0.1)
+
+
+def test_a_table_gives_its_row_layout_only_when_the_rows_are_exactly_a_marched_wake(tmp_path):
+    """WakeTable.row_layout: the shipped table's rows; None (the general kernel for every segment)
+    for a table without the layout in meta, chained only to 1e-11 m, or with a circulation that
+    changes along a line vortex."""
+    import dataclasses
+
+    from aarwake.fmu import horseshoe_table
+    from aarwake.table import WakeTable, default_table_path, load_table
+
+    shipped = load_table(default_table_path())
+    first, n_rows, n_f = shipped.row_layout()
+    assert (n_rows, n_f) == (shipped.meta["n_steps"], shipped.meta["n_line_vortices"])
+    assert first + n_rows * n_f + n_f == shipped.segments_m.shape[0]  # then one extension per line vortex
+
+    def variant(segments=None, gamma=None):
+        fields = {f.name: getattr(shipped, f.name) for f in dataclasses.fields(WakeTable) if f.init}
+        fields.update(segments_m=shipped.segments_m if segments is None else segments,
+                      gamma_m=shipped.gamma_m if gamma is None else gamma)
+        return WakeTable(**fields)
+
+    nudged = np.array(shipped.segments_m, float)
+    nudged[first + 5 * n_f + 3, 1, 2] += 1e-11
+    assert variant(segments=nudged).row_layout() is None
+    changed = np.array(shipped.gamma_m, float)
+    changed[first + 7 * n_f + 2] *= 1.001
+    assert variant(gamma=changed).row_layout() is None
+    assert variant().row_layout() == (first, n_rows, n_f)
+    assert horseshoe_table(tmp_path / "hs.npz", spacing_m=5.0).row_layout() is None

@@ -15,7 +15,8 @@ of the wake not yet computed; without it the newest row would feel only half of 
 cross-flow of a vortex that ends there). The trace is second order (Heun's predictor-corrector:
 the corrector re-evaluates the velocity at the predicted row with the predicted segments).
 Krasny's smoothing length ``delta`` keeps the sheet's roll-up regular. The kernel is
-:mod:`aarwake.kernel` (incompressible: far downstream the cross-flow obeys a 2-D Laplace
+:mod:`aarwake.kernel`, the marched rows through its row kernel (one square root per pair; the
+march takes about 0.56 s instead of 0.81 s with the general kernel alone) (incompressible: far downstream the cross-flow obeys a 2-D Laplace
 equation whatever the Mach number; Prandtl-Glauert belongs to the lifting-surface solution).
 
 Beyond the marched length a far-wake extension continues each line vortex straight downstream
@@ -29,7 +30,8 @@ the number of steps (measured in benchmarks/bench_regenerate.py).
 The march is deterministic: the kernel sums each point's segments in a fixed order.
 
 Threads: each evaluation is small (n_f = 61 points), so the march runs the kernel on one
-thread. With numba's OpenMP layer, a parallel region per evaluation (584 of them) costs a
+thread. With numba's OpenMP layer, a parallel region per evaluation (584 of them, two kernel
+calls each) costs a
 thread barrier each, and when other processes compete for the cores a barrier waits for a
 descheduled thread, which made the two-thread march several times slower than one thread on
 the project's loaded two-core machine (benchmarks/bench_regenerate.py measures both; figures
@@ -44,7 +46,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .kernel import segment_velocity
+from .kernel import row_segment_velocity, segment_velocity
 
 __all__ = ["RolledUpWake", "march_wake", "filament_strengths"]
 
@@ -120,35 +122,48 @@ def filament_strengths(te_a_T_m, te_b_T_m, gamma_m2ps, te_points_T_m, tol_m=1e-6
     return out
 
 
-class _SegmentStore:
-    """Preallocated contiguous coordinate arrays, so each step passes slices without copies.
+class _WakeStore:
+    """The march's segments in preallocated contiguous arrays, so each step passes slices.
 
-    The far-wake continuation of the newest row is written just past the marched segments
-    (``evaluate``), where the next row will overwrite it: one kernel call per evaluation.
+    The wing's on-surface segments and the far-wake continuation of the newest row (written at
+    each evaluation, from the evaluation points aft) go through the general kernel; the marched
+    line vortices, kept as rows of nodes (row k at k steps), through the row kernel
+    (:func:`aarwake.kernel.row_segment_velocity`: the same sum, one square root per pair).
     """
 
-    def __init__(self, capacity):
-        self.cols = [np.empty(capacity) for _ in range(6)]
-        self.gamma = np.empty(capacity)
-        self.n = 0
-
-    def _put(self, start, a, b, gamma):
-        sl = slice(start, start + a.shape[0])
+    def __init__(self, wing_a, wing_b, wing_gamma, n_f, n_rows_max):
+        n_w = wing_a.shape[0]
+        self.n_w = n_w
+        self.cols = [np.empty(n_w + n_f) for _ in range(6)]
         for c in range(3):
-            self.cols[c][sl] = a[:, c]
-            self.cols[3 + c][sl] = b[:, c]
-        self.gamma[sl] = gamma
-        return sl.stop
+            self.cols[c][:n_w] = wing_a[:, c]
+            self.cols[3 + c][:n_w] = wing_b[:, c]
+        self.gamma = np.empty(n_w + n_f)
+        self.gamma[:n_w] = wing_gamma
+        self.n_f = n_f
+        self.nodes = [np.empty(n_rows_max * n_f) for _ in range(3)]
 
-    def append(self, a, b, gamma):
-        self.n = self._put(self.n, a, b, gamma)
+    def set_row(self, k, points):
+        """Row k of nodes (n_f, 3): the line vortices' points k steps downstream."""
+        sl = slice(k * self.n_f, (k + 1) * self.n_f)
+        for c in range(3):
+            self.nodes[c][sl] = points[:, c]
 
-    def evaluate(self, points, far, gamma, delta):
-        """Velocity (n, 3) at ``points`` from the stored segments plus straight continuations
-        from ``points`` to ``points + far`` of strength ``gamma``."""
-        end = self._put(self.n, points, points + far, gamma)
+    def evaluate(self, points, far, gamma, delta, n_rows):
+        """Velocity (n, 3) at ``points`` from the wing, the marched rows 0 .. n_rows - 1 (their
+        segments join row k to row k + 1) and straight continuations from ``points`` to
+        ``points + far`` of strength ``gamma``."""
+        n_w, n_f = self.n_w, self.n_f
+        for c in range(3):
+            self.cols[c][n_w:] = points[:, c]
+            self.cols[3 + c][n_w:] = points[:, c] + far[c]
+        self.gamma[n_w:] = gamma
         px, py, pz = (np.ascontiguousarray(points[:, c]) for c in range(3))
-        u, v, w = segment_velocity(px, py, pz, *(c[:end] for c in self.cols), self.gamma[:end], delta)
+        u, v, w = segment_velocity(px, py, pz, *self.cols, self.gamma, delta)
+        if n_rows >= 2:
+            ur, vr, wr = row_segment_velocity(px, py, pz, *(c[:n_rows * n_f] for c in self.nodes), n_f, gamma,
+                                              delta)
+            u, v, w = u + ur, v + vr, w + wr
         return np.stack((u, v, w), axis=1)
 
 
@@ -179,10 +194,10 @@ def march_wake(te_points_T_m, gamma_m2ps, wing_segments_T_m, wing_gamma_m2ps, V_
         raise ValueError(f"march_wake: te points {te.shape} and strengths {gam.shape} do not match")
     far = np.array([-extension_m, 0.0, 0.0])
 
-    store = _SegmentStore(wing_seg.shape[0] + n_f * (n_steps + 1))
-    store.append(wing_seg[:, 0], wing_seg[:, 1], wing_gam)
+    store = _WakeStore(wing_seg[:, 0], wing_seg[:, 1], wing_gam, n_f, n_steps + 1)
     rows = np.empty((n_steps + 1, n_f, 3))
     rows[0] = te
+    store.set_row(0, te)
     ds = float(step_m)
     V = float(V_mps)
 
@@ -198,15 +213,13 @@ def march_wake(te_points_T_m, gamma_m2ps, wing_segments_T_m, wing_gamma_m2ps, V_
     try:
         for k in range(n_steps):
             p = rows[k]
-            f0 = slope(p, store.evaluate(p, far, gam, delta_m))
+            f0 = slope(p, store.evaluate(p, far, gam, delta_m, k + 1))
             pred = p + ds * f0
-            # the predicted row's segments join the store only for the corrector evaluation
-            n_keep = store.n
-            store.append(p, pred, gam)
-            f1 = slope(pred, store.evaluate(pred, far, gam, delta_m))
-            store.n = n_keep
+            # the predicted row stands as row k + 1 for the corrector evaluation only
+            store.set_row(k + 1, pred)
+            f1 = slope(pred, store.evaluate(pred, far, gam, delta_m, k + 2))
             new = p + 0.5 * ds * (f0 + f1)
-            store.append(p, new, gam)
+            store.set_row(k + 1, new)
             rows[k + 1] = new
             if progress is not None:
                 progress(1)

@@ -296,6 +296,12 @@ def classify(y_m, z_m, features: WakeFeatures, receiver_span_m):
 REGIONS = ("clear", "tip", "kink", "sheet")
 
 
+def _region_rule():
+    """The regions' sizes in receiver spans, as study.json records them (summary 'region_rule_spans')."""
+    return {"tip_radius": TIP_RADIUS_SPANS, "kink_radius": KINK_RADIUS_SPANS,
+            "sheet_half_thickness": SHEET_HALF_THICKNESS_SPANS}
+
+
 def _stats(a):
     a = np.abs(np.asarray(a, float))
     if a.size == 0:
@@ -314,8 +320,7 @@ def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_
     region = classify(res["y_m"], res["z_m"], features, receiver_span_m)
     dist = feature_distances(res["y_m"], res["z_m"], features)
     out = {"criterion_Cl": criterion, "receiver_span_m": receiver_span_m,
-           "region_rule_spans": {"tip_radius": TIP_RADIUS_SPANS, "kink_radius": KINK_RADIUS_SPANS,
-                                 "sheet_half_thickness": SHEET_HALF_THICKNESS_SPANS},
+           "region_rule_spans": _region_rule(),
            "regions": {}}
     trimmed = np.asarray(res["trimmed"], bool)
     out["n_untrimmed"] = int((~trimmed).sum())
@@ -513,8 +518,7 @@ def plot_study(out_dir, fig4_heights_m=None):
     fig.colorbar(pc, ax=ax, label="|Cl single point - Cl exact|")
     if min(D.shape) >= 2:  # a contour needs a 2-D map
         ax.contour(ys, zs, D, levels=[CRITERION_CL], colors="w", linewidths=1.5)
-    rule = doc["summary"].get("region_rule_spans", {"tip_radius": TIP_RADIUS_SPANS, "kink_radius": KINK_RADIUS_SPANS,
-                                                   "sheet_half_thickness": SHEET_HALF_THICKNESS_SPANS})
+    rule = doc["summary"].get("region_rule_spans", _region_rule())  # (results written before it was recorded)
     ax.add_patch(Circle((yc, zc), rule["tip_radius"] * bR, fill=False, ec="r", lw=1.2, ls="--"))
     if kink is not None:
         ax.add_patch(Circle(tuple(kink), rule["kink_radius"] * bR, fill=False, ec="orange", lw=1.2, ls="--"))

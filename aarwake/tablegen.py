@@ -159,7 +159,9 @@ MAX_ABS_Z_SPANS = 3.0
 
 #: Kernel rates measured by benchmarks/ on the project's two-core machine otherwise idle
 #: (docs/tanker_wake.md, "Speed"): the grid's velocity + gradient on two threads (3.1e9 pairs
-#: in 8.10 s), and the march's velocity on one thread (the lowest rate of its table).
+#: in 8.10 s), and the march's velocity on one thread with the general kernel (the lowest rate
+#: of its table); the march now goes through the row kernel (0.46 to 0.63 G pairs/s on one
+#: thread), so the roll-up's estimate errs high, on the side of refusing.
 GRID_PAIRS_PER_S = 0.39e9
 MARCH_PAIRS_PER_S = 0.37e9
 #: The tanker's lattice solve (influence matrices, the root finding for CL), seconds per
@@ -178,7 +180,6 @@ LU_FLOPS_PER_S = 30e9
 #: wake's segments stacked and then concatenated with the wing's; per grid node, the sampler's
 #: float64 velocity and gradient (96 B), their float32 copies (48 B), and the table's
 #: interpolation array, concatenated in float32 (48 B) and stored in float64 (96 B).
-LATTICE_BYTES_PER_PANEL2 = SYSTEM_BYTES_PER_PANEL2
 SEGMENT_BYTES = 144
 NODE_BYTES = 288
 
@@ -277,7 +278,7 @@ def estimate_cost(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSet
     seconds = {"lattice": LATTICE_S_PER_PANEL2 * n2 + 2.0 / 3.0 * n2 * n_panels / LU_FLOPS_PER_S,
                "roll-up": march_pairs / MARCH_PAIRS_PER_S,
                "grid": grid_pairs / GRID_PAIRS_PER_S, "accuracy": accuracy_pairs / GRID_PAIRS_PER_S}
-    memory = {"lattice": LATTICE_BYTES_PER_PANEL2 * n2, "roll-up": SEGMENT_BYTES * n_seg,
+    memory = {"lattice": SYSTEM_BYTES_PER_PANEL2 * n2, "roll-up": SEGMENT_BYTES * n_seg,
               "grid": NODE_BYTES * n_nodes, "accuracy": 0.0}
     return CostEstimate(n_panels, n_f, n_steps, n_seg, shape, march_pairs, grid_pairs, accuracy_pairs,
                         seconds, memory)

@@ -25,10 +25,13 @@ Behaviour (docs/fmu.md has the full account):
 
 from __future__ import annotations
 
+import atexit
+import ctypes
 import hashlib
 import importlib
 import importlib.util
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -69,6 +72,49 @@ _VR_V_TANKER = _VR_IN_TABLE + 1
 #: (name, unit) of every Real, for aarwake.fmu's completion of the model description
 REAL_UNITS = {name: unit for name, unit, _ in _INPUTS + _OUTPUTS} | {"V_tanker": "m/s"}
 _KEEP_ALIVE_AFTER_FATAL = []
+#: the FMU binaries (resolved paths) whose exit-time use-after-free is already guarded against
+_EXIT_GUARDED_BINARIES = set()
+
+
+def guard_python_host_exit(resources):
+    """Keep pythonfmu 0.7.0's binary from corrupting a Python host's heap when the process exits.
+
+    The binary holds its interpreter state in a namespace-scope ``std::shared_ptr`` and resets
+    it from an ``__attribute__((destructor))`` function, ``finalizePythonInterpreter``. A
+    library with C++ unique symbols is never unloaded by dlclose, so both run at ``exit()``:
+    the shared_ptr's static destructor first (it frees the state's 128-byte block), then the
+    destructor function, which decrements a count inside the freed block (valgrind: "Invalid
+    read ... finalizePythonInterpreter ... block free'd in __run_exit_handlers"). Usually the
+    write lands on a free-list key and nothing shows; sometimes glibc aborts the host after
+    all its work is done ("corrupted double-linked list", seen once in this project's CI).
+
+    The binary exports that same function. Called from Python's atexit, which a Python host
+    runs before the C exit handlers, it empties the shared_ptr while it is alive, so at exit
+    the static destructor and the reset find it empty and touch nothing. Instances still
+    alive keep their own reference to the state, so nothing they use is freed. Only in a
+    Python executable (``sys.orig_argv`` set) on Linux: where pythonfmu started the
+    interpreter itself (a C host), Python's atexit runs inside that very static destructor,
+    and such a host ends with ``_exit`` instead (docs/fmu.md). Never raises: the guard is an
+    aid, and instantiation must not fail for it.
+    """
+    if not sys.platform.startswith("linux") or not getattr(sys, "orig_argv", None):
+        return
+    try:
+        for binary in (Path(resources).parent / "binaries" / "linux64").glob("*.so"):
+            key = str(binary.resolve())
+            if key in _EXIT_GUARDED_BINARIES:
+                continue
+            try:
+                # RTLD_NOLOAD: only the copy this process has loaded; the handle pins it in memory
+                library = ctypes.CDLL(key, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
+                reset = library.finalizePythonInterpreter
+            except (OSError, AttributeError):
+                continue
+            reset.argtypes, reset.restype = [], None
+            atexit.register(reset)
+            _EXIT_GUARDED_BINARIES.add(key)
+    except Exception:  # noqa: BLE001 - see the docstring
+        pass
 
 
 def load_runtime(resources):
@@ -118,6 +164,7 @@ class AARWake(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        guard_python_host_exit(self.resources)
         try:
             self._table_module, self._single_point = load_runtime(self.resources)
             self._embedded_table = str(Path(self.resources) / TABLE_FILE)

@@ -545,6 +545,34 @@ def run_fatal_case(fmu_path, case):
     return outcome
 
 
+EXITING_HOST = """
+import runpy, sys
+import fmpy
+result = fmpy.simulate_fmu(sys.argv[1], stop_time=0.02, step_size=0.01, output=["w_w"])
+print("STEPS", len(result))
+fatal_case = sys.argv[2]
+sys.argv[2:] = ['{"V_tanker": -5.0}']  # then an instance that fails, left alive as FMI requires
+runpy.run_path(fatal_case, run_name="__main__")
+"""
+
+
+def test_a_python_host_exits_without_touching_freed_memory(main_fmu, work):
+    """pythonfmu 0.7.0's binary resets a freed shared_ptr at exit unless the slave's guard ran
+    (fmu_src/aarwake_wake_slave.py, guard_python_host_exit); valgrind sees every such access."""
+    import shutil
+
+    valgrind = shutil.which("valgrind")
+    if valgrind is None:
+        pytest.skip("needs valgrind")
+    fatal = work / "fatal_case.py"
+    fatal.write_text(FATAL_CASE)
+    done = subprocess.run([valgrind, "--error-exitcode=0", sys.executable, "-c", EXITING_HOST, str(main_fmu),
+                           str(fatal)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "STEPS 3" in done.stdout and '"failed": true' in done.stdout, done.stdout
+    assert "finalizePythonInterpreter" not in done.stderr, done.stderr[-3000:]
+
+
 def test_missing_or_corrupt_table_parameter_fails_initialization_naming_the_file(main_fmu, work):
     corrupt = work / "corrupt.npz"
     corrupt.write_bytes(b"this is not an npz archive")

@@ -174,9 +174,9 @@ LU_FLOPS_PER_S = 30e9
 
 #: Peak bytes held per item, counted from the arrays the code allocates (and checked with
 #: tracemalloc: 141 B per segment on a 38,403-segment wake, 293 B per node on a 102,030-node
-#: grid): per panel^2 of the lattice, the lattice core's own figure (the force-influence
-#: matrix, (3n, n, 3) float64, and its contiguous copy beside the n x n normalwash and LU,
-#: aarwake.lattice.system.SYSTEM_BYTES_PER_PANEL2); per segment, the marched rows, the
+#: grid): per panel^2 of the lattice, the lattice core's own figure (the bound legs'
+#: force-influence array, (n, n, 3) float64, and its contiguous copy beside the n x n
+#: normalwash and LU, aarwake.lattice.system.SYSTEM_BYTES_PER_PANEL2); per segment, the marched rows, the
 #: wake's segments stacked and then concatenated with the wing's; per grid node, the sampler's
 #: float64 velocity and gradient (96 B), their float32 copies (48 B), and the table's
 #: interpolation array, concatenated in float32 (48 B) and stored in float64 (96 B).

@@ -10,7 +10,10 @@ import pytest
 from aarwake.lattice import LatticeSystem, build_lattice
 from aarwake.lattice.avl_cases import SIMPLE_WING, WING_TAIL_FIN
 from aarwake.lattice.geometry import aircraft_from_dict
+from aarwake.lattice.forces import compute_loads, stability_axes
+from aarwake.lattice.panels import FILE_TO_BODY
 from aarwake.lattice.stability import flight_coefficients, stability_derivatives
+from aarwake.lattice.system import freestream_onset
 
 @pytest.fixture(scope="module")
 def simple_wing():
@@ -32,12 +35,43 @@ def test_simple_wing_derivatives_match_avl(simple_wing):
     d = stability_derivatives(system, ac, np.radians(1.0))
     close = {"CLa": 4.638, "Cma": -0.4292, "Clp": -0.5187, "Cmq": -0.5171, "Clr": 0.06424, "Cnp": -0.01985}
     for name, avl in close.items():
-        assert d[name] == pytest.approx(avl, rel=1.5e-2), name
-    assert d["Cnr"] == pytest.approx(-0.000898, abs=5e-5)
-    # sideslip roll: in uniform flow each horseshoe's on-surface legs sum to its trailing-edge
-    # segment, so Clb is a difference of induced-velocity effects; AVL samples the trailing
-    # legs differently and we land 4.6 % below it (measured; see docs/lattice.md)
+        assert d[name] == pytest.approx(avl, rel=4e-3), name
+    assert d["Cnr"] == pytest.approx(-0.000898, rel=1e-2)
+    # sideslip roll lands 4.6 % below AVL's, not understood (docs/lattice.md, "Against AVL")
     assert d["Clb"] == pytest.approx(-0.02575, rel=6e-2)
+
+
+def test_simple_wing_strip_lift_matches_avl():
+    """AVL's strip cl of the half wing at alpha = 1 deg, as VortexLattice.jl's tests pin them."""
+    cl_avl = [0.2618, 0.2646, 0.2661, 0.2664, 0.2654, 0.2628, 0.2584, 0.2513, 0.2404, 0.2233, 0.1952, 0.1434]
+    ac = aircraft_from_dict(SIMPLE_WING)
+    lat = build_lattice(ac.surfaces)
+    alpha = np.radians(1.0)
+    onset = freestream_onset(1.0, alpha)
+    loads = compute_loads(LatticeSystem(lat).solve(onset), onset, 1.0, np.zeros(3))
+    lift_N = -(loads.panel_force_N @ stability_axes(alpha).T)[:, 2]
+    cl = lift_N / (0.5 * lat.strip_chord_m[lat.strip_index] * lat.strip_width_m[lat.strip_index])
+    y = lat.strip_centre_m[lat.strip_index, 1]
+    starboard = np.argsort(y)[y[np.argsort(y)] > 0]
+    assert np.abs(cl[starboard] - cl_avl).max() <= 6e-5
+
+
+def test_simple_wing_sideslip_roll_is_the_geometric_couple(simple_wing):
+    """A flat wing without dihedral keeps its circulation in sideslip, so Clb is the moment of
+    the sideslip velocity's forces on the three legs at fixed circulation, nothing else."""
+    ac, system = simple_wing
+    lat = system.lattice
+    alpha = np.radians(1.0)
+    gamma = system.solve(freestream_onset(1.0, alpha)).gamma_m2ps
+    assert np.abs(lat.normal[:, 1]).max() < 1e-15
+    seg = lat.surface_segments()
+    dv = np.broadcast_to([0.0, -1.0, 0.0], seg[:, :, 0].shape)   # d(onset)/d(beta), body axes
+    force = gamma[:, None, None] * np.cross(dv, seg[:, :, 1] - seg[:, :, 0])
+    ref = FILE_TO_BODY @ np.asarray(ac.ref_point_m, float)
+    moment = np.cross(lat.force_points_m - ref, force).sum(axis=(0, 1))
+    Cl_beta = (stability_axes(alpha) @ moment)[0] / (0.5 * ac.S_ref_m2 * ac.b_ref_m)
+    d = stability_derivatives(system, ac, alpha)
+    assert d["Clb"] == pytest.approx(Cl_beta, rel=2e-3)
 
 
 def test_simple_wing_in_sideslip_matches_avl(simple_wing):
@@ -52,9 +86,9 @@ def test_wing_tail_fin_matches_avl():
     ac = aircraft_from_dict(WING_TAIL_FIN)
     system = LatticeSystem(build_lattice(ac.surfaces))
     c = flight_coefficients(system, ac, np.radians(5.0))
-    assert c["CL"] == pytest.approx(0.60408, rel=5e-3)
-    assert c["CD"] == pytest.approx(0.01058, rel=2e-2)
-    assert c["Cm"] == pytest.approx(-0.02778, rel=3e-2)
+    assert c["CL"] == pytest.approx(0.60408, rel=1e-3)
+    assert c["CD"] == pytest.approx(0.01058, rel=1e-3)
+    assert c["Cm"] == pytest.approx(-0.02778, rel=2e-3)
     # the fin is not mirrored but sits on the plane of symmetry: no lateral load
     assert abs(c["CY"]) < 1e-12 and abs(c["Cl"]) < 1e-12 and abs(c["Cn"]) < 1e-12
 

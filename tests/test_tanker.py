@@ -157,7 +157,7 @@ def test_bad_field_names_field_and_file_and_writes_no_table(tmp_path, key, value
 @pytest.mark.parametrize("item, expected", [
     ("wake.step_mean_chords=1e-9", ["step_mean_chords = 1e-09", "min on two cores (limit 30 min)",
                                     "GB of memory (limit 8 GB)", "make [wake] step_mean_chords larger"]),
-    ("planform.n_chord=1000", ["60,000 lattice panels", "wing 30 x 1000", "about 576 GB of memory (limit 8 GB)",
+    ("planform.n_chord=1000", ["60,000 lattice panels", "wing 30 x 1000", "about 231 GB of memory (limit 8 GB)",
                                "use fewer panels"]),
     ("grid.y_max_spans=100", ["field 'y_max_spans' = 100", "must be <= 3 spans", "default is 0.8"]),
     ("grid.z_spans=[-100,100]", ["field 'z_spans' = [-100.0, 100.0]", "within [-3, 3] spans"]),
@@ -224,7 +224,7 @@ def test_raised_limits_let_a_deliberate_big_run_through_the_check():
     with pytest.raises(TankerError, match="n_chord"):
         _estimate(big)
     est = _estimate(big, CostLimits(max_minutes=1000.0, max_memory_gb=1000.0))
-    assert est.memory_bytes / 1e9 == pytest.approx(576.0, rel=0.01)
+    assert est.memory_bytes / 1e9 == pytest.approx(230.4, rel=0.01)
 
 
 def test_missing_and_unreadable_files_are_named(tmp_path):
@@ -284,12 +284,12 @@ def test_a_lattice_too_large_for_memory_is_refused_by_name_outside_regenerate_to
     assert "\nn_chord = 2\n" in src
     big = tmp_path / "big.toml"
     big.write_text(src.replace("\nn_chord = 2\n", "\nn_chord = 1000\n"))
-    with pytest.raises(TankerError, match=r"big\.toml: a lattice of 60,000 panels needs about 576 GB") as caught:
+    with pytest.raises(TankerError, match=r"big\.toml: a lattice of 60,000 panels needs about 230 GB") as caught:
         solve_tanker(load_tanker(big))
     assert "fewer spanwise or chordwise panels" in str(caught.value)
-    # the limit counts the loads' force-influence matrix, not only the set-up: 8,040 panels
-    # (10.3 GB with the loads, 2.6 GB for the set-up alone) is refused too
+    # the limit counts the loads' force-influence array, not only the set-up: 12,000 panels
+    # (9.2 GB with the loads, 5.8 GB for the set-up alone) is refused too
     mid = tmp_path / "mid.toml"
-    mid.write_text(src.replace("\nn_chord = 2\n", "\nn_chord = 134\n"))
-    with pytest.raises(TankerError, match="8,040 panels"):
+    mid.write_text(src.replace("\nn_chord = 2\n", "\nn_chord = 200\n"))
+    with pytest.raises(TankerError, match="12,000 panels"):
         solve_tanker(load_tanker(mid))

@@ -1,11 +1,17 @@
 """Loads on the lattice: Kutta-Joukowski on every on-surface vortex leg, and coefficients.
 
 Each horseshoe's bound leg and its two trailing legs on the surface (te_a -> a, b -> te_b)
-carry the force rho * Gamma * (V x l), with V the local velocity at the leg's mid-point:
-onset plus the velocity all horseshoes induce there (Prandtl-Glauert corrected). The
-trailing legs matter in sideslip and rotation (side force, rolling moment); the free legs
-off the surface carry no load. Forces and moments are in body axes (x forward, y starboard,
-z down); moments are about a reference point given in body axes.
+carry the force rho * Gamma * (V x l), with V the velocity at the leg's mid-point. On the
+bound leg V is the onset plus the velocity all horseshoes induce there (Prandtl-Glauert
+corrected). On the trailing legs V is the onset alone (freestream, rotation and any external
+field such as a tanker's wake), as in AVL (its trailing-leg forces use freestream plus
+rotation) and VortexLattice.jl: a leg lies on its neighbour's coincident leg and runs past
+the bound vortices behind it, so the lattice's own velocity sampled at its mid-point is no
+estimate of the mean along it. With it, the wing-tail-fin case of CONVENTIONS.md was 0.24 %,
+1.2 % and 2.3 % off AVL's CL, CD and Cm; without it 0.01 %, 0.01 % and 0.04 %
+(docs/lattice.md). The trailing legs matter in sideslip and rotation (side force, rolling
+moment); the free legs off the surface carry no load. Forces and moments are in body axes
+(x forward, y starboard, z down); moments are about a reference point given in body axes.
 """
 
 from __future__ import annotations
@@ -15,6 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .system import LatticeSystem, SolvedLattice
+
+#: index of the bound leg among a horseshoe's on-surface legs (te_a -> a, a -> b, b -> te_b)
+BOUND_LEG = 1
 
 __all__ = ["Loads", "cross3", "compute_loads", "leg_forces", "batch_loads", "stability_axes", "stability_coefficients"]
 
@@ -46,14 +55,15 @@ def leg_forces(system: LatticeSystem, gamma_m2ps, onset_force_mps, rho_kgpm3):
     """Kutta-Joukowski force (..., n, 3, 3), N, on every on-surface leg, for circulations (..., n).
 
     ``onset_force_mps`` is the onset at ``lattice.force_points_m``, (..., n, 3, 3) or (3,);
-    the local velocity adds what the lattice itself induces there.
+    the bound leg's velocity adds what the lattice itself induces there, the trailing legs'
+    does not (see the module docstring).
     """
     lat = system.lattice
     gamma = np.asarray(gamma_m2ps, float)
     seg = lat.surface_segments()                       # (n, 3, 2, 3)
     dl = seg[:, :, 1] - seg[:, :, 0]                   # (n, 3, 3)
-    induced = (gamma @ system.force_influence.T).reshape(gamma.shape + (3, 3))
-    v_local = np.asarray(onset_force_mps, float) + induced
+    v_local = np.broadcast_to(np.asarray(onset_force_mps, float), gamma.shape + (3, 3)).copy()
+    v_local[..., BOUND_LEG, :] += (gamma @ system.bound_force_influence.T).reshape(gamma.shape + (3,))
     return rho_kgpm3 * gamma[..., None, None] * cross3(v_local, dl)
 
 

@@ -34,12 +34,12 @@ __all__ = ["prandtl_glauert_beta", "freestream_onset", "rotation_onset", "Lattic
 FAR_FACTOR = 1.0e4
 
 #: memory a lattice may take, bytes. Its peak is that of the loads: the n x n normalwash matrix
-#: and its LU factors (16 n^2 bytes) beside :meth:`LatticeSystem.force_influence`, a
-#: (3n, n, 3) float64 array and its contiguous copy (144 n^2); during the set-up, the (n, n, 3)
-#: influence array, the normalwash and the LU take 40 n^2. 160 n^2 bytes over 8 GB: about
-#: 7,000 panels. (``aarwake.tablegen``'s cost check uses the same figure.)
+#: and its LU factors (16 n^2 bytes) beside :meth:`LatticeSystem.bound_force_influence`, an
+#: (n, n, 3) float64 array and its contiguous copy (48 n^2); during the set-up, the (n, n, 3)
+#: influence array, the normalwash and the LU take 40 n^2. 64 n^2 bytes over 8 GB: about
+#: 11,000 panels. (``aarwake.tablegen``'s cost check uses the same figure.)
 MAX_SYSTEM_BYTES = 8.0e9
-SYSTEM_BYTES_PER_PANEL2 = 160
+SYSTEM_BYTES_PER_PANEL2 = 64
 
 
 class LatticeTooLargeError(GeometryError):
@@ -147,14 +147,15 @@ class LatticeSystem:
         return SolvedLattice(self, self.circulation(onset))
 
     @cached_property
-    def force_influence(self):
-        """(n * 3 * 3, n): physical velocity at the on-surface legs' mid-points per unit circulation.
+    def bound_force_influence(self):
+        """(n * 3, n): physical velocity at the bound legs' mid-points per unit circulation.
 
-        Rows are (panel, leg, component) of ``lattice.force_points_m`` flattened; induced
-        velocities at the force points for circulations gamma (..., n) are ``gamma @ M.T``.
+        Rows are (panel, component) flattened; the lattice's own velocity at the bound legs for
+        circulations gamma (..., n) is ``(gamma @ M.T).reshape(..., n, 3)``. Only the bound legs
+        feel it in the loads (``forces`` says why the trailing legs do not).
         """
         n = self.lattice.n
-        A = self.influence(self.lattice.force_points_m.reshape(-1, 3))      # (3n, n, 3)
+        A = self.influence(self.lattice.force_points_m[:, 1])               # (n, n, 3)
         return np.ascontiguousarray(A.transpose(0, 2, 1).reshape(-1, n))
 
 

@@ -72,49 +72,71 @@ _VR_V_TANKER = _VR_IN_TABLE + 1
 #: (name, unit) of every Real, for aarwake.fmu's completion of the model description
 REAL_UNITS = {name: unit for name, unit, _ in _INPUTS + _OUTPUTS} | {"V_tanker": "m/s"}
 _KEEP_ALIVE_AFTER_FATAL = []
-#: the FMU binaries (resolved paths) whose exit-time use-after-free is already guarded against
-_EXIT_GUARDED_BINARIES = set()
+#: the FMU binaries (resolved paths) to reset at exit if they are still loaded then
+_EXIT_GUARDED_BINARIES = []
 
 
 def guard_python_host_exit(resources):
     """Keep pythonfmu 0.7.0's binary from corrupting a Python host's heap when the process exits.
 
     The binary holds its interpreter state in a namespace-scope ``std::shared_ptr`` and resets
-    it from an ``__attribute__((destructor))`` function, ``finalizePythonInterpreter``. A
-    library with C++ unique symbols is never unloaded by dlclose, so both run at ``exit()``:
-    the shared_ptr's static destructor first (it frees the state's 128-byte block), then the
-    destructor function, which decrements a count inside the freed block (valgrind: "Invalid
-    read ... finalizePythonInterpreter ... block free'd in __run_exit_handlers"). Usually the
-    write lands on a free-list key and nothing shows; sometimes glibc aborts the host after
-    all its work is done ("corrupted double-linked list", seen once in this project's CI).
+    it from an ``__attribute__((destructor))`` function, ``finalizePythonInterpreter``. When
+    the library is unloaded by dlclose, the reset runs before the static destructor, which is
+    safe. But the first copy of the binary that a process loads carries C++ unique symbols,
+    which make it undeletable, so that copy is still loaded at ``exit()``, where the order is
+    the other way round: the exit handlers run the shared_ptr's static destructor (it frees the
+    state's 128-byte block), then the reset decrements a count inside the freed block
+    (valgrind: "Invalid read ... finalizePythonInterpreter ... block free'd in
+    __run_exit_handlers"). Usually the write lands on a free-list key and nothing shows;
+    sometimes glibc aborts the host after all its work is done ("corrupted double-linked
+    list", seen once in this project's CI).
 
-    The binary exports that same function. Called from Python's atexit, which a Python host
-    runs before the C exit handlers, it empties the shared_ptr while it is alive, so at exit
-    the static destructor and the reset find it empty and touch nothing. Instances still
-    alive keep their own reference to the state, so nothing they use is freed. Only in a
-    Python executable (``sys.orig_argv`` set) on Linux: where pythonfmu started the
-    interpreter itself (a C host), Python's atexit runs inside that very static destructor,
-    and such a host ends with ``_exit`` instead (docs/fmu.md). Never raises: the guard is an
-    aid, and instantiation must not fail for it.
+    The binary exports the reset. This records the path of this FMU's binary, and one
+    callback registered with Python's atexit (which a Python host runs before the C exit
+    handlers) calls the reset of every recorded binary that is still loaded then, so that
+    the static destructor finds an empty pointer. No handle is held in between: a copy the
+    host unloads (fmpy unloads it in freeInstance) is really unloaded and then skipped.
+    Instances still alive keep their own reference to the state, so nothing they use is
+    freed. Only on Linux, in a Python executable whose interpreter runs on the process's
+    main thread: where pythonfmu started the interpreter itself (a C host), it did so on a
+    worker thread, Python's atexit runs inside that very static destructor, and such a host
+    ends with ``_exit`` instead (docs/fmu.md). Never raises: the guard is an aid, and
+    instantiation must not fail for it.
     """
-    if not sys.platform.startswith("linux") or not getattr(sys, "orig_argv", None):
-        return
     try:
+        import threading
+
+        if not (sys.platform.startswith("linux") and getattr(sys, "orig_argv", None)
+                and threading.main_thread().native_id == os.getpid()):
+            return
         for binary in (Path(resources).parent / "binaries" / "linux64").glob("*.so"):
-            key = str(binary.resolve())
-            if key in _EXIT_GUARDED_BINARIES:
-                continue
-            try:
-                # RTLD_NOLOAD: only the copy this process has loaded; the handle pins it in memory
-                library = ctypes.CDLL(key, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
-                reset = library.finalizePythonInterpreter
-            except (OSError, AttributeError):
-                continue
-            reset.argtypes, reset.restype = [], None
-            atexit.register(reset)
-            _EXIT_GUARDED_BINARIES.add(key)
+            path = str(binary.resolve())
+            if path not in _EXIT_GUARDED_BINARIES:
+                if not _EXIT_GUARDED_BINARIES:
+                    atexit.register(_reset_loaded_binaries)
+                _EXIT_GUARDED_BINARIES.append(path)
     except Exception:  # noqa: BLE001 - see the docstring
         pass
+
+
+def _reset_loaded_binaries():
+    """At exit: call finalizePythonInterpreter of each recorded binary still loaded (see above)."""
+    import _ctypes
+
+    for path in _EXIT_GUARDED_BINARIES:
+        try:
+            # RTLD_NOLOAD: a reference to a copy still loaded, never a fresh load
+            library = ctypes.CDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
+        except OSError:
+            continue  # unloaded by the host: its dlclose already ran the reset safely
+        try:
+            reset = library.finalizePythonInterpreter
+            reset.argtypes, reset.restype = [], None
+            reset()
+        except Exception:  # noqa: BLE001 - not a pythonfmu binary: nothing to reset
+            pass
+        finally:
+            _ctypes.dlclose(library._handle)  # give back the reference RTLD_NOLOAD took
 
 
 def load_runtime(resources):

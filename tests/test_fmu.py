@@ -573,6 +573,25 @@ def test_a_python_host_exits_without_touching_freed_memory(main_fmu, work):
     assert "finalizePythonInterpreter" not in done.stderr, done.stderr[-3000:]
 
 
+REPEATED_HOST = """
+import sys
+import fmpy
+for k in range(4):  # each call extracts the FMU afresh and unloads its binary at the end
+    fmpy.simulate_fmu(sys.argv[1], stop_time=0.02, step_size=0.01, output=["w_w"])
+copies = {line.split()[5] for line in open("/proc/self/maps") if "/AARWake.so" in line}  # "(deleted)" may follow
+print("COPIES", len(copies))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/maps")
+def test_the_exit_guard_keeps_no_unloaded_copy_of_the_binary_in_memory(main_fmu):
+    """Only the first copy, which the loader never unloads, stays mapped after four runs."""
+    done = subprocess.run([sys.executable, "-c", REPEATED_HOST, str(main_fmu)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "COPIES 1" in done.stdout, done.stdout
+
+
 def test_missing_or_corrupt_table_parameter_fails_initialization_naming_the_file(main_fmu, work):
     corrupt = work / "corrupt.npz"
     corrupt.write_bytes(b"this is not an npz archive")

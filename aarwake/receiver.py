@@ -27,7 +27,8 @@ feels no load: the tests check this.
 Loads: the lattice core's Kutta-Joukowski on the on-surface legs (:func:`aarwake.lattice.batch_loads`,
 the batched form of :func:`aarwake.lattice.compute_loads`), over many positions at once: the receiver's influence matrix is
 constant in body axes, so it is factorised once per receiver and Mach number, and the velocity
-the lattice induces at its force points is one matrix product for all positions. Prandtl-Glauert
+the lattice induces at its bound legs (the trailing legs feel the onset only, AVL's rule) is one
+matrix product for all positions. Prandtl-Glauert
 at the flight Mach number corrects the lattice's own influence (as in the tanker solution); the
 onset (freestream and wake) is taken as given.
 

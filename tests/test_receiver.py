@@ -7,7 +7,7 @@ import pytest
 
 from aarwake.frames import dcm_receiver_from_tanker, gradient_to_receiver
 from aarwake.kernel import induced_velocity_gradient
-from aarwake.lattice import compute_loads, freestream_onset
+from aarwake.lattice import batch_loads, compute_loads, freestream_onset
 from aarwake.lattice.forces import stability_axes
 from aarwake.lattice.geometry import aircraft_from_dict
 from aarwake.receiver import Receiver, ReceiverError, attitude_dcm, coefficients, default_receiver_path
@@ -85,6 +85,18 @@ def test_batched_loads_match_the_lattice_core(tornado):
         ref = compute_loads(tornado.system.solve(cp[i]), fp[i], RHO, tornado.cg_body_m)
         assert np.allclose(F[i], ref.force_N, rtol=1e-12, atol=1e-9 * np.abs(ref.force_N).max())
         assert np.allclose(M[i], ref.moment_Nm, rtol=1e-12, atol=1e-9 * np.abs(ref.moment_Nm).max())
+
+
+def test_batched_loads_broadcast_one_circulation_over_many_force_onsets(tornado):
+    """One control onset (one circulation) against N force onsets: the shapes broadcast."""
+    rng = np.random.default_rng(4)
+    cp = freestream_onset(V, 0.08) + rng.normal(scale=5.0, size=(tornado.n, 3))
+    fp = freestream_onset(V, 0.08) + rng.normal(scale=5.0, size=(2, tornado.n, 3, 3))
+    F, M, gamma = batch_loads(tornado.system, cp, fp, RHO, tornado.cg_body_m)
+    assert F.shape == M.shape == (2, 3) and gamma.shape == (tornado.n,)
+    for i in range(2):
+        ref = compute_loads(tornado.system.solve(cp), fp[i], RHO, tornado.cg_body_m)
+        assert np.allclose(F[i], ref.force_N, rtol=1e-12, atol=1e-9 * np.abs(ref.force_N).max())
 
 
 def test_wing_tail_fin_matches_avl_through_the_receiver_path():

@@ -62,7 +62,8 @@ def leg_forces(system: LatticeSystem, gamma_m2ps, onset_force_mps, rho_kgpm3):
     gamma = np.asarray(gamma_m2ps, float)
     seg = lat.surface_segments()                       # (n, 3, 2, 3)
     dl = seg[:, :, 1] - seg[:, :, 0]                   # (n, 3, 3)
-    v_local = np.broadcast_to(np.asarray(onset_force_mps, float), gamma.shape + (3, 3)).copy()
+    onset = np.asarray(onset_force_mps, float)
+    v_local = np.broadcast_to(onset, np.broadcast_shapes(onset.shape, gamma.shape + (3, 3))).copy()
     v_local[..., BOUND_LEG, :] += (gamma @ system.bound_force_influence.T).reshape(gamma.shape + (3,))
     return rho_kgpm3 * gamma[..., None, None] * cross3(v_local, dl)
 

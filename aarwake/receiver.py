@@ -249,12 +249,13 @@ class Receiver:
         """Circulation (N, n), m^2/s, for onsets (N, n, 3) at the control points."""
         return self.system.circulation(onset_control_mps)
 
-    def loads(self, onset_control_mps, onset_force_mps, rho_kgpm3):
+    def loads(self, onset_control_mps, onset_force_mps, rho_kgpm3, panels=None):
         """Force (N, 3), N, moment about the CG (N, 3), N m, body axes, and circulation (N, n), for N onsets.
 
-        The lattice core's Kutta-Joukowski loads on every on-surface leg (:func:`batch_loads`).
+        The lattice core's Kutta-Joukowski loads on every on-surface leg (:func:`batch_loads`);
+        ``panels`` (a boolean (n,) mask, e.g. :attr:`is_fin`) keeps those panels' loads only.
         """
-        return batch_loads(self.system, onset_control_mps, onset_force_mps, rho_kgpm3, self.cg_body_m)
+        return batch_loads(self.system, onset_control_mps, onset_force_mps, rho_kgpm3, self.cg_body_m, panels)
 
 
 def coefficients(force_B_N, moment_B_Nm, L_RT, receiver: Receiver, q_Pa):

@@ -201,6 +201,8 @@ def map_positions(table, x_spans, y_max_spans, n_y, heights_m):
 
 
 COEFFS = ("CL", "CDi", "CY", "Cl", "Cm", "Cn")
+#: the coefficients whose fin part the map records (the single point's per-surface rates differ on the fin only)
+FIN_COEFFS = ("CY", "Cn")
 MODELS = ("exact", "sp", "sp1")
 
 
@@ -208,11 +210,13 @@ def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True,
     """Trim the receiver at every position in the three models; a dict of (N,) arrays.
 
     Keys: ``x_m, y_m, z_m``, ``in_table``, ``trimmed`` (all three trims converged), for each model m in (exact, sp, sp1) ``theta_deg_m`` and
-    ``<coeff>_m`` for CL, CDi, CY, Cl, Cm, Cn, the differences ``d<coeff>_sp`` = sp - exact (and
-    ``_sp1``), ``dtheta_deg_sp``, and ``timings_s`` (a dict), ``outer_iterations`` (a dict).
+    ``<coeff>_m`` for CL, CDi, CY, Cl, Cm, Cn, the fin's part of the side force and yawing
+    moment ``CY_fin_m``, ``Cn_fin_m`` (the fin panels' loads alone, in the trimmed state), the
+    differences ``d<coeff>_sp`` = sp - exact (and ``_sp1``, and ``dCY_fin_sp`` ...),
+    ``dtheta_deg_sp``, and ``timings_s`` (a dict), ``outer_iterations`` (a dict).
     """
     from .receiver import flight_condition
-    from .trim import ExactWake, SinglePointWake, trim
+    from .trim import ExactWake, SinglePointWake, panel_coefficients, trim
 
     fc = flight_condition(table)
     pos = np.asarray(positions_T_m, float).reshape(-1, 3)
@@ -224,16 +228,17 @@ def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True,
     out = {"x_m": pos[:, 0], "y_m": pos[:, 1], "z_m": pos[:, 2]}
     timings, iters = {}, {}
     try:
-        results = {}
+        results, models = {}, {}
         for name, variant in (("sp", "per_surface"), ("sp1", "p1_everywhere")):
             t0 = time.perf_counter()
-            model = SinglePointWake(receiver, source, fc.V_mps, variant)
-            results[name] = trim(receiver, model, pos, fc.rho_kgpm3, fc.q_Pa, tol_rad=tol_rad, progress=bar,
+            models[name] = SinglePointWake(receiver, source, fc.V_mps, variant)
+            results[name] = trim(receiver, models[name], pos, fc.rho_kgpm3, fc.q_Pa, tol_rad=tol_rad, progress=bar,
                                  allow_unconverged=True)
             timings[name] = time.perf_counter() - t0
         t0 = time.perf_counter()
         # the single-point pitch is within a fraction of a degree of the exact one: a good start
-        results["exact"] = trim(receiver, ExactWake(receiver, table, fc.V_mps), pos, fc.rho_kgpm3, fc.q_Pa,
+        models["exact"] = ExactWake(receiver, table, fc.V_mps)
+        results["exact"] = trim(receiver, models["exact"], pos, fc.rho_kgpm3, fc.q_Pa,
                                 theta0_rad=results["sp"].theta_rad, tol_rad=tol_rad, progress=bar,
                                 allow_unconverged=True)
         timings["exact"] = time.perf_counter() - t0
@@ -249,11 +254,16 @@ def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True,
         out[f"theta_deg_{name}"] = np.degrees(r.theta_rad)
         for c in COEFFS:
             out[f"{c}_{name}"] = np.asarray(r.coefficients[c])
+        fin = panel_coefficients(receiver, models[name], r, fc.rho_kgpm3, fc.q_Pa, receiver.is_fin)
+        for c in FIN_COEFFS:
+            out[f"{c}_fin_{name}"] = np.asarray(fin[c])
         iters[name] = r.outer_iterations
     for name in ("sp", "sp1"):
         out[f"dtheta_deg_{name}"] = out[f"theta_deg_{name}"] - out["theta_deg_exact"]
         for c in COEFFS:
             out[f"d{c}_{name}"] = out[f"{c}_{name}"] - out[f"{c}_exact"]
+        for c in FIN_COEFFS:
+            out[f"d{c}_fin_{name}"] = out[f"{c}_fin_{name}"] - out[f"{c}_fin_exact"]
     out["timings_s"] = timings
     out["outer_iterations"] = iters
     return out
@@ -356,12 +366,21 @@ def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_
             | (dist["vortex"] < 2.0 * features.delta_m))
     sf = {"near_rule": f"CG within {FIN_NEAR_FIELD_SPANS:g} b_R of the tip vortex's centre or within 2 delta of a "
                        "line vortex", "n_near": int((near & trimmed).sum())}
-    for c in ("CY", "Cn"):
+    for c in FIN_COEFFS:
         e = {v: np.asarray(res[f"d{c}_{v}"], float) for v in ("sp", "sp1")}
         sq = np.sum(e["sp"][trimmed] ** 2)
         sf[c] = {"share_of_sp_sum_of_squares_near": float(np.sum(e["sp"][near & trimmed] ** 2) / sq) if sq > 0 else None}
-        for side, m in (("near", near & trimmed), ("elsewhere", ~near & trimmed)):
+        for side, m in (("near", near & trimmed), ("elsewhere", ~near & trimmed), ("all", trimmed)):
             sf[c][side] = {v: _stats(e[v][m]) for v in e}
+            # the fin's part of the error and its share of the squared error, sum(fin * total) /
+            # sum(total^2) (the fin's and the other surfaces' shares add up to 1)
+            for v in e:
+                fin = np.asarray(res[f"d{c}_fin_{v}"], float)[m]
+                tot = e[v][m]
+                den = float(np.sum(tot * tot))
+                sf[c][side][f"{v}_fin"] = _stats(fin)
+                sf[c][side][f"{v}_rest"] = _stats(tot - fin)
+                sf[c][side][f"{v}_fin_share"] = float(np.sum(fin * tot) / den) if den > 0 else None
     out["side_force_rates"] = sf
     return out
 

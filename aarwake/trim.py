@@ -298,6 +298,23 @@ def trim(receiver: Receiver, model, position_T_m, rho_kgpm3, q_Pa, phi_rad=0.0, 
     return TrimResult(model.name, g, coeffs, F, M, res, outer, converged, frozen)
 
 
+def panel_coefficients(receiver: Receiver, model, result: TrimResult, rho_kgpm3, q_Pa, panels, phi_rad=0.0,
+                       psi_rad=0.0):
+    """The coefficients (:func:`coefficients`) of some panels' loads alone, at a trimmed state.
+
+    ``result`` is what :func:`trim` returned for ``model`` (its pitch and its last wake sample);
+    ``panels`` is a boolean (n,) mask, e.g. ``receiver.is_fin``. The circulation is the whole
+    lattice's, so the panels' parts of all surfaces add up to the trim's coefficients.
+    """
+    n = result.theta_rad.shape[0]
+    phi = np.broadcast_to(np.asarray(phi_rad, float), (n,))
+    psi = np.broadcast_to(np.asarray(psi_rad, float), (n,))
+    L = attitude_dcm(phi, result.theta_rad, psi, n)
+    cp, fp = model.onset(result.sample, L)
+    F, M, _ = receiver.loads(cp, fp, rho_kgpm3, panels=panels)
+    return coefficients(F, M, L, receiver, q_Pa)
+
+
 def free_flight_trim(receiver: Receiver, V_mps, rho_kgpm3):
     """Pitch (rad) at which the receiver's lift equals its weight in the undisturbed stream."""
     model = NoWake(receiver, V_mps)

@@ -12,7 +12,7 @@ from aarwake.lattice.forces import stability_axes
 from aarwake.lattice.geometry import aircraft_from_dict
 from aarwake.receiver import Receiver, ReceiverError, attitude_dcm, coefficients, default_receiver_path
 from aarwake.single_point import equivalent_rates
-from aarwake.table import WakeTable
+from aarwake.table import WakeTable, default_table_path, load_table
 from aarwake.trim import DirectSinglePoint, ExactWake, SinglePointWake, free_flight_trim, trim
 
 V = 178.6
@@ -48,6 +48,11 @@ SIMPLE_WING = {
 @pytest.fixture(scope="module")
 def tornado():
     return Receiver.from_file(default_receiver_path(), 0.544)
+
+
+@pytest.fixture(scope="module")
+def table():
+    return load_table(default_table_path())
 
 
 def stability_coeffs(rec, F, M, alpha, q):
@@ -97,6 +102,22 @@ def test_batched_loads_broadcast_one_circulation_over_many_force_onsets(tornado)
     for i in range(2):
         ref = compute_loads(tornado.system.solve(cp), fp[i], RHO, tornado.cg_body_m)
         assert np.allclose(F[i], ref.force_N, rtol=1e-12, atol=1e-9 * np.abs(ref.force_N).max())
+
+
+def test_the_surfaces_parts_add_up_to_the_trimmed_coefficients(tornado, table):
+    """panel_coefficients: the fin's part plus the other surfaces' is the trim's CY and Cn."""
+    from aarwake.receiver import flight_condition
+    from aarwake.trim import panel_coefficients
+
+    fc = flight_condition(table)
+    model = ExactWake(tornado, table, fc.V_mps)
+    pos = np.array([[-table.span_m, 6.0, 2.0], [-table.span_m, 20.0, 0.0]])
+    result = trim(tornado, model, pos, fc.rho_kgpm3, fc.q_Pa)
+    fin = panel_coefficients(tornado, model, result, fc.rho_kgpm3, fc.q_Pa, tornado.is_fin)
+    rest = panel_coefficients(tornado, model, result, fc.rho_kgpm3, fc.q_Pa, ~tornado.is_fin)
+    for c in ("CY", "Cn", "Cl", "CL"):
+        assert np.allclose(fin[c] + rest[c], result.coefficients[c], rtol=1e-12, atol=1e-14), c
+    assert np.all(np.abs(fin["CY"]) > 0.1 * np.abs(result.coefficients["CY"]))  # the fin carries side force
 
 
 def test_wing_tail_fin_matches_avl_through_the_receiver_path():

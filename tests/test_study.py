@@ -210,6 +210,30 @@ def test_committed_map_side_force_rates():
         assert sf["elsewhere"]["sp"]["rms"] == pytest.approx(rms(sp[~near]), rel=1e-6), c
 
 
+def test_committed_map_fin_part_of_the_side_force_error():
+    """docs/accuracy.md, "Where the error sits": away from the vortices the fin's own rates halve
+    the fin's error and the fin carries most of the squared CY error; near them the fin's part is
+    what separates the variants (larger with its own rates) while the wing and tailplane part is
+    the same in both and carries most of Cn's error."""
+    col, region, doc, feat = _committed(COMMITTED)
+    bR = doc["receiver"]["span_m"]
+    d = feature_distances(col["y_m"], col["z_m"], feat)
+    near = (d["tip"] < FIN_NEAR_FIELD_SPANS * bR) | (d["vortex"] < 2 * feat.delta_m)
+    rms = lambda a: np.sqrt(np.mean(a * a))  # noqa: E731
+    share = lambda fin, tot: np.sum(fin * tot) / np.sum(tot * tot)  # noqa: E731
+    for c in ("CY", "Cn"):
+        fin, fin1 = col[f"d{c}_fin_sp"], col[f"d{c}_fin_sp1"]
+        rest, rest1 = col[f"d{c}_sp"] - fin, col[f"d{c}_sp1"] - fin1
+        assert rms(fin[~near]) < 0.55 * rms(fin1[~near]), c
+        assert rms(fin[near]) > 1.1 * rms(fin1[near]), c
+        for m in (near, ~near):
+            assert rms(rest[m]) == pytest.approx(rms(rest1[m]), rel=0.02), c
+        sf = doc["summary"]["side_force_rates"][c]
+        assert sf["near"]["sp_fin_share"] == pytest.approx(share(fin[near], col[f"d{c}_sp"][near]), rel=1e-9), c
+    assert share(col["dCY_fin_sp"][~near], col["dCY_sp"][~near]) > 0.75
+    assert share(col["dCn_fin_sp"][near], col["dCn_sp"][near]) < 0.35
+
+
 def test_control_without_the_kink_supports_the_regions():
     """The control (docs/accuracy/no_kink/: the VC10 with a straight trailing edge, same span,
     area and CL) fails the criterion outside its tip disc only in its sheet band; the positions

@@ -77,9 +77,13 @@ def compute_loads(solved: SolvedLattice, onset_force_mps, rho_kgpm3, ref_point_m
     return Loads(pf.sum(axis=0), pm.sum(axis=0), pf, pm, ref)
 
 
-def batch_loads(system: LatticeSystem, onset_control_mps, onset_force_mps, rho_kgpm3, ref_point_m):
+def batch_loads(system: LatticeSystem, onset_control_mps, onset_force_mps, rho_kgpm3, ref_point_m, panels=None):
     """Total force (N, 3), N, and moment about ``ref_point_m`` (N, 3), N m, and circulation (N, n)
-    for N onsets at once: control points (N, n, 3), force points (N, n, 3, 3). Body axes."""
+    for N onsets at once: control points (N, n, 3), force points (N, n, 3, 3). Body axes.
+
+    ``panels``, a boolean (n,) mask, sums the loads of those panels only (e.g. the fin's); the
+    circulation is always the whole lattice's.
+    """
     gamma = system.circulation(onset_control_mps)
     onset_force = np.asarray(onset_force_mps, float)
     if not np.all(np.isfinite(onset_force)):
@@ -87,6 +91,8 @@ def batch_loads(system: LatticeSystem, onset_control_mps, onset_force_mps, rho_k
     f_leg = leg_forces(system, gamma, onset_force, rho_kgpm3)
     arm = system.lattice.force_points_m - np.asarray(ref_point_m, float)
     m_leg = cross3(arm, f_leg)
+    if panels is not None:
+        f_leg, m_leg = f_leg[..., panels, :, :], m_leg[..., panels, :, :]
     return f_leg.sum(axis=(-3, -2)), m_leg.sum(axis=(-3, -2)), gamma
 
 

@@ -11,7 +11,6 @@ from aarwake.lattice import LatticeSystem, build_lattice
 from aarwake.lattice.avl_cases import SIMPLE_WING, WING_TAIL_FIN
 from aarwake.lattice.geometry import aircraft_from_dict
 from aarwake.lattice.forces import compute_loads, stability_axes
-from aarwake.lattice.panels import FILE_TO_BODY
 from aarwake.lattice.stability import flight_coefficients, stability_derivatives
 from aarwake.lattice.system import freestream_onset
 
@@ -33,12 +32,11 @@ def test_simple_wing_coefficients_match_avl(simple_wing):
 def test_simple_wing_derivatives_match_avl(simple_wing):
     ac, system = simple_wing
     d = stability_derivatives(system, ac, np.radians(1.0))
-    close = {"CLa": 4.638, "Cma": -0.4292, "Clp": -0.5187, "Cmq": -0.5171, "Clr": 0.06424, "Cnp": -0.01985}
+    close = {"CLa": 4.638, "Cma": -0.4292, "Clp": -0.5187, "Cmq": -0.5171, "Clr": 0.06424, "Cnp": -0.01985,
+             "Clb": -0.02575}
     for name, avl in close.items():
-        assert d[name] == pytest.approx(avl, rel=4e-3), name
-    assert d["Cnr"] == pytest.approx(-0.000898, rel=1e-2)
-    # sideslip roll lands 4.6 % below AVL's, not understood (docs/lattice.md, "Against AVL")
-    assert d["Clb"] == pytest.approx(-0.02575, rel=6e-2)
+        assert d[name] == pytest.approx(avl, rel=1e-3), name
+    assert d["Cnr"] == pytest.approx(-0.000898, rel=2e-3)
 
 
 def test_simple_wing_strip_lift_matches_avl():
@@ -56,39 +54,38 @@ def test_simple_wing_strip_lift_matches_avl():
     assert np.abs(cl[starboard] - cl_avl).max() <= 6e-5
 
 
-def test_simple_wing_sideslip_roll_is_the_geometric_couple(simple_wing):
-    """A flat wing without dihedral keeps its circulation in sideslip, so Clb is the moment of
-    the sideslip velocity's forces on the three legs at fixed circulation, nothing else."""
-    ac, system = simple_wing
-    lat = system.lattice
-    alpha = np.radians(1.0)
-    gamma = system.solve(freestream_onset(1.0, alpha)).gamma_m2ps
-    assert np.abs(lat.normal[:, 1]).max() < 1e-15
-    seg = lat.surface_segments()
-    dv = np.broadcast_to([0.0, -1.0, 0.0], seg[:, :, 0].shape)   # d(onset)/d(beta), body axes
-    force = gamma[:, None, None] * np.cross(dv, seg[:, :, 1] - seg[:, :, 0])
-    ref = FILE_TO_BODY @ np.asarray(ac.ref_point_m, float)
-    moment = np.cross(lat.force_points_m - ref, force).sum(axis=(0, 1))
-    Cl_beta = (stability_axes(alpha) @ moment)[0] / (0.5 * ac.S_ref_m2 * ac.b_ref_m)
-    d = stability_derivatives(system, ac, alpha)
-    assert d["Clb"] == pytest.approx(Cl_beta, rel=2e-3)
+def test_normals_are_avls_square_to_the_bound_leg_and_the_inclined_chord():
+    """AVL's ENC: the normal is square to the bound leg and to the chord line turned nose up by
+    the incidence; with no incidence it is the panel plane's normal."""
+    ac = aircraft_from_dict(SIMPLE_WING)
+    lat = build_lattice(ac.surfaces)
+    leg = lat.bound_b_m - lat.bound_a_m
+    assert np.abs(np.einsum("nk,nk->n", lat.normal, leg)).max() < 1e-14
+    assert np.allclose(np.linalg.norm(lat.normal, axis=1), 1.0, atol=1e-15)
+    # 2 deg of incidence on the swept quarter-chord line: the normal leans aft and sideways
+    starboard = lat.control_m[:, 1] > 0
+    assert np.allclose(np.degrees(np.arcsin(-lat.normal[:, 0])), 2.0, atol=2e-3)  # body x forward: aft is -x
+    assert np.all(lat.normal[starboard, 1] * lat.normal[~starboard, 1].mean() < 0)
+    flat = aircraft_from_dict({**SIMPLE_WING, "surfaces": [{**SIMPLE_WING["surfaces"][0], "sections": [
+        {**sec, "incidence_deg": 0.0} for sec in SIMPLE_WING["surfaces"][0]["sections"]]}]})
+    assert np.allclose(build_lattice(flat.surfaces).normal, [0.0, 0.0, -1.0], atol=1e-15)  # body z down
 
 
 def test_simple_wing_in_sideslip_matches_avl(simple_wing):
     ac, system = simple_wing
     c = flight_coefficients(system, ac, np.radians(1.0), np.radians(15.0))
     assert c["CL"] == pytest.approx(0.22695, rel=2e-3)
-    assert c["Cl"] == pytest.approx(-0.00644, rel=6e-2)
-    assert c["Cn"] == pytest.approx(0.00012, abs=3e-5)
+    assert c["Cl"] == pytest.approx(-0.00644, rel=2e-3)
+    assert c["Cn"] == pytest.approx(0.00012, abs=5e-6)  # AVL prints it to 1e-5
 
 
 def test_wing_tail_fin_matches_avl():
     ac = aircraft_from_dict(WING_TAIL_FIN)
     system = LatticeSystem(build_lattice(ac.surfaces))
     c = flight_coefficients(system, ac, np.radians(5.0))
-    assert c["CL"] == pytest.approx(0.60408, rel=1e-3)
+    assert c["CL"] == pytest.approx(0.60408, rel=2e-4)
     assert c["CD"] == pytest.approx(0.01058, rel=1e-3)
-    assert c["Cm"] == pytest.approx(-0.02778, rel=2e-3)
+    assert c["Cm"] == pytest.approx(-0.02778, rel=5e-4)
     # the fin is not mirrored but sits on the plane of symmetry: no lateral load
     assert abs(c["CY"]) < 1e-12 and abs(c["Cl"]) < 1e-12 and abs(c["Cn"]) < 1e-12
 

@@ -17,7 +17,11 @@ chord, mid-span. The on-surface legs (te_a -> a, a -> b, b -> te_b) carry the lo
 As in AVL, a section's incidence tilts the panels' normals (the boundary condition) and
 leaves the geometry in the plane of the leading edges and the x axis: chords and trailing
 legs run parallel to x. This keeps the lattice planar where the surface is, and makes the
-wake legs of a wing pass a tailplane where AVL's do.
+wake legs of a wing pass a tailplane where AVL's do. The normal is AVL's: square to the bound
+leg and to the chord line turned nose up by the incidence. On a swept panel with incidence it
+therefore has a small spanwise component, through which sideslip changes the circulation.
+Without that component the simple wing's Clb was 4.6 % below AVL's; with it, it agrees to
+0.01 % (docs/lattice.md).
 """
 
 from __future__ import annotations
@@ -32,6 +36,10 @@ __all__ = ["Lattice", "build_lattice", "FILE_TO_BODY"]
 
 #: geometry-file (AVL) axes -> body axes
 FILE_TO_BODY = np.diag([-1.0, 1.0, -1.0])
+
+
+#: the x axis of the geometry files (AVL axes: aft), along which every chord line lies
+_X_AFT = np.array([1.0, 0.0, 0.0])
 
 
 @dataclass(frozen=True)
@@ -142,12 +150,17 @@ def build_lattice(surfaces) -> Lattice:
                     cp = 0.5 * (le_h[j] + f3 * cv_h[j] + le_h[j + 1] + f3 * cv_h[j + 1])
                     p00, p01 = le_h[j] + f0 * cv_h[j], le_h[j] + f1 * cv_h[j]
                     p10, p11 = le_h[j + 1] + f0 * cv_h[j + 1], le_h[j + 1] + f1 * cv_h[j + 1]
-                    # normal = chordwise x spanwise (diagonals of the panel), AVL axes: up on a wing
-                    nrm = np.cross(p11 - p00, p10 - p01)
-                    area = 0.5 * np.linalg.norm(nrm)
-                    # incidence tilts the normal only (AVL's way): nose up turns it aft
+                    # the panel's plane: chordwise x spanwise (diagonals), AVL axes: up on a wing
+                    up = np.cross(p11 - p00, p10 - p01)
+                    area = 0.5 * np.linalg.norm(up)
+                    up = up / (2.0 * area)
+                    # incidence tilts the normal only (AVL's way): the normal is square to the bound
+                    # leg and to the chord line turned nose up by the incidence (AVL's ENC = EC x EB),
+                    # so on a swept leg it leans sideways too; nose up turns it aft
                     i_cp = 0.5 * (inc_h[j] + inc_h[j + 1])
-                    nrm = np.cos(i_cp) * nrm / (2.0 * area) + np.sin(i_cp) * np.array([1.0, 0.0, 0.0])
+                    chord_line = np.cos(i_cp) * _X_AFT - np.sin(i_cp) * up
+                    nrm = np.cross(chord_line, b - a)
+                    nrm = nrm * (np.sign(nrm @ up) / np.linalg.norm(nrm))
                     cols["a"].append(a)
                     cols["b"].append(b)
                     cols["ta"].append(le_h[j] + cv_h[j])

@@ -71,6 +71,34 @@ def test_normals_are_avls_square_to_the_bound_leg_and_the_inclined_chord():
     assert np.allclose(build_lattice(flat.surfaces).normal, [0.0, 0.0, -1.0], atol=1e-15)  # body z down
 
 
+def test_normals_on_dihedral_tail_fin_and_twist_follow_avl():
+    """On the wing-tail-fin case (dihedral wing with 2 deg, tailplane, fin) every normal is a unit
+    vector square to its bound leg, tilted from its panel's plane by the incidence; on a tapered,
+    twisted wing a strip's incidence is AVL's chord-weighted one, atan2(c sin i, c cos i)."""
+    lat = build_lattice(aircraft_from_dict(WING_TAIL_FIN).surfaces)
+    leg = lat.bound_b_m - lat.bound_a_m
+    assert np.abs(np.einsum("nk,nk->n", lat.normal, leg)).max() < 1e-14
+    assert np.allclose(np.linalg.norm(lat.normal, axis=1), 1.0, atol=1e-15)
+    up = np.cross(lat.te_b_m - lat.bound_a_m, lat.bound_b_m - lat.te_a_m)   # the panels' planes (diagonals)
+    up /= np.linalg.norm(up, axis=1)[:, None]
+    tilt = np.degrees(np.arccos(np.clip(np.abs(np.einsum("nk,nk->n", lat.normal, up)), 0.0, 1.0)))
+    wing = lat.mask("wing")
+    # 2 deg, plus 4e-4 deg of AVL's lean towards the swept bound leg; the tail and fin have none
+    assert np.allclose(tilt[wing], 2.0, atol=1e-3) and np.allclose(tilt[~wing], 0.0, atol=1e-6)
+    twisted = aircraft_from_dict({"aircraft": {"name": "t", "S_ref_m2": 10.0, "c_ref_m": 2.0, "b_ref_m": 10.0},
+                                  "surfaces": [{"name": "w", "kind": "wing", "n_span": 5, "n_chord": 1, "sections": [
+                                      {"le_m": [0.0, 0.0, 0.0], "chord_m": 3.0, "incidence_deg": 4.0},
+                                      {"le_m": [0.0, 5.0, 0.0], "chord_m": 1.0, "incidence_deg": -1.0}]}]})
+    lat = build_lattice(twisted.surfaces)
+    f = np.abs(lat.control_m[:, 1]) / 5.0                          # fraction of the span at the strip centres
+    i0, i1 = np.radians(4.0), np.radians(-1.0)
+    c = 3.0 + (1.0 - 3.0) * f
+    avl = np.arctan2((1 - f) * 3.0 * np.sin(i0) + f * 1.0 * np.sin(i1), (1 - f) * 3.0 * np.cos(i0) + f * np.cos(i1))
+    # the incidence is the normal's angle in the x-z plane (its lean towards the tapered, hence
+    # swept, quarter-chord line is sideways); body axes: -x aft, -z up
+    assert c.min() > 0 and np.allclose(np.arctan2(-lat.normal[:, 0], -lat.normal[:, 2]), avl, atol=1e-12)
+
+
 def test_simple_wing_in_sideslip_matches_avl(simple_wing):
     ac, system = simple_wing
     c = flight_coefficients(system, ac, np.radians(1.0), np.radians(15.0))

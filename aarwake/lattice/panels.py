@@ -109,7 +109,12 @@ class Lattice:
 
 
 def _stations(surface):
-    """Leading edges (m+1, 3), chord vectors (m+1, 3) and incidences (m+1,) at the strip edges."""
+    """Leading edges (m+1, 3), chord vectors (m+1, 3) and (chord sin(incidence), chord cos(incidence))
+    (m+1, 2) at the strip edges, each interpolated linearly along the span between sections.
+
+    The incidence goes in as its chord-weighted sine and cosine, as AVL interpolates it, so that
+    on a tapered, twisted surface a strip's incidence is AVL's (atan2 of the two at its centre).
+    """
     le = np.array([s.le_m for s in surface.sections], float)
     chord = np.array([s.chord_m for s in surface.sections], float)
     inc = np.radians([s.incidence_deg for s in surface.sections])
@@ -117,7 +122,9 @@ def _stations(surface):
     s_edge = np.linspace(0.0, arc[-1], surface.n_span + 1)
     le_e = np.stack([np.interp(s_edge, arc, le[:, k]) for k in range(3)], axis=1)
     chord_vec = np.interp(s_edge, arc, chord)[:, None] * np.array([1.0, 0.0, 0.0])
-    return le_e, chord_vec, np.interp(s_edge, arc, inc)
+    chord_sin_cos = np.stack((np.interp(s_edge, arc, chord * np.sin(inc)), np.interp(s_edge, arc, chord * np.cos(inc))),
+                             axis=1)
+    return le_e, chord_vec, chord_sin_cos
 
 
 def build_lattice(surfaces) -> Lattice:
@@ -157,7 +164,8 @@ def build_lattice(surfaces) -> Lattice:
                     # incidence tilts the normal only (AVL's way): the normal is square to the bound
                     # leg and to the chord line turned nose up by the incidence (AVL's ENC = EC x EB),
                     # so on a swept leg it leans sideways too; nose up turns it aft
-                    i_cp = 0.5 * (inc_h[j] + inc_h[j + 1])
+                    cs, cc = 0.5 * (inc_h[j] + inc_h[j + 1])
+                    i_cp = np.arctan2(cs, cc)
                     chord_line = np.cos(i_cp) * _X_AFT - np.sin(i_cp) * up
                     nrm = np.cross(chord_line, b - a)
                     nrm = nrm * (np.sign(nrm @ up) / np.linalg.norm(nrm))

@@ -372,15 +372,21 @@ def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_
         sf[c] = {"share_of_sp_sum_of_squares_near": float(np.sum(e["sp"][near & trimmed] ** 2) / sq) if sq > 0 else None}
         for side, m in (("near", near & trimmed), ("elsewhere", ~near & trimmed), ("all", trimmed)):
             sf[c][side] = {v: _stats(e[v][m]) for v in e}
-            # the fin's part of the error and its share of the squared error, sum(fin * total) /
-            # sum(total^2) (the fin's and the other surfaces' shares add up to 1)
+            # the fin's part of the error and the split of the squared error: sum(total^2) =
+            # sum(fin^2) + sum(rest^2) + 2 sum(fin rest), each as a fraction of it; fin_share is
+            # sum(fin total) / sum(total^2) (half the cross term each: fin and rest shares add up
+            # to 1, but either can fall outside [0, 1] when the parts cancel)
             for v in e:
                 fin = np.asarray(res[f"d{c}_fin_{v}"], float)[m]
                 tot = e[v][m]
+                rest = tot - fin
                 den = float(np.sum(tot * tot))
                 sf[c][side][f"{v}_fin"] = _stats(fin)
-                sf[c][side][f"{v}_rest"] = _stats(tot - fin)
-                sf[c][side][f"{v}_fin_share"] = float(np.sum(fin * tot) / den) if den > 0 else None
+                sf[c][side][f"{v}_rest"] = _stats(rest)
+                part = (lambda a: float(a / den) if den > 0 else None)  # noqa: E731
+                sf[c][side][f"{v}_fin_share"] = part(np.sum(fin * tot))
+                sf[c][side][f"{v}_squared_error_split"] = {"fin": part(np.sum(fin * fin)), "rest": part(np.sum(rest * rest)),
+                                                           "cross": part(2.0 * np.sum(fin * rest))}
     out["side_force_rates"] = sf
     return out
 

@@ -209,6 +209,8 @@ class TrimResult:
     outer_iterations: int
     converged: np.ndarray
     sample: object = field(repr=False, default=None)
+    phi_rad: np.ndarray = None   # (N,) the bank and yaw the trim held
+    psi_rad: np.ndarray = None
 
 
 def _lift_and_loads(receiver, model, frozen, phi, theta, psi, rho):
@@ -295,21 +297,18 @@ def trim(receiver: Receiver, model, position_T_m, rho_kgpm3, q_Pa, phi_rad=0.0, 
         raise TrimError(f"{model.name}: the pitch still changed by {np.max(np.abs(h)):.3g} rad after {max_outer} "
                         f"resamplings of the wake at {int((~converged).sum())} position(s)")
     coeffs = coefficients(F, M, L, receiver, q_Pa)
-    return TrimResult(model.name, g, coeffs, F, M, res, outer, converged, frozen)
+    return TrimResult(model.name, g, coeffs, F, M, res, outer, converged, frozen, phi, psi)
 
 
-def panel_coefficients(receiver: Receiver, model, result: TrimResult, rho_kgpm3, q_Pa, panels, phi_rad=0.0,
-                       psi_rad=0.0):
+def panel_coefficients(receiver: Receiver, model, result: TrimResult, rho_kgpm3, q_Pa, panels):
     """The coefficients (:func:`coefficients`) of some panels' loads alone, at a trimmed state.
 
-    ``result`` is what :func:`trim` returned for ``model`` (its pitch and its last wake sample);
-    ``panels`` is a boolean (n,) mask, e.g. ``receiver.is_fin``. The circulation is the whole
-    lattice's, so the panels' parts of all surfaces add up to the trim's coefficients.
+    ``result`` is what :func:`trim` returned for ``model`` (its pitch, bank and yaw, and its last
+    wake sample); ``panels`` is a boolean (n,) mask, e.g. ``receiver.is_fin``. The circulation is
+    the whole lattice's, so the panels' parts of all surfaces add up to the trim's coefficients.
     """
     n = result.theta_rad.shape[0]
-    phi = np.broadcast_to(np.asarray(phi_rad, float), (n,))
-    psi = np.broadcast_to(np.asarray(psi_rad, float), (n,))
-    L = attitude_dcm(phi, result.theta_rad, psi, n)
+    L = attitude_dcm(result.phi_rad, result.theta_rad, result.psi_rad, n)
     cp, fp = model.onset(result.sample, L)
     F, M, _ = receiver.loads(cp, fp, rho_kgpm3, panels=panels)
     return coefficients(F, M, L, receiver, q_Pa)

@@ -105,14 +105,15 @@ def test_batched_loads_broadcast_one_circulation_over_many_force_onsets(tornado)
 
 
 def test_the_surfaces_parts_add_up_to_the_trimmed_coefficients(tornado, table):
-    """panel_coefficients: the fin's part plus the other surfaces' is the trim's CY and Cn."""
+    """panel_coefficients: the fin's part plus the other surfaces' is the trim's CY and Cn, at the
+    trim's own bank and yaw."""
     from aarwake.receiver import flight_condition
     from aarwake.trim import panel_coefficients
 
     fc = flight_condition(table)
     model = ExactWake(tornado, table, fc.V_mps)
     pos = np.array([[-table.span_m, 6.0, 2.0], [-table.span_m, 20.0, 0.0]])
-    result = trim(tornado, model, pos, fc.rho_kgpm3, fc.q_Pa)
+    result = trim(tornado, model, pos, fc.rho_kgpm3, fc.q_Pa, phi_rad=0.05, psi_rad=-0.02)  # held, and read back
     fin = panel_coefficients(tornado, model, result, fc.rho_kgpm3, fc.q_Pa, tornado.is_fin)
     rest = panel_coefficients(tornado, model, result, fc.rho_kgpm3, fc.q_Pa, ~tornado.is_fin)
     for c in ("CY", "Cn", "Cl", "CL"):

@@ -212,26 +212,33 @@ def test_committed_map_side_force_rates():
 
 def test_committed_map_fin_part_of_the_side_force_error():
     """docs/accuracy.md, "Where the error sits": away from the vortices the fin's own rates halve
-    the fin's error and the fin carries most of the squared CY error; near them the fin's part is
-    what separates the variants (larger with its own rates) while the wing and tailplane part is
-    the same in both and carries most of Cn's error."""
+    the fin's error and the fin part's square is most of the squared CY error; near them the fin's
+    part is larger with its own rates, the wing and tailplane part is the same in both variants
+    position by position, and its square is most of Cn's squared error; study.json's split of
+    the squared error is the CSV's and adds up to 1."""
     col, region, doc, feat = _committed(COMMITTED)
     bR = doc["receiver"]["span_m"]
     d = feature_distances(col["y_m"], col["z_m"], feat)
     near = (d["tip"] < FIN_NEAR_FIELD_SPANS * bR) | (d["vortex"] < 2 * feat.delta_m)
     rms = lambda a: np.sqrt(np.mean(a * a))  # noqa: E731
-    share = lambda fin, tot: np.sum(fin * tot) / np.sum(tot * tot)  # noqa: E731
     for c in ("CY", "Cn"):
-        fin, fin1 = col[f"d{c}_fin_sp"], col[f"d{c}_fin_sp1"]
-        rest, rest1 = col[f"d{c}_sp"] - fin, col[f"d{c}_sp1"] - fin1
+        tot, fin, fin1 = col[f"d{c}_sp"], col[f"d{c}_fin_sp"], col[f"d{c}_fin_sp1"]
+        rest, rest1 = tot - fin, col[f"d{c}_sp1"] - fin1
         assert rms(fin[~near]) < 0.55 * rms(fin1[~near]), c
         assert rms(fin[near]) > 1.1 * rms(fin1[near]), c
         for m in (near, ~near):
-            assert rms(rest[m]) == pytest.approx(rms(rest1[m]), rel=0.02), c
+            assert np.abs(rest[m] - rest1[m]).max() < 0.1 * rms(rest[m]), c
         sf = doc["summary"]["side_force_rates"][c]
-        assert sf["near"]["sp_fin_share"] == pytest.approx(share(fin[near], col[f"d{c}_sp"][near]), rel=1e-9), c
-    assert share(col["dCY_fin_sp"][~near], col["dCY_sp"][~near]) > 0.75
-    assert share(col["dCn_fin_sp"][near], col["dCn_sp"][near]) < 0.35
+        for side, m in (("near", near), ("elsewhere", ~near)):
+            split = sf[side]["sp_squared_error_split"]
+            sq = np.sum(tot[m] ** 2)
+            assert split["fin"] == pytest.approx(np.sum(fin[m] ** 2) / sq, rel=1e-6), (c, side)
+            assert split["rest"] == pytest.approx(np.sum(rest[m] ** 2) / sq, rel=1e-6), (c, side)
+            assert split["fin"] + split["rest"] + split["cross"] == pytest.approx(1.0, abs=1e-9), (c, side)
+            assert sf[side]["sp_fin"]["rms"] == pytest.approx(rms(fin[m]), rel=1e-6), (c, side)
+    sf = doc["summary"]["side_force_rates"]
+    assert sf["CY"]["elsewhere"]["sp_squared_error_split"]["fin"] > 0.7
+    assert sf["Cn"]["near"]["sp_squared_error_split"]["rest"] > 0.5
 
 
 def test_control_without_the_kink_supports_the_regions():

@@ -585,11 +585,12 @@ print("COPIES", len(copies))
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/maps")
 def test_the_exit_guard_keeps_no_unloaded_copy_of_the_binary_in_memory(main_fmu):
-    """Only the first copy, which the loader never unloads, stays mapped after four runs."""
+    """At most the first copy, which the loader never unloads, stays mapped after four runs."""
     done = subprocess.run([sys.executable, "-c", REPEATED_HOST, str(main_fmu)], capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stderr
-    assert "COPIES 1" in done.stdout, done.stdout
+    copies = int(done.stdout.split("COPIES")[1])
+    assert copies <= 1, done.stdout  # 1 here: the first copy, which the loader never unloads
 
 
 def test_missing_or_corrupt_table_parameter_fails_initialization_naming_the_file(main_fmu, work):

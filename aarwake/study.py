@@ -50,8 +50,8 @@ import numpy as np
 from .table import atomic_output
 
 __all__ = ["WakeFeatures", "wake_features", "StudySettings", "map_positions", "run_map", "classify",
-           "feature_distances", "summarise", "span_ratio_study", "run_study", "plot_study", "main", "CRITERION_CL",
-           "TIP_RADIUS_SPANS", "KINK_RADIUS_SPANS", "SHEET_HALF_THICKNESS_SPANS", "FIN_NEAR_FIELD_SPANS"]
+           "feature_distances", "near_a_vortex", "summarise", "span_ratio_study", "run_study", "plot_study", "main",
+           "CRITERION_CL", "TIP_RADIUS_SPANS", "KINK_RADIUS_SPANS", "SHEET_HALF_THICKNESS_SPANS", "FIN_NEAR_FIELD_SPANS"]
 
 #: the note's acceptable rolling-moment error (about 3 deg/s of steady roll for the Tornado)
 CRITERION_CL = 0.001
@@ -319,6 +319,14 @@ def _stats(a):
     return {"max": float(a.max()), "rms": float(np.sqrt(np.mean(a * a))), "median": float(np.median(a))}
 
 
+def near_a_vortex(distances, features: WakeFeatures, receiver_span_m):
+    """Boolean mask of the positions where the single point's linear field cannot describe the
+    sidewash over the fin: the CG within ``FIN_NEAR_FIELD_SPANS`` b_R of the tip vortex's centre
+    or within two smoothing lengths of a line vortex. ``distances`` is :func:`feature_distances`'."""
+    return ((distances["tip"] < FIN_NEAR_FIELD_SPANS * receiver_span_m)
+            | (distances["vortex"] < 2.0 * features.delta_m))
+
+
 def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_CL):
     """Per region: counts, errors of every coefficient in both variants, and where |dCl| > criterion.
 
@@ -362,8 +370,7 @@ def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_
                     "y_minus_kink_m": [float((y - yk).min()), float((y - yk).max())],
                     "z_minus_kink_m": [float((z - zk).min()), float((z - zk).max())]})
         out["regions"][name] = r
-    near = ((dist["tip"] < FIN_NEAR_FIELD_SPANS * receiver_span_m)
-            | (dist["vortex"] < 2.0 * features.delta_m))
+    near = near_a_vortex(dist, features, receiver_span_m)
     sf = {"near_rule": f"CG within {FIN_NEAR_FIELD_SPANS:g} b_R of the tip vortex's centre or within 2 delta of a "
                        "line vortex", "n_near": int((near & trimmed).sum())}
     for c in FIN_COEFFS:

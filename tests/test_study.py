@@ -30,8 +30,8 @@ import aarwake
 from aarwake.lattice.geometry import tomllib  # tomli on Python 3.10
 from aarwake.receiver import Receiver, default_receiver_path, flight_condition
 from aarwake.study import (CRITERION_CL, FIN_NEAR_FIELD_SPANS, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS,
-                           StudySettings, WakeFeatures, classify, feature_distances, main, run_map, run_study,
-                           span_ratio_study, summarise, wake_features)
+                           StudySettings, WakeFeatures, classify, feature_distances, main, near_a_vortex, run_map,
+                           run_study, span_ratio_study, summarise, wake_features)
 from aarwake.table import default_table_path, load_table
 from aarwake.trim import DirectSinglePoint, FmuSinglePoint
 
@@ -186,7 +186,7 @@ def test_committed_map_side_force_rates():
     col, region, doc, feat = _committed(COMMITTED)
     bR = doc["receiver"]["span_m"]
     d = feature_distances(col["y_m"], col["z_m"], feat)
-    near = (d["tip"] < FIN_NEAR_FIELD_SPANS * bR) | (d["vortex"] < 2 * feat.delta_m)
+    near = near_a_vortex(d, feat, bR)
     rms = lambda a: np.sqrt(np.mean(a * a))  # noqa: E731
     for c in ("CY", "Cn"):
         sp, sp1 = col[f"d{c}_sp"], col[f"d{c}_sp1"]
@@ -219,7 +219,7 @@ def test_committed_map_fin_part_of_the_side_force_error():
     col, region, doc, feat = _committed(COMMITTED)
     bR = doc["receiver"]["span_m"]
     d = feature_distances(col["y_m"], col["z_m"], feat)
-    near = (d["tip"] < FIN_NEAR_FIELD_SPANS * bR) | (d["vortex"] < 2 * feat.delta_m)
+    near = near_a_vortex(d, feat, bR)
     rms = lambda a: np.sqrt(np.mean(a * a))  # noqa: E731
     for c in ("CY", "Cn"):
         tot, fin, fin1 = col[f"d{c}_sp"], col[f"d{c}_fin_sp"], col[f"d{c}_fin_sp1"]

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Build the AARWake FMI 2.0 co-simulation FMU: ``python build_fmu.py [--table PATH] [-o PATH]``.
 
-A thin command line over :func:`aarwake.fmu.build_fmu`; docs/fmu.md describes the FMU.
+A thin command line over :func:`aarwake.fmus.build_fmu`; docs/fmu.md describes the FMU.
 """
 
 from __future__ import annotations
@@ -12,8 +12,9 @@ from pathlib import Path
 
 
 def main(argv=None) -> int:
-    from aarwake.fmu import FmuBuildError, build_fmu, default_fmu_path
-    from aarwake.table import WakeTableError, default_table_path
+    from aarwake.fmus.build import FmuBuildError, build_fmu, default_fmu_path
+    from aarwake.runtime.table import WakeTableError
+    from aarwake.shipped import default_table_path
 
     parser = argparse.ArgumentParser(
         description="Build the AARWake FMU (FMI 2.0 co-simulation, pythonfmu) from a wake table.")

@@ -1,8 +1,8 @@
 """The ``aarwake`` command line: one entry point, a subcommand for each job.
 
-    aarwake regenerate   tanker file -> wake table (.npz), with progress bars (aarwake.tablegen)
-    aarwake build-fmu    wake table -> FMI 2.0 co-simulation FMU (aarwake.fmu; as build_fmu.py)
-    aarwake study        accuracy of the single-point model against the lattice receiver (aarwake.study)
+    aarwake regenerate   tanker file -> wake table (.npz), with progress bars (aarwake.tanker.tablegen)
+    aarwake build-fmu    wake table -> FMI 2.0 co-simulation FMU (aarwake.fmus.build; as build_fmu.py)
+    aarwake study        accuracy of the single-point model against the lattice receiver (aarwake.receiver.study)
     aarwake plot         PNG plots of a table's wake, the axes drawing and the study's figures
     aarwake info         what a table (.npz) or an FMU (.fmu) holds
     aarwake demo         build the FMU if needed and fly a receiver across the wake through fmpy
@@ -51,7 +51,7 @@ def _existing_file(path, what, hint):
 
 
 def _table_path(arg):
-    from .table import default_table_path
+    from .shipped import default_table_path
 
     if arg is None:
         return _existing_file(default_table_path(), "the shipped table",
@@ -65,7 +65,7 @@ def _table_path(arg):
 
 def _writable_dir(path, what):
     """``path`` as a folder the command can write into, checked but not created: the writers
-    (aarwake.table.atomic_output) create it when a file is written, so a command refused for
+    (aarwake.files.atomic_output) create it when a file is written, so a command refused for
     another argument leaves nothing behind."""
     p = Path(path)
     if p.exists() and not p.is_dir():
@@ -105,8 +105,8 @@ def _human_size(n_bytes):
 
 # ---------------------------------------------------------------------------------- regenerate
 def _cmd_regenerate(args):
-    from .tanker import default_tanker_path
-    from .table import default_table_path
+    from .shipped import default_tanker_path
+    from .shipped import default_table_path
 
     tanker = _existing_file(args.tanker or default_tanker_path(), "tanker file",
                             "copy aarwake/aircraft/vc10.toml, edit it and give its path with --tanker")
@@ -116,7 +116,7 @@ def _cmd_regenerate(args):
     for flag, value in (("--max-minutes", args.max_minutes), ("--max-memory-gb", args.max_memory_gb)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise CliError(f"{flag} must be a positive number, got {value:g}")
-    from . import tablegen  # numba: imported only when a table is to be made
+    from .tanker import tablegen  # numba: imported only when a table is to be made
 
     d = tablegen.CostLimits()
     limits = tablegen.CostLimits(d.max_minutes if args.max_minutes is None else args.max_minutes,
@@ -136,7 +136,7 @@ def _cmd_regenerate(args):
 
 # ---------------------------------------------------------------------------------- build-fmu
 def _cmd_build_fmu(args):
-    from .fmu import build_fmu, default_fmu_path
+    from .fmus.build import build_fmu, default_fmu_path
 
     table = _table_path(args.table)
     out = _out_file(args.output or default_fmu_path(), ".fmu", "output FMU")
@@ -165,7 +165,7 @@ def _listed(values):
 
 
 def _cmd_study(args):
-    from .receiver import default_receiver_path
+    from .shipped import default_receiver_path
 
     table = _table_path(args.table)
     receiver = _existing_file(args.receiver or default_receiver_path(), "receiver file",
@@ -184,7 +184,7 @@ def _cmd_study(args):
         forward.append("--no-span-ratio")
     if args.fmu is not None:
         _existing_file(args.fmu, "FMU", "build it with 'aarwake build-fmu' or leave --fmu out")
-    from . import study  # numba and the receiver model: only for this subcommand
+    from .receiver import study  # numba and the receiver model: only for this subcommand
 
     return study.main(forward)
 
@@ -211,7 +211,7 @@ def _cmd_plot(args):
         except ValueError as exc:
             raise CliError(str(exc)) from None
     if "span-loading" in which:
-        from .tanker import default_tanker_path
+        from .shipped import default_tanker_path
 
         tanker = _existing_file(args.tanker or default_tanker_path(), "tanker file",
                                 "give the tanker TOML the table was made from with --tanker")
@@ -227,7 +227,7 @@ def _cmd_plot(args):
             made = Path(made)
             written.append(made)
             if made.parent.resolve() != out_dir.resolve():
-                from .table import atomic_output
+                from .files import atomic_output
 
                 with atomic_output(out_dir / made.name) as fh:  # a copy, written as every file is
                     fh.write(made.read_bytes())
@@ -251,7 +251,7 @@ def _format_accuracy(report):
 
 def describe_table(table_path, meta=None, size_bytes=None):
     """Human-readable lines about a wake table: flight condition, grid, extent, size, accuracy."""
-    from .table import load_table
+    from .runtime.table import load_table
 
     import numpy as np
 
@@ -378,8 +378,8 @@ def run_traverse(fmu_path, x_m, y_m, z_m, phi_rad=0.0, theta_rad=0.0, psi_rad=0.
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from .fmu import INPUT_NAMES
-    from .single_point import POINT_OUTPUTS
+    from .fmus.build import INPUT_NAMES
+    from .runtime.single_point import POINT_OUTPUTS
 
     y = np.asarray(y_m, float)
     columns = np.broadcast_arrays(*(np.asarray(v, float) for v in (x_m, y, z_m, phi_rad, theta_rad, psi_rad)))
@@ -455,9 +455,9 @@ def _plot_traverse(y_m, out, title, path):
 def _cmd_demo(args):
     import numpy as np
 
-    from .fmu import default_fmu_path
-    from .single_point import POINT_OUTPUTS, single_point_floats
-    from .table import load_table
+    from .fmus.build import default_fmu_path
+    from .runtime.single_point import POINT_OUTPUTS, single_point_floats
+    from .runtime.table import load_table
 
     table_path = _table_path(args.table).resolve()
     fmu_path = _out_file(args.fmu or default_fmu_path(), ".fmu", "FMU")
@@ -473,7 +473,7 @@ def _cmd_demo(args):
     z = 0.1 * b if args.z is None else _finite(args.z, "--z")
     y_max = abs(_finite(args.y_max_spans, "--y-max-spans")) * b
     if args.rebuild or not _fmu_is_current(fmu_path, table_path):
-        from .fmu import build_fmu
+        from .fmus.build import build_fmu
 
         print(f"building {fmu_path} from {table_path} ...")
         build_fmu(table_path, fmu_path, quiet=False)
@@ -558,7 +558,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="FMU", help="FMU to write (default: build/AARWake.fmu)")
     p.set_defaults(func=_cmd_build_fmu)
 
-    from .study import StudySettings  # numpy only: its defaults are the help's
+    from .receiver.study import StudySettings  # numpy only: its defaults are the help's
 
     study_d = StudySettings()
     p = sub.add_parser("study", help="accuracy of the single-point model against the lattice receiver",
@@ -635,7 +635,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Run the ``aarwake`` command; returns the exit status (0 done, 2 a user error)."""
-    from .table import WakeTableError
+    from .runtime.table import WakeTableError
 
     parser = build_parser()
     try:
@@ -663,7 +663,7 @@ def main(argv=None) -> int:
 
         known = (GeometryError,)
         try:
-            from .fmu import FmuBuildError
+            from .fmus.build import FmuBuildError
 
             known += (FmuBuildError,)
         except ImportError:

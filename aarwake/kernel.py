@@ -29,7 +29,6 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .table import segment_rows  # numpy only: a table's marched rows as nodes, validated
 
 __all__ = [
     "segment_velocity",
@@ -316,6 +315,25 @@ def row_segment_velocity(px, py, pz, nx, ny, nz, n_f, gamma, delta):
     return u, v, w
 
 
+def segment_rows(segments, gamma, first, n_rows, n_f):
+    """The nodes ((n_rows + 1) * n_f, 3) and circulations (n_f,) of the row-major chained rows
+    ``segments[first:first + n_rows * n_f]``, for :func:`aarwake.kernel.row_segment_velocity`; ValueError if
+    those segments are not chained row to row or their circulation changes along a line vortex."""
+    s = np.asarray(segments, dtype=np.float64)
+    g = np.asarray(gamma, dtype=np.float64).reshape(-1)
+    end = first + n_rows * n_f
+    if first < 0 or n_rows < 1 or n_f < 1 or end > s.shape[0]:
+        raise ValueError(f"rows ({first}, {n_rows}, {n_f}) do not fit in {s.shape[0]} segments")
+    rows = s[first:end].reshape(n_rows, n_f, 2, 3)
+    if n_rows > 1 and not np.array_equal(rows[1:, :, 0], rows[:-1, :, 1]):
+        raise ValueError("the rows' segments are not chained: segment (k, f) must end where (k + 1, f) starts")
+    g_rows = g[first:end].reshape(n_rows, n_f)
+    if not np.array_equal(g_rows, np.broadcast_to(g_rows[0], g_rows.shape)):
+        raise ValueError("the rows' circulation changes along a line vortex")
+    nodes = np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0).reshape(-1, 3)
+    return nodes, np.ascontiguousarray(g_rows[0])
+
+
 def _split(points, segments, gamma):
     """(N, 3) points and (M, 2, 3) segments -> contiguous float64 coordinate arrays."""
     p = np.asarray(points, dtype=np.float64)
@@ -338,7 +356,7 @@ def induced_velocity(points, segments, gamma, delta=0.0, rows=None):
 
     ``delta`` is the smoothing length in the units of the coordinates. ``rows`` = (first, n_rows,
     n_f), optional, says that ``segments[first:first + n_rows * n_f]`` are a marched wake's
-    chained rows (:func:`segment_rows`; a wake table's :meth:`~aarwake.table.WakeTable.row_layout`):
+    chained rows (:func:`segment_rows`; a wake table's :func:`aarwake.tanker.layout.row_layout`):
     those go through :func:`row_segment_velocity`, the rest through :func:`segment_velocity`.
     The result is the same to round-off, about 1.5 times faster for a wake.
     """

@@ -1,7 +1,7 @@
 """Plots of a tanker wake table (matplotlib, Agg backend, PNG files).
 
-Each ``plot_*`` function reads a :class:`aarwake.table.WakeTable` (the shipped one by default,
-:func:`aarwake.table.default_table_path`), writes one PNG atomically and returns its path:
+Each ``plot_*`` function reads a :class:`aarwake.runtime.table.WakeTable` (the shipped one by default,
+:func:`aarwake.shipped.default_table_path`), writes one PNG atomically and returns its path:
 
 - :func:`plot_spanwise_downwash`: the note's Fig. 1, spanwise downwash one span behind the
   tanker at several heights. Solid lines are the kernel summed over the table's own segments
@@ -19,7 +19,7 @@ Each ``plot_*`` function reads a :class:`aarwake.table.WakeTable` (the shipped o
   wake velocity (the drawing of docs/conventions.md).
 
 The note's Fig. 4 and the error map of the single-point model come from
-:mod:`aarwake.study`; :func:`plot_study` calls it.
+:mod:`aarwake.receiver.study`; :func:`plot_study` calls it.
 
 Axes everywhere are the tanker axes T of CONVENTIONS.md: x forward, y starboard, z down,
 origin at the wing apex; plots of the Oyz plane keep "down" down (z axis inverted).
@@ -37,7 +37,10 @@ import matplotlib
 matplotlib.use("Agg")  # PNG only: no display needed, works on a headless CI machine
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .table import WakeTable, WakeTableError, atomic_output, default_table_path, load_table  # noqa: E402
+from .runtime.table import WakeTable, WakeTableError, load_table  # noqa: E402
+from .files import atomic_output
+from .shipped import default_table_path
+from .tanker.layout import line_vortices, row_layout
 
 __all__ = ["WAKE_PLOTS", "load_or_default", "spanwise_downwash", "wake_crossings", "plot_spanwise_downwash",
            "plot_wake_cross_sections", "plot_tip_vortex_rollup", "plot_oyz_contours", "plot_axes_drawing", "plot_wake", "plot_study",
@@ -57,7 +60,7 @@ def load_or_default(table=None) -> WakeTable:
 
 
 def _save(fig, path) -> Path:
-    """Write a figure to ``path`` as PNG atomically (:func:`aarwake.table.atomic_output`) and close it."""
+    """Write a figure to ``path`` as PNG atomically (:func:`aarwake.files.atomic_output`) and close it."""
     path = Path(path)
     try:
         with atomic_output(path) as fh:
@@ -85,7 +88,7 @@ def _direct(table: WakeTable, points_T_m):
 
     delta = float(table.meta.get("delta_m", 0.01 * table.span_m))
     return induced_velocity(points_T_m, table.segments_m, table.gamma_m * table.V_ref_mps, delta,
-                            rows=table.row_layout())
+                            rows=row_layout(table))
 
 
 # ---------------------------------------------------------------------------------- Fig. 1
@@ -161,7 +164,7 @@ def wake_crossings(table: WakeTable, x_m, free_wake_only=True):
 
     gamma_m2ps is each crossing segment's circulation, positive by the right-hand rule about
     the downstream direction -x (so the starboard tip vortex is positive). When meta gives the
-    generator's segment layout (:meth:`aarwake.table.WakeTable.line_vortices`), only the free
+    generator's segment layout (:func:`aarwake.tanker.layout.line_vortices`), only the free
     (marched) wake is used with ``free_wake_only`` and the crossings are sorted by line vortex,
     port to starboard at the trailing edge, so that joining them traces the sheet; otherwise
     they come in the file's segment order.
@@ -172,7 +175,7 @@ def wake_crossings(table: WakeTable, x_m, free_wake_only=True):
     hit = (lo <= x_m) & (x_m < hi) & (hi > lo)
     index = np.nonzero(hit)[0]
     try:
-        lines = table.line_vortices()
+        lines = line_vortices(table)
     except WakeTableError:  # not a generator's table (e.g. a stand-in): the file's order
         lines = None
     if lines is not None:
@@ -339,7 +342,7 @@ def plot_oyz_contours(table=None, path="oyz_contours.png", x_spans=-1.0, n_y=241
 
 # ---------------------------------------------------------------------------------- span loading
 def span_loading(solution):
-    """The tanker's span loading from its lattice solution (:func:`aarwake.tanker.solve_tanker`), a dict.
+    """The tanker's span loading from its lattice solution (:func:`aarwake.tanker.model.solve_tanker`), a dict.
 
     Keys: ``eta`` (n_strips,) = 2y/b at the strip centres, port to starboard; ``ccl_over_cmean``
     = c cl / c_mean = 2 Gamma / (V c_mean); ``gamma_over_Vb`` = Gamma / (V b); ``width_eta`` each
@@ -365,11 +368,12 @@ def plot_span_loading(tanker=None, path="span_loading.png") -> Path:
     """The tanker's spanwise loading c cl / c_mean (and Gamma / (V b)) against 2y/b, kink marked.
 
     ``tanker``: a tanker TOML path (default the shipped VC10 file) or a solved
-    :class:`aarwake.tanker.TankerSolution`. The wing is solved as for the table (lattice core,
+    :class:`aarwake.tanker.model.TankerSolution`. The wing is solved as for the table (lattice core,
     Prandtl-Glauert, alpha for the file's CL); the elliptic loading of the same CL is drawn
     for comparison.
     """
-    from .tanker import TankerSolution, default_tanker_path, load_tanker, solve_tanker  # the lattice core
+    from .tanker.model import TankerSolution, load_tanker, solve_tanker  # the lattice core
+    from .shipped import default_tanker_path
 
     if isinstance(tanker, TankerSolution):
         sol = tanker
@@ -468,13 +472,14 @@ def plot_axes_drawing(path="axes_and_signs.png", tanker=None, receiver=None) -> 
     The planforms are those of the tanker and receiver files (default the shipped VC10 and
     Tornado), the tanker's wing apex at the origin and the receiver's CG one span behind. The
     receiver's attitude is exaggerated (psi 12, theta 8, phi 15 deg) so the angles show; every
-    arrow is drawn from the rows of L_RT (:func:`aarwake.frames.dcm_receiver_from_tanker`), so
+    arrow is drawn from the rows of L_RT (:func:`aarwake.runtime.frames.dcm_receiver_from_tanker`), so
     the drawing cannot disagree with the code.
     """
-    from .frames import dcm_receiver_from_tanker
+    from .runtime.frames import dcm_receiver_from_tanker
     from .lattice.geometry import load_aircraft
-    from .receiver import default_receiver_path
-    from .tanker import default_tanker_path, load_tanker
+    from .shipped import default_receiver_path
+    from .shipped import default_tanker_path
+    from .tanker.model import load_tanker
 
     tanker_aircraft = load_tanker(default_tanker_path() if tanker is None else tanker).aircraft
     receiver_aircraft = load_aircraft(default_receiver_path() if receiver is None else receiver)
@@ -591,11 +596,11 @@ def plot_wake(table=None, out_dir=".", which=None, x_spans=-1.0):
 
 
 def plot_study(study_dir="study"):
-    """The note's Fig. 4 and the |dCl| error map, redrawn from a study folder (:func:`aarwake.study.plot_study`).
+    """The note's Fig. 4 and the |dCl| error map, redrawn from a study folder (:func:`aarwake.receiver.study.plot_study`).
 
     ``study_dir`` holds the results of ``aarwake study`` (study.csv, study.json); the PNGs are
     written there. Returns their paths.
     """
-    from . import study  # lazy: the study needs the receiver model and numba
+    from .receiver import study  # lazy: the study needs the receiver model and numba
 
     return study.plot_study(study_dir)

@@ -32,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from aarwake.fmu import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table
-from aarwake.table import default_table_path
+from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table
+from aarwake.shipped import default_table_path
 
 TRIVIAL_SLAVE = textwrap.dedent('''
     """Trivial pythonfmu FMU for aarwake's benchmark: one input, one output, y = u."""
@@ -161,8 +161,8 @@ def main(argv=None):
                 cycle_aar(k, t)
 
         # the model's own step outside FMI: the package's one-point path on the same trajectory
-        from aarwake.single_point import single_point_floats
-        from aarwake.table import load_table
+        from aarwake.runtime.single_point import single_point_floats
+        from aarwake.runtime.table import load_table
 
         table = load_table(table_path)
         t_model = []

@@ -27,6 +27,7 @@ import numba
 import numpy as np
 
 from aarwake.kernel import segment_velocity, segment_velocity_gradient
+from aarwake.tanker.layout import row_layout
 
 
 def _columns(rng, n, m):
@@ -60,10 +61,11 @@ def run_wake(n_points=4096, repeats=7, table_path=None):
     its grid, side by side: the general kernel on its segments and the row kernel on its nodes,
     the same sum (aarwake.kernel.row_segment_velocity), interleaved repeat by repeat."""
     from aarwake.kernel import row_segment_velocity, segment_rows
-    from aarwake.table import default_table_path, load_table
+    from aarwake.shipped import default_table_path
+    from aarwake.runtime.table import load_table
 
     table = load_table(table_path or default_table_path())
-    first, n_rows, n_f = table.row_layout()
+    first, n_rows, n_f = row_layout(table)
     gamma = np.asarray(table.gamma_m, float) * table.V_ref_mps
     delta = float(table.meta["delta_m"])
     nodes, gamma_f = segment_rows(table.segments_m, gamma, first, n_rows, n_f)

@@ -36,8 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-from aarwake.tablegen import compute_wake, read_settings, read_tanker, regenerate
-from aarwake.tanker import default_tanker_path
+from aarwake.tanker.tablegen import compute_wake, read_settings, read_tanker, regenerate
+from aarwake.shipped import default_tanker_path
 
 
 def bench_default(repeats):
@@ -83,7 +83,7 @@ def bench_scaling(repeats):
 
 def convergence():
     from aarwake.kernel import induced_velocity_gradient
-    from aarwake.tablegen import min_distance_to_segments
+    from aarwake.tanker.tablegen import min_distance_to_segments
 
     tanker = read_tanker(default_tanker_path())
     ws, _ = read_settings(tanker)
@@ -111,7 +111,7 @@ def convergence():
 def bench_threads(repeats):
     import numba
 
-    from aarwake.rollup import march_wake
+    from aarwake.tanker.rollup import march_wake
 
     tanker = read_tanker(default_tanker_path())
     ws, _ = read_settings(tanker)

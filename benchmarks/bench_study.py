@@ -6,7 +6,7 @@ What is measured, in one process, on the shipped VC10 table and the shipped Torn
 
 - the full map of the study's defaults (``StudySettings``: 31 positions across y x 11 heights =
   341 positions one span behind the tanker), every position trimmed in the exact model and in
-  both single-point variants (:func:`aarwake.study.run_map`), with the single-point inputs from
+  both single-point variants (:func:`aarwake.receiver.study.run_map`), with the single-point inputs from
   the FMU through fmpy (the study's default) and, side by side, from the same numpy code in
   process. Each configuration runs ``--repeats`` times, interleaved (FMU, direct, FMU, ...) so
   both see the same machine load; the figures are medians.
@@ -22,10 +22,12 @@ import argparse
 import sys
 import time
 
-from aarwake.receiver import Receiver, default_receiver_path, flight_condition
-from aarwake.study import StudySettings, map_positions, run_map
-from aarwake.table import default_table_path, load_table
-from aarwake.trim import single_point_source
+from aarwake.receiver.model import Receiver, flight_condition
+from aarwake.shipped import default_receiver_path
+from aarwake.receiver.study import StudySettings, map_positions, run_map
+from aarwake.shipped import default_table_path
+from aarwake.runtime.table import load_table
+from aarwake.receiver.trim import single_point_source
 
 TARGET_S = 60.0
 

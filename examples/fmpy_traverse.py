@@ -19,7 +19,7 @@ import numpy as np
 
 from fmpy import read_model_description
 
-from aarwake.fmu import build_fmu, input_signals, simulate
+from aarwake.fmus.build import build_fmu, input_signals, simulate
 
 
 def main(argv=None):

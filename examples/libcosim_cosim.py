@@ -24,9 +24,10 @@ from libcosimpy.CosimManipulator import CosimManipulator
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
-from aarwake.fmu import build_fmu
-from aarwake.single_point import POINT_OUTPUTS, single_point_floats
-from aarwake.table import default_table_path, load_table
+from aarwake.fmus.build import build_fmu
+from aarwake.runtime.single_point import POINT_OUTPUTS, single_point_floats
+from aarwake.shipped import default_table_path
+from aarwake.runtime.table import load_table
 
 
 def traverse(fmu_path, x_m, y_m, z_m, step_s=0.1):
@@ -78,7 +79,7 @@ def main(argv=None):
         assert bool(out["in_table"][k]) == inside
         print(f"{yk:8.2f} {out['v_w'][k]:9.3f} {out['w_w'][k]:9.3f} {out['p_w'][k]:10.4f} {out['p2_w'][k]:10.4f}  "
               f"{bool(out['in_table'][k])}")
-    print(f"largest difference from aarwake.single_point at the same inputs: {worst:.1e}")
+    print(f"largest difference from aarwake.runtime.single_point at the same inputs: {worst:.1e}")
     if worst > 1e-9:
         raise SystemExit("the FMU in libcosim disagrees with the package's single-point model")
     return out

@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from aarwake import plots
-from aarwake.table import atomic_output, default_table_path, load_table
+from aarwake.files import atomic_output
+from aarwake.shipped import default_table_path
+from aarwake.runtime.table import load_table
 
 
 def main(argv=None):

@@ -4,8 +4,8 @@
     python examples/single_point_in_python.py --table my.npz --y 10 --z 3 --bank-deg 5
 
 The four steps the FMU takes every step, written out with the package's numpy-only modules
-(aarwake/table.py, aarwake/frames.py, aarwake/single_point.py), then the same through
-:func:`aarwake.single_point.single_point` in one call, to show they agree.
+(aarwake/runtime/table.py, aarwake/runtime/frames.py, aarwake/runtime/single_point.py), then the same through
+:func:`aarwake.runtime.single_point.single_point` in one call, to show they agree.
 """
 
 from __future__ import annotations
@@ -16,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from aarwake.frames import dcm_receiver_from_tanker, gradient_to_receiver, velocity_to_receiver
-from aarwake.single_point import equivalent_rates, single_point
-from aarwake.table import default_table_path, load_table
+from aarwake.runtime.frames import dcm_receiver_from_tanker, gradient_to_receiver, velocity_to_receiver
+from aarwake.runtime.single_point import equivalent_rates, single_point
+from aarwake.shipped import default_table_path
+from aarwake.runtime.table import load_table
 
 
 def main(argv=None):
@@ -60,7 +61,7 @@ def main(argv=None):
     sample = single_point(table, position_T_m, phi, theta, psi)
     assert np.allclose(sample.velocity_R_mps, velocity_R_mps, rtol=0, atol=1e-12)
     assert np.isclose(sample.rates.p1_radps, rates.p1_radps, rtol=0, atol=1e-12)
-    print("aarwake.single_point.single_point gives the same numbers")
+    print("aarwake.runtime.single_point.single_point gives the same numbers")
     return sample
 
 

@@ -3,8 +3,8 @@
 This file is the FMU's entry point (pythonfmu copies it into the FMU's resources and the FMU's
 binary imports it by its module name, which is unique to this project so that it cannot collide
 with another pythonfmu FMU's slave in one process). It holds no physics: every step calls the
-package's own numpy-only modules ``aarwake/table.py``, ``aarwake/frames.py`` and
-``aarwake/single_point.py``, which the build (:func:`aarwake.fmu.build_fmu`) copies verbatim into
+package's own numpy-only modules ``aarwake/runtime/table.py``, ``aarwake/runtime/frames.py`` and
+``aarwake/runtime/single_point.py``, which the build (:func:`aarwake.fmus.build_fmu`) copies verbatim into
 ``resources/aarwake_fmu_runtime/``. They are loaded from there under a private package name
 derived from the resources path, so an ``aarwake`` installed in the host, or a second AARWake FMU
 built from another table, never shadows them. The embedded table is ``resources/wake_table.npz``.
@@ -43,34 +43,6 @@ RUNTIME_DIR = "aarwake_fmu_runtime"
 #: the embedded table in the FMU's resources
 TABLE_FILE = "wake_table.npz"
 
-_INPUTS = (
-    ("x", "m", "receiver CG position along the tanker's x axis (forward), tanker axes"),
-    ("y", "m", "receiver CG position along the tanker's y axis (starboard), tanker axes"),
-    ("z", "m", "receiver CG position along the tanker's z axis (down), tanker axes"),
-    ("phi", "rad", "receiver bank angle relative to tanker axes (Euler roll, applied last)"),
-    ("theta", "rad", "receiver pitch angle relative to tanker axes (Euler pitch)"),
-    ("psi", "rad", "receiver yaw angle relative to tanker axes (Euler yaw, applied first)"),
-)
-_OUTPUTS = (
-    ("u_w", "m/s", "wake velocity U_w along the receiver's x axis (receiver axes)"),
-    ("v_w", "m/s", "wake velocity V_w along the receiver's y axis (receiver axes)"),
-    ("w_w", "m/s", "wake velocity W_w along the receiver's z axis, positive = downwash (receiver axes)"),
-    ("p_w", "rad/s", "P1w = dW_w/dy, equivalent roll rate for wing and tailplane (receiver axes)"),
-    ("p2_w", "rad/s", "P2w = -dV_w/dz, equivalent roll rate for the fin (receiver axes)"),
-    ("q_w", "rad/s", "Q_w = -dW_w/dx, equivalent pitch rate for all surfaces (receiver axes)"),
-    ("r_w", "rad/s", "R1w = -dU_w/dy, equivalent yaw rate for wing and tailplane (receiver axes)"),
-    ("r2_w", "rad/s", "R2w = dV_w/dx, equivalent yaw rate for the fin (receiver axes)"),
-    ("u_wT", "m/s", "wake velocity along the tanker's x axis (tanker axes)"),
-    ("v_wT", "m/s", "wake velocity along the tanker's y axis (tanker axes)"),
-    ("w_wT", "m/s", "wake velocity along the tanker's z axis, positive = downwash (tanker axes)"),
-)
-#: value references are the registration order: inputs, Real outputs, in_table, V_tanker, table
-_N_IN = len(_INPUTS)
-_N_OUT = len(_OUTPUTS)
-_VR_IN_TABLE = _N_IN + _N_OUT
-_VR_V_TANKER = _VR_IN_TABLE + 1
-#: (name, unit) of every Real, for aarwake.fmu's completion of the model description
-REAL_UNITS = {name: unit for name, unit, _ in _INPUTS + _OUTPUTS} | {"V_tanker": "m/s"}
 _KEEP_ALIVE_AFTER_FATAL = []
 #: the FMU binaries (resolved paths) to reset at exit if they are still loaded then
 _EXIT_GUARDED_BINARIES = []
@@ -140,7 +112,7 @@ def _reset_loaded_binaries():
 
 
 def load_runtime(resources):
-    """The embedded numpy modules (table, single_point) of the FMU whose resources folder is given.
+    """The embedded numpy modules (table, single_point, variables) of the FMU whose resources folder is given.
 
     They are imported as a package under a name private to this resources folder, so nothing
     installed in the host (an ``aarwake`` of another version) nor another FMU's copy is used.
@@ -160,7 +132,7 @@ def load_runtime(resources):
         except BaseException:
             del sys.modules[name]
             raise
-    return importlib.import_module(name + ".table"), importlib.import_module(name + ".single_point")
+    return tuple(importlib.import_module(f"{name}.{module}") for module in ("table", "single_point", "variables"))
 
 
 class AARWakeInitializationError(RuntimeError):
@@ -188,7 +160,7 @@ class AARWake(Fmi2Slave):
         super().__init__(**kwargs)
         guard_python_host_exit(self.resources)
         try:
-            self._table_module, self._single_point = load_runtime(self.resources)
+            self._table_module, self._single_point, variables = load_runtime(self.resources)
             self._embedded_table = str(Path(self.resources) / TABLE_FILE)
             # a broken embedded table fails instantiation: read its meta now (cheap, no grid arrays)
             meta = self._table_module.read_table_meta(self._embedded_table)
@@ -197,47 +169,58 @@ class AARWake(Fmi2Slave):
             raise AARWakeInitializationError(
                 f"AARWake '{self.instance_name}': instantiation failed: {exc}; the FMU itself is damaged: "
                 "rebuild it with 'python build_fmu.py'") from exc
-        # inputs start one tanker span behind the apex (the note's contact position)
-        starts = {"x": -float(meta["span_m"])}
+        declared = variables.variables_of(variables.SINGLE_POINT_MODEL)
+        starts = variables.start_values(declared, meta)
+        vr = variables.value_references(declared)
+        self._input_names = variables.names(declared, "input")
+        n_in, n_out = len(self._input_names), len(variables.names(declared, "output", "Real"))
+        # the step reads inputs and writes outputs as slices of one list: its layout must be the
+        # declaration's (inputs, then the Real outputs, then the rest)
+        if [vr[n] for n in self._input_names + variables.names(declared, "output", "Real")] != list(range(n_in + n_out)):
+            raise AARWakeInitializationError("AARWake: the declared variables are not inputs, then Real outputs")
+        self._n_in, self._n_out = n_in, n_out
+        self._vr_in_table, self._vr_V_tanker = vr["in_table"], vr["V_tanker"]
         # every Real lives in this list at its value reference: one slice serves get/set of all
         # inputs or all outputs, which keeps a co-simulation cycle a few microseconds
-        self._real = [None] * (_VR_V_TANKER + 1)
-        for name, unit, text in _INPUTS:
-            self._register_real(name, Fmi2Causality.input, f"{text}, {unit}", starts.get(name, 0.0))
-        for name, unit, text in _OUTPUTS:
-            self._register_real(name, Fmi2Causality.output, f"{text}, {unit}", 0.0)
+        self._real = [None] * len(declared)
         self.in_table = False
-        self.register_variable(Boolean(
-            "in_table", causality=Fmi2Causality.output, variability=Fmi2Variability.discrete,
-            description="true when the receiver CG lies inside the table's grid box; outside, the "
-                        "position is clamped to the box"))
-        self._V_tanker_set = False
-        self._register_real(
-            "V_tanker", Fmi2Causality.parameter,
-            "tanker true airspeed, m/s; velocities and rates scale with V_tanker / V_ref; "
-            "unset = the V_ref of the table in use", float(meta["V_ref_mps"]),
-            variability=Fmi2Variability.fixed, on_set=self._mark_V_tanker_set)
         self.table = ""
-        self.register_variable(String(
-            "table", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-            description="path of a wake-table .npz file to use instead of the embedded one; empty = embedded"))
-        self._input_vrs = list(range(_N_IN))
-        self._output_vrs = list(range(_N_IN, _N_IN + _N_OUT))
+        self._V_tanker_set = False
+        for var in declared:
+            self._register(var, starts.get(var.name, 0.0))
+        self._input_vrs = list(range(n_in))
+        self._output_vrs = list(range(n_in, n_in + n_out))
         self._table = None
         self._was_inside = True
 
     # ------------------------------------------------------------------ variables
-    def _register_real(self, name, causality, description, start, variability=None, on_set=None):
+    _CAUSALITY = {"input": Fmi2Causality.input, "output": Fmi2Causality.output,
+                  "parameter": Fmi2Causality.parameter}
+    # continuous is FMI's default: left unwritten, as pythonfmu does
+    _VARIABILITY = {"continuous": None, "discrete": Fmi2Variability.discrete, "fixed": Fmi2Variability.fixed}
+
+    def _register(self, var, start):
+        """Register one declared variable; Reals live in ``self._real`` at their value reference."""
+        causality, variability = self._CAUSALITY[var.causality], self._VARIABILITY[var.variability]
+        if var.type == "Boolean":
+            self.register_variable(Boolean(var.name, causality=causality, variability=variability,
+                                           description=var.description))
+            return
+        if var.type == "String":
+            self.register_variable(String(var.name, causality=causality, variability=variability,
+                                          description=var.description))
+            return
         vr = len(self.vars)
         real = self._real
         real[vr] = start
+        on_set = self._mark_V_tanker_set if var.name == "V_tanker" else None
 
         def setter(value, vr=vr):
             real[vr] = value
             if on_set is not None:
                 on_set()
 
-        self.register_variable(Real(name, causality=causality, description=description,
+        self.register_variable(Real(var.name, causality=causality, description=var.description,
                                     variability=variability, getter=lambda vr=vr: real[vr], setter=setter))
 
     def _mark_V_tanker_set(self):
@@ -245,18 +228,18 @@ class AARWake(Fmi2Slave):
 
     def set_real(self, vrs, values):
         if vrs == self._input_vrs:  # the host's every-step call: one slice
-            self._real[:_N_IN] = values
+            self._real[:self._n_in] = values
         else:
             super().set_real(vrs, values)
 
     def get_boolean(self, vrs):
-        if vrs == [_VR_IN_TABLE]:
+        if vrs == [self._vr_in_table]:
             return [self.in_table]
         return super().get_boolean(vrs)
 
     def get_real(self, vrs):
         if vrs == self._output_vrs:
-            return self._real[_N_IN:_N_IN + _N_OUT]
+            return self._real[self._n_in:self._n_in + self._n_out]
         return super().get_real(vrs)
 
     # ------------------------------------------------------------------ FMI calls
@@ -276,8 +259,8 @@ class AARWake(Fmi2Slave):
         except Exception as exc:
             return f"cannot use the wake table: {exc}"
         if not self._V_tanker_set:
-            self._real[_VR_V_TANKER] = self._table.V_ref_mps
-        V = self._real[_VR_V_TANKER]
+            self._real[self._vr_V_tanker] = self._table.V_ref_mps
+        V = self._real[self._vr_V_tanker]
         if not (isinstance(V, float) and math.isfinite(V) and V > 0.0):
             return f"V_tanker must be a positive finite speed in m/s, got {V!r}"
         problem = self._evaluate(None)
@@ -335,17 +318,18 @@ class AARWake(Fmi2Slave):
         ``step_start_s`` is the start of the step (None at initialization), for the log only.
         """
         real = self._real
-        x, y, z, phi, theta, psi = real[:_N_IN]
+        n_in = self._n_in
+        x, y, z, phi, theta, psi = real[:n_in]
         if not math.isfinite(x + y + z + phi + theta + psi):
-            bad = [f"{name} = {value!r}" for (name, _, _), value in zip(_INPUTS, real[:_N_IN])
+            bad = [f"{name} = {value!r}" for name, value in zip(self._input_names, real[:n_in])
                    if not math.isfinite(value)]
             if bad:  # (else the sum of finite inputs overflowed: they are usable)
                 return f"non-finite input {', '.join(bad)}"
         outputs, inside = self._single_point.single_point_floats(
-            self._table, x, y, z, phi, theta, psi, real[_VR_V_TANKER])
+            self._table, x, y, z, phi, theta, psi, real[self._vr_V_tanker])
         if not math.isfinite(sum(outputs)):
-            return f"non-finite outputs {outputs} (is V_tanker = {real[_VR_V_TANKER]!r} m/s sane?)"
-        real[_N_IN:_N_IN + _N_OUT] = outputs
+            return f"non-finite outputs {outputs} (is V_tanker = {real[self._vr_V_tanker]!r} m/s sane?)"
+        real[n_in:n_in + self._n_out] = outputs
         self.in_table = inside
         if not inside and self._was_inside:
             (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m

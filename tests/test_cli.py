@@ -1,6 +1,6 @@
 """The ``aarwake`` command line: help everywhere, one-line errors with exit 2, info, plot, demo.
 
-Every test works on a small horseshoe table written into tmp_path (aarwake.fmu.horseshoe_table),
+Every test works on a small horseshoe table written into tmp_path (aarwake.fmus.build.horseshoe_table),
 so none needs the shipped table; the FMU built from it takes about a second.
 """
 
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from aarwake.cli import build_parser, main
-from aarwake.fmu import horseshoe_table
-from aarwake.table import load_table
+from aarwake.fmus.build import horseshoe_table
+from aarwake.runtime.table import load_table
 
 SUBCOMMANDS = ("regenerate", "build-fmu", "study", "plot", "info", "demo")
 
@@ -58,8 +58,8 @@ def test_help_of_every_subcommand(command, capsys):
 
 
 def test_study_help_states_the_study_defaults(capsys):
-    """The CLI's study help quotes aarwake.study's own defaults, which apply when an option is left out."""
-    from aarwake.study import StudySettings
+    """The CLI's study help quotes aarwake.receiver.study's own defaults, which apply when an option is left out."""
+    from aarwake.receiver.study import StudySettings
 
     d = StudySettings()
     with pytest.raises(SystemExit):
@@ -104,7 +104,7 @@ def test_missing_tanker_file(tmp_path, capsys):
 
 
 def test_regenerate_refuses_a_runaway_setting_and_takes_raised_limits(tmp_path, capsys, monkeypatch):
-    from aarwake import tablegen
+    from aarwake.tanker import tablegen
 
     out = tmp_path / "t.npz"
     assert main(["regenerate", "--set", "planform.n_chord=1000", "-o", str(out)]) == 2
@@ -149,8 +149,8 @@ def test_regenerate_stores_and_prints_one_accuracy_report(tmp_path, capsys):
 
 
 def test_override_parser_names_the_problem():
-    from aarwake.tablegen import parse_overrides
-    from aarwake.tanker import TankerError
+    from aarwake.tanker.tablegen import parse_overrides
+    from aarwake.tanker.model import TankerError
 
     assert parse_overrides(["grid.h_fine_y_m=0.6", "grid.x_spans=[-2, -1]", "planform.name=\"x\""]) == {
         "grid": {"h_fine_y_m": 0.6, "x_spans": [-2, -1]}, "planform": {"name": "x"}}
@@ -306,7 +306,7 @@ def test_demo_runs_and_agrees_with_the_package(small_table, tmp_path, monkeypatc
 def test_demo_traverse_matches_single_point(small_fmu, small_table):
     """The rows of the demo's fmpy run are the package's single-point model at the same inputs."""
     from aarwake.cli import run_traverse
-    from aarwake.single_point import POINT_OUTPUTS, single_point_floats
+    from aarwake.runtime.single_point import POINT_OUTPUTS, single_point_floats
 
     t = load_table(small_table)
     y = np.linspace(-25.0, 25.0, 9)
@@ -320,7 +320,7 @@ def test_demo_traverse_matches_single_point(small_fmu, small_table):
 
 def test_study_and_its_plots(tmp_path, capsys):
     """A two-position study on the shipped table, then its Fig. 4 and |dCl| map redrawn by 'plot'."""
-    from aarwake.table import default_table_path
+    from aarwake.shipped import default_table_path
 
     if not default_table_path().is_file():
         pytest.skip("the shipped table is not there (aarwake regenerate makes it)")

@@ -91,7 +91,7 @@ def _run_blocks():
 
 @pytest.fixture(scope="module")
 def fmu_folder(tmp_path_factory):
-    from aarwake.fmu import build_fmu, horseshoe_table
+    from aarwake.fmus.build import build_fmu, horseshoe_table
 
     folder = tmp_path_factory.mktemp("snippets")
     horseshoe_table(folder / "table.npz", spacing_m=2.5)
@@ -172,7 +172,8 @@ def test_copied_figures_are_in_their_source(path, source, block):
 
 
 def test_every_meta_key_of_the_shipped_table_is_documented():
-    from aarwake.table import default_table_path, read_table_meta
+    from aarwake.shipped import default_table_path
+    from aarwake.runtime.table import read_table_meta
 
     if not default_table_path().is_file():
         pytest.skip("the shipped table is not there (aarwake regenerate makes it)")

@@ -19,7 +19,7 @@ EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
 SMALL_SETTINGS = {
     "fmpy_traverse.py": (["--table", "{table}", "--rows", "3"], "lateral traverse"),
     # the example itself fails unless libcosim's outputs equal the package's to 1e-9
-    "libcosim_cosim.py": (["--table", "{table}", "--points", "3"], "largest difference from aarwake.single_point"),
+    "libcosim_cosim.py": (["--table", "{table}", "--points", "3"], "largest difference from aarwake.runtime.single_point"),
     "plot_wake.py": (["--table", "{table}", "--out-dir", "{out}"], "vertical_profile.png"),
     "single_point_in_python.py": (["--table", "{table}"], "gives the same numbers"),
 }
@@ -27,7 +27,7 @@ SMALL_SETTINGS = {
 
 @pytest.fixture(scope="module")
 def small_table(tmp_path_factory):
-    from aarwake.fmu import horseshoe_table
+    from aarwake.fmus.build import horseshoe_table
 
     path = tmp_path_factory.mktemp("table") / "small.npz"
     horseshoe_table(path, spacing_m=2.5)

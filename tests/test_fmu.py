@@ -33,13 +33,15 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy.validation import validate_fmu  # noqa: E402
 
 import aarwake  # noqa: E402
-from aarwake import frames, single_point as single_point_module, table as table_module  # noqa: E402
-from aarwake.fmu import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table, input_signals, simulate  # noqa: E402
-from aarwake.frames import dcm_receiver_from_tanker, gradient_to_receiver, velocity_to_receiver  # noqa: E402
+from aarwake.runtime import frames, single_point as single_point_module, table as table_module  # noqa: E402
+from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table, input_signals, simulate  # noqa: E402
+from aarwake.runtime.frames import dcm_receiver_from_tanker, gradient_to_receiver, velocity_to_receiver  # noqa: E402
 from aarwake.kernel import induced_velocity, induced_velocity_gradient  # noqa: E402
-from aarwake.single_point import equivalent_rates, single_point, single_point_floats  # noqa: E402
-from aarwake.table import WakeTable, default_table_path, load_table  # noqa: E402
-from aarwake.tablegen import ROLL_ARM_M, min_distance_to_segments  # noqa: E402
+from aarwake.runtime.single_point import equivalent_rates, single_point, single_point_floats  # noqa: E402
+from aarwake.runtime.table import WakeTable, load_table  # noqa: E402
+from aarwake.shipped import default_table_path
+from aarwake.tanker.tablegen import ROLL_ARM_M, min_distance_to_segments  # noqa: E402
+from aarwake.files import save_table  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 STEP_S = 0.01
@@ -80,9 +82,9 @@ def solid_body_table(path, omega_T, V_ref_mps=150.0):
     vel = np.cross(omega_T, r) / V_ref_mps
     grad_row = np.cross(omega_T, np.eye(3)) / V_ref_mps  # row i = d(Omega x r)/dx_i
     grad = np.broadcast_to(grad_row, r.shape[:3] + (3, 3)).copy()
-    WakeTable(x_m=x, y_m=y, z_m=z, vel=vel, grad=grad, segments_m=np.zeros((0, 2, 3)), gamma_m=np.zeros(0),
-              meta={"V_ref_mps": V_ref_mps, "span_m": 44.55, "tanker": "solid-body rotation (test)"},
-              source=str(path)).save(path)
+    save_table(WakeTable(x_m=x, y_m=y, z_m=z, vel=vel, grad=grad, segments_m=np.zeros((0, 2, 3)),
+                         gamma_m=np.zeros(0), source=str(path),
+                         meta={"V_ref_mps": V_ref_mps, "span_m": 44.55, "tanker": "solid-body rotation (test)"}), path)
     return path
 
 

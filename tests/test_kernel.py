@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from aarwake.kernel import induced_velocity, induced_velocity_gradient
+from aarwake.tanker.layout import row_layout
 
 GAMMA = 3.7  # m^2/s
 
@@ -155,16 +156,17 @@ def test_the_row_kernel_refuses_nodes_that_are_not_whole_rows():
 
 
 def test_a_table_gives_its_row_layout_only_when_the_rows_are_exactly_a_marched_wake(tmp_path):
-    """WakeTable.row_layout: the shipped table's rows; None (the general kernel for every segment)
+    """row_layout: the shipped table's rows; None (the general kernel for every segment)
     for a table without the layout in meta, chained only to 1e-11 m, or with a circulation that
     changes along a line vortex."""
     import dataclasses
 
-    from aarwake.fmu import horseshoe_table
-    from aarwake.table import WakeTable, default_table_path, load_table
+    from aarwake.fmus.build import horseshoe_table
+    from aarwake.runtime.table import WakeTable, load_table
+    from aarwake.shipped import default_table_path
 
     shipped = load_table(default_table_path())
-    first, n_rows, n_f = shipped.row_layout()
+    first, n_rows, n_f = row_layout(shipped)
     assert (n_rows, n_f) == (shipped.meta["n_steps"], shipped.meta["n_line_vortices"])
     assert first + n_rows * n_f + n_f == shipped.segments_m.shape[0]  # then one extension per line vortex
 
@@ -176,9 +178,9 @@ def test_a_table_gives_its_row_layout_only_when_the_rows_are_exactly_a_marched_w
 
     nudged = np.array(shipped.segments_m, float)
     nudged[first + 5 * n_f + 3, 1, 2] += 1e-11
-    assert variant(segments=nudged).row_layout() is None
+    assert row_layout(variant(segments=nudged)) is None
     changed = np.array(shipped.gamma_m, float)
     changed[first + 7 * n_f + 2] *= 1.001
-    assert variant(gamma=changed).row_layout() is None
-    assert variant().row_layout() == (first, n_rows, n_f)
-    assert horseshoe_table(tmp_path / "hs.npz", spacing_m=5.0).row_layout() is None
+    assert row_layout(variant(gamma=changed)) is None
+    assert row_layout(variant()) == (first, n_rows, n_f)
+    assert row_layout(horseshoe_table(tmp_path / "hs.npz", spacing_m=5.0)) is None

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from aarwake import plots
-from aarwake.fmu import horseshoe_table
+from aarwake.fmus.build import horseshoe_table
 
 SPAN_M = 44.55
-SEMI_M = math.pi / 4 * SPAN_M / 2  # the horseshoe's trailing vortices (aarwake.fmu.horseshoe_table)
+SEMI_M = math.pi / 4 * SPAN_M / 2  # the horseshoe's trailing vortices (aarwake.fmus.build.horseshoe_table)
 LENGTH_M = 5 * SPAN_M
 
 
@@ -67,7 +67,7 @@ def test_wake_crossings_find_the_trailing_vortices(table):
 
 def test_wake_crossings_follow_the_generator_layout():
     """With meta's layout, crossings are sorted by line vortex and the wing's legs are left out."""
-    from aarwake.table import WakeTable
+    from aarwake.runtime.table import WakeTable
 
     n_f, n_steps = 3, 2
     wing = np.array([[[0.0, -1.0, 0.0], [-2.5, -1.0, 0.0]]])  # an on-wing leg that crosses the plane too
@@ -118,7 +118,8 @@ def test_span_loading_carries_the_lift_and_marks_the_kink(tmp_path):
     """The tanker's span loading: it integrates to the lattice's CL, is symmetric, and the kink is the file's."""
     import matplotlib.image
 
-    from aarwake.tanker import default_tanker_path, load_tanker, solve_tanker, tomllib
+    from aarwake.shipped import default_tanker_path
+    from aarwake.tanker.model import load_tanker, solve_tanker, tomllib
 
     tanker = load_tanker(default_tanker_path())
     sol = solve_tanker(tanker)
@@ -139,8 +140,9 @@ def test_the_axes_drawing_shows_the_modelled_planforms():
     """The drawing's outlines are the files' surfaces: the VC10's unswept inboard trailing edge
     ends at the kink, the Tornado's wing spans its b_ref, the tanker's apex is at the origin."""
     from aarwake.lattice.geometry import load_aircraft
-    from aarwake.receiver import default_receiver_path
-    from aarwake.tanker import default_tanker_path, load_tanker, read_toml_document
+    from aarwake.shipped import default_receiver_path
+    from aarwake.shipped import default_tanker_path
+    from aarwake.tanker.model import load_tanker, read_toml_document
 
     tanker = load_tanker(default_tanker_path()).aircraft
     (y, x), = plots._plan_outlines(tanker)

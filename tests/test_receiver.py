@@ -5,15 +5,17 @@ import math
 import numpy as np
 import pytest
 
-from aarwake.frames import dcm_receiver_from_tanker, gradient_to_receiver
+from aarwake.runtime.frames import dcm_receiver_from_tanker, gradient_to_receiver
 from aarwake.kernel import induced_velocity_gradient
 from aarwake.lattice import batch_loads, compute_loads, freestream_onset
 from aarwake.lattice.forces import stability_axes
 from aarwake.lattice.geometry import aircraft_from_dict
-from aarwake.receiver import Receiver, ReceiverError, attitude_dcm, coefficients, default_receiver_path
-from aarwake.single_point import equivalent_rates
-from aarwake.table import WakeTable, default_table_path, load_table
-from aarwake.trim import DirectSinglePoint, ExactWake, SinglePointWake, free_flight_trim, trim
+from aarwake.receiver.model import Receiver, ReceiverError, attitude_dcm, coefficients
+from aarwake.shipped import default_receiver_path
+from aarwake.runtime.single_point import equivalent_rates
+from aarwake.runtime.table import WakeTable, load_table
+from aarwake.shipped import default_table_path
+from aarwake.receiver.trim import DirectSinglePoint, ExactWake, SinglePointWake, free_flight_trim, trim
 
 V = 178.6
 RHO = 0.9046
@@ -107,8 +109,8 @@ def test_batched_loads_broadcast_one_circulation_over_many_force_onsets(tornado)
 def test_the_surfaces_parts_add_up_to_the_trimmed_coefficients(tornado, table):
     """panel_coefficients: the fin's part plus the other surfaces' is the trim's CY and Cn, at the
     trim's own bank and yaw."""
-    from aarwake.receiver import flight_condition
-    from aarwake.trim import panel_coefficients
+    from aarwake.receiver.model import flight_condition
+    from aarwake.receiver.trim import panel_coefficients
 
     fc = flight_condition(table)
     model = ExactWake(tornado, table, fc.V_mps)

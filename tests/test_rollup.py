@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from aarwake.kernel import induced_velocity
-from aarwake.rollup import march_wake
-from aarwake.tablegen import compute_wake, read_settings
-from aarwake.tanker import default_tanker_path, load_tanker
+from aarwake.tanker.rollup import march_wake
+from aarwake.tanker.tablegen import compute_wake, read_settings
+from aarwake.shipped import default_tanker_path
+from aarwake.tanker.model import load_tanker
 
 
 @pytest.fixture(scope="module")

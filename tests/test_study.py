@@ -28,12 +28,12 @@ import pytest
 
 import aarwake
 from aarwake.lattice.geometry import tomllib  # tomli on Python 3.10
-from aarwake.receiver import Receiver, default_receiver_path, flight_condition
-from aarwake.study import (CRITERION_CL, FIN_NEAR_FIELD_SPANS, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS,
-                           StudySettings, WakeFeatures, classify, feature_distances, main, near_a_vortex, run_map,
-                           run_study, span_ratio_study, summarise, wake_features)
-from aarwake.table import default_table_path, load_table
-from aarwake.trim import DirectSinglePoint, FmuSinglePoint
+from aarwake.receiver.model import Receiver, flight_condition
+from aarwake.shipped import default_receiver_path
+from aarwake.receiver.study import CRITERION_CL, FIN_NEAR_FIELD_SPANS, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS, StudySettings, WakeFeatures, classify, feature_distances, main, near_a_vortex, run_map, run_study, span_ratio_study, summarise, wake_features
+from aarwake.shipped import default_table_path
+from aarwake.runtime.table import load_table
+from aarwake.receiver.trim import DirectSinglePoint, FmuSinglePoint
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "docs/accuracy"
@@ -97,7 +97,7 @@ def test_wake_features_are_where_the_tanker_geometry_puts_them(table, features):
 def test_a_straight_trailing_edge_has_no_kink(tmp_path, tornado):
     """The control tanker (docs/accuracy/no_kink/): its trailing edge's slope changes by round-off
     only, so no kink is reported and no position is put in a kink region."""
-    from aarwake.tablegen import regenerate
+    from aarwake.tanker.tablegen import regenerate
 
     coarse_grid = {"grid": {"h_fine_y_m": 2.0, "h_fine_z_m": 2.0, "growth_y": 0.5, "growth_z": 0.5,
                             "h_max_y_m": 8.0, "h_max_z_m": 8.0, "h_x_upstream_m": 15.0, "h_x_downstream_m": 30.0}}
@@ -280,7 +280,7 @@ def test_single_point_error_grows_with_span_ratio(table, features):
 
 
 def test_fmu_and_direct_single_point_agree(tmp_path, table):
-    from aarwake.fmu import build_fmu
+    from aarwake.fmus.build import build_fmu
 
     fmu = build_fmu(default_table_path(), tmp_path / "AARWake.fmu")
     rng = np.random.default_rng(7)

@@ -5,9 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from aarwake.table import default_table_path, load_table
-from aarwake.tablegen import accuracy_report, design_grid, main, min_distance_to_segments, regenerate, wake_bands
-from aarwake.tanker import TankerError, default_tanker_path
+from aarwake.shipped import default_table_path
+from aarwake.runtime.table import load_table
+from aarwake.tanker.tablegen import accuracy_report, design_grid, main, min_distance_to_segments, regenerate, wake_bands
+from aarwake.tanker.model import TankerError
+from aarwake.shipped import default_tanker_path
+from aarwake.tanker.layout import line_vortices
 
 #: a coarse grid with the shipped wake: seconds, not tens of seconds
 COARSE = {"grid": {"h_fine_y_m": 1.6, "h_fine_z_m": 1.6, "growth_y": 0.4, "growth_z": 0.4,
@@ -103,7 +106,7 @@ def test_refinement_bands_follow_the_computed_wake(coarse):
 
 
 def test_bands_move_with_the_wake_for_another_tanker():
-    from aarwake.tablegen import compute_wake, read_settings, read_tanker
+    from aarwake.tanker.tablegen import compute_wake, read_settings, read_tanker
 
     small = read_tanker(default_tanker_path(), {"planform": {"span_m": 30.0, "area_m2": 125.0, "kink_y_m": 5.0}})
     ws, gs = read_settings(small)
@@ -162,7 +165,7 @@ def test_atomic_output_writes_whole_files_or_nothing(tmp_path):
     """The one atomic writer of the package: a complete file with a plain file's mode, or the old one."""
     import os
 
-    from aarwake.table import atomic_output
+    from aarwake.files import atomic_output
 
     target = tmp_path / "sub" / "f.bin"
     with atomic_output(target) as fh:
@@ -183,10 +186,10 @@ def test_line_vortices_follow_the_generator_layout(shipped):
     """The marched line vortices read back from the shipped table's segments (meta 'segments_layout')."""
     from dataclasses import replace
 
-    from aarwake.table import WakeTableError
+    from aarwake.runtime.table import WakeTableError
 
     m = shipped.meta
-    lines = shipped.line_vortices()
+    lines = line_vortices(shipped)
     assert lines.first_segment == 3 * m["n_spanwise"] * m["n_chordwise"]  # the wing's legs come first
     assert lines.points_T_m.shape == (m["n_steps"] + 1, m["n_line_vortices"], 3)
     te = lines.points_T_m[0]
@@ -197,12 +200,12 @@ def test_line_vortices_follow_the_generator_layout(shipped):
     assert lines.gamma_m2ps[-1] == np.abs(lines.gamma_m2ps).max()
     assert lines.gamma_m2ps[0] == pytest.approx(-lines.gamma_m2ps[-1], rel=1e-12)  # mirror image
     with pytest.raises(WakeTableError, match="meta lacks n_steps"):
-        replace(shipped, meta={k: v for k, v in m.items() if k != "n_steps"}).line_vortices()
+        line_vortices(replace(shipped, meta={k: v for k, v in m.items() if k != "n_steps"}))
 
 
 def test_a_file_that_is_not_a_zip_archive_is_named_as_such(tmp_path):
     """Not numpy's unpickling message: the table reader says the file is not an .npz (zip) archive."""
-    from aarwake.table import WakeTableError, read_table_meta
+    from aarwake.runtime.table import WakeTableError, read_table_meta
 
     bad = tmp_path / "text.npz"
     bad.write_text("x,y,z\n1,2,3\n")
@@ -229,7 +232,7 @@ def test_the_default_table_is_found_without_the_installed_subpackage(tmp_path):
         "            raise ModuleNotFoundError(name)\n"
         "sys.meta_path.insert(0, Block())\n"
         f"sys.path.insert(0, {str(repo)!r})\n"
-        "from aarwake.table import default_table_path\n"
+        "from aarwake.shipped import default_table_path\n"
         "print(default_table_path())\n"
         f"sys.argv = ['build_fmu.py', '--help']\n"
         f"exec(compile(open({str(repo / 'build_fmu.py')!r}).read(), 'build_fmu.py', 'exec'), {{'__name__': '__main__'}})\n"
@@ -245,7 +248,7 @@ def test_both_interpolation_paths_reproduce_a_trilinear_field_exactly_and_clamp_
     """Trilinear interpolation is exact for any field a + b x + c y + d z + e xy + f yz + g zx + h xyz
     in each cell; on a non-uniform grid, inside and (clamped) outside, for the array path and for
     the one-point path the FMU runs (whose cached cell is exercised by repeats)."""
-    from aarwake.table import WakeTable
+    from aarwake.runtime.table import WakeTable
 
     rng = np.random.default_rng(5)
     axes = [np.cumsum(rng.uniform(0.5, 3.0, n)) - 10.0 for n in (6, 9, 7)]

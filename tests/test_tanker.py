@@ -5,14 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from aarwake.rollup import filament_strengths
-from aarwake import tablegen
-from aarwake.table import default_table_path, read_table_meta
-from aarwake.tablegen import (CostLimits, GridSettings, check_cost, parse_overrides, read_settings, read_tanker,
-                              regenerate)
-from aarwake.tanker import (TankerError, default_tanker_path, isa_atmosphere, load_tanker, planform_sections,
-                            solve_tanker, tanker_from_dict)
-from aarwake.tanker import tomllib
+from aarwake.tanker.rollup import filament_strengths
+from aarwake.tanker import tablegen
+from aarwake.shipped import default_table_path
+from aarwake.runtime.table import read_table_meta
+from aarwake.tanker.tablegen import CostLimits, GridSettings, check_cost, parse_overrides, read_settings, read_tanker, regenerate
+from aarwake.tanker.model import TankerError, isa_atmosphere, load_tanker, planform_sections, solve_tanker, tanker_from_dict
+from aarwake.shipped import default_tanker_path
+from aarwake.tanker.model import tomllib
 
 VC10 = default_tanker_path()
 

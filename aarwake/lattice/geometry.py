@@ -222,7 +222,7 @@ def read_toml(path, what="aircraft file", hint="copy one of aarwake/aircraft/*.t
     """The parsed TOML document at ``path``; ``error`` names the file (as ``what``) if it is absent or not TOML.
 
     The one reader of the project's geometry files: aircraft files here, tanker files in
-    :func:`aarwake.tanker.read_toml_document` (with ``TankerError``). ``hint`` says how to get a
+    :func:`aarwake.tanker.model.read_toml_document` (with ``TankerError``). ``hint`` says how to get a
     file when there is none.
     """
     path = Path(path)

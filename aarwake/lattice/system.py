@@ -37,7 +37,7 @@ FAR_FACTOR = 1.0e4
 #: and its LU factors (16 n^2 bytes) beside :meth:`LatticeSystem.bound_force_influence`, an
 #: (n, n, 3) float64 array and its contiguous copy (48 n^2); during the set-up, the (n, n, 3)
 #: influence array, the normalwash and the LU take 40 n^2. 64 n^2 bytes over 8 GB: about
-#: 11,000 panels. (``aarwake.tablegen``'s cost check uses the same figure.)
+#: 11,000 panels. (``aarwake.tanker.tablegen``'s cost check uses the same figure.)
 MAX_SYSTEM_BYTES = 8.0e9
 SYSTEM_BYTES_PER_PANEL2 = 64
 

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .kernel import row_segment_velocity, segment_velocity
+from ..kernel import row_segment_velocity, segment_velocity
 
 __all__ = ["RolledUpWake", "march_wake", "filament_strengths"]
 

@@ -8,7 +8,7 @@ A tanker file (``aarwake/aircraft/vc10.toml`` is the example to copy) holds
   not of this shape may instead give ``[aircraft]`` and ``[[surfaces]]`` in the lattice core's
   format (:mod:`aarwake.lattice.geometry`).
 - ``[flight]``: Mach number, lift coefficient and pressure altitude (ISA).
-- ``[wake]`` and ``[grid]``: the roll-up and table settings, read by :mod:`aarwake.tablegen`.
+- ``[wake]`` and ``[grid]``: the roll-up and table settings, read by :mod:`aarwake.tanker.tablegen`.
 
 The wing is solved by the shared lattice core (Prandtl-Glauert at the flight Mach number,
 AVL's way) with its angle of attack found by root finding so that the lift coefficient from
@@ -26,22 +26,17 @@ from pathlib import Path
 import numpy as np
 import scipy.optimize
 
-from .lattice import Aircraft, GeometryError, LatticeSystem, Section, Surface, build_lattice, compute_loads
-from .lattice.forces import stability_axes, stability_coefficients
-from .lattice.geometry import aircraft_from_dict, read_toml, tomllib  # noqa: F401 (tomllib: tomli on 3.10)
-from .lattice.system import LatticeTooLargeError, freestream_onset
+from ..lattice import Aircraft, GeometryError, LatticeSystem, Section, Surface, build_lattice, compute_loads
+from ..lattice.forces import stability_axes, stability_coefficients
+from ..lattice.geometry import aircraft_from_dict, read_toml, tomllib  # noqa: F401 (tomllib: tomli on 3.10)
+from ..lattice.system import LatticeTooLargeError, freestream_onset
 
 __all__ = ["TankerError", "TankerFile", "FlightCondition", "TankerSolution", "load_tanker",
-           "planform_sections", "isa_atmosphere", "solve_tanker", "default_tanker_path"]
+           "planform_sections", "isa_atmosphere", "solve_tanker"]
 
 
 class TankerError(GeometryError):
     """A tanker file has a missing or impossible field (the message names the field and file)."""
-
-
-def default_tanker_path() -> Path:
-    """The shipped VC10 file."""
-    return Path(__file__).with_name("aircraft") / "vc10.toml"
 
 
 # ---------------------------------------------------------------------------------- file

@@ -6,7 +6,7 @@ relative to T. The air's velocity relative to it, in tanker axes, is
 
     -V_T x_T + v_w(p)
 
-and in receiver (body) axes L_RT times that (:mod:`aarwake.frames`). Two models give v_w at
+and in receiver (body) axes L_RT times that (:mod:`aarwake.runtime.frames`). Two models give v_w at
 the lattice's points (the control points, where the boundary condition holds, and the
 mid-points of the on-surface vortex legs, where the Kutta-Joukowski forces act):
 
@@ -17,8 +17,8 @@ mid-points of the on-surface vortex legs, where the Kutta-Joukowski forces act):
   plus the equivalent rates applied as a rotation of the air, v = Omega_w x r about the CG:
   wing and tailplane Omega_w = (P1w, Q_w, R1w), fin Omega_w = (P2w, Q_w, R2w)
   (``variant="per_surface"``), or (P1w, Q_w, R1w) on every surface (``variant="p1_everywhere"``).
-  The inputs are the FMU's outputs (:data:`aarwake.single_point.POINT_FIELDS`), whichever source
-  gives them (:mod:`aarwake.trim` has the direct and the FMU source).
+  The inputs are the FMU's outputs (:data:`aarwake.runtime.single_point.POINT_FIELDS`), whichever source
+  gives them (:mod:`aarwake.receiver.trim` has the direct and the FMU source).
 
 If the air turns as a solid body, v = Omega x r, both the exact model and the single-point
 rates give the same onset Omega x r, and a receiver turning at Omega (``body_rate_radps``)
@@ -45,15 +45,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .frames import dcm_receiver_from_tanker
-from .kernel import induced_velocity
-from .lattice import LatticeSystem, batch_loads, build_lattice, load_aircraft
-from .lattice.forces import cross3
-from .lattice.geometry import Aircraft
-from .lattice.panels import FILE_TO_BODY
-from .lattice.system import LatticeTooLargeError
+from ..runtime.frames import dcm_receiver_from_tanker
+from ..kernel import induced_velocity
+from ..lattice import LatticeSystem, batch_loads, build_lattice, load_aircraft
+from ..lattice.forces import cross3
+from ..lattice.geometry import Aircraft
+from ..lattice.panels import FILE_TO_BODY
+from ..lattice.system import LatticeTooLargeError
+from ..tanker.layout import row_layout
 
-__all__ = ["Receiver", "FlightCondition", "flight_condition", "coefficients", "default_receiver_path",
+__all__ = ["Receiver", "FlightCondition", "flight_condition", "coefficients",
            "SINGLE_POINT_VARIANTS", "GRAVITY_MPS2", "ReceiverError", "attitude_dcm"]
 
 #: standard gravity, m/s^2
@@ -65,13 +66,6 @@ SINGLE_POINT_VARIANTS = ("per_surface", "p1_everywhere")
 
 class ReceiverError(ValueError):
     """A receiver file or a flight condition that cannot be used, with what is wrong."""
-
-
-def default_receiver_path() -> Path:
-    """The shipped Tornado file, ``aarwake/aircraft/tornado.toml``."""
-    from importlib.resources import files
-
-    return Path(str(files("aarwake.aircraft") / "tornado.toml"))
 
 
 @dataclass(frozen=True)
@@ -101,7 +95,7 @@ def flight_condition(table, V_tanker_mps=None) -> FlightCondition:
     if "rho_kgpm3" in meta:
         rho = float(meta["rho_kgpm3"])
     elif "altitude_m" in meta:
-        from .tanker import isa_atmosphere
+        from ..tanker.model import isa_atmosphere
 
         rho = isa_atmosphere(float(meta["altitude_m"]))[2]
     else:
@@ -198,7 +192,7 @@ class Receiver:
         """
         pts = self.points_T_m(position_T_m, L_RT)
         v = induced_velocity(pts.reshape(-1, 3), table.segments_m, np.asarray(table.gamma_m, float) * V_tanker_mps,
-                             float(table.meta["delta_m"]), rows=table.row_layout())
+                             float(table.meta["delta_m"]), rows=row_layout(table))
         return v.reshape(pts.shape)
 
     def exact_onset(self, wake_T_mps, L_RT, V_tanker_mps, body_rate_radps=None):

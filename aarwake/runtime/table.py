@@ -1,6 +1,6 @@
-"""The wake-table file: load, validate, interpolate, save atomically. numpy only.
+"""The wake-table file: load, validate, interpolate (what the FMU needs). numpy only.
 
-File contract (CONVENTIONS.md), an ``.npz`` archive:
+File contract (docs/table_format.md, docs/conventions.md), an ``.npz`` archive:
 
     x, y, z     (n,) each        strictly increasing grid coordinates, m, tanker axes
     vel         (nx, ny, nz, 3)  induced (U, V, W) / V_ref, tanker axes
@@ -19,24 +19,22 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 import zipfile
 from bisect import bisect_right
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["WakeTableError", "WakeTable", "load_table", "read_table_meta", "REQUIRED_META", "atomic_output",
-           "write_npz_atomically", "LineVortices", "segment_rows"]
+from .errors import AarwakeError
+
+__all__ = ["WakeTableError", "WakeTable", "load_table", "read_table_meta", "REQUIRED_META", "TABLE_KEYS"]
 
 #: meta fields every table must carry (more are allowed)
 REQUIRED_META = ("V_ref_mps", "span_m")
 
 
-class WakeTableError(ValueError):
+class WakeTableError(AarwakeError):
     """A wake-table file is missing, unreadable or breaks the file contract."""
 
 
@@ -187,85 +185,9 @@ class WakeTable:
                                    1.0 / (az[iz + 1] - az[iz]), block)
         return np.dot(_corner_weights(tx, ty, tz, scale), block), inside
 
-    # ------------------------------------------------------------------ the wake's line vortices
-    def line_vortices(self) -> "LineVortices":
-        """The marched line vortices, read back from the segments by the generator's layout.
-
-        ``aarwake regenerate`` stores the wing's on-surface legs, then the marched wake row by row
-        (``n_line_vortices`` segments a row, ``n_steps`` rows), then one far-wake extension per
-        line vortex (meta 'segments_layout'); with 'n_line_vortices' and 'n_steps' in meta that
-        says which line vortex each segment belongs to. :class:`WakeTableError` (a ValueError)
-        if meta lacks them or the segments do not follow the layout.
-        """
-        meta = self.meta
-        missing = [k for k in ("n_line_vortices", "n_steps") if k not in meta]
-        if missing:
-            _fail(self.source, f"meta lacks {', '.join(missing)}: the line vortices are read from the segment "
-                  "layout of 'aarwake regenerate' (meta 'segments_layout'), which this table does not record")
-        try:
-            n_f, n_steps = int(meta["n_line_vortices"]), int(meta["n_steps"])
-        except (TypeError, ValueError):
-            _fail(self.source, "meta 'n_line_vortices' and 'n_steps' must be whole numbers")
-        seg = np.asarray(self.segments_m, float)
-        first = seg.shape[0] - n_f * (n_steps + 1)
-        if n_f < 1 or n_steps < 1 or first < 0:
-            _fail(self.source, f"{seg.shape[0]} segments, fewer than the layout in meta needs "
-                  f"({n_f} line vortices x ({n_steps} steps + 1 extension))")
-        rows = seg[first:first + n_steps * n_f].reshape(n_steps, n_f, 2, 3)
-        if not np.allclose(rows[1:, :, 0], rows[:-1, :, 1], atol=1e-9):
-            _fail(self.source, "the marched segments are not chained row by row as meta 'segments_layout' says")
-        points = np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0)
-        gamma = np.asarray(self.gamma_m, float)[first:first + n_f] * self.V_ref_mps
-        return LineVortices(first, points, gamma)
-
-    def row_layout(self):
-        """(first, n_rows, n_f) of the marched wake's chained rows in ``segments`` (the ``rows``
-        argument of :func:`aarwake.kernel.induced_velocity`), or None for a table whose meta does
-        not record the layout or whose segments do not follow it (then every segment goes
-        through the general kernel)."""
-        try:
-            lines = self.line_vortices()
-            layout = (lines.first_segment, lines.points_T_m.shape[0] - 1, lines.n)
-            segment_rows(self.segments_m, self.gamma_m, *layout)  # chained exactly, gamma constant
-        except (WakeTableError, ValueError):
-            return None
-        return layout
-
-    # ------------------------------------------------------------------ files
-    def save(self, path):
-        """Write the table to ``path`` (.npz) atomically: a complete file or none at all."""
-        path = Path(path)
-        arrays = dict(
-            x=np.asarray(self.x_m, float), y=np.asarray(self.y_m, float), z=np.asarray(self.z_m, float),
-            vel=np.asarray(self.vel), grad=np.asarray(self.grad),
-            segments=np.asarray(self.segments_m, float), gamma=np.asarray(self.gamma_m, float),
-            meta=np.array(json.dumps(self.meta, sort_keys=True)),
-        )
-        write_npz_atomically(path, arrays)
-
     @classmethod
     def load(cls, path) -> "WakeTable":
         return load_table(path)
-
-
-@dataclass(frozen=True)
-class LineVortices:
-    """A table's marched line vortices (:meth:`WakeTable.line_vortices`), tanker axes.
-
-    first_segment: index in ``segments`` of the first marched segment (those before it are the
-    wing's on-surface legs); points_T_m (n_steps + 1, n_f, 3), m: row 0 at the trailing edge,
-    row k k steps downstream, line vortices in the generator's order (port to starboard at the
-    trailing edge); gamma_m2ps (n_f,): each one's circulation, positive by the right-hand rule
-    about the downstream direction -x.
-    """
-
-    first_segment: int
-    points_T_m: np.ndarray
-    gamma_m2ps: np.ndarray
-
-    @property
-    def n(self) -> int:
-        return self.points_T_m.shape[1]
 
 
 #: the corners (di, dj, dk) of a grid cell in the order both interpolation paths use: z fastest,
@@ -301,63 +223,7 @@ def _cell(axis, q):
     return i, (q - a) / (axis[i + 1] - a)
 
 
-def segment_rows(segments, gamma, first, n_rows, n_f):
-    """The nodes ((n_rows + 1) * n_f, 3) and circulations (n_f,) of the row-major chained rows
-    ``segments[first:first + n_rows * n_f]``, for :func:`aarwake.kernel.row_segment_velocity`; ValueError if
-    those segments are not chained row to row or their circulation changes along a line vortex."""
-    s = np.asarray(segments, dtype=np.float64)
-    g = np.asarray(gamma, dtype=np.float64).reshape(-1)
-    end = first + n_rows * n_f
-    if first < 0 or n_rows < 1 or n_f < 1 or end > s.shape[0]:
-        raise ValueError(f"rows ({first}, {n_rows}, {n_f}) do not fit in {s.shape[0]} segments")
-    rows = s[first:end].reshape(n_rows, n_f, 2, 3)
-    if n_rows > 1 and not np.array_equal(rows[1:, :, 0], rows[:-1, :, 1]):
-        raise ValueError("the rows' segments are not chained: segment (k, f) must end where (k + 1, f) starts")
-    g_rows = g[first:end].reshape(n_rows, n_f)
-    if not np.array_equal(g_rows, np.broadcast_to(g_rows[0], g_rows.shape)):
-        raise ValueError("the rows' circulation changes along a line vortex")
-    nodes = np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0).reshape(-1, 3)
-    return nodes, np.ascontiguousarray(g_rows[0])
-
-
-
-@contextmanager
-def atomic_output(path):
-    """Write a file atomically: ``with atomic_output(path) as fh: fh.write(...)``.
-
-    Yields a binary file open on a temporary file beside ``path`` (its folder is created). On a
-    clean exit the data is flushed to disk, the file gets the mode a plain ``open()`` would give
-    it (0666 & ~umask; mkstemp makes 0600) and is renamed over ``path``, so readers see the old
-    file or the complete new one, never a part. On an exception the temporary file is removed
-    and ``path`` is left as it was. Every file the package writes goes through here.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
-def write_npz_atomically(path, arrays: dict):
-    """np.savez_compressed of ``arrays`` to ``path`` through :func:`atomic_output`."""
-    with atomic_output(path) as fh:
-        np.savez_compressed(fh, **arrays)
-
-
-_KEYS = ("x", "y", "z", "vel", "grad", "segments", "gamma", "meta")
+TABLE_KEYS = ("x", "y", "z", "vel", "grad", "segments", "gamma", "meta")
 
 
 def _check_meta(src, meta):
@@ -405,7 +271,7 @@ def read_table_meta(path) -> dict:
     path = _readable_archive(path)
     try:
         with np.load(path, allow_pickle=False) as npz:
-            missing = [k for k in _KEYS if k not in npz.files]
+            missing = [k for k in TABLE_KEYS if k not in npz.files]
             if missing:
                 _fail(path, f"missing key(s) {', '.join(missing)}")
             meta_array = npz["meta"]
@@ -426,7 +292,7 @@ def load_table(path) -> WakeTable:
             data = {k: npz[k] for k in npz.files}
     except Exception as exc:  # zipfile, pickle and format errors alike
         _fail(path, f"not a readable .npz archive ({type(exc).__name__}: {exc})")
-    missing = [k for k in _KEYS if k not in data]
+    missing = [k for k in TABLE_KEYS if k not in data]
     if missing:
         _fail(path, f"missing key(s) {', '.join(missing)}")
     meta = _parse_meta(path, data["meta"])
@@ -436,21 +302,3 @@ def load_table(path) -> WakeTable:
     )
 
 
-#: file name of the shipped VC10 table inside ``wake_tables/``
-DEFAULT_TABLE_NAME = "vc10_m0544_cl0335.npz"
-
-
-def default_table_path() -> Path:
-    """Path of the shipped default table (VC10, M = 0.544, CL = 0.335).
-
-    In a source checkout the table is ``wake_tables/`` beside the package, which is where it is
-    found first: run from the checkout's root (``python build_fmu.py``, ``python -m aarwake...``),
-    the source ``aarwake/`` shadows an installed copy and has no ``aarwake.wake_tables``
-    subpackage, which only the installed package maps (pyproject's package-dir).
-    """
-    path = Path(__file__).resolve().parent.parent / "wake_tables" / DEFAULT_TABLE_NAME
-    if path.is_file():
-        return path
-    from importlib.resources import files  # lazy: the FMU's runtime never needs it
-
-    return Path(str(files("aarwake.wake_tables") / DEFAULT_TABLE_NAME))

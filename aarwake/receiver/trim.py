@@ -21,7 +21,7 @@ sample points' positions (and of the rates) on the pitch, which the outer loop r
 
 Single-point sources (the one-line switch of the study, :func:`single_point_source`):
 
-- :class:`DirectSinglePoint`: :func:`aarwake.single_point.single_point` on the table, the same
+- :class:`DirectSinglePoint`: :func:`aarwake.runtime.single_point.single_point` on the table, the same
   numpy code the FMU runs;
 - :class:`FmuSinglePoint`: fmpy co-simulation of the FMU, one communication step per
   position and attitude (the tests check that both agree to round-off).
@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .receiver import Receiver, attitude_dcm, coefficients
-from .single_point import POINT_FIELDS, POINT_OUTPUTS, single_point
+from .model import Receiver, attitude_dcm, coefficients
+from ..runtime.single_point import POINT_FIELDS, POINT_OUTPUTS, single_point
 
 __all__ = ["TrimResult", "ExactWake", "SinglePointWake", "DirectSinglePoint", "FmuSinglePoint",
            "single_point_source", "trim", "free_flight_trim", "TrimError", "POINT_FIELDS"]
@@ -125,7 +125,7 @@ def single_point_source(kind, table, fmu_path=None, table_path=""):
     """``"direct"`` (in-process numpy) or ``"fmu"`` (fmpy co-simulation of ``fmu_path``).
 
     For ``"fmu"`` without ``fmu_path`` the FMU is built from the table's file (``table.source``)
-    into a temporary folder (:func:`aarwake.fmu.build_fmu`, about 2 s), so the single-point inputs
+    into a temporary folder (:func:`aarwake.fmus.build_fmu`, about 2 s), so the single-point inputs
     come from the very table the exact model uses.
     """
     if kind == "direct":
@@ -134,7 +134,7 @@ def single_point_source(kind, table, fmu_path=None, table_path=""):
         if fmu_path is None:
             import tempfile
 
-            from .fmu import build_fmu
+            from ..fmus.build import build_fmu
 
             folder = tempfile.mkdtemp(prefix="aarwake-study-fmu-")
             fmu_path = build_fmu(table.source, f"{folder}/AARWake.fmu")

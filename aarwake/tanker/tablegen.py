@@ -7,13 +7,13 @@
    a bad field stops here with an error naming it and the file, before anything is written),
    and estimate the run's time and memory from the settings (:func:`check_cost`): a run beyond
    :class:`CostLimits` (30 min, 8 GB by default) stops here too, naming the fields that drive it;
-2. solve the wing on the lattice core (:func:`aarwake.tanker.solve_tanker`);
-3. march the free wake (:func:`aarwake.rollup.march_wake`);
+2. solve the wing on the lattice core (:func:`aarwake.tanker.model.solve_tanker`);
+3. march the free wake (:func:`aarwake.tanker.rollup.march_wake`);
 4. design a non-uniform tensor grid from the computed wake (:func:`design_grid`);
 5. sample the induced velocity and its analytic gradient at every node with the kernel of
    CONVENTIONS.md summed over exactly the segments stored in the file (wing on-surface legs,
    marched wake, far-wake extension), divided by V_ref;
-6. write the table atomically (:meth:`aarwake.table.WakeTable.save`), every setting in meta.
+6. write the table atomically (:func:`aarwake.files.save_table`), every setting in meta.
 
 The run is deterministic: no random numbers, and the kernel sums each point's segments in a
 fixed order, so the same code, machine and software give the same file bit for bit; a
@@ -29,7 +29,7 @@ the field's streamwise variation near the wing, well upstream of the table's dom
 
 Command line (``aarwake regenerate`` is the same through the shared CLI)::
 
-    python -m aarwake.tablegen [TANKER.toml] [-o OUT.npz] [--set wake.rollup_spans=3 ...]
+    python -m aarwake.tanker.tablegen [TANKER.toml] [-o OUT.npz] [--set wake.rollup_spans=3 ...]
                                [--max-minutes M] [--max-memory-gb G]
 """
 
@@ -47,13 +47,15 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
-from . import __version__
-from .kernel import segment_velocity_gradient
-from .lattice.system import SYSTEM_BYTES_PER_PANEL2
+from .. import __version__
+from ..kernel import segment_velocity_gradient
+from ..lattice.system import SYSTEM_BYTES_PER_PANEL2
 from .rollup import RolledUpWake, filament_strengths, march_wake
-from .table import WakeTable, default_table_path
-from .tanker import (TankerError, TankerFile, TankerSolution, default_tanker_path, load_tanker, read_toml_document,
-                     solve_tanker, tanker_from_dict)
+from ..runtime.table import WakeTable
+from ..shipped import default_table_path
+from .model import TankerError, TankerFile, TankerSolution, load_tanker, read_toml_document, solve_tanker, tanker_from_dict
+from ..shipped import default_tanker_path
+from ..files import save_table
 
 __all__ = ["WakeSettings", "GridSettings", "read_settings", "CostLimits", "CostEstimate", "estimate_cost",
            "check_cost", "compute_wake", "design_grid", "sample_grid",
@@ -340,7 +342,7 @@ def check_cost(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettin
     raise TankerError(f"tanker file {tanker.source}: this regeneration would take "
                       f"{' and '.join(text for text, _ in over)}, estimated from the settings before "
                       f"starting: {detail}. For a deliberate big run raise the limits "
-                      f"(aarwake regenerate or python -m aarwake.tablegen with --max-minutes M --max-memory-gb G)")
+                      f"(aarwake regenerate or python -m aarwake.tanker.tablegen with --max-minutes M --max-memory-gb G)")
 
 
 # ---------------------------------------------------------------------------------- wake
@@ -550,7 +552,7 @@ def build_table(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSetti
                            "then one far-wake extension per line vortex",
         "compressibility": "Prandtl-Glauert in the wing solution only; the table is the incompressible "
                            "kernel sum over the physical segments",
-        "generator": f"aarwake.tablegen {__version__}",
+        "generator": f"aarwake.tanker.tablegen {__version__}",
         "settings": {"wake": wake_settings.__dict__, "grid": {k: (list(v) if isinstance(v, tuple) else v)
                                                               for k, v in grid.__dict__.items()}},
         "grid_shape": [len(x), len(y), len(z)],
@@ -601,7 +603,7 @@ def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True,
         table.meta["accuracy"], _ = accuracy_report(table, accuracy_points)
         table.timings_s["accuracy"] = time.perf_counter() - ta
     t1 = time.perf_counter()
-    table.save(out_path)
+    save_table(table, out_path)
     table.timings_s["write"] = time.perf_counter() - t1
     table.timings_s["total"] = time.perf_counter() - t0
     return table
@@ -712,7 +714,7 @@ def parse_overrides(items) -> dict:
     For :func:`regenerate`'s ``overrides``; a malformed item raises :class:`TankerError` saying
     what is wrong and how to write it.
     """
-    from .lattice.geometry import tomllib
+    from ..lattice.geometry import tomllib
 
     out = {}
     for item in items or ():
@@ -731,8 +733,8 @@ def parse_overrides(items) -> dict:
 
 
 def main(argv=None):
-    """``python -m aarwake.tablegen``: regenerate a wake table from a tanker file."""
-    ap = argparse.ArgumentParser(prog="python -m aarwake.tablegen", description=__doc__.split("\n\n")[0])
+    """``python -m aarwake.tanker.tablegen``: regenerate a wake table from a tanker file."""
+    ap = argparse.ArgumentParser(prog="python -m aarwake.tanker.tablegen", description=__doc__.split("\n\n")[0])
     ap.add_argument("tanker", nargs="?", default=None,
                     help=f"tanker TOML file (default: the shipped {default_tanker_path().name})")
     ap.add_argument("-o", "--output", default=None,

@@ -31,24 +31,29 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
-from . import __version__
-from . import frames, single_point, table
-from .table import atomic_output, load_table
+from .. import __version__
+from .. import runtime
+from ..runtime import variables as declared
+from ..files import atomic_output
+from ..runtime.table import load_table
+from ..shipped import fmu_source_path
+from ..files import save_table
 
 __all__ = [
-    "MODEL_NAME", "INPUT_NAMES", "OUTPUT_NAMES", "UNITS", "FmuBuildError",
+    "MODEL_NAME", "VARIABLES", "INPUT_NAMES", "OUTPUT_NAMES", "UNITS", "FmuBuildError", "runtime_modules",
     "default_fmu_path", "slave_source_path", "build_fmu", "complete_model_description",
     "input_signals", "simulate", "horseshoe_table",
 ]
 
 #: model name and model identifier (the FMU's binary is named after it)
-MODEL_NAME = "AARWake"
-INPUT_NAMES = ("x", "y", "z", "phi", "theta", "psi")
-OUTPUT_NAMES = single_point.POINT_FIELDS
+MODEL_NAME = declared.SINGLE_POINT_MODEL
+VARIABLES = declared.variables_of(MODEL_NAME)
+INPUT_NAMES = declared.names(VARIABLES, "input")
+OUTPUT_NAMES = declared.names(VARIABLES, "output")
 #: the units in UnitDefinitions: name -> SI base-unit exponents
-UNITS = {"m": {"m": "1"}, "rad": {"rad": "1"}, "m/s": {"m": "1", "s": "-1"}, "rad/s": {"rad": "1", "s": "-1"}}
-#: the package modules embedded in the FMU (copied verbatim)
-RUNTIME_MODULES = (table, frames, single_point)
+UNITS = declared.UNITS
+#: the package's runtime folder, embedded in the FMU verbatim (every module of it)
+RUNTIME_PACKAGE_DIR = Path(runtime.__file__).resolve().parent
 RUNTIME_DIR = "aarwake_fmu_runtime"
 TABLE_FILE = "wake_table.npz"
 SLAVE_MODULE = "aarwake_wake_slave"
@@ -65,24 +70,16 @@ def default_fmu_path() -> Path:
 
 def slave_source_path() -> Path:
     """``fmu_src/aarwake_wake_slave.py`` of the source tree the package is installed from."""
-    path = Path(__file__).resolve().parent.parent / "fmu_src" / f"{SLAVE_MODULE}.py"
-    if not path.is_file():
-        # a non-editable install carries fmu_src/ as the package data aarwake.fmu_src
-        from importlib.resources import files
-
-        path = Path(str(files("aarwake.fmu_src") / f"{SLAVE_MODULE}.py"))
+    path = fmu_source_path(f"{SLAVE_MODULE}.py")
     if not path.is_file():
         raise FmuBuildError(f"the FMU's slave source {path} is missing: build the FMU from a source "
                             "checkout of aarwake (pip install -e .)")
     return path
 
 
-def _slave_units(slave_path: Path) -> dict:
-    """REAL_UNITS of the slave source (name -> unit), read without touching sys.modules."""
-    spec = importlib.util.spec_from_file_location("_aarwake_slave_units", slave_path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return dict(module.REAL_UNITS)
+def runtime_modules() -> list:
+    """The ``.py`` files of :mod:`aarwake.runtime` (what the FMU embeds), sorted by name."""
+    return sorted(RUNTIME_PACKAGE_DIR.glob("*.py"))
 
 
 def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
@@ -102,13 +99,10 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
     output_path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="aarwake_fmu_") as work:
         work = Path(work)
-        runtime = work / RUNTIME_DIR
-        runtime.mkdir()
-        (runtime / "__init__.py").write_text(
-            f'"""aarwake {__version__} numpy-only runtime embedded in the {MODEL_NAME} FMU: verbatim copies of '
-            f'the package\'s {", ".join(Path(m.__file__).name for m in RUNTIME_MODULES)}."""\n')
-        for module in RUNTIME_MODULES:
-            shutil.copy2(module.__file__, runtime / Path(module.__file__).name)
+        runtime_copy = work / RUNTIME_DIR
+        runtime_copy.mkdir()
+        for module in runtime_modules():
+            shutil.copy2(module, runtime_copy / module.name)
         embedded_table = work / TABLE_FILE
         shutil.copy2(table_path, embedded_table)
         (work / "aarwake_fmu_build.json").write_text(json.dumps({
@@ -119,7 +113,7 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         saved_path, saved_module = list(sys.path), sys.modules.get(SLAVE_MODULE)
         try:
             FmuBuilder.build_FMU(slave_path, dest=raw_fmu,
-                                 project_files=[runtime, embedded_table, work / "aarwake_fmu_build.json"])
+                                 project_files=[runtime_copy, embedded_table, work / "aarwake_fmu_build.json"])
         finally:
             # pythonfmu puts fmu_src on sys.path and imports the slave: undo, so the host's
             # imports stay as they were
@@ -129,8 +123,7 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
             else:
                 sys.modules[SLAVE_MODULE] = saved_module
         # pythonfmu writes starts with 16 digits; these two must round-trip exactly
-        complete_model_description(raw_fmu, units=_slave_units(slave_path),
-                                   starts={"V_tanker": loaded.V_ref_mps, "x": -loaded.span_m})
+        complete_model_description(raw_fmu, VARIABLES, loaded.meta)
         with atomic_output(output_path) as out, open(raw_fmu, "rb") as src:
             shutil.copyfileobj(src, out)
     if not quiet:
@@ -140,15 +133,16 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
 
 
 # ---------------------------------------------------------------------- model description
-def complete_model_description(fmu_path, units: dict, starts: dict | None = None) -> None:
+def complete_model_description(fmu_path, variables, meta: dict) -> None:
     """Complete pythonfmu's modelDescription.xml inside ``fmu_path`` and rewrite the zip atomically.
 
-    Adds UnitDefinitions (m, rad, m/s, rad/s), the unit of every Real (``units``: name -> unit),
-    ModelStructure/InitialUnknowns (every output, which is calculated at initialization), writes
-    the Real start values in ``starts`` (name -> float) with all 17 digits, and checks that every
-    variable has a description and that a DefaultExperiment is present.
+    ``variables`` is the FMU's declaration (:mod:`aarwake.runtime.variables`), ``meta`` the
+    embedded table's meta. Checks that the slave registered exactly the declared variables (name,
+    value reference, causality, variability, type, description), then adds UnitDefinitions, the
+    declared unit of every Real, ModelStructure/InitialUnknowns (every output, which is
+    calculated at initialization) and the table-dependent Real starts with all 17 digits, and
+    checks that a DefaultExperiment is present.
     """
-    starts = dict(starts or {})
     fmu_path = Path(fmu_path)
     with zipfile.ZipFile(fmu_path) as zf:
         entries = [(info, zf.read(info)) for info in zf.infolist()]
@@ -158,7 +152,7 @@ def complete_model_description(fmu_path, units: dict, starts: dict | None = None
     root = ET.fromstring(entries[md_index][1])
 
     unit_defs = ET.Element("UnitDefinitions")
-    for name, exponents in UNITS.items():
+    for name, exponents in declared.UNITS.items():
         unit = ET.SubElement(unit_defs, "Unit", name=name)
         ET.SubElement(unit, "BaseUnit", exponents)
     # schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, DefaultExperiment, ...
@@ -169,31 +163,30 @@ def complete_model_description(fmu_path, units: dict, starts: dict | None = None
 
     if root.find("DefaultExperiment") is None:
         raise FmuBuildError("the slave defines no DefaultExperiment")
-    variables = root.find("ModelVariables")
+    registered = list(root.find("ModelVariables"))
+    if [v.get("name") for v in registered] != [v.name for v in variables]:
+        raise FmuBuildError(f"the slave registered {[v.get('name') for v in registered]}, the declaration "
+                            f"says {[v.name for v in variables]}")
+    starts = declared.start_values(variables, meta)
     output_indices = []
-    for index, var in enumerate(variables, start=1):
-        name = var.get("name")
-        if not var.get("description"):
-            raise FmuBuildError(f"variable '{name}' has no description in the slave")
-        real = var.find("Real")
-        if real is not None:
-            if name not in units:
-                raise FmuBuildError(f"Real variable '{name}' has no unit in the slave's REAL_UNITS")
-            if units[name] not in UNITS:
-                raise FmuBuildError(f"unit '{units[name]}' of '{name}' is not among {sorted(UNITS)}")
-            real.set("unit", units[name])
-            if name in starts:
-                if real.get("start") is None:
-                    raise FmuBuildError(f"variable '{name}' has no start value to set")
-                if float(real.get("start")) != float(f"{starts[name]:.16g}"):  # pythonfmu's rounding
-                    raise FmuBuildError(f"start of '{name}' is {real.get('start')} in the slave, "
-                                        f"{starts[name]!r} from the table")
-                real.set("start", repr(float(starts.pop(name))))
-        if var.get("causality") == "output":
+    for index, (xml, var) in enumerate(zip(registered, variables), start=1):
+        seen = (int(xml.get("valueReference")), xml.get("causality"), xml.get("variability", "continuous"),
+                xml[0].tag, xml.get("description"))
+        if seen != (index - 1, var.causality, var.variability, var.type, var.description):
+            raise FmuBuildError(f"variable '{var.name}' in the slave is {seen}, the declaration says "
+                                f"{(index - 1, var.causality, var.variability, var.type, var.description)}")
+        if var.type == "Real":
+            xml[0].set("unit", var.unit)
+            if var.start_from is not None:
+                if xml[0].get("start") is None:
+                    raise FmuBuildError(f"variable '{var.name}' has no start value to set")
+                if float(xml[0].get("start")) != float(f"{starts[var.name]:.16g}"):  # pythonfmu's rounding
+                    raise FmuBuildError(f"start of '{var.name}' is {xml[0].get('start')} in the slave, "
+                                        f"{starts[var.name]!r} from the table")
+                xml[0].set("start", repr(float(starts[var.name])))
+        if var.causality == "output":
             output_indices.append(index)
 
-    if starts:
-        raise FmuBuildError(f"no Real variables named {sorted(starts)} to set the start of")
     structure = root.find("ModelStructure")
     for old in structure.findall("InitialUnknowns"):
         structure.remove(old)
@@ -256,9 +249,9 @@ def horseshoe_table(path, spacing_m=1.5, *, core_spacing_m=0.25, growth=0.05, V_
     graded one: ``core_spacing_m`` within 1 m of the trailing vortices in y and z, growing by
     ``growth`` per metre away from them up to ``spacing_m`` (x is uniform at ``spacing_m``).
     """
-    from .kernel import induced_velocity_gradient  # numba: only here, never in the FMU
-    from .table import WakeTable
-    from .tablegen import _graded_axis
+    from ..kernel import induced_velocity_gradient  # numba: only here, never in the FMU
+    from ..runtime.table import WakeTable
+    from ..tanker.tablegen import _graded_axis
 
     semi_m = np.pi / 4 * span_m / 2
     length_m = 5 * span_m
@@ -278,8 +271,8 @@ def horseshoe_table(path, spacing_m=1.5, *, core_spacing_m=0.25, growth=0.05, V_
         x_m=axes[0], y_m=axes[1], z_m=axes[2], vel=vel.reshape(shape + (3,)), grad=grad.reshape(shape + (3, 3)),
         segments_m=segments_m, gamma_m=gamma_m,
         meta={"tanker": "horseshoe stand-in (not the VC10 table)", "V_ref_mps": V_ref_mps, "span_m": span_m,
-              "area_m2": area_m2, "CL": CL, "delta_m": delta_m, "generator": f"aarwake.fmu.horseshoe_table {__version__}",
+              "area_m2": area_m2, "CL": CL, "delta_m": delta_m, "generator": f"aarwake.fmus.build.horseshoe_table {__version__}",
               "settings": {"spacing_m": spacing_m, "core_spacing_m": core_spacing_m, "growth": growth}},
         source=str(path))
-    result.save(path)
+    save_table(result, path)
     return result

@@ -2,7 +2,7 @@
 
 Path of a sample: receiver CG position in tanker axes -> table interpolation (tanker axes,
 velocity / V_ref and gradient / V_ref) -> scaling by the tanker's true airspeed -> L_RT
-transform to receiver axes (:mod:`aarwake.frames`) -> the equivalent rates below. numpy only:
+transform to receiver axes (:mod:`aarwake.runtime.frames`) -> the equivalent rates below. numpy only:
 the FMU runs exactly this code.
 
 Equivalent rates (receiver axes, rad/s), with G[i, j] = d v_j / d x_i (CONVENTIONS.md):
@@ -24,8 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frames import (dcm_receiver_from_tanker, dcm_rows, gradient_to_receiver, to_receiver_point,
-                     velocity_to_receiver)
+from .frames import dcm_receiver_from_tanker, dcm_rows, gradient_to_receiver, to_receiver_point, velocity_to_receiver
 
 __all__ = ["EquivalentRates", "equivalent_rates", "SinglePointSample", "single_point", "POINT_OUTPUTS",
            "POINT_FIELDS", "single_point_floats"]
@@ -75,7 +74,7 @@ class SinglePointSample:
 def single_point(table, position_T_m, phi_rad, theta_rad, psi_rad, V_tanker_mps=None) -> SinglePointSample:
     """Evaluate the single-point model for receiver CG positions (..., 3) in tanker axes, m.
 
-    ``table`` is a :class:`aarwake.table.WakeTable`; ``V_tanker_mps`` defaults to the table's
+    ``table`` is a :class:`aarwake.runtime.table.WakeTable`; ``V_tanker_mps`` defaults to the table's
     V_ref (velocities scale with V_tanker / V_ref at fixed CL and Mach).
     """
     V = table.V_ref_mps if V_tanker_mps is None else float(V_tanker_mps)

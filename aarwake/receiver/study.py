@@ -3,7 +3,7 @@
 The receiver (the Tornado of ``aarwake/aircraft/tornado.toml`` by default) is placed one tanker
 span behind the tanker's wing apex, zero yaw and bank, on a map of positions over the Oyz plane
 from the centreline to beyond the tanker's wing tip at several heights. At every position it
-is trimmed (pitch, controls neutral, lift = weight; :mod:`aarwake.trim`) in three models:
+is trimmed (pitch, controls neutral, lift = weight; :mod:`aarwake.receiver.trim`) in three models:
 
 - ``exact``: the wake's velocity at every lattice point (:mod:`aarwake.receiver`);
 - ``sp``: the single-point model, the FMU's outputs with per-surface rates (wing and tailplane
@@ -30,7 +30,7 @@ features, region extents and the summary), ``span_ratio.csv`` and the plots ``fi
 (the note's Fig. 4), ``dCl_map.png`` (|dCl| against the 0.001 criterion, regions drawn) and
 ``span_ratio.png``. Command line (``aarwake study`` checks its paths and forwards to it)::
 
-    python -m aarwake.study [--table T.npz] [--receiver R.toml] [-o OUT_DIR] [--single-point direct|fmu]
+    python -m aarwake.receiver.study [--table T.npz] [--receiver R.toml] [-o OUT_DIR] [--single-point direct|fmu]
 """
 
 from __future__ import annotations
@@ -47,7 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .table import atomic_output
+from ..files import atomic_output
+from ..tanker.layout import line_vortices
 
 __all__ = ["WakeFeatures", "wake_features", "StudySettings", "map_positions", "run_map", "classify",
            "feature_distances", "near_a_vortex", "summarise", "span_ratio_study", "run_study", "plot_study", "main",
@@ -124,11 +125,11 @@ def wake_features(table, x_T_m=None, box_m=None, h_m=None) -> WakeFeatures:
     in a box of half-width ``box_m`` (default 0.1 tanker span) around the starboard tip's line
     vortex, sampled every ``h_m`` (default delta / 3).
     """
-    from .kernel import induced_velocity_gradient  # numba: lazy, so the CLI's --help can read StudySettings
+    from ..kernel import induced_velocity_gradient  # numba: lazy, so the CLI's --help can read StudySettings
 
     b = table.span_m
     x0 = -b if x_T_m is None else float(x_T_m)
-    lines = table.line_vortices()
+    lines = line_vortices(table)
     pts, gamma = lines.points_T_m, lines.gamma_m2ps
     cross = _crossing(pts, x0)
     te = pts[0]
@@ -215,7 +216,7 @@ def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True,
     differences ``d<coeff>_sp`` = sp - exact (and ``_sp1``, and ``dCY_fin_sp`` ...),
     ``dtheta_deg_sp``, and ``timings_s`` (a dict), ``outer_iterations`` (a dict).
     """
-    from .receiver import flight_condition
+    from .model import flight_condition
     from .trim import ExactWake, SinglePointWake, panel_coefficients, trim
 
     fc = flight_condition(table)
@@ -406,8 +407,8 @@ def span_ratio_study(receiver_path, table, features, source, settings: StudySett
     Returns a list of rows (dicts): ratio, span, scale, the error statistics over the map and
     per region, the fraction of positions over the criterion.
     """
-    from .lattice import load_aircraft
-    from .receiver import Receiver, flight_condition
+    from ..lattice import load_aircraft
+    from .model import Receiver, flight_condition
 
     fc = flight_condition(table)
     base = load_aircraft(receiver_path)
@@ -437,7 +438,7 @@ def span_ratio_study(receiver_path, table, features, source, settings: StudySett
 
 # ---------------------------------------------------------------------------------- files
 def _atomic_write(path, data: bytes):
-    """Write ``data`` to ``path`` atomically (:func:`aarwake.table.atomic_output`); returns the path."""
+    """Write ``data`` to ``path`` atomically (:func:`aarwake.files.atomic_output`); returns the path."""
     with atomic_output(path) as fh:
         fh.write(data)
     return Path(path)
@@ -612,8 +613,10 @@ def run_study(table_path=None, receiver_path=None, out_dir="study", settings: St
 
     ``table_path`` defaults to the shipped VC10 table, ``receiver_path`` to the shipped Tornado.
     """
-    from .receiver import Receiver, default_receiver_path, flight_condition
-    from .table import default_table_path, load_table
+    from .model import Receiver, flight_condition
+    from ..shipped import default_receiver_path
+    from ..shipped import default_table_path
+    from ..runtime.table import load_table
     from .trim import single_point_source
 
     settings = (settings or StudySettings()).validate()
@@ -645,7 +648,7 @@ def _recorded_path(given, default):
     parent folder) relative to it, any other as given; so committed results carry no machine's
     folder, whether the path was the default, forwarded by the CLI as absolute, or typed."""
     path = Path(default if given is None else given)
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     try:
         return path.resolve().relative_to(root).as_posix()
     except ValueError:
@@ -653,7 +656,7 @@ def _recorded_path(given, default):
 
 
 def _study(receiver, table, recorded, receiver_path, source, settings, features, out_dir, span_ratio, progress):
-    from .receiver import flight_condition
+    from .model import flight_condition
     from .trim import free_flight_trim
 
     fc = flight_condition(table)
@@ -691,9 +694,9 @@ def _floats(text):
 
 
 def main(argv=None):
-    """``python -m aarwake.study``: the accuracy study of the single-point model."""
+    """``python -m aarwake.receiver.study``: the accuracy study of the single-point model."""
     d = StudySettings()
-    ap = argparse.ArgumentParser(prog="python -m aarwake.study", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m aarwake.receiver.study", description=__doc__.split("\n\n")[0])
     ap.add_argument("--table", default=None, help="wake table (.npz); default: the shipped VC10 table")
     ap.add_argument("--receiver", default=None, help="receiver TOML; default: the shipped tornado.toml")
     ap.add_argument("-o", "--out", default="study", help="output folder (default: ./study)")

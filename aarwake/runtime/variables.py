@@ -1,0 +1,135 @@
+"""Each FMU's variables, declared once: name, causality, variability, type, unit, start, description.
+
+Everything else reads these tuples: the pythonfmu slave registers them (in this order, so a
+variable's value reference is its index), the build completes the model description from them
+(units, starts, InitialUnknowns), the native FMU's C header is generated from them,
+``aarwake info`` prints them and the tests hold the docs' variable tables against them.
+Adding an output is one line here. Plain data, no imports beyond the standard library: the
+FMU embeds this module.
+
+A start that depends on the table in use is named by ``start_from`` (a key of
+:data:`TABLE_STARTS`), not typed as a number.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["Variable", "UNITS", "TABLE_STARTS", "SINGLE_POINT_MODEL", "SINGLE_POINT_VARIABLES", "variables_of",
+           "names", "value_references", "start_values"]
+
+#: every unit an FMU uses: name -> SI base-unit exponents (the model description's UnitDefinitions)
+UNITS = {
+    "m": {"m": "1"}, "rad": {"rad": "1"}, "m/s": {"m": "1", "s": "-1"}, "rad/s": {"rad": "1", "s": "-1"},
+}
+
+#: starts taken from the table in use: name -> (meta key, factor); start = factor * meta[key]
+TABLE_STARTS = {
+    "V_ref": ("V_ref_mps", 1.0),        # the table's airspeed
+    "one_span_behind": ("span_m", -1.0),  # the note's contact position, one tanker span behind the apex
+}
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One FMI 2.0 scalar variable.
+
+    causality: "input", "output" or "parameter"; variability: "continuous", "discrete" or
+    "fixed"; type: "Real", "Boolean" or "String"; unit: a key of :data:`UNITS` for a Real, else
+    None; start: the start value (inputs and parameters), or ``start_from``, a key of
+    :data:`TABLE_STARTS`; description: the model description's text, which for a Real ends in
+    its unit.
+    """
+
+    name: str
+    causality: str
+    variability: str
+    type: str
+    unit: str | None
+    description: str
+    start: float | bool | str | None = None
+    start_from: str | None = None
+
+    def __post_init__(self):
+        if self.causality not in ("input", "output", "parameter"):
+            raise ValueError(f"{self.name}: causality {self.causality!r}")
+        if self.variability not in ("continuous", "discrete", "fixed"):
+            raise ValueError(f"{self.name}: variability {self.variability!r}")
+        if self.type not in ("Real", "Boolean", "String"):
+            raise ValueError(f"{self.name}: type {self.type!r}")
+        if (self.type == "Real") != (self.unit in UNITS):
+            raise ValueError(f"{self.name}: a Real needs a unit of UNITS, other types none (got {self.unit!r})")
+        if self.start_from is not None and self.start_from not in TABLE_STARTS:
+            raise ValueError(f"{self.name}: start_from {self.start_from!r} is not among {sorted(TABLE_STARTS)}")
+
+
+def _real(name, causality, unit, text, start=None, start_from=None, variability="continuous"):
+    # a Real's description carries its unit at the end, as the FMU has always shown it
+    return Variable(name, causality, variability, "Real", unit, f"{text}, {unit}", start, start_from)
+
+
+#: the single-point FMU's model name and model identifier (its binary is named after it)
+SINGLE_POINT_MODEL = "AARWake"
+
+#: the single-point FMU (docs/conventions.md's contract), in value-reference order
+SINGLE_POINT_VARIABLES = (
+    _real("x", "input", "m", "receiver CG position along the tanker's x axis (forward), tanker axes",
+          start_from="one_span_behind"),
+    _real("y", "input", "m", "receiver CG position along the tanker's y axis (starboard), tanker axes", 0.0),
+    _real("z", "input", "m", "receiver CG position along the tanker's z axis (down), tanker axes", 0.0),
+    _real("phi", "input", "rad", "receiver bank angle relative to tanker axes (Euler roll, applied last)", 0.0),
+    _real("theta", "input", "rad", "receiver pitch angle relative to tanker axes (Euler pitch)", 0.0),
+    _real("psi", "input", "rad", "receiver yaw angle relative to tanker axes (Euler yaw, applied first)", 0.0),
+    _real("u_w", "output", "m/s", "wake velocity U_w along the receiver's x axis (receiver axes)"),
+    _real("v_w", "output", "m/s", "wake velocity V_w along the receiver's y axis (receiver axes)"),
+    _real("w_w", "output", "m/s", "wake velocity W_w along the receiver's z axis, positive = downwash (receiver axes)"),
+    _real("p_w", "output", "rad/s", "P1w = dW_w/dy, equivalent roll rate for wing and tailplane (receiver axes)"),
+    _real("p2_w", "output", "rad/s", "P2w = -dV_w/dz, equivalent roll rate for the fin (receiver axes)"),
+    _real("q_w", "output", "rad/s", "Q_w = -dW_w/dx, equivalent pitch rate for all surfaces (receiver axes)"),
+    _real("r_w", "output", "rad/s", "R1w = -dU_w/dy, equivalent yaw rate for wing and tailplane (receiver axes)"),
+    _real("r2_w", "output", "rad/s", "R2w = dV_w/dx, equivalent yaw rate for the fin (receiver axes)"),
+    _real("u_wT", "output", "m/s", "wake velocity along the tanker's x axis (tanker axes)"),
+    _real("v_wT", "output", "m/s", "wake velocity along the tanker's y axis (tanker axes)"),
+    _real("w_wT", "output", "m/s", "wake velocity along the tanker's z axis, positive = downwash (tanker axes)"),
+    Variable("in_table", "output", "discrete", "Boolean", None,
+             "true when the receiver CG lies inside the table's grid box; outside, the position is clamped "
+             "to the box"),
+    Variable("V_tanker", "parameter", "fixed", "Real", "m/s",
+             "tanker true airspeed, m/s; velocities and rates scale with V_tanker / V_ref; unset = the V_ref "
+             "of the table in use", start_from="V_ref"),
+    Variable("table", "parameter", "fixed", "String", None,
+             "path of a wake-table .npz file to use instead of the embedded one; empty = embedded", ""),
+)
+
+_MODELS = {SINGLE_POINT_MODEL: SINGLE_POINT_VARIABLES}
+
+
+def variables_of(model: str) -> tuple:
+    """The declared variables of the FMU ``model`` (a model name, e.g. "AARWake")."""
+    try:
+        return _MODELS[model]
+    except KeyError:
+        raise KeyError(f"no FMU named {model!r}; known: {', '.join(sorted(_MODELS))}") from None
+
+
+def names(variables, causality=None, type=None) -> tuple:
+    """The names of ``variables`` with the given causality and type (None: any), in declaration order."""
+    return tuple(v.name for v in variables
+                 if (causality is None or v.causality == causality) and (type is None or v.type == type))
+
+
+def value_references(variables) -> dict:
+    """name -> value reference (the declaration index)."""
+    return {v.name: vr for vr, v in enumerate(variables)}
+
+
+def start_values(variables, meta: dict) -> dict:
+    """name -> start of every variable that has one, the table-dependent ones from the table's ``meta``."""
+    starts = {}
+    for v in variables:
+        if v.start_from is not None:
+            key, factor = TABLE_STARTS[v.start_from]
+            starts[v.name] = factor * float(meta[key])
+        elif v.start is not None:
+            starts[v.name] = v.start
+    return starts

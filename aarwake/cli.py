@@ -25,28 +25,26 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-__all__ = ["main", "CliError", "build_parser", "run_traverse", "describe_table", "describe_fmu"]
+from .errors import AarwakeError, UsageError
+
+__all__ = ["main", "UsageError", "build_parser", "run_traverse", "describe_table", "describe_fmu"]
 
 PROG = "aarwake"
-
-
-class CliError(Exception):
-    """A user error: the message says what is wrong and how to fix it (printed on one line, exit 2)."""
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse with its errors on one line (and the hint to ask for --help) instead of usage + error."""
 
     def error(self, message):
-        raise CliError(f"{message} (see '{self.prog} --help')")
+        raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
 # ---------------------------------------------------------------------------------- helpers
 def _existing_file(path, what, hint):
-    """``path`` as a Path if it is a file, else a CliError naming it and how to get one."""
+    """``path`` as a Path if it is a file, else a UsageError naming it and how to get one."""
     p = Path(path)
     if not p.is_file():
-        raise CliError(f"{what} {p} does not exist; {hint}")
+        raise UsageError(f"{what} {p} does not exist; {hint}")
     return p
 
 
@@ -58,7 +56,7 @@ def _table_path(arg):
                               "regenerate it with 'aarwake regenerate' or give --table PATH")
     path = _existing_file(arg, "table", "give the path of a .npz table written by 'aarwake regenerate'")
     if path.suffix != ".npz":
-        raise CliError(f"table {path} is not a .npz file; give the path of a .npz table written by "
+        raise UsageError(f"table {path} is not a .npz file; give the path of a .npz table written by "
                        "'aarwake regenerate'")
     return path
 
@@ -69,30 +67,30 @@ def _writable_dir(path, what):
     another argument leaves nothing behind."""
     p = Path(path)
     if p.exists() and not p.is_dir():
-        raise CliError(f"{what} {p} is a file, not a folder; give a folder path")
+        raise UsageError(f"{what} {p} is a file, not a folder; give a folder path")
     existing = p.absolute()
     while not existing.exists():
         existing = existing.parent
     if not existing.is_dir():
-        raise CliError(f"cannot create {what} {p}: {existing} is a file, not a folder; choose another path")
+        raise UsageError(f"cannot create {what} {p}: {existing} is a file, not a folder; choose another path")
     if not os.access(existing, os.W_OK | os.X_OK):
-        raise CliError(f"cannot create {what} {p}: {existing} is not writable; choose a folder you can write")
+        raise UsageError(f"cannot create {what} {p}: {existing} is not writable; choose a folder you can write")
     return p
 
 
 def _out_file(path, suffix, what):
     p = Path(path)
     if p.suffix != suffix:
-        raise CliError(f"{what} {p} must end in {suffix}; give a path like {p.with_suffix(suffix).name}")
+        raise UsageError(f"{what} {p} must end in {suffix}; give a path like {p.with_suffix(suffix).name}")
     if p.is_dir():
-        raise CliError(f"{what} {p} is a folder; give a file path ending in {suffix}")
+        raise UsageError(f"{what} {p} is a folder; give a file path ending in {suffix}")
     _writable_dir(p.parent if str(p.parent) else ".", f"the folder of {what}")
     return p
 
 
 def _finite(value, what):
     if not math.isfinite(value):
-        raise CliError(f"{what} must be a finite number, got {value}")
+        raise UsageError(f"{what} must be a finite number, got {value}")
     return value
 
 
@@ -112,10 +110,10 @@ def _cmd_regenerate(args):
                             "copy aarwake/aircraft/vc10.toml, edit it and give its path with --tanker")
     out = _out_file(args.output or default_table_path(), ".npz", "output table")
     if args.accuracy < 0:
-        raise CliError(f"--accuracy must be >= 0 points, got {args.accuracy}")
+        raise UsageError(f"--accuracy must be >= 0 points, got {args.accuracy}")
     for flag, value in (("--max-minutes", args.max_minutes), ("--max-memory-gb", args.max_memory_gb)):
         if value is not None and not (math.isfinite(value) and value > 0):
-            raise CliError(f"{flag} must be a positive number, got {value:g}")
+            raise UsageError(f"{flag} must be a positive number, got {value:g}")
     from .tanker import tablegen  # numba: imported only when a table is to be made
 
     d = tablegen.CostLimits()
@@ -146,10 +144,11 @@ def _cmd_build_fmu(args):
 
 # ---------------------------------------------------------------------------------- study
 #: --quick: a coarse map for a first look (a few seconds instead of the full map and span-ratio study)
-_QUICK_STUDY = ["--n-y=6", "--heights=-2,4", "--no-span-ratio"]
+_QUICK_STUDY = {"n_y": 6, "heights": "-2,4", "no_span_ratio": True}
 
 
 def _floats(text):
+    """A comma list of finite numbers, kept as text (argparse's type): '-2,0,4'."""
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
@@ -164,6 +163,35 @@ def _listed(values):
     return ",".join(f"{v:g}" for v in values)
 
 
+def _quick_listed():
+    return " ".join(f"--{k.replace('_', '-')}" + ("" if v is True else f"={v}") for k, v in _QUICK_STUDY.items())
+
+
+def study_settings(args):
+    """The :class:`~aarwake.receiver.study.StudySettings` of ``aarwake study``'s arguments (--quick first,
+    then the options given, then the defaults)."""
+    from .receiver.study import StudySettings  # numpy only
+
+    d = StudySettings()
+    quick = _QUICK_STUDY if args.quick else {}
+
+    def given(name):
+        value = getattr(args, name)
+        return quick.get(name) if value is None else value
+
+    n_y = given("n_y")
+    if n_y is not None and n_y < 2:
+        raise UsageError(f"--n-y must be at least 2, got {n_y}")
+    heights = given("heights")
+    heights_m = d.heights_m if heights is None else tuple(float(v) for v in heights.split(","))
+    ratios = given("span_ratios")
+    return StudySettings(
+        n_y=d.n_y if n_y is None else n_y, heights_m=heights_m,
+        span_ratios=d.span_ratios if ratios is None else tuple(float(v) for v in ratios.split(",")),
+        single_point=given("single_point") or d.single_point, fmu_path=args.fmu,
+        fig4_heights_m=tuple(h for h in d.fig4_heights_m if h in heights_m) or heights_m[:3])
+
+
 def _cmd_study(args):
     from .shipped import default_receiver_path
 
@@ -171,22 +199,29 @@ def _cmd_study(args):
     receiver = _existing_file(args.receiver or default_receiver_path(), "receiver file",
                               "copy aarwake/aircraft/tornado.toml, edit it and give its path with --receiver")
     out_dir = _writable_dir(args.out_dir, "output folder")
-    if args.n_y is not None and args.n_y < 2:
-        raise CliError(f"--n-y must be at least 2, got {args.n_y}")
-    forward = ["--table", str(table), "--receiver", str(receiver), "-o", str(out_dir)]
-    if args.quick:
-        forward += _QUICK_STUDY
-    for flag, value in (("--n-y", args.n_y), ("--heights", args.heights), ("--span-ratios", args.span_ratios),
-                        ("--single-point", args.single_point), ("--fmu", args.fmu)):
-        if value is not None:
-            forward.append(f"{flag}={value}")  # '=': a value like -2,4 must not look like an option
-    if args.no_span_ratio:
-        forward.append("--no-span-ratio")
+    settings = study_settings(args)
     if args.fmu is not None:
         _existing_file(args.fmu, "FMU", "build it with 'aarwake build-fmu' or leave --fmu out")
-    from .receiver import study  # numba and the receiver model: only for this subcommand
+    no_span_ratio = args.no_span_ratio or (args.quick and _QUICK_STUDY["no_span_ratio"])
+    from .receiver.study import CRITERION_CL, run_study  # numba and the receiver model: only for this subcommand
 
-    return study.main(forward)
+    doc = run_study(table, receiver, out_dir, settings, span_ratio=not no_span_ratio)
+    reg = doc["summary"]["regions"]
+    print(f"wrote {out_dir}: {reg['all']['n_positions']} positions; |dCl| over {CRITERION_CL:g} at "
+          f"{reg['clear']['n_over_criterion']} of {reg['clear']['n_positions']} clear positions, "
+          f"{reg['tip']['n_over_criterion']} of {reg['tip']['n_positions']} in the tip region, "
+          f"{reg['kink']['n_over_criterion']} of {reg['kink']['n_positions']} around the kink's vortex, "
+          f"{reg['sheet']['n_over_criterion']} of {reg['sheet']['n_positions']} in the sheet; "
+          f"{doc['timings_s']['total']:.1f} s")
+    return 0
+
+
+# ---------------------------------------------------------------------------------- lattice-check
+def _cmd_lattice_check(args):
+    from .lattice.avl_cases import comparison_table  # numba
+
+    print(comparison_table())
+    return 0
 
 
 # ---------------------------------------------------------------------------------- plot
@@ -209,7 +244,7 @@ def _cmd_plot(args):
         try:
             written += plots.plot_wake(table, out_dir, wake, x_spans=x_spans)
         except ValueError as exc:
-            raise CliError(str(exc)) from None
+            raise UsageError(str(exc)) from None
     if "span-loading" in which:
         from .shipped import default_tanker_path
 
@@ -221,7 +256,7 @@ def _cmd_plot(args):
     if "study" in which:
         study_dir = Path(args.study_dir)
         if not (study_dir / "study.csv").is_file():
-            raise CliError(f"no study results in {study_dir} (study.csv); run 'aarwake study -o {study_dir}' "
+            raise UsageError(f"no study results in {study_dir} (study.csv); run 'aarwake study -o {study_dir}' "
                            "first, or give --study-dir")
         for made in plots.plot_study(study_dir):
             made = Path(made)
@@ -310,7 +345,7 @@ def describe_fmu(fmu_path):
     try:
         md = read_model_description(str(fmu_path))
     except Exception as exc:  # fmpy raises zip, XML and schema errors alike
-        raise CliError(f"{fmu_path} is not a readable FMU ({type(exc).__name__}: {exc}); build one with "
+        raise UsageError(f"{fmu_path} is not a readable FMU ({type(exc).__name__}: {exc}); build one with "
                        "'aarwake build-fmu'") from None
     from fmpy.validation import validate_fmu
 
@@ -334,7 +369,7 @@ def describe_fmu(fmu_path):
                 zf.extract("resources/wake_table.npz", tmp)
                 info = zf.infolist()[names.index("resources/wake_table.npz")]
         except zipfile.BadZipFile as exc:
-            raise CliError(f"{fmu_path} is not a zip archive ({exc}); build one with 'aarwake build-fmu'") from None
+            raise UsageError(f"{fmu_path} is not a zip archive ({exc}); build one with 'aarwake build-fmu'") from None
         lines.append("embedded table (resources/wake_table.npz):")
         lines += ["  " + line for line in describe_table(Path(tmp) / "resources" / "wake_table.npz",
                                                          size_bytes=info.file_size)[1:]]
@@ -348,7 +383,7 @@ def _cmd_info(args):
     elif path.suffix == ".npz":
         lines = describe_table(path)
     else:
-        raise CliError(f"{path} is neither a .npz table nor a .fmu; give one of those")
+        raise UsageError(f"{path} is neither a .npz table nor a .fmu; give one of those")
     print("\n".join(lines))
     return 0
 
@@ -463,9 +498,9 @@ def _cmd_demo(args):
     fmu_path = _out_file(args.fmu or default_fmu_path(), ".fmu", "FMU")
     png = _out_file(args.output, ".png", "plot")
     if args.points < 2:
-        raise CliError(f"--points must be at least 2, got {args.points}")
+        raise UsageError(f"--points must be at least 2, got {args.points}")
     if not _finite(args.step, "--step") > 0:
-        raise CliError(f"--step is the communication step in s and must be > 0, got {args.step:g}; "
+        raise UsageError(f"--step is the communication step in s and must be > 0, got {args.step:g}; "
                        "for instance --step 0.1")
     table = load_table(table_path)
     b = table.span_m
@@ -508,7 +543,7 @@ def _cmd_demo(args):
     _plot_traverse(y, out, title, png)
     print(f"wrote {png}")
     if diff > 1e-9 * max(1.0, float(np.max(np.abs(ref)))):
-        raise CliError(f"the FMU and the package disagree by {diff:.3e}; rebuild the FMU with --rebuild")
+        raise UsageError(f"the FMU and the package disagree by {diff:.3e}; rebuild the FMU with --rebuild")
     return 0
 
 
@@ -570,7 +605,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--out-dir", default="study", metavar="DIR",
                    help="folder for study.csv, study.json and the plots (default: study)")
     p.add_argument("--quick", action="store_true",
-                   help=f"a coarse map for a first look ({' '.join(_QUICK_STUDY)}); later options override it")
+                   help=f"a coarse map for a first look ({_quick_listed()}); options given override it")
     p.add_argument("--n-y", type=int, default=None, metavar="N", help=f"positions across y (default {study_d.n_y})")
     p.add_argument("--heights", type=_floats, default=None, metavar="Z1,Z2,...",
                    help=f"heights below the wing apex, m (default {_listed(study_d.heights_m)}; write "
@@ -612,6 +647,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("path", metavar="PATH", help="a wake table (.npz) or an AARWake FMU (.fmu)")
     p.set_defaults(func=_cmd_info)
 
+    p = sub.add_parser("lattice-check", help="the vortex-lattice core against AVL's reference numbers",
+                       description="Solve the AVL reference cases pinned in VortexLattice.jl's tests (a simple "
+                       "wing; wing, tailplane and fin) on the lattice core and print the comparison table "
+                       "of docs/lattice.md.")
+    p.set_defaults(func=_cmd_lattice_check)
+
     p = sub.add_parser("demo", help="build the FMU if needed and fly a receiver across the wake (fmpy)",
                        description="Build build/AARWake.fmu from the table if it is missing or stale, run a short "
                        "fmpy co-simulation of a lateral traverse one span behind the tanker, print what the "
@@ -635,8 +676,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Run the ``aarwake`` command; returns the exit status (0 done, 2 a user error)."""
-    from .runtime.table import WakeTableError
-
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -644,10 +683,8 @@ def main(argv=None) -> int:
             parser.print_help()
             return 2
         return int(args.func(args) or 0)
-    except CliError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
-    except WakeTableError as exc:
+    except AarwakeError as exc:
+        # the project's own input errors name the file, the field and the fix: one line
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
@@ -657,22 +694,7 @@ def main(argv=None) -> int:
         # the reader of our output (e.g. '| head') has gone: not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except Exception as exc:
-        # the project's own input errors (tanker file, FMU build) name the file and field: one line
-        from .lattice.geometry import GeometryError
-
-        known = (GeometryError,)
-        try:
-            from .fmus.build import FmuBuildError
-
-            known += (FmuBuildError,)
-        except ImportError:
-            pass
-        if isinstance(exc, known):
-            print(f"{PROG}: error: {exc}", file=sys.stderr)
-            return 2
-        raise
-
+    # anything else is a bug: it keeps its traceback
 
 if __name__ == "__main__":
     sys.exit(main())

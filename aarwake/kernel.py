@@ -1,6 +1,6 @@
 """Smoothed straight-segment Biot-Savart kernel (numba), velocity and analytic gradient.
 
-The kernel is fixed by CONVENTIONS.md. For a segment x1 -> x2 of circulation Gamma and a
+The kernel is fixed by docs/conventions.md. For a segment x1 -> x2 of circulation Gamma and a
 point p, with r0 = x2 - x1, r1 = p - x1, r2 = p - x2:
 
     v(p) = Gamma/(4 pi) * (r1 x r2) / (|r1 x r2|^2 + delta^2 |r0|^2) * r0 . (r1/|r1| - r2/|r2|)
@@ -9,7 +9,7 @@ delta is the Krasny smoothing length (m); delta = 0 is the classical singular ke
 delta = 0 a point on the segment's line (|r1 x r2|^2 <= 1e-20 |r1|^2 |r2|^2) gets exactly zero
 from that segment, the exact value, instead of 0/0 or amplified rounding noise.
 
-The gradient is analytic, G[i, j] = d v_j / d p_i (the project's convention, CONVENTIONS.md).
+The gradient is analytic, G[i, j] = d v_j / d p_i (the project's convention, docs/conventions.md).
 With c = r1 x r2, s = r0 . (r1/|r1| - r2/|r2|), D = |c|^2 + delta^2 |r0|^2:
 
     d c_j / d p_i = (r0 x e_i)_j

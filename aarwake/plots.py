@@ -21,7 +21,7 @@ Each ``plot_*`` function reads a :class:`aarwake.runtime.table.WakeTable` (the s
 The note's Fig. 4 and the error map of the single-point model come from
 :mod:`aarwake.receiver.study`; :func:`plot_study` calls it.
 
-Axes everywhere are the tanker axes T of CONVENTIONS.md: x forward, y starboard, z down,
+Axes everywhere are the tanker axes T of docs/conventions.md: x forward, y starboard, z down,
 origin at the wing apex; plots of the Oyz plane keep "down" down (z axis inverted).
 """
 
@@ -41,6 +41,7 @@ from .runtime.table import WakeTable, WakeTableError, load_table  # noqa: E402
 from .files import atomic_output
 from .shipped import default_table_path
 from .tanker.layout import line_vortices, row_layout
+from .errors import PlotError  # noqa: E402
 
 __all__ = ["WAKE_PLOTS", "load_or_default", "spanwise_downwash", "wake_crossings", "plot_spanwise_downwash",
            "plot_wake_cross_sections", "plot_tip_vortex_rollup", "plot_oyz_contours", "plot_axes_drawing", "plot_wake", "plot_study",
@@ -119,7 +120,7 @@ def _station_in_grid(table, x_spans):
     b = table.span_m
     x = x_spans * b
     if not x_lo <= x <= x_hi:
-        raise ValueError(f"the station {-x_spans:g} spans behind the apex (x = {x:.1f} m) is outside the table's "
+        raise PlotError(f"the station {-x_spans:g} spans behind the apex (x = {x:.1f} m) is outside the table's "
                          f"grid, which runs from {-x_hi / b:.2f} to {-x_lo / b:.2f} spans behind the apex (x from "
                          f"{x_lo:.1f} to {x_hi:.1f} m); choose a station inside it (on the command line: --x-spans)")
     return x
@@ -216,7 +217,7 @@ def plot_wake_cross_sections(table=None, path="wake_cross_sections.png", station
         if y.size:
             data.append((abs(s), y, z, g))
     if not data:
-        raise ValueError("none of the stations crosses the table's segments; choose stations inside the wake")
+        raise PlotError("none of the stations crosses the table's segments; choose stations inside the wake")
     ncol = min(3, len(data))
     nrow = math.ceil(len(data) / ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.3 * nrow + 0.6), sharex=True, sharey=True,
@@ -262,7 +263,7 @@ def plot_tip_vortex_rollup(table=None, path="tip_vortex_rollup.png", stations_sp
     data = [(abs(s),) + wake_crossings(table, -abs(s) * b) for s in stations_spans]
     data = [d for d in data if d[1].size]
     if not data:
-        raise ValueError("none of the stations crosses the table's segments; choose stations inside the wake")
+        raise PlotError("none of the stations crosses the table's segments; choose stations inside the wake")
     h = half_width_spans * b
     ncol = min(3, len(data))
     nrow = math.ceil(len(data) / ncol)
@@ -586,7 +587,7 @@ def plot_wake(table=None, out_dir=".", which=None, x_spans=-1.0):
     which = list(WAKE_PLOTS) if which is None else list(which)
     unknown = [w for w in which if w not in WAKE_PLOTS]
     if unknown:
-        raise ValueError(f"unknown plot(s) {', '.join(unknown)}; choose from {', '.join(WAKE_PLOTS)}")
+        raise PlotError(f"unknown plot(s) {', '.join(unknown)}; choose from {', '.join(WAKE_PLOTS)}")
     written = []
     for name in which:
         func, file_name = WAKE_PLOTS[name]

@@ -1,6 +1,6 @@
 """The vortex-lattice core against AVL 3.x (numbers pinned in VortexLattice.jl's test suite).
 
-Geometries and reference values are those of CONVENTIONS.md: one chordwise panel, uniform
+Geometries and reference values are those of docs/conventions.md: one chordwise panel, uniform
 spacing, finite core off; stability-axis coefficients and derivatives about Xref.
 """
 
@@ -159,7 +159,7 @@ def test_prandtl_glauert_raises_lift_slope_of_a_high_aspect_ratio_wing():
 
 
 def test_weber_brebner_swept_wing_matches_the_converged_lattice_and_the_experiment():
-    """CONVENTIONS.md's Weber and Brebner wing (AR 5, 45 deg sweep, untapered): a converged VLM
+    """docs/conventions.md's Weber and Brebner wing (AR 5, 45 deg sweep, untapered): a converged VLM
     gives about 3.20 per rad; the wind tunnel measured CL 0.238 at alpha 4.2 deg."""
     def cl_at(alpha_deg, n_span, n_chord):
         ac = aircraft_from_dict({"aircraft": {"name": "Weber-Brebner", "S_ref_m2": 5.0, "c_ref_m": 1.0,
@@ -173,3 +173,13 @@ def test_weber_brebner_swept_wing_matches_the_converged_lattice_and_the_experime
     assert fine < coarse  # converging from above as the lattice is refined
     assert fine / np.radians(4.2) == pytest.approx(3.20, rel=0.01)
     assert fine == pytest.approx(0.238, rel=0.03)
+
+
+def test_lattice_check_prints_the_comparison_table(capsys):
+    """``aarwake lattice-check`` prints one row per AVL reference value, each computed now."""
+    from aarwake.cli import main
+    from aarwake.lattice.avl_cases import AVL_REFERENCE
+
+    assert main(["lattice-check"]) == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| ") and " % |" in line]
+    assert len(rows) == len(AVL_REFERENCE)

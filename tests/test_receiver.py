@@ -22,7 +22,7 @@ RHO = 0.9046
 
 
 def wing_tail_fin(cg):
-    """CONVENTIONS.md's AVL wing-tailplane-fin case, with a CG (= the moment reference) and a mass."""
+    """docs/conventions.md's AVL wing-tailplane-fin case, with a CG (= the moment reference) and a mass."""
     return {
         "aircraft": {"name": "wing tail fin", "S_ref_m2": 9.0, "c_ref_m": 0.9, "b_ref_m": 10.0,
                      "ref_point_m": list(cg), "cg_m": list(cg), "mass_kg": 100.0},
@@ -194,7 +194,7 @@ def test_solid_body_rotation_gives_no_load_in_both_models(tornado, variant):
     L = dcm_receiver_from_tanker(0.3, 0.1, -0.2)
     Ls = L[None]
     sample, omega_R = solid_body(omega_T, L)
-    # every equivalent rate equals Omega's component (CONVENTIONS.md's sign check)
+    # every equivalent rate equals Omega's component (docs/conventions.md's sign check)
     assert np.allclose([sample["p_w"][0], sample["q_w"][0], sample["r_w"][0]], omega_R, atol=1e-15)
     assert np.allclose([sample["p2_w"][0], sample["q_w"][0], sample["r2_w"][0]], omega_R, atol=1e-15)
     for V_T in (0.0, V):

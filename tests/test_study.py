@@ -30,7 +30,7 @@ import aarwake
 from aarwake.lattice.geometry import tomllib  # tomli on Python 3.10
 from aarwake.receiver.model import Receiver, flight_condition
 from aarwake.shipped import default_receiver_path
-from aarwake.receiver.study import CRITERION_CL, FIN_NEAR_FIELD_SPANS, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS, StudySettings, WakeFeatures, classify, feature_distances, main, near_a_vortex, run_map, run_study, span_ratio_study, summarise, wake_features
+from aarwake.receiver.study import CRITERION_CL, FIN_NEAR_FIELD_SPANS, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS, StudySettings, WakeFeatures, classify, feature_distances, near_a_vortex, run_map, run_study, span_ratio_study, summarise, wake_features
 from aarwake.shipped import default_table_path
 from aarwake.runtime.table import load_table
 from aarwake.receiver.trim import DirectSinglePoint, FmuSinglePoint
@@ -319,10 +319,12 @@ def test_run_study_writes_results_and_plots(tmp_path):
 
 
 def test_command_line_help_and_bad_input(capsys, tmp_path):
+    from aarwake.cli import main
+
     with pytest.raises(SystemExit) as exit_:
-        main(["--help"])
+        main(["study", "--help"])
     assert exit_.value.code == 0 and "--single-point" in capsys.readouterr().out
-    assert main(["--table", str(tmp_path / "missing.npz"), "-o", str(tmp_path)]) == 2
+    assert main(["study", "--table", str(tmp_path / "missing.npz"), "-o", str(tmp_path)]) == 2
     assert "missing.npz" in capsys.readouterr().err
     with pytest.raises(ValueError, match="span ratios"):
         StudySettings(span_ratios=(0.3, -1.0)).validate()

@@ -7,7 +7,7 @@ import pytest
 
 from aarwake.shipped import default_table_path
 from aarwake.runtime.table import load_table
-from aarwake.tanker.tablegen import accuracy_report, design_grid, main, min_distance_to_segments, regenerate, wake_bands
+from aarwake.tanker.tablegen import accuracy_report, design_grid, min_distance_to_segments, regenerate, wake_bands
 from aarwake.tanker.model import TankerError
 from aarwake.shipped import default_tanker_path
 from aarwake.tanker.layout import line_vortices
@@ -140,15 +140,19 @@ def test_command_line_reports_bad_input_and_writes_nothing(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
     bad.write_text(default_tanker_path().read_text().replace("n_chord = 2", "n_chord = 0"))
     out = tmp_path / "t.npz"
-    assert main([str(bad), "-o", str(out), "--quiet"]) == 2
+    from aarwake.cli import main
+
+    assert main(["regenerate", "--tanker", str(bad), "-o", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "n_chord" in err and str(bad) in err
     assert not out.exists()
 
 
 def test_command_line_help_runs(capsys):
+    from aarwake.cli import main
+
     with pytest.raises(SystemExit) as exc:
-        main(["--help"])
+        main(["regenerate", "--help"])
     assert exc.value.code == 0
     assert "tanker" in capsys.readouterr().out
 

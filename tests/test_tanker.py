@@ -180,12 +180,14 @@ def test_runaway_settings_are_refused_before_any_work(tmp_path, monkeypatch, ite
 
 def test_the_command_line_refuses_a_runaway_step_and_offers_the_override(tmp_path, capsys):
     out = tmp_path / "t.npz"
-    assert tablegen.main(["--quiet", "-o", str(out), "--set", "wake.step_mean_chords=1e-9"]) == 2
+    from aarwake.cli import main
+
+    assert main(["regenerate", "--quiet", "-o", str(out), "--set", "wake.step_mean_chords=1e-9"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: tanker file ") and "step_mean_chords" in err and "--max-minutes" in err
+    assert err.startswith("aarwake: error: tanker file ") and "step_mean_chords" in err and "--max-minutes" in err
     assert not out.exists() and not list(tmp_path.rglob("*.part"))
     with pytest.raises(SystemExit):
-        tablegen.main(["--help"])
+        main(["regenerate", "--help"])
     help_text = capsys.readouterr().out
     assert "--max-minutes" in help_text and "--max-memory-gb" in help_text
 

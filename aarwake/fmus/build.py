@@ -38,6 +38,7 @@ from ..files import atomic_output
 from ..runtime.table import load_table
 from ..shipped import fmu_source_path
 from ..files import save_table
+from ..errors import FmuBuildError
 
 __all__ = [
     "MODEL_NAME", "VARIABLES", "INPUT_NAMES", "OUTPUT_NAMES", "UNITS", "FmuBuildError", "runtime_modules",
@@ -57,10 +58,6 @@ RUNTIME_PACKAGE_DIR = Path(runtime.__file__).resolve().parent
 RUNTIME_DIR = "aarwake_fmu_runtime"
 TABLE_FILE = "wake_table.npz"
 SLAVE_MODULE = "aarwake_wake_slave"
-
-
-class FmuBuildError(RuntimeError):
-    """The FMU could not be built (the message says what is wrong and how to fix it)."""
 
 
 def default_fmu_path() -> Path:

@@ -1,9 +1,9 @@
-"""The AVL reference cases of CONVENTIONS.md, as data, and a comparison table.
+"""The AVL reference cases of docs/conventions.md, as data, and a comparison table.
 
 AVL 3.x results as pinned in VortexLattice.jl's public test suite: one chordwise panel,
 uniform spacing, finite core off; stability-axis forces and derivatives about Xref. The
 geometries are in AVL's axes (x aft, y starboard, z up), the frame of aarwake's geometry
-files. ``python -m aarwake.lattice.avl_cases`` prints the comparison that docs/lattice.md shows.
+files. ``aarwake lattice-check`` prints the comparison that docs/lattice.md shows (:func:`comparison_table`).
 """
 
 from __future__ import annotations
@@ -88,12 +88,9 @@ def comparison_rows():
             for (case, cond, q), avl in AVL_REFERENCE.items()]
 
 
-def main():
-    print("| case | condition | quantity | AVL | aarwake | difference |")
-    print("| --- | --- | --- | ---: | ---: | ---: |")
+def comparison_table() -> str:
+    """The comparison as the Markdown table docs/lattice.md shows."""
+    lines = ["| case | condition | quantity | AVL | aarwake | difference |", "| --- | --- | --- | ---: | ---: | ---: |"]
     for case, cond, q, avl, ours, rel in comparison_rows():
-        print(f"| {case} | {cond} | {q} | {avl:.5g} | {ours:.5g} | {100 * rel:+.2f} % |")
-
-
-if __name__ == "__main__":
-    main()
+        lines.append(f"| {case} | {cond} | {q} | {avl:.5g} | {ours:.5g} | {100 * rel:+.2f} % |")
+    return "\n".join(lines)

@@ -7,7 +7,7 @@ corrected). On the trailing legs V is the onset alone (freestream, rotation and 
 field such as a tanker's wake), as in AVL (its trailing-leg forces use freestream plus
 rotation) and VortexLattice.jl: a leg lies on its neighbour's coincident leg and runs past
 the bound vortices behind it, so the lattice's own velocity sampled at its mid-point is no
-estimate of the mean along it. With it, the wing-tail-fin case of CONVENTIONS.md was 0.24 %,
+estimate of the mean along it. With it, the wing-tail-fin case of docs/conventions.md was 0.24 %,
 1.2 % and 2.3 % off AVL's CL, CD and Cm; without it 0.01 %, 0.01 % and 0.04 %
 (docs/lattice.md). The trailing legs matter in sideslip and rotation (side force, rolling
 moment); the free legs off the surface carry no load. Forces and moments are in body axes

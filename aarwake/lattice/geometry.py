@@ -35,6 +35,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from ..errors import GeometryError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -44,10 +45,6 @@ else:  # pragma: no cover - Python 3.10
 __all__ = ["GeometryError", "Section", "Surface", "Aircraft", "load_aircraft", "read_toml", "SURFACE_KINDS"]
 
 SURFACE_KINDS = ("wing", "tailplane", "fin")
-
-
-class GeometryError(ValueError):
-    """A geometry file or object has a missing or impossible field."""
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ import scipy.linalg
 from ..kernel import influence_matrix as _influence_kernel, segment_velocity
 from .geometry import GeometryError
 from .panels import Lattice
+from ..errors import LatticeTooLargeError
 
 __all__ = ["prandtl_glauert_beta", "freestream_onset", "rotation_onset", "LatticeSystem",
            "SolvedLattice", "solve_circulation", "LatticeTooLargeError", "MAX_SYSTEM_BYTES", "SYSTEM_BYTES_PER_PANEL2"]
@@ -40,10 +41,6 @@ FAR_FACTOR = 1.0e4
 #: 11,000 panels. (``aarwake.tanker.tablegen``'s cost check uses the same figure.)
 MAX_SYSTEM_BYTES = 8.0e9
 SYSTEM_BYTES_PER_PANEL2 = 64
-
-
-class LatticeTooLargeError(GeometryError):
-    """A lattice whose influence system would not fit in memory (the message says how to fix it)."""
 
 
 def prandtl_glauert_beta(mach):

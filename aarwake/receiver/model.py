@@ -53,6 +53,7 @@ from ..lattice.geometry import Aircraft
 from ..lattice.panels import FILE_TO_BODY
 from ..lattice.system import LatticeTooLargeError
 from ..tanker.layout import row_layout
+from ..errors import ReceiverError
 
 __all__ = ["Receiver", "FlightCondition", "flight_condition", "coefficients",
            "SINGLE_POINT_VARIANTS", "GRAVITY_MPS2", "ReceiverError", "attitude_dcm"]
@@ -62,10 +63,6 @@ GRAVITY_MPS2 = 9.80665
 
 #: how the equivalent rates reach the surfaces (see the module docstring)
 SINGLE_POINT_VARIANTS = ("per_surface", "p1_everywhere")
-
-
-class ReceiverError(ValueError):
-    """A receiver file or a flight condition that cannot be used, with what is wrong."""
 
 
 @dataclass(frozen=True)
@@ -215,7 +212,7 @@ class Receiver:
         without resampling it); the rates are taken as given.
         """
         if variant not in SINGLE_POINT_VARIANTS:
-            raise ValueError(f"single-point variant must be one of {SINGLE_POINT_VARIANTS}, got {variant!r}")
+            raise ReceiverError(f"single-point variant must be one of {SINGLE_POINT_VARIANTS}, got {variant!r}")
         wT = np.stack([np.asarray(sample[k], float) for k in ("u_wT", "v_wT", "w_wT")], axis=-1)
         air_T = wT - np.array([V_tanker_mps, 0.0, 0.0])
         uniform_B = np.einsum("Nij,Nj->Ni", L_RT, air_T)                          # (N, 3)

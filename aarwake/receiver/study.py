@@ -28,14 +28,11 @@ control also fails, whose CG lay within 0.044 receiver span of the sheet.
 :func:`run_study` writes ``study.csv`` (one row per position), ``study.json`` (settings, wake
 features, region extents and the summary), ``span_ratio.csv`` and the plots ``fig4_rolling_moment.png``
 (the note's Fig. 4), ``dCl_map.png`` (|dCl| against the 0.001 criterion, regions drawn) and
-``span_ratio.png``. Command line (``aarwake study`` checks its paths and forwards to it)::
-
-    python -m aarwake.receiver.study [--table T.npz] [--receiver R.toml] [-o OUT_DIR] [--single-point direct|fmu]
+``span_ratio.png``. Its command line is ``aarwake study`` (:mod:`aarwake.cli`).
 """
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import json
@@ -49,9 +46,10 @@ import numpy as np
 
 from ..files import atomic_output
 from ..tanker.layout import line_vortices
+from ..errors import StudyError
 
 __all__ = ["WakeFeatures", "wake_features", "StudySettings", "map_positions", "run_map", "classify",
-           "feature_distances", "near_a_vortex", "summarise", "span_ratio_study", "run_study", "plot_study", "main",
+           "feature_distances", "near_a_vortex", "summarise", "span_ratio_study", "run_study", "plot_study",
            "CRITERION_CL", "TIP_RADIUS_SPANS", "KINK_RADIUS_SPANS", "SHEET_HALF_THICKNESS_SPANS", "FIN_NEAR_FIELD_SPANS"]
 
 #: the note's acceptable rolling-moment error (about 3 deg/s of steady roll for the Tornado)
@@ -111,7 +109,7 @@ def _crossing(pts, x0):
     for f in range(pts.shape[1]):
         x = pts[:, f, 0]
         if not (x[-1] <= x0 <= x[0]):
-            raise ValueError(f"the plane x = {x0:.2f} m is outside the marched wake ({x[-1]:.1f} to {x[0]:.1f} m)")
+            raise StudyError(f"the plane x = {x0:.2f} m is outside the marched wake ({x[-1]:.1f} to {x[0]:.1f} m)")
         out[f, 0] = np.interp(x0, x[::-1], pts[::-1, f, 1])
         out[f, 1] = np.interp(x0, x[::-1], pts[::-1, f, 2])
     return out
@@ -180,15 +178,15 @@ class StudySettings:
 
     def validate(self):
         if not (self.n_y >= 2 and self.span_ratio_n_y >= 2):
-            raise ValueError(f"n_y and span_ratio_n_y must be >= 2, got {self.n_y}, {self.span_ratio_n_y}")
+            raise StudyError(f"n_y and span_ratio_n_y must be >= 2, got {self.n_y}, {self.span_ratio_n_y}")
         if not (self.x_spans > 0 and self.y_max_spans > 0):
-            raise ValueError("x_spans and y_max_spans must be > 0 (the map lies behind the tanker, to starboard)")
+            raise StudyError("x_spans and y_max_spans must be > 0 (the map lies behind the tanker, to starboard)")
         if not self.heights_m or not self.span_ratios:
-            raise ValueError("heights_m and span_ratios must not be empty")
+            raise StudyError("heights_m and span_ratios must not be empty")
         if any(not r > 0 for r in self.span_ratios):
-            raise ValueError(f"span ratios must be > 0, got {self.span_ratios}")
+            raise StudyError(f"span ratios must be > 0, got {self.span_ratios}")
         if self.single_point not in ("direct", "fmu"):
-            raise ValueError(f"single_point must be 'direct' or 'fmu', got {self.single_point!r}")
+            raise StudyError(f"single_point must be 'direct' or 'fmu', got {self.single_point!r}")
         return self
 
 
@@ -684,51 +682,3 @@ def _study(receiver, table, recorded, receiver_path, source, settings, features,
         _atomic_write(out_dir / "span_ratio.csv", _csv_bytes(sr, list(sr[0])))
         doc["span_ratio"] = sr
     return doc
-
-
-def _floats(text):
-    try:
-        return tuple(float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-
-
-def main(argv=None):
-    """``python -m aarwake.receiver.study``: the accuracy study of the single-point model."""
-    d = StudySettings()
-    ap = argparse.ArgumentParser(prog="python -m aarwake.receiver.study", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--table", default=None, help="wake table (.npz); default: the shipped VC10 table")
-    ap.add_argument("--receiver", default=None, help="receiver TOML; default: the shipped tornado.toml")
-    ap.add_argument("-o", "--out", default="study", help="output folder (default: ./study)")
-    ap.add_argument("--n-y", type=int, default=d.n_y, help=f"positions across y (default {d.n_y})")
-    ap.add_argument("--heights", type=_floats, default=d.heights_m, metavar="Z1,Z2,...",
-                    help="heights below the wing apex, m (default %(default)s)")
-    ap.add_argument("--span-ratios", type=_floats, default=d.span_ratios, metavar="R1,R2,...",
-                    help="receiver / tanker span ratios of the span-ratio study (default %(default)s)")
-    ap.add_argument("--no-span-ratio", action="store_true", help="skip the span-ratio study")
-    ap.add_argument("--single-point", choices=("direct", "fmu"), default=d.single_point,
-                    help="where the single-point inputs come from: fmpy co-simulation of the FMU (default) or "
-                    "the same numpy code in-process")
-    ap.add_argument("--fmu", default=None, help="the FMU for --single-point fmu (default: built from the table "
-                    "into a temporary folder, about 2 s)")
-    a = ap.parse_args(argv)
-    fmu = a.fmu
-    s = StudySettings(n_y=a.n_y, heights_m=a.heights, span_ratios=a.span_ratios, single_point=a.single_point,
-                      fmu_path=fmu, fig4_heights_m=tuple(h for h in d.fig4_heights_m if h in a.heights) or a.heights[:3])
-    try:
-        doc = run_study(a.table, a.receiver, a.out, s, span_ratio=not a.no_span_ratio)
-    except (ValueError, OSError, RuntimeError) as exc:  # bad input, unreadable files, a failed trim or FMU run
-        print(f"aarwake study: {exc}", file=sys.stderr)
-        return 2
-    reg = doc["summary"]["regions"]
-    print(f"wrote {a.out}: {reg['all']['n_positions']} positions; |dCl| over {CRITERION_CL:g} at "
-          f"{reg['clear']['n_over_criterion']} of {reg['clear']['n_positions']} clear positions, "
-          f"{reg['tip']['n_over_criterion']} of {reg['tip']['n_positions']} in the tip region, "
-          f"{reg['kink']['n_over_criterion']} of {reg['kink']['n_positions']} around the kink's vortex, "
-          f"{reg['sheet']['n_over_criterion']} of {reg['sheet']['n_positions']} in the sheet; "
-          f"{doc['timings_s']['total']:.1f} s")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -35,13 +35,11 @@ import numpy as np
 
 from .model import Receiver, attitude_dcm, coefficients
 from ..runtime.single_point import POINT_FIELDS, POINT_OUTPUTS, single_point
+from ..errors import TrimError
+from ..errors import ReceiverError
 
 __all__ = ["TrimResult", "ExactWake", "SinglePointWake", "DirectSinglePoint", "FmuSinglePoint",
            "single_point_source", "trim", "free_flight_trim", "TrimError", "POINT_FIELDS"]
-
-
-class TrimError(RuntimeError):
-    """The trim did not converge (with which positions and by how much)."""
 
 
 # ---------------------------------------------------------------------------- single-point sources
@@ -142,7 +140,7 @@ def single_point_source(kind, table, fmu_path=None, table_path=""):
             source.owned_folder = folder
             return source
         return FmuSinglePoint(fmu_path, table.V_ref_mps, table_path)
-    raise ValueError(f"single-point source must be 'direct' or 'fmu', got {kind!r}")
+    raise ReceiverError(f"single-point source must be 'direct' or 'fmu', got {kind!r}")
 
 
 # ---------------------------------------------------------------------------- wake models

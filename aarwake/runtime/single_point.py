@@ -5,7 +5,7 @@ velocity / V_ref and gradient / V_ref) -> scaling by the tanker's true airspeed 
 transform to receiver axes (:mod:`aarwake.runtime.frames`) -> the equivalent rates below. numpy only:
 the FMU runs exactly this code.
 
-Equivalent rates (receiver axes, rad/s), with G[i, j] = d v_j / d x_i (CONVENTIONS.md):
+Equivalent rates (receiver axes, rad/s), with G[i, j] = d v_j / d x_i (docs/conventions.md):
 
     P1w =  dW_w/dy = G[1, 2]    wing and tailplane (rolling moment)
     P2w = -dV_w/dz = -G[2, 1]   fin (side force, yawing moment)
@@ -15,7 +15,7 @@ Equivalent rates (receiver axes, rad/s), with G[i, j] = d v_j / d x_i (CONVENTIO
 
 The note's eq. (5) prints P2w = +dV_w/dz; with z down that fails the solid-body check (air
 turning as v = Omega x r must give every rate equal to Omega's component), so the sign above
-is used, as CONVENTIONS.md fixes. The receiver's effective rates are P - P_w, Q - Q_w, R - R_w.
+is used, as docs/conventions.md fixes. The receiver's effective rates are P - P_w, Q - Q_w, R - R_w.
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ def single_point(table, position_T_m, phi_rad, theta_rad, psi_rad, V_tanker_mps=
 
 #: the order of :func:`single_point_floats`' outputs (the FMU's Real output names)
 POINT_OUTPUTS = ("u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT")
-#: every output of the FMU (CONVENTIONS.md): the Reals above and the Boolean in_table
+#: every output of the FMU (docs/conventions.md): the Reals above and the Boolean in_table
 POINT_FIELDS = POINT_OUTPUTS + ("in_table",)
 
 

@@ -30,13 +30,10 @@ from ..lattice import Aircraft, GeometryError, LatticeSystem, Section, Surface, 
 from ..lattice.forces import stability_axes, stability_coefficients
 from ..lattice.geometry import aircraft_from_dict, read_toml, tomllib  # noqa: F401 (tomllib: tomli on 3.10)
 from ..lattice.system import LatticeTooLargeError, freestream_onset
+from ..errors import TankerError
 
 __all__ = ["TankerError", "TankerFile", "FlightCondition", "TankerSolution", "load_tanker",
            "planform_sections", "isa_atmosphere", "solve_tanker"]
-
-
-class TankerError(GeometryError):
-    """A tanker file has a missing or impossible field (the message names the field and file)."""
 
 
 # ---------------------------------------------------------------------------------- file
@@ -89,7 +86,7 @@ def isa_atmosphere(altitude_m):
     """ISA troposphere (below 11 km): temperature (K), pressure (Pa), density (kg/m^3), sound speed (m/s)."""
     h = float(altitude_m)
     if not (-500.0 <= h <= 11000.0):
-        raise ValueError(f"ISA troposphere only: altitude must be in [-500, 11000] m, got {h}")
+        raise TankerError(f"ISA troposphere only: altitude must be in [-500, 11000] m, got {h}")
     T0, p0, L, R, g, gam = 288.15, 101325.0, 0.0065, 287.05287, 9.80665, 1.4
     T = T0 - L * h
     p = p0 * (T / T0) ** (g / (R * L))

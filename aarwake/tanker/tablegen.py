@@ -11,7 +11,7 @@
 3. march the free wake (:func:`aarwake.tanker.rollup.march_wake`);
 4. design a non-uniform tensor grid from the computed wake (:func:`design_grid`);
 5. sample the induced velocity and its analytic gradient at every node with the kernel of
-   CONVENTIONS.md summed over exactly the segments stored in the file (wing on-surface legs,
+   docs/conventions.md summed over exactly the segments stored in the file (wing on-surface legs,
    marched wake, far-wake extension), divided by V_ref;
 6. write the table atomically (:func:`aarwake.files.save_table`), every setting in meta.
 
@@ -27,15 +27,11 @@ segments, as the table contract says; far downstream the cross-flow obeys a 2-D 
 equation independent of Mach, and the Prandtl-Glauert stretching of x by 1/beta changes only
 the field's streamwise variation near the wing, well upstream of the table's domain.
 
-Command line (``aarwake regenerate`` is the same through the shared CLI)::
-
-    python -m aarwake.tanker.tablegen [TANKER.toml] [-o OUT.npz] [--set wake.rollup_spans=3 ...]
-                               [--max-minutes M] [--max-memory-gb G]
+Its command line is ``aarwake regenerate`` (:mod:`aarwake.cli`).
 """
 
 from __future__ import annotations
 
-import argparse
 import copy
 import json
 import math
@@ -56,10 +52,11 @@ from ..shipped import default_table_path
 from .model import TankerError, TankerFile, TankerSolution, load_tanker, read_toml_document, solve_tanker, tanker_from_dict
 from ..shipped import default_tanker_path
 from ..files import save_table
+from ..errors import TankerError
 
 __all__ = ["WakeSettings", "GridSettings", "read_settings", "CostLimits", "CostEstimate", "estimate_cost",
            "check_cost", "compute_wake", "design_grid", "sample_grid",
-           "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "parse_overrides", "main"]
+           "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "parse_overrides"]
 
 
 # ---------------------------------------------------------------------------------- settings
@@ -342,7 +339,7 @@ def check_cost(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettin
     raise TankerError(f"tanker file {tanker.source}: this regeneration would take "
                       f"{' and '.join(text for text, _ in over)}, estimated from the settings before "
                       f"starting: {detail}. For a deliberate big run raise the limits "
-                      f"(aarwake regenerate or python -m aarwake.tanker.tablegen with --max-minutes M --max-memory-gb G)")
+                      f"(aarwake regenerate --max-minutes M --max-memory-gb G)")
 
 
 # ---------------------------------------------------------------------------------- wake
@@ -445,7 +442,7 @@ def wake_bands(wake: RolledUpWake, x_range_m, margin_m):
     x = p[..., 0]
     sel = (x >= x_range_m[0] - margin_m) & (x <= x_range_m[1] + margin_m)
     if not np.any(sel):
-        raise ValueError("the wake does not reach the grid's x range; march it further")
+        raise TankerError("the wake does not reach the grid's x range; march it further")
     gam = wake.gamma_m2ps
     y_lo, y_hi = np.inf, -np.inf
     for k in np.unique(np.nonzero(sel)[0]):
@@ -645,7 +642,7 @@ def min_distance_to_segments(points_m, segments_m):
     return _min_distance(*cols)
 
 
-#: the Tornado's wing semispan, 13.91 m / 2 (CONVENTIONS.md's span): the arm that turns dW/dy into a rolling-rate term
+#: the Tornado's wing semispan, 13.91 m / 2 (docs/conventions.md's span): the arm that turns dW/dy into a rolling-rate term
 ROLL_ARM_M = 6.955
 
 
@@ -707,7 +704,7 @@ def _direct(points, segments, gamma_m2ps, delta):
     return np.stack((u, v, w), axis=1), G
 
 
-# ---------------------------------------------------------------------------------- command line
+# ---------------------------------------------------------------------------------- overrides
 def parse_overrides(items) -> dict:
     """``{table: {field: value}}`` from ``--set`` items ``TABLE.FIELD=VALUE`` (VALUE in TOML syntax).
 
@@ -730,51 +727,3 @@ def parse_overrides(items) -> dict:
                               "a string in quotes, a list as [a, b]") from None
         out.setdefault(section, {})[name] = parsed
     return out
-
-
-def main(argv=None):
-    """``python -m aarwake.tanker.tablegen``: regenerate a wake table from a tanker file."""
-    ap = argparse.ArgumentParser(prog="python -m aarwake.tanker.tablegen", description=__doc__.split("\n\n")[0])
-    ap.add_argument("tanker", nargs="?", default=None,
-                    help=f"tanker TOML file (default: the shipped {default_tanker_path().name})")
-    ap.add_argument("-o", "--output", default=None,
-                    help=f"table to write (default: the shipped {default_table_path().name})")
-    ap.add_argument("--set", action="append", metavar="TABLE.FIELD=VALUE",
-                    help="override a field of the tanker file for this run, e.g. --set grid.h_fine_y_m=0.6")
-    ap.add_argument("--accuracy", type=int, default=10_000, metavar="N",
-                    help="check N random points against the direct kernel sum, store the error table in meta "
-                         "and print it (default 10000; 0 skips)")
-    ap.add_argument("--quiet", action="store_true", help="no progress bars")
-    dl = CostLimits()
-    ap.add_argument("--max-minutes", type=float, default=dl.max_minutes, metavar="M",
-                    help="refuse, before starting, a run estimated (from the settings, at the kernel rates measured "
-                         "on two idle cores) to take longer than M minutes (default %(default)g); raise it for a "
-                         "deliberate big run")
-    ap.add_argument("--max-memory-gb", type=float, default=dl.max_memory_gb, metavar="G",
-                    help="refuse, before starting, a run estimated to need more than G GB of memory "
-                         "(default %(default)g); raise it for a deliberate big run")
-    args = ap.parse_args(argv)
-    for flag, value in (("--max-minutes", args.max_minutes), ("--max-memory-gb", args.max_memory_gb)):
-        if not (math.isfinite(value) and value > 0):
-            ap.error(f"{flag} must be a positive number, got {value:g}")
-    try:
-        table = regenerate(args.tanker, args.output, parse_overrides(args.set), progress=not args.quiet,
-                           accuracy_points=args.accuracy, limits=CostLimits(args.max_minutes, args.max_memory_gb))
-    except TankerError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    out = Path(args.output) if args.output else default_table_path()
-    nx, ny, nz = table.shape
-    print(f"wrote {out}: grid {nx} x {ny} x {nz}, {table.segments_m.shape[0]} segments, "
-          f"{out.stat().st_size / 1e6:.2f} MB")
-    print("timings (s): " + ", ".join(f"{k} {v:.2f}" for k, v in table.timings_s.items()))
-    if args.accuracy:
-        report = table.meta["accuracy"]
-        print(f"accuracy at {report['n_points']} random points (p50 / p95 / p99 / max):")
-        for key in ("velocity", "dWdy"):
-            print(f"  {key:9s} " + " / ".join(f"{report[key][q]:.2e}" for q in ("p50", "p95", "p99", "max")))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

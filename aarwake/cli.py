@@ -27,7 +27,7 @@ from pathlib import Path
 
 from .errors import AarwakeError, UsageError
 
-__all__ = ["main", "UsageError", "build_parser", "run_traverse", "describe_table", "describe_fmu"]
+__all__ = ["main", "UsageError", "build_parser", "describe_table", "describe_fmu"]
 
 PROG = "aarwake"
 
@@ -401,58 +401,6 @@ def _fmu_is_current(fmu_path: Path, table_path: Path) -> bool:
     return Path(build.get("table_source", "")) == table_path.resolve()
 
 
-def run_traverse(fmu_path, x_m, y_m, z_m, phi_rad=0.0, theta_rad=0.0, psi_rad=0.0, step_s=0.1,
-                 start_values=None):
-    """Fly the FMU through positions (y_m an array; the rest scalars or arrays) with fmpy, one step each.
-
-    The inputs of sample k are set, then one doStep is taken, then the outputs are read, so
-    every row pairs the outputs with the inputs that made them. Returns (times_s, a dict of the
-    FMU's outputs, name -> array). ``start_values`` sets parameters (V_tanker, table).
-    """
-    import numpy as np
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    from .fmus.build import INPUT_NAMES
-    from .runtime.single_point import POINT_OUTPUTS
-
-    y = np.asarray(y_m, float)
-    columns = np.broadcast_arrays(*(np.asarray(v, float) for v in (x_m, y, z_m, phi_rad, theta_rad, psi_rad)))
-    md = read_model_description(str(fmu_path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    real_out = list(POINT_OUTPUTS)
-    unzip = extract(str(fmu_path))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="aarwake_demo")
-    out = {n: np.empty(y.size) for n in real_out}
-    out["in_table"] = np.empty(y.size, dtype=bool)
-    times = np.arange(1, y.size + 1) * step_s
-    try:
-        fmu.instantiate()
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        for name, value in (start_values or {}).items():
-            if isinstance(value, str):
-                fmu.setString([vr[name]], [value])
-            else:
-                fmu.setReal([vr[name]], [float(value)])
-        in_vr = [vr[n] for n in INPUT_NAMES]
-        fmu.setReal(in_vr, [float(c[0]) for c in columns])
-        fmu.exitInitializationMode()
-        out_vr = [vr[n] for n in real_out]
-        for k in range(y.size):
-            fmu.setReal(in_vr, [float(c[k]) for c in columns])
-            fmu.doStep(currentCommunicationPoint=k * step_s, communicationStepSize=step_s)
-            for name, value in zip(real_out, fmu.getReal(out_vr)):
-                out[name][k] = value
-            out["in_table"][k] = fmu.getBoolean([vr["in_table"]])[0]
-        fmu.terminate()
-    finally:
-        fmu.freeInstance()
-        shutil.rmtree(unzip, ignore_errors=True)
-    return times, out
-
-
 def _plot_traverse(y_m, out, title, path):
     import numpy as np
 
@@ -515,7 +463,9 @@ def _cmd_demo(args):
     else:
         print(f"using {fmu_path} (built from {table_path})")
     y = np.linspace(-y_max, y_max, args.points)
-    times, out = run_traverse(fmu_path, x, y, z, step_s=args.step)
+    from .fmus.drive import traverse
+
+    times, out = traverse(fmu_path, x, y, z, step_s=args.step)
     # the same positions through the package's own single-point model: the FMU must agree
     ref = np.array([single_point_floats(table, x, float(yk), z, 0.0, 0.0, 0.0, table.V_ref_mps)[0] for yk in y])
     fmu_values = np.stack([out[n] for n in POINT_OUTPUTS], axis=1)

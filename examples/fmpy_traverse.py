@@ -19,7 +19,8 @@ import numpy as np
 
 from fmpy import read_model_description
 
-from aarwake.fmus.build import build_fmu, input_signals, simulate
+from aarwake.fmus.build import build_fmu
+from aarwake.fmus.drive import input_signals, simulate
 
 
 def main(argv=None):

@@ -305,7 +305,7 @@ def test_demo_runs_and_agrees_with_the_package(small_table, tmp_path, monkeypatc
 
 def test_demo_traverse_matches_single_point(small_fmu, small_table):
     """The rows of the demo's fmpy run are the package's single-point model at the same inputs."""
-    from aarwake.cli import run_traverse
+    from aarwake.fmus.drive import traverse as run_traverse
     from aarwake.runtime.single_point import POINT_OUTPUTS, single_point_floats
 
     t = load_table(small_table)

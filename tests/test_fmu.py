@@ -34,7 +34,8 @@ from fmpy.validation import validate_fmu  # noqa: E402
 
 import aarwake  # noqa: E402
 from aarwake.runtime import frames, single_point as single_point_module, table as table_module  # noqa: E402
-from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table, input_signals, simulate  # noqa: E402
+from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table  # noqa: E402
+from aarwake.fmus.drive import input_signals, simulate  # noqa: E402
 from aarwake.runtime.frames import dcm_receiver_from_tanker, gradient_to_receiver, velocity_to_receiver  # noqa: E402
 from aarwake.kernel import induced_velocity, induced_velocity_gradient  # noqa: E402
 from aarwake.runtime.single_point import equivalent_rates, single_point, single_point_floats  # noqa: E402

@@ -13,8 +13,7 @@
    no problems, and rewrites the archive atomically;
 5. the finished FMU replaces the output file atomically (a complete FMU or none).
 
-Helpers: :func:`input_signals` makes the structured array ``fmpy.simulate_fmu`` takes as input,
-:func:`simulate` runs the FMU through fmpy with it. The FMU's variables and behaviour are
+Running it from Python: :mod:`aarwake.fmus.drive`. The FMU's variables and behaviour are
 documented in ``docs/fmu.md``.
 """
 
@@ -43,7 +42,7 @@ from ..errors import FmuBuildError
 __all__ = [
     "MODEL_NAME", "VARIABLES", "INPUT_NAMES", "OUTPUT_NAMES", "UNITS", "FmuBuildError", "runtime_modules",
     "default_fmu_path", "slave_source_path", "build_fmu", "complete_model_description",
-    "input_signals", "simulate", "horseshoe_table",
+    "horseshoe_table",
 ]
 
 #: model name and model identifier (the FMU's binary is named after it)
@@ -202,35 +201,6 @@ def complete_model_description(fmu_path, variables, meta: dict) -> None:
     with atomic_output(fmu_path) as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as out:
         for i, (info, data) in enumerate(entries):
             out.writestr(info.filename, xml if i == md_index else data, compress_type=zipfile.ZIP_DEFLATED)
-
-
-# ---------------------------------------------------------------------- running
-def input_signals(time_s, x_m, y_m, z_m, phi_rad=0.0, theta_rad=0.0, psi_rad=0.0) -> np.ndarray:
-    """The structured array (fields 'time' and the six inputs) that ``fmpy.simulate_fmu`` takes.
-
-    Every argument broadcasts against ``time_s`` (s, increasing). fmpy interpolates the inputs
-    linearly between the given times; to hold each value over a step, give each time twice.
-    """
-    time_s = np.asarray(time_s, dtype=float)
-    columns = np.broadcast_arrays(time_s, x_m, y_m, z_m, phi_rad, theta_rad, psi_rad)
-    signal = np.zeros(time_s.shape, dtype=[(name, np.float64) for name in ("time",) + INPUT_NAMES])
-    for name, column in zip(("time",) + INPUT_NAMES, columns):
-        signal[name] = column
-    return signal
-
-
-def simulate(fmu_path, signals: np.ndarray, step_size_s: float, *, start_values=None, **fmpy_options):
-    """Run the FMU through ``fmpy.simulate_fmu`` over the span of ``signals`` (see :func:`input_signals`).
-
-    Returns fmpy's structured result with 'time' and every output. ``start_values`` sets
-    parameters (e.g. {"V_tanker": 170.0, "table": "other.npz"}); other keywords go to fmpy.
-    """
-    import fmpy  # lazy: the package itself never needs fmpy
-
-    return fmpy.simulate_fmu(
-        str(fmu_path), start_time=float(signals["time"][0]), stop_time=float(signals["time"][-1]),
-        step_size=step_size_s, output_interval=step_size_s, input=signals,
-        output=list(OUTPUT_NAMES), start_values=dict(start_values or {}), **fmpy_options)
 
 
 # ---------------------------------------------------------------------- a stand-in table

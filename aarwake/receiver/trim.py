@@ -64,58 +64,42 @@ class DirectSinglePoint:
 
 
 class FmuSinglePoint:
-    """The single-point model from fmpy co-simulation of the FMU: one step per position.
-
-    The input signal holds position k and its attitude at time k (s, step 1 s); fmpy applies it
-    before the step from k to k + 1, so the outputs recorded at k + 1 belong to it. ``table``
-    (a path) sets the FMU's ``table`` parameter; empty uses the embedded table.
-    """
+    """The single-point model from fmpy co-simulation of the FMU: one step per position
+    (:class:`aarwake.fmus.drive.FmuSession`). ``table_path`` sets the FMU's ``table`` parameter;
+    empty uses the embedded table."""
 
     name = "fmu"
 
     def __init__(self, fmu_path, V_tanker_mps, table_path=""):
-        import fmpy
+        from ..fmus.drive import FmuSession
 
         self.fmu_path = str(fmu_path)
         self.V_tanker_mps = float(V_tanker_mps)
         self.table_path = str(table_path or "")
-        self._md = fmpy.read_model_description(self.fmu_path)
-        self._unzipped = fmpy.extract(self.fmu_path)
+        start = {"V_tanker": self.V_tanker_mps}
+        if self.table_path:
+            start["table"] = self.table_path
+        self._session = FmuSession(self.fmu_path, start, instance_name="aarwake_study")
         self.owned_folder = None
-        self.runs = 0
+
+    @property
+    def runs(self) -> int:
+        return self._session.runs
 
     def close(self):
         """Remove the extracted FMU (and the FMU itself if :func:`single_point_source` built it)."""
         import shutil
 
-        shutil.rmtree(self._unzipped, ignore_errors=True)
+        self._session.close()
         if self.owned_folder:
             shutil.rmtree(self.owned_folder, ignore_errors=True)
 
     def sample(self, position_T_m, phi_rad, theta_rad, psi_rad):
-        import fmpy
-
         p = np.asarray(position_T_m, float).reshape(-1, 3)
-        n = p.shape[0]
-        att = [np.broadcast_to(np.asarray(a, float), (n,)) for a in (phi_rad, theta_rad, psi_rad)]
-        names = ("x", "y", "z", "phi", "theta", "psi")
-        cols = (p[:, 0], p[:, 1], p[:, 2], *att)
-        sig = np.zeros(n + 1, dtype=[("time", np.float64)] + [(k, np.float64) for k in names])
-        sig["time"] = np.arange(n + 1, dtype=float)
-        for k, c in zip(names, cols):
-            sig[k][:n] = c
-            sig[k][n] = c[-1]
-        start = {"V_tanker": self.V_tanker_mps}
-        if self.table_path:
-            start["table"] = self.table_path
-        res = fmpy.simulate_fmu(self._unzipped, model_description=self._md, start_time=0.0, stop_time=float(n),
-                                output_interval=1.0, input=sig, output=list(POINT_FIELDS), start_values=start,
-                                fmi_type="CoSimulation")
-        self.runs += 1
-        if res.shape[0] != n + 1:
-            raise TrimError(f"FMU {self.fmu_path}: the co-simulation returned {res.shape[0]} rows for {n} positions")
-        out = {k: np.asarray(res[k][1:], float) for k in POINT_OUTPUTS}
-        out["in_table"] = np.asarray(res["in_table"][1:], bool)
+        out = self._session.run({"x": p[:, 0], "y": p[:, 1], "z": p[:, 2], "phi": phi_rad, "theta": theta_rad,
+                                 "psi": psi_rad})
+        if set(out) != set(POINT_FIELDS):
+            raise TrimError(f"FMU {self.fmu_path} has outputs {sorted(out)}, the single-point model {sorted(POINT_FIELDS)}")
         return out
 
 

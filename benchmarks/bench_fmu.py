@@ -32,7 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table
+from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu
+from aarwake.tanker.horseshoe import horseshoe_table
 from aarwake.shipped import default_table_path
 
 TRIVIAL_SLAVE = textwrap.dedent('''

@@ -1,6 +1,6 @@
 """The ``aarwake`` command line: help everywhere, one-line errors with exit 2, info, plot, demo.
 
-Every test works on a small horseshoe table written into tmp_path (aarwake.fmus.build.horseshoe_table),
+Every test works on a small horseshoe table written into tmp_path (aarwake.tanker.horseshoe, the shared fixture of conftest.py),
 so none needs the shipped table; the FMU built from it takes about a second.
 """
 
@@ -14,17 +14,10 @@ import numpy as np
 import pytest
 
 from aarwake.cli import build_parser, main
-from aarwake.fmus.build import horseshoe_table
+from aarwake.tanker.horseshoe import horseshoe_table
 from aarwake.runtime.table import load_table
 
 SUBCOMMANDS = ("regenerate", "build-fmu", "study", "plot", "info", "demo", "lattice-check")
-
-
-@pytest.fixture(scope="module")
-def small_table(tmp_path_factory):
-    path = tmp_path_factory.mktemp("table") / "small.npz"
-    horseshoe_table(path, spacing_m=2.5)
-    return path
 
 
 @pytest.fixture(scope="module")

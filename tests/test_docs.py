@@ -17,6 +17,7 @@ import doctest
 import io
 import os
 import re
+import shutil
 import shlex
 import subprocess
 import textwrap
@@ -90,11 +91,11 @@ def _run_blocks():
 
 
 @pytest.fixture(scope="module")
-def fmu_folder(tmp_path_factory):
-    from aarwake.fmus.build import build_fmu, horseshoe_table
+def fmu_folder(tmp_path_factory, small_table):
+    from aarwake.fmus.build import build_fmu
 
     folder = tmp_path_factory.mktemp("snippets")
-    horseshoe_table(folder / "table.npz", spacing_m=2.5)
+    shutil.copyfile(small_table, folder / "table.npz")
     build_fmu(folder / "table.npz", folder / "build" / "AARWake.fmu")
     return folder
 

@@ -25,15 +25,6 @@ SMALL_SETTINGS = {
 }
 
 
-@pytest.fixture(scope="module")
-def small_table(tmp_path_factory):
-    from aarwake.fmus.build import horseshoe_table
-
-    path = tmp_path_factory.mktemp("table") / "small.npz"
-    horseshoe_table(path, spacing_m=2.5)
-    return path
-
-
 def test_the_examples_are_there():
     names = {p.name for p in EXAMPLES}
     assert {"libcosim_cosim.py", "plot_wake.py", "single_point_in_python.py"} <= names

@@ -34,7 +34,7 @@ from fmpy.validation import validate_fmu  # noqa: E402
 
 import aarwake  # noqa: E402
 from aarwake.runtime import frames, single_point as single_point_module, table as table_module  # noqa: E402
-from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table  # noqa: E402
+from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu  # noqa: E402
 from aarwake.fmus.drive import input_signals, simulate  # noqa: E402
 from aarwake.runtime.frames import dcm_receiver_from_tanker, gradient_to_receiver, velocity_to_receiver  # noqa: E402
 from aarwake.kernel import induced_velocity, induced_velocity_gradient  # noqa: E402
@@ -67,13 +67,6 @@ OMEGA_T = np.array([0.031, -0.017, 0.023])
 @pytest.fixture(scope="session")
 def work(tmp_path_factory):
     return tmp_path_factory.mktemp("fmu")
-
-
-@pytest.fixture(scope="session")
-def horseshoe_path(work):
-    path = work / "horseshoe.npz"
-    horseshoe_table(path)
-    return path
 
 
 def solid_body_table(path, omega_T, V_ref_mps=150.0):

@@ -161,7 +161,7 @@ def test_a_table_gives_its_row_layout_only_when_the_rows_are_exactly_a_marched_w
     changes along a line vortex."""
     import dataclasses
 
-    from aarwake.fmus.build import horseshoe_table
+    from aarwake.tanker.horseshoe import horseshoe_table
     from aarwake.runtime.table import WakeTable, load_table
     from aarwake.shipped import default_table_path
 

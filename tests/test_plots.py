@@ -8,16 +8,16 @@ import numpy as np
 import pytest
 
 from aarwake import plots
-from aarwake.fmus.build import horseshoe_table
+from aarwake.runtime.table import load_table
 
 SPAN_M = 44.55
-SEMI_M = math.pi / 4 * SPAN_M / 2  # the horseshoe's trailing vortices (aarwake.fmus.build.horseshoe_table)
+SEMI_M = math.pi / 4 * SPAN_M / 2  # the horseshoe's trailing vortices (aarwake.tanker.horseshoe)
 LENGTH_M = 5 * SPAN_M
 
 
 @pytest.fixture(scope="module")
-def table(tmp_path_factory):
-    return horseshoe_table(tmp_path_factory.mktemp("t") / "hs.npz", spacing_m=2.5)
+def table(small_table):
+    return load_table(small_table)
 
 
 def _segment_speed(gamma, d, cos1, cos2, delta):

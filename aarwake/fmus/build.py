@@ -19,7 +19,6 @@ documented in ``docs/fmu.md``.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
 import sys
@@ -28,7 +27,6 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-import numpy as np
 
 from .. import __version__
 from .. import runtime
@@ -36,13 +34,12 @@ from ..runtime import variables as declared
 from ..files import atomic_output
 from ..runtime.table import load_table
 from ..shipped import fmu_source_path
-from ..files import save_table
 from ..errors import FmuBuildError
 
 __all__ = [
     "MODEL_NAME", "VARIABLES", "INPUT_NAMES", "OUTPUT_NAMES", "UNITS", "FmuBuildError", "runtime_modules",
     "default_fmu_path", "slave_source_path", "build_fmu", "complete_model_description",
-    "horseshoe_table",
+
 ]
 
 #: model name and model identifier (the FMU's binary is named after it)
@@ -201,45 +198,3 @@ def complete_model_description(fmu_path, variables, meta: dict) -> None:
     with atomic_output(fmu_path) as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as out:
         for i, (info, data) in enumerate(entries):
             out.writestr(info.filename, xml if i == md_index else data, compress_type=zipfile.ZIP_DEFLATED)
-
-
-# ---------------------------------------------------------------------- a stand-in table
-def horseshoe_table(path, spacing_m=1.5, *, core_spacing_m=0.25, growth=0.05, V_ref_mps=179.0, span_m=44.55,
-                    CL=0.335, area_m2=272.0, delta_m=0.45, x_range_m=(-60.0, -30.0), y_range_m=(-30.0, 30.0),
-                    z_range_m=(-10.0, 10.0)):
-    """Write a wake table of one smoothed horseshoe vortex (no roll-up) and return it.
-
-    For tests, the benchmark and the examples while the shipped VC10 table is absent: the field
-    is the package's kernel on three segments (bound vortex at the apex, trailing vortices at
-    +-pi/4 of the semi-span, 5 spans long) of the circulation an elliptic wing of this CL
-    would have, sampled around one span behind the tanker. The grid is the table generator's
-    graded one: ``core_spacing_m`` within 1 m of the trailing vortices in y and z, growing by
-    ``growth`` per metre away from them up to ``spacing_m`` (x is uniform at ``spacing_m``).
-    """
-    from ..kernel import induced_velocity_gradient  # numba: only here, never in the FMU
-    from ..runtime.table import WakeTable
-    from ..tanker.tablegen import _graded_axis
-
-    semi_m = np.pi / 4 * span_m / 2
-    length_m = 5 * span_m
-    gamma_mps = 2 * CL * V_ref_mps * area_m2 / (np.pi * span_m)
-    segments_m = np.array([[[-length_m, -semi_m, 0.0], [0.0, -semi_m, 0.0]],
-                           [[0.0, -semi_m, 0.0], [0.0, semi_m, 0.0]],
-                           [[0.0, semi_m, 0.0], [-length_m, semi_m, 0.0]]])
-    gamma_m = np.full(3, gamma_mps / V_ref_mps)
-    axes = [_graded_axis(*x_range_m, [], core_spacing_m, growth, spacing_m),
-            _graded_axis(*y_range_m, [(-semi_m - 1, -semi_m + 1), (semi_m - 1, semi_m + 1)],
-                         core_spacing_m, growth, spacing_m),
-            _graded_axis(*z_range_m, [(-1.0, 1.0)], core_spacing_m, growth, spacing_m)]
-    points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    vel, grad = induced_velocity_gradient(points, segments_m, gamma_m, delta_m)
-    shape = tuple(len(a) for a in axes)
-    result = WakeTable(
-        x_m=axes[0], y_m=axes[1], z_m=axes[2], vel=vel.reshape(shape + (3,)), grad=grad.reshape(shape + (3, 3)),
-        segments_m=segments_m, gamma_m=gamma_m,
-        meta={"tanker": "horseshoe stand-in (not the VC10 table)", "V_ref_mps": V_ref_mps, "span_m": span_m,
-              "area_m2": area_m2, "CL": CL, "delta_m": delta_m, "generator": f"aarwake.fmus.build.horseshoe_table {__version__}",
-              "settings": {"spacing_m": spacing_m, "core_spacing_m": core_spacing_m, "growth": growth}},
-        source=str(path))
-    save_table(result, path)
-    return result

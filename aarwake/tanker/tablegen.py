@@ -56,7 +56,8 @@ from ..errors import TankerError
 
 __all__ = ["WakeSettings", "GridSettings", "read_settings", "CostLimits", "CostEstimate", "estimate_cost",
            "check_cost", "compute_wake", "design_grid", "sample_grid",
-           "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "parse_overrides"]
+           "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "parse_overrides",
+           "graded_axis"]
 
 
 # ---------------------------------------------------------------------------------- settings
@@ -230,7 +231,7 @@ def _finite_ceil(value):
 
 
 def _axis_bound(length_m, h_fine, h_max):
-    """Most nodes :func:`_graded_axis` can place on ``length_m``: every step is >= min(h_fine, h_max)."""
+    """Most nodes :func:`graded_axis` can place on ``length_m``: every step is >= min(h_fine, h_max)."""
     return _finite_ceil(length_m / min(h_fine, h_max)) + 1.0
 
 
@@ -394,7 +395,7 @@ def _bar(total, desc, progress):
 
 
 # ---------------------------------------------------------------------------------- grid
-def _graded_axis(lo, hi, bands, h_fine, growth, h_max):
+def graded_axis(lo, hi, bands, h_fine, growth, h_max):
     """Nodes from lo to hi (both included) with spacing h(s) = min(h_max, h_fine + growth * d(s)),
     d the distance of s from the nearest band [a, b]; no bands means h_max everywhere."""
 
@@ -477,10 +478,10 @@ def design_grid(wake: RolledUpWake, span_m, grid: GridSettings):
     xs = np.asarray(xs)
     xs = x_hi + (xs - x_hi) * (x_hi - x_lo) / (x_hi - xs[-1])
     x = np.sort(xs)
-    y = _graded_axis(-y_max, y_max, yb, grid.h_fine_y_m, grid.growth_y, grid.h_max_y_m)
+    y = graded_axis(-y_max, y_max, yb, grid.h_fine_y_m, grid.growth_y, grid.h_max_y_m)
     # exact symmetry about y = 0 keeps V, W's symmetry properties in the table
     y = 0.5 * (y - y[::-1])
-    z = _graded_axis(z_lo, z_hi, zb, grid.h_fine_z_m, grid.growth_z, grid.h_max_z_m)
+    z = graded_axis(z_lo, z_hi, zb, grid.h_fine_z_m, grid.growth_z, grid.h_max_z_m)
     return x, y, z
 
 

@@ -277,7 +277,14 @@ def _format_accuracy(report):
     """Lines of the table-accuracy report (percentiles of the interpolation error)."""
     lines = [f"accuracy against the direct kernel sum at {report.get('n_points', '?')} random points "
              "(percentiles p50 / p95 / p99 / max):"]
-    for key, label in (("velocity", "|dv| / V"), ("dWdy", "|d(dW/dy)| * 6.955 m / V")):
+    # a report without its arm is older than the field and used the shipped receiver's semispan
+    if "roll_arm_m" in report:
+        arm_m = report["roll_arm_m"]
+    else:
+        from .tanker.tablegen import default_roll_arm_m
+
+        arm_m = default_roll_arm_m()
+    for key, label in (("velocity", "|dv| / V"), ("dWdy", f"|d(dW/dy)| * {arm_m:g} m / V")):
         if key in report:
             q = report[key]
             lines.append(f"  {label:28s} " + " / ".join(f"{q[k]:.2e}" for k in ("p50", "p95", "p99", "max")))

@@ -56,7 +56,7 @@ def bench_default(repeats):
 
 def _rollup_time(tanker, settings):
     model = compute_wake(tanker, settings, progress=False)
-    return model.timings_s["rollup"], model.wake.n_filaments, model.wake.n_steps
+    return model.timings_s["rollup"], model.wake.n_line_vortices, model.wake.n_steps
 
 
 def bench_scaling(repeats):
@@ -64,7 +64,7 @@ def bench_scaling(repeats):
     ws, _ = read_settings(base)
     cases = []
     for n_side in (10, 20, 30, 40):
-        cases.append(("filaments", read_tanker(default_tanker_path(), {"planform": {"n_span_per_side": n_side}}), ws))
+        cases.append(("line vortices", read_tanker(default_tanker_path(), {"planform": {"n_span_per_side": n_side}}), ws))
     for spans in (1.25, 2.5):
         cases.append(("steps", base, dataclasses.replace(ws, rollup_spans=spans)))
     times = [[] for _ in cases]
@@ -170,10 +170,10 @@ def main(argv=None):
     thr = bench_threads(args.repeats)
     print(f"\nroll-up march by numba threads, median of {args.repeats} interleaved runs: "
           + ", ".join(f"{k} {v:.3f} s" for k, v in thr.items()))
-    fil = [(nf, t) for kind, nf, ns, t in rows if kind == "filaments"]
-    default_ns = fil and [ns for kind, nf, ns, t in rows if kind == "filaments"][0]
+    fil = [(nf, t) for kind, nf, ns, t in rows if kind == "line vortices"]
+    default_ns = fil and [ns for kind, nf, ns, t in rows if kind == "line vortices"][0]
     steps = [(ns, t) for kind, nf, ns, t in rows if kind == "steps"]
-    steps.append((default_ns, [t for kind, nf, ns, t in rows if kind == "filaments" and nf == 61][0]))
+    steps.append((default_ns, [t for kind, nf, ns, t in rows if kind == "line vortices" and nf == 61][0]))
     print("load average at end: " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
     print(f"fitted exponent of roll-up time: vs line vortices {_slope(*zip(*fil)):.2f}, "
           f"vs steps {_slope(*zip(*sorted(steps))):.2f} (pair count model: 2 and 2)")

@@ -41,7 +41,9 @@ from aarwake.kernel import induced_velocity, induced_velocity_gradient  # noqa: 
 from aarwake.runtime.single_point import equivalent_rates, single_point, single_point_floats  # noqa: E402
 from aarwake.runtime.table import WakeTable, load_table  # noqa: E402
 from aarwake.shipped import default_table_path
-from aarwake.tanker.tablegen import ROLL_ARM_M, min_distance_to_segments  # noqa: E402
+from aarwake.tanker.tablegen import default_roll_arm_m, min_distance_to_segments  # noqa: E402
+
+ROLL_ARM_M = default_roll_arm_m()  # the Tornado's semispan
 from aarwake.files import save_table  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent

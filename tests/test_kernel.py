@@ -69,7 +69,7 @@ def test_gradient_matches_central_differences(delta):
 
 
 def test_closed_unsmoothed_loop_field_is_solenoidal_and_irrotational():
-    # a closed polygon with delta = 0 is a potential flow away from the filament
+    # a closed polygon with delta = 0 is a potential flow away from the line vortex
     sq = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 0]], float)
     seg = np.stack((sq[:-1], sq[1:]), axis=1)
     p = np.array([[0.3, 0.4, 0.5], [2.0, -1.0, 0.3], [0.5, 0.5, -0.2]])

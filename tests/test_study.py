@@ -47,9 +47,9 @@ def _committed(folder):
     col = {k: np.array([float(r[k]) for r in rows]) for k in rows[0] if k not in ("region", "in_table", "trimmed")}
     col["trimmed"] = np.array([r["trimmed"] == "True" for r in rows])
     f = doc["wake_features"]
-    fil = np.asarray(f["filaments_yz_m"])
+    fil = np.asarray(f["line_vortices_yz_m"])
     feat = WakeFeatures(f["x_T_m"], fil, np.zeros(fil.shape[0]), tuple(f["tip_centre_yz_m"]),
-                        tuple(f["tip_filament_yz_m"]), f["kink_te_y_m"],
+                        tuple(f["tip_line_vortex_yz_m"]), f["kink_te_y_m"],
                         None if f["kink_yz_m"] is None else tuple(f["kink_yz_m"]), -1, f["delta_m"])
     return col, np.array([r["region"] for r in rows]), doc, feat
 
@@ -88,7 +88,7 @@ def test_wake_features_are_where_the_tanker_geometry_puts_them(table, features):
     yc, zc = features.tip_centre_yz_m
     # one span behind, the tip vortex has moved inboard of the tip and lies near the wing's height
     assert 0.85 * semispan < yc < semispan and abs(zc) < 0.05 * table.span_m
-    assert np.hypot(yc - features.tip_filament_yz_m[0], zc - features.tip_filament_yz_m[1]) < 1.0
+    assert np.hypot(yc - features.tip_line_vortex_yz_m[0], zc - features.tip_line_vortex_yz_m[1]) < 1.0
     # the kink's line vortex has hardly moved sideways; the sheet has descended
     assert features.kink_yz_m[0] == pytest.approx(planform["kink_y_m"], abs=0.5)
     assert features.kink_yz_m[1] > 0

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from aarwake.tanker.rollup import filament_strengths
+from aarwake.tanker.rollup import line_vortex_strengths
 from aarwake.tanker import tablegen
 from aarwake.shipped import default_table_path
 from aarwake.runtime.table import read_table_meta
@@ -66,7 +66,7 @@ def test_lift_from_the_circulation_equals_the_target_CL(vc10):
     assert CL == pytest.approx(0.335, rel=0.01)
     # the wake's impulse: L = rho V sum(gamma_j y_j) over the line vortices leaving the trailing edge
     te = sol.trailing_edge_points_T_m()
-    gam = filament_strengths(sol.to_T(lat.te_a_m), sol.to_T(lat.te_b_m), sol.gamma_m2ps, te)
+    gam = line_vortex_strengths(sol.to_T(lat.te_a_m), sol.to_T(lat.te_b_m), sol.gamma_m2ps, te)
     assert 2 * np.sum(gam * te[:, 1]) / (V * tanker.aircraft.S_ref_m2) == pytest.approx(CL, rel=1e-9)
 
 

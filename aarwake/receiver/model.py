@@ -55,7 +55,7 @@ from ..lattice.system import LatticeTooLargeError
 from ..tanker.layout import row_layout
 from ..errors import ReceiverError
 
-__all__ = ["Receiver", "FlightCondition", "flight_condition", "coefficients",
+__all__ = ["Receiver", "FormationFlight", "flight_condition", "coefficients",
            "SINGLE_POINT_VARIANTS", "GRAVITY_MPS2", "ReceiverError", "attitude_dcm"]
 
 #: standard gravity, m/s^2
@@ -66,7 +66,7 @@ SINGLE_POINT_VARIANTS = ("per_surface", "p1_everywhere")
 
 
 @dataclass(frozen=True)
-class FlightCondition:
+class FormationFlight:
     """The formation's flight condition: the tanker's true airspeed, air density and Mach number."""
 
     V_mps: float
@@ -78,7 +78,7 @@ class FlightCondition:
         return 0.5 * self.rho_kgpm3 * self.V_mps ** 2
 
 
-def flight_condition(table, V_tanker_mps=None) -> FlightCondition:
+def flight_condition(table, V_tanker_mps=None) -> FormationFlight:
     """The tanker's condition from a wake table's meta: V_ref (or ``V_tanker_mps``), density, Mach.
 
     The density is meta ``rho_kgpm3`` or, failing that, ISA at meta ``altitude_m``.
@@ -99,7 +99,7 @@ def flight_condition(table, V_tanker_mps=None) -> FlightCondition:
         raise ReceiverError(f"wake table {table.source}: meta has neither 'rho_kgpm3' nor 'altitude_m'")
     # at another speed than V_ref the Mach number follows the speed (same altitude)
     mach = float(meta["mach"]) * V / table.V_ref_mps
-    return FlightCondition(float(V), rho, mach)
+    return FormationFlight(float(V), rho, mach)
 
 
 class Receiver:

@@ -73,7 +73,7 @@ FIN_NEAR_FIELD_SPANS = 0.3
 class WakeFeatures:
     """Where the table's wake is in the plane x = ``x_T_m`` (tanker axes, m), starboard side.
 
-    ``filaments_yz_m`` (n_f, 2): every line vortex's crossing of the plane, port to starboard
+    ``line_vortices_yz_m`` (n_f, 2): every line vortex's crossing of the plane, port to starboard
     at the trailing edge; ``tip_centre_yz_m``: the starboard tip vortex's centre (centroid of
     the streamwise vorticity above half its peak); ``kink_te_y_m``: the spanwise position of
     the trailing-edge kink (where the trailing edge's sweep changes); ``kink_yz_m``: the line
@@ -82,10 +82,10 @@ class WakeFeatures:
     """
 
     x_T_m: float
-    filaments_yz_m: np.ndarray
-    filament_gamma_m2ps: np.ndarray
+    line_vortices_yz_m: np.ndarray
+    line_vortex_gamma_m2ps: np.ndarray
     tip_centre_yz_m: tuple
-    tip_filament_yz_m: tuple
+    tip_line_vortex_yz_m: tuple
     kink_te_y_m: float
     kink_yz_m: tuple
     kink_index: int
@@ -93,8 +93,8 @@ class WakeFeatures:
 
     def as_dict(self):
         return {"x_T_m": self.x_T_m, "tip_centre_yz_m": list(self.tip_centre_yz_m),
-                "tip_filament_yz_m": list(self.tip_filament_yz_m), "kink_te_y_m": self.kink_te_y_m,
-                "kink_yz_m": None if self.kink_yz_m is None else list(self.kink_yz_m), "n_filaments": int(self.filaments_yz_m.shape[0]),
+                "tip_line_vortex_yz_m": list(self.tip_line_vortex_yz_m), "kink_te_y_m": self.kink_te_y_m,
+                "kink_yz_m": None if self.kink_yz_m is None else list(self.kink_yz_m), "n_line_vortices": int(self.line_vortices_yz_m.shape[0]),
                 "delta_m": self.delta_m}
 
 
@@ -284,7 +284,7 @@ def feature_distances(y_m, z_m, features: WakeFeatures):
     sheet into the rolled-up tip) and ``vortex`` (the nearest single crossing). Port positions
     are mirrored: the wake is symmetric."""
     p = np.stack((np.abs(np.asarray(y_m, float)), np.asarray(z_m, float)), axis=-1).reshape(-1, 2)
-    fil = np.asarray(features.filaments_yz_m, float)
+    fil = np.asarray(features.line_vortices_yz_m, float)
     starboard = fil[fil.shape[0] // 2:]  # port to starboard at the trailing edge: the centre one, then outward
     return {"tip": np.hypot(*(p - np.asarray(features.tip_centre_yz_m)).T),
             "kink": (np.full(p.shape[0], np.inf) if features.kink_yz_m is None  # no kink: never near it
@@ -553,7 +553,7 @@ def plot_study(out_dir, fig4_heights_m=None):
     ax.add_patch(Circle((yc, zc), rule["tip_radius"] * bR, fill=False, ec="r", lw=1.2, ls="--"))
     if kink is not None:
         ax.add_patch(Circle(tuple(kink), rule["kink_radius"] * bR, fill=False, ec="orange", lw=1.2, ls="--"))
-    fil = np.asarray(doc["wake_features"]["filaments_yz_m"])
+    fil = np.asarray(doc["wake_features"]["line_vortices_yz_m"])
     sheet = fil[fil.shape[0] // 2:]
     # the sheet's band drawn where the sheet is still a sheet (y increasing), before the roll-up
     flat = sheet[: int(np.argmax(np.diff(sheet[:, 0]) <= 0)) + 1] if np.any(np.diff(sheet[:, 0]) <= 0) else sheet
@@ -672,7 +672,7 @@ def _study(receiver, table, recorded, receiver_path, source, settings, features,
         "receiver": {"path": recorded["receiver"], "name": receiver.aircraft.name, "span_m": receiver.span_m,
                      "mass_kg": receiver.mass_kg, "n_panels": receiver.n,
                      "free_flight_theta_deg": math.degrees(free_flight_trim(receiver, fc.V_mps, fc.rho_kgpm3))},
-        "wake_features": dict(features.as_dict(), filaments_yz_m=features.filaments_yz_m.tolist()),
+        "wake_features": dict(features.as_dict(), line_vortices_yz_m=features.line_vortices_yz_m.tolist()),
         "summary": summary,
         "timings_s": res["timings_s"], "outer_iterations": res["outer_iterations"],
         "single_point_source": settings.single_point,

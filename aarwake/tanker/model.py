@@ -32,7 +32,7 @@ from ..lattice.geometry import aircraft_from_dict, read_toml, tomllib  # noqa: F
 from ..lattice.system import LatticeTooLargeError, freestream_onset
 from ..errors import TankerError
 
-__all__ = ["TankerError", "TankerFile", "FlightCondition", "TankerSolution", "load_tanker",
+__all__ = ["TankerError", "TankerFile", "TankerFlight", "TankerSolution", "load_tanker",
            "planform_sections", "isa_atmosphere", "solve_tanker"]
 
 
@@ -71,7 +71,7 @@ def _table(doc, key, where):
 
 
 @dataclass(frozen=True)
-class FlightCondition:
+class TankerFlight:
     """The tanker's steady flight: Mach, CL, altitude (m), and the ISA values there."""
 
     mach: float
@@ -159,7 +159,7 @@ class TankerFile:
     """A parsed tanker file: the aircraft, its flight condition and the raw settings tables."""
 
     aircraft: Aircraft
-    flight: FlightCondition
+    flight: TankerFlight
     settings: dict = field(default_factory=dict)
     source: str = "<memory>"
 
@@ -190,7 +190,7 @@ def tanker_from_dict(doc: dict, source="<memory>") -> TankerFile:
     CL = _number(f, "CL", wf, positive=True, maximum=1.5)
     alt = _number(f, "altitude_m", wf, minimum=-500.0, maximum=11000.0)
     _, _, rho, a = isa_atmosphere(alt)
-    flight = FlightCondition(mach, CL, alt, mach * a, rho, a)
+    flight = TankerFlight(mach, CL, alt, mach * a, rho, a)
     if flight.V_mps <= 0:
         raise TankerError(f"{wf}: field 'mach' must be > 0 for a wake to exist, got {mach}")
     settings = {k: v for k, v in doc.items() if k in ("wake", "grid")}

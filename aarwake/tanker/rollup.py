@@ -48,16 +48,16 @@ import numpy as np
 
 from ..kernel import row_segment_velocity, segment_velocity
 
-__all__ = ["RolledUpWake", "march_wake", "filament_strengths"]
+__all__ = ["RolledUpWake", "march_wake", "line_vortex_strengths"]
 
 
 @dataclass
 class RolledUpWake:
     """The rolled-up wake in tanker axes, m, and the wing's on-surface vortex segments.
 
-    ``points_T_m`` (n_rows, n_filaments, 3): row 0 is the trailing edge, row k is k steps
-    downstream. ``gamma_m2ps`` (n_filaments,): each line vortex's circulation, positive by the
-    right-hand rule about its downstream direction (-x). ``extension_end_T_m`` (n_filaments, 3):
+    ``points_T_m`` (n_rows, n_line_vortices, 3): row 0 is the trailing edge, row k is k steps
+    downstream. ``gamma_m2ps`` (n_line_vortices,): each line vortex's circulation, positive by the
+    right-hand rule about its downstream direction (-x). ``extension_end_T_m`` (n_line_vortices, 3):
     the far ends of the straight far-wake extensions from the last row.
     """
 
@@ -75,18 +75,18 @@ class RolledUpWake:
         return self.points_T_m.shape[0] - 1
 
     @property
-    def n_filaments(self) -> int:
+    def n_line_vortices(self) -> int:
         return self.points_T_m.shape[1]
 
     def wake_segments(self):
-        """Marched segments (n_steps * n_filaments, 2, 3), row-major, and their circulations."""
+        """Marched segments (n_steps * n_line_vortices, 2, 3), row-major, and their circulations."""
         p = self.points_T_m
         seg = np.stack((p[:-1], p[1:]), axis=2).reshape(-1, 2, 3)
         gam = np.tile(self.gamma_m2ps, self.n_steps)
         return seg, gam
 
     def extension_segments(self):
-        """The far-wake extensions (n_filaments, 2, 3) and their circulations."""
+        """The far-wake extensions (n_line_vortices, 2, 3) and their circulations."""
         return np.stack((self.points_T_m[-1], self.extension_end_T_m), axis=1), self.gamma_m2ps.copy()
 
     def all_segments(self):
@@ -102,7 +102,7 @@ class RolledUpWake:
         return float(self.gamma_m2ps[self.points_T_m[-1, :, 1] > 0].sum())
 
 
-def filament_strengths(te_a_T_m, te_b_T_m, gamma_m2ps, te_points_T_m, tol_m=1e-6):
+def line_vortex_strengths(te_a_T_m, te_b_T_m, gamma_m2ps, te_points_T_m, tol_m=1e-6):
     """Strength of the line vortex leaving each trailing-edge point, from the horseshoes.
 
     A horseshoe of circulation gamma runs in from far downstream to its ``te_a`` point, across

@@ -46,7 +46,7 @@ from numba import njit, prange
 from .. import __version__
 from ..kernel import segment_velocity_gradient
 from ..lattice.system import SYSTEM_BYTES_PER_PANEL2
-from .rollup import RolledUpWake, filament_strengths, march_wake
+from .rollup import RolledUpWake, line_vortex_strengths, march_wake
 from ..runtime.table import WakeTable
 from ..shipped import default_table_path
 from .model import TankerError, TankerFile, TankerSolution, load_tanker, read_toml_document, solve_tanker, tanker_from_dict
@@ -57,7 +57,7 @@ from ..errors import TankerError
 __all__ = ["WakeSettings", "GridSettings", "read_settings", "CostLimits", "CostEstimate", "estimate_cost",
            "check_cost", "compute_wake", "design_grid", "sample_grid",
            "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "parse_overrides",
-           "graded_axis"]
+           "graded_axis", "default_roll_arm_m"]
 
 
 # ---------------------------------------------------------------------------------- settings
@@ -369,7 +369,7 @@ def compute_wake(tanker: TankerFile, wake_settings: WakeSettings, progress=True)
     t1 = time.perf_counter()
     lat = sol.lattice
     te = sol.trailing_edge_points_T_m()
-    gam = filament_strengths(sol.to_T(lat.te_a_m), sol.to_T(lat.te_b_m), sol.gamma_m2ps, te)
+    gam = line_vortex_strengths(sol.to_T(lat.te_a_m), sol.to_T(lat.te_b_m), sol.gamma_m2ps, te)
     wing_seg, wing_gam = sol.wing_segments_T_m()
     b = tanker.span_m
     step = wake_settings.step_mean_chords * tanker.mean_chord_m
@@ -540,7 +540,7 @@ def build_table(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSetti
         "delta_m": delta,
         "n_spanwise": int(sum(s.n_span * (2 if s.mirror else 1) for s in a.surfaces)),
         "n_chordwise": int(a.surfaces[0].n_chord),
-        "n_line_vortices": model.wake.n_filaments,
+        "n_line_vortices": model.wake.n_line_vortices,
         "n_steps": model.wake.n_steps,
         "step_m": model.wake.step_m,
         "rollup_length_m": model.wake.n_steps * model.wake.step_m,
@@ -575,7 +575,7 @@ def read_tanker(path, overrides=None) -> TankerFile:
     return tanker_from_dict(doc, f"{path} (with overrides {json.dumps(overrides, sort_keys=True)})")
 
 
-def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True, accuracy_points=10_000,
+def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True, accuracy_points=10_000, roll_arm_m=None,
                limits=CostLimits()) -> WakeTable:
     """Regenerate a wake table from a tanker file and write it atomically to ``out_path``.
 
@@ -598,7 +598,7 @@ def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True,
     table.meta["overrides"] = overrides or {}
     if accuracy_points:
         ta = time.perf_counter()
-        table.meta["accuracy"], _ = accuracy_report(table, accuracy_points)
+        table.meta["accuracy"], _ = accuracy_report(table, accuracy_points, roll_arm_m=roll_arm_m)
         table.timings_s["accuracy"] = time.perf_counter() - ta
     t1 = time.perf_counter()
     save_table(table, out_path)
@@ -643,10 +643,6 @@ def min_distance_to_segments(points_m, segments_m):
     return _min_distance(*cols)
 
 
-#: the Tornado's wing semispan, 13.91 m / 2 (docs/conventions.md's span): the arm that turns dW/dy into a rolling-rate term
-ROLL_ARM_M = 6.955
-
-
 def accuracy_points(table: WakeTable, n_points, seed=20240611, clearance_deltas=3.0):
     """``n_points`` random points of the accuracy domain at least ``clearance_deltas`` delta from every segment.
 
@@ -669,12 +665,24 @@ def accuracy_points(table: WakeTable, n_points, seed=20240611, clearance_deltas=
     return np.concatenate(kept)[:n_points]
 
 
-def accuracy_report(table: WakeTable, n_points=10_000, seed=20240611):
+def default_roll_arm_m() -> float:
+    """The semispan of the shipped receiver file (the Tornado's, 6.955 m): the default arm of the
+    table's accuracy report, read from that file rather than typed here."""
+    from ..lattice.geometry import load_aircraft
+    from ..shipped import default_receiver_path
+
+    return load_aircraft(default_receiver_path()).b_ref_m / 2.0
+
+
+def accuracy_report(table: WakeTable, n_points=10_000, seed=20240611, roll_arm_m=None):
     """Interpolated table against the direct kernel sum at random points (see :func:`accuracy_points`).
 
-    Returns a dict of percentiles (50, 95, 99, max) of |dv| / V and of |d(dW/dy)| * 6.955 m / V,
-    and the same for every gradient component scaled by 6.955 m / V, plus the points used.
+    ``roll_arm_m`` (m, default :func:`default_roll_arm_m`) turns a gradient error into a rate
+    error as a receiver of that semispan feels it. Returns a dict of percentiles (50, 95, 99,
+    max) of |dv| / V and of |d(dW/dy)| * roll_arm_m / V, the same for every gradient component,
+    and ``roll_arm_m``; plus the points used.
     """
+    roll_arm_m = default_roll_arm_m() if roll_arm_m is None else float(roll_arm_m)
     pts = accuracy_points(table, n_points, seed)
     V = table.V_ref_mps
     delta = float(table.meta["delta_m"])
@@ -682,9 +690,9 @@ def accuracy_report(table: WakeTable, n_points=10_000, seed=20240611):
     v_in, g_in, inside = table.interpolate(pts)
     assert np.all(inside)
     dv = np.linalg.norm(v_in * V - v_ex, axis=1) / V
-    dg = np.abs(g_in * V - g_ex) * ROLL_ARM_M / V
+    dg = np.abs(g_in * V - g_ex) * roll_arm_m / V
     q = (50, 95, 99, 100)
-    report = {"n_points": int(len(pts)), "seed": seed,
+    report = {"n_points": int(len(pts)), "seed": seed, "roll_arm_m": roll_arm_m,
               "velocity": dict(zip(("p50", "p95", "p99", "max"), map(float, np.percentile(dv, q)))),
               "dWdy": dict(zip(("p50", "p95", "p99", "max"), map(float, np.percentile(dg[:, 1, 2], q))))}
     names = "xyz"

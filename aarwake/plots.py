@@ -392,7 +392,7 @@ def plot_span_loading(tanker=None, path="span_loading.png") -> Path:
     fine = np.linspace(-1.0, 1.0, 401)
     ax.plot(fine, 4.0 * data["CL"] / math.pi * np.sqrt(1.0 - fine * fine), "--", color="0.45",
             label="elliptic loading of the same CL")
-    for k, e in enumerate(data["breaks_eta"]):
+    for e in data["breaks_eta"]:
         for sign in (-1, 1):
             ax.axvline(sign * e, color="tab:red", lw=1.0, ls="-.",
                        label=f"section break (trailing-edge kink), 2y/b = +-{e:.3f}" if sign == 1 else None)

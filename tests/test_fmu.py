@@ -11,10 +11,8 @@ times V_tanker, transformed with L_RT), with issue 2's accuracy thresholds on po
 from __future__ import annotations
 
 import ast
-import ctypes
 import importlib.util
 import json
-import math
 import re
 import subprocess
 import sys
@@ -32,7 +30,6 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.validation import validate_fmu  # noqa: E402
 
-import aarwake  # noqa: E402
 from aarwake.runtime import frames, single_point as single_point_module, table as table_module  # noqa: E402
 from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu  # noqa: E402
 from aarwake.fmus.drive import input_signals, simulate  # noqa: E402
@@ -40,7 +37,7 @@ from aarwake.runtime.frames import dcm_receiver_from_tanker, gradient_to_receive
 from aarwake.kernel import induced_velocity, induced_velocity_gradient  # noqa: E402
 from aarwake.runtime.single_point import equivalent_rates, single_point, single_point_floats  # noqa: E402
 from aarwake.runtime.table import WakeTable, load_table  # noqa: E402
-from aarwake.shipped import default_table_path
+from aarwake.shipped import default_table_path  # noqa: E402
 from aarwake.tanker.tablegen import default_roll_arm_m, min_distance_to_segments  # noqa: E402
 
 ROLL_ARM_M = default_roll_arm_m()  # the Tornado's semispan

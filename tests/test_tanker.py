@@ -192,7 +192,8 @@ def test_the_command_line_refuses_a_runaway_step_and_offers_the_override(tmp_pat
     assert "--max-minutes" in help_text and "--max-memory-gb" in help_text
 
 
-def _estimate(overrides, limits=CostLimits()):
+def _estimate(overrides, limits=None):
+    limits = CostLimits() if limits is None else limits
     tanker = read_tanker(VC10, overrides)
     return check_cost(tanker, *read_settings(tanker), limits=limits)
 

@@ -33,7 +33,7 @@ from .. import runtime
 from ..runtime import variables as declared
 from ..files import atomic_output
 from ..runtime.table import load_table
-from ..shipped import fmu_source_path
+from ..shipped import default_table_path, fmu_source_path
 from ..errors import FmuBuildError
 
 __all__ = [
@@ -83,7 +83,7 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
     """
     from pythonfmu import FmuBuilder  # lazy: only building needs it
 
-    table_path = Path(table.default_table_path() if table_path is None else table_path)
+    table_path = Path(default_table_path() if table_path is None else table_path)
     output_path = Path(default_fmu_path() if output_path is None else output_path)
     if output_path.suffix != ".fmu":
         raise FmuBuildError(f"output path {output_path} must end in .fmu")

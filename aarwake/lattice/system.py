@@ -24,7 +24,6 @@ import numpy as np
 import scipy.linalg
 
 from ..kernel import influence_matrix as _influence_kernel, segment_velocity
-from .geometry import GeometryError
 from .panels import Lattice
 from ..errors import LatticeTooLargeError
 

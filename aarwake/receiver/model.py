@@ -41,7 +41,6 @@ area, span and chord and the tanker's dynamic pressure.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -134,7 +133,7 @@ class Receiver:
         _, first, inverse = np.unique(np.round(flat, 9), axis=0, return_index=True, return_inverse=True)
         self.force_unique_m = flat[first]
         self._force_inverse = inverse.reshape(-1)
-        self.system.bound_force_influence  # computed once here rather than at the first loads
+        _ = self.system.bound_force_influence  # computed once here rather than at the first loads
         kinds = np.asarray(lat.surface_kinds)[lat.surface_index]
         self.is_fin = kinds == "fin"                                      # (n,)
 

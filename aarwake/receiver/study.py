@@ -389,7 +389,7 @@ def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_
                 den = float(np.sum(tot * tot))
                 sf[c][side][f"{v}_fin"] = _stats(fin)
                 sf[c][side][f"{v}_rest"] = _stats(rest)
-                part = (lambda a: float(a / den) if den > 0 else None)  # noqa: E731
+                part = (lambda a, den=den: float(a / den) if den > 0 else None)  # noqa: E731
                 sf[c][side][f"{v}_fin_share"] = part(np.sum(fin * tot))
                 sf[c][side][f"{v}_squared_error_split"] = {"fin": part(np.sum(fin * fin)), "rest": part(np.sum(rest * rest)),
                                                            "cross": part(2.0 * np.sum(fin * rest))}

@@ -249,7 +249,7 @@ def trim(receiver: Receiver, model, position_T_m, rho_kgpm3, q_Pa, phi_rad=0.0, 
     # bracket once h has changed sign (then bisection if the secant leaves it), converges fast
     lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
     prev = None
-    for outer in range(1, max_outer + 1):
+    for outer in range(1, max_outer + 1):  # noqa: B007 (read after the loop)
         L = attitude_dcm(phi, theta, psi, n)
         frozen = model.sample(pos, L, (phi, theta, psi))
         g, F, M, L, res = _inner_trim(receiver, model, frozen, phi, theta, psi, rho_kgpm3, tol_N)

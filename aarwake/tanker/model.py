@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import scipy.optimize
 
-from ..lattice import Aircraft, GeometryError, LatticeSystem, Section, Surface, build_lattice, compute_loads
+from ..lattice import Aircraft, LatticeSystem, Section, Surface, build_lattice, compute_loads
 from ..lattice.forces import stability_axes, stability_coefficients
 from ..lattice.geometry import aircraft_from_dict, read_toml, tomllib  # noqa: F401 (tomllib: tomli on 3.10)
 from ..lattice.system import LatticeTooLargeError, freestream_onset

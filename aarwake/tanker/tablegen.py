@@ -52,7 +52,6 @@ from ..shipped import default_table_path
 from .model import TankerError, TankerFile, TankerSolution, load_tanker, read_toml_document, solve_tanker, tanker_from_dict
 from ..shipped import default_tanker_path
 from ..files import save_table
-from ..errors import TankerError
 
 __all__ = ["WakeSettings", "GridSettings", "read_settings", "CostLimits", "CostEstimate", "estimate_cost",
            "check_cost", "compute_wake", "design_grid", "sample_grid",

@@ -2,10 +2,11 @@
 
 This file is the FMU's entry point (pythonfmu copies it into the FMU's resources and the FMU's
 binary imports it by its module name, which is unique to this project so that it cannot collide
-with another pythonfmu FMU's slave in one process). It holds no physics: every step calls the
-package's own numpy-only modules ``aarwake/runtime/table.py``, ``aarwake/runtime/frames.py`` and
-``aarwake/runtime/single_point.py``, which the build (:func:`aarwake.fmus.build_fmu`) copies verbatim into
-``resources/aarwake_fmu_runtime/``. They are loaded from there under a private package name
+with another pythonfmu FMU's slave in one process). It holds no physics and declares no
+variables: every step calls the package's own numpy-only runtime (``aarwake/runtime/``: the
+table, the frames, the single-point model), and the variables it registers are those declared in
+``aarwake/runtime/variables.py``; the build (:func:`aarwake.fmus.build.build_fmu`) copies that folder
+verbatim into ``resources/aarwake_fmu_runtime/``. They are loaded from there under a private package name
 derived from the resources path, so an ``aarwake`` installed in the host, or a second AARWake FMU
 built from another table, never shadows them. The embedded table is ``resources/wake_table.npz``.
 

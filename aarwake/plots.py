@@ -43,7 +43,7 @@ from .shipped import default_table_path
 from .tanker.layout import line_vortices, row_layout
 
 __all__ = ["WAKE_PLOTS", "load_or_default", "spanwise_downwash", "wake_crossings", "plot_spanwise_downwash",
-           "plot_wake_cross_sections", "plot_tip_vortex_rollup", "plot_oyz_contours", "plot_axes_drawing", "plot_wake", "plot_study",
+           "plot_wake_cross_sections", "plot_tip_vortex_rollup", "plot_oyz_contours", "draw_oyz_contour", "plot_axes_drawing", "plot_wake", "plot_study",
            "span_loading", "plot_span_loading"]
 
 #: name -> (function, file name) of the plots that need only a table
@@ -303,37 +303,42 @@ def _symmetric_levels(values, percentile=99.0):
     return levels[(levels >= -top * 1.2) & (levels <= top * 1.2)]
 
 
-def plot_oyz_contours(table=None, path="oyz_contours.png", x_spans=-1.0, n_y=241, n_z=161) -> Path:
-    """Downwash W_w and sidewash V_w (m/s) in the Oyz plane at x = ``x_spans`` spans, from the table."""
-    table = load_or_default(table)
+def draw_oyz_contour(fig, ax, table, x_m, component=2, n_y=241, n_z=161):
+    """Draw the wake velocity component ``component`` (1: sidewash V_w, 2: downwash W_w; m/s) of
+    ``table`` in the Oyz plane at x = ``x_m`` onto ``ax``, seen from behind (z down, tips dotted)."""
     b = table.span_m
     (_, _), (y_lo, y_hi), (z_lo, z_hi) = table.bounds_m
-    x = _station_in_grid(table, x_spans)
     y = np.linspace(y_lo, y_hi, n_y)
     z = np.linspace(z_lo, z_hi, n_z)
     Y, Z = np.meshgrid(y, z, indexing="xy")
-    pts = np.stack((np.full_like(Y, x), Y, Z), axis=-1)
+    pts = np.stack((np.full_like(Y, x_m), Y, Z), axis=-1)
     vel, _, _ = table.interpolate(pts)
-    vel = vel * table.V_ref_mps
-    cy, cz, cg = wake_crossings(table, x)
+    values = vel[..., component] * table.V_ref_mps
+    name = {2: "downwash W_w (m/s, positive down)", 1: "sidewash V_w (m/s, positive to starboard)"}[component]
+    cy, cz, cg = wake_crossings(table, x_m)
+    levels = _symmetric_levels(values)
+    cs = ax.contourf(Y, Z, np.clip(values, levels[0], levels[-1]), levels=levels, cmap="RdBu_r",
+                     extend="both")
+    ax.contour(Y, Z, values, levels=[0.0], colors="k", linewidths=0.6)
+    fig.colorbar(cs, ax=ax, label=name.split(" (")[0] + " (m/s)")
+    if cy.size:
+        ax.plot(cy[cg != 0], cz[cg != 0], ".", color="k", ms=2, label="wake line vortices")
+        ax.legend(fontsize=8, loc="lower left")
+    for s in (-0.5 * b, 0.5 * b):
+        ax.axvline(s, color="0.4", lw=0.8, ls=":")
+    ax.set_ylim(z_hi, z_lo)  # z down: "down" is down
+    ax.set_ylabel("z (m, below apex positive)")
+    ax.set_title(name + "; black line: zero", fontsize=10)
+    ax.set_aspect("equal")
+
+
+def plot_oyz_contours(table=None, path="oyz_contours.png", x_spans=-1.0, n_y=241, n_z=161) -> Path:
+    """Downwash W_w and sidewash V_w (m/s) in the Oyz plane at x = ``x_spans`` spans, from the table."""
+    table = load_or_default(table)
+    x = _station_in_grid(table, x_spans)
     fig, axes = plt.subplots(2, 1, figsize=(8.5, 8.0), sharex=True, constrained_layout=True)
-    for ax, comp, name in ((axes[0], 2, "downwash W_w (m/s, positive down)"),
-                           (axes[1], 1, "sidewash V_w (m/s, positive to starboard)")):
-        values = vel[..., comp]
-        levels = _symmetric_levels(values)
-        cs = ax.contourf(Y, Z, np.clip(values, levels[0], levels[-1]), levels=levels, cmap="RdBu_r",
-                         extend="both")
-        ax.contour(Y, Z, values, levels=[0.0], colors="k", linewidths=0.6)
-        fig.colorbar(cs, ax=ax, label=name.split(" (")[0] + " (m/s)")
-        if cy.size:
-            ax.plot(cy[cg != 0], cz[cg != 0], ".", color="k", ms=2, label="wake line vortices")
-            ax.legend(fontsize=8, loc="lower left")
-        for s in (-0.5 * b, 0.5 * b):
-            ax.axvline(s, color="0.4", lw=0.8, ls=":")
-        ax.set_ylim(z_hi, z_lo)  # z down: "down" is down
-        ax.set_ylabel("z (m, below apex positive)")
-        ax.set_title(name + "; black line: zero", fontsize=10)
-        ax.set_aspect("equal")
+    for ax, comp in ((axes[0], 2), (axes[1], 1)):
+        draw_oyz_contour(fig, ax, table, x, comp, n_y, n_z)
     axes[1].set_xlabel("y (m, starboard positive); dotted: tanker wing tips")
     fig.suptitle(f"Wake velocity in the Oyz plane at x = {x:.1f} m ({x_spans:g} spans), seen from behind\n"
                  f"{_condition(table)}; colour scale clipped at the 99th percentile", fontsize=10)

@@ -1,0 +1,191 @@
+"""The co-simulation master: JSBSim and one wake FMU stepped together, then the CSV and the plots.
+
+:func:`fly` runs one flight and returns a :class:`Flight` (the time history, one row per step);
+:func:`write_outputs` writes ``flight.csv`` and the PNGs atomically. Every argument is checked
+before anything runs or is written (FlyError, one line). Per step k, at t_k = k dt:
+
+1. the receiver's state relative to the tanker is read from JSBSim (:class:`TankerFrame`);
+2. the coupling steps its FMU from t_k with that state and hands the outputs to JSBSim
+   (wind and wake rates, or external force and moment);
+3. the autopilot sets the controls (or, once it has let go, the trim controls);
+4. JSBSim integrates one step of dt (the same rate as the FMU's communication step).
+
+Row k of the history holds the state at t_k and what acted over [t_k, t_k + dt].
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import FlyError
+from .jsbsim_model import FT_M, JSBSimAircraft, receiver
+from .coupling import LoadsCoupling, NoWake, SinglePointCoupling, TankerFrame
+from .autopilot import StationKeeper
+from .scenarios import make_scenario
+
+__all__ = ["MODELS", "Flight", "fly", "write_outputs", "single_point_fmu", "loads_fmu"]
+
+MODELS = ("none", "single-point", "loads")
+STATE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "phi_deg", "theta_deg", "psi_deg", "p_degps", "q_degps",
+                 "r_degps", "pdot_degps2", "alpha_deg", "beta_deg", "vt_mps", "altitude_m",
+                 "aileron_cmd", "elevator_cmd", "rudder_cmd", "throttle_cmd", "autopilot_on", "in_table")
+D = 180.0 / math.pi
+
+
+@dataclass
+class Flight:
+    """One flight's history (``columns``: names with units; ``rows``: one tuple of floats per step)."""
+
+    aircraft: str
+    model: str
+    scenario: str
+    start_T_m: tuple
+    rate_hz: float
+    columns: tuple
+    rows: list = field(default_factory=list)
+    table_path: str = ""
+
+    def column(self, name):
+        k = self.columns.index(name)
+        return [row[k] for row in self.rows]
+
+    def csv_text(self):
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(self.columns)
+        for row in self.rows:
+            w.writerow([repr(float(v)) for v in row])
+        return buf.getvalue()
+
+
+def single_point_fmu(table_path, fmu_path=None):
+    """The single-point FMU for ``table_path``: ``fmu_path`` (default build/AARWake.fmu), built if it is
+    missing or was built from another table."""
+    from ..cli import _fmu_is_current
+    from ..fmus.build import build_fmu, default_fmu_path
+
+    fmu_path = Path(fmu_path or default_fmu_path())
+    if not _fmu_is_current(fmu_path, Path(table_path).resolve()):
+        build_fmu(table_path, fmu_path)
+    return fmu_path
+
+
+def loads_fmu(spec, table_path, fmu_path=None):
+    """The receiver-loads FMU for ``spec``: ``fmu_path`` if given (any FMU with the AARWakeLoads
+    variables of CONVENTIONS.md), else built by :mod:`aarwake.fmus.loads` from the receiver's geometry."""
+    geometry = spec.geometry_path()
+    if geometry is None or not geometry.is_file():
+        raise FlyError(f"--model loads needs a lattice geometry file for {spec.name}, and aarwake has none "
+                       f"(aarwake/aircraft/); write one (docs/other_aircraft.md) or use --model single-point")
+    if fmu_path is not None:
+        if not Path(fmu_path).is_file():
+            raise FlyError(f"the loads FMU {fmu_path} does not exist; build it with "
+                           f"'python build_fmu.py --receiver {geometry}'")
+        return Path(fmu_path)
+    try:
+        from ..fmus import loads as loads_module
+    except ImportError:
+        raise FlyError("the receiver-loads FMU builder (aarwake.fmus.loads) is not in this installation; "
+                       "give a built AARWakeLoads.fmu with --loads-fmu PATH or use --model single-point") from None
+    path = Path("build") / f"AARWakeLoads_{spec.name}.fmu"
+    if not path.is_file():
+        loads_module.build_fmu(table_path, path, receiver=geometry)
+    return path
+
+
+def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=None, duration_s=None,
+        rate_hz=120.0, table_path=None, fmu_path=None, loads_fmu_path=None, hold_s=None, progress=False,
+        coupling_options=None):
+    """Fly one scenario; returns a :class:`Flight`. Nothing is written (see :func:`write_outputs`)."""
+    from ..runtime.table import load_table
+    from ..shipped import default_table_path
+
+    spec = receiver(aircraft)
+    if model not in MODELS:
+        raise FlyError(f"unknown model {model!r}; available: {', '.join(MODELS)}")
+    if not (rate_hz > 0 and math.isfinite(rate_hz)):
+        raise FlyError(f"--rate must be a positive number of steps per second, got {rate_hz:g}")
+    table_path = Path(table_path or default_table_path())
+    table = load_table(table_path)
+    sc = make_scenario(scenario, table, position_T_m, duration_s, hold_s)
+    V_T = table.V_ref_mps
+    if model == "loads":
+        fmu = loads_fmu(spec, table_path, loads_fmu_path)
+    elif model == "single-point":
+        fmu = single_point_fmu(table_path, fmu_path)
+    x0, y0, z0 = sc.start_T_m
+    altitude_m = float(table.meta["altitude_m"]) - z0
+    dt = 1.0 / rate_hz
+    n_steps = int(round(sc.duration_s * rate_hz))
+    with tempfile.TemporaryDirectory(prefix="aarwake_fly_") as work:
+        ac = JSBSimAircraft(spec, work, altitude_m, V_T, rate_hz)
+        fdm = ac.fdm
+        if model == "none":
+            coupling = NoWake()
+        elif model == "single-point":
+            coupling = SinglePointCoupling(fmu, V_T, **(coupling_options or {}))
+        else:
+            coupling = LoadsCoupling(fmu, V_T, float(table.meta["rho_kgpm3"]))
+        frame = TankerFrame.at_start(fdm, sc.start_T_m, V_T)
+        pilot = StationKeeper(ac.trim_controls, fdm["attitude/theta-rad"])
+        trim = ac.trim_controls
+        cols = STATE_COLUMNS + coupling.columns
+        flight = Flight(aircraft, model, scenario, sc.start_T_m, rate_hz, cols, table_path=str(table_path))
+        bar = None
+        if progress and n_steps > 1200:
+            from tqdm import tqdm
+
+            bar = tqdm(total=n_steps, unit="step", desc=f"fly {aircraft} {model} {scenario}", leave=False)
+        try:
+            for k in range(n_steps):
+                t = k * dt
+                rel = frame.relative(fdm, t)
+                rates = (fdm["velocities/p-rad_sec"], fdm["velocities/q-rad_sec"], fdm["velocities/r-rad_sec"])
+                wake, inside = coupling.step(ac, t, dt, rel, rates)
+                target = sc.target(t)
+                if target is None:
+                    cmd = (trim["fcs/aileron-cmd-norm"], trim["fcs/elevator-cmd-norm"],
+                           trim["fcs/rudder-cmd-norm"], trim["fcs/throttle-cmd-norm"])
+                else:
+                    cmd = pilot.command(target, rel, rates, dt)
+                fdm["fcs/aileron-cmd-norm"], fdm["fcs/elevator-cmd-norm"] = cmd[0], cmd[1]
+                fdm["fcs/rudder-cmd-norm"], fdm["fcs/throttle-cmd-norm"] = cmd[2], cmd[3]
+                if not fdm.run():
+                    raise FlyError(f"JSBSim stopped at t = {t:.3f} s")
+                # pdot is the acceleration of the step just taken, from the state at t_k
+                flight.rows.append((t, rel[0], rel[1], rel[2], rel[3] * D, rel[4] * D, rel[5] * D,
+                                    rates[0] * D, rates[1] * D, rates[2] * D, fdm["accelerations/pdot-rad_sec2"] * D,
+                                    fdm["aero/alpha-deg"], fdm["aero/beta-deg"], fdm["velocities/vt-fps"] * FT_M,
+                                    fdm["position/h-sl-ft"] * FT_M, *cmd, float(target is not None),
+                                    float(inside), *wake))
+                if bar is not None and k % 120 == 0:
+                    bar.update(min(120, n_steps - bar.n))
+        finally:
+            if bar is not None:
+                bar.close()
+            coupling.close()
+            del fdm, ac
+    return flight
+
+
+def write_outputs(flight, out_dir, plots=True):
+    """Write ``flight.csv`` and (``plots``) ``flight_history.png`` and ``flight_oyz.png`` into ``out_dir``,
+    each atomically; returns the paths."""
+    from ..files import atomic_output
+
+    out = Path(out_dir)
+    paths = [out / "flight.csv"]
+    text = flight.csv_text().encode()
+    if plots:
+        from .plots import plot_history, plot_trajectory
+
+        paths.append(plot_history(flight, out / "flight_history.png"))
+        paths.append(plot_trajectory(flight, out / "flight_oyz.png"))
+    with atomic_output(paths[0]) as fh:
+        fh.write(text)
+    return paths

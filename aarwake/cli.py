@@ -6,6 +6,7 @@
     aarwake plot         PNG plots of a table's wake, the axes drawing and the study's figures
     aarwake info         what a table (.npz) or an FMU (.fmu) holds
     aarwake demo         build the FMU if needed and fly a receiver across the wake through fmpy
+    aarwake fly          fly a JSBSim receiver through the wake with a wake FMU (aarwake.fly)
 
 ``aarwake SUBCOMMAND --help`` explains each. A wrong argument, a missing file or a bad table
 gives one line on stderr that says what is wrong and how to fix it, and exit status 2; no
@@ -512,6 +513,34 @@ def _cmd_demo(args):
     return 0
 
 
+def _cmd_fly(args):
+    from .fly import FlyError
+    from .fly.master import fly, summary, write_outputs
+
+    out = _writable_dir(args.out, "output folder")
+    position = None if args.position is None else tuple(float(v) for v in args.position.split(","))
+    if position is not None and len(position) != 3:
+        raise CliError(f"--position takes x,y,z in m (tanker axes), got {args.position!r}")
+    table = None if args.table is None else _table_path(args.table)
+    try:
+        flight = fly(args.aircraft, args.model, args.scenario, position, args.duration, args.rate,
+                     table_path=table, loads_fmu_path=args.loads_fmu, progress=True)
+        paths = write_outputs(flight, out)
+    except FlyError as exc:
+        raise CliError(str(exc)) from None
+    s = summary(flight)
+    x, y, z = flight.start_T_m
+    print(f"{flight.aircraft}, model {flight.model}, scenario {flight.scenario}: {s['duration_s']:g} s at "
+          f"{flight.rate_hz:g} Hz from x, y, z = {x:.2f}, {y:.2f}, {z:.2f} m (tanker axes)")
+    print(f"peak bank {s['peak_bank_deg']:.2f} deg at {s['peak_bank_t_s']:.2f} s, peak roll rate "
+          f"{s['peak_roll_rate_degps']:.1f} deg/s, lateral displacement {s['lateral_displacement_m']:.2f} m "
+          f"(largest {s['max_lateral_excursion_m']:.2f} m), vertical {s['vertical_displacement_m']:.2f} m (down +)"
+          + ("; the receiver left the table's grid" if s["left_table"] else ""))
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
 # ---------------------------------------------------------------------------------- parser
 def _add_table_option(p, what="wake table"):
     """The --table option of every subcommand that reads a table (checked by :func:`_table_path`)."""
@@ -630,6 +659,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--step", type=float, default=0.1, metavar="S", help="communication step, s (default 0.1)")
     p.add_argument("--rebuild", action="store_true", help="rebuild the FMU even if it is current")
     p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser("fly", help="fly a JSBSim receiver through the wake with a wake FMU (jsbsim: pip install -e '.[fly]')",
+                       description="Co-simulate a JSBSim receiver and a wake FMU (fmpy) at one rate, the tanker "
+                       "straight and level at the table's airspeed and altitude; write flight.csv and PNG plots "
+                       "(docs/fly.md).")
+    p.add_argument("--aircraft", default="f16", metavar="NAME", help="JSBSim receiver (default f16; also A320)")
+    p.add_argument("--model", default="single-point", choices=("none", "single-point", "loads"),
+                   help="wake coupling (default single-point; none: no wake)")
+    p.add_argument("--scenario", default="station", choices=("station", "traverse", "release"),
+                   help="station keeping, a traverse across the starboard tip vortex, or a release near it")
+    p.add_argument("--position", type=_floats, metavar="X,Y,Z",
+                   help="start position of the CG, tanker axes, m (default: the scenario's)")
+    p.add_argument("--duration", type=float, metavar="S", help="simulated time, s (default: the scenario's)")
+    p.add_argument("--rate", type=float, default=120.0, metavar="HZ", help="steps per second of both (default 120)")
+    p.add_argument("--out", default="out/fly", metavar="DIR", help="output folder (default out/fly)")
+    p.add_argument("--loads-fmu", metavar="FMU", help="a built AARWakeLoads FMU for --model loads")
+    _add_table_option(p)
+    p.set_defaults(func=_cmd_fly)
     return ap
 
 

@@ -28,13 +28,14 @@ from .coupling import LoadsCoupling, NoWake, SinglePointCoupling, TankerFrame
 from .autopilot import StationKeeper
 from .scenarios import make_scenario
 
-__all__ = ["MODELS", "Flight", "fly", "write_outputs", "single_point_fmu", "loads_fmu"]
+__all__ = ["MODELS", "Flight", "fly", "write_outputs", "summary", "single_point_fmu", "loads_fmu"]
 
 MODELS = ("none", "single-point", "loads")
 STATE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "phi_deg", "theta_deg", "psi_deg", "p_degps", "q_degps",
-                 "r_degps", "pdot_degps2", "alpha_deg", "beta_deg", "vt_mps", "altitude_m",
+                 "r_degps", "pdot_degps2", "rdot_degps2", "alpha_deg", "beta_deg", "vt_mps", "qbar_Pa", "altitude_m",
                  "aileron_cmd", "elevator_cmd", "rudder_cmd", "throttle_cmd", "autopilot_on", "in_table")
 D = 180.0 / math.pi
+PSF_PA = 47.88025898033584  # Pa per lbf/ft^2
 
 
 @dataclass
@@ -49,6 +50,8 @@ class Flight:
     columns: tuple
     rows: list = field(default_factory=list)
     table_path: str = ""
+    #: JSBSim's (Ixx, Iyy, Izz, Ixz) at the start, kg m^2 (Ixz: the inertia matrix's x-z entry)
+    inertia_kgm2: tuple = ()
 
     def column(self, name):
         k = self.columns.index(name)
@@ -135,7 +138,8 @@ def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=N
         pilot = StationKeeper(ac.trim_controls, fdm["attitude/theta-rad"])
         trim = ac.trim_controls
         cols = STATE_COLUMNS + coupling.columns
-        flight = Flight(aircraft, model, scenario, sc.start_T_m, rate_hz, cols, table_path=str(table_path))
+        flight = Flight(aircraft, model, scenario, sc.start_T_m, rate_hz, cols, table_path=str(table_path),
+                        inertia_kgm2=ac.inertia_kgm2)
         bar = None
         if progress and n_steps > 1200:
             from tqdm import tqdm
@@ -160,7 +164,9 @@ def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=N
                 # pdot is the acceleration of the step just taken, from the state at t_k
                 flight.rows.append((t, rel[0], rel[1], rel[2], rel[3] * D, rel[4] * D, rel[5] * D,
                                     rates[0] * D, rates[1] * D, rates[2] * D, fdm["accelerations/pdot-rad_sec2"] * D,
+                                    fdm["accelerations/rdot-rad_sec2"] * D,
                                     fdm["aero/alpha-deg"], fdm["aero/beta-deg"], fdm["velocities/vt-fps"] * FT_M,
+                                    fdm["aero/qbar-psf"] * PSF_PA,
                                     fdm["position/h-sl-ft"] * FT_M, *cmd, float(target is not None),
                                     float(inside), *wake))
                 if bar is not None and k % 120 == 0:
@@ -189,3 +195,18 @@ def write_outputs(flight, out_dir, plots=True):
     with atomic_output(paths[0]) as fh:
         fh.write(text)
     return paths
+
+
+def summary(flight):
+    """The key figures of a flight (computed from its history): a dict with units in the keys."""
+    phi = flight.column("phi_deg")
+    y = flight.column("y_m")
+    z = flight.column("z_m")
+    p = flight.column("p_degps")
+    k_bank = max(range(len(phi)), key=lambda k: abs(phi[k]))
+    k_p = max(range(len(p)), key=lambda k: abs(p[k]))
+    return {"duration_s": len(flight.rows) / flight.rate_hz, "peak_bank_deg": phi[k_bank],
+            "peak_bank_t_s": flight.rows[k_bank][0], "peak_roll_rate_degps": p[k_p],
+            "lateral_displacement_m": y[-1] - y[0], "max_lateral_excursion_m": max(abs(v - y[0]) for v in y),
+            "vertical_displacement_m": z[-1] - z[0], "end_T_m": (flight.rows[-1][1], y[-1], z[-1]),
+            "left_table": 0.0 in flight.column("in_table")}

@@ -50,7 +50,7 @@ def test_working_copy_reads_our_rates_and_leaves_the_package_alone(tmp_path):
     rates = {f"velocities/{a}-aero-rad_sec" for a in "pqr"}
 
     def reads(elem):
-        return [e.text.strip() for e in elem.iter("property") if e.text]
+        return [e.text.strip() for e in elem.iter() if e.tag in ("property", "input") and e.text]
 
     for axis in root.find("aerodynamics").findall("axis"):
         assert not rates & set(reads(axis)), axis.get("name")  # every axis reads ours

@@ -19,6 +19,7 @@ import csv
 import io
 import math
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,6 +53,8 @@ class Flight:
     table_path: str = ""
     #: JSBSim's (Ixx, Iyy, Izz, Ixz) at the start, kg m^2 (Ixz: the inertia matrix's x-z entry)
     inertia_kgm2: tuple = ()
+    #: wall-clock seconds: 'setup' (table, FMU, JSBSim load and trim) and 'loop' (the steps); measured, for benchmarks
+    timing_s: dict = field(default_factory=dict)
 
     def column(self, name):
         k = self.columns.index(name)
@@ -108,6 +111,7 @@ def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=N
     from ..runtime.table import load_table
     from ..shipped import default_table_path
 
+    t_start = time.perf_counter()
     spec = receiver(aircraft)
     if model not in MODELS:
         raise FlyError(f"unknown model {model!r}; available: {', '.join(MODELS)}")
@@ -145,6 +149,7 @@ def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=N
             from tqdm import tqdm
 
             bar = tqdm(total=n_steps, unit="step", desc=f"fly {aircraft} {model} {scenario}", leave=False)
+        t_loop = time.perf_counter()
         try:
             for k in range(n_steps):
                 t = k * dt
@@ -171,6 +176,7 @@ def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=N
                                     float(inside), *wake))
                 if bar is not None and k % 120 == 0:
                     bar.update(min(120, n_steps - bar.n))
+            flight.timing_s = {"setup": t_loop - t_start, "loop": time.perf_counter() - t_loop}
         finally:
             if bar is not None:
                 bar.close()

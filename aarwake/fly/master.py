@@ -98,10 +98,28 @@ def loads_fmu(spec, table_path, fmu_path=None):
     except ImportError:
         raise FlyError("the receiver-loads FMU builder (aarwake.fmus.loads) is not in this installation; "
                        "give a built AARWakeLoads.fmu with --loads-fmu PATH or use --model single-point") from None
+    build = getattr(loads_module, "build_loads_fmu", None)
+    if build is None:
+        raise FlyError("aarwake.fmus.loads has no build_loads_fmu(receiver_path, table_path, output_path); "
+                       "give a built AARWakeLoads.fmu with --loads-fmu PATH")
     path = Path("build") / f"AARWakeLoads_{spec.name}.fmu"
-    if not path.is_file():
-        loads_module.build_fmu(table_path, path, receiver=geometry)
+    if not _built_from(path, table_path, geometry):
+        build(geometry, table_path, path)
     return path
+
+
+def _built_from(fmu_path, table_path, geometry_path):
+    """Whether the loads FMU at ``fmu_path`` was built from this table and geometry file (its build record)."""
+    import json
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(fmu_path) as zf:
+            info = json.loads(zf.read("resources/aarwake_fmu_build.json"))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return False
+    return (Path(info.get("table_source", "")) == Path(table_path).resolve()
+            and Path(info.get("receiver_source", "")) == Path(geometry_path).resolve())
 
 
 def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=None, duration_s=None,

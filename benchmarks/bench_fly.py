@@ -34,7 +34,7 @@ def main(argv=None):
     cases = [(a, m) for a in ("f16", "A320") for m in ("none", "single-point")]
     try:
         import aarwake.fmus.loads  # noqa: F401
-        cases += [("f16", "loads")]
+        cases += [("f16", "loads"), ("A320", "loads")]
     except ImportError:
         print("loads: not measured, aarwake.fmus.loads (the receiver-loads FMU, issue 9) is not installed")
     print(f"{datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, {platform.processor() or platform.machine()}, "

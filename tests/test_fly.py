@@ -140,15 +140,33 @@ def test_an_external_moment_goes_through_jsbsims_inertia(tmp_path):
     assert abs((forced - base)[0]) < 0.01 * abs(expected[0])
 
 
-def test_loads_coupling_roll_acceleration_is_dM_x_through_the_inertia():
-    pytest.importorskip("aarwake.fmus.loads", reason="the receiver-loads FMU (issue 9) is not on this branch")
-    f = fly("f16", "loads", "release", hold_s=0.0, duration_s=1.0 / 120.0)
-    row = dict(zip(f.columns, f.rows[0]))
-    base = dict(zip(f.columns, fly("f16", "none", "release", hold_s=0.0, duration_s=1.0 / 120.0).rows[0]))
+@pytest.fixture(scope="module")
+def loads_fmu(tmp_path_factory):
+    loads = pytest.importorskip("aarwake.fmus.loads", reason="the receiver-loads FMU (issue 9) is not on this branch")
+    from aarwake.shipped import aircraft_path
+
+    return loads.build_loads_fmu(aircraft_path("f16.toml"), default_table_path(),
+                                 tmp_path_factory.mktemp("loads") / "AARWakeLoads_f16.fmu")
+
+
+def test_loads_coupling_roll_acceleration_is_dM_x_through_the_inertia(loads_fmu):
+    kw = dict(hold_s=0.0, duration_s=1.0 / 120.0)
+    f = fly("f16", "loads", "release", loads_fmu_path=loads_fmu, **kw)
+    g = fly("f16", "none", "release", **kw)
+    row, base = dict(zip(f.columns, f.rows[0])), dict(zip(g.columns, g.rows[0]))
     Ixx, Iyy, Izz, Ixz = f.inertia_kgm2
     J = np.array([[Ixx, 0, Ixz], [0, Iyy, 0], [Ixz, 0, Izz]])
     expected = np.linalg.solve(J, [row["dM_x_Nm"], row["dM_y_Nm"], row["dM_z_Nm"]])[0]
+    assert abs(row["dM_x_Nm"]) > 1000.0  # a real wake moment
     assert math.radians(row["pdot_degps2"] - base["pdot_degps2"]) == pytest.approx(expected, rel=0.10)
+
+
+def test_loads_release_rolls_as_dC_l_says_and_is_pushed_away(table, loads_fmu):
+    y_v, _ = starboard_tip_vortex(table, -table.span_m)
+    f = fly("f16", "loads", "release", loads_fmu_path=loads_fmu)
+    dC_l, pdot, y = col(f, "dC_l"), col(f, "pdot_degps2"), col(f, "y_m")
+    assert abs(dC_l[0]) > 1e-3 and np.sign(pdot[0]) == np.sign(dC_l[0])
+    assert abs(y[-1] - y_v) > abs(y[0] - y_v) + 1.0
 
 
 # ---------------------------------------------------------------------- repeatability
@@ -165,9 +183,17 @@ def test_unknown_aircraft_lists_the_available_ones():
         fly("c172", "none", "station")
 
 
-def test_loads_without_a_geometry_file():
-    with pytest.raises(FlyError, match="needs a lattice geometry file for A320"):
-        fly("A320", "loads", "station")
+def test_loads_without_a_geometry_file(monkeypatch):
+    monkeypatch.setitem(jsbsim_model.RECEIVERS, "B747", jsbsim_model.Receiver("B747", "B747", None, "no geometry"))
+    with pytest.raises(FlyError, match="needs a lattice geometry file for B747"):
+        fly("B747", "loads", "station")
+
+
+def test_both_receivers_have_a_geometry_file_that_loads():
+    from aarwake.lattice.geometry import load_aircraft
+
+    for spec in jsbsim_model.RECEIVERS.values():
+        assert load_aircraft(spec.geometry_path()).surfaces
 
 
 def test_position_outside_the_table(table):
@@ -185,7 +211,7 @@ def test_a_trim_failure_is_one_line(monkeypatch):
 
 @pytest.mark.parametrize("args, message", [
     (["--aircraft", "c172"], "unknown aircraft 'c172'"),
-    (["--model", "loads", "--aircraft", "A320"], "needs a lattice geometry file"),
+    (["--model", "loads", "--loads-fmu", "missing.fmu"], "the loads FMU missing.fmu does not exist"),
     (["--position=-44.55,50,0"], "lies outside the wake table"),
     (["--duration", "-1"], "--duration must be > 0"),
 ])

@@ -62,7 +62,7 @@ class Receiver:
 #: name -> Receiver. The stock C130 is not here: it does not trim at 120-180 m/s (docs/fly.md)
 RECEIVERS = {
     "f16": Receiver("f16", "f16", "f16.toml", "General Dynamics F-16 (JSBSim f16), span 9.14 m"),
-    "A320": Receiver("A320", "A320", None, "Airbus A320 (JSBSim A320), span 33.9 m: the large receiver"),
+    "A320": Receiver("A320", "A320", "a320.toml", "Airbus A320 (JSBSim A320), span 33.9 m: the large receiver (the stock C130 does not trim)"),
 }
 
 

@@ -181,6 +181,9 @@ class JSBSimAircraft:
         import jsbsim
 
         aircraft_dir = write_working_copy(spec.jsbsim_model, work_dir)
+        # JSBSim prints its banner and trim chatter on stdout unless this is 0 when an instance is
+        # made (set_debug_level comes too late for the banner); a user's own setting wins
+        os.environ.setdefault("JSBSIM_DEBUG", "0")
         fdm = jsbsim.FGFDMExec(str(jsbsim_root()), None)
         fdm.set_debug_level(0)
         fdm.set_aircraft_path(str(aircraft_dir))

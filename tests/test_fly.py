@@ -169,6 +169,23 @@ def test_loads_release_rolls_as_dC_l_says_and_is_pushed_away(table, loads_fmu):
     assert abs(y[-1] - y_v) > abs(y[0] - y_v) + 1.0
 
 
+def test_the_two_models_agree_in_the_clear_and_differ_at_the_vortex(table, fmu, loads_fmu):
+    b = table.span_m
+    clear = (-b, 8.0, 0.1 * b)
+    peaks = {}
+    for model in ("single-point", "loads"):
+        f = fly("f16", model, "release", position_T_m=clear, fmu_path=fmu, loads_fmu_path=loads_fmu)
+        phi = col(f, "phi_deg")
+        peaks[model] = phi[np.argmax(np.abs(phi))]
+    assert np.sign(peaks["single-point"]) == np.sign(peaks["loads"])
+    assert peaks["single-point"] == pytest.approx(peaks["loads"], rel=0.3)
+    # 2.5 m inboard of the vortex the single point's gradient and the lattice roll it opposite ways
+    kw = dict(hold_s=0.0, duration_s=1.0 / 120.0, fmu_path=fmu, loads_fmu_path=loads_fmu)
+    first = {m: fly("f16", m, "release", **kw).rows[0] for m in ("single-point", "loads")}
+    k = fly("f16", "none", "release", duration_s=1.0 / 120.0).columns.index("pdot_degps2")
+    assert np.sign(first["single-point"][k]) == -np.sign(first["loads"][k])
+
+
 # ---------------------------------------------------------------------- repeatability
 def test_the_same_flight_twice_is_the_same_bit_for_bit(fmu):
     a = fly("f16", "single-point", "traverse", duration_s=2.0, fmu_path=fmu)

@@ -524,7 +524,7 @@ def _cmd_fly(args):
     table = None if args.table is None else _table_path(args.table)
     try:
         flight = fly(args.aircraft, args.model, args.scenario, position, args.duration, args.rate,
-                     table_path=table, loads_fmu_path=args.loads_fmu, progress=True)
+                     table_path=table, fmu_path=args.fmu, loads_fmu_path=args.loads_fmu, progress=True)
         paths = write_outputs(flight, out)
     except FlyError as exc:
         raise CliError(str(exc)) from None
@@ -674,6 +674,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, metavar="S", help="simulated time, s (default: the scenario's)")
     p.add_argument("--rate", type=float, default=120.0, metavar="HZ", help="steps per second of both (default 120)")
     p.add_argument("--out", default="out/fly", metavar="DIR", help="output folder (default out/fly)")
+    p.add_argument("--fmu", metavar="FMU", help="single-point FMU to use or build (default: build/AARWake.fmu)")
     p.add_argument("--loads-fmu", metavar="FMU", help="a built AARWakeLoads FMU for --model loads")
     _add_table_option(p)
     p.set_defaults(func=_cmd_fly)

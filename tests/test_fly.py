@@ -242,11 +242,11 @@ def test_command_line_errors_write_nothing(tmp_path, capsys, args, message):
     assert not out.exists()
 
 
-def test_command_line_writes_the_csv_and_plots(tmp_path, capsys):
+def test_command_line_writes_the_csv_and_plots(tmp_path, capsys, fmu):
     from aarwake.cli import main
 
     out = tmp_path / "out"
-    assert main(["fly", "--scenario", "release", "--duration", "0.5", "--out", str(out)]) == 0
+    assert main(["fly", "--scenario", "release", "--duration", "0.5", "--fmu", str(fmu), "--out", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == ["flight.csv", "flight_history.png", "flight_oyz.png"]
     header = (out / "flight.csv").read_text().splitlines()[0].split(",")
     assert {"t_s", "x_m", "y_m", "z_m", "phi_deg", "p_degps", "p_w_radps", "aileron_cmd"} <= set(header)

@@ -72,11 +72,10 @@ class Flight:
 def single_point_fmu(table_path, fmu_path=None):
     """The single-point FMU for ``table_path``: ``fmu_path`` (default build/AARWake.fmu), built if it is
     missing or was built from another table."""
-    from ..cli import _fmu_is_current
     from ..fmus.build import build_fmu, default_fmu_path
 
     fmu_path = Path(fmu_path or default_fmu_path())
-    if not _fmu_is_current(fmu_path, Path(table_path).resolve()):
+    if not _built_from(fmu_path, table_path):
         build_fmu(table_path, fmu_path)
     return fmu_path
 
@@ -108,8 +107,9 @@ def loads_fmu(spec, table_path, fmu_path=None):
     return path
 
 
-def _built_from(fmu_path, table_path, geometry_path):
-    """Whether the loads FMU at ``fmu_path`` was built from this table and geometry file (its build record)."""
+def _built_from(fmu_path, table_path, geometry_path=None):
+    """Whether the FMU at ``fmu_path`` was built from this table (and, for a loads FMU, this geometry
+    file), by the build record every aarwake FMU carries."""
     import json
     import zipfile
 
@@ -119,7 +119,8 @@ def _built_from(fmu_path, table_path, geometry_path):
     except (OSError, KeyError, ValueError, zipfile.BadZipFile):
         return False
     return (Path(info.get("table_source", "")) == Path(table_path).resolve()
-            and Path(info.get("receiver_source", "")) == Path(geometry_path).resolve())
+            and (geometry_path is None
+                 or Path(info.get("receiver_source", "")) == Path(geometry_path).resolve()))
 
 
 def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=None, duration_s=None,

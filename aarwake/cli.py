@@ -505,20 +505,17 @@ def _cmd_demo(args):
 
 
 def _cmd_fly(args):
-    from .fly import FlyError
     from .fly.master import fly, summary, write_outputs
 
     out = _writable_dir(args.out, "output folder")
     position = None if args.position is None else tuple(float(v) for v in args.position.split(","))
     if position is not None and len(position) != 3:
-        raise CliError(f"--position takes x,y,z in m (tanker axes), got {args.position!r}")
+        raise UsageError(f"--position takes x,y,z in m (tanker axes), got {args.position!r}")
     table = None if args.table is None else _table_path(args.table)
-    try:
-        flight = fly(args.aircraft, args.model, args.scenario, position, args.duration, args.rate,
-                     table_path=table, fmu_path=args.fmu, loads_fmu_path=args.loads_fmu, progress=True)
-        paths = write_outputs(flight, out)
-    except FlyError as exc:
-        raise CliError(str(exc)) from None
+    # a FlyError is an AarwakeError: main() prints it on one line
+    flight = fly(args.aircraft, args.model, args.scenario, position, args.duration, args.rate,
+                 table_path=table, fmu_path=args.fmu, loads_fmu_path=args.loads_fmu, progress=True)
+    paths = write_outputs(flight, out)
     s = summary(flight)
     x, y, z = flight.start_T_m
     print(f"{flight.aircraft}, model {flight.model}, scenario {flight.scenario}: {s['duration_s']:g} s at "

@@ -525,7 +525,7 @@ def main(argv=None) -> int:
             shutil.rmtree(tmp, ignore_errors=True)
 
     print()
-    for label, rev in revs.items():
+    for rev in revs.values():
         print(rev.describe().replace(f" ({rev.root})", "") if rev.temporary else rev.describe())
     for check, seconds in timings.items():
         report.add(check, "run time (both revisions)", f"{seconds:.1f} s")

@@ -37,7 +37,11 @@ TANKER_HEADING_DEG = 0.0
 LOADS_OUTPUTS = ("dF_x", "dF_y", "dF_z", "dM_x", "dM_y", "dM_z", "dC_l")
 
 
-def wind_NED_from_tanker(u_wT, v_wT, w_wT, heading_rad=math.radians(TANKER_HEADING_DEG)):
+#: the tanker's heading in radians (the default of wind_NED_from_tanker)
+_TANKER_HEADING_RAD = math.radians(TANKER_HEADING_DEG)
+
+
+def wind_NED_from_tanker(u_wT, v_wT, w_wT, heading_rad=_TANKER_HEADING_RAD):
     """The wake velocity (tanker axes, m/s) as a wind (NED, m/s): a rotation by the tanker's heading
     about the common down axis (the tanker is level: its z axis is local down)."""
     c, s = math.cos(heading_rad), math.sin(heading_rad)

@@ -19,7 +19,6 @@ aircraft in two places, both inert when the wake is off:
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
 import xml.etree.ElementTree as ET
@@ -107,7 +106,7 @@ def _definitions(aero: ET.Element):
     """Declare the wake rates (0 until written) and the rate-minus-wake functions, first in <aerodynamics>
     so that they are evaluated before the axes read them."""
     new = []
-    for key, prop in WAKE_RATE_PROPERTIES.items():
+    for prop in WAKE_RATE_PROPERTIES.values():
         el = ET.Element("property", value="0")
         el.text = prop
         new.append(el)

@@ -44,7 +44,7 @@ def check_position(table, position_T_m, what="position"):
     bounds = table.bounds_m
     for value, (lo, hi), axis in zip(position_T_m, bounds, "xyz"):
         if not lo <= value <= hi:
-            box = ", ".join(f"{a} {l:.1f} .. {h:.1f}" for a, (l, h) in zip("xyz", bounds))
+            box = ", ".join(f"{a} {low:.1f} .. {high:.1f}" for a, (low, high) in zip("xyz", bounds))
             raise FlyError(f"the {what} {axis} = {value:g} m lies outside the wake table ({box} m, tanker "
                            "axes); choose one inside with --position x,y,z")
 

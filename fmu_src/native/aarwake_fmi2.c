@@ -1,0 +1,576 @@
+/* aarwake native FMU: the FMI 2.0 co-simulation interface over aarwake_model.c.
+ *
+ * The state machine follows the Reference-FMUs: every call checks the instance's state and its
+ * arguments; a caller's mistake (wrong state, unknown value reference, wrong type, null pointer)
+ * is answered fmi2Error with a logged message and leaves the instance as it was; nothing here
+ * returns fmi2Fatal. A table that cannot be used fails exitInitializationMode (fmi2Error, state
+ * error: only getters, reset and free remain). Behaviour and messages match the pythonfmu slave
+ * fmu_src/aarwake_wake_slave.py (docs/fmu.md). The variables come from the generated
+ * aarwake_native_variables.h (aarwake/runtime/variables.py); the static assertions below make
+ * a change of the declared outputs a compile error here instead of a silent misalignment.
+ */
+#include "fmi2Functions.h"
+#include "aarwake_model.h"
+#include "aarwake_native_variables.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* C99 has no _Static_assert: a negative array size is the compile error */
+#define AW_STATIC_ASSERT(cond, name) typedef char aw_static_assert_##name[(cond) ? 1 : -1]
+
+/* what this file and aw_single_point compute, against the declaration */
+AW_STATIC_ASSERT(AW_N_INPUTS == 6, declared_inputs_are_not_x_y_z_phi_theta_psi);
+AW_STATIC_ASSERT(AW_N_REAL_OUTPUTS == AW_COMPUTED_REAL_OUTPUTS, declared_real_outputs_differ_from_the_computed_ones);
+AW_STATIC_ASSERT(AW_N_BOOLEAN_OUTPUTS == 1, declared_boolean_outputs_are_not_just_in_table);
+AW_STATIC_ASSERT(AW_N_PARAMETERS == 2, declared_parameters_are_not_V_tanker_and_table);
+AW_STATIC_ASSERT(AW_REAL_OUTPUT_INDEX_u_w == 0 && AW_REAL_OUTPUT_INDEX_v_w == 1 && AW_REAL_OUTPUT_INDEX_w_w == 2,
+                 receiver_axes_velocity_is_not_declared_first);
+AW_STATIC_ASSERT(AW_REAL_OUTPUT_INDEX_p_w == 3 && AW_REAL_OUTPUT_INDEX_p2_w == 4 && AW_REAL_OUTPUT_INDEX_q_w == 5
+                 && AW_REAL_OUTPUT_INDEX_r_w == 6 && AW_REAL_OUTPUT_INDEX_r2_w == 7, rates_are_not_declared_in_the_computed_order);
+AW_STATIC_ASSERT(AW_REAL_OUTPUT_INDEX_u_wT == 8 && AW_REAL_OUTPUT_INDEX_v_wT == 9 && AW_REAL_OUTPUT_INDEX_w_wT == 10,
+                 tanker_axes_velocity_is_not_declared_last);
+/* evaluate() writes the computed outputs as one block from u_w: they must be contiguous */
+#define AW_AT(name) (AW_VR_##name == AW_VR_u_w + AW_REAL_OUTPUT_INDEX_##name)
+AW_STATIC_ASSERT(AW_AT(v_w) && AW_AT(w_w) && AW_AT(p_w) && AW_AT(p2_w) && AW_AT(q_w) && AW_AT(r_w) && AW_AT(r2_w)
+                 && AW_AT(u_wT) && AW_AT(v_wT) && AW_AT(w_wT), real_outputs_are_not_contiguous);
+AW_STATIC_ASSERT(AW_VR_y == AW_VR_x + 1 && AW_VR_z == AW_VR_x + 2 && AW_VR_phi == AW_VR_x + 3
+                 && AW_VR_theta == AW_VR_x + 4 && AW_VR_psi == AW_VR_x + 5, inputs_are_not_declared_in_order);
+
+typedef enum {
+    AW_INSTANTIATED = 1, AW_INITIALIZATION = 2, AW_STEP_COMPLETE = 4, AW_TERMINATED = 8, AW_ERROR = 16
+} aw_state;
+
+static const char *state_name(aw_state s) {
+    switch (s) {
+    case AW_INSTANTIATED: return "instantiated";
+    case AW_INITIALIZATION: return "initialization mode";
+    case AW_STEP_COMPLETE: return "step complete";
+    case AW_TERMINATED: return "terminated";
+    default: return "error";
+    }
+}
+
+typedef struct {
+    char *name;
+    fmi2CallbackLogger logger;
+    fmi2ComponentEnvironment env;
+    int logging_on;
+    aw_state state;
+    double real[AW_N_VARIABLES];
+    fmi2Boolean boolean[AW_N_VARIABLES];
+    char *table_parameter;   /* "" = the embedded table */
+    char *embedded_table;    /* resources/wake_table.awt */
+    double embedded_V_ref;
+    int V_tanker_set;
+    aw_table table;
+    int table_loaded;
+    aw_hint hint;
+    int was_inside;
+    double time;
+} aw_instance;
+
+static const char variable_types[] = AW_VARIABLE_TYPES;          /* 'R', 'B', 'S' per value reference */
+static const char variable_causalities[] = AW_VARIABLE_CAUSALITIES; /* 'i', 'o', 'p' */
+static const char *const variable_names[AW_N_VARIABLES] = AW_VARIABLE_NAMES;
+
+/* Log through the host's logger. The message goes as the format of a printf-like logger (FMI
+ * 2.0 makes it one), so every '%' in it is doubled: a path with a '%' must not become a
+ * conversion the logger would read arguments for. */
+static void logf_status(const aw_instance *s, fmi2Status status, const char *category, const char *fmt, ...) {
+    char message[2048], escaped[4096];
+    va_list ap;
+    if (s == NULL || s->logger == NULL) return;
+    if (!s->logging_on && status == fmi2OK) return;
+    va_start(ap, fmt);
+    vsnprintf(message, sizeof message, fmt, ap);
+    va_end(ap);
+    size_t o = 0;
+    for (const char *p = message; *p && o + 2 < sizeof escaped; p++) {
+        if (*p == '%') escaped[o++] = '%';
+        escaped[o++] = *p;
+    }
+    escaped[o] = '\0';
+    s->logger(s->env, s->name, status, category, escaped);
+}
+
+static fmi2Status caller_error(const aw_instance *s, const char *function, const char *fmt, ...) {
+    char message[1536];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(message, sizeof message, fmt, ap);
+    va_end(ap);
+    logf_status(s, fmi2Error, "logStatusError", "AARWakeNative '%s': %s: %s", s->name, function, message);
+    return fmi2Error;
+}
+
+static int allowed(aw_instance *s, const char *function, int states) {
+    if (s->state & states) return 1;
+    caller_error(s, function, "not allowed in state %s (call sequence of FMI 2.0 co-simulation)", state_name(s->state));
+    return 0;
+}
+
+#define CHECK(c, function, states)                                   \
+    do {                                                             \
+        if ((c) == NULL) return fmi2Error;                           \
+        if (!allowed((aw_instance *)(c), function, states)) return fmi2Error; \
+    } while (0)
+
+/* Python's repr of a float, as the pythonfmu slave prints times and values: the shortest
+ * form that reads back the same, "nan", "inf", "-inf" */
+static const char *repr(double v, char *buf, size_t size) {
+    if (isnan(v)) { snprintf(buf, size, "nan"); return buf; }
+    if (isinf(v)) { snprintf(buf, size, v > 0 ? "inf" : "-inf"); return buf; }
+    for (int digits = 1; digits <= 17; digits++) {
+        snprintf(buf, size, "%.*g", digits, v);
+        if (strtod(buf, NULL) == v) break;
+    }
+    if (strpbrk(buf, ".en") == NULL && strlen(buf) + 2 < size) strcat(buf, ".0");
+    return buf;
+}
+
+static char *copy_string(const char *text) {
+    size_t n = strlen(text) + 1;
+    char *c = malloc(n);
+    if (c != NULL) memcpy(c, text, n);
+    return c;
+}
+
+static int hexval(char c) {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+/* the file path of a file: URI (file:///p, file://localhost/p, file:/p), percent-decoded,
+ * without a trailing slash; NULL if it is not a file URI */
+static char *path_of_uri(const char *uri) {
+    const char *p;
+    if (strncmp(uri, "file://localhost/", 17) == 0) p = uri + 16;
+    else if (strncmp(uri, "file:///", 8) == 0) p = uri + 7;
+    else if (strncmp(uri, "file:/", 6) == 0) p = uri + 5;
+    else return NULL;
+#ifdef _WIN32
+    if (p[0] == '/' && p[1] && p[2] == ':') p++; /* /C:/... -> C:/... */
+#endif
+    char *out = malloc(strlen(p) + 1);
+    if (out == NULL) return NULL;
+    size_t o = 0;
+    for (; *p; p++) {
+        int hi, lo;
+        if (*p == '%' && (hi = hexval(p[1])) >= 0 && (lo = hexval(p[2])) >= 0) {
+            out[o++] = (char)(hi * 16 + lo);
+            p += 2;
+        } else {
+            out[o++] = *p;
+        }
+    }
+    while (o > 1 && out[o - 1] == '/') o--;
+    out[o] = '\0';
+    return out;
+}
+
+static void set_starts(aw_instance *s) {
+    static const double starts[AW_N_VARIABLES] = AW_REAL_STARTS;
+    memcpy(s->real, starts, sizeof starts);
+    s->real[AW_VR_V_tanker] = s->embedded_V_ref;
+    memset(s->boolean, 0, sizeof s->boolean);
+    s->V_tanker_set = 0;
+    s->was_inside = 1;
+    s->hint.cell[0] = s->hint.cell[1] = s->hint.cell[2] = 0;
+    s->time = 0.0;
+}
+
+/* ------------------------------------------------------------------ common functions */
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories, const fmi2String categories[]) {
+    CHECK(c, "fmi2SetDebugLogging", AW_INSTANTIATED | AW_INITIALIZATION | AW_STEP_COMPLETE | AW_TERMINATED | AW_ERROR);
+    aw_instance *s = c;
+    if (nCategories > 0 && categories == NULL)
+        return caller_error(s, "fmi2SetDebugLogging", "categories is NULL with nCategories = %lu", (unsigned long)nCategories);
+    s->logging_on = loggingOn ? 1 : 0;
+    return fmi2OK;
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    (void)visible;
+    aw_instance probe; /* logs before an instance exists */
+    memset(&probe, 0, sizeof probe);
+    probe.name = (char *)(instanceName ? instanceName : "?");
+    if (functions != NULL) { probe.logger = functions->logger; probe.env = functions->componentEnvironment; }
+    probe.logging_on = 1;
+    if (instanceName == NULL || instanceName[0] == '\0') {
+        logf_status(&probe, fmi2Error, "logStatusError", "AARWakeNative: fmi2Instantiate: instanceName is empty or NULL");
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        logf_status(&probe, fmi2Error, "logStatusError", "AARWakeNative '%s': fmi2Instantiate: this FMU is for "
+                    "co-simulation only (fmuType %d)", instanceName, (int)fmuType);
+        return NULL;
+    }
+    if (fmuGUID == NULL || strcmp(fmuGUID, AW_GUID) != 0) {
+        logf_status(&probe, fmi2Error, "logStatusError", "AARWakeNative '%s': fmi2Instantiate: GUID %s is not this "
+                    "binary's %s (the model description and the binary come from different builds)", instanceName,
+                    fmuGUID ? fmuGUID : "NULL", AW_GUID);
+        return NULL;
+    }
+    char *resources = fmuResourceLocation ? path_of_uri(fmuResourceLocation) : NULL;
+    if (resources == NULL) {
+        logf_status(&probe, fmi2Error, "logStatusError", "AARWakeNative '%s': fmi2Instantiate: fmuResourceLocation %s "
+                    "is not a file: URI (the embedded table is found through it)", instanceName,
+                    fmuResourceLocation ? fmuResourceLocation : "NULL");
+        return NULL;
+    }
+    aw_instance *s = calloc(1, sizeof *s);
+    if (s == NULL) { free(resources); return NULL; }
+    s->logger = probe.logger;
+    s->env = probe.env;
+    s->logging_on = loggingOn ? 1 : 0;
+    s->name = copy_string(instanceName);
+    s->table_parameter = copy_string("");
+    s->embedded_table = malloc(strlen(resources) + sizeof "/" AW_EMBEDDED_TABLE);
+    if (s->name == NULL || s->table_parameter == NULL || s->embedded_table == NULL) {
+        free(resources);
+        fmi2FreeInstance(s);
+        return NULL;
+    }
+    sprintf(s->embedded_table, "%s/%s", resources, AW_EMBEDDED_TABLE);
+    free(resources);
+    char err[1024];
+    double span;
+    /* a broken embedded table fails instantiation, as in the pythonfmu FMU: the header is cheap */
+    if (aw_table_peek(s->embedded_table, &s->embedded_V_ref, &span, err, sizeof err) != 0) {
+        logf_status(s, fmi2Error, "logStatusError", "AARWakeNative '%s': instantiation failed: %s; the FMU itself is "
+                    "damaged: rebuild it with 'python build_fmu.py --native'", s->name, err);
+        fmi2FreeInstance(s);
+        return NULL;
+    }
+    s->state = AW_INSTANTIATED;
+    set_starts(s);
+    return s;
+}
+
+void fmi2FreeInstance(fmi2Component c) {
+    aw_instance *s = c;
+    if (s == NULL) return;
+    aw_table_free(&s->table);
+    free(s->table_parameter);
+    free(s->embedded_table);
+    free(s->name);
+    free(s);
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    (void)toleranceDefined; (void)tolerance;
+    CHECK(c, "fmi2SetupExperiment", AW_INSTANTIATED);
+    aw_instance *s = c;
+    char a[32], b[32];
+    if (!isfinite(startTime) || (stopTimeDefined && !(isfinite(stopTime) && stopTime >= startTime)))
+        return caller_error(s, "fmi2SetupExperiment", "startTime %s s and stopTime %s s must be finite, stop >= start",
+                            repr(startTime, a, sizeof a), repr(stopTime, b, sizeof b));
+    s->time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    CHECK(c, "fmi2EnterInitializationMode", AW_INSTANTIATED);
+    ((aw_instance *)c)->state = AW_INITIALIZATION;
+    return fmi2OK;
+}
+
+/* Outputs from the current inputs. 0, or 1 with the reason in why (nothing written then). */
+static int evaluate(aw_instance *s, const char *when, char *why, size_t size) {
+    double *r = s->real;
+    const double *in = r + AW_VR_x;
+    int n = 0;
+    why[0] = '\0';
+    for (int k = 0; k < AW_N_INPUTS; k++) {
+        if (!isfinite(in[k])) {
+            char v[32];
+            n += snprintf(why + n, size > (size_t)n ? size - n : 0, "%s%s = %s", n ? ", " : "non-finite input ",
+                          variable_names[AW_VR_x + k], repr(in[k], v, sizeof v));
+        }
+    }
+    if (n) return 1;
+    double out[AW_COMPUTED_REAL_OUTPUTS];
+    int inside = aw_single_point(&s->table, &s->hint, in[0], in[1], in[2], in[3], in[4], in[5], r[AW_VR_V_tanker], out);
+    for (int k = 0; k < AW_COMPUTED_REAL_OUTPUTS; k++) {
+        if (!isfinite(out[k])) {
+            char v[32];
+            snprintf(why, size, "non-finite output %s = %s (is V_tanker = %s m/s sane?)",
+                     variable_names[AW_VR_u_w + k], repr(out[k], v, sizeof v), repr(r[AW_VR_V_tanker], v, sizeof v));
+            return 1;
+        }
+    }
+    memcpy(r + AW_VR_u_w, out, sizeof out);
+    s->boolean[AW_VR_in_table] = inside ? fmi2True : fmi2False;
+    if (!inside && s->was_inside) {
+        const aw_table *t = &s->table;
+        logf_status(s, fmi2Warning, "logStatusWarning",
+                    "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m is outside the table's grid x [%g, %g], "
+                    "y [%g, %g], z [%g, %g] m; outputs use the nearest point of the grid's box until it returns "
+                    "(warned once per excursion)", s->name, when, in[0], in[1], in[2],
+                    t->axis[0][0], t->axis[0][t->n[0] - 1], t->axis[1][0], t->axis[1][t->n[1] - 1],
+                    t->axis[2][0], t->axis[2][t->n[2] - 1]);
+    }
+    s->was_inside = inside;
+    return 0;
+}
+
+static fmi2Status initialization_failed(aw_instance *s, const char *problem) {
+    logf_status(s, fmi2Error, "logStatusError", "AARWakeNative '%s': initialization failed: %s", s->name, problem);
+    aw_table_free(&s->table);
+    s->table_loaded = 0;
+    s->state = AW_ERROR;
+    return fmi2Error;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    CHECK(c, "fmi2ExitInitializationMode", AW_INITIALIZATION);
+    aw_instance *s = c;
+    char err[1024], why[1200], v[32];
+    const char *path = s->table_parameter[0] ? s->table_parameter : s->embedded_table;
+    aw_table_free(&s->table);
+    if (aw_table_load(path, &s->table, err, sizeof err) != 0) {
+        snprintf(why, sizeof why, "cannot use the wake table: %s", err);
+        return initialization_failed(s, why);
+    }
+    s->table_loaded = 1;
+    if (!s->V_tanker_set) s->real[AW_VR_V_tanker] = s->table.V_ref_mps;
+    double V = s->real[AW_VR_V_tanker];
+    if (!(isfinite(V) && V > 0.0)) {
+        snprintf(why, sizeof why, "V_tanker must be a positive finite speed in m/s, got %s", repr(V, v, sizeof v));
+        return initialization_failed(s, why);
+    }
+    if (evaluate(s, "at initialization", err, sizeof err) != 0) {
+        snprintf(why, sizeof why, "%s (the initial inputs and outputs must be finite)", err);
+        return initialization_failed(s, why);
+    }
+    s->state = AW_STEP_COMPLETE;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    CHECK(c, "fmi2Terminate", AW_STEP_COMPLETE);
+    ((aw_instance *)c)->state = AW_TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    CHECK(c, "fmi2Reset", AW_INSTANTIATED | AW_INITIALIZATION | AW_STEP_COMPLETE | AW_TERMINATED | AW_ERROR);
+    aw_instance *s = c;
+    aw_table_free(&s->table);
+    s->table_loaded = 0;
+    char *empty = copy_string("");
+    if (empty == NULL) return caller_error(s, "fmi2Reset", "out of memory");
+    free(s->table_parameter);
+    s->table_parameter = empty;
+    set_starts(s);
+    s->state = AW_INSTANTIATED;
+    return fmi2OK;
+}
+
+/* ------------------------------------------------------------------ getting and setting */
+#define GET_STATES (AW_INITIALIZATION | AW_STEP_COMPLETE | AW_TERMINATED | AW_ERROR)
+#define SET_STATES (AW_INSTANTIATED | AW_INITIALIZATION | AW_STEP_COMPLETE)
+
+static fmi2Status check_refs(aw_instance *s, const char *function, const fmi2ValueReference vr[], size_t nvr,
+                             const void *values, char type) {
+    if (nvr == 0) return fmi2OK;
+    if (vr == NULL || values == NULL)
+        return caller_error(s, function, "%s is NULL with nvr = %lu", vr == NULL ? "vr" : "value", (unsigned long)nvr);
+    for (size_t k = 0; k < nvr; k++) {
+        if (vr[k] >= AW_N_VARIABLES)
+            return caller_error(s, function, "value reference %u is unknown (this FMU has 0 to %d)", (unsigned)vr[k],
+                                AW_N_VARIABLES - 1);
+        if (variable_types[vr[k]] != type)
+            return caller_error(s, function, "value reference %u ('%s') is not of this type", (unsigned)vr[k],
+                                variable_names[vr[k]]);
+    }
+    return fmi2OK;
+}
+
+/* may the variable be set now? inputs always (in the setting states), parameters before
+ * exitInitializationMode, outputs never */
+static fmi2Status check_settable(aw_instance *s, const char *function, const fmi2ValueReference vr[], size_t nvr) {
+    for (size_t k = 0; k < nvr; k++) {
+        char causality = variable_causalities[vr[k]];
+        if (causality == 'o')
+            return caller_error(s, function, "'%s' is an output and cannot be set", variable_names[vr[k]]);
+        if (causality == 'p' && s->state == AW_STEP_COMPLETE)
+            return caller_error(s, function, "'%s' is a fixed parameter: set it before fmi2ExitInitializationMode",
+                                variable_names[vr[k]]);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    CHECK(c, "fmi2GetReal", GET_STATES);
+    aw_instance *s = c;
+    if (check_refs(s, "fmi2GetReal", vr, nvr, value, 'R') != fmi2OK) return fmi2Error;
+    for (size_t k = 0; k < nvr; k++) value[k] = s->real[vr[k]];
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
+    CHECK(c, "fmi2GetInteger", GET_STATES);
+    return check_refs(c, "fmi2GetInteger", vr, nvr, value, 'I');
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
+    CHECK(c, "fmi2GetBoolean", GET_STATES);
+    aw_instance *s = c;
+    if (check_refs(s, "fmi2GetBoolean", vr, nvr, value, 'B') != fmi2OK) return fmi2Error;
+    for (size_t k = 0; k < nvr; k++) value[k] = s->boolean[vr[k]];
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
+    CHECK(c, "fmi2GetString", GET_STATES);
+    aw_instance *s = c;
+    if (check_refs(s, "fmi2GetString", vr, nvr, value, 'S') != fmi2OK) return fmi2Error;
+    for (size_t k = 0; k < nvr; k++) value[k] = s->table_parameter; /* the one String */
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    CHECK(c, "fmi2SetReal", SET_STATES);
+    aw_instance *s = c;
+    if (check_refs(s, "fmi2SetReal", vr, nvr, value, 'R') != fmi2OK) return fmi2Error;
+    if (check_settable(s, "fmi2SetReal", vr, nvr) != fmi2OK) return fmi2Error;
+    for (size_t k = 0; k < nvr; k++) {
+        s->real[vr[k]] = value[k];
+        if (vr[k] == AW_VR_V_tanker) s->V_tanker_set = 1;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    CHECK(c, "fmi2SetInteger", SET_STATES);
+    return check_refs(c, "fmi2SetInteger", vr, nvr, value, 'I');
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
+    CHECK(c, "fmi2SetBoolean", SET_STATES);
+    aw_instance *s = c;
+    if (check_refs(s, "fmi2SetBoolean", vr, nvr, value, 'B') != fmi2OK) return fmi2Error;
+    return check_settable(s, "fmi2SetBoolean", vr, nvr); /* the one Boolean is an output */
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
+    CHECK(c, "fmi2SetString", SET_STATES);
+    aw_instance *s = c;
+    if (check_refs(s, "fmi2SetString", vr, nvr, value, 'S') != fmi2OK) return fmi2Error;
+    if (check_settable(s, "fmi2SetString", vr, nvr) != fmi2OK) return fmi2Error;
+    for (size_t k = 0; k < nvr; k++) {
+        if (value[k] == NULL) return caller_error(s, "fmi2SetString", "value[%lu] is NULL", (unsigned long)k);
+        char *copy = copy_string(value[k]);
+        if (copy == NULL) return caller_error(s, "fmi2SetString", "out of memory");
+        free(s->table_parameter);
+        s->table_parameter = copy;
+    }
+    return fmi2OK;
+}
+
+/* ------------------------------------------------------------------ what this FMU does not do */
+static fmi2Status unsupported(fmi2Component c, const char *function, const char *why) {
+    if (c == NULL) return fmi2Error;
+    return caller_error(c, function, "not supported by this FMU (%s)", why);
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    (void)FMUstate; return unsupported(c, "fmi2GetFMUstate", "canGetAndSetFMUstate is false");
+}
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
+    (void)FMUstate; return unsupported(c, "fmi2SetFMUstate", "canGetAndSetFMUstate is false");
+}
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    (void)FMUstate; return unsupported(c, "fmi2FreeFMUstate", "canGetAndSetFMUstate is false");
+}
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
+    (void)FMUstate; (void)size; return unsupported(c, "fmi2SerializedFMUstateSize", "canSerializeFMUstate is false");
+}
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
+    (void)FMUstate; (void)serializedState; (void)size;
+    return unsupported(c, "fmi2SerializeFMUstate", "canSerializeFMUstate is false");
+}
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size, fmi2FMUstate *FMUstate) {
+    (void)serializedState; (void)size; (void)FMUstate;
+    return unsupported(c, "fmi2DeSerializeFMUstate", "canSerializeFMUstate is false");
+}
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
+                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
+    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+    return unsupported(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false");
+}
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs is false");
+}
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0");
+}
+fmi2Status fmi2CancelStep(fmi2Component c) {
+    return unsupported(c, "fmi2CancelStep", "doStep never runs asynchronously");
+}
+
+/* ------------------------------------------------------------------ stepping */
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    CHECK(c, "fmi2DoStep", AW_STEP_COMPLETE);
+    aw_instance *s = c;
+    char t[32], h[32], why[1024], when[80];
+    repr(currentCommunicationPoint, t, sizeof t);
+    if (!(isfinite(communicationStepSize) && communicationStepSize > 0.0)) {
+        logf_status(s, fmi2Discard, "logStatusDiscard", "AARWakeNative '%s' in the step from t = %s s: the "
+                    "communication step size must be a finite number > 0 s, got %s; step discarded, outputs keep "
+                    "their last values", s->name, t, repr(communicationStepSize, h, sizeof h));
+        return fmi2Discard;
+    }
+    snprintf(when, sizeof when, "in the step from t = %s s", t);
+    if (evaluate(s, when, why, sizeof why) != 0) {
+        logf_status(s, fmi2Discard, "logStatusDiscard", "AARWakeNative '%s' %s: %s; step discarded, outputs keep "
+                    "their last values", s->name, when, why);
+        return fmi2Discard;
+    }
+    s->time = currentCommunicationPoint + communicationStepSize;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    (void)s; (void)value; return unsupported(c, "fmi2GetStatus", "doStep never runs asynchronously");
+}
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    CHECK(c, "fmi2GetRealStatus", GET_STATES);
+    if (value == NULL) return caller_error(c, "fmi2GetRealStatus", "value is NULL");
+    if (s != fmi2LastSuccessfulTime) return caller_error(c, "fmi2GetRealStatus", "only fmi2LastSuccessfulTime is known");
+    *value = ((aw_instance *)c)->time;
+    return fmi2OK;
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    (void)s; (void)value; return unsupported(c, "fmi2GetIntegerStatus", "no integer status");
+}
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    CHECK(c, "fmi2GetBooleanStatus", GET_STATES);
+    if (value == NULL) return caller_error(c, "fmi2GetBooleanStatus", "value is NULL");
+    if (s != fmi2Terminated) return caller_error(c, "fmi2GetBooleanStatus", "only fmi2Terminated is known");
+    *value = fmi2False; /* the FMU never asks to end the simulation */
+    return fmi2OK;
+}
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    (void)s; (void)value; return unsupported(c, "fmi2GetStringStatus", "doStep never runs asynchronously");
+}

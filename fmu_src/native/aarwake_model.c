@@ -1,0 +1,304 @@
+/* aarwake native FMU: reading the binary wake table, trilinear interpolation, L_RT and the rates.
+ *
+ * See aarwake_model.h. Every formula here is a transcription of aarwake/runtime/table.py and
+ * frames.py, term for term, so that the two implementations round alike; the rate signs come
+ * from the generated header (single_point.py's _RATE_TERMS), not typed here again.
+ */
+#include "aarwake_model.h"
+#include "aarwake_native_variables.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* the file's fixed header (docs/table_format.md): all fields little-endian */
+#define AW_MAGIC "AARWAKET"
+#define AW_FORMAT_VERSION 1u
+#define AW_BYTE_ORDER_MARK 0x01020304u
+#define AW_HEADER_BYTES 64u
+/* far beyond any table this project makes; keeps every size computation below overflow */
+#define AW_MAX_AXIS_POINTS 100000u
+#define AW_MAX_NODES 100000000ull
+
+static uint32_t rd_u32(const unsigned char *p) {
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+static uint64_t rd_u64(const unsigned char *p) {
+    return (uint64_t)rd_u32(p) | ((uint64_t)rd_u32(p + 4) << 32);
+}
+
+/* bytes -> IEEE 754 value whatever the host's byte order */
+static double rd_f64(const unsigned char *p) {
+    uint64_t bits = rd_u64(p);
+    double v;
+    memcpy(&v, &bits, sizeof v);
+    return v;
+}
+
+static double rd_f32(const unsigned char *p) {
+    uint32_t bits = rd_u32(p);
+    float v;
+    memcpy(&v, &bits, sizeof v);
+    return (double)v; /* exact, as numpy's float32 -> float64 */
+}
+
+typedef struct {
+    uint32_t n[3];
+    uint32_t value_bytes;
+    double V_ref_mps, span_m;
+    uint64_t file_size;
+} aw_header;
+
+static int fail(char *err, size_t size, const char *path, const char *problem) {
+    snprintf(err, size, "wake table %s: %s", path, problem);
+    return -1;
+}
+
+/* Parse and check the header; actual_size is the file's length in bytes. */
+static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size, const char *path,
+                        aw_header *hd, char *err, size_t size) {
+    char why[256];
+    if (got >= 2 && h[0] == 'P' && h[1] == 'K') {
+        snprintf(why, sizeof why, "is a .npz (zip) table, which the native FMU does not read; convert it with "
+                 "'aarwake export-table %s -o TABLE.awt' and give the .awt file", path);
+        return fail(err, size, path, why);
+    }
+    if (got < AW_HEADER_BYTES) {
+        snprintf(why, sizeof why, "truncated: %lu bytes, shorter than the %u-byte header of an aarwake binary "
+                 "table (write one with 'aarwake export-table')", (unsigned long)got, AW_HEADER_BYTES);
+        return fail(err, size, path, why);
+    }
+    if (memcmp(h, AW_MAGIC, 8) != 0)
+        return fail(err, size, path, "not an aarwake binary table (no AARWAKET magic); write one with "
+                    "'aarwake export-table TABLE.npz -o TABLE.awt'");
+    if (rd_u32(h + 8) != AW_FORMAT_VERSION) {
+        snprintf(why, sizeof why, "format version %u, this FMU reads version %u (re-export the table with this "
+                 "aarwake's 'aarwake export-table')", (unsigned)rd_u32(h + 8), AW_FORMAT_VERSION);
+        return fail(err, size, path, why);
+    }
+    if (rd_u32(h + 12) != AW_BYTE_ORDER_MARK)
+        return fail(err, size, path, "byte-order mark is not 0x01020304 read little-endian: the file was not "
+                    "written by 'aarwake export-table'");
+    if (rd_u32(h + 56) != AW_HEADER_BYTES)
+        return fail(err, size, path, "header size field is not 64");
+    for (int k = 0; k < 3; k++) {
+        hd->n[k] = rd_u32(h + 16 + 4 * k);
+        if (hd->n[k] < 2 || hd->n[k] > AW_MAX_AXIS_POINTS) {
+            snprintf(why, sizeof why, "grid axis '%c' has %u points, must have 2 to %u", "xyz"[k],
+                     (unsigned)hd->n[k], AW_MAX_AXIS_POINTS);
+            return fail(err, size, path, why);
+        }
+    }
+    hd->value_bytes = rd_u32(h + 28);
+    if (hd->value_bytes != 4 && hd->value_bytes != 8) {
+        snprintf(why, sizeof why, "value size %u bytes, must be 4 (float32) or 8 (float64)", (unsigned)hd->value_bytes);
+        return fail(err, size, path, why);
+    }
+    hd->V_ref_mps = rd_f64(h + 32);
+    hd->span_m = rd_f64(h + 40);
+    if (!(isfinite(hd->V_ref_mps) && hd->V_ref_mps > 0.0)) {
+        snprintf(why, sizeof why, "V_ref must be positive and finite, got %g", hd->V_ref_mps);
+        return fail(err, size, path, why);
+    }
+    if (!(isfinite(hd->span_m) && hd->span_m > 0.0)) {
+        snprintf(why, sizeof why, "span must be positive and finite, got %g", hd->span_m);
+        return fail(err, size, path, why);
+    }
+    uint64_t nodes = (uint64_t)hd->n[0] * hd->n[1] * hd->n[2];
+    if (nodes > AW_MAX_NODES)
+        return fail(err, size, path, "grid has more than 1e8 nodes");
+    uint64_t expected = AW_HEADER_BYTES + 8ull * (hd->n[0] + hd->n[1] + hd->n[2]) + nodes * AW_NODE_VALUES * hd->value_bytes;
+    hd->file_size = rd_u64(h + 48);
+    if (hd->file_size != expected) {
+        snprintf(why, sizeof why, "header says %llu bytes, its grid %u x %u x %u needs %llu (mis-shaped)",
+                 (unsigned long long)hd->file_size, (unsigned)hd->n[0], (unsigned)hd->n[1], (unsigned)hd->n[2],
+                 (unsigned long long)expected);
+        return fail(err, size, path, why);
+    }
+    if (actual_size != expected) {
+        snprintf(why, sizeof why, "%s: the file has %llu bytes, its header and grid %u x %u x %u need %llu",
+                 actual_size < expected ? "truncated" : "trailing bytes", (unsigned long long)actual_size,
+                 (unsigned)hd->n[0], (unsigned)hd->n[1], (unsigned)hd->n[2], (unsigned long long)expected);
+        return fail(err, size, path, why);
+    }
+    return 0;
+}
+
+static FILE *open_table(const char *path, uint64_t *file_size, char *err, size_t size) {
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) {
+        fail(err, size, path, "cannot open it (no such file, or not readable)");
+        return NULL;
+    }
+    long end = -1;
+    if (fseek(f, 0, SEEK_END) == 0) end = ftell(f);
+    if (end < 0 || fseek(f, 0, SEEK_SET) != 0) {
+        fclose(f);
+        fail(err, size, path, "cannot read it (not a regular file?)");
+        return NULL;
+    }
+    *file_size = (uint64_t)end;
+    return f;
+}
+
+int aw_table_peek(const char *path, double *V_ref_mps, double *span_m, char *err, size_t err_size) {
+    uint64_t file_size;
+    unsigned char h[AW_HEADER_BYTES];
+    aw_header hd;
+    FILE *f = open_table(path, &file_size, err, err_size);
+    if (f == NULL) return -1;
+    size_t got = fread(h, 1, sizeof h, f);
+    fclose(f);
+    if (parse_header(h, got, file_size, path, &hd, err, err_size) != 0) return -1;
+    *V_ref_mps = hd.V_ref_mps;
+    *span_m = hd.span_m;
+    return 0;
+}
+
+void aw_table_free(aw_table *t) {
+    if (t == NULL) return;
+    for (int k = 0; k < 3; k++) free(t->axis[k]);
+    free(t->values);
+    memset(t, 0, sizeof *t);
+}
+
+int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
+    uint64_t file_size;
+    unsigned char h[AW_HEADER_BYTES];
+    aw_header hd;
+    char why[256];
+    unsigned char *raw = NULL;
+    memset(t, 0, sizeof *t);
+    FILE *f = open_table(path, &file_size, err, err_size);
+    if (f == NULL) return -1;
+    size_t got = fread(h, 1, sizeof h, f);
+    if (parse_header(h, got, file_size, path, &hd, err, err_size) != 0) goto failed;
+    size_t body = (size_t)(hd.file_size - AW_HEADER_BYTES);
+    size_t nodes = (size_t)hd.n[0] * hd.n[1] * hd.n[2];
+    raw = malloc(body);
+    for (int k = 0; k < 3; k++) t->axis[k] = malloc(sizeof(double) * hd.n[k]);
+    t->values = malloc(sizeof(double) * nodes * AW_NODE_VALUES);
+    if (raw == NULL || t->axis[0] == NULL || t->axis[1] == NULL || t->axis[2] == NULL || t->values == NULL) {
+        fail(err, err_size, path, "out of memory for its grid");
+        goto failed;
+    }
+    if (fread(raw, 1, body, f) != body) {
+        fail(err, err_size, path, "read error (the file changed or shrank while being read)");
+        goto failed;
+    }
+    const unsigned char *p = raw;
+    for (int k = 0; k < 3; k++) {
+        t->n[k] = (int)hd.n[k];
+        for (uint32_t i = 0; i < hd.n[k]; i++, p += 8) t->axis[k][i] = rd_f64(p);
+        for (uint32_t i = 0; i < hd.n[k]; i++) {
+            if (!isfinite(t->axis[k][i])) {
+                snprintf(why, sizeof why, "grid axis '%c' has non-finite values", "xyz"[k]);
+                fail(err, err_size, path, why);
+                goto failed;
+            }
+            if (i > 0 && !(t->axis[k][i] > t->axis[k][i - 1])) {
+                snprintf(why, sizeof why, "grid axis '%c' is not strictly increasing", "xyz"[k]);
+                fail(err, err_size, path, why);
+                goto failed;
+            }
+        }
+    }
+    /* the file holds vel (nodes x 3) then grad (nodes x 9); memory holds 12 per node, as the
+     * Python runtime's _values, so one gather serves both */
+    const unsigned char *vel = p, *grad = p + (size_t)nodes * 3 * hd.value_bytes;
+    double (*rd)(const unsigned char *) = hd.value_bytes == 4 ? rd_f32 : rd_f64;
+    for (size_t node = 0; node < nodes; node++) {
+        double *dst = t->values + node * AW_NODE_VALUES;
+        for (int c = 0; c < 3; c++) dst[c] = rd(vel + (node * 3 + c) * hd.value_bytes);
+        for (int c = 0; c < 9; c++) dst[3 + c] = rd(grad + (node * 9 + c) * hd.value_bytes);
+        for (int c = 0; c < AW_NODE_VALUES; c++) {
+            if (!isfinite(dst[c])) {
+                fail(err, err_size, path, c < 3 ? "'vel' has non-finite values" : "'grad' has non-finite values");
+                goto failed;
+            }
+        }
+    }
+    t->V_ref_mps = hd.V_ref_mps;
+    t->span_m = hd.span_m;
+    free(raw);
+    fclose(f);
+    return 0;
+failed:
+    free(raw);
+    fclose(f);
+    aw_table_free(t);
+    return -1;
+}
+
+/* table.py's _cell: the cell [a[i], a[i+1]] holding q clamped to the axis, and the fraction in it */
+static int cell(const double *a, int n, double q, int *hint, double *t) {
+    int last = n - 2;
+    if (q <= a[0]) { *t = 0.0; return 0; }
+    if (q >= a[n - 1]) { *t = 1.0; return last; }
+    int i = *hint;
+    if (!(i >= 0 && i <= last && a[i] <= q && q < a[i + 1])) {
+        /* bisect_right - 1: the largest i with a[i] <= q (a[0] <= q < a[n-1] here) */
+        int lo = 0, hi = n - 1;
+        while (hi - lo > 1) {
+            int mid = lo + (hi - lo) / 2;
+            if (a[mid] <= q) lo = mid; else hi = mid;
+        }
+        i = lo;
+        *hint = i;
+    }
+    double lo_q = a[i];
+    *t = (q - lo_q) / (a[i + 1] - lo_q);
+    return i;
+}
+
+static const struct { int i, j; double sign; } rate_terms[5] = AW_RATE_TERMS;
+
+int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double z,
+                    double phi, double theta, double psi, double V_mps,
+                    double out[AW_COMPUTED_REAL_OUTPUTS]) {
+    const double *ax = t->axis[0], *ay = t->axis[1], *az = t->axis[2];
+    int inside = ax[0] <= x && x <= ax[t->n[0] - 1] && ay[0] <= y && y <= ay[t->n[1] - 1]
+                 && az[0] <= z && z <= az[t->n[2] - 1];
+    double tx, ty, tz;
+    int ix = cell(ax, t->n[0], x, &hint->cell[0], &tx);
+    int iy = cell(ay, t->n[1], y, &hint->cell[1], &ty);
+    int iz = cell(az, t->n[2], z, &hint->cell[2], &tz);
+
+    /* table.py's _corner_weights, same association of the products; corner order z fastest,
+     * then y, then x (_CORNERS) */
+    double sx = 1.0 - tx, sy = 1.0 - ty, sz = 1.0 - tz;
+    double sxy = V_mps * sx * sy, sxty = V_mps * sx * ty, txsy = V_mps * tx * sy, txty = V_mps * tx * ty;
+    const double w[8] = {sxy * sz, sxy * tz, sxty * sz, sxty * tz, txsy * sz, txsy * tz, txty * sz, txty * tz};
+    double v[AW_NODE_VALUES] = {0};
+    int k = 0;
+    for (int di = 0; di < 2; di++)
+        for (int dj = 0; dj < 2; dj++)
+            for (int dk = 0; dk < 2; dk++, k++) {
+                const double *node = t->values +
+                    (((size_t)(ix + di) * t->n[1] + (size_t)(iy + dj)) * t->n[2] + (size_t)(iz + dk)) * AW_NODE_VALUES;
+                for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * node[c];
+            }
+
+    /* frames.py's _dcm_rows: the note's eq. (3) */
+    double cf = cos(phi), sf = sin(phi), ct = cos(theta), st = sin(theta), cp = cos(psi), sp = sin(psi);
+    const double L[3][3] = {
+        {ct * cp, ct * sp, -st},
+        {sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct},
+        {cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct}};
+    const double *g = v + 3;
+    double H[3][3], G[3][3];
+    /* frames.py's _rotate_gradient: H = G_T L^T, then G_R = L H */
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            H[i][j] = g[3 * i + 0] * L[j][0] + g[3 * i + 1] * L[j][1] + g[3 * i + 2] * L[j][2];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            G[i][j] = L[i][0] * H[0][j] + L[i][1] * H[1][j] + L[i][2] * H[2][j];
+    for (int i = 0; i < 3; i++) out[i] = L[i][0] * v[0] + L[i][1] * v[1] + L[i][2] * v[2];
+    for (int r = 0; r < 5; r++) out[3 + r] = rate_terms[r].sign * G[rate_terms[r].i][rate_terms[r].j];
+    for (int i = 0; i < 3; i++) out[8 + i] = v[i];
+    return inside;
+}

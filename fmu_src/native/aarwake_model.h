@@ -1,0 +1,52 @@
+/* aarwake native FMU: the wake table and the single-point model, no FMI in here.
+ *
+ * The second implementation of aarwake/runtime/table.py (interpolate_point: clamp rule, corner
+ * order, trilinear weights) and aarwake/runtime/single_point.py (L_RT, G_R = L G_T L^T, the rate
+ * signs), held to the Python one by tests/test_native_fmu.py. The table is read from the binary
+ * form docs/table_format.md describes ("AARWAKET" files, written by aarwake export-table and by
+ * the FMU build). C99, libc and libm only; no global mutable state, so instances on different
+ * threads never share anything but read-only constants.
+ */
+#ifndef AARWAKE_MODEL_H
+#define AARWAKE_MODEL_H
+
+#include <stddef.h>
+
+/* the 12 values tabulated at each grid node: velocity / V_ref, then the gradient / V_ref row by
+ * row (grad[i][j] = d(v_j / V_ref) / d x_i at 3 + 3 i + j), as the Python runtime's _values */
+#define AW_NODE_VALUES 12
+
+typedef struct {
+    int n[3];          /* nx, ny, nz */
+    double *axis[3];   /* grid coordinates, m, tanker axes, strictly increasing */
+    double *values;    /* n[0] * n[1] * n[2] * AW_NODE_VALUES, in double as the Python runtime uses */
+    double V_ref_mps;  /* the table's airspeed */
+    double span_m;     /* the tanker's span */
+} aw_table;
+
+/* the last cell used on each axis: a receiver moves centimetres per step, so the search is
+ * mostly skipped (the result never depends on it) */
+typedef struct { int cell[3]; } aw_hint;
+
+/* Header fields of a table file without reading its grid (instantiation checks the embedded
+ * table with it). 0 on success; else the reason, prefixed by "wake table PATH: ", is in err. */
+int aw_table_peek(const char *path, double *V_ref_mps, double *span_m, char *err, size_t err_size);
+
+/* Read and validate a table file into t (t is zeroed first). 0 on success; on failure nothing
+ * stays allocated and err holds "wake table PATH: problem". */
+int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size);
+
+void aw_table_free(aw_table *t);
+
+/* the number of Real outputs aw_single_point computes, in its order:
+ * u_w v_w w_w (receiver axes), P1w P2w Q_w R1w R2w, u_wT v_wT w_wT (tanker axes) */
+#define AW_COMPUTED_REAL_OUTPUTS 11
+
+/* Etkin's single-point model at one position (m, tanker axes) and attitude (rad), velocities
+ * scaled by V_mps / V_ref: the Python runtime's single_point_floats. Returns 1 if the position
+ * lies inside the grid's box (else it was clamped to the box). Inputs must be finite. */
+int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double z,
+                    double phi, double theta, double psi, double V_mps,
+                    double out[AW_COMPUTED_REAL_OUTPUTS]);
+
+#endif

@@ -1,7 +1,9 @@
 """The ``aarwake`` command line: one entry point, a subcommand for each job.
 
     aarwake regenerate   tanker file -> wake table (.npz), with progress bars (aarwake.tanker.tablegen)
-    aarwake build-fmu    wake table -> FMI 2.0 co-simulation FMU (aarwake.fmus.build; as build_fmu.py)
+    aarwake build-fmu    wake table -> FMI 2.0 co-simulation FMU (aarwake.fmus.build; as build_fmu.py;
+                         --native: the C FMU, aarwake.fmus.native)
+    aarwake export-table wake table (.npz) -> the native FMU's binary table (.awt)
     aarwake study        accuracy of the single-point model against the lattice receiver (aarwake.receiver.study)
     aarwake plot         PNG plots of a table's wake, the axes drawing and the study's figures
     aarwake info         what a table (.npz) or an FMU (.fmu) holds
@@ -139,8 +141,23 @@ def _cmd_build_fmu(args):
     from .fmus.build import build_fmu, default_fmu_path
 
     table = _table_path(args.table)
+    if args.native:
+        from .fmus.native import build_native_fmu, default_native_fmu_path
+
+        build_native_fmu(table, _out_file(args.output or default_native_fmu_path(), ".fmu", "output FMU"), quiet=False)
+        return 0
     out = _out_file(args.output or default_fmu_path(), ".fmu", "output FMU")
     build_fmu(table, out, quiet=False)
+    return 0
+
+
+def _cmd_export_table(args):
+    from .fmus.native import BINARY_TABLE_SUFFIX, export_table
+
+    table = _table_path(args.table)
+    out = _out_file(args.output or table.with_suffix(BINARY_TABLE_SUFFIX), BINARY_TABLE_SUFFIX, "output table")
+    export_table(table, out)
+    print(f"wrote {out} from {table} (for the native FMU's 'table' parameter)")
     return 0
 
 
@@ -555,8 +572,18 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Build the AARWake FMU (pythonfmu) with the table embedded; the same as "
                        "'python build_fmu.py'.")
     _add_table_option(p, "wake table to embed")
-    p.add_argument("-o", "--output", metavar="FMU", help="FMU to write (default: build/AARWake.fmu)")
+    p.add_argument("-o", "--output", metavar="FMU",
+                   help="FMU to write (default: build/AARWake.fmu, with --native build/AARWakeNative.fmu)")
+    p.add_argument("--native", action="store_true",
+                   help="build the native C FMU instead (no Python in the host; needs a C compiler, $CC or cc)")
     p.set_defaults(func=_cmd_build_fmu)
+
+    p = sub.add_parser("export-table", help="convert a .npz wake table into the native FMU's binary table (.awt)",
+                       description="Write the binary form of a wake table (docs/table_format.md) that the native "
+                       "FMU's 'table' parameter reads.")
+    p.add_argument("table", metavar="TABLE", help="wake table (.npz) written by 'aarwake regenerate'")
+    p.add_argument("-o", "--output", metavar="AWT", help="file to write (default: TABLE with the suffix .awt)")
+    p.set_defaults(func=_cmd_export_table)
 
     from .receiver.study import StudySettings  # numpy only: its defaults are the help's
 

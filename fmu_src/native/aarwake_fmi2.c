@@ -287,8 +287,18 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-/* Outputs from the current inputs. 0, or 1 with the reason in why (nothing written then). */
-static int evaluate(aw_instance *s, const char *when, char *why, size_t size) {
+/* "at initialization" or "in the step from t = T s", for the log: made only when a message is
+ * written, since printing a float the way Python's repr does costs more than the step itself */
+static const char *when_text(int at_init, double t, char *buf, size_t size) {
+    char v[32];
+    if (at_init) snprintf(buf, size, "at initialization");
+    else snprintf(buf, size, "in the step from t = %s s", repr(t, v, sizeof v));
+    return buf;
+}
+
+/* Outputs from the current inputs. 0, or 1 with the reason in why (nothing written then).
+ * at_init: called by exitInitializationMode, else by the step from t (both for the log only). */
+static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t size) {
     double *r = s->real;
     const double *in = r + AW_VR_x;
     int n = 0;
@@ -314,13 +324,14 @@ static int evaluate(aw_instance *s, const char *when, char *why, size_t size) {
     memcpy(r + AW_VR_u_w, out, sizeof out);
     s->boolean[AW_VR_in_table] = inside ? fmi2True : fmi2False;
     if (!inside && s->was_inside) {
-        const aw_table *t = &s->table;
+        const aw_table *g = &s->table;
+        char when[80];
         logf_status(s, fmi2Warning, "logStatusWarning",
                     "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m is outside the table's grid x [%g, %g], "
                     "y [%g, %g], z [%g, %g] m; outputs use the nearest point of the grid's box until it returns "
-                    "(warned once per excursion)", s->name, when, in[0], in[1], in[2],
-                    t->axis[0][0], t->axis[0][t->n[0] - 1], t->axis[1][0], t->axis[1][t->n[1] - 1],
-                    t->axis[2][0], t->axis[2][t->n[2] - 1]);
+                    "(warned once per excursion)", s->name, when_text(at_init, t, when, sizeof when), in[0], in[1], in[2],
+                    g->axis[0][0], g->axis[0][g->n[0] - 1], g->axis[1][0], g->axis[1][g->n[1] - 1],
+                    g->axis[2][0], g->axis[2][g->n[2] - 1]);
     }
     s->was_inside = inside;
     return 0;
@@ -351,7 +362,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
         snprintf(why, sizeof why, "V_tanker must be a positive finite speed in m/s, got %s", repr(V, v, sizeof v));
         return initialization_failed(s, why);
     }
-    if (evaluate(s, "at initialization", err, sizeof err) != 0) {
+    if (evaluate(s, 1, 0.0, err, sizeof err) != 0) {
         snprintf(why, sizeof why, "%s (the initial inputs and outputs must be finite)", err);
         return initialization_failed(s, why);
     }
@@ -533,18 +544,16 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(c, "fmi2DoStep", AW_STEP_COMPLETE);
     aw_instance *s = c;
-    char t[32], h[32], why[1024], when[80];
-    repr(currentCommunicationPoint, t, sizeof t);
+    char h[32], why[1024], when[80];
     if (!(isfinite(communicationStepSize) && communicationStepSize > 0.0)) {
-        logf_status(s, fmi2Discard, "logStatusDiscard", "AARWakeNative '%s' in the step from t = %s s: the "
-                    "communication step size must be a finite number > 0 s, got %s; step discarded, outputs keep "
-                    "their last values", s->name, t, repr(communicationStepSize, h, sizeof h));
+        logf_status(s, fmi2Discard, "logStatusDiscard", "AARWakeNative '%s' %s: the communication step size must "
+                    "be a finite number > 0 s, got %s; step discarded, outputs keep their last values", s->name,
+                    when_text(0, currentCommunicationPoint, when, sizeof when), repr(communicationStepSize, h, sizeof h));
         return fmi2Discard;
     }
-    snprintf(when, sizeof when, "in the step from t = %s s", t);
-    if (evaluate(s, when, why, sizeof why) != 0) {
+    if (evaluate(s, 0, currentCommunicationPoint, why, sizeof why) != 0) {
         logf_status(s, fmi2Discard, "logStatusDiscard", "AARWakeNative '%s' %s: %s; step discarded, outputs keep "
-                    "their last values", s->name, when, why);
+                    "their last values", s->name, when_text(0, currentCommunicationPoint, when, sizeof when), why);
         return fmi2Discard;
     }
     s->time = currentCommunicationPoint + communicationStepSize;

@@ -1,0 +1,397 @@
+/* A plain C host for the native AARWake FMU: dlopen, FMI 2.0 co-simulation calls, no Python.
+ *
+ * What docs/fmu.md shows and tests/test_native_fmu.py runs. Build (Linux):
+ *     cc -std=c99 -O2 -I FMU/sources -o aarwake_c_host aarwake_c_host.c -ldl -lpthread -lm
+ * Run with the folder of an unzipped AARWakeNative.fmu:
+ *     aarwake_c_host FMU_DIR run N          N steps along a smooth trajectory, print the last outputs
+ *     aarwake_c_host FMU_DIR bench N        median cost per cycle over N cycles (smooth and random) and init time
+ *     aarwake_c_host FMU_DIR stdin          one line "x y z phi theta psi" in -> one line of outputs out
+ *     aarwake_c_host FMU_DIR threads K N    K instances on K threads at once give bit-identical outputs
+ *     aarwake_c_host FMU_DIR abuse BADTABLE bad calls, bad inputs, a bad table: every answer as documented
+ * It exits with status 0 when all went as expected, 1 otherwise (the message says what).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "fmi2Functions.h"
+
+#include <dlfcn.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define N_IN 6
+#define N_OUT 11
+
+static struct {
+    void *lib;
+    fmi2InstantiateTYPE *instantiate;
+    fmi2FreeInstanceTYPE *free_instance;
+    fmi2SetupExperimentTYPE *setup;
+    fmi2EnterInitializationModeTYPE *enter_init;
+    fmi2ExitInitializationModeTYPE *exit_init;
+    fmi2TerminateTYPE *terminate;
+    fmi2SetRealTYPE *set_real;
+    fmi2GetRealTYPE *get_real;
+    fmi2GetBooleanTYPE *get_boolean;
+    fmi2SetStringTYPE *set_string;
+    fmi2DoStepTYPE *do_step;
+    fmi2GetFMUstateTYPE *get_state;
+} api;
+
+static char guid[128], resources[4096];
+static fmi2ValueReference vr_in[N_IN], vr_out[N_OUT], vr_in_table, vr_table;
+static const char *in_names[N_IN] = {"x", "y", "z", "phi", "theta", "psi"};
+static const char *out_names[N_OUT] = {"u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT"};
+static int quiet_log = 0;
+static int n_logged[5];
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...) {
+    (void)env; (void)category;
+    if (status >= 0 && status < 5) n_logged[status]++;
+    if (!quiet_log) {
+        va_list ap;
+        va_start(ap, message);
+        fprintf(stderr, "[%s %d] ", name, (int)status);
+        vfprintf(stderr, message, ap);
+        fputc('\n', stderr);
+        va_end(ap);
+    }
+}
+
+static const fmi2CallbackFunctions callbacks = {logger, NULL, NULL, NULL, NULL};
+
+static int die(const char *what) {
+    fprintf(stderr, "aarwake_c_host: %s\n", what);
+    exit(1);
+}
+
+/* the valueReference of a variable, from modelDescription.xml (name="..." valueReference="...") */
+static fmi2ValueReference find_vr(const char *xml, const char *name) {
+    char key[96];
+    snprintf(key, sizeof key, "name=\"%s\" valueReference=\"", name);
+    const char *p = strstr(xml, key);
+    if (p == NULL) { fprintf(stderr, "variable %s\n", name); die("a variable is missing from modelDescription.xml"); }
+    return (fmi2ValueReference)strtoul(p + strlen(key), NULL, 10);
+}
+
+static void *sym(const char *name) {
+    void *f = dlsym(api.lib, name);
+    if (f == NULL) { fprintf(stderr, "%s: ", name); die("symbol missing from the FMU's binary"); }
+    return f;
+}
+
+static void load(const char *dir) {
+    char path[4096];
+    snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) die("cannot open modelDescription.xml");
+    static char xml[1 << 17];
+    size_t n = fread(xml, 1, sizeof xml - 1, f);
+    xml[n] = '\0';
+    fclose(f);
+    const char *g = strstr(xml, "guid=\"");
+    if (g == NULL) die("no guid in modelDescription.xml");
+    g += 6;
+    size_t len = strcspn(g, "\"");
+    if (len >= sizeof guid) die("guid too long");
+    memcpy(guid, g, len);
+    for (int k = 0; k < N_IN; k++) vr_in[k] = find_vr(xml, in_names[k]);
+    for (int k = 0; k < N_OUT; k++) vr_out[k] = find_vr(xml, out_names[k]);
+    vr_in_table = find_vr(xml, "in_table");
+    vr_table = find_vr(xml, "table");
+    snprintf(resources, sizeof resources, "file://%s/resources", dir);
+    snprintf(path, sizeof path, "%s/binaries/linux64/AARWakeNative.so", dir);
+    api.lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (api.lib == NULL) { fprintf(stderr, "%s\n", dlerror()); die("dlopen failed"); }
+    api.instantiate = sym("fmi2Instantiate");
+    api.free_instance = sym("fmi2FreeInstance");
+    api.setup = sym("fmi2SetupExperiment");
+    api.enter_init = sym("fmi2EnterInitializationMode");
+    api.exit_init = sym("fmi2ExitInitializationMode");
+    api.terminate = sym("fmi2Terminate");
+    api.set_real = sym("fmi2SetReal");
+    api.get_real = sym("fmi2GetReal");
+    api.get_boolean = sym("fmi2GetBoolean");
+    api.set_string = sym("fmi2SetString");
+    api.do_step = sym("fmi2DoStep");
+    api.get_state = sym("fmi2GetFMUstate");
+}
+
+static fmi2Component start(const char *name, const char *table) {
+    fmi2Component c = api.instantiate(name, fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
+    if (c == NULL) die("fmi2Instantiate failed");
+    if (api.setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) != fmi2OK) die("fmi2SetupExperiment failed");
+    if (api.enter_init(c) != fmi2OK) die("fmi2EnterInitializationMode failed");
+    if (table != NULL && api.set_string(c, &vr_table, 1, &table) != fmi2OK) die("fmi2SetString failed");
+    return c;
+}
+
+/* a smooth pass across the wake one span behind, attitude varying */
+static void trajectory(long i, double in[N_IN]) {
+    double t = 1e-3 * (double)i;
+    in[0] = -44.55 + 5.0 * sin(0.05 * t);
+    in[1] = 15.0 * sin(0.2 * t);
+    in[2] = 3.0 + 2.0 * cos(0.13 * t);
+    in[3] = 0.3 * sin(0.7 * t);
+    in[4] = 0.05 * sin(0.3 * t);
+    in[5] = 0.1 * cos(0.4 * t);
+}
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static fmi2Status cycle(fmi2Component c, const double in[N_IN], double t, double out[N_OUT], fmi2Boolean *inside) {
+    api.set_real(c, vr_in, N_IN, in);
+    fmi2Status s = api.do_step(c, t, 1e-3, fmi2True);
+    api.get_real(c, vr_out, N_OUT, out);
+    api.get_boolean(c, &vr_in_table, 1, inside);
+    return s;
+}
+
+static int run(long n) {
+    double in[N_IN], out[N_OUT];
+    fmi2Boolean inside = fmi2False;
+    fmi2Component c = start("run", NULL);
+    trajectory(0, in);
+    api.set_real(c, vr_in, N_IN, in);
+    if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+    for (long i = 0; i < n; i++) {
+        trajectory(i, in);
+        if (cycle(c, in, 1e-3 * i, out, &inside) != fmi2OK) die("fmi2DoStep failed");
+    }
+    printf("after %ld steps: in_table %d", n, (int)inside);
+    for (int k = 0; k < N_OUT; k++) printf(" %s %.6g", out_names[k], out[k]);
+    printf("\n");
+    api.terminate(c);
+    api.free_instance(c);
+    return 0;
+}
+
+/* median cost of one cycle (set 6 inputs, doStep, get 11 Reals and in_table): cycles in
+ * batches of 100, each batch timed, the median over the batches divided by 100 */
+static double bench_cycles(fmi2Component c, long n, int random_points) {
+    enum { BATCH = 100 };
+    long batches = n / BATCH;
+    double *per = malloc(sizeof(double) * (size_t)batches), out[N_OUT];
+    double (*inputs)[N_IN] = malloc(sizeof(double[N_IN]) * BATCH * 64);
+    fmi2Boolean inside;
+    unsigned long long state = 88172645463325252ull;
+    if (per == NULL || inputs == NULL) die("out of memory");
+    /* the inputs are made before timing: the host's own arithmetic is not the FMU's cost */
+    for (long i = 0; i < BATCH * 64; i++) {
+        if (random_points) {
+            double u[N_IN];
+            for (int k = 0; k < N_IN; k++) {
+                state ^= state << 13; state ^= state >> 7; state ^= state << 17;
+                u[k] = (double)(state >> 11) / 9007199254740992.0;
+            }
+            inputs[i][0] = -90.0 + 70.0 * u[0];
+            inputs[i][1] = -35.0 + 70.0 * u[1];
+            inputs[i][2] = -12.0 + 24.0 * u[2];
+            for (int k = 3; k < N_IN; k++) inputs[i][k] = -3.14159 + 6.28318 * u[k];
+        } else {
+            trajectory(i, inputs[i]);
+        }
+    }
+    long i = 0;
+    for (long b = 0; b < batches; b++) {
+        double t0 = now();
+        for (int k = 0; k < BATCH; k++, i++)
+            cycle(c, inputs[i % (BATCH * 64)], 1e-3 * i, out, &inside);
+        per[b] = (now() - t0) / BATCH;
+    }
+    qsort(per, (size_t)batches, sizeof(double), cmp_double);
+    double median = per[batches / 2];
+    free(per);
+    free(inputs);
+    return median;
+}
+
+static int bench(long n) {
+    double in[N_IN], init_s[21];
+    quiet_log = 1; /* random points leave the grid: one warning per excursion */
+    for (int r = 0; r < 21; r++) {
+        double t0 = now();
+        fmi2Component c = start("init", NULL);
+        trajectory(0, in);
+        api.set_real(c, vr_in, N_IN, in);
+        if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+        init_s[r] = now() - t0;
+        api.terminate(c);
+        api.free_instance(c);
+    }
+    qsort(init_s, 21, sizeof(double), cmp_double);
+    fmi2Component c = start("bench", NULL);
+    trajectory(0, in);
+    api.set_real(c, vr_in, N_IN, in);
+    if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+    double smooth = bench_cycles(c, n, 0), random = bench_cycles(c, n, 1);
+    printf("instantiate + initialize: median %.2f ms of 21\n", 1e3 * init_s[10]);
+    printf("cycle, smooth trajectory: median %.3f us over %ld cycles\n", 1e6 * smooth, n);
+    printf("cycle, random points: median %.3f us over %ld cycles\n", 1e6 * random, n);
+    api.terminate(c);
+    api.free_instance(c);
+    return 0;
+}
+
+static int from_stdin(void) {
+    double in[N_IN], out[N_OUT];
+    fmi2Boolean inside;
+    long i = 0;
+    fmi2Component c = start("stdin", NULL);
+    quiet_log = 1;
+    if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+    while (scanf("%lf %lf %lf %lf %lf %lf", &in[0], &in[1], &in[2], &in[3], &in[4], &in[5]) == N_IN) {
+        fmi2Status s = cycle(c, in, 1e-3 * i++, out, &inside);
+        printf("%d %d", (int)s, (int)inside);
+        for (int k = 0; k < N_OUT; k++) printf(" %.17g", out[k]);
+        printf("\n");
+    }
+    api.terminate(c);
+    api.free_instance(c);
+    return 0;
+}
+
+typedef struct { long n; char name[32]; double checksum[N_OUT]; unsigned long long bits; } job;
+
+static void *run_job(void *arg) {
+    job *j = arg;
+    double in[N_IN], out[N_OUT];
+    fmi2Boolean inside;
+    fmi2Component c = start(j->name, NULL);
+    if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+    j->bits = 0;
+    for (long i = 0; i < j->n; i++) {
+        trajectory(37 * i, in);
+        cycle(c, in, 1e-3 * i, out, &inside);
+        for (int k = 0; k < N_OUT; k++) {
+            unsigned long long b;
+            memcpy(&b, &out[k], sizeof b);
+            j->bits = j->bits * 1099511628211ull ^ b; /* order-sensitive: every output of every step */
+        }
+    }
+    api.terminate(c);
+    api.free_instance(c);
+    return NULL;
+}
+
+static int threads(int k, long n) {
+    job alone = {n, "alone", {0}, 0};
+    job *jobs = calloc((size_t)k, sizeof(job));
+    pthread_t *tid = calloc((size_t)k, sizeof(pthread_t));
+    quiet_log = 1;
+    run_job(&alone);
+    for (int i = 0; i < k; i++) {
+        jobs[i].n = n;
+        snprintf(jobs[i].name, sizeof jobs[i].name, "thread%d", i);
+        if (pthread_create(&tid[i], NULL, run_job, &jobs[i]) != 0) die("pthread_create failed");
+    }
+    int same = 1;
+    for (int i = 0; i < k; i++) {
+        pthread_join(tid[i], NULL);
+        same &= jobs[i].bits == alone.bits;
+    }
+    free(jobs);
+    free(tid);
+    printf("%d threads x %ld steps: %s\n", k, n, same ? "identical to one instance alone" : "DIFFERENT");
+    return same ? 0 : 1;
+}
+
+#define EXPECT(call, status, what) \
+    do { fmi2Status got_ = (call); if (got_ != (status)) { fprintf(stderr, "%s: got status %d\n", what, (int)got_); failures++; } } while (0)
+
+/* bad calls and bad inputs: every one answered with the documented status, nothing crashes */
+static int abuse(const char *bad_table) {
+    int failures = 0;
+    double in[N_IN], out[N_OUT], nan_in[N_IN];
+    fmi2Boolean inside;
+    fmi2ValueReference bad_vr = 9999;
+    fmi2FMUstate state = NULL;
+    quiet_log = 1;
+    if (api.instantiate("bad guid", fmi2CoSimulation, "not-the-guid", resources, &callbacks, fmi2False, fmi2False) != NULL)
+        { fprintf(stderr, "a wrong GUID was accepted\n"); failures++; }
+    if (api.instantiate("bad uri", fmi2CoSimulation, guid, "http://example.org/x", &callbacks, fmi2False, fmi2False) != NULL)
+        { fprintf(stderr, "a non-file URI was accepted\n"); failures++; }
+    if (api.instantiate("me", fmi2ModelExchange, guid, resources, &callbacks, fmi2False, fmi2False) != NULL)
+        { fprintf(stderr, "model exchange was accepted\n"); failures++; }
+    fmi2Component c = api.instantiate("abuse", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2True);
+    if (c == NULL) die("fmi2Instantiate failed");
+    EXPECT(api.do_step(c, 0.0, 0.1, fmi2True), fmi2Error, "doStep before initialization");
+    EXPECT(api.get_real(c, vr_out, N_OUT, out), fmi2Error, "getReal in instantiated");
+    EXPECT(api.exit_init(c), fmi2Error, "exitInitializationMode before enter");
+    EXPECT(api.setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), fmi2OK, "setupExperiment");
+    EXPECT(api.enter_init(c), fmi2OK, "enterInitializationMode");
+    EXPECT(api.set_real(c, &bad_vr, 1, in), fmi2Error, "setReal of an unknown vr");
+    EXPECT(api.set_real(c, vr_in, N_IN, NULL), fmi2Error, "setReal with NULL values");
+    EXPECT(api.set_real(c, NULL, 1, in), fmi2Error, "setReal with NULL vr");
+    EXPECT(api.set_real(c, vr_out, 1, in), fmi2Error, "setReal of an output");
+    EXPECT(api.set_real(c, &vr_table, 1, in), fmi2Error, "setReal of the String");
+    EXPECT(api.get_state(c, &state), fmi2Error, "getFMUstate");
+    trajectory(0, in);
+    EXPECT(api.set_real(c, vr_in, N_IN, in), fmi2OK, "setReal of the inputs");
+    EXPECT(api.exit_init(c), fmi2OK, "exitInitializationMode");
+    for (long i = 0; i < 100000; i++) {
+        trajectory(i, in);
+        if (cycle(c, in, 1e-3 * i, out, &inside) != fmi2OK) { fprintf(stderr, "step %ld failed\n", i); failures++; break; }
+    }
+    memcpy(nan_in, in, sizeof in);
+    nan_in[1] = NAN;
+    nan_in[4] = INFINITY;
+    double before[N_OUT], after[N_OUT];
+    api.get_real(c, vr_out, N_OUT, before);
+    EXPECT(cycle(c, nan_in, 100.0, after, &inside), fmi2Discard, "doStep with NaN and inf inputs");
+    if (memcmp(before, after, sizeof before) != 0) { fprintf(stderr, "outputs changed after a discarded step\n"); failures++; }
+    EXPECT(api.do_step(c, 100.0, 0.0, fmi2True), fmi2Discard, "doStep with step size 0");
+    EXPECT(api.do_step(c, 100.0, NAN, fmi2True), fmi2Discard, "doStep with step size NaN");
+    EXPECT(api.do_step(c, 100.0, -1.0, fmi2True), fmi2Discard, "doStep with step size < 0");
+    in[0] = -1e6; /* far outside the grid: clamped, finite */
+    EXPECT(cycle(c, in, 100.0, out, &inside), fmi2OK, "doStep outside the grid");
+    for (int k = 0; k < N_OUT; k++) if (!isfinite(out[k])) { fprintf(stderr, "non-finite output outside\n"); failures++; }
+    if (inside) { fprintf(stderr, "in_table true outside the grid\n"); failures++; }
+    EXPECT(api.set_string(c, &vr_table, 1, &bad_table), fmi2Error, "setString of the fixed table after initialization");
+    EXPECT(api.terminate(c), fmi2OK, "terminate");
+    EXPECT(api.do_step(c, 100.0, 0.1, fmi2True), fmi2Error, "doStep after terminate");
+    api.free_instance(c);
+    api.free_instance(NULL);
+
+    /* a bad table: exitInitializationMode fails with fmi2Error, another instance is unaffected */
+    fmi2Component good = start("good", NULL);
+    fmi2Component bad = start("bad table", bad_table);
+    EXPECT(api.exit_init(bad), fmi2Error, "exitInitializationMode with a bad table");
+    EXPECT(api.do_step(bad, 0.0, 0.1, fmi2True), fmi2Error, "doStep after a failed initialization");
+    EXPECT(api.exit_init(good), fmi2OK, "exitInitializationMode of the good instance");
+    trajectory(5, in);
+    EXPECT(cycle(good, in, 0.0, out, &inside), fmi2OK, "doStep of the good instance");
+    api.free_instance(bad);
+    api.terminate(good);
+    api.free_instance(good);
+    printf("abuse: %d unexpected answers; logged: %d warnings, %d discards, %d errors, %d fatal\n", failures,
+           n_logged[fmi2Warning], n_logged[fmi2Discard], n_logged[fmi2Error], n_logged[fmi2Fatal]);
+    return failures || n_logged[fmi2Fatal] ? 1 : 0;
+}
+
+int main(int argc, char **argv) {
+    if (argc < 3) die("usage: aarwake_c_host FMU_DIR run N | bench N | stdin | threads K N | abuse BADTABLE");
+    load(argv[1]);
+    int status;
+    if (strcmp(argv[2], "run") == 0 && argc == 4) status = run(atol(argv[3]));
+    else if (strcmp(argv[2], "bench") == 0 && argc == 4) status = bench(atol(argv[3]));
+    else if (strcmp(argv[2], "stdin") == 0) status = from_stdin();
+    else if (strcmp(argv[2], "threads") == 0 && argc == 5) status = threads(atoi(argv[3]), atol(argv[4]));
+    else if (strcmp(argv[2], "abuse") == 0 && argc == 4) status = abuse(argv[3]);
+    else die("unknown mode");
+    dlclose(api.lib);
+    return status;
+}

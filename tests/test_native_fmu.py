@@ -1,0 +1,465 @@
+"""The native (C) single-point FMU: held to the Python one, valid FMI 2.0, never crashing its host.
+
+Parity is against ``aarwake.runtime.single_point.single_point_floats`` (what the pythonfmu FMU
+runs every step) at 10,000 points through a plain C host, and against the pythonfmu FMU itself
+through fmpy on a subset and a traverse. The C host (examples/c_host/aarwake_c_host.c) is
+compiled here with cc; the tests that need a compiler or valgrind skip, saying so, without one.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import re
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import extract, read_model_description  # noqa: E402
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.validation import validate_fmu  # noqa: E402
+
+from aarwake.fmus import native  # noqa: E402
+from aarwake.fmus.build import FmuBuildError, build_fmu, horseshoe_table, input_signals, simulate  # noqa: E402
+from aarwake.runtime import variables as declared  # noqa: E402
+from aarwake.runtime.single_point import POINT_OUTPUTS, single_point_floats  # noqa: E402
+from aarwake.runtime.table import WakeTable, WakeTableError, load_table  # noqa: E402
+from aarwake.shipped import default_table_path  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+HOST_SOURCE = ROOT / "examples" / "c_host" / "aarwake_c_host.c"
+VARIABLES = declared.variables_of(declared.SINGLE_POINT_MODEL)
+REAL_OUTPUTS = declared.names(VARIABLES, "output", "Real")
+INPUTS = declared.names(VARIABLES, "input")
+needs_cc = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler 'cc' on PATH")
+
+
+# ---------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def work(tmp_path_factory):
+    return tmp_path_factory.mktemp("native")
+
+
+@pytest.fixture(scope="module")
+def table_path(work):
+    """The shipped table when it is there (the parity that matters), else the horseshoe stand-in."""
+    if default_table_path().is_file():
+        return default_table_path()
+    return horseshoe_table(work / "horseshoe.npz") and work / "horseshoe.npz"
+
+
+@pytest.fixture(scope="module")
+def table(table_path):
+    return load_table(table_path)
+
+
+@pytest.fixture(scope="module")
+def native_fmu(work, table_path):
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler 'cc' on PATH: the native FMU cannot be built")
+    return native.build_native_fmu(table_path, work / "AARWakeNative.fmu")
+
+
+@pytest.fixture(scope="module")
+def python_fmu(work, table_path):
+    return build_fmu(table_path, work / "AARWake.fmu")
+
+
+@pytest.fixture(scope="module")
+def unzipped(native_fmu, work):
+    folder = work / "unzipped"
+    with zipfile.ZipFile(native_fmu) as zf:
+        zf.extractall(folder)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def host(unzipped, work):
+    """The C host example, compiled against the FMU's own headers."""
+    exe = work / "aarwake_c_host"
+    subprocess.run(["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{unzipped / 'sources'}", "-o", str(exe),
+                    str(HOST_SOURCE), "-ldl", "-lpthread", "-lm"], check=True, capture_output=True, text=True)
+    return exe
+
+
+@pytest.fixture(scope="module")
+def bad_tables(work, table):
+    """name -> a table file the native FMU must refuse, and a word its message must contain."""
+    good = native.write_binary_table(table, work / "good.awt")
+    data = good.read_bytes()
+    out = {}
+
+    def write(name, payload, word):
+        path = work / f"bad_{name}.awt"
+        path.write_bytes(payload)
+        out[name] = (path, word)
+
+    write("truncated", data[: len(data) // 2], "truncated")
+    write("header_only", data[:40], "truncated")
+    misshaped = bytearray(data)
+    misshaped[16:20] = (table.shape[0] + 1).to_bytes(4, "little")
+    write("misshaped", bytes(misshaped), "mis-shaped")
+    nonfinite = bytearray(data)
+    first_value = native.HEADER_BYTES + 8 * sum(table.shape)
+    nonfinite[first_value:first_value + 4] = np.float32(np.nan).tobytes()
+    write("nonfinite", bytes(nonfinite), "non-finite")
+    write("not_a_table", b"just some text, no table here" * 10, "AARWAKET")
+    out["npz"] = (Path(table.source), "aarwake export-table")
+    out["missing"] = (work / "no_such_table.awt", "cannot open")
+    return out
+
+
+# ---------------------------------------------------------------------- helpers
+class Slave:
+    """An fmpy FMU2Slave whose logger keeps (status, message); loggingOn is true."""
+
+    def __init__(self, fmu_path, name="wake", unzipped=None):
+        self.md = read_model_description(str(fmu_path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.logs = []
+
+        def logger(env, instance, status, category, message):
+            self.logs.append((int(status), message.decode()))
+
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(unzipped or extract(str(fmu_path))),
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+
+    def start(self, inputs=None, **parameters):
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        for name, value in parameters.items():
+            if isinstance(value, str):
+                self.fmu.setString([self.vr[name]], [value])
+            else:
+                self.fmu.setReal([self.vr[name]], [float(value)])
+        if inputs is not None:
+            self.fmu.setReal([self.vr[n] for n in INPUTS], [float(v) for v in inputs])
+        self.fmu.exitInitializationMode()
+        return self
+
+    def step(self, inputs, t=0.0, h=0.01):
+        self.fmu.setReal([self.vr[n] for n in INPUTS], [float(v) for v in inputs])
+        self.fmu.doStep(t, h)
+        return self.outputs()
+
+    def outputs(self):
+        reals = np.array(self.fmu.getReal([self.vr[n] for n in REAL_OUTPUTS]))
+        return reals, bool(self.fmu.getBoolean([self.vr["in_table"]])[0])
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def sample_points(table, n, seed=10):
+    """n positions and attitudes: inside the grid, outside it, near the vortex segments, on grid
+    nodes and faces (cell edges), attitudes over +-pi."""
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array([b[0] for b in table.bounds_m]), np.array([b[1] for b in table.bounds_m])
+    kinds = rng.choice(4, n, p=[0.4, 0.2, 0.3, 0.1])
+    pos = lo + (hi - lo) * rng.random((n, 3))
+    outside = kinds == 1
+    pos[outside] = lo - 0.3 * (hi - lo) + 1.6 * (hi - lo) * rng.random((outside.sum(), 3))
+    near = np.flatnonzero(kinds == 2)
+    seg = table.segments_m
+    mids = seg.mean(axis=1)
+    in_box = np.all((mids >= lo) & (mids <= hi), axis=1)
+    if in_box.any():
+        chosen = seg[in_box][rng.integers(0, in_box.sum(), near.size)]
+        s = rng.random((near.size, 1))
+        delta = float(table.meta.get("delta_m", 0.45))
+        pos[near] = chosen[:, 0] + s * (chosen[:, 1] - chosen[:, 0]) + rng.normal(0.0, 2 * delta, (near.size, 3))
+    on_grid = np.flatnonzero(kinds == 3)
+    axes = (table.x_m, table.y_m, table.z_m)
+    for k in range(3):
+        pos[on_grid, k] = np.asarray(axes[k])[rng.integers(0, len(axes[k]), on_grid.size)]
+    ang = rng.uniform(-np.pi, np.pi, (n, 3))
+    ang[:5] = [[np.pi, -np.pi, np.pi], [-np.pi, np.pi / 2, 0.0], [0.0, -np.pi / 2, np.pi], [0.0, 0.0, 0.0], [1e-300, 0, 0]]
+    return np.column_stack([pos, ang])
+
+
+def reference(table, points, V):
+    rows, inside = [], []
+    for x, y, z, phi, theta, psi in points:
+        out, ins = single_point_floats(table, x, y, z, phi, theta, psi, V)
+        rows.append(out)
+        inside.append(ins)
+    return np.array(rows), np.array(inside)
+
+
+def assert_parity(got, ref, got_inside, ref_inside):
+    """Every output within 1e-9 of its scale (the largest |value| of that output here); in_table equal."""
+    scale = np.abs(ref).max(axis=0)
+    assert np.all(scale > 0)
+    worst = (np.abs(got - ref) / scale).max(axis=0)
+    assert np.all(worst <= 1e-9), dict(zip(REAL_OUTPUTS, worst))
+    assert np.array_equal(got_inside, ref_inside)
+    return worst.max()
+
+
+def run_host(host, unzipped, *args, stdin=None, timeout=300):
+    return subprocess.run([str(host), str(unzipped), *map(str, args)], input=stdin, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def host_outputs(host, unzipped, points):
+    done = run_host(host, unzipped, "stdin", stdin="".join(" ".join(repr(float(v)) for v in p) + "\n" for p in points))
+    assert done.returncode == 0, done.stderr
+    rows = np.array([[float(v) for v in line.split()] for line in done.stdout.splitlines()])
+    assert rows.shape == (len(points), 2 + len(REAL_OUTPUTS))
+    assert np.all(rows[:, 0] == 0)  # fmi2OK every step
+    return rows[:, 2:], rows[:, 1] == 1
+
+
+# ---------------------------------------------------------------------- the FMU as a file
+def test_validate_fmu_reports_nothing_and_the_variables_are_the_pythonfmu_fmus(native_fmu, python_fmu):
+    assert validate_fmu(str(native_fmu)) == []
+    ours, theirs = (ET.fromstring(zipfile.ZipFile(f).read("modelDescription.xml")) for f in (native_fmu, python_fmu))
+
+    def variables(root):
+        rows = []
+        for sv in root.find("ModelVariables"):
+            typed = sv[0]
+            start = typed.get("start")
+            if start is not None and typed.tag == "Real":
+                start = float(start)
+            rows.append((sv.get("name"), sv.get("valueReference"), sv.get("causality"), sv.get("variability"),
+                         typed.tag, typed.get("unit"), start,
+                         sv.get("description") if sv.get("name") != "table" else None))
+        return rows
+
+    assert variables(ours) == variables(theirs)
+    assert [v[0] for v in variables(ours)] == [v.name for v in VARIABLES]
+    units = {u.get("name") for u in ours.find("UnitDefinitions")}
+    assert units == set(declared.UNITS)
+    listed = [f.get("name") for f in ours.find("CoSimulation").find("SourceFiles")]
+    with zipfile.ZipFile(native_fmu) as zf:
+        shipped_c = sorted(n[len("sources/"):] for n in zf.namelist() if n.startswith("sources/") and n.endswith(".c"))
+    assert listed == shipped_c and "aarwake_fmi2.c" in listed
+
+
+def test_generated_header_holds_the_declared_value_references(unzipped):
+    header = (unzipped / "sources" / native.GENERATED_HEADER).read_text()
+    found = {name: int(vr) for name, vr in re.findall(r"#define AW_VR_(\w+) (\d+)", header)}
+    assert found == declared.value_references(VARIABLES)
+    guid = read_model_description(str(unzipped)).guid
+    assert f'#define AW_GUID "{guid}"' in header
+
+
+@needs_cc
+def test_an_output_added_to_the_declaration_is_a_compile_error_not_a_misalignment(unzipped, table, work):
+    grown = list(VARIABLES)
+    at = [v.name for v in grown].index("in_table")
+    grown.insert(at, declared.Variable("d_tip", "output", "continuous", "Real", "m", "distance to the tip vortex, m"))
+    src = work / "grown_sources"
+    shutil.copytree(unzipped / "sources", src)
+    (src / native.GENERATED_HEADER).write_text(native.variables_header(tuple(grown), table.meta, "guid"))
+    with pytest.raises(FmuBuildError, match="declared_real_outputs_differ_from_the_computed_ones"):
+        native.compile_binary(src, work / "grown.so")
+
+
+def test_binary_table_holds_the_npz_values_exactly(table, work):
+    path = native.export_table(table.source, work / "exported.awt")
+    back = native.read_binary_table(path)
+    for key, arr in (("x", table.x_m), ("y", table.y_m), ("z", table.z_m), ("vel", table.vel), ("grad", table.grad)):
+        assert back[key].dtype.itemsize == np.asarray(arr).dtype.itemsize or key in "xyz"
+        assert np.array_equal(back[key].astype(float), np.asarray(arr, dtype=float)), key
+    assert (back["V_ref_mps"], back["span_m"]) == (table.V_ref_mps, table.span_m)
+
+
+def test_export_table_command_line(table_path, work):
+    from aarwake.cli import main
+
+    out = work / "cli" / "t.awt"
+    assert main(["export-table", str(table_path), "-o", str(out)]) == 0
+    assert native.read_binary_table(out)["x"].size == len(load_table(table_path).x_m)
+    assert main(["export-table", str(table_path), "-o", str(work / "cli" / "t.bin")]) == 2
+    assert not (work / "cli" / "t.bin").exists()
+
+
+# ---------------------------------------------------------------------- parity
+@needs_cc
+def test_parity_at_10000_points_through_the_c_host(host, unzipped, table):
+    points = sample_points(table, 10_000)
+    got, got_inside = host_outputs(host, unzipped, points)
+    ref, ref_inside = reference(table, points, table.V_ref_mps)
+    assert 0 < ref_inside.sum() < len(points)  # both sides of the grid's box were visited
+    assert_parity(got, ref, got_inside, ref_inside)
+
+
+def test_parity_with_the_pythonfmu_fmu_through_fmpy(native_fmu, python_fmu, table):
+    points = sample_points(table, 400, seed=3)
+    rows = {}
+    for name, fmu in (("native", native_fmu), ("python", python_fmu)):
+        s = Slave(fmu, "wake").start(points[0], V_tanker=151.5)
+        outs = [s.step(p, 0.01 * k) for k, p in enumerate(points)]
+        rows[name] = (np.array([o[0] for o in outs]), np.array([o[1] for o in outs]), s.logs)
+        s.close()
+    assert_parity(rows["native"][0], rows["python"][0], rows["native"][1], rows["python"][1])
+    ref, _ = reference(table, points, 151.5)
+    assert_parity(rows["native"][0], ref, rows["native"][1], rows["python"][1])
+    # one warning per excursion, in both FMUs at the same steps
+    warnings = {name: [m for status, m in rows[name][2] if status == 1] for name in rows}
+    excursions = int(np.sum(~rows["python"][1][1:] & rows["python"][1][:-1])) + int(not rows["python"][1][0])
+    assert len(warnings["native"]) == len(warnings["python"]) == excursions > 0
+    for ours, theirs in zip(warnings["native"], warnings["python"]):
+        assert ours.replace("AARWakeNative", "AARWake") == theirs
+
+
+def test_traverse_by_simulate_fmu_equals_the_pythonfmu_fmu(native_fmu, python_fmu, table):
+    b = table.span_m
+    y_lo, y_hi = table.bounds_m[1]
+    t = np.arange(401) * 0.01
+    signals = input_signals(t, x_m=-b, y_m=np.linspace(1.1 * y_lo, 1.1 * y_hi, t.size), z_m=4.0, phi_rad=0.2)
+    ours, theirs = simulate(native_fmu, signals, 0.01), simulate(python_fmu, signals, 0.01)
+    got = np.column_stack([ours[n] for n in REAL_OUTPUTS])
+    ref = np.column_stack([theirs[n] for n in REAL_OUTPUTS])
+    assert_parity(got, ref, ours["in_table"], theirs["in_table"])
+    assert ours["in_table"].any() and not ours["in_table"].all()
+
+
+def test_libcosim_runs_it_and_matches_fmpy(native_fmu, table):
+    pytest.importorskip("libcosimpy")
+    spec = importlib.util.spec_from_file_location("libcosim_example", ROOT / "examples" / "libcosim_cosim.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    b = table.span_m
+    y = np.linspace(-0.6 * b, 0.6 * b, 9)
+    out = example.traverse(native_fmu, -b, y, 3.0)
+    s = Slave(native_fmu, "fmpy").start([-b, y[0], 3.0, 0, 0, 0])
+    for k, yk in enumerate(y):
+        reals, inside = s.step([-b, yk, 3.0, 0, 0, 0], 0.1 * k, 0.1)
+        assert np.array_equal(reals, [out[n][k] for n in POINT_OUTPUTS]) and inside == out["in_table"][k]
+    s.close()
+
+
+@needs_cc
+def test_the_fmus_sources_compile_on_their_own_into_a_working_fmu(unzipped, table, work):
+    fresh = work / "fresh"
+    shutil.copytree(unzipped, fresh)
+    binary = fresh / "binaries" / "linux64" / "AARWakeNative.so"
+    binary.unlink()
+    # the command docs/fmu.md gives for another platform, nothing of the package's build
+    subprocess.run(["cc", "-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror",
+                    f"-I{fresh / 'sources'}", "-o", str(binary), *map(str, sorted((fresh / "sources").glob("*.c"))),
+                    "-lm"], check=True, capture_output=True, text=True)
+    fmu = work / "fresh.fmu"
+    with zipfile.ZipFile(fmu, "w") as zf:
+        for path in sorted(fresh.rglob("*")):
+            if path.is_file():
+                zf.write(path, path.relative_to(fresh).as_posix())
+    points = sample_points(table, 300, seed=5)
+    s = Slave(fmu, "fresh").start(points[0])
+    outs = [s.step(p, 0.01 * k) for k, p in enumerate(points)]
+    s.close()
+    ref, inside = reference(table, points, table.V_ref_mps)
+    assert_parity(np.array([o[0] for o in outs]), ref, np.array([o[1] for o in outs]), inside)
+
+
+# ---------------------------------------------------------------------- behaviour
+def test_non_finite_input_and_bad_step_size_are_discarded_with_the_reason(native_fmu, table):
+    s = Slave(native_fmu).start([-table.span_m, 1.0, 3.0, 0, 0, 0])
+    before = s.step([-table.span_m, 2.0, 3.0, 0.1, 0, 0], 0.0)
+    s.fmu.setReal([s.vr["y"], s.vr["psi"]], [math.nan, -math.inf])
+    with pytest.raises(FMICallException):
+        s.fmu.doStep(0.01, 0.01)
+    assert s.outputs() == (pytest.approx(before[0], abs=0), before[1])
+    assert s.logs[-1][0] == 2 and "non-finite input y = nan, psi = -inf" in s.logs[-1][1]
+    s.fmu.setReal([s.vr["y"], s.vr["psi"]], [2.0, 0.0])
+    for h in (0.0, -0.01, math.nan):
+        with pytest.raises(FMICallException):
+            s.fmu.doStep(0.01, h)
+        assert s.logs[-1][0] == 2 and "step size must be a finite number > 0 s" in s.logs[-1][1]
+    s.fmu.doStep(0.01, 0.01)  # the instance goes on after a discarded step
+    s.close()
+
+
+@pytest.mark.parametrize("kind", ["truncated", "header_only", "misshaped", "nonfinite", "not_a_table", "npz", "missing"])
+def test_a_bad_table_fails_initialization_naming_file_and_problem(native_fmu, bad_tables, kind):
+    path, word = bad_tables[kind]
+    s = Slave(native_fmu, "bad")
+    s.fmu.setupExperiment(startTime=0.0)
+    s.fmu.enterInitializationMode()
+    s.fmu.setString([s.vr["table"]], [str(path)])
+    with pytest.raises(FMICallException) as failed:
+        s.fmu.exitInitializationMode()
+    assert failed.value.status == 3  # fmi2Error
+    errors = [m for status, m in s.logs if status == 3]
+    assert len(errors) == 1 and str(path) in errors[0] and word in errors[0], errors
+    with pytest.raises(FMICallException):  # the instance is in the error state now
+        s.fmu.doStep(0.0, 0.01)
+    s.fmu.freeInstance()
+
+
+def test_a_converted_table_works_through_the_table_parameter(native_fmu, table, work):
+    path = native.export_table(table.source, work / "param table.awt")  # a space: the path is used verbatim
+    a = Slave(native_fmu, "param").start([-table.span_m, 3.0, 2.0, 0, 0, 0], table=str(path))
+    b = Slave(native_fmu, "embedded").start([-table.span_m, 3.0, 2.0, 0, 0, 0])
+    assert np.array_equal(a.outputs()[0], b.outputs()[0])
+    a.close()
+    b.close()
+
+
+def test_wrong_calls_are_errors_with_a_message_never_fatal(native_fmu):
+    s = Slave(native_fmu, "calls")
+    for call in (lambda: s.fmu.doStep(0.0, 0.01), lambda: s.fmu.getReal([6]), lambda: s.fmu.exitInitializationMode()):
+        with pytest.raises(FMICallException, match=r"status 3 \(error\)"):
+            call()
+    s.fmu.setupExperiment(startTime=0.0)
+    s.fmu.enterInitializationMode()
+    for call in (lambda: s.fmu.setReal([9999], [1.0]), lambda: s.fmu.setReal([s.vr["u_w"]], [1.0]),
+                 lambda: s.fmu.getInteger([0]), lambda: s.fmu.getFMUstate(),
+                 lambda: s.fmu.setRealInputDerivatives([0], [1], [0.0]),
+                 lambda: s.fmu.getDirectionalDerivative([6], [0], [1.0])):
+        with pytest.raises(FMICallException, match=r"status 3 \(error\)"):
+            call()
+    s.fmu.exitInitializationMode()
+    with pytest.raises(FMICallException, match=r"status 3 \(error\)"):
+        s.fmu.setReal([s.vr["V_tanker"]], [100.0])  # a fixed parameter after initialization
+    errors = [m for status, m in s.logs if status == 3]
+    assert len(errors) == 10 and all(m.startswith("AARWakeNative 'calls': fmi2") for m in errors)
+    assert "value reference 9999 is unknown" in errors[3]
+    assert not [m for status, m in s.logs if status == 4]
+    s.close()
+
+
+# ---------------------------------------------------------------------- a plain C host
+@needs_cc
+def test_c_host_runs_it_and_exits_cleanly_20_of_20(host, unzipped):
+    results = [run_host(host, unzipped, "run", 2000) for _ in range(20)]
+    assert [r.returncode for r in results] == [0] * 20, [r.stderr for r in results if r.returncode]
+    assert len({r.stdout for r in results}) == 1 and results[0].stdout.startswith("after 2000 steps: in_table 1")
+
+
+@needs_cc
+def test_threads_give_the_results_of_one_instance_alone(host, unzipped):
+    done = run_host(host, unzipped, "threads", 4, 20000)
+    assert done.returncode == 0 and "identical to one instance alone" in done.stdout, done.stdout + done.stderr
+
+
+@needs_cc
+def test_c_host_bad_calls_and_inputs_get_the_documented_answers(host, unzipped, bad_tables):
+    done = run_host(host, unzipped, "abuse", bad_tables["truncated"][0])
+    assert done.returncode == 0 and "0 unexpected answers" in done.stdout, done.stdout + done.stderr
+
+
+@needs_cc
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed: memcheck not run")
+def test_valgrind_memcheck_is_clean_with_no_leak(host, unzipped, bad_tables):
+    done = subprocess.run(["valgrind", "--tool=memcheck", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect",
+                           "--error-exitcode=99", str(host), str(unzipped), "abuse", str(bad_tables["misshaped"][0])],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in done.stderr
+    assert re.search(r"definitely lost: 0 bytes|All heap blocks were freed", done.stderr), done.stderr[-2000:]

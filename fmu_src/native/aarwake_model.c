@@ -60,10 +60,14 @@ static int fail(char *err, size_t size, const char *path, const char *problem) {
 /* Parse and check the header; actual_size is the file's length in bytes. */
 static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size, const char *path,
                         aw_header *hd, char *err, size_t size) {
-    char why[256];
+    char why[1024];
     if (got >= 2 && h[0] == 'P' && h[1] == 'K') {
+        /* the fix, spelt out: the same name with .awt when the file is called *.npz */
+        size_t n = strlen(path);
+        int npz = n > 4 && strcmp(path + n - 4, ".npz") == 0;
         snprintf(why, sizeof why, "is a .npz (zip) table, which the native FMU does not read; convert it with "
-                 "'aarwake export-table %s -o TABLE.awt' and give the .awt file", path);
+                 "'aarwake export-table %s -o %.*s.awt' and give the .awt file", path, npz ? (int)(n - 4) : 5,
+                 npz ? path : "TABLE");
         return fail(err, size, path, why);
     }
     if (got < AW_HEADER_BYTES) {
@@ -169,7 +173,7 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     uint64_t file_size;
     unsigned char h[AW_HEADER_BYTES];
     aw_header hd;
-    char why[256];
+    char why[1024];
     unsigned char *raw = NULL;
     memset(t, 0, sizeof *t);
     FILE *f = open_table(path, &file_size, err, err_size);

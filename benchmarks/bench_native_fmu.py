@@ -1,0 +1,158 @@
+"""Benchmark: the native (C) AARWake FMU against the trivial pythonfmu FMU and the pythonfmu AARWake.
+
+Run by hand (not part of the test suite): ``python benchmarks/bench_native_fmu.py [--table PATH]
+[--cycles N] [--host-cycles N]``. Needs a C compiler (``$CC`` or ``cc``).
+
+What is measured, in one run:
+
+- through fmpy's ``FMU2Slave``, side by side: one cycle = set the inputs (one fmi2SetReal), fmi2DoStep,
+  get the outputs (fmi2GetReal of the 11 Reals and fmi2GetBoolean of in_table; the trivial FMU
+  its one input and output), for the native FMU, the trivial pythonfmu FMU and the pythonfmu
+  AARWake. The three cycles are interleaved (the order rotating every cycle) so that all see the
+  same load; medians over all cycles. The trivial FMU and the fmpy instance helper are those of
+  benchmarks/bench_fmu.py (imported, not copied). The trajectory is bench_fmu.py's lateral
+  traverse one span behind the tanker with the attitude varying.
+- from the plain C host examples/c_host/aarwake_c_host.c (no Python in the process): the median
+  cost per cycle over N cycles along a smooth trajectory and at random points (in and out of the
+  grid, attitudes over +-pi), and the median instantiation + initialization time of 21.
+
+The issue's targets: native / trivial <= 1.0 through fmpy; <= 1 us per cycle and <= 50 ms
+initialization from the C host.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_fmu import Instance, build_trivial  # noqa: E402  (the trivial FMU and the fmpy helper)
+
+from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table  # noqa: E402
+from aarwake.fmus.native import build_native_fmu, compiler_command  # noqa: E402
+from aarwake.shipped import default_table_path  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    load = " / ".join(f"{v:.2f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
+    return (f"{datetime.date.today().isoformat()}, {cpu}, {os.cpu_count()} logical cores, {platform.system()} "
+            f"{platform.release()}, Python {platform.python_version()}, load average {load} (1/5/15 min) at start")
+
+
+def fmpy_cycles(fmus: dict, n: int) -> dict:
+    """name -> per-cycle seconds through fmpy for each entry of ``fmus`` (name -> (path, one_in_one_out)),
+    interleaved. one_in_one_out: the trivial FMU's cycle (one Real set, doStep, one Real got; for
+    AARWake y in, w_w out), else the full cycle (6 inputs, 11 Reals and in_table out)."""
+    instances = {name: Instance(path, name) for name, (path, _) in fmus.items()}
+    slaves = {name: inst.start()[0] for name, inst in instances.items()}
+    span = 44.55
+    y_m = np.linspace(-0.6 * span, 0.6 * span, n).tolist()
+    phi_rad = (0.2 * np.sin(np.linspace(0.0, 20.0, n))).tolist()
+    h = 0.01
+    clock = time.perf_counter
+    times = {name: [] for name in fmus}
+
+    def make_cycle(name):
+        inst, slave, out = instances[name], slaves[name], times[name]
+        if fmus[name][1]:
+            vr_u, vr_y = ([inst.vr["u"]], [inst.vr["y"]]) if "u" in inst.vr else ([inst.vr["y"]], [inst.vr["w_w"]])
+
+            def cycle(k, t):
+                a = clock()
+                slave.setReal(vr_u, [y_m[k]])
+                slave.doStep(t, h)
+                slave.getReal(vr_y)
+                out.append(clock() - a)
+        else:
+            vr_in = [inst.vr[v] for v in INPUT_NAMES]
+            vr_real = [inst.vr[v] for v in OUTPUT_NAMES if v != "in_table"]
+            vr_bool = [inst.vr["in_table"]]
+
+            def cycle(k, t):
+                a = clock()
+                slave.setReal(vr_in, [-span, y_m[k], 3.0, phi_rad[k], 0.03, -0.01])
+                slave.doStep(t, h)
+                slave.getReal(vr_real)
+                slave.getBoolean(vr_bool)
+                out.append(clock() - a)
+        return cycle
+
+    cycles = [make_cycle(name) for name in fmus]
+    for k in range(n):
+        for j in range(len(cycles)):
+            cycles[(k + j) % len(cycles)](k, k * h)
+    for slave in slaves.values():
+        slave.terminate()
+        slave.freeInstance()
+    return times
+
+
+def c_host(native_fmu: Path, work: Path, cycles: int) -> str:
+    """What the C host's bench mode prints for the native FMU."""
+    folder = work / "native_unzipped"
+    with zipfile.ZipFile(native_fmu) as zf:
+        zf.extractall(folder)
+    exe = work / "aarwake_c_host"
+    subprocess.run([*compiler_command(), "-std=c99", "-O2", f"-I{folder / 'sources'}", "-o", str(exe),
+                    str(ROOT / "examples" / "c_host" / "aarwake_c_host.c"), "-ldl", "-lpthread", "-lm"], check=True)
+    done = subprocess.run([str(exe), str(folder), "bench", str(cycles)], capture_output=True, text=True, check=True)
+    return done.stdout
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--table", type=Path, default=None,
+                        help="wake table (default: the shipped one, or a horseshoe stand-in when it is absent)")
+    parser.add_argument("--cycles", type=int, default=20000, help="cycles per FMU through fmpy (default 20000)")
+    parser.add_argument("--host-cycles", type=int, default=1_000_000,
+                        help="cycles of each kind from the C host (default 1000000)")
+    args = parser.parse_args(argv)
+    print(f"machine: {machine()}")
+    with tempfile.TemporaryDirectory(prefix="aarwake_bench_native_") as work:
+        work = Path(work)
+        table_path = args.table
+        if table_path is None:
+            table_path = default_table_path()
+            if not table_path.is_file():
+                table_path = work / "horseshoe.npz"
+                horseshoe_table(table_path)
+        native_fmu = build_native_fmu(table_path, work / "AARWakeNative.fmu")
+        fmus = {"native": (native_fmu, False), "native_1": (native_fmu, True),
+                "trivial": (build_trivial(work), True), "AARWake": (build_fmu(table_path, work / "AARWake.fmu"), False)}
+        times = fmpy_cycles(fmus, args.cycles)
+        med = {name: statistics.median(t) for name, t in times.items()}
+        print(f"table: {table_path.name}; {args.cycles} cycles per FMU through fmpy, interleaved")
+        print("| quantity | value | target |")
+        print("| --- | --- | --- |")
+        print(f"| native AARWake cycle through fmpy, median | {med['native'] * 1e6:.1f} us | |")
+        print(f"| trivial pythonfmu FMU cycle through fmpy, median | {med['trivial'] * 1e6:.1f} us | |")
+        print(f"| pythonfmu AARWake cycle through fmpy, median | {med['AARWake'] * 1e6:.1f} us | |")
+        print(f"| native AARWake, the trivial FMU's cycle (y in, w_w out), median | {med['native_1'] * 1e6:.1f} us | |")
+        print(f"| ratio native / trivial pythonfmu, full cycle against its one-in-one-out cycle | "
+              f"{med['native'] / med['trivial']:.2f} | <= 1.0 |")
+        print(f"| ratio native / trivial pythonfmu, the same one-in-one-out cycle | {med['native_1'] / med['trivial']:.2f} | |")
+        print(f"| ratio native / pythonfmu AARWake | {med['native'] / med['AARWake']:.2f} | |")
+        print(f"C host, {args.host_cycles} cycles of each kind:")
+        print(c_host(native_fmu, work, args.host_cycles), end="")
+
+
+if __name__ == "__main__":
+    main()

@@ -15,7 +15,9 @@ import ctypes
 import importlib.util
 import json
 import math
+import os
 import re
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -110,7 +112,15 @@ def fmus(work, tables, solid_body_path):
 
     class Builder(dict):
         def __missing__(self, name):
-            built[name] = build_fmu(sources[name], work / name / "AARWake.fmu")
+            table, _, kind = name.partition(":")  # "NAME:native": the native C FMU of that table
+            if kind == "native":
+                if shutil.which(os.environ.get("CC") or "cc") is None:
+                    pytest.skip("no C compiler (CC or cc): the native FMU cannot be built")
+                from aarwake.fmus.native import build_native_fmu
+
+                built[name] = build_native_fmu(sources[table], work / table / "AARWakeNative.fmu")
+            else:
+                built[name] = build_fmu(sources[name], work / name / "AARWake.fmu")
             return built[name]
 
     return Builder()
@@ -132,12 +142,16 @@ def main_table(tables, main_name):
     return load_table(tables[main_name])
 
 
-@pytest.fixture(params=["shipped", "horseshoe"])
+#: the validation runs on both FMUs of each table: the pythonfmu one and the native C one
+BOTH_FMUS = [f"{table}{kind}" for table in ("shipped", "horseshoe") for kind in ("", ":native")]
+
+
+@pytest.fixture(params=BOTH_FMUS)
 def validation(request, tables, fmus):
-    """(table, FMU path) for each validation table; the shipped one is skipped while it is absent."""
-    if request.param not in tables:
+    """(table, FMU path) for each validation table and FMU; the shipped one is skipped while it is absent."""
+    if request.param.partition(":")[0] not in tables:
         pytest.skip("the shipped table wake_tables/vc10_m0544_cl0335.npz is not generated yet")
-    return load_table(tables[request.param]), fmus[request.param]
+    return load_table(tables[request.param.partition(":")[0]]), fmus[request.param]
 
 
 # ---------------------------------------------------------------------- helpers
@@ -365,12 +379,12 @@ def test_lateral_traverse_one_span_behind_matches_the_lattice_model(validation):
     assert p1.max() > 0.0 > p1.min()
 
 
-@pytest.fixture(params=["shipped", "horseshoe"])
+@pytest.fixture(params=BOTH_FMUS)
 def random_run(request, tables, fmus):
-    """A trajectory of random positions (inside the grid) and attitudes, simulated once per table."""
-    if request.param not in tables:
+    """A trajectory of random positions (inside the grid) and attitudes, simulated once per table and FMU."""
+    if request.param.partition(":")[0] not in tables:
         pytest.skip("the shipped table is not generated yet")
-    table = load_table(tables[request.param])
+    table = load_table(tables[request.param.partition(":")[0]])
     rng = np.random.default_rng(11)
     lo, hi = np.array([b[0] for b in table.bounds_m]), np.array([b[1] for b in table.bounds_m])
     n = 1500

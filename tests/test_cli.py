@@ -17,7 +17,7 @@ from aarwake.cli import build_parser, main
 from aarwake.fmus.build import horseshoe_table
 from aarwake.runtime.table import load_table
 
-SUBCOMMANDS = ("regenerate", "build-fmu", "study", "plot", "info", "demo")
+SUBCOMMANDS = ("regenerate", "build-fmu", "export-table", "study", "plot", "info", "demo")
 
 
 @pytest.fixture(scope="module")

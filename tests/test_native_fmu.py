@@ -463,3 +463,23 @@ def test_valgrind_memcheck_is_clean_with_no_leak(host, unzipped, bad_tables):
     assert done.returncode == 0, done.stderr[-3000:]
     assert "ERROR SUMMARY: 0 errors" in done.stderr
     assert re.search(r"definitely lost: 0 bytes|All heap blocks were freed", done.stderr), done.stderr[-2000:]
+
+
+def test_a_missing_compiler_is_named(table_path, work, monkeypatch):
+    monkeypatch.setenv("CC", str(work / "no-such-cc"))
+    with pytest.raises(FmuBuildError, match="no C compiler: CC=.*no-such-cc.* was not found"):
+        native.build_native_fmu(table_path, work / "never.fmu")
+    assert not (work / "never.fmu").exists()
+
+
+def test_a_percent_encoded_resource_uri_is_decoded_and_reset_starts_again(unzipped, native_fmu, work, table):
+    odd = work / "a folder with space and %41"  # fmpy hands the FMU file:///...%20...%2541
+    shutil.copytree(unzipped, odd)
+    inputs = [-table.span_m, 5.0, 2.0, 0.1, 0.0, 0.0]
+    s = Slave(native_fmu, "odd", unzipped=odd).start(inputs)
+    first = s.outputs()
+    s.fmu.reset()
+    s.start(inputs, V_tanker=2 * table.V_ref_mps)
+    again = s.outputs()
+    assert np.allclose(again[0], 2 * first[0], rtol=1e-14, atol=0) and again[1] == first[1]
+    s.close()

@@ -345,6 +345,15 @@ def describe_fmu(fmu_path):
         try:
             with zipfile.ZipFile(fmu_path) as zf:
                 names = zf.namelist()
+                if "resources/wake_table.awt" in names:  # the native FMU's binary table
+                    from .fmus.native import read_binary_table
+
+                    zf.extract("resources/wake_table.awt", tmp)
+                    t = read_binary_table(Path(tmp) / "resources" / "wake_table.awt")
+                    lines.append(f"table       resources/wake_table.awt (binary, float{8 * t['value_bytes']}): grid "
+                                 f"{t['x'].size} x {t['y'].size} x {t['z'].size}, V_ref {t['V_ref_mps']:g} m/s, "
+                                 f"span {t['span_m']:g} m")
+                    return lines
                 if "resources/wake_table.npz" not in names:
                     lines.append("table       none embedded (not an AARWake FMU?)")
                     return lines

@@ -483,3 +483,13 @@ def test_a_percent_encoded_resource_uri_is_decoded_and_reset_starts_again(unzipp
     again = s.outputs()
     assert np.allclose(again[0], 2 * first[0], rtol=1e-14, atol=0) and again[1] == first[1]
     s.close()
+
+
+def test_info_describes_the_native_fmu_and_its_binary_table(native_fmu, table, capsys):
+    from aarwake.cli import main
+
+    assert main(["info", str(native_fmu)]) == 0
+    out = capsys.readouterr().out
+    nx, ny, nz = table.shape
+    assert "fmpy.validate_fmu: no problems" in out
+    assert f"resources/wake_table.awt (binary, float32): grid {nx} x {ny} x {nz}, V_ref {table.V_ref_mps:g} m/s" in out

@@ -493,3 +493,12 @@ def test_info_describes_the_native_fmu_and_its_binary_table(native_fmu, table, c
     nx, ny, nz = table.shape
     assert "fmpy.validate_fmu: no problems" in out
     assert f"resources/wake_table.awt (binary, float32): grid {nx} x {ny} x {nz}, V_ref {table.V_ref_mps:g} m/s" in out
+
+
+@pytest.mark.skipif(shutil.which("ldd") is None, reason="no ldd to list the binary's libraries")
+def test_the_binary_needs_only_libc_and_libm(unzipped):
+    listed = subprocess.run(["ldd", str(unzipped / "binaries" / "linux64" / "AARWakeNative.so")], capture_output=True,
+                            text=True, check=True).stdout
+    libraries = {line.split()[0] for line in listed.splitlines() if line.strip()}
+    extra = {lib for lib in libraries if not re.match(r"(linux-vdso|libc\.|libm\.|/lib.*/ld-linux)", lib)}
+    assert not extra, extra

@@ -303,7 +303,8 @@ def test_parity_with_the_pythonfmu_fmu_through_fmpy(native_fmu, python_fmu, tabl
     rows = {}
     for name, fmu in (("native", native_fmu), ("python", python_fmu)):
         s = Slave(fmu, "wake").start(points[0], V_tanker=151.5)
-        outs = [s.step(p, 0.01 * k) for k, p in enumerate(points)]
+        # times like 100.0 and 0.30000000000000004: the warnings print them as Python's repr does
+        outs = [s.step(p, 2.5 * k + 0.1 * (k % 3), 2.5) for k, p in enumerate(points)]
         rows[name] = (np.array([o[0] for o in outs]), np.array([o[1] for o in outs]), s.logs)
         s.close()
     assert_parity(rows["native"][0], rows["python"][0], rows["native"][1], rows["python"][1])

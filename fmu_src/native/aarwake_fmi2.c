@@ -124,10 +124,16 @@ static int allowed(aw_instance *s, const char *function, int states) {
 static const char *repr(double v, char *buf, size_t size) {
     if (isnan(v)) { snprintf(buf, size, "nan"); return buf; }
     if (isinf(v)) { snprintf(buf, size, v > 0 ? "inf" : "-inf"); return buf; }
-    for (int digits = 1; digits <= 17; digits++) {
+    int digits = 1;
+    for (; digits < 17; digits++) {
         snprintf(buf, size, "%.*g", digits, v);
         if (strtod(buf, NULL) == v) break;
     }
+    /* Python writes positional notation for decimal exponents -4 to 15 (%g only below the
+     * precision): 100.0, not 1e+02 */
+    int exponent = v != 0.0 ? (int)floor(log10(fabs(v))) : 0;
+    if (exponent >= digits && exponent < 16) digits = exponent + 1;
+    snprintf(buf, size, "%.*g", digits, v);
     if (strpbrk(buf, ".en") == NULL && strlen(buf) + 2 < size) strcat(buf, ".0");
     return buf;
 }

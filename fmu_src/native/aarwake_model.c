@@ -38,11 +38,12 @@ static double rd_f64(const unsigned char *p) {
     return v;
 }
 
-static double rd_f32(const unsigned char *p) {
+/* kept as float in memory; widened to double where it is used, exactly, as numpy's float32 -> float64 */
+static float rd_float(const unsigned char *p) {
     uint32_t bits = rd_u32(p);
     float v;
     memcpy(&v, &bits, sizeof v);
-    return (double)v; /* exact, as numpy's float32 -> float64 */
+    return v;
 }
 
 typedef struct {
@@ -165,7 +166,8 @@ int aw_table_peek(const char *path, double *V_ref_mps, double *span_m, char *err
 void aw_table_free(aw_table *t) {
     if (t == NULL) return;
     for (int k = 0; k < 3; k++) free(t->axis[k]);
-    free(t->values);
+    free(t->values32);
+    free(t->values64);
     memset(t, 0, sizeof *t);
 }
 
@@ -184,8 +186,10 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     size_t nodes = (size_t)hd.n[0] * hd.n[1] * hd.n[2];
     raw = malloc(body);
     for (int k = 0; k < 3; k++) t->axis[k] = malloc(sizeof(double) * hd.n[k]);
-    t->values = malloc(sizeof(double) * nodes * AW_NODE_VALUES);
-    if (raw == NULL || t->axis[0] == NULL || t->axis[1] == NULL || t->axis[2] == NULL || t->values == NULL) {
+    if (hd.value_bytes == 4) t->values32 = malloc(sizeof(float) * nodes * AW_NODE_VALUES);
+    else t->values64 = malloc(sizeof(double) * nodes * AW_NODE_VALUES);
+    if (raw == NULL || t->axis[0] == NULL || t->axis[1] == NULL || t->axis[2] == NULL
+        || (t->values32 == NULL && t->values64 == NULL)) {
         fail(err, err_size, path, "out of memory for its grid");
         goto failed;
     }
@@ -213,17 +217,29 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     /* the file holds vel (nodes x 3) then grad (nodes x 9); memory holds 12 per node, as the
      * Python runtime's _values, so one gather serves both */
     const unsigned char *vel = p, *grad = p + (size_t)nodes * 3 * hd.value_bytes;
-    double (*rd)(const unsigned char *) = hd.value_bytes == 4 ? rd_f32 : rd_f64;
-    for (size_t node = 0; node < nodes; node++) {
-        double *dst = t->values + node * AW_NODE_VALUES;
-        for (int c = 0; c < 3; c++) dst[c] = rd(vel + (node * 3 + c) * hd.value_bytes);
-        for (int c = 0; c < 9; c++) dst[3 + c] = rd(grad + (node * 9 + c) * hd.value_bytes);
-        for (int c = 0; c < AW_NODE_VALUES; c++) {
-            if (!isfinite(dst[c])) {
-                fail(err, err_size, path, c < 3 ? "'vel' has non-finite values" : "'grad' has non-finite values");
-                goto failed;
-            }
-        }
+    /* one loop per precision, so that no branch sits among the 12 x nodes values; a value that
+     * is not finite is counted and reported after the loop */
+    size_t bad_vel = 0, bad_grad = 0;
+#define AW_FILL(dst, rd, size)                                                              \
+    for (size_t node = 0; node < nodes; node++) {                                           \
+        for (int c = 0; c < 3; c++) {                                                       \
+            dst[node * AW_NODE_VALUES + c] = rd(vel + (node * 3 + c) * size);               \
+            bad_vel += !isfinite(dst[node * AW_NODE_VALUES + c]);                           \
+        }                                                                                   \
+        for (int c = 0; c < 9; c++) {                                                       \
+            dst[node * AW_NODE_VALUES + 3 + c] = rd(grad + (node * 9 + c) * size);          \
+            bad_grad += !isfinite(dst[node * AW_NODE_VALUES + 3 + c]);                      \
+        }                                                                                   \
+    }
+    if (t->values32) {
+        AW_FILL(t->values32, rd_float, 4)
+    } else {
+        AW_FILL(t->values64, rd_f64, 8)
+    }
+#undef AW_FILL
+    if (bad_vel || bad_grad) {
+        fail(err, err_size, path, bad_vel ? "'vel' has non-finite values" : "'grad' has non-finite values");
+        goto failed;
     }
     t->V_ref_mps = hd.V_ref_mps;
     t->span_m = hd.span_m;
@@ -281,9 +297,15 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
     for (int di = 0; di < 2; di++)
         for (int dj = 0; dj < 2; dj++)
             for (int dk = 0; dk < 2; dk++, k++) {
-                const double *node = t->values +
-                    (((size_t)(ix + di) * t->n[1] + (size_t)(iy + dj)) * t->n[2] + (size_t)(iz + dk)) * AW_NODE_VALUES;
-                for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * node[c];
+                size_t at = (((size_t)(ix + di) * t->n[1] + (size_t)(iy + dj)) * t->n[2] + (size_t)(iz + dk))
+                            * AW_NODE_VALUES;
+                if (t->values32) {
+                    const float *node = t->values32 + at;
+                    for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * (double)node[c];
+                } else {
+                    const double *node = t->values64 + at;
+                    for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * node[c];
+                }
             }
 
     /* frames.py's _dcm_rows: the note's eq. (3) */

@@ -19,7 +19,11 @@
 typedef struct {
     int n[3];          /* nx, ny, nz */
     double *axis[3];   /* grid coordinates, m, tanker axes, strictly increasing */
-    double *values;    /* n[0] * n[1] * n[2] * AW_NODE_VALUES, in double as the Python runtime uses */
+    /* n[0] * n[1] * n[2] * AW_NODE_VALUES values, kept in the file's precision (one of the two is
+     * NULL): a float32 table stays float32 in memory, half the size, and each value is widened to
+     * double when used, which is exact, as the Python runtime's float32 -> float64 */
+    float *values32;
+    double *values64;
     double V_ref_mps;  /* the table's airspeed */
     double span_m;     /* the tanker's span */
 } aw_table;

@@ -15,9 +15,10 @@ of the wake not yet computed; without it the newest row would feel only half of 
 cross-flow of a vortex that ends there). The trace is second order (Heun's predictor-corrector:
 the corrector re-evaluates the velocity at the predicted row with the predicted segments).
 Krasny's smoothing length ``delta`` keeps the sheet's roll-up regular. The kernel is
-:mod:`aarwake.kernel`, the marched rows through its row kernel (one square root per pair; the
-march takes about 0.56 s instead of 0.81 s with the general kernel alone) (incompressible: far downstream the cross-flow obeys a 2-D Laplace
-equation whatever the Mach number; Prandtl-Glauert belongs to the lifting-surface solution).
+:mod:`aarwake.kernel`, the marched rows through its row kernel (one square root per pair, about
+1.5 times the general kernel's rate; docs/tanker_wake.md, "Speed", has the figures)
+(incompressible: far downstream the cross-flow obeys a 2-D Laplace equation whatever the Mach
+number; Prandtl-Glauert belongs to the lifting-surface solution).
 
 Beyond the marched length a far-wake extension continues each line vortex straight downstream
 (along -x) for ``extension_m``, so that the field near the end of the table's domain is not

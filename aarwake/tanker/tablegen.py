@@ -156,10 +156,10 @@ def read_settings(tanker: TankerFile):
 MAX_Y_SPANS = 3.0
 MAX_ABS_Z_SPANS = 3.0
 
-#: Kernel rates measured by benchmarks/ on the project's two-core machine otherwise idle
-#: (docs/tanker_wake.md, "Speed"): the grid's velocity + gradient on two threads (3.1e9 pairs
-#: in 8.10 s), and the march's velocity on one thread with the general kernel (the lowest rate
-#: of its table); the march now goes through the row kernel (0.46 to 0.63 G pairs/s on one
+#: Kernel rates measured by benchmarks/ on the project's two-core machine (docs/tanker_wake.md,
+#: "Speed"): the grid's velocity + gradient on two threads (the kernel benchmark's 0.388 G
+#: pairs/s), and the march's velocity on one thread with the general kernel (0.37 to 0.41 G
+#: pairs/s, idle); the march goes through the row kernel (0.46 to 0.63 G pairs/s on one
 #: thread), so the roll-up's estimate errs high, on the side of refusing.
 GRID_PAIRS_PER_S = 0.39e9
 MARCH_PAIRS_PER_S = 0.37e9

@@ -39,7 +39,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_fmu import Instance, build_trivial  # noqa: E402  (the trivial FMU and the fmpy helper)
 
-from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu, horseshoe_table  # noqa: E402
+from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu  # noqa: E402
+from aarwake.tanker.horseshoe import horseshoe_table  # noqa: E402
 from aarwake.fmus.native import build_native_fmu, compiler_command  # noqa: E402
 from aarwake.shipped import default_table_path  # noqa: E402
 

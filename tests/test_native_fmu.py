@@ -13,7 +13,6 @@ import math
 import re
 import shutil
 import subprocess
-import sys
 import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
@@ -28,10 +27,13 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from aarwake.fmus import native  # noqa: E402
-from aarwake.fmus.build import FmuBuildError, build_fmu, horseshoe_table, input_signals, simulate  # noqa: E402
+from aarwake.errors import FmuBuildError  # noqa: E402
+from aarwake.fmus.build import build_fmu  # noqa: E402
+from aarwake.fmus.drive import input_signals, simulate  # noqa: E402
+from aarwake.tanker.horseshoe import horseshoe_table  # noqa: E402
 from aarwake.runtime import variables as declared  # noqa: E402
 from aarwake.runtime.single_point import POINT_OUTPUTS, single_point_floats  # noqa: E402
-from aarwake.runtime.table import WakeTable, WakeTableError, load_table  # noqa: E402
+from aarwake.runtime.table import load_table  # noqa: E402
 from aarwake.shipped import default_table_path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

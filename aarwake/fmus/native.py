@@ -44,7 +44,7 @@ from ..runtime import variables as declared
 from ..runtime.single_point import _RATE_TERMS
 from ..runtime.table import WakeTable, WakeTableError, load_table
 from ..shipped import default_table_path, fmu_source_path
-from .build import FmuBuildError
+from ..errors import FmuBuildError
 
 __all__ = ["NATIVE_MODEL_IDENTIFIER", "TABLE_MAGIC", "TABLE_VERSION", "HEADER_BYTES", "BINARY_TABLE_SUFFIX",
            "default_native_fmu_path", "write_binary_table", "read_binary_table", "export_table",

@@ -36,7 +36,7 @@ import numpy as np
 from .model import Receiver, attitude_dcm, coefficients
 from ..runtime.single_point import POINT_FIELDS, POINT_OUTPUTS, single_point
 
-__all__ = ["TrimResult", "ExactWake", "SinglePointWake", "DirectSinglePoint", "FmuSinglePoint",
+__all__ = ["TrimResult", "ExactWake", "SinglePointWake", "TableWake", "DirectSinglePoint", "FmuSinglePoint",
            "single_point_source", "trim", "free_flight_trim", "TrimError", "POINT_FIELDS"]
 
 
@@ -177,6 +177,35 @@ class SinglePointWake:
 
     def onset(self, frozen, L_RT, body_rate_radps=None):
         return self.receiver.single_point_onset(frozen, L_RT, self.V, self.variant, body_rate_radps)
+
+
+class TableWake:
+    """The exact-in-table model: every lattice point's wake velocity interpolated from the table.
+
+    The lookup of :mod:`aarwake.runtime.loads` (what the loads FMU runs): trilinear
+    interpolation of the tabulated velocity at the control and force points, times V_tanker.
+    ``inside`` holds, per position of the last sample, whether every point was in the grid.
+    """
+
+    name = "exact_in_table"
+
+    def __init__(self, receiver: Receiver, table, V_tanker_mps):
+        from ..runtime.loads import VelocityLookup
+
+        self.receiver, self.table, self.V = receiver, table, float(V_tanker_mps)
+        self.lookup = VelocityLookup(table)
+        self.samples = 0
+        self.inside = None
+
+    def sample(self, position_T_m, L_RT, attitude):
+        self.samples += 1
+        pts = self.receiver.points_T_m(position_T_m, L_RT)
+        vel, _ = self.lookup.velocity(pts.reshape(-1, 3))
+        self.inside = self.table.contains(pts).all(axis=-1)
+        return vel.reshape(pts.shape) * self.V
+
+    def onset(self, frozen, L_RT, body_rate_radps=None):
+        return self.receiver.exact_onset(frozen, L_RT, self.V, body_rate_radps)
 
 
 class NoWake:

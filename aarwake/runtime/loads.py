@@ -1,0 +1,249 @@
+"""The receiver-loads model's every step: the receiver lattice in the tabulated wake. numpy only.
+
+What the ``AARWakeLoads`` FMU runs and the package's exact-in-table model uses (one
+implementation). Everything that does not depend on the inputs was computed when the FMU was
+built (:mod:`aarwake.receiver.loads_model` writes it, :func:`load_receiver` reads it): the
+lattice's points relative to the CG in body axes, its normals, the inverse of its
+Prandtl-Glauert influence matrix (normalwash), the influence of the circulations on the bound
+legs' mid-points, the on-surface leg vectors and their moment arms.
+
+A step, for the receiver's CG at ``position_T_m`` with attitude L_RT, body rates omega,
+tanker speed V and density rho:
+
+1. the tanker-axes positions of the control points and the distinct force points;
+2. the wake velocity there: trilinear interpolation of the table's velocity only (the
+   table's own cell search and weights, :mod:`.table`), times V (:class:`VelocityLookup`);
+3. the onset in body axes: L_RT (-V x_T + v_w) - omega x r (and the same without v_w);
+4. the circulation (one matrix product) and the Kutta-Joukowski force on every on-surface
+   leg, the bound leg's velocity adding what the lattice induces there, the trailing legs
+   feeling the onset only (the lattice core's rule, :mod:`aarwake.lattice.forces`);
+5. the increments: loads with the wake minus loads without it, body axes, about the CG.
+
+Outside the table's grid a point is clamped to the grid's box (the table's rule) and
+``in_table`` is False unless every lattice point is inside.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import AarwakeError
+from .frames import dcm_receiver_from_tanker
+from .table import _CORNERS, _cells, _corner_weights
+
+__all__ = ["ReceiverLattice", "ReceiverResourceError", "VelocityLookup", "load_receiver", "receiver_from_arrays",
+           "wake_increments", "LOADS_OUTPUTS", "RESOURCE_ARRAYS", "RESOURCE_FORMAT"]
+
+#: the order of :func:`wake_increments`' outputs (the FMU's Real output names)
+LOADS_OUTPUTS = ("dF_x", "dF_y", "dF_z", "dM_x", "dM_y", "dM_z", "dC_X", "dC_Y", "dC_Z", "dC_l", "dC_m", "dC_n",
+                 "dC_l_wing", "dC_l_tail", "dC_l_fin")
+
+#: the receiver resource's arrays: name -> (shape with n panels and k sample points, dtype kind)
+RESOURCE_ARRAYS = {
+    "points_B_m": ("k3", "f"),        # control points, then the distinct force points, body axes, from the CG
+    "force_index": ("n3", "i"),       # row of points_B_m of every on-surface leg's mid-point
+    "normal_B": ("n3", "f"),          # unit normals, body axes
+    "solve": ("nn", "f"),             # -inverse(normalwash): circulation = solve @ (normal . onset)
+    "bound_influence": ("3nn", "f"),  # lattice velocity at the bound legs' mid-points per unit circulation
+    "legs_B_m": ("n33", "f"),         # on-surface leg vectors (te_a -> a, a -> b, b -> te_b)
+    "arms_B_m": ("n33", "f"),         # their mid-points from the CG (moment arms)
+    "surface_kind": ("n", "U"),       # wing | tailplane | fin of every panel
+}
+#: the resource file's format version (meta ``format``)
+RESOURCE_FORMAT = 1
+_BOUND_LEG = 1
+
+
+class ReceiverResourceError(AarwakeError):
+    """The receiver resource of a loads FMU is missing, unreadable or inconsistent."""
+
+
+@dataclass
+class ReceiverLattice:
+    """A receiver lattice ready for :func:`wake_increments` (the arrays of :data:`RESOURCE_ARRAYS`)."""
+
+    points_B_m: np.ndarray
+    force_index: np.ndarray
+    normal_B: np.ndarray
+    solve: np.ndarray
+    bound_influence: np.ndarray
+    legs_B_m: np.ndarray
+    arms_B_m: np.ndarray
+    surface_kind: np.ndarray
+    meta: dict
+    source: str = "<memory>"
+
+    def __post_init__(self):
+        n = self.n
+        self.control_B_m = np.ascontiguousarray(self.points_B_m[:n])
+        self.masks = {kind: self.surface_kind == kind for kind in ("wing", "tailplane", "fin")}
+        for key in ("S_ref_m2", "b_ref_m", "c_ref_m", "mach"):
+            self.meta[key] = float(self.meta[key])
+
+    @property
+    def n(self) -> int:
+        return self.normal_B.shape[0]
+
+    @property
+    def mach(self) -> float:
+        return self.meta["mach"]
+
+
+def _fail(source, problem):
+    raise ReceiverResourceError(f"receiver resource {source}: {problem} (rebuild the loads FMU with "
+                                "'python build_fmu.py --receiver FILE')")
+
+
+def receiver_from_arrays(arrays: dict, meta: dict, source="<memory>") -> ReceiverLattice:
+    """A :class:`ReceiverLattice` from its arrays, checked for shape and finiteness."""
+    try:
+        n = int(np.shape(arrays["normal_B"])[0])
+        k = int(np.shape(arrays["points_B_m"])[0])
+    except (KeyError, IndexError):
+        _fail(source, "'normal_B' or 'points_B_m' is missing or empty")
+    shapes = {"k3": (k, 3), "n33": (n, 3, 3), "n3": (n, 3), "nn": (n, n), "3nn": (3 * n, n), "n": (n,)}
+    out = {}
+    for name, (shape, kind) in RESOURCE_ARRAYS.items():
+        if name not in arrays:
+            _fail(source, f"missing array '{name}'")
+        a = np.asarray(arrays[name])
+        if a.shape != shapes[shape]:
+            _fail(source, f"'{name}' has shape {a.shape}, expected {shapes[shape]}")
+        if kind == "f":
+            a = np.ascontiguousarray(a, dtype=np.float64)
+            if not np.all(np.isfinite(a)):
+                _fail(source, f"'{name}' has non-finite values")
+        elif kind == "i":
+            if a.dtype.kind not in "iu" or (a.size and (a.min() < n or a.max() >= k)):
+                _fail(source, f"'{name}' must hold integer rows of the force points ({n} to {k - 1})")
+            a = a.astype(np.intp)
+        else:
+            a = a.astype(str)
+        out[name] = a
+    for key in ("S_ref_m2", "b_ref_m", "c_ref_m", "mach"):
+        try:
+            value = float(meta[key])
+        except (KeyError, TypeError, ValueError):
+            _fail(source, f"meta lacks a number '{key}'")
+        if not (np.isfinite(value) and value >= 0 and (key == "mach" or value > 0)):
+            _fail(source, f"meta '{key}' must be a positive finite number, got {value}")
+    if meta.get("format") != RESOURCE_FORMAT:
+        _fail(source, f"format {meta.get('format')!r}, this runtime reads format {RESOURCE_FORMAT}")
+    return ReceiverLattice(**out, meta=dict(meta), source=str(source))
+
+
+def load_receiver(path) -> ReceiverLattice:
+    """Read a receiver resource (``.npz``: :data:`RESOURCE_ARRAYS` and a JSON ``meta``); errors name the file."""
+    path = Path(path)
+    if not path.is_file():
+        _fail(path, "no such file")
+    if not zipfile.is_zipfile(path):
+        _fail(path, "not a readable .npz archive")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {key: npz[key] for key in npz.files}
+        meta = json.loads(str(arrays.pop("meta")[()]))
+    except KeyError:
+        _fail(path, "missing 'meta'")
+    except Exception as exc:  # zip, format and JSON errors alike
+        _fail(path, f"not readable ({type(exc).__name__}: {exc})")
+    if not isinstance(meta, dict):
+        _fail(path, "'meta' must be a JSON object")
+    return receiver_from_arrays(arrays, meta, path)
+
+
+class VelocityLookup:
+    """Trilinear interpolation of a wake table's velocity only, at many points at once.
+
+    The table's cell search and corner weights (:func:`aarwake.runtime.table._cells`,
+    :func:`~aarwake.runtime.table._corner_weights`), the same clamp rule; the corners are
+    gathered from the velocity flattened over the grid by one flat index per corner.
+    """
+
+    def __init__(self, table):
+        self.table = table
+        nx, ny, nz = table.shape
+        self._axes = tuple(np.asarray(a, float) for a in (table.x_m, table.y_m, table.z_m))
+        self._lo = np.array([a[0] for a in self._axes])
+        self._hi = np.array([a[-1] for a in self._axes])
+        self._flat = np.ascontiguousarray(np.asarray(table.vel, float).reshape(-1, 3))
+        self._strides = (ny * nz, nz)
+        self._offsets = np.array([i * ny * nz + j * nz + k for i, j, k in _CORNERS])[:, None]
+
+    def velocity(self, points_T_m):
+        """(velocity / V_ref (k, 3), tanker axes; True if every point (k, 3), m, is inside the grid)."""
+        q = points_T_m
+        inside = bool(np.all(q >= self._lo) and np.all(q <= self._hi))
+        (ix, tx), (iy, ty), (iz, tz) = (_cells(axis, q[:, c]) for c, axis in enumerate(self._axes))
+        corners = self._flat[(ix * self._strides[0] + iy * self._strides[1] + iz) + self._offsets]  # (8, k, 3)
+        weights = np.array(_corner_weights(tx, ty, tz))                                               # (8, k)
+        return np.einsum("ck,ckj->kj", weights, corners), inside
+
+
+def sample_points_T(lattice: ReceiverLattice, position_T_m, L_RT):
+    """Tanker-axes positions (k, 3) of the lattice's points for one CG position (3,) and L_RT (3, 3)."""
+    # r_T = L_RT^T r_B, i.e. r_B @ L_RT row by row
+    return np.asarray(position_T_m, float) + lattice.points_B_m @ L_RT
+
+
+def _cross(a, b):
+    return np.stack((a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]), axis=-1)
+
+
+def lattice_loads(lattice: ReceiverLattice, onset_points_B_mps, rho_kgpm3):
+    """Per-panel force (m, n, 3), N, and moment about the CG (m, n, 3), N m, body axes, for m onsets.
+
+    ``onset_points_B_mps`` (m, k, 3) is the onset at :attr:`ReceiverLattice.points_B_m`. The
+    lattice core's Kutta-Joukowski: rho Gamma (V x l) on every on-surface leg, V the onset plus,
+    on the bound leg only, the velocity the lattice induces there.
+    """
+    n = lattice.n
+    onset_cp = onset_points_B_mps[:, :n]
+    onset_leg = onset_points_B_mps[:, lattice.force_index]                       # (m, n, 3, 3)
+    gamma = np.einsum("ik,mik->mi", lattice.normal_B, onset_cp) @ lattice.solve.T  # (m, n)
+    v = onset_leg.copy()
+    v[:, :, _BOUND_LEG] += (gamma @ lattice.bound_influence.T).reshape(-1, n, 3)
+    f_leg = rho_kgpm3 * gamma[:, :, None, None] * _cross(v, lattice.legs_B_m)
+    return f_leg.sum(axis=2), _cross(lattice.arms_B_m, f_leg).sum(axis=2)
+
+
+def wake_increments(lattice: ReceiverLattice, lookup: VelocityLookup, position_T_m, phi_rad, theta_rad, psi_rad,
+                    rate_B_radps, V_tanker_mps, rho_kgpm3):
+    """The wake's load increments for one state: (list of floats in :data:`LOADS_OUTPUTS`' order, in_table).
+
+    ``position_T_m`` (3,) the CG in tanker axes, m; the attitude relative to tanker axes, rad;
+    ``rate_B_radps`` (3,) the receiver's body rates p, q, r; the tanker's true airspeed, m/s; the
+    air density, kg/m^3. Forces N, moments N m about the CG, body axes; coefficients on
+    0.5 rho V^2, S_ref, b_ref (rolling and yawing) and c_ref (pitching).
+    """
+    L = dcm_receiver_from_tanker(phi_rad, theta_rad, psi_rad)
+    wake_T, inside = lookup.velocity(sample_points_T(lattice, position_T_m, L))
+    increments = _increments(lattice, wake_T * V_tanker_mps, L, rate_B_radps, V_tanker_mps, rho_kgpm3)
+    return increments, inside
+
+
+def _increments(lattice, wake_T_mps, L_RT, rate_B_radps, V_tanker_mps, rho_kgpm3):
+    """:func:`wake_increments` from the wake velocity (k, 3), m/s, tanker axes, at the lattice's points."""
+    free_B = -V_tanker_mps * L_RT[:, 0]                                   # L_RT (-V, 0, 0)
+    rotation = _cross(np.asarray(rate_B_radps, float), lattice.points_B_m)  # the air sees -omega x r
+    onset = np.empty((2,) + lattice.points_B_m.shape)
+    onset[1] = free_B - rotation
+    onset[0] = onset[1] + wake_T_mps @ L_RT.T
+    force, moment = lattice_loads(lattice, onset, rho_kgpm3)
+    dF = force[0].sum(axis=0) - force[1].sum(axis=0)
+    dM_panel = moment[0] - moment[1]
+    dM = dM_panel.sum(axis=0)
+    meta = lattice.meta
+    qS = 0.5 * rho_kgpm3 * V_tanker_mps * V_tanker_mps * meta["S_ref_m2"]
+    b, c = meta["b_ref_m"], meta["c_ref_m"]
+    masks = lattice.masks
+    per_surface = [float(dM_panel[masks[kind], 0].sum()) / (qS * b) for kind in ("wing", "tailplane", "fin")]
+    return [*dF.tolist(), *dM.tolist(), *(dF / qS).tolist(), float(dM[0]) / (qS * b), float(dM[1]) / (qS * c),
+            float(dM[2]) / (qS * b), *per_surface]

@@ -139,6 +139,14 @@ def _cmd_build_fmu(args):
     from .fmus.build import build_fmu, default_fmu_path
 
     table = _table_path(args.table)
+    if args.receiver:
+        from .fmus.loads import build_loads_fmu, default_loads_fmu_path
+
+        receiver = _existing_file(args.receiver, "receiver file", "give a receiver geometry .toml such as "
+                                  "aarwake/aircraft/tornado.toml")
+        build_loads_fmu(receiver, table, _out_file(args.output or default_loads_fmu_path(), ".fmu", "output FMU"),
+                        quiet=False)
+        return 0
     out = _out_file(args.output or default_fmu_path(), ".fmu", "output FMU")
     build_fmu(table, out, quiet=False)
     return 0
@@ -555,6 +563,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Build the AARWake FMU (pythonfmu) with the table embedded; the same as "
                        "'python build_fmu.py'.")
     _add_table_option(p, "wake table to embed")
+    p.add_argument("--receiver", metavar="TOML", help="build the receiver-loads FMU AARWakeLoads for this receiver "
+                   "geometry file instead (default output build/AARWakeLoads.fmu)")
     p.add_argument("-o", "--output", metavar="FMU", help="FMU to write (default: build/AARWake.fmu)")
     p.set_defaults(func=_cmd_build_fmu)
 

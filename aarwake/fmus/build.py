@@ -41,7 +41,7 @@ from ..files import save_table
 
 __all__ = [
     "MODEL_NAME", "VARIABLES", "INPUT_NAMES", "OUTPUT_NAMES", "UNITS", "FmuBuildError", "runtime_modules",
-    "default_fmu_path", "slave_source_path", "build_fmu", "complete_model_description",
+    "default_fmu_path", "slave_source_path", "build_fmu", "package_fmu", "complete_model_description",
     "input_signals", "simulate", "horseshoe_table",
 ]
 
@@ -88,14 +88,12 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
     table_path: a ``.npz`` wake table (default: the shipped ``wake_tables/vc10_m0544_cl0335.npz``).
     output_path: where to write the FMU (default ``build/AARWake.fmu``); its folder is created.
     """
-    from pythonfmu import FmuBuilder  # lazy: only building needs it
-
     table_path = Path(table.default_table_path() if table_path is None else table_path)
     output_path = Path(default_fmu_path() if output_path is None else output_path)
     if output_path.suffix != ".fmu":
         raise FmuBuildError(f"output path {output_path} must end in .fmu")
     loaded = load_table(table_path)  # fails here, naming the file and problem, if the table is bad
-    slave_path = slave_source_path()
+    slave_source_path()  # fails here, before any work, if the slave source is missing
     output_path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="aarwake_fmu_") as work:
         work = Path(work)
@@ -109,27 +107,42 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
             "aarwake_version": __version__, "table_source": str(table_path.resolve()),
             "table_meta": loaded.meta, "grid_shape": list(loaded.shape), "bounds_m": loaded.bounds_m,
         }, indent=2, sort_keys=True, default=str))
-        raw_fmu = work / f"{MODEL_NAME}.fmu"
-        saved_path, saved_module = list(sys.path), sys.modules.get(SLAVE_MODULE)
-        try:
-            FmuBuilder.build_FMU(slave_path, dest=raw_fmu,
-                                 project_files=[runtime_copy, embedded_table, work / "aarwake_fmu_build.json"])
-        finally:
-            # pythonfmu puts fmu_src on sys.path and imports the slave: undo, so the host's
-            # imports stay as they were
-            sys.path[:] = saved_path
-            if saved_module is None:
-                sys.modules.pop(SLAVE_MODULE, None)
-            else:
-                sys.modules[SLAVE_MODULE] = saved_module
-        # pythonfmu writes starts with 16 digits; these two must round-trip exactly
-        complete_model_description(raw_fmu, VARIABLES, loaded.meta)
-        with atomic_output(output_path) as out, open(raw_fmu, "rb") as src:
-            shutil.copyfileobj(src, out)
+        package_fmu(work, SLAVE_MODULE, MODEL_NAME, [runtime_copy, embedded_table, work / "aarwake_fmu_build.json"],
+                    VARIABLES, loaded.meta, output_path)
     if not quiet:
         print(f"wrote {output_path} from {table_path} (grid {loaded.shape[0]} x {loaded.shape[1]} x "
               f"{loaded.shape[2]}, V_ref {loaded.V_ref_mps:g} m/s)")
     return output_path
+
+
+def package_fmu(work, slave_module, model_name, project_files, variables, meta, output_path) -> None:
+    """Build the FMU of slave ``fmu_src/<slave_module>.py`` with pythonfmu in the folder ``work``, complete
+    its model description (:func:`complete_model_description`) and write it atomically to ``output_path``.
+
+    The part every aarwake FMU's build shares; ``project_files`` go into its resources.
+    """
+    from pythonfmu import FmuBuilder  # lazy: only building needs it
+
+    slave_path = fmu_source_path(f"{slave_module}.py")
+    if not slave_path.is_file():
+        raise FmuBuildError(f"the FMU's slave source {slave_path} is missing: build the FMU from a source "
+                            "checkout of aarwake (pip install -e .)")
+    raw_fmu = Path(work) / f"{model_name}.fmu"
+    saved_path, saved_module = list(sys.path), sys.modules.get(slave_module)
+    try:
+        FmuBuilder.build_FMU(slave_path, dest=raw_fmu, project_files=list(project_files))
+    finally:
+        # pythonfmu puts fmu_src on sys.path and imports the slave: undo, so the host's
+        # imports stay as they were
+        sys.path[:] = saved_path
+        if saved_module is None:
+            sys.modules.pop(slave_module, None)
+        else:
+            sys.modules[slave_module] = saved_module
+    # pythonfmu writes starts with 16 digits; the table-dependent ones must round-trip exactly
+    complete_model_description(raw_fmu, variables, meta)
+    with atomic_output(output_path) as out, open(raw_fmu, "rb") as src:
+        shutil.copyfileobj(src, out)
 
 
 # ---------------------------------------------------------------------- model description
@@ -152,7 +165,8 @@ def complete_model_description(fmu_path, variables, meta: dict) -> None:
     root = ET.fromstring(entries[md_index][1])
 
     unit_defs = ET.Element("UnitDefinitions")
-    for name, exponents in declared.UNITS.items():
+    used = {v.unit for v in variables}
+    for name, exponents in ((k, e) for k, e in declared.UNITS.items() if k in used):
         unit = ET.SubElement(unit_defs, "Unit", name=name)
         ET.SubElement(unit, "BaseUnit", exponents)
     # schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, DefaultExperiment, ...

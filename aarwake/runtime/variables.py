@@ -15,18 +15,22 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Variable", "UNITS", "TABLE_STARTS", "SINGLE_POINT_MODEL", "SINGLE_POINT_VARIABLES", "variables_of",
+__all__ = ["Variable", "UNITS", "TABLE_STARTS", "SINGLE_POINT_MODEL", "SINGLE_POINT_VARIABLES", "LOADS_MODEL",
+           "LOADS_VARIABLES", "variables_of",
            "names", "value_references", "start_values"]
 
 #: every unit an FMU uses: name -> SI base-unit exponents (the model description's UnitDefinitions)
 UNITS = {
     "m": {"m": "1"}, "rad": {"rad": "1"}, "m/s": {"m": "1", "s": "-1"}, "rad/s": {"rad": "1", "s": "-1"},
+    "N": {"kg": "1", "m": "1", "s": "-2"}, "N.m": {"kg": "1", "m": "2", "s": "-2"},
+    "kg/m3": {"kg": "1", "m": "-3"}, "1": {},
 }
 
 #: starts taken from the table in use: name -> (meta key, factor); start = factor * meta[key]
 TABLE_STARTS = {
     "V_ref": ("V_ref_mps", 1.0),        # the table's airspeed
     "one_span_behind": ("span_m", -1.0),  # the note's contact position, one tanker span behind the apex
+    "density": ("rho_kgpm3", 1.0),      # the table's air density
 }
 
 
@@ -101,7 +105,49 @@ SINGLE_POINT_VARIABLES = (
              "path of a wake-table .npz file to use instead of the embedded one; empty = embedded", ""),
 )
 
-_MODELS = {SINGLE_POINT_MODEL: SINGLE_POINT_VARIABLES}
+#: the receiver-loads FMU's model name and model identifier
+LOADS_MODEL = "AARWakeLoads"
+
+_ADD_NOT_ALSO = ("; the wake's increment (with wake minus without, same attitude and rates): add it to your own "
+                 "aerodynamics and do not also apply the single-point wake velocity or rates")
+
+
+def _increment(name, unit, text):
+    return _real(name, "output", unit, text + _ADD_NOT_ALSO)
+
+
+#: the receiver-loads FMU (docs/conventions.md's contract), in value-reference order: inputs, Real
+#: outputs, then the rest (the slave's step reads and writes them as two slices)
+LOADS_VARIABLES = SINGLE_POINT_VARIABLES[:6] + (
+    _real("p", "input", "rad/s", "receiver body roll rate (receiver axes)", 0.0),
+    _real("q", "input", "rad/s", "receiver body pitch rate (receiver axes)", 0.0),
+    _real("r", "input", "rad/s", "receiver body yaw rate (receiver axes)", 0.0),
+    _increment("dF_x", "N", "wake force increment along the receiver's x axis (forward), receiver body axes"),
+    _increment("dF_y", "N", "wake force increment along the receiver's y axis (starboard), receiver body axes"),
+    _increment("dF_z", "N", "wake force increment along the receiver's z axis (down), receiver body axes"),
+    _increment("dM_x", "N.m", "wake rolling-moment increment about the receiver's CG, receiver body axes"),
+    _increment("dM_y", "N.m", "wake pitching-moment increment about the receiver's CG, receiver body axes"),
+    _increment("dM_z", "N.m", "wake yawing-moment increment about the receiver's CG, receiver body axes"),
+    _increment("dC_X", "1", "dF_x / (0.5 rho V_tanker^2 S_ref)"),
+    _increment("dC_Y", "1", "dF_y / (0.5 rho V_tanker^2 S_ref)"),
+    _increment("dC_Z", "1", "dF_z / (0.5 rho V_tanker^2 S_ref)"),
+    _increment("dC_l", "1", "dM_x / (0.5 rho V_tanker^2 S_ref b_ref)"),
+    _increment("dC_m", "1", "dM_y / (0.5 rho V_tanker^2 S_ref c_ref)"),
+    _increment("dC_n", "1", "dM_z / (0.5 rho V_tanker^2 S_ref b_ref)"),
+    _increment("dC_l_wing", "1", "the wing's part of dC_l"),
+    _increment("dC_l_tail", "1", "the tailplane's part of dC_l"),
+    _increment("dC_l_fin", "1", "the fin's part of dC_l"),
+    Variable("in_table", "output", "discrete", "Boolean", None,
+             "true when every lattice point of the receiver lies inside the table's grid box; outside, each "
+             "point is clamped to the box and the increments are not to be trusted"),
+    SINGLE_POINT_VARIABLES[-2],
+    Variable("rho", "parameter", "fixed", "Real", "kg/m3",
+             "air density, kg/m3, of the dynamic pressure 0.5 rho V_tanker^2 and the loads; unset = the density "
+             "in the meta of the table in use", start_from="density"),
+    SINGLE_POINT_VARIABLES[-1],
+)
+
+_MODELS = {SINGLE_POINT_MODEL: SINGLE_POINT_VARIABLES, LOADS_MODEL: LOADS_VARIABLES}
 
 
 def variables_of(model: str) -> tuple:

@@ -1,0 +1,178 @@
+"""What every aarwake pythonfmu slave shares: declared variables, failure paths, the exit guard.
+
+Standard library only (pythonfmu's classes are handed in by the slave, so this module stays
+importable without pythonfmu and the runtime folder stays numpy-only). Each FMU embeds this
+file with the rest of :mod:`aarwake.runtime`; the slaves (``fmu_src/aarwake_*_slave.py``)
+import it from their own private copy.
+
+- :func:`register_declared`: registers an FMU's variables from their one declaration
+  (:mod:`.variables`), every Real in one list at its value reference, so that a co-simulation
+  cycle's get/set of all inputs or all outputs is one slice;
+- :func:`fail_initialization`: the one way an instantiation or initialization failure reaches
+  the host with its whole reason (pythonfmu 0.7.0 loses queued messages on its fatal path);
+- :func:`step_size_problem`, :func:`nonfinite_inputs`: the step's input checks (a bad step is
+  Discard with a logged reason, never an exception);
+- :func:`guard_python_host_exit`: keeps pythonfmu 0.7.0's binary from corrupting a Python
+  host's heap at exit.
+"""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import math
+import os
+import sys
+from pathlib import Path
+
+__all__ = ["FmuInitializationError", "register_declared", "fail_initialization", "step_size_problem",
+           "nonfinite_inputs", "guard_python_host_exit"]
+
+_KEEP_ALIVE_AFTER_FATAL = []
+#: the FMU binaries (resolved paths) to reset at exit if they are still loaded then
+_EXIT_GUARDED_BINARIES = []
+
+
+class FmuInitializationError(RuntimeError):
+    """Instantiation or initialization failed; the message names the file or value and the problem.
+
+    Its repr is the message itself: pythonfmu 0.7.0's binary logs the repr of the exception that
+    escapes a call as the fmi2Fatal message, and the default repr would quote the text (doubling
+    every backslash of a Windows path).
+    """
+
+    def __repr__(self):
+        return str(self)
+
+
+def fail_initialization(slave, model, problem):
+    """Raise ``problem`` as the fmi2Fatal message of ``slave`` (an FMU named ``model``), whole.
+
+    pythonfmu 0.7.0's binary, when a call raises, forwards the log queue with the exception still
+    set, and depending on the Python version and the host's logger either the queued messages or
+    the exception is lost (``fmu_src/aarwake_wake_slave.py``'s ``_fail_initialization`` has the
+    measurements). With the queue empty the exception arrives intact, so every message queued in
+    this call moves into the exception's text.
+    """
+    earlier = [message.msg for message in slave.log_queue]
+    slave.log_queue.clear()
+    text = f"{model} '{slave.instance_name}': initialization failed: {problem}"
+    if earlier:
+        text += " (logged before it in this call: " + "; ".join(earlier) + ")"
+    # the binary releases the instance, its class and its log queue once when an exception escapes
+    # and again in fmi2FreeInstance; one extra reference each keeps the host from crashing later
+    _KEEP_ALIVE_AFTER_FATAL.extend((slave, type(slave), slave.log_queue))
+    raise FmuInitializationError(text)
+
+
+def step_size_problem(step_size):
+    """None, or why a communication step size is unusable (the Reference-FMUs reject <= 0)."""
+    if isinstance(step_size, (int, float)) and math.isfinite(step_size) and step_size > 0.0:
+        return None
+    return f"the communication step size must be a finite number > 0 s, got {step_size!r}"
+
+
+def nonfinite_inputs(names, values):
+    """None, or "non-finite input a = nan, ..." for the inputs that are not finite numbers."""
+    if math.isfinite(math.fsum(values)):
+        return None
+    bad = [f"{name} = {value!r}" for name, value in zip(names, values) if not math.isfinite(value)]
+    return f"non-finite input {', '.join(bad)}" if bad else None
+
+
+def register_declared(slave, pythonfmu_classes, variables_module, declared, starts):
+    """Register an FMU's declared variables on ``slave``; every Real lives in ``slave._real`` at its vr.
+
+    ``pythonfmu_classes`` is (Real, Boolean, String, Fmi2Causality, Fmi2Variability) (handed in:
+    this module does not import pythonfmu). The declaration's layout must be inputs, then the
+    Real outputs, then the rest, so that the step reads all inputs and writes all Real outputs
+    as one slice each; sets ``_input_names``, ``_n_in``, ``_n_out``, ``_vr``, ``_input_vrs``,
+    ``_output_vrs`` and ``_set_parameters`` (the names of the parameters the host has set).
+    """
+    vr = variables_module.value_references(declared)
+    slave._input_names = variables_module.names(declared, "input")
+    real_outputs = variables_module.names(declared, "output", "Real")
+    n_in, n_out = len(slave._input_names), len(real_outputs)
+    if [vr[n] for n in slave._input_names + real_outputs] != list(range(n_in + n_out)):
+        raise FmuInitializationError(f"{type(slave).__name__}: the declared variables are not inputs, then Real "
+                                     "outputs")
+    slave._n_in, slave._n_out, slave._vr = n_in, n_out, vr
+    slave._real = [None] * len(declared)
+    slave._set_parameters = set()
+    Real, Boolean, String, Causality, Variability = pythonfmu_classes
+    for var in declared:
+        causality = getattr(Causality, var.causality)
+        # continuous is FMI's default: left unwritten, as pythonfmu does
+        variability = None if var.variability == "continuous" else getattr(Variability, var.variability)
+        if var.type in ("Boolean", "String"):
+            kind = Boolean if var.type == "Boolean" else String
+            setattr(slave, var.name, False if var.type == "Boolean" else (var.start or ""))
+            slave.register_variable(kind(var.name, causality=causality, variability=variability,
+                                         description=var.description))
+            continue
+        index = len(slave.vars)
+        slave._real[index] = starts.get(var.name, 0.0)
+        slave.register_variable(Real(var.name, causality=causality, description=var.description,
+                                     variability=variability, getter=_getter(slave._real, index),
+                                     setter=_setter(slave._real, index, slave._set_parameters,
+                                                    var.name if var.causality == "parameter" else None)))
+    slave._input_vrs = list(range(n_in))
+    slave._output_vrs = list(range(n_in, n_in + n_out))
+
+
+def _getter(real, index):
+    return lambda: real[index]
+
+
+def _setter(real, index, marks, name):
+    def setter(value):
+        real[index] = value
+        if name is not None:
+            marks.add(name)
+    return setter
+
+
+def guard_python_host_exit(resources):
+    """Keep pythonfmu 0.7.0's binary from corrupting a Python host's heap when the process exits.
+
+    The first copy of the binary a process loads cannot be unloaded (C++ unique symbols), so at
+    ``exit()`` its interpreter state's static destructor runs before its
+    ``finalizePythonInterpreter`` reset, which then writes into freed memory
+    (``fmu_src/aarwake_wake_slave.py``'s guard has the full account). One Python atexit callback
+    (run before the C exit handlers) calls the reset of every recorded binary still loaded then.
+    Only on Linux, with the interpreter on the process's main thread (a Python host). Never raises.
+    """
+    try:
+        import threading
+
+        if not (sys.platform.startswith("linux") and getattr(sys, "orig_argv", None)
+                and threading.main_thread().native_id == os.getpid()):
+            return
+        for binary in (Path(resources).parent / "binaries" / "linux64").glob("*.so"):
+            path = str(binary.resolve())
+            if path not in _EXIT_GUARDED_BINARIES:
+                if not _EXIT_GUARDED_BINARIES:
+                    atexit.register(_reset_loaded_binaries)
+                _EXIT_GUARDED_BINARIES.append(path)
+    except Exception:  # noqa: BLE001 - an aid: instantiation must not fail for it
+        pass
+
+
+def _reset_loaded_binaries():
+    """At exit: call finalizePythonInterpreter of each recorded binary still loaded (see above)."""
+    import _ctypes
+
+    for path in _EXIT_GUARDED_BINARIES:
+        try:
+            # RTLD_NOLOAD: a reference to a copy still loaded, never a fresh load
+            library = ctypes.CDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
+        except OSError:
+            continue  # unloaded by the host: its dlclose already ran the reset safely
+        try:
+            reset = library.finalizePythonInterpreter
+            reset.argtypes, reset.restype = [], None
+            reset()
+        except Exception:  # noqa: BLE001 - not a pythonfmu binary: nothing to reset
+            pass
+        finally:
+            _ctypes.dlclose(library._handle)  # give back the reference RTLD_NOLOAD took

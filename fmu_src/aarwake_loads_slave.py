@@ -1,0 +1,219 @@
+"""The AARWakeLoads FMU's slave: the receiver's vortex lattice in the tabulated tanker wake.
+
+The FMU's entry point (pythonfmu copies it into the FMU's resources; its module name is unique
+to this FMU, so that it collides neither with the single-point FMU's slave nor with another
+pythonfmu FMU's in one process). It holds no physics: every step calls
+``aarwake/runtime/loads.py`` (the package's numpy-only model, copied verbatim with the rest of
+the runtime into ``resources/aarwake_fmu_runtime/`` and loaded under a name private to the
+resources folder, as the single-point FMU does). Resources: the wake table
+``wake_table.npz`` and the receiver's precomputed lattice ``receiver_lattice.npz``
+(:mod:`aarwake.receiver.loads_model`).
+
+Behaviour (docs/fmu.md), the single-point FMU's contract:
+
+- outputs are computed in exitInitializationMode and in every doStep from the current inputs;
+- ``table`` (empty = embedded), ``V_tanker`` (default the table's V_ref) and ``rho`` (default
+  the table's meta density) are read at exitInitializationMode; a missing or corrupt table or
+  receiver resource fails with one fmi2Fatal message naming the file
+  (:func:`aarwake.runtime.slave_support.fail_initialization`); a table of another Mach number
+  than the lattice was built for fails too (the lattice's Prandtl-Glauert factor is built in);
+- a non-finite input or output makes doStep return Discard with a logged reason, the outputs
+  keeping their last finite values; no Python exception escapes from a step;
+- a lattice point outside the grid is clamped to the grid's box, ``in_table`` is false, and one
+  warning is logged per excursion.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, String
+from pythonfmu.enums import Fmi2Status
+
+RUNTIME_DIR = "aarwake_fmu_runtime"
+TABLE_FILE = "wake_table.npz"
+RECEIVER_FILE = "receiver_lattice.npz"
+_MODEL = "AARWakeLoads"
+_MODULES = ("table", "loads", "variables", "slave_support")
+
+
+def load_runtime(resources):
+    """The embedded runtime modules (:data:`_MODULES`), imported under a name private to ``resources``."""
+    root = Path(resources) / RUNTIME_DIR
+    init = root / "__init__.py"
+    if not init.is_file():
+        raise RuntimeError(f"{_MODEL} FMU resources are incomplete: {init} is missing (rebuild the FMU with "
+                           "'python build_fmu.py --receiver FILE')")
+    name = "_aarwake_fmu_rt_" + hashlib.sha1(str(root.resolve()).encode()).hexdigest()[:16]
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, init, submodule_search_locations=[str(root)])
+        package = importlib.util.module_from_spec(spec)
+        sys.modules[name] = package
+        try:
+            spec.loader.exec_module(package)
+        except BaseException:
+            del sys.modules[name]
+            raise
+    return tuple(importlib.import_module(f"{name}.{module}") for module in _MODULES)
+
+
+class _InstantiationError(RuntimeError):
+    """Instantiation failed (its repr is its text: the binary logs the repr as the fmi2Fatal message)."""
+
+    def __repr__(self):
+        return str(self)
+
+
+class AARWakeLoads(Fmi2Slave):
+    """The tanker wake's increments of the receiver's force and moment, from its lattice in the table."""
+
+    author = "aarwake developers"
+    license = "MIT"
+    # no class-level description: pythonfmu would prefer it to the instance's, which names the receiver
+    _DESCRIPTION = ("Tanker wake for air-to-air refuelling: the increments of the receiver's aerodynamic force "
+                    "and moment from its vortex lattice in a tabulated free wake (aarwake); add them to your "
+                    "own aerodynamics and apply no single-point wake velocity or rates on top")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        try:
+            self._table_module, self._loads, variables, support = load_runtime(self.resources)
+        except Exception as exc:
+            raise _InstantiationError(f"{_MODEL} '{self.instance_name}': instantiation failed: {exc}; the FMU "
+                                      "itself is damaged: rebuild it with 'python build_fmu.py --receiver FILE'") from exc
+        self._support = support
+        support.guard_python_host_exit(self.resources)
+        resources = Path(self.resources)
+        self._embedded_table = str(resources / TABLE_FILE)
+        receiver_path = resources / RECEIVER_FILE
+        try:
+            meta = self._table_module.read_table_meta(self._embedded_table)
+            # the lattice is input-independent: a broken receiver resource fails instantiation
+            self._lattice = self._loads.load_receiver(receiver_path) if receiver_path.is_file() else None
+        except Exception as exc:
+            raise support.FmuInitializationError(
+                f"{_MODEL} '{self.instance_name}': instantiation failed: {exc}; the FMU itself is damaged: "
+                "rebuild it with 'python build_fmu.py --receiver FILE'") from exc
+        self.description = self._DESCRIPTION
+        if self._lattice is not None:
+            receiver = self._lattice.meta
+            self.description += (f". Receiver: {receiver.get('name', '?')} ({receiver.get('aircraft_file', '?')}, "
+                                 f"{self._lattice.n} panels)")
+        declared = variables.variables_of(variables.LOADS_MODEL)
+        # a table without a density (the build refuses one for its embedded table) leaves rho to the host
+        starts = variables.start_values([v for v in declared if v.name != "rho"], meta)
+        starts["rho"] = float(meta.get("rho_kgpm3", 0.0))
+        support.register_declared(self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability),
+                                  variables, declared, starts)
+        vr = self._vr
+        self._vr_V, self._vr_rho = vr["V_tanker"], vr["rho"]
+        self._table = None
+        self._lookup = None
+        self._was_inside = True
+        self._receiver_path = str(receiver_path)
+
+    # ------------------------------------------------------------------ the cycle's fast paths
+    def set_real(self, vrs, values):
+        if vrs == self._input_vrs:
+            self._real[:self._n_in] = values
+        else:
+            super().set_real(vrs, values)
+
+    def get_real(self, vrs):
+        if vrs == self._output_vrs:
+            return self._real[self._n_in:self._n_in + self._n_out]
+        return super().get_real(vrs)
+
+    # ------------------------------------------------------------------ FMI calls
+    def exit_initialization_mode(self):
+        try:
+            problem = self._initialize()
+        except Exception as exc:  # anything unforeseen still reaches the host with its message
+            problem = f"{type(exc).__name__}: {exc}"
+        if problem is not None:
+            self._support.fail_initialization(self, _MODEL, problem)
+
+    def _initialize(self):
+        """Load the table in use, settle V_tanker and rho, compute the outputs; None, or what is wrong."""
+        if self._lattice is None:
+            return (f"the receiver resource {self._receiver_path} is missing; rebuild the FMU with "
+                    "'python build_fmu.py --receiver FILE'")
+        path = self.table if self.table else self._embedded_table
+        try:
+            self._table = self._table_module.load_table(path)
+        except Exception as exc:
+            return f"cannot use the wake table: {exc}"
+        meta = self._table.meta
+        built = self._lattice.mach
+        try:
+            mach = float(meta["mach"])
+        except (KeyError, TypeError, ValueError):
+            return f"wake table {path}: meta has no number 'mach' (the lattice needs the table's Mach number)"
+        if abs(mach - built) > 1e-9:
+            return (f"wake table {path} is at Mach {mach:g}, the receiver lattice was built at Mach {built:g} "
+                    "(its Prandtl-Glauert factor is built in); rebuild the FMU with --table for this table")
+        real = self._real
+        if "V_tanker" not in self._set_parameters:
+            real[self._vr_V] = self._table.V_ref_mps
+        if "rho" not in self._set_parameters:
+            if "rho_kgpm3" not in meta:
+                return f"wake table {path}: meta has no 'rho_kgpm3'; set the parameter rho (kg/m3)"
+            real[self._vr_rho] = float(meta["rho_kgpm3"])
+        V, rho = real[self._vr_V], real[self._vr_rho]
+        if not (isinstance(V, float) and math.isfinite(V) and V > 0.0):
+            return f"V_tanker must be a positive finite speed in m/s, got {V!r}"
+        if not (isinstance(rho, float) and math.isfinite(rho) and rho > 0.0):
+            return f"rho must be a positive finite density in kg/m3, got {rho!r}"
+        if abs(V / self._table.V_ref_mps - 1.0) > 0.01:
+            self.log(f"{_MODEL} '{self.instance_name}': V_tanker = {V:g} m/s is not the table's V_ref "
+                     f"{self._table.V_ref_mps:g} m/s; the lattice keeps the table's Mach number {mach:g}",
+                     Fmi2Status.warning)
+        self._lookup = self._loads.VelocityLookup(self._table)
+        problem = self._evaluate(None)
+        if problem is not None:
+            return f"{problem} (the initial inputs and outputs must be finite)"
+        return None
+
+    def do_step(self, current_time, step_size):
+        problem = self._support.step_size_problem(step_size)
+        if problem is None:
+            try:
+                problem = self._evaluate(current_time)
+            except Exception as exc:  # an exception here would be fmi2Fatal with its message lost
+                problem = f"{type(exc).__name__}: {exc}"
+        if problem is None:
+            return True
+        self.log(f"{_MODEL} '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; step "
+                 "discarded, outputs keep their last values", Fmi2Status.discard)
+        return False
+
+    def _evaluate(self, step_start_s):
+        """Outputs from the current inputs; None, or why not if an input or output is not finite."""
+        real = self._real
+        n_in = self._n_in
+        inputs = real[:n_in]
+        problem = self._support.nonfinite_inputs(self._input_names, inputs)
+        if problem is not None:
+            return problem
+        x, y, z, phi, theta, psi, p, q, r = inputs
+        outputs, inside = self._loads.wake_increments(self._lattice, self._lookup, (x, y, z), phi, theta, psi,
+                                                      (p, q, r), real[self._vr_V], real[self._vr_rho])
+        if not math.isfinite(math.fsum(outputs)):
+            return f"non-finite outputs {outputs}"
+        real[n_in:n_in + self._n_out] = outputs
+        self.in_table = inside
+        if not inside and self._was_inside:
+            (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m
+            when = "at initialization" if step_start_s is None else f"in the step from t = {step_start_s!r} s"
+            self.log(f"{_MODEL} '{self.instance_name}' {when}: part of the receiver at CG ({x:g}, {y:g}, {z:g}) m "
+                     f"lies outside the table's grid x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m; "
+                     "those points use the nearest point of the grid's box until it returns (warned once per "
+                     "excursion)", Fmi2Status.warning)
+        self._was_inside = inside
+        return None

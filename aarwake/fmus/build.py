@@ -36,7 +36,7 @@ from .. import runtime
 from ..runtime import variables as declared
 from ..files import atomic_output
 from ..runtime.table import load_table
-from ..shipped import fmu_source_path
+from ..shipped import default_table_path, fmu_source_path
 from ..files import save_table
 
 __all__ = [
@@ -88,7 +88,7 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
     table_path: a ``.npz`` wake table (default: the shipped ``wake_tables/vc10_m0544_cl0335.npz``).
     output_path: where to write the FMU (default ``build/AARWake.fmu``); its folder is created.
     """
-    table_path = Path(table.default_table_path() if table_path is None else table_path)
+    table_path = Path(default_table_path() if table_path is None else table_path)
     output_path = Path(default_fmu_path() if output_path is None else output_path)
     if output_path.suffix != ".fmu":
         raise FmuBuildError(f"output path {output_path} must end in .fmu")

@@ -1,0 +1,457 @@
+"""The receiver-loads model (aarwake.runtime.loads) and its FMU AARWakeLoads.
+
+The model against the package: the exact-in-table model (trim.TableWake and the package's
+batched Kutta-Joukowski) to 1e-12, the lattice fed the kernel-sum wake within the table's
+interpolation error. Its limits, on synthetic tables whose trilinear interpolation is exact: a
+uniform wake gives the lattice's alpha and beta derivatives, a solid-body rotation minus its
+rate derivatives; far from the wake the increments vanish; a mirrored state mirrors them. The
+FMU: its model description, its outputs equal to the runtime's, several instances of two
+receivers beside the single-point FMU, and the failure paths of the single-point FMU's contract.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aarwake.lattice.forces import stability_axes
+from aarwake.lattice.stability import stability_derivatives
+from aarwake.receiver.loads_model import receiver_lattice
+from aarwake.receiver.model import Receiver, attitude_dcm, flight_condition
+from aarwake.receiver.trim import ExactWake, NoWake, TableWake
+from aarwake.runtime.loads import LOADS_OUTPUTS, VelocityLookup, wake_increments
+from aarwake.runtime.table import WakeTable, load_table
+from aarwake.shipped import aircraft_path, default_receiver_path, default_table_path
+from aarwake.tanker.tablegen import min_distance_to_segments
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import extract, read_model_description  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.validation import validate_fmu  # noqa: E402
+
+from aarwake.fmus.build import build_fmu  # noqa: E402
+from aarwake.fmus.loads import LOADS_VARIABLES, build_loads_fmu  # noqa: E402
+from aarwake.runtime import variables as declared  # noqa: E402
+
+INPUTS = declared.names(LOADS_VARIABLES, "input")
+REAL_OUTPUTS = declared.names(LOADS_VARIABLES, "output", "Real")
+STEP_S = 0.01
+#: the states of the model checks: CG (tanker axes, m), attitude (rad), body rates (rad/s)
+STATES = [((-44.55, 12.0, 2.0), (0.02, 0.06, -0.01), (0.0, 0.0, 0.0)),
+          ((-40.0, -6.0, 4.5), (-0.05, 0.04, 0.03), (0.02, -0.01, 0.015)),
+          ((-60.0, 20.0, -1.0), (0.1, 0.08, 0.0), (-0.01, 0.02, 0.0))]
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    if not default_table_path().is_file():
+        pytest.skip("the shipped table is not generated")
+    return load_table(default_table_path())
+
+
+@pytest.fixture(scope="module")
+def condition(shipped):
+    return flight_condition(shipped)
+
+
+@pytest.fixture(scope="module")
+def tornado(condition):
+    return Receiver.from_file(default_receiver_path(), condition.mach)
+
+
+@pytest.fixture(scope="module")
+def tornado_lattice(tornado):
+    return receiver_lattice(tornado)
+
+
+def package_increments(receiver, model, position, attitude, rate, condition):
+    """(dF (3,), dM (3,)) of the package: batched loads with the wake model minus with none."""
+    pos = np.asarray(position, float)[None]
+    L = attitude_dcm(*attitude, 1)
+    frozen = model.sample(pos, L, attitude)
+    with_wake = receiver.loads(*model.onset(frozen, L, rate), condition.rho_kgpm3)
+    free = NoWake(receiver, condition.V_mps)
+    without = receiver.loads(*free.onset(free.sample(pos, L, attitude), L, rate), condition.rho_kgpm3)
+    return with_wake[0][0] - without[0][0], with_wake[1][0] - without[1][0]
+
+
+def runtime_increments(lattice, table, position, attitude, rate, V, rho):
+    out, inside = wake_increments(lattice, VelocityLookup(table), np.asarray(position, float), *attitude,
+                                  np.asarray(rate, float), V, rho)
+    return dict(zip(LOADS_OUTPUTS, out)), inside
+
+
+# ---------------------------------------------------------------------- the model against the package
+@pytest.mark.parametrize("state", STATES)
+def test_runtime_equals_the_packages_exact_in_table_model(state, shipped, condition, tornado, tornado_lattice):
+    position, attitude, rate = state
+    out, inside = runtime_increments(tornado_lattice, shipped, position, attitude, rate, condition.V_mps,
+                                     condition.rho_kgpm3)
+    assert inside
+    dF, dM = package_increments(tornado, TableWake(tornado, shipped, condition.V_mps), position, attitude, rate,
+                                condition)
+    qS = condition.q_Pa * tornado.aircraft.S_ref_m2
+    ac = tornado.aircraft
+    got = np.array([out[k] for k in ("dC_X", "dC_Y", "dC_Z", "dC_l", "dC_m", "dC_n")])
+    want = np.concatenate((dF / qS, dM / (qS * np.array([ac.b_ref_m, ac.c_ref_m, ac.b_ref_m]))))
+    assert np.max(np.abs(got)) > 1e-3  # a state with a wake effect to compare
+    assert np.max(np.abs(got - want)) <= 1e-12, got - want
+    assert np.allclose([out["dF_x"], out["dF_y"], out["dF_z"]], dF, rtol=1e-11, atol=1e-8)
+    parts = out["dC_l_wing"] + out["dC_l_tail"] + out["dC_l_fin"]
+    assert parts == pytest.approx(out["dC_l"], rel=1e-12, abs=1e-15)
+
+
+def test_runtime_agrees_with_the_kernel_sum_lattice_within_interpolation_error(shipped, condition, tornado,
+                                                                             tornado_lattice):
+    """Positions one span behind, across the tip vortex's side, every lattice point >= 2 delta clear."""
+    rng = np.random.default_rng(9)
+    positions = np.column_stack((rng.uniform(-60.0, -35.0, 24), rng.uniform(-20.0, 20.0, 24),
+                                 rng.uniform(-4.0, 8.0, 24)))
+    delta = float(shipped.meta["delta_m"])
+    ac = tornado.aircraft
+    scale = np.array([ac.b_ref_m, ac.c_ref_m, ac.b_ref_m])
+    qS = condition.q_Pa * ac.S_ref_m2
+    exact = ExactWake(tornado, shipped, condition.V_mps)
+    errors, sizes = [], []
+    for position in positions:
+        attitude = (0.0, 0.06, 0.0)
+        pts = tornado.points_T_m(position[None], attitude_dcm(*attitude, 1))[0]
+        if min_distance_to_segments(pts, shipped.segments_m).min() < 2 * delta:
+            continue
+        out, inside = runtime_increments(tornado_lattice, shipped, position, attitude, (0, 0, 0), condition.V_mps,
+                                         condition.rho_kgpm3)
+        assert inside
+        dF, dM = package_increments(tornado, exact, position, attitude, None, condition)
+        want = np.concatenate(([dF[1] / qS], dM / (qS * scale)))
+        got = np.array([out["dC_Y"], out["dC_l"], out["dC_m"], out["dC_n"]])
+        errors.append(np.abs(got - want))
+        sizes.append(np.abs(want))
+    errors, sizes = np.array(errors), np.array(sizes)
+    assert len(errors) >= 8
+    assert np.max(errors) <= 5e-4, np.max(errors, axis=0)
+    assert np.max(sizes[:, 1]) >= 10 * np.max(errors[:, 1])  # the rolling moments compared are not all noise
+
+
+# ---------------------------------------------------------------------- limits
+def linear_table(field, centre, V_ref, mach, rho=0.9, half=(25.0, 25.0, 12.0)):
+    """A table of a linear field v(r) (m/s, tanker axes) around ``centre``: trilinear interpolation is exact."""
+    axes = [np.linspace(c - h, c + h, 3) for c, h in zip(centre, half)]
+    r = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+    vel = field(r) / V_ref
+    return WakeTable(x_m=axes[0], y_m=axes[1], z_m=axes[2], vel=vel, grad=np.zeros(vel.shape + (3,)),
+                     segments_m=np.zeros((0, 2, 3)), gamma_m=np.zeros(0),
+                     meta={"V_ref_mps": V_ref, "span_m": 44.55, "mach": mach, "rho_kgpm3": rho})
+
+
+def body_moments(receiver, derivative_sums, alpha, qS):
+    """Body-axes moments (3,), N m, of stability-axes coefficient increments (Cl, Cm, Cn)."""
+    ac = receiver.aircraft
+    M_s = qS * np.array([ac.b_ref_m, ac.c_ref_m, ac.b_ref_m]) * derivative_sums
+    return stability_axes(alpha).T @ M_s
+
+
+@pytest.mark.parametrize("wake_T", [(0.0, 0.6, 0.0), (0.0, 0.0, 0.8), (0.0, -0.4, 0.5)])
+def test_a_uniform_wake_gives_the_lattices_alpha_and_beta_derivatives(wake_T, condition, tornado, tornado_lattice):
+    V, rho, theta = condition.V_mps, condition.rho_kgpm3, 0.05
+    position = np.array([-40.0, 5.0, 2.0])
+    table = linear_table(lambda r: np.broadcast_to(np.array(wake_T), r.shape), position, V, condition.mach)
+    out, inside = runtime_increments(tornado_lattice, table, position, (0.0, theta, 0.0), (0, 0, 0), V, rho)
+    assert inside
+    # the receiver at pitch theta in the stream -V x_T flies at alpha = theta; the wake turns the onset
+    onset = attitude_dcm(0.0, theta, 0.0, 1)[0] @ (np.array([-V, 0.0, 0.0]) + np.array(wake_T))
+    d_alpha = math.atan2(-onset[2], -onset[0]) - theta
+    d_beta = math.asin(-onset[1] / np.linalg.norm(onset))
+    der = stability_derivatives(tornado.system, tornado.aircraft, theta)
+    qS = condition.q_Pa * tornado.aircraft.S_ref_m2
+    sums = np.array([der[f"{c}a"] * d_alpha + der[f"{c}b"] * d_beta for c in ("Cl", "Cm", "Cn")])
+    want_M = body_moments(tornado, sums, theta, qS)
+    got_M = np.array([out["dM_x"], out["dM_y"], out["dM_z"]])
+    scale = np.max(np.abs(want_M))
+    assert scale > 0
+    assert np.allclose(got_M, want_M, rtol=0.02, atol=0.02 * scale), (got_M, want_M)
+    want_CY = der["CYa"] * d_alpha + der["CYb"] * d_beta
+    assert out["dC_Y"] == pytest.approx(want_CY, rel=0.02, abs=0.02 * abs(der["CYb"] * d_beta) + 1e-9)
+    want_CL = der["CLa"] * d_alpha + der["CLb"] * d_beta
+    lift = -(stability_axes(theta) @ np.array([out["dF_x"], out["dF_y"], out["dF_z"]]))[2] / qS
+    # lift changes in second order with the sideslip: a bound of that order besides 2 %
+    assert lift == pytest.approx(want_CL, rel=0.02, abs=0.02 * abs(der["CLa"] * d_alpha) + d_alpha ** 2 + d_beta ** 2)
+
+
+@pytest.mark.parametrize("omega_T", [(0.004, 0.0, 0.0), (0.0, 0.003, 0.0), (0.0, 0.0, 0.003), (0.002, -0.002, 0.003)])
+def test_a_solid_body_rotation_gives_minus_the_rate_derivatives(omega_T, condition, tornado, tornado_lattice):
+    V, rho, theta = condition.V_mps, condition.rho_kgpm3, 0.05
+    position = np.array([-40.0, 5.0, 2.0])
+    omega_T = np.array(omega_T)
+    table = linear_table(lambda r: np.cross(omega_T, r - position), position, V, condition.mach)
+    L = attitude_dcm(0.0, theta, 0.0, 1)[0]
+    omega_B = L @ omega_T
+    ac = tornado.aircraft
+    omega_s = stability_axes(theta) @ omega_B
+    hat = omega_s * np.array([ac.b_ref_m, ac.c_ref_m, ac.b_ref_m]) / (2 * V)
+    der = stability_derivatives(tornado.system, ac, theta)
+    sums = np.array([sum(der[f"{c}{k}"] * h for k, h in zip("pqr", hat)) for c in ("Cl", "Cm", "Cn")])
+    qS = condition.q_Pa * ac.S_ref_m2
+    want_M = -body_moments(tornado, sums, theta, qS)
+    for rate in (np.zeros(3), omega_B):  # at rest, and turning with the air: the same increment
+        out, inside = runtime_increments(tornado_lattice, table, position, (0.0, theta, 0.0), rate, V, rho)
+        assert inside
+        got_M = np.array([out["dM_x"], out["dM_y"], out["dM_z"]])
+        scale = np.max(np.abs(want_M))
+        assert np.allclose(got_M, want_M, rtol=0.01, atol=0.01 * scale), (rate, got_M, want_M)
+
+
+def test_far_from_the_wake_the_increments_vanish(tmp_path, condition, tornado_lattice):
+    from aarwake.fmus.build import horseshoe_table
+
+    table = horseshoe_table(tmp_path / "wide.npz", spacing_m=4.0, y_range_m=(-400.0, 400.0),
+                            z_range_m=(-40.0, 40.0), V_ref_mps=condition.V_mps)
+    table.meta.update(mach=tornado_lattice.mach, rho_kgpm3=condition.rho_kgpm3)
+    size = []
+    for y in (25.0, 60.0, 150.0, 350.0):
+        out, inside = runtime_increments(tornado_lattice, table, (-45.0, y, 0.0), (0.0, 0.06, 0.0), (0, 0, 0),
+                                         condition.V_mps, condition.rho_kgpm3)
+        assert inside
+        size.append(max(abs(out[k]) for k in ("dC_Y", "dC_Z", "dC_l", "dC_m", "dC_n")))
+    assert all(a > b for a, b in zip(size, size[1:])), size
+    assert size[-1] < 0.01 * size[0], size
+
+
+def test_a_mirrored_state_mirrors_the_lateral_outputs(shipped, condition, tornado_lattice):
+    position, (phi, theta, psi), (p, q, r) = STATES[1]
+    a, _ = runtime_increments(tornado_lattice, shipped, position, (phi, theta, psi), (p, q, r), condition.V_mps,
+                              condition.rho_kgpm3)
+    x, y, z = position
+    b, _ = runtime_increments(tornado_lattice, shipped, (x, -y, z), (-phi, theta, -psi), (-p, q, -r),
+                              condition.V_mps, condition.rho_kgpm3)
+    lateral = {"dF_y", "dM_x", "dM_z", "dC_Y", "dC_l", "dC_n", "dC_l_wing", "dC_l_tail", "dC_l_fin"}
+    for name in LOADS_OUTPUTS:
+        sign = -1.0 if name in lateral else 1.0
+        scale = 1e-6 * max(abs(a[name]), abs(a["dF_z"]) if name.startswith("dF") or name.startswith("dM") else 1e-2)
+        assert sign * b[name] == pytest.approx(a[name], abs=scale), name
+
+
+# ---------------------------------------------------------------------- the FMU
+class Slave:
+    """An fmpy FMU2Slave of a loads (or single-point) FMU with a logger keeping (status, message)."""
+
+    def __init__(self, fmu_path, name="loads", unzipped=None):
+        self.md = read_model_description(str(fmu_path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.logs = []
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(
+            lambda env, inst, status, cat, msg: self.logs.append((int(status), msg.decode())))
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+        self.inputs = [v.name for v in self.md.modelVariables if v.causality == "input"]
+        self.reals = [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
+        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipped or extract(str(fmu_path)),
+                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+
+    def start(self, inputs, **parameters):
+        self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self.slave.setupExperiment(startTime=0.0)
+        for name, value in parameters.items():
+            if isinstance(value, str):
+                self.slave.setString([self.vr[name]], [value])
+            else:
+                self.slave.setReal([self.vr[name]], [float(value)])
+        self.slave.enterInitializationMode()
+        self.set(inputs)
+        self.slave.exitInitializationMode()
+        return self
+
+    def set(self, values):
+        self.slave.setReal([self.vr[n] for n in self.inputs[:len(values)]], [float(v) for v in values])
+
+    def outputs(self):
+        values = self.slave.getReal([self.vr[n] for n in self.reals])
+        return dict(zip(self.reals, values)), bool(self.slave.getBoolean([self.vr["in_table"]])[0])
+
+    def close(self):
+        self.slave.terminate()
+        self.slave.freeInstance()
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory, shipped):
+    work = tmp_path_factory.mktemp("loads_fmu")
+    return {"tornado": build_loads_fmu(default_receiver_path(), None, work / "tornado" / "AARWakeLoads.fmu"),
+            "c130": build_loads_fmu(aircraft_path("c130.toml"), None, work / "c130" / "AARWakeLoads.fmu"),
+            "single_point": build_fmu(None, work / "sp" / "AARWake.fmu"), "work": work}
+
+
+def test_model_description_is_valid_and_complete(fmus, shipped):
+    for name in ("tornado", "c130"):
+        assert validate_fmu(str(fmus[name])) == []
+        md = read_model_description(str(fmus[name]))
+        assert md.coSimulation.modelIdentifier == "AARWakeLoads"
+        seen = [(v.name, v.causality, v.unit if v.type == "Real" else v.type) for v in md.modelVariables]
+        assert seen == [(v.name, v.causality, v.unit if v.type == "Real" else v.type) for v in LOADS_VARIABLES]
+        assert all(v.description for v in md.modelVariables)
+        for v in md.modelVariables:
+            if v.name.startswith("d"):
+                assert "do not also apply the single-point wake" in v.description
+        starts = {v.name: v.start for v in md.modelVariables}
+        assert float(starts["rho"]) == shipped.meta["rho_kgpm3"] and float(starts["V_tanker"]) == shipped.V_ref_mps
+        assert float(starts["p"]) == 0.0
+    assert "Tornado" in read_model_description(str(fmus["tornado"])).description
+    assert "Hercules" in read_model_description(str(fmus["c130"])).description
+
+
+def test_outputs_equal_the_runtime_after_initialization_and_every_step(fmus, shipped, condition, tornado_lattice):
+    (position, attitude, rate) = STATES[0]
+    s = Slave(fmus["tornado"]).start([*position, *attitude, *rate])
+    for k, (position, attitude, rate) in enumerate([STATES[0]] + STATES[1:]):
+        if k:
+            s.set([*position, *attitude, *rate])
+            s.slave.doStep((k - 1) * STEP_S, STEP_S)
+        out, inside = s.outputs()
+        want, want_inside = runtime_increments(tornado_lattice, shipped, position, attitude, rate, condition.V_mps,
+                                               condition.rho_kgpm3)
+        assert inside == want_inside
+        assert [out[n] for n in LOADS_OUTPUTS] == pytest.approx([want[n] for n in LOADS_OUTPUTS], rel=1e-12, abs=1e-12)
+    s.close()
+
+
+def test_two_receivers_and_the_single_point_fmu_run_side_by_side(fmus):
+    a = Slave(fmus["tornado"], "a").start([-44.55, 10.0, 2.0, 0, 0.06, 0])
+    b = Slave(fmus["tornado"], "b").start([-44.55, -10.0, 2.0, 0, 0.06, 0])
+    c = Slave(fmus["c130"], "c").start([-80.0, 0.0, 6.0, 0, 0.05, 0])
+    sp = Slave(fmus["single_point"], "sp").start([-44.55, 10.0, 2.0, 0, 0.06, 0])
+    for k in range(3):
+        for s in (a, b, c, sp):
+            s.slave.doStep(k * STEP_S, STEP_S)
+        oa, ob, oc = a.outputs()[0], b.outputs()[0], c.outputs()[0]
+        assert oa["dC_l"] == pytest.approx(-ob["dC_l"], rel=1e-6) and oa["dC_Z"] == pytest.approx(ob["dC_Z"], rel=1e-6)
+        assert oc["dC_l"] != oa["dC_l"] and math.isfinite(oc["dC_Z"])
+        assert math.isfinite(sp.outputs()[0]["w_w"])
+    for s in (a, b, c, sp):
+        s.close()
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
+def test_a_non_finite_input_discards_the_step_and_keeps_the_outputs(fmus, bad):
+    s = Slave(fmus["tornado"]).start([-44.55, 10.0, 2.0, 0, 0.06, 0])
+    before, _ = s.outputs()
+    s.set([-44.55, 10.0, 2.0, 0, 0.06, 0, 0, bad, 0])
+    with pytest.raises(FMICallException, match="discard"):
+        s.slave.doStep(0.0, STEP_S)
+    assert s.outputs()[0] == before
+    assert any(status == 2 and "non-finite input q" in m for status, m in s.logs), s.logs
+    s.set([-44.55, 11.0, 2.0, 0, 0.06, 0, 0, 0, 0])
+    s.slave.doStep(STEP_S, STEP_S)
+    assert s.outputs()[0] != before
+    s.close()
+
+
+def test_partly_outside_the_grid_gives_finite_outputs_and_in_table_false(fmus, shipped):
+    y_edge = shipped.bounds_m[1][1]
+    s = Slave(fmus["tornado"]).start([-44.55, y_edge - 3.0, 2.0, 0, 0.06, 0])  # the starboard wing tip pokes out
+    out, inside = s.outputs()
+    assert not inside and all(math.isfinite(v) for v in out.values())
+    assert sum("outside the table's grid" in m for _, m in s.logs) == 1
+    s.set([-44.55, 0.0, 2.0, 0, 0.06, 0])
+    s.slave.doStep(0.0, STEP_S)
+    assert s.outputs()[1]
+    s.close()
+
+
+FATAL_CASE = """
+import json, sys
+import fmpy
+from fmpy import read_model_description
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+fmu, unzipped, case = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
+md = read_model_description(fmu)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+logs = []
+callbacks = fmi2CallbackFunctions()
+callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, inst, status, cat, msg: logs.append((status, msg.decode())))
+callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="AARWakeLoads", instanceName="bad")
+failed = "none"
+try:
+    slave.instantiate(callbacks=callbacks, loggingOn=True)
+    slave.setupExperiment(startTime=0.0)
+    for name, value in case.items():
+        if isinstance(value, str):
+            slave.setString([vr[name]], [value])
+        else:
+            slave.setReal([vr[name]], [float(value)])
+    slave.enterInitializationMode()
+    failed = "initialization"
+    slave.exitInitializationMode()
+    failed = "none"
+except Exception:
+    failed = failed if failed == "initialization" else "instantiation"
+print(json.dumps({"failed": failed, "logs": logs}))
+"""
+
+
+def run_fatal_case(fmu_path, case, unzipped=None):
+    """One failing start in a child process (after fmi2Fatal the process is unfit for more FMU calls)."""
+    done = subprocess.run([sys.executable, "-c", FATAL_CASE, str(fmu_path), str(unzipped or extract(str(fmu_path))),
+                           json.dumps(case)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    outcome = json.loads(done.stdout.strip().splitlines()[-1])
+    assert not any("unknown error" in m for _, m in outcome["logs"]), outcome["logs"]
+    return outcome
+
+
+def test_a_bad_table_parameter_fails_initialization_naming_the_file(fmus):
+    work = fmus["work"]
+    corrupt = work / "corrupt.npz"
+    corrupt.write_bytes(b"not an npz")
+    for path, problem in ((work / "nowhere.npz", "no such file"), (corrupt, "not a readable .npz")):
+        outcome = run_fatal_case(fmus["tornado"], {"table": str(path)})
+        assert outcome["failed"] == "initialization"
+        assert any(status >= 3 and str(path) in m and problem in m for status, m in outcome["logs"]), outcome["logs"]
+
+
+def test_a_table_of_another_mach_number_fails_initialization(fmus, shipped):
+    other = fmus["work"] / "other_mach.npz"
+    from aarwake.files import save_table
+
+    save_table(WakeTable(x_m=shipped.x_m, y_m=shipped.y_m, z_m=shipped.z_m, vel=shipped.vel, grad=shipped.grad,
+                         segments_m=shipped.segments_m, gamma_m=shipped.gamma_m,
+                         meta=dict(shipped.meta, mach=0.3)), other)
+    outcome = run_fatal_case(fmus["tornado"], {"table": str(other)})
+    assert outcome["failed"] == "initialization"
+    assert any(str(other) in m and "Mach 0.3" in m for _, m in outcome["logs"]), outcome["logs"]
+
+
+def test_a_broken_receiver_resource_fails_instantiation_naming_the_file(fmus):
+    unzipped = Path(extract(str(fmus["tornado"])))
+    resource = unzipped / "resources" / "receiver_lattice.npz"
+    with zipfile.ZipFile(resource) as zf:  # a resource that lost an array
+        kept = {name: zf.read(name) for name in zf.namelist() if name != "solve.npy"}
+    with zipfile.ZipFile(resource, "w") as zf:
+        for name, data in kept.items():
+            zf.writestr(name, data)
+    outcome = run_fatal_case(fmus["tornado"], {}, unzipped)
+    assert outcome["failed"] == "instantiation"
+    assert any(str(resource) in m and "missing array 'solve'" in m for _, m in outcome["logs"]), outcome["logs"]
+
+
+def test_build_fmu_command_line_builds_the_loads_fmu(tmp_path):
+    out = tmp_path / "cli" / "AARWakeLoads.fmu"
+    script = Path(__file__).resolve().parent.parent / "build_fmu.py"
+    done = subprocess.run([sys.executable, str(script), "--receiver", str(default_receiver_path()), "-o", str(out)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert validate_fmu(str(out)) == []
+    bad = subprocess.run([sys.executable, str(script), "--receiver", str(tmp_path / "none.toml"), "-o", str(out)],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "none.toml" in bad.stderr and "no such file" in bad.stderr

@@ -91,6 +91,21 @@ def runtime_increments(lattice, table, position, attitude, rate, V, rho):
 
 
 # ---------------------------------------------------------------------- the model against the package
+def test_velocity_lookup_is_the_tables_interpolation(shipped):
+    """Inside, outside (clamped) and on grid lines, where the cell search decides between two cells."""
+    rng = np.random.default_rng(3)
+    (x0, x1), (y0, y1), (z0, z1) = shipped.bounds_m
+    q = np.column_stack((rng.uniform(x0 - 5, x1 + 5, 6000), rng.uniform(y0 - 5, y1 + 5, 6000),
+                         rng.uniform(z0 - 5, z1 + 5, 6000)))
+    for c, axis in enumerate((shipped.x_m, shipped.y_m, shipped.z_m)):
+        q[2000 * c:2000 * c + 500, c] = axis[rng.integers(0, len(axis), 500)]
+    got, inside = VelocityLookup(shipped).velocity(q)
+    want, _, contained = shipped.interpolate(q)
+    assert np.max(np.abs(got - want)) <= 1e-15
+    assert inside == bool(contained.all()) and not inside
+    assert VelocityLookup(shipped).velocity(q[contained])[1]
+
+
 @pytest.mark.parametrize("state", STATES)
 def test_runtime_equals_the_packages_exact_in_table_model(state, shipped, condition, tornado, tornado_lattice):
     position, attitude, rate = state

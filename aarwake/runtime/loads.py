@@ -80,10 +80,20 @@ class ReceiverLattice:
 
     def __post_init__(self):
         n = self.n
-        self.control_B_m = np.ascontiguousarray(self.points_B_m[:n])
         self.masks = {kind: self.surface_kind == kind for kind in ("wing", "tailplane", "fin")}
         for key in ("S_ref_m2", "b_ref_m", "c_ref_m", "mach"):
             self.meta[key] = float(self.meta[key])
+        # Kutta-Joukowski, rho Gamma (v x l), as a matrix on v: v x l = -[l]x v; its moment about the
+        # CG [r]x (v x l). Rows: force (3), moment (3), the rolling moment of wing, tailplane, fin;
+        # columns: (panel, leg, component) of Gamma v. The loads are then one matrix product.
+        force = -_skew(self.legs_B_m)                                           # (n, 3, 3, 3)
+        moment = np.einsum("nlab,nlbc->nlac", _skew(self.arms_B_m), force)
+        rows = [force[..., a, :] for a in range(3)] + [moment[..., a, :] for a in range(3)]
+        rows += [np.where(self.masks[kind][:, None, None], moment[..., 0, :], 0.0)
+                 for kind in ("wing", "tailplane", "fin")]
+        self.loads_matrix = np.ascontiguousarray(np.stack([r.reshape(-1) for r in rows]))  # (9, 9 n)
+        self.bound_influence_T = np.ascontiguousarray(self.bound_influence.T)
+        self.solve_T = np.ascontiguousarray(self.solve.T)
 
     @property
     def n(self) -> int:
@@ -160,29 +170,63 @@ def load_receiver(path) -> ReceiverLattice:
 class VelocityLookup:
     """Trilinear interpolation of a wake table's velocity only, at many points at once.
 
-    The table's cell search and corner weights (:func:`aarwake.runtime.table._cells`,
-    :func:`~aarwake.runtime.table._corner_weights`), the same clamp rule; the corners are
-    gathered from the velocity flattened over the grid by one flat index per corner.
+    The table's rule (:meth:`aarwake.runtime.table.WakeTable.interpolate`: the cell holding the
+    point, the point clamped to the grid's box, the weights of
+    :func:`~aarwake.runtime.table._corner_weights`), arranged for speed: the cell search is a
+    uniform bin map per axis (bins no wider than the narrowest cell, so a bin holds at most
+    one cell edge and one comparison settles the cell) instead of a binary search, and each
+    cell's 8 corner velocities are stored together, so one gather serves a point.
     """
 
     def __init__(self, table):
         self.table = table
+        axes = [np.asarray(a, float) for a in (table.x_m, table.y_m, table.z_m)]
+        self._lo = np.array([a[0] for a in axes])
+        self._hi = np.array([a[-1] for a in axes])
+        self._last = np.array([a.size - 2 for a in axes])
+        widths = [np.diff(a) for a in axes]
+        self._inv_bin = np.array([1.0 / w.min() for w in widths])
+        bins, edges, inv_widths = [], [], []
+        self._bin_offset, self._edge_offset, self._bin_last = np.zeros(3, np.intp), np.zeros(3, np.intp), []
+        for c, (a, w) in enumerate(zip(axes, widths)):
+            n_bins = int(np.floor((a[-1] - a[0]) * self._inv_bin[c])) + 1
+            starts = a[0] + np.arange(n_bins) / self._inv_bin[c]
+            self._bin_offset[c] = sum(b.size for b in bins)
+            self._edge_offset[c] = sum(e.size for e in edges)
+            bins.append(np.clip(np.searchsorted(a, starts, side="right") - 1, 0, a.size - 2))
+            edges.append(np.append(a, np.inf))  # the sentinel: the last cell's upper neighbour
+            inv_widths.append(np.append(1.0 / w, [0.0, 0.0]))
+            self._bin_last.append(n_bins - 1)
+        self._bins = np.concatenate(bins)
+        self._edges = np.concatenate(edges)
+        self._inv_widths = np.concatenate(inv_widths)
+        self._bin_last = np.array(self._bin_last, float)
         nx, ny, nz = table.shape
-        self._axes = tuple(np.asarray(a, float) for a in (table.x_m, table.y_m, table.z_m))
-        self._lo = np.array([a[0] for a in self._axes])
-        self._hi = np.array([a[-1] for a in self._axes])
-        self._flat = np.ascontiguousarray(np.asarray(table.vel, float).reshape(-1, 3))
-        self._strides = (ny * nz, nz)
-        self._offsets = np.array([i * ny * nz + j * nz + k for i, j, k in _CORNERS])[:, None]
+        self._strides = np.array([(ny - 1) * (nz - 1), nz - 1, 1])
+        vel = np.asarray(table.vel, float)
+        # (cells, 8, 3): the corners in the table's order (_CORNERS: z fastest, then y, then x)
+        self._cells = np.ascontiguousarray(np.stack(
+            [vel[i:nx - 1 + i, j:ny - 1 + j, k:nz - 1 + k] for i, j, k in _CORNERS], axis=3).reshape(-1, 8, 3))
+
+    def cells(self, points_T_m):
+        """(cell indices (k, 3), fractions (k, 3) in them) of points (k, 3), m: the table's clamp rule."""
+        q = points_T_m
+        b = np.minimum(np.maximum((q - self._lo) * self._inv_bin, 0.0), self._bin_last).astype(np.intp)
+        i = self._bins[b + self._bin_offset]
+        i += q >= self._edges[i + (self._edge_offset + 1)]
+        np.minimum(i, self._last, out=i)
+        at = i + self._edge_offset
+        t = np.minimum(np.maximum((q - self._edges[at]) * self._inv_widths[at], 0.0), 1.0)
+        return i, t
 
     def velocity(self, points_T_m):
         """(velocity / V_ref (k, 3), tanker axes; True if every point (k, 3), m, is inside the grid)."""
         q = points_T_m
-        inside = bool(np.all(q >= self._lo) and np.all(q <= self._hi))
-        (ix, tx), (iy, ty), (iz, tz) = (_cells(axis, q[:, c]) for c, axis in enumerate(self._axes))
-        corners = self._flat[(ix * self._strides[0] + iy * self._strides[1] + iz) + self._offsets]  # (8, k, 3)
-        weights = np.array(_corner_weights(tx, ty, tz))                                               # (8, k)
-        return np.einsum("ck,ckj->kj", weights, corners), inside
+        inside = bool((q >= self._lo).all() and (q <= self._hi).all())
+        i, t = self.cells(q)
+        corners = self._cells[i @ self._strides]                              # (k, 8, 3)
+        weights = np.array(_corner_weights(t[:, 0], t[:, 1], t[:, 2]))        # (8, k)
+        return np.einsum("ck,kcj->kj", weights, corners), inside
 
 
 def sample_points_T(lattice: ReceiverLattice, position_T_m, L_RT):
@@ -191,27 +235,29 @@ def sample_points_T(lattice: ReceiverLattice, position_T_m, L_RT):
     return np.asarray(position_T_m, float) + lattice.points_B_m @ L_RT
 
 
-def _cross(a, b):
-    return np.stack((a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]), axis=-1)
+def _skew(a):
+    """[a]x (..., 3, 3) of vectors (..., 3): [a]x b = a x b."""
+    z = np.zeros(a.shape[:-1])
+    x, y, w = a[..., 0], a[..., 1], a[..., 2]
+    return np.stack((np.stack((z, -w, y), -1), np.stack((w, z, -x), -1), np.stack((-y, x, z), -1)), -2)
 
 
 def lattice_loads(lattice: ReceiverLattice, onset_points_B_mps, rho_kgpm3):
-    """Per-panel force (m, n, 3), N, and moment about the CG (m, n, 3), N m, body axes, for m onsets.
+    """Force (m, 3), N, moment about the CG (m, 3), N m, body axes, and the rolling moments of wing,
+    tailplane and fin (m, 3), N m, for m onsets (m, k, 3) at :attr:`ReceiverLattice.points_B_m`.
 
-    ``onset_points_B_mps`` (m, k, 3) is the onset at :attr:`ReceiverLattice.points_B_m`. The
-    lattice core's Kutta-Joukowski: rho Gamma (V x l) on every on-surface leg, V the onset plus,
-    on the bound leg only, the velocity the lattice induces there.
+    The lattice core's Kutta-Joukowski (:func:`aarwake.lattice.forces.leg_forces`): rho Gamma (V x l)
+    on every on-surface leg, V the onset plus, on the bound leg only, the velocity the lattice
+    induces there; here summed by :attr:`ReceiverLattice.loads_matrix`.
     """
     n = lattice.n
-    onset_cp = onset_points_B_mps[:, :n]
-    onset_leg = onset_points_B_mps[:, lattice.force_index]                       # (m, n, 3, 3)
-    gamma = np.einsum("ik,mik->mi", lattice.normal_B, onset_cp) @ lattice.solve.T  # (m, n)
-    v = onset_leg.copy()
-    v[:, :, _BOUND_LEG] += (gamma @ lattice.bound_influence.T).reshape(-1, n, 3)
-    f_leg = rho_kgpm3 * gamma[:, :, None, None] * _cross(v, lattice.legs_B_m)
-    return f_leg.sum(axis=2), _cross(lattice.arms_B_m, f_leg).sum(axis=2)
+    m = onset_points_B_mps.shape[0]
+    gamma = np.einsum("ik,mik->mi", lattice.normal_B, onset_points_B_mps[:, :n]) @ lattice.solve_T  # (m, n)
+    v = onset_points_B_mps[:, lattice.force_index]                                          # (m, n, 3, 3)
+    v[:, :, _BOUND_LEG] += (gamma @ lattice.bound_influence_T).reshape(m, n, 3)
+    loads = (gamma[:, :, None, None] * v).reshape(m, -1) @ lattice.loads_matrix.T             # (m, 9)
+    loads *= rho_kgpm3
+    return loads[:, :3], loads[:, 3:6], loads[:, 6:]
 
 
 def wake_increments(lattice: ReceiverLattice, lookup: VelocityLookup, position_T_m, phi_rad, theta_rad, psi_rad,
@@ -231,19 +277,19 @@ def wake_increments(lattice: ReceiverLattice, lookup: VelocityLookup, position_T
 
 def _increments(lattice, wake_T_mps, L_RT, rate_B_radps, V_tanker_mps, rho_kgpm3):
     """:func:`wake_increments` from the wake velocity (k, 3), m/s, tanker axes, at the lattice's points."""
-    free_B = -V_tanker_mps * L_RT[:, 0]                                   # L_RT (-V, 0, 0)
-    rotation = _cross(np.asarray(rate_B_radps, float), lattice.points_B_m)  # the air sees -omega x r
-    onset = np.empty((2,) + lattice.points_B_m.shape)
-    onset[1] = free_B - rotation
-    onset[0] = onset[1] + wake_T_mps @ L_RT.T
-    force, moment = lattice_loads(lattice, onset, rho_kgpm3)
-    dF = force[0].sum(axis=0) - force[1].sum(axis=0)
-    dM_panel = moment[0] - moment[1]
-    dM = dM_panel.sum(axis=0)
+    w = rate_B_radps
+    r = lattice.points_B_m
+    onset = np.empty((2,) + r.shape)
+    # the freestream L_RT (-V, 0, 0), and the air seen from a receiver turning at omega: -omega x r
+    onset[1] = -V_tanker_mps * L_RT[:, 0]
+    if w[0] or w[1] or w[2]:
+        onset[1] -= np.stack((w[1] * r[:, 2] - w[2] * r[:, 1], w[2] * r[:, 0] - w[0] * r[:, 2],
+                              w[0] * r[:, 1] - w[1] * r[:, 0]), axis=-1)
+    np.add(onset[1], wake_T_mps @ L_RT.T, out=onset[0])
+    force, moment, rolling = lattice_loads(lattice, onset, rho_kgpm3)
+    dF, dM, dl = (force[0] - force[1]).tolist(), (moment[0] - moment[1]).tolist(), (rolling[0] - rolling[1]).tolist()
     meta = lattice.meta
     qS = 0.5 * rho_kgpm3 * V_tanker_mps * V_tanker_mps * meta["S_ref_m2"]
-    b, c = meta["b_ref_m"], meta["c_ref_m"]
-    masks = lattice.masks
-    per_surface = [float(dM_panel[masks[kind], 0].sum()) / (qS * b) for kind in ("wing", "tailplane", "fin")]
-    return [*dF.tolist(), *dM.tolist(), *(dF / qS).tolist(), float(dM[0]) / (qS * b), float(dM[1]) / (qS * c),
-            float(dM[2]) / (qS * b), *per_surface]
+    qSb, qSc = qS * meta["b_ref_m"], qS * meta["c_ref_m"]
+    return [*dF, *dM, dF[0] / qS, dF[1] / qS, dF[2] / qS, dM[0] / qSb, dM[1] / qSc, dM[2] / qSb,
+            dl[0] / qSb, dl[1] / qSb, dl[2] / qSb]

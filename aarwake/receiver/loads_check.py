@@ -1,0 +1,98 @@
+"""The loads model on the accuracy study's map: agreement with the kernel-sum lattice, and coverage.
+
+:func:`map_agreement` takes the study's positions and trimmed pitches (``docs/accuracy/study.csv``,
+the exact model's ``theta_deg_exact``), evaluates at each the loads model
+(:func:`aarwake.runtime.loads.wake_increments`, what the FMU runs) and the lattice fed the
+kernel-sum wake (:class:`aarwake.receiver.trim.ExactWake`) at the same attitude, and reports
+the percentiles of the coefficient differences in three groups: every lattice point inside the
+grid and at least two smoothing lengths from every segment; inside but near a vortex core; and
+poking out of the grid. :func:`coverage` says how far a receiver's lattice reaches.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from ..runtime.loads import LOADS_OUTPUTS, VelocityLookup, wake_increments
+from ..tanker.tablegen import min_distance_to_segments
+from .loads_model import receiver_lattice
+from .model import Receiver, attitude_dcm, flight_condition
+from .trim import ExactWake, NoWake
+
+__all__ = ["map_agreement", "coverage", "COMPARED"]
+
+#: the FMU outputs compared with the kernel-sum lattice
+COMPARED = ("dC_Y", "dC_l", "dC_m", "dC_n")
+
+
+def _read_map(study_csv):
+    with open(study_csv, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    pos = np.array([[float(r["x_m"]), float(r["y_m"]), float(r["z_m"])] for r in rows])
+    theta = np.radians([float(r["theta_deg_exact"]) for r in rows])
+    return pos, theta
+
+
+def map_agreement(table, receiver_path, study_csv) -> dict:
+    """Differences loads model - kernel-sum lattice on the study's map (see the module docstring).
+
+    Returns {"groups": {group: {"n": count, name: {"p50", "p95", "p99", "max"}}}, "max_abs": {name: ...}}
+    with ``name`` in :data:`COMPARED`; groups "clear", "near_core" and "outside_grid".
+    """
+    condition = flight_condition(table)
+    receiver = Receiver.from_file(receiver_path, condition.mach)
+    lattice = receiver_lattice(receiver)
+    lookup = VelocityLookup(table)
+    pos, theta = _read_map(study_csv)
+    n = pos.shape[0]
+    zero = np.zeros(n)
+    L = attitude_dcm(zero, theta, zero, n)
+    exact = ExactWake(receiver, table, condition.V_mps)
+    frozen = exact.sample(pos, L, None)
+    F, M, _ = receiver.loads(*exact.onset(frozen, L), condition.rho_kgpm3)
+    free = NoWake(receiver, condition.V_mps)
+    F0, M0, _ = receiver.loads(*free.onset(free.sample(pos, L, None), L), condition.rho_kgpm3)
+    ac = receiver.aircraft
+    qS = condition.q_Pa * ac.S_ref_m2
+    want = np.column_stack(((F - F0)[:, 1] / qS, (M - M0) / (qS * np.array([ac.b_ref_m, ac.c_ref_m, ac.b_ref_m]))))
+    got = np.empty_like(want)
+    inside = np.empty(n, bool)
+    for k in range(n):
+        out, inside[k] = wake_increments(lattice, lookup, pos[k], 0.0, theta[k], 0.0, np.zeros(3), condition.V_mps,
+                                         condition.rho_kgpm3)
+        got[k] = [out[LOADS_OUTPUTS.index(name)] for name in COMPARED]
+    points = receiver.points_T_m(pos, L)
+    distance = min_distance_to_segments(points.reshape(-1, 3), table.segments_m).reshape(n, -1).min(axis=1)
+    near = distance < 2.0 * float(table.meta["delta_m"])
+    groups = {"clear": inside & ~near, "near_core": inside & near, "outside_grid": ~inside}
+    diff = np.abs(got - want)
+    report = {"receiver": ac.name, "positions": n, "groups": {}}
+    for group, mask in groups.items():
+        entry = {"n": int(mask.sum())}
+        if mask.any():
+            for j, name in enumerate(COMPARED):
+                p50, p95, p99 = np.percentile(diff[mask, j], [50, 95, 99])
+                entry[name] = {"p50": float(p50), "p95": float(p95), "p99": float(p99), "max": float(diff[mask, j].max())}
+        report["groups"][group] = entry
+    report["max_abs"] = {name: float(np.abs(want[:, j]).max()) for j, name in enumerate(COMPARED)}
+    return report
+
+
+def coverage(table, receiver_path, scale=1.0, theta_rad=0.05) -> dict:
+    """How far the receiver's lattice reaches at the grid's edges: the CG positions it fits in, m.
+
+    For the receiver at pitch ``theta_rad``, level, the lattice's extent about its CG; the CG
+    ranges over which every point is inside the grid follow (tanker axes).
+    """
+    condition = flight_condition(table)
+    receiver = Receiver.from_file(receiver_path, condition.mach, scale=scale)
+    r_T = receiver.points_T_m(np.zeros((1, 3)), attitude_dcm(0.0, theta_rad, 0.0, 1))[0]
+    lo, hi = r_T.min(axis=0), r_T.max(axis=0)
+    bounds = table.bounds_m
+    return {"receiver": receiver.aircraft.name, "span_m": receiver.span_m,
+            "extent_T_m": [[float(a), float(b)] for a, b in zip(lo, hi)],
+            "cg_range_T_m": [[float(b[0] - a), float(b[1] - c)] for b, a, c in zip(bounds, lo, hi)],
+            "grid_T_m": [list(b) for b in bounds]}

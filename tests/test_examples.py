@@ -18,6 +18,8 @@ EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
 #: example file name -> (arguments, a line its output must contain); {table} and {out} are filled in
 SMALL_SETTINGS = {
     "fmpy_traverse.py": (["--table", "{table}", "--rows", "3"], "lateral traverse"),
+    # on the shipped table: the loads FMU needs the table's Mach number and density, which the stand-in lacks
+    "fmpy_loads.py": (["--rows", "3"], "the FMU's coefficients equal aarwake.runtime.loads"),
     # the example itself fails unless libcosim's outputs equal the package's to 1e-9
     "libcosim_cosim.py": (["--table", "{table}", "--points", "3"], "largest difference from aarwake.runtime.single_point"),
     "plot_wake.py": (["--table", "{table}", "--out-dir", "{out}"], "vertical_profile.png"),

@@ -204,7 +204,7 @@ class AARWakeLoads(Fmi2Slave):
         x, y, z, phi, theta, psi, p, q, r = inputs
         outputs, inside = self._loads.wake_increments(self._lattice, self._lookup, (x, y, z), phi, theta, psi,
                                                       (p, q, r), real[self._vr_V], real[self._vr_rho])
-        if not math.isfinite(math.fsum(outputs)):
+        if not math.isfinite(sum(outputs)):
             return f"non-finite outputs {outputs}"
         real[n_in:n_in + self._n_out] = outputs
         self.in_table = inside

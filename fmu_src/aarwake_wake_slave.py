@@ -25,13 +25,10 @@ Behaviour (docs/fmu.md has the full account):
 
 from __future__ import annotations
 
-import atexit
-import ctypes
 import hashlib
 import importlib
 import importlib.util
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -42,73 +39,6 @@ from pythonfmu.enums import Fmi2Status
 RUNTIME_DIR = "aarwake_fmu_runtime"
 #: the embedded table in the FMU's resources
 TABLE_FILE = "wake_table.npz"
-
-_KEEP_ALIVE_AFTER_FATAL = []
-#: the FMU binaries (resolved paths) to reset at exit if they are still loaded then
-_EXIT_GUARDED_BINARIES = []
-
-
-def guard_python_host_exit(resources):
-    """Keep pythonfmu 0.7.0's binary from corrupting a Python host's heap when the process exits.
-
-    The binary holds its interpreter state in a namespace-scope ``std::shared_ptr`` and resets
-    it from an ``__attribute__((destructor))`` function, ``finalizePythonInterpreter``. When
-    the library is unloaded by dlclose, the reset runs before the static destructor, which is
-    safe. But the first copy of the binary that a process loads carries C++ unique symbols,
-    which make it undeletable, so that copy is still loaded at ``exit()``, where the order is
-    the other way round: the exit handlers run the shared_ptr's static destructor (it frees the
-    state's 128-byte block), then the reset decrements a count inside the freed block
-    (valgrind: "Invalid read ... finalizePythonInterpreter ... block free'd in
-    __run_exit_handlers"). Usually the write lands on a free-list key and nothing shows;
-    sometimes glibc aborts the host after all its work is done ("corrupted double-linked
-    list", seen once in this project's CI).
-
-    The binary exports the reset. This records the path of this FMU's binary, and one
-    callback registered with Python's atexit (which a Python host runs before the C exit
-    handlers) calls the reset of every recorded binary that is still loaded then, so that
-    the static destructor finds an empty pointer. No handle is held in between: a copy the
-    host unloads (fmpy unloads it in freeInstance) is really unloaded and then skipped.
-    Instances still alive keep their own reference to the state, so nothing they use is
-    freed. Only on Linux, in a Python executable whose interpreter runs on the process's
-    main thread: where pythonfmu started the interpreter itself (a C host), it did so on a
-    worker thread, Python's atexit runs inside that very static destructor, and such a host
-    calls the reset itself before it exits, or ends with ``_exit`` (docs/fmu.md's C host). Never raises: the guard is an aid, and
-    instantiation must not fail for it.
-    """
-    try:
-        import threading
-
-        if not (sys.platform.startswith("linux") and getattr(sys, "orig_argv", None)
-                and threading.main_thread().native_id == os.getpid()):
-            return
-        for binary in (Path(resources).parent / "binaries" / "linux64").glob("*.so"):
-            path = str(binary.resolve())
-            if path not in _EXIT_GUARDED_BINARIES:
-                if not _EXIT_GUARDED_BINARIES:
-                    atexit.register(_reset_loaded_binaries)
-                _EXIT_GUARDED_BINARIES.append(path)
-    except Exception:  # noqa: BLE001 - see the docstring
-        pass
-
-
-def _reset_loaded_binaries():
-    """At exit: call finalizePythonInterpreter of each recorded binary still loaded (see above)."""
-    import _ctypes
-
-    for path in _EXIT_GUARDED_BINARIES:
-        try:
-            # RTLD_NOLOAD: a reference to a copy still loaded, never a fresh load
-            library = ctypes.CDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
-        except OSError:
-            continue  # unloaded by the host: its dlclose already ran the reset safely
-        try:
-            reset = library.finalizePythonInterpreter
-            reset.argtypes, reset.restype = [], None
-            reset()
-        except Exception:  # noqa: BLE001 - not a pythonfmu binary: nothing to reset
-            pass
-        finally:
-            _ctypes.dlclose(library._handle)  # give back the reference RTLD_NOLOAD took
 
 
 def load_runtime(resources):
@@ -132,7 +62,8 @@ def load_runtime(resources):
         except BaseException:
             del sys.modules[name]
             raise
-    return tuple(importlib.import_module(f"{name}.{module}") for module in ("table", "single_point", "variables"))
+    return tuple(importlib.import_module(f"{name}.{module}")
+                 for module in ("table", "single_point", "variables", "slave_support"))
 
 
 class AARWakeInitializationError(RuntimeError):
@@ -158,9 +89,11 @@ class AARWake(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        guard_python_host_exit(self.resources)
         try:
-            self._table_module, self._single_point, variables = load_runtime(self.resources)
+            self._table_module, self._single_point, variables, support = load_runtime(self.resources)
+            # shared with the loads FMU's slave: the exit guard, the registration, the failure paths
+            self._support = support
+            support.guard_python_host_exit(self.resources)
             self._embedded_table = str(Path(self.resources) / TABLE_FILE)
             # a broken embedded table fails instantiation: read its meta now (cheap, no grid arrays)
             meta = self._table_module.read_table_meta(self._embedded_table)
@@ -171,61 +104,15 @@ class AARWake(Fmi2Slave):
                 "rebuild it with 'python build_fmu.py'") from exc
         declared = variables.variables_of(variables.SINGLE_POINT_MODEL)
         starts = variables.start_values(declared, meta)
-        vr = variables.value_references(declared)
-        self._input_names = variables.names(declared, "input")
-        n_in, n_out = len(self._input_names), len(variables.names(declared, "output", "Real"))
-        # the step reads inputs and writes outputs as slices of one list: its layout must be the
-        # declaration's (inputs, then the Real outputs, then the rest)
-        if [vr[n] for n in self._input_names + variables.names(declared, "output", "Real")] != list(range(n_in + n_out)):
-            raise AARWakeInitializationError("AARWake: the declared variables are not inputs, then Real outputs")
-        self._n_in, self._n_out = n_in, n_out
-        self._vr_in_table, self._vr_V_tanker = vr["in_table"], vr["V_tanker"]
-        # every Real lives in this list at its value reference: one slice serves get/set of all
-        # inputs or all outputs, which keeps a co-simulation cycle a few microseconds
-        self._real = [None] * len(declared)
-        self.in_table = False
-        self.table = ""
-        self._V_tanker_set = False
-        for var in declared:
-            self._register(var, starts.get(var.name, 0.0))
-        self._input_vrs = list(range(n_in))
-        self._output_vrs = list(range(n_in, n_in + n_out))
+        # every Real lives in one list at its value reference (inputs, then the Real outputs): one
+        # slice serves get/set of all inputs or all outputs, which keeps a cycle a few microseconds
+        support.register_declared(self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability), variables,
+                                  declared, starts)
+        self._vr_in_table, self._vr_V_tanker = self._vr["in_table"], self._vr["V_tanker"]
         self._table = None
         self._was_inside = True
 
     # ------------------------------------------------------------------ variables
-    _CAUSALITY = {"input": Fmi2Causality.input, "output": Fmi2Causality.output,
-                  "parameter": Fmi2Causality.parameter}
-    # continuous is FMI's default: left unwritten, as pythonfmu does
-    _VARIABILITY = {"continuous": None, "discrete": Fmi2Variability.discrete, "fixed": Fmi2Variability.fixed}
-
-    def _register(self, var, start):
-        """Register one declared variable; Reals live in ``self._real`` at their value reference."""
-        causality, variability = self._CAUSALITY[var.causality], self._VARIABILITY[var.variability]
-        if var.type == "Boolean":
-            self.register_variable(Boolean(var.name, causality=causality, variability=variability,
-                                           description=var.description))
-            return
-        if var.type == "String":
-            self.register_variable(String(var.name, causality=causality, variability=variability,
-                                          description=var.description))
-            return
-        vr = len(self.vars)
-        real = self._real
-        real[vr] = start
-        on_set = self._mark_V_tanker_set if var.name == "V_tanker" else None
-
-        def setter(value, vr=vr):
-            real[vr] = value
-            if on_set is not None:
-                on_set()
-
-        self.register_variable(Real(var.name, causality=causality, description=var.description,
-                                    variability=variability, getter=lambda vr=vr: real[vr], setter=setter))
-
-    def _mark_V_tanker_set(self):
-        self._V_tanker_set = True
-
     def set_real(self, vrs, values):
         if vrs == self._input_vrs:  # the host's every-step call: one slice
             self._real[:self._n_in] = values
@@ -258,7 +145,7 @@ class AARWake(Fmi2Slave):
             self._table = self._table_module.load_table(path)
         except Exception as exc:
             return f"cannot use the wake table: {exc}"
-        if not self._V_tanker_set:
+        if "V_tanker" not in self._set_parameters:
             self._real[self._vr_V_tanker] = self._table.V_ref_mps
         V = self._real[self._vr_V_tanker]
         if not (isinstance(V, float) and math.isfinite(V) and V > 0.0):
@@ -283,24 +170,15 @@ class AARWake(Fmi2Slave):
         logger, so every message queued in this call moves into the exception's text, the
         queue is left empty, and the host gets one fmi2Fatal message with the whole reason.
         """
-        earlier = [message.msg for message in self.log_queue]
-        self.log_queue.clear()
-        text = f"AARWake '{self.instance_name}': initialization failed: {problem}"
-        if earlier:
-            text += " (logged before it in this call: " + "; ".join(earlier) + ")"
-        # pythonfmu 0.7.0's binary releases the instance, its class and its log queue once when an
-        # exception escapes and again in fmi2FreeInstance; one extra reference each keeps a host
-        # that frees the failed instance from crashing later (a few objects leak, on failure only)
-        _KEEP_ALIVE_AFTER_FATAL.extend((self, type(self), self.log_queue))
-        raise AARWakeInitializationError(text)
+        self._support.fail_initialization(self, "AARWake", problem, AARWakeInitializationError)
 
     def do_step(self, current_time, step_size):
         # The Reference-FMUs answer a step size <= 0 with an error; pythonfmu's do_step can only
         # say OK or Discard, so such a call is discarded with its reason logged.
-        if not (isinstance(step_size, (int, float)) and math.isfinite(step_size) and step_size > 0.0):
-            self.log(f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: the communication "
-                     f"step size must be a finite number > 0 s, got {step_size!r}; step discarded, outputs keep "
-                     "their last values", Fmi2Status.discard)
+        problem = self._support.step_size_problem(step_size)
+        if problem is not None:
+            self.log(f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; step "
+                     "discarded, outputs keep their last values", Fmi2Status.discard)
             return False
         try:
             problem = self._evaluate(current_time)
@@ -321,10 +199,9 @@ class AARWake(Fmi2Slave):
         n_in = self._n_in
         x, y, z, phi, theta, psi = real[:n_in]
         if not math.isfinite(x + y + z + phi + theta + psi):
-            bad = [f"{name} = {value!r}" for name, value in zip(self._input_names, real[:n_in])
-                   if not math.isfinite(value)]
-            if bad:  # (else the sum of finite inputs overflowed: they are usable)
-                return f"non-finite input {', '.join(bad)}"
+            problem = self._support.nonfinite_inputs(self._input_names, real[:n_in])
+            if problem is not None:  # (else the sum of finite inputs overflowed: they are usable)
+                return problem
         outputs, inside = self._single_point.single_point_floats(
             self._table, x, y, z, phi, theta, psi, real[self._vr_V_tanker])
         if not math.isfinite(sum(outputs)):

@@ -12,7 +12,6 @@ poking out of the grid. :func:`coverage` says how far a receiver's lattice reach
 from __future__ import annotations
 
 import csv
-from pathlib import Path
 
 import numpy as np
 

@@ -12,7 +12,7 @@ tanker speed V and density rho:
 
 1. the tanker-axes positions of the control points and the distinct force points;
 2. the wake velocity there: trilinear interpolation of the table's velocity only (the
-   table's own cell search and weights, :mod:`.table`), times V (:class:`VelocityLookup`);
+   table's clamp rule and corner weights, :mod:`.table`), times V (:class:`VelocityLookup`);
 3. the onset in body axes: L_RT (-V x_T + v_w) - omega x r (and the same without v_w);
 4. the circulation (one matrix product) and the Kutta-Joukowski force on every on-surface
    leg, the bound leg's velocity adding what the lattice induces there, the trailing legs
@@ -34,7 +34,7 @@ import numpy as np
 
 from .errors import AarwakeError
 from .frames import dcm_receiver_from_tanker
-from .table import _CORNERS, _cells, _corner_weights
+from .table import _CORNERS, _corner_weights
 
 __all__ = ["ReceiverLattice", "ReceiverResourceError", "VelocityLookup", "load_receiver", "receiver_from_arrays",
            "wake_increments", "LOADS_OUTPUTS", "RESOURCE_ARRAYS", "RESOURCE_FORMAT"]

@@ -45,8 +45,8 @@ class FmuInitializationError(RuntimeError):
         return str(self)
 
 
-def fail_initialization(slave, model, problem):
-    """Raise ``problem`` as the fmi2Fatal message of ``slave`` (an FMU named ``model``), whole.
+def fail_initialization(slave, model, problem, error=FmuInitializationError):
+    """Raise ``problem`` as the fmi2Fatal message of ``slave`` (an FMU named ``model``), whole, as ``error``.
 
     pythonfmu 0.7.0's binary, when a call raises, forwards the log queue with the exception still
     set, and depending on the Python version and the host's logger either the queued messages or
@@ -62,7 +62,7 @@ def fail_initialization(slave, model, problem):
     # the binary releases the instance, its class and its log queue once when an exception escapes
     # and again in fmi2FreeInstance; one extra reference each keeps the host from crashing later
     _KEEP_ALIVE_AFTER_FATAL.extend((slave, type(slave), slave.log_queue))
-    raise FmuInitializationError(text)
+    raise error(text)
 
 
 def step_size_problem(step_size):
@@ -74,7 +74,7 @@ def step_size_problem(step_size):
 
 def nonfinite_inputs(names, values):
     """None, or "non-finite input a = nan, ..." for the inputs that are not finite numbers."""
-    if math.isfinite(math.fsum(values)):
+    if math.isfinite(sum(values)):
         return None
     bad = [f"{name} = {value!r}" for name, value in zip(names, values) if not math.isfinite(value)]
     return f"non-finite input {', '.join(bad)}" if bad else None
@@ -135,12 +135,29 @@ def _setter(real, index, marks, name):
 def guard_python_host_exit(resources):
     """Keep pythonfmu 0.7.0's binary from corrupting a Python host's heap when the process exits.
 
-    The first copy of the binary a process loads cannot be unloaded (C++ unique symbols), so at
-    ``exit()`` its interpreter state's static destructor runs before its
-    ``finalizePythonInterpreter`` reset, which then writes into freed memory
-    (``fmu_src/aarwake_wake_slave.py``'s guard has the full account). One Python atexit callback
-    (run before the C exit handlers) calls the reset of every recorded binary still loaded then.
-    Only on Linux, with the interpreter on the process's main thread (a Python host). Never raises.
+    The binary holds its interpreter state in a namespace-scope ``std::shared_ptr`` and resets
+    it from an ``__attribute__((destructor))`` function, ``finalizePythonInterpreter``. When
+    the library is unloaded by dlclose, the reset runs before the static destructor, which is
+    safe. But the first copy of the binary that a process loads carries C++ unique symbols,
+    which make it undeletable, so that copy is still loaded at ``exit()``, where the order is
+    the other way round: the exit handlers run the shared_ptr's static destructor (it frees the
+    state's 128-byte block), then the reset decrements a count inside the freed block
+    (valgrind: "Invalid read ... finalizePythonInterpreter ... block free'd in
+    __run_exit_handlers"). Usually the write lands on a free-list key and nothing shows;
+    sometimes glibc aborts the host after all its work is done ("corrupted double-linked
+    list", seen once in this project's CI).
+
+    The binary exports the reset. This records the path of this FMU's binary, and one
+    callback registered with Python's atexit (which a Python host runs before the C exit
+    handlers) calls the reset of every recorded binary that is still loaded then, so that
+    the static destructor finds an empty pointer. No handle is held in between: a copy the
+    host unloads (fmpy unloads it in freeInstance) is really unloaded and then skipped.
+    Instances still alive keep their own reference to the state, so nothing they use is
+    freed. Only on Linux, in a Python executable whose interpreter runs on the process's
+    main thread: where pythonfmu started the interpreter itself (a C host), it did so on a
+    worker thread, Python's atexit runs inside that very static destructor, and such a host
+    calls the reset itself before it exits, or ends with ``_exit`` (docs/fmu.md's C host). Never raises: the guard is an aid, and
+    instantiation must not fail for it.
     """
     try:
         import threading

@@ -470,3 +470,12 @@ def test_build_fmu_command_line_builds_the_loads_fmu(tmp_path):
     bad = subprocess.run([sys.executable, str(script), "--receiver", str(tmp_path / "none.toml"), "-o", str(out)],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "none.toml" in bad.stderr and "no such file" in bad.stderr
+
+
+def test_aarwake_info_names_the_receiver_of_a_loads_fmu(fmus):
+    from aarwake.cli import describe_fmu
+
+    lines = describe_fmu(fmus["c130"])
+    receiver = [line for line in lines if line.startswith("receiver")]
+    assert receiver and "Hercules" in receiver[0] and "c130.toml, 142 panels" in receiver[0]
+    assert any("fmpy.validate_fmu: no problems" in line for line in lines)

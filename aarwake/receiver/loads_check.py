@@ -95,3 +95,36 @@ def coverage(table, receiver_path, scale=1.0, theta_rad=0.05) -> dict:
             "extent_T_m": [[float(a), float(b)] for a, b in zip(lo, hi)],
             "cg_range_T_m": [[float(b[0] - a), float(b[1] - c)] for b, a, c in zip(bounds, lo, hi)],
             "grid_T_m": [list(b) for b in bounds]}
+
+
+def trimmed_map(table, receiver_path, study_csv, criterion=0.001) -> dict:
+    """The study's map trimmed with the exact-in-table model (the loads FMU's), against the exact trim.
+
+    Each position of ``study_csv`` is trimmed (:func:`aarwake.receiver.trim.trim`, lift = weight,
+    bank and yaw zero) with :class:`aarwake.receiver.trim.TableWake` on ``table``, from the exact
+    model's trimmed pitch; its Cl is compared with the study's ``Cl_exact``. Returns, per region
+    of the study's ``region`` column and for all: positions, those with |dCl| over
+    ``criterion``, max |dCl|, max |dtheta| (deg), and how many had a lattice point outside the grid.
+    """
+    from .trim import TableWake, trim
+
+    condition = flight_condition(table)
+    receiver = Receiver.from_file(receiver_path, condition.mach)
+    with open(study_csv, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    pos = np.array([[float(r["x_m"]), float(r["y_m"]), float(r["z_m"])] for r in rows])
+    theta_exact = np.radians([float(r["theta_deg_exact"]) for r in rows])
+    cl_exact = np.array([float(r["Cl_exact"]) for r in rows])
+    regions = np.array([r["region"] for r in rows])
+    model = TableWake(receiver, table, condition.V_mps)
+    result = trim(receiver, model, pos, condition.rho_kgpm3, condition.q_Pa, theta0_rad=theta_exact)
+    dcl = np.abs(result.coefficients["Cl"] - cl_exact)
+    dtheta = np.degrees(np.abs(result.theta_rad - theta_exact))
+    report = {"receiver": receiver.aircraft.name, "table": str(table.source), "criterion": criterion, "regions": {}}
+    for region in [*dict.fromkeys(regions), "all"]:
+        mask = np.ones(len(rows), bool) if region == "all" else regions == region
+        report["regions"][region] = {"positions": int(mask.sum()), "over": int((dcl[mask] > criterion).sum()),
+                                     "max_abs_dCl": float(dcl[mask].max()),
+                                     "max_abs_dtheta_deg": float(dtheta[mask].max()),
+                                     "outside_grid": int((~model.inside[mask]).sum())}
+    return report

@@ -479,3 +479,24 @@ def test_aarwake_info_names_the_receiver_of_a_loads_fmu(fmus):
     receiver = [line for line in lines if line.startswith("receiver")]
     assert receiver and "Hercules" in receiver[0] and "c130.toml, 142 panels" in receiver[0]
     assert any("fmpy.validate_fmu: no problems" in line for line in lines)
+
+
+def test_rho_and_V_tanker_scale_the_loads_and_keep_the_coefficients(fmus, shipped):
+    state = [-44.55, 12.0, 2.0, 0.02, 0.06, -0.01, 0.0, 0.0, 0.0]
+    base = Slave(fmus["tornado"], "base").start(state)
+    rho0 = shipped.meta["rho_kgpm3"]
+    denser = Slave(fmus["tornado"], "denser").start(state, rho=2.0 * rho0)
+    faster = Slave(fmus["tornado"], "faster").start(state, V_tanker=1.005 * shipped.V_ref_mps)
+    a, b, c = base.outputs()[0], denser.outputs()[0], faster.outputs()[0]
+    for name in ("dF_x", "dF_y", "dF_z", "dM_x", "dM_y", "dM_z"):
+        assert b[name] == pytest.approx(2.0 * a[name], rel=1e-12)
+        # the wake's velocities scale with V_tanker like the stream's: the loads with V^2
+        assert c[name] == pytest.approx(1.005 ** 2 * a[name], rel=1e-10)
+    for name in ("dC_X", "dC_Y", "dC_Z", "dC_l", "dC_m", "dC_n", "dC_l_fin"):
+        assert b[name] == pytest.approx(a[name], rel=1e-12, abs=1e-15)
+        assert c[name] == pytest.approx(a[name], rel=1e-10, abs=1e-15)
+    assert not any("is not the table's V_ref" in m for _, m in faster.logs)
+    far = Slave(fmus["tornado"], "far").start(state, V_tanker=1.1 * shipped.V_ref_mps)
+    assert any(status == 1 and "is not the table's V_ref" in m for status, m in far.logs), far.logs
+    for s in (base, denser, faster, far):
+        s.close()

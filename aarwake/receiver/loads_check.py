@@ -128,3 +128,37 @@ def trimmed_map(table, receiver_path, study_csv, criterion=0.001) -> dict:
                                      "max_abs_dtheta_deg": float(dtheta[mask].max()),
                                      "outside_grid": int((~model.inside[mask]).sum())}
     return report
+
+
+def span_ratio_map(table, receiver_path, span_ratios=(0.3, 0.6, 0.91, 1.12), criterion=0.001) -> list:
+    """The study's span-ratio map trimmed with the exact model and with the exact-in-table model.
+
+    The positions of :func:`aarwake.receiver.study.span_ratio_study` (its default settings: one
+    span behind, 18 across y to 0.75 spans, at z = -4, 2, 8, 14 m), geometrically similar
+    receivers of the given span ratios (mass scaled with the area). Both trims use ``table``:
+    its segments for the exact model, its grid for the loads model. One row per ratio: positions,
+    those over ``criterion`` in |dCl| (loads - exact), max |dCl|, max |dtheta| (deg), positions
+    with a lattice point outside the grid.
+    """
+    from .study import StudySettings, map_positions
+    from .trim import ExactWake, TableWake, trim
+
+    condition = flight_condition(table)
+    settings = StudySettings()
+    pos = map_positions(table, settings.x_spans, settings.y_max_spans, settings.span_ratio_n_y,
+                        settings.span_ratio_heights_m)
+    base = Receiver.from_file(receiver_path, condition.mach)
+    rows = []
+    for ratio in span_ratios:
+        scale = ratio * table.span_m / base.span_m
+        receiver = Receiver.from_file(receiver_path, condition.mach, scale=scale)
+        exact = trim(receiver, ExactWake(receiver, table, condition.V_mps), pos, condition.rho_kgpm3, condition.q_Pa)
+        model = TableWake(receiver, table, condition.V_mps)
+        loads = trim(receiver, model, pos, condition.rho_kgpm3, condition.q_Pa, theta0_rad=exact.theta_rad)
+        dcl = np.abs(loads.coefficients["Cl"] - exact.coefficients["Cl"])
+        rows.append({"span_ratio": float(ratio), "span_m": receiver.span_m, "positions": int(pos.shape[0]),
+                     "over": int((dcl > criterion).sum()), "max_abs_dCl": float(dcl.max()),
+                     "max_abs_dtheta_deg": float(np.degrees(np.abs(loads.theta_rad - exact.theta_rad)).max()),
+                     "outside_grid": int((~model.inside).sum()),
+                     "max_abs_Cl_exact": float(np.abs(exact.coefficients["Cl"]).max())})
+    return rows

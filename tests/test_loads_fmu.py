@@ -225,7 +225,10 @@ def test_a_solid_body_rotation_gives_minus_the_rate_derivatives(omega_T, conditi
 
 
 def test_far_from_the_wake_the_increments_vanish(tmp_path, condition, tornado_lattice):
-    from aarwake.fmus.build import horseshoe_table
+    try:  # main moves the stand-in to aarwake.tanker.horseshoe
+        from aarwake.tanker.horseshoe import horseshoe_table
+    except ImportError:
+        from aarwake.fmus.build import horseshoe_table
 
     table = horseshoe_table(tmp_path / "wide.npz", spacing_m=4.0, y_range_m=(-400.0, 400.0),
                             z_range_m=(-40.0, 40.0), V_ref_mps=condition.V_mps)

@@ -503,3 +503,20 @@ def test_rho_and_V_tanker_scale_the_loads_and_keep_the_coefficients(fmus, shippe
     assert any(status == 1 and "is not the table's V_ref" in m for status, m in far.logs), far.logs
     for s in (base, denser, faster, far):
         s.close()
+
+
+def test_the_fmu_embeds_the_runtime_verbatim_and_its_slave_module_is_its_own(fmus):
+    import ast
+
+    from aarwake.fmus.build import runtime_modules
+
+    with zipfile.ZipFile(fmus["tornado"]) as zf:
+        assert zf.read("resources/slavemodule.txt").decode().strip() == "aarwake_loads_slave"
+        for module in runtime_modules():
+            embedded = zf.read(f"resources/aarwake_fmu_runtime/{module.name}")
+            assert embedded == module.read_bytes()
+            tree = ast.parse(embedded)
+            imported = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+            imported |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+            assert not imported & {"numba", "aarwake", "scipy", "pythonfmu"}, (module.name, imported)
+        assert {"resources/receiver_lattice.npz", "resources/wake_table.npz"} <= set(zf.namelist())

@@ -4,8 +4,10 @@ Coordinates here are in the geometry-file frame, which is AVL's: x aft, y starbo
 metres, origin at the wing apex (leading edge of the root chord). The lattice converts them
 to body axes (x forward, y starboard, z down) with (x, y, z) -> (-x, y, -z).
 
-A file looks like this (any other tables, e.g. [flight] or [wake], are kept in
-``Aircraft.extra`` for the tanker and receiver modules)::
+A file looks like this (a tanker file adds [flight], [wake] and [grid], which the tanker's
+modules read and pass as ``extra_tables``; they are kept in ``Aircraft.extra``). Every table,
+surface and section is checked for keys it does not know (:func:`aarwake.settings_check.check_keys`):
+a misspelt field is refused with the closest known name, never ignored::
 
     [aircraft]
     name = "Simple wing"
@@ -36,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 from ..errors import GeometryError
+from ..settings_check import check_keys
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -45,6 +48,11 @@ else:  # pragma: no cover - Python 3.10
 __all__ = ["GeometryError", "Section", "Surface", "Aircraft", "load_aircraft", "read_toml", "SURFACE_KINDS"]
 
 SURFACE_KINDS = ("wing", "tailplane", "fin")
+#: the keys an aircraft file may hold, table by table (what :func:`aircraft_from_dict` reads)
+AIRCRAFT_TABLES = ("aircraft", "surfaces")
+AIRCRAFT_FIELDS = ("name", "S_ref_m2", "c_ref_m", "b_ref_m", "ref_point_m", "mass_kg", "cg_m")
+SURFACE_FIELDS = ("name", "kind", "n_span", "n_chord", "mirror", "sections")
+SECTION_FIELDS = ("le_m", "chord_m", "incidence_deg")
 
 
 @dataclass(frozen=True)
@@ -179,22 +187,35 @@ def _get(table, key, where, kind=None, default=...):
     return value
 
 
-def aircraft_from_dict(doc: dict, source="<memory>") -> Aircraft:
-    """Build and validate an :class:`Aircraft` from a parsed TOML document."""
-    where = f"aircraft file {source}"
-    if "aircraft" not in doc:
+def aircraft_from_dict(doc: dict, source="<memory>", extra_tables=(), what="aircraft file") -> Aircraft:
+    """Build and validate an :class:`Aircraft` from a parsed TOML document.
+
+    ``extra_tables``: the top-level tables besides [aircraft] and [[surfaces]] that the caller
+    reads itself (a tanker's [flight], [wake], [grid]); any other is refused as unknown.
+    """
+    where = f"{what} {source}"
+    check_keys(doc, AIRCRAFT_TABLES + tuple(extra_tables), where, GeometryError, "table")
+    if not isinstance(doc.get("aircraft"), dict):
         raise GeometryError(f"{where}: missing table [aircraft]")
     a = doc["aircraft"]
     wa = f"{where}: [aircraft]"
+    check_keys(a, AIRCRAFT_FIELDS, wa, GeometryError)
     surfaces = []
     raw_surfaces = doc.get("surfaces")
     if not isinstance(raw_surfaces, list) or not raw_surfaces:
         raise GeometryError(f"{where}: missing [[surfaces]] (at least one lifting surface)")
     for k, s in enumerate(raw_surfaces):
         ws = f"{where}: surfaces[{k}]"
+        if not isinstance(s, dict):
+            raise GeometryError(f"{ws}: must be a table ([[surfaces]]), got {s!r}")
+        check_keys(s, SURFACE_FIELDS, ws, GeometryError)
         raw_sections = _get(s, "sections", ws)
         if not isinstance(raw_sections, list):
             raise GeometryError(f"{ws}: field 'sections' must be a list of sections")
+        for j, sec in enumerate(raw_sections):
+            if not isinstance(sec, dict):
+                raise GeometryError(f"{ws}.sections[{j}]: must be a table {{le_m = ..., chord_m = ...}}, got {sec!r}")
+            check_keys(sec, SECTION_FIELDS, f"{ws}.sections[{j}]", GeometryError)
         sections = tuple(
             Section(_get(sec, "le_m", f"{ws}.sections[{j}]", "vec3"),
                     _get(sec, "chord_m", f"{ws}.sections[{j}]", float),

@@ -31,12 +31,21 @@ from ..lattice.forces import stability_axes, stability_coefficients
 from ..lattice.geometry import aircraft_from_dict, read_toml, tomllib  # noqa: F401 (tomllib: tomli on 3.10)
 from ..lattice.system import LatticeTooLargeError, freestream_onset
 from ..errors import TankerError
+from ..settings_check import check_keys
 
 __all__ = ["TankerError", "TankerFile", "TankerFlight", "TankerSolution", "load_tanker",
            "planform_sections", "isa_atmosphere", "solve_tanker"]
 
 
 # ---------------------------------------------------------------------------------- file
+#: the keys a tanker file may hold, table by table (checked by aarwake.settings_check); [wake]
+#: and [grid] have their fields in aarwake.tanker.tablegen's settings classes
+TANKER_TABLES = ("planform", "flight", "wake", "grid", "aircraft", "surfaces")
+PLANFORM_FIELDS = ("name", "span_m", "area_m2", "sweep_quarter_chord_deg", "taper", "dihedral_deg", "kink_y_m",
+                   "root_incidence_deg", "tip_incidence_deg", "n_span_per_side", "n_chord")
+FLIGHT_FIELDS = ("mach", "CL", "altitude_m")
+
+
 def _number(table, key, where, *, positive=False, minimum=None, maximum=None, default=...):
     if key not in table:
         if default is not ...:
@@ -127,6 +136,7 @@ def planform_sections(span_m, area_m2, sweep_quarter_chord_deg, taper, dihedral_
 def _planform_aircraft(doc, where, source):
     p = _table(doc, "planform", where)
     wp = f"{where}: [planform]"
+    check_keys(p, PLANFORM_FIELDS, wp, TankerError)
     name = p.get("name", "tanker")
     if not isinstance(name, str):
         raise TankerError(f"{wp}: field 'name' must be a string, got {name!r}")
@@ -176,14 +186,20 @@ class TankerFile:
 def tanker_from_dict(doc: dict, source="<memory>") -> TankerFile:
     """Build a :class:`TankerFile` from a parsed TOML document (errors name field and file)."""
     where = f"tanker file {source}"
+    check_keys(doc, TANKER_TABLES, where, TankerError, "table")
+    if "planform" in doc and ("surfaces" in doc or "aircraft" in doc):
+        # one of the two wings would be ignored without a word
+        raise TankerError(f"{where}: gives both [planform] and [aircraft]/[[surfaces]]; give one wing: "
+                          "remove [planform] or remove [aircraft] and [[surfaces]]")
     if "planform" in doc:
         aircraft = _planform_aircraft(doc, where, source)
     elif "surfaces" in doc:
-        aircraft = aircraft_from_dict(doc, source)
+        aircraft = aircraft_from_dict(doc, source, extra_tables=("flight", "wake", "grid"), what="tanker file")
     else:
         raise TankerError(f"{where}: missing table [planform] (or [aircraft] with [[surfaces]])")
     f = _table(doc, "flight", where)
     wf = f"{where}: [flight]"
+    check_keys(f, FLIGHT_FIELDS, wf, TankerError)
     mach = _number(f, "mach", wf, minimum=0.0)
     if not mach < 0.95:
         raise TankerError(f"{wf}: field 'mach' must be below 0.95 (Prandtl-Glauert), got {mach}")

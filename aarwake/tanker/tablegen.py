@@ -49,9 +49,11 @@ from ..lattice.system import SYSTEM_BYTES_PER_PANEL2
 from .rollup import RolledUpWake, line_vortex_strengths, march_wake
 from ..runtime.table import WakeTable
 from ..shipped import default_table_path
-from .model import TankerError, TankerFile, TankerSolution, load_tanker, read_toml_document, solve_tanker, tanker_from_dict
+from .model import (FLIGHT_FIELDS, PLANFORM_FIELDS, TANKER_TABLES, TankerError, TankerFile, TankerSolution,
+                    load_tanker, read_toml_document, solve_tanker, tanker_from_dict)
 from ..shipped import default_tanker_path
 from ..files import save_table
+from ..settings_check import check_keys
 
 __all__ = ["WakeSettings", "GridSettings", "read_settings", "CostLimits", "CostEstimate", "estimate_cost",
            "check_cost", "compute_wake", "design_grid", "sample_grid",
@@ -115,10 +117,7 @@ def read_settings(tanker: TankerFile):
     for name, raw, cls in (("wake", raw_w, WakeSettings), ("grid", raw_g, GridSettings)):
         if not isinstance(raw, dict):
             raise TankerError(f"{where}: [{name}] must be a table")
-        unknown = sorted(set(raw) - set(cls.__dataclass_fields__))
-        if unknown:
-            raise TankerError(f"{where}: [{name}] has unknown field(s) {', '.join(unknown)}; "
-                              f"known: {', '.join(cls.__dataclass_fields__)}")
+        check_keys(raw, cls.__dataclass_fields__, f"{where}: [{name}]", TankerError)
     dw, dg = WakeSettings(), GridSettings()
     ww, wg = f"{where}: [wake]", f"{where}: [grid]"
     wake = WakeSettings(**{k: _positive(raw_w, k, ww, getattr(dw, k)) for k in WakeSettings.__dataclass_fields__})
@@ -560,6 +559,14 @@ def build_table(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSetti
     return table
 
 
+def override_schema() -> dict:
+    """The tables ``--set`` may change and their known fields (a list of surfaces cannot be overridden)."""
+    from ..lattice.geometry import AIRCRAFT_FIELDS
+
+    return {"planform": PLANFORM_FIELDS, "flight": FLIGHT_FIELDS, "wake": tuple(WakeSettings.__dataclass_fields__),
+            "grid": tuple(GridSettings.__dataclass_fields__), "aircraft": AIRCRAFT_FIELDS}
+
+
 def read_tanker(path, overrides=None) -> TankerFile:
     """Load a tanker file with ``overrides`` ({table: {field: value}}) merged over its tables."""
     path = Path(path)
@@ -567,9 +574,13 @@ def read_tanker(path, overrides=None) -> TankerFile:
         return load_tanker(path)
     load_tanker(path)  # the file itself must be valid (same errors as without overrides)
     doc = copy.deepcopy(read_toml_document(path))
+    schema = override_schema()
+    where = f"--set for tanker file {path}"
+    check_keys(overrides, [k for k in TANKER_TABLES if k in schema], where, TankerError, "table")
     for section, values in overrides.items():
         if not isinstance(values, dict):
             raise TankerError(f"override for [{section}] must be a table of field = value, got {values!r}")
+        check_keys(values, schema[section], f"{where}: [{section}]", TankerError)
         doc.setdefault(section, {}).update(values)
     return tanker_from_dict(doc, f"{path} (with overrides {json.dumps(overrides, sort_keys=True)})")
 

@@ -103,11 +103,12 @@ def _human_size(n_bytes):
 # ---------------------------------------------------------------------------------- regenerate
 def _cmd_regenerate(args):
     from .shipped import default_tanker_path
-    from .shipped import default_table_path
 
     tanker = _existing_file(args.tanker or default_tanker_path(), "tanker file",
                             "copy aarwake/aircraft/vc10.toml, edit it and give its path with --tanker")
-    out = _out_file(args.output or default_table_path(), ".npz", "output table")
+    out = None if args.output is None else _out_file(args.output, ".npz", "output table")
+    if out is None:
+        _writable_dir(Path.cwd(), "the current directory (where a table without -o goes)")
     if args.accuracy < 0:
         raise UsageError(f"--accuracy must be >= 0 points, got {args.accuracy}")
     for flag, value in (("--max-minutes", args.max_minutes), ("--max-memory-gb", args.max_memory_gb)):
@@ -119,7 +120,8 @@ def _cmd_regenerate(args):
     limits = tablegen.CostLimits(d.max_minutes if args.max_minutes is None else args.max_minutes,
                                  d.max_memory_gb if args.max_memory_gb is None else args.max_memory_gb)
     table = tablegen.regenerate(tanker, out, tablegen.parse_overrides(args.set), progress=not args.quiet,
-                                accuracy_points=args.accuracy, limits=limits)
+                                accuracy_points=args.accuracy, limits=limits, force=args.force)
+    out = Path(table.source)
     nx, ny, nz = table.shape
     print(f"wrote {out}: grid {nx} x {ny} x {nz}, {table.segments_m.shape[0]} segments, "
           f"{_human_size(out.stat().st_size)}")
@@ -135,8 +137,11 @@ def _cmd_regenerate(args):
 def _cmd_build_fmu(args):
     from .fmus.build import build_fmu, default_fmu_path
 
+    from .files import refuse_existing
+
     table = _table_path(args.table)
     out = _out_file(args.output or default_fmu_path(), ".fmu", "output FMU")
+    refuse_existing([out], args.force)
     build_fmu(table, out, quiet=False)
     return 0
 
@@ -202,6 +207,11 @@ def _cmd_study(args):
     if args.fmu is not None:
         _existing_file(args.fmu, "FMU", "build it with 'aarwake build-fmu' or leave --fmu out")
     no_span_ratio = args.no_span_ratio or (args.quick and _QUICK_STUDY["no_span_ratio"])
+    from .files import refuse_existing
+
+    made = ["study.csv", "study.json", "fig4_rolling_moment.png", "dCl_map.png"]
+    made += [] if no_span_ratio else ["span_ratio.csv", "span_ratio.png"]
+    refuse_existing([out_dir / name for name in made], args.force)
     from .receiver.study import CRITERION_CL, run_study  # numba and the receiver model: only for this subcommand
 
     doc = run_study(table, receiver, out_dir, settings, span_ratio=not no_span_ratio)
@@ -235,6 +245,14 @@ def _cmd_plot(args):
     out_dir = _writable_dir(args.out_dir, "output folder")
     x_spans = -abs(_finite(args.x_spans, "--x-spans"))
     from . import plots
+    from .files import refuse_existing
+
+    names = [plots.WAKE_PLOTS[w][1] for w in which if w in plots.WAKE_PLOTS]
+    names += [name for w, name in (("span-loading", "span_loading.png"), ("axes", "axes_and_signs.png")) if w in which]
+    if "study" in which and Path(args.study_dir).resolve() != out_dir.resolve():
+        names += ["fig4_rolling_moment.png", "dCl_map.png", "span_ratio.png"]
+    # the study's own figures in --study-dir are redrawn there: the study made them
+    refuse_existing([out_dir / name for name in names], args.force)
 
     written = []
     wake = [w for w in which if w in plots.WAKE_PLOTS]
@@ -461,7 +479,11 @@ def _cmd_demo(args):
     x = -abs(_finite(args.x_spans, "--x-spans")) * b
     z = 0.1 * b if args.z is None else _finite(args.z, "--z")
     y_max = abs(_finite(args.y_max_spans, "--y-max-spans")) * b
-    if args.rebuild or not _fmu_is_current(fmu_path, table_path):
+    rebuild = args.rebuild or not _fmu_is_current(fmu_path, table_path)
+    from .files import refuse_existing
+
+    refuse_existing([png] + ([fmu_path] if rebuild else []), args.force)
+    if rebuild:
         from .fmus.build import build_fmu
 
         print(f"building {fmu_path} from {table_path} ...")
@@ -524,7 +546,14 @@ def build_parser() -> argparse.ArgumentParser:
                        "the induced velocity and its gradient on a grid into a .npz table (written atomically).")
     p.add_argument("--tanker", metavar="TOML", help="tanker file (default: the shipped aarwake/aircraft/vc10.toml)")
     p.add_argument("-o", "--output", metavar="NPZ",
-                   help="table to write (default: the shipped wake_tables/vc10_m0544_cl0335.npz)")
+                   help="table to write (default: in the current directory, named after the tanker file and the "
+                   "condition used: <tanker file stem>_m<1000 M>_cl<1000 CL>.npz, four digits each, e.g. "
+                   "vc10_m0500_cl0420.npz for --set flight.mach=0.5 --set flight.CL=0.42; never into the package "
+                   "or wake_tables/). The shipped table is updated with "
+                   "-o wake_tables/vc10_m0544_cl0335.npz --force")
+    p.add_argument("--force", action="store_true",
+                   help="replace the output table if it exists (without it an existing file is refused, "
+                   "before any work)")
     p.add_argument("--set", action="append", metavar="TABLE.FIELD=VALUE",
                    help="override a field of the tanker file for this run (repeatable), e.g. "
                    "--set wake.rollup_spans=3 --set grid.h_fine_y_m=0.6")
@@ -547,6 +576,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "'python build_fmu.py'.")
     _add_table_option(p, "wake table to embed")
     p.add_argument("-o", "--output", metavar="FMU", help="FMU to write (default: build/AARWake.fmu)")
+    p.add_argument("--force", action="store_true", help="replace the output FMU if it exists "
+                   "(FMUs and plots under the current directory's build/ folder are build outputs and are replaced without it)")
     p.set_defaults(func=_cmd_build_fmu)
 
     from .receiver.study import StudySettings  # numpy only: its defaults are the help's
@@ -575,6 +606,9 @@ def build_parser() -> argparse.ArgumentParser:
                    f"in-process (direct) (default {study_d.single_point})")
     p.add_argument("--fmu", metavar="FMU", help="the FMU for --single-point fmu (default: built from --table "
                    "into a temporary folder for the run, about 2 s)")
+    p.add_argument("--force", action="store_true",
+                   help="replace study.csv, study.json, span_ratio.csv and the plots in the output folder if they "
+                   "exist (without it an existing one is refused before any work)")
     p.set_defaults(func=_cmd_study)
 
     p = sub.add_parser("plot", help="PNG plots of the wake, the axes drawing and the study's figures",
@@ -595,6 +629,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--study-dir", default="study", metavar="DIR",
                    help="for 'study': the folder of an 'aarwake study' run; its plots are redrawn there "
                    "(default: study)")
+    p.add_argument("--force", action="store_true",
+                   help="replace PNG files of these names in --out-dir if they exist (without it an existing one is "
+                   "refused before any work); the study's own figures in --study-dir are redrawn regardless")
     p.set_defaults(func=_cmd_plot)
 
     p = sub.add_parser("info", help="what a table (.npz) or an FMU (.fmu) holds",
@@ -626,6 +663,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--points", type=int, default=31, metavar="N", help="number of co-simulation steps (default 31)")
     p.add_argument("--step", type=float, default=0.1, metavar="S", help="communication step, s (default 0.1)")
     p.add_argument("--rebuild", action="store_true", help="rebuild the FMU even if it is current")
+    p.add_argument("--force", action="store_true", help="replace the plot, and the FMU when it is (re)built, if they "
+                   "exist (FMUs and plots under the current directory's build/ folder are build outputs and are replaced without it)")
     p.set_defaults(func=_cmd_demo)
     return ap
 

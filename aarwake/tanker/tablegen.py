@@ -52,13 +52,14 @@ from ..shipped import default_table_path
 from .model import (FLIGHT_FIELDS, PLANFORM_FIELDS, TANKER_TABLES, TankerError, TankerFile, TankerSolution,
                     load_tanker, read_toml_document, solve_tanker, tanker_from_dict)
 from ..shipped import default_tanker_path
-from ..files import save_table
+from ..files import refuse_existing, save_table
+from ..runtime.naming import table_file_name
 from ..settings_check import check_keys
 
 __all__ = ["WakeSettings", "GridSettings", "read_settings", "CostLimits", "CostEstimate", "estimate_cost",
            "check_cost", "compute_wake", "design_grid", "sample_grid",
            "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "parse_overrides",
-           "graded_axis", "default_roll_arm_m"]
+           "graded_axis", "default_roll_arm_m", "default_output_path", "override_schema", "announce_compilation"]
 
 
 # ---------------------------------------------------------------------------------- settings
@@ -384,6 +385,43 @@ def compute_wake(tanker: TankerFile, wake_settings: WakeSettings, progress=True)
     return WakeModel(sol, wake, wake_settings, {"lattice": t1 - t0, "rollup": t2 - t1})
 
 
+def _cold_kernels():
+    """The numba kernels of a regeneration that have no usable cached machine code (names), and the
+    cache folder; a numba that hides its cache's layout gives (None, None): unknown."""
+    from .. import kernel
+
+    try:
+        cold, folder = [], None
+        for disp in (kernel.influence_matrix, kernel.row_segment_velocity, kernel.segment_velocity,
+                     kernel.segment_velocity_gradient, _min_distance):
+            cache_file = disp._cache._cache_file
+            folder = folder or cache_file._cache_path
+            # an index whose source stamp no longer matches loads as empty: that is cold too
+            if not cache_file._load_index():
+                cold.append(disp.__name__)
+        return cold, folder
+    except Exception:  # noqa: BLE001 - numba's private cache API moved: say so less precisely
+        return None, None
+
+
+def announce_compilation(stream=None):
+    """Say on stderr that the numba kernels are being compiled, when their cache is cold.
+
+    A first run (or a new numba, or NUMBA_CACHE_DIR pointing elsewhere) compiles them before its
+    first steps, which adds tens of seconds to a run (docs/tanker_wake.md, "Speed"); without a
+    word the progress bars would sit still. Returns the names of the cold kernels (None: unknown).
+    """
+    stream = sys.stderr if stream is None else stream
+    cold, folder = _cold_kernels()
+    if cold is None:
+        print("compiling the numba kernels if this is the first run (their code is cached afterwards)...",
+              file=stream, flush=True)
+    elif cold:
+        print(f"compiling the numba kernels (first run only; cached afterwards in {folder}): "
+              f"{', '.join(cold)}; the first steps wait for it...", file=stream, flush=True)
+    return cold
+
+
 def _bar(total, desc, progress):
     if not progress:
         return None
@@ -585,12 +623,34 @@ def read_tanker(path, overrides=None) -> TankerFile:
     return tanker_from_dict(doc, f"{path} (with overrides {json.dumps(overrides, sort_keys=True)})")
 
 
+def default_output_path(geometry_path, tanker: TankerFile) -> Path:
+    """Where :func:`regenerate` writes without ``out_path``: the current directory, under the name
+    :func:`aarwake.runtime.naming.table_file_name` makes from the tanker file's stem and the
+    condition used (overrides included), e.g. ``vc10_m0500_cl0420.npz``.
+
+    Never the shipped table's folder nor the package: run from there, it raises
+    :class:`TankerError` asking for an explicit path.
+    """
+    out = Path.cwd() / table_file_name(Path(geometry_path).stem, tanker.flight.mach, tanker.flight.CL)
+    here = Path.cwd().resolve()
+    for protected in (default_table_path().resolve().parent, Path(__file__).resolve().parents[1]):
+        if here == protected or protected in here.parents:
+            raise TankerError(f"the current directory {here} is inside {protected}, where a regeneration without "
+                              "-o would add a table to the shipped files; run it from another folder or give -o "
+                              "PATH (and --force to replace an existing table)")
+    return out
+
+
 def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True, accuracy_points=10_000, roll_arm_m=None,
-               limits=CostLimits()) -> WakeTable:
+               limits=CostLimits(), force=False) -> WakeTable:
     """Regenerate a wake table from a tanker file and write it atomically to ``out_path``.
 
-    ``geometry_path`` defaults to the shipped VC10 file, ``out_path`` to the shipped table's
-    path. ``overrides`` ({"wake": {...}, "grid": {...}, "planform": {...}, "flight": {...}})
+    ``geometry_path`` defaults to the shipped VC10 file; ``out_path`` to
+    :func:`default_output_path` (the current directory, a name stating the tanker file and
+    the condition). A file already at the output path is replaced only with ``force``
+    (:class:`~aarwake.errors.UsageError` otherwise, before any work): the shipped table is
+    updated by ``aarwake regenerate -o wake_tables/vc10_m0544_cl0335.npz --force``.
+    The table's ``source`` is the path written. ``overrides`` ({"wake": {...}, "grid": {...}, "planform": {...}, "flight": {...}})
     replace fields of the file for this run (e.g. a coarser grid in tests); they are recorded
     in meta. ``accuracy_points`` random points (0: none) check the interpolated table against
     the direct kernel sum (:func:`accuracy_report`); the report goes into meta["accuracy"].
@@ -599,10 +659,13 @@ def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True,
     at the end, complete (a temporary file renamed over the target).
     """
     geometry_path = default_tanker_path() if geometry_path is None else Path(geometry_path)
-    out_path = default_table_path() if out_path is None else Path(out_path)
     tanker = read_tanker(geometry_path, overrides)
     wake_settings, grid = read_settings(tanker)
+    out_path = default_output_path(geometry_path, tanker) if out_path is None else Path(out_path)
+    refuse_existing([out_path], force)
     check_cost(tanker, wake_settings, grid, limits, accuracy_points)
+    if progress:
+        announce_compilation()
     t0 = time.perf_counter()
     table = build_table(tanker, wake_settings, grid, progress, source=str(out_path))
     table.meta["overrides"] = overrides or {}
@@ -611,7 +674,7 @@ def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True,
         table.meta["accuracy"], _ = accuracy_report(table, accuracy_points, roll_arm_m=roll_arm_m)
         table.timings_s["accuracy"] = time.perf_counter() - ta
     t1 = time.perf_counter()
-    save_table(table, out_path)
+    save_table(table, out_path, overwrite=force)
     table.timings_s["write"] = time.perf_counter() - t1
     table.timings_s["total"] = time.perf_counter() - t0
     return table

@@ -308,8 +308,13 @@ def _format_accuracy(report):
     return "\n".join(lines)
 
 
-def describe_table(table_path, meta=None, size_bytes=None):
-    """Human-readable lines about a wake table: flight condition, grid, extent, size, accuracy."""
+def describe_table(table_path, meta=None, size_bytes=None, name=None):
+    """Human-readable lines about a wake table: flight condition, grid, extent, size, accuracy.
+
+    ``name`` is the file name to check against meta's condition (default the path's; an FMU's
+    embedded table is checked under the name it was built from). A disagreement is a warning line.
+    """
+    from .runtime.naming import name_disagreement
     from .runtime.table import load_table
 
     import numpy as np
@@ -327,6 +332,9 @@ def describe_table(table_path, meta=None, size_bytes=None):
         if key in m:
             cond.append(f"{label} {fmt.format(float(m[key]))}")
     lines.append("flight      " + ", ".join(cond))
+    problem = name_disagreement(Path(table_path).name if name is None else name, m)
+    if problem is not None:
+        lines.append(f"WARNING     {problem}")
     model = []
     for key, label in (("n_spanwise", "spanwise"), ("n_chordwise", "chordwise"), ("n_line_vortices", "line vortices")):
         if key in m:
@@ -392,11 +400,17 @@ def describe_fmu(fmu_path):
                     return lines
                 zf.extract("resources/wake_table.npz", tmp)
                 info = zf.infolist()[names.index("resources/wake_table.npz")]
+                try:
+                    built_from = Path(json.loads(zf.read("resources/aarwake_fmu_build.json"))["table_source"])
+                except (KeyError, ValueError):
+                    built_from = None
         except zipfile.BadZipFile as exc:
             raise UsageError(f"{fmu_path} is not a zip archive ({exc}); build one with 'aarwake build-fmu'") from None
-        lines.append("embedded table (resources/wake_table.npz):")
+        lines.append("embedded table (resources/wake_table.npz"
+                     + (f", built from {built_from}):" if built_from is not None else "):"))
         lines += ["  " + line for line in describe_table(Path(tmp) / "resources" / "wake_table.npz",
-                                                         size_bytes=info.file_size)[1:]]
+                                                         size_bytes=info.file_size,
+                                                         name=None if built_from is None else built_from.name)[1:]]
     return lines
 
 

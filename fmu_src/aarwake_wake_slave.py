@@ -20,7 +20,11 @@ Behaviour (docs/fmu.md has the full account):
 - a non-finite input makes doStep return Discard with a logged reason, the outputs keeping
   their last (finite) values; no Python exception escapes from a step;
 - outside the table's grid the position is clamped to the grid's box, ``in_table`` is false,
-  and one warning is logged per excursion (at its first step), not one per step.
+  and one warning is logged per excursion (at its first step), not one per step;
+- a Python without numpy fails instantiation with a message naming that Python and the fix
+  (:func:`missing_module_message`), not with advice to rebuild an FMU that is fine;
+- at initialization a V_tanker more than 10 % from the table's V_ref, and a table whose file
+  name states another condition than its meta, are logged as warnings (:func:`speed_warning`).
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ import ctypes
 import hashlib
 import importlib
 import importlib.util
+import json
 import math
 import os
 import sys
@@ -135,6 +140,57 @@ def load_runtime(resources):
     return tuple(importlib.import_module(f"{name}.{module}") for module in ("table", "single_point", "variables"))
 
 
+#: how far (fraction) V_tanker may be from the table's V_ref before the Mach mismatch is warned about
+SPEED_TOLERANCE = 0.10
+
+
+def missing_module_message(instance_name, exc):
+    """The instantiation message for an ImportError while loading the runtime: which Python, and the fix.
+
+    The FMU's binary runs whatever Python the host process provides (the host's own, or the
+    libpython it loaded with PYTHONHOME); when that one lacks numpy the FMU is fine and the
+    fix is the host's Python, so the message names it as the slave sees it.
+    """
+    module = getattr(exc, "name", None) or "a module"
+    return (f"AARWake '{instance_name}': instantiation failed: the Python this FMU runs in cannot import {module} "
+            f"({exc}); the FMU is not damaged. That Python is sys.executable = {sys.executable!r}, "
+            f"Python {sys.version.split()[0]}, sys.prefix = {sys.prefix!r}. Install {module} into it "
+            f"('{sys.executable or 'python3'} -m pip install {module if module != 'a module' else 'numpy'}'), or "
+            "start the host with PYTHONHOME set to a Python installation that has numpy and, when numpy lives in "
+            "a virtual environment, PYTHONPATH set to that environment's site-packages folder (docs/fmu.md, "
+            "'Troubleshooting')")
+
+
+def speed_warning(instance_name, V_mps, meta):
+    """A warning when V_tanker is more than :data:`SPEED_TOLERANCE` from the table's V_ref, else None.
+
+    Velocities scale with V_tanker / V_ref exactly only at the table's Mach and CL; far from
+    V_ref the table's wake belongs to another flight condition (V_tanker = 320 typed in knots
+    would put an M 0.544 table at about M 0.97).
+    """
+    V_ref = float(meta["V_ref_mps"])
+    ratio = V_mps / V_ref
+    if abs(ratio - 1.0) <= SPEED_TOLERANCE:
+        return None
+    text = (f"AARWake '{instance_name}' at initialization: V_tanker = {V_mps:g} m/s is {100 * (ratio - 1):+.0f} % "
+            f"from the table's V_ref = {V_ref:g} m/s (more than {100 * SPEED_TOLERANCE:g} %; is it in m/s, not "
+            "knots?)")
+    try:
+        mach, CL = float(meta["mach"]), float(meta["CL"])
+    except (KeyError, TypeError, ValueError):
+        return text + ": the table's Mach no longer matches the speed; regenerate a table for this speed"
+    mach_now, CL_now = mach * ratio, CL / (ratio * ratio)
+    text += (f": the table was made at M {mach:g}, CL {CL:g}, and at this speed at the table's altitude the tanker "
+             f"flies at M {mach_now:.3f} (CL {CL_now:.3f} at the same weight); the outputs keep the table's "
+             "Mach and CL, scaled by V_tanker / V_ref. ")
+    if mach_now < 0.95:
+        text += (f"For this speed regenerate a table (aarwake regenerate --set flight.mach={mach_now:.3f} "
+                 f"--set flight.CL={CL_now:.3f}) and give it as the 'table' parameter")
+    else:
+        text += "No table can be made there (the model needs M < 0.95): check the value and its unit"
+    return text
+
+
 class AARWakeInitializationError(RuntimeError):
     """Instantiation or initialization failed; the message names the file or value and the problem.
 
@@ -161,6 +217,15 @@ class AARWake(Fmi2Slave):
         guard_python_host_exit(self.resources)
         try:
             self._table_module, self._single_point, variables = load_runtime(self.resources)
+            self._naming = importlib.import_module(self._table_module.__name__.rpartition(".")[0] + ".naming")
+        except ImportError as exc:
+            # numpy (or another module) missing from the host's Python: the FMU is fine
+            raise AARWakeInitializationError(missing_module_message(self.instance_name, exc)) from exc
+        except Exception as exc:
+            raise AARWakeInitializationError(
+                f"AARWake '{self.instance_name}': instantiation failed: {exc}; the FMU's runtime could not be "
+                "loaded: rebuild it with 'python build_fmu.py'") from exc
+        try:
             self._embedded_table = str(Path(self.resources) / TABLE_FILE)
             # a broken embedded table fails instantiation: read its meta now (cheap, no grid arrays)
             meta = self._table_module.read_table_meta(self._embedded_table)
@@ -263,10 +328,31 @@ class AARWake(Fmi2Slave):
         V = self._real[self._vr_V_tanker]
         if not (isinstance(V, float) and math.isfinite(V) and V > 0.0):
             return f"V_tanker must be a positive finite speed in m/s, got {V!r}"
+        for warning in (speed_warning(self.instance_name, V, self._table.meta), self._name_warning(path)):
+            if warning is not None:
+                self.log(warning, Fmi2Status.warning)
         problem = self._evaluate(None)
         if problem is not None:
             return f"{problem} (the initial inputs and outputs must be finite)"
         return None
+
+    def _name_warning(self, path):
+        """A warning if the table's file name states another condition than its meta (None if not).
+
+        The embedded table is named wake_table.npz; its name is the one it had when the FMU was
+        built (resources/aarwake_fmu_build.json).
+        """
+        try:
+            name = Path(path).name
+            if not self.table:
+                record = Path(self.resources) / "aarwake_fmu_build.json"
+                name = Path(json.loads(record.read_text(encoding="utf-8"))["table_source"]).name
+            problem = self._naming.name_disagreement(name, self._table.meta)
+        except Exception:  # noqa: BLE001 - an aid: a build record of another shape is no reason to fail
+            return None
+        if problem is None:
+            return None
+        return f"AARWake '{self.instance_name}' at initialization: the wake table {path}: {problem}"
 
     def _fail_initialization(self, problem):
         """Raise the problem, which pythonfmu's binary reports as the fmi2Fatal message.

@@ -32,6 +32,7 @@ from .. import __version__
 from .. import runtime
 from ..runtime import variables as declared
 from ..files import atomic_output
+from ..runtime.naming import name_disagreement
 from ..runtime.table import load_table
 from ..shipped import default_table_path, fmu_source_path
 from ..errors import FmuBuildError
@@ -120,8 +121,16 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         with atomic_output(output_path) as out, open(raw_fmu, "rb") as src:
             shutil.copyfileobj(src, out)
     if not quiet:
-        print(f"wrote {output_path} from {table_path} (grid {loaded.shape[0]} x {loaded.shape[1]} x "
-              f"{loaded.shape[2]}, V_ref {loaded.V_ref_mps:g} m/s)")
+        m = loaded.meta
+        condition = ", ".join(f"{label} {m[key]:g}" for key, label in (("mach", "M"), ("CL", "CL"),
+                                                                         ("altitude_m", "altitude (m)"))
+                              if isinstance(m.get(key), (int, float)))
+        print(f"wrote {output_path}: it embeds {table_path} ({m.get('tanker', 'tanker ?')}, "
+              f"{condition or 'no Mach or CL in meta'}, V_ref {loaded.V_ref_mps:g} m/s; grid {loaded.shape[0]} x "
+              f"{loaded.shape[1]} x {loaded.shape[2]})")
+        problem = name_disagreement(table_path.name, m)
+        if problem is not None:
+            print(f"warning: the embedded table {table_path}: {problem}", file=sys.stderr)
     return output_path
 
 

@@ -180,9 +180,9 @@ def speed_warning(instance_name, V_mps, meta):
     except (KeyError, TypeError, ValueError):
         return text + ": the table's Mach no longer matches the speed; regenerate a table for this speed"
     mach_now, CL_now = mach * ratio, CL / (ratio * ratio)
-    text += (f": the table was made at M {mach:g}, CL {CL:g}, and at this speed at the table's altitude the tanker "
-             f"flies at M {mach_now:.3f} (CL {CL_now:.3f} at the same weight); the outputs keep the table's "
-             "Mach and CL, scaled by V_tanker / V_ref. ")
+    text += (f": the table's Mach no longer matches. The table was made at M {mach:g}, CL {CL:g}; at this speed and "
+             f"the table's altitude the tanker flies at M {mach_now:.3f} (CL {CL_now:.3f} at the same weight), "
+             "while the outputs keep the table's Mach and CL, scaled by V_tanker / V_ref. ")
     if mach_now < 0.95:
         text += (f"For this speed regenerate a table (aarwake regenerate --set flight.mach={mach_now:.3f} "
                  f"--set flight.CL={CL_now:.3f}) and give it as the 'table' parameter")

@@ -205,6 +205,17 @@ FIN_COEFFS = ("CY", "Cn")
 MODELS = ("exact", "sp", "sp1")
 
 
+class _EventCount:
+    """A ``progress`` for :func:`aarwake.receiver.trim.trim` that counts its events on another bar's postfix."""
+
+    def __init__(self, bar, label):
+        self.bar, self.label, self.n = bar, label, 0
+
+    def update(self, n=1):
+        self.n += n
+        self.bar.set_postfix_str(f"{self.n} {self.label}")
+
+
 def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True, desc="map"):
     """Trim the receiver at every position in the three models; a dict of (N,) arrays.
 
@@ -219,11 +230,15 @@ def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True,
 
     fc = flight_condition(table)
     pos = np.asarray(positions_T_m, float).reshape(-1, 3)
-    bar = None
+    bar = counter = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(desc=f"{desc}: trim resamplings", unit="", leave=False, file=sys.stderr)
+        # the main bar counts the three trims (a total, hence an ETA); the resamplings, an event
+        # count with no total known in advance, ride on it as its postfix
+        bar = tqdm(total=len(MODELS), desc=f"{desc}: trims of {len(pos)} positions (models)", unit="", leave=False,
+                   file=sys.stderr)
+        counter = _EventCount(bar, "trim resamplings")
     out = {"x_m": pos[:, 0], "y_m": pos[:, 1], "z_m": pos[:, 2]}
     timings, iters = {}, {}
     try:
@@ -231,16 +246,20 @@ def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True,
         for name, variant in (("sp", "per_surface"), ("sp1", "p1_everywhere")):
             t0 = time.perf_counter()
             models[name] = SinglePointWake(receiver, source, fc.V_mps, variant)
-            results[name] = trim(receiver, models[name], pos, fc.rho_kgpm3, fc.q_Pa, tol_rad=tol_rad, progress=bar,
-                                 allow_unconverged=True)
+            results[name] = trim(receiver, models[name], pos, fc.rho_kgpm3, fc.q_Pa, tol_rad=tol_rad,
+                                 progress=counter, allow_unconverged=True)
             timings[name] = time.perf_counter() - t0
+            if bar is not None:
+                bar.update(1)
         t0 = time.perf_counter()
         # the single-point pitch is within a fraction of a degree of the exact one: a good start
         models["exact"] = ExactWake(receiver, table, fc.V_mps)
         results["exact"] = trim(receiver, models["exact"], pos, fc.rho_kgpm3, fc.q_Pa,
-                                theta0_rad=results["sp"].theta_rad, tol_rad=tol_rad, progress=bar,
+                                theta0_rad=results["sp"].theta_rad, tol_rad=tol_rad, progress=counter,
                                 allow_unconverged=True)
         timings["exact"] = time.perf_counter() - t0
+        if bar is not None:
+            bar.update(1)
     finally:
         if bar is not None:
             bar.close()

@@ -210,7 +210,13 @@ def tanker_from_dict(doc: dict, source="<memory>") -> TankerFile:
     if flight.V_mps <= 0:
         raise TankerError(f"{wf}: field 'mach' must be > 0 for a wake to exist, got {mach}")
     settings = {k: v for k, v in doc.items() if k in ("wake", "grid")}
-    return TankerFile(aircraft, flight, settings, str(source))
+    tanker = TankerFile(aircraft, flight, settings, str(source))
+    # [wake] and [grid] are checked here too (their fields are the table generator's settings
+    # classes), so that no reader of a tanker file passes over a misspelt setting
+    from .tablegen import read_settings
+
+    read_settings(tanker)
+    return tanker
 
 
 def read_toml_document(path) -> dict:

@@ -251,6 +251,13 @@ def _cmd_plot(args):
     names += [name for w, name in (("span-loading", "span_loading.png"), ("axes", "axes_and_signs.png")) if w in which]
     if "study" in which and Path(args.study_dir).resolve() != out_dir.resolve():
         names += ["fig4_rolling_moment.png", "dCl_map.png", "span_ratio.png"]
+    if "span-loading" in which:  # a missing input is named before an existing output
+        from .shipped import default_tanker_path
+
+        _existing_file(args.tanker or default_tanker_path(), "tanker file",
+                       "give the tanker TOML the table was made from with --tanker")
+    if [w for w in which if w in plots.WAKE_PLOTS]:
+        _table_path(args.table)
     # the study's own figures in --study-dir are redrawn there: the study made them
     refuse_existing([out_dir / name for name in names], args.force)
 
@@ -555,7 +562,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--version", action="version", version=f"aarwake {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=_Parser)
 
-    p = sub.add_parser("regenerate", help="regenerate a wake table from a tanker file (about 10 s for the VC10 on two cores; progress bars)",
+    p = sub.add_parser("regenerate", help="regenerate a wake table from a tanker file (about 10 s for the VC10 on two cores, plus the kernels' compilation on the first run; progress bars)",
                        description="Solve the tanker wing on the vortex lattice, march its free wake and sample "
                        "the induced velocity and its gradient on a grid into a .npz table (written atomically).")
     p.add_argument("--tanker", metavar="TOML", help="tanker file (default: the shipped aarwake/aircraft/vc10.toml)")

@@ -172,8 +172,9 @@ def speed_warning(instance_name, V_mps, meta):
     ratio = V_mps / V_ref
     if abs(ratio - 1.0) <= SPEED_TOLERANCE:
         return None
-    text = (f"AARWake '{instance_name}' at initialization: V_tanker = {V_mps:g} m/s is {100 * (ratio - 1):+.0f} % "
-            f"from the table's V_ref = {V_ref:g} m/s (more than {100 * SPEED_TOLERANCE:g} %; is it in m/s, not "
+    # no per-cent sign: the FMI logger takes the message as a printf format
+    text = (f"AARWake '{instance_name}' at initialization: V_tanker = {V_mps:g} m/s is {V_mps / V_ref:.3g} times "
+            f"the table's V_ref = {V_ref:g} m/s (more than {100 * SPEED_TOLERANCE:g} percent away; is it in m/s, not "
             "knots?)")
     try:
         mach, CL = float(meta["mach"]), float(meta["CL"])

@@ -285,13 +285,15 @@ def test_demo_runs_and_agrees_with_the_package(small_table, tmp_path, monkeypatc
     # the FMU runs the package's own code: equal to round-off
     diff = float(re.search(r"max \|difference\| = (\S+)", out).group(1))
     assert diff <= 1e-12
-    # second run: the FMU is current and reused
-    assert main(["demo", "--table", str(small_table), "--points", "3", "-o", "traverse.png"]) == 0
+    # second run: the FMU is current and reused; the plot outside build/ is replaced only with --force
+    assert main(["demo", "--table", str(small_table), "--points", "3", "-o", "traverse.png"]) == 2
+    assert "traverse.png already exists" in capsys.readouterr().err
+    assert main(["demo", "--table", str(small_table), "--points", "3", "-o", "traverse.png", "--force"]) == 0
     assert "using build/AARWake.fmu" in capsys.readouterr().out
     # another table: the FMU is rebuilt from it
     other = tmp_path / "other.npz"
     horseshoe_table(other, spacing_m=2.5, V_ref_mps=150.0)
-    assert main(["demo", "--table", str(other), "--points", "3", "-o", "traverse.png"]) == 0
+    assert main(["demo", "--table", str(other), "--points", "3", "-o", "build/traverse.png"]) == 0
     out = capsys.readouterr().out
     assert "building build/AARWake.fmu" in out and "V_tanker = 150.00 m/s" in out
 

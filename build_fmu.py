@@ -22,10 +22,17 @@ def main(argv=None) -> int:
                         help=f"wake table (.npz) to embed (default: the shipped {default_table_path().name})")
     parser.add_argument("-o", "--output", type=Path, default=default_fmu_path(), metavar="PATH",
                         help=f"FMU file to write (default: {default_fmu_path()})")
+    parser.add_argument("--force", action="store_true",
+                        help="replace the output FMU if it exists (files under build/ are build outputs and are "
+                        "replaced without it)")
     args = parser.parse_args(argv)
+    from aarwake.errors import UsageError
+    from aarwake.files import refuse_existing
+
     try:
+        refuse_existing([args.output], args.force)
         build_fmu(args.table, args.output, quiet=False)
-    except (WakeTableError, FmuBuildError) as exc:
+    except (WakeTableError, FmuBuildError, UsageError) as exc:
         print(f"build_fmu.py: error: {exc}", file=sys.stderr)
         return 2
     return 0

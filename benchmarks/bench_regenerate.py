@@ -44,9 +44,9 @@ def bench_default(repeats):
     stages = {}
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "t.npz"
-        regenerate(None, out, progress=False)  # warm-up: numba cache, imports
+        regenerate(None, out, progress=False, force=True)  # warm-up: numba cache, imports (the file is ours)
         for _ in range(repeats):
-            table = regenerate(None, out, progress=False)
+            table = regenerate(None, out, progress=False, force=True)
             for k, v in table.timings_s.items():
                 stages.setdefault(k, []).append(v)
         shape = table.shape

@@ -600,7 +600,9 @@ def plot_study(out_dir, fig4_heights_m=None):
     plt.close(fig)
 
     sr_path = out_dir / "span_ratio.csv"
-    if sr_path.exists():
+    # a span_ratio.csv left by an earlier run in the folder is not this study's: study.json
+    # records whether this one made it
+    if sr_path.exists() and "span_ratio" in doc:
         with open(sr_path, newline="") as fh:
             sr = list(csv.DictReader(fh))
         r = np.array([float(x["span_ratio"]) for x in sr])

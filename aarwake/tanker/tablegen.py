@@ -671,7 +671,7 @@ def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True,
     table.meta["overrides"] = overrides or {}
     if accuracy_points:
         ta = time.perf_counter()
-        table.meta["accuracy"], _ = accuracy_report(table, accuracy_points, roll_arm_m=roll_arm_m)
+        table.meta["accuracy"], _ = accuracy_report(table, accuracy_points, roll_arm_m=roll_arm_m, progress=progress)
         table.timings_s["accuracy"] = time.perf_counter() - ta
     t1 = time.perf_counter()
     save_table(table, out_path, overwrite=force)
@@ -747,19 +747,33 @@ def default_roll_arm_m() -> float:
     return load_aircraft(default_receiver_path()).b_ref_m / 2.0
 
 
-def accuracy_report(table: WakeTable, n_points=10_000, seed=20240611, roll_arm_m=None):
+def accuracy_report(table: WakeTable, n_points=10_000, seed=20240611, roll_arm_m=None, progress=False):
     """Interpolated table against the direct kernel sum at random points (see :func:`accuracy_points`).
 
     ``roll_arm_m`` (m, default :func:`default_roll_arm_m`) turns a gradient error into a rate
     error as a receiver of that semispan feels it. Returns a dict of percentiles (50, 95, 99,
     max) of |dv| / V and of |d(dW/dy)| * roll_arm_m / V, the same for every gradient component,
-    and ``roll_arm_m``; plus the points used.
+    and ``roll_arm_m``; plus the points used. ``progress``: a bar over the points (sampled in
+    chunks; each point's sum is the same whatever the chunk).
     """
     roll_arm_m = default_roll_arm_m() if roll_arm_m is None else float(roll_arm_m)
     pts = accuracy_points(table, n_points, seed)
     V = table.V_ref_mps
     delta = float(table.meta["delta_m"])
-    v_ex, g_ex = _direct(pts, table.segments_m, table.gamma_m * V, delta)
+    chunk = 500
+    bar = _bar(len(pts), "accuracy (points)", progress)
+    v_ex, g_ex = [], []
+    try:
+        for start in range(0, len(pts), chunk):
+            v, g = _direct(pts[start:start + chunk], table.segments_m, table.gamma_m * V, delta)
+            v_ex.append(v)
+            g_ex.append(g)
+            if bar:
+                bar.update(len(v))
+    finally:
+        if bar:
+            bar.close()
+    v_ex, g_ex = np.concatenate(v_ex), np.concatenate(g_ex)
     v_in, g_in, inside = table.interpolate(pts)
     assert np.all(inside)
     dv = np.linalg.norm(v_in * V - v_ex, axis=1) / V

@@ -51,6 +51,12 @@ def test_a_misspelt_override_is_refused_naming_the_key_and_the_closest_match(ite
     assert key in message and near in message and "--set" in message and str(default_tanker_path()) in message
 
 
+def test_an_override_given_twice_with_two_values_is_refused():
+    with pytest.raises(TankerError, match="given twice"):
+        parse_overrides(["flight.CL=0.3", "flight.CL=0.4"])
+    assert parse_overrides(["flight.CL=0.3", "flight.CL=0.3"]) == {"flight": {"CL": 0.3}}
+
+
 def test_a_misspelt_override_stops_the_command_before_anything_is_written(tmp_path, capsys):
     out = tmp_path / "t.npz"
     assert main(["regenerate", "--set", "flight.cl=0.30", "-o", str(out)]) == 2

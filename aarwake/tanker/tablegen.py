@@ -821,5 +821,10 @@ def parse_overrides(items) -> dict:
         except tomllib.TOMLDecodeError as exc:
             raise TankerError(f"--set {item!r}: the value is not a TOML value ({exc}); write a number as 0.6, "
                               "a string in quotes, a list as [a, b]") from None
-        out.setdefault(section, {})[name] = parsed
+        values = out.setdefault(section, {})
+        if name in values and values[name] != parsed:
+            # the later one would win without a word
+            raise TankerError(f"--set {section}.{name} is given twice, as {values[name]!r} and {parsed!r}; "
+                              "give it once")
+        values[name] = parsed
     return out

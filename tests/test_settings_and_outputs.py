@@ -194,7 +194,7 @@ def conditioned_table(tmp_path_factory, small_table):
     from aarwake.files import save_table
 
     table = load_table(small_table)
-    table.meta.update(mach=0.544, CL=0.335)
+    table.meta.update(mach=0.544, CL=0.335, altitude_m=3048.0)
     return save_table(table, tmp_path_factory.mktemp("conditioned") / "stand_in.npz")
 
 
@@ -308,3 +308,28 @@ def test_the_build_record_names_the_table(wrongly_named_fmu):
     with zipfile.ZipFile(fmu) as zf:
         record = json.loads(zf.read("resources/aarwake_fmu_build.json"))
     assert Path(record["table_source"]).name == table.name
+
+
+# ---------------------------------------------------------------------- progress output
+def test_a_cold_kernel_cache_is_announced_as_compiling(tmp_path):
+    code = ("import io; from aarwake.tanker.tablegen import announce_compilation; s = io.StringIO(); "
+            "cold = announce_compilation(s); print(len(cold)); print(s.getvalue())")
+    env = dict(__import__("os").environ, NUMBA_CACHE_DIR=str(tmp_path / "empty_cache"))
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env, cwd=ROOT)
+    n_cold, _, said = done.stdout.partition("\n")
+    assert int(n_cold) == 5, done.stderr
+    assert said.startswith("compiling the numba kernels (first run only") and "segment_velocity_gradient" in said
+
+
+def test_the_study_bar_has_a_total_and_counts_resamplings_beside_it(tmp_path, capsys):
+    from aarwake.receiver.study import StudySettings, run_study
+    from aarwake.tanker.tablegen import regenerate
+
+    coarse = parse_overrides([item.partition("=")[2] for item in COARSE if item.startswith("--set=")])
+    table = regenerate(default_tanker_path(), tmp_path / "coarse.npz", overrides=coarse, progress=False,
+                       accuracy_points=0)
+    settings = StudySettings(n_y=2, heights_m=(-2.0, 4.0), fig4_heights_m=(-2.0, 4.0))
+    run_study(table.source, None, tmp_path / "study", settings, span_ratio=False, plots=False, progress=True)
+    err = capsys.readouterr().err
+    assert "map: trims of 4 positions (models)" in err and "/3 " in err and "trim resamplings" in err
+    assert "map: trim resamplings" not in err

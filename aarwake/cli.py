@@ -122,6 +122,11 @@ def _cmd_regenerate(args):
     table = tablegen.regenerate(tanker, out, tablegen.parse_overrides(args.set), progress=not args.quiet,
                                 accuracy_points=args.accuracy, limits=limits, force=args.force)
     out = Path(table.source)
+    from .runtime.naming import name_disagreement
+
+    problem = name_disagreement(out.name, table.meta)
+    if problem is not None:  # a name given with -o that states another condition
+        print(f"warning: the table written, {out}: {problem}", file=sys.stderr)
     nx, ny, nz = table.shape
     print(f"wrote {out}: grid {nx} x {ny} x {nz}, {table.segments_m.shape[0]} segments, "
           f"{_human_size(out.stat().st_size)}")
@@ -577,7 +582,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "before any work)")
     p.add_argument("--set", action="append", metavar="TABLE.FIELD=VALUE",
                    help="override a field of the tanker file for this run (repeatable), e.g. "
-                   "--set wake.rollup_spans=3 --set grid.h_fine_y_m=0.6")
+                   "--set wake.rollup_spans=3 --set grid.h_fine_y_m=0.6; an unknown table or field is refused "
+                   "with the closest known name")
     p.add_argument("--accuracy", type=int, default=10_000, metavar="N",
                    help="compare the table with the direct kernel sum at N random points, store the error "
                    "table in the table's meta (read by 'aarwake info') and print it (default %(default)s; 0 skips)")

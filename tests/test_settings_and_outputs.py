@@ -83,6 +83,13 @@ def test_a_misspelt_key_in_the_tanker_file_is_refused(tmp_path, table, old, new,
     assert str(path) in message and key in message and f"did you mean {near}?" in message
 
 
+def test_a_field_outside_any_table_is_refused(tmp_path):
+    path = tmp_path / "my_tanker.toml"
+    path.write_text("CL = 0.42\n" + default_tanker_path().read_text())
+    with pytest.raises(TankerError, match="field 'CL' stands outside any table"):
+        load_tanker(path)
+
+
 def test_a_tanker_file_with_two_wings_is_refused(tmp_path):
     receiver = default_receiver_path().read_text()
     path = tmp_path / "two_wings.toml"

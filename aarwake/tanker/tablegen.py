@@ -650,8 +650,8 @@ def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True,
     the condition). A file already at the output path is replaced only with ``force``
     (:class:`~aarwake.errors.UsageError` otherwise, before any work): the shipped table is
     updated by ``aarwake regenerate -o wake_tables/vc10_m0544_cl0335.npz --force``.
-    The table's ``source`` is the path written. ``overrides`` ({"wake": {...}, "grid": {...}, "planform": {...}, "flight": {...}})
-    replace fields of the file for this run (e.g. a coarser grid in tests); they are recorded
+    The table's ``source`` is the path written.
+    ``overrides`` ({"wake": {...}, "grid": {...}, "planform": {...}, "flight": {...}}) replace fields of the file for this run (e.g. a coarser grid in tests); they are recorded
     in meta. ``accuracy_points`` random points (0: none) check the interpolated table against
     the direct kernel sum (:func:`accuracy_report`); the report goes into meta["accuracy"].
     Every input is checked before any work starts, and so is the run's estimated time and

@@ -106,11 +106,12 @@ def _human_size(n_bytes):
 # ---------------------------------------------------------------------------------- regenerate
 def _cmd_regenerate(args):
     from .shipped import default_tanker_path
-    from .shipped import default_table_path
 
     tanker = _existing_file(args.tanker or default_tanker_path(), "tanker file",
                             "copy aarwake/aircraft/vc10.toml, edit it and give its path with --tanker")
-    out = _out_file(args.output or default_table_path(), ".npz", "output table")
+    out = None if args.output is None else _out_file(args.output, ".npz", "output table")
+    if out is None:
+        _writable_dir(Path.cwd(), "the current directory (where a table without -o goes)")
     if args.accuracy < 0:
         raise UsageError(f"--accuracy must be >= 0 points, got {args.accuracy}")
     for flag, value in (("--max-minutes", args.max_minutes), ("--max-memory-gb", args.max_memory_gb)):
@@ -122,7 +123,13 @@ def _cmd_regenerate(args):
     limits = tablegen.CostLimits(d.max_minutes if args.max_minutes is None else args.max_minutes,
                                  d.max_memory_gb if args.max_memory_gb is None else args.max_memory_gb)
     table = tablegen.regenerate(tanker, out, tablegen.parse_overrides(args.set), progress=not args.quiet,
-                                accuracy_points=args.accuracy, limits=limits)
+                                accuracy_points=args.accuracy, limits=limits, force=args.force)
+    out = Path(table.source)
+    from .runtime.naming import name_disagreement
+
+    problem = name_disagreement(out.name, table.meta)
+    if problem is not None:  # a name given with -o that states another condition
+        print(f"warning: the table written, {out}: {problem}", file=sys.stderr)
     nx, ny, nz = table.shape
     print(f"wrote {out}: grid {nx} x {ny} x {nz}, {table.segments_m.shape[0]} segments, "
           f"{_human_size(out.stat().st_size)}")
@@ -136,27 +143,30 @@ def _cmd_regenerate(args):
 
 # ---------------------------------------------------------------------------------- build-fmu
 def _cmd_build_fmu(args):
-    from .fmus.build import build_fmu, default_fmu_path
+    from .files import refuse_existing
 
     table = _table_path(args.table)
     if args.native and args.receiver:
         raise UsageError("--native and --receiver build different FMUs; give one (the native FMU is the "
                          "single-point model)")
     if args.native:
-        from .fmus.native import build_native_fmu, default_native_fmu_path
-
-        build_native_fmu(table, _out_file(args.output or default_native_fmu_path(), ".fmu", "output FMU"), quiet=False)
-        return 0
-    if args.receiver:
-        from .fmus.loads import build_loads_fmu, default_loads_fmu_path
+        from .fmus.native import build_native_fmu, default_native_fmu_path as default_path
+    elif args.receiver:
+        from .fmus.loads import default_loads_fmu_path as default_path
+    else:
+        from .fmus.build import build_fmu, default_fmu_path as default_path
+    out = _out_file(args.output or default_path(), ".fmu", "output FMU")
+    refuse_existing([out], args.force)
+    if args.native:
+        build_native_fmu(table, out, quiet=False)
+    elif args.receiver:
+        from .fmus.loads import build_loads_fmu
 
         receiver = _existing_file(args.receiver, "receiver file", "give a receiver geometry .toml such as "
                                   "aarwake/aircraft/tornado.toml")
-        build_loads_fmu(receiver, table, _out_file(args.output or default_loads_fmu_path(), ".fmu", "output FMU"),
-                        quiet=False)
-        return 0
-    out = _out_file(args.output or default_fmu_path(), ".fmu", "output FMU")
-    build_fmu(table, out, quiet=False)
+        build_loads_fmu(receiver, table, out, quiet=False)
+    else:
+        build_fmu(table, out, quiet=False)
     return 0
 
 
@@ -164,7 +174,10 @@ def _cmd_export_table(args):
     from .fmus.native import BINARY_TABLE_SUFFIX, export_table
 
     table = _table_path(args.table)
+    from .files import refuse_existing
+
     out = _out_file(args.output or table.with_suffix(BINARY_TABLE_SUFFIX), BINARY_TABLE_SUFFIX, "output table")
+    refuse_existing([out], args.force)
     export_table(table, out)
     print(f"wrote {out} from {table} (for the native FMU's 'table' parameter)")
     return 0
@@ -231,6 +244,11 @@ def _cmd_study(args):
     if args.fmu is not None:
         _existing_file(args.fmu, "FMU", "build it with 'aarwake build-fmu' or leave --fmu out")
     no_span_ratio = args.no_span_ratio or (args.quick and _QUICK_STUDY["no_span_ratio"])
+    from .files import refuse_existing
+
+    made = ["study.csv", "study.json", "fig4_rolling_moment.png", "dCl_map.png"]
+    made += [] if no_span_ratio else ["span_ratio.csv", "span_ratio.png"]
+    refuse_existing([out_dir / name for name in made], args.force)
     from .receiver.study import CRITERION_CL, run_study  # numba and the receiver model: only for this subcommand
 
     doc = run_study(table, receiver, out_dir, settings, span_ratio=not no_span_ratio)
@@ -264,6 +282,21 @@ def _cmd_plot(args):
     out_dir = _writable_dir(args.out_dir, "output folder")
     x_spans = -abs(_finite(args.x_spans, "--x-spans"))
     from . import plots
+    from .files import refuse_existing
+
+    names = [plots.WAKE_PLOTS[w][1] for w in which if w in plots.WAKE_PLOTS]
+    names += [name for w, name in (("span-loading", "span_loading.png"), ("axes", "axes_and_signs.png")) if w in which]
+    if "study" in which and Path(args.study_dir).resolve() != out_dir.resolve():
+        names += ["fig4_rolling_moment.png", "dCl_map.png", "span_ratio.png"]
+    if "span-loading" in which:  # a missing input is named before an existing output
+        from .shipped import default_tanker_path
+
+        _existing_file(args.tanker or default_tanker_path(), "tanker file",
+                       "give the tanker TOML the table was made from with --tanker")
+    if [w for w in which if w in plots.WAKE_PLOTS]:
+        _table_path(args.table)
+    # the study's own figures in --study-dir are redrawn there: the study made them
+    refuse_existing([out_dir / name for name in names], args.force)
 
     written = []
     wake = [w for w in which if w in plots.WAKE_PLOTS]
@@ -319,8 +352,13 @@ def _format_accuracy(report):
     return "\n".join(lines)
 
 
-def describe_table(table_path, meta=None, size_bytes=None):
-    """Human-readable lines about a wake table: flight condition, grid, extent, size, accuracy."""
+def describe_table(table_path, meta=None, size_bytes=None, name=None):
+    """Human-readable lines about a wake table: flight condition, grid, extent, size, accuracy.
+
+    ``name`` is the file name to check against meta's condition (default the path's; an FMU's
+    embedded table is checked under the name it was built from). A disagreement is a warning line.
+    """
+    from .runtime.naming import name_disagreement
     from .runtime.table import load_table
 
     import numpy as np
@@ -338,6 +376,9 @@ def describe_table(table_path, meta=None, size_bytes=None):
         if key in m:
             cond.append(f"{label} {fmt.format(float(m[key]))}")
     lines.append("flight      " + ", ".join(cond))
+    problem = name_disagreement(Path(table_path).name if name is None else name, m)
+    if problem is not None:
+        lines.append(f"WARNING     {problem}")
     model = []
     for key, label in (("n_spanwise", "spanwise"), ("n_chordwise", "chordwise"), ("n_line_vortices", "line vortices")):
         if key in m:
@@ -414,11 +455,17 @@ def describe_fmu(fmu_path):
                     return lines
                 zf.extract("resources/wake_table.npz", tmp)
                 info = zf.infolist()[names.index("resources/wake_table.npz")]
+                try:
+                    built_from = Path(json.loads(zf.read("resources/aarwake_fmu_build.json"))["table_source"])
+                except (KeyError, ValueError):
+                    built_from = None
         except zipfile.BadZipFile as exc:
             raise UsageError(f"{fmu_path} is not a zip archive ({exc}); build one with 'aarwake build-fmu'") from None
-        lines.append("embedded table (resources/wake_table.npz):")
+        lines.append("embedded table (resources/wake_table.npz"
+                     + (f", built from {built_from}):" if built_from is not None else "):"))
         lines += ["  " + line for line in describe_table(Path(tmp) / "resources" / "wake_table.npz",
-                                                         size_bytes=info.file_size)[1:]]
+                                                         size_bytes=info.file_size,
+                                                         name=None if built_from is None else built_from.name)[1:]]
     return lines
 
 
@@ -501,7 +548,11 @@ def _cmd_demo(args):
     x = -abs(_finite(args.x_spans, "--x-spans")) * b
     z = 0.1 * b if args.z is None else _finite(args.z, "--z")
     y_max = abs(_finite(args.y_max_spans, "--y-max-spans")) * b
-    if args.rebuild or not _fmu_is_current(fmu_path, table_path):
+    rebuild = args.rebuild or not _fmu_is_current(fmu_path, table_path)
+    from .files import refuse_existing
+
+    refuse_existing([png] + ([fmu_path] if rebuild else []), args.force)
+    if rebuild:
         from .fmus.build import build_fmu
 
         print(f"building {fmu_path} from {table_path} ...")
@@ -546,7 +597,10 @@ def _cmd_demo(args):
 def _cmd_fly(args):
     from .fly.master import fly, summary, write_outputs
 
+    from .files import refuse_existing
+
     out = _writable_dir(args.out, "output folder")
+    refuse_existing([out / name for name in ("flight.csv", "flight_history.png", "flight_oyz.png")], args.force)
     position = None if args.position is None else tuple(float(v) for v in args.position.split(","))
     if position is not None and len(position) != 3:
         raise UsageError(f"--position takes x,y,z in m (tanker axes), got {args.position!r}")
@@ -584,15 +638,23 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--version", action="version", version=f"aarwake {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=_Parser)
 
-    p = sub.add_parser("regenerate", help="regenerate a wake table from a tanker file (about 10 s for the VC10 on two cores; progress bars)",
+    p = sub.add_parser("regenerate", help="regenerate a wake table from a tanker file (about 10 s for the VC10 on two cores, plus the kernels' compilation on the first run; progress bars)",
                        description="Solve the tanker wing on the vortex lattice, march its free wake and sample "
                        "the induced velocity and its gradient on a grid into a .npz table (written atomically).")
     p.add_argument("--tanker", metavar="TOML", help="tanker file (default: the shipped aarwake/aircraft/vc10.toml)")
     p.add_argument("-o", "--output", metavar="NPZ",
-                   help="table to write (default: the shipped wake_tables/vc10_m0544_cl0335.npz)")
+                   help="table to write (default: in the current directory, named after the tanker file and the "
+                   "condition used: <tanker file stem>_m<1000 M>_cl<1000 CL>.npz, four digits each, e.g. "
+                   "vc10_m0500_cl0420.npz for --set flight.mach=0.5 --set flight.CL=0.42; never into the package "
+                   "or wake_tables/). The shipped table is updated with "
+                   "-o wake_tables/vc10_m0544_cl0335.npz --force")
+    p.add_argument("--force", action="store_true",
+                   help="replace the output table if it exists (without it an existing file is refused, "
+                   "before any work)")
     p.add_argument("--set", action="append", metavar="TABLE.FIELD=VALUE",
                    help="override a field of the tanker file for this run (repeatable), e.g. "
-                   "--set wake.rollup_spans=3 --set grid.h_fine_y_m=0.6")
+                   "--set wake.rollup_spans=3 --set grid.h_fine_y_m=0.6; an unknown table or field is refused "
+                   "with the closest known name")
     p.add_argument("--accuracy", type=int, default=10_000, metavar="N",
                    help="compare the table with the direct kernel sum at N random points, store the error "
                    "table in the table's meta (read by 'aarwake info') and print it (default %(default)s; 0 skips)")
@@ -618,6 +680,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="build the native C FMU instead (no Python in the host; needs a C compiler, $CC or cc)")
     p.add_argument("--receiver", metavar="TOML", help="build the receiver-loads FMU AARWakeLoads for this receiver "
                    "geometry file instead")
+    p.add_argument("--force", action="store_true", help="replace the output FMU if it exists "
+                   "(FMUs and plots under the current directory's build/ folder are build outputs and are replaced without it)")
     p.set_defaults(func=_cmd_build_fmu)
 
     p = sub.add_parser("export-table", help="convert a .npz wake table into the native FMU's binary table (.awt)",
@@ -625,6 +689,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "FMU's 'table' parameter reads.")
     p.add_argument("table", metavar="TABLE", help="wake table (.npz) written by 'aarwake regenerate'")
     p.add_argument("-o", "--output", metavar="AWT", help="file to write (default: TABLE with the suffix .awt)")
+    p.add_argument("--force", action="store_true", help="replace the output file if it exists")
     p.set_defaults(func=_cmd_export_table)
 
     from .receiver.study import StudySettings  # numpy only: its defaults are the help's
@@ -653,6 +718,9 @@ def build_parser() -> argparse.ArgumentParser:
                    f"in-process (direct) (default {study_d.single_point})")
     p.add_argument("--fmu", metavar="FMU", help="the FMU for --single-point fmu (default: built from --table "
                    "into a temporary folder for the run, about 2 s)")
+    p.add_argument("--force", action="store_true",
+                   help="replace study.csv, study.json, span_ratio.csv and the plots in the output folder if they "
+                   "exist (without it an existing one is refused before any work)")
     p.set_defaults(func=_cmd_study)
 
     p = sub.add_parser("plot", help="PNG plots of the wake, the axes drawing and the study's figures",
@@ -673,6 +741,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--study-dir", default="study", metavar="DIR",
                    help="for 'study': the folder of an 'aarwake study' run; its plots are redrawn there "
                    "(default: study)")
+    p.add_argument("--force", action="store_true",
+                   help="replace PNG files of these names in --out-dir if they exist (without it an existing one is "
+                   "refused before any work); the study's own figures in --study-dir are redrawn regardless")
     p.set_defaults(func=_cmd_plot)
 
     p = sub.add_parser("info", help="what a table (.npz) or an FMU (.fmu) holds",
@@ -704,6 +775,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--points", type=int, default=31, metavar="N", help="number of co-simulation steps (default 31)")
     p.add_argument("--step", type=float, default=0.1, metavar="S", help="communication step, s (default 0.1)")
     p.add_argument("--rebuild", action="store_true", help="rebuild the FMU even if it is current")
+    p.add_argument("--force", action="store_true", help="replace the plot, and the FMU when it is (re)built, if they "
+                   "exist (FMUs and plots under the current directory's build/ folder are build outputs and are replaced without it)")
     p.set_defaults(func=_cmd_demo)
 
     p = sub.add_parser("fly", help="fly a JSBSim receiver through the wake with a wake FMU (jsbsim: pip install -e '.[fly]')",
@@ -719,7 +792,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="start position of the CG, tanker axes, m (default: the scenario's)")
     p.add_argument("--duration", type=float, metavar="S", help="simulated time, s (default: the scenario's)")
     p.add_argument("--rate", type=float, default=120.0, metavar="HZ", help="steps per second of both (default 120)")
-    p.add_argument("--out", default="out/fly", metavar="DIR", help="output folder (default out/fly)")
+    p.add_argument("--out", default="out/fly", metavar="DIR",
+                   help="output folder (default out/fly) for flight.csv, flight_history.png and flight_oyz.png")
+    p.add_argument("--force", action="store_true", help="replace those files if they exist")
     p.add_argument("--fmu", metavar="FMU", help="single-point FMU to use or build (default: build/AARWake.fmu)")
     p.add_argument("--loads-fmu", metavar="FMU", help="a built AARWakeLoads FMU for --model loads")
     _add_table_option(p)

@@ -49,14 +49,17 @@ from ..lattice.system import SYSTEM_BYTES_PER_PANEL2
 from .rollup import RolledUpWake, line_vortex_strengths, march_wake
 from ..runtime.table import WakeTable
 from ..shipped import default_table_path
-from .model import TankerError, TankerFile, TankerSolution, load_tanker, read_toml_document, solve_tanker, tanker_from_dict
+from .model import (FLIGHT_FIELDS, PLANFORM_FIELDS, TANKER_TABLES, TankerError, TankerFile, TankerSolution,
+                    load_tanker, read_toml_document, solve_tanker, tanker_from_dict)
 from ..shipped import default_tanker_path
-from ..files import save_table
+from ..files import refuse_existing, save_table
+from ..runtime.naming import table_file_name
+from ..settings_check import check_keys
 
 __all__ = ["WakeSettings", "GridSettings", "read_settings", "CostLimits", "CostEstimate", "estimate_cost",
            "check_cost", "compute_wake", "design_grid", "sample_grid",
            "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "parse_overrides",
-           "graded_axis", "default_roll_arm_m"]
+           "graded_axis", "default_roll_arm_m", "default_output_path", "override_schema", "announce_compilation"]
 
 
 # ---------------------------------------------------------------------------------- settings
@@ -115,10 +118,7 @@ def read_settings(tanker: TankerFile):
     for name, raw, cls in (("wake", raw_w, WakeSettings), ("grid", raw_g, GridSettings)):
         if not isinstance(raw, dict):
             raise TankerError(f"{where}: [{name}] must be a table")
-        unknown = sorted(set(raw) - set(cls.__dataclass_fields__))
-        if unknown:
-            raise TankerError(f"{where}: [{name}] has unknown field(s) {', '.join(unknown)}; "
-                              f"known: {', '.join(cls.__dataclass_fields__)}")
+        check_keys(raw, cls.__dataclass_fields__, f"{where}: [{name}]", TankerError)
     dw, dg = WakeSettings(), GridSettings()
     ww, wg = f"{where}: [wake]", f"{where}: [grid]"
     wake = WakeSettings(**{k: _positive(raw_w, k, ww, getattr(dw, k)) for k in WakeSettings.__dataclass_fields__})
@@ -385,6 +385,43 @@ def compute_wake(tanker: TankerFile, wake_settings: WakeSettings, progress=True)
     return WakeModel(sol, wake, wake_settings, {"lattice": t1 - t0, "rollup": t2 - t1})
 
 
+def _cold_kernels():
+    """The numba kernels of a regeneration that have no usable cached machine code (names), and the
+    cache folder; a numba that hides its cache's layout gives (None, None): unknown."""
+    from .. import kernel
+
+    try:
+        cold, folder = [], None
+        for disp in (kernel.influence_matrix, kernel.row_segment_velocity, kernel.segment_velocity,
+                     kernel.segment_velocity_gradient, _min_distance):
+            cache_file = disp._cache._cache_file
+            folder = folder or cache_file._cache_path
+            # an index whose source stamp no longer matches loads as empty: that is cold too
+            if not cache_file._load_index():
+                cold.append(disp.__name__)
+        return cold, folder
+    except Exception:  # noqa: BLE001 - numba's private cache API moved: say so less precisely
+        return None, None
+
+
+def announce_compilation(stream=None):
+    """Say on stderr that the numba kernels are being compiled, when their cache is cold.
+
+    A first run (or a new numba, or NUMBA_CACHE_DIR pointing elsewhere) compiles them before its
+    first steps, which adds tens of seconds to a run (docs/tanker_wake.md, "Speed"); without a
+    word the progress bars would sit still. Returns the names of the cold kernels (None: unknown).
+    """
+    stream = sys.stderr if stream is None else stream
+    cold, folder = _cold_kernels()
+    if cold is None:
+        print("compiling the numba kernels if this is the first run (their code is cached afterwards)...",
+              file=stream, flush=True)
+    elif cold:
+        print(f"compiling the numba kernels (first run only; cached afterwards in {folder}): "
+              f"{', '.join(cold)}; the first steps wait for it...", file=stream, flush=True)
+    return cold
+
+
 def _bar(total, desc, progress):
     if not progress:
         return None
@@ -560,6 +597,14 @@ def build_table(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSetti
     return table
 
 
+def override_schema() -> dict:
+    """The tables ``--set`` may change and their known fields (a list of surfaces cannot be overridden)."""
+    from ..lattice.geometry import AIRCRAFT_FIELDS
+
+    return {"planform": PLANFORM_FIELDS, "flight": FLIGHT_FIELDS, "wake": tuple(WakeSettings.__dataclass_fields__),
+            "grid": tuple(GridSettings.__dataclass_fields__), "aircraft": AIRCRAFT_FIELDS}
+
+
 def read_tanker(path, overrides=None) -> TankerFile:
     """Load a tanker file with ``overrides`` ({table: {field: value}}) merged over its tables."""
     path = Path(path)
@@ -567,20 +612,46 @@ def read_tanker(path, overrides=None) -> TankerFile:
         return load_tanker(path)
     load_tanker(path)  # the file itself must be valid (same errors as without overrides)
     doc = copy.deepcopy(read_toml_document(path))
+    schema = override_schema()
+    where = f"--set for tanker file {path}"
+    check_keys(overrides, [k for k in TANKER_TABLES if k in schema], where, TankerError, "table")
     for section, values in overrides.items():
         if not isinstance(values, dict):
             raise TankerError(f"override for [{section}] must be a table of field = value, got {values!r}")
+        check_keys(values, schema[section], f"{where}: [{section}]", TankerError)
         doc.setdefault(section, {}).update(values)
     return tanker_from_dict(doc, f"{path} (with overrides {json.dumps(overrides, sort_keys=True)})")
 
 
+def default_output_path(geometry_path, tanker: TankerFile) -> Path:
+    """Where :func:`regenerate` writes without ``out_path``: the current directory, under the name
+    :func:`aarwake.runtime.naming.table_file_name` makes from the tanker file's stem and the
+    condition used (overrides included), e.g. ``vc10_m0500_cl0420.npz``.
+
+    Never the shipped table's folder nor the package: run from there, it raises
+    :class:`TankerError` asking for an explicit path.
+    """
+    out = Path.cwd() / table_file_name(Path(geometry_path).stem, tanker.flight.mach, tanker.flight.CL)
+    here = Path.cwd().resolve()
+    for protected in (default_table_path().resolve().parent, Path(__file__).resolve().parents[1]):
+        if here == protected or protected in here.parents:
+            raise TankerError(f"the current directory {here} is inside {protected}, where a regeneration without "
+                              "-o would add a table to the shipped files; run it from another folder or give -o "
+                              "PATH (and --force to replace an existing table)")
+    return out
+
+
 def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True, accuracy_points=10_000, roll_arm_m=None,
-               limits=CostLimits()) -> WakeTable:
+               limits=CostLimits(), force=False) -> WakeTable:
     """Regenerate a wake table from a tanker file and write it atomically to ``out_path``.
 
-    ``geometry_path`` defaults to the shipped VC10 file, ``out_path`` to the shipped table's
-    path. ``overrides`` ({"wake": {...}, "grid": {...}, "planform": {...}, "flight": {...}})
-    replace fields of the file for this run (e.g. a coarser grid in tests); they are recorded
+    ``geometry_path`` defaults to the shipped VC10 file; ``out_path`` to
+    :func:`default_output_path` (the current directory, a name stating the tanker file and
+    the condition). A file already at the output path is replaced only with ``force``
+    (:class:`~aarwake.errors.UsageError` otherwise, before any work): the shipped table is
+    updated by ``aarwake regenerate -o wake_tables/vc10_m0544_cl0335.npz --force``.
+    The table's ``source`` is the path written.
+    ``overrides`` ({"wake": {...}, "grid": {...}, "planform": {...}, "flight": {...}}) replace fields of the file for this run (e.g. a coarser grid in tests); they are recorded
     in meta. ``accuracy_points`` random points (0: none) check the interpolated table against
     the direct kernel sum (:func:`accuracy_report`); the report goes into meta["accuracy"].
     Every input is checked before any work starts, and so is the run's estimated time and
@@ -588,19 +659,22 @@ def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True,
     at the end, complete (a temporary file renamed over the target).
     """
     geometry_path = default_tanker_path() if geometry_path is None else Path(geometry_path)
-    out_path = default_table_path() if out_path is None else Path(out_path)
     tanker = read_tanker(geometry_path, overrides)
     wake_settings, grid = read_settings(tanker)
+    out_path = default_output_path(geometry_path, tanker) if out_path is None else Path(out_path)
+    refuse_existing([out_path], force)
     check_cost(tanker, wake_settings, grid, limits, accuracy_points)
+    if progress:
+        announce_compilation()
     t0 = time.perf_counter()
     table = build_table(tanker, wake_settings, grid, progress, source=str(out_path))
     table.meta["overrides"] = overrides or {}
     if accuracy_points:
         ta = time.perf_counter()
-        table.meta["accuracy"], _ = accuracy_report(table, accuracy_points, roll_arm_m=roll_arm_m)
+        table.meta["accuracy"], _ = accuracy_report(table, accuracy_points, roll_arm_m=roll_arm_m, progress=progress)
         table.timings_s["accuracy"] = time.perf_counter() - ta
     t1 = time.perf_counter()
-    save_table(table, out_path)
+    save_table(table, out_path, overwrite=force)
     table.timings_s["write"] = time.perf_counter() - t1
     table.timings_s["total"] = time.perf_counter() - t0
     return table
@@ -673,19 +747,33 @@ def default_roll_arm_m() -> float:
     return load_aircraft(default_receiver_path()).b_ref_m / 2.0
 
 
-def accuracy_report(table: WakeTable, n_points=10_000, seed=20240611, roll_arm_m=None):
+def accuracy_report(table: WakeTable, n_points=10_000, seed=20240611, roll_arm_m=None, progress=False):
     """Interpolated table against the direct kernel sum at random points (see :func:`accuracy_points`).
 
     ``roll_arm_m`` (m, default :func:`default_roll_arm_m`) turns a gradient error into a rate
     error as a receiver of that semispan feels it. Returns a dict of percentiles (50, 95, 99,
     max) of |dv| / V and of |d(dW/dy)| * roll_arm_m / V, the same for every gradient component,
-    and ``roll_arm_m``; plus the points used.
+    and ``roll_arm_m``; plus the points used. ``progress``: a bar over the points (sampled in
+    chunks; each point's sum is the same whatever the chunk).
     """
     roll_arm_m = default_roll_arm_m() if roll_arm_m is None else float(roll_arm_m)
     pts = accuracy_points(table, n_points, seed)
     V = table.V_ref_mps
     delta = float(table.meta["delta_m"])
-    v_ex, g_ex = _direct(pts, table.segments_m, table.gamma_m * V, delta)
+    chunk = 500
+    bar = _bar(len(pts), "accuracy (points)", progress)
+    v_ex, g_ex = [], []
+    try:
+        for start in range(0, len(pts), chunk):
+            v, g = _direct(pts[start:start + chunk], table.segments_m, table.gamma_m * V, delta)
+            v_ex.append(v)
+            g_ex.append(g)
+            if bar:
+                bar.update(len(v))
+    finally:
+        if bar:
+            bar.close()
+    v_ex, g_ex = np.concatenate(v_ex), np.concatenate(g_ex)
     v_in, g_in, inside = table.interpolate(pts)
     assert np.all(inside)
     dv = np.linalg.norm(v_in * V - v_ex, axis=1) / V
@@ -733,5 +821,10 @@ def parse_overrides(items) -> dict:
         except tomllib.TOMLDecodeError as exc:
             raise TankerError(f"--set {item!r}: the value is not a TOML value ({exc}); write a number as 0.6, "
                               "a string in quotes, a list as [a, b]") from None
-        out.setdefault(section, {})[name] = parsed
+        values = out.setdefault(section, {})
+        if name in values and values[name] != parsed:
+            # the later one would win without a word
+            raise TankerError(f"--set {section}.{name} is given twice, as {values[name]!r} and {parsed!r}; "
+                              "give it once")
+        values[name] = parsed
     return out

@@ -149,24 +149,21 @@ def _cmd_build_fmu(args):
     if args.native and args.receiver:
         raise UsageError("--native and --receiver build different FMUs; give one (the native FMU is the "
                          "single-point model)")
+    # inputs first, then the output: a refused command names what is wrong with what it was given
+    receiver = None if args.receiver is None else _existing_file(
+        args.receiver, "receiver file", "give a receiver geometry .toml such as aarwake/aircraft/tornado.toml")
     if args.native:
-        from .fmus.native import build_native_fmu, default_native_fmu_path as default_path
-    elif args.receiver:
-        from .fmus.loads import default_loads_fmu_path as default_path
+        from .fmus.native import build_native_fmu as build, default_native_fmu_path as default_path
+    elif receiver is not None:
+        from .fmus.loads import build_loads_fmu, default_loads_fmu_path as default_path
+
+        def build(table, out, quiet):
+            return build_loads_fmu(receiver, table, out, quiet=quiet)
     else:
-        from .fmus.build import build_fmu, default_fmu_path as default_path
+        from .fmus.build import build_fmu as build, default_fmu_path as default_path
     out = _out_file(args.output or default_path(), ".fmu", "output FMU")
     refuse_existing([out], args.force)
-    if args.native:
-        build_native_fmu(table, out, quiet=False)
-    elif args.receiver:
-        from .fmus.loads import build_loads_fmu
-
-        receiver = _existing_file(args.receiver, "receiver file", "give a receiver geometry .toml such as "
-                                  "aarwake/aircraft/tornado.toml")
-        build_loads_fmu(receiver, table, out, quiet=False)
-    else:
-        build_fmu(table, out, quiet=False)
+    build(table, out, quiet=False)
     return 0
 
 

@@ -313,7 +313,10 @@ def test_parity_with_the_pythonfmu_fmu_through_fmpy(native_fmu, python_fmu, tabl
     ref, _ = reference(table, points, 151.5)
     assert_parity(rows["native"][0], ref, rows["native"][1], rows["python"][1])
     # one warning per excursion, in both FMUs at the same steps
-    warnings = {name: [m for status, m in rows[name][2] if status == 1] for name in rows}
+    # (the excursion warnings: the pythonfmu FMU also warns that V_tanker = 151.5 is more than 10 percent
+    # from V_ref, which the native FMU does not yet do: docs/fmu.md)
+    warnings = {name: [m for status, m in rows[name][2] if status == 1 and "outside the table's grid" in m]
+                for name in rows}
     excursions = int(np.sum(~rows["python"][1][1:] & rows["python"][1][:-1])) + int(not rows["python"][1][0])
     assert len(warnings["native"]) == len(warnings["python"]) == excursions > 0
     for ours, theirs in zip(warnings["native"], warnings["python"]):

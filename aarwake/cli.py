@@ -525,6 +525,70 @@ def _plot_traverse(y_m, out, title, path):
     return plots._save(fig, path)
 
 
+def _plot_loads_traverse(y_m, out, predicted, title, path):
+    """dC_l along the traverse: the loads FMU's (the lattice in the wake) beside the single-point prediction."""
+    import numpy as np
+
+    from . import plots  # sets the Agg backend
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8.5, 7.0), sharex=True, constrained_layout=True)
+    ax1.plot(y_m, out["dC_l"], ".-", ms=4, label="loads FMU: the receiver's lattice in the tabulated wake")
+    ax1.plot(y_m, predicted["dC_l"], "--", label="single-point model (wake velocity and rates at the CG)")
+    ax1.set_ylabel("wake's rolling-moment increment dC_l")
+    ax1.legend(fontsize=8)
+    ax1.grid(True, alpha=0.3)
+    for name in ("dC_l_wing", "dC_l_tail", "dC_l_fin"):
+        ax2.plot(y_m, out[name], ".-", ms=4, label=name)
+    ax2.plot(y_m, np.abs(out["dC_l"] - predicted["dC_l"]), "k:", label="|loads - single point|")
+    ax2.axhline(0.001, color="tab:red", lw=1.0, label="the note's criterion 0.001")
+    ax2.set_ylabel("dC_l by surface (loads FMU)")
+    ax2.set_xlabel("receiver CG y (m, starboard positive), tanker axes")
+    ax2.legend(fontsize=8)
+    ax2.grid(True, alpha=0.3)
+    for ax in (ax1, ax2):
+        for yk in np.asarray(y_m)[~np.asarray(out["in_table"], bool)]:
+            ax.axvline(yk, color="0.85", lw=3.0, zorder=0)
+    fig.suptitle(title, fontsize=10)
+    return plots._save(fig, path)
+
+
+def _demo_loads(args, table, table_path, receiver, png, x, y, z):
+    """``aarwake demo --receiver``: the traverse through the loads FMU, beside the single-point prediction."""
+    import numpy as np
+
+    from .files import refuse_existing
+    from .fmus.drive import FmuSession
+    from .fmus.loads import build_loads_fmu, default_loads_fmu_path
+    from .receiver.loads_check import single_point_increments
+
+    fmu_path = _out_file(args.fmu or default_loads_fmu_path(), ".fmu", "FMU")
+    refuse_existing([png, fmu_path], args.force)
+    print(f"building {fmu_path} for {receiver} from {table_path} ...")
+    build_loads_fmu(receiver, table_path, fmu_path, quiet=False)
+    with FmuSession(fmu_path, instance_name="aarwake_demo_loads") as session:
+        out = session.run({"x": x, "y": y, "z": z}, args.step)
+    predicted = single_point_increments(table, receiver, np.column_stack((np.full_like(y, x), y, np.full_like(y, z))))
+    b = table.span_m
+    print(f"\nlateral traverse at x = {x:.2f} m ({x / b:g} spans), z = {z:.2f} m below the apex, wings level, "
+          f"V_tanker = {table.V_ref_mps:.2f} m/s, receiver {receiver} (loads FMU through fmpy, {y.size} steps)")
+    print(f"{'y (m)':>8} {'dC_l FMU':>10} {'dC_l sp':>10} {'|diff|':>9} {'dF_z (N)':>10} {'dM_x (N m)':>11} in_table")
+    for k in range(y.size):
+        print(f"{y[k]:8.2f} {out['dC_l'][k]:10.5f} {predicted['dC_l'][k]:10.5f} "
+              f"{abs(out['dC_l'][k] - predicted['dC_l'][k]):9.2e} {out['dF_z'][k]:10.1f} {out['dM_x'][k]:11.1f} "
+              f"{bool(out['in_table'][k])}")
+    over = int(np.count_nonzero(np.abs(out["dC_l"] - predicted["dC_l"]) > 0.001))
+    print(f"\nthe single-point model misses the lattice's dC_l by more than the note's 0.001 at {over} of {y.size} "
+          "positions")
+    from .lattice import load_aircraft
+
+    title = (f"The wake's rolling moment on the {load_aircraft(receiver).name} across the wake at x = {x:.1f} m ({x / b:g} spans), "
+             f"z = {z:.1f} m\n{table.meta.get('tanker', 'tanker')}, V = {table.V_ref_mps:.1f} m/s")
+    _plot_loads_traverse(y, out, predicted, title, png)
+    print(f"wrote {png}")
+    return 0
+
+
 def _cmd_demo(args):
     import numpy as np
 
@@ -545,6 +609,10 @@ def _cmd_demo(args):
     x = -abs(_finite(args.x_spans, "--x-spans")) * b
     z = 0.1 * b if args.z is None else _finite(args.z, "--z")
     y_max = abs(_finite(args.y_max_spans, "--y-max-spans")) * b
+    if args.receiver is not None:
+        receiver = _existing_file(args.receiver, "receiver file", "give a receiver geometry .toml such as "
+                                  "aarwake/aircraft/tornado.toml")
+        return _demo_loads(args, table, table_path, receiver, png, x, np.linspace(-y_max, y_max, args.points), z)
     rebuild = args.rebuild or not _fmu_is_current(fmu_path, table_path)
     from .files import refuse_existing
 
@@ -760,7 +828,10 @@ def build_parser() -> argparse.ArgumentParser:
                        "fmpy co-simulation of a lateral traverse one span behind the tanker, print what the "
                        "receiver sees and plot it.")
     _add_table_option(p)
-    p.add_argument("--fmu", metavar="FMU", help="FMU to use or build (default: build/AARWake.fmu)")
+    p.add_argument("--fmu", metavar="FMU", help="FMU to use or build (default: build/AARWake.fmu; with --receiver "
+                   "build/AARWakeLoads.fmu)")
+    p.add_argument("--receiver", metavar="TOML", help="fly the traverse with the receiver-loads FMU of this receiver "
+                   "file (built for the run) and plot its dC_l beside the single-point model's prediction")
     p.add_argument("-o", "--output", default="build/demo_traverse.png", metavar="PNG",
                    help="plot to write (default: build/demo_traverse.png)")
     p.add_argument("--x-spans", type=float, default=1.0, metavar="S",

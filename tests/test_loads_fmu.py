@@ -12,6 +12,7 @@ receivers beside the single-point FMU, and the failure paths of the single-point
 from __future__ import annotations
 
 import json
+import re
 import math
 import subprocess
 import sys
@@ -520,3 +521,23 @@ def test_the_fmu_embeds_the_runtime_verbatim_and_its_slave_module_is_its_own(fmu
             imported |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
             assert not imported & {"numba", "aarwake", "scipy", "pythonfmu"}, (module.name, imported)
         assert {"resources/receiver_lattice.npz", "resources/wake_table.npz"} <= set(zf.namelist())
+
+
+def test_demo_with_a_receiver_flies_the_loads_fmu_beside_the_single_point_prediction(tmp_path, monkeypatch, capsys):
+    """``aarwake demo --receiver``: the loads FMU's dC_l along the traverse, equal to the package's loads
+    model, printed beside the single-point model's prediction, and a plot."""
+    from aarwake.cli import main
+    from aarwake.receiver.loads_check import single_point_increments
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["demo", "--receiver", str(default_receiver_path()), "--points", "5", "-o", "build/loads.png"]) == 0
+    text = capsys.readouterr().out
+    assert (tmp_path / "build" / "loads.png").stat().st_size > 10_000
+    rows = [line.split() for line in text.splitlines() if re.match(r"^\s*-?\d+\.\d+\s+-?\d", line)]
+    assert len(rows) == 5
+    table = load_table(default_table_path())
+    y = np.array([float(r[0]) for r in rows])
+    positions = np.column_stack((np.full(5, -table.span_m), y, np.full(5, 0.1 * table.span_m)))
+    predicted = single_point_increments(table, default_receiver_path(), positions)["dC_l"]
+    assert np.allclose([float(r[2]) for r in rows], predicted, atol=1e-5)  # printed to 5 decimals
+    assert "more than the note's 0.001 at" in text

@@ -21,7 +21,7 @@ from .loads_model import receiver_lattice
 from .model import Receiver, attitude_dcm, flight_condition
 from .trim import ExactWake, NoWake
 
-__all__ = ["map_agreement", "coverage", "COMPARED"]
+__all__ = ["map_agreement", "coverage", "single_point_increments", "COMPARED"]
 
 #: the FMU outputs compared with the kernel-sum lattice
 COMPARED = ("dC_Y", "dC_l", "dC_m", "dC_n")
@@ -78,6 +78,34 @@ def map_agreement(table, receiver_path, study_csv) -> dict:
         report["groups"][group] = entry
     report["max_abs"] = {name: float(np.abs(want[:, j]).max()) for j, name in enumerate(COMPARED)}
     return report
+
+
+def single_point_increments(table, receiver_path, positions_T_m, theta_rad=0.0) -> dict:
+    """What the single-point model predicts for the wake's increments of the receiver's coefficients.
+
+    The receiver's lattice under the single-point onset (the wake velocity and Etkin's rates at
+    the CG, per surface: :class:`aarwake.receiver.trim.SinglePointWake` on the table's own
+    numpy model) minus the lattice without the wake, wings level at pitch ``theta_rad``, for
+    CG positions (n, 3), m, tanker axes. Returns {name: (n,) array} for dC_Y, dC_l, dC_m, dC_n
+    (on the receiver file's S_ref, b_ref, c_ref), the loads FMU's outputs of the same names.
+    """
+    from .trim import DirectSinglePoint, SinglePointWake
+
+    condition = flight_condition(table)
+    receiver = Receiver.from_file(receiver_path, condition.mach)
+    pos = np.asarray(positions_T_m, float).reshape(-1, 3)
+    n = pos.shape[0]
+    zero = np.zeros(n)
+    L = attitude_dcm(zero, np.broadcast_to(np.asarray(theta_rad, float), (n,)), zero, n)
+    model = SinglePointWake(receiver, DirectSinglePoint(table, condition.V_mps), condition.V_mps)
+    F, M, _ = receiver.loads(*model.onset(model.sample(pos, L, (zero, zero + theta_rad, zero)), L),
+                             condition.rho_kgpm3)
+    free = NoWake(receiver, condition.V_mps)
+    F0, M0, _ = receiver.loads(*free.onset(free.sample(pos, L, None), L), condition.rho_kgpm3)
+    ac = receiver.aircraft
+    qS = condition.q_Pa * ac.S_ref_m2
+    dM = (M - M0) / (qS * np.array([ac.b_ref_m, ac.c_ref_m, ac.b_ref_m]))
+    return {"dC_Y": (F - F0)[:, 1] / qS, "dC_l": dM[:, 0], "dC_m": dM[:, 1], "dC_n": dM[:, 2]}
 
 
 def coverage(table, receiver_path, scale=1.0, theta_rad=0.05) -> dict:

@@ -52,7 +52,7 @@ def write_npz_atomically(path, arrays: dict):
 
 def save_table(table, path) -> Path:
     """Write a :class:`~aarwake.runtime.table.WakeTable` to ``path`` (.npz) atomically, in the file
-    contract's keys (docs/table_format.md), and return the path."""
+    contract's keys (docs/table_format.md) and its ``extra`` keys, and return the path."""
     path = Path(path)
     arrays = dict(
         x=np.asarray(table.x_m, float), y=np.asarray(table.y_m, float), z=np.asarray(table.z_m, float),
@@ -60,5 +60,6 @@ def save_table(table, path) -> Path:
         segments=np.asarray(table.segments_m, float), gamma=np.asarray(table.gamma_m, float),
         meta=np.array(json.dumps(table.meta, sort_keys=True)),
     )
+    arrays.update({k: np.asarray(v) for k, v in getattr(table, "extra", {}).items() if k not in arrays})
     write_npz_atomically(path, arrays)
     return path

@@ -55,6 +55,8 @@ class WakeTable:
     gamma_m: np.ndarray
     meta: dict
     source: str = "<memory>"
+    #: the file's keys beyond the contract's (e.g. the landmarks, docs/table_format.md), kept as read
+    extra: dict = field(default_factory=dict, repr=False)
     _values: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -299,6 +301,7 @@ def load_table(path) -> WakeTable:
     return WakeTable(
         x_m=data["x"], y_m=data["y"], z_m=data["z"], vel=data["vel"], grad=data["grad"],
         segments_m=data["segments"], gamma_m=data["gamma"], meta=meta, source=str(path),
+        extra={k: v for k, v in data.items() if k not in TABLE_KEYS},
     )
 
 

@@ -556,7 +556,13 @@ def build_table(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSetti
     }
     table = WakeTable(x_m=x, y_m=y, z_m=z, vel=(vel / V).astype(np.float32), grad=(grad / V).astype(np.float32),
                       segments_m=seg, gamma_m=gam / V, meta=meta, source=str(source))
-    table.timings_s = dict(model.timings_s, grid=t1 - t0)
+    t2 = time.perf_counter()
+    # the wake's landmarks (docs/table_format.md): the FMU reads them instead of computing them on load
+    from .landmarks import table_landmarks
+    from ..runtime.landmarks import landmark_arrays
+
+    table.extra.update(landmark_arrays(table_landmarks(table)))
+    table.timings_s = dict(model.timings_s, grid=t1 - t0, landmarks=time.perf_counter() - t2)
     return table
 
 

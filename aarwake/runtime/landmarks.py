@@ -1,0 +1,339 @@
+"""Wake landmarks: where the tip vortices, the kink's line vortex and the sheet are, and the CG's distances to them.
+
+numpy only: the FMU embeds this module. A table written by ``aarwake regenerate`` carries the
+record (keys ``landmark_*``, docs/table_format.md); for an older table (the shipped one) it is
+computed on load by :func:`compute_landmarks`, from the table's own segments and grid, with
+the same code the generator uses, so both give the same numbers.
+
+The record, at the stations ``x_m`` (the table's own x axis), tanker axes, m:
+
+- ``tip_yz_m`` (n_x, 2, 2): [station, side (0 port, 1 starboard), (y, z)] the tip vortex's
+  centre: the centroid of the streamwise vorticity omega_x = dW/dy - dV/dz above half its peak
+  (the study's rule, :func:`aarwake.receiver.study.wake_features`), here of the table's
+  interpolated gradient sampled every delta / 3 in a box of half-width 0.1 tanker span around
+  the tip's line vortex;
+- ``kink_yz_m`` (n_x, 2, 2): the crossing of the line vortex shed at the trailing-edge kink
+  (NaN for a trailing edge without a kink);
+- ``sheet_yz_m`` (n_x, n_f, 2): every marched line vortex's crossing of the station's plane,
+  in the generator's order (port to starboard at the trailing edge): the sheet.
+
+Between stations every landmark point is linear in x; outside them, the end station's.
+:func:`distances_point` is the distance rule (docs/table_format.md, "Landmarks", states it
+exactly for the native FMU); :func:`trusted_point` the region rule of docs/accuracy.md.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import AarwakeError
+
+__all__ = ["Landmarks", "LandmarkError", "compute_landmarks", "landmarks_of", "landmark_arrays",
+           "distances_point", "distances", "trusted_point", "region_sizes_spans", "LANDMARK_KEYS",
+           "NO_KINK_DISTANCE_M"]
+
+#: the table keys of the record (docs/table_format.md)
+LANDMARK_KEYS = ("landmark_x_m", "landmark_tip_yz_m", "landmark_kink_yz_m", "landmark_sheet_yz_m")
+#: distance_kink_m of a table whose trailing edge has no kink (outputs stay finite)
+NO_KINK_DISTANCE_M = 1.0e9
+#: the smallest change of the trailing edge's dx/dy that counts as a kink (the study's value)
+_KINK_MIN_SLOPE_CHANGE = 1e-6
+
+
+class LandmarkError(AarwakeError):
+    """A table's landmarks cannot be read or computed (its segments do not follow the generator's layout)."""
+
+
+@dataclass(frozen=True)
+class Landmarks:
+    """The landmark record (module docstring); arrays in m, tanker axes."""
+
+    x_m: np.ndarray
+    tip_yz_m: np.ndarray
+    kink_yz_m: np.ndarray
+    sheet_yz_m: np.ndarray
+    span_m: float
+
+    def __post_init__(self):
+        # Python lists for the one-point path, as the table's own fast path does
+        object.__setattr__(self, "_x_list", self.x_m.tolist())
+        object.__setattr__(self, "_has_kink", bool(np.all(np.isfinite(self.kink_yz_m))))
+
+    @property
+    def has_kink(self) -> bool:
+        return self._has_kink
+
+    def at(self, x_m):
+        """(tip (2, 2), kink (2, 2), sheet (n_f, 2)) interpolated linearly at ``x_m`` (clamped to the stations)."""
+        k, w = _station(self._x_list, float(x_m))
+        a = 1.0 - w
+        return (a * self.tip_yz_m[k] + w * self.tip_yz_m[k + 1], a * self.kink_yz_m[k] + w * self.kink_yz_m[k + 1],
+                a * self.sheet_yz_m[k] + w * self.sheet_yz_m[k + 1])
+
+
+def _station(x_list, x):
+    """(k, w): x lies between stations k and k + 1 at fraction w, clamped to [0, 1] outside."""
+    last = len(x_list) - 2
+    if x <= x_list[0]:
+        return 0, 0.0
+    if x >= x_list[-1]:
+        return last, 1.0
+    k = min(bisect_right(x_list, x) - 1, last)
+    return k, (x - x_list[k]) / (x_list[k + 1] - x_list[k])
+
+
+# ---------------------------------------------------------------------------------- computing the record
+def _marched_points(table):
+    """(n_steps + 1, n_f, 3) the marched line vortices' nodes, read back by the generator's layout
+    (the same reading as :func:`aarwake.tanker.layout.line_vortices`, which needs numba's package)."""
+    meta = table.meta
+    try:
+        n_f, n_steps = int(meta["n_line_vortices"]), int(meta["n_steps"])
+    except (KeyError, TypeError, ValueError):
+        raise LandmarkError(f"wake table {table.source}: meta lacks whole numbers 'n_line_vortices' and 'n_steps', "
+                            "so the line vortices cannot be read from its segments; regenerate it with "
+                            "'aarwake regenerate'") from None
+    seg = np.asarray(table.segments_m, float)
+    first = seg.shape[0] - n_f * (n_steps + 1)
+    if n_f < 3 or n_steps < 1 or first < 0:
+        raise LandmarkError(f"wake table {table.source}: {seg.shape[0]} segments, fewer than meta's layout needs "
+                            f"({n_f} line vortices x ({n_steps} steps + 1))")
+    rows = seg[first:first + n_steps * n_f].reshape(n_steps, n_f, 2, 3)
+    if not np.allclose(rows[1:, :, 0], rows[:-1, :, 1], atol=1e-9):
+        raise LandmarkError(f"wake table {table.source}: the marched segments are not chained row by row "
+                            "as meta 'segments_layout' says")
+    return np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0)
+
+
+def _crossings(pts, x0):
+    """(n_f, 2) where each line vortex (x decreasing along the rows) crosses x = x0 (the study's rule)."""
+    out = np.empty((pts.shape[1], 2))
+    for f in range(pts.shape[1]):
+        x = pts[::-1, f, 0]
+        if not (x[0] <= x0 <= x[-1]):
+            raise LandmarkError(f"the plane x = {x0:.2f} m is outside the marched wake ({x[0]:.1f} to {x[-1]:.1f} m)")
+        out[f, 0] = np.interp(x0, x, pts[::-1, f, 1])
+        out[f, 1] = np.interp(x0, x, pts[::-1, f, 2])
+    return out
+
+
+def _tip_and_kink(te):
+    """Indices (port, starboard) of the tip's line vortices and of the kink's (-1 without a kink)."""
+    tips, kinks = [], []
+    for sign in (-1.0, 1.0):
+        side = np.flatnonzero(sign * te[:, 1] > 1e-9)
+        side = side[np.argsort(sign * te[side, 1])]  # from the centreline outward
+        ys, xs = sign * te[side, 1], te[side, 0]
+        dslope = np.abs(np.diff(np.diff(xs) / np.diff(ys)))
+        kinks.append(int(side[int(np.argmax(dslope)) + 1])
+                     if dslope.size and dslope.max() >= _KINK_MIN_SLOPE_CHANGE else -1)
+        tips.append(int(side[-1]))
+    return tips, kinks
+
+
+#: samples whose vorticity, from the table's interpolated gradient, is below this fraction of
+#: that field's peak are not summed from the segments: they cannot reach half the true peak
+#: (the grid's trilinear interpolation lowers a core's peak, measured 0.86 of it on the shipped
+#: table, and moves its values by far less than this margin elsewhere)
+_CANDIDATE_FRACTION = 0.25
+
+
+def streamwise_vorticity(P, seg, gamma, delta):
+    """omega_x = dW/dy - dV/dz (n,) at points P (n, 3) from segments (m, 2, 3) of circulation gamma (m,),
+    the kernel of docs/conventions.md differentiated analytically (aarwake/kernel.py's formulas in numpy;
+    :func:`aarwake.tanker.landmarks.kernel_vorticity` is the same sum through the compiled kernel)."""
+    out = np.zeros(P.shape[0])
+    d2 = delta * delta
+    step = max(1, 65536 // max(1, P.shape[0]))
+    for lo in range(0, seg.shape[0], step):
+        a, b, g = seg[lo:lo + step, 0], seg[lo:lo + step, 1], gamma[lo:lo + step]
+        r0 = np.broadcast_to((b - a)[None], (P.shape[0],) + a.shape)
+        r1 = P[:, None, :] - a[None]
+        r2 = P[:, None, :] - b[None]
+        c = np.cross(r1, r2)
+        n1 = np.sqrt(np.einsum("nmk,nmk->nm", r1, r1)) + 1e-300
+        n2 = np.sqrt(np.einsum("nmk,nmk->nm", r2, r2)) + 1e-300
+        t1, t2 = r1 / n1[..., None], r2 / n2[..., None]
+        s = np.einsum("nmk,nmk->nm", r0, t1 - t2)
+        D = np.einsum("nmk,nmk->nm", c, c) + d2 * np.einsum("nmk,nmk->nm", r0, r0)
+        ds = ((r0 - np.einsum("nmk,nmk->nm", r0, t1)[..., None] * t1) / n1[..., None]
+              - (r0 - np.einsum("nmk,nmk->nm", r0, t2)[..., None] * t2) / n2[..., None])
+        dD = 2.0 * np.cross(c, r0)
+        # G[i, j] = K (dc_j/dp_i s / D + c_j ds_i / D - c_j s dD_i / D^2), dc_j/dp_i = (r0 x e_i)_j:
+        # dW/dy = G[1, 2] with (r0 x e_y)_z = r0_x; dV/dz = G[2, 1] with (r0 x e_z)_y = -r0_x
+        g12 = (r0[..., 0] * s + c[..., 2] * ds[..., 1]) / D - c[..., 2] * s * dD[..., 1] / D ** 2
+        g21 = (-r0[..., 0] * s + c[..., 1] * ds[..., 2]) / D - c[..., 1] * s * dD[..., 2] / D ** 2
+        out += (g12 - g21) @ (g / (4.0 * math.pi))
+    return out
+
+
+def _vorticity_centroid(table, x0, yz, box_m, h_m, delta, vorticity):
+    """Centroid (y, z) of omega_x above half its peak, sampled every ``h_m`` in a box of half-width ``box_m``
+    around ``yz`` in the plane x = x0: the study's rule (:func:`aarwake.receiver.study.wake_features`), its
+    samples, and at the samples that can be in the core the vorticity summed over every segment."""
+    gy = np.arange(yz[0] - box_m, yz[0] + box_m + 0.5 * h_m, h_m)
+    gz = np.arange(yz[1] - box_m, yz[1] + box_m + 0.5 * h_m, h_m)
+    Y, Z = np.meshgrid(gy, gz, indexing="ij")
+    P = np.stack((np.full(Y.size, x0), Y.ravel(), Z.ravel()), axis=1)
+    _, G, _ = table.interpolate(P)
+    rough = G[:, 1, 2] - G[:, 2, 1]
+    rough = rough * np.sign(rough[np.argmax(np.abs(rough))])
+    cand = np.flatnonzero(rough >= _CANDIDATE_FRACTION * rough.max())
+    omega = vorticity(P[cand], np.asarray(table.segments_m, float),
+                                  np.asarray(table.gamma_m, float) * table.V_ref_mps, delta)
+    omega = omega * np.sign(omega[np.argmax(np.abs(omega))])
+    core = omega >= 0.5 * omega.max()
+    Pc, w = P[cand][core], omega[core]
+    return float(np.average(Pc[:, 1], weights=w)), float(np.average(Pc[:, 2], weights=w))
+
+
+def compute_landmarks(table, vorticity=None) -> Landmarks:
+    """The landmark record of ``table`` (a :class:`~aarwake.runtime.table.WakeTable`), from its segments and grid.
+
+    ``vorticity(P, segments, gamma, delta)`` sums omega_x over the segments (default
+    :func:`streamwise_vorticity`, numpy: about a second per station on two cores; the generator
+    and the FMU's build pass the compiled kernel's). A wake whose trailing edge and line-vortex
+    strengths are mirror-symmetric (the generator's, at zero sideslip) gets the port tip centre
+    as the starboard one mirrored; any other, its own. :class:`LandmarkError` if the segments do
+    not follow the generator's layout or the marched wake does not cover the grid's x range.
+    """
+    vorticity = streamwise_vorticity if vorticity is None else vorticity
+    pts = _marched_points(table)
+    te = pts[0]
+    (tip_p, tip_s), (kink_p, kink_s) = _tip_and_kink(te)
+    gamma_f = np.asarray(table.gamma_m, float)[-te.shape[0]:]
+    symmetric = (np.allclose(te[::-1] * [1.0, -1.0, 1.0], te, atol=1e-9, rtol=0.0)
+                 and np.allclose(gamma_f[::-1], -gamma_f, rtol=1e-12, atol=1e-15))
+    b = table.span_m
+    try:
+        delta = float(table.meta["delta_m"])
+    except (KeyError, TypeError, ValueError):
+        raise LandmarkError(f"wake table {table.source}: meta lacks the smoothing length 'delta_m'") from None
+    xs = np.asarray(table.x_m, float)
+    tip = np.empty((xs.size, 2, 2))
+    kink = np.full((xs.size, 2, 2), np.nan)
+    sheet = np.empty((xs.size, pts.shape[1], 2))
+    for k, x0 in enumerate(xs):
+        cross = _crossings(pts, x0)
+        sheet[k] = cross
+        tip[k, 1] = _vorticity_centroid(table, x0, cross[tip_s], 0.1 * b, delta / 3.0, delta, vorticity)
+        tip[k, 0] = ((-tip[k, 1, 0], tip[k, 1, 1]) if symmetric
+                     else _vorticity_centroid(table, x0, cross[tip_p], 0.1 * b, delta / 3.0, delta, vorticity))
+        if kink_p >= 0 and kink_s >= 0:
+            kink[k] = cross[[kink_p, kink_s]]
+    return Landmarks(xs, tip, kink, sheet, b)
+
+
+def landmark_arrays(lm: Landmarks) -> dict:
+    """The record as the table's extra keys (:data:`LANDMARK_KEYS`)."""
+    return dict(zip(LANDMARK_KEYS, (lm.x_m, lm.tip_yz_m, lm.kink_yz_m, lm.sheet_yz_m)))
+
+
+def landmarks_of(table, vorticity=None) -> Landmarks:
+    """The table's stored record (keys ``landmark_*``) if it has one, else :func:`compute_landmarks` (with ``vorticity``)."""
+    extra = getattr(table, "extra", {}) or {}
+    if not all(k in extra for k in LANDMARK_KEYS):
+        return compute_landmarks(table, vorticity)
+    x, tip, kink, sheet = (np.asarray(extra[k], float) for k in LANDMARK_KEYS)
+    n = x.shape[0] if x.ndim == 1 else -1
+    if (n < 2 or not np.all(np.diff(x) > 0) or tip.shape != (n, 2, 2) or kink.shape != (n, 2, 2)
+            or sheet.ndim != 3 or sheet.shape[0] != n or sheet.shape[1] < 3 or sheet.shape[2] != 2
+            or not (np.all(np.isfinite(tip)) and np.all(np.isfinite(sheet)))):
+        raise LandmarkError(f"wake table {table.source}: the landmark keys {', '.join(LANDMARK_KEYS)} break "
+                            "docs/table_format.md's shapes; remove them (they are then computed on load) "
+                            "or regenerate the table")
+    return Landmarks(x, tip, kink, sheet, table.span_m)
+
+
+# ---------------------------------------------------------------------------------- the distance rule
+def _point_polyline(py, pz, line):
+    """Distance of (py, pz) to the polyline through the rows (y, z) of ``line`` (a list of pairs)."""
+    best = math.inf
+    ay, az = line[0]
+    for by, bz in line[1:]:
+        dy, dz = by - ay, bz - az
+        ll = dy * dy + dz * dz
+        t = 0.0 if ll <= 0.0 else min(1.0, max(0.0, ((py - ay) * dy + (pz - az) * dz) / ll))
+        d = math.hypot(py - (ay + t * dy), pz - (az + t * dz))
+        if d < best:
+            best = d
+        ay, az = by, bz
+    return best
+
+
+def _sheet_height(py, pz, half):
+    """z_sheet(|y|) - z on ``half`` (centre outward), over its part where |y| keeps increasing, clamped at its ends."""
+    ay, az = abs(half[0][0]), half[0][1]
+    if py <= ay:
+        return az - pz
+    for by, bz in half[1:]:
+        by = abs(by)
+        if by <= ay:  # the sheet turns inward: it rolls into the tip; the height stops here
+            break
+        if py <= by:
+            return az + (bz - az) * (py - ay) / (by - ay) - pz
+        ay, az = by, bz
+    return az - pz
+
+
+def distances_point(lm: Landmarks, x_m, y_m, z_m):
+    """(distance_tip_m, distance_kink_m, distance_sheet_m, height_above_sheet_m) of one CG position, m.
+
+    distance_tip_m: to the nearer tip-vortex centre; distance_kink_m: to the nearer of the two
+    kink line vortices (:data:`NO_KINK_DISTANCE_M` without a kink); distance_sheet_m: to the
+    nearer half of the sheet, the polyline of the crossings from the centre line vortex outward
+    (the study's rule); height_above_sheet_m: z_sheet(y) - z, positive above the sheet (z down),
+    on the CG's side. All in the plane x = x_m, the landmarks interpolated there.
+    """
+    tip, kink, sheet = lm.at(x_m)
+    d_tip = min(math.hypot(y_m - tip[0, 0], z_m - tip[0, 1]), math.hypot(y_m - tip[1, 0], z_m - tip[1, 1]))
+    d_kink = (min(math.hypot(y_m - kink[0, 0], z_m - kink[0, 1]), math.hypot(y_m - kink[1, 0], z_m - kink[1, 1]))
+              if lm.has_kink else NO_KINK_DISTANCE_M)
+    n = sheet.shape[0]
+    s = sheet.tolist()
+    starboard, port = s[n // 2:], s[:n - n // 2][::-1]
+    d_sheet = min(_point_polyline(y_m, z_m, starboard), _point_polyline(y_m, z_m, port))
+    height = _sheet_height(abs(y_m), z_m, starboard if y_m >= 0.0 else port)
+    return d_tip, d_kink, d_sheet, height
+
+
+def distances(lm: Landmarks, positions_T_m):
+    """:func:`distances_point` over positions (..., 3): a dict of arrays tip, kink, sheet, height."""
+    p = np.asarray(positions_T_m, float).reshape(-1, 3)
+    out = np.array([distances_point(lm, *q) for q in p.tolist()]).reshape(-1, 4)
+    lead = np.shape(positions_T_m)[:-1]
+    return {k: out[:, i].reshape(lead) for i, k in enumerate(("tip", "kink", "sheet", "height"))}
+
+
+# ---------------------------------------------------------------------------------- the region rule
+def region_sizes_spans(rule, x_spans):
+    """(tip radius, kink radius, sheet half-thickness) in receiver spans at ``x_spans`` tanker spans behind
+    the apex, linear between the measured planes of ``rule`` (:mod:`.trust_regions`); None outside them."""
+    xs = rule["x_spans"]
+    if not (xs[0] <= x_spans <= xs[-1]):
+        return None
+    k, w = _station(xs, x_spans)
+    return tuple((1.0 - w) * rule[key][k] + w * rule[key][k + 1]
+                 for key in ("tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans"))
+
+
+def trusted_point(rule, lm: Landmarks, x_m, dist, b_receiver_m, in_table=True):
+    """The region rule (docs/accuracy.md): True where the single point is expected to meet the 0.001 criterion.
+
+    False outside the table's grid, outside the measured x range, for a span ratio above the
+    measured limit, or with the CG within the tip radius of a tip-vortex centre, the kink radius
+    of the kink's vortex or the sheet half-thickness of the sheet (``dist`` is
+    :func:`distances_point`'s tuple; sizes in receiver spans, linear in x).
+    """
+    if not in_table or not (b_receiver_m > 0.0) or b_receiver_m / lm.span_m > rule["span_ratio_limit"]:
+        return False
+    sizes = region_sizes_spans(rule, -x_m / lm.span_m)
+    if sizes is None:
+        return False
+    d_tip, d_kink, d_sheet, _ = dist
+    return not (d_tip < sizes[0] * b_receiver_m or d_kink < sizes[1] * b_receiver_m
+                or d_sheet < sizes[2] * b_receiver_m)

@@ -184,8 +184,11 @@ def study_settings(args):
     heights = given("heights")
     heights_m = d.heights_m if heights is None else tuple(float(v) for v in heights.split(","))
     ratios = given("span_ratios")
+    x_spans = d.x_spans if args.x_spans is None else args.x_spans
+    if not (math.isfinite(x_spans) and x_spans > 0):
+        raise UsageError(f"--x-spans must be a positive number of tanker spans behind the apex, got {x_spans:g}")
     return StudySettings(
-        n_y=d.n_y if n_y is None else n_y, heights_m=heights_m,
+        x_spans=x_spans, n_y=d.n_y if n_y is None else n_y, heights_m=heights_m,
         span_ratios=d.span_ratios if ratios is None else tuple(float(v) for v in ratios.split(",")),
         single_point=given("single_point") or d.single_point, fmu_path=args.fmu,
         fig4_heights_m=tuple(h for h in d.fig4_heights_m if h in heights_m) or heights_m[:3])
@@ -212,6 +215,26 @@ def _cmd_study(args):
           f"{reg['kink']['n_over_criterion']} of {reg['kink']['n_positions']} around the kink's vortex, "
           f"{reg['sheet']['n_over_criterion']} of {reg['sheet']['n_positions']} in the sheet; "
           f"{doc['timings_s']['total']:.1f} s")
+    return 0
+
+
+def _cmd_trust_regions(args):
+    from .runtime.table import load_table
+    from .receiver.trust import TRUST_MODULE_PATH, write_trust_module
+    from .tanker.landmarks import table_landmarks
+
+    dirs = [_existing_file(Path(d) / "study.json", "study result", f"run 'aarwake study -o {d}' first").parent
+            for d in args.study_dirs]
+    table = load_table(_table_path(args.table))
+    out = Path(args.out) if args.out else TRUST_MODULE_PATH
+    rule = write_trust_module([d.as_posix() for d in dirs], table_landmarks(table), out)
+    print(f"wrote {out}: span ratio limit {rule['span_ratio_limit']:.4f}")
+    print("x_spans  tip radius  kink radius  sheet half-thickness (receiver spans)  over 0.001  outside nominal  "
+          "covering scale")
+    for m in rule["measured"]:
+        tip, kink, sheet = m["sizes_spans"]
+        print(f"{m['x_spans']:7g}  {tip:10.3g}  {kink:11.3g}  {sheet:20.3g}  {m['n_over_criterion']:28d}  "
+              f"{m['n_over_outside_nominal']:15d}  {m['covering_scale']:.3f}")
     return 0
 
 
@@ -562,6 +585,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="folder for study.csv, study.json and the plots (default: study)")
     p.add_argument("--quick", action="store_true",
                    help=f"a coarse map for a first look ({_quick_listed()}); options given override it")
+    p.add_argument("--x-spans", type=float, default=None, metavar="S",
+                   help=f"distance of the map's plane behind the apex, tanker spans (default {study_d.x_spans:g}; "
+                   "inside the table's grid, 0.5 to 3 for the shipped table)")
     p.add_argument("--n-y", type=int, default=None, metavar="N", help=f"positions across y (default {study_d.n_y})")
     p.add_argument("--heights", type=_floats, default=None, metavar="Z1,Z2,...",
                    help=f"heights below the wing apex, m (default {_listed(study_d.heights_m)}; write "
@@ -576,6 +602,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fmu", metavar="FMU", help="the FMU for --single-point fmu (default: built from --table "
                    "into a temporary folder for the run, about 2 s)")
     p.set_defaults(func=_cmd_study)
+
+    p = sub.add_parser("trust-regions", help="the region rule's sizes measured by study runs, for the FMU's trusted flag",
+                       description="Measure, in each 'aarwake study' folder given, the sizes of the untrusted "
+                       "regions that cover every position over the 0.001 criterion (aarwake/receiver/trust.py "
+                       "defines them) and write them as the FMU runtime's aarwake/runtime/trust_regions.py.")
+    p.add_argument("study_dirs", nargs="+", metavar="DIR", help="folders of 'aarwake study' runs, one per distance")
+    _add_table_option(p)
+    p.add_argument("-o", "--out", metavar="PY", help="the module to write (default: aarwake/runtime/trust_regions.py)")
+    p.set_defaults(func=_cmd_trust_regions)
 
     p = sub.add_parser("plot", help="PNG plots of the wake, the axes drawing and the study's figures",
                        description="Write PNG plots: fig1 (spanwise downwash one span behind, the note's Fig. 1), "

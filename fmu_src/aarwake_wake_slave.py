@@ -20,7 +20,9 @@ Behaviour (docs/fmu.md has the full account):
 - a non-finite input makes doStep return Discard with a logged reason, the outputs keeping
   their last (finite) values; no Python exception escapes from a step;
 - outside the table's grid the position is clamped to the grid's box, ``in_table`` is false,
-  and one warning is logged per excursion (at its first step), not one per step.
+  and one warning is logged per excursion (at its first step), not one per step;
+- the distances to the wake's landmarks and ``single_point_trusted`` (``aarwake/runtime/landmarks.py``,
+  with the sizes of ``trust_regions.py``); one warning per excursion into an untrusted region.
 """
 
 from __future__ import annotations
@@ -42,6 +44,8 @@ from pythonfmu.enums import Fmi2Status
 RUNTIME_DIR = "aarwake_fmu_runtime"
 #: the embedded table in the FMU's resources
 TABLE_FILE = "wake_table.npz"
+#: the embedded table's landmarks, computed at the build (docs/table_format.md, "Landmarks")
+LANDMARKS_FILE = "wake_landmarks.npz"
 
 _KEEP_ALIVE_AFTER_FATAL = []
 #: the FMU binaries (resolved paths) to reset at exit if they are still loaded then
@@ -112,7 +116,7 @@ def _reset_loaded_binaries():
 
 
 def load_runtime(resources):
-    """The embedded numpy modules (table, single_point, variables) of the FMU whose resources folder is given.
+    """The embedded numpy modules (table, single_point, variables, landmarks, trust_regions) of the FMU whose resources folder is given.
 
     They are imported as a package under a name private to this resources folder, so nothing
     installed in the host (an ``aarwake`` of another version) nor another FMU's copy is used.
@@ -132,7 +136,8 @@ def load_runtime(resources):
         except BaseException:
             del sys.modules[name]
             raise
-    return tuple(importlib.import_module(f"{name}.{module}") for module in ("table", "single_point", "variables"))
+    return tuple(importlib.import_module(f"{name}.{module}")
+                 for module in ("table", "single_point", "variables", "landmarks", "trust_regions"))
 
 
 class AARWakeInitializationError(RuntimeError):
@@ -160,7 +165,9 @@ class AARWake(Fmi2Slave):
         super().__init__(**kwargs)
         guard_python_host_exit(self.resources)
         try:
-            self._table_module, self._single_point, variables = load_runtime(self.resources)
+            (self._table_module, self._single_point, variables, self._landmarks_module,
+             trust_regions) = load_runtime(self.resources)
+            self._rule = trust_regions.RULE
             self._embedded_table = str(Path(self.resources) / TABLE_FILE)
             # a broken embedded table fails instantiation: read its meta now (cheap, no grid arrays)
             meta = self._table_module.read_table_meta(self._embedded_table)
@@ -173,25 +180,36 @@ class AARWake(Fmi2Slave):
         starts = variables.start_values(declared, meta)
         vr = variables.value_references(declared)
         self._input_names = variables.names(declared, "input")
-        n_in, n_out = len(self._input_names), len(variables.names(declared, "output", "Real"))
+        n_in, n_out = len(self._input_names), len(self._single_point.POINT_OUTPUTS)
+        landmark_outputs = variables.LANDMARK_OUTPUTS
+        lm0 = vr[landmark_outputs[0]]
         # the step reads inputs and writes outputs as slices of one list: its layout must be the
-        # declaration's (inputs, then the Real outputs, then the rest)
-        if [vr[n] for n in self._input_names + variables.names(declared, "output", "Real")] != list(range(n_in + n_out)):
-            raise AARWakeInitializationError("AARWake: the declared variables are not inputs, then Real outputs")
+        # declaration's (inputs, then the single point's Real outputs; later, after the contract's
+        # variables, the landmark outputs in a block of their own)
+        if ([vr[n] for n in self._input_names + self._single_point.POINT_OUTPUTS] != list(range(n_in + n_out))
+                or [vr[n] for n in landmark_outputs] != list(range(lm0, lm0 + len(landmark_outputs)))
+                or variables.names(declared, "output", "Real") != self._single_point.POINT_OUTPUTS + landmark_outputs):
+            raise AARWakeInitializationError("AARWake: the declared variables are not inputs, then the single "
+                                             "point's Real outputs, and the landmark outputs in one block")
         self._n_in, self._n_out = n_in, n_out
+        self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
         self._vr_in_table, self._vr_V_tanker = vr["in_table"], vr["V_tanker"]
+        self._vr_trusted, self._vr_b_receiver = vr["single_point_trusted"], vr["b_receiver"]
         # every Real lives in this list at its value reference: one slice serves get/set of all
         # inputs or all outputs, which keeps a co-simulation cycle a few microseconds
         self._real = [None] * len(declared)
         self.in_table = False
+        self.single_point_trusted = False
         self.table = ""
         self._V_tanker_set = False
         for var in declared:
             self._register(var, starts.get(var.name, 0.0))
         self._input_vrs = list(range(n_in))
-        self._output_vrs = list(range(n_in, n_in + n_out))
+        self._output_vrs = list(range(n_in, n_in + n_out)) + list(range(lm0, lm0 + len(landmark_outputs)))
         self._table = None
+        self._landmarks = None
         self._was_inside = True
+        self._was_trusted = True
 
     # ------------------------------------------------------------------ variables
     _CAUSALITY = {"input": Fmi2Causality.input, "output": Fmi2Causality.output,
@@ -235,11 +253,13 @@ class AARWake(Fmi2Slave):
     def get_boolean(self, vrs):
         if vrs == [self._vr_in_table]:
             return [self.in_table]
+        if vrs == [self._vr_in_table, self._vr_trusted]:
+            return [self.in_table, self.single_point_trusted]
         return super().get_boolean(vrs)
 
     def get_real(self, vrs):
         if vrs == self._output_vrs:
-            return self._real[self._n_in:self._n_in + self._n_out]
+            return self._real[self._n_in:self._n_in + self._n_out] + self._real[self._lm_slice]
         return super().get_real(vrs)
 
     # ------------------------------------------------------------------ FMI calls
@@ -263,9 +283,34 @@ class AARWake(Fmi2Slave):
         V = self._real[self._vr_V_tanker]
         if not (isinstance(V, float) and math.isfinite(V) and V > 0.0):
             return f"V_tanker must be a positive finite speed in m/s, got {V!r}"
+        b_R = self._real[self._vr_b_receiver]
+        if not (isinstance(b_R, float) and math.isfinite(b_R) and b_R > 0.0):
+            return f"b_receiver must be the receiver's wing span, a positive finite length in m, got {b_R!r}"
+        problem = self._load_landmarks(path)
+        if problem is not None:
+            return problem
         problem = self._evaluate(None)
         if problem is not None:
             return f"{problem} (the initial inputs and outputs must be finite)"
+        return None
+
+    def _load_landmarks(self, path):
+        """The landmarks of the table in use: the build's record for the embedded table, the table's own
+        keys, or computed from its segments (numpy, seconds); a table without a marched wake has none
+        (a warning; single_point_trusted is then false and the distances 0). None, or what is wrong."""
+        lm_module = self._landmarks_module
+        try:
+            embedded_record = Path(self.resources) / LANDMARKS_FILE
+            if not self.table and embedded_record.is_file():
+                self._landmarks = lm_module.read_landmarks(embedded_record, self._table)
+            else:
+                self._landmarks = lm_module.landmarks_of(self._table)
+        except lm_module.LandmarkError as exc:
+            self._landmarks = None
+            self.log(f"AARWake '{self.instance_name}' at initialization: {exc}; the table has no wake landmarks, "
+                     "so single_point_trusted is false everywhere and the distance outputs are 0", Fmi2Status.warning)
+        except Exception as exc:
+            return f"cannot read the wake landmarks: {type(exc).__name__}: {exc}"
         return None
 
     def _fail_initialization(self, problem):
@@ -331,6 +376,21 @@ class AARWake(Fmi2Slave):
             return f"non-finite outputs {outputs} (is V_tanker = {real[self._vr_V_tanker]!r} m/s sane?)"
         real[n_in:n_in + self._n_out] = outputs
         self.in_table = inside
+        lm = self._landmarks
+        if lm is None:
+            real[self._lm_slice] = (0.0, 0.0, 0.0, 0.0)
+            reason = "the table has no wake landmarks"
+        else:
+            dist = self._landmarks_module.distances_point(lm, x, y, z)
+            real[self._lm_slice] = dist
+            reason = self._landmarks_module.untrusted_reason(self._rule, lm, x, dist, real[self._vr_b_receiver],
+                                                              inside)
+        self.single_point_trusted = reason is None
+        if reason is not None and self._was_trusted:
+            self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m: "
+                     f"the single-point model is not trusted here ({reason}; docs/accuracy.md); "
+                     "single_point_trusted is false until it leaves (warned once per excursion)", Fmi2Status.warning)
+        self._was_trusted = reason is None
         if not inside and self._was_inside:
             (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m
             self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m "

@@ -31,7 +31,7 @@ from xml.etree import ElementTree as ET
 from .. import __version__
 from .. import runtime
 from ..runtime import variables as declared
-from ..files import atomic_output
+from ..files import atomic_output, write_npz_atomically
 from ..runtime.table import load_table
 from ..shipped import default_table_path, fmu_source_path
 from ..errors import FmuBuildError
@@ -53,6 +53,8 @@ UNITS = declared.UNITS
 RUNTIME_PACKAGE_DIR = Path(runtime.__file__).resolve().parent
 RUNTIME_DIR = "aarwake_fmu_runtime"
 TABLE_FILE = "wake_table.npz"
+#: the embedded table's landmarks (aarwake/runtime/landmarks.py), as the slave's LANDMARKS_FILE
+LANDMARKS_FILE = "wake_landmarks.npz"
 SLAVE_MODULE = "aarwake_wake_slave"
 
 
@@ -98,6 +100,17 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
             shutil.copy2(module, runtime_copy / module.name)
         embedded_table = work / TABLE_FILE
         shutil.copy2(table_path, embedded_table)
+        project_files = [runtime_copy, embedded_table, work / "aarwake_fmu_build.json"]
+        # the table's landmarks, computed here through the compiled kernel so that the FMU reads them
+        # instead of summing the segments in numpy at initialization (a table without a marched wake has none)
+        from ..runtime.landmarks import LandmarkError, landmark_arrays
+        from ..tanker.landmarks import table_landmarks
+
+        try:
+            write_npz_atomically(work / LANDMARKS_FILE, landmark_arrays(table_landmarks(loaded)))
+            project_files.append(work / LANDMARKS_FILE)
+        except LandmarkError:
+            pass
         (work / "aarwake_fmu_build.json").write_text(json.dumps({
             "aarwake_version": __version__, "table_source": str(table_path.resolve()),
             "table_meta": loaded.meta, "grid_shape": list(loaded.shape), "bounds_m": loaded.bounds_m,
@@ -106,7 +119,7 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         saved_path, saved_module = list(sys.path), sys.modules.get(SLAVE_MODULE)
         try:
             FmuBuilder.build_FMU(slave_path, dest=raw_fmu,
-                                 project_files=[runtime_copy, embedded_table, work / "aarwake_fmu_build.json"])
+                                 project_files=project_files)
         finally:
             # pythonfmu puts fmu_src on sys.path and imports the slave: undo, so the host's
             # imports stay as they were

@@ -32,9 +32,9 @@ import numpy as np
 
 from .errors import AarwakeError
 
-__all__ = ["Landmarks", "LandmarkError", "compute_landmarks", "landmarks_of", "landmark_arrays",
-           "distances_point", "distances", "trusted_point", "region_sizes_spans", "LANDMARK_KEYS",
-           "NO_KINK_DISTANCE_M"]
+__all__ = ["Landmarks", "LandmarkError", "compute_landmarks", "landmarks_of", "landmark_arrays", "read_landmarks",
+           "streamwise_vorticity", "distances_point", "distances", "untrusted_reason", "trusted_point",
+           "region_sizes_spans", "LANDMARK_KEYS", "NO_KINK_DISTANCE_M"]
 
 #: the table keys of the record (docs/table_format.md)
 LANDMARK_KEYS = ("landmark_x_m", "landmark_tip_yz_m", "landmark_kink_yz_m", "landmark_sheet_yz_m")
@@ -238,15 +238,18 @@ def landmarks_of(table, vorticity=None) -> Landmarks:
     extra = getattr(table, "extra", {}) or {}
     if not all(k in extra for k in LANDMARK_KEYS):
         return compute_landmarks(table, vorticity)
-    x, tip, kink, sheet = (np.asarray(extra[k], float) for k in LANDMARK_KEYS)
+    return _from_arrays(extra, table.source, table.span_m)
+
+
+def _from_arrays(arrays, source, span_m) -> Landmarks:
+    x, tip, kink, sheet = (np.asarray(arrays[k], float) for k in LANDMARK_KEYS)
     n = x.shape[0] if x.ndim == 1 else -1
     if (n < 2 or not np.all(np.diff(x) > 0) or tip.shape != (n, 2, 2) or kink.shape != (n, 2, 2)
             or sheet.ndim != 3 or sheet.shape[0] != n or sheet.shape[1] < 3 or sheet.shape[2] != 2
             or not (np.all(np.isfinite(tip)) and np.all(np.isfinite(sheet)))):
-        raise LandmarkError(f"wake table {table.source}: the landmark keys {', '.join(LANDMARK_KEYS)} break "
-                            "docs/table_format.md's shapes; remove them (they are then computed on load) "
-                            "or regenerate the table")
-    return Landmarks(x, tip, kink, sheet, table.span_m)
+        raise LandmarkError(f"{source}: the landmark keys {', '.join(LANDMARK_KEYS)} break docs/table_format.md's "
+                            "shapes; remove them (they are then computed on load) or regenerate the table")
+    return Landmarks(x, tip, kink, sheet, float(span_m))
 
 
 # ---------------------------------------------------------------------------------- the distance rule
@@ -316,24 +319,48 @@ def region_sizes_spans(rule, x_spans):
     xs = rule["x_spans"]
     if not (xs[0] <= x_spans <= xs[-1]):
         return None
+    if len(xs) == 1:
+        return tuple(rule[key][0] for key in ("tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans"))
     k, w = _station(xs, x_spans)
     return tuple((1.0 - w) * rule[key][k] + w * rule[key][k + 1]
                  for key in ("tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans"))
 
 
-def trusted_point(rule, lm: Landmarks, x_m, dist, b_receiver_m, in_table=True):
-    """The region rule (docs/accuracy.md): True where the single point is expected to meet the 0.001 criterion.
+def untrusted_reason(rule, lm: Landmarks, x_m, dist, b_receiver_m, in_table=True):
+    """None where the region rule (docs/accuracy.md) trusts the single point, else why not (a short phrase).
 
-    False outside the table's grid, outside the measured x range, for a span ratio above the
-    measured limit, or with the CG within the tip radius of a tip-vortex centre, the kink radius
-    of the kink's vortex or the sheet half-thickness of the sheet (``dist`` is
-    :func:`distances_point`'s tuple; sizes in receiver spans, linear in x).
+    Not trusted: outside the table's grid, outside the measured x range, for a span ratio
+    b_receiver / b_tanker above the measured limit, or with the CG within the tip radius of a
+    tip-vortex centre, the kink radius of the kink's vortex or the sheet half-thickness of the
+    sheet (``dist``: :func:`distances_point`'s tuple; the sizes in receiver spans, linear in x
+    between the measured planes of ``rule``). The comparisons are strict, as the study's classify.
     """
-    if not in_table or not (b_receiver_m > 0.0) or b_receiver_m / lm.span_m > rule["span_ratio_limit"]:
-        return False
-    sizes = region_sizes_spans(rule, -x_m / lm.span_m)
+    if not in_table:
+        return "outside the table's grid"
+    ratio = b_receiver_m / lm.span_m
+    if not ratio <= rule["span_ratio_limit"]:
+        return f"span ratio b_receiver / b_tanker {ratio:.3g} above the measured limit {rule['span_ratio_limit']:.3g}"
+    x_spans = -x_m / lm.span_m
+    sizes = region_sizes_spans(rule, x_spans)
     if sizes is None:
-        return False
-    d_tip, d_kink, d_sheet, _ = dist
-    return not (d_tip < sizes[0] * b_receiver_m or d_kink < sizes[1] * b_receiver_m
-                or d_sheet < sizes[2] * b_receiver_m)
+        return (f"{x_spans:.3g} tanker spans behind, outside the measured {rule['x_spans'][0]:g} to "
+                f"{rule['x_spans'][-1]:g} spans")
+    for d, size, what in zip(dist[:3], sizes, ("a tip-vortex centre", "the kink's line vortex", "the vortex sheet")):
+        if d < size * b_receiver_m:
+            return f"{d:.3g} m from {what}, within {size:.3g} b_receiver = {size * b_receiver_m:.3g} m"
+    return None
+
+
+def trusted_point(rule, lm: Landmarks, x_m, dist, b_receiver_m, in_table=True) -> bool:
+    """True where :func:`untrusted_reason` finds nothing: the single point is expected to meet the 0.001 criterion."""
+    return untrusted_reason(rule, lm, x_m, dist, b_receiver_m, in_table) is None
+
+
+def read_landmarks(path, table) -> Landmarks:
+    """The landmark record stored in the .npz ``path`` (keys :data:`LANDMARK_KEYS`) for ``table``."""
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {k: npz[k] for k in LANDMARK_KEYS}
+    except Exception as exc:  # zipfile, format and missing keys alike
+        raise LandmarkError(f"landmark file {path}: not readable ({type(exc).__name__}: {exc})") from None
+    return _from_arrays(arrays, f"landmark file {path}", table.span_m)

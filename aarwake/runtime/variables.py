@@ -15,7 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Variable", "UNITS", "TABLE_STARTS", "SINGLE_POINT_MODEL", "SINGLE_POINT_VARIABLES", "variables_of",
+__all__ = ["Variable", "UNITS", "TABLE_STARTS", "SINGLE_POINT_MODEL", "SINGLE_POINT_VARIABLES", "LANDMARK_OUTPUTS",
+           "variables_of",
            "names", "value_references", "start_values"]
 
 #: every unit an FMU uses: name -> SI base-unit exponents (the model description's UnitDefinitions)
@@ -99,7 +100,27 @@ SINGLE_POINT_VARIABLES = (
              "of the table in use", start_from="V_ref"),
     Variable("table", "parameter", "fixed", "String", None,
              "path of a wake-table .npz file to use instead of the embedded one; empty = embedded", ""),
+    # where the CG is in the wake (aarwake/runtime/landmarks.py), after the contract's variables so
+    # that their value references stay those of docs/conventions.md
+    _real("distance_tip_m", "output", "m", "distance of the receiver CG to the nearer tip-vortex centre, in the "
+          "plane x = const (tanker axes)"),
+    _real("distance_kink_m", "output", "m", "distance of the receiver CG to the nearer line vortex shed at the "
+          "trailing-edge kink, in the plane x = const (1e9 for a tanker without a kink)"),
+    _real("distance_sheet_m", "output", "m", "distance of the receiver CG to the vortex sheet (the line vortices' "
+          "crossings, centreline to tip), in the plane x = const"),
+    _real("height_above_sheet_m", "output", "m", "height of the receiver CG above the vortex sheet at its y "
+          "(z_sheet - z; negative below)"),
+    Variable("b_receiver", "parameter", "fixed", "Real", "m",
+             "receiver wing span, m, for single_point_trusted; default the Tornado's 13.91 m "
+             "(aarwake/aircraft/tornado.toml)", 13.91),
+    Variable("single_point_trusted", "output", "discrete", "Boolean", None,
+             "false where the accuracy study's region rule (docs/accuracy.md) says the single-point model "
+             "misses the 0.001 rolling-moment criterion: near a tip vortex, the kink's vortex or the sheet, "
+             "outside the measured x range or the table, or for a span ratio above the measured limit"),
 )
+
+#: the single-point FMU's Real outputs that :func:`aarwake.runtime.landmarks.distances_point` gives, in its order
+LANDMARK_OUTPUTS = ("distance_tip_m", "distance_kink_m", "distance_sheet_m", "height_above_sheet_m")
 
 _MODELS = {SINGLE_POINT_MODEL: SINGLE_POINT_VARIABLES}
 

@@ -1,0 +1,111 @@
+"""The wake landmarks, the CG's distances to them and the trusted flag (aarwake/runtime/landmarks.py)."""
+
+import csv
+import json
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aarwake.receiver.study import classify, wake_features
+from aarwake.runtime import landmarks as lm_module
+from aarwake.runtime.landmarks import distances, distances_point, trusted_point, untrusted_reason
+from aarwake.runtime.table import load_table
+from aarwake.runtime.trust_regions import RULE
+from aarwake.shipped import default_receiver_path, default_table_path
+from aarwake.tanker.landmarks import kernel_vorticity, table_landmarks
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    table = load_table(default_table_path())
+    return table, table_landmarks(table)
+
+
+def _spacing_at(axis, value):
+    i = int(np.clip(np.searchsorted(axis, value) - 1, 0, axis.size - 2))
+    return float(axis[i + 1] - axis[i])
+
+
+@pytest.mark.parametrize("station", [0, 17, 27])
+def test_shipped_landmarks_agree_with_the_centroid_and_sheet_found_from_the_segments(shipped, station):
+    table, lm = shipped
+    x0 = float(table.x_m[station])
+    f = wake_features(table, x0)  # the study's own rule, the compiled kernel over every segment
+    tol_y, tol_z = _spacing_at(table.y_m, f.tip_centre_yz_m[0]), _spacing_at(table.z_m, f.tip_centre_yz_m[1])
+    tip, kink, sheet = lm.at(x0)
+    assert abs(tip[1, 0] - f.tip_centre_yz_m[0]) <= tol_y and abs(tip[1, 1] - f.tip_centre_yz_m[1]) <= tol_z
+    assert abs(tip[0, 0] + f.tip_centre_yz_m[0]) <= tol_y and abs(tip[0, 1] - f.tip_centre_yz_m[1]) <= tol_z
+    np.testing.assert_allclose(sheet, f.line_vortices_yz_m, atol=1e-9)
+    np.testing.assert_allclose(kink[1], f.kink_yz_m, atol=1e-9)
+
+
+def test_the_runtime_numpy_vorticity_is_the_compiled_kernel_sum(shipped):
+    table, _ = shipped
+    pts = lm_module._marched_points(table)
+    x0 = -table.span_m
+    tip = lm_module._crossings(pts, x0)[-1]
+    P = np.stack((np.full(5, x0), tip[0] + np.linspace(-1, 1, 5), tip[1] + np.linspace(-0.5, 0.5, 5)), axis=1)
+    seg, gamma = np.asarray(table.segments_m), np.asarray(table.gamma_m) * table.V_ref_mps
+    delta = float(table.meta["delta_m"])
+    np.testing.assert_allclose(lm_module.streamwise_vorticity(P, seg, gamma, delta),
+                               kernel_vorticity(P, seg, gamma, delta), rtol=1e-9, atol=1e-9)
+
+
+def test_distances_are_zero_on_the_landmarks_and_continuous(shipped):
+    _, lm = shipped
+    rng = np.random.default_rng(7)
+    for x in (-130.0, -44.55, -25.0):
+        tip, kink, sheet = lm.at(x)
+        assert distances_point(lm, x, *tip[1])[0] == pytest.approx(0.0, abs=1e-12)
+        assert distances_point(lm, x, *tip[0])[0] == pytest.approx(0.0, abs=1e-12)
+        assert distances_point(lm, x, *kink[1])[1] == pytest.approx(0.0, abs=1e-12)
+        inboard = sheet[sheet.shape[0] // 2 + 5]  # a crossing on the flat part of the sheet, starboard
+        d = distances_point(lm, x, *inboard)
+        assert d[2] == pytest.approx(0.0, abs=1e-12) and d[3] == pytest.approx(0.0, abs=1e-12)
+    # a distance to a set is 1-Lipschitz in y and z; along x the landmarks move at a bounded slope
+    p = np.column_stack((rng.uniform(-130, -25, 300), rng.uniform(-30, 30, 300), rng.uniform(-10, 15, 300)))
+    e = rng.normal(size=(300, 3)) * 1e-3
+    a, b = distances(lm, p), distances(lm, p + e)
+    for k in ("tip", "kink", "sheet"):
+        assert np.all(np.abs(b[k] - a[k]) <= 3.0 * np.linalg.norm(e, axis=1) + 1e-12), k
+    assert np.max(np.abs(b["height"] - a["height"])) < 0.05  # continuous, not 1-Lipschitz (it follows the sheet)
+
+
+def test_trusted_flag_reproduces_the_study_regions_at_one_span(shipped):
+    table, lm = shipped
+    with open(ROOT / "docs" / "accuracy" / "study.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 341
+    b_R = json.loads((ROOT / "docs" / "accuracy" / "study.json").read_text())["receiver"]["span_m"]
+    for r in rows:
+        x, y, z = float(r["x_m"]), float(r["y_m"]), float(r["z_m"])
+        d = distances_point(lm, x, y, z)
+        assert trusted_point(RULE, lm, x, d, b_R, r["in_table"] == "True") == (r["region"] == "clear"), r
+    # the same positions classed by the study's own features give the same regions
+    f = wake_features(table, -table.span_m)
+    regions = classify([float(r["y_m"]) for r in rows], [float(r["z_m"]) for r in rows], f, b_R)
+    assert regions.tolist() == [r["region"] for r in rows]
+
+
+def test_trusted_is_false_outside_the_measured_range_and_above_the_span_ratio_limit(shipped):
+    table, lm = shipped
+    x, y, z = -table.span_m, 4.5, 6.0  # a clear position of the map
+    d = distances_point(lm, x, y, z)
+    assert trusted_point(RULE, lm, x, d, 13.91)
+    assert "span ratio" in untrusted_reason(RULE, lm, x, d, 40.4)
+    assert not trusted_point(RULE, lm, x, d, 13.91, in_table=False)
+    far = -(RULE["x_spans"][-1] + 0.01) * table.span_m
+    assert "outside the measured" in untrusted_reason(RULE, lm, far, distances_point(lm, far, y, z), 13.91)
+    assert math.isfinite(sum(d))
+
+
+def test_b_receiver_defaults_to_the_shipped_receivers_span():
+    from aarwake.runtime.variables import SINGLE_POINT_VARIABLES
+
+    start = {v.name: v.start for v in SINGLE_POINT_VARIABLES}["b_receiver"]
+    assert start == tomllib.loads(default_receiver_path().read_text())["aircraft"]["b_ref_m"]

@@ -229,12 +229,12 @@ def _cmd_trust_regions(args):
     out = Path(args.out) if args.out else TRUST_MODULE_PATH
     rule = write_trust_module([d.as_posix() for d in dirs], table_landmarks(table), out)
     print(f"wrote {out}: span ratio limit {rule['span_ratio_limit']:.4f}")
-    print("x_spans  tip radius  kink radius  sheet half-thickness (receiver spans)  over 0.001  outside nominal  "
-          "covering scale")
+    print("x_spans  tip radius  kink radius  sheet half-thickness  (receiver spans)  over 0.001  outside the nominal")
     for m in rule["measured"]:
         tip, kink, sheet = m["sizes_spans"]
-        print(f"{m['x_spans']:7g}  {tip:10.3g}  {kink:11.3g}  {sheet:20.3g}  {m['n_over_criterion']:28d}  "
-              f"{m['n_over_outside_nominal']:15d}  {m['covering_scale']:.3f}")
+        where = "; ".join(f"y {o['y_m']:.2f} z {o['z_m']:g} m enlarges {o['enlarges']}" for o in m["over_outside_nominal"])
+        print(f"{m['x_spans']:7g}  {tip:10.4g}  {kink:11.4g}  {sheet:20.4g}  {m['n_over_criterion']:28d}  "
+              f"{len(m['over_outside_nominal'])}{': ' + where if where else ''}")
     return 0
 
 

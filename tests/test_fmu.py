@@ -290,7 +290,10 @@ def test_model_description_is_complete_and_valid(main_fmu, main_table):
             assert kind.get("unit") in units
         if var.get("causality") in ("input", "parameter"):
             assert kind.get("start") is not None
-    assert seen == CONTRACT
+    # the contract's variables keep their names, units and value references; more may follow them
+    assert {name: seen[name] for name in CONTRACT} == CONTRACT
+    assert list(seen)[:len(CONTRACT)] == ["x", "y", "z", "phi", "theta", "psi", "u_w", "v_w", "w_w", "p_w", "p2_w",
+                                          "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT", "in_table", "V_tanker", "table"]
     outputs = [i for i, v in enumerate(variables, 1) if v.get("causality") == "output"]
     structure = root.find("ModelStructure")
     assert [int(u.get("index")) for u in structure.find("Outputs")] == outputs

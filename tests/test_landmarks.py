@@ -3,7 +3,6 @@
 import csv
 import json
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -108,4 +107,6 @@ def test_b_receiver_defaults_to_the_shipped_receivers_span():
     from aarwake.runtime.variables import SINGLE_POINT_VARIABLES
 
     start = {v.name: v.start for v in SINGLE_POINT_VARIABLES}["b_receiver"]
-    assert start == tomllib.loads(default_receiver_path().read_text())["aircraft"]["b_ref_m"]
+    from aarwake.lattice.geometry import read_toml
+
+    assert start == read_toml(default_receiver_path())["aircraft"]["b_ref_m"]

@@ -3,16 +3,15 @@
 For one study run (a folder of ``aarwake study``: ``study.csv`` and ``study.json``) at x_spans X
 behind the tanker, with receiver span b_R, every position where the single point misses the
 criterion (trimmed, inside the table, |dCl_sp| > 0.001) must lie inside an untrusted region.
-Keeping the nominal sizes' proportions (tip radius 1, kink radius 0.3, sheet half-thickness 0.1
-receiver span: :mod:`aarwake.receiver.study`), the scale each such position needs is
-
-    q = min(d_tip / (1 b_R), d_kink / (0.3 b_R), d_sheet / (0.1 b_R))
-
-(its distances by the runtime's rule, :func:`aarwake.runtime.landmarks.distances_point`, which
-the FMU uses). f = max q over those positions is the smallest scale that covers them all (0 if
-there are none). The sizes that **hold** at X are the nominal ones times max(1, f rounded up to
-the next 0.01, strictly above f): never smaller than the nominal rule, larger where it misses a position; the
-rounding up puts the farthest position strictly inside, as the rule's "within" needs.
+With the nominal sizes s_i (tip radius 1, kink radius 0.3, sheet half-thickness 0.1 receiver
+span: :mod:`aarwake.receiver.study`) and the position's distances d_i by the runtime's rule
+(:func:`aarwake.runtime.landmarks.distances_point`, the FMU's), its ratios are q_i = d_i / (s_i b_R).
+A position with some q_i < 1 is inside a nominal region. One with every q_i >= 1 enlarges the
+region it is relatively nearest to (the smallest q_i) to k_i s_i, k_i the smallest multiple of
+0.01 strictly above that q_i (so it lies strictly inside, as the rule's "within" needs). The
+sizes that **hold** at X are k_i s_i with k_i the largest such factor of region i, or 1: never
+smaller than the nominal rule, and just large enough that no over-criterion position of the map
+is trusted.
 
 :func:`write_trust_module` writes ``aarwake/runtime/trust_regions.py`` (``aarwake trust-regions``):
 the sizes at each measured X and the span-ratio limit, the largest b_R / b_T of the measured
@@ -37,6 +36,7 @@ __all__ = ["measure_region_sizes", "write_trust_module", "NOMINAL_SPANS", "TRUST
 NOMINAL_SPANS = (TIP_RADIUS_SPANS, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS)
 #: where the FMU's runtime reads the measured sizes
 TRUST_MODULE_PATH = Path(__file__).resolve().parents[1] / "runtime" / "trust_regions.py"
+_REGIONS = ("tip", "kink", "sheet")
 
 
 def _read(study_dir):
@@ -56,21 +56,24 @@ def measure_region_sizes(study_dir, landmarks) -> dict:
     doc, rows = _read(study_dir)
     b_R, b_T = float(doc["receiver"]["span_m"]), float(doc["table"]["span_m"])
     x_spans = float(doc["settings"]["x_spans"])
-    worst, n_over, n_outside = 0.0, 0, 0
+    factors, n_over, outside = [1.0, 1.0, 1.0], 0, []
     for r in rows:
         if r["trimmed"] != "True" or r["in_table"] != "True" or not abs(float(r["dCl_sp"])) > CRITERION_CL:
             continue
-        d = distances_point(landmarks, float(r["x_m"]), float(r["y_m"]), float(r["z_m"]))
-        q = min(d[0] / (NOMINAL_SPANS[0] * b_R), d[1] / (NOMINAL_SPANS[1] * b_R), d[2] / (NOMINAL_SPANS[2] * b_R))
         n_over += 1
-        n_outside += q >= 1.0
-        worst = max(worst, q)
-    # the smallest multiple of 0.01 strictly above the covering scale
-    scale = max(1.0, round(math.floor(worst * 100.0) / 100.0 + 0.01, 2))
+        d = distances_point(landmarks, float(r["x_m"]), float(r["y_m"]), float(r["z_m"]))
+        q = [d[i] / (NOMINAL_SPANS[i] * b_R) for i in range(3)]
+        if min(q) < 1.0:
+            continue
+        i = q.index(min(q))
+        # the smallest multiple of 0.01 strictly above q_i
+        factors[i] = max(factors[i], round(math.floor(q[i] * 100.0) / 100.0 + 0.01, 2))
+        outside.append({"y_m": float(r["y_m"]), "z_m": float(r["z_m"]), "dCl_sp": float(r["dCl_sp"]),
+                        "ratios": q, "enlarges": _REGIONS[i]})
     return {"x_spans": x_spans, "study": Path(study_dir).as_posix(), "receiver_span_m": b_R,
             "span_ratio": b_R / b_T, "n_positions": len(rows), "n_over_criterion": n_over,
-            "n_over_outside_nominal": int(n_outside), "covering_scale": worst, "scale": scale,
-            "sizes_spans": [scale * s for s in NOMINAL_SPANS]}
+            "over_outside_nominal": outside, "factors": factors,
+            "sizes_spans": [k * s for k, s in zip(factors, NOMINAL_SPANS)]}
 
 
 def write_trust_module(study_dirs, landmarks, path=None) -> dict:

@@ -8,19 +8,50 @@ behind the apex. Plain data: the FMU embeds this module.
 
 RULE = {
  "x_spans": [
-  1.0
+  0.5,
+  1.0,
+  2.0,
+  3.0
  ],
  "tip_radius_spans": [
-  1.0
+  1.0,
+  1.0,
+  1.0,
+  1.3
  ],
  "kink_radius_spans": [
-  0.3
+  0.3,
+  0.3,
+  0.336,
+  0.375
  ],
  "sheet_half_thickness_spans": [
+  0.1,
+  0.1,
+  0.11499999999999999,
   0.1
  ],
  "span_ratio_limit": 0.3122334455667789,
  "measured": [
+  {
+   "x_spans": 0.5,
+   "study": "docs/accuracy/x_spans_0.5",
+   "receiver_span_m": 13.91,
+   "span_ratio": 0.3122334455667789,
+   "n_positions": 341,
+   "n_over_criterion": 111,
+   "over_outside_nominal": [],
+   "factors": [
+    1.0,
+    1.0,
+    1.0
+   ],
+   "sizes_spans": [
+    1.0,
+    0.3,
+    0.1
+   ]
+  },
   {
    "x_spans": 1.0,
    "study": "docs/accuracy",
@@ -28,12 +59,110 @@ RULE = {
    "span_ratio": 0.3122334455667789,
    "n_positions": 341,
    "n_over_criterion": 115,
-   "n_over_outside_nominal": 0,
-   "covering_scale": 0.88105205943543,
-   "scale": 1.0,
+   "over_outside_nominal": [],
+   "factors": [
+    1.0,
+    1.0,
+    1.0
+   ],
    "sizes_spans": [
     1.0,
     0.3,
+    0.1
+   ]
+  },
+  {
+   "x_spans": 2.0,
+   "study": "docs/accuracy/x_spans_2",
+   "receiver_span_m": 13.91,
+   "span_ratio": 0.3122334455667789,
+   "n_positions": 341,
+   "n_over_criterion": 120,
+   "over_outside_nominal": [
+    {
+     "y_m": 2.2275,
+     "z_m": 2.0,
+     "dCl_sp": 0.001462835095,
+     "ratios": [
+      1.3816203087876455,
+      1.2377908001188438,
+      1.1446948592992956
+     ],
+     "enlarges": "sheet"
+    },
+    {
+     "y_m": 4.455,
+     "z_m": 6.0,
+     "dCl_sp": -0.001238768742,
+     "ratios": [
+      1.2994184847408556,
+      1.1141186329218888,
+      1.9309140678811072
+     ],
+     "enlarges": "kink"
+    }
+   ],
+   "factors": [
+    1.0,
+    1.12,
+    1.15
+   ],
+   "sizes_spans": [
+    1.0,
+    0.336,
+    0.11499999999999999
+   ]
+  },
+  {
+   "x_spans": 3.0,
+   "study": "docs/accuracy/x_spans_3",
+   "receiver_span_m": 13.91,
+   "span_ratio": 0.3122334455667789,
+   "n_positions": 341,
+   "n_over_criterion": 130,
+   "over_outside_nominal": [
+    {
+     "y_m": 2.2275,
+     "z_m": 2.0,
+     "dCl_sp": 0.001087168497,
+     "ratios": [
+      1.3301457209411467,
+      1.2459241982986113,
+      2.204512762913788
+     ],
+     "enlarges": "kink"
+    },
+    {
+     "y_m": 4.455,
+     "z_m": 8.0,
+     "dCl_sp": -0.001240310452,
+     "ratios": [
+      1.297121274157985,
+      1.3056882811423929,
+      2.3263194066448443
+     ],
+     "enlarges": "tip"
+    },
+    {
+     "y_m": 5.56875,
+     "z_m": 8.0,
+     "dCl_sp": -0.001198384921,
+     "ratios": [
+      1.225904153151792,
+      1.190760137311919,
+      2.5147429618948145
+     ],
+     "enlarges": "kink"
+    }
+   ],
+   "factors": [
+    1.3,
+    1.25,
+    1.0
+   ],
+   "sizes_spans": [
+    1.3,
+    0.375,
     0.1
    ]
   }

@@ -31,7 +31,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from aarwake.runtime import frames, single_point as single_point_module, table as table_module  # noqa: E402
-from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu  # noqa: E402
+from aarwake.fmus.build import INPUT_NAMES, build_fmu  # noqa: E402
 from aarwake.fmus.drive import input_signals, simulate  # noqa: E402
 from aarwake.runtime.frames import dcm_receiver_from_tanker, gradient_to_receiver, velocity_to_receiver  # noqa: E402
 from aarwake.kernel import induced_velocity, induced_velocity_gradient  # noqa: E402
@@ -174,7 +174,7 @@ class LoggedSlave:
         self.slave.setReal([self.vr[n] for n in INPUT_NAMES], [float(v) for v in values])
 
     def outputs(self):
-        reals = self.slave.getReal([self.vr[n] for n in OUTPUT_NAMES[:-1]])
+        reals = self.slave.getReal([self.vr[n] for n in single_point_module.POINT_OUTPUTS])
         return np.array(reals), bool(self.slave.getBoolean([self.vr["in_table"]])[0])
 
     def close(self):
@@ -190,7 +190,7 @@ def reference_outputs(table, positions_T_m, phi, theta, psi, V_mps):
 
 
 def result_array(result):
-    return np.column_stack([result[n] for n in OUTPUT_NAMES[:-1]])
+    return np.column_stack([result[n] for n in single_point_module.POINT_OUTPUTS])
 
 
 def applied_inputs(signals, result):
@@ -668,7 +668,7 @@ def test_outside_the_grid_outputs_follow_the_clamp_rule_with_one_warning_per_exc
         clamped = np.clip(p, [x_lo, y_lo, z_lo], [x_hi, y_hi, z_hi])
         ref, _ = reference_outputs(main_table, clamped[None], 0.1, 0.0, 0.0, main_table.V_ref_mps)
         assert np.allclose(got, ref[0], rtol=1e-12, atol=1e-14)
-    warnings = [m for status, m in s.logs if status == 1]
+    warnings = [m for status, m in s.logs if status == 1 and "not trusted" not in m]  # (the trusted flag warns too)
     assert len(warnings) == 2 and all("outside the table's grid" in m for m in warnings), s.logs
     s.close()
 
@@ -732,7 +732,7 @@ def test_libcosim_runs_the_fmu_with_outputs_equal_to_fmpys(main_fmu, main_table)
     observer = CosimObserver.create_last_value()
     assert execution.add_manipulator(manipulator=manipulator) and execution.add_observer(observer=observer)
     vr_in = [vr[name] for name in INPUT_NAMES]
-    vr_out = [vr[name] for name in OUTPUT_NAMES[:-1]]
+    vr_out = [vr[name] for name in single_point_module.POINT_OUTPUTS]
     for name in INPUT_NAMES:
         assert execution.real_initial_value(index, vr[name], float(signals[name][0]))
     via_libcosim = []

@@ -336,7 +336,7 @@ def untrusted_reason(rule, lm: Landmarks, x_m, dist, b_receiver_m, in_table=True
     between the measured planes of ``rule``). The comparisons are strict, as the study's classify.
     """
     if not in_table:
-        return "outside the table's grid"
+        return "off the table's grid"
     ratio = b_receiver_m / lm.span_m
     if not ratio <= rule["span_ratio_limit"]:
         return f"span ratio b_receiver / b_tanker {ratio:.3g} above the measured limit {rule['span_ratio_limit']:.3g}"

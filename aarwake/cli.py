@@ -25,6 +25,7 @@ import zipfile
 from pathlib import Path
 
 from .errors import AarwakeError, UsageError
+from .runtime.variables import SINGLE_POINT_VARIABLES
 
 __all__ = ["main", "UsageError", "build_parser", "describe_table", "describe_fmu"]
 
@@ -220,15 +221,24 @@ def _cmd_study(args):
 
 def _cmd_trust_regions(args):
     from .runtime.table import load_table
-    from .receiver.trust import TRUST_MODULE_PATH, write_trust_module
+    from .receiver.trust import TRUST_MODULE_PATH, trust_module
+    from .files import atomic_output
     from .tanker.landmarks import table_landmarks
 
     dirs = [_existing_file(Path(d) / "study.json", "study result", f"run 'aarwake study -o {d}' first").parent
             for d in args.study_dirs]
     table = load_table(_table_path(args.table))
     out = Path(args.out) if args.out else TRUST_MODULE_PATH
-    rule = write_trust_module([d.as_posix() for d in dirs], table_landmarks(table), out)
-    print(f"wrote {out}: span ratio limit {rule['span_ratio_limit']:.4f}")
+    rule, text = trust_module([d.as_posix() for d in dirs], table_landmarks(table))
+    shown = out.resolve().relative_to(Path.cwd().resolve()) if out.resolve().is_relative_to(Path.cwd().resolve()) else out
+    if args.check:
+        if not out.is_file() or out.read_text() != text:
+            raise UsageError(f"{shown} is not what these study runs give; rewrite it: the same command without --check")
+        print(f"{shown} is what these study runs give: span ratio limit {rule['span_ratio_limit']:.4f}")
+    else:
+        with atomic_output(out) as fh:
+            fh.write(text.encode())
+        print(f"wrote {shown}: span ratio limit {rule['span_ratio_limit']:.4f}")
     print("x_spans  tip radius  kink radius  sheet half-thickness  (receiver spans)  over 0.001  outside the nominal")
     for m in rule["measured"]:
         tip, kink, sheet = m["sizes_spans"]
@@ -247,7 +257,9 @@ def _cmd_lattice_check(args):
 
 
 # ---------------------------------------------------------------------------------- plot
-_PLOT_CHOICES = ("fig1", "sections", "tip", "oyz", "span-loading", "axes", "study", "all")
+#: the FMU's default receiver span (its declared start), the plot's default
+_B_RECEIVER_M = next(v.start for v in SINGLE_POINT_VARIABLES if v.name == "b_receiver")
+_PLOT_CHOICES = ("fig1", "sections", "tip", "oyz", "span-loading", "axes", "study", "trust", "positions", "all")
 
 
 def _cmd_plot(args):
@@ -275,6 +287,20 @@ def _cmd_plot(args):
         written.append(plots.plot_span_loading(tanker, out_dir / "span_loading.png"))
     if "axes" in which:
         written.append(plots.plot_axes_drawing(out_dir / "axes_and_signs.png"))
+    if "trust" in which or "positions" in which:
+        from . import trust_plots
+
+        table = plots.load_or_default(_table_path(args.table))
+        if "trust" in which:
+            b_R = _finite(args.b_receiver, "--b-receiver")
+            if not b_R > 0:
+                raise UsageError(f"--b-receiver must be the receiver's span, a positive length in m, got {b_R:g}")
+            lo, hi = (-b / table.span_m for b in table.bounds_m[0][::-1])
+            if not lo <= -x_spans <= hi:
+                raise UsageError(f"--x-spans {-x_spans:g} is outside the table's grid ({lo:g} to {hi:g} spans behind)")
+            written.append(trust_plots.plot_trust_region(table, out_dir / "trust_region.png", x_spans, b_R))
+        if "positions" in which:
+            written.append(trust_plots.plot_refuelling_positions(table, out_dir / "refuelling_positions.png"))
     if "study" in which:
         study_dir = Path(args.study_dir)
         if not (study_dir / "study.csv").is_file():
@@ -405,7 +431,30 @@ def describe_fmu(fmu_path):
     return lines
 
 
+def describe_positions():
+    """The lines of ``aarwake info --positions``: :mod:`aarwake.refuelling`'s positions, tanker axes."""
+    from .refuelling import HOSE_ANGLE_DEG, PRE_CONTACT_BEHIND_M, RECEIVERS, STATIONS, positions
+
+    lines = ["VC10 refuelling positions, tanker axes (x forward, y starboard, z down; origin at the wing apex), m",
+             f"hose {HOSE_ANGLE_DEG:g} deg below the flight path; pre-contact {PRE_CONTACT_BEHIND_M:g} m behind contact; "
+             "sources and estimates: aarwake/refuelling.py, docs/refuelling_positions.md",
+             f"{'receiver':16s} {'station':18s} {'position':12s} {'x':>8s} {'y':>8s} {'z':>8s}"]
+    for s in STATIONS:
+        lines.append(f"{'-':16s} {s.name:18s} {'hose exit':12s} {s.exit_T_m[0]:8.2f} {s.exit_T_m[1]:8.2f} "
+                     f"{s.exit_T_m[2]:8.2f}")
+    for receiver, station, what, (x, y, z) in positions():
+        lines.append(f"{receiver:16s} {station:18s} {what:12s} {x:8.2f} {y:8.2f} {z:8.2f}")
+    lines.append("receiver spans: " + ", ".join(f"{r.name} {r.span_m:g} m" for r in RECEIVERS))
+    return lines
+
+
 def _cmd_info(args):
+    if args.positions:
+        print("\n".join(describe_positions()))
+        if args.path is None:
+            return 0
+    if args.path is None:
+        raise UsageError("give the path of a wake table (.npz) or an FMU (.fmu), or --positions")
     path = _existing_file(args.path, "file", "give the path of a wake table (.npz) or an FMU (.fmu)")
     if path.suffix == ".fmu":
         lines = describe_fmu(path)
@@ -610,6 +659,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("study_dirs", nargs="+", metavar="DIR", help="folders of 'aarwake study' runs, one per distance")
     _add_table_option(p)
     p.add_argument("-o", "--out", metavar="PY", help="the module to write (default: aarwake/runtime/trust_regions.py)")
+    p.add_argument("--check", action="store_true", help="write nothing: fail (status 2) unless the module is what "
+                   "the study runs give")
     p.set_defaults(func=_cmd_trust_regions)
 
     p = sub.add_parser("plot", help="PNG plots of the wake, the axes drawing and the study's figures",
@@ -627,6 +678,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="for 'span-loading': the tanker file (default: the shipped aarwake/aircraft/vc10.toml)")
     p.add_argument("--x-spans", type=float, default=1.0, metavar="S",
                    help="distance behind the apex, in tanker spans, of fig1 and oyz (default 1; it must lie inside the table's grid, 0.5 to 3 spans for the shipped table)")
+    p.add_argument("--b-receiver", type=float, default=_B_RECEIVER_M, metavar="M",
+                   help=f"for 'trust': the receiver's wing span, m (default {_B_RECEIVER_M:g}, the FMU's b_receiver)")
     p.add_argument("--study-dir", default="study", metavar="DIR",
                    help="for 'study': the folder of an 'aarwake study' run; its plots are redrawn there "
                    "(default: study)")
@@ -635,7 +688,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("info", help="what a table (.npz) or an FMU (.fmu) holds",
                        description="Print the flight condition, grid, extent, size and (when stored) accuracy of "
                        "a wake table, or the variables and embedded table of an FMU.")
-    p.add_argument("path", metavar="PATH", help="a wake table (.npz) or an AARWake FMU (.fmu)")
+    p.add_argument("path", metavar="PATH", nargs="?", help="a wake table (.npz) or an AARWake FMU (.fmu)")
+    p.add_argument("--positions", action="store_true",
+                   help="print the VC10's refuelling positions (drogues, receivers' contact and pre-contact CG), "
+                   "tanker axes")
     p.set_defaults(func=_cmd_info)
 
     p = sub.add_parser("lattice-check", help="the vortex-lattice core against AVL's reference numbers",

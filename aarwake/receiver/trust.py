@@ -30,7 +30,7 @@ from ..files import atomic_output
 from ..runtime.landmarks import distances_point
 from .study import CRITERION_CL, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS, TIP_RADIUS_SPANS
 
-__all__ = ["measure_region_sizes", "write_trust_module", "NOMINAL_SPANS", "TRUST_MODULE_PATH"]
+__all__ = ["measure_region_sizes", "trust_module", "write_trust_module", "NOMINAL_SPANS", "TRUST_MODULE_PATH"]
 
 #: the nominal sizes (tip radius, kink radius, sheet half-thickness), receiver spans
 NOMINAL_SPANS = (TIP_RADIUS_SPANS, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS)
@@ -76,8 +76,8 @@ def measure_region_sizes(study_dir, landmarks) -> dict:
             "sizes_spans": [k * s for k, s in zip(factors, NOMINAL_SPANS)]}
 
 
-def write_trust_module(study_dirs, landmarks, path=None) -> dict:
-    """Measure every study run in ``study_dirs`` and write the runtime's data module (atomically); returns the rule."""
+def trust_module(study_dirs, landmarks):
+    """(rule, text): the rule measured in every study run of ``study_dirs`` and the data module that holds it."""
     runs = sorted((measure_region_sizes(d, landmarks) for d in study_dirs), key=lambda m: m["x_spans"])
     xs = [m["x_spans"] for m in runs]
     if not runs or any(b <= a for a, b in zip(xs, xs[1:])):
@@ -91,10 +91,15 @@ def write_trust_module(study_dirs, landmarks, path=None) -> dict:
     text = ('"""The region rule\'s sizes measured at several distances behind the tanker (generated: do not edit).\n\n'
             "Written by ``aarwake trust-regions`` (:mod:`aarwake.receiver.trust`, which defines the sizes that\n"
             "hold) from the study runs listed in RULE['measured']; read by the FMU's single_point_trusted\n"
-            "(:func:`aarwake.runtime.landmarks.trusted_point`). Sizes in receiver spans, x in tanker spans\n"
+            "(:func:`aarwake.runtime.landmarks.untrusted_reason`). Sizes in receiver spans, x in tanker spans\n"
             'behind the apex. Plain data: the FMU embeds this module.\n"""\n\n'
             f"RULE = {json.dumps(rule, indent=1)}\n")
-    text = text.replace("true", "True").replace("false", "False").replace("null", "None")
+    return rule, text.replace("true", "True").replace("false", "False").replace("null", "None")
+
+
+def write_trust_module(study_dirs, landmarks, path=None) -> dict:
+    """Measure every study run in ``study_dirs`` and write the runtime's data module (atomically); returns the rule."""
+    rule, text = trust_module(study_dirs, landmarks)
     with atomic_output(TRUST_MODULE_PATH if path is None else path) as fh:
         fh.write(text.encode())
     return rule

@@ -2,7 +2,7 @@
 
 Written by ``aarwake trust-regions`` (:mod:`aarwake.receiver.trust`, which defines the sizes that
 hold) from the study runs listed in RULE['measured']; read by the FMU's single_point_trusted
-(:func:`aarwake.runtime.landmarks.trusted_point`). Sizes in receiver spans, x in tanker spans
+(:func:`aarwake.runtime.landmarks.untrusted_reason`). Sizes in receiver spans, x in tanker spans
 behind the apex. Plain data: the FMU embeds this module.
 """
 

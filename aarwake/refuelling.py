@@ -16,7 +16,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["Station", "Receiver", "STATIONS", "RECEIVERS", "HOSE_ANGLE_DEG", "PRE_CONTACT_BEHIND_M", "positions"]
+__all__ = ["Station", "Receiver", "STATIONS", "RECEIVERS", "HOSE_ANGLE_DEG", "PRE_CONTACT_BEHIND_M", "drogue_T_m",
+           "positions", "trust_at_positions"]
 
 
 @dataclass(frozen=True)
@@ -85,4 +86,24 @@ def positions():
             contact = (dx - px, dy - py, dz - pz)
             rows.append((r.name, name, "contact", contact))
             rows.append((r.name, name, "pre-contact", (contact[0] - PRE_CONTACT_BEHIND_M, contact[1], contact[2])))
+    return rows
+
+
+def trust_at_positions(table=None):
+    """Rows (receiver, station, what, reason) for every receiver position: the FMU's reason not to trust the
+    single point there with b_receiver the receiver's span, or "trusted" (the table: the shipped one by default)."""
+    from .plots import load_or_default
+    from .runtime.landmarks import distances_point, untrusted_reason
+    from .runtime.trust_regions import RULE
+    from .tanker.landmarks import table_landmarks
+
+    table = load_or_default(table)
+    lm = table_landmarks(table)
+    span = {r.name: r.span_m for r in RECEIVERS}
+    rows = []
+    for receiver, station, what, (x, y, z) in positions():
+        if receiver in span:
+            reason = untrusted_reason(RULE, lm, x, distances_point(lm, x, y, z), span[receiver],
+                                      bool(table.contains([x, y, z])))
+            rows.append((receiver, station, what, reason or "trusted"))
     return rows

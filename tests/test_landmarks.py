@@ -110,3 +110,38 @@ def test_b_receiver_defaults_to_the_shipped_receivers_span():
     from aarwake.lattice.geometry import read_toml
 
     assert start == read_toml(default_receiver_path())["aircraft"]["b_ref_m"]
+
+
+@pytest.fixture(scope="module")
+def shipped_fmu(tmp_path_factory):
+    from aarwake.fmus.build import build_fmu
+
+    return build_fmu(default_table_path(), tmp_path_factory.mktemp("lm") / "AARWake.fmu")
+
+
+def test_a_traverse_across_the_sheet_warns_once_and_reports_the_landmark_distances(shipped_fmu, shipped):
+    from test_fmu import LoggedSlave
+
+    table, lm = shipped
+    b = table.span_m
+    s = LoggedSlave(shipped_fmu).start(inputs=[-3.0 * b, 10.0, 3.0, 0.0, 0.0, 0.0])
+    vr = s.vr
+    names = ("distance_tip_m", "distance_kink_m", "distance_sheet_m", "height_above_sheet_m")
+    heights, trusted = [], []
+    for k, x in enumerate(np.linspace(-3.0 * b, -0.5 * b, 120)):
+        s.slave.setReal([vr["x"]], [float(x)])
+        s.slave.doStep(0.1 * k, 0.1)
+        got = s.slave.getReal([vr[n] for n in names])
+        assert got == pytest.approx(list(distances_point(lm, float(x), 10.0, 3.0)), abs=1e-12)
+        heights.append(got[3])
+        trusted.append(s.slave.getBoolean([vr["single_point_trusted"]])[0])
+    assert min(heights) < 0.0 < max(heights)  # the CG crosses the sheet
+    assert not any(trusted)  # near the sheet and the kink's vortex all the way (the study's rule)
+    warned = [m for status, m in s.logs if status == 1 and "not trusted" in m]
+    assert len(warned) == 1, s.logs
+    # back into a trusted position and out again: a second excursion, a second warning
+    for k, (y, z) in enumerate(((4.5, 6.0), (10.0, 3.0))):
+        s.slave.setReal([vr["x"], vr["y"], vr["z"]], [-b, y, z])
+        s.slave.doStep(20.0 + k, 0.1)
+    assert len([m for status, m in s.logs if status == 1 and "not trusted" in m]) == 2
+    s.close()

@@ -454,7 +454,8 @@ def _cmd_info(args):
         if args.path is None:
             return 0
     if args.path is None:
-        raise UsageError("give the path of a wake table (.npz) or an FMU (.fmu), or --positions")
+        raise UsageError("the argument PATH (a wake table .npz or an FMU .fmu) is required unless --positions is "
+                         "given; see aarwake info --help")
     path = _existing_file(args.path, "file", "give the path of a wake table (.npz) or an FMU (.fmu)")
     if path.suffix == ".fmu":
         lines = describe_fmu(path)

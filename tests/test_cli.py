@@ -17,7 +17,7 @@ from aarwake.cli import build_parser, main
 from aarwake.tanker.horseshoe import horseshoe_table
 from aarwake.runtime.table import load_table
 
-SUBCOMMANDS = ("regenerate", "build-fmu", "study", "plot", "info", "demo", "lattice-check")
+SUBCOMMANDS = ("regenerate", "build-fmu", "study", "plot", "info", "demo", "lattice-check", "trust-regions")
 
 
 @pytest.fixture(scope="module")

@@ -98,9 +98,11 @@ class FmuSinglePoint:
         p = np.asarray(position_T_m, float).reshape(-1, 3)
         out = self._session.run({"x": p[:, 0], "y": p[:, 1], "z": p[:, 2], "phi": phi_rad, "theta": theta_rad,
                                  "psi": psi_rad})
-        if set(out) != set(POINT_FIELDS):
-            raise TrimError(f"FMU {self.fmu_path} has outputs {sorted(out)}, the single-point model {sorted(POINT_FIELDS)}")
-        return out
+        missing = set(POINT_FIELDS) - set(out)  # (the FMU's other outputs, e.g. its landmark distances, are not used here)
+        if missing:
+            raise TrimError(f"FMU {self.fmu_path} has outputs {sorted(out)}, without the single-point model's "
+                            f"{sorted(missing)}")
+        return {name: out[name] for name in POINT_FIELDS}
 
 
 def single_point_source(kind, table, fmu_path=None, table_path=""):

@@ -69,7 +69,8 @@ def measure_region_sizes(study_dir, landmarks) -> dict:
         # the smallest multiple of 0.01 strictly above q_i
         factors[i] = max(factors[i], round(math.floor(q[i] * 100.0) / 100.0 + 0.01, 2))
         outside.append({"y_m": float(r["y_m"]), "z_m": float(r["z_m"]), "dCl_sp": float(r["dCl_sp"]),
-                        "ratios": q, "enlarges": _REGIONS[i]})
+                        # (rounded: the record stays the same under round-off of the distances)
+                        "ratios": [round(v, 4) for v in q], "enlarges": _REGIONS[i]})
     return {"x_spans": x_spans, "study": Path(study_dir).as_posix(), "receiver_span_m": b_R,
             "span_ratio": b_R / b_T, "n_positions": len(rows), "n_over_criterion": n_over,
             "over_outside_nominal": outside, "factors": factors,

@@ -62,6 +62,9 @@ class Landmarks:
         # Python lists for the one-point path, as the table's own fast path does
         object.__setattr__(self, "_x_list", self.x_m.tolist())
         object.__setattr__(self, "_has_kink", bool(np.all(np.isfinite(self.kink_yz_m))))
+        # every landmark point of a station in one (4 + n_f, 2) block, so a step interpolates once
+        object.__setattr__(self, "_packed", np.ascontiguousarray(np.concatenate(
+            (self.tip_yz_m, np.nan_to_num(self.kink_yz_m), self.sheet_yz_m), axis=1)))
 
     @property
     def has_kink(self) -> bool:
@@ -69,10 +72,12 @@ class Landmarks:
 
     def at(self, x_m):
         """(tip (2, 2), kink (2, 2), sheet (n_f, 2)) interpolated linearly at ``x_m`` (clamped to the stations)."""
+        p = self._at_packed(x_m)
+        return p[:2], (p[2:4] if self._has_kink else np.full((2, 2), np.nan)), p[4:]
+
+    def _at_packed(self, x_m):
         k, w = _station(self._x_list, float(x_m))
-        a = 1.0 - w
-        return (a * self.tip_yz_m[k] + w * self.tip_yz_m[k + 1], a * self.kink_yz_m[k] + w * self.kink_yz_m[k + 1],
-                a * self.sheet_yz_m[k] + w * self.sheet_yz_m[k + 1])
+        return (1.0 - w) * self._packed[k] + w * self._packed[k + 1]
 
 
 def _station(x_list, x):
@@ -253,19 +258,17 @@ def _from_arrays(arrays, source, span_m) -> Landmarks:
 
 
 # ---------------------------------------------------------------------------------- the distance rule
-def _point_polyline(py, pz, line):
-    """Distance of (py, pz) to the polyline through the rows (y, z) of ``line`` (a list of pairs)."""
-    best = math.inf
-    ay, az = line[0]
-    for by, bz in line[1:]:
-        dy, dz = by - ay, bz - az
-        ll = dy * dy + dz * dz
-        t = 0.0 if ll <= 0.0 else min(1.0, max(0.0, ((py - ay) * dy + (pz - az) * dz) / ll))
-        d = math.hypot(py - (ay + t * dy), pz - (az + t * dz))
-        if d < best:
-            best = d
-        ay, az = by, bz
-    return best
+def _polyline_distance(py, pz, line, skip=-1):
+    """Distance of (py, pz) to the polyline through the rows (y, z) of ``line`` (m, 2), leaving out segment ``skip``."""
+    a = line[:-1]
+    ab = line[1:] - a
+    ap_y, ap_z = py - a[:, 0], pz - a[:, 1]
+    ll = ab[:, 0] * ab[:, 0] + ab[:, 1] * ab[:, 1]
+    t = np.clip((ap_y * ab[:, 0] + ap_z * ab[:, 1]) / np.where(ll > 0.0, ll, 1.0), 0.0, 1.0)
+    d2 = (ap_y - t * ab[:, 0]) ** 2 + (ap_z - t * ab[:, 1]) ** 2
+    if skip >= 0:
+        d2[skip] = np.inf
+    return math.sqrt(float(d2.min()))
 
 
 def _sheet_height(py, pz, half):
@@ -292,15 +295,18 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
     (the study's rule); height_above_sheet_m: z_sheet(y) - z, positive above the sheet (z down),
     on the CG's side. All in the plane x = x_m, the landmarks interpolated there.
     """
-    tip, kink, sheet = lm.at(x_m)
-    d_tip = min(math.hypot(y_m - tip[0, 0], z_m - tip[0, 1]), math.hypot(y_m - tip[1, 0], z_m - tip[1, 1]))
-    d_kink = (min(math.hypot(y_m - kink[0, 0], z_m - kink[0, 1]), math.hypot(y_m - kink[1, 0], z_m - kink[1, 1]))
+    p = lm._at_packed(x_m)
+    (ty0, tz0), (ty1, tz1), (ky0, kz0), (ky1, kz1) = p[:4].tolist()
+    d_tip = min(math.hypot(y_m - ty0, z_m - tz0), math.hypot(y_m - ty1, z_m - tz1))
+    d_kink = (min(math.hypot(y_m - ky0, z_m - kz0), math.hypot(y_m - ky1, z_m - kz1))
               if lm.has_kink else NO_KINK_DISTANCE_M)
+    sheet = p[4:]
     n = sheet.shape[0]
-    s = sheet.tolist()
-    starboard, port = s[n // 2:], s[:n - n // 2][::-1]
-    d_sheet = min(_point_polyline(y_m, z_m, starboard), _point_polyline(y_m, z_m, port))
-    height = _sheet_height(abs(y_m), z_m, starboard if y_m >= 0.0 else port)
+    # the two halves, each from the centre outward, are the whole polyline in order (port tip to
+    # starboard tip); for an even n_f the segment between the two centre line vortices belongs to neither
+    d_sheet = _polyline_distance(y_m, z_m, sheet, n // 2 - 1 if n % 2 == 0 else -1)
+    half = sheet[n // 2:] if y_m >= 0.0 else sheet[:n - n // 2][::-1]
+    height = _sheet_height(abs(y_m), z_m, half.tolist())
     return d_tip, d_kink, d_sheet, height
 
 

@@ -145,3 +145,24 @@ def test_a_traverse_across_the_sheet_warns_once_and_reports_the_landmark_distanc
         s.slave.doStep(20.0 + k, 0.1)
     assert len([m for status, m in s.logs if status == 1 and "not trusted" in m]) == 2
     s.close()
+
+
+def test_the_generator_writes_the_landmarks_and_a_reader_gets_them_back(tmp_path):
+    from aarwake.runtime.landmarks import LANDMARK_KEYS, Landmarks, NO_KINK_DISTANCE_M, landmarks_of
+    from aarwake.shipped import default_tanker_path
+    from aarwake.tanker.tablegen import regenerate
+
+    coarse = {"grid": {"h_fine_y_m": 2.0, "h_fine_z_m": 2.0, "growth_y": 0.5, "growth_z": 0.5, "h_max_y_m": 8.0,
+                       "h_max_z_m": 8.0, "h_x_upstream_m": 15.0, "h_x_downstream_m": 30.0}}
+    path = tmp_path / "coarse.npz"
+    regenerate(default_tanker_path(), path, overrides=coarse, progress=False, accuracy_points=0)
+    with np.load(path) as npz:
+        assert set(LANDMARK_KEYS) <= set(npz.files)
+    table = load_table(path)
+    stored, again = landmarks_of(table), table_landmarks(table, recompute=True)
+    for name in ("x_m", "tip_yz_m", "kink_yz_m", "sheet_yz_m"):
+        np.testing.assert_array_equal(getattr(stored, name), getattr(again, name))
+    # a wake without a kink: the kink's distance is the documented stand-in, and finite
+    no_kink = Landmarks(stored.x_m, stored.tip_yz_m, np.full_like(stored.kink_yz_m, np.nan), stored.sheet_yz_m,
+                        stored.span_m)
+    assert distances_point(no_kink, -50.0, 5.0, 2.0)[1] == NO_KINK_DISTANCE_M

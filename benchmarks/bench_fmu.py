@@ -5,7 +5,7 @@ Run by hand (not part of the test suite): ``python benchmarks/bench_fmu.py [--ta
 What is measured, in one process, side by side:
 
 - one cycle = set inputs (one fmi2SetReal call), fmi2DoStep, get outputs (fmi2GetReal, plus
-  fmi2GetBoolean for AARWake's in_table) through fmpy's ``FMU2Slave``. The trivial FMU (one Real
+  fmi2GetBoolean for AARWake's in_table and single_point_trusted) through fmpy's ``FMU2Slave``. The trivial FMU (one Real
   input, one Real output, y = u), which this script builds, runs the same cycle with its one
   input and output. The two cycles are interleaved (alternating which goes first) so that both
   see the same machine load; the figures are medians over all cycles. AARWake moves the
@@ -32,7 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu
+from aarwake.fmus.build import INPUT_NAMES, VARIABLES, build_fmu
+from aarwake.runtime.variables import names
 from aarwake.tanker.horseshoe import horseshoe_table
 from aarwake.shipped import default_table_path
 
@@ -126,8 +127,8 @@ def main(argv=None):
         trivial_slave, trivial_init = trivial.start()
 
         vr_in = [aar.vr[n] for n in INPUT_NAMES]
-        vr_real_out = [aar.vr[n] for n in OUTPUT_NAMES if n != "in_table"]
-        vr_bool_out = [aar.vr["in_table"]]
+        vr_real_out = [aar.vr[n] for n in names(VARIABLES, "output", "Real")]
+        vr_bool_out = [aar.vr[n] for n in names(VARIABLES, "output", "Boolean")]
         vr_u, vr_y = [trivial.vr["u"]], [trivial.vr["y"]]
         span = 44.55
         n = args.cycles

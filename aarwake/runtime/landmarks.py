@@ -62,9 +62,10 @@ class Landmarks:
         # Python lists for the one-point path, as the table's own fast path does
         object.__setattr__(self, "_x_list", self.x_m.tolist())
         object.__setattr__(self, "_has_kink", bool(np.all(np.isfinite(self.kink_yz_m))))
-        # every landmark point of a station in one (4 + n_f, 2) block, so a step interpolates once
-        object.__setattr__(self, "_packed", np.ascontiguousarray(np.concatenate(
-            (self.tip_yz_m, np.nan_to_num(self.kink_yz_m), self.sheet_yz_m), axis=1)))
+        # every landmark point of a station in one row of 4 + n_f complex numbers y + i z, so that a
+        # step interpolates once and measures its distances with few numpy calls
+        packed = np.concatenate((self.tip_yz_m, np.nan_to_num(self.kink_yz_m), self.sheet_yz_m), axis=1)
+        object.__setattr__(self, "_packed", np.ascontiguousarray(packed[..., 0] + 1j * packed[..., 1]))
 
     @property
     def has_kink(self) -> bool:
@@ -73,6 +74,7 @@ class Landmarks:
     def at(self, x_m):
         """(tip (2, 2), kink (2, 2), sheet (n_f, 2)) interpolated linearly at ``x_m`` (clamped to the stations)."""
         p = self._at_packed(x_m)
+        p = np.stack((p.real, p.imag), axis=-1)
         return p[:2], (p[2:4] if self._has_kink else np.full((2, 2), np.nan)), p[4:]
 
     def _at_packed(self, x_m):
@@ -258,26 +260,28 @@ def _from_arrays(arrays, source, span_m) -> Landmarks:
 
 
 # ---------------------------------------------------------------------------------- the distance rule
-def _polyline_distance(py, pz, line, skip=-1):
-    """Distance of (py, pz) to the polyline through the rows (y, z) of ``line`` (m, 2), leaving out segment ``skip``."""
+def _polyline_distance(point, line, skip=-1):
+    """Distance of the complex ``point`` (y + i z) to the polyline through the complex array ``line``,
+    leaving out segment ``skip``: to each segment, with the projection parameter clamped to [0, 1]."""
     a = line[:-1]
     ab = line[1:] - a
-    ap_y, ap_z = py - a[:, 0], pz - a[:, 1]
-    ll = ab[:, 0] * ab[:, 0] + ab[:, 1] * ab[:, 1]
-    t = np.clip((ap_y * ab[:, 0] + ap_z * ab[:, 1]) / np.where(ll > 0.0, ll, 1.0), 0.0, 1.0)
-    d2 = (ap_y - t * ab[:, 0]) ** 2 + (ap_z - t * ab[:, 1]) ** 2
+    ap = point - a
+    t = (ap * ab.conjugate()).real / np.maximum((ab * ab.conjugate()).real, 1e-300)
+    np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)  # (np.clip costs twice as much on 60 numbers)
+    d = np.abs(ap - t * ab)
     if skip >= 0:
-        d2[skip] = np.inf
-    return math.sqrt(float(d2.min()))
+        d[skip] = np.inf
+    return float(d.min())
 
 
 def _sheet_height(py, pz, half):
-    """z_sheet(|y|) - z on ``half`` (centre outward), over its part where |y| keeps increasing, clamped at its ends."""
-    ay, az = abs(half[0][0]), half[0][1]
+    """z_sheet(|y|) - z on ``half`` (complex y + i z, centre outward), over its part where |y| keeps
+    increasing, held constant beyond its ends."""
+    ay, az = abs(half[0].real), half[0].imag
     if py <= ay:
         return az - pz
-    for by, bz in half[1:]:
-        by = abs(by)
+    for v in half[1:]:
+        by, bz = abs(v.real), v.imag
         if by <= ay:  # the sheet turns inward: it rolls into the tip; the height stops here
             break
         if py <= by:
@@ -296,16 +300,16 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
     on the CG's side. All in the plane x = x_m, the landmarks interpolated there.
     """
     p = lm._at_packed(x_m)
-    (ty0, tz0), (ty1, tz1), (ky0, kz0), (ky1, kz1) = p[:4].tolist()
-    d_tip = min(math.hypot(y_m - ty0, z_m - tz0), math.hypot(y_m - ty1, z_m - tz1))
-    d_kink = (min(math.hypot(y_m - ky0, z_m - kz0), math.hypot(y_m - ky1, z_m - kz1))
-              if lm.has_kink else NO_KINK_DISTANCE_M)
+    q = complex(y_m, z_m)
+    t0, t1, k0, k1 = p[:4].tolist()
+    d_tip = min(abs(q - t0), abs(q - t1))
+    d_kink = min(abs(q - k0), abs(q - k1)) if lm.has_kink else NO_KINK_DISTANCE_M
     sheet = p[4:]
     n = sheet.shape[0]
     # the two halves, each from the centre outward, are the whole polyline in order (port tip to
     # starboard tip); for an even n_f the segment between the two centre line vortices belongs to neither
-    d_sheet = _polyline_distance(y_m, z_m, sheet, n // 2 - 1 if n % 2 == 0 else -1)
-    half = sheet[n // 2:] if y_m >= 0.0 else sheet[:n - n // 2][::-1]
+    d_sheet = _polyline_distance(q, sheet, n // 2 - 1 if n % 2 == 0 else -1)
+    half = sheet[n // 2:] if y_m >= 0.0 else sheet[n - n // 2 - 1::-1]
     height = _sheet_height(abs(y_m), z_m, half.tolist())
     return d_tip, d_kink, d_sheet, height
 

@@ -166,3 +166,17 @@ def test_the_generator_writes_the_landmarks_and_a_reader_gets_them_back(tmp_path
     no_kink = Landmarks(stored.x_m, stored.tip_yz_m, np.full_like(stored.kink_yz_m, np.nan), stored.sheet_yz_m,
                         stored.span_m)
     assert distances_point(no_kink, -50.0, 5.0, 2.0)[1] == NO_KINK_DISTANCE_M
+
+
+def test_cli_trust_plot_and_its_bad_arguments(tmp_path, capsys):
+    from aarwake.cli import main
+
+    assert main(["plot", "--which", "trust", "--x-spans", "2", "--b-receiver", "10", "--out-dir", str(tmp_path)]) == 0
+    assert (tmp_path / "trust_region.png").stat().st_size > 0
+    capsys.readouterr()
+    for argv, needle in ((["plot", "--which", "trust", "--b-receiver", "0", "--out-dir", str(tmp_path)], "--b-receiver"),
+                         (["plot", "--which", "trust", "--x-spans", "4", "--out-dir", str(tmp_path)], "outside the table"),
+                         (["study", "--x-spans", "0", "-o", str(tmp_path)], "--x-spans")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], err

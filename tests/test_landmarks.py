@@ -180,3 +180,19 @@ def test_cli_trust_plot_and_its_bad_arguments(tmp_path, capsys):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and needle in err[0], err
+
+
+def test_the_sheet_landmark_is_where_the_tables_sidewash_jumps(shipped):
+    """Physics, not bookkeeping: on the issue's traverse (y = 10 m, z = 3 m) the table's -dV/dz (P2w, the
+    sheet's vorticity) peaks where the landmark says the CG crosses the sheet, within one grid cell in x."""
+    from aarwake.runtime.single_point import single_point_floats
+
+    table, lm = shipped
+    b = table.span_m
+    xs = np.linspace(-3.0 * b, -0.5 * b, 1001)
+    p2 = np.array([single_point_floats(table, x, 10.0, 3.0, 0.0, 0.0, 0.0, table.V_ref_mps)[0][4] for x in xs])
+    height = np.array([distances_point(lm, x, 10.0, 3.0)[3] for x in xs])
+    crossings = xs[np.flatnonzero(np.diff(np.sign(height)))]
+    assert crossings.size == 1
+    x_peak = xs[np.argmax(np.abs(p2))]
+    assert abs(x_peak - crossings[0]) <= _spacing_at(table.x_m, crossings[0])

@@ -48,9 +48,9 @@ PRE_CONTACT_BEHIND_M = 3.0
 
 STATIONS = (
     Station("HDU (centreline)", (-14.0, 0.0, 2.5), 24.4,
-            "centreline hose drum unit in the rear fuselage of the K2/K3/K4 (published: the K3s have a centreline "
-            "hose as well as the wing pods); exit 14 m aft of the apex and 2.5 m below it, and the 24.4 m "
-            "(80 ft) hose: estimates"),
+            "centreline hose of the K3s and the K4 (published: FlightGlobal 2012, the C1Ks have wing-pod hoses "
+            "only); a hose drum unit in the rear fuselage, its exit 14 m aft of the apex and 2.5 m below it, "
+            "and the 24.4 m (80 ft) hose: estimates"),
     Station("port pod", (-11.0, -14.5, 1.8), 15.2,
             "Mk 32 wing pod under the outboard section of each wing (published: 'a refuelling pod under the "
             "outboard section of each wing'); spanwise 14.5 m (65 % of the semispan), 11 m aft of the apex, "

@@ -202,7 +202,7 @@ def compute_landmarks(table, vorticity=None) -> Landmarks:
     """The landmark record of ``table`` (a :class:`~aarwake.runtime.table.WakeTable`), from its segments and grid.
 
     ``vorticity(P, segments, gamma, delta)`` sums omega_x over the segments (default
-    :func:`streamwise_vorticity`, numpy: about a second per station on two cores; the generator
+    :func:`streamwise_vorticity`, numpy: some 0.3 s a station on two cores; the generator
     and the FMU's build pass the compiled kernel's). A wake whose trailing edge and line-vortex
     strengths are mirror-symmetric (the generator's, at zero sideslip) gets the port tip centre
     as the starboard one mirrored; any other, its own. :class:`LandmarkError` if the segments do

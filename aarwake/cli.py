@@ -28,6 +28,7 @@ import zipfile
 from pathlib import Path
 
 from .errors import AarwakeError, UsageError
+from .runtime.variables import SINGLE_POINT_VARIABLES
 
 __all__ = ["main", "UsageError", "build_parser", "describe_table", "describe_fmu"]
 
@@ -223,8 +224,11 @@ def study_settings(args):
     heights = given("heights")
     heights_m = d.heights_m if heights is None else tuple(float(v) for v in heights.split(","))
     ratios = given("span_ratios")
+    x_spans = d.x_spans if args.x_spans is None else args.x_spans
+    if not (math.isfinite(x_spans) and x_spans > 0):
+        raise UsageError(f"--x-spans must be a positive number of tanker spans behind the apex, got {x_spans:g}")
     return StudySettings(
-        n_y=d.n_y if n_y is None else n_y, heights_m=heights_m,
+        x_spans=x_spans, n_y=d.n_y if n_y is None else n_y, heights_m=heights_m,
         span_ratios=d.span_ratios if ratios is None else tuple(float(v) for v in ratios.split(",")),
         single_point=given("single_point") or d.single_point, fmu_path=args.fmu,
         fig4_heights_m=tuple(h for h in d.fig4_heights_m if h in heights_m) or heights_m[:3])
@@ -259,6 +263,35 @@ def _cmd_study(args):
     return 0
 
 
+def _cmd_trust_regions(args):
+    from .runtime.table import load_table
+    from .receiver.trust import TRUST_MODULE_PATH, trust_module
+    from .files import atomic_output
+    from .tanker.landmarks import table_landmarks
+
+    dirs = [_existing_file(Path(d) / "study.json", "study result", f"run 'aarwake study -o {d}' first").parent
+            for d in args.study_dirs]
+    table = load_table(_table_path(args.table))
+    out = Path(args.out) if args.out else TRUST_MODULE_PATH
+    rule, text = trust_module([d.as_posix() for d in dirs], table_landmarks(table))
+    shown = out.resolve().relative_to(Path.cwd().resolve()) if out.resolve().is_relative_to(Path.cwd().resolve()) else out
+    if args.check:
+        if not out.is_file() or out.read_text() != text:
+            raise UsageError(f"{shown} is not what these study runs give; rewrite it: the same command without --check")
+        print(f"{shown} is what these study runs give: span ratio limit {rule['span_ratio_limit']:.4f}")
+    else:
+        with atomic_output(out) as fh:
+            fh.write(text.encode())
+        print(f"wrote {shown}: span ratio limit {rule['span_ratio_limit']:.4f}")
+    print("x_spans  tip radius  kink radius  sheet half-thickness  (receiver spans)  over 0.001  outside the nominal")
+    for m in rule["measured"]:
+        tip, kink, sheet = m["sizes_spans"]
+        where = "; ".join(f"y {o['y_m']:.2f} z {o['z_m']:g} m enlarges {o['enlarges']}" for o in m["over_outside_nominal"])
+        print(f"{m['x_spans']:7g}  {tip:10.4g}  {kink:11.4g}  {sheet:20.4g}  {m['n_over_criterion']:28d}  "
+              f"{len(m['over_outside_nominal'])}{': ' + where if where else ''}")
+    return 0
+
+
 # ---------------------------------------------------------------------------------- lattice-check
 def _cmd_lattice_check(args):
     from .lattice.avl_cases import comparison_table  # numba
@@ -268,7 +301,9 @@ def _cmd_lattice_check(args):
 
 
 # ---------------------------------------------------------------------------------- plot
-_PLOT_CHOICES = ("fig1", "sections", "tip", "oyz", "span-loading", "axes", "study", "all")
+#: the FMU's default receiver span (its declared start), the plot's default
+_B_RECEIVER_M = next(v.start for v in SINGLE_POINT_VARIABLES if v.name == "b_receiver")
+_PLOT_CHOICES = ("fig1", "sections", "tip", "oyz", "span-loading", "axes", "study", "trust", "positions", "all")
 
 
 def _cmd_plot(args):
@@ -311,6 +346,20 @@ def _cmd_plot(args):
         written.append(plots.plot_span_loading(tanker, out_dir / "span_loading.png"))
     if "axes" in which:
         written.append(plots.plot_axes_drawing(out_dir / "axes_and_signs.png"))
+    if "trust" in which or "positions" in which:
+        from . import trust_plots
+
+        table = plots.load_or_default(_table_path(args.table))
+        if "trust" in which:
+            b_R = _finite(args.b_receiver, "--b-receiver")
+            if not b_R > 0:
+                raise UsageError(f"--b-receiver must be the receiver's span, a positive length in m, got {b_R:g}")
+            lo, hi = (-b / table.span_m for b in table.bounds_m[0][::-1])
+            if not lo <= -x_spans <= hi:
+                raise UsageError(f"--x-spans {-x_spans:g} is outside the table's grid ({lo:g} to {hi:g} spans behind)")
+            written.append(trust_plots.plot_trust_region(table, out_dir / "trust_region.png", x_spans, b_R))
+        if "positions" in which:
+            written.append(trust_plots.plot_refuelling_positions(table, out_dir / "refuelling_positions.png"))
     if "study" in which:
         study_dir = Path(args.study_dir)
         if not (study_dir / "study.csv").is_file():
@@ -466,7 +515,31 @@ def describe_fmu(fmu_path):
     return lines
 
 
+def describe_positions():
+    """The lines of ``aarwake info --positions``: :mod:`aarwake.refuelling`'s positions, tanker axes."""
+    from .refuelling import HOSE_ANGLE_DEG, PRE_CONTACT_BEHIND_M, RECEIVERS, STATIONS, positions
+
+    lines = ["VC10 refuelling positions, tanker axes (x forward, y starboard, z down; origin at the wing apex), m",
+             f"hose {HOSE_ANGLE_DEG:g} deg below the flight path; pre-contact {PRE_CONTACT_BEHIND_M:g} m behind contact; "
+             "sources and estimates: aarwake/refuelling.py, docs/refuelling_positions.md",
+             f"{'receiver':16s} {'station':18s} {'position':12s} {'x':>8s} {'y':>8s} {'z':>8s}"]
+    for s in STATIONS:
+        lines.append(f"{'-':16s} {s.name:18s} {'hose exit':12s} {s.exit_T_m[0]:8.2f} {s.exit_T_m[1]:8.2f} "
+                     f"{s.exit_T_m[2]:8.2f}")
+    for receiver, station, what, (x, y, z) in positions():
+        lines.append(f"{receiver:16s} {station:18s} {what:12s} {x:8.2f} {y:8.2f} {z:8.2f}")
+    lines.append("receiver spans: " + ", ".join(f"{r.name} {r.span_m:g} m" for r in RECEIVERS))
+    return lines
+
+
 def _cmd_info(args):
+    if args.positions:
+        print("\n".join(describe_positions()))
+        if args.path is None:
+            return 0
+    if args.path is None:
+        raise UsageError("the argument PATH (a wake table .npz or an FMU .fmu) is required unless --positions is "
+                         "given; see aarwake info --help")
     path = _existing_file(args.path, "file", "give the path of a wake table (.npz) or an FMU (.fmu)")
     if path.suffix == ".fmu":
         lines = describe_fmu(path)
@@ -770,6 +843,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="folder for study.csv, study.json and the plots (default: study)")
     p.add_argument("--quick", action="store_true",
                    help=f"a coarse map for a first look ({_quick_listed()}); options given override it")
+    p.add_argument("--x-spans", type=float, default=None, metavar="S",
+                   help=f"distance of the map's plane behind the apex, tanker spans (default {study_d.x_spans:g}; "
+                   "inside the table's grid, 0.5 to 3 for the shipped table)")
     p.add_argument("--n-y", type=int, default=None, metavar="N", help=f"positions across y (default {study_d.n_y})")
     p.add_argument("--heights", type=_floats, default=None, metavar="Z1,Z2,...",
                    help=f"heights below the wing apex, m (default {_listed(study_d.heights_m)}; write "
@@ -788,6 +864,17 @@ def build_parser() -> argparse.ArgumentParser:
                    "exist (without it an existing one is refused before any work)")
     p.set_defaults(func=_cmd_study)
 
+    p = sub.add_parser("trust-regions", help="the region rule's sizes measured by study runs, for the FMU's trusted flag",
+                       description="Measure, in each 'aarwake study' folder given, the sizes of the untrusted "
+                       "regions that cover every position over the 0.001 criterion (aarwake/receiver/trust.py "
+                       "defines them) and write them as the FMU runtime's aarwake/runtime/trust_regions.py.")
+    p.add_argument("study_dirs", nargs="+", metavar="DIR", help="folders of 'aarwake study' runs, one per distance")
+    _add_table_option(p)
+    p.add_argument("-o", "--out", metavar="PY", help="the module to write (default: aarwake/runtime/trust_regions.py)")
+    p.add_argument("--check", action="store_true", help="write nothing: fail (status 2) unless the module is what "
+                   "the study runs give")
+    p.set_defaults(func=_cmd_trust_regions)
+
     p = sub.add_parser("plot", help="PNG plots of the wake, the axes drawing and the study's figures",
                        description="Write PNG plots: fig1 (spanwise downwash one span behind, the note's Fig. 1), "
                        "sections (the rolled-up wake at several stations), tip (its starboard tip there, true to scale), "
@@ -803,6 +890,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="for 'span-loading': the tanker file (default: the shipped aarwake/aircraft/vc10.toml)")
     p.add_argument("--x-spans", type=float, default=1.0, metavar="S",
                    help="distance behind the apex, in tanker spans, of fig1 and oyz (default 1; it must lie inside the table's grid, 0.5 to 3 spans for the shipped table)")
+    p.add_argument("--b-receiver", type=float, default=_B_RECEIVER_M, metavar="M",
+                   help=f"for 'trust': the receiver's wing span, m (default {_B_RECEIVER_M:g}, the FMU's b_receiver)")
     p.add_argument("--study-dir", default="study", metavar="DIR",
                    help="for 'study': the folder of an 'aarwake study' run; its plots are redrawn there "
                    "(default: study)")
@@ -814,7 +903,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("info", help="what a table (.npz) or an FMU (.fmu) holds",
                        description="Print the flight condition, grid, extent, size and (when stored) accuracy of "
                        "a wake table, or the variables and embedded table of an FMU.")
-    p.add_argument("path", metavar="PATH", help="a wake table (.npz) or an AARWake FMU (.fmu)")
+    p.add_argument("path", metavar="PATH", nargs="?", help="a wake table (.npz) or an AARWake FMU (.fmu)")
+    p.add_argument("--positions", action="store_true",
+                   help="print the VC10's refuelling positions (drogues, receivers' contact and pre-contact CG), "
+                   "tanker axes")
     p.set_defaults(func=_cmd_info)
 
     p = sub.add_parser("lattice-check", help="the vortex-lattice core against AVL's reference numbers",

@@ -26,6 +26,8 @@ Behaviour (docs/fmu.md has the full account):
   (:func:`missing_module_message`), not with advice to rebuild an FMU that is fine;
 - at initialization a V_tanker more than 10 % from the table's V_ref, and a table whose file
   name states another condition than its meta, are logged as warnings (:func:`speed_warning`).
+- the distances to the wake's landmarks and ``single_point_trusted`` (``aarwake/runtime/landmarks.py``,
+  with the sizes of ``trust_regions.py``); one warning per excursion into an untrusted region.
 """
 
 from __future__ import annotations
@@ -45,10 +47,12 @@ from pythonfmu.enums import Fmi2Status
 RUNTIME_DIR = "aarwake_fmu_runtime"
 #: the embedded table in the FMU's resources
 TABLE_FILE = "wake_table.npz"
+#: the embedded table's landmarks, computed at the build (docs/table_format.md, "Landmarks")
+LANDMARKS_FILE = "wake_landmarks.npz"
 
 
 def load_runtime(resources):
-    """The embedded numpy modules (table, single_point, variables) of the FMU whose resources folder is given.
+    """The embedded numpy modules (table, single_point, variables, landmarks, trust_regions) of the FMU whose resources folder is given.
 
     They are imported as a package under a name private to this resources folder, so nothing
     installed in the host (an ``aarwake`` of another version) nor another FMU's copy is used.
@@ -69,7 +73,7 @@ def load_runtime(resources):
             del sys.modules[name]
             raise
     return tuple(importlib.import_module(f"{name}.{module}")
-                 for module in ("table", "single_point", "variables", "slave_support"))
+                 for module in ("table", "single_point", "variables", "slave_support", "landmarks", "trust_regions"))
 
 
 #: how far (fraction) V_tanker may be from the table's V_ref before the Mach mismatch is warned about
@@ -148,7 +152,9 @@ class AARWake(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         try:
-            self._table_module, self._single_point, variables, support = load_runtime(self.resources)
+            (self._table_module, self._single_point, variables, support, self._landmarks_module,
+             trust_regions) = load_runtime(self.resources)
+            self._rule = trust_regions.RULE
             self._naming = importlib.import_module(self._table_module.__name__.rpartition(".")[0] + ".naming")
         except ImportError as exc:
             # numpy (or another module) missing from the host's Python: the FMU is fine
@@ -171,13 +177,26 @@ class AARWake(Fmi2Slave):
                 "rebuild it with 'python build_fmu.py'") from exc
         declared = variables.variables_of(variables.SINGLE_POINT_MODEL)
         starts = variables.start_values(declared, meta)
-        # every Real lives in one list at its value reference (inputs, then the Real outputs): one
-        # slice serves get/set of all inputs or all outputs, which keeps a cycle a few microseconds
+        # every Real lives in one list at its value reference (inputs, then the single point's Real
+        # outputs, later the landmark outputs in a block of their own): a slice each serves get/set of
+        # all inputs or all outputs, which keeps a cycle a few microseconds
         support.register_declared(self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability), variables,
                                   declared, starts)
-        self._vr_in_table, self._vr_V_tanker = self._vr["in_table"], self._vr["V_tanker"]
+        vr = self._vr
+        landmark_outputs = variables.LANDMARK_OUTPUTS
+        lm0 = vr[landmark_outputs[0]]
+        if (self._n_out != len(self._single_point.POINT_OUTPUTS)
+                or [vr[n] for n in landmark_outputs] != list(range(lm0, lm0 + len(landmark_outputs)))
+                or variables.names(declared, "output", "Real") != self._single_point.POINT_OUTPUTS + landmark_outputs):
+            raise AARWakeInitializationError("AARWake: the declared variables are not inputs, then the single "
+                                             "point's Real outputs, and the landmark outputs in one block")
+        self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
+        self._vr_in_table, self._vr_V_tanker = vr["in_table"], vr["V_tanker"]
+        self._vr_trusted, self._vr_b_receiver = vr["single_point_trusted"], vr["b_receiver"]
         self._table = None
+        self._landmarks = None
         self._was_inside = True
+        self._was_trusted = True
 
     # ------------------------------------------------------------------ variables
     def set_real(self, vrs, values):
@@ -189,11 +208,13 @@ class AARWake(Fmi2Slave):
     def get_boolean(self, vrs):
         if vrs == [self._vr_in_table]:
             return [self.in_table]
+        if vrs == [self._vr_in_table, self._vr_trusted]:
+            return [self.in_table, self.single_point_trusted]
         return super().get_boolean(vrs)
 
     def get_real(self, vrs):
         if vrs == self._output_vrs:
-            return self._real[self._n_in:self._n_in + self._n_out]
+            return self._real[self._n_in:self._n_in + self._n_out] + self._real[self._lm_slice]
         return super().get_real(vrs)
 
     # ------------------------------------------------------------------ FMI calls
@@ -220,6 +241,12 @@ class AARWake(Fmi2Slave):
         for warning in (speed_warning(self.instance_name, V, self._table.meta), self._name_warning(path)):
             if warning is not None:
                 self.log(warning, Fmi2Status.warning)
+        b_R = self._real[self._vr_b_receiver]
+        if not (isinstance(b_R, float) and math.isfinite(b_R) and b_R > 0.0):
+            return f"b_receiver must be the receiver's wing span, a positive finite length in m, got {b_R!r}"
+        problem = self._load_landmarks(path)
+        if problem is not None:
+            return problem
         problem = self._evaluate(None)
         if problem is not None:
             return f"{problem} (the initial inputs and outputs must be finite)"
@@ -242,6 +269,25 @@ class AARWake(Fmi2Slave):
         if problem is None:
             return None
         return f"AARWake '{self.instance_name}' at initialization: the wake table {path}: {problem}"
+
+    def _load_landmarks(self, path):
+        """The landmarks of the table in use: the build's record for the embedded table, the table's own
+        keys, or computed from its segments (numpy, seconds); a table without a marched wake has none
+        (a warning; single_point_trusted is then false and the distances 0). None, or what is wrong."""
+        lm_module = self._landmarks_module
+        try:
+            embedded_record = Path(self.resources) / LANDMARKS_FILE
+            if not self.table and embedded_record.is_file():
+                self._landmarks = lm_module.read_landmarks(embedded_record, self._table)
+            else:
+                self._landmarks = lm_module.landmarks_of(self._table)
+        except lm_module.LandmarkError as exc:
+            self._landmarks = None
+            self.log(f"AARWake '{self.instance_name}' at initialization: {exc}; the table has no wake landmarks, "
+                     "so single_point_trusted is false everywhere and the distance outputs are 0", Fmi2Status.warning)
+        except Exception as exc:
+            return f"cannot read the wake landmarks: {type(exc).__name__}: {exc}"
+        return None
 
     def _fail_initialization(self, problem):
         """Raise the problem, which pythonfmu's binary reports as the fmi2Fatal message.
@@ -296,6 +342,21 @@ class AARWake(Fmi2Slave):
             return f"non-finite outputs {outputs} (is V_tanker = {real[self._vr_V_tanker]!r} m/s sane?)"
         real[n_in:n_in + self._n_out] = outputs
         self.in_table = inside
+        lm = self._landmarks
+        if lm is None:
+            real[self._lm_slice] = (0.0, 0.0, 0.0, 0.0)
+            reason = "the table has no wake landmarks"
+        else:
+            dist = self._landmarks_module.distances_point(lm, x, y, z)
+            real[self._lm_slice] = dist
+            reason = self._landmarks_module.untrusted_reason(self._rule, lm, x, dist, real[self._vr_b_receiver],
+                                                              inside)
+        self.single_point_trusted = reason is None
+        if reason is not None and self._was_trusted:
+            self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m: "
+                     f"the single-point model is not trusted here ({reason}; docs/accuracy.md); "
+                     "single_point_trusted is false until it leaves (warned once per excursion)", Fmi2Status.warning)
+        self._was_trusted = reason is None
         if not inside and self._was_inside:
             (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m
             self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m "

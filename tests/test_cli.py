@@ -17,7 +17,8 @@ from aarwake.cli import build_parser, main
 from aarwake.tanker.horseshoe import horseshoe_table
 from aarwake.runtime.table import load_table
 
-SUBCOMMANDS = ("regenerate", "build-fmu", "export-table", "study", "plot", "info", "demo", "lattice-check", "fly")
+SUBCOMMANDS = ("regenerate", "build-fmu", "export-table", "study", "plot", "info", "demo", "lattice-check", "fly",
+               "trust-regions")
 
 
 @pytest.fixture(scope="module")

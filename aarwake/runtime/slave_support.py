@@ -84,16 +84,20 @@ def register_declared(slave, pythonfmu_classes, variables_module, declared, star
     """Register an FMU's declared variables on ``slave``; every Real lives in ``slave._real`` at its vr.
 
     ``pythonfmu_classes`` is (Real, Boolean, String, Fmi2Causality, Fmi2Variability) (handed in:
-    this module does not import pythonfmu). The declaration's layout must be inputs, then the
-    Real outputs, then the rest, so that the step reads all inputs and writes all Real outputs
-    as one slice each; sets ``_input_names``, ``_n_in``, ``_n_out``, ``_vr``, ``_input_vrs``,
-    ``_output_vrs`` and ``_set_parameters`` (the names of the parameters the host has set).
+    this module does not import pythonfmu). The declaration's layout must be inputs, then a block
+    of Real outputs (later Real outputs may follow in blocks of their own), so that the step
+    reads all inputs and writes that block as one slice each; sets ``_input_names``, ``_n_in``,
+    ``_n_out`` (the length of the first block), ``_vr``, ``_input_vrs``, ``_output_vrs`` (every Real
+    output, in declaration order) and ``_set_parameters`` (the names of the parameters the host
+    has set).
     """
     vr = variables_module.value_references(declared)
     slave._input_names = variables_module.names(declared, "input")
     real_outputs = variables_module.names(declared, "output", "Real")
-    n_in, n_out = len(slave._input_names), len(real_outputs)
-    if [vr[n] for n in slave._input_names + real_outputs] != list(range(n_in + n_out)):
+    n_in = len(slave._input_names)
+    output_vrs = [vr[n] for n in real_outputs]
+    n_out = next((k for k, v in enumerate(output_vrs) if v != n_in + k), len(output_vrs))
+    if [vr[n] for n in slave._input_names] != list(range(n_in)) or n_out == 0:
         raise FmuInitializationError(f"{type(slave).__name__}: the declared variables are not inputs, then Real "
                                      "outputs")
     slave._n_in, slave._n_out, slave._vr = n_in, n_out, vr
@@ -117,7 +121,7 @@ def register_declared(slave, pythonfmu_classes, variables_module, declared, star
                                      setter=_setter(slave._real, index, slave._set_parameters,
                                                     var.name if var.causality == "parameter" else None)))
     slave._input_vrs = list(range(n_in))
-    slave._output_vrs = list(range(n_in, n_in + n_out))
+    slave._output_vrs = output_vrs
 
 
 def _getter(real, index):

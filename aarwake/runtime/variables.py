@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Variable", "UNITS", "TABLE_STARTS", "SINGLE_POINT_MODEL", "SINGLE_POINT_VARIABLES", "LOADS_MODEL",
-           "LOADS_VARIABLES", "variables_of",
+__all__ = ["Variable", "UNITS", "TABLE_STARTS", "SINGLE_POINT_MODEL", "SINGLE_POINT_VARIABLES", "LANDMARK_OUTPUTS",
+           "LOADS_MODEL", "LOADS_VARIABLES", "variables_of",
            "names", "value_references", "start_values"]
 
 #: every unit an FMU uses: name -> SI base-unit exponents (the model description's UnitDefinitions)
@@ -103,7 +103,27 @@ SINGLE_POINT_VARIABLES = (
              "of the table in use", start_from="V_ref"),
     Variable("table", "parameter", "fixed", "String", None,
              "path of a wake-table .npz file to use instead of the embedded one; empty = embedded", ""),
+    # where the CG is in the wake (aarwake/runtime/landmarks.py), after the contract's variables so
+    # that their value references stay those of docs/conventions.md
+    _real("distance_tip_m", "output", "m", "distance of the receiver CG to the nearer tip-vortex centre, in the "
+          "plane x = const (tanker axes)"),
+    _real("distance_kink_m", "output", "m", "distance of the receiver CG to the nearer line vortex shed at the "
+          "trailing-edge kink, in the plane x = const (1e9 for a tanker without a kink)"),
+    _real("distance_sheet_m", "output", "m", "distance of the receiver CG to the vortex sheet (the line vortices' "
+          "crossings, centreline to tip), in the plane x = const"),
+    _real("height_above_sheet_m", "output", "m", "height of the receiver CG above the vortex sheet at its y "
+          "(z_sheet - z; negative below)"),
+    Variable("b_receiver", "parameter", "fixed", "Real", "m",
+             "receiver wing span, m, for single_point_trusted; default the Tornado's 13.91 m "
+             "(aarwake/aircraft/tornado.toml)", 13.91),
+    Variable("single_point_trusted", "output", "discrete", "Boolean", None,
+             "false where the accuracy study's region rule (docs/accuracy.md) says the single-point model "
+             "misses the 0.001 rolling-moment criterion: near a tip vortex, the kink's vortex or the sheet, "
+             "outside the measured x range or the table, or for a span ratio above the measured limit"),
 )
+
+#: the single-point FMU's Real outputs that :func:`aarwake.runtime.landmarks.distances_point` gives, in its order
+LANDMARK_OUTPUTS = ("distance_tip_m", "distance_kink_m", "distance_sheet_m", "height_above_sheet_m")
 
 #: the receiver-loads FMU's model name and model identifier
 LOADS_MODEL = "AARWakeLoads"
@@ -118,6 +138,7 @@ def _increment(name, unit, text):
 
 #: the receiver-loads FMU (docs/conventions.md's contract), in value-reference order: inputs, Real
 #: outputs, then the rest (the slave's step reads and writes them as two slices)
+_SINGLE_POINT_BY_NAME = {v.name: v for v in SINGLE_POINT_VARIABLES}
 LOADS_VARIABLES = SINGLE_POINT_VARIABLES[:6] + (
     _real("p", "input", "rad/s", "receiver body roll rate (receiver axes)", 0.0),
     _real("q", "input", "rad/s", "receiver body pitch rate (receiver axes)", 0.0),
@@ -140,11 +161,11 @@ LOADS_VARIABLES = SINGLE_POINT_VARIABLES[:6] + (
     Variable("in_table", "output", "discrete", "Boolean", None,
              "true when every lattice point of the receiver lies inside the table's grid box; outside, each "
              "point is clamped to the box and the increments are not to be trusted"),
-    SINGLE_POINT_VARIABLES[-2],
+    _SINGLE_POINT_BY_NAME["V_tanker"],
     Variable("rho", "parameter", "fixed", "Real", "kg/m3",
              "air density, kg/m3, of the dynamic pressure 0.5 rho V_tanker^2 and the loads; unset = the density "
              "in the meta of the table in use", start_from="density"),
-    SINGLE_POINT_VARIABLES[-1],
+    _SINGLE_POINT_BY_NAME["table"],
 )
 
 _MODELS = {SINGLE_POINT_MODEL: SINGLE_POINT_VARIABLES, LOADS_MODEL: LOADS_VARIABLES}

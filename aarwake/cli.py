@@ -249,10 +249,12 @@ def _cmd_study(args):
 
     made = ["study.csv", "study.json", "fig4_rolling_moment.png", "dCl_map.png"]
     made += [] if no_span_ratio else ["span_ratio.csv", "span_ratio.png"]
+    made += [] if args.no_loads_model else ["loads_model.csv"]
     refuse_existing([out_dir / name for name in made], args.force)
     from .receiver.study import CRITERION_CL, run_study  # numba and the receiver model: only for this subcommand
 
-    doc = run_study(table, receiver, out_dir, settings, span_ratio=not no_span_ratio)
+    doc = run_study(table, receiver, out_dir, settings, span_ratio=not no_span_ratio,
+                    loads_model=not args.no_loads_model)
     reg = doc["summary"]["regions"]
     print(f"wrote {out_dir}: {reg['all']['n_positions']} positions; |dCl| over {CRITERION_CL:g} at "
           f"{reg['clear']['n_over_criterion']} of {reg['clear']['n_positions']} clear positions, "
@@ -854,6 +856,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="receiver / tanker span ratios of the span-ratio study "
                    f"(default {_listed(study_d.span_ratios)})")
     p.add_argument("--no-span-ratio", action="store_true", help="skip the span-ratio study")
+    p.add_argument("--no-loads-model", action="store_true",
+                   help="skip the third model, the receiver-loads FMU's (the lattice in the tabulated wake; on the "
+                   "shipped table it runs on the shipped wide table), into loads_model.csv")
     p.add_argument("--single-point", choices=("direct", "fmu"), default=None,
                    help="single-point inputs from the FMU through fmpy (fmu) or from the same numpy code "
                    f"in-process (direct) (default {study_d.single_point})")

@@ -12,11 +12,13 @@ from __future__ import annotations
 from importlib.resources import files
 from pathlib import Path
 
-__all__ = ["DEFAULT_TABLE_NAME", "default_table_path", "aircraft_path", "default_tanker_path",
+__all__ = ["DEFAULT_TABLE_NAME", "WIDE_TABLE_NAME", "default_table_path", "wide_table_path", "aircraft_path", "default_tanker_path",
            "default_receiver_path", "fmu_source_path", "shipped_file"]
 
 #: file name of the shipped VC10 table inside ``wake_tables/``
 DEFAULT_TABLE_NAME = "vc10_m0544_cl0335.npz"
+#: the same wake on a grid wide enough for large receivers' lattices (to 1.5 tanker spans laterally)
+WIDE_TABLE_NAME = "vc10_m0544_cl0335_wide.npz"
 _CHECKOUT = Path(__file__).resolve().parent.parent
 
 
@@ -31,6 +33,11 @@ def shipped_file(folder: str, name: str) -> Path:
 def default_table_path() -> Path:
     """The shipped default table (VC10, M = 0.544, CL = 0.335)."""
     return shipped_file("wake_tables", DEFAULT_TABLE_NAME)
+
+
+def wide_table_path() -> Path:
+    """The shipped wide table: the default table's wake on a grid to 1.5 tanker spans laterally."""
+    return shipped_file("wake_tables", WIDE_TABLE_NAME)
 
 
 def aircraft_path(name: str) -> Path:

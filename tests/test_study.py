@@ -311,6 +311,11 @@ def test_run_study_writes_results_and_plots(tmp_path):
     saved = json.loads((tmp_path / "study.json").read_text())
     assert saved["summary"]["regions"]["all"]["n_positions"] == 8
     assert saved["wake_features"]["kink_te_y_m"] == doc["wake_features"]["kink_te_y_m"]
+    # the third model, the loads FMU's: every position and span ratio, beside study.csv
+    loads_rows = list(csv.DictReader(open(tmp_path / "loads_model.csv")))
+    assert [(r["y_m"], r["z_m"]) for r in loads_rows] == [(r["y_m"], r["z_m"]) for r in rows]
+    assert saved["loads_model"]["regions"]["all"]["positions"] == 8
+    assert [r["span_ratio"] for r in saved["loads_model"]["span_ratio"]] == [0.6]
     # the default files are recorded relative to the checkout (or package tree), not as this machine's path
     for what in ("table", "receiver"):
         assert not Path(saved[what]["path"]).is_absolute(), saved[what]["path"]
@@ -351,6 +356,28 @@ def test_documented_figures_are_the_committed_results():
         assert float(cells[2].rstrip(" %")) == pytest.approx(100 * sr["fraction_over_criterion"], abs=0.5)
         assert float(cells[3]) == pytest.approx(sr["median_abs_dCl"], rel=0.06)
         assert float(cells[5]) == pytest.approx(sr["max_abs_dCl"], rel=0.06)
+
+
+def test_documented_loads_model_figures_are_the_committed_results():
+    """docs/accuracy.md's loads-FMU columns quote study.json's "loads_model" (the third model of the study)."""
+    doc = json.loads((ROOT / "docs/accuracy/study.json").read_text())["loads_model"]
+    text = (ROOT / "docs/accuracy.md").read_text()
+    for name, r in doc["regions"].items():
+        row = next(line for line in text.splitlines() if line.startswith(f"| {name} | {r['positions']} |"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert int(cells[5]) == r["over"], name
+        assert float(cells[6]) == pytest.approx(r["max_abs_dCl"], rel=0.06), name
+    for sr in doc["span_ratio"]:
+        row = next(line for line in text.splitlines() if line.startswith(f"| {sr['span_ratio']:g} "))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert cells[9] == f"{sr['over']} of {sr['positions']}"
+        assert float(cells[10]) == pytest.approx(sr["max_abs_dCl"], rel=0.06)
+        assert int(cells[11]) == sr["outside_grid"]
+    with open(ROOT / "docs/accuracy/loads_model.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    with open(ROOT / "docs/accuracy/study.csv", newline="") as fh:
+        study = list(csv.DictReader(fh))
+    assert [(r["y_m"], r["z_m"]) for r in rows] == [(r["y_m"], r["z_m"]) for r in study]
 
 
 def test_the_differences_are_converged_in_the_receiver_lattice(table, tornado):

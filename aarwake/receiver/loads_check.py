@@ -155,10 +155,12 @@ def trimmed_map(table, receiver_path, study_csv, criterion=0.001) -> dict:
                                      "max_abs_dCl": float(dcl[mask].max()),
                                      "max_abs_dtheta_deg": float(dtheta[mask].max()),
                                      "outside_grid": int((~model.inside[mask]).sum())}
+    report["Cl_loads"] = [float(v) for v in result.coefficients["Cl"]]
+    report["outside_grid"] = [bool(v) for v in ~model.inside]
     return report
 
 
-def span_ratio_map(table, receiver_path, span_ratios=(0.3, 0.6, 0.91, 1.12), criterion=0.001) -> list:
+def span_ratio_map(table, receiver_path, span_ratios=None, criterion=0.001, settings=None) -> list:
     """The study's span-ratio map trimmed with the exact model and with the exact-in-table model.
 
     The positions of :func:`aarwake.receiver.study.span_ratio_study` (its default settings: one
@@ -172,7 +174,8 @@ def span_ratio_map(table, receiver_path, span_ratios=(0.3, 0.6, 0.91, 1.12), cri
     from .trim import ExactWake, TableWake, trim
 
     condition = flight_condition(table)
-    settings = StudySettings()
+    settings = StudySettings() if settings is None else settings  # the span-ratio map's positions and ratios
+    span_ratios = settings.span_ratios if span_ratios is None else span_ratios
     pos = map_positions(table, settings.x_spans, settings.y_max_spans, settings.span_ratio_n_y,
                         settings.span_ratio_heights_m)
     base = Receiver.from_file(receiver_path, condition.mach)

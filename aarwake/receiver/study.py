@@ -527,6 +527,15 @@ def plot_study(out_dir, fig4_heights_m=None):
     kink = feat.get("kink_yz_m")  # None: a trailing edge without a kink
     heights = doc["settings"]["fig4_heights_m"] if fig4_heights_m is None else fig4_heights_m
     paths = []
+    # the third model, the receiver-loads FMU's, where the study ran it (loads_model.csv, same rows)
+    loads = None
+    if (out_dir / "loads_model.csv").is_file() and "loads_model" in doc:
+        with open(out_dir / "loads_model.csv", newline="") as fh:
+            loads = np.array([float(r["Cl_loads"]) for r in csv.DictReader(fh)])
+        if loads.size != trimmed.size:
+            loads = None  # a file of another run
+        else:
+            loads = loads[trimmed]
 
     # the note's Fig. 4: rolling moment against y, exact and single point, several heights
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
@@ -539,6 +548,8 @@ def plot_study(out_dir, fig4_heights_m=None):
         c = colours[k % len(colours)]
         ax.plot(col["y_m"][m][o], col["Cl_exact"][m][o], "-", color=c, label=f"z = {zh:g} m, exact")
         ax.plot(col["y_m"][m][o], col["Cl_sp"][m][o], "o--", ms=3, color=c, label=f"z = {zh:g} m, single point")
+        if loads is not None:
+            ax.plot(col["y_m"][m][o], loads[m][o], "x", ms=5, color=c, label=f"z = {zh:g} m, loads FMU")
     ax.axvline(yc, color="0.4", lw=0.8, ls=":")
     ax.text(yc, ax.get_ylim()[1], " tip vortex", va="top", fontsize=8)
     if kink is not None:
@@ -627,10 +638,13 @@ def plot_study(out_dir, fig4_heights_m=None):
 
 # ---------------------------------------------------------------------------------- the command
 def run_study(table_path=None, receiver_path=None, out_dir="study", settings: StudySettings | None = None,
-              span_ratio=True, plots=True, progress=True):
+              span_ratio=True, plots=True, progress=True, loads_model=True):
     """Run the study and write its files to ``out_dir``; returns the summary dict (also in study.json).
 
     ``table_path`` defaults to the shipped VC10 table, ``receiver_path`` to the shipped Tornado.
+    ``loads_model``: also trim every position with the third model, the receiver-loads FMU's
+    (the lattice in the tabulated wake, :func:`_loads_model`), into ``loads_model.csv`` and
+    study.json's "loads_model".
     """
     from .model import Receiver, flight_condition
     from ..shipped import default_receiver_path
@@ -655,11 +669,43 @@ def run_study(table_path=None, receiver_path=None, out_dir="study", settings: St
     finally:
         if hasattr(source, "close"):
             source.close()
+    if loads_model:
+        t_loads = time.perf_counter()
+        doc["loads_model"] = _loads_model(table_path, receiver_path, out_dir, settings if span_ratio else None)
+        doc["timings_s"]["loads_model"] = time.perf_counter() - t_loads
     doc["timings_s"]["total"] = time.perf_counter() - t_start
     _atomic_write(Path(out_dir) / "study.json", json.dumps(doc, indent=1).encode())
     if plots:
         doc["plots"] = [str(p) for p in plot_study(out_dir)]
     return doc
+
+
+def _loads_model(table_path, receiver_path, out_dir, span_ratio_settings):
+    """The study's map (and span-ratio map) trimmed with the receiver-loads FMU's model against the exact one.
+
+    That model needs every lattice point inside the grid: on the shipped table it runs on the
+    shipped wide table (the same wake, a grid to 1.5 tanker spans), on any other on that table.
+    Writes ``loads_model.csv`` (the map's positions, Cl of the loads model, whether a lattice point
+    was outside the grid) and returns the summary for study.json.
+    """
+    from ..runtime.table import load_table
+    from ..shipped import default_table_path, wide_table_path
+    from .loads_check import span_ratio_map, trimmed_map
+
+    wide = wide_table_path()
+    use = wide if Path(table_path).resolve() == default_table_path().resolve() and wide.is_file() else Path(table_path)
+    table = load_table(use)
+    out_dir = Path(out_dir)
+    report = trimmed_map(table, receiver_path, out_dir / "study.csv")
+    with open(out_dir / "study.csv", newline="") as fh:
+        positions = [(r["x_m"], r["y_m"], r["z_m"], r["region"]) for r in csv.DictReader(fh)]
+    rows = [{"x_m": x, "y_m": y, "z_m": z, "region": region, "Cl_loads": cl, "outside_grid": outside}
+            for (x, y, z, region), cl, outside in zip(positions, report.pop("Cl_loads"), report.pop("outside_grid"))]
+    _atomic_write(out_dir / "loads_model.csv", _csv_bytes(rows, list(rows[0])))
+    report["table"] = _recorded_path(use, use)
+    if span_ratio_settings is not None:
+        report["span_ratio"] = span_ratio_map(table, receiver_path, settings=span_ratio_settings)
+    return report
 
 
 def _recorded_path(given, default):

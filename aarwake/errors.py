@@ -12,7 +12,7 @@ from .runtime.errors import AarwakeError
 from .runtime.table import WakeTableError
 
 __all__ = ["AarwakeError", "WakeTableError", "GeometryError", "TankerError", "LatticeTooLargeError",
-           "ReceiverError", "TrimError", "StudyError", "PlotError", "FmuBuildError", "UsageError"]
+           "ReceiverError", "TrimError", "StudyError", "PlotError", "FmuBuildError", "FlyError", "UsageError"]
 
 
 class GeometryError(AarwakeError):
@@ -45,6 +45,10 @@ class PlotError(AarwakeError):
 
 class FmuBuildError(AarwakeError):
     """The FMU could not be built (the message says what is wrong and how to fix it)."""
+
+
+class FlyError(AarwakeError):
+    """A flight cannot be set up or run: unknown aircraft, missing geometry, position off the table, no trim."""
 
 
 class UsageError(AarwakeError):

@@ -6,7 +6,7 @@ Rooms: :mod:`.jsbsim_model` (the receivers, their working copies, one trimmed JS
 :mod:`.plots`. ``aarwake fly`` is the command line; docs/fly.md explains the coupling.
 """
 
-from .errors import FlyError
+from ..errors import FlyError
 from .jsbsim_model import RECEIVERS
 from .master import MODELS, Flight, fly, write_outputs
 from .scenarios import SCENARIOS

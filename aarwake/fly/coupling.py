@@ -26,7 +26,7 @@ import math
 import shutil
 from dataclasses import dataclass
 
-from .errors import FlyError
+from ..errors import FlyError
 from .jsbsim_model import FT_M
 
 __all__ = ["TANKER_HEADING_DEG", "wind_NED_from_tanker", "TankerFrame", "WakeFMU", "NoWake",

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..shipped import aircraft_path
-from .errors import FlyError
+from ..errors import FlyError
 
 __all__ = ["Receiver", "RECEIVERS", "receiver", "jsbsim_root", "write_working_copy", "JSBSimAircraft",
            "WAKE_RATE_PROPERTIES", "FT_M", "LBF_N", "SLUGFT2_KGM2"]

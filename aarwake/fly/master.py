@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import FlyError
+from ..errors import FlyError
 from .jsbsim_model import FT_M, JSBSimAircraft, receiver
 from .coupling import LoadsCoupling, NoWake, SinglePointCoupling, TankerFrame
 from .autopilot import StationKeeper

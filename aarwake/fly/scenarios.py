@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .errors import FlyError
+from ..errors import FlyError
 
 __all__ = ["SCENARIOS", "Scenario", "starboard_tip_vortex", "make_scenario", "check_position",
            "RELEASE_INBOARD_M"]

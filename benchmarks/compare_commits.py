@@ -374,7 +374,12 @@ def compare_tables(a_path: Path, b_path: Path, report: Report) -> None:
     ma = dict(_flatten(json.loads(str(a["meta"][()]))))
     mb = dict(_flatten(json.loads(str(b["meta"][()]))))
     worst, bad, strings, n_num = 0.0, [], [], 0
+    # the table contract allows more meta keys: a key only the after revision writes is reported,
+    # a key it no longer writes is a difference
+    added = sorted(set(mb) - set(ma))
     for key in sorted(set(ma) | set(mb)):
+        if key in added:
+            continue
         x, y = ma.get(key), mb.get(key)
         numeric = [isinstance(v, (int, float)) and not isinstance(v, bool) for v in (x, y)]
         if any(numeric):
@@ -392,6 +397,8 @@ def compare_tables(a_path: Path, b_path: Path, report: Report) -> None:
                f"{TABLE_TOL:g} rel", not bad)
     for d in bad[:10]:
         report.add("regenerate", "  meta differs", d, "", False)
+    for key in added:
+        report.add("regenerate", "  meta key added", f"{key} = {mb[key]!r}", "reported only", None)
     if not strings:
         report.add("regenerate", "meta other fields", "identical", "reported only", None)
     for d in strings:

@@ -1,7 +1,8 @@
 """The native (C) single-point FMU: held to the Python one, valid FMI 2.0, never crashing its host.
 
-Parity is against ``aarwake.runtime.single_point.single_point_floats`` (what the pythonfmu FMU
-runs every step) at 10,000 points through a plain C host, and against the pythonfmu FMU itself
+Parity is against ``aarwake.runtime.single_point.single_point_floats`` and the landmark functions
+(``aarwake.runtime.landmarks.distances_point``, ``untrusted_reason``: what the pythonfmu FMU runs
+every step) at 10,000 points through a plain C host, and against the pythonfmu FMU itself
 through fmpy on a subset and a traverse. The C host (examples/c_host/aarwake_c_host.c) is
 compiled here with cc; the tests that need a compiler or valgrind skip, saying so, without one.
 """
@@ -32,6 +33,9 @@ from aarwake.fmus.build import build_fmu  # noqa: E402
 from aarwake.fmus.drive import input_signals, simulate  # noqa: E402
 from aarwake.tanker.horseshoe import horseshoe_table  # noqa: E402
 from aarwake.runtime import variables as declared  # noqa: E402
+from aarwake.runtime.landmarks import distances_point, untrusted_reason  # noqa: E402
+from aarwake.runtime.trust_regions import RULE  # noqa: E402
+from aarwake.tanker.landmarks import table_landmarks  # noqa: E402
 from aarwake.runtime.single_point import POINT_OUTPUTS, single_point_floats  # noqa: E402
 from aarwake.runtime.table import load_table  # noqa: E402
 from aarwake.shipped import default_table_path  # noqa: E402
@@ -61,6 +65,12 @@ def table_path(work):
 @pytest.fixture(scope="module")
 def table(table_path):
     return load_table(table_path)
+
+
+@pytest.fixture(scope="module")
+def landmarks(table):
+    """The table's landmarks as both builds embed them."""
+    return table_landmarks(table)
 
 
 @pytest.fixture(scope="module")
@@ -159,6 +169,9 @@ class Slave:
         reals = np.array(self.fmu.getReal([self.vr[n] for n in REAL_OUTPUTS]))
         return reals, bool(self.fmu.getBoolean([self.vr["in_table"]])[0])
 
+    def trusted(self):
+        return bool(self.fmu.getBoolean([self.vr["single_point_trusted"]])[0])
+
     def close(self):
         self.fmu.terminate()
         self.fmu.freeInstance()
@@ -191,23 +204,30 @@ def sample_points(table, n, seed=10):
     return np.column_stack([pos, ang])
 
 
-def reference(table, points, V):
-    rows, inside = [], []
+def reference(table, points, V, landmarks=None, b_receiver=13.91, with_trusted=False):
+    """The Python runtime's outputs at ``points``: single_point_floats, then the landmark distances
+    (zeros without ``landmarks``, as the slave's), and in_table; with_trusted: also single_point_trusted."""
+    rows, inside, trusted = [], [], []
     for x, y, z, phi, theta, psi in points:
         out, ins = single_point_floats(table, x, y, z, phi, theta, psi, V)
-        rows.append(out)
+        dist = (0.0, 0.0, 0.0, 0.0) if landmarks is None else distances_point(landmarks, x, y, z)
+        rows.append(list(out) + list(dist))
         inside.append(ins)
+        trusted.append(landmarks is not None and untrusted_reason(RULE, landmarks, x, dist, b_receiver, ins) is None)
+    if with_trusted:
+        return np.array(rows), np.array(inside), np.array(trusted)
     return np.array(rows), np.array(inside)
 
 
 def assert_parity(got, ref, got_inside, ref_inside):
-    """Every output within 1e-9 of its scale (the largest |value| of that output here); in_table equal."""
+    """Every output within 1e-9 of its scale (the largest |value| of that output here); in_table equal.
+    Returns each output's largest difference relative to its scale."""
     scale = np.abs(ref).max(axis=0)
     assert np.all(scale > 0)
     worst = (np.abs(got - ref) / scale).max(axis=0)
     assert np.all(worst <= 1e-9), dict(zip(REAL_OUTPUTS, worst))
     assert np.array_equal(got_inside, ref_inside)
-    return worst.max()
+    return dict(zip(REAL_OUTPUTS, worst))
 
 
 def run_host(host, unzipped, *args, stdin=None, timeout=300):
@@ -219,9 +239,9 @@ def host_outputs(host, unzipped, points):
     done = run_host(host, unzipped, "stdin", stdin="".join(" ".join(repr(float(v)) for v in p) + "\n" for p in points))
     assert done.returncode == 0, done.stderr
     rows = np.array([[float(v) for v in line.split()] for line in done.stdout.splitlines()])
-    assert rows.shape == (len(points), 2 + len(REAL_OUTPUTS))
+    assert rows.shape == (len(points), 3 + len(REAL_OUTPUTS))
     assert np.all(rows[:, 0] == 0)  # fmi2OK every step
-    return rows[:, 2:], rows[:, 1] == 1
+    return rows[:, 3:], rows[:, 1] == 1, rows[:, 2] == 1
 
 
 # ---------------------------------------------------------------------- the FMU as a file
@@ -271,13 +291,21 @@ def test_an_output_added_to_the_declaration_is_a_compile_error_not_a_misalignmen
         native.compile_binary(src, work / "grown.so")
 
 
-def test_binary_table_holds_the_npz_values_exactly(table, work):
+def test_binary_table_holds_the_npz_values_exactly(table, landmarks, work):
     path = native.export_table(table.source, work / "exported.awt")
     back = native.read_binary_table(path)
     for key, arr in (("x", table.x_m), ("y", table.y_m), ("z", table.z_m), ("vel", table.vel), ("grad", table.grad)):
         assert back[key].dtype.itemsize == np.asarray(arr).dtype.itemsize or key in "xyz"
         assert np.array_equal(back[key].astype(float), np.asarray(arr, dtype=float)), key
     assert (back["V_ref_mps"], back["span_m"]) == (table.V_ref_mps, table.span_m)
+    assert (back["mach"], back["CL"]) == (float(table.meta["mach"]), float(table.meta["CL"]))
+    # the landmarks the pythonfmu build embeds, and the region rule, bit for bit
+    for key, arr in (("landmark_x_m", landmarks.x_m), ("landmark_tip_yz_m", landmarks.tip_yz_m),
+                     ("landmark_kink_yz_m", landmarks.kink_yz_m), ("landmark_sheet_yz_m", landmarks.sheet_yz_m)):
+        assert np.array_equal(back[key], arr, equal_nan=True), key
+    for key in ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans"):
+        assert back[f"rule_{key}"].tolist() == list(RULE[key]), key
+    assert back["span_ratio_limit"] == RULE["span_ratio_limit"] and back["no_landmarks_reason"] == ""
 
 
 def test_export_table_command_line(table_path, work):
@@ -292,35 +320,49 @@ def test_export_table_command_line(table_path, work):
 
 # ---------------------------------------------------------------------- parity
 @needs_cc
-def test_parity_at_10000_points_through_the_c_host(host, unzipped, table):
+def test_parity_at_10000_points_through_the_c_host(host, unzipped, table, landmarks):
     points = sample_points(table, 10_000)
-    got, got_inside = host_outputs(host, unzipped, points)
-    ref, ref_inside = reference(table, points, table.V_ref_mps)
+    got, got_inside, got_trusted = host_outputs(host, unzipped, points)
+    ref, ref_inside, ref_trusted = reference(table, points, table.V_ref_mps, landmarks, with_trusted=True)
     assert 0 < ref_inside.sum() < len(points)  # both sides of the grid's box were visited
-    assert_parity(got, ref, got_inside, ref_inside)
+    assert 0 < ref_trusted.sum() < len(points)  # trusted and untrusted points both
+    worst = assert_parity(got, ref, got_inside, ref_inside)
+    assert np.array_equal(got_trusted, ref_trusted)
+    print("largest difference / scale:", {k: f"{v:.2g}" for k, v in worst.items()})
 
 
-def test_parity_with_the_pythonfmu_fmu_through_fmpy(native_fmu, python_fmu, table):
+def test_parity_with_the_pythonfmu_fmu_through_fmpy(native_fmu, python_fmu, table, landmarks):
     points = sample_points(table, 400, seed=3)
+    # mostly near the wake one span behind: many excursions into and out of the untrusted regions
+    near = np.random.default_rng(4).normal(0.0, 1.0, (200, 3)) * [8.0, 10.0, 3.0] + [-table.span_m, 8.0, 1.0]
+    points[::2, :3] = near
     rows = {}
     for name, fmu in (("native", native_fmu), ("python", python_fmu)):
-        s = Slave(fmu, "wake").start(points[0], V_tanker=151.5)
+        s = Slave(fmu, "wake").start(points[0], V_tanker=151.5, b_receiver=11.0)
         # times like 100.0 and 0.30000000000000004: the warnings print them as Python's repr does
-        outs = [s.step(p, 2.5 * k + 0.1 * (k % 3), 2.5) for k, p in enumerate(points)]
-        rows[name] = (np.array([o[0] for o in outs]), np.array([o[1] for o in outs]), s.logs)
+        outs = []
+        for k, p in enumerate(points):
+            outs.append(s.step(p, 2.5 * k + 0.1 * (k % 3), 2.5) + (s.trusted(),))
+        rows[name] = (np.array([o[0] for o in outs]), np.array([o[1] for o in outs]), s.logs,
+                      np.array([o[2] for o in outs]))
         s.close()
     assert_parity(rows["native"][0], rows["python"][0], rows["native"][1], rows["python"][1])
-    ref, _ = reference(table, points, 151.5)
+    assert np.array_equal(rows["native"][3], rows["python"][3])
+    ref, _, trusted = reference(table, points, 151.5, landmarks, b_receiver=11.0, with_trusted=True)
     assert_parity(rows["native"][0], ref, rows["native"][1], rows["python"][1])
-    # one warning per excursion, in both FMUs at the same steps
-    # (the excursion warnings: the pythonfmu FMU also warns that V_tanker = 151.5 is more than 10 percent
-    # from V_ref, which the native FMU does not yet do: docs/fmu.md)
-    warnings = {name: [m for status, m in rows[name][2] if status == 1 and "outside the table's grid" in m]
-                for name in rows}
-    excursions = int(np.sum(~rows["python"][1][1:] & rows["python"][1][:-1])) + int(not rows["python"][1][0])
-    assert len(warnings["native"]) == len(warnings["python"]) == excursions > 0
-    for ours, theirs in zip(warnings["native"], warnings["python"]):
-        assert ours.replace("AARWakeNative", "AARWake") == theirs
+    assert np.array_equal(rows["native"][3], trusted) and 0 < trusted.sum() < len(trusted)
+    # every warning the same, at the same steps: V_tanker = 151.5 m/s more than 10 percent from V_ref
+    # (at initialization), one per excursion out of the grid, one per excursion into an untrusted region
+    warnings = {name: [m for status, m in rows[name][2] if status == 1] for name in rows}
+    assert [w.replace("AARWakeNative", "AARWake") for w in warnings["native"]] == warnings["python"]
+    inside = rows["python"][1]
+    excursions = int(np.sum(~inside[1:] & inside[:-1])) + int(not inside[0])
+    untrusted = int(np.sum(~trusted[1:] & trusted[:-1])) + int(not trusted[0])
+    grid = [w for w in warnings["python"] if "outside the table's grid" in w]
+    regions = [w for w in warnings["python"] if "the single-point model is not trusted here" in w]
+    assert len(grid) == excursions > 0 and len(regions) == untrusted > 1
+    assert sum("V_tanker = 151.5 m/s is 0.848 times" in w for w in warnings["python"]) == 1
+    assert len(warnings["python"]) == len(grid) + len(regions) + 1
 
 
 def test_traverse_by_simulate_fmu_equals_the_pythonfmu_fmu(native_fmu, python_fmu, table):
@@ -346,12 +388,13 @@ def test_libcosim_runs_it_and_matches_fmpy(native_fmu, table):
     s = Slave(native_fmu, "fmpy").start([-b, y[0], 3.0, 0, 0, 0])
     for k, yk in enumerate(y):
         reals, inside = s.step([-b, yk, 3.0, 0, 0, 0], 0.1 * k, 0.1)
-        assert np.array_equal(reals, [out[n][k] for n in POINT_OUTPUTS]) and inside == out["in_table"][k]
+        assert np.array_equal(reals[:len(POINT_OUTPUTS)], [out[n][k] for n in POINT_OUTPUTS])
+        assert inside == out["in_table"][k]
     s.close()
 
 
 @needs_cc
-def test_the_fmus_sources_compile_on_their_own_into_a_working_fmu(unzipped, table, work):
+def test_the_fmus_sources_compile_on_their_own_into_a_working_fmu(unzipped, table, landmarks, work):
     fresh = work / "fresh"
     shutil.copytree(unzipped, fresh)
     binary = fresh / "binaries" / "linux64" / "AARWakeNative.so"
@@ -369,7 +412,7 @@ def test_the_fmus_sources_compile_on_their_own_into_a_working_fmu(unzipped, tabl
     s = Slave(fmu, "fresh").start(points[0])
     outs = [s.step(p, 0.01 * k) for k, p in enumerate(points)]
     s.close()
-    ref, inside = reference(table, points, table.V_ref_mps)
+    ref, inside = reference(table, points, table.V_ref_mps, landmarks)
     assert_parity(np.array([o[0] for o in outs]), ref, np.array([o[1] for o in outs]), inside)
 
 
@@ -415,6 +458,43 @@ def test_a_converted_table_works_through_the_table_parameter(native_fmu, table, 
     assert np.array_equal(a.outputs()[0], b.outputs()[0])
     a.close()
     b.close()
+
+
+def test_a_table_without_landmarks_warns_gives_zeros_and_untrusted_as_the_pythonfmu_fmu(native_fmu, python_fmu,
+                                                                                        work):
+    npz = horseshoe_table(work / "no_marched_wake.npz") and work / "no_marched_wake.npz"
+    awt = native.export_table(npz)
+    assert native.read_binary_table(awt)["no_landmarks_reason"].startswith(f"wake table {npz}:")
+    table = load_table(npz)
+    points = sample_points(table, 40, seed=7)
+    got = {}
+    for name, fmu, path in (("native", native_fmu, awt), ("python", python_fmu, npz)):
+        s = Slave(fmu, "bare").start(points[0], table=str(path))
+        outs = [s.step(p, 0.5 * k, 0.5) + (s.trusted(),) for k, p in enumerate(points)]
+        got[name] = (np.array([o[0] for o in outs]), [o[1] for o in outs], [o[2] for o in outs],
+                     [m for status, m in s.logs if status == 1])
+        s.close()
+    reals, inside, trusted, warnings = got["native"]
+    assert np.all(reals[:, len(POINT_OUTPUTS):] == 0.0) and not any(trusted)
+    theirs = got["python"][0]
+    assert np.all(theirs[:, len(POINT_OUTPUTS):] == 0.0)
+    scale = np.abs(theirs[:, :len(POINT_OUTPUTS)]).max(axis=0)
+    assert np.all(np.abs(reals - theirs)[:, :len(POINT_OUTPUTS)] <= 1e-9 * scale)
+    assert inside == got["python"][1] and trusted == got["python"][2] and 0 < sum(inside) < len(inside)
+    assert [w.replace("AARWakeNative", "AARWake") for w in warnings] == got["python"][3]
+    assert "the table has no wake landmarks, so single_point_trusted is false everywhere" in warnings[0]
+    assert sum("not trusted here (the table has no wake landmarks;" in w for w in warnings) == 1
+
+
+@pytest.mark.parametrize("span", [0.0, -13.91, math.nan, math.inf])
+def test_a_bad_b_receiver_fails_initialization_with_a_message(native_fmu, table, span):
+    s = Slave(native_fmu, "span")
+    with pytest.raises(FMICallException) as failed:
+        s.start([-table.span_m, 3.0, 2.0, 0, 0, 0], b_receiver=span)
+    assert failed.value.status == 3  # fmi2Error, not fatal
+    errors = [m for status, m in s.logs if status == 3]
+    assert len(errors) == 1 and "b_receiver must be the receiver's wing span, a positive finite length in m" in errors[0]
+    s.fmu.freeInstance()
 
 
 def test_wrong_calls_are_errors_with_a_message_never_fatal(native_fmu):
@@ -487,7 +567,9 @@ def test_a_percent_encoded_resource_uri_is_decoded_and_reset_starts_again(unzipp
     s.fmu.reset()
     s.start(inputs, V_tanker=2 * table.V_ref_mps)
     again = s.outputs()
-    assert np.allclose(again[0], 2 * first[0], rtol=1e-14, atol=0) and again[1] == first[1]
+    n = len(POINT_OUTPUTS)  # the velocities and rates scale with V_tanker, the distances do not
+    assert np.allclose(again[0][:n], 2 * first[0][:n], rtol=1e-14, atol=0) and again[1] == first[1]
+    assert np.array_equal(again[0][n:], first[0][n:])
     s.close()
 
 

@@ -4,7 +4,9 @@
 
 1. the table is loaded and validated (:func:`aarwake.runtime.table.load_table`) and written in
    the binary form the C code reads (:func:`write_binary_table`, docs/table_format.md) as
-   ``resources/wake_table.awt``;
+   ``resources/wake_table.awt``, with the table's wake landmarks (computed as the pythonfmu build
+   does, :func:`aarwake.tanker.landmarks.table_landmarks`) and the region rule's sizes
+   (:mod:`aarwake.runtime.trust_regions`);
 2. the C header ``aarwake_native_variables.h`` (value references, types, causalities, names,
    starts, the rate signs) is generated from :mod:`aarwake.runtime.variables` and
    ``single_point._RATE_TERMS``, the one declaration; the C sources assert at compile time that
@@ -22,6 +24,7 @@ binary form, for the native FMU's ``table`` parameter (``aarwake export-table``)
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import platform
 import re
@@ -55,14 +58,16 @@ __all__ = ["NATIVE_MODEL_IDENTIFIER", "TABLE_MAGIC", "TABLE_VERSION", "HEADER_BY
 NATIVE_MODEL_IDENTIFIER = "AARWakeNative"
 #: binary table file (docs/table_format.md): magic, format version, fixed header length
 TABLE_MAGIC = b"AARWAKET"
-TABLE_VERSION = 1
-HEADER_BYTES = 64
+TABLE_VERSION = 2
+HEADER_BYTES = 128
 BINARY_TABLE_SUFFIX = ".awt"
 EMBEDDED_TABLE_FILE = "wake_table.awt"
 GENERATED_HEADER = "aarwake_native_variables.h"
 #: the header layout after the magic: version, byte-order mark, nx, ny, nz, value bytes,
-#: V_ref, span, file size, header size, reserved (little-endian, 64 bytes in all)
-_HEADER = struct.Struct("<8sIIIIIIddQII")
+#: V_ref, span, file size, header size, reserved, then (version 2) mach, CL, landmark stations,
+#: sheet points, rule planes, bytes of the no-landmark reason, span-ratio limit, 24 reserved bytes
+#: (little-endian, 128 bytes in all)
+_HEADER = struct.Struct("<8sIIIIIIddQIIddIIIId24x")
 #: what the pythonfmu slave declares as its DefaultExperiment (fmu_src/aarwake_wake_slave.py)
 DEFAULT_EXPERIMENT = {"startTime": "0.0", "stopTime": "10.0", "stepSize": "0.01"}
 #: the one description that differs from the declaration's: the native FMU reads .awt tables
@@ -78,28 +83,71 @@ def default_native_fmu_path() -> Path:
 
 
 # ---------------------------------------------------------------------- the binary table
-def _table_bytes(table: WakeTable) -> bytes:
+def _meta_float(meta, key):
+    """meta[key] as a float, NaN when absent or not a number (the slave's speed_warning then says less)."""
+    try:
+        return float(meta[key])
+    except (KeyError, TypeError, ValueError):
+        return math.nan
+
+
+def _landmark_section(table: WakeTable):
+    """(landmarks or None, the reason there are none or ""): the table's landmark record, computed as
+    the pythonfmu build does (:func:`aarwake.tanker.landmarks.table_landmarks`, the compiled kernel)."""
+    from ..runtime.landmarks import LandmarkError
+    from ..tanker.landmarks import table_landmarks
+
+    try:
+        return table_landmarks(table), ""
+    except LandmarkError as exc:
+        return None, str(exc)
+
+
+def _table_bytes(table: WakeTable, landmarks=None, reason="") -> bytes:
     """The binary form of ``table``: float32 values if both vel and grad are float32 (as the
     generator writes them), else float64; either way the C code reads exactly the values the
-    Python runtime uses (it converts to float64, which is exact)."""
+    Python runtime uses (it converts to float64, which is exact). ``landmarks`` (a
+    :class:`~aarwake.runtime.landmarks.Landmarks`, or None with the ``reason`` there are none)
+    and the region rule of :mod:`aarwake.runtime.trust_regions` follow the grid."""
+    from ..runtime.trust_regions import RULE
+
     vel, grad = np.asarray(table.vel), np.asarray(table.grad)
     dtype = np.float32 if vel.dtype == np.float32 and grad.dtype == np.float32 else np.float64
     axes = [np.ascontiguousarray(a, dtype="<f8") for a in (table.x_m, table.y_m, table.z_m)]
     arrays = axes + [np.ascontiguousarray(vel, dtype=np.dtype(dtype).newbyteorder("<")),
                      np.ascontiguousarray(grad, dtype=np.dtype(dtype).newbyteorder("<"))]
-    body = b"".join(a.tobytes() for a in arrays)
+    n_lm = n_f = 0
+    if landmarks is not None:
+        n_lm, n_f = landmarks.sheet_yz_m.shape[:2]
+        arrays += [np.ascontiguousarray(a, dtype="<f8") for a in
+                   (landmarks.x_m, landmarks.tip_yz_m, landmarks.kink_yz_m, landmarks.sheet_yz_m)]
+        reason = ""
+    rule_keys = ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")
+    n_rule = len(RULE["x_spans"])
+    arrays += [np.asarray(RULE[k], dtype="<f8") for k in rule_keys]
+    reason_bytes = reason.encode("utf-8")
+    body = b"".join(a.tobytes() for a in arrays) + reason_bytes
     nx, ny, nz = table.shape
     header = _HEADER.pack(TABLE_MAGIC, TABLE_VERSION, 0x01020304, nx, ny, nz, np.dtype(dtype).itemsize,
-                          table.V_ref_mps, table.span_m, HEADER_BYTES + len(body), HEADER_BYTES, 0)
+                          table.V_ref_mps, table.span_m, HEADER_BYTES + len(body), HEADER_BYTES, 0,
+                          _meta_float(table.meta, "mach"), _meta_float(table.meta, "CL"), n_lm, n_f, n_rule,
+                          len(reason_bytes), float(RULE["span_ratio_limit"]))
     assert len(header) == HEADER_BYTES
     return header + body
 
 
-def write_binary_table(table: WakeTable, path) -> Path:
-    """Write ``table`` in the native FMU's binary form (docs/table_format.md) atomically."""
+def write_binary_table(table: WakeTable, path, landmarks=None) -> Path:
+    """Write ``table`` in the native FMU's binary form (docs/table_format.md) atomically.
+
+    ``landmarks``: the table's landmark record; None computes it (:func:`_landmark_section`), False
+    writes none (the FMU then warns, gives distances 0 and single_point_trusted false)."""
     path = Path(path)
+    if landmarks is None:
+        landmarks, reason = _landmark_section(table)
+    else:
+        landmarks, reason = (landmarks or None), ("" if landmarks else "the table was written without landmarks")
     with atomic_output(path) as fh:
-        fh.write(_table_bytes(table))
+        fh.write(_table_bytes(table, landmarks, reason))
     return path
 
 
@@ -110,13 +158,18 @@ def read_binary_table(path) -> dict:
     data = path.read_bytes()
     if len(data) < HEADER_BYTES or data[:8] != TABLE_MAGIC:
         raise WakeTableError(f"wake table {path}: not an aarwake binary table (no AARWAKET header)")
-    magic, version, bom, nx, ny, nz, value_bytes, V_ref, span, size, header, _ = _HEADER.unpack_from(data)
+    if len(data) < 12 or int.from_bytes(data[8:12], "little") != TABLE_VERSION or len(data) < HEADER_BYTES:
+        raise WakeTableError(f"wake table {path}: format version {int.from_bytes(data[8:12], 'little')}, "
+                             f"this aarwake reads version {TABLE_VERSION} (re-export it with 'aarwake export-table')")
+    (magic, version, bom, nx, ny, nz, value_bytes, V_ref, span, size, header, _, mach, CL, n_lm, n_f, n_rule,
+     n_reason, ratio_limit) = _HEADER.unpack_from(data)
     if version != TABLE_VERSION or bom != 0x01020304 or header != HEADER_BYTES or size != len(data) \
             or value_bytes not in (4, 8):
         raise WakeTableError(f"wake table {path}: header does not match the file (version {version}, "
                              f"{size} bytes declared, {len(data)} found)")
     offset = HEADER_BYTES
-    out = {"V_ref_mps": V_ref, "span_m": span, "value_bytes": value_bytes}
+    out = {"V_ref_mps": V_ref, "span_m": span, "value_bytes": value_bytes, "mach": mach, "CL": CL,
+           "span_ratio_limit": ratio_limit}
     for key, n in (("x", nx), ("y", ny), ("z", nz)):
         out[key] = np.frombuffer(data, "<f8", n, offset)
         offset += 8 * n
@@ -125,6 +178,17 @@ def read_binary_table(path) -> dict:
         count = int(np.prod(shape))
         out[key] = np.frombuffer(data, dtype, count, offset).reshape(shape)
         offset += value_bytes * count
+    sections = []
+    if n_lm:
+        sections += [("landmark_x_m", (n_lm,)), ("landmark_tip_yz_m", (n_lm, 2, 2)),
+                     ("landmark_kink_yz_m", (n_lm, 2, 2)), ("landmark_sheet_yz_m", (n_lm, n_f, 2))]
+    sections += [(f"rule_{k}", (n_rule,)) for k in
+                 ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")]
+    for key, shape in sections:
+        count = int(np.prod(shape))
+        out[key] = np.frombuffer(data, "<f8", count, offset).reshape(shape)
+        offset += 8 * count
+    out["no_landmarks_reason"] = data[offset:offset + n_reason].decode("utf-8")
     return out
 
 
@@ -309,7 +373,8 @@ def build_native_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
     table = load_table(table_path)
     variables = declared.variables_of(declared.SINGLE_POINT_MODEL)
     sources = native_sources()
-    table_bytes = _table_bytes(table)
+    # the landmarks as the pythonfmu build embeds them (a table without a marched wake has none)
+    table_bytes = _table_bytes(table, *_landmark_section(table))
     # a GUID that names exactly this build's code, declaration and table (reproducible)
     digest = hashlib.sha256(table_bytes)
     for path in sources:

@@ -5,7 +5,8 @@
  * Run with the folder of an unzipped AARWakeNative.fmu:
  *     aarwake_c_host FMU_DIR run N          N steps along a smooth trajectory, print the last outputs
  *     aarwake_c_host FMU_DIR bench N        median cost per cycle over N cycles (smooth and random) and init time
- *     aarwake_c_host FMU_DIR stdin          one line "x y z phi theta psi" in -> one line of outputs out
+ *     aarwake_c_host FMU_DIR stdin          one line "x y z phi theta psi" in -> one line out: status, in_table,
+ *                                           single_point_trusted, the 15 Real outputs
  *     aarwake_c_host FMU_DIR threads K N    K instances on K threads at once give bit-identical outputs
  *     aarwake_c_host FMU_DIR abuse BADTABLE bad calls, bad inputs, a bad table: every answer as documented
  * It exits with status 0 when all went as expected, 1 otherwise (the message says what).
@@ -23,7 +24,7 @@
 #include <time.h>
 
 #define N_IN 6
-#define N_OUT 11
+#define N_OUT 15
 
 static struct {
     void *lib;
@@ -42,9 +43,10 @@ static struct {
 } api;
 
 static char guid[128], resources[4096];
-static fmi2ValueReference vr_in[N_IN], vr_out[N_OUT], vr_in_table, vr_table;
+static fmi2ValueReference vr_in[N_IN], vr_out[N_OUT], vr_flags[2], vr_table, vr_b_receiver; /* in_table, single_point_trusted */
 static const char *in_names[N_IN] = {"x", "y", "z", "phi", "theta", "psi"};
-static const char *out_names[N_OUT] = {"u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT"};
+static const char *out_names[N_OUT] = {"u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT",
+                                       "distance_tip_m", "distance_kink_m", "distance_sheet_m", "height_above_sheet_m"};
 static int quiet_log = 0;
 static int n_logged[5];
 
@@ -101,8 +103,10 @@ static void load(const char *dir) {
     memcpy(guid, g, len);
     for (int k = 0; k < N_IN; k++) vr_in[k] = find_vr(xml, in_names[k]);
     for (int k = 0; k < N_OUT; k++) vr_out[k] = find_vr(xml, out_names[k]);
-    vr_in_table = find_vr(xml, "in_table");
+    vr_flags[0] = find_vr(xml, "in_table");
+    vr_flags[1] = find_vr(xml, "single_point_trusted");
     vr_table = find_vr(xml, "table");
+    vr_b_receiver = find_vr(xml, "b_receiver");
     snprintf(resources, sizeof resources, "file://%s/resources", dir);
     snprintf(path, sizeof path, "%s/binaries/linux64/AARWakeNative.so", dir);
     api.lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
@@ -152,26 +156,27 @@ static int cmp_double(const void *a, const void *b) {
     return (x > y) - (x < y);
 }
 
-static fmi2Status cycle(fmi2Component c, const double in[N_IN], double t, double out[N_OUT], fmi2Boolean *inside) {
+/* inside: in_table, then single_point_trusted */
+static fmi2Status cycle(fmi2Component c, const double in[N_IN], double t, double out[N_OUT], fmi2Boolean inside[2]) {
     api.set_real(c, vr_in, N_IN, in);
     fmi2Status s = api.do_step(c, t, 1e-3, fmi2True);
     api.get_real(c, vr_out, N_OUT, out);
-    api.get_boolean(c, &vr_in_table, 1, inside);
+    api.get_boolean(c, vr_flags, 2, inside);
     return s;
 }
 
 static int run(long n) {
     double in[N_IN], out[N_OUT];
-    fmi2Boolean inside = fmi2False;
+    fmi2Boolean inside[2] = {fmi2False, fmi2False};
     fmi2Component c = start("run", NULL);
     trajectory(0, in);
     api.set_real(c, vr_in, N_IN, in);
     if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
     for (long i = 0; i < n; i++) {
         trajectory(i, in);
-        if (cycle(c, in, 1e-3 * i, out, &inside) != fmi2OK) die("fmi2DoStep failed");
+        if (cycle(c, in, 1e-3 * i, out, inside) != fmi2OK) die("fmi2DoStep failed");
     }
-    printf("after %ld steps: in_table %d", n, (int)inside);
+    printf("after %ld steps: in_table %d single_point_trusted %d", n, (int)inside[0], (int)inside[1]);
     for (int k = 0; k < N_OUT; k++) printf(" %s %.6g", out_names[k], out[k]);
     printf("\n");
     api.terminate(c);
@@ -179,14 +184,14 @@ static int run(long n) {
     return 0;
 }
 
-/* median cost of one cycle (set 6 inputs, doStep, get 11 Reals and in_table): cycles in
+/* median cost of one cycle (set 6 inputs, doStep, get 15 Reals, in_table and single_point_trusted): cycles in
  * batches of 100, each batch timed, the median over the batches divided by 100 */
 static double bench_cycles(fmi2Component c, long n, int random_points) {
     enum { BATCH = 100 };
     long batches = n / BATCH;
     double *per = malloc(sizeof(double) * (size_t)batches), out[N_OUT];
     double (*inputs)[N_IN] = malloc(sizeof(double[N_IN]) * BATCH * 64);
-    fmi2Boolean inside;
+    fmi2Boolean inside[2];
     unsigned long long state = 88172645463325252ull;
     if (per == NULL || inputs == NULL) die("out of memory");
     /* the inputs are made before timing: the host's own arithmetic is not the FMU's cost */
@@ -209,7 +214,7 @@ static double bench_cycles(fmi2Component c, long n, int random_points) {
     for (long b = 0; b < batches; b++) {
         double t0 = now();
         for (int k = 0; k < BATCH; k++, i++)
-            cycle(c, inputs[i % (BATCH * 64)], 1e-3 * i, out, &inside);
+            cycle(c, inputs[i % (BATCH * 64)], 1e-3 * i, out, inside);
         per[b] = (now() - t0) / BATCH;
     }
     qsort(per, (size_t)batches, sizeof(double), cmp_double);
@@ -248,14 +253,14 @@ static int bench(long n) {
 
 static int from_stdin(void) {
     double in[N_IN], out[N_OUT];
-    fmi2Boolean inside;
+    fmi2Boolean inside[2];
     long i = 0;
     fmi2Component c = start("stdin", NULL);
     quiet_log = 1;
     if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
     while (scanf("%lf %lf %lf %lf %lf %lf", &in[0], &in[1], &in[2], &in[3], &in[4], &in[5]) == N_IN) {
-        fmi2Status s = cycle(c, in, 1e-3 * i++, out, &inside);
-        printf("%d %d", (int)s, (int)inside);
+        fmi2Status s = cycle(c, in, 1e-3 * i++, out, inside);
+        printf("%d %d %d", (int)s, (int)inside[0], (int)inside[1]);
         for (int k = 0; k < N_OUT; k++) printf(" %.17g", out[k]);
         printf("\n");
     }
@@ -269,13 +274,13 @@ typedef struct { long n; char name[32]; double checksum[N_OUT]; unsigned long lo
 static void *run_job(void *arg) {
     job *j = arg;
     double in[N_IN], out[N_OUT];
-    fmi2Boolean inside;
+    fmi2Boolean inside[2];
     fmi2Component c = start(j->name, NULL);
     if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
     j->bits = 0;
     for (long i = 0; i < j->n; i++) {
         trajectory(37 * i, in);
-        cycle(c, in, 1e-3 * i, out, &inside);
+        cycle(c, in, 1e-3 * i, out, inside);
         for (int k = 0; k < N_OUT; k++) {
             unsigned long long b;
             memcpy(&b, &out[k], sizeof b);
@@ -316,7 +321,7 @@ static int threads(int k, long n) {
 static int abuse(const char *bad_table) {
     int failures = 0;
     double in[N_IN], out[N_OUT], nan_in[N_IN];
-    fmi2Boolean inside;
+    fmi2Boolean inside[2];
     fmi2ValueReference bad_vr = 9999;
     fmi2FMUstate state = NULL;
     quiet_log = 1;
@@ -344,22 +349,22 @@ static int abuse(const char *bad_table) {
     EXPECT(api.exit_init(c), fmi2OK, "exitInitializationMode");
     for (long i = 0; i < 100000; i++) {
         trajectory(i, in);
-        if (cycle(c, in, 1e-3 * i, out, &inside) != fmi2OK) { fprintf(stderr, "step %ld failed\n", i); failures++; break; }
+        if (cycle(c, in, 1e-3 * i, out, inside) != fmi2OK) { fprintf(stderr, "step %ld failed\n", i); failures++; break; }
     }
     memcpy(nan_in, in, sizeof in);
     nan_in[1] = NAN;
     nan_in[4] = INFINITY;
     double before[N_OUT], after[N_OUT];
     api.get_real(c, vr_out, N_OUT, before);
-    EXPECT(cycle(c, nan_in, 100.0, after, &inside), fmi2Discard, "doStep with NaN and inf inputs");
+    EXPECT(cycle(c, nan_in, 100.0, after, inside), fmi2Discard, "doStep with NaN and inf inputs");
     if (memcmp(before, after, sizeof before) != 0) { fprintf(stderr, "outputs changed after a discarded step\n"); failures++; }
     EXPECT(api.do_step(c, 100.0, 0.0, fmi2True), fmi2Discard, "doStep with step size 0");
     EXPECT(api.do_step(c, 100.0, NAN, fmi2True), fmi2Discard, "doStep with step size NaN");
     EXPECT(api.do_step(c, 100.0, -1.0, fmi2True), fmi2Discard, "doStep with step size < 0");
     in[0] = -1e6; /* far outside the grid: clamped, finite */
-    EXPECT(cycle(c, in, 100.0, out, &inside), fmi2OK, "doStep outside the grid");
+    EXPECT(cycle(c, in, 100.0, out, inside), fmi2OK, "doStep outside the grid");
     for (int k = 0; k < N_OUT; k++) if (!isfinite(out[k])) { fprintf(stderr, "non-finite output outside\n"); failures++; }
-    if (inside) { fprintf(stderr, "in_table true outside the grid\n"); failures++; }
+    if (inside[0] || inside[1]) { fprintf(stderr, "in_table or single_point_trusted true outside the grid\n"); failures++; }
     EXPECT(api.set_string(c, &vr_table, 1, &bad_table), fmi2Error, "setString of the fixed table after initialization");
     EXPECT(api.terminate(c), fmi2OK, "terminate");
     EXPECT(api.do_step(c, 100.0, 0.1, fmi2True), fmi2Error, "doStep after terminate");
@@ -373,8 +378,16 @@ static int abuse(const char *bad_table) {
     EXPECT(api.do_step(bad, 0.0, 0.1, fmi2True), fmi2Error, "doStep after a failed initialization");
     EXPECT(api.exit_init(good), fmi2OK, "exitInitializationMode of the good instance");
     trajectory(5, in);
-    EXPECT(cycle(good, in, 0.0, out, &inside), fmi2OK, "doStep of the good instance");
+    EXPECT(cycle(good, in, 0.0, out, inside), fmi2OK, "doStep of the good instance");
     api.free_instance(bad);
+    /* a receiver span that is not a positive finite length: exitInitializationMode fails with fmi2Error */
+    const double spans[2] = {-13.91, NAN};
+    for (int k = 0; k < 2; k++) {
+        fmi2Component span = start("bad span", NULL);
+        EXPECT(api.set_real(span, &vr_b_receiver, 1, &spans[k]), fmi2OK, "setReal of b_receiver");
+        EXPECT(api.exit_init(span), fmi2Error, "exitInitializationMode with a bad b_receiver");
+        api.free_instance(span);
+    }
     api.terminate(good);
     api.free_instance(good);
     printf("abuse: %d unexpected answers; logged: %d warnings, %d discards, %d errors, %d fatal\n", failures,

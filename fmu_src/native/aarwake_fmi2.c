@@ -25,8 +25,8 @@
 /* what this file and aw_single_point compute, against the declaration */
 AW_STATIC_ASSERT(AW_N_INPUTS == 6, declared_inputs_are_not_x_y_z_phi_theta_psi);
 AW_STATIC_ASSERT(AW_N_REAL_OUTPUTS == AW_COMPUTED_REAL_OUTPUTS, declared_real_outputs_differ_from_the_computed_ones);
-AW_STATIC_ASSERT(AW_N_BOOLEAN_OUTPUTS == 1, declared_boolean_outputs_are_not_just_in_table);
-AW_STATIC_ASSERT(AW_N_PARAMETERS == 2, declared_parameters_are_not_V_tanker_and_table);
+AW_STATIC_ASSERT(AW_N_BOOLEAN_OUTPUTS == 2, declared_boolean_outputs_are_not_in_table_and_single_point_trusted);
+AW_STATIC_ASSERT(AW_N_PARAMETERS == 3, declared_parameters_are_not_V_tanker_table_and_b_receiver);
 AW_STATIC_ASSERT(AW_REAL_OUTPUT_INDEX_u_w == 0 && AW_REAL_OUTPUT_INDEX_v_w == 1 && AW_REAL_OUTPUT_INDEX_w_w == 2,
                  receiver_axes_velocity_is_not_declared_first);
 AW_STATIC_ASSERT(AW_REAL_OUTPUT_INDEX_p_w == 3 && AW_REAL_OUTPUT_INDEX_p2_w == 4 && AW_REAL_OUTPUT_INDEX_q_w == 5
@@ -37,6 +37,14 @@ AW_STATIC_ASSERT(AW_REAL_OUTPUT_INDEX_u_wT == 8 && AW_REAL_OUTPUT_INDEX_v_wT == 
 #define AW_AT(name) (AW_VR_##name == AW_VR_u_w + AW_REAL_OUTPUT_INDEX_##name)
 AW_STATIC_ASSERT(AW_AT(v_w) && AW_AT(w_w) && AW_AT(p_w) && AW_AT(p2_w) && AW_AT(q_w) && AW_AT(r_w) && AW_AT(r2_w)
                  && AW_AT(u_wT) && AW_AT(v_wT) && AW_AT(w_wT), real_outputs_are_not_contiguous);
+/* the landmark outputs, after the single point's, in aw_landmark_distances' order and one block */
+AW_STATIC_ASSERT(AW_REAL_OUTPUT_INDEX_distance_tip_m == AW_POINT_REAL_OUTPUTS
+                 && AW_REAL_OUTPUT_INDEX_distance_kink_m == AW_POINT_REAL_OUTPUTS + 1
+                 && AW_REAL_OUTPUT_INDEX_distance_sheet_m == AW_POINT_REAL_OUTPUTS + 2
+                 && AW_REAL_OUTPUT_INDEX_height_above_sheet_m == AW_POINT_REAL_OUTPUTS + 3,
+                 landmark_outputs_are_not_declared_in_the_computed_order);
+AW_STATIC_ASSERT(AW_VR_distance_kink_m == AW_VR_distance_tip_m + 1 && AW_VR_distance_sheet_m == AW_VR_distance_tip_m + 2
+                 && AW_VR_height_above_sheet_m == AW_VR_distance_tip_m + 3, landmark_outputs_are_not_contiguous);
 AW_STATIC_ASSERT(AW_VR_y == AW_VR_x + 1 && AW_VR_z == AW_VR_x + 2 && AW_VR_phi == AW_VR_x + 3
                  && AW_VR_theta == AW_VR_x + 4 && AW_VR_psi == AW_VR_x + 5, inputs_are_not_declared_in_order);
 
@@ -70,6 +78,7 @@ typedef struct {
     int table_loaded;
     aw_hint hint;
     int was_inside;
+    int was_trusted;
     double time;
 } aw_instance;
 
@@ -187,6 +196,7 @@ static void set_starts(aw_instance *s) {
     memset(s->boolean, 0, sizeof s->boolean);
     s->V_tanker_set = 0;
     s->was_inside = 1;
+    s->was_trusted = 1;
     s->hint.cell[0] = s->hint.cell[1] = s->hint.cell[2] = 0;
     s->time = 0.0;
 }
@@ -317,9 +327,9 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
         }
     }
     if (n) return 1;
-    double out[AW_COMPUTED_REAL_OUTPUTS];
+    double out[AW_POINT_REAL_OUTPUTS], lm[AW_LANDMARK_REAL_OUTPUTS] = {0.0, 0.0, 0.0, 0.0};
     int inside = aw_single_point(&s->table, &s->hint, in[0], in[1], in[2], in[3], in[4], in[5], r[AW_VR_V_tanker], out);
-    for (int k = 0; k < AW_COMPUTED_REAL_OUTPUTS; k++) {
+    for (int k = 0; k < AW_POINT_REAL_OUTPUTS; k++) {
         if (!isfinite(out[k])) {
             char v[32];
             snprintf(why, size, "non-finite output %s = %s (is V_tanker = %s m/s sane?)",
@@ -329,9 +339,23 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
     }
     memcpy(r + AW_VR_u_w, out, sizeof out);
     s->boolean[AW_VR_in_table] = inside ? fmi2True : fmi2False;
+    /* the slave's _evaluate: distances 0 and not trusted for a table without landmarks */
+    if (s->table.n_lm > 0) aw_landmark_distances(&s->table, in[0], in[1], in[2], lm);
+    memcpy(r + AW_VR_distance_tip_m, lm, sizeof lm);
+    aw_reason reason = aw_untrusted_reason(&s->table, in[0], lm, r[AW_VR_b_receiver], inside);
+    s->boolean[AW_VR_single_point_trusted] = reason.code == AW_TRUSTED ? fmi2True : fmi2False;
+    char when[80];
+    if (reason.code != AW_TRUSTED && s->was_trusted) {
+        char text[512];
+        aw_reason_text(&s->table, reason, text, sizeof text);
+        logf_status(s, fmi2Warning, "logStatusWarning",
+                    "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m: the single-point model is not trusted here "
+                    "(%s; docs/accuracy.md); single_point_trusted is false until it leaves (warned once per excursion)",
+                    s->name, when_text(at_init, t, when, sizeof when), in[0], in[1], in[2], text);
+    }
+    s->was_trusted = reason.code == AW_TRUSTED;
     if (!inside && s->was_inside) {
         const aw_table *g = &s->table;
-        char when[80];
         logf_status(s, fmi2Warning, "logStatusWarning",
                     "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m is outside the table's grid x [%g, %g], "
                     "y [%g, %g], z [%g, %g] m; outputs use the nearest point of the grid's box until it returns "
@@ -341,6 +365,36 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
     }
     s->was_inside = inside;
     return 0;
+}
+
+/* the slave's speed_warning: V_tanker more than 10 percent from the table's V_ref */
+static void speed_warning(aw_instance *s, double V) {
+    const aw_table *t = &s->table;
+    double V_ref = t->V_ref_mps, ratio = V / V_ref;
+    if (fabs(ratio - 1.0) <= 0.10) return;
+    char text[1800];
+    int n = snprintf(text, sizeof text, "AARWakeNative '%s' at initialization: V_tanker = %g m/s is %.3g times the "
+                     "table's V_ref = %g m/s (more than 10 percent away; is it in m/s, not knots?)", s->name, V,
+                     V / V_ref, V_ref);
+    size_t o = n > 0 && (size_t)n < sizeof text ? (size_t)n : sizeof text - 1;
+    if (isnan(t->mach) || isnan(t->CL)) {
+        snprintf(text + o, sizeof text - o, ": the table's Mach no longer matches the speed; regenerate a table for "
+                 "this speed");
+    } else {
+        double mach_now = t->mach * ratio, CL_now = t->CL / (ratio * ratio);
+        n = snprintf(text + o, sizeof text - o, ": the table's Mach no longer matches. The table was made at M %g, "
+                     "CL %g; at this speed and the table's altitude the tanker flies at M %.3f (CL %.3f at the same "
+                     "weight), while the outputs keep the table's Mach and CL, scaled by V_tanker / V_ref. ",
+                     t->mach, t->CL, mach_now, CL_now);
+        o += n > 0 && (size_t)n < sizeof text - o ? (size_t)n : sizeof text - o - 1;
+        if (mach_now < 0.95)
+            snprintf(text + o, sizeof text - o, "For this speed regenerate a table (aarwake regenerate --set "
+                     "flight.mach=%.3f --set flight.CL=%.3f) and give it as the 'table' parameter", mach_now, CL_now);
+        else
+            snprintf(text + o, sizeof text - o, "No table can be made there (the model needs M < 0.95): check the "
+                     "value and its unit");
+    }
+    logf_status(s, fmi2Warning, "logStatusWarning", "%s", text);
 }
 
 static fmi2Status initialization_failed(aw_instance *s, const char *problem) {
@@ -368,6 +422,17 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
         snprintf(why, sizeof why, "V_tanker must be a positive finite speed in m/s, got %s", repr(V, v, sizeof v));
         return initialization_failed(s, why);
     }
+    speed_warning(s, V);
+    double b_R = s->real[AW_VR_b_receiver];
+    if (!(isfinite(b_R) && b_R > 0.0)) {
+        snprintf(why, sizeof why, "b_receiver must be the receiver's wing span, a positive finite length in m, got %s",
+                 repr(b_R, v, sizeof v));
+        return initialization_failed(s, why);
+    }
+    if (s->table.n_lm == 0)
+        logf_status(s, fmi2Warning, "logStatusWarning", "AARWakeNative '%s' at initialization: %s; the table has no "
+                    "wake landmarks, so single_point_trusted is false everywhere and the distance outputs are 0",
+                    s->name, s->table.no_landmarks_reason);
     if (evaluate(s, 1, 0.0, err, sizeof err) != 0) {
         snprintf(why, sizeof why, "%s (the initial inputs and outputs must be finite)", err);
         return initialization_failed(s, why);

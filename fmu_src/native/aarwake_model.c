@@ -15,12 +15,14 @@
 
 /* the file's fixed header (docs/table_format.md): all fields little-endian */
 #define AW_MAGIC "AARWAKET"
-#define AW_FORMAT_VERSION 1u
+#define AW_FORMAT_VERSION 2u
 #define AW_BYTE_ORDER_MARK 0x01020304u
-#define AW_HEADER_BYTES 64u
+#define AW_HEADER_BYTES 128u
 /* far beyond any table this project makes; keeps every size computation below overflow */
 #define AW_MAX_AXIS_POINTS 100000u
 #define AW_MAX_NODES 100000000ull
+#define AW_MAX_RULE_PLANES 1000u
+#define AW_MAX_REASON_BYTES 4096u
 
 static uint32_t rd_u32(const unsigned char *p) {
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
@@ -49,7 +51,8 @@ static float rd_float(const unsigned char *p) {
 typedef struct {
     uint32_t n[3];
     uint32_t value_bytes;
-    double V_ref_mps, span_m;
+    double V_ref_mps, span_m, mach, CL, span_ratio_limit;
+    uint32_t n_lm, n_f, n_rule, n_reason;
     uint64_t file_size;
 } aw_header;
 
@@ -88,7 +91,7 @@ static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size
         return fail(err, size, path, "byte-order mark is not 0x01020304 read little-endian: the file was not "
                     "written by 'aarwake export-table'");
     if (rd_u32(h + 56) != AW_HEADER_BYTES)
-        return fail(err, size, path, "header size field is not 64");
+        return fail(err, size, path, "header size field is not 128");
     for (int k = 0; k < 3; k++) {
         hd->n[k] = rd_u32(h + 16 + 4 * k);
         if (hd->n[k] < 2 || hd->n[k] > AW_MAX_AXIS_POINTS) {
@@ -115,7 +118,30 @@ static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size
     uint64_t nodes = (uint64_t)hd->n[0] * hd->n[1] * hd->n[2];
     if (nodes > AW_MAX_NODES)
         return fail(err, size, path, "grid has more than 1e8 nodes");
-    uint64_t expected = AW_HEADER_BYTES + 8ull * (hd->n[0] + hd->n[1] + hd->n[2]) + nodes * AW_NODE_VALUES * hd->value_bytes;
+    hd->mach = rd_f64(h + 64);
+    hd->CL = rd_f64(h + 72);
+    hd->n_lm = rd_u32(h + 80);
+    hd->n_f = rd_u32(h + 84);
+    hd->n_rule = rd_u32(h + 88);
+    hd->n_reason = rd_u32(h + 92);
+    hd->span_ratio_limit = rd_f64(h + 96);
+    if (hd->n_lm != 0 && (hd->n_lm < 2 || hd->n_lm > AW_MAX_AXIS_POINTS || hd->n_f < 3 || hd->n_f > AW_MAX_AXIS_POINTS)) {
+        snprintf(why, sizeof why, "landmark record of %u stations and %u sheet points, must be 2 to %u and 3 to %u",
+                 (unsigned)hd->n_lm, (unsigned)hd->n_f, AW_MAX_AXIS_POINTS, AW_MAX_AXIS_POINTS);
+        return fail(err, size, path, why);
+    }
+    if (hd->n_rule < 1 || hd->n_rule > AW_MAX_RULE_PLANES || hd->n_reason > AW_MAX_REASON_BYTES) {
+        snprintf(why, sizeof why, "region rule of %u planes (must be 1 to %u) or a reason of %u bytes (at most %u)",
+                 (unsigned)hd->n_rule, AW_MAX_RULE_PLANES, (unsigned)hd->n_reason, AW_MAX_REASON_BYTES);
+        return fail(err, size, path, why);
+    }
+    if (!(isfinite(hd->span_ratio_limit) && hd->span_ratio_limit > 0.0)) {
+        snprintf(why, sizeof why, "span ratio limit must be positive and finite, got %g", hd->span_ratio_limit);
+        return fail(err, size, path, why);
+    }
+    uint64_t lm_values = hd->n_lm ? (uint64_t)hd->n_lm * (1 + 2 * (4 + (uint64_t)hd->n_f)) : 0;
+    uint64_t expected = AW_HEADER_BYTES + 8ull * (hd->n[0] + hd->n[1] + hd->n[2]) + nodes * AW_NODE_VALUES * hd->value_bytes
+                        + 8ull * (lm_values + 4ull * hd->n_rule) + hd->n_reason;
     hd->file_size = rd_u64(h + 48);
     if (hd->file_size != expected) {
         snprintf(why, sizeof why, "header says %llu bytes, its grid %u x %u x %u needs %llu (mis-shaped)",
@@ -168,6 +194,10 @@ void aw_table_free(aw_table *t) {
     for (int k = 0; k < 3; k++) free(t->axis[k]);
     free(t->values32);
     free(t->values64);
+    free(t->lm_x);
+    free(t->lm_points);
+    free(t->rule);
+    free(t->no_landmarks_reason);
     memset(t, 0, sizeof *t);
 }
 
@@ -188,8 +218,16 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     for (int k = 0; k < 3; k++) t->axis[k] = malloc(sizeof(double) * hd.n[k]);
     if (hd.value_bytes == 4) t->values32 = malloc(sizeof(float) * nodes * AW_NODE_VALUES);
     else t->values64 = malloc(sizeof(double) * nodes * AW_NODE_VALUES);
+    size_t n_points = (size_t)hd.n_lm * (4 + (size_t)hd.n_f);
+    if (hd.n_lm) {
+        t->lm_x = malloc(sizeof(double) * hd.n_lm);
+        t->lm_points = malloc(sizeof(double) * 2 * n_points);
+    }
+    t->rule = malloc(sizeof(double) * 4 * hd.n_rule);
+    t->no_landmarks_reason = malloc((size_t)hd.n_reason + 1);
     if (raw == NULL || t->axis[0] == NULL || t->axis[1] == NULL || t->axis[2] == NULL
-        || (t->values32 == NULL && t->values64 == NULL)) {
+        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL))
+        || t->rule == NULL || t->no_landmarks_reason == NULL) {
         fail(err, err_size, path, "out of memory for its grid");
         goto failed;
     }
@@ -241,6 +279,57 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
         fail(err, err_size, path, bad_vel ? "'vel' has non-finite values" : "'grad' has non-finite values");
         goto failed;
     }
+    /* the landmark record (x, tip, kink, sheet, each C order), then the rule, then the reason */
+    p = grad + (size_t)nodes * 9 * hd.value_bytes;
+    if (hd.n_lm) {
+        size_t n = hd.n_lm, nf = hd.n_f;
+        const unsigned char *tip = p + 8 * n, *kink = tip + 8 * n * 4, *sheet = kink + 8 * n * 4;
+        int finite = 1, increasing = 1;
+        t->has_kink = 1;
+        for (size_t k = 0; k < n; k++) {
+            t->lm_x[k] = rd_f64(p + 8 * k);
+            finite &= isfinite(t->lm_x[k]) != 0;
+            if (k > 0 && !(t->lm_x[k] > t->lm_x[k - 1])) increasing = 0;
+            double *row = t->lm_points + 2 * (4 + nf) * k;
+            for (int c = 0; c < 4; c++) {
+                row[c] = rd_f64(tip + 8 * (4 * k + c));
+                row[4 + c] = rd_f64(kink + 8 * (4 * k + c));
+                finite &= isfinite(row[c]) != 0;
+                if (!isfinite(row[4 + c])) t->has_kink = 0;
+            }
+            for (size_t c = 0; c < 2 * nf; c++) {
+                row[8 + c] = rd_f64(sheet + 8 * (2 * nf * k + c));
+                finite &= isfinite(row[8 + c]) != 0;
+            }
+        }
+        if (!finite || !increasing) {
+            fail(err, err_size, path, "the landmark record has non-finite tip or sheet points or stations that do not "
+                 "increase (re-export the table with 'aarwake export-table')");
+            goto failed;
+        }
+        if (!t->has_kink) /* landmarks.py's nan_to_num: the kink's points are 0 and not used */
+            for (size_t k = 0; k < n; k++) for (int c = 0; c < 4; c++) t->lm_points[2 * (4 + nf) * k + 4 + c] = 0.0;
+        p = sheet + 8 * n * nf * 2;
+    }
+    int rule_ok = 1;
+    for (uint32_t k = 0; k < 4 * hd.n_rule; k++) {
+        t->rule[k] = rd_f64(p + 8 * k);
+        rule_ok &= isfinite(t->rule[k]) != 0;
+        if (k > 0 && k < hd.n_rule && !(t->rule[k] > t->rule[k - 1])) rule_ok = 0;
+    }
+    if (!rule_ok) {
+        fail(err, err_size, path, "the region rule's planes are not finite and increasing");
+        goto failed;
+    }
+    p += 8 * 4 * (size_t)hd.n_rule;
+    memcpy(t->no_landmarks_reason, p, hd.n_reason);
+    t->no_landmarks_reason[hd.n_reason] = '\0';
+    t->n_lm = (int)hd.n_lm;
+    t->n_f = (int)hd.n_f;
+    t->n_rule = (int)hd.n_rule;
+    t->span_ratio_limit = hd.span_ratio_limit;
+    t->mach = hd.mach;
+    t->CL = hd.CL;
     t->V_ref_mps = hd.V_ref_mps;
     t->span_m = hd.span_m;
     free(raw);
@@ -278,7 +367,7 @@ static const struct { int i, j; double sign; } rate_terms[5] = AW_RATE_TERMS;
 
 int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double z,
                     double phi, double theta, double psi, double V_mps,
-                    double out[AW_COMPUTED_REAL_OUTPUTS]) {
+                    double out[AW_POINT_REAL_OUTPUTS]) {
     const double *ax = t->axis[0], *ay = t->axis[1], *az = t->axis[2];
     int inside = ax[0] <= x && x <= ax[t->n[0] - 1] && ay[0] <= y && y <= ay[t->n[1] - 1]
                  && az[0] <= z && z <= az[t->n[2] - 1];
@@ -327,4 +416,144 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
     for (int r = 0; r < 5; r++) out[3 + r] = rate_terms[r].sign * G[rate_terms[r].i][rate_terms[r].j];
     for (int i = 0; i < 3; i++) out[8 + i] = v[i];
     return inside;
+}
+
+/* ------------------------------------------------------------------ landmarks.py, line by line */
+
+/* landmarks.py's _station: x between stations k and k + 1 at fraction w, clamped to [0, 1] outside */
+static int station(const double *xs, int n, double x, double *w) {
+    int last = n - 2;
+    if (x <= xs[0]) { *w = 0.0; return 0; }
+    if (x >= xs[n - 1]) { *w = 1.0; return last; }
+    int lo = 0, hi = n - 1; /* bisect_right - 1 */
+    while (hi - lo > 1) {
+        int mid = lo + (hi - lo) / 2;
+        if (xs[mid] <= x) lo = mid; else hi = mid;
+    }
+    int k = lo < last ? lo : last;
+    *w = (x - xs[k]) / (xs[k + 1] - xs[k]);
+    return k;
+}
+
+/* Landmarks._at_packed's point i: (1 - w) P_k + w P_{k+1} */
+static void point_at(const aw_table *t, int k, double w, int i, double *py, double *pz) {
+    const double *a = t->lm_points + 2 * ((size_t)(4 + t->n_f) * k + i);
+    const double *b = a + 2 * (4 + t->n_f);
+    *py = (1.0 - w) * a[0] + w * b[0];
+    *pz = (1.0 - w) * a[1] + w * b[1];
+}
+
+void aw_landmark_distances(const aw_table *t, double x, double y, double z, double out[AW_LANDMARK_REAL_OUTPUTS]) {
+    double w, p[4][2];
+    int k = station(t->lm_x, t->n_lm, x, &w);
+    for (int i = 0; i < 4; i++) point_at(t, k, w, i, &p[i][0], &p[i][1]);
+    double a = hypot(y - p[0][0], z - p[0][1]), b = hypot(y - p[1][0], z - p[1][1]);
+    out[0] = b < a ? b : a;
+    if (t->has_kink) {
+        a = hypot(y - p[2][0], z - p[2][1]);
+        b = hypot(y - p[3][0], z - p[3][1]);
+        out[1] = b < a ? b : a;
+    } else {
+        out[1] = AW_NO_KINK_DISTANCE_M;
+    }
+    /* _polyline_distance over the whole sheet, leaving out the segment between the two centre
+     * line vortices of an even n_f */
+    int n = t->n_f, skip = n % 2 == 0 ? n / 2 - 1 : -1;
+    double d_sheet = INFINITY, ay, az, by, bz;
+    point_at(t, k, w, 4, &ay, &az);
+    for (int i = 0; i < n - 1; i++, ay = by, az = bz) {
+        point_at(t, k, w, 4 + i + 1, &by, &bz);
+        if (i == skip) continue;
+        double abr = by - ay, abi = bz - az, apr = y - ay, api = z - az;
+        double den = abr * abr + abi * abi;
+        double s = (apr * abr + api * abi) / (den > 1e-300 ? den : 1e-300);
+        s = s > 0.0 ? s : 0.0;
+        s = s < 1.0 ? s : 1.0;
+        double d = hypot(apr - s * abr, api - s * abi);
+        if (d < d_sheet) d_sheet = d;
+    }
+    out[2] = d_sheet;
+    /* _sheet_height on the CG's half, from the centre outward */
+    int start = y >= 0.0 ? n / 2 : n - n / 2 - 1, step = y >= 0.0 ? 1 : -1, end = y >= 0.0 ? n : -1;
+    double py = fabs(y), vy, vz;
+    point_at(t, k, w, 4 + start, &vy, &vz);
+    ay = fabs(vy);
+    az = vz;
+    double height;
+    if (py <= ay) {
+        height = az - z;
+    } else {
+        height = NAN;
+        for (int i = start + step; i != end; i += step) {
+            point_at(t, k, w, 4 + i, &vy, &vz);
+            by = fabs(vy);
+            bz = vz;
+            if (by <= ay) break; /* the sheet turns inward: it rolls into the tip */
+            if (py <= by) { height = az + (bz - az) * (py - ay) / (by - ay) - z; break; }
+            ay = by;
+            az = bz;
+        }
+        if (isnan(height)) height = az - z;
+    }
+    out[3] = height;
+}
+
+aw_reason aw_untrusted_reason(const aw_table *t, double x, const double d[AW_LANDMARK_REAL_OUTPUTS],
+                              double b_receiver_m, int in_table) {
+    aw_reason r = {AW_TRUSTED, {0.0, 0.0, 0.0}};
+    if (t->n_lm == 0) { r.code = AW_NO_LANDMARKS; return r; }
+    if (!in_table) { r.code = AW_OFF_GRID; return r; }
+    double ratio = b_receiver_m / t->span_m;
+    if (!(ratio <= t->span_ratio_limit)) {
+        r.code = AW_SPAN_RATIO;
+        r.v[0] = ratio;
+        r.v[1] = t->span_ratio_limit;
+        return r;
+    }
+    double x_spans = -x / t->span_m, sizes[3];
+    const double *xs = t->rule;
+    int n = t->n_rule;
+    if (!(xs[0] <= x_spans && x_spans <= xs[n - 1])) {
+        r.code = AW_OUTSIDE_MEASURED_X;
+        r.v[0] = x_spans;
+        r.v[1] = xs[0];
+        r.v[2] = xs[n - 1];
+        return r;
+    }
+    if (n == 1) {
+        for (int j = 0; j < 3; j++) sizes[j] = xs[n * (j + 1)];
+    } else {
+        double w;
+        int k = station(xs, n, x_spans, &w);
+        for (int j = 0; j < 3; j++) sizes[j] = (1.0 - w) * xs[n * (j + 1) + k] + w * xs[n * (j + 1) + k + 1];
+    }
+    for (int j = 0; j < 3; j++) {
+        if (d[j] < sizes[j] * b_receiver_m) {
+            r.code = AW_NEAR_TIP + j;
+            r.v[0] = d[j];
+            r.v[1] = sizes[j];
+            r.v[2] = sizes[j] * b_receiver_m;
+            return r;
+        }
+    }
+    return r;
+}
+
+void aw_reason_text(const aw_table *t, aw_reason r, char *buf, size_t size) {
+    static const char *const what[3] = {"a tip-vortex centre", "the kink's line vortex", "the vortex sheet"};
+    (void)t;
+    switch (r.code) {
+    case AW_TRUSTED: snprintf(buf, size, "trusted"); break;
+    case AW_NO_LANDMARKS: snprintf(buf, size, "the table has no wake landmarks"); break;
+    case AW_OFF_GRID: snprintf(buf, size, "off the table's grid"); break;
+    case AW_SPAN_RATIO:
+        snprintf(buf, size, "span ratio b_receiver / b_tanker %.3g above the measured limit %.3g", r.v[0], r.v[1]);
+        break;
+    case AW_OUTSIDE_MEASURED_X:
+        snprintf(buf, size, "%.3g tanker spans behind, outside the measured %g to %g spans", r.v[0], r.v[1], r.v[2]);
+        break;
+    default:
+        snprintf(buf, size, "%.3g m from %s, within %.3g b_receiver = %.3g m", r.v[0], what[r.code - AW_NEAR_TIP],
+                 r.v[1], r.v[2]);
+    }
 }

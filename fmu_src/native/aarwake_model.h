@@ -26,6 +26,19 @@ typedef struct {
     double *values64;
     double V_ref_mps;  /* the table's airspeed */
     double span_m;     /* the tanker's span */
+    double mach, CL;   /* the table's flight condition (meta), NaN when the table did not state it */
+    /* the wake landmarks (aarwake/runtime/landmarks.py), n_lm stations (0: the table has none,
+     * no_landmarks_reason says why): at each, 4 + n_f points (y, z): the two tip-vortex centres,
+     * the two kink points (0 without a kink), the n_f sheet crossings, as landmarks.py's packed row */
+    int n_lm, n_f, has_kink;
+    double *lm_x;      /* n_lm stations, m */
+    double *lm_points; /* n_lm x (4 + n_f) x 2 */
+    char *no_landmarks_reason;
+    /* the region rule (aarwake/runtime/trust_regions.py's RULE): n_rule planes, rule[4 n_rule]:
+     * x_spans, tip_radius_spans, kink_radius_spans, sheet_half_thickness_spans */
+    int n_rule;
+    double *rule;
+    double span_ratio_limit;
 } aw_table;
 
 /* the last cell used on each axis: a receiver moves centimetres per step, so the search is
@@ -44,13 +57,36 @@ void aw_table_free(aw_table *t);
 
 /* the number of Real outputs aw_single_point computes, in its order:
  * u_w v_w w_w (receiver axes), P1w P2w Q_w R1w R2w, u_wT v_wT w_wT (tanker axes) */
-#define AW_COMPUTED_REAL_OUTPUTS 11
+#define AW_POINT_REAL_OUTPUTS 11
+/* those aw_landmark_distances computes: distance_tip_m distance_kink_m distance_sheet_m height_above_sheet_m */
+#define AW_LANDMARK_REAL_OUTPUTS 4
+#define AW_COMPUTED_REAL_OUTPUTS (AW_POINT_REAL_OUTPUTS + AW_LANDMARK_REAL_OUTPUTS)
+/* distance_kink_m of a table without a kink (landmarks.py's NO_KINK_DISTANCE_M) */
+#define AW_NO_KINK_DISTANCE_M 1.0e9
 
 /* Etkin's single-point model at one position (m, tanker axes) and attitude (rad), velocities
  * scaled by V_mps / V_ref: the Python runtime's single_point_floats. Returns 1 if the position
  * lies inside the grid's box (else it was clamped to the box). Inputs must be finite. */
 int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double z,
                     double phi, double theta, double psi, double V_mps,
-                    double out[AW_COMPUTED_REAL_OUTPUTS]);
+                    double out[AW_POINT_REAL_OUTPUTS]);
+
+/* landmarks.py's distances_point: (tip, kink, sheet, height above the sheet), m, of the CG at
+ * (x, y, z); the table must have landmarks (n_lm > 0). */
+void aw_landmark_distances(const aw_table *t, double x, double y, double z, double out[AW_LANDMARK_REAL_OUTPUTS]);
+
+/* landmarks.py's untrusted_reason, as a code and the numbers its message prints */
+enum {
+    AW_TRUSTED = 0, AW_OFF_GRID, AW_SPAN_RATIO, AW_OUTSIDE_MEASURED_X, AW_NEAR_TIP, AW_NEAR_KINK, AW_NEAR_SHEET,
+    AW_NO_LANDMARKS
+};
+typedef struct { int code; double v[3]; } aw_reason;
+
+/* the region rule at x with distances d (aw_landmark_distances), receiver span b_receiver_m */
+aw_reason aw_untrusted_reason(const aw_table *t, double x, const double d[AW_LANDMARK_REAL_OUTPUTS],
+                              double b_receiver_m, int in_table);
+
+/* the reason's phrase, as landmarks.py's untrusted_reason words it (Python's {:.3g} and {:g} are C's) */
+void aw_reason_text(const aw_table *t, aw_reason r, char *buf, size_t size);
 
 #endif

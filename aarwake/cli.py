@@ -495,6 +495,9 @@ def describe_fmu(fmu_path):
                     lines.append(f"table       resources/wake_table.awt (binary, float{8 * t['value_bytes']}): grid "
                                  f"{t['x'].size} x {t['y'].size} x {t['z'].size}, V_ref {t['V_ref_mps']:g} m/s, "
                                  f"span {t['span_m']:g} m")
+                    lines.append("landmarks   " + (f"{t['landmark_x_m'].size} stations, {t['landmark_sheet_yz_m'].shape[1]} "
+                                                   "sheet points" if "landmark_x_m" in t
+                                                   else f"none ({t['no_landmarks_reason']})"))
                     return lines
                 if "resources/wake_table.npz" not in names:
                     lines.append("table       none embedded (not an AARWake FMU?)")

@@ -124,6 +124,15 @@ def bad_tables(work, table):
     nonfinite[first_value:first_value + 4] = np.float32(np.nan).tobytes()
     write("nonfinite", bytes(nonfinite), "non-finite")
     write("not_a_table", b"just some text, no table here" * 10, "AARWAKET")
+    old = bytearray(data)
+    old[8:12] = (1).to_bytes(4, "little")
+    write("old_version", bytes(old), "format version 1")
+    # a NaN tip-vortex centre in the landmark record (after the grid and the stations)
+    back = native.read_binary_table(good)
+    tip = first_value + back["vel"].nbytes + back["grad"].nbytes + 8 * back["landmark_x_m"].size
+    bad_tip = bytearray(data)
+    bad_tip[tip:tip + 8] = np.float64(np.nan).tobytes()
+    write("nonfinite_landmark", bytes(bad_tip), "landmark record")
     out["npz"] = (Path(table.source), "aarwake export-table")
     out["missing"] = (work / "no_such_table.awt", "cannot open")
     return out
@@ -434,7 +443,8 @@ def test_non_finite_input_and_bad_step_size_are_discarded_with_the_reason(native
     s.close()
 
 
-@pytest.mark.parametrize("kind", ["truncated", "header_only", "misshaped", "nonfinite", "not_a_table", "npz", "missing"])
+@pytest.mark.parametrize("kind", ["truncated", "header_only", "misshaped", "nonfinite", "not_a_table", "old_version",
+                                  "nonfinite_landmark", "npz", "missing"])
 def test_a_bad_table_fails_initialization_naming_file_and_problem(native_fmu, bad_tables, kind):
     path, word = bad_tables[kind]
     s = Slave(native_fmu, "bad")
@@ -581,6 +591,7 @@ def test_info_describes_the_native_fmu_and_its_binary_table(native_fmu, table, c
     nx, ny, nz = table.shape
     assert "fmpy.validate_fmu: no problems" in out
     assert f"resources/wake_table.awt (binary, float32): grid {nx} x {ny} x {nz}, V_ref {table.V_ref_mps:g} m/s" in out
+    assert f"landmarks   {nx} stations, " in out or "landmarks   none (" in out
 
 
 @pytest.mark.skipif(shutil.which("ldd") is None, reason="no ldd to list the binary's libraries")

@@ -125,7 +125,8 @@ def _table_bytes(table: WakeTable, landmarks=None, reason="") -> bytes:
     rule_keys = ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")
     n_rule = len(RULE["x_spans"])
     arrays += [np.asarray(RULE[k], dtype="<f8") for k in rule_keys]
-    reason_bytes = reason.encode("utf-8")
+    # the C reader takes at most 4096 bytes (a message, not data): cut at a character boundary
+    reason_bytes = reason.encode("utf-8")[:2000].decode("utf-8", "ignore").encode("utf-8")
     body = b"".join(a.tobytes() for a in arrays) + reason_bytes
     nx, ny, nz = table.shape
     header = _HEADER.pack(TABLE_MAGIC, TABLE_VERSION, 0x01020304, nx, ny, nz, np.dtype(dtype).itemsize,

@@ -196,6 +196,7 @@ void aw_table_free(aw_table *t) {
     free(t->values64);
     free(t->lm_x);
     free(t->lm_points);
+    free(t->lm_work);
     free(t->rule);
     free(t->no_landmarks_reason);
     memset(t, 0, sizeof *t);
@@ -222,11 +223,12 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     if (hd.n_lm) {
         t->lm_x = malloc(sizeof(double) * hd.n_lm);
         t->lm_points = malloc(sizeof(double) * 2 * n_points);
+        t->lm_work = malloc(sizeof(double) * (2 * n_points + 3 * (size_t)hd.n_f));
     }
     t->rule = malloc(sizeof(double) * 4 * hd.n_rule);
     t->no_landmarks_reason = malloc((size_t)hd.n_reason + 1);
     if (raw == NULL || t->axis[0] == NULL || t->axis[1] == NULL || t->axis[2] == NULL
-        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL))
+        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL || t->lm_work == NULL))
         || t->rule == NULL || t->no_landmarks_reason == NULL) {
         fail(err, err_size, path, "out of memory for its grid");
         goto failed;
@@ -435,65 +437,71 @@ static int station(const double *xs, int n, double x, double *w) {
     return k;
 }
 
-/* Landmarks._at_packed's point i: (1 - w) P_k + w P_{k+1} */
-static void point_at(const aw_table *t, int k, double w, int i, double *py, double *pz) {
-    const double *a = t->lm_points + 2 * ((size_t)(4 + t->n_f) * k + i);
-    const double *b = a + 2 * (4 + t->n_f);
-    *py = (1.0 - w) * a[0] + w * b[0];
-    *pz = (1.0 - w) * a[1] + w * b[1];
-}
-
 void aw_landmark_distances(const aw_table *t, double x, double y, double z, double out[AW_LANDMARK_REAL_OUTPUTS]) {
-    double w, p[4][2];
+    double w;
     int k = station(t->lm_x, t->n_lm, x, &w);
-    for (int i = 0; i < 4; i++) point_at(t, k, w, i, &p[i][0], &p[i][1]);
-    double a = hypot(y - p[0][0], z - p[0][1]), b = hypot(y - p[1][0], z - p[1][1]);
-    out[0] = b < a ? b : a;
+    int n = t->n_f, m = 4 + n;
+    /* Landmarks._at_packed: every point (1 - w) P_k + w P_{k+1}, y and z alike */
+    double *p = t->lm_work, *res = t->lm_work + 2 * m;
+    const double *a = t->lm_points + 2 * (size_t)m * k, *b = a + 2 * m;
+    for (int i = 0; i < 2 * m; i++) p[i] = (1.0 - w) * a[i] + w * b[i];
+    double d0 = hypot(y - p[0], z - p[1]), d1 = hypot(y - p[2], z - p[3]);
+    out[0] = d1 < d0 ? d1 : d0;
     if (t->has_kink) {
-        a = hypot(y - p[2][0], z - p[2][1]);
-        b = hypot(y - p[3][0], z - p[3][1]);
-        out[1] = b < a ? b : a;
+        d0 = hypot(y - p[4], z - p[5]);
+        d1 = hypot(y - p[6], z - p[7]);
+        out[1] = d1 < d0 ? d1 : d0;
     } else {
         out[1] = AW_NO_KINK_DISTANCE_M;
     }
     /* _polyline_distance over the whole sheet, leaving out the segment between the two centre
-     * line vortices of an even n_f */
-    int n = t->n_f, skip = n % 2 == 0 ? n / 2 - 1 : -1;
-    double d_sheet = INFINITY, ay, az, by, bz;
-    point_at(t, k, w, 4, &ay, &az);
-    for (int i = 0; i < n - 1; i++, ay = by, az = bz) {
-        point_at(t, k, w, 4 + i + 1, &by, &bz);
-        if (i == skip) continue;
-        double abr = by - ay, abi = bz - az, apr = y - ay, api = z - az;
-        double den = abr * abr + abi * abi;
-        double s = (apr * abr + api * abi) / (den > 1e-300 ? den : 1e-300);
-        s = s > 0.0 ? s : 0.0;
+     * line vortices of an even n_f: each segment's residual ap - t ab as numpy forms it; its
+     * length, hypot as numpy's abs, only for the segments whose squared length is within 1e-12 of
+     * the least (no other can be the least hypot), so that the minimum is numpy's exactly */
+    const double *sh = p + 8;
+    int skip = n % 2 == 0 ? n / 2 - 1 : -1;
+    double least = INFINITY;
+    for (int i = 0; i < n - 1; i++) {
+        double abr = sh[2 * i + 2] - sh[2 * i], abi = sh[2 * i + 3] - sh[2 * i + 1];
+        double apr = y - sh[2 * i], api = z - sh[2 * i + 1];
+        double num = apr * abr + api * abi, den = abr * abr + abi * abi;
+        den = den > 1e-300 ? den : 1e-300;
+        /* the projection parameter clamped to [0, 1]: num / den only between the two ends, where the
+         * clamp does not decide it (the rounded quotient is <= 0 exactly when num <= 0, >= 1 when
+         * num >= den), which is most of the cost of a step otherwise */
+        double s = num <= 0.0 ? 0.0 : num >= den ? 1.0 : num / den;
         s = s < 1.0 ? s : 1.0;
-        double d = hypot(apr - s * abr, api - s * abi);
-        if (d < d_sheet) d_sheet = d;
+        double rr = apr - s * abr, ri = api - s * abi, d2 = rr * rr + ri * ri;
+        res[3 * i] = rr;
+        res[3 * i + 1] = ri;
+        res[3 * i + 2] = i == skip ? INFINITY : d2;
+        if (i != skip && d2 < least) least = d2;
+    }
+    double bound = least * (1.0 + 1e-12) + 1e-300, d_sheet = INFINITY;
+    for (int i = 0; i < n - 1; i++) {
+        if (res[3 * i + 2] <= bound) {
+            double d = hypot(res[3 * i], res[3 * i + 1]);
+            if (d < d_sheet) d_sheet = d;
+        }
     }
     out[2] = d_sheet;
     /* _sheet_height on the CG's half, from the centre outward */
     int start = y >= 0.0 ? n / 2 : n - n / 2 - 1, step = y >= 0.0 ? 1 : -1, end = y >= 0.0 ? n : -1;
-    double py = fabs(y), vy, vz;
-    point_at(t, k, w, 4 + start, &vy, &vz);
-    ay = fabs(vy);
-    az = vz;
-    double height;
-    if (py <= ay) {
-        height = az - z;
-    } else {
-        height = NAN;
-        for (int i = start + step; i != end; i += step) {
-            point_at(t, k, w, 4 + i, &vy, &vz);
-            by = fabs(vy);
-            bz = vz;
-            if (by <= ay) break; /* the sheet turns inward: it rolls into the tip */
-            if (py <= by) { height = az + (bz - az) * (py - ay) / (by - ay) - z; break; }
-            ay = by;
-            az = bz;
+    double py = fabs(y), ay = fabs(sh[2 * start]), az = sh[2 * start + 1], height = az - z;
+    if (py > ay) {
+        int found = 0;
+        for (int i = start + step; i != end && !found; i += step) {
+            double by = fabs(sh[2 * i]), bz = sh[2 * i + 1];
+            if (by <= ay) break; /* the sheet turns inward: it rolls into the tip; the height stops here */
+            if (py <= by) {
+                height = az + (bz - az) * (py - ay) / (by - ay) - z;
+                found = 1;
+            } else {
+                ay = by;
+                az = bz;
+            }
         }
-        if (isnan(height)) height = az - z;
+        if (!found) height = az - z;
     }
     out[3] = height;
 }

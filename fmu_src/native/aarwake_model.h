@@ -33,6 +33,7 @@ typedef struct {
     int n_lm, n_f, has_kink;
     double *lm_x;      /* n_lm stations, m */
     double *lm_points; /* n_lm x (4 + n_f) x 2 */
+    double *lm_work;   /* one step's interpolated points and residuals (per instance: no shared state) */
     char *no_landmarks_reason;
     /* the region rule (aarwake/runtime/trust_regions.py's RULE): n_rule planes, rule[4 n_rule]:
      * x_spans, tip_radius_spans, kink_radius_spans, sheet_half_thickness_spans */

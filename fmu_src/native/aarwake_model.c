@@ -223,7 +223,7 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     if (hd.n_lm) {
         t->lm_x = malloc(sizeof(double) * hd.n_lm);
         t->lm_points = malloc(sizeof(double) * 2 * n_points);
-        t->lm_work = malloc(sizeof(double) * (2 * n_points + 3 * (size_t)hd.n_f));
+        t->lm_work = malloc(sizeof(double) * (2 * n_points + (size_t)hd.n_f));
     }
     t->rule = malloc(sizeof(double) * 4 * hd.n_rule);
     t->no_landmarks_reason = malloc((size_t)hd.n_reason + 1);
@@ -437,6 +437,21 @@ static int station(const double *xs, int n, double x, double *w) {
     return k;
 }
 
+/* _polyline_distance's residual ap - t ab of the CG (y, z) to the segment from a[0..1] to a[2..3],
+ * as numpy forms it; returns its squared length */
+static double sheet_residual(const double *a, double y, double z, double *rr, double *ri) {
+    double abr = a[2] - a[0], abi = a[3] - a[1], apr = y - a[0], api = z - a[1];
+    double num = apr * abr + api * abi, den = abr * abr + abi * abi;
+    den = den > 1e-300 ? den : 1e-300;
+    /* the projection parameter clamped to [0, 1]; the division only where the clamp does not
+     * decide it (the rounded quotient is <= 0 exactly when num <= 0 and >= 1 when num >= den) */
+    double s = num <= 0.0 ? 0.0 : num >= den ? 1.0 : num / den;
+    s = s < 1.0 ? s : 1.0;
+    *rr = apr - s * abr;
+    *ri = api - s * abi;
+    return *rr * *rr + *ri * *ri;
+}
+
 void aw_landmark_distances(const aw_table *t, double x, double y, double z, double out[AW_LANDMARK_REAL_OUTPUTS]) {
     double w;
     int k = station(t->lm_x, t->n_lm, x, &w);
@@ -460,27 +475,16 @@ void aw_landmark_distances(const aw_table *t, double x, double y, double z, doub
      * the least (no other can be the least hypot), so that the minimum is numpy's exactly */
     const double *sh = p + 8;
     int skip = n % 2 == 0 ? n / 2 - 1 : -1;
-    double least = INFINITY;
+    double least = INFINITY, d_sheet = INFINITY, rr, ri;
     for (int i = 0; i < n - 1; i++) {
-        double abr = sh[2 * i + 2] - sh[2 * i], abi = sh[2 * i + 3] - sh[2 * i + 1];
-        double apr = y - sh[2 * i], api = z - sh[2 * i + 1];
-        double num = apr * abr + api * abi, den = abr * abr + abi * abi;
-        den = den > 1e-300 ? den : 1e-300;
-        /* the projection parameter clamped to [0, 1]: num / den only between the two ends, where the
-         * clamp does not decide it (the rounded quotient is <= 0 exactly when num <= 0, >= 1 when
-         * num >= den), which is most of the cost of a step otherwise */
-        double s = num <= 0.0 ? 0.0 : num >= den ? 1.0 : num / den;
-        s = s < 1.0 ? s : 1.0;
-        double rr = apr - s * abr, ri = api - s * abi, d2 = rr * rr + ri * ri;
-        res[3 * i] = rr;
-        res[3 * i + 1] = ri;
-        res[3 * i + 2] = i == skip ? INFINITY : d2;
-        if (i != skip && d2 < least) least = d2;
+        res[i] = i == skip ? INFINITY : sheet_residual(sh + 2 * i, y, z, &rr, &ri);
+        if (res[i] < least) least = res[i];
     }
-    double bound = least * (1.0 + 1e-12) + 1e-300, d_sheet = INFINITY;
+    double bound = least * (1.0 + 1e-12) + 1e-300;
     for (int i = 0; i < n - 1; i++) {
-        if (res[3 * i + 2] <= bound) {
-            double d = hypot(res[3 * i], res[3 * i + 1]);
+        if (res[i] <= bound) {
+            sheet_residual(sh + 2 * i, y, z, &rr, &ri);
+            double d = hypot(rr, ri);
             if (d < d_sheet) d_sheet = d;
         }
     }

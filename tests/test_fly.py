@@ -142,7 +142,7 @@ def test_an_external_moment_goes_through_jsbsims_inertia(tmp_path):
 
 @pytest.fixture(scope="module")
 def loads_fmu(tmp_path_factory):
-    loads = pytest.importorskip("aarwake.fmus.loads", reason="the receiver-loads FMU (issue 9) is not on this branch")
+    from aarwake.fmus import loads
     from aarwake.shipped import aircraft_path
 
     return loads.build_loads_fmu(aircraft_path("f16.toml"), default_table_path(),

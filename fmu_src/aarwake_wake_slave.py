@@ -345,18 +345,20 @@ class AARWake(Fmi2Slave):
         lm = self._landmarks
         if lm is None:
             real[self._lm_slice] = (0.0, 0.0, 0.0, 0.0)
-            reason = "the table has no wake landmarks"
+            cause = "the table has no wake landmarks"
         else:
             dist = self._landmarks_module.distances_point(lm, x, y, z)
             real[self._lm_slice] = dist
-            reason = self._landmarks_module.untrusted_reason(self._rule, lm, x, dist, real[self._vr_b_receiver],
-                                                              inside)
-        self.single_point_trusted = reason is None
-        if reason is not None and self._was_trusted:
+            # the cause unformatted: its phrase is made only for the warning
+            cause = self._landmarks_module.untrusted_cause(self._rule, lm, x, dist, real[self._vr_b_receiver],
+                                                            inside)
+        self.single_point_trusted = cause is None
+        if cause is not None and self._was_trusted:
+            reason = cause if lm is None else self._landmarks_module.untrusted_text(self._rule, cause)
             self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m: "
                      f"the single-point model is not trusted here ({reason}; docs/accuracy.md); "
                      "single_point_trusted is false until it leaves (warned once per excursion)", Fmi2Status.warning)
-        self._was_trusted = reason is None
+        self._was_trusted = cause is None
         if not inside and self._was_inside:
             (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m
             self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m "

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from math import fsum as _fsum
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +34,8 @@ import numpy as np
 from .errors import AarwakeError
 
 __all__ = ["Landmarks", "LandmarkError", "compute_landmarks", "landmarks_of", "landmark_arrays", "read_landmarks",
-           "streamwise_vorticity", "distances_point", "distances", "untrusted_reason", "trusted_point",
+           "streamwise_vorticity", "distances_point", "distances", "untrusted_reason", "untrusted_cause",
+           "untrusted_text", "trusted_point",
            "region_sizes_spans", "LANDMARK_KEYS", "NO_KINK_DISTANCE_M"]
 
 #: the table keys of the record (docs/table_format.md)
@@ -66,6 +68,10 @@ class Landmarks:
         # step interpolates once and measures its distances with few numpy calls
         packed = np.concatenate((self.tip_yz_m, np.nan_to_num(self.kink_yz_m), self.sheet_yz_m), axis=1)
         object.__setattr__(self, "_packed", np.ascontiguousarray(packed[..., 0] + 1j * packed[..., 1]))
+        # the one-point path's per-cell data (:func:`_cell`), built when the CG first enters a cell, and
+        # what its last search found (where the next step's starts)
+        object.__setattr__(self, "_cells", {})
+        object.__setattr__(self, "_last", _StepMemory())
 
     @property
     def has_kink(self) -> bool:
@@ -275,12 +281,14 @@ def _polyline_distance(point, line, skip=-1):
 
 
 def _sheet_height(py, pz, half):
-    """z_sheet(|y|) - z on ``half`` (complex y + i z, centre outward), over its part where |y| keeps
-    increasing, held constant beyond its ends."""
-    ay, az = abs(half[0].real), half[0].imag
+    """z_sheet(|y|) - z on ``half`` (an iterable of complex y + i z, centre outward), over its part where
+    |y| keeps increasing, held constant beyond its ends."""
+    half = iter(half)
+    v = next(half)
+    ay, az = abs(v.real), v.imag
     if py <= ay:
         return az - pz
-    for v in half[1:]:
+    for v in half:
         by, bz = abs(v.real), v.imag
         if by <= ay:  # the sheet turns inward: it rolls into the tip; the height stops here
             break
@@ -288,6 +296,156 @@ def _sheet_height(py, pz, half):
             return az + (bz - az) * (py - ay) / (by - ay) - pz
         ay, az = by, bz
     return az - pz
+
+
+def _fma_exact(a, b, c):
+    """a * b + c rounded once, from exact integers (float denominators are powers of two, so their least
+    common multiple is the larger) and one correctly rounded division."""
+    na, da = a.as_integer_ratio()
+    nb, db = b.as_integer_ratio()
+    nc, dc = c.as_integer_ratio()
+    d = da * db
+    if d >= dc:
+        return (na * nb + nc * (d // dc)) / d
+    return (na * nb * (dc // d) + nc) / dc
+
+
+def _fma(a, b, c):
+    """a * b + c rounded once (a fused multiply-add): a * b split exactly into two floats (Dekker's
+    product, exact while neither factor is near over- or underflow) and the three summed with one
+    rounding (math.fsum); outside that range :func:`_fma_exact`."""
+    if a and b and not (1e-140 < abs(a) < 1e140 and 1e-140 < abs(b) < 1e140):
+        return _fma_exact(a, b, c)
+    p = a * b
+    s = 134217729.0 * a
+    ah = s - (s - a)
+    al = a - ah
+    s = 134217729.0 * b
+    bh = s - (s - b)
+    bl = b - bh
+    return _fsum((p, ((ah * bh - p) + ah * bl + al * bh) + al * bl, c))
+
+
+def _segment_distance(qy, qz, ay, az, by, bz):
+    """:func:`_polyline_distance`'s distance of (qy, qz) to one segment (ay, az)-(by, bz), on floats with the
+    roundings numpy's loops make on x86-64 with FMA: the complex product's real part
+    fma(a_re, b_re, -(a_im b_im)), and the complex absolute value sqrt(fma(r, r, 1)) max(|re|, |im|),
+    r = min / max. :data:`_FLOATS_MATCH_NUMPY` checks this against numpy when the module loads."""
+    abr, abi = by - ay, bz - az
+    apr, api = qy - ay, qz - az
+    # t clamped to 0 or 1 where the rounded products already decide it (their error is a few units in
+    # the last place of the products' magnitude), else from the fused products
+    p, q = apr * abr, api * abi
+    num, den, err = p + q, abr * abr + abi * abi, 1e-12 * (abs(p) + abs(q))
+    if num < -err:
+        re, im = abs(apr), abs(api)
+    elif den > 1e-290 and num - err > den * (1.0 + 1e-12):
+        re, im = abs(apr - abr), abs(api - abi)
+    else:
+        t = _fma(apr, abr, q) / max(_fma(abr, abr, abi * abi), 1e-300)
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        re, im = abs(apr - t * abr), abs(api - t * abi)
+    larger, smaller = (re, im) if re >= im else (im, re)
+    if larger == 0.0:
+        return 0.0
+    r = smaller / larger
+    return math.sqrt(_fma(r, r, 1.0)) * larger
+
+
+def _segment_distance_rounded(qy, qz, ay, az, by, bz):
+    """:func:`_segment_distance` with every operation rounded (no fused multiply-add, math.hypot): within
+    a few units in the last place of it, the search's cheap estimate."""
+    abr, abi = by - ay, bz - az
+    apr, api = qy - ay, qz - az
+    t = (apr * abr + api * abi) / max(abr * abr + abi * abi, 1e-300)
+    t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+    return math.hypot(apr - t * abr, api - t * abi)
+
+
+def _floats_match_numpy():
+    """True if :func:`_segment_distance` gives numpy's :func:`_polyline_distance` bit for bit here (fixed
+    pseudo-random segments and points, some on and beside the segments); else the one-point path uses numpy."""
+    rng = np.random.default_rng(12)
+    line = rng.normal(size=33) * 20.0 + 1j * rng.normal(size=33) * 5.0
+    points = np.concatenate((rng.normal(size=300) * 20.0 + 1j * rng.normal(size=300) * 5.0,
+                             line[:-1] + 0.37 * (line[1:] - line[:-1]), line[:-1]))
+    try:
+        for q in points.tolist():
+            for s in range(line.size - 1):
+                a, b = complex(line[s]), complex(line[s + 1])
+                if _segment_distance(q.real, q.imag, a.real, a.imag, b.real, b.imag) != \
+                        _polyline_distance(q, line[s:s + 2]):
+                    return False
+    except Exception:  # noqa: BLE001 - any surprise means: use numpy
+        return False
+    return True
+
+
+#: the segments of the sheet in one block of the search (:func:`_cell`)
+_BLOCK = 8
+#: the search's margin, relative and in m, above the rounding of its bounds (a segment is measured
+#: whenever its box is nearer than the nearest distance found so far plus this)
+_MARGIN_REL, _MARGIN_M = 1e-9, 1e-9
+
+
+def _cell(lm: Landmarks, k):
+    """The one-point path's data of the cell between stations k and k + 1: both stations' landmark points
+    as float lists (y0, z0, y1, z1; tips, kinks, then the sheet), the box (y_lo, y_hi, z_lo, z_hi) of each
+    sheet segment's four end points at the two stations (which holds the segment anywhere between them,
+    each interpolated point lying on the segment between its stations), and blocks of :data:`_BLOCK`
+    segments with their boxes (the segments' boxes' union) and index ranges."""
+    c = lm._cells.get(k)
+    if c is not None:
+        return c
+    p0, p1 = lm._packed[k], lm._packed[k + 1]
+    y0, z0, y1, z1 = p0.real.tolist(), p0.imag.tolist(), p1.real.tolist(), p1.imag.tolist()
+    ys = np.stack((p0.real[4:-1], p0.real[5:], p1.real[4:-1], p1.real[5:]))
+    zs = np.stack((p0.imag[4:-1], p0.imag[5:], p1.imag[4:-1], p1.imag[5:]))
+    boxes = list(zip(ys.min(0).tolist(), ys.max(0).tolist(), zs.min(0).tolist(), zs.max(0).tolist()))
+    blocks = []
+    for lo in range(0, len(boxes), _BLOCK):
+        part = boxes[lo:lo + _BLOCK]
+        blocks.append((min(b[0] for b in part), max(b[1] for b in part), min(b[2] for b in part),
+                       max(b[3] for b in part), lo, lo + len(part)))
+    n = len(y0) - 4
+    halves = {}
+    for side, idx in ((1.0, range(4 + n // 2, 4 + n)), (-1.0, range(3 + n - n // 2, 3, -1))):
+        idx = list(idx)
+        halves[side] = (idx, _increasing_prefix([y0[i] for i in idx], [y1[i] for i in idx], side))
+    c = (y0, z0, y1, z1, boxes, blocks, halves)
+    lm._cells[k] = c
+    return c
+
+
+def _increasing_prefix(ya, yb, side):
+    """How many points from the centre outward of a half of the sheet (y at the two stations ``ya``, ``yb``)
+    have |y| strictly increasing at every x between the stations, as the points are interpolated on floats:
+    every point after the first on the ``side`` (+1 starboard, -1 port) at both stations and each step
+    outward larger at both by far more than the interpolation's rounding (then its |y| is a positive
+    weighted mean of two positive steps)."""
+    tol = 1e-9 * (1.0 + max(abs(v) for v in ya + yb))
+    pa, pb = abs(ya[0]), abs(yb[0])
+    first = max(pa, pb)  # |y| of the first point may change sign between the stations
+    m = 1
+    for a, b in zip(ya[1:], yb[1:]):
+        a, b = side * a, side * b
+        if m == 1 and min(a, b) - first <= tol or m > 1 and min(a - pa, b - pb) <= tol:
+            break
+        m += 1
+        pa, pb = a, b
+    return m
+
+
+class _StepMemory:
+    """What :func:`distances_point`'s last search found: its cell k, the CG (y, z) it searched at, the
+    segments it estimated, a distance every other segment's box kept from that CG (gap_m), the nearest
+    segment, and per half of the sheet (starboard, port) the first point the height's bisection found
+    (any answer is checked before it is used: a stale one costs a search, never a number)."""
+
+    __slots__ = ("k", "y", "z", "candidates", "gap_m", "best", "first")
+
+    def __init__(self):
+        self.k, self.y, self.z, self.candidates, self.gap_m, self.best, self.first = -1, 0.0, 0.0, [], 0.0, 0, [-1, -1]
 
 
 def distances_point(lm: Landmarks, x_m, y_m, z_m):
@@ -298,7 +456,121 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
     nearer half of the sheet, the polyline of the crossings from the centre line vortex outward
     (the study's rule); height_above_sheet_m: z_sheet(y) - z, positive above the sheet (z down),
     on the CG's side. All in the plane x = x_m, the landmarks interpolated there.
+
+    On floats (a step's path; :func:`_distances_point_numpy` gives the same numbers, which the
+    tests check): the CG's x cell's points are kept (:func:`_cell`), only the tips, the kinks and
+    the sheet points the height walks over are interpolated, and the sheet distance measures
+    only the segments whose box is nearer than the nearest distance found, starting from the
+    last step's nearest segment.
     """
+    x, y, z = float(x_m), float(y_m), float(z_m)
+    if not (_FLOATS_MATCH_NUMPY and math.isfinite(x + y + z)):
+        return _distances_point_numpy(lm, x_m, y_m, z_m)
+    k, w = _station(lm._x_list, x)
+    y0, z0, y1, z1, boxes, blocks, halves = lm._cells.get(k) or _cell(lm, k)
+    u = 1.0 - w
+    q = complex(y, z)
+    d_tip = min(abs(q - complex(u * y0[0] + w * y1[0], u * z0[0] + w * z1[0])),
+                abs(q - complex(u * y0[1] + w * y1[1], u * z0[1] + w * z1[1])))
+    d_kink = (min(abs(q - complex(u * y0[2] + w * y1[2], u * z0[2] + w * z1[2])),
+                  abs(q - complex(u * y0[3] + w * y1[3], u * z0[3] + w * z1[3])))
+              if lm.has_kink else NO_KINK_DISTANCE_M)
+    n = len(y0) - 4
+    skip = n // 2 - 1 if n % 2 == 0 else -1
+    # the sheet: the segments the last search in this cell estimated, if every other segment's box was
+    # then so far that the CG's move since cannot have brought one within reach; else a search: each
+    # segment whose box is nearer than the least estimate so far (plus a margin far above the
+    # estimate's rounding) estimated, from the last nearest. Then the segments whose estimate is
+    # within the margin of the least measured exactly, their least kept.
+    last = lm._last
+    estimates = []
+    least = math.inf
+    if last.k == k:
+        for s in last.candidates:
+            i = 4 + s
+            e = _segment_distance_rounded(y, z, u * y0[i] + w * y1[i], u * z0[i] + w * z1[i],
+                                          u * y0[i + 1] + w * y1[i + 1], u * z0[i + 1] + w * z1[i + 1])
+            estimates.append((e, s))
+            if e < least:
+                least = e
+        bound = least * (1.0 + _MARGIN_REL) + _MARGIN_M
+        if not last.gap_m - abs(complex(y - last.y, z - last.z)) > bound * (1.0 + _MARGIN_REL) + _MARGIN_M:
+            estimates = None
+    else:
+        estimates = None
+    if estimates is None:
+        best = last.best if 0 <= last.best < n - 1 and last.best != skip else (1 if skip == 0 else 0)
+        i = 4 + best
+        least = _segment_distance_rounded(y, z, u * y0[i] + w * y1[i], u * z0[i] + w * z1[i],
+                                          u * y0[i + 1] + w * y1[i + 1], u * z0[i + 1] + w * z1[i + 1])
+        estimates = [(least, best)]
+        bound = least * (1.0 + _MARGIN_REL) + _MARGIN_M
+        bound2 = bound * bound
+        gap2 = math.inf  # the least squared box distance of the segments not estimated
+        for y_lo, y_hi, z_lo, z_hi, lo, hi in blocks:
+            dy = y_lo - y if y < y_lo else (y - y_hi if y > y_hi else 0.0)
+            dz = z_lo - z if z < z_lo else (z - z_hi if z > z_hi else 0.0)
+            d2 = dy * dy + dz * dz
+            if d2 >= bound2:
+                if d2 < gap2:
+                    gap2 = d2
+                continue
+            for s in range(lo, hi):
+                if s == best or s == skip:
+                    continue
+                y_lo, y_hi, z_lo, z_hi = boxes[s]
+                dy = y_lo - y if y < y_lo else (y - y_hi if y > y_hi else 0.0)
+                dz = z_lo - z if z < z_lo else (z - z_hi if z > z_hi else 0.0)
+                d2 = dy * dy + dz * dz
+                if d2 >= bound2:
+                    if d2 < gap2:
+                        gap2 = d2
+                    continue
+                i = 4 + s
+                e = _segment_distance_rounded(y, z, u * y0[i] + w * y1[i], u * z0[i] + w * z1[i],
+                                              u * y0[i + 1] + w * y1[i + 1], u * z0[i + 1] + w * z1[i + 1])
+                estimates.append((e, s))
+                if e < least:
+                    least = e
+                    bound = least * (1.0 + _MARGIN_REL) + _MARGIN_M
+                    bound2 = bound * bound
+        last.k, last.y, last.z = k, y, z
+        last.candidates = [s for _, s in estimates]
+        last.gap_m = math.sqrt(gap2) * (1.0 - _MARGIN_REL) - _MARGIN_M
+    d_sheet = math.inf
+    for e, s in estimates:
+        if e <= bound:
+            i = 4 + s
+            d = _segment_distance(y, z, u * y0[i] + w * y1[i], u * z0[i] + w * z1[i],
+                                  u * y0[i + 1] + w * y1[i + 1], u * z0[i + 1] + w * z1[i + 1])
+            if d < d_sheet:
+                d_sheet, last.best = d, s
+    # the half on the CG's side, from the centre outward: over its prefix where |y| surely increases, the
+    # first point with |y| >= the CG's found by bisection, and the walk started at the point before it
+    # (where the whole walk would be by then), so that only the points it reads are interpolated
+    side = 0 if y_m >= 0.0 else 1
+    idx, m = halves[1.0 - 2.0 * side]
+    py = abs(y_m)
+    lo = last.first[side]  # the last step's answer, if it still is one
+    if not (0 <= lo <= m and (lo == m or py <= abs(u * y0[idx[lo]] + w * y1[idx[lo]]))
+            and (lo == 0 or py > abs(u * y0[idx[lo - 1]] + w * y1[idx[lo - 1]]))):
+        lo, hi = 0, m
+        while lo < hi:
+            mid = (lo + hi) // 2
+            i = idx[mid]
+            if py <= abs(u * y0[i] + w * y1[i]):
+                hi = mid
+            else:
+                lo = mid + 1
+        last.first[side] = lo
+    start = max(lo - 1, 0) if lo < m else m - 1
+    height = _sheet_height(py, z_m, (complex(u * y0[i] + w * y1[i], u * z0[i] + w * z1[i]) for i in idx[start:]))
+    return d_tip, d_kink, d_sheet, height
+
+
+def _distances_point_numpy(lm: Landmarks, x_m, y_m, z_m):
+    """:func:`distances_point` in numpy on the whole record (where the float path cannot promise numpy's
+    numbers: a machine whose numpy rounds otherwise, or a non-finite position)."""
     p = lm._at_packed(x_m)
     q = complex(y_m, z_m)
     t0, t1, k0, k1 = p[:4].tolist()
@@ -312,6 +584,10 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
     half = sheet[n // 2:] if y_m >= 0.0 else sheet[n - n // 2 - 1::-1]
     height = _sheet_height(abs(y_m), z_m, half.tolist())
     return d_tip, d_kink, d_sheet, height
+
+
+#: :func:`_segment_distance` gives numpy's numbers on this machine (checked once, at import)
+_FLOATS_MATCH_NUMPY = _floats_match_numpy()
 
 
 def distances(lm: Landmarks, positions_T_m):
@@ -329,15 +605,20 @@ def region_sizes_spans(rule, x_spans):
     xs = rule["x_spans"]
     if not (xs[0] <= x_spans <= xs[-1]):
         return None
+    tip, kink, sheet = rule["tip_radius_spans"], rule["kink_radius_spans"], rule["sheet_half_thickness_spans"]
     if len(xs) == 1:
-        return tuple(rule[key][0] for key in ("tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans"))
+        return tip[0], kink[0], sheet[0]
     k, w = _station(xs, x_spans)
-    return tuple((1.0 - w) * rule[key][k] + w * rule[key][k + 1]
-                 for key in ("tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans"))
+    u = 1.0 - w
+    return u * tip[k] + w * tip[k + 1], u * kink[k] + w * kink[k + 1], u * sheet[k] + w * sheet[k + 1]
 
 
-def untrusted_reason(rule, lm: Landmarks, x_m, dist, b_receiver_m, in_table=True):
-    """None where the region rule (docs/accuracy.md) trusts the single point, else why not (a short phrase).
+_LANDMARK_NAMES = ("a tip-vortex centre", "the kink's line vortex", "the vortex sheet")
+
+
+def untrusted_cause(rule, lm: Landmarks, x_m, dist, b_receiver_m, in_table=True):
+    """None where the region rule (docs/accuracy.md) trusts the single point, else why not as a tuple
+    (:func:`untrusted_reason` is its phrase; a step needs only whether it is None, the phrase when it logs).
 
     Not trusted: outside the table's grid, outside the measured x range, for a span ratio
     b_receiver / b_tanker above the measured limit, or with the CG within the tip radius of a
@@ -346,24 +627,45 @@ def untrusted_reason(rule, lm: Landmarks, x_m, dist, b_receiver_m, in_table=True
     between the measured planes of ``rule``). The comparisons are strict, as the study's classify.
     """
     if not in_table:
-        return "off the table's grid"
+        return ("grid",)
     ratio = b_receiver_m / lm.span_m
     if not ratio <= rule["span_ratio_limit"]:
-        return f"span ratio b_receiver / b_tanker {ratio:.3g} above the measured limit {rule['span_ratio_limit']:.3g}"
+        return ("ratio", ratio)
     x_spans = -x_m / lm.span_m
     sizes = region_sizes_spans(rule, x_spans)
     if sizes is None:
-        return (f"{x_spans:.3g} tanker spans behind, outside the measured {rule['x_spans'][0]:g} to "
-                f"{rule['x_spans'][-1]:g} spans")
-    for d, size, what in zip(dist[:3], sizes, ("a tip-vortex centre", "the kink's line vortex", "the vortex sheet")):
-        if d < size * b_receiver_m:
-            return f"{d:.3g} m from {what}, within {size:.3g} b_receiver = {size * b_receiver_m:.3g} m"
+        return ("x", x_spans)
+    for j in range(3):
+        if dist[j] < sizes[j] * b_receiver_m:
+            return ("near", j, dist[j], sizes[j], b_receiver_m)
     return None
 
 
+def untrusted_text(rule, cause):
+    """The phrase of an :func:`untrusted_cause` (not None)."""
+    kind = cause[0]
+    if kind == "grid":
+        return "off the table's grid"
+    if kind == "ratio":
+        return (f"span ratio b_receiver / b_tanker {cause[1]:.3g} above the measured limit "
+                f"{rule['span_ratio_limit']:.3g}")
+    if kind == "x":
+        return (f"{cause[1]:.3g} tanker spans behind, outside the measured {rule['x_spans'][0]:g} to "
+                f"{rule['x_spans'][-1]:g} spans")
+    _, j, d, size, b_receiver_m = cause
+    return f"{d:.3g} m from {_LANDMARK_NAMES[j]}, within {size:.3g} b_receiver = {size * b_receiver_m:.3g} m"
+
+
+def untrusted_reason(rule, lm: Landmarks, x_m, dist, b_receiver_m, in_table=True):
+    """None where the region rule (docs/accuracy.md) trusts the single point, else why not (a short phrase):
+    :func:`untrusted_cause`, in words."""
+    cause = untrusted_cause(rule, lm, x_m, dist, b_receiver_m, in_table)
+    return None if cause is None else untrusted_text(rule, cause)
+
+
 def trusted_point(rule, lm: Landmarks, x_m, dist, b_receiver_m, in_table=True) -> bool:
-    """True where :func:`untrusted_reason` finds nothing: the single point is expected to meet the 0.001 criterion."""
-    return untrusted_reason(rule, lm, x_m, dist, b_receiver_m, in_table) is None
+    """True where :func:`untrusted_cause` finds nothing: the single point is expected to meet the 0.001 criterion."""
+    return untrusted_cause(rule, lm, x_m, dist, b_receiver_m, in_table) is None
 
 
 def read_landmarks(path, table) -> Landmarks:

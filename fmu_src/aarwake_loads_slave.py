@@ -20,7 +20,10 @@ Behaviour (docs/fmu.md), the single-point FMU's contract:
 - a non-finite input or output makes doStep return Discard with a logged reason, the outputs
   keeping their last finite values; no Python exception escapes from a step;
 - a lattice point outside the grid is clamped to the grid's box, ``in_table`` is false, and one
-  warning is logged per excursion.
+  warning is logged per excursion;
+- the CG's distances to the wake's landmarks (``distance_tip_m`` ... ``height_above_sheet_m``), the
+  single-point FMU's outputs computed by the same ``aarwake/runtime/landmarks.py``; 0, with a warning
+  at initialization, for a table without a marched wake.
 """
 
 from __future__ import annotations
@@ -38,8 +41,10 @@ from pythonfmu.enums import Fmi2Status
 RUNTIME_DIR = "aarwake_fmu_runtime"
 TABLE_FILE = "wake_table.npz"
 RECEIVER_FILE = "receiver_lattice.npz"
+#: the embedded table's landmarks, computed at the build (as the single-point FMU's)
+LANDMARKS_FILE = "wake_landmarks.npz"
 _MODEL = "AARWakeLoads"
-_MODULES = ("table", "loads", "variables", "slave_support")
+_MODULES = ("table", "loads", "variables", "slave_support", "landmarks")
 
 
 def load_runtime(resources):
@@ -83,7 +88,7 @@ class AARWakeLoads(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         try:
-            self._table_module, self._loads, variables, support = load_runtime(self.resources)
+            self._table_module, self._loads, variables, support, self._landmarks_module = load_runtime(self.resources)
         except Exception as exc:
             raise _InstantiationError(f"{_MODEL} '{self.instance_name}': instantiation failed: {exc}; the FMU "
                                       "itself is damaged: rebuild it with 'python build_fmu.py --receiver FILE'") from exc
@@ -112,8 +117,17 @@ class AARWakeLoads(Fmi2Slave):
         support.register_declared(self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability),
                                   variables, declared, starts)
         vr = self._vr
+        landmark_outputs = variables.LANDMARK_OUTPUTS
+        lm0 = vr[landmark_outputs[0]]
+        if (self._n_out != len(self._loads.LOADS_OUTPUTS)
+                or [vr[n] for n in landmark_outputs] != list(range(lm0, lm0 + len(landmark_outputs)))
+                or variables.names(declared, "output", "Real") != self._loads.LOADS_OUTPUTS + landmark_outputs):
+            raise support.FmuInitializationError(f"{_MODEL}: the declared variables are not inputs, then the "
+                                                 "loads' Real outputs, and the landmark outputs in one block")
+        self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
         self._vr_V, self._vr_rho = vr["V_tanker"], vr["rho"]
         self._table = None
+        self._landmarks = None
         self._lookup = None
         self._was_inside = True
         self._receiver_path = str(receiver_path)
@@ -127,7 +141,7 @@ class AARWakeLoads(Fmi2Slave):
 
     def get_real(self, vrs):
         if vrs == self._output_vrs:
-            return self._real[self._n_in:self._n_in + self._n_out]
+            return self._real[self._n_in:self._n_in + self._n_out] + self._real[self._lm_slice]
         return super().get_real(vrs)
 
     # ------------------------------------------------------------------ FMI calls
@@ -175,6 +189,14 @@ class AARWakeLoads(Fmi2Slave):
                      f"{self._table.V_ref_mps:g} m/s; the lattice keeps the table's Mach number {mach:g}",
                      Fmi2Status.warning)
         self._lookup = self._loads.VelocityLookup(self._table)
+        try:
+            self._landmarks, missing = self._support.table_landmarks_for(
+                self._landmarks_module, self._table, None if self.table else Path(self.resources) / LANDMARKS_FILE)
+        except Exception as exc:
+            return f"cannot read the wake landmarks: {type(exc).__name__}: {exc}"
+        if missing is not None:
+            self.log(f"{_MODEL} '{self.instance_name}' at initialization: {missing}; the table has no wake "
+                     "landmarks, so the distance outputs are 0", Fmi2Status.warning)
         problem = self._evaluate(None)
         if problem is not None:
             return f"{problem} (the initial inputs and outputs must be finite)"
@@ -207,6 +229,9 @@ class AARWakeLoads(Fmi2Slave):
         if not math.isfinite(sum(outputs)):
             return f"non-finite outputs {outputs}"
         real[n_in:n_in + self._n_out] = outputs
+        lm = self._landmarks
+        real[self._lm_slice] = ((0.0, 0.0, 0.0, 0.0) if lm is None
+                                else self._landmarks_module.distances_point(lm, x, y, z))
         self.in_table = inside
         if not inside and self._was_inside:
             (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m

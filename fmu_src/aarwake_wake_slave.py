@@ -274,19 +274,14 @@ class AARWake(Fmi2Slave):
         """The landmarks of the table in use: the build's record for the embedded table, the table's own
         keys, or computed from its segments (numpy, seconds); a table without a marched wake has none
         (a warning; single_point_trusted is then false and the distances 0). None, or what is wrong."""
-        lm_module = self._landmarks_module
         try:
-            embedded_record = Path(self.resources) / LANDMARKS_FILE
-            if not self.table and embedded_record.is_file():
-                self._landmarks = lm_module.read_landmarks(embedded_record, self._table)
-            else:
-                self._landmarks = lm_module.landmarks_of(self._table)
-        except lm_module.LandmarkError as exc:
-            self._landmarks = None
-            self.log(f"AARWake '{self.instance_name}' at initialization: {exc}; the table has no wake landmarks, "
-                     "so single_point_trusted is false everywhere and the distance outputs are 0", Fmi2Status.warning)
+            self._landmarks, missing = self._support.table_landmarks_for(
+                self._landmarks_module, self._table, None if self.table else Path(self.resources) / LANDMARKS_FILE)
         except Exception as exc:
             return f"cannot read the wake landmarks: {type(exc).__name__}: {exc}"
+        if missing is not None:
+            self.log(f"AARWake '{self.instance_name}' at initialization: {missing}; the table has no wake landmarks, "
+                     "so single_point_trusted is false everywhere and the distance outputs are 0", Fmi2Status.warning)
         return None
 
     def _fail_initialization(self, problem):

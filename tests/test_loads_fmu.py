@@ -30,6 +30,7 @@ from aarwake.receiver.trim import ExactWake, NoWake, TableWake
 from aarwake.runtime.loads import LOADS_OUTPUTS, VelocityLookup, wake_increments
 from aarwake.runtime.table import WakeTable, load_table
 from aarwake.shipped import aircraft_path, default_receiver_path, default_table_path
+from aarwake.tanker.landmarks import table_landmarks
 from aarwake.tanker.tablegen import min_distance_to_segments
 
 fmpy = pytest.importorskip("fmpy")
@@ -318,7 +319,7 @@ def test_model_description_is_valid_and_complete(fmus, shipped):
         assert seen == [(v.name, v.causality, v.unit if v.type == "Real" else v.type) for v in LOADS_VARIABLES]
         assert all(v.description for v in md.modelVariables)
         for v in md.modelVariables:
-            if v.name.startswith("d"):
+            if v.name in LOADS_OUTPUTS:  # the increments (not the distances, which are the single point's)
                 assert "do not also apply the single-point wake" in v.description
         starts = {v.name: v.start for v in md.modelVariables}
         assert float(starts["rho"]) == shipped.meta["rho_kgpm3"] and float(starts["V_tanker"]) == shipped.V_ref_mps
@@ -383,6 +384,36 @@ def test_partly_outside_the_grid_gives_finite_outputs_and_in_table_false(fmus, s
     s.slave.doStep(0.0, STEP_S)
     assert s.outputs()[1]
     s.close()
+
+
+def test_the_distances_are_the_single_point_fmus_at_the_same_positions(fmus, shipped):
+    """The loads FMU reports the CG's landmark distances, the single-point FMU's outputs of the same names,
+    at every step of a path through both halves of the wake, its sheet, a tip and beyond the grid."""
+    names = declared.LANDMARK_OUTPUTS
+    single = {v.name: v for v in declared.SINGLE_POINT_VARIABLES}
+    assert [v for v in LOADS_VARIABLES if v.name in names] == [single[n] for n in names]
+    assert [v.name for v in LOADS_VARIABLES[-len(names):]] == list(names)  # appended: the others' vrs stay
+    tip, _, sheet = table_landmarks(shipped).at(-44.55)
+    positions = ([(-44.55, float(tip[1, 0]), float(tip[1, 1])), (-44.55, *map(float, sheet[40])),
+                  (-44.55, -float(tip[1, 0]) + 0.3, 2.0), (-44.55, shipped.bounds_m[1][1] + 5.0, 3.0)]
+                 + [(x, y, z) for x, y, z in zip(np.linspace(-30.0, -120.0, 12), np.linspace(-25.0, 25.0, 12),
+                                                  np.linspace(-2.0, 6.0, 12))])
+    loads = Slave(fmus["tornado"], "loads").start([*positions[0], 0.0, 0.05, 0.0])
+    sp = Slave(fmus["single_point"], "sp").start([*positions[0], 0.0, 0.05, 0.0])
+    seen = []
+    for k, position in enumerate(positions):
+        if k:
+            for s in (loads, sp):
+                s.set([*position, 0.0, 0.05, 0.0])
+                s.slave.doStep((k - 1) * STEP_S, STEP_S)
+        a, b = loads.outputs()[0], sp.outputs()[0]
+        assert [a[n] for n in names] == [b[n] for n in names], position
+        seen.append([a[n] for n in names])
+    seen = np.array(seen)
+    assert seen[0, 0] < 1e-9 and seen[1, 2] < 1e-9 and np.all(seen[:, :3] >= 0.0)  # on the tip, on the sheet
+    assert np.ptp(seen, axis=0).min() > 1.0  # the path moves through the wake: the distances change
+    for s in (loads, sp):
+        s.close()
 
 
 FATAL_CASE = """

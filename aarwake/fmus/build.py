@@ -39,7 +39,8 @@ from ..errors import FmuBuildError
 
 __all__ = [
     "MODEL_NAME", "VARIABLES", "INPUT_NAMES", "OUTPUT_NAMES", "UNITS", "FmuBuildError", "runtime_modules",
-    "default_fmu_path", "slave_source_path", "build_fmu", "package_fmu", "complete_model_description",
+    "default_fmu_path", "slave_source_path", "build_fmu", "embed_landmarks", "package_fmu",
+    "complete_model_description",
 ]
 
 #: model name and model identifier (the FMU's binary is named after it)
@@ -100,16 +101,7 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         embedded_table = work / TABLE_FILE
         shutil.copy2(table_path, embedded_table)
         project_files = [runtime_copy, embedded_table, work / "aarwake_fmu_build.json"]
-        # the table's landmarks, computed here through the compiled kernel so that the FMU reads them
-        # instead of summing the segments in numpy at initialization (a table without a marched wake has none)
-        from ..runtime.landmarks import LandmarkError, landmark_arrays
-        from ..tanker.landmarks import table_landmarks
-
-        try:
-            write_npz_atomically(work / LANDMARKS_FILE, landmark_arrays(table_landmarks(loaded)))
-            project_files.append(work / LANDMARKS_FILE)
-        except LandmarkError:
-            pass
+        project_files += embed_landmarks(loaded, work)
         (work / "aarwake_fmu_build.json").write_text(json.dumps({
             "aarwake_version": __version__, "table_source": str(table_path.resolve()),
             "table_meta": loaded.meta, "grid_shape": list(loaded.shape), "bounds_m": loaded.bounds_m,
@@ -127,6 +119,21 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         if problem is not None:
             print(f"warning: the embedded table {table_path}: {problem}", file=sys.stderr)
     return output_path
+
+
+def embed_landmarks(loaded, work) -> list:
+    """Write the table's landmarks into ``work`` as :data:`LANDMARKS_FILE` and return [that file], or [] for a
+    table without a marched wake (which has none). Computed here through the compiled kernel so that the FMU
+    reads them instead of summing the segments in numpy at initialization; every aarwake FMU with the
+    distance outputs embeds them so."""
+    from ..runtime.landmarks import LandmarkError, landmark_arrays
+    from ..tanker.landmarks import table_landmarks
+
+    try:
+        write_npz_atomically(Path(work) / LANDMARKS_FILE, landmark_arrays(table_landmarks(loaded)))
+    except LandmarkError:
+        return []
+    return [Path(work) / LANDMARKS_FILE]
 
 
 def package_fmu(work, slave_module, model_name, project_files, variables, meta, output_path) -> None:

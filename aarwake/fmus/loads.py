@@ -7,9 +7,10 @@
    ``rho_kgpm3``): the lattice's Prandtl-Glauert factor is the table's Mach number;
 2. the receiver file is read and its lattice precomputed (:mod:`aarwake.receiver.loads_model`)
    into ``resources/receiver_lattice.npz``; a bad file fails here, naming it;
-3. the runtime folder (every ``.py`` of :mod:`aarwake.runtime`) and the table are embedded as
-   for the single-point FMU, and pythonfmu builds the FMU from ``fmu_src/aarwake_loads_slave.py``
-   (:func:`aarwake.fmus.build.package_fmu`, shared with the single-point FMU's build).
+3. the runtime folder (every ``.py`` of :mod:`aarwake.runtime`), the table and its landmarks (for the
+   distance outputs) are embedded as for the single-point FMU, and pythonfmu builds the FMU from
+   ``fmu_src/aarwake_loads_slave.py`` (:func:`aarwake.fmus.build.embed_landmarks` and
+   :func:`aarwake.fmus.build.package_fmu`, shared with the single-point FMU's build).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from .. import __version__
 from ..runtime import variables as declared
 from ..runtime.table import load_table
 from ..shipped import default_table_path
-from .build import RUNTIME_DIR, TABLE_FILE, FmuBuildError, package_fmu, runtime_modules
+from .build import RUNTIME_DIR, TABLE_FILE, FmuBuildError, embed_landmarks, package_fmu, runtime_modules
 
 __all__ = ["LOADS_MODEL_NAME", "LOADS_VARIABLES", "RECEIVER_FILE", "default_loads_fmu_path", "build_loads_fmu"]
 
@@ -79,8 +80,8 @@ def build_loads_fmu(receiver_path, table_path=None, output_path=None, *, quiet=T
             "table_meta": loaded.meta, "grid_shape": list(loaded.shape), "bounds_m": loaded.bounds_m,
         }, indent=2, sort_keys=True, default=str))
         package_fmu(work, LOADS_SLAVE_MODULE, LOADS_MODEL_NAME,
-                    [runtime_copy, embedded_table, work / RECEIVER_FILE, info], LOADS_VARIABLES, loaded.meta,
-                    output_path)
+                    [runtime_copy, embedded_table, work / RECEIVER_FILE, info] + embed_landmarks(loaded, work),
+                    LOADS_VARIABLES, loaded.meta, output_path)
     if not quiet:
         print(f"wrote {output_path}: receiver {receiver_meta['name']} ({receiver_meta['panels']} panels, "
               f"{receiver_meta['points']} sample points) in {table_path} (Mach {receiver_meta['mach']:g})")

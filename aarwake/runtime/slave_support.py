@@ -13,7 +13,8 @@ import it from their own private copy.
 - :func:`step_size_problem`, :func:`nonfinite_inputs`: the step's input checks (a bad step is
   Discard with a logged reason, never an exception);
 - :func:`guard_python_host_exit`: keeps pythonfmu 0.7.0's binary from corrupting a Python
-  host's heap at exit.
+  host's heap at exit;
+- :func:`table_landmarks_for`: the landmarks of the table in use, for the distance outputs.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["FmuInitializationError", "register_declared", "fail_initialization", "step_size_problem",
+__all__ = ["FmuInitializationError", "register_declared", "table_landmarks_for", "fail_initialization", "step_size_problem",
            "nonfinite_inputs", "guard_python_host_exit"]
 
 _KEEP_ALIVE_AFTER_FATAL = []
@@ -122,6 +123,23 @@ def register_declared(slave, pythonfmu_classes, variables_module, declared, star
                                                     var.name if var.causality == "parameter" else None)))
     slave._input_vrs = list(range(n_in))
     slave._output_vrs = output_vrs
+
+
+def table_landmarks_for(landmarks_module, table, record_path=None):
+    """The landmarks of the table in use, for the distance outputs: (landmarks, None), or (None, why) for a
+    table without a marched wake (a LandmarkError: then the distances are 0); other errors raise.
+
+    ``landmarks_module`` is the FMU's embedded :mod:`.landmarks` (handed in: this module imports no
+    numpy); ``record_path``, for the embedded table, is the record the build computed, read if
+    present; else the table's own keys, or for an older table the record computed from its
+    segments (numpy, seconds).
+    """
+    try:
+        if record_path is not None and Path(record_path).is_file():
+            return landmarks_module.read_landmarks(record_path, table), None
+        return landmarks_module.landmarks_of(table), None
+    except landmarks_module.LandmarkError as exc:
+        return None, str(exc)
 
 
 def _getter(real, index):

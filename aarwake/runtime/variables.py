@@ -137,7 +137,7 @@ def _increment(name, unit, text):
 
 
 #: the receiver-loads FMU (docs/conventions.md's contract), in value-reference order: inputs, Real
-#: outputs, then the rest (the slave's step reads and writes them as two slices)
+#: outputs, the rest, then the landmark distances (the slave's step reads and writes them as slices)
 _SINGLE_POINT_BY_NAME = {v.name: v for v in SINGLE_POINT_VARIABLES}
 LOADS_VARIABLES = SINGLE_POINT_VARIABLES[:6] + (
     _real("p", "input", "rad/s", "receiver body roll rate (receiver axes)", 0.0),
@@ -166,7 +166,9 @@ LOADS_VARIABLES = SINGLE_POINT_VARIABLES[:6] + (
              "air density, kg/m3, of the dynamic pressure 0.5 rho V_tanker^2 and the loads; unset = the density "
              "in the meta of the table in use", start_from="density"),
     _SINGLE_POINT_BY_NAME["table"],
-)
+    # the CG's distances to the wake's landmarks, the single-point FMU's variables (issue 12), after the
+    # contract's variables so that their value references stay
+) + tuple(_SINGLE_POINT_BY_NAME[name] for name in LANDMARK_OUTPUTS)
 
 _MODELS = {SINGLE_POINT_MODEL: SINGLE_POINT_VARIABLES, LOADS_MODEL: LOADS_VARIABLES}
 

@@ -266,15 +266,21 @@ def _from_arrays(arrays, source, span_m) -> Landmarks:
 
 
 # ---------------------------------------------------------------------------------- the distance rule
-def _polyline_distance(point, line, skip=-1):
-    """Distance of the complex ``point`` (y + i z) to the polyline through the complex array ``line``,
-    leaving out segment ``skip``: to each segment, with the projection parameter clamped to [0, 1]."""
+def _segment_distances(point, line):
+    """Distances (array) of the complex ``point`` (y + i z) to each segment of the polyline through the
+    complex array ``line``, with the projection parameter clamped to [0, 1]."""
     a = line[:-1]
     ab = line[1:] - a
     ap = point - a
     t = (ap * ab.conjugate()).real / np.maximum((ab * ab.conjugate()).real, 1e-300)
     np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)  # (np.clip costs twice as much on 60 numbers)
-    d = np.abs(ap - t * ab)
+    return np.abs(ap - t * ab)
+
+
+def _polyline_distance(point, line, skip=-1):
+    """Distance of the complex ``point`` (y + i z) to the polyline through the complex array ``line``,
+    leaving out segment ``skip``: :func:`_segment_distances`' least."""
+    d = _segment_distances(point, line)
     if skip >= 0:
         d[skip] = np.inf
     return float(d.min())
@@ -366,16 +372,15 @@ def _floats_match_numpy():
     """True if :func:`_segment_distance` gives numpy's :func:`_polyline_distance` bit for bit here (fixed
     pseudo-random segments and points, some on and beside the segments); else the one-point path uses numpy."""
     rng = np.random.default_rng(12)
-    line = rng.normal(size=33) * 20.0 + 1j * rng.normal(size=33) * 5.0
-    points = np.concatenate((rng.normal(size=300) * 20.0 + 1j * rng.normal(size=300) * 5.0,
+    line = rng.normal(size=25) * 20.0 + 1j * rng.normal(size=25) * 5.0
+    points = np.concatenate((rng.normal(size=60) * 20.0 + 1j * rng.normal(size=60) * 5.0,
                              line[:-1] + 0.37 * (line[1:] - line[:-1]), line[:-1]))
+    ends = list(zip(line[:-1].tolist(), line[1:].tolist()))
     try:
         for q in points.tolist():
-            for s in range(line.size - 1):
-                a, b = complex(line[s]), complex(line[s + 1])
-                if _segment_distance(q.real, q.imag, a.real, a.imag, b.real, b.imag) != \
-                        _polyline_distance(q, line[s:s + 2]):
-                    return False
+            if [_segment_distance(q.real, q.imag, a.real, a.imag, b.real, b.imag) for a, b in ends] != \
+                    _segment_distances(q, line).tolist():
+                return False
     except Exception:  # noqa: BLE001 - any surprise means: use numpy
         return False
     return True

@@ -508,6 +508,10 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
         i = 4 + best
         least = _segment_distance_rounded(y, z, u * y0[i] + w * y1[i], u * z0[i] + w * z1[i],
                                           u * y0[i + 1] + w * y1[i + 1], u * z0[i + 1] + w * z1[i + 1])
+        y_lo, y_hi, z_lo, z_hi = boxes[best]
+        dy = y_lo - y if y < y_lo else (y - y_hi if y > y_hi else 0.0)
+        dz = z_lo - z if z < z_lo else (z - z_hi if z > z_hi else 0.0)
+        box2 = {best: dy * dy + dz * dz}  # the squared box distance of each segment estimated
         estimates = [(least, best)]
         bound = least * (1.0 + _MARGIN_REL) + _MARGIN_M
         bound2 = bound * bound
@@ -535,12 +539,20 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
                 e = _segment_distance_rounded(y, z, u * y0[i] + w * y1[i], u * z0[i] + w * z1[i],
                                               u * y0[i + 1] + w * y1[i + 1], u * z0[i + 1] + w * z1[i + 1])
                 estimates.append((e, s))
+                box2[s] = d2
                 if e < least:
                     least = e
                     bound = least * (1.0 + _MARGIN_REL) + _MARGIN_M
                     bound2 = bound * bound
+        # the next steps estimate only the segments whose box is within the final bound; the others
+        # estimated on the way (before the bound had tightened) join the gap
         last.k, last.y, last.z = k, y, z
-        last.candidates = [s for _, s in estimates]
+        last.candidates = []
+        for s, d2 in box2.items():
+            if d2 < bound2:
+                last.candidates.append(s)
+            elif d2 < gap2:
+                gap2 = d2
         last.gap_m = math.sqrt(gap2) * (1.0 - _MARGIN_REL) - _MARGIN_M
     d_sheet = math.inf
     for e, s in estimates:

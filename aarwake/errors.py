@@ -11,8 +11,20 @@ from __future__ import annotations
 from .runtime.errors import AarwakeError
 from .runtime.table import WakeTableError
 
-__all__ = ["AarwakeError", "WakeTableError", "GeometryError", "TankerError", "LatticeTooLargeError",
-           "ReceiverError", "TrimError", "StudyError", "PlotError", "FmuBuildError", "FlyError", "UsageError"]
+__all__ = [
+    "AarwakeError",
+    "WakeTableError",
+    "GeometryError",
+    "TankerError",
+    "LatticeTooLargeError",
+    "ReceiverError",
+    "TrimError",
+    "StudyError",
+    "PlotError",
+    "FmuBuildError",
+    "FlyError",
+    "UsageError",
+]
 
 
 class GeometryError(AarwakeError):

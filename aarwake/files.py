@@ -17,8 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_output", "write_npz_atomically", "save_table", "refuse_existing", "is_build_output",
-           "BUILD_DIR"]
+__all__ = ["atomic_output", "write_npz_atomically", "save_table", "refuse_existing", "is_build_output", "BUILD_DIR"]
 
 #: the folder (relative to the current directory) whose files are build outputs, replaced freely
 BUILD_DIR = "build"
@@ -86,6 +85,7 @@ def atomic_output(path, overwrite=True):
             pass
         raise
 
+
 def _place_new(tmp, path):
     """Move ``tmp`` to ``path`` only if ``path`` does not exist (UsageError if it does)."""
     from .errors import UsageError
@@ -93,13 +93,15 @@ def _place_new(tmp, path):
     try:
         os.link(tmp, path)
     except FileExistsError:
-        raise UsageError(f"{path} appeared while this command ran; it is left as it was (give --force to "
-                         "replace it)") from None
+        raise UsageError(
+            f"{path} appeared while this command ran; it is left as it was (give --force to replace it)"
+        ) from None
     except OSError:
         # a file system without hard links: the check made before the work is all there is
         if Path(path).exists():
-            raise UsageError(f"{path} appeared while this command ran; it is left as it was (give --force to "
-                             "replace it)") from None
+            raise UsageError(
+                f"{path} appeared while this command ran; it is left as it was (give --force to replace it)"
+            ) from None
         os.replace(tmp, path)
         return
     os.unlink(tmp)
@@ -110,14 +112,19 @@ def write_npz_atomically(path, arrays: dict, overwrite=True):
     with atomic_output(path, overwrite=overwrite) as fh:
         np.savez_compressed(fh, **arrays)
 
+
 def save_table(table, path, overwrite=True) -> Path:
     """Write a :class:`~aarwake.runtime.table.WakeTable` to ``path`` (.npz) atomically, in the file
     contract's keys (docs/table_format.md) and its ``extra`` keys, and return the path."""
     path = Path(path)
     arrays = dict(
-        x=np.asarray(table.x_m, float), y=np.asarray(table.y_m, float), z=np.asarray(table.z_m, float),
-        vel=np.asarray(table.vel), grad=np.asarray(table.grad),
-        segments=np.asarray(table.segments_m, float), gamma=np.asarray(table.gamma_m, float),
+        x=np.asarray(table.x_m, float),
+        y=np.asarray(table.y_m, float),
+        z=np.asarray(table.z_m, float),
+        vel=np.asarray(table.vel),
+        grad=np.asarray(table.grad),
+        segments=np.asarray(table.segments_m, float),
+        gamma=np.asarray(table.gamma_m, float),
         meta=np.array(json.dumps(table.meta, sort_keys=True)),
     )
     arrays.update({k: np.asarray(v) for k, v in getattr(table, "extra", {}).items() if k not in arrays})

@@ -81,8 +81,9 @@ def _pair_velocity(xi, yi, zi, ax, ay, az, bx, by, bz, gamma, d2):
     # _TINY keeps a point exactly on an end point finite (there c = 0 anyway)
     r1sq = r1x * r1x + r1y * r1y + r1z * r1z + _TINY
     r2sq = r2x * r2x + r2y * r2y + r2z * r2z + _TINY
-    return _pair_from_distances(bx - ax, by - ay, bz - az, r1x, r1y, r1z, r1sq, math.sqrt(r1sq),
-                                r2x, r2y, r2z, r2sq, math.sqrt(r2sq), gamma, d2)
+    return _pair_from_distances(
+        bx - ax, by - ay, bz - az, r1x, r1y, r1z, r1sq, math.sqrt(r1sq), r2x, r2y, r2z, r2sq, math.sqrt(r2sq), gamma, d2
+    )
 
 
 @njit(parallel=True, fastmath=_FASTMATH, cache=True)
@@ -208,8 +209,8 @@ def segment_velocity_gradient(px, py, pz, ax, ay, az, bx, by, bz, gamma, delta):
             sv += f * cy
             sw += f * cz
             # grad s
-            a1 = (r0x * t1x + r0y * t1y + r0z * t1z)
-            a2 = (r0x * t2x + r0y * t2y + r0z * t2z)
+            a1 = r0x * t1x + r0y * t1y + r0z * t1z
+            a2 = r0x * t2x + r0y * t2y + r0z * t2z
             gsx = (r0x - a1 * t1x) * inv1 - (r0x - a2 * t2x) * inv2
             gsy = (r0y - a1 * t1y) * inv1 - (r0y - a2 * t2y) * inv2
             gsz = (r0z - a1 * t1z) * inv1 - (r0z - a2 * t2z) * inv2
@@ -299,8 +300,9 @@ def row_segment_velocity(px, py, pz, nx, ny, nz, n_f, gamma, delta):
                 r2z = zi - nz[base + f]
                 r2sq = r2x * r2x + r2y * r2y + r2z * r2z + _TINY
                 n2 = math.sqrt(r2sq)
-                du, dv, dw = _pair_from_distances(r1x - r2x, r1y - r2y, r1z - r2z, r1x, r1y, r1z, r1sq, n1,
-                                                  r2x, r2y, r2z, r2sq, n2, gamma[f], d2)
+                du, dv, dw = _pair_from_distances(
+                    r1x - r2x, r1y - r2y, r1z - r2z, r1x, r1y, r1z, r1sq, n1, r2x, r2y, r2z, r2sq, n2, gamma[f], d2
+                )
                 su += du
                 sv += dv
                 sw += dw
@@ -374,8 +376,9 @@ def induced_velocity(points, segments, gamma, delta=0.0, rows=None):
     rest = np.concatenate((s[:first], s[end:]), axis=0)
     cols, g_rest = _split(points, rest, np.concatenate((g[:first], g[end:])))
     u, v, w = segment_velocity(*cols, g_rest, float(delta))
-    ur, vr, wr = row_segment_velocity(*cols[:3], *(np.ascontiguousarray(nodes[:, k]) for k in range(3)), n_f, g_f,
-                                      float(delta))
+    ur, vr, wr = row_segment_velocity(
+        *cols[:3], *(np.ascontiguousarray(nodes[:, k]) for k in range(3)), n_f, g_f, float(delta)
+    )
     return np.stack((u + ur, v + vr, w + wr), axis=1)
 
 

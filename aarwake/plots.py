@@ -43,9 +43,22 @@ from .shipped import default_table_path
 from .tanker.layout import line_vortices, row_layout
 from .errors import PlotError  # noqa: E402
 
-__all__ = ["WAKE_PLOTS", "load_or_default", "spanwise_downwash", "wake_crossings", "plot_spanwise_downwash",
-           "plot_wake_cross_sections", "plot_tip_vortex_rollup", "plot_oyz_contours", "draw_oyz_contour", "plot_axes_drawing", "plot_wake", "plot_study",
-           "span_loading", "plot_span_loading"]
+__all__ = [
+    "WAKE_PLOTS",
+    "load_or_default",
+    "spanwise_downwash",
+    "wake_crossings",
+    "plot_spanwise_downwash",
+    "plot_wake_cross_sections",
+    "plot_tip_vortex_rollup",
+    "plot_oyz_contours",
+    "draw_oyz_contour",
+    "plot_axes_drawing",
+    "plot_wake",
+    "plot_study",
+    "span_loading",
+    "plot_span_loading",
+]
 
 #: name -> (function, file name) of the plots that need only a table
 WAKE_PLOTS = {}
@@ -88,8 +101,9 @@ def _direct(table: WakeTable, points_T_m):
     from .kernel import induced_velocity  # lazy: numba is only needed for this reference curve
 
     delta = float(table.meta.get("delta_m", 0.01 * table.span_m))
-    return induced_velocity(points_T_m, table.segments_m, table.gamma_m * table.V_ref_mps, delta,
-                            rows=row_layout(table))
+    return induced_velocity(
+        points_T_m, table.segments_m, table.gamma_m * table.V_ref_mps, delta, rows=row_layout(table)
+    )
 
 
 # ---------------------------------------------------------------------------------- Fig. 1
@@ -120,9 +134,11 @@ def _station_in_grid(table, x_spans):
     b = table.span_m
     x = x_spans * b
     if not x_lo <= x <= x_hi:
-        raise PlotError(f"the station {-x_spans:g} spans behind the apex (x = {x:.1f} m) is outside the table's "
-                         f"grid, which runs from {-x_hi / b:.2f} to {-x_lo / b:.2f} spans behind the apex (x from "
-                         f"{x_lo:.1f} to {x_hi:.1f} m); choose a station inside it (on the command line: --x-spans)")
+        raise PlotError(
+            f"the station {-x_spans:g} spans behind the apex (x = {x:.1f} m) is outside the table's "
+            f"grid, which runs from {-x_hi / b:.2f} to {-x_lo / b:.2f} spans behind the apex (x from "
+            f"{x_lo:.1f} to {x_hi:.1f} m); choose a station inside it (on the command line: --x-spans)"
+        )
     return x
 
 
@@ -140,10 +156,10 @@ def plot_spanwise_downwash(table=None, path="fig1_spanwise_downwash.png", x_span
     fig, ax = plt.subplots(figsize=(8.5, 5.0), constrained_layout=True)
     every = max(1, data["y_m"].size // 60)
     for k, z in enumerate(data["z_m"]):
-        line, = ax.plot(data["y_m"], data["w_direct_mps"][k], lw=1.6,
-                        label=f"z = {z:.1f} m ({z / b:+.2f} b) below apex")
-        ax.plot(data["y_m"][::every], data["w_table_mps"][k][::every], "o", ms=3, color=line.get_color(),
-                mfc="none")
+        (line,) = ax.plot(
+            data["y_m"], data["w_direct_mps"][k], lw=1.6, label=f"z = {z:.1f} m ({z / b:+.2f} b) below apex"
+        )
+        ax.plot(data["y_m"][::every], data["w_table_mps"][k][::every], "o", ms=3, color=line.get_color(), mfc="none")
     ax.axhline(0.0, color="0.5", lw=0.8)
     for s in (-0.5 * b, 0.5 * b):
         ax.axvline(s, color="0.6", lw=0.8, ls=":")
@@ -220,8 +236,15 @@ def plot_wake_cross_sections(table=None, path="wake_cross_sections.png", station
         raise PlotError("none of the stations crosses the table's segments; choose stations inside the wake")
     ncol = min(3, len(data))
     nrow = math.ceil(len(data) / ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.3 * nrow + 0.6), sharex=True, sharey=True,
-                             squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(
+        nrow,
+        ncol,
+        figsize=(4.2 * ncol, 3.3 * nrow + 0.6),
+        sharex=True,
+        sharey=True,
+        squeeze=False,
+        constrained_layout=True,
+    )
     z_all = np.concatenate([d[2] for d in data])
     pad = max(0.02 * b, 0.1 * (z_all.max() - z_all.min()))
     for ax, (s, y, z, g) in zip(axes.flat, data):
@@ -234,7 +257,7 @@ def plot_wake_cross_sections(table=None, path="wake_cross_sections.png", station
                 ax.plot(sign * c[0] / b, c[1], "x", color="tab:red", ms=8, mew=2)
         ax.set_title(f"x = {-s * b:.1f} m ({s:g} spans behind)", fontsize=9)
         ax.grid(True, alpha=0.3)
-    for ax in axes.flat[len(data):]:
+    for ax in axes.flat[len(data) :]:
         ax.set_visible(False)
     axes[0, 0].set_ylim(z_all.max() + pad, z_all.min() - pad)  # z down: "down" is down
     for ax in axes[-1]:
@@ -244,12 +267,15 @@ def plot_wake_cross_sections(table=None, path="wake_cross_sections.png", station
     axes.flat[0].plot([], [], ".-", color="tab:blue", label="line vortices (sheet)")
     axes.flat[0].plot([], [], "x", color="tab:red", label="centroid of each side's circulation")
     axes.flat[0].legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"Wake cross-sections behind the tanker (vertical scale exaggerated)\n{_condition(table)}",
-                 fontsize=10)
+    fig.suptitle(
+        f"Wake cross-sections behind the tanker (vertical scale exaggerated)\n{_condition(table)}", fontsize=10
+    )
     return _save(fig, path)
 
 
-def plot_tip_vortex_rollup(table=None, path="tip_vortex_rollup.png", stations_spans=None, half_width_spans=0.08) -> Path:
+def plot_tip_vortex_rollup(
+    table=None, path="tip_vortex_rollup.png", stations_spans=None, half_width_spans=0.08
+) -> Path:
     """The starboard tip of the sheet at the same stations, true to scale: the tip vortex rolling up.
 
     Each panel is a square of half-width ``half_width_spans`` spans (equal scales) centred on
@@ -267,8 +293,7 @@ def plot_tip_vortex_rollup(table=None, path="tip_vortex_rollup.png", stations_sp
     h = half_width_spans * b
     ncol = min(3, len(data))
     nrow = math.ceil(len(data) / ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.0 * ncol, 4.0 * nrow + 0.6), squeeze=False,
-                             constrained_layout=True)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.0 * ncol, 4.0 * nrow + 0.6), squeeze=False, constrained_layout=True)
     for ax, (s, y, z, g) in zip(axes.flat, data):
         tip = int(np.argmax(np.where(y > 0, g, -np.inf)))
         cy, cz = y[tip], z[tip]
@@ -283,12 +308,13 @@ def plot_tip_vortex_rollup(table=None, path="tip_vortex_rollup.png", stations_sp
         ax.set_xlabel("y (m, starboard)")
         ax.set_ylabel("z (m, down)")
         ax.grid(True, alpha=0.3)
-    for ax in axes.flat[len(data):]:
+    for ax in axes.flat[len(data) :]:
         ax.set_visible(False)
     fig.colorbar(sc, ax=axes, label="line-vortex strength (m^2/s, right-hand about -x)", shrink=0.8)
     axes.flat[0].legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"Roll-up of the starboard tip vortex, true to scale ({2 * h:.1f} m squares)\n{_condition(table)}",
-                 fontsize=10)
+    fig.suptitle(
+        f"Roll-up of the starboard tip vortex, true to scale ({2 * h:.1f} m squares)\n{_condition(table)}", fontsize=10
+    )
     return _save(fig, path)
 
 
@@ -318,8 +344,7 @@ def draw_oyz_contour(fig, ax, table, x_m, component=2, n_y=241, n_z=161):
     name = {2: "downwash W_w (m/s, positive down)", 1: "sidewash V_w (m/s, positive to starboard)"}[component]
     cy, cz, cg = wake_crossings(table, x_m)
     levels = _symmetric_levels(values)
-    cs = ax.contourf(Y, Z, np.clip(values, levels[0], levels[-1]), levels=levels, cmap="RdBu_r",
-                     extend="both")
+    cs = ax.contourf(Y, Z, np.clip(values, levels[0], levels[-1]), levels=levels, cmap="RdBu_r", extend="both")
     ax.contour(Y, Z, values, levels=[0.0], colors="k", linewidths=0.6)
     fig.colorbar(cs, ax=ax, label=name.split(" (")[0] + " (m/s)")
     if cy.size:
@@ -341,8 +366,11 @@ def plot_oyz_contours(table=None, path="oyz_contours.png", x_spans=-1.0, n_y=241
     for ax, comp in ((axes[0], 2), (axes[1], 1)):
         draw_oyz_contour(fig, ax, table, x, comp, n_y, n_z)
     axes[1].set_xlabel("y (m, starboard positive); dotted: tanker wing tips")
-    fig.suptitle(f"Wake velocity in the Oyz plane at x = {x:.1f} m ({x_spans:g} spans), seen from behind\n"
-                 f"{_condition(table)}; colour scale clipped at the 99th percentile", fontsize=10)
+    fig.suptitle(
+        f"Wake velocity in the Oyz plane at x = {x:.1f} m ({x_spans:g} spans), seen from behind\n"
+        f"{_condition(table)}; colour scale clipped at the 99th percentile",
+        fontsize=10,
+    )
     return _save(fig, path)
 
 
@@ -365,9 +393,15 @@ def span_loading(solution):
     CL = float(solution.coefficients["CL"])
     wing = next((s for s in t.aircraft.surfaces if s.kind == "wing"), t.aircraft.surfaces[0])
     breaks = sorted({abs(float(sec.le_m[1])) for sec in wing.sections[1:-1]})
-    return {"eta": eta, "ccl_over_cmean": ccl, "gamma_over_Vb": gamma / (V * b), "width_eta": 2.0 * width / b,
-            "elliptic": 4.0 * CL / math.pi * np.sqrt(np.clip(1.0 - eta * eta, 0.0, None)),
-            "breaks_eta": [2.0 * yb / b for yb in breaks], "CL": CL}
+    return {
+        "eta": eta,
+        "ccl_over_cmean": ccl,
+        "gamma_over_Vb": gamma / (V * b),
+        "width_eta": 2.0 * width / b,
+        "elliptic": 4.0 * CL / math.pi * np.sqrt(np.clip(1.0 - eta * eta, 0.0, None)),
+        "breaks_eta": [2.0 * yb / b for yb in breaks],
+        "CL": CL,
+    }
 
 
 def plot_span_loading(tanker=None, path="span_loading.png") -> Path:
@@ -391,16 +425,31 @@ def plot_span_loading(tanker=None, path="span_loading.png") -> Path:
     fig, ax = plt.subplots(figsize=(8.5, 5.0), constrained_layout=True)
     # each strip's value drawn across the strip (the strips tile the span, port to starboard)
     edges = np.concatenate(([data["eta"][0] - 0.5 * data["width_eta"][0]], data["eta"] + 0.5 * data["width_eta"]))
-    ax.stairs(data["ccl_over_cmean"], edges, color="tab:blue", lw=1.4,
-              label=f"lattice, {data['eta'].size} strips (Prandtl-Glauert at M = {t.flight.mach:g})")
+    ax.stairs(
+        data["ccl_over_cmean"],
+        edges,
+        color="tab:blue",
+        lw=1.4,
+        label=f"lattice, {data['eta'].size} strips (Prandtl-Glauert at M = {t.flight.mach:g})",
+    )
     ax.plot(data["eta"], data["ccl_over_cmean"], ".", color="tab:blue", ms=3)
     fine = np.linspace(-1.0, 1.0, 401)
-    ax.plot(fine, 4.0 * data["CL"] / math.pi * np.sqrt(1.0 - fine * fine), "--", color="0.45",
-            label="elliptic loading of the same CL")
+    ax.plot(
+        fine,
+        4.0 * data["CL"] / math.pi * np.sqrt(1.0 - fine * fine),
+        "--",
+        color="0.45",
+        label="elliptic loading of the same CL",
+    )
     for e in data["breaks_eta"]:
         for sign in (-1, 1):
-            ax.axvline(sign * e, color="tab:red", lw=1.0, ls="-.",
-                       label=f"section break (trailing-edge kink), 2y/b = +-{e:.3f}" if sign == 1 else None)
+            ax.axvline(
+                sign * e,
+                color="tab:red",
+                lw=1.0,
+                ls="-.",
+                label=f"section break (trailing-edge kink), 2y/b = +-{e:.3f}" if sign == 1 else None,
+            )
     ax.set_xlim(-1.02, 1.02)
     ax.set_ylim(0.0, None)
     ax.set_xlabel("2y/b (starboard positive)")
@@ -410,18 +459,33 @@ def plot_span_loading(tanker=None, path="span_loading.png") -> Path:
     ax.secondary_yaxis("right", functions=(lambda v: v * k, lambda g: g / k)).set_ylabel("Gamma / (V b)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="lower center")
-    ax.set_title(f"Span loading of the {t.aircraft.name}\nM = {t.flight.mach:g}, CL = {data['CL']:.3f}, "
-                 f"alpha = {math.degrees(sol.alpha_rad):.3f} deg, b = {b:g} m, c_mean = {c_mean:.3f} m", fontsize=10)
+    ax.set_title(
+        f"Span loading of the {t.aircraft.name}\nM = {t.flight.mach:g}, CL = {data['CL']:.3f}, "
+        f"alpha = {math.degrees(sol.alpha_rad):.3f} deg, b = {b:g} m, c_mean = {c_mean:.3f} m",
+        fontsize=10,
+    )
     return _save(fig, path)
 
 
 # ---------------------------------------------------------------------------------- axes drawing
 def _arrow(ax, origin, vec, label, color, offset=(0.0, 0.0)):
     ox, oy = origin
-    ax.annotate("", xy=(ox + vec[0], oy + vec[1]), xytext=(ox, oy),
-                arrowprops=dict(arrowstyle="-|>", color=color, lw=1.8, mutation_scale=14))
-    ax.text(ox + 1.12 * vec[0] + offset[0], oy + 1.12 * vec[1] + offset[1], label, color=color, fontsize=10,
-            ha="center", va="center", fontweight="bold")
+    ax.annotate(
+        "",
+        xy=(ox + vec[0], oy + vec[1]),
+        xytext=(ox, oy),
+        arrowprops=dict(arrowstyle="-|>", color=color, lw=1.8, mutation_scale=14),
+    )
+    ax.text(
+        ox + 1.12 * vec[0] + offset[0],
+        oy + 1.12 * vec[1] + offset[1],
+        label,
+        color=color,
+        fontsize=10,
+        ha="center",
+        va="center",
+        fontweight="bold",
+    )
 
 
 def _out_of_page(ax, origin, label, color, into=True, size=1.0):
@@ -514,15 +578,26 @@ def plot_axes_drawing(path="axes_and_signs.png", tanker=None, receiver=None) -> 
     _arrow(ax, (0, xr), (L * R[1, 1], L * R[1, 0]), "y_R", blue, (0, -2.5))
     ax.plot([0, 0], [xr, xr + 1.15 * L], color=blue, ls=":", lw=1)
     ax.text(-1.0, xr + 1.25 * L, "psi > 0: nose to starboard", color=blue, fontsize=9, ha="right")
-    ax.annotate("", xy=(-0.45 * b, -0.95 * b), xytext=(-0.45 * b, -0.45 * b),
-                arrowprops=dict(arrowstyle="-|>", color=green, lw=1.5))
+    ax.annotate(
+        "",
+        xy=(-0.45 * b, -0.95 * b),
+        xytext=(-0.45 * b, -0.45 * b),
+        arrowprops=dict(arrowstyle="-|>", color=green, lw=1.5),
+    )
     ax.text(-0.43 * b, -0.7 * b, "air streams\nalong -x_T\nat V_T", color=green, fontsize=9, ha="left")
-    ax.text(0.0, xr - 0.22 * b, "receiver CG at x = -b\n(one span behind the apex)", color=blue,
-            fontsize=9, ha="center")
-    ax.annotate("tanker wing apex:\norigin of T", xy=(0.5, 0.5), xytext=(0.22 * b, 0.22 * b), fontsize=9,
-                arrowprops=dict(arrowstyle="->", color="0.3"))
-    _view(ax, "Top view (from above)", "y_T (m, starboard)", "x_T (m, forward)", (-0.6 * b, 0.6 * b),
-          (-1.35 * b, 0.4 * b))
+    ax.text(
+        0.0, xr - 0.22 * b, "receiver CG at x = -b\n(one span behind the apex)", color=blue, fontsize=9, ha="center"
+    )
+    ax.annotate(
+        "tanker wing apex:\norigin of T",
+        xy=(0.5, 0.5),
+        xytext=(0.22 * b, 0.22 * b),
+        fontsize=9,
+        arrowprops=dict(arrowstyle="->", color="0.3"),
+    )
+    _view(
+        ax, "Top view (from above)", "y_T (m, starboard)", "x_T (m, forward)", (-0.6 * b, 0.6 * b), (-1.35 * b, 0.4 * b)
+    )
 
     # side view from starboard: x forward to the right, z down (axis inverted), y out of the page
     ax = side
@@ -530,8 +605,13 @@ def plot_axes_drawing(path="axes_and_signs.png", tanker=None, receiver=None) -> 
     R = dcm_receiver_from_tanker(0.0, theta, 0.0)
     ax.plot([-10.0, 0.0], [0.0, 0.0], color="0.4", lw=5, solid_capstyle="round")
     chord = 6.0
-    ax.plot([xr - 0.6 * chord * R[0, 0], xr + 0.4 * chord * R[0, 0]],
-            [zr - 0.6 * chord * R[0, 2], zr + 0.4 * chord * R[0, 2]], color=blue, lw=5, solid_capstyle="round")
+    ax.plot(
+        [xr - 0.6 * chord * R[0, 0], xr + 0.4 * chord * R[0, 0]],
+        [zr - 0.6 * chord * R[0, 2], zr + 0.4 * chord * R[0, 2]],
+        color=blue,
+        lw=5,
+        solid_capstyle="round",
+    )
     _arrow(ax, (0, 0), (L, 0), "x_T", "k", (0, 2.0))
     _arrow(ax, (0, 0), (0, L), "z_T", "k", (3.0, 0))
     _out_of_page(ax, (-8, -5), "y_T: starboard, out of the page", "k", into=False)
@@ -542,8 +622,14 @@ def plot_axes_drawing(path="axes_and_signs.png", tanker=None, receiver=None) -> 
     _arrow(ax, (-0.55 * b, -0.05 * b), (0, 0.15 * b), "", red)
     ax.text(-0.53 * b, 0.03 * b, "W_w > 0:\ndownwash", color=red, fontsize=9, ha="left", va="center")
     ax.text(xr, zr + 0.12 * b, "receiver below the apex: z > 0", color=blue, fontsize=9, ha="center")
-    _view(ax, "Side view (from starboard)", "x_T (m, forward)", "z_T (m, down)", (-1.35 * b, 0.45 * b),
-          (0.42 * b, -0.2 * b))
+    _view(
+        ax,
+        "Side view (from starboard)",
+        "x_T (m, forward)",
+        "z_T (m, down)",
+        (-1.35 * b, 0.45 * b),
+        (0.42 * b, -0.2 * b),
+    )
 
     # rear view (looking forward): y starboard to the right, z down (inverted), x into the page
     ax = rear
@@ -553,8 +639,13 @@ def plot_axes_drawing(path="axes_and_signs.png", tanker=None, receiver=None) -> 
     ax.plot([-0.5 * b, 0, 0.5 * b], [-dz_tip, 0, -dz_tip], color="0.4", lw=5, solid_capstyle="round")
     half = 0.5 * br
     yc = 0.25 * b  # drawn off the centre line so that its axes stay clear of the tanker's
-    ax.plot([yc - half * R[1, 1], yc + half * R[1, 1]], [zr - half * R[1, 2], zr + half * R[1, 2]], color=blue,
-            lw=5, solid_capstyle="round")
+    ax.plot(
+        [yc - half * R[1, 1], yc + half * R[1, 1]],
+        [zr - half * R[1, 2], zr + half * R[1, 2]],
+        color=blue,
+        lw=5,
+        solid_capstyle="round",
+    )
     _arrow(ax, (0, 0), (L, 0), "y_T", "k", (0, -2.0))
     _arrow(ax, (0, 0), (0, L), "z_T", "k", (3.0, 0))
     _out_of_page(ax, (-8, -5), "x_T: forward, into the page", "k", into=True)
@@ -565,24 +656,39 @@ def plot_axes_drawing(path="axes_and_signs.png", tanker=None, receiver=None) -> 
     # P1w = dW_w/dy > 0: downwash growing to starboard, the flow an aircraft rolling to starboard feels
     ys = np.linspace(-0.45 * b, -0.15 * b, 4)
     for k, yy in enumerate(ys):
-        ax.annotate("", xy=(yy, 0.12 * b + (k + 1) * 0.025 * b), xytext=(yy, 0.12 * b),
-                    arrowprops=dict(arrowstyle="-|>", color=red, lw=1.3))
+        ax.annotate(
+            "",
+            xy=(yy, 0.12 * b + (k + 1) * 0.025 * b),
+            xytext=(yy, 0.12 * b),
+            arrowprops=dict(arrowstyle="-|>", color=red, lw=1.3),
+        )
     ax.text(-0.3 * b, 0.07 * b, "P1w = dW_w/dy > 0", color=red, fontsize=9, ha="center")
-    _view(ax, "Rear view (from behind, looking forward)", "y_T (m, starboard)", "z_T (m, down)",
-          (-0.6 * b, 0.6 * b), (0.42 * b, -0.2 * b))
-    fig.suptitle("aarwake axes. Black: tanker axes T, origin at the wing apex, x along the flight path. "
-                 "Blue: receiver body axes R at its CG.\nEuler angles psi (yaw), theta (pitch), phi (bank), "
-                 "applied in that order (attitudes exaggerated).", fontsize=12)
+    _view(
+        ax,
+        "Rear view (from behind, looking forward)",
+        "y_T (m, starboard)",
+        "z_T (m, down)",
+        (-0.6 * b, 0.6 * b),
+        (0.42 * b, -0.2 * b),
+    )
+    fig.suptitle(
+        "aarwake axes. Black: tanker axes T, origin at the wing apex, x along the flight path. "
+        "Blue: receiver body axes R at its CG.\nEuler angles psi (yaw), theta (pitch), phi (bank), "
+        "applied in that order (attitudes exaggerated).",
+        fontsize=12,
+    )
     return _save(fig, path)
 
 
 # ---------------------------------------------------------------------------------- all of them
-WAKE_PLOTS.update({
-    "fig1": (plot_spanwise_downwash, "fig1_spanwise_downwash.png"),
-    "sections": (plot_wake_cross_sections, "wake_cross_sections.png"),
-    "tip": (plot_tip_vortex_rollup, "tip_vortex_rollup.png"),
-    "oyz": (plot_oyz_contours, "oyz_contours.png"),
-})
+WAKE_PLOTS.update(
+    {
+        "fig1": (plot_spanwise_downwash, "fig1_spanwise_downwash.png"),
+        "sections": (plot_wake_cross_sections, "wake_cross_sections.png"),
+        "tip": (plot_tip_vortex_rollup, "tip_vortex_rollup.png"),
+        "oyz": (plot_oyz_contours, "oyz_contours.png"),
+    }
+)
 
 
 def plot_wake(table=None, out_dir=".", which=None, x_spans=-1.0):

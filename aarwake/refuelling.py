@@ -16,8 +16,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["Station", "Receiver", "STATIONS", "RECEIVERS", "HOSE_ANGLE_DEG", "PRE_CONTACT_BEHIND_M", "drogue_T_m",
-           "positions", "trust_at_positions"]
+__all__ = [
+    "Station",
+    "Receiver",
+    "STATIONS",
+    "RECEIVERS",
+    "HOSE_ANGLE_DEG",
+    "PRE_CONTACT_BEHIND_M",
+    "drogue_T_m",
+    "positions",
+    "trust_at_positions",
+]
 
 
 @dataclass(frozen=True)
@@ -47,24 +56,42 @@ HOSE_ANGLE_DEG = 10.0
 PRE_CONTACT_BEHIND_M = 3.0
 
 STATIONS = (
-    Station("HDU (centreline)", (-14.0, 0.0, 2.5), 24.4,
-            "centreline hose of the K3s and the K4 (published: FlightGlobal 2012, the C1Ks have wing-pod hoses "
-            "only); a hose drum unit in the rear fuselage, its exit 14 m aft of the apex and 2.5 m below it, "
-            "and the 24.4 m (80 ft) hose: estimates"),
-    Station("port pod", (-11.0, -14.5, 1.8), 15.2,
-            "Mk 32 wing pod under the outboard section of each wing (published: 'a refuelling pod under the "
-            "outboard section of each wing'); spanwise 14.5 m (65 % of the semispan), 11 m aft of the apex, "
-            "1.8 m below it and the 15.2 m (50 ft) hose: estimates"),
+    Station(
+        "HDU (centreline)",
+        (-14.0, 0.0, 2.5),
+        24.4,
+        "centreline hose of the K3s and the K4 (published: FlightGlobal 2012, the C1Ks have wing-pod hoses "
+        "only); a hose drum unit in the rear fuselage, its exit 14 m aft of the apex and 2.5 m below it, "
+        "and the 24.4 m (80 ft) hose: estimates",
+    ),
+    Station(
+        "port pod",
+        (-11.0, -14.5, 1.8),
+        15.2,
+        "Mk 32 wing pod under the outboard section of each wing (published: 'a refuelling pod under the "
+        "outboard section of each wing'); spanwise 14.5 m (65 % of the semispan), 11 m aft of the apex, "
+        "1.8 m below it and the 15.2 m (50 ft) hose: estimates",
+    ),
     Station("starboard pod", (-11.0, 14.5, 1.8), 15.2, "as the port pod, mirrored"),
 )
 
 RECEIVERS = (
-    Receiver("Tornado", 13.91, (9.0, 1.0, -1.0), ("HDU (centreline)", "port pod", "starboard pod"),
-             "span 13.91 m at 25 deg sweep (docs/conventions.md); the retractable probe on the starboard side of "
-             "the nose, its tip 9 m ahead of, 1 m to starboard of and 1 m above the CG: estimates"),
-    Receiver("Hercules-class", 40.4, (15.5, 1.0, -3.0), ("HDU (centreline)",),
-             "span 40.4 m (C-130, issue 12); the probe above the cockpit on the starboard side, its tip 15.5 m "
-             "ahead of, 1 m to starboard of and 3 m above the CG: estimates; behind the centreline hose only"),
+    Receiver(
+        "Tornado",
+        13.91,
+        (9.0, 1.0, -1.0),
+        ("HDU (centreline)", "port pod", "starboard pod"),
+        "span 13.91 m at 25 deg sweep (docs/conventions.md); the retractable probe on the starboard side of "
+        "the nose, its tip 9 m ahead of, 1 m to starboard of and 1 m above the CG: estimates",
+    ),
+    Receiver(
+        "Hercules-class",
+        40.4,
+        (15.5, 1.0, -3.0),
+        ("HDU (centreline)",),
+        "span 40.4 m (C-130, issue 12); the probe above the cockpit on the starboard side, its tip 15.5 m "
+        "ahead of, 1 m to starboard of and 3 m above the CG: estimates; behind the centreline hose only",
+    ),
 )
 
 
@@ -103,7 +130,8 @@ def trust_at_positions(table=None):
     rows = []
     for receiver, station, what, (x, y, z) in positions():
         if receiver in span:
-            reason = untrusted_reason(RULE, lm, x, distances_point(lm, x, y, z), span[receiver],
-                                      bool(table.contains([x, y, z])))
+            reason = untrusted_reason(
+                RULE, lm, x, distances_point(lm, x, y, z), span[receiver], bool(table.contains([x, y, z]))
+            )
             rows.append((receiver, station, what, reason or "trusted"))
     return rows

@@ -40,11 +40,15 @@ def check_keys(table, known, where, error, what="field"):
     key = unknown[0]
     if what == "table" and not isinstance(table[key], (dict, list)):
         # a field written above the first [table] header belongs to no table
-        raise error(f"{where}: field '{key}' stands outside any table (above the first [table] header); move it "
-                    f"into its table, one of: {', '.join(known)}")
+        raise error(
+            f"{where}: field '{key}' stands outside any table (above the first [table] header); move it "
+            f"into its table, one of: {', '.join(known)}"
+        )
     near = closest(key, known)
     hint = f"did you mean '{near}'? " if near is not None else ""
     others = f" (also unknown: {', '.join(repr(k) for k in unknown[1:])})" if len(unknown) > 1 else ""
     label = f"[{key}]" if what == "table" else f"'{key}'"
-    raise error(f"{where}: unknown {what} {label}{others}; {hint}known {what}s: {', '.join(known)}; "
-                "a setting that is not known would be ignored, so it is refused: correct or remove it")
+    raise error(
+        f"{where}: unknown {what} {label}{others}; {hint}known {what}s: {', '.join(known)}; "
+        "a setting that is not known would be ignored, so it is refused: correct or remove it"
+    )

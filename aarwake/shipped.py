@@ -12,8 +12,17 @@ from __future__ import annotations
 from importlib.resources import files
 from pathlib import Path
 
-__all__ = ["DEFAULT_TABLE_NAME", "WIDE_TABLE_NAME", "default_table_path", "wide_table_path", "aircraft_path", "default_tanker_path",
-           "default_receiver_path", "fmu_source_path", "shipped_file"]
+__all__ = [
+    "DEFAULT_TABLE_NAME",
+    "WIDE_TABLE_NAME",
+    "default_table_path",
+    "wide_table_path",
+    "aircraft_path",
+    "default_tanker_path",
+    "default_receiver_path",
+    "fmu_source_path",
+    "shipped_file",
+]
 
 #: file name of the shipped VC10 table inside ``wake_tables/``
 DEFAULT_TABLE_NAME = "vc10_m0544_cl0335.npz"

@@ -22,8 +22,12 @@ def trusted_grid(table, lm, rule, x_m, b_receiver_m, n_y=121, n_z=81):
     """(Y, Z, trusted) over the table's y-z box at x = ``x_m``: the FMU's single_point_trusted at each node."""
     (_, _), (y_lo, y_hi), (z_lo, z_hi) = table.bounds_m
     Y, Z = np.meshgrid(np.linspace(y_lo, y_hi, n_y), np.linspace(z_lo, z_hi, n_z), indexing="xy")
-    ok = np.array([untrusted_reason(rule, lm, x_m, distances_point(lm, x_m, y, z), b_receiver_m) is None
-                   for y, z in zip(Y.ravel().tolist(), Z.ravel().tolist())]).reshape(Y.shape)
+    ok = np.array(
+        [
+            untrusted_reason(rule, lm, x_m, distances_point(lm, x_m, y, z), b_receiver_m) is None
+            for y, z in zip(Y.ravel().tolist(), Z.ravel().tolist())
+        ]
+    ).reshape(Y.shape)
     return Y, Z, ok
 
 
@@ -51,8 +55,9 @@ def _panel(ax, fig, table, lm, rule, x_m, b_receiver_m, title):
     ax.set_title(title, fontsize=9)
 
 
-def plot_trust_region(table=None, path="trust_region.png", x_spans=-1.0, b_receiver_m=13.91, lm=None,
-                      rule=None) -> Path:
+def plot_trust_region(
+    table=None, path="trust_region.png", x_spans=-1.0, b_receiver_m=13.91, lm=None, rule=None
+) -> Path:
     """Where the FMU trusts the single point (receiver span ``b_receiver_m``) at x = ``x_spans`` tanker spans."""
     from .runtime.trust_regions import RULE
     from .tanker.landmarks import table_landmarks
@@ -61,9 +66,17 @@ def plot_trust_region(table=None, path="trust_region.png", x_spans=-1.0, b_recei
     lm = table_landmarks(table) if lm is None else lm
     x = float(x_spans) * table.span_m
     fig, ax = plt.subplots(figsize=(9.0, 5.0), constrained_layout=True)
-    _panel(ax, fig, table, lm, RULE if rule is None else rule, x, b_receiver_m,
-           f"Single point trusted (unhatched) for a receiver of span {b_receiver_m:g} m at x = {x:.1f} m "
-           f"({x_spans:g} spans), seen from behind\n{_condition(table)}")
+    _panel(
+        ax,
+        fig,
+        table,
+        lm,
+        RULE if rule is None else rule,
+        x,
+        b_receiver_m,
+        f"Single point trusted (unhatched) for a receiver of span {b_receiver_m:g} m at x = {x:.1f} m "
+        f"({x_spans:g} spans), seen from behind\n{_condition(table)}",
+    )
     ax.legend(fontsize=7, loc="lower left")
     return _save(fig, path)
 
@@ -81,15 +94,25 @@ def plot_refuelling_positions(table=None, path="refuelling_positions.png", lm=No
     for ax, receiver in zip(np.atleast_1d(axes), RECEIVERS):
         mine = [r for r in rows if r[0] == receiver.name]
         x = next(p for _, station, what, p in mine if what == "contact" and station.startswith("HDU"))[0]
-        _panel(ax, fig, table, lm, RULE, x, receiver.span_m,
-               f"{receiver.name} (span {receiver.span_m:g} m): trust map at its centreline contact plane "
-               f"x = {x:.1f} m ({x / table.span_m:.2f} spans)")
+        _panel(
+            ax,
+            fig,
+            table,
+            lm,
+            RULE,
+            x,
+            receiver.span_m,
+            f"{receiver.name} (span {receiver.span_m:g} m): trust map at its centreline contact plane "
+            f"x = {x:.1f} m ({x / table.span_m:.2f} spans)",
+        )
         for _, _, what, (px, py, pz) in [r for r in rows if r[0] == "-"] + mine:
             marker = {"drogue": "o", "contact": "*", "pre-contact": "^"}[what]
             ax.plot(py, pz, marker, color="gold", markeredgecolor="k", ms=9)
             offset = {"drogue": (6, 4), "contact": (6, -4), "pre-contact": (6, -12)}[what]
             ax.annotate(f"{what}, x {px:.1f} m", (py, pz), textcoords="offset points", xytext=offset, fontsize=6)
         ax.legend(fontsize=7, loc="lower left")
-    fig.suptitle("VC10 refuelling positions (aarwake/refuelling.py; markers at their own x, projected)\n"
-                 f"{_condition(table)}", fontsize=9)
+    fig.suptitle(
+        f"VC10 refuelling positions (aarwake/refuelling.py; markers at their own x, projected)\n{_condition(table)}",
+        fontsize=9,
+    )
     return _save(fig, path)

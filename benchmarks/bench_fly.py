@@ -34,15 +34,18 @@ def main(argv=None):
     cases = [(a, m) for a in ("f16", "A320") for m in ("none", "single-point")]
     try:
         import aarwake.fmus.loads  # noqa: F401
+
         cases += [("f16", "loads"), ("A320", "loads")]
     except ImportError:
         print("loads: not measured, aarwake.fmus.loads (the receiver-loads FMU, issue 9) is not installed")
-    print(f"{datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} CPUs, Python {sys.version.split()[0]}; load average at start "
-          + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
+    print(
+        f"{datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, {platform.processor() or platform.machine()}, "
+        f"{os.cpu_count()} CPUs, Python {sys.version.split()[0]}; load average at start "
+        + ", ".join(f"{v:.2f}" for v in os.getloadavg())
+    )
     times = {c: [] for c in cases}
     for r in range(args.repeats):
-        for c in (cases if r % 2 == 0 else cases[::-1]):
+        for c in cases if r % 2 == 0 else cases[::-1]:
             f = fly(c[0], c[1], "station", duration_s=args.duration)
             times[c].append(f.timing_s)
     print(f"station keeping, {args.duration:g} s at 120 Hz, medians of {args.repeats}:")
@@ -50,8 +53,10 @@ def main(argv=None):
     for (a, m), ts in times.items():
         loop = statistics.median(t["loop"] for t in ts)
         setup = statistics.median(t["setup"] for t in ts)
-        print(f"{a:8} {m:13} {args.duration / loop:9.0f} {loop / (args.duration * 120) * 1e6:8.1f} {setup:9.3f} "
-              f"{args.duration / (loop + setup):10.0f}")
+        print(
+            f"{a:8} {m:13} {args.duration / loop:9.0f} {loop / (args.duration * 120) * 1e6:8.1f} {setup:9.3f} "
+            f"{args.duration / (loop + setup):10.0f}"
+        )
     print("load average at end: " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
 
 

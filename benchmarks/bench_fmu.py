@@ -84,8 +84,12 @@ class Instance:
     def start(self):
         """Instantiate and initialize a new slave; returns the seconds that took."""
         t0 = time.perf_counter()
-        slave = self._FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
-                                modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        slave = self._FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.unzipped,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
         slave.instantiate()
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
@@ -96,9 +100,12 @@ class Instance:
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--table", type=Path, default=None,
-                        help="wake table to build the FMU from (default: the shipped table, or a "
-                             "horseshoe stand-in when it is absent)")
+    parser.add_argument(
+        "--table",
+        type=Path,
+        default=None,
+        help="wake table to build the FMU from (default: the shipped table, or a horseshoe stand-in when it is absent)",
+    )
     parser.add_argument("--cycles", type=int, default=20000, help="cycles per FMU (default 20000)")
     parser.add_argument("--instances", type=int, default=10, help="instantiations timed (default 10)")
     args = parser.parse_args(argv)
@@ -182,11 +189,15 @@ def main(argv=None):
         print(f"| trivial FMU cycle, median | {med_trivial * 1e6:.1f} us | |")
         print(f"| AARWake cycle, median | {med_aar * 1e6:.1f} us | |")
         print(f"| ratio AARWake / trivial | {med_aar / med_trivial:.2f} | <= 3.0 |")
-        print(f"| the model's step alone (single_point_floats, no FMI), median | "
-              f"{statistics.median(t_model) * 1e6:.1f} us | |")
+        print(
+            f"| the model's step alone (single_point_floats, no FMI), median | "
+            f"{statistics.median(t_model) * 1e6:.1f} us | |"
+        )
         print(f"| AARWake instantiation + initialization, first in process | {init_times[0]:.3f} s | <= 0.5 s |")
-        print(f"| AARWake instantiation + initialization, median of next {len(init_times) - 1} | "
-              f"{statistics.median(init_times[1:]):.3f} s | <= 0.5 s |")
+        print(
+            f"| AARWake instantiation + initialization, median of next {len(init_times) - 1} | "
+            f"{statistics.median(init_times[1:]):.3f} s | <= 0.5 s |"
+        )
         print(f"| trivial FMU instantiation + initialization | {trivial_init:.3f} s | |")
         for slave in (aar_slave, trivial_slave):
             slave.terminate()

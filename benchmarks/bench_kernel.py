@@ -52,8 +52,10 @@ def run(n_points=4096, n_segments=18_000, repeats=7, delta=0.4455):
             funcs[name](*pts, *seg, gam, delta)
             times[name].append(time.perf_counter() - t0)
     pairs = n_points * n_segments
-    return {name: {"median_s": statistics.median(t), "pairs_per_s": pairs / statistics.median(t)}
-            for name, t in times.items()}
+    return {
+        name: {"median_s": statistics.median(t), "pairs_per_s": pairs / statistics.median(t)}
+        for name, t in times.items()
+    }
 
 
 def run_wake(n_points=4096, repeats=7, table_path=None):
@@ -69,27 +71,31 @@ def run_wake(n_points=4096, repeats=7, table_path=None):
     gamma = np.asarray(table.gamma_m, float) * table.V_ref_mps
     delta = float(table.meta["delta_m"])
     nodes, gamma_f = segment_rows(table.segments_m, gamma, first, n_rows, n_f)
-    rows = np.asarray(table.segments_m, float)[first:first + n_rows * n_f]
+    rows = np.asarray(table.segments_m, float)[first : first + n_rows * n_f]
     rng = np.random.default_rng(2)
     lo, hi = np.array([b[0] for b in table.bounds_m]), np.array([b[1] for b in table.bounds_m])
     p = lo + (hi - lo) * rng.random((n_points, 3))
     pts = [np.ascontiguousarray(p[:, k]) for k in range(3)]
     seg = [np.ascontiguousarray(rows[:, e, k]) for e in (0, 1) for k in range(3)]
-    g_seg = np.ascontiguousarray(gamma[first:first + n_rows * n_f])
+    g_seg = np.ascontiguousarray(gamma[first : first + n_rows * n_f])
     node_cols = [np.ascontiguousarray(nodes[:, k]) for k in range(3)]
-    funcs = {"velocity, general kernel": lambda: segment_velocity(*pts, *seg, g_seg, delta),
-             "velocity, row kernel": lambda: row_segment_velocity(*pts, *node_cols, n_f, gamma_f, delta)}
+    funcs = {
+        "velocity, general kernel": lambda: segment_velocity(*pts, *seg, g_seg, delta),
+        "velocity, row kernel": lambda: row_segment_velocity(*pts, *node_cols, n_f, gamma_f, delta),
+    }
     a, b = (f() for f in funcs.values())  # compile or load the cache; and the two agree
     assert max(np.abs(x - y).max() for x, y in zip(a, b)) <= 1e-12 * max(np.abs(x).max() for x in a)
     times = {k: [] for k in funcs}
     for r in range(repeats):
-        for name in (list(funcs) if r % 2 == 0 else list(funcs)[::-1]):
+        for name in list(funcs) if r % 2 == 0 else list(funcs)[::-1]:
             t0 = time.perf_counter()
             funcs[name]()
             times[name].append(time.perf_counter() - t0)
     pairs = n_points * rows.shape[0]
-    return rows.shape[0], {name: {"median_s": statistics.median(t), "pairs_per_s": pairs / statistics.median(t)}
-                           for name, t in times.items()}
+    return rows.shape[0], {
+        name: {"median_s": statistics.median(t), "pairs_per_s": pairs / statistics.median(t)}
+        for name, t in times.items()
+    }
 
 
 def main(argv=None):
@@ -101,8 +107,10 @@ def main(argv=None):
     load0 = os.getloadavg()
     res = run(args.points, args.segments, args.repeats)
     load1 = os.getloadavg()
-    print(f"kernel benchmark: {args.points} points x {args.segments} segments, float64, "
-          f"{numba.get_num_threads()} numba threads, median of {args.repeats} repeats")
+    print(
+        f"kernel benchmark: {args.points} points x {args.segments} segments, float64, "
+        f"{numba.get_num_threads()} numba threads, median of {args.repeats} repeats"
+    )
     print("| kernel | median time (s) | G pairs/s |")
     print("| --- | --- | --- |")
     for name, r in res.items():
@@ -117,8 +125,10 @@ def main(argv=None):
         print(f"| {name} | {r['median_s']:.4f} | {r['pairs_per_s'] / 1e9:.3f} |")
     gen, row = (wake[k]["pairs_per_s"] for k in wake)
     print(f"ratio row kernel / general kernel: {row / gen:.2f}")
-    print(f"load average (1 min) before / after: {load0[0]:.2f} / {load1[0]:.2f} on {os.cpu_count()} cores "
-          "(other processes share the cores: figures are for this load)")
+    print(
+        f"load average (1 min) before / after: {load0[0]:.2f} / {load1[0]:.2f} on {os.cpu_count()} cores "
+        "(other processes share the cores: figures are for this load)"
+    )
 
 
 if __name__ == "__main__":

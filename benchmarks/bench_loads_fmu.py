@@ -48,8 +48,7 @@ class Instance:
         self.unzipped = extract(str(fmu_path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.inputs = [self.vr[v.name] for v in self.md.modelVariables if v.causality == "input"]
-        self.reals = [self.vr[v.name] for v in self.md.modelVariables
-                      if v.causality == "output" and v.type == "Real"]
+        self.reals = [self.vr[v.name] for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
         self.boolean = [self.vr["in_table"]]
         self.name = name
 
@@ -57,8 +56,12 @@ class Instance:
         from fmpy.fmi2 import FMU2Slave
 
         t0 = time.perf_counter()
-        slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
-                          modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        slave = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.unzipped,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
         slave.instantiate()
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
@@ -85,7 +88,10 @@ def main(argv=None):
         t0 = time.perf_counter()
         fmus = {"single point": build_fmu(table_path, work / "sp" / "AARWake.fmu")}
         builds["single point"] = time.perf_counter() - t0
-        for name, receiver in (("loads, Tornado", default_receiver_path()), ("loads, C-130", aircraft_path("c130.toml"))):
+        for name, receiver in (
+            ("loads, Tornado", default_receiver_path()),
+            ("loads, C-130", aircraft_path("c130.toml")),
+        ):
             t0 = time.perf_counter()
             fmus[name] = build_loads_fmu(receiver, table_path, work / name.split()[-1] / "AARWakeLoads.fmu")
             builds[name] = time.perf_counter() - t0
@@ -144,26 +150,40 @@ def main(argv=None):
                 out = {}
                 timed(split["points"], lambda: out.update(p=loads.sample_points_T(lattice, position, L)))
                 timed(split["lookup"], lambda: out.update(v=lookup.velocity(out["p"])[0]))
-                timed(split["loads"], lambda: loads._increments(lattice, out["v"] * condition.V_mps, L, rate,
-                                                                condition.V_mps, condition.rho_kgpm3))
-                timed(split["whole step"], lambda: loads.wake_increments(
-                    lattice, lookup, position, phi_rad[k], 0.05, -0.01, rate, condition.V_mps, condition.rho_kgpm3))
+                timed(
+                    split["loads"],
+                    lambda: loads._increments(
+                        lattice, out["v"] * condition.V_mps, L, rate, condition.V_mps, condition.rho_kgpm3
+                    ),
+                )
+                timed(
+                    split["whole step"],
+                    lambda: loads.wake_increments(
+                        lattice, lookup, position, phi_rad[k], 0.05, -0.01, rate, condition.V_mps, condition.rho_kgpm3
+                    ),
+                )
             parts[name] = (lattice.n, lattice.points_B_m.shape[0], {k: statistics.median(v) for k, v in split.items()})
 
     med = {name: statistics.median(v) for name, v in cycle.items()}
     base = med["single point"]
     load = os.getloadavg()
-    print(f"date {date.today().isoformat()}; machine {platform.machine()}, {os.cpu_count()} cores, "
-          f"{platform.processor() or platform.platform()}; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    print(
+        f"date {date.today().isoformat()}; machine {platform.machine()}, {os.cpu_count()} cores, "
+        f"{platform.processor() or platform.platform()}; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
+    )
     print(f"cycles: {n} per FMU, interleaved; table {table_path.name}")
     print("| quantity | single point | loads, Tornado | loads, C-130 | target |")
     print("| --- | --- | --- | --- | --- |")
     print("| cycle, median (us) | " + " | ".join(f"{med[k] * 1e6:.0f}" for k in names) + " | |")
     print("| cycle / single-point cycle | " + " | ".join(f"{med[k] / base:.1f}" for k in names) + " | <= 10 |")
-    print("| instantiation + initialization, first (s) | " + " | ".join(f"{init[k][0]:.3f}" for k in names)
-          + " | <= 1 |")
-    print("| instantiation + initialization, median of the next (s) | "
-          + " | ".join(f"{statistics.median(init[k][1:]):.3f}" for k in names) + " | <= 1 |")
+    print(
+        "| instantiation + initialization, first (s) | " + " | ".join(f"{init[k][0]:.3f}" for k in names) + " | <= 1 |"
+    )
+    print(
+        "| instantiation + initialization, median of the next (s) | "
+        + " | ".join(f"{statistics.median(init[k][1:]):.3f}" for k in names)
+        + " | <= 1 |"
+    )
     print("| build (s) | " + " | ".join(f"{builds[k]:.2f}" for k in names) + " | <= 30 |")
     print()
     print("| step outside FMI, median (us) | panels | points | points in T | lookup | loads | whole step |")

@@ -39,7 +39,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_fmu import Instance, build_trivial  # noqa: E402  (the trivial FMU and the fmpy helper)
 
-from aarwake.fmus.build import INPUT_NAMES, OUTPUT_NAMES, build_fmu  # noqa: E402
+from aarwake.fmus.build import INPUT_NAMES, build_fmu  # noqa: E402
+from aarwake.runtime.variables import SINGLE_POINT_VARIABLES, names  # noqa: E402
 from aarwake.tanker.horseshoe import horseshoe_table  # noqa: E402
 from aarwake.fmus.native import build_native_fmu, compiler_command  # noqa: E402
 from aarwake.shipped import default_table_path  # noqa: E402
@@ -54,8 +55,10 @@ def machine() -> str:
     except (OSError, StopIteration):
         pass
     load = " / ".join(f"{v:.2f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
-    return (f"{datetime.date.today().isoformat()}, {cpu}, {os.cpu_count()} logical cores, {platform.system()} "
-            f"{platform.release()}, Python {platform.python_version()}, load average {load} (1/5/15 min) at start")
+    return (
+        f"{datetime.date.today().isoformat()}, {cpu}, {os.cpu_count()} logical cores, {platform.system()} "
+        f"{platform.release()}, Python {platform.python_version()}, load average {load} (1/5/15 min) at start"
+    )
 
 
 def fmpy_cycles(fmus: dict, n: int) -> dict:
@@ -84,8 +87,9 @@ def fmpy_cycles(fmus: dict, n: int) -> dict:
                 out.append(clock() - a)
         else:
             vr_in = [inst.vr[v] for v in INPUT_NAMES]
-            vr_real = [inst.vr[v] for v in OUTPUT_NAMES if v != "in_table"]
-            vr_bool = [inst.vr["in_table"]]
+            # every output, as the declaration types them (Reals in one call, Booleans in another)
+            vr_real = [inst.vr[v] for v in names(SINGLE_POINT_VARIABLES, "output", "Real")]
+            vr_bool = [inst.vr[v] for v in names(SINGLE_POINT_VARIABLES, "output", "Boolean")]
 
             def cycle(k, t):
                 a = clock()
@@ -94,6 +98,7 @@ def fmpy_cycles(fmus: dict, n: int) -> dict:
                 slave.getReal(vr_real)
                 slave.getBoolean(vr_bool)
                 out.append(clock() - a)
+
         return cycle
 
     cycles = [make_cycle(name) for name in fmus]
@@ -112,19 +117,37 @@ def c_host(native_fmu: Path, work: Path, cycles: int) -> str:
     with zipfile.ZipFile(native_fmu) as zf:
         zf.extractall(folder)
     exe = work / "aarwake_c_host"
-    subprocess.run([*compiler_command(), "-std=c99", "-O2", f"-I{folder / 'sources'}", "-o", str(exe),
-                    str(ROOT / "examples" / "c_host" / "aarwake_c_host.c"), "-ldl", "-lpthread", "-lm"], check=True)
+    subprocess.run(
+        [
+            *compiler_command(),
+            "-std=c99",
+            "-O2",
+            f"-I{folder / 'sources'}",
+            "-o",
+            str(exe),
+            str(ROOT / "examples" / "c_host" / "aarwake_c_host.c"),
+            "-ldl",
+            "-lpthread",
+            "-lm",
+        ],
+        check=True,
+    )
     done = subprocess.run([str(exe), str(folder), "bench", str(cycles)], capture_output=True, text=True, check=True)
     return done.stdout
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--table", type=Path, default=None,
-                        help="wake table (default: the shipped one, or a horseshoe stand-in when it is absent)")
+    parser.add_argument(
+        "--table",
+        type=Path,
+        default=None,
+        help="wake table (default: the shipped one, or a horseshoe stand-in when it is absent)",
+    )
     parser.add_argument("--cycles", type=int, default=20000, help="cycles per FMU through fmpy (default 20000)")
-    parser.add_argument("--host-cycles", type=int, default=1_000_000,
-                        help="cycles of each kind from the C host (default 1000000)")
+    parser.add_argument(
+        "--host-cycles", type=int, default=1_000_000, help="cycles of each kind from the C host (default 1000000)"
+    )
     args = parser.parse_args(argv)
     print(f"machine: {machine()}")
     with tempfile.TemporaryDirectory(prefix="aarwake_bench_native_") as work:
@@ -136,8 +159,12 @@ def main(argv=None):
                 table_path = work / "horseshoe.npz"
                 horseshoe_table(table_path)
         native_fmu = build_native_fmu(table_path, work / "AARWakeNative.fmu")
-        fmus = {"native": (native_fmu, False), "native_1": (native_fmu, True),
-                "trivial": (build_trivial(work), True), "AARWake": (build_fmu(table_path, work / "AARWake.fmu"), False)}
+        fmus = {
+            "native": (native_fmu, False),
+            "native_1": (native_fmu, True),
+            "trivial": (build_trivial(work), True),
+            "AARWake": (build_fmu(table_path, work / "AARWake.fmu"), False),
+        }
         times = fmpy_cycles(fmus, args.cycles)
         med = {name: statistics.median(t) for name, t in times.items()}
         print(f"table: {table_path.name}; {args.cycles} cycles per FMU through fmpy, interleaved")
@@ -147,9 +174,13 @@ def main(argv=None):
         print(f"| trivial pythonfmu FMU cycle through fmpy, median | {med['trivial'] * 1e6:.1f} us | |")
         print(f"| pythonfmu AARWake cycle through fmpy, median | {med['AARWake'] * 1e6:.1f} us | |")
         print(f"| native AARWake, the trivial FMU's cycle (y in, w_w out), median | {med['native_1'] * 1e6:.1f} us | |")
-        print(f"| ratio native / trivial pythonfmu, full cycle against its one-in-one-out cycle | "
-              f"{med['native'] / med['trivial']:.2f} | <= 1.0 |")
-        print(f"| ratio native / trivial pythonfmu, the same one-in-one-out cycle | {med['native_1'] / med['trivial']:.2f} | |")
+        print(
+            f"| ratio native / trivial pythonfmu, full cycle against its one-in-one-out cycle | "
+            f"{med['native'] / med['trivial']:.2f} | <= 1.0 |"
+        )
+        print(
+            f"| ratio native / trivial pythonfmu, the same one-in-one-out cycle | {med['native_1'] / med['trivial']:.2f} | |"
+        )
         print(f"| ratio native / pythonfmu AARWake | {med['native'] / med['AARWake']:.2f} | |")
         print(f"C host, {args.host_cycles} cycles of each kind:")
         print(c_host(native_fmu, work, args.host_cycles), end="")

@@ -64,7 +64,9 @@ def bench_scaling(repeats):
     ws, _ = read_settings(base)
     cases = []
     for n_side in (10, 20, 30, 40):
-        cases.append(("line vortices", read_tanker(default_tanker_path(), {"planform": {"n_span_per_side": n_side}}), ws))
+        cases.append(
+            ("line vortices", read_tanker(default_tanker_path(), {"planform": {"n_span_per_side": n_side}}), ws)
+        )
     for spans in (1.25, 2.5):
         cases.append(("steps", base, dataclasses.replace(ws, rollup_spans=spans)))
     times = [[] for _ in cases]
@@ -89,15 +91,19 @@ def convergence():
     ws, _ = read_settings(tanker)
     b, V = tanker.span_m, tanker.flight.V_mps
     base = compute_wake(tanker, ws, progress=False)
-    variants = {"step / 2": dataclasses.replace(ws, step_mean_chords=ws.step_mean_chords / 2),
-                "roll-up 6 spans": dataclasses.replace(ws, rollup_spans=6.0),
-                "extension 300 spans": dataclasses.replace(ws, extension_spans=300.0)}
+    variants = {
+        "step / 2": dataclasses.replace(ws, step_mean_chords=ws.step_mean_chords / 2),
+        "roll-up 6 spans": dataclasses.replace(ws, rollup_spans=6.0),
+        "extension 300 spans": dataclasses.replace(ws, extension_spans=300.0),
+    }
     models = {k: compute_wake(tanker, v, progress=False) for k, v in variants.items()}
     rng = np.random.default_rng(3)
     rows = []
     for x_spans in (-1.0, -3.0):
         n = 4000
-        pts = np.column_stack((np.full(n, x_spans * b), rng.uniform(-0.8 * b, 0.8 * b, n), rng.uniform(-0.3 * b, 0.5 * b, n)))
+        pts = np.column_stack(
+            (np.full(n, x_spans * b), rng.uniform(-0.8 * b, 0.8 * b, n), rng.uniform(-0.3 * b, 0.5 * b, n))
+        )
         pts = pts[min_distance_to_segments(pts, base.segments()[0]) >= 3 * base.wake.delta_m]
         v0, g0 = induced_velocity_gradient(pts, *base.segments(), base.wake.delta_m)
         for name, m in models.items():
@@ -118,12 +124,21 @@ def bench_threads(repeats):
     model = compute_wake(tanker, ws, progress=False)
     w = model.wake
     te = w.points_T_m[0]
-    args = (te, w.gamma_m2ps, w.wing_segments_T_m, w.wing_gamma_m2ps, w.V_mps, w.step_m, w.n_steps, w.delta_m,
-            float(np.linalg.norm(w.extension_end_T_m[0] - w.points_T_m[-1, 0])))
+    args = (
+        te,
+        w.gamma_m2ps,
+        w.wing_segments_T_m,
+        w.wing_gamma_m2ps,
+        w.V_mps,
+        w.step_m,
+        w.n_steps,
+        w.delta_m,
+        float(np.linalg.norm(w.extension_end_T_m[0] - w.points_T_m[-1, 0])),
+    )
     counts = {"1 thread": 1, f"{numba.config.NUMBA_NUM_THREADS} threads": numba.config.NUMBA_NUM_THREADS}
     times = {k: [] for k in counts}
     for r in range(repeats):
-        for name in (list(counts) if r % 2 == 0 else list(counts)[::-1]):
+        for name in list(counts) if r % 2 == 0 else list(counts)[::-1]:
             t0 = time.perf_counter()
             march_wake(*args, threads=counts[name])
             times[name].append(time.perf_counter() - t0)
@@ -144,14 +159,24 @@ def main(argv=None):
         print("| x (spans) | change | abs(dv)/V p50 / p95 / max | abs(d dW/dy) 6.955 m/V p50 / p95 / max |")
         print("| --- | --- | --- | --- |")
         for x_spans, name, dv, dp in convergence():
-            print(f"| {x_spans:g} | {name} | " + " / ".join(f"{q:.1e}" for q in dv) + " | "
-                  + " / ".join(f"{q:.1e}" for q in dp) + " |")
+            print(
+                f"| {x_spans:g} | {name} | "
+                + " / ".join(f"{q:.1e}" for q in dv)
+                + " | "
+                + " / ".join(f"{q:.1e}" for q in dp)
+                + " |"
+            )
         return
-    print("load average (1, 5, 15 min) at start: " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
-          + f" on {os.cpu_count()} cores")
+    print(
+        "load average (1, 5, 15 min) at start: "
+        + ", ".join(f"{v:.2f}" for v in os.getloadavg())
+        + f" on {os.cpu_count()} cores"
+    )
     stages, shape, n_seg = bench_default(args.repeats)
-    print(f"default regeneration (grid {shape[0]} x {shape[1]} x {shape[2]}, {n_seg} segments), "
-          f"median of {args.repeats} runs:")
+    print(
+        f"default regeneration (grid {shape[0]} x {shape[1]} x {shape[2]}, {n_seg} segments), "
+        f"median of {args.repeats} runs:"
+    )
     print("| stage | median (s) |")
     print("| --- | --- |")
     for k, v in stages.items():
@@ -168,15 +193,19 @@ def main(argv=None):
         pairs = sum(nf * (12 * (nf - 1) + (2 * k + 3) * nf) for k in range(ns))
         print(f"| {kind} | {nf} | {ns} | {t:.3f} | {pairs:.3g} | {pairs / t / 1e9:.3f} |")
     thr = bench_threads(args.repeats)
-    print(f"\nroll-up march by numba threads, median of {args.repeats} interleaved runs: "
-          + ", ".join(f"{k} {v:.3f} s" for k, v in thr.items()))
+    print(
+        f"\nroll-up march by numba threads, median of {args.repeats} interleaved runs: "
+        + ", ".join(f"{k} {v:.3f} s" for k, v in thr.items())
+    )
     fil = [(nf, t) for kind, nf, ns, t in rows if kind == "line vortices"]
     default_ns = fil and [ns for kind, nf, ns, t in rows if kind == "line vortices"][0]
     steps = [(ns, t) for kind, nf, ns, t in rows if kind == "steps"]
     steps.append((default_ns, [t for kind, nf, ns, t in rows if kind == "line vortices" and nf == 61][0]))
     print("load average at end: " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
-    print(f"fitted exponent of roll-up time: vs line vortices {_slope(*zip(*fil)):.2f}, "
-          f"vs steps {_slope(*zip(*sorted(steps))):.2f} (pair count model: 2 and 2)")
+    print(
+        f"fitted exponent of roll-up time: vs line vortices {_slope(*zip(*fil)):.2f}, "
+        f"vs steps {_slope(*zip(*sorted(steps))):.2f} (pair count model: 2 and 2)"
+    )
 
 
 if __name__ == "__main__":

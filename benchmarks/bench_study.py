@@ -57,20 +57,26 @@ def main(argv=None):
     sources["fmu"].close()
     n_points = receiver.sample_points_m().shape[0]
     n_seg = table.segments_m.shape[0]
-    print(f"map: {pos.shape[0]} positions, receiver {receiver.n} panels ({n_points} wake points each), "
-          f"table {n_seg} segments; receiver set-up (lattice, LU, force influence) {t_receiver:.3f} s")
+    print(
+        f"map: {pos.shape[0]} positions, receiver {receiver.n} panels ({n_points} wake points each), "
+        f"table {n_seg} segments; receiver set-up (lattice, LU, force influence) {t_receiver:.3f} s"
+    )
     med = {}
     for name, rr in runs.items():
         # the run with the median total, reported whole so that its parts add up
         tot, t, it = sorted(rr, key=lambda r: r[0])[len(rr) // 2]
         pairs = it["exact"] * pos.shape[0] * n_points * n_seg
         med[name] = tot
-        print(f"single point from {name:6s}: total {tot:6.2f} s (median of {len(rr)}: "
-              f"{', '.join(f'{r[0]:.2f}' for r in rr)}); in that run exact trim {t['exact']:6.2f} s "
-              f"({it['exact']} resamplings, {pairs / t['exact'] / 1e9:.2f} G pairs/s incl. the trim's solves), "
-              f"single-point trims {t['sp']:5.2f} + {t['sp1']:5.2f} s ({it['sp']} + {it['sp1']} resamplings)")
-    print(f"ratio fmu / direct: {med['fmu'] / med['direct']:.2f}; target {TARGET_S:.0f} s: "
-          f"{'met' if max(med.values()) <= TARGET_S else 'NOT met'} (slowest median {max(med.values()):.2f} s)")
+        print(
+            f"single point from {name:6s}: total {tot:6.2f} s (median of {len(rr)}: "
+            f"{', '.join(f'{r[0]:.2f}' for r in rr)}); in that run exact trim {t['exact']:6.2f} s "
+            f"({it['exact']} resamplings, {pairs / t['exact'] / 1e9:.2f} G pairs/s incl. the trim's solves), "
+            f"single-point trims {t['sp']:5.2f} + {t['sp1']:5.2f} s ({it['sp']} + {it['sp1']} resamplings)"
+        )
+    print(
+        f"ratio fmu / direct: {med['fmu'] / med['direct']:.2f}; target {TARGET_S:.0f} s: "
+        f"{'met' if max(med.values()) <= TARGET_S else 'NOT met'} (slowest median {max(med.values()):.2f} s)"
+    )
     return 0
 
 

@@ -69,15 +69,21 @@ print("aarwake imported from", where, flush=True)
 if not where.startswith(root + os.sep):
     sys.exit("refusing: aarwake imported from %s, not from %s" % (where, root))
 """
-_BUILD_FMU = _PRELUDE + """\
+_BUILD_FMU = (
+    _PRELUDE
+    + """\
 import runpy
 sys.argv = ["build_fmu.py"] + sys.argv[2:]
 runpy.run_path(os.path.join(root, "build_fmu.py"), run_name="__main__")
 """
-_CLI = _PRELUDE + """\
+)
+_CLI = (
+    _PRELUDE
+    + """\
 from aarwake.cli import main
 sys.exit(main(sys.argv[2:]))
 """
+)
 
 
 class SetupError(Exception):
@@ -96,14 +102,16 @@ def drive_fmu(fmu_path: str, out_npy: str, n_points: int, seed: int) -> None:
 
     b = SPAN_M
     rng = np.random.default_rng(seed)
-    poses = np.column_stack([
-        rng.uniform(-3.0 * b, 0.0, n_points),          # x
-        rng.uniform(-1.2 * b, 1.2 * b, n_points),      # y
-        rng.uniform(-0.5 * b, 0.5 * b, n_points),      # z
-        rng.uniform(-math.pi, math.pi, n_points),      # phi
-        rng.uniform(-math.pi / 2, math.pi / 2, n_points),  # theta
-        rng.uniform(-math.pi, math.pi, n_points),      # psi
-    ])
+    poses = np.column_stack(
+        [
+            rng.uniform(-3.0 * b, 0.0, n_points),  # x
+            rng.uniform(-1.2 * b, 1.2 * b, n_points),  # y
+            rng.uniform(-0.5 * b, 0.5 * b, n_points),  # z
+            rng.uniform(-math.pi, math.pi, n_points),  # phi
+            rng.uniform(-math.pi / 2, math.pi / 2, n_points),  # theta
+            rng.uniform(-math.pi, math.pi, n_points),  # psi
+        ]
+    )
     md = read_model_description(fmu_path)
     var = {v.name: v for v in md.modelVariables}
     in_names = ["x", "y", "z", "phi", "theta", "psi"]
@@ -118,8 +126,12 @@ def drive_fmu(fmu_path: str, out_npy: str, n_points: int, seed: int) -> None:
         raise SystemExit(f"outputs of an unexpected type: {others}")
     names = [v.name for v in reals] + [v.name for v in bools]
     unzip = extract(fmu_path)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="compare_commits")
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=unzip,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="compare_commits",
+    )
     result = np.empty((n_points, len(names)))
     statuses = 0
     step = 0.01
@@ -136,15 +148,16 @@ def drive_fmu(fmu_path: str, out_npy: str, n_points: int, seed: int) -> None:
             fmu.setReal(in_vr, [float(v) for v in poses[k]])
             status = fmu.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
             statuses += int(status != 0) if status is not None else 0
-            result[k, :len(reals)] = fmu.getReal(real_vr)
-            result[k, len(reals):] = [float(bool(v)) for v in fmu.getBoolean(bool_vr)] if bool_vr else []
+            result[k, : len(reals)] = fmu.getReal(real_vr)
+            result[k, len(reals) :] = [float(bool(v)) for v in fmu.getBoolean(bool_vr)] if bool_vr else []
         fmu.terminate()
     finally:
         fmu.freeInstance()
         shutil.rmtree(unzip, ignore_errors=True)
     np.save(out_npy, result)
-    Path(out_npy).with_suffix(".json").write_text(json.dumps(
-        {"names": names, "inputs": in_names, "poses": poses.tolist(), "non_ok_steps": statuses}))
+    Path(out_npy).with_suffix(".json").write_text(
+        json.dumps({"names": names, "inputs": in_names, "poses": poses.tolist(), "non_ok_steps": statuses})
+    )
     print(f"drove {fmu_path}: {n_points} steps, {len(names)} outputs, {statuses} non-OK steps", flush=True)
 
 
@@ -185,8 +198,9 @@ def checkout(repo: Path, label: str, spec: str, tmp: Path, created: list) -> Rev
 
 def remove_worktrees(repo: Path, created: list) -> None:
     for root in created:
-        subprocess.run(["git", "-C", str(repo), "worktree", "remove", "--force", str(root)],
-                       capture_output=True, text=True)
+        subprocess.run(
+            ["git", "-C", str(repo), "worktree", "remove", "--force", str(root)], capture_output=True, text=True
+        )
         shutil.rmtree(root, ignore_errors=True)
     if created:
         subprocess.run(["git", "-C", str(repo), "worktree", "prune"], capture_output=True, text=True)
@@ -244,8 +258,13 @@ def compare_fmu(a_npy: Path, b_npy: Path, report: Report) -> None:
     ma = json.loads(a_npy.with_suffix(".json").read_text())
     mb = json.loads(b_npy.with_suffix(".json").read_text())
     same_names = ma["names"] == mb["names"]
-    report.add("fmu", "output names", f"{len(ma['names'])} vs {len(mb['names'])}"
-               + ("" if same_names else f" ({ma['names']} vs {mb['names']})"), "identical", same_names)
+    report.add(
+        "fmu",
+        "output names",
+        f"{len(ma['names'])} vs {len(mb['names'])}" + ("" if same_names else f" ({ma['names']} vs {mb['names']})"),
+        "identical",
+        same_names,
+    )
     in_table = a[:, ma["names"].index("in_table")] if "in_table" in ma["names"] else None
     if in_table is not None:
         report.add("fmu", "points inside the grid (before)", f"{int(in_table.sum())} of {len(a)}")
@@ -256,8 +275,13 @@ def compare_fmu(a_npy: Path, b_npy: Path, report: Report) -> None:
     bitwise = np.array_equal(a.view(np.uint64), b.view(np.uint64))
     diff = np.abs(a - b)
     n_diff = int(np.count_nonzero(a.view(np.uint64) != b.view(np.uint64)))
-    report.add("fmu", f"outputs bit for bit ({a.size} values)", "equal" if bitwise else f"{n_diff} differ",
-               "identical", bitwise)
+    report.add(
+        "fmu",
+        f"outputs bit for bit ({a.size} values)",
+        "equal" if bitwise else f"{n_diff} differ",
+        "identical",
+        bitwise,
+    )
     report.add("fmu", "max |difference|", f"{np.nanmax(diff) if diff.size else 0.0:.3g}", "0", bitwise)
     if not bitwise:
         for j, name in enumerate(ma["names"]):
@@ -284,7 +308,11 @@ def compare_csv(a_path: Path, b_path: Path, tol: float):
     ha, ra = read_csv(a_path)
     hb, rb = read_csv(b_path)
     if ha != hb:
-        return False, f"columns differ: only in first {sorted(set(ha) - set(hb))}, only in second {sorted(set(hb) - set(ha))}", []
+        return (
+            False,
+            f"columns differ: only in first {sorted(set(ha) - set(hb))}, only in second {sorted(set(hb) - set(ha))}",
+            [],
+        )
     if len(ra) != len(rb):
         return False, f"{len(ra)} vs {len(rb)} rows", []
     skipped = [h for h in ha if any(w in h.lower() for w in TIMING_WORDS)]
@@ -309,10 +337,12 @@ def compare_csv(a_path: Path, b_path: Path, tol: float):
         if col_bad:
             details.append(f"{name}: {col_bad} rows, max {col_max:.3g}")
     text_same = a_path.read_bytes() == b_path.read_bytes()
-    summary = (f"{len(ha) - len(skipped)} cols x {len(ra)} rows, max |diff| {worst:.3g}"
-               + (", files byte-identical" if text_same else "")
-               + (f"; {n_bad} cells differ" if n_bad else "")
-               + (f"; timing columns left out: {skipped}" if skipped else "; no timing columns"))
+    summary = (
+        f"{len(ha) - len(skipped)} cols x {len(ra)} rows, max |diff| {worst:.3g}"
+        + (", files byte-identical" if text_same else "")
+        + (f"; {n_bad} cells differ" if n_bad else "")
+        + (f"; timing columns left out: {skipped}" if skipped else "; no timing columns")
+    )
     return n_bad == 0, summary, details
 
 
@@ -355,7 +385,9 @@ def compare_tables(a_path: Path, b_path: Path, report: Report) -> None:
     keys = sorted(set(a) | set(b))
     for key in [k for k in TABLE_ARRAYS if k in keys] + [k for k in keys if k not in TABLE_ARRAYS and k != "meta"]:
         if key not in a or key not in b:
-            report.add("regenerate", f"array {key}", f"only in {'before' if key in a else 'after'}", "present in both", False)
+            report.add(
+                "regenerate", f"array {key}", f"only in {'before' if key in a else 'after'}", "present in both", False
+            )
             continue
         x, y = a[key], b[key]
         if x.shape != y.shape or x.dtype != y.dtype:
@@ -365,9 +397,13 @@ def compare_tables(a_path: Path, b_path: Path, report: Report) -> None:
         dmax = float(np.max(np.abs(x.astype(float) - y.astype(float)))) if x.size else 0.0
         rel = dmax / scale if scale > 0 else dmax
         same = np.array_equal(x, y)
-        report.add("regenerate", f"array {key} {x.shape} {x.dtype}",
-                   f"rel {rel:.3g}" + (" (identical)" if same else f", {int(np.count_nonzero(x != y))} differ"),
-                   f"{TABLE_TOL:g} rel", rel <= TABLE_TOL)
+        report.add(
+            "regenerate",
+            f"array {key} {x.shape} {x.dtype}",
+            f"rel {rel:.3g}" + (" (identical)" if same else f", {int(np.count_nonzero(x != y))} differ"),
+            f"{TABLE_TOL:g} rel",
+            rel <= TABLE_TOL,
+        )
     if "meta" not in a or "meta" not in b:
         report.add("regenerate", "meta", "missing", "present in both", False)
         return
@@ -393,8 +429,13 @@ def compare_tables(a_path: Path, b_path: Path, report: Report) -> None:
                 bad.append(f"{key}: {x!r} vs {y!r}")
         elif x != y:
             strings.append(f"{key}: {x!r} vs {y!r}")
-    report.add("regenerate", f"meta numeric fields ({n_num})", f"max rel {worst:.3g}" + (f"; {len(bad)} differ" if bad else ""),
-               f"{TABLE_TOL:g} rel", not bad)
+    report.add(
+        "regenerate",
+        f"meta numeric fields ({n_num})",
+        f"max rel {worst:.3g}" + (f"; {len(bad)} differ" if bad else ""),
+        f"{TABLE_TOL:g} rel",
+        not bad,
+    )
     for d in bad[:10]:
         report.add("regenerate", "  meta differs", d, "", False)
     for key in added:
@@ -409,18 +450,31 @@ def compare_tables(a_path: Path, b_path: Path, report: Report) -> None:
 def parse_args(argv):
     ap = argparse.ArgumentParser(
         description="Compare two revisions of aarwake for identical behaviour: the FMU's outputs bit for bit at "
-                    "random poses, the study map (study.csv) to 1e-12 and a regenerated table to 1e-12 relative. "
-                    "Each revision runs in a temporary git worktree (or the working tree as is), in its own "
-                    "subprocesses. Exit status 0: all pass; 1: a check failed; 2: set-up error.")
-    ap.add_argument("--before", default=DEFAULT_BEFORE, metavar="REV",
-                    help=f"the reference revision (default {DEFAULT_BEFORE}, the last commit before issue 8); "
-                         f"a git revision, a checkout folder or {WORKTREE}")
-    ap.add_argument("--after", default=WORKTREE, metavar="REV|WORKTREE",
-                    help=f"the revision to check (default {WORKTREE}: the working tree this script is in, "
-                         "uncommitted changes included); a git revision or a checkout folder")
-    ap.add_argument("--checks", default=",".join(ALL_CHECKS), metavar="LIST",
-                    help=f"comma-separated subset of {','.join(ALL_CHECKS)} (default: all). Rough times on two "
-                         "cores: fmu 3 s, study 2 x 35-75 s, regenerate 2 x 20-35 s")
+        "random poses, the study map (study.csv) to 1e-12 and a regenerated table to 1e-12 relative. "
+        "Each revision runs in a temporary git worktree (or the working tree as is), in its own "
+        "subprocesses. Exit status 0: all pass; 1: a check failed; 2: set-up error."
+    )
+    ap.add_argument(
+        "--before",
+        default=DEFAULT_BEFORE,
+        metavar="REV",
+        help=f"the reference revision (default {DEFAULT_BEFORE}, the last commit before issue 8); "
+        f"a git revision, a checkout folder or {WORKTREE}",
+    )
+    ap.add_argument(
+        "--after",
+        default=WORKTREE,
+        metavar="REV|WORKTREE",
+        help=f"the revision to check (default {WORKTREE}: the working tree this script is in, "
+        "uncommitted changes included); a git revision or a checkout folder",
+    )
+    ap.add_argument(
+        "--checks",
+        default=",".join(ALL_CHECKS),
+        metavar="LIST",
+        help=f"comma-separated subset of {','.join(ALL_CHECKS)} (default: all). Rough times on two "
+        "cores: fmu 3 s, study 2 x 35-75 s, regenerate 2 x 20-35 s",
+    )
     ap.add_argument("--points", type=int, default=2000, metavar="N", help="FMU sample poses (default 2000)")
     ap.add_argument("--seed", type=int, default=20261216, help="seed of the FMU sample poses (default 20261216)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary folder (logs, FMUs, outputs) and print it")
@@ -473,8 +527,13 @@ def main(argv=None) -> int:
             for label, rev in revs.items():
                 fmu = work[label] / "AARWake.fmu"
                 try:
-                    run_stage(f"{label}: build_fmu.py -o {fmu.name}", in_revision(rev, _BUILD_FMU, "-o", fmu),
-                              rev.root, work[label] / "build_fmu.log", rev.root)
+                    run_stage(
+                        f"{label}: build_fmu.py -o {fmu.name}",
+                        in_revision(rev, _BUILD_FMU, "-o", fmu),
+                        rev.root,
+                        work[label] / "build_fmu.log",
+                        rev.root,
+                    )
                     report.add("fmu", f"{label}: build_fmu.py -o (default table)", "built", "exit 0", True)
                 except SetupError as exc:
                     # a broken default must not hide the comparison: name the shipped table explicitly
@@ -483,16 +542,37 @@ def main(argv=None) -> int:
                         raise
                     last = [ln for ln in str(exc).splitlines() if ln.strip()][-1].strip()
                     report.add("fmu", f"{label}: build_fmu.py -o (default table)", last[:100], "exit 0", False)
-                    run_stage(f"{label}: build_fmu.py --table {shipped[0].relative_to(rev.root)} -o {fmu.name}",
-                              in_revision(rev, _BUILD_FMU, "--table", shipped[0], "-o", fmu),
-                              rev.root, work[label] / "build_fmu_table.log", rev.root)
-                    report.add("fmu", f"{label}: built instead with --table {shipped[0].relative_to(rev.root)}",
-                               "built", "", None)
+                    run_stage(
+                        f"{label}: build_fmu.py --table {shipped[0].relative_to(rev.root)} -o {fmu.name}",
+                        in_revision(rev, _BUILD_FMU, "--table", shipped[0], "-o", fmu),
+                        rev.root,
+                        work[label] / "build_fmu_table.log",
+                        rev.root,
+                    )
+                    report.add(
+                        "fmu",
+                        f"{label}: built instead with --table {shipped[0].relative_to(rev.root)}",
+                        "built",
+                        "",
+                        None,
+                    )
                 npy[label] = work[label] / "fmu_outputs.npy"
-                run_stage(f"{label}: fmpy, {args.points} doSteps",
-                          [sys.executable, str(Path(__file__).resolve()), "--drive-fmu", str(fmu), str(npy[label]),
-                           "--points", str(args.points), "--seed", str(args.seed)],
-                          work[label], work[label] / "drive_fmu.log")
+                run_stage(
+                    f"{label}: fmpy, {args.points} doSteps",
+                    [
+                        sys.executable,
+                        str(Path(__file__).resolve()),
+                        "--drive-fmu",
+                        str(fmu),
+                        str(npy[label]),
+                        "--points",
+                        str(args.points),
+                        "--seed",
+                        str(args.seed),
+                    ],
+                    work[label],
+                    work[label] / "drive_fmu.log",
+                )
             compare_fmu(npy["before"], npy["after"], report)
             timings["fmu"] = time.perf_counter() - t0
 
@@ -502,8 +582,13 @@ def main(argv=None) -> int:
             out = {}
             for label, rev in revs.items():
                 out[label] = work[label] / "study"
-                run_stage(f"{label}: aarwake study -o study", in_revision(rev, _CLI, "study", "-o", out[label]),
-                          rev.root, work[label] / "study.log", rev.root)
+                run_stage(
+                    f"{label}: aarwake study -o study",
+                    in_revision(rev, _CLI, "study", "-o", out[label]),
+                    rev.root,
+                    work[label] / "study.log",
+                    rev.root,
+                )
             compare_study(out, revs, report)
             timings["study"] = time.perf_counter() - t0
 
@@ -513,9 +598,13 @@ def main(argv=None) -> int:
             tables = {}
             for label, rev in revs.items():
                 tables[label] = work[label] / "table.npz"
-                run_stage(f"{label}: aarwake regenerate -o table.npz --quiet",
-                          in_revision(rev, _CLI, "regenerate", "-o", tables[label], "--quiet"),
-                          rev.root, work[label] / "regenerate.log", rev.root)
+                run_stage(
+                    f"{label}: aarwake regenerate -o table.npz --quiet",
+                    in_revision(rev, _CLI, "regenerate", "-o", tables[label], "--quiet"),
+                    rev.root,
+                    work[label] / "regenerate.log",
+                    rev.root,
+                )
             compare_tables(tables["before"], tables["after"], report)
             timings["regenerate"] = time.perf_counter() - t0
     except SetupError as exc:

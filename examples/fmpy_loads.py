@@ -40,8 +40,12 @@ def main(argv=None):
         fmu_path = str(args.fmu or build_loads_fmu(args.receiver, args.table, Path(work) / "AARWakeLoads.fmu"))
         md = read_model_description(fmu_path)
         vr = {v.name: v.valueReference for v in md.modelVariables}
-        slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu_path, unzipdir=Path(work) / "unzipped"),
-                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName="loads")
+        slave = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=extract(fmu_path, unzipdir=Path(work) / "unzipped"),
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="loads",
+        )
         inputs = [vr[n] for n in ("x", "y", "z", "phi", "theta", "psi", "p", "q", "r")]
         outputs = [vr[n] for n in LOADS_OUTPUTS]
         span_m = 44.55
@@ -70,13 +74,24 @@ def main(argv=None):
             got = dict(zip(LOADS_OUTPUTS, slave.getReal(outputs)))
             inside = bool(slave.getBoolean([vr["in_table"]])[0])
             x, y_, z, phi, theta, psi, *rate = state(y)
-            want, want_inside = wake_increments(lattice, lookup, np.array([x, y_, z]), phi, theta, psi,
-                                                np.array(rate), condition.V_mps, condition.rho_kgpm3)
+            want, want_inside = wake_increments(
+                lattice,
+                lookup,
+                np.array([x, y_, z]),
+                phi,
+                theta,
+                psi,
+                np.array(rate),
+                condition.V_mps,
+                condition.rho_kgpm3,
+            )
             worst = max(worst, max(abs(got[n] - w) for n, w in zip(LOADS_OUTPUTS[6:], want[6:])))
             if inside != want_inside:
                 raise SystemExit(f"in_table differs at y = {y:g} m")
-            print(f"{y:8.2f} {got['dC_l']:10.5f} {got['dC_l_wing']:10.5f} {got['dC_l_tail']:10.5f} "
-                  f"{got['dC_l_fin']:10.5f} {got['dC_Z']:9.4f} {inside}")
+            print(
+                f"{y:8.2f} {got['dC_l']:10.5f} {got['dC_l_wing']:10.5f} {got['dC_l_tail']:10.5f} "
+                f"{got['dC_l_fin']:10.5f} {got['dC_Z']:9.4f} {inside}"
+            )
         slave.terminate()
         slave.freeInstance()
     if worst > 1e-12:

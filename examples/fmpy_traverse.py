@@ -25,10 +25,18 @@ from aarwake.fmus.drive import input_signals, simulate
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--fmu", type=Path, default=None, help="an AARWake FMU (default: build one in a temporary folder)")
-    parser.add_argument("--table", type=Path, default=None,
-                        help="table to build the FMU from when --fmu is not given (default: the shipped one)")
-    parser.add_argument("--z", type=float, default=2.0, help="height of the traverse, m below the wing apex (default 2)")
+    parser.add_argument(
+        "--fmu", type=Path, default=None, help="an AARWake FMU (default: build one in a temporary folder)"
+    )
+    parser.add_argument(
+        "--table",
+        type=Path,
+        default=None,
+        help="table to build the FMU from when --fmu is not given (default: the shipped one)",
+    )
+    parser.add_argument(
+        "--z", type=float, default=2.0, help="height of the traverse, m below the wing apex (default 2)"
+    )
     parser.add_argument("--rows", type=int, default=11, help="rows to print (default 11)")
     args = parser.parse_args(argv)
 
@@ -39,8 +47,9 @@ def main(argv=None):
         span_m = -start_x_m
         step_s, duration_s = 0.01, 20.0
         time_s = np.linspace(0.0, duration_s, int(round(duration_s / step_s)) + 1)
-        signals = input_signals(time_s, x_m=-span_m, y_m=np.linspace(-0.8 * span_m, 0.8 * span_m, time_s.size),
-                                z_m=args.z)
+        signals = input_signals(
+            time_s, x_m=-span_m, y_m=np.linspace(-0.8 * span_m, 0.8 * span_m, time_s.size), z_m=args.z
+        )
         result = simulate(fmu_path, signals, step_s)
 
     # the outputs at time t come from the inputs applied at the start of the step that ended there
@@ -48,13 +57,17 @@ def main(argv=None):
     rows = np.linspace(0, len(result) - 1, args.rows).round().astype(int)
     deg = 180.0 / np.pi
     print(f"lateral traverse at x = {-span_m:.2f} m, z = {args.z:.2f} m (tanker axes), wings level")
-    print(f"{'y m':>8} {'u_w':>7} {'v_w':>7} {'w_w':>7} {'P1w':>8} {'P2w':>8} {'Q_w':>8} {'R1w':>8} {'R2w':>8}  in_table")
+    print(
+        f"{'y m':>8} {'u_w':>7} {'v_w':>7} {'w_w':>7} {'P1w':>8} {'P2w':>8} {'Q_w':>8} {'R1w':>8} {'R2w':>8}  in_table"
+    )
     print(f"{'':>8} {'m/s':>7} {'m/s':>7} {'m/s':>7} {'deg/s':>8} {'deg/s':>8} {'deg/s':>8} {'deg/s':>8} {'deg/s':>8}")
     for k in rows:
         r = result[k]
-        print(f"{applied_y_m[k]:8.2f} {r['u_w']:7.3f} {r['v_w']:7.3f} {r['w_w']:7.3f} {r['p_w'] * deg:8.3f} "
-              f"{r['p2_w'] * deg:8.3f} {r['q_w'] * deg:8.3f} {r['r_w'] * deg:8.3f} {r['r2_w'] * deg:8.3f}  "
-              f"{bool(r['in_table'])}")
+        print(
+            f"{applied_y_m[k]:8.2f} {r['u_w']:7.3f} {r['v_w']:7.3f} {r['w_w']:7.3f} {r['p_w'] * deg:8.3f} "
+            f"{r['p2_w'] * deg:8.3f} {r['q_w'] * deg:8.3f} {r['r_w'] * deg:8.3f} {r['r2_w'] * deg:8.3f}  "
+            f"{bool(r['in_table'])}"
+        )
     return result
 
 

@@ -56,10 +56,18 @@ def traverse(fmu_path, x_m, y_m, z_m, step_s=0.1):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--fmu", type=Path, default=None, help="an AARWake FMU (default: build one in a temporary folder)")
-    parser.add_argument("--table", type=Path, default=None,
-                        help="table to build the FMU from, and to check it against (default: the shipped one)")
-    parser.add_argument("--z", type=float, default=3.0, help="height of the traverse, m below the wing apex (default 3)")
+    parser.add_argument(
+        "--fmu", type=Path, default=None, help="an AARWake FMU (default: build one in a temporary folder)"
+    )
+    parser.add_argument(
+        "--table",
+        type=Path,
+        default=None,
+        help="table to build the FMU from, and to check it against (default: the shipped one)",
+    )
+    parser.add_argument(
+        "--z", type=float, default=3.0, help="height of the traverse, m below the wing apex (default 3)"
+    )
     parser.add_argument("--points", type=int, default=9, help="positions along the traverse (default 9)")
     args = parser.parse_args(argv)
     table_path = args.table or default_table_path()
@@ -77,8 +85,10 @@ def main(argv=None):
         expected, inside = single_point_floats(table, -b, float(yk), args.z, 0.0, 0.0, 0.0, table.V_ref_mps)
         worst = max(worst, max(abs(out[n][k] - e) for n, e in zip(POINT_OUTPUTS, expected)))
         assert bool(out["in_table"][k]) == inside
-        print(f"{yk:8.2f} {out['v_w'][k]:9.3f} {out['w_w'][k]:9.3f} {out['p_w'][k]:10.4f} {out['p2_w'][k]:10.4f}  "
-              f"{bool(out['in_table'][k])}")
+        print(
+            f"{yk:8.2f} {out['v_w'][k]:9.3f} {out['w_w'][k]:9.3f} {out['p_w'][k]:10.4f} {out['p2_w'][k]:10.4f}  "
+            f"{bool(out['in_table'][k])}"
+        )
     print(f"largest difference from aarwake.runtime.single_point at the same inputs: {worst:.1e}")
     if worst > 1e-9:
         raise SystemExit("the FMU in libcosim disagrees with the package's single-point model")

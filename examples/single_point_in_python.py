@@ -48,13 +48,16 @@ def main(argv=None):
     rates = equivalent_rates(gradient_R_per_s)
 
     print(f"receiver CG at {position_T_m.round(3).tolist()} m (tanker axes), inside the table: {bool(inside)}")
-    print(f"attitude phi {args.bank_deg:g}, theta {args.pitch_deg:g}, psi {args.yaw_deg:g} deg; "
-          f"V_tanker {V:.2f} m/s")
+    print(f"attitude phi {args.bank_deg:g}, theta {args.pitch_deg:g}, psi {args.yaw_deg:g} deg; V_tanker {V:.2f} m/s")
     print("wake velocity, tanker axes   (U, V, W) m/s:", np.round(velocity_T_mps, 4).tolist())
     print("wake velocity, receiver axes (u_w, v_w, w_w) m/s:", np.round(velocity_R_mps, 4).tolist())
-    for name, value in (("P1w = dW_w/dy ", rates.p1_radps), ("P2w = -dV_w/dz", rates.p2_radps),
-                        ("Q_w = -dW_w/dx", rates.q_radps), ("R1w = -dU_w/dy", rates.r1_radps),
-                        ("R2w = dV_w/dx ", rates.r2_radps)):
+    for name, value in (
+        ("P1w = dW_w/dy ", rates.p1_radps),
+        ("P2w = -dV_w/dz", rates.p2_radps),
+        ("Q_w = -dW_w/dx", rates.q_radps),
+        ("R1w = -dU_w/dy", rates.r1_radps),
+        ("R2w = dV_w/dx ", rates.r2_radps),
+    ):
         print(f"  {name}  {float(value):+.5f} rad/s  ({math.degrees(float(value)):+.3f} deg/s)")
 
     # 4. the same in one call: what the FMU runs

@@ -52,8 +52,10 @@ def load_runtime(resources):
     root = Path(resources) / RUNTIME_DIR
     init = root / "__init__.py"
     if not init.is_file():
-        raise RuntimeError(f"{_MODEL} FMU resources are incomplete: {init} is missing (rebuild the FMU with "
-                           "'python build_fmu.py --receiver FILE')")
+        raise RuntimeError(
+            f"{_MODEL} FMU resources are incomplete: {init} is missing (rebuild the FMU with "
+            "'python build_fmu.py --receiver FILE')"
+        )
     name = "_aarwake_fmu_rt_" + hashlib.sha1(str(root.resolve()).encode()).hexdigest()[:16]
     if name not in sys.modules:
         spec = importlib.util.spec_from_file_location(name, init, submodule_search_locations=[str(root)])
@@ -80,9 +82,11 @@ class AARWakeLoads(Fmi2Slave):
     author = "aarwake developers"
     license = "MIT"
     # no class-level description: pythonfmu would prefer it to the instance's, which names the receiver
-    _DESCRIPTION = ("Tanker wake for air-to-air refuelling: the increments of the receiver's aerodynamic force "
-                    "and moment from its vortex lattice in a tabulated free wake (aarwake); add them to your "
-                    "own aerodynamics and apply no single-point wake velocity or rates on top")
+    _DESCRIPTION = (
+        "Tanker wake for air-to-air refuelling: the increments of the receiver's aerodynamic force "
+        "and moment from its vortex lattice in a tabulated free wake (aarwake); add them to your "
+        "own aerodynamics and apply no single-point wake velocity or rates on top"
+    )
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
 
     def __init__(self, **kwargs):
@@ -90,8 +94,10 @@ class AARWakeLoads(Fmi2Slave):
         try:
             self._table_module, self._loads, variables, support, self._landmarks_module = load_runtime(self.resources)
         except Exception as exc:
-            raise _InstantiationError(f"{_MODEL} '{self.instance_name}': instantiation failed: {exc}; the FMU "
-                                      "itself is damaged: rebuild it with 'python build_fmu.py --receiver FILE'") from exc
+            raise _InstantiationError(
+                f"{_MODEL} '{self.instance_name}': instantiation failed: {exc}; the FMU "
+                "itself is damaged: rebuild it with 'python build_fmu.py --receiver FILE'"
+            ) from exc
         self._support = support
         support.guard_python_host_exit(self.resources)
         resources = Path(self.resources)
@@ -104,26 +110,34 @@ class AARWakeLoads(Fmi2Slave):
         except Exception as exc:
             raise support.FmuInitializationError(
                 f"{_MODEL} '{self.instance_name}': instantiation failed: {exc}; the FMU itself is damaged: "
-                "rebuild it with 'python build_fmu.py --receiver FILE'") from exc
+                "rebuild it with 'python build_fmu.py --receiver FILE'"
+            ) from exc
         self.description = self._DESCRIPTION
         if self._lattice is not None:
             receiver = self._lattice.meta
-            self.description += (f". Receiver: {receiver.get('name', '?')} ({receiver.get('aircraft_file', '?')}, "
-                                 f"{self._lattice.n} panels)")
+            self.description += (
+                f". Receiver: {receiver.get('name', '?')} ({receiver.get('aircraft_file', '?')}, "
+                f"{self._lattice.n} panels)"
+            )
         declared = variables.variables_of(variables.LOADS_MODEL)
         # a table without a density (the build refuses one for its embedded table) leaves rho to the host
         starts = variables.start_values([v for v in declared if v.name != "rho"], meta)
         starts["rho"] = float(meta.get("rho_kgpm3", 0.0))
-        support.register_declared(self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability),
-                                  variables, declared, starts)
+        support.register_declared(
+            self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability), variables, declared, starts
+        )
         vr = self._vr
         landmark_outputs = variables.LANDMARK_OUTPUTS
         lm0 = vr[landmark_outputs[0]]
-        if (self._n_out != len(self._loads.LOADS_OUTPUTS)
-                or [vr[n] for n in landmark_outputs] != list(range(lm0, lm0 + len(landmark_outputs)))
-                or variables.names(declared, "output", "Real") != self._loads.LOADS_OUTPUTS + landmark_outputs):
-            raise support.FmuInitializationError(f"{_MODEL}: the declared variables are not inputs, then the "
-                                                 "loads' Real outputs, and the landmark outputs in one block")
+        if (
+            self._n_out != len(self._loads.LOADS_OUTPUTS)
+            or [vr[n] for n in landmark_outputs] != list(range(lm0, lm0 + len(landmark_outputs)))
+            or variables.names(declared, "output", "Real") != self._loads.LOADS_OUTPUTS + landmark_outputs
+        ):
+            raise support.FmuInitializationError(
+                f"{_MODEL}: the declared variables are not inputs, then the "
+                "loads' Real outputs, and the landmark outputs in one block"
+            )
         self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
         self._vr_V, self._vr_rho = vr["V_tanker"], vr["rho"]
         self._table = None
@@ -135,13 +149,13 @@ class AARWakeLoads(Fmi2Slave):
     # ------------------------------------------------------------------ the cycle's fast paths
     def set_real(self, vrs, values):
         if vrs == self._input_vrs:
-            self._real[:self._n_in] = values
+            self._real[: self._n_in] = values
         else:
             super().set_real(vrs, values)
 
     def get_real(self, vrs):
         if vrs == self._output_vrs:
-            return self._real[self._n_in:self._n_in + self._n_out] + self._real[self._lm_slice]
+            return self._real[self._n_in : self._n_in + self._n_out] + self._real[self._lm_slice]
         return super().get_real(vrs)
 
     # ------------------------------------------------------------------ FMI calls
@@ -156,8 +170,10 @@ class AARWakeLoads(Fmi2Slave):
     def _initialize(self):
         """Load the table in use, settle V_tanker and rho, compute the outputs; None, or what is wrong."""
         if self._lattice is None:
-            return (f"the receiver resource {self._receiver_path} is missing; rebuild the FMU with "
-                    "'python build_fmu.py --receiver FILE'")
+            return (
+                f"the receiver resource {self._receiver_path} is missing; rebuild the FMU with "
+                "'python build_fmu.py --receiver FILE'"
+            )
         path = self.table if self.table else self._embedded_table
         try:
             self._table = self._table_module.load_table(path)
@@ -170,8 +186,10 @@ class AARWakeLoads(Fmi2Slave):
         except (KeyError, TypeError, ValueError):
             return f"wake table {path}: meta has no number 'mach' (the lattice needs the table's Mach number)"
         if abs(mach - built) > 1e-9:
-            return (f"wake table {path} is at Mach {mach:g}, the receiver lattice was built at Mach {built:g} "
-                    "(its Prandtl-Glauert factor is built in); rebuild the FMU with --table for this table")
+            return (
+                f"wake table {path} is at Mach {mach:g}, the receiver lattice was built at Mach {built:g} "
+                "(its Prandtl-Glauert factor is built in); rebuild the FMU with --table for this table"
+            )
         real = self._real
         if "V_tanker" not in self._set_parameters:
             real[self._vr_V] = self._table.V_ref_mps
@@ -185,18 +203,24 @@ class AARWakeLoads(Fmi2Slave):
         if not (isinstance(rho, float) and math.isfinite(rho) and rho > 0.0):
             return f"rho must be a positive finite density in kg/m3, got {rho!r}"
         if abs(V / self._table.V_ref_mps - 1.0) > 0.01:
-            self.log(f"{_MODEL} '{self.instance_name}': V_tanker = {V:g} m/s is not the table's V_ref "
-                     f"{self._table.V_ref_mps:g} m/s; the lattice keeps the table's Mach number {mach:g}",
-                     Fmi2Status.warning)
+            self.log(
+                f"{_MODEL} '{self.instance_name}': V_tanker = {V:g} m/s is not the table's V_ref "
+                f"{self._table.V_ref_mps:g} m/s; the lattice keeps the table's Mach number {mach:g}",
+                Fmi2Status.warning,
+            )
         self._lookup = self._loads.VelocityLookup(self._table)
         try:
             self._landmarks, missing = self._support.table_landmarks_for(
-                self._landmarks_module, self._table, None if self.table else Path(self.resources) / LANDMARKS_FILE)
+                self._landmarks_module, self._table, None if self.table else Path(self.resources) / LANDMARKS_FILE
+            )
         except Exception as exc:
             return f"cannot read the wake landmarks: {type(exc).__name__}: {exc}"
         if missing is not None:
-            self.log(f"{_MODEL} '{self.instance_name}' at initialization: {missing}; the table has no wake "
-                     "landmarks, so the distance outputs are 0", Fmi2Status.warning)
+            self.log(
+                f"{_MODEL} '{self.instance_name}' at initialization: {missing}; the table has no wake "
+                "landmarks, so the distance outputs are 0",
+                Fmi2Status.warning,
+            )
         problem = self._evaluate(None)
         if problem is not None:
             return f"{problem} (the initial inputs and outputs must be finite)"
@@ -211,8 +235,11 @@ class AARWakeLoads(Fmi2Slave):
                 problem = f"{type(exc).__name__}: {exc}"
         if problem is None:
             return True
-        self.log(f"{_MODEL} '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; step "
-                 "discarded, outputs keep their last values", Fmi2Status.discard)
+        self.log(
+            f"{_MODEL} '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; step "
+            "discarded, outputs keep their last values",
+            Fmi2Status.discard,
+        )
         return False
 
     def _evaluate(self, step_start_s):
@@ -224,21 +251,26 @@ class AARWakeLoads(Fmi2Slave):
         if problem is not None:
             return problem
         x, y, z, phi, theta, psi, p, q, r = inputs
-        outputs, inside = self._loads.wake_increments(self._lattice, self._lookup, (x, y, z), phi, theta, psi,
-                                                      (p, q, r), real[self._vr_V], real[self._vr_rho])
+        outputs, inside = self._loads.wake_increments(
+            self._lattice, self._lookup, (x, y, z), phi, theta, psi, (p, q, r), real[self._vr_V], real[self._vr_rho]
+        )
         if not math.isfinite(sum(outputs)):
             return f"non-finite outputs {outputs}"
-        real[n_in:n_in + self._n_out] = outputs
+        real[n_in : n_in + self._n_out] = outputs
         lm = self._landmarks
-        real[self._lm_slice] = ((0.0, 0.0, 0.0, 0.0) if lm is None
-                                else self._landmarks_module.distances_point(lm, x, y, z))
+        real[self._lm_slice] = (
+            (0.0, 0.0, 0.0, 0.0) if lm is None else self._landmarks_module.distances_point(lm, x, y, z)
+        )
         self.in_table = inside
         if not inside and self._was_inside:
             (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m
             when = "at initialization" if step_start_s is None else f"in the step from t = {step_start_s!r} s"
-            self.log(f"{_MODEL} '{self.instance_name}' {when}: part of the receiver at CG ({x:g}, {y:g}, {z:g}) m "
-                     f"lies outside the table's grid x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m; "
-                     "those points use the nearest point of the grid's box until it returns (warned once per "
-                     "excursion)", Fmi2Status.warning)
+            self.log(
+                f"{_MODEL} '{self.instance_name}' {when}: part of the receiver at CG ({x:g}, {y:g}, {z:g}) m "
+                f"lies outside the table's grid x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m; "
+                "those points use the nearest point of the grid's box until it returns (warned once per "
+                "excursion)",
+                Fmi2Status.warning,
+            )
         self._was_inside = inside
         return None

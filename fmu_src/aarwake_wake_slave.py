@@ -60,8 +60,9 @@ def load_runtime(resources):
     root = Path(resources) / RUNTIME_DIR
     init = root / "__init__.py"
     if not init.is_file():
-        raise RuntimeError(f"AARWake FMU resources are incomplete: {init} is missing (rebuild the FMU "
-                           "with 'python build_fmu.py')")
+        raise RuntimeError(
+            f"AARWake FMU resources are incomplete: {init} is missing (rebuild the FMU with 'python build_fmu.py')"
+        )
     name = "_aarwake_fmu_rt_" + hashlib.sha1(str(root.resolve()).encode()).hexdigest()[:16]
     if name not in sys.modules:
         spec = importlib.util.spec_from_file_location(name, init, submodule_search_locations=[str(root)])
@@ -72,8 +73,10 @@ def load_runtime(resources):
         except BaseException:
             del sys.modules[name]
             raise
-    return tuple(importlib.import_module(f"{name}.{module}")
-                 for module in ("table", "single_point", "variables", "slave_support", "landmarks", "trust_regions"))
+    return tuple(
+        importlib.import_module(f"{name}.{module}")
+        for module in ("table", "single_point", "variables", "slave_support", "landmarks", "trust_regions")
+    )
 
 
 #: how far (fraction) V_tanker may be from the table's V_ref before the Mach mismatch is warned about
@@ -88,13 +91,15 @@ def missing_module_message(instance_name, exc):
     fix is the host's Python, so the message names it as the slave sees it.
     """
     module = getattr(exc, "name", None) or "a module"
-    return (f"AARWake '{instance_name}': instantiation failed: the Python this FMU runs in cannot import {module} "
-            f"({exc}); the FMU is not damaged. That Python is sys.executable = {sys.executable!r}, "
-            f"Python {sys.version.split()[0]}, sys.prefix = {sys.prefix!r}. Install {module} into it "
-            f"('{sys.executable or 'python3'} -m pip install {module if module != 'a module' else 'numpy'}'), or "
-            "start the host with PYTHONHOME set to a Python installation that has numpy and, when numpy lives in "
-            "a virtual environment, PYTHONPATH set to that environment's site-packages folder (docs/fmu.md, "
-            "'Troubleshooting')")
+    return (
+        f"AARWake '{instance_name}': instantiation failed: the Python this FMU runs in cannot import {module} "
+        f"({exc}); the FMU is not damaged. That Python is sys.executable = {sys.executable!r}, "
+        f"Python {sys.version.split()[0]}, sys.prefix = {sys.prefix!r}. Install {module} into it "
+        f"('{sys.executable or 'python3'} -m pip install {module if module != 'a module' else 'numpy'}'), or "
+        "start the host with PYTHONHOME set to a Python installation that has numpy and, when numpy lives in "
+        "a virtual environment, PYTHONPATH set to that environment's site-packages folder (docs/fmu.md, "
+        "'Troubleshooting')"
+    )
 
 
 def speed_warning(instance_name, V_mps, meta):
@@ -109,20 +114,26 @@ def speed_warning(instance_name, V_mps, meta):
     if abs(ratio - 1.0) <= SPEED_TOLERANCE:
         return None
     # no per-cent sign: the FMI logger takes the message as a printf format
-    text = (f"AARWake '{instance_name}' at initialization: V_tanker = {V_mps:g} m/s is {V_mps / V_ref:.3g} times "
-            f"the table's V_ref = {V_ref:g} m/s (more than {100 * SPEED_TOLERANCE:g} percent away; is it in m/s, not "
-            "knots?)")
+    text = (
+        f"AARWake '{instance_name}' at initialization: V_tanker = {V_mps:g} m/s is {V_mps / V_ref:.3g} times "
+        f"the table's V_ref = {V_ref:g} m/s (more than {100 * SPEED_TOLERANCE:g} percent away; is it in m/s, not "
+        "knots?)"
+    )
     try:
         mach, CL = float(meta["mach"]), float(meta["CL"])
     except (KeyError, TypeError, ValueError):
         return text + ": the table's Mach no longer matches the speed; regenerate a table for this speed"
     mach_now, CL_now = mach * ratio, CL / (ratio * ratio)
-    text += (f": the table's Mach no longer matches. The table was made at M {mach:g}, CL {CL:g}; at this speed and "
-             f"the table's altitude the tanker flies at M {mach_now:.3f} (CL {CL_now:.3f} at the same weight), "
-             "while the outputs keep the table's Mach and CL, scaled by V_tanker / V_ref. ")
+    text += (
+        f": the table's Mach no longer matches. The table was made at M {mach:g}, CL {CL:g}; at this speed and "
+        f"the table's altitude the tanker flies at M {mach_now:.3f} (CL {CL_now:.3f} at the same weight), "
+        "while the outputs keep the table's Mach and CL, scaled by V_tanker / V_ref. "
+    )
     if mach_now < 0.95:
-        text += (f"For this speed regenerate a table (aarwake regenerate --set flight.mach={mach_now:.3f} "
-                 f"--set flight.CL={CL_now:.3f}) and give it as the 'table' parameter")
+        text += (
+            f"For this speed regenerate a table (aarwake regenerate --set flight.mach={mach_now:.3f} "
+            f"--set flight.CL={CL_now:.3f}) and give it as the 'table' parameter"
+        )
     else:
         text += "No table can be made there (the model needs M < 0.95): check the value and its unit"
     return text
@@ -145,15 +156,18 @@ class AARWake(Fmi2Slave):
 
     author = "aarwake developers"
     license = "MIT"
-    description = ("Tanker wake for air-to-air refuelling: wake velocity and Etkin's equivalent rates "
-                   "at the receiver CG, from a tabulated vortex-lattice free wake (aarwake)")
+    description = (
+        "Tanker wake for air-to-air refuelling: wake velocity and Etkin's equivalent rates "
+        "at the receiver CG, from a tabulated vortex-lattice free wake (aarwake)"
+    )
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         try:
-            (self._table_module, self._single_point, variables, support, self._landmarks_module,
-             trust_regions) = load_runtime(self.resources)
+            (self._table_module, self._single_point, variables, support, self._landmarks_module, trust_regions) = (
+                load_runtime(self.resources)
+            )
             self._rule = trust_regions.RULE
             self._naming = importlib.import_module(self._table_module.__name__.rpartition(".")[0] + ".naming")
         except ImportError as exc:
@@ -162,7 +176,8 @@ class AARWake(Fmi2Slave):
         except Exception as exc:
             raise AARWakeInitializationError(
                 f"AARWake '{self.instance_name}': instantiation failed: {exc}; the FMU's runtime could not be "
-                "loaded: rebuild it with 'python build_fmu.py'") from exc
+                "loaded: rebuild it with 'python build_fmu.py'"
+            ) from exc
         # shared with the loads FMU's slave: the exit guard, the registration, the failure paths
         self._support = support
         support.guard_python_host_exit(self.resources)
@@ -174,22 +189,28 @@ class AARWake(Fmi2Slave):
             # the binary logs this exception's repr as the fmi2Fatal message (see _fail_initialization)
             raise AARWakeInitializationError(
                 f"AARWake '{self.instance_name}': instantiation failed: {exc}; the FMU itself is damaged: "
-                "rebuild it with 'python build_fmu.py'") from exc
+                "rebuild it with 'python build_fmu.py'"
+            ) from exc
         declared = variables.variables_of(variables.SINGLE_POINT_MODEL)
         starts = variables.start_values(declared, meta)
         # every Real lives in one list at its value reference (inputs, then the single point's Real
         # outputs, later the landmark outputs in a block of their own): a slice each serves get/set of
         # all inputs or all outputs, which keeps a cycle a few microseconds
-        support.register_declared(self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability), variables,
-                                  declared, starts)
+        support.register_declared(
+            self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability), variables, declared, starts
+        )
         vr = self._vr
         landmark_outputs = variables.LANDMARK_OUTPUTS
         lm0 = vr[landmark_outputs[0]]
-        if (self._n_out != len(self._single_point.POINT_OUTPUTS)
-                or [vr[n] for n in landmark_outputs] != list(range(lm0, lm0 + len(landmark_outputs)))
-                or variables.names(declared, "output", "Real") != self._single_point.POINT_OUTPUTS + landmark_outputs):
-            raise AARWakeInitializationError("AARWake: the declared variables are not inputs, then the single "
-                                             "point's Real outputs, and the landmark outputs in one block")
+        if (
+            self._n_out != len(self._single_point.POINT_OUTPUTS)
+            or [vr[n] for n in landmark_outputs] != list(range(lm0, lm0 + len(landmark_outputs)))
+            or variables.names(declared, "output", "Real") != self._single_point.POINT_OUTPUTS + landmark_outputs
+        ):
+            raise AARWakeInitializationError(
+                "AARWake: the declared variables are not inputs, then the single "
+                "point's Real outputs, and the landmark outputs in one block"
+            )
         self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
         self._vr_in_table, self._vr_V_tanker = vr["in_table"], vr["V_tanker"]
         self._vr_trusted, self._vr_b_receiver = vr["single_point_trusted"], vr["b_receiver"]
@@ -201,7 +222,7 @@ class AARWake(Fmi2Slave):
     # ------------------------------------------------------------------ variables
     def set_real(self, vrs, values):
         if vrs == self._input_vrs:  # the host's every-step call: one slice
-            self._real[:self._n_in] = values
+            self._real[: self._n_in] = values
         else:
             super().set_real(vrs, values)
 
@@ -214,7 +235,7 @@ class AARWake(Fmi2Slave):
 
     def get_real(self, vrs):
         if vrs == self._output_vrs:
-            return self._real[self._n_in:self._n_in + self._n_out] + self._real[self._lm_slice]
+            return self._real[self._n_in : self._n_in + self._n_out] + self._real[self._lm_slice]
         return super().get_real(vrs)
 
     # ------------------------------------------------------------------ FMI calls
@@ -276,12 +297,16 @@ class AARWake(Fmi2Slave):
         (a warning; single_point_trusted is then false and the distances 0). None, or what is wrong."""
         try:
             self._landmarks, missing = self._support.table_landmarks_for(
-                self._landmarks_module, self._table, None if self.table else Path(self.resources) / LANDMARKS_FILE)
+                self._landmarks_module, self._table, None if self.table else Path(self.resources) / LANDMARKS_FILE
+            )
         except Exception as exc:
             return f"cannot read the wake landmarks: {type(exc).__name__}: {exc}"
         if missing is not None:
-            self.log(f"AARWake '{self.instance_name}' at initialization: {missing}; the table has no wake landmarks, "
-                     "so single_point_trusted is false everywhere and the distance outputs are 0", Fmi2Status.warning)
+            self.log(
+                f"AARWake '{self.instance_name}' at initialization: {missing}; the table has no wake landmarks, "
+                "so single_point_trusted is false everywhere and the distance outputs are 0",
+                Fmi2Status.warning,
+            )
         return None
 
     def _fail_initialization(self, problem):
@@ -306,8 +331,11 @@ class AARWake(Fmi2Slave):
         # say OK or Discard, so such a call is discarded with its reason logged.
         problem = self._support.step_size_problem(step_size)
         if problem is not None:
-            self.log(f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; step "
-                     "discarded, outputs keep their last values", Fmi2Status.discard)
+            self.log(
+                f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; step "
+                "discarded, outputs keep their last values",
+                Fmi2Status.discard,
+            )
             return False
         try:
             problem = self._evaluate(current_time)
@@ -315,8 +343,11 @@ class AARWake(Fmi2Slave):
             problem = f"{type(exc).__name__}: {exc}"
         if problem is None:
             return True
-        self.log(f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; "
-                 "step discarded, outputs keep their last values", Fmi2Status.discard)
+        self.log(
+            f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; "
+            "step discarded, outputs keep their last values",
+            Fmi2Status.discard,
+        )
         return False
 
     def _evaluate(self, step_start_s):
@@ -332,10 +363,11 @@ class AARWake(Fmi2Slave):
             if problem is not None:  # (else the sum of finite inputs overflowed: they are usable)
                 return problem
         outputs, inside = self._single_point.single_point_floats(
-            self._table, x, y, z, phi, theta, psi, real[self._vr_V_tanker])
+            self._table, x, y, z, phi, theta, psi, real[self._vr_V_tanker]
+        )
         if not math.isfinite(sum(outputs)):
             return f"non-finite outputs {outputs} (is V_tanker = {real[self._vr_V_tanker]!r} m/s sane?)"
-        real[n_in:n_in + self._n_out] = outputs
+        real[n_in : n_in + self._n_out] = outputs
         self.in_table = inside
         lm = self._landmarks
         if lm is None:
@@ -345,21 +377,26 @@ class AARWake(Fmi2Slave):
             dist = self._landmarks_module.distances_point(lm, x, y, z)
             real[self._lm_slice] = dist
             # the cause unformatted: its phrase is made only for the warning
-            cause = self._landmarks_module.untrusted_cause(self._rule, lm, x, dist, real[self._vr_b_receiver],
-                                                            inside)
+            cause = self._landmarks_module.untrusted_cause(self._rule, lm, x, dist, real[self._vr_b_receiver], inside)
         self.single_point_trusted = cause is None
         if cause is not None and self._was_trusted:
             reason = cause if lm is None else self._landmarks_module.untrusted_text(self._rule, cause)
-            self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m: "
-                     f"the single-point model is not trusted here ({reason}; docs/accuracy.md); "
-                     "single_point_trusted is false until it leaves (warned once per excursion)", Fmi2Status.warning)
+            self.log(
+                f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m: "
+                f"the single-point model is not trusted here ({reason}; docs/accuracy.md); "
+                "single_point_trusted is false until it leaves (warned once per excursion)",
+                Fmi2Status.warning,
+            )
         self._was_trusted = cause is None
         if not inside and self._was_inside:
             (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m
-            self.log(f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m "
-                     f"is outside the table's grid x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m; "
-                     "outputs use the nearest point of the grid's box until it returns (warned once "
-                     "per excursion)", Fmi2Status.warning)
+            self.log(
+                f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m "
+                f"is outside the table's grid x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m; "
+                "outputs use the nearest point of the grid's box until it returns (warned once "
+                "per excursion)",
+                Fmi2Status.warning,
+            )
         self._was_inside = inside
         return None
 

@@ -17,8 +17,18 @@ from aarwake.cli import build_parser, main
 from aarwake.tanker.horseshoe import horseshoe_table
 from aarwake.runtime.table import load_table
 
-SUBCOMMANDS = ("regenerate", "build-fmu", "export-table", "study", "plot", "info", "demo", "lattice-check", "fly",
-               "trust-regions")
+SUBCOMMANDS = (
+    "regenerate",
+    "build-fmu",
+    "export-table",
+    "study",
+    "plot",
+    "info",
+    "demo",
+    "lattice-check",
+    "fly",
+    "trust-regions",
+)
 
 
 @pytest.fixture(scope="module")
@@ -74,13 +84,16 @@ def test_top_level_help_lists_every_subcommand(capsys):
         assert command in out
 
 
-@pytest.mark.parametrize("argv", [
-    ["info", "{missing}"],
-    ["build-fmu", "--table", "{missing}"],
-    ["plot", "--table", "{missing}", "--which", "fig1"],
-    ["demo", "--table", "{missing}"],
-    ["study", "--table", "{missing}"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["info", "{missing}"],
+        ["build-fmu", "--table", "{missing}"],
+        ["plot", "--table", "{missing}", "--which", "fig1"],
+        ["demo", "--table", "{missing}"],
+        ["study", "--table", "{missing}"],
+    ],
+)
 def test_missing_table_is_a_one_line_error_naming_the_path(argv, tmp_path, capsys):
     missing = tmp_path / "no_such_table.npz"
     code = main([a.format(missing=missing) for a in argv])
@@ -117,8 +130,22 @@ def test_regenerate_refuses_a_runaway_setting_and_takes_raised_limits(tmp_path, 
         raise tablegen.TankerError("stopped by the test after the cost check")
 
     monkeypatch.setattr(tablegen, "regenerate", fake_regenerate)
-    assert main(["regenerate", "--set", "planform.n_chord=1000", "--max-minutes", "1e4", "--max-memory-gb", "1e4",
-                 "-o", str(out)]) == 2
+    assert (
+        main(
+            [
+                "regenerate",
+                "--set",
+                "planform.n_chord=1000",
+                "--max-minutes",
+                "1e4",
+                "--max-memory-gb",
+                "1e4",
+                "-o",
+                str(out),
+            ]
+        )
+        == 2
+    )
     assert "stopped by the test" in _error_line(capsys)
     assert seen["limits"] == tablegen.CostLimits(1e4, 1e4)
 
@@ -131,9 +158,16 @@ def test_malformed_override(tmp_path, capsys):
 def test_regenerate_stores_and_prints_one_accuracy_report(tmp_path, capsys):
     """--accuracy N: the report printed is the one stored in meta (measured once, at N points)."""
     out = tmp_path / "coarse.npz"
-    coarse = ["--set=planform.n_span_per_side=6", "--set=wake.step_mean_chords=2.0", "--set=wake.rollup_spans=3.5",
-              "--set=grid.x_spans=[-3.0, -0.5]", "--set=grid.h_fine_y_m=3.0", "--set=grid.h_fine_z_m=3.0",
-              "--set=grid.h_x_upstream_m=20.0", "--set=grid.h_x_downstream_m=30.0"]
+    coarse = [
+        "--set=planform.n_span_per_side=6",
+        "--set=wake.step_mean_chords=2.0",
+        "--set=wake.rollup_spans=3.5",
+        "--set=grid.x_spans=[-3.0, -0.5]",
+        "--set=grid.h_fine_y_m=3.0",
+        "--set=grid.h_fine_z_m=3.0",
+        "--set=grid.h_x_upstream_m=20.0",
+        "--set=grid.h_x_downstream_m=30.0",
+    ]
     assert main(["regenerate", "--quiet", "-o", str(out), "--accuracy", "40", *coarse]) == 0
     printed = capsys.readouterr().out
     report = load_table(out).meta["accuracy"]
@@ -146,8 +180,10 @@ def test_override_parser_names_the_problem():
     from aarwake.tanker.tablegen import parse_overrides
     from aarwake.tanker.model import TankerError
 
-    assert parse_overrides(["grid.h_fine_y_m=0.6", "grid.x_spans=[-2, -1]", "planform.name=\"x\""]) == {
-        "grid": {"h_fine_y_m": 0.6, "x_spans": [-2, -1]}, "planform": {"name": "x"}}
+    assert parse_overrides(["grid.h_fine_y_m=0.6", "grid.x_spans=[-2, -1]", 'planform.name="x"']) == {
+        "grid": {"h_fine_y_m": 0.6, "x_spans": [-2, -1]},
+        "planform": {"name": "x"},
+    }
     with pytest.raises(TankerError, match="TABLE.FIELD=VALUE"):
         parse_overrides(["h_fine_y_m=0.6"])
     with pytest.raises(TankerError, match="not a TOML value"):
@@ -162,12 +198,15 @@ def test_corrupt_table_names_the_file(tmp_path, capsys):
     assert str(bad) in line and "not a readable .npz" in line
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["plot", "--which", "bogus"], "invalid choice"),
-    (["demo", "--points", "many"], "invalid int value"),
-    (["frobnicate"], "invalid choice"),
-    (["info"], "required"),
-])
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["plot", "--which", "bogus"], "invalid choice"),
+        (["demo", "--points", "many"], "invalid int value"),
+        (["frobnicate"], "invalid choice"),
+        (["info"], "required"),
+    ],
+)
 def test_bad_arguments_are_one_line_errors(argv, needle, capsys):
     assert main(argv) == 2
     line = _error_line(capsys)
@@ -206,8 +245,9 @@ def test_wrong_suffixes(small_table, tmp_path, capsys):
 def test_no_traceback_from_the_console_script(tmp_path):
     """The installed entry point behaves as main() does: exit 2, one line, no traceback."""
     missing = tmp_path / "absent.fmu"
-    proc = subprocess.run([sys.executable, "-m", "aarwake.cli", "info", str(missing)], capture_output=True,
-                          text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "aarwake.cli", "info", str(missing)], capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert str(missing) in proc.stderr
@@ -242,8 +282,13 @@ def test_plot_writes_pngs(small_table, tmp_path, capsys):
         argv += ["--which", which]
     assert main(argv) == 0
     names = sorted(p.name for p in out_dir.iterdir())
-    assert names == ["axes_and_signs.png", "fig1_spanwise_downwash.png", "oyz_contours.png",
-                     "tip_vortex_rollup.png", "wake_cross_sections.png"]
+    assert names == [
+        "axes_and_signs.png",
+        "fig1_spanwise_downwash.png",
+        "oyz_contours.png",
+        "tip_vortex_rollup.png",
+        "wake_cross_sections.png",
+    ]
     for p in out_dir.iterdir():
         data = p.read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000  # a real, non-trivial PNG
@@ -265,8 +310,10 @@ def test_plot_span_loading_from_a_tanker_file(tmp_path, capsys):
 
 @pytest.mark.parametrize("which", ["oyz", "fig1"])
 def test_plot_station_outside_the_table(which, small_table, tmp_path, capsys):
-    assert main(["plot", "--table", str(small_table), "--out-dir", str(tmp_path), "--which", which,
-                 "--x-spans", "10"]) == 2
+    assert (
+        main(["plot", "--table", str(small_table), "--out-dir", str(tmp_path), "--which", which, "--x-spans", "10"])
+        == 2
+    )
     assert "outside the table's grid" in _error_line(capsys)
     assert not list(tmp_path.glob("*.png"))
 

@@ -64,8 +64,13 @@ def _aarwake_output(args: str) -> str:
 @pytest.mark.parametrize("path", [p for p in DOCS if ">>> " in p.read_text()], ids=_ids)
 def test_doctests(path, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    result = doctest.testfile(str(path), module_relative=False, globs={"tmp": tmp_path},
-                              optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, verbose=False)
+    result = doctest.testfile(
+        str(path),
+        module_relative=False,
+        globs={"tmp": tmp_path},
+        optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE,
+        verbose=False,
+    )
     assert result.failed == 0, f"{result.failed} of {result.attempted} examples in {path.name} failed (output above)"
 
 
@@ -73,11 +78,13 @@ def _output_blocks():
     return [(p, m.group(1), m.group(2)) for p in DOCS for m in OUTPUT_OF.finditer(p.read_text())]
 
 
-@pytest.mark.parametrize("path, args, quoted", _output_blocks(),
-                         ids=[f"{_ids(p)}: {a}" for p, a, _ in _output_blocks()])
+@pytest.mark.parametrize(
+    "path, args, quoted", _output_blocks(), ids=[f"{_ids(p)}: {a}" for p, a, _ in _output_blocks()]
+)
 def test_quoted_command_output_is_current(path, args, quoted):
     assert _aarwake_output(args) == quoted, (
-        f"{path.name} quotes an old output of '{args}'; run 'python tests/test_docs.py --update'")
+        f"{path.name} quotes an old output of '{args}'; run 'python tests/test_docs.py --update'"
+    )
 
 
 def _run_blocks():
@@ -85,7 +92,7 @@ def _run_blocks():
     for p in DOCS:
         text = p.read_text()
         for k, m in enumerate(RUN_BLOCK.finditer(text)):
-            if not text[:m.start()].rstrip().endswith("<!-- no-run -->"):
+            if not text[: m.start()].rstrip().endswith("<!-- no-run -->"):
                 blocks.append((p, k, textwrap.dedent(m.group(2))))
     return blocks
 
@@ -106,16 +113,18 @@ def test_run_blocks(path, k, code, fmu_folder):
         pytest.importorskip("libcosimpy")  # not installed on Python 3.10 (pyproject.toml)
     script = fmu_folder / f"snippet_{path.stem}_{k}.py"
     script.write_text(code)
-    proc = subprocess.run([sys.executable, str(script)], cwd=fmu_folder, capture_output=True, text=True,
-                          timeout=300)
+    proc = subprocess.run([sys.executable, str(script)], cwd=fmu_folder, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, f"snippet {k} of {path.name} failed:\n{proc.stdout}\n{proc.stderr}"
 
 
 @pytest.mark.parametrize("path", DOCS, ids=_ids)
 def test_relative_links_resolve(path):
     text = re.sub(r"```.*?```", "", path.read_text(), flags=re.S)  # links inside code are not links
-    missing = [target for target in LINK.findall(text)
-               if not re.match(r"[a-z]+:", target) and not (path.parent / target).exists()]
+    missing = [
+        target
+        for target in LINK.findall(text)
+        if not re.match(r"[a-z]+:", target) and not (path.parent / target).exists()
+    ]
     assert not missing, f"{path.name} links to missing files: {missing}"
 
 
@@ -139,8 +148,9 @@ def update():
     """Rewrite every output-of block with what the command prints now."""
     for path in DOCS:
         text = path.read_text()
-        new = OUTPUT_OF.sub(lambda m: f"<!-- output-of: {m.group(1)} -->\n```text\n{_aarwake_output(m.group(1))}```",
-                            text)
+        new = OUTPUT_OF.sub(
+            lambda m: f"<!-- output-of: {m.group(1)} -->\n```text\n{_aarwake_output(m.group(1))}```", text
+        )
         if new != text:
             path.write_text(new)
             print(f"updated {path.relative_to(ROOT)}")
@@ -161,8 +171,9 @@ def _figure_blocks():
     return [(p, m.group(1), m.group(2)) for p in DOCS for m in FIGURES_FROM.finditer(p.read_text())]
 
 
-@pytest.mark.parametrize("path, source, block", _figure_blocks(),
-                         ids=[f"{_ids(p)} <- {s}" for p, s, _ in _figure_blocks()])
+@pytest.mark.parametrize(
+    "path, source, block", _figure_blocks(), ids=[f"{_ids(p)} <- {s}" for p, s, _ in _figure_blocks()]
+)
 def test_copied_figures_are_in_their_source(path, source, block):
     """Numbers a doc copies from another (README's summaries) must still be there, verbatim."""
     text = (path.parent / source).read_text()

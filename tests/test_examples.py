@@ -21,7 +21,10 @@ SMALL_SETTINGS = {
     # on the shipped table: the loads FMU needs the table's Mach number and density, which the stand-in lacks
     "fmpy_loads.py": (["--rows", "3"], "the FMU's coefficients equal aarwake.runtime.loads"),
     # the example itself fails unless libcosim's outputs equal the package's to 1e-9
-    "libcosim_cosim.py": (["--table", "{table}", "--points", "3"], "largest difference from aarwake.runtime.single_point"),
+    "libcosim_cosim.py": (
+        ["--table", "{table}", "--points", "3"],
+        "largest difference from aarwake.runtime.single_point",
+    ),
     "plot_wake.py": (["--table", "{table}", "--out-dir", "{out}"], "vertical_profile.png"),
     "single_point_in_python.py": (["--table", "{table}"], "gives the same numbers"),
 }
@@ -43,8 +46,9 @@ def test_example_runs(script, small_table, tmp_path):
         pytest.importorskip(module)
     args, expected = SMALL_SETTINGS.get(script.name, ([], ""))
     args = [a.format(table=small_table, out=tmp_path / "out") for a in args]
-    proc = subprocess.run([sys.executable, str(script), *args], cwd=tmp_path, capture_output=True, text=True,
-                          timeout=600)
+    proc = subprocess.run(
+        [sys.executable, str(script), *args], cwd=tmp_path, capture_output=True, text=True, timeout=600
+    )
     assert proc.returncode == 0, f"{script.name} failed:\n{proc.stdout}\n{proc.stderr}"
     assert expected in proc.stdout
     assert "Traceback" not in proc.stderr

@@ -119,6 +119,7 @@ def test_initial_roll_acceleration_is_the_roll_damping_of_the_wake_rate(fmu):
 def test_an_external_moment_goes_through_jsbsims_inertia(tmp_path):
     """The loads coupling's path into JSBSim (external reactions), with a known moment in place of
     the loads FMU: the roll acceleration it adds is J^-1 M, the cross product included."""
+
     def first_accelerations(force_N, moment_Nm, folder):
         ac = JSBSimAircraft(receiver("f16"), folder, 3048.0, 178.64, 120.0)
         ac.fdm.run()
@@ -145,8 +146,9 @@ def loads_fmu(tmp_path_factory):
     from aarwake.fmus import loads
     from aarwake.shipped import aircraft_path
 
-    return loads.build_loads_fmu(aircraft_path("f16.toml"), default_table_path(),
-                                 tmp_path_factory.mktemp("loads") / "AARWakeLoads_f16.fmu")
+    return loads.build_loads_fmu(
+        aircraft_path("f16.toml"), default_table_path(), tmp_path_factory.mktemp("loads") / "AARWakeLoads_f16.fmu"
+    )
 
 
 def test_loads_coupling_roll_acceleration_is_dM_x_through_the_inertia(loads_fmu):
@@ -226,12 +228,15 @@ def test_a_trim_failure_is_one_line(monkeypatch):
     assert "\n" not in str(info.value)
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--aircraft", "c172"], "unknown aircraft 'c172'"),
-    (["--model", "loads", "--loads-fmu", "missing.fmu"], "the loads FMU missing.fmu does not exist"),
-    (["--position=-44.55,50,0"], "lies outside the wake table"),
-    (["--duration", "-1"], "--duration must be > 0"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--aircraft", "c172"], "unknown aircraft 'c172'"),
+        (["--model", "loads", "--loads-fmu", "missing.fmu"], "the loads FMU missing.fmu does not exist"),
+        (["--position=-44.55,50,0"], "lies outside the wake table"),
+        (["--duration", "-1"], "--duration must be > 0"),
+    ],
+)
 def test_command_line_errors_write_nothing(tmp_path, capsys, args, message):
     from aarwake.cli import main
 

@@ -28,8 +28,13 @@ import pytest
 fmpy = pytest.importorskip("fmpy")
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi2 import (  # noqa: E402
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from aarwake.runtime import frames, single_point as single_point_module, table as table_module  # noqa: E402
@@ -49,13 +54,25 @@ REPO = Path(__file__).resolve().parent.parent
 STEP_S = 0.01
 #: the contract's variables: name -> (causality, unit or type)
 CONTRACT = {
-    "x": ("input", "m"), "y": ("input", "m"), "z": ("input", "m"),
-    "phi": ("input", "rad"), "theta": ("input", "rad"), "psi": ("input", "rad"),
-    "V_tanker": ("parameter", "m/s"), "table": ("parameter", "String"),
-    "u_w": ("output", "m/s"), "v_w": ("output", "m/s"), "w_w": ("output", "m/s"),
-    "p_w": ("output", "rad/s"), "p2_w": ("output", "rad/s"), "q_w": ("output", "rad/s"),
-    "r_w": ("output", "rad/s"), "r2_w": ("output", "rad/s"),
-    "u_wT": ("output", "m/s"), "v_wT": ("output", "m/s"), "w_wT": ("output", "m/s"),
+    "x": ("input", "m"),
+    "y": ("input", "m"),
+    "z": ("input", "m"),
+    "phi": ("input", "rad"),
+    "theta": ("input", "rad"),
+    "psi": ("input", "rad"),
+    "V_tanker": ("parameter", "m/s"),
+    "table": ("parameter", "String"),
+    "u_w": ("output", "m/s"),
+    "v_w": ("output", "m/s"),
+    "w_w": ("output", "m/s"),
+    "p_w": ("output", "rad/s"),
+    "p2_w": ("output", "rad/s"),
+    "q_w": ("output", "rad/s"),
+    "r_w": ("output", "rad/s"),
+    "r2_w": ("output", "rad/s"),
+    "u_wT": ("output", "m/s"),
+    "v_wT": ("output", "m/s"),
+    "w_wT": ("output", "m/s"),
     "in_table": ("output", "Boolean"),
 }
 RATE_NAMES = ("p_w", "p2_w", "q_w", "r_w", "r2_w")
@@ -77,9 +94,20 @@ def solid_body_table(path, omega_T, V_ref_mps=150.0):
     vel = np.cross(omega_T, r) / V_ref_mps
     grad_row = np.cross(omega_T, np.eye(3)) / V_ref_mps  # row i = d(Omega x r)/dx_i
     grad = np.broadcast_to(grad_row, r.shape[:3] + (3, 3)).copy()
-    save_table(WakeTable(x_m=x, y_m=y, z_m=z, vel=vel, grad=grad, segments_m=np.zeros((0, 2, 3)),
-                         gamma_m=np.zeros(0), source=str(path),
-                         meta={"V_ref_mps": V_ref_mps, "span_m": 44.55, "tanker": "solid-body rotation (test)"}), path)
+    save_table(
+        WakeTable(
+            x_m=x,
+            y_m=y,
+            z_m=z,
+            vel=vel,
+            grad=grad,
+            segments_m=np.zeros((0, 2, 3)),
+            gamma_m=np.zeros(0),
+            source=str(path),
+            meta={"V_ref_mps": V_ref_mps, "span_m": 44.55, "tanker": "solid-body rotation (test)"},
+        ),
+        path,
+    )
     return path
 
 
@@ -163,8 +191,12 @@ class LoggedSlave:
         self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipped or extract(str(fmu_path)),
-                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)
+        self.slave = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=unzipped or extract(str(fmu_path)),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
 
     def instantiate(self):
         self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
@@ -216,8 +248,9 @@ def applied_inputs(signals, result):
 
 def lattice_direct(table, positions_T_m, phi, theta, psi, V_mps):
     """The lattice model itself: kernel on the table's segments (times V), then L_RT."""
-    v_T, G_T = induced_velocity_gradient(positions_T_m, table.segments_m, table.gamma_m * V_mps,
-                                         float(table.meta["delta_m"]))
+    v_T, G_T = induced_velocity_gradient(
+        positions_T_m, table.segments_m, table.gamma_m * V_mps, float(table.meta["delta_m"])
+    )
     L = dcm_receiver_from_tanker(phi, theta, psi)
     rates = equivalent_rates(gradient_to_receiver(L, G_T))
     return v_T, velocity_to_receiver(L, v_T), np.column_stack([getattr(rates, f) for f in RATE_FIELDS])
@@ -253,9 +286,14 @@ def test_one_point_path_equals_the_array_path_to_round_off(horseshoe_path):
     rng = np.random.default_rng(3)
     lo, hi = np.array([b[0] for b in table.bounds_m]), np.array([b[1] for b in table.bounds_m])
     # inside, outside (clamped), on grid nodes, and repeats in one cell (the cached path)
-    pts = np.concatenate([lo + (hi - lo) * rng.random((300, 3)), lo - 5 + (hi - lo + 10) * rng.random((100, 3)),
-                          np.stack([table.x_m[[0, 3, -1]], table.y_m[[0, 7, -1]], table.z_m[[0, 2, -1]]], axis=1),
-                          np.repeat(lo[None] + 0.3, 5, axis=0) + 0.01 * np.arange(5)[:, None]])
+    pts = np.concatenate(
+        [
+            lo + (hi - lo) * rng.random((300, 3)),
+            lo - 5 + (hi - lo + 10) * rng.random((100, 3)),
+            np.stack([table.x_m[[0, 3, -1]], table.y_m[[0, 7, -1]], table.z_m[[0, 2, -1]]], axis=1),
+            np.repeat(lo[None] + 0.3, 5, axis=0) + 0.01 * np.arange(5)[:, None],
+        ]
+    )
     ang = rng.uniform(-1.2, 1.2, (len(pts), 3))
     V = 171.3
     ref, inside = reference_outputs(table, pts, ang[:, 0], ang[:, 1], ang[:, 2], V)
@@ -269,8 +307,9 @@ def test_one_point_path_equals_the_array_path_to_round_off(horseshoe_path):
     for k in range(20):
         v_R, G_R = frames.to_receiver_point(frames.dcm_rows(*ang[k].tolist()), point[k].tolist())
         assert np.allclose(v_R, velocity_to_receiver(L[k], point[k, :3]), rtol=1e-13, atol=1e-16)
-        assert np.allclose(np.reshape(G_R, (3, 3)), gradient_to_receiver(L[k], point[k, 3:].reshape(3, 3)),
-                           rtol=1e-13, atol=1e-16)
+        assert np.allclose(
+            np.reshape(G_R, (3, 3)), gradient_to_receiver(L[k], point[k, 3:].reshape(3, 3)), rtol=1e-13, atol=1e-16
+        )
     with pytest.raises(ValueError, match="finite"):
         table.interpolate_point(float("nan"), 0.0, 0.0)
 
@@ -306,8 +345,28 @@ def test_model_description_is_complete_and_valid(main_fmu, main_table):
             assert kind.get("start") is not None
     # the contract's variables keep their names, units and value references; more may follow them
     assert {name: seen[name] for name in CONTRACT} == CONTRACT
-    assert list(seen)[:len(CONTRACT)] == ["x", "y", "z", "phi", "theta", "psi", "u_w", "v_w", "w_w", "p_w", "p2_w",
-                                          "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT", "in_table", "V_tanker", "table"]
+    assert list(seen)[: len(CONTRACT)] == [
+        "x",
+        "y",
+        "z",
+        "phi",
+        "theta",
+        "psi",
+        "u_w",
+        "v_w",
+        "w_w",
+        "p_w",
+        "p2_w",
+        "q_w",
+        "r_w",
+        "r2_w",
+        "u_wT",
+        "v_wT",
+        "w_wT",
+        "in_table",
+        "V_tanker",
+        "table",
+    ]
     outputs = [i for i, v in enumerate(variables, 1) if v.get("causality") == "output"]
     structure = root.find("ModelStructure")
     assert [int(u.get("index")) for u in structure.find("Outputs")] == outputs
@@ -325,10 +384,17 @@ def test_fmu_embeds_verbatim_copies_of_the_numpy_modules_and_the_table(main_fmu,
         for module in (table_module, frames, single_point_module):
             embedded = zf.read(f"resources/aarwake_fmu_runtime/{Path(module.__file__).name}")
             assert embedded == Path(module.__file__).read_bytes()
-            imported = {alias.name.split(".")[0] for node in ast.walk(ast.parse(embedded))
-                        if isinstance(node, (ast.Import, ast.ImportFrom)) for alias in node.names}
-            imported |= {node.module.split(".")[0] for node in ast.walk(ast.parse(embedded))
-                         if isinstance(node, ast.ImportFrom) and node.module}
+            imported = {
+                alias.name.split(".")[0]
+                for node in ast.walk(ast.parse(embedded))
+                if isinstance(node, (ast.Import, ast.ImportFrom))
+                for alias in node.names
+            }
+            imported |= {
+                node.module.split(".")[0]
+                for node in ast.walk(ast.parse(embedded))
+                if isinstance(node, ast.ImportFrom) and node.module
+            }
             assert "numba" not in imported and "aarwake" not in imported
         assert zf.read("resources/wake_table.npz") == Path(tables[main_name]).read_bytes()
         assert zf.read("resources/slavemodule.txt").decode().strip() == "aarwake_wake_slave"
@@ -340,13 +406,21 @@ def test_build_fmu_command_line(work, horseshoe_path):
     helped = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, check=True)
     assert "--table" in helped.stdout and "-o" in helped.stdout
     out = work / "cli" / "Other.fmu"
-    done = subprocess.run([sys.executable, str(script), "--table", str(horseshoe_path), "-o", str(out)],
-                          capture_output=True, text=True, cwd=work)
+    done = subprocess.run(
+        [sys.executable, str(script), "--table", str(horseshoe_path), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=work,
+    )
     assert done.returncode == 0, done.stderr
     assert out.is_file() and validate_fmu(str(out)) == []
     bad = work / "cli" / "missing.npz"
-    failed = subprocess.run([sys.executable, str(script), "--table", str(bad), "-o", str(work / "cli" / "Bad.fmu")],
-                            capture_output=True, text=True, cwd=work)
+    failed = subprocess.run(
+        [sys.executable, str(script), "--table", str(bad), "-o", str(work / "cli" / "Bad.fmu")],
+        capture_output=True,
+        text=True,
+        cwd=work,
+    )
     assert failed.returncode == 2
     assert str(bad) in failed.stderr and "no such file" in failed.stderr
     assert not (work / "cli" / "Bad.fmu").exists()
@@ -504,8 +578,12 @@ def test_several_instances_and_a_second_fmu_in_one_process(main_fmu, main_table,
         a, b, c = first.outputs()[0], second.outputs()[0], other.outputs()[0]
         # mirror symmetry of the tanker wake: W equal, V opposite at +-y
         assert a[2] == pytest.approx(b[2], rel=1e-6) and a[1] == pytest.approx(-b[1], rel=1e-6, abs=1e-9)
-        assert np.allclose(b, reference_outputs(main_table, np.array([[-45.0, y, 2.0]]), 0, 0, 0,
-                                                main_table.V_ref_mps)[0][0], rtol=1e-12, atol=1e-14)
+        assert np.allclose(
+            b,
+            reference_outputs(main_table, np.array([[-45.0, y, 2.0]]), 0, 0, 0, main_table.V_ref_mps)[0][0],
+            rtol=1e-12,
+            atol=1e-14,
+        )
         assert c[3] == pytest.approx(OMEGA_T[0], rel=1e-12)  # the solid-body FMU's own table
     for s in (first, second, other):
         s.close()
@@ -547,8 +625,9 @@ print(json.dumps({"failed": failed, "logs": logs}))
 
 def run_fatal_case(fmu_path, case):
     """Outcome of one failing initialization in a child process; the host must not crash."""
-    done = subprocess.run([sys.executable, "-c", FATAL_CASE, str(fmu_path), json.dumps(case)],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-c", FATAL_CASE, str(fmu_path), json.dumps(case)], capture_output=True, text=True, timeout=120
+    )
     assert done.returncode == 0, done.stderr
     # pythonfmu 0.7.0 lost the message this way on Python 3.13 (docs/fmu.md, "Missing or corrupt table")
     assert "exception set" not in done.stderr, done.stderr
@@ -578,8 +657,12 @@ def test_a_python_host_exits_without_touching_freed_memory(main_fmu, work):
         pytest.skip("needs valgrind")
     fatal = work / "fatal_case.py"
     fatal.write_text(FATAL_CASE)
-    done = subprocess.run([valgrind, "--error-exitcode=0", sys.executable, "-c", EXITING_HOST, str(main_fmu),
-                           str(fatal)], capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [valgrind, "--error-exitcode=0", sys.executable, "-c", EXITING_HOST, str(main_fmu), str(fatal)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     assert "STEPS 3" in done.stdout and '"failed": true' in done.stdout, done.stdout
     assert "finalizePythonInterpreter" not in done.stderr, done.stderr[-3000:]
@@ -598,8 +681,9 @@ print("COPIES", len(copies))
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/maps")
 def test_the_exit_guard_keeps_no_unloaded_copy_of_the_binary_in_memory(main_fmu):
     """At most the first copy, which the loader never unloads, stays mapped after four runs."""
-    done = subprocess.run([sys.executable, "-c", REPEATED_HOST, str(main_fmu)], capture_output=True, text=True,
-                          timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", REPEATED_HOST, str(main_fmu)], capture_output=True, text=True, timeout=300
+    )
     assert done.returncode == 0, done.stderr
     copies = int(done.stdout.split("COPIES")[1])
     assert copies <= 1, done.stdout  # 1 here: the first copy, which the loader never unloads
@@ -610,16 +694,21 @@ def test_missing_or_corrupt_table_parameter_fails_initialization_naming_the_file
     corrupt.write_bytes(b"this is not an npz archive")
     incomplete = work / "incomplete.npz"
     np.savez(incomplete, x=np.arange(3.0))
-    for path, problem in ((work / "nowhere.npz", "no such file"), (corrupt, "not a readable .npz"),
-                          (incomplete, "missing key")):
+    for path, problem in (
+        (work / "nowhere.npz", "no such file"),
+        (corrupt, "not a readable .npz"),
+        (incomplete, "missing key"),
+    ):
         outcome = run_fatal_case(main_fmu, {"table": str(path)})
         assert outcome["failed"]
         errors = [m for status, m in outcome["logs"] if status >= 3]
         assert any(str(path) in m and problem in m for m in errors), outcome["logs"]
 
 
-@pytest.mark.parametrize("case, problem", [({"V_tanker": -5.0}, "V_tanker must be a positive finite speed"),
-                                           ({"y": float("nan")}, "non-finite input y")])
+@pytest.mark.parametrize(
+    "case, problem",
+    [({"V_tanker": -5.0}, "V_tanker must be a positive finite speed"), ({"y": float("nan")}, "non-finite input y")],
+)
 def test_bad_parameter_or_initial_input_fails_initialization_with_the_reason(main_fmu, case, problem):
     outcome = run_fatal_case(main_fmu, case)
     assert outcome["failed"]
@@ -660,8 +749,9 @@ def test_a_step_size_that_is_not_positive_is_discarded_with_a_logged_reason(main
     with pytest.raises(FMICallException, match="discard"):
         s.slave.doStep(0.0, step_s)
     assert np.array_equal(s.outputs()[0], before)
-    assert any(status == 2 and "step size must be a finite number > 0" in m and repr(step_s) in m
-               for status, m in s.logs), s.logs
+    assert any(
+        status == 2 and "step size must be a finite number > 0" in m and repr(step_s) in m for status, m in s.logs
+    ), s.logs
     s.slave.doStep(0.0, STEP_S)  # a proper step goes on
     assert not np.array_equal(s.outputs()[0], before)
     s.close()
@@ -670,9 +760,11 @@ def test_a_step_size_that_is_not_positive_is_discarded_with_a_logged_reason(main
 def test_outside_the_grid_outputs_follow_the_clamp_rule_with_one_warning_per_excursion(main_fmu, main_table):
     (x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi) = main_table.bounds_m
     s = LoggedSlave(main_fmu).start(inputs=[0.5 * (x_lo + x_hi), 0.0, 1.0, 0, 0, 0])
-    path = ([(0.5 * (x_lo + x_hi), y, 1.0) for y in np.linspace(0, 1.5 * y_hi, 30)]  # out to starboard
-            + [(0.5 * (x_lo + x_hi), y, 1.0) for y in np.linspace(1.5 * y_hi, 0, 30)]  # back in
-            + [(x, 0.0, z) for x, z in zip(np.linspace(x_lo, x_lo - 50, 20), np.linspace(1, z_hi + 20, 20))])
+    path = (
+        [(0.5 * (x_lo + x_hi), y, 1.0) for y in np.linspace(0, 1.5 * y_hi, 30)]  # out to starboard
+        + [(0.5 * (x_lo + x_hi), y, 1.0) for y in np.linspace(1.5 * y_hi, 0, 30)]  # back in
+        + [(x, 0.0, z) for x, z in zip(np.linspace(x_lo, x_lo - 50, 20), np.linspace(1, z_hi + 20, 20))]
+    )
     for k, p in enumerate(path):
         s.set_inputs([*p, 0.1, 0.0, 0.0])
         s.slave.doStep(k * STEP_S, STEP_S)
@@ -735,8 +827,9 @@ def test_libcosim_runs_the_fmu_with_outputs_equal_to_fmpys(main_fmu, main_table)
     n = 200
     t = np.arange(n) * STEP_S
     b = main_table.span_m
-    signals = input_signals(t, -b + 3 * np.sin(t), np.linspace(-25, 25, n), 2.0 + np.cos(3 * t),
-                            0.3 * np.sin(2 * t), 0.05, -0.1 * t)
+    signals = input_signals(
+        t, -b + 3 * np.sin(t), np.linspace(-25, 25, n), 2.0 + np.cos(3 * t), 0.3 * np.sin(2 * t), 0.05, -0.1 * t
+    )
     via_fmpy = result_array(simulate(main_fmu, signals, STEP_S))
 
     vr = {v.name: v.valueReference for v in read_model_description(str(main_fmu)).modelVariables}
@@ -760,8 +853,12 @@ def test_libcosim_runs_the_fmu_with_outputs_equal_to_fmpys(main_fmu, main_table)
 
 # ---------------------------------------------------------------------- example and docs
 def test_example_fmpy_traverse_prints_the_traverse(main_fmu):
-    done = subprocess.run([sys.executable, str(REPO / "examples" / "fmpy_traverse.py"), "--fmu", str(main_fmu),
-                           "--rows", "5"], capture_output=True, text=True, check=True)
+    done = subprocess.run(
+        [sys.executable, str(REPO / "examples" / "fmpy_traverse.py"), "--fmu", str(main_fmu), "--rows", "5"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     lines = done.stdout.strip().splitlines()
     assert lines[0].startswith("lateral traverse at x = -")
     rows = [line.split() for line in lines[3:]]
@@ -786,11 +883,13 @@ def c_host(work):
     source = re.search(r"<!-- c-host -->\n```c\n(.*?)```", text, flags=re.S).group(1)
     (work / "host.c").write_text(source)
     headers = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run([compiler, "-O1", "-I", str(headers), str(work / "host.c"), "-o", str(work / "host"), "-ldl"],
-                   check=True, capture_output=True)
+    subprocess.run(
+        [compiler, "-O1", "-I", str(headers), str(work / "host.c"), "-o", str(work / "host"), "-ldl"],
+        check=True,
+        capture_output=True,
+    )
     # the embedded interpreter finds its standard library and numpy through these
-    env = {"PYTHONHOME": sys.base_prefix, "PYTHONPATH": ":".join(p for p in sys.path if p),
-           "PATH": "/usr/bin:/bin"}
+    env = {"PYTHONHOME": sys.base_prefix, "PYTHONPATH": ":".join(p for p in sys.path if p), "PATH": "/usr/bin:/bin"}
     return [str(work / "host"), str(libpython)], env
 
 
@@ -810,8 +909,7 @@ def test_a_non_python_host_runs_the_fmu_with_libpython_preloaded(main_fmu, main_
     assert len(rows) == 3
     for row in rows:
         y, values = float(row[1]), [float(row[k]) for k in (3, 5, 7)]
-        ref, inside = reference_outputs(main_table, np.array([[-44.55, y, 4.0]]), 0.0, 0.0, 0.0,
-                                        main_table.V_ref_mps)
+        ref, inside = reference_outputs(main_table, np.array([[-44.55, y, 4.0]]), 0.0, 0.0, 0.0, main_table.V_ref_mps)
         assert np.allclose(values, ref[0, :3], rtol=1e-15, atol=1e-15) and row[9] == str(int(inside[0]))
 
 
@@ -819,12 +917,13 @@ def test_a_non_python_host_gets_the_reason_of_a_failed_initialization(main_fmu, 
     """A C logger, which runs no Python, gets the one fmi2Fatal message naming the file, and the host exits cleanly."""
     command, env = c_host
     missing = work / "no such dir" / "t.npz"
-    done = subprocess.run(command + [extract(str(main_fmu)), str(missing)], capture_output=True, text=True,
-                          env=env, timeout=120)
+    done = subprocess.run(
+        command + [extract(str(main_fmu)), str(missing)], capture_output=True, text=True, env=env, timeout=120
+    )
     assert done.returncode == 1, done.stdout + done.stderr
     lines = done.stdout.splitlines()
     assert lines[-1] == "initialization failed with status 4"
-    logged = done.stdout[:done.stdout.rindex("initialization failed with status")]
+    logged = done.stdout[: done.stdout.rindex("initialization failed with status")]
     messages = [m for m in re.split(r"^log ", logged, flags=re.M) if m]
     assert len(messages) == 1 and messages[0].startswith("4 "), lines
     assert str(missing) in messages[0] and "no such file" in messages[0] and "unknown error" not in messages[0]
@@ -849,7 +948,8 @@ def test_the_fmu_needs_no_aarwake_and_no_numba_in_the_host(main_fmu, work):
     fake = work / "clashing_install"
     (fake / "aarwake").mkdir(parents=True, exist_ok=True)
     (fake / "aarwake" / "__init__.py").write_text("raise ImportError('not the FMU runtime')\n")
-    done = subprocess.run([sys.executable, "-c", CLEAN_HOST, str(main_fmu), str(fake)],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-c", CLEAN_HOST, str(main_fmu), str(fake)], capture_output=True, text=True, timeout=120
+    )
     assert done.returncode == 0, done.stderr
     assert "LOADED []" in done.stdout

@@ -91,8 +91,14 @@ def _marched_rows(rng, n_rows=9, n_f=6):
     """A wake-like set of chained rows: n_f wavy line vortices marched aft in n_rows steps."""
     y0 = np.linspace(-5.0, 5.0, n_f)
     x = -np.arange(n_rows + 1)[:, None] * 0.8 + 0.0 * y0
-    nodes = np.stack([x + 0.0 * y0, y0 + 0.3 * np.sin(0.7 * x) + 0.05 * rng.normal(size=x.shape),
-                      0.2 * np.cos(0.5 * x + y0) + 0.05 * rng.normal(size=x.shape)], axis=-1)  # (n_rows + 1, n_f, 3)
+    nodes = np.stack(
+        [
+            x + 0.0 * y0,
+            y0 + 0.3 * np.sin(0.7 * x) + 0.05 * rng.normal(size=x.shape),
+            0.2 * np.cos(0.5 * x + y0) + 0.05 * rng.normal(size=x.shape),
+        ],
+        axis=-1,
+    )  # (n_rows + 1, n_f, 3)
     segments = np.stack([nodes[:-1], nodes[1:]], axis=2).reshape(-1, 2, 3)
     gamma_f = rng.normal(size=n_f)
     return nodes, segments, np.tile(gamma_f, n_rows)
@@ -110,8 +116,9 @@ def test_the_row_kernel_equals_the_general_kernel_on_a_marched_wake(delta):
     segments = np.concatenate([legs, rows, tail])
     gamma = np.concatenate([rng.normal(size=5), gamma_rows, rng.normal(size=3)])
     a, b = rows[10]
-    points = np.concatenate([rng.uniform(-9, 2, (200, 3)) * [1, 1, 0.3], nodes.reshape(-1, 3)[::7],
-                             [a + 0.37 * (b - a), a + 1.6 * (b - a)]])
+    points = np.concatenate(
+        [rng.uniform(-9, 2, (200, 3)) * [1, 1, 0.3], nodes.reshape(-1, 3)[::7], [a + 0.37 * (b - a), a + 1.6 * (b - a)]]
+    )
     ref = induced_velocity(points, segments, gamma, delta)
     got = induced_velocity(points, segments, gamma, delta, rows=(5, 9, 6))
     assert np.all(np.isfinite(got))
@@ -172,8 +179,10 @@ def test_a_table_gives_its_row_layout_only_when_the_rows_are_exactly_a_marched_w
 
     def variant(segments=None, gamma=None):
         fields = {f.name: getattr(shipped, f.name) for f in dataclasses.fields(WakeTable) if f.init}
-        fields.update(segments_m=shipped.segments_m if segments is None else segments,
-                      gamma_m=shipped.gamma_m if gamma is None else gamma)
+        fields.update(
+            segments_m=shipped.segments_m if segments is None else segments,
+            gamma_m=shipped.gamma_m if gamma is None else gamma,
+        )
         return WakeTable(**fields)
 
     nudged = np.array(shipped.segments_m, float)

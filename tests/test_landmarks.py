@@ -51,8 +51,12 @@ def test_the_runtime_numpy_vorticity_is_the_compiled_kernel_sum(shipped):
     P = np.stack((np.full(5, x0), tip[0] + np.linspace(-1, 1, 5), tip[1] + np.linspace(-0.5, 0.5, 5)), axis=1)
     seg, gamma = np.asarray(table.segments_m), np.asarray(table.gamma_m) * table.V_ref_mps
     delta = float(table.meta["delta_m"])
-    np.testing.assert_allclose(lm_module.streamwise_vorticity(P, seg, gamma, delta),
-                               kernel_vorticity(P, seg, gamma, delta), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(
+        lm_module.streamwise_vorticity(P, seg, gamma, delta),
+        kernel_vorticity(P, seg, gamma, delta),
+        rtol=1e-9,
+        atol=1e-9,
+    )
 
 
 def test_distances_are_zero_on_the_landmarks_and_continuous(shipped):
@@ -152,8 +156,18 @@ def test_the_generator_writes_the_landmarks_and_a_reader_gets_them_back(tmp_path
     from aarwake.shipped import default_tanker_path
     from aarwake.tanker.tablegen import regenerate
 
-    coarse = {"grid": {"h_fine_y_m": 2.0, "h_fine_z_m": 2.0, "growth_y": 0.5, "growth_z": 0.5, "h_max_y_m": 8.0,
-                       "h_max_z_m": 8.0, "h_x_upstream_m": 15.0, "h_x_downstream_m": 30.0}}
+    coarse = {
+        "grid": {
+            "h_fine_y_m": 2.0,
+            "h_fine_z_m": 2.0,
+            "growth_y": 0.5,
+            "growth_z": 0.5,
+            "h_max_y_m": 8.0,
+            "h_max_z_m": 8.0,
+            "h_x_upstream_m": 15.0,
+            "h_x_downstream_m": 30.0,
+        }
+    }
     path = tmp_path / "coarse.npz"
     regenerate(default_tanker_path(), path, overrides=coarse, progress=False, accuracy_points=0)
     with np.load(path) as npz:
@@ -163,8 +177,9 @@ def test_the_generator_writes_the_landmarks_and_a_reader_gets_them_back(tmp_path
     for name in ("x_m", "tip_yz_m", "kink_yz_m", "sheet_yz_m"):
         np.testing.assert_array_equal(getattr(stored, name), getattr(again, name))
     # a wake without a kink: the kink's distance is the documented stand-in, and finite
-    no_kink = Landmarks(stored.x_m, stored.tip_yz_m, np.full_like(stored.kink_yz_m, np.nan), stored.sheet_yz_m,
-                        stored.span_m)
+    no_kink = Landmarks(
+        stored.x_m, stored.tip_yz_m, np.full_like(stored.kink_yz_m, np.nan), stored.sheet_yz_m, stored.span_m
+    )
     assert distances_point(no_kink, -50.0, 5.0, 2.0)[1] == NO_KINK_DISTANCE_M
 
 
@@ -174,9 +189,11 @@ def test_cli_trust_plot_and_its_bad_arguments(tmp_path, capsys):
     assert main(["plot", "--which", "trust", "--x-spans", "2", "--b-receiver", "10", "--out-dir", str(tmp_path)]) == 0
     assert (tmp_path / "trust_region.png").stat().st_size > 0
     capsys.readouterr()
-    for argv, needle in ((["plot", "--which", "trust", "--b-receiver", "0", "--out-dir", str(tmp_path)], "--b-receiver"),
-                         (["plot", "--which", "trust", "--x-spans", "4", "--out-dir", str(tmp_path)], "outside the table"),
-                         (["study", "--x-spans", "0", "-o", str(tmp_path)], "--x-spans")):
+    for argv, needle in (
+        (["plot", "--which", "trust", "--b-receiver", "0", "--out-dir", str(tmp_path)], "--b-receiver"),
+        (["plot", "--which", "trust", "--x-spans", "4", "--out-dir", str(tmp_path)], "outside the table"),
+        (["study", "--x-spans", "0", "-o", str(tmp_path)], "--x-spans"),
+    ):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and needle in err[0], err

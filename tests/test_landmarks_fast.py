@@ -62,7 +62,7 @@ def reference_distances_point(lm, x_m, y_m, z_m):
     sheet = p[4:]
     n = sheet.shape[0]
     d_sheet = _ref_polyline_distance(q, sheet, n // 2 - 1 if n % 2 == 0 else -1)
-    half = sheet[n // 2:] if y_m >= 0.0 else sheet[n - n // 2 - 1::-1]
+    half = sheet[n // 2 :] if y_m >= 0.0 else sheet[n - n // 2 - 1 :: -1]
     height = _ref_sheet_height(abs(y_m), z_m, half.tolist())
     return d_tip, d_kink, d_sheet, height
 
@@ -74,8 +74,10 @@ def reference_region_sizes_spans(rule, x_spans):
     if len(xs) == 1:
         return tuple(rule[key][0] for key in ("tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans"))
     k, w = lm_module._station(xs, x_spans)
-    return tuple((1.0 - w) * rule[key][k] + w * rule[key][k + 1]
-                 for key in ("tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans"))
+    return tuple(
+        (1.0 - w) * rule[key][k] + w * rule[key][k + 1]
+        for key in ("tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")
+    )
 
 
 def reference_untrusted_reason(rule, lm, x_m, dist, b_receiver_m, in_table=True):
@@ -87,8 +89,10 @@ def reference_untrusted_reason(rule, lm, x_m, dist, b_receiver_m, in_table=True)
     x_spans = -x_m / lm.span_m
     sizes = reference_region_sizes_spans(rule, x_spans)
     if sizes is None:
-        return (f"{x_spans:.3g} tanker spans behind, outside the measured {rule['x_spans'][0]:g} to "
-                f"{rule['x_spans'][-1]:g} spans")
+        return (
+            f"{x_spans:.3g} tanker spans behind, outside the measured {rule['x_spans'][0]:g} to "
+            f"{rule['x_spans'][-1]:g} spans"
+        )
     for d, size, what in zip(dist[:3], sizes, ("a tip-vortex centre", "the kink's line vortex", "the vortex sheet")):
         if d < size * b_receiver_m:
             return f"{d:.3g} m from {what}, within {size:.3g} b_receiver = {size * b_receiver_m:.3g} m"
@@ -112,7 +116,7 @@ def _synthetic(n_f, kink, seed):
     for k in range(n_x):
         s = np.linspace(0.0, 1.0, half)
         r = 20.0 * s + rng.normal(size=half) * 0.05
-        zs = 0.5 * s ** 2 + rng.normal(size=half) * 0.02
+        zs = 0.5 * s**2 + rng.normal(size=half) * 0.02
         if half > 6:  # rolled up: inward again
             r[-4:] = r[-5] - np.linspace(0.3, 1.2, 4)
             zs[-4:] = zs[-5] + np.linspace(0.4, 1.5, 4)
@@ -121,11 +125,24 @@ def _synthetic(n_f, kink, seed):
         else:
             ys, z_all = np.concatenate((-r[::-1] - 0.1, r + 0.1)), np.concatenate((zs[::-1], zs))
         sheet[k, :, 0], sheet[k, :, 1] = ys[:n_f], z_all[:n_f]
-    tip = np.stack((np.column_stack((-19.0 + rng.normal(size=n_x), 1.0 + rng.normal(size=n_x))),
-                    np.column_stack((19.0 + rng.normal(size=n_x), 1.0 + rng.normal(size=n_x)))), axis=1)
-    kinks = (np.stack((np.column_stack((-8.0 + rng.normal(size=n_x), 0.3 * rng.normal(size=n_x))),
-                       np.column_stack((8.0 + rng.normal(size=n_x), 0.3 * rng.normal(size=n_x)))), axis=1)
-             if kink else np.full((n_x, 2, 2), np.nan))
+    tip = np.stack(
+        (
+            np.column_stack((-19.0 + rng.normal(size=n_x), 1.0 + rng.normal(size=n_x))),
+            np.column_stack((19.0 + rng.normal(size=n_x), 1.0 + rng.normal(size=n_x))),
+        ),
+        axis=1,
+    )
+    kinks = (
+        np.stack(
+            (
+                np.column_stack((-8.0 + rng.normal(size=n_x), 0.3 * rng.normal(size=n_x))),
+                np.column_stack((8.0 + rng.normal(size=n_x), 0.3 * rng.normal(size=n_x))),
+            ),
+            axis=1,
+        )
+        if kink
+        else np.full((n_x, 2, 2), np.nan)
+    )
     return Landmarks(x, tip, kinks, sheet, 44.55)
 
 
@@ -188,8 +205,9 @@ def test_the_numpy_path_and_the_float_segment_distance_are_the_replaced_codes(sh
     for q in (rng.normal(size=400) * 10.0 + 1j * rng.normal(size=400) * 3.0).tolist():
         for s in range(line.size - 1):
             a, b = complex(line[s]), complex(line[s + 1])
-            assert lm_module._segment_distance(q.real, q.imag, a.real, a.imag, b.real, b.imag) == \
-                _ref_polyline_distance(q, line[s:s + 2])
+            assert lm_module._segment_distance(
+                q.real, q.imag, a.real, a.imag, b.real, b.imag
+            ) == _ref_polyline_distance(q, line[s : s + 2])
 
 
 def test_a_non_finite_position_gives_the_numpy_codes_numbers(shipped_lm):
@@ -200,8 +218,14 @@ def test_a_non_finite_position_gives_the_numpy_codes_numbers(shipped_lm):
 
 def test_the_fused_multiply_add_is_exact():
     rng = np.random.default_rng(9)
-    values = np.concatenate((rng.normal(size=3000) * 30.0, rng.normal(size=300) * 1e-200,
-                             rng.normal(size=300) * 1e100, [0.0, -0.0, 1e-310, 5e-324]))
+    values = np.concatenate(
+        (
+            rng.normal(size=3000) * 30.0,
+            rng.normal(size=300) * 1e-200,
+            rng.normal(size=300) * 1e100,
+            [0.0, -0.0, 1e-310, 5e-324],
+        )
+    )
     for a, b, c in rng.choice(values, size=(20000, 3)).tolist():
         assert lm_module._fma(a, b, c) == float(Fraction(a) * Fraction(b) + Fraction(c)), (a, b, c)
 
@@ -216,5 +240,6 @@ def test_untrusted_cause_and_its_phrase_are_the_replaced_reason(shipped_lm, b_re
         cause = untrusted_cause(RULE, shipped_lm, p[0], d, b_receiver, inside)
         assert (cause is None) == (ref is None), (p, cause, ref)
         assert lm_module.untrusted_reason(RULE, shipped_lm, p[0], d, b_receiver, inside) == ref
-        assert lm_module.region_sizes_spans(RULE, -p[0] / shipped_lm.span_m) == \
-            reference_region_sizes_spans(RULE, -p[0] / shipped_lm.span_m)
+        assert lm_module.region_sizes_spans(RULE, -p[0] / shipped_lm.span_m) == reference_region_sizes_spans(
+            RULE, -p[0] / shipped_lm.span_m
+        )

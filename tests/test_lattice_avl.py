@@ -14,6 +14,7 @@ from aarwake.lattice.forces import compute_loads, stability_axes
 from aarwake.lattice.stability import flight_coefficients, stability_derivatives
 from aarwake.lattice.system import freestream_onset
 
+
 @pytest.fixture(scope="module")
 def simple_wing():
     ac = aircraft_from_dict(SIMPLE_WING)
@@ -32,8 +33,15 @@ def test_simple_wing_coefficients_match_avl(simple_wing):
 def test_simple_wing_derivatives_match_avl(simple_wing):
     ac, system = simple_wing
     d = stability_derivatives(system, ac, np.radians(1.0))
-    close = {"CLa": 4.638, "Cma": -0.4292, "Clp": -0.5187, "Cmq": -0.5171, "Clr": 0.06424, "Cnp": -0.01985,
-             "Clb": -0.02575}
+    close = {
+        "CLa": 4.638,
+        "Cma": -0.4292,
+        "Clp": -0.5187,
+        "Cmq": -0.5171,
+        "Clr": 0.06424,
+        "Cnp": -0.01985,
+        "Clb": -0.02575,
+    }
     for name, avl in close.items():
         assert d[name] == pytest.approx(avl, rel=1e-3), name
     assert d["Cnr"] == pytest.approx(-0.000898, rel=2e-3)
@@ -66,8 +74,17 @@ def test_normals_are_avls_square_to_the_bound_leg_and_the_inclined_chord():
     starboard = lat.control_m[:, 1] > 0
     assert np.allclose(np.degrees(np.arcsin(-lat.normal[:, 0])), 2.0, atol=2e-3)  # body x forward: aft is -x
     assert np.all(lat.normal[starboard, 1] * lat.normal[~starboard, 1].mean() < 0)
-    flat = aircraft_from_dict({**SIMPLE_WING, "surfaces": [{**SIMPLE_WING["surfaces"][0], "sections": [
-        {**sec, "incidence_deg": 0.0} for sec in SIMPLE_WING["surfaces"][0]["sections"]]}]})
+    flat = aircraft_from_dict(
+        {
+            **SIMPLE_WING,
+            "surfaces": [
+                {
+                    **SIMPLE_WING["surfaces"][0],
+                    "sections": [{**sec, "incidence_deg": 0.0} for sec in SIMPLE_WING["surfaces"][0]["sections"]],
+                }
+            ],
+        }
+    )
     assert np.allclose(build_lattice(flat.surfaces).normal, [0.0, 0.0, -1.0], atol=1e-15)  # body z down
 
 
@@ -79,18 +96,31 @@ def test_normals_on_dihedral_tail_fin_and_twist_follow_avl():
     leg = lat.bound_b_m - lat.bound_a_m
     assert np.abs(np.einsum("nk,nk->n", lat.normal, leg)).max() < 1e-14
     assert np.allclose(np.linalg.norm(lat.normal, axis=1), 1.0, atol=1e-15)
-    up = np.cross(lat.te_b_m - lat.bound_a_m, lat.bound_b_m - lat.te_a_m)   # the panels' planes (diagonals)
+    up = np.cross(lat.te_b_m - lat.bound_a_m, lat.bound_b_m - lat.te_a_m)  # the panels' planes (diagonals)
     up /= np.linalg.norm(up, axis=1)[:, None]
     tilt = np.degrees(np.arccos(np.clip(np.abs(np.einsum("nk,nk->n", lat.normal, up)), 0.0, 1.0)))
     wing = lat.mask("wing")
     # 2 deg, plus 4e-4 deg of AVL's lean towards the swept bound leg; the tail and fin have none
     assert np.allclose(tilt[wing], 2.0, atol=1e-3) and np.allclose(tilt[~wing], 0.0, atol=1e-6)
-    twisted = aircraft_from_dict({"aircraft": {"name": "t", "S_ref_m2": 10.0, "c_ref_m": 2.0, "b_ref_m": 10.0},
-                                  "surfaces": [{"name": "w", "kind": "wing", "n_span": 5, "n_chord": 1, "sections": [
-                                      {"le_m": [0.0, 0.0, 0.0], "chord_m": 3.0, "incidence_deg": 4.0},
-                                      {"le_m": [0.0, 5.0, 0.0], "chord_m": 1.0, "incidence_deg": -1.0}]}]})
+    twisted = aircraft_from_dict(
+        {
+            "aircraft": {"name": "t", "S_ref_m2": 10.0, "c_ref_m": 2.0, "b_ref_m": 10.0},
+            "surfaces": [
+                {
+                    "name": "w",
+                    "kind": "wing",
+                    "n_span": 5,
+                    "n_chord": 1,
+                    "sections": [
+                        {"le_m": [0.0, 0.0, 0.0], "chord_m": 3.0, "incidence_deg": 4.0},
+                        {"le_m": [0.0, 5.0, 0.0], "chord_m": 1.0, "incidence_deg": -1.0},
+                    ],
+                }
+            ],
+        }
+    )
     lat = build_lattice(twisted.surfaces)
-    f = np.abs(lat.control_m[:, 1]) / 5.0                          # fraction of the span at the strip centres
+    f = np.abs(lat.control_m[:, 1]) / 5.0  # fraction of the span at the strip centres
     i0, i1 = np.radians(4.0), np.radians(-1.0)
     c = 3.0 + (1.0 - 3.0) * f
     avl = np.arctan2((1 - f) * 3.0 * np.sin(i0) + f * 1.0 * np.sin(i1), (1 - f) * 3.0 * np.cos(i0) + f * np.cos(i1))
@@ -141,12 +171,27 @@ def test_solid_body_rotation_gives_no_load():
 
 def test_prandtl_glauert_raises_lift_slope_of_a_high_aspect_ratio_wing():
     # lifting-line limit: a_c / a_i -> 1 / beta for a high aspect-ratio wing; Gothert rule holds exactly
-    doc = {"aircraft": {"name": "AR 20", "S_ref_m2": 20.0, "c_ref_m": 1.0, "b_ref_m": 20.0},
-           "surfaces": [{"name": "w", "kind": "wing", "n_span": 20, "n_chord": 2, "sections": [
-               {"le_m": [0, 0, 0], "chord_m": 1.0}, {"le_m": [0, 10, 0], "chord_m": 1.0}]}]}
-    stretched = {"aircraft": dict(doc["aircraft"], S_ref_m2=20.0 / 0.8, c_ref_m=1 / 0.8),
-                 "surfaces": [dict(doc["surfaces"][0], sections=[
-                     {"le_m": [0, 0, 0], "chord_m": 1.0 / 0.8}, {"le_m": [0, 10, 0], "chord_m": 1.0 / 0.8}])]}
+    doc = {
+        "aircraft": {"name": "AR 20", "S_ref_m2": 20.0, "c_ref_m": 1.0, "b_ref_m": 20.0},
+        "surfaces": [
+            {
+                "name": "w",
+                "kind": "wing",
+                "n_span": 20,
+                "n_chord": 2,
+                "sections": [{"le_m": [0, 0, 0], "chord_m": 1.0}, {"le_m": [0, 10, 0], "chord_m": 1.0}],
+            }
+        ],
+    }
+    stretched = {
+        "aircraft": dict(doc["aircraft"], S_ref_m2=20.0 / 0.8, c_ref_m=1 / 0.8),
+        "surfaces": [
+            dict(
+                doc["surfaces"][0],
+                sections=[{"le_m": [0, 0, 0], "chord_m": 1.0 / 0.8}, {"le_m": [0, 10, 0], "chord_m": 1.0 / 0.8}],
+            )
+        ],
+    }
     ac, ac_s = aircraft_from_dict(doc), aircraft_from_dict(stretched)
     a = np.radians(2.0)
     cl_c = flight_coefficients(LatticeSystem(build_lattice(ac.surfaces), mach=0.6), ac, a)["CL"]
@@ -161,12 +206,22 @@ def test_prandtl_glauert_raises_lift_slope_of_a_high_aspect_ratio_wing():
 def test_weber_brebner_swept_wing_matches_the_converged_lattice_and_the_experiment():
     """docs/conventions.md's Weber and Brebner wing (AR 5, 45 deg sweep, untapered): a converged VLM
     gives about 3.20 per rad; the wind tunnel measured CL 0.238 at alpha 4.2 deg."""
+
     def cl_at(alpha_deg, n_span, n_chord):
-        ac = aircraft_from_dict({"aircraft": {"name": "Weber-Brebner", "S_ref_m2": 5.0, "c_ref_m": 1.0,
-                                              "b_ref_m": 5.0},
-                                 "surfaces": [{"name": "w", "kind": "wing", "n_span": n_span, "n_chord": n_chord,
-                                               "sections": [{"le_m": [0, 0, 0], "chord_m": 1.0},
-                                                            {"le_m": [2.5, 2.5, 0], "chord_m": 1.0}]}]})
+        ac = aircraft_from_dict(
+            {
+                "aircraft": {"name": "Weber-Brebner", "S_ref_m2": 5.0, "c_ref_m": 1.0, "b_ref_m": 5.0},
+                "surfaces": [
+                    {
+                        "name": "w",
+                        "kind": "wing",
+                        "n_span": n_span,
+                        "n_chord": n_chord,
+                        "sections": [{"le_m": [0, 0, 0], "chord_m": 1.0}, {"le_m": [2.5, 2.5, 0], "chord_m": 1.0}],
+                    }
+                ],
+            }
+        )
         return flight_coefficients(LatticeSystem(build_lattice(ac.surfaces), mach=0.0), ac, np.radians(alpha_deg))["CL"]
 
     coarse, fine = cl_at(4.2, 20, 4), cl_at(4.2, 40, 8)

@@ -38,16 +38,19 @@ def test_good_file_builds_a_mirrored_lattice(tmp_path):
     assert lat.strip_width_m.sum() == pytest.approx(2 * np.hypot(5.0, 0.5))
 
 
-@pytest.mark.parametrize("old,new,field", [
-    ("S_ref_m2 = 10.0", "S_ref_m2 = -1.0", "S_ref_m2"),
-    ("n_span = 4", "n_span = 0", "n_span"),
-    ("n_chord = 2", "n_chord = 1.5", "n_chord"),
-    ("chord_m = 0.5", "chord_m = 0.0", "chord_m"),
-    ('kind = "wing"', 'kind = "canard"', "kind"),
-    ("b_ref_m = 10.0\n", "\n", "b_ref_m"),
-    ("le_m = [0.5, 5.0, 0.5]", "le_m = [0.5, 5.0]", "le_m"),
-    ("le_m = [0.5, 5.0, 0.5]", "le_m = [0.5, 0.0, 0.0]", "same span-wise station"),
-])
+@pytest.mark.parametrize(
+    "old,new,field",
+    [
+        ("S_ref_m2 = 10.0", "S_ref_m2 = -1.0", "S_ref_m2"),
+        ("n_span = 4", "n_span = 0", "n_span"),
+        ("n_chord = 2", "n_chord = 1.5", "n_chord"),
+        ("chord_m = 0.5", "chord_m = 0.0", "chord_m"),
+        ('kind = "wing"', 'kind = "canard"', "kind"),
+        ("b_ref_m = 10.0\n", "\n", "b_ref_m"),
+        ("le_m = [0.5, 5.0, 0.5]", "le_m = [0.5, 5.0]", "le_m"),
+        ("le_m = [0.5, 5.0, 0.5]", "le_m = [0.5, 0.0, 0.0]", "same span-wise station"),
+    ],
+)
 def test_bad_field_is_named_with_the_file(tmp_path, old, new, field):
     path = write(tmp_path, GOOD.replace(old, new))
     with pytest.raises(GeometryError) as err:

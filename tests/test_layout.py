@@ -20,13 +20,25 @@ PACKAGE = ROOT / "aarwake"
 #: the single-point FMU's contract as docs/conventions.md (and the project's CONVENTIONS) fix it:
 #: name -> (causality, type, unit); value references are the project's own and checked below
 CONVENTION = {
-    "x": ("input", "Real", "m"), "y": ("input", "Real", "m"), "z": ("input", "Real", "m"),
-    "phi": ("input", "Real", "rad"), "theta": ("input", "Real", "rad"), "psi": ("input", "Real", "rad"),
-    "V_tanker": ("parameter", "Real", "m/s"), "table": ("parameter", "String", None),
-    "u_w": ("output", "Real", "m/s"), "v_w": ("output", "Real", "m/s"), "w_w": ("output", "Real", "m/s"),
-    "p_w": ("output", "Real", "rad/s"), "p2_w": ("output", "Real", "rad/s"), "q_w": ("output", "Real", "rad/s"),
-    "r_w": ("output", "Real", "rad/s"), "r2_w": ("output", "Real", "rad/s"),
-    "u_wT": ("output", "Real", "m/s"), "v_wT": ("output", "Real", "m/s"), "w_wT": ("output", "Real", "m/s"),
+    "x": ("input", "Real", "m"),
+    "y": ("input", "Real", "m"),
+    "z": ("input", "Real", "m"),
+    "phi": ("input", "Real", "rad"),
+    "theta": ("input", "Real", "rad"),
+    "psi": ("input", "Real", "rad"),
+    "V_tanker": ("parameter", "Real", "m/s"),
+    "table": ("parameter", "String", None),
+    "u_w": ("output", "Real", "m/s"),
+    "v_w": ("output", "Real", "m/s"),
+    "w_w": ("output", "Real", "m/s"),
+    "p_w": ("output", "Real", "rad/s"),
+    "p2_w": ("output", "Real", "rad/s"),
+    "q_w": ("output", "Real", "rad/s"),
+    "r_w": ("output", "Real", "rad/s"),
+    "r2_w": ("output", "Real", "rad/s"),
+    "u_wT": ("output", "Real", "m/s"),
+    "v_wT": ("output", "Real", "m/s"),
+    "w_wT": ("output", "Real", "m/s"),
     "in_table": ("output", "Boolean", None),
 }
 
@@ -47,7 +59,7 @@ def _markdown_rows(text, first_header):
     lines = text.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith(f"| {first_header} |"))
     rows = []
-    for line in lines[start + 2:]:
+    for line in lines[start + 2 :]:
         if not line.startswith("|"):
             break
         rows.append([cell.strip() for cell in line.strip("|").split("|")])
@@ -57,8 +69,10 @@ def _markdown_rows(text, first_header):
 def test_docs_fmu_variable_table_is_the_declaration():
     rows = _markdown_rows((ROOT / "docs" / "fmu.md").read_text(), "name | value reference")
     table = [(r[0].strip("`"), int(r[1]), r[2], r[3]) for r in rows]
-    expected = [(v.name, vr, v.causality, v.type + (f", {v.unit}" if v.unit else ""))
-                for vr, v in enumerate(declared.SINGLE_POINT_VARIABLES)]
+    expected = [
+        (v.name, vr, v.causality, v.type + (f", {v.unit}" if v.unit else ""))
+        for vr, v in enumerate(declared.SINGLE_POINT_VARIABLES)
+    ]
     assert table == expected
 
 
@@ -82,7 +96,8 @@ def test_the_fmu_is_built_from_the_declaration(small_table, tmp_path):
     fmu = build_fmu(small_table, tmp_path / "AARWake.fmu")
     md = read_model_description(str(fmu))
     assert [(v.name, v.valueReference, v.causality, v.type, v.unit, v.description) for v in md.modelVariables] == [
-        (v.name, vr, v.causality, v.type, v.unit, v.description) for vr, v in enumerate(declared.SINGLE_POINT_VARIABLES)]
+        (v.name, vr, v.causality, v.type, v.unit, v.description) for vr, v in enumerate(declared.SINGLE_POINT_VARIABLES)
+    ]
 
 
 def _imports(path):
@@ -129,16 +144,22 @@ def test_the_public_api_resolves(name):
 
 
 def test_importing_the_package_and_its_runtime_loads_no_numba():
-    code = ("import sys, aarwake, aarwake.runtime.table, aarwake.runtime.single_point, aarwake.runtime.variables; "
-            "aarwake.load_table; aarwake.single_point; "
-            "print('numba' in sys.modules, 'scipy' in sys.modules, 'matplotlib' in sys.modules)")
+    code = (
+        "import sys, aarwake, aarwake.runtime.table, aarwake.runtime.single_point, aarwake.runtime.variables; "
+        "aarwake.load_table; aarwake.single_point; "
+        "print('numba' in sys.modules, 'scipy' in sys.modules, 'matplotlib' in sys.modules)"
+    )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert done.stdout.split() == ["False", "False", "False"]
 
 
-@pytest.mark.skipif(shutil.which("ruff") is None and not (Path(sys.executable).parent / "ruff").exists(),
-                    reason="ruff is in the test extra; install it with pip install -e '.[test]'")
-def test_ruff_check_passes():
+@pytest.mark.skipif(
+    shutil.which("ruff") is None and not (Path(sys.executable).parent / "ruff").exists(),
+    reason="ruff is in the test extra; install it with pip install -e '.[test]'",
+)
+def test_ruff_check_and_format_pass():
+    """The linter and the formatter the project configures in pyproject.toml find nothing to change."""
     ruff = shutil.which("ruff") or str(Path(sys.executable).parent / "ruff")
-    done = subprocess.run([ruff, "check", "."], capture_output=True, text=True, cwd=ROOT)
-    assert done.returncode == 0, done.stdout + done.stderr
+    for command in (["check", "."], ["format", "--check", "."]):
+        done = subprocess.run([ruff, *command], capture_output=True, text=True, cwd=ROOT)
+        assert done.returncode == 0, f"ruff {' '.join(command)}:\n" + done.stdout + done.stderr

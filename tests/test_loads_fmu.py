@@ -36,8 +36,13 @@ from aarwake.tanker.tablegen import min_distance_to_segments
 fmpy = pytest.importorskip("fmpy")
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi2 import (  # noqa: E402
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from aarwake.fmus.build import build_fmu  # noqa: E402
@@ -48,9 +53,11 @@ INPUTS = declared.names(LOADS_VARIABLES, "input")
 REAL_OUTPUTS = declared.names(LOADS_VARIABLES, "output", "Real")
 STEP_S = 0.01
 #: the states of the model checks: CG (tanker axes, m), attitude (rad), body rates (rad/s)
-STATES = [((-44.55, 12.0, 2.0), (0.02, 0.06, -0.01), (0.0, 0.0, 0.0)),
-          ((-40.0, -6.0, 4.5), (-0.05, 0.04, 0.03), (0.02, -0.01, 0.015)),
-          ((-60.0, 20.0, -1.0), (0.1, 0.08, 0.0), (-0.01, 0.02, 0.0))]
+STATES = [
+    ((-44.55, 12.0, 2.0), (0.02, 0.06, -0.01), (0.0, 0.0, 0.0)),
+    ((-40.0, -6.0, 4.5), (-0.05, 0.04, 0.03), (0.02, -0.01, 0.015)),
+    ((-60.0, 20.0, -1.0), (0.1, 0.08, 0.0), (-0.01, 0.02, 0.0)),
+]
 
 
 @pytest.fixture(scope="module")
@@ -87,8 +94,9 @@ def package_increments(receiver, model, position, attitude, rate, condition):
 
 
 def runtime_increments(lattice, table, position, attitude, rate, V, rho):
-    out, inside = wake_increments(lattice, VelocityLookup(table), np.asarray(position, float), *attitude,
-                                  np.asarray(rate, float), V, rho)
+    out, inside = wake_increments(
+        lattice, VelocityLookup(table), np.asarray(position, float), *attitude, np.asarray(rate, float), V, rho
+    )
     return dict(zip(LOADS_OUTPUTS, out)), inside
 
 
@@ -97,10 +105,11 @@ def test_velocity_lookup_is_the_tables_interpolation(shipped):
     """Inside, outside (clamped) and on grid lines, where the cell search decides between two cells."""
     rng = np.random.default_rng(3)
     (x0, x1), (y0, y1), (z0, z1) = shipped.bounds_m
-    q = np.column_stack((rng.uniform(x0 - 5, x1 + 5, 6000), rng.uniform(y0 - 5, y1 + 5, 6000),
-                         rng.uniform(z0 - 5, z1 + 5, 6000)))
+    q = np.column_stack(
+        (rng.uniform(x0 - 5, x1 + 5, 6000), rng.uniform(y0 - 5, y1 + 5, 6000), rng.uniform(z0 - 5, z1 + 5, 6000))
+    )
     for c, axis in enumerate((shipped.x_m, shipped.y_m, shipped.z_m)):
-        q[2000 * c:2000 * c + 500, c] = axis[rng.integers(0, len(axis), 500)]
+        q[2000 * c : 2000 * c + 500, c] = axis[rng.integers(0, len(axis), 500)]
     got, inside = VelocityLookup(shipped).velocity(q)
     want, _, contained = shipped.interpolate(q)
     assert np.max(np.abs(got - want)) <= 1e-15
@@ -111,11 +120,13 @@ def test_velocity_lookup_is_the_tables_interpolation(shipped):
 @pytest.mark.parametrize("state", STATES)
 def test_runtime_equals_the_packages_exact_in_table_model(state, shipped, condition, tornado, tornado_lattice):
     position, attitude, rate = state
-    out, inside = runtime_increments(tornado_lattice, shipped, position, attitude, rate, condition.V_mps,
-                                     condition.rho_kgpm3)
+    out, inside = runtime_increments(
+        tornado_lattice, shipped, position, attitude, rate, condition.V_mps, condition.rho_kgpm3
+    )
     assert inside
-    dF, dM = package_increments(tornado, TableWake(tornado, shipped, condition.V_mps), position, attitude, rate,
-                                condition)
+    dF, dM = package_increments(
+        tornado, TableWake(tornado, shipped, condition.V_mps), position, attitude, rate, condition
+    )
     qS = condition.q_Pa * tornado.aircraft.S_ref_m2
     ac = tornado.aircraft
     got = np.array([out[k] for k in ("dC_X", "dC_Y", "dC_Z", "dC_l", "dC_m", "dC_n")])
@@ -127,12 +138,14 @@ def test_runtime_equals_the_packages_exact_in_table_model(state, shipped, condit
     assert parts == pytest.approx(out["dC_l"], rel=1e-12, abs=1e-15)
 
 
-def test_runtime_agrees_with_the_kernel_sum_lattice_within_interpolation_error(shipped, condition, tornado,
-                                                                             tornado_lattice):
+def test_runtime_agrees_with_the_kernel_sum_lattice_within_interpolation_error(
+    shipped, condition, tornado, tornado_lattice
+):
     """Positions one span behind, across the tip vortex's side, every lattice point >= 2 delta clear."""
     rng = np.random.default_rng(9)
-    positions = np.column_stack((rng.uniform(-60.0, -35.0, 24), rng.uniform(-20.0, 20.0, 24),
-                                 rng.uniform(-4.0, 8.0, 24)))
+    positions = np.column_stack(
+        (rng.uniform(-60.0, -35.0, 24), rng.uniform(-20.0, 20.0, 24), rng.uniform(-4.0, 8.0, 24))
+    )
     delta = float(shipped.meta["delta_m"])
     ac = tornado.aircraft
     scale = np.array([ac.b_ref_m, ac.c_ref_m, ac.b_ref_m])
@@ -144,8 +157,9 @@ def test_runtime_agrees_with_the_kernel_sum_lattice_within_interpolation_error(s
         pts = tornado.points_T_m(position[None], attitude_dcm(*attitude, 1))[0]
         if min_distance_to_segments(pts, shipped.segments_m).min() < 2 * delta:
             continue
-        out, inside = runtime_increments(tornado_lattice, shipped, position, attitude, (0, 0, 0), condition.V_mps,
-                                         condition.rho_kgpm3)
+        out, inside = runtime_increments(
+            tornado_lattice, shipped, position, attitude, (0, 0, 0), condition.V_mps, condition.rho_kgpm3
+        )
         assert inside
         dF, dM = package_increments(tornado, exact, position, attitude, None, condition)
         want = np.concatenate(([dF[1] / qS], dM / (qS * scale)))
@@ -164,9 +178,16 @@ def linear_table(field, centre, V_ref, mach, rho=0.9, half=(25.0, 25.0, 12.0)):
     axes = [np.linspace(c - h, c + h, 3) for c, h in zip(centre, half)]
     r = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
     vel = field(r) / V_ref
-    return WakeTable(x_m=axes[0], y_m=axes[1], z_m=axes[2], vel=vel, grad=np.zeros(vel.shape + (3,)),
-                     segments_m=np.zeros((0, 2, 3)), gamma_m=np.zeros(0),
-                     meta={"V_ref_mps": V_ref, "span_m": 44.55, "mach": mach, "rho_kgpm3": rho})
+    return WakeTable(
+        x_m=axes[0],
+        y_m=axes[1],
+        z_m=axes[2],
+        vel=vel,
+        grad=np.zeros(vel.shape + (3,)),
+        segments_m=np.zeros((0, 2, 3)),
+        gamma_m=np.zeros(0),
+        meta={"V_ref_mps": V_ref, "span_m": 44.55, "mach": mach, "rho_kgpm3": rho},
+    )
 
 
 def body_moments(receiver, derivative_sums, alpha, qS):
@@ -200,7 +221,7 @@ def test_a_uniform_wake_gives_the_lattices_alpha_and_beta_derivatives(wake_T, co
     want_CL = der["CLa"] * d_alpha + der["CLb"] * d_beta
     lift = -(stability_axes(theta) @ np.array([out["dF_x"], out["dF_y"], out["dF_z"]]))[2] / qS
     # lift changes in second order with the sideslip: a bound of that order besides 2 %
-    assert lift == pytest.approx(want_CL, rel=0.02, abs=0.02 * abs(der["CLa"] * d_alpha) + d_alpha ** 2 + d_beta ** 2)
+    assert lift == pytest.approx(want_CL, rel=0.02, abs=0.02 * abs(der["CLa"] * d_alpha) + d_alpha**2 + d_beta**2)
 
 
 @pytest.mark.parametrize("omega_T", [(0.004, 0.0, 0.0), (0.0, 0.003, 0.0), (0.0, 0.0, 0.003), (0.002, -0.002, 0.003)])
@@ -232,13 +253,19 @@ def test_far_from_the_wake_the_increments_vanish(tmp_path, condition, tornado_la
     except ImportError:
         from aarwake.fmus.build import horseshoe_table
 
-    table = horseshoe_table(tmp_path / "wide.npz", spacing_m=4.0, y_range_m=(-400.0, 400.0),
-                            z_range_m=(-40.0, 40.0), V_ref_mps=condition.V_mps)
+    table = horseshoe_table(
+        tmp_path / "wide.npz",
+        spacing_m=4.0,
+        y_range_m=(-400.0, 400.0),
+        z_range_m=(-40.0, 40.0),
+        V_ref_mps=condition.V_mps,
+    )
     table.meta.update(mach=tornado_lattice.mach, rho_kgpm3=condition.rho_kgpm3)
     size = []
     for y in (25.0, 60.0, 150.0, 350.0):
-        out, inside = runtime_increments(tornado_lattice, table, (-45.0, y, 0.0), (0.0, 0.06, 0.0), (0, 0, 0),
-                                         condition.V_mps, condition.rho_kgpm3)
+        out, inside = runtime_increments(
+            tornado_lattice, table, (-45.0, y, 0.0), (0.0, 0.06, 0.0), (0, 0, 0), condition.V_mps, condition.rho_kgpm3
+        )
         assert inside
         size.append(max(abs(out[k]) for k in ("dC_Y", "dC_Z", "dC_l", "dC_m", "dC_n")))
     assert all(a > b for a, b in zip(size, size[1:])), size
@@ -247,11 +274,13 @@ def test_far_from_the_wake_the_increments_vanish(tmp_path, condition, tornado_la
 
 def test_a_mirrored_state_mirrors_the_lateral_outputs(shipped, condition, tornado_lattice):
     position, (phi, theta, psi), (p, q, r) = STATES[1]
-    a, _ = runtime_increments(tornado_lattice, shipped, position, (phi, theta, psi), (p, q, r), condition.V_mps,
-                              condition.rho_kgpm3)
+    a, _ = runtime_increments(
+        tornado_lattice, shipped, position, (phi, theta, psi), (p, q, r), condition.V_mps, condition.rho_kgpm3
+    )
     x, y, z = position
-    b, _ = runtime_increments(tornado_lattice, shipped, (x, -y, z), (-phi, theta, -psi), (-p, q, -r),
-                              condition.V_mps, condition.rho_kgpm3)
+    b, _ = runtime_increments(
+        tornado_lattice, shipped, (x, -y, z), (-phi, theta, -psi), (-p, q, -r), condition.V_mps, condition.rho_kgpm3
+    )
     lateral = {"dF_y", "dM_x", "dM_z", "dC_Y", "dC_l", "dC_n", "dC_l_wing", "dC_l_tail", "dC_l_fin"}
     for name in LOADS_OUTPUTS:
         sign = -1.0 if name in lateral else 1.0
@@ -269,13 +298,18 @@ class Slave:
         self.logs = []
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(
-            lambda env, inst, status, cat, msg: self.logs.append((int(status), msg.decode())))
+            lambda env, inst, status, cat, msg: self.logs.append((int(status), msg.decode()))
+        )
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
         self.inputs = [v.name for v in self.md.modelVariables if v.causality == "input"]
         self.reals = [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
-        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipped or extract(str(fmu_path)),
-                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.slave = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=unzipped or extract(str(fmu_path)),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
 
     def start(self, inputs, **parameters):
         self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
@@ -291,7 +325,7 @@ class Slave:
         return self
 
     def set(self, values):
-        self.slave.setReal([self.vr[n] for n in self.inputs[:len(values)]], [float(v) for v in values])
+        self.slave.setReal([self.vr[n] for n in self.inputs[: len(values)]], [float(v) for v in values])
 
     def outputs(self):
         values = self.slave.getReal([self.vr[n] for n in self.reals])
@@ -305,9 +339,12 @@ class Slave:
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory, shipped):
     work = tmp_path_factory.mktemp("loads_fmu")
-    return {"tornado": build_loads_fmu(default_receiver_path(), None, work / "tornado" / "AARWakeLoads.fmu"),
-            "c130": build_loads_fmu(aircraft_path("c130.toml"), None, work / "c130" / "AARWakeLoads.fmu"),
-            "single_point": build_fmu(None, work / "sp" / "AARWake.fmu"), "work": work}
+    return {
+        "tornado": build_loads_fmu(default_receiver_path(), None, work / "tornado" / "AARWakeLoads.fmu"),
+        "c130": build_loads_fmu(aircraft_path("c130.toml"), None, work / "c130" / "AARWakeLoads.fmu"),
+        "single_point": build_fmu(None, work / "sp" / "AARWake.fmu"),
+        "work": work,
+    }
 
 
 def test_model_description_is_valid_and_complete(fmus, shipped):
@@ -336,8 +373,9 @@ def test_outputs_equal_the_runtime_after_initialization_and_every_step(fmus, shi
             s.set([*position, *attitude, *rate])
             s.slave.doStep((k - 1) * STEP_S, STEP_S)
         out, inside = s.outputs()
-        want, want_inside = runtime_increments(tornado_lattice, shipped, position, attitude, rate, condition.V_mps,
-                                               condition.rho_kgpm3)
+        want, want_inside = runtime_increments(
+            tornado_lattice, shipped, position, attitude, rate, condition.V_mps, condition.rho_kgpm3
+        )
         assert inside == want_inside
         assert [out[n] for n in LOADS_OUTPUTS] == pytest.approx([want[n] for n in LOADS_OUTPUTS], rel=1e-12, abs=1e-12)
     s.close()
@@ -392,12 +430,17 @@ def test_the_distances_are_the_single_point_fmus_at_the_same_positions(fmus, shi
     names = declared.LANDMARK_OUTPUTS
     single = {v.name: v for v in declared.SINGLE_POINT_VARIABLES}
     assert [v for v in LOADS_VARIABLES if v.name in names] == [single[n] for n in names]
-    assert [v.name for v in LOADS_VARIABLES[-len(names):]] == list(names)  # appended: the others' vrs stay
+    assert [v.name for v in LOADS_VARIABLES[-len(names) :]] == list(names)  # appended: the others' vrs stay
     tip, _, sheet = table_landmarks(shipped).at(-44.55)
-    positions = ([(-44.55, float(tip[1, 0]), float(tip[1, 1])), (-44.55, *map(float, sheet[40])),
-                  (-44.55, -float(tip[1, 0]) + 0.3, 2.0), (-44.55, shipped.bounds_m[1][1] + 5.0, 3.0)]
-                 + [(x, y, z) for x, y, z in zip(np.linspace(-30.0, -120.0, 12), np.linspace(-25.0, 25.0, 12),
-                                                  np.linspace(-2.0, 6.0, 12))])
+    positions = [
+        (-44.55, float(tip[1, 0]), float(tip[1, 1])),
+        (-44.55, *map(float, sheet[40])),
+        (-44.55, -float(tip[1, 0]) + 0.3, 2.0),
+        (-44.55, shipped.bounds_m[1][1] + 5.0, 3.0),
+    ] + [
+        (x, y, z)
+        for x, y, z in zip(np.linspace(-30.0, -120.0, 12), np.linspace(-25.0, 25.0, 12), np.linspace(-2.0, 6.0, 12))
+    ]
     loads = Slave(fmus["tornado"], "loads").start([*positions[0], 0.0, 0.05, 0.0])
     sp = Slave(fmus["single_point"], "sp").start([*positions[0], 0.0, 0.05, 0.0])
     seen = []
@@ -452,8 +495,12 @@ print(json.dumps({"failed": failed, "logs": logs}))
 
 def run_fatal_case(fmu_path, case, unzipped=None):
     """One failing start in a child process (after fmi2Fatal the process is unfit for more FMU calls)."""
-    done = subprocess.run([sys.executable, "-c", FATAL_CASE, str(fmu_path), str(unzipped or extract(str(fmu_path))),
-                           json.dumps(case)], capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-c", FATAL_CASE, str(fmu_path), str(unzipped or extract(str(fmu_path))), json.dumps(case)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     outcome = json.loads(done.stdout.strip().splitlines()[-1])
     assert not any("unknown error" in m for _, m in outcome["logs"]), outcome["logs"]
@@ -474,9 +521,19 @@ def test_a_table_of_another_mach_number_fails_initialization(fmus, shipped):
     other = fmus["work"] / "other_mach.npz"
     from aarwake.files import save_table
 
-    save_table(WakeTable(x_m=shipped.x_m, y_m=shipped.y_m, z_m=shipped.z_m, vel=shipped.vel, grad=shipped.grad,
-                         segments_m=shipped.segments_m, gamma_m=shipped.gamma_m,
-                         meta=dict(shipped.meta, mach=0.3)), other)
+    save_table(
+        WakeTable(
+            x_m=shipped.x_m,
+            y_m=shipped.y_m,
+            z_m=shipped.z_m,
+            vel=shipped.vel,
+            grad=shipped.grad,
+            segments_m=shipped.segments_m,
+            gamma_m=shipped.gamma_m,
+            meta=dict(shipped.meta, mach=0.3),
+        ),
+        other,
+    )
     outcome = run_fatal_case(fmus["tornado"], {"table": str(other)})
     assert outcome["failed"] == "initialization"
     assert any(str(other) in m and "Mach 0.3" in m for _, m in outcome["logs"]), outcome["logs"]
@@ -498,12 +555,18 @@ def test_a_broken_receiver_resource_fails_instantiation_naming_the_file(fmus):
 def test_build_fmu_command_line_builds_the_loads_fmu(tmp_path):
     out = tmp_path / "cli" / "AARWakeLoads.fmu"
     script = Path(__file__).resolve().parent.parent / "build_fmu.py"
-    done = subprocess.run([sys.executable, str(script), "--receiver", str(default_receiver_path()), "-o", str(out)],
-                          capture_output=True, text=True)
+    done = subprocess.run(
+        [sys.executable, str(script), "--receiver", str(default_receiver_path()), "-o", str(out)],
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
     assert validate_fmu(str(out)) == []
-    bad = subprocess.run([sys.executable, str(script), "--receiver", str(tmp_path / "none.toml"), "-o", str(out)],
-                         capture_output=True, text=True)
+    bad = subprocess.run(
+        [sys.executable, str(script), "--receiver", str(tmp_path / "none.toml"), "-o", str(out)],
+        capture_output=True,
+        text=True,
+    )
     assert bad.returncode == 2 and "none.toml" in bad.stderr and "no such file" in bad.stderr
 
 
@@ -526,7 +589,7 @@ def test_rho_and_V_tanker_scale_the_loads_and_keep_the_coefficients(fmus, shippe
     for name in ("dF_x", "dF_y", "dF_z", "dM_x", "dM_y", "dM_z"):
         assert b[name] == pytest.approx(2.0 * a[name], rel=1e-12)
         # the wake's velocities scale with V_tanker like the stream's: the loads with V^2
-        assert c[name] == pytest.approx(1.005 ** 2 * a[name], rel=1e-10)
+        assert c[name] == pytest.approx(1.005**2 * a[name], rel=1e-10)
     for name in ("dC_X", "dC_Y", "dC_Z", "dC_l", "dC_m", "dC_n", "dC_l_fin"):
         assert b[name] == pytest.approx(a[name], rel=1e-12, abs=1e-15)
         assert c[name] == pytest.approx(a[name], rel=1e-10, abs=1e-15)

@@ -97,8 +97,26 @@ def unzipped(native_fmu, work):
 def host(unzipped, work):
     """The C host example, compiled against the FMU's own headers."""
     exe = work / "aarwake_c_host"
-    subprocess.run(["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{unzipped / 'sources'}", "-o", str(exe),
-                    str(HOST_SOURCE), "-ldl", "-lpthread", "-lm"], check=True, capture_output=True, text=True)
+    subprocess.run(
+        [
+            "cc",
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            f"-I{unzipped / 'sources'}",
+            "-o",
+            str(exe),
+            str(HOST_SOURCE),
+            "-ldl",
+            "-lpthread",
+            "-lm",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     return exe
 
 
@@ -121,7 +139,7 @@ def bad_tables(work, table):
     write("misshaped", bytes(misshaped), "mis-shaped")
     nonfinite = bytearray(data)
     first_value = native.HEADER_BYTES + 8 * sum(table.shape)
-    nonfinite[first_value:first_value + 4] = np.float32(np.nan).tobytes()
+    nonfinite[first_value : first_value + 4] = np.float32(np.nan).tobytes()
     write("nonfinite", bytes(nonfinite), "non-finite")
     write("not_a_table", b"just some text, no table here" * 10, "AARWAKET")
     old = bytearray(data)
@@ -131,7 +149,7 @@ def bad_tables(work, table):
     back = native.read_binary_table(good)
     tip = first_value + back["vel"].nbytes + back["grad"].nbytes + 8 * back["landmark_x_m"].size
     bad_tip = bytearray(data)
-    bad_tip[tip:tip + 8] = np.float64(np.nan).tobytes()
+    bad_tip[tip : tip + 8] = np.float64(np.nan).tobytes()
     write("nonfinite_landmark", bytes(bad_tip), "landmark record")
     out["npz"] = (Path(table.source), "aarwake export-table")
     out["missing"] = (work / "no_such_table.awt", "cannot open")
@@ -152,8 +170,12 @@ class Slave:
 
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(unzipped or extract(str(fmu_path))),
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=str(unzipped or extract(str(fmu_path))),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
 
     def start(self, inputs=None, **parameters):
@@ -209,7 +231,13 @@ def sample_points(table, n, seed=10):
     for k in range(3):
         pos[on_grid, k] = np.asarray(axes[k])[rng.integers(0, len(axes[k]), on_grid.size)]
     ang = rng.uniform(-np.pi, np.pi, (n, 3))
-    ang[:5] = [[np.pi, -np.pi, np.pi], [-np.pi, np.pi / 2, 0.0], [0.0, -np.pi / 2, np.pi], [0.0, 0.0, 0.0], [1e-300, 0, 0]]
+    ang[:5] = [
+        [np.pi, -np.pi, np.pi],
+        [-np.pi, np.pi / 2, 0.0],
+        [0.0, -np.pi / 2, np.pi],
+        [0.0, 0.0, 0.0],
+        [1e-300, 0, 0],
+    ]
     return np.column_stack([pos, ang])
 
 
@@ -240,8 +268,9 @@ def assert_parity(got, ref, got_inside, ref_inside):
 
 
 def run_host(host, unzipped, *args, stdin=None, timeout=300):
-    return subprocess.run([str(host), str(unzipped), *map(str, args)], input=stdin, capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(
+        [str(host), str(unzipped), *map(str, args)], input=stdin, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def host_outputs(host, unzipped, points):
@@ -265,9 +294,18 @@ def test_validate_fmu_reports_nothing_and_the_variables_are_the_pythonfmu_fmus(n
             start = typed.get("start")
             if start is not None and typed.tag == "Real":
                 start = float(start)
-            rows.append((sv.get("name"), sv.get("valueReference"), sv.get("causality"), sv.get("variability"),
-                         typed.tag, typed.get("unit"), start,
-                         sv.get("description") if sv.get("name") != "table" else None))
+            rows.append(
+                (
+                    sv.get("name"),
+                    sv.get("valueReference"),
+                    sv.get("causality"),
+                    sv.get("variability"),
+                    typed.tag,
+                    typed.get("unit"),
+                    start,
+                    sv.get("description") if sv.get("name") != "table" else None,
+                )
+            )
         return rows
 
     assert variables(ours) == variables(theirs)
@@ -276,7 +314,7 @@ def test_validate_fmu_reports_nothing_and_the_variables_are_the_pythonfmu_fmus(n
     assert units == set(declared.UNITS)
     listed = [f.get("name") for f in ours.find("CoSimulation").find("SourceFiles")]
     with zipfile.ZipFile(native_fmu) as zf:
-        shipped_c = sorted(n[len("sources/"):] for n in zf.namelist() if n.startswith("sources/") and n.endswith(".c"))
+        shipped_c = sorted(n[len("sources/") :] for n in zf.namelist() if n.startswith("sources/") and n.endswith(".c"))
     assert listed == shipped_c and "aarwake_fmi2.c" in listed
 
 
@@ -309,8 +347,12 @@ def test_binary_table_holds_the_npz_values_exactly(table, landmarks, work):
     assert (back["V_ref_mps"], back["span_m"]) == (table.V_ref_mps, table.span_m)
     assert (back["mach"], back["CL"]) == (float(table.meta["mach"]), float(table.meta["CL"]))
     # the landmarks the pythonfmu build embeds, and the region rule, bit for bit
-    for key, arr in (("landmark_x_m", landmarks.x_m), ("landmark_tip_yz_m", landmarks.tip_yz_m),
-                     ("landmark_kink_yz_m", landmarks.kink_yz_m), ("landmark_sheet_yz_m", landmarks.sheet_yz_m)):
+    for key, arr in (
+        ("landmark_x_m", landmarks.x_m),
+        ("landmark_tip_yz_m", landmarks.tip_yz_m),
+        ("landmark_kink_yz_m", landmarks.kink_yz_m),
+        ("landmark_sheet_yz_m", landmarks.sheet_yz_m),
+    ):
         assert np.array_equal(back[key], arr, equal_nan=True), key
     for key in ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans"):
         assert back[f"rule_{key}"].tolist() == list(RULE[key]), key
@@ -352,8 +394,12 @@ def test_parity_with_the_pythonfmu_fmu_through_fmpy(native_fmu, python_fmu, tabl
         outs = []
         for k, p in enumerate(points):
             outs.append(s.step(p, 2.5 * k + 0.1 * (k % 3), 2.5) + (s.trusted(),))
-        rows[name] = (np.array([o[0] for o in outs]), np.array([o[1] for o in outs]), s.logs,
-                      np.array([o[2] for o in outs]))
+        rows[name] = (
+            np.array([o[0] for o in outs]),
+            np.array([o[1] for o in outs]),
+            s.logs,
+            np.array([o[2] for o in outs]),
+        )
         s.close()
     assert_parity(rows["native"][0], rows["python"][0], rows["native"][1], rows["python"][1])
     assert np.array_equal(rows["native"][3], rows["python"][3])
@@ -397,7 +443,7 @@ def test_libcosim_runs_it_and_matches_fmpy(native_fmu, table):
     s = Slave(native_fmu, "fmpy").start([-b, y[0], 3.0, 0, 0, 0])
     for k, yk in enumerate(y):
         reals, inside = s.step([-b, yk, 3.0, 0, 0, 0], 0.1 * k, 0.1)
-        assert np.array_equal(reals[:len(POINT_OUTPUTS)], [out[n][k] for n in POINT_OUTPUTS])
+        assert np.array_equal(reals[: len(POINT_OUTPUTS)], [out[n][k] for n in POINT_OUTPUTS])
         assert inside == out["in_table"][k]
     s.close()
 
@@ -409,9 +455,27 @@ def test_the_fmus_sources_compile_on_their_own_into_a_working_fmu(unzipped, tabl
     binary = fresh / "binaries" / "linux64" / "AARWakeNative.so"
     binary.unlink()
     # the command docs/fmu.md gives for another platform, nothing of the package's build
-    subprocess.run(["cc", "-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror",
-                    f"-I{fresh / 'sources'}", "-o", str(binary), *map(str, sorted((fresh / "sources").glob("*.c"))),
-                    "-lm"], check=True, capture_output=True, text=True)
+    subprocess.run(
+        [
+            "cc",
+            "-std=c99",
+            "-O2",
+            "-fPIC",
+            "-shared",
+            "-fvisibility=hidden",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            f"-I{fresh / 'sources'}",
+            "-o",
+            str(binary),
+            *map(str, sorted((fresh / "sources").glob("*.c"))),
+            "-lm",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     fmu = work / "fresh.fmu"
     with zipfile.ZipFile(fmu, "w") as zf:
         for path in sorted(fresh.rglob("*")):
@@ -443,8 +507,20 @@ def test_non_finite_input_and_bad_step_size_are_discarded_with_the_reason(native
     s.close()
 
 
-@pytest.mark.parametrize("kind", ["truncated", "header_only", "misshaped", "nonfinite", "not_a_table", "old_version",
-                                  "nonfinite_landmark", "npz", "missing"])
+@pytest.mark.parametrize(
+    "kind",
+    [
+        "truncated",
+        "header_only",
+        "misshaped",
+        "nonfinite",
+        "not_a_table",
+        "old_version",
+        "nonfinite_landmark",
+        "npz",
+        "missing",
+    ],
+)
 def test_a_bad_table_fails_initialization_naming_file_and_problem(native_fmu, bad_tables, kind):
     path, word = bad_tables[kind]
     s = Slave(native_fmu, "bad")
@@ -470,8 +546,7 @@ def test_a_converted_table_works_through_the_table_parameter(native_fmu, table, 
     b.close()
 
 
-def test_a_table_without_landmarks_warns_gives_zeros_and_untrusted_as_the_pythonfmu_fmu(native_fmu, python_fmu,
-                                                                                        work):
+def test_a_table_without_landmarks_warns_gives_zeros_and_untrusted_as_the_pythonfmu_fmu(native_fmu, python_fmu, work):
     npz = horseshoe_table(work / "no_marched_wake.npz") and work / "no_marched_wake.npz"
     awt = native.export_table(npz)
     assert native.read_binary_table(awt)["no_landmarks_reason"].startswith(f"wake table {npz}:")
@@ -481,15 +556,19 @@ def test_a_table_without_landmarks_warns_gives_zeros_and_untrusted_as_the_python
     for name, fmu, path in (("native", native_fmu, awt), ("python", python_fmu, npz)):
         s = Slave(fmu, "bare").start(points[0], table=str(path))
         outs = [s.step(p, 0.5 * k, 0.5) + (s.trusted(),) for k, p in enumerate(points)]
-        got[name] = (np.array([o[0] for o in outs]), [o[1] for o in outs], [o[2] for o in outs],
-                     [m for status, m in s.logs if status == 1])
+        got[name] = (
+            np.array([o[0] for o in outs]),
+            [o[1] for o in outs],
+            [o[2] for o in outs],
+            [m for status, m in s.logs if status == 1],
+        )
         s.close()
     reals, inside, trusted, warnings = got["native"]
-    assert np.all(reals[:, len(POINT_OUTPUTS):] == 0.0) and not any(trusted)
+    assert np.all(reals[:, len(POINT_OUTPUTS) :] == 0.0) and not any(trusted)
     theirs = got["python"][0]
-    assert np.all(theirs[:, len(POINT_OUTPUTS):] == 0.0)
-    scale = np.abs(theirs[:, :len(POINT_OUTPUTS)]).max(axis=0)
-    assert np.all(np.abs(reals - theirs)[:, :len(POINT_OUTPUTS)] <= 1e-9 * scale)
+    assert np.all(theirs[:, len(POINT_OUTPUTS) :] == 0.0)
+    scale = np.abs(theirs[:, : len(POINT_OUTPUTS)]).max(axis=0)
+    assert np.all(np.abs(reals - theirs)[:, : len(POINT_OUTPUTS)] <= 1e-9 * scale)
     assert inside == got["python"][1] and trusted == got["python"][2] and 0 < sum(inside) < len(inside)
     assert [w.replace("AARWakeNative", "AARWake") for w in warnings] == got["python"][3]
     assert "the table has no wake landmarks, so single_point_trusted is false everywhere" in warnings[0]
@@ -503,7 +582,9 @@ def test_a_bad_b_receiver_fails_initialization_with_a_message(native_fmu, table,
         s.start([-table.span_m, 3.0, 2.0, 0, 0, 0], b_receiver=span)
     assert failed.value.status == 3  # fmi2Error, not fatal
     errors = [m for status, m in s.logs if status == 3]
-    assert len(errors) == 1 and "b_receiver must be the receiver's wing span, a positive finite length in m" in errors[0]
+    assert (
+        len(errors) == 1 and "b_receiver must be the receiver's wing span, a positive finite length in m" in errors[0]
+    )
     s.fmu.freeInstance()
 
 
@@ -514,10 +595,14 @@ def test_wrong_calls_are_errors_with_a_message_never_fatal(native_fmu):
             call()
     s.fmu.setupExperiment(startTime=0.0)
     s.fmu.enterInitializationMode()
-    for call in (lambda: s.fmu.setReal([9999], [1.0]), lambda: s.fmu.setReal([s.vr["u_w"]], [1.0]),
-                 lambda: s.fmu.getInteger([0]), lambda: s.fmu.getFMUstate(),
-                 lambda: s.fmu.setRealInputDerivatives([0], [1], [0.0]),
-                 lambda: s.fmu.getDirectionalDerivative([6], [0], [1.0])):
+    for call in (
+        lambda: s.fmu.setReal([9999], [1.0]),
+        lambda: s.fmu.setReal([s.vr["u_w"]], [1.0]),
+        lambda: s.fmu.getInteger([0]),
+        lambda: s.fmu.getFMUstate(),
+        lambda: s.fmu.setRealInputDerivatives([0], [1], [0.0]),
+        lambda: s.fmu.getDirectionalDerivative([6], [0], [1.0]),
+    ):
         with pytest.raises(FMICallException, match=r"status 3 \(error\)"):
             call()
     s.fmu.exitInitializationMode()
@@ -553,9 +638,22 @@ def test_c_host_bad_calls_and_inputs_get_the_documented_answers(host, unzipped, 
 @needs_cc
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed: memcheck not run")
 def test_valgrind_memcheck_is_clean_with_no_leak(host, unzipped, bad_tables):
-    done = subprocess.run(["valgrind", "--tool=memcheck", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect",
-                           "--error-exitcode=99", str(host), str(unzipped), "abuse", str(bad_tables["misshaped"][0])],
-                          capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [
+            "valgrind",
+            "--tool=memcheck",
+            "--leak-check=full",
+            "--errors-for-leak-kinds=definite,indirect",
+            "--error-exitcode=99",
+            str(host),
+            str(unzipped),
+            "abuse",
+            str(bad_tables["misshaped"][0]),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     assert "ERROR SUMMARY: 0 errors" in done.stderr
     assert re.search(r"definitely lost: 0 bytes|All heap blocks were freed", done.stderr), done.stderr[-2000:]
@@ -596,8 +694,9 @@ def test_info_describes_the_native_fmu_and_its_binary_table(native_fmu, table, c
 
 @pytest.mark.skipif(shutil.which("ldd") is None, reason="no ldd to list the binary's libraries")
 def test_the_binary_needs_only_libc_and_libm(unzipped):
-    listed = subprocess.run(["ldd", str(unzipped / "binaries" / "linux64" / "AARWakeNative.so")], capture_output=True,
-                            text=True, check=True).stdout
+    listed = subprocess.run(
+        ["ldd", str(unzipped / "binaries" / "linux64" / "AARWakeNative.so")], capture_output=True, text=True, check=True
+    ).stdout
     libraries = {line.split()[0] for line in listed.splitlines() if line.strip()}
     extra = {lib for lib in libraries if not re.match(r"(linux-vdso|libc\.|libm\.|/lib.*/ld-linux)", lib)}
     assert not extra, extra

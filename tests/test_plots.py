@@ -46,7 +46,7 @@ def test_spanwise_downwash_is_symmetric_and_upwash_outboard(table):
     w = data["w_direct_mps"]
     np.testing.assert_allclose(w, w[:, ::-1], rtol=0, atol=1e-12 * np.abs(w).max())
     outboard = np.abs(data["y_m"]) > SEMI_M + 5.0
-    assert np.all(w[:, outboard] < 0)   # upwash outside the vortices
+    assert np.all(w[:, outboard] < 0)  # upwash outside the vortices
     assert np.all(w[:, np.abs(data["y_m"]) < SEMI_M - 5.0] > 0)  # downwash between them
     # the line spans exactly the grid's y range, so the table's curve is defined everywhere on it
     assert np.all(np.isfinite(data["w_table_mps"]))
@@ -79,9 +79,16 @@ def test_wake_crossings_follow_the_generator_layout():
     ext = np.stack((rows[-1], rows[-1] + [-100.0, 0, 0]), axis=1)
     seg = np.concatenate((wing, marched, ext))
     gam = np.concatenate(([1.0], np.tile([-1.0, 0.0, 1.0], n_steps + 1)))
-    t = WakeTable(x_m=np.array([-3.0, -1.0]), y_m=np.array([-1.0, 1.0]), z_m=np.array([-1.0, 1.0]),
-                  vel=np.zeros((2, 2, 2, 3)), grad=np.zeros((2, 2, 2, 3, 3)), segments_m=seg, gamma_m=gam,
-                  meta={"V_ref_mps": 1.0, "span_m": 2.0, "n_line_vortices": n_f, "n_steps": n_steps})
+    t = WakeTable(
+        x_m=np.array([-3.0, -1.0]),
+        y_m=np.array([-1.0, 1.0]),
+        z_m=np.array([-1.0, 1.0]),
+        vel=np.zeros((2, 2, 2, 3)),
+        grad=np.zeros((2, 2, 2, 3, 3)),
+        segments_m=seg,
+        gamma_m=gam,
+        meta={"V_ref_mps": 1.0, "span_m": 2.0, "n_line_vortices": n_f, "n_steps": n_steps},
+    )
     y, z, g = plots.wake_crossings(t, -2.2)
     np.testing.assert_allclose(y, [-1.0, 0.0, 1.0])  # port to starboard, whatever the row
     np.testing.assert_allclose(g, [-1.0, 0.0, 1.0])
@@ -145,7 +152,7 @@ def test_the_axes_drawing_shows_the_modelled_planforms():
     from aarwake.tanker.model import load_tanker, read_toml_document
 
     tanker = load_tanker(default_tanker_path()).aircraft
-    (y, x), = plots._plan_outlines(tanker)
+    ((y, x),) = plots._plan_outlines(tanker)
     assert x.max() == pytest.approx(0.0, abs=1e-9) and np.ptp(y) == pytest.approx(tanker.b_ref_m)
     kink_y = read_toml_document(default_tanker_path())["planform"]["kink_y_m"]
     root_te = x[np.isclose(y, 0.0)].min()

@@ -24,26 +24,67 @@ RHO = 0.9046
 def wing_tail_fin(cg):
     """docs/conventions.md's AVL wing-tailplane-fin case, with a CG (= the moment reference) and a mass."""
     return {
-        "aircraft": {"name": "wing tail fin", "S_ref_m2": 9.0, "c_ref_m": 0.9, "b_ref_m": 10.0,
-                     "ref_point_m": list(cg), "cg_m": list(cg), "mass_kg": 100.0},
+        "aircraft": {
+            "name": "wing tail fin",
+            "S_ref_m2": 9.0,
+            "c_ref_m": 0.9,
+            "b_ref_m": 10.0,
+            "ref_point_m": list(cg),
+            "cg_m": list(cg),
+            "mass_kg": 100.0,
+        },
         "surfaces": [
-            {"name": "wing", "kind": "wing", "n_span": 12, "n_chord": 1, "sections": [
-                {"le_m": [0.0, 0.0, 0.0], "chord_m": 1.0, "incidence_deg": 2.0},
-                {"le_m": [0.2, 5.0, 1.0], "chord_m": 0.6, "incidence_deg": 2.0}]},
-            {"name": "tailplane", "kind": "tailplane", "n_span": 6, "n_chord": 1, "sections": [
-                {"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 1.25, 0.0], "chord_m": 0.42}]},
-            {"name": "fin", "kind": "fin", "n_span": 5, "n_chord": 1, "mirror": False, "sections": [
-                {"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 0.0, 1.0], "chord_m": 0.42}]},
+            {
+                "name": "wing",
+                "kind": "wing",
+                "n_span": 12,
+                "n_chord": 1,
+                "sections": [
+                    {"le_m": [0.0, 0.0, 0.0], "chord_m": 1.0, "incidence_deg": 2.0},
+                    {"le_m": [0.2, 5.0, 1.0], "chord_m": 0.6, "incidence_deg": 2.0},
+                ],
+            },
+            {
+                "name": "tailplane",
+                "kind": "tailplane",
+                "n_span": 6,
+                "n_chord": 1,
+                "sections": [{"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 1.25, 0.0], "chord_m": 0.42}],
+            },
+            {
+                "name": "fin",
+                "kind": "fin",
+                "n_span": 5,
+                "n_chord": 1,
+                "mirror": False,
+                "sections": [{"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 0.0, 1.0], "chord_m": 0.42}],
+            },
         ],
     }
 
 
 SIMPLE_WING = {
-    "aircraft": {"name": "simple wing", "S_ref_m2": 30.0, "c_ref_m": 2.0, "b_ref_m": 15.0,
-                 "ref_point_m": [0.5, 0, 0], "cg_m": [0.5, 0, 0], "mass_kg": 1000.0},
-    "surfaces": [{"name": "wing", "kind": "wing", "n_span": 12, "n_chord": 1, "sections": [
-        {"le_m": [0.0, 0.0, 0.0], "chord_m": 2.2, "incidence_deg": 2.0},
-        {"le_m": [0.4, 7.5, 0.0], "chord_m": 1.8, "incidence_deg": 2.0}]}],
+    "aircraft": {
+        "name": "simple wing",
+        "S_ref_m2": 30.0,
+        "c_ref_m": 2.0,
+        "b_ref_m": 15.0,
+        "ref_point_m": [0.5, 0, 0],
+        "cg_m": [0.5, 0, 0],
+        "mass_kg": 1000.0,
+    },
+    "surfaces": [
+        {
+            "name": "wing",
+            "kind": "wing",
+            "n_span": 12,
+            "n_chord": 1,
+            "sections": [
+                {"le_m": [0.0, 0.0, 0.0], "chord_m": 2.2, "incidence_deg": 2.0},
+                {"le_m": [0.4, 7.5, 0.0], "chord_m": 1.8, "incidence_deg": 2.0},
+            ],
+        }
+    ],
 }
 
 
@@ -63,8 +104,13 @@ def stability_coeffs(rec, F, M, alpha, q):
     Fs, Ms = F @ R.T, M @ R.T
     ac = rec.aircraft
     qS = q * ac.S_ref_m2
-    return {"CL": -Fs[:, 2] / qS, "CD": -Fs[:, 0] / qS, "Cl": Ms[:, 0] / (qS * ac.b_ref_m),
-            "Cm": Ms[:, 1] / (qS * ac.c_ref_m), "Cn": Ms[:, 2] / (qS * ac.b_ref_m)}
+    return {
+        "CL": -Fs[:, 2] / qS,
+        "CD": -Fs[:, 0] / qS,
+        "Cl": Ms[:, 0] / (qS * ac.b_ref_m),
+        "Cm": Ms[:, 1] / (qS * ac.c_ref_m),
+        "Cn": Ms[:, 2] / (qS * ac.b_ref_m),
+    }
 
 
 def uniform_onsets(rec, alpha_rad, beta_rad=0.0):
@@ -178,12 +224,18 @@ def test_alpha_and_sideslip_match_avl_through_the_receiver_path():
 
 def solid_body(omega_T, L):
     """Single-point sample (the FMU's outputs) for air turning as v = Omega x r, and Omega in R."""
-    grad_T = np.cross(omega_T, np.eye(3))          # row i = d(Omega x r)/dx_i
+    grad_T = np.cross(omega_T, np.eye(3))  # row i = d(Omega x r)/dx_i
     rates = equivalent_rates(gradient_to_receiver(L, grad_T))
-    sample = {"u_wT": np.zeros(1), "v_wT": np.zeros(1), "w_wT": np.zeros(1),
-              "p_w": np.atleast_1d(rates.p1_radps), "p2_w": np.atleast_1d(rates.p2_radps),
-              "q_w": np.atleast_1d(rates.q_radps), "r_w": np.atleast_1d(rates.r1_radps),
-              "r2_w": np.atleast_1d(rates.r2_radps)}
+    sample = {
+        "u_wT": np.zeros(1),
+        "v_wT": np.zeros(1),
+        "w_wT": np.zeros(1),
+        "p_w": np.atleast_1d(rates.p1_radps),
+        "p2_w": np.atleast_1d(rates.p2_radps),
+        "q_w": np.atleast_1d(rates.q_radps),
+        "r_w": np.atleast_1d(rates.r1_radps),
+        "r2_w": np.atleast_1d(rates.r2_radps),
+    }
     return sample, L @ omega_T
 
 
@@ -199,8 +251,7 @@ def test_solid_body_rotation_gives_no_load_in_both_models(tornado, variant):
     assert np.allclose([sample["p2_w"][0], sample["q_w"][0], sample["r2_w"][0]], omega_R, atol=1e-15)
     for V_T in (0.0, V):
         cp, fp = tornado.single_point_onset(sample, Ls, V_T, variant, body_rate_radps=omega_R)
-        still = tornado.single_point_onset(
-            {k: np.zeros(1) for k in sample}, Ls, V_T, variant)
+        still = tornado.single_point_onset({k: np.zeros(1) for k in sample}, Ls, V_T, variant)
         assert np.allclose(cp, still[0], atol=1e-12) and np.allclose(fp, still[1], atol=1e-12)
     # the exact model: the field Omega x r (about the CG) at the receiver's points in tanker axes
     pos = np.array([[-40.0, 5.0, 3.0]])
@@ -219,13 +270,13 @@ def test_fin_sees_the_sidewash_gradient_through_p2w(tornado):
     c = 0.05
     sample = {k: np.zeros(1) for k in ("u_wT", "v_wT", "w_wT", "p_w", "q_w", "r_w", "r2_w")}
     grad = np.zeros((3, 3))
-    grad[2, 1] = c                                  # d V / d z
+    grad[2, 1] = c  # d V / d z
     sample["p2_w"] = np.atleast_1d(equivalent_rates(grad).p2_radps)
     L = np.eye(3)[None]
     cp, _ = tornado.single_point_onset(sample, L, 0.0, "per_surface")
     fin = tornado.is_fin
     assert np.allclose(cp[0, fin, 1], c * tornado.control_m[fin, 2], atol=1e-14)
-    assert np.abs(cp[0, fin, 1]).max() > 0.1       # the fin spans 3 m of height
+    assert np.abs(cp[0, fin, 1]).max() > 0.1  # the fin spans 3 m of height
     # with P1w = dW/dy = 0 on every surface the variant leaves the fin without sidewash
     cp1, _ = tornado.single_point_onset(sample, L, 0.0, "p1_everywhere")
     assert np.abs(cp1[0, fin, 1]).max() == 0.0
@@ -241,9 +292,16 @@ def one_vortex_table(y0_m, z0_m, gamma_m2ps=300.0, V_ref=V):
     P = np.stack(np.meshgrid(x, y, z, indexing="ij"), axis=-1).reshape(-1, 3)
     vel, grad = induced_velocity_gradient(P, seg, g, 0.4)
     shape = (x.size, y.size, z.size)
-    return WakeTable(x, y, z, (vel / V_ref).reshape(shape + (3,)), (grad / V_ref).reshape(shape + (3, 3)),
-                     seg, g / V_ref, {"V_ref_mps": V_ref, "span_m": 44.55, "delta_m": 0.4, "mach": 0.544,
-                                      "rho_kgpm3": RHO})
+    return WakeTable(
+        x,
+        y,
+        z,
+        (vel / V_ref).reshape(shape + (3,)),
+        (grad / V_ref).reshape(shape + (3, 3)),
+        seg,
+        g / V_ref,
+        {"V_ref_mps": V_ref, "span_m": 44.55, "delta_m": 0.4, "mach": 0.544, "rho_kgpm3": RHO},
+    )
 
 
 def test_single_point_error_falls_as_the_wake_gets_smoother(tornado):
@@ -259,7 +317,7 @@ def test_single_point_error_falls_as_the_wake_gets_smoother(tornado):
     theta0 = free_flight_trim(tornado, V, RHO)
     errs = []
     for d in (25.0, 50.0, 100.0):
-        table = one_vortex_table(d, 0.0, 1500.0 * (d / 25.0) ** 2)     # the same P1w = dW/dy at the CG
+        table = one_vortex_table(d, 0.0, 1500.0 * (d / 25.0) ** 2)  # the same P1w = dW/dy at the CG
         ex = trim(tornado, ExactWake(tornado, table, V), pos, RHO, q, theta0_rad=theta0)
         sp = trim(tornado, SinglePointWake(tornado, DirectSinglePoint(table), V), pos, RHO, q, theta0_rad=theta0)
         assert ex.coefficients["CL"][0] == pytest.approx(tornado.weight_N / (q * 26.6), rel=1e-9)

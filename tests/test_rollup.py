@@ -58,7 +58,7 @@ def _contour(x, Y, Z, n_panels=300, order=6):
     for a, b in zip(corners[:-1], corners[1:]):
         # cluster the panels near the sheet (|z| small) and the plane of symmetry with a cubic map
         u = np.linspace(-1, 1, n_panels + 1)
-        u = 0.5 * (u + u ** 3)
+        u = 0.5 * (u + u**3)
         for u0, u1 in zip(u[:-1], u[1:]):
             s = 0.5 * (u0 + u1) + 0.5 * (u1 - u0) * t
             p = 0.5 * (a + b)[None] + 0.5 * (b - a)[None] * s[:, None]

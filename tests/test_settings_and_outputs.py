@@ -20,9 +20,19 @@ from aarwake.tanker.tablegen import parse_overrides, read_tanker
 
 ROOT = Path(__file__).resolve().parents[1]
 #: a coarse regeneration (seconds), as test_cli.py's
-COARSE = ["--set=planform.n_span_per_side=6", "--set=wake.step_mean_chords=2.0", "--set=wake.rollup_spans=3.5",
-          "--set=grid.x_spans=[-3.0, -0.5]", "--set=grid.h_fine_y_m=3.0", "--set=grid.h_fine_z_m=3.0",
-          "--set=grid.h_x_upstream_m=20.0", "--set=grid.h_x_downstream_m=30.0", "--accuracy", "0", "--quiet"]
+COARSE = [
+    "--set=planform.n_span_per_side=6",
+    "--set=wake.step_mean_chords=2.0",
+    "--set=wake.rollup_spans=3.5",
+    "--set=grid.x_spans=[-3.0, -0.5]",
+    "--set=grid.h_fine_y_m=3.0",
+    "--set=grid.h_fine_z_m=3.0",
+    "--set=grid.h_x_upstream_m=20.0",
+    "--set=grid.h_x_downstream_m=30.0",
+    "--accuracy",
+    "0",
+    "--quiet",
+]
 
 
 def _error_line(capsys):
@@ -36,14 +46,17 @@ def _digests(folder):
 
 
 # ---------------------------------------------------------------------- unknown keys
-@pytest.mark.parametrize("item, key, near", [
-    ("flight.cl=0.30", "'cl'", "did you mean 'CL'?"),
-    ("flight.mack=0.5", "'mack'", "did you mean 'mach'?"),
-    ("planform.spn_m=40", "'spn_m'", "did you mean 'span_m'?"),
-    ("flite.CL=0.42", "[flite]", "did you mean 'flight'?"),
-    ("grid.h_fine_y=0.6", "'h_fine_y'", "did you mean 'h_fine_y_m'?"),
-    ("wake.rolup_spans=3", "'rolup_spans'", "did you mean 'rollup_spans'?"),
-])
+@pytest.mark.parametrize(
+    "item, key, near",
+    [
+        ("flight.cl=0.30", "'cl'", "did you mean 'CL'?"),
+        ("flight.mack=0.5", "'mack'", "did you mean 'mach'?"),
+        ("planform.spn_m=40", "'spn_m'", "did you mean 'span_m'?"),
+        ("flite.CL=0.42", "[flite]", "did you mean 'flight'?"),
+        ("grid.h_fine_y=0.6", "'h_fine_y'", "did you mean 'h_fine_y_m'?"),
+        ("wake.rolup_spans=3", "'rolup_spans'", "did you mean 'rollup_spans'?"),
+    ],
+)
 def test_a_misspelt_override_is_refused_naming_the_key_and_the_closest_match(item, key, near):
     with pytest.raises(TankerError) as info:
         read_tanker(default_tanker_path(), parse_overrides([item]))
@@ -65,13 +78,16 @@ def test_a_misspelt_override_stops_the_command_before_anything_is_written(tmp_pa
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("table, old, new, key, near", [
-    ("flight", "\nCL = ", "\ncl = ", "'cl'", "'CL'"),
-    ("flight", "\nmach = ", "\nmack = ", "'mack'", "'mach'"),
-    ("planform", "\nspan_m = ", "\nspn_m = ", "'spn_m'", "'span_m'"),
-    ("flight", "\n[flight]", "\n[flite]", "[flite]", "'flight'"),
-    ("grid", "\nh_fine_y_m = ", "\nh_fine_y = ", "'h_fine_y'", "'h_fine_y_m'"),
-])
+@pytest.mark.parametrize(
+    "table, old, new, key, near",
+    [
+        ("flight", "\nCL = ", "\ncl = ", "'cl'", "'CL'"),
+        ("flight", "\nmach = ", "\nmack = ", "'mack'", "'mach'"),
+        ("planform", "\nspan_m = ", "\nspn_m = ", "'spn_m'", "'span_m'"),
+        ("flight", "\n[flight]", "\n[flite]", "[flite]", "'flight'"),
+        ("grid", "\nh_fine_y_m = ", "\nh_fine_y = ", "'h_fine_y'", "'h_fine_y_m'"),
+    ],
+)
 def test_a_misspelt_key_in_the_tanker_file_is_refused(tmp_path, table, old, new, key, near):
     text = default_tanker_path().read_text()
     assert old in text
@@ -93,17 +109,20 @@ def test_a_field_outside_any_table_is_refused(tmp_path):
 def test_a_tanker_file_with_two_wings_is_refused(tmp_path):
     receiver = default_receiver_path().read_text()
     path = tmp_path / "two_wings.toml"
-    path.write_text(default_tanker_path().read_text() + "\n" + receiver[receiver.index("[[surfaces]]"):])
+    path.write_text(default_tanker_path().read_text() + "\n" + receiver[receiver.index("[[surfaces]]") :])
     with pytest.raises(TankerError, match=r"both \[planform\] and \[aircraft\]/\[\[surfaces\]\]"):
         load_tanker(path)
 
 
-@pytest.mark.parametrize("old, new, key, near", [
-    ("\nmass_kg = ", "\nmas_kg = ", "'mas_kg'", "'mass_kg'"),
-    ("\nn_span = ", "\nn_spam = ", "'n_spam'", "'n_span'"),
-    (" chord_m = ", " chord = ", "'chord'", "'chord_m'"),
-    ("\n[[surfaces]]", "\n[airkraft]\nx = 1\n\n[[surfaces]]", "[airkraft]", "'aircraft'"),
-])
+@pytest.mark.parametrize(
+    "old, new, key, near",
+    [
+        ("\nmass_kg = ", "\nmas_kg = ", "'mas_kg'", "'mass_kg'"),
+        ("\nn_span = ", "\nn_spam = ", "'n_spam'", "'n_span'"),
+        (" chord_m = ", " chord = ", "'chord'", "'chord_m'"),
+        ("\n[[surfaces]]", "\n[airkraft]\nx = 1\n\n[[surfaces]]", "[airkraft]", "'aircraft'"),
+    ],
+)
 def test_a_misspelt_key_in_the_receiver_file_is_refused(tmp_path, old, new, key, near):
     text = default_receiver_path().read_text()
     assert old in text
@@ -270,8 +289,12 @@ def test_a_python_without_numpy_is_named_with_the_fix(wrongly_named_fmu, tmp_pat
     with zipfile.ZipFile(fmu) as zf:
         zf.extractall(tmp_path)
     resources = tmp_path / "resources"
-    done = subprocess.run([sys.executable, "-c", _BLOCKED_NUMPY, str(resources), str(resources)],
-                          capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-c", _BLOCKED_NUMPY, str(resources), str(resources)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     message = done.stdout.strip()
     assert "cannot import numpy" in message, done.stderr
     assert repr(sys.executable) in message and sys.prefix in message and "PYTHONHOME" in message
@@ -319,8 +342,10 @@ def test_the_build_record_names_the_table(wrongly_named_fmu):
 
 # ---------------------------------------------------------------------- progress output
 def test_a_cold_kernel_cache_is_announced_as_compiling(tmp_path):
-    code = ("import io; from aarwake.tanker.tablegen import announce_compilation; s = io.StringIO(); "
-            "cold = announce_compilation(s); print(len(cold)); print(s.getvalue())")
+    code = (
+        "import io; from aarwake.tanker.tablegen import announce_compilation; s = io.StringIO(); "
+        "cold = announce_compilation(s); print(len(cold)); print(s.getvalue())"
+    )
     env = dict(__import__("os").environ, NUMBA_CACHE_DIR=str(tmp_path / "empty_cache"))
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env, cwd=ROOT)
     n_cold, _, said = done.stdout.partition("\n")
@@ -333,8 +358,9 @@ def test_the_study_bar_has_a_total_and_counts_resamplings_beside_it(tmp_path, ca
     from aarwake.tanker.tablegen import regenerate
 
     coarse = parse_overrides([item.partition("=")[2] for item in COARSE if item.startswith("--set=")])
-    table = regenerate(default_tanker_path(), tmp_path / "coarse.npz", overrides=coarse, progress=False,
-                       accuracy_points=0)
+    table = regenerate(
+        default_tanker_path(), tmp_path / "coarse.npz", overrides=coarse, progress=False, accuracy_points=0
+    )
     settings = StudySettings(n_y=2, heights_m=(-2.0, 4.0), fig4_heights_m=(-2.0, 4.0))
     run_study(table.source, None, tmp_path / "study", settings, span_ratio=False, plots=False, progress=True)
     err = capsys.readouterr().err

@@ -30,7 +30,22 @@ import aarwake
 from aarwake.lattice.geometry import tomllib  # tomli on Python 3.10
 from aarwake.receiver.model import Receiver, flight_condition
 from aarwake.shipped import default_receiver_path
-from aarwake.receiver.study import CRITERION_CL, FIN_NEAR_FIELD_SPANS, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS, StudySettings, WakeFeatures, classify, feature_distances, near_a_vortex, run_map, run_study, span_ratio_study, summarise, wake_features
+from aarwake.receiver.study import (
+    CRITERION_CL,
+    FIN_NEAR_FIELD_SPANS,
+    KINK_RADIUS_SPANS,
+    SHEET_HALF_THICKNESS_SPANS,
+    StudySettings,
+    WakeFeatures,
+    classify,
+    feature_distances,
+    near_a_vortex,
+    run_map,
+    run_study,
+    span_ratio_study,
+    summarise,
+    wake_features,
+)
 from aarwake.shipped import default_table_path
 from aarwake.runtime.table import load_table
 from aarwake.receiver.trim import DirectSinglePoint, FmuSinglePoint
@@ -48,9 +63,17 @@ def _committed(folder):
     col["trimmed"] = np.array([r["trimmed"] == "True" for r in rows])
     f = doc["wake_features"]
     fil = np.asarray(f["line_vortices_yz_m"])
-    feat = WakeFeatures(f["x_T_m"], fil, np.zeros(fil.shape[0]), tuple(f["tip_centre_yz_m"]),
-                        tuple(f["tip_line_vortex_yz_m"]), f["kink_te_y_m"],
-                        None if f["kink_yz_m"] is None else tuple(f["kink_yz_m"]), -1, f["delta_m"])
+    feat = WakeFeatures(
+        f["x_T_m"],
+        fil,
+        np.zeros(fil.shape[0]),
+        tuple(f["tip_centre_yz_m"]),
+        tuple(f["tip_line_vortex_yz_m"]),
+        f["kink_te_y_m"],
+        None if f["kink_yz_m"] is None else tuple(f["kink_yz_m"]),
+        -1,
+        f["delta_m"],
+    )
     return col, np.array([r["region"] for r in rows]), doc, feat
 
 
@@ -99,10 +122,25 @@ def test_a_straight_trailing_edge_has_no_kink(tmp_path, tornado):
     only, so no kink is reported and no position is put in a kink region."""
     from aarwake.tanker.tablegen import regenerate
 
-    coarse_grid = {"grid": {"h_fine_y_m": 2.0, "h_fine_z_m": 2.0, "growth_y": 0.5, "growth_z": 0.5,
-                            "h_max_y_m": 8.0, "h_max_z_m": 8.0, "h_x_upstream_m": 15.0, "h_x_downstream_m": 30.0}}
-    straight = regenerate(CONTROL / "vc10_straight_trailing_edge.toml", tmp_path / "straight.npz",
-                          overrides=coarse_grid, progress=False, accuracy_points=0)
+    coarse_grid = {
+        "grid": {
+            "h_fine_y_m": 2.0,
+            "h_fine_z_m": 2.0,
+            "growth_y": 0.5,
+            "growth_z": 0.5,
+            "h_max_y_m": 8.0,
+            "h_max_z_m": 8.0,
+            "h_x_upstream_m": 15.0,
+            "h_x_downstream_m": 30.0,
+        }
+    }
+    straight = regenerate(
+        CONTROL / "vc10_straight_trailing_edge.toml",
+        tmp_path / "straight.npz",
+        overrides=coarse_grid,
+        progress=False,
+        accuracy_points=0,
+    )
     f = wake_features(straight)
     assert f.kink_te_y_m is None and f.kink_yz_m is None and f.kink_index == -1
     assert f.as_dict()["kink_yz_m"] is None
@@ -150,7 +188,7 @@ def test_per_surface_rates_beat_p1_everywhere_for_side_force_and_yaw(coarse, fea
     assert off_sheet.sum() >= 5
     for c in ("CY", "Cn"):
         assert clear_stats[f"d{c}_sp"]["rms"] < 0.5 * clear_stats[f"d{c}_sp1"]["rms"], c
-        assert (np.abs(coarse[f"d{c}_sp"][off_sheet]).max() < 0.5 * np.abs(coarse[f"d{c}_sp1"][off_sheet]).max()), c
+        assert np.abs(coarse[f"d{c}_sp"][off_sheet]).max() < 0.5 * np.abs(coarse[f"d{c}_sp1"][off_sheet]).max(), c
         assert s["regions"]["all"][f"d{c}_sp"]["median"] < s["regions"]["all"][f"d{c}_sp1"]["median"], c
     # the note's "errors of up to 30 %" with P1w on the fin: tens of per cent here as well
     assert clear_stats["CY_max_rel_error_sp1"] > 0.1
@@ -204,7 +242,7 @@ def test_committed_map_side_force_rates():
         # the exception: over the whole map the rms favours P1w everywhere ...
         assert rms(sp) > rms(sp1), c
         # ... because of the few positions near the vortices, which hold > 90 % of the squared error
-        assert near.sum() < 0.15 * near.size and np.sum(sp[near] ** 2) > 0.9 * np.sum(sp ** 2), c
+        assert near.sum() < 0.15 * near.size and np.sum(sp[near] ** 2) > 0.9 * np.sum(sp**2), c
         assert rms(sp[near]) > rms(sp1[near]) and rms(sp[~near]) < rms(sp1[~near]), c
         sf = doc["summary"]["side_force_rates"][c]
         assert sf["elsewhere"]["sp"]["rms"] == pytest.approx(rms(sp[~near]), rel=1e-6), c
@@ -271,8 +309,9 @@ def test_control_without_the_kink_supports_the_regions():
 
 def test_single_point_error_grows_with_span_ratio(table, features):
     settings = StudySettings(span_ratios=(0.3, 0.91), span_ratio_n_y=4, span_ratio_heights_m=(4.0, 12.0))
-    rows = span_ratio_study(default_receiver_path(), table, features, DirectSinglePoint(table), settings,
-                            progress=False)
+    rows = span_ratio_study(
+        default_receiver_path(), table, features, DirectSinglePoint(table), settings, progress=False
+    )
     small, large = rows
     assert large["span_m"] == pytest.approx(0.91 * table.span_m)
     assert large["median_abs_dCl"] > 3 * small["median_abs_dCl"]
@@ -300,11 +339,24 @@ def test_fmu_and_direct_single_point_agree(tmp_path, table):
 
 
 def test_run_study_writes_results_and_plots(tmp_path):
-    settings = StudySettings(n_y=4, heights_m=(2.0, 8.0), fig4_heights_m=(2.0, 8.0), span_ratios=(0.6,),
-                             span_ratio_n_y=2, span_ratio_heights_m=(4.0,), single_point="direct")
+    settings = StudySettings(
+        n_y=4,
+        heights_m=(2.0, 8.0),
+        fig4_heights_m=(2.0, 8.0),
+        span_ratios=(0.6,),
+        span_ratio_n_y=2,
+        span_ratio_heights_m=(4.0,),
+        single_point="direct",
+    )
     doc = run_study(None, None, tmp_path, settings, progress=False)
-    for name in ("study.csv", "study.json", "span_ratio.csv", "fig4_rolling_moment.png", "dCl_map.png",
-                 "span_ratio.png"):
+    for name in (
+        "study.csv",
+        "study.json",
+        "span_ratio.csv",
+        "fig4_rolling_moment.png",
+        "dCl_map.png",
+        "span_ratio.png",
+    ):
         assert (tmp_path / name).stat().st_size > 100, name
     rows = list(csv.DictReader(open(tmp_path / "study.csv")))
     assert len(rows) == 8 and {"Cl_exact", "Cl_sp", "dCl_sp", "theta_deg_exact", "region"} <= set(rows[0])
@@ -386,11 +438,19 @@ def test_the_differences_are_converged_in_the_receiver_lattice(table, tornado):
     import dataclasses
 
     ac = tornado.aircraft
-    fine = Receiver(dataclasses.replace(ac, surfaces=tuple(
-        dataclasses.replace(s, n_span=2 * s.n_span, n_chord=2 * s.n_chord) for s in ac.surfaces)), tornado.mach)
+    fine = Receiver(
+        dataclasses.replace(
+            ac, surfaces=tuple(dataclasses.replace(s, n_span=2 * s.n_span, n_chord=2 * s.n_chord) for s in ac.surfaces)
+        ),
+        tornado.mach,
+    )
     assert fine.n == 4 * tornado.n
-    pos = np.array([(-table.span_m, y, z) for y, z in ((3, 2), (6, 0), (6, 4), (10, 8), (16, 2), (21.7, 4),
-                                                        (26, 8), (33, 14), (16, 14))])
+    pos = np.array(
+        [
+            (-table.span_m, y, z)
+            for y, z in ((3, 2), (6, 0), (6, 4), (10, 8), (16, 2), (21.7, 4), (26, 8), (33, 14), (16, 14))
+        ]
+    )
     coarse = run_map(tornado, table, pos, DirectSinglePoint(table), progress=False)
     refined = run_map(fine, table, pos, DirectSinglePoint(table), progress=False)
     d0, d1 = coarse["dCl_sp"], refined["dCl_sp"]

@@ -13,8 +13,18 @@ from aarwake.shipped import default_tanker_path
 from aarwake.tanker.layout import line_vortices
 
 #: a coarse grid with the shipped wake: seconds, not tens of seconds
-COARSE = {"grid": {"h_fine_y_m": 1.6, "h_fine_z_m": 1.6, "growth_y": 0.4, "growth_z": 0.4,
-                   "h_max_y_m": 8.0, "h_max_z_m": 8.0, "h_x_upstream_m": 10.0, "h_x_downstream_m": 20.0}}
+COARSE = {
+    "grid": {
+        "h_fine_y_m": 1.6,
+        "h_fine_z_m": 1.6,
+        "growth_y": 0.4,
+        "growth_z": 0.4,
+        "h_max_y_m": 8.0,
+        "h_max_z_m": 8.0,
+        "h_x_upstream_m": 10.0,
+        "h_x_downstream_m": 20.0,
+    }
+}
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +43,23 @@ def test_shipped_table_keeps_the_file_contract(shipped):
     path = default_table_path()
     assert path.stat().st_size <= 16e6
     m = shipped.meta
-    for key in ("tanker", "span_m", "area_m2", "mean_chord_m", "mach", "CL", "alpha_deg", "V_ref_mps", "delta_m",
-                "n_spanwise", "n_chordwise", "step_m", "rollup_length_m", "generator", "settings"):
+    for key in (
+        "tanker",
+        "span_m",
+        "area_m2",
+        "mean_chord_m",
+        "mach",
+        "CL",
+        "alpha_deg",
+        "V_ref_mps",
+        "delta_m",
+        "n_spanwise",
+        "n_chordwise",
+        "step_m",
+        "rollup_length_m",
+        "generator",
+        "settings",
+    ):
         assert key in m, key
     assert (m["mach"], m["CL"], m["n_spanwise"], m["n_chordwise"]) == (0.544, 0.335, 60, 2)
     b = m["span_m"]
@@ -264,9 +289,16 @@ def test_both_interpolation_paths_reproduce_a_trilinear_field_exactly_and_clamp_
 
     X, Y, Z = np.meshgrid(*axes, indexing="ij")
     values = field(X, Y, Z)
-    table = WakeTable(x_m=axes[0], y_m=axes[1], z_m=axes[2], vel=values[..., :3],
-                      grad=values[..., 3:].reshape(X.shape + (3, 3)), segments_m=np.zeros((1, 2, 3)),
-                      gamma_m=np.zeros(1), meta={"V_ref_mps": 100.0, "span_m": 10.0})
+    table = WakeTable(
+        x_m=axes[0],
+        y_m=axes[1],
+        z_m=axes[2],
+        vel=values[..., :3],
+        grad=values[..., 3:].reshape(X.shape + (3, 3)),
+        segments_m=np.zeros((1, 2, 3)),
+        gamma_m=np.zeros(1),
+        meta={"V_ref_mps": 100.0, "span_m": 10.0},
+    )
     lo, hi = np.array([a[0] for a in axes]), np.array([a[-1] for a in axes])
     inside_pts = lo + (hi - lo) * rng.random((200, 3))
     outside_pts = lo - 4.0 + (hi - lo + 8.0) * rng.random((200, 3))

@@ -9,8 +9,23 @@ from aarwake.tanker.rollup import line_vortex_strengths
 from aarwake.tanker import tablegen
 from aarwake.shipped import default_table_path
 from aarwake.runtime.table import read_table_meta
-from aarwake.tanker.tablegen import CostLimits, GridSettings, check_cost, parse_overrides, read_settings, read_tanker, regenerate
-from aarwake.tanker.model import TankerError, isa_atmosphere, load_tanker, planform_sections, solve_tanker, tanker_from_dict
+from aarwake.tanker.tablegen import (
+    CostLimits,
+    GridSettings,
+    check_cost,
+    parse_overrides,
+    read_settings,
+    read_tanker,
+    regenerate,
+)
+from aarwake.tanker.model import (
+    TankerError,
+    isa_atmosphere,
+    load_tanker,
+    planform_sections,
+    solve_tanker,
+    tanker_from_dict,
+)
 from aarwake.shipped import default_tanker_path
 from aarwake.tanker.model import tomllib
 
@@ -25,8 +40,14 @@ def vc10():
 
 def test_planform_reproduces_the_file_values():
     doc = tomllib.loads(VC10.read_text())["planform"]
-    secs, _ = planform_sections(doc["span_m"], doc["area_m2"], doc["sweep_quarter_chord_deg"], doc["taper"],
-                                doc["dihedral_deg"], doc["kink_y_m"])
+    secs, _ = planform_sections(
+        doc["span_m"],
+        doc["area_m2"],
+        doc["sweep_quarter_chord_deg"],
+        doc["taper"],
+        doc["dihedral_deg"],
+        doc["kink_y_m"],
+    )
     le = np.array([s.le_m for s in secs])
     c = np.array([s.chord_m for s in secs])
     # projected area of the two trapezoids, both halves
@@ -36,7 +57,9 @@ def test_planform_reproduces_the_file_values():
     assert c[-1] / c[0] == pytest.approx(doc["taper"])
     # outer-panel quarter-chord sweep
     q = le[:, 0] + 0.25 * c
-    assert math.degrees(math.atan((q[2] - q[1]) / (le[2, 1] - le[1, 1]))) == pytest.approx(doc["sweep_quarter_chord_deg"])
+    assert math.degrees(math.atan((q[2] - q[1]) / (le[2, 1] - le[1, 1]))) == pytest.approx(
+        doc["sweep_quarter_chord_deg"]
+    )
     # unswept trailing edge inboard of the kink
     te = le[:, 0] + c
     assert te[1] == pytest.approx(te[0])
@@ -60,7 +83,7 @@ def test_lift_from_the_circulation_equals_the_target_CL(vc10):
     a, b = sol.to_T(lat.bound_a_m), sol.to_T(lat.bound_b_m)
     V = tanker.flight.V_mps
     onset = np.array([-V, 0.0, 0.0])
-    force = np.cross(onset, b - a) * sol.gamma_m2ps[:, None]   # per unit density
+    force = np.cross(onset, b - a) * sol.gamma_m2ps[:, None]  # per unit density
     lift = -force[:, 2].sum()
     CL = 2 * lift / (V * V * tanker.aircraft.S_ref_m2)
     assert CL == pytest.approx(0.335, rel=0.01)
@@ -73,11 +96,11 @@ def test_lift_from_the_circulation_equals_the_target_CL(vc10):
 def test_prandtl_glauert_raises_the_lift_slope_by_less_than_one_over_beta(vc10):
     tanker, sol = vc10
     doc = tomllib.loads(VC10.read_text())
-    doc["flight"]["mach"] = 0.01   # incompressible for practical purposes (beta = 0.99995)
+    doc["flight"]["mach"] = 0.01  # incompressible for practical purposes (beta = 0.99995)
     sol0 = solve_tanker(tanker_from_dict(doc, "M0.01"))
     # zero-lift angle is zero (untwisted flat wing), so CL_alpha ~ CL / alpha
     ratio = sol0.alpha_rad / sol.alpha_rad
-    beta = math.sqrt(1 - 0.544 ** 2)
+    beta = math.sqrt(1 - 0.544**2)
     assert 1.05 < ratio < 1 / beta
     assert 2.0 < math.degrees(sol.alpha_rad) < 8.0
 
@@ -126,22 +149,26 @@ def _replace(key, value):
             else:
                 out.append(line)
         return out
+
     return edit
 
 
-@pytest.mark.parametrize("key, value, expected", [
-    ("span_m", None, "missing field 'span_m'"),
-    ("span_m", "-44.55", "'span_m' must be > 0"),
-    ("kink_y_m", "30.0", "'kink_y_m' = 30.0 lies outside the semispan"),
-    ("kink_y_m", "-1.0", "'kink_y_m' = -1.0 lies outside the semispan"),
-    ("n_span_per_side", "0", "'n_span_per_side' must be a whole number >= 1"),
-    ("n_chord", "0", "'n_chord' must be a whole number >= 1"),
-    ("delta_spans", "0.0", "'delta_spans' must be > 0"),
-    ("delta_spans", "-0.01", "'delta_spans' must be > 0"),
-    ("mach", None, "missing field 'mach'"),
-    ("CL", "\"high\"", "'CL' must be a finite number"),
-    ("step_mean_chords", "0", "'step_mean_chords' must be > 0"),
-])
+@pytest.mark.parametrize(
+    "key, value, expected",
+    [
+        ("span_m", None, "missing field 'span_m'"),
+        ("span_m", "-44.55", "'span_m' must be > 0"),
+        ("kink_y_m", "30.0", "'kink_y_m' = 30.0 lies outside the semispan"),
+        ("kink_y_m", "-1.0", "'kink_y_m' = -1.0 lies outside the semispan"),
+        ("n_span_per_side", "0", "'n_span_per_side' must be a whole number >= 1"),
+        ("n_chord", "0", "'n_chord' must be a whole number >= 1"),
+        ("delta_spans", "0.0", "'delta_spans' must be > 0"),
+        ("delta_spans", "-0.01", "'delta_spans' must be > 0"),
+        ("mach", None, "missing field 'mach'"),
+        ("CL", '"high"', "'CL' must be a finite number"),
+        ("step_mean_chords", "0", "'step_mean_chords' must be > 0"),
+    ],
+)
 def test_bad_field_names_field_and_file_and_writes_no_table(tmp_path, key, value, expected):
     path = _write_variant(tmp_path, _replace(key, value))
     out = tmp_path / "out" / "table.npz"
@@ -154,14 +181,26 @@ def test_bad_field_names_field_and_file_and_writes_no_table(tmp_path, key, value
 
 
 # the reviewer's runaway settings (issue 2): each refused before any work, naming field, file, estimate, limit
-@pytest.mark.parametrize("item, expected", [
-    ("wake.step_mean_chords=1e-9", ["step_mean_chords = 1e-09", "min on two cores (limit 30 min)",
-                                    "GB of memory (limit 8 GB)", "make [wake] step_mean_chords larger"]),
-    ("planform.n_chord=1000", ["60,000 lattice panels", "wing 30 x 1000", "about 231 GB of memory (limit 8 GB)",
-                               "use fewer panels"]),
-    ("grid.y_max_spans=100", ["field 'y_max_spans' = 100", "must be <= 3 spans", "default is 0.8"]),
-    ("grid.z_spans=[-100,100]", ["field 'z_spans' = [-100.0, 100.0]", "within [-3, 3] spans"]),
-])
+@pytest.mark.parametrize(
+    "item, expected",
+    [
+        (
+            "wake.step_mean_chords=1e-9",
+            [
+                "step_mean_chords = 1e-09",
+                "min on two cores (limit 30 min)",
+                "GB of memory (limit 8 GB)",
+                "make [wake] step_mean_chords larger",
+            ],
+        ),
+        (
+            "planform.n_chord=1000",
+            ["60,000 lattice panels", "wing 30 x 1000", "about 231 GB of memory (limit 8 GB)", "use fewer panels"],
+        ),
+        ("grid.y_max_spans=100", ["field 'y_max_spans' = 100", "must be <= 3 spans", "default is 0.8"]),
+        ("grid.z_spans=[-100,100]", ["field 'z_spans' = [-100.0, 100.0]", "within [-3, 3] spans"]),
+    ],
+)
 def test_runaway_settings_are_refused_before_any_work(tmp_path, monkeypatch, item, expected):
     def no_work(*args, **kwargs):
         raise AssertionError("the run started although its settings should have been refused")
@@ -210,9 +249,14 @@ def test_the_estimate_counts_what_the_shipped_regeneration_made():
 
 def test_a_table_refined_twice_in_every_setting_passes_the_check():
     g = GridSettings()
-    refined = {"grid": {k: getattr(g, k) / 2 for k in ("h_fine_y_m", "h_fine_z_m", "h_max_y_m", "h_max_z_m",
-                                                       "h_x_upstream_m", "h_x_downstream_m")},
-               "wake": {"step_mean_chords": 0.0625}, "planform": {"n_span_per_side": 60, "n_chord": 4}}
+    refined = {
+        "grid": {
+            k: getattr(g, k) / 2
+            for k in ("h_fine_y_m", "h_fine_z_m", "h_max_y_m", "h_max_z_m", "h_x_upstream_m", "h_x_downstream_m")
+        },
+        "wake": {"step_mean_chords": 0.0625},
+        "planform": {"n_span_per_side": 60, "n_chord": 4},
+    }
     default, est = _estimate(None), _estimate(refined)
     limits = CostLimits()
     assert est.n_panels == 4 * default.n_panels and abs(est.n_steps - 2 * default.n_steps) <= 1
@@ -250,8 +294,9 @@ def test_a_sections_file_in_the_lattice_format_gives_the_same_tanker(tmp_path, v
     # the alternative to [planform]: [aircraft] and [[surfaces]] as the lattice core reads them
     tanker, sol = vc10
     secs = tanker.aircraft.surfaces[0].sections
-    rows = ",\n  ".join(f"{{ le_m = [{s.le_m[0]!r}, {s.le_m[1]!r}, {s.le_m[2]!r}], chord_m = {s.chord_m!r} }}"
-                        for s in secs)
+    rows = ",\n  ".join(
+        f"{{ le_m = [{s.le_m[0]!r}, {s.le_m[1]!r}, {s.le_m[2]!r}], chord_m = {s.chord_m!r} }}" for s in secs
+    )
     text = f"""
 [aircraft]
 name = "VC10 by sections"

@@ -23,22 +23,22 @@ def _clip(v, lo, hi):
 class Gains:
     """PID gains (SI units: m, rad, s)."""
 
-    k_y: float = 0.02        # rad of bank per m of lateral error
-    k_vy: float = 0.06       # rad of bank per m/s of lateral speed
+    k_y: float = 0.02  # rad of bank per m of lateral error
+    k_vy: float = 0.06  # rad of bank per m/s of lateral speed
     bank_max: float = math.radians(15.0)
-    k_phi: float = 2.0       # aileron per rad of bank error
-    k_p: float = 0.5         # aileron per rad/s of roll rate
-    i_phi: float = 0.5       # aileron per rad s of bank error
-    k_z: float = 0.01        # rad of pitch per m of height error
-    k_vz: float = 0.04       # rad of pitch per m/s of vertical speed
-    i_z: float = 0.002       # rad of pitch per m s
+    k_phi: float = 2.0  # aileron per rad of bank error
+    k_p: float = 0.5  # aileron per rad/s of roll rate
+    i_phi: float = 0.5  # aileron per rad s of bank error
+    k_z: float = 0.01  # rad of pitch per m of height error
+    k_vz: float = 0.04  # rad of pitch per m/s of vertical speed
+    i_z: float = 0.002  # rad of pitch per m s
     pitch_max: float = math.radians(8.0)
-    k_theta: float = 3.0     # elevator per rad of pitch error (positive elevator: nose down)
-    k_q: float = 1.0         # elevator per rad/s of pitch rate
-    k_x: float = 0.01        # throttle per m of longitudinal error
-    k_vx: float = 0.05       # throttle per m/s
-    i_x: float = 0.002       # throttle per m s
-    k_r: float = 0.5         # rudder per rad/s of yaw rate
+    k_theta: float = 3.0  # elevator per rad of pitch error (positive elevator: nose down)
+    k_q: float = 1.0  # elevator per rad/s of pitch rate
+    k_x: float = 0.01  # throttle per m of longitudinal error
+    k_vx: float = 0.05  # throttle per m/s
+    i_x: float = 0.002  # throttle per m s
+    k_r: float = 0.5  # rudder per rad/s of yaw rate
 
 
 @dataclass
@@ -73,15 +73,18 @@ class StationKeeper:
         # below the target (z > zt) pitch up
         e_z = z - zt
         self.int_z = _clip(self.int_z + e_z * dt_s, -20.0, 20.0)
-        theta_cmd = self.theta_trim_rad + _clip(g.k_z * e_z + g.k_vz * vz + g.i_z * self.int_z,
-                                                -g.pitch_max, g.pitch_max)
+        theta_cmd = self.theta_trim_rad + _clip(
+            g.k_z * e_z + g.k_vz * vz + g.i_z * self.int_z, -g.pitch_max, g.pitch_max
+        )
         elevator = -(g.k_theta * (theta_cmd - theta) - g.k_q * q)
         e_x = xt - x
         self.int_x = _clip(self.int_x + e_x * dt_s, -100.0, 100.0)
         throttle = g.k_x * e_x - g.k_vx * vx + g.i_x * self.int_x
         rudder = -g.k_r * r
         t = self.trim
-        return (_clip(t["fcs/aileron-cmd-norm"] + aileron, -1.0, 1.0),
-                _clip(t["fcs/elevator-cmd-norm"] + elevator, -1.0, 1.0),
-                _clip(t["fcs/rudder-cmd-norm"] + rudder, -1.0, 1.0),
-                _clip(t["fcs/throttle-cmd-norm"] + throttle, 0.0, 1.0))
+        return (
+            _clip(t["fcs/aileron-cmd-norm"] + aileron, -1.0, 1.0),
+            _clip(t["fcs/elevator-cmd-norm"] + elevator, -1.0, 1.0),
+            _clip(t["fcs/rudder-cmd-norm"] + rudder, -1.0, 1.0),
+            _clip(t["fcs/throttle-cmd-norm"] + throttle, 0.0, 1.0),
+        )

@@ -31,8 +31,11 @@ def rate_table(model, function_name):
             product = fn.find("product")
             factors = {e.text.strip() for e in product.findall("property")}
             tables = product.findall("table")
-            if not (_EXPECTED_FACTORS <= factors and len(tables) == 1
-                    and [v.text.strip() for v in tables[0].findall("independentVar")] == ["aero/alpha-rad"]):
+            if not (
+                _EXPECTED_FACTORS <= factors
+                and len(tables) == 1
+                and [v.text.strip() for v in tables[0].findall("independentVar")] == ["aero/alpha-rad"]
+            ):
                 raise ValueError(f"{model}: {function_name} is not qbar S b (b/2V) rate C(alpha)")
             data = np.array(tables[0].find("tableData").text.split(), float).reshape(-1, 2)
             return data[:, 0], data[:, 1]
@@ -41,14 +44,13 @@ def rate_table(model, function_name):
 
 def roll_acceleration_check(table_path=None, fmu_path=None, position_T_m=None):
     """Measured and predicted first roll acceleration (rad/s^2) of the wake's rates; a dict."""
-    kw = dict(table_path=table_path, fmu_path=fmu_path, position_T_m=position_T_m, hold_s=0.0,
-              duration_s=1.0 / 120.0)
+    kw = dict(table_path=table_path, fmu_path=fmu_path, position_T_m=position_T_m, hold_s=0.0, duration_s=1.0 / 120.0)
     whole = fly("f16", "single-point", "release", **kw)
     wind_only = fly("f16", "single-point", "release", coupling_options=dict(rates=False), **kw)
     row = dict(zip(whole.columns, whole.rows[0]))
     measured = math.radians(row["pdot_degps2"] - dict(zip(wind_only.columns, wind_only.rows[0]))["pdot_degps2"])
     alpha = math.radians(row["alpha_deg"])
-    S, b = 300.0 * FT_M ** 2, 30.0 * FT_M  # f16.xml metrics
+    S, b = 300.0 * FT_M**2, 30.0 * FT_M  # f16.xml metrics
     k = row["qbar_Pa"] * S * b * b / (2.0 * row["vt_mps"])
     c = {n: float(np.interp(alpha, *rate_table("f16", f"aero/coefficient/{n}"))) for n in ("Clp", "Clr", "Cnp", "Cnr")}
     # the effective rates are the aircraft's minus the wake's: the wake adds -C * rate_w
@@ -57,6 +59,14 @@ def roll_acceleration_check(table_path=None, fmu_path=None, position_T_m=None):
     Ixx, Iyy, Izz, Ixz = whole.inertia_kgm2
     J = np.array([[Ixx, 0.0, Ixz], [0.0, Iyy, 0.0], [Ixz, 0.0, Izz]])
     predicted = float(np.linalg.solve(J, [dL, 0.0, dN])[0])
-    return dict(measured_radps2=measured, predicted_radps2=predicted, p_w_radps=row["p_w_radps"],
-                dL_Nm=dL, dN_Nm=dN, alpha_deg=row["alpha_deg"], y_m=row["y_m"], z_m=row["z_m"],
-                relative_error=abs(measured - predicted) / abs(predicted))
+    return dict(
+        measured_radps2=measured,
+        predicted_radps2=predicted,
+        p_w_radps=row["p_w_radps"],
+        dL_Nm=dL,
+        dN_Nm=dN,
+        alpha_deg=row["alpha_deg"],
+        y_m=row["y_m"],
+        z_m=row["z_m"],
+        relative_error=abs(measured - predicted) / abs(predicted),
+    )

@@ -29,8 +29,16 @@ from dataclasses import dataclass
 from ..errors import FlyError
 from .jsbsim_model import FT_M
 
-__all__ = ["TANKER_HEADING_DEG", "wind_NED_from_tanker", "TankerFrame", "WakeFMU", "NoWake",
-           "SinglePointCoupling", "LoadsCoupling", "LOADS_OUTPUTS"]
+__all__ = [
+    "TANKER_HEADING_DEG",
+    "wind_NED_from_tanker",
+    "TankerFrame",
+    "WakeFMU",
+    "NoWake",
+    "SinglePointCoupling",
+    "LoadsCoupling",
+    "LOADS_OUTPUTS",
+]
 
 #: the tanker's true heading: north, so NED axes are tanker axes (and no Coriolis drift on the equator)
 TANKER_HEADING_DEG = 0.0
@@ -66,9 +74,14 @@ class TankerFrame:
 
     @classmethod
     def at_start(cls, fdm, start_T_m, speed_mps):
-        return cls(tuple(float(v) for v in start_T_m), float(speed_mps), fdm["position/lat-gc-rad"],
-                   fdm["position/long-gc-rad"], fdm["position/radius-to-vehicle-ft"] * FT_M,
-                   fdm["position/h-sl-ft"] * FT_M)
+        return cls(
+            tuple(float(v) for v in start_T_m),
+            float(speed_mps),
+            fdm["position/lat-gc-rad"],
+            fdm["position/long-gc-rad"],
+            fdm["position/radius-to-vehicle-ft"] * FT_M,
+            fdm["position/h-sl-ft"] * FT_M,
+        )
 
     def relative(self, fdm, t_s):
         x0, y0, z0 = self.start_T_m
@@ -78,8 +91,14 @@ class TankerFrame:
         north = (fdm["position/lat-gc-rad"] - self.lat0_rad) * r0
         east = (fdm["position/long-gc-rad"] - self.lon0_rad) * r0 * math.cos(self.lat0_rad)
         up = fdm["position/h-sl-ft"] * FT_M - self.h0_m
-        return (x0 + north - tanker_north_m, y0 + east, z0 - up, fdm["attitude/phi-rad"],
-                fdm["attitude/theta-rad"], _wrap(fdm["attitude/psi-rad"] - math.radians(TANKER_HEADING_DEG)))
+        return (
+            x0 + north - tanker_north_m,
+            y0 + east,
+            z0 - up,
+            fdm["attitude/phi-rad"],
+            fdm["attitude/theta-rad"],
+            _wrap(fdm["attitude/psi-rad"] - math.radians(TANKER_HEADING_DEG)),
+        )
 
 
 class WakeFMU:
@@ -93,11 +112,16 @@ class WakeFMU:
         vr = {v.name: v.valueReference for v in md.modelVariables}
         missing = [n for n in (*inputs, *real_outputs, "in_table") if n not in vr]
         if missing:
-            raise FlyError(f"the FMU {fmu_path} has no variable(s) {', '.join(missing)}; rebuild it "
-                           "(aarwake build-fmu)")
+            raise FlyError(
+                f"the FMU {fmu_path} has no variable(s) {', '.join(missing)}; rebuild it (aarwake build-fmu)"
+            )
         self._unzip = extract(str(fmu_path))
-        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
-                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance)
+        self._fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=self._unzip,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=instance,
+        )
         self._in = [vr[n] for n in inputs]
         self._out = [vr[n] for n in real_outputs]
         self._in_table = [vr["in_table"]]
@@ -123,12 +147,16 @@ class WakeFMU:
             self._started = True
             self._prepare()
         self._in_values[:] = values
-        if (self._set(self._c, self._in_vr, self._n_in, self._in_values) > 1
-                or self._do(self._c, t_s, dt_s, 1) > 1
-                or self._get(self._c, self._out_vr, self._n_out, self._out_values) > 1
-                or self._get_bool(self._c, self._in_table_vr, 1, self._in_table_value) > 1):
-            raise FlyError(f"the wake FMU refused a step at t = {t_s:.4f} s with inputs "
-                           f"{', '.join(f'{v:.6g}' for v in values)} (see its log above)")
+        if (
+            self._set(self._c, self._in_vr, self._n_in, self._in_values) > 1
+            or self._do(self._c, t_s, dt_s, 1) > 1
+            or self._get(self._c, self._out_vr, self._n_out, self._out_values) > 1
+            or self._get_bool(self._c, self._in_table_vr, 1, self._in_table_value) > 1
+        ):
+            raise FlyError(
+                f"the wake FMU refused a step at t = {t_s:.4f} s with inputs "
+                f"{', '.join(f'{v:.6g}' for v in values)} (see its log above)"
+            )
         return self._out_values[:], bool(self._in_table_value[0])
 
     def _prepare(self):
@@ -176,12 +204,22 @@ class SinglePointCoupling:
 
     name = "single-point"
     OUTPUTS = ("u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT")
-    columns = ("u_w_mps", "v_w_mps", "w_w_mps", "p_w_radps", "p2_w_radps", "q_w_radps", "r_w_radps",
-               "r2_w_radps", "u_wT_mps", "v_wT_mps", "w_wT_mps")
+    columns = (
+        "u_w_mps",
+        "v_w_mps",
+        "w_w_mps",
+        "p_w_radps",
+        "p2_w_radps",
+        "q_w_radps",
+        "r_w_radps",
+        "r2_w_radps",
+        "u_wT_mps",
+        "v_wT_mps",
+        "w_wT_mps",
+    )
 
     def __init__(self, fmu_path, V_tanker_mps, wind=True, rates=True):
-        self.fmu = WakeFMU(fmu_path, ("x", "y", "z", "phi", "theta", "psi"), self.OUTPUTS,
-                           {"V_tanker": V_tanker_mps})
+        self.fmu = WakeFMU(fmu_path, ("x", "y", "z", "phi", "theta", "psi"), self.OUTPUTS, {"V_tanker": V_tanker_mps})
         self.wind, self.rates = wind, rates
 
     def step(self, aircraft, t_s, dt_s, rel, rates):
@@ -205,8 +243,12 @@ class LoadsCoupling:
     columns = ("dF_x_N", "dF_y_N", "dF_z_N", "dM_x_Nm", "dM_y_Nm", "dM_z_Nm", "dC_l")
 
     def __init__(self, fmu_path, V_tanker_mps, rho_kgpm3):
-        self.fmu = WakeFMU(fmu_path, ("x", "y", "z", "phi", "theta", "psi", "p", "q", "r"), self.OUTPUTS,
-                           {"V_tanker": V_tanker_mps, "rho": rho_kgpm3})
+        self.fmu = WakeFMU(
+            fmu_path,
+            ("x", "y", "z", "phi", "theta", "psi", "p", "q", "r"),
+            self.OUTPUTS,
+            {"V_tanker": V_tanker_mps, "rho": rho_kgpm3},
+        )
 
     def step(self, aircraft, t_s, dt_s, rel, rates):
         out, inside = self.fmu.step(t_s, dt_s, (*rel, *rates))

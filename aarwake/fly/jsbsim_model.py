@@ -28,17 +28,31 @@ from pathlib import Path
 from ..shipped import aircraft_path
 from ..errors import FlyError
 
-__all__ = ["Receiver", "RECEIVERS", "receiver", "jsbsim_root", "write_working_copy", "JSBSimAircraft",
-           "WAKE_RATE_PROPERTIES", "FT_M", "LBF_N", "SLUGFT2_KGM2"]
+__all__ = [
+    "Receiver",
+    "RECEIVERS",
+    "receiver",
+    "jsbsim_root",
+    "write_working_copy",
+    "JSBSimAircraft",
+    "WAKE_RATE_PROPERTIES",
+    "FT_M",
+    "LBF_N",
+    "SLUGFT2_KGM2",
+]
 
-FT_M = 0.3048                      # m per ft
-LBF_N = 4.4482216152605            # N per lbf
+FT_M = 0.3048  # m per ft
+LBF_N = 4.4482216152605  # N per lbf
 SLUGFT2_KGM2 = 1.3558179483314004  # kg m^2 per slug ft^2
 
 #: the properties of ours that carry the equivalent wake rates (rad/s), receiver body axes
-WAKE_RATE_PROPERTIES = {"p1": "aarwake/wake-p1-rad_sec", "p2": "aarwake/wake-p2-rad_sec",
-                        "q": "aarwake/wake-q-rad_sec", "r1": "aarwake/wake-r1-rad_sec",
-                        "r2": "aarwake/wake-r2-rad_sec"}
+WAKE_RATE_PROPERTIES = {
+    "p1": "aarwake/wake-p1-rad_sec",
+    "p2": "aarwake/wake-p2-rad_sec",
+    "q": "aarwake/wake-q-rad_sec",
+    "r1": "aarwake/wake-r1-rad_sec",
+    "r2": "aarwake/wake-r2-rad_sec",
+}
 #: axes whose aerodynamics see the fin's rates (P2w, R2w); every other axis sees the wing's
 _FIN_AXES = ("SIDE", "YAW")
 FORCE_NAME = "aarwake_wake_force"
@@ -61,7 +75,12 @@ class Receiver:
 #: name -> Receiver. The stock C130 is not here: it does not trim at 120-180 m/s (docs/fly.md)
 RECEIVERS = {
     "f16": Receiver("f16", "f16", "f16.toml", "General Dynamics F-16 (JSBSim f16), span 9.14 m"),
-    "A320": Receiver("A320", "A320", "a320.toml", "Airbus A320 (JSBSim A320), span 33.9 m: the large receiver (the stock C130 does not trim)"),
+    "A320": Receiver(
+        "A320",
+        "A320",
+        "a320.toml",
+        "Airbus A320 (JSBSim A320), span 33.9 m: the large receiver (the stock C130 does not trim)",
+    ),
 }
 
 
@@ -70,8 +89,9 @@ def receiver(name: str) -> Receiver:
     try:
         return RECEIVERS[name]
     except KeyError:
-        raise FlyError(f"unknown aircraft {name!r}; available: {', '.join(sorted(RECEIVERS))} "
-                       "(give one with --aircraft)") from None
+        raise FlyError(
+            f"unknown aircraft {name!r}; available: {', '.join(sorted(RECEIVERS))} (give one with --aircraft)"
+        ) from None
 
 
 def jsbsim_root() -> Path:
@@ -83,6 +103,7 @@ def jsbsim_root() -> Path:
 
 def _substitute_rates(aero: ET.Element):
     """Point every rate read of the aerodynamics at our rate-minus-wake properties (see the module doc)."""
+
     def walk(elem, fin):
         for child in elem:
             if child.tag == "axis":
@@ -94,6 +115,7 @@ def _substitute_rates(aero: ET.Element):
                     if text == f"velocities/{axis}-aero-rad_sec":
                         child.text = _effective_property(axis, fin)
             walk(child, fin)
+
     walk(aero, False)
 
 
@@ -156,8 +178,9 @@ def write_working_copy(model: str, work_dir) -> Path:
     root = tree.getroot()
     aero = root.find("aerodynamics")
     if aero is None or aero.get("file"):
-        raise FlyError(f"JSBSim aircraft {model!r} keeps its aerodynamics outside {model}.xml; "
-                       "aarwake fly cannot couple it")
+        raise FlyError(
+            f"JSBSim aircraft {model!r} keeps its aerodynamics outside {model}.xml; aarwake fly cannot couple it"
+        )
     _substitute_rates(aero)
     _definitions(aero)
     _external_reactions(root)
@@ -204,15 +227,19 @@ class JSBSimAircraft:
         try:
             fdm["simulation/do_simple_trim"] = 1
         except Exception as exc:  # jsbsim.TrimFailureError; its type is not exported by every version
-            raise FlyError(f"JSBSim cannot trim {spec.name} straight and level at {speed_mps:.1f} m/s, "
-                           f"{altitude_m:.0f} m ({exc}); choose another aircraft") from None
+            raise FlyError(
+                f"JSBSim cannot trim {spec.name} straight and level at {speed_mps:.1f} m/s, "
+                f"{altitude_m:.0f} m ({exc}); choose another aircraft"
+            ) from None
         fdm[f"external_reactions/{FORCE_NAME}/magnitude"] = 1.0
         fdm[f"external_reactions/{MOMENT_NAME}/magnitude-lbsft"] = 1.0
         self.fdm = fdm
         self.spec = spec
         self.dt_s = 1.0 / rate_hz
-        self.trim_controls = {k: fdm[k] for k in ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm",
-                                                   "fcs/rudder-cmd-norm", "fcs/throttle-cmd-norm")}
+        self.trim_controls = {
+            k: fdm[k]
+            for k in ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm", "fcs/throttle-cmd-norm")
+        }
         self.inertia_kgm2 = self.inertia()
 
     def inertia(self):

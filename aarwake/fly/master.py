@@ -32,9 +32,31 @@ from .scenarios import make_scenario
 __all__ = ["MODELS", "Flight", "fly", "write_outputs", "summary", "single_point_fmu", "loads_fmu"]
 
 MODELS = ("none", "single-point", "loads")
-STATE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "phi_deg", "theta_deg", "psi_deg", "p_degps", "q_degps",
-                 "r_degps", "pdot_degps2", "rdot_degps2", "alpha_deg", "beta_deg", "vt_mps", "qbar_Pa", "altitude_m",
-                 "aileron_cmd", "elevator_cmd", "rudder_cmd", "throttle_cmd", "autopilot_on", "in_table")
+STATE_COLUMNS = (
+    "t_s",
+    "x_m",
+    "y_m",
+    "z_m",
+    "phi_deg",
+    "theta_deg",
+    "psi_deg",
+    "p_degps",
+    "q_degps",
+    "r_degps",
+    "pdot_degps2",
+    "rdot_degps2",
+    "alpha_deg",
+    "beta_deg",
+    "vt_mps",
+    "qbar_Pa",
+    "altitude_m",
+    "aileron_cmd",
+    "elevator_cmd",
+    "rudder_cmd",
+    "throttle_cmd",
+    "autopilot_on",
+    "in_table",
+)
 D = 180.0 / math.pi
 PSF_PA = 47.88025898033584  # Pa per lbf/ft^2
 
@@ -85,22 +107,29 @@ def loads_fmu(spec, table_path, fmu_path=None):
     variables of CONVENTIONS.md), else built by :mod:`aarwake.fmus.loads` from the receiver's geometry."""
     geometry = spec.geometry_path()
     if geometry is None or not geometry.is_file():
-        raise FlyError(f"--model loads needs a lattice geometry file for {spec.name}, and aarwake has none "
-                       f"(aarwake/aircraft/); write one (docs/other_aircraft.md) or use --model single-point")
+        raise FlyError(
+            f"--model loads needs a lattice geometry file for {spec.name}, and aarwake has none "
+            f"(aarwake/aircraft/); write one (docs/other_aircraft.md) or use --model single-point"
+        )
     if fmu_path is not None:
         if not Path(fmu_path).is_file():
-            raise FlyError(f"the loads FMU {fmu_path} does not exist; build it with "
-                           f"'python build_fmu.py --receiver {geometry}'")
+            raise FlyError(
+                f"the loads FMU {fmu_path} does not exist; build it with 'python build_fmu.py --receiver {geometry}'"
+            )
         return Path(fmu_path)
     try:
         from ..fmus import loads as loads_module
     except ImportError:
-        raise FlyError("the receiver-loads FMU builder (aarwake.fmus.loads) is not in this installation; "
-                       "give a built AARWakeLoads.fmu with --loads-fmu PATH or use --model single-point") from None
+        raise FlyError(
+            "the receiver-loads FMU builder (aarwake.fmus.loads) is not in this installation; "
+            "give a built AARWakeLoads.fmu with --loads-fmu PATH or use --model single-point"
+        ) from None
     build = getattr(loads_module, "build_loads_fmu", None)
     if build is None:
-        raise FlyError("aarwake.fmus.loads has no build_loads_fmu(receiver_path, table_path, output_path); "
-                       "give a built AARWakeLoads.fmu with --loads-fmu PATH")
+        raise FlyError(
+            "aarwake.fmus.loads has no build_loads_fmu(receiver_path, table_path, output_path); "
+            "give a built AARWakeLoads.fmu with --loads-fmu PATH"
+        )
     path = Path("build") / f"AARWakeLoads_{spec.name}.fmu"
     if not _built_from(path, table_path, geometry):
         build(geometry, table_path, path)
@@ -118,14 +147,25 @@ def _built_from(fmu_path, table_path, geometry_path=None):
             info = json.loads(zf.read("resources/aarwake_fmu_build.json"))
     except (OSError, KeyError, ValueError, zipfile.BadZipFile):
         return False
-    return (Path(info.get("table_source", "")) == Path(table_path).resolve()
-            and (geometry_path is None
-                 or Path(info.get("receiver_source", "")) == Path(geometry_path).resolve()))
+    return Path(info.get("table_source", "")) == Path(table_path).resolve() and (
+        geometry_path is None or Path(info.get("receiver_source", "")) == Path(geometry_path).resolve()
+    )
 
 
-def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=None, duration_s=None,
-        rate_hz=120.0, table_path=None, fmu_path=None, loads_fmu_path=None, hold_s=None, progress=False,
-        coupling_options=None):
+def fly(
+    aircraft="f16",
+    model="single-point",
+    scenario="station",
+    position_T_m=None,
+    duration_s=None,
+    rate_hz=120.0,
+    table_path=None,
+    fmu_path=None,
+    loads_fmu_path=None,
+    hold_s=None,
+    progress=False,
+    coupling_options=None,
+):
     """Fly one scenario; returns a :class:`Flight`. Nothing is written (see :func:`write_outputs`)."""
     from ..runtime.table import load_table
     from ..shipped import default_table_path
@@ -161,8 +201,16 @@ def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=N
         pilot = StationKeeper(ac.trim_controls, fdm["attitude/theta-rad"])
         trim = ac.trim_controls
         cols = STATE_COLUMNS + coupling.columns
-        flight = Flight(aircraft, model, scenario, sc.start_T_m, rate_hz, cols, table_path=str(table_path),
-                        inertia_kgm2=ac.inertia_kgm2)
+        flight = Flight(
+            aircraft,
+            model,
+            scenario,
+            sc.start_T_m,
+            rate_hz,
+            cols,
+            table_path=str(table_path),
+            inertia_kgm2=ac.inertia_kgm2,
+        )
         bar = None
         if progress and n_steps > 1200:
             from tqdm import tqdm
@@ -177,8 +225,12 @@ def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=N
                 wake, inside = coupling.step(ac, t, dt, rel, rates)
                 target = sc.target(t)
                 if target is None:
-                    cmd = (trim["fcs/aileron-cmd-norm"], trim["fcs/elevator-cmd-norm"],
-                           trim["fcs/rudder-cmd-norm"], trim["fcs/throttle-cmd-norm"])
+                    cmd = (
+                        trim["fcs/aileron-cmd-norm"],
+                        trim["fcs/elevator-cmd-norm"],
+                        trim["fcs/rudder-cmd-norm"],
+                        trim["fcs/throttle-cmd-norm"],
+                    )
                 else:
                     cmd = pilot.command(target, rel, rates, dt)
                 fdm["fcs/aileron-cmd-norm"], fdm["fcs/elevator-cmd-norm"] = cmd[0], cmd[1]
@@ -186,13 +238,31 @@ def fly(aircraft="f16", model="single-point", scenario="station", position_T_m=N
                 if not fdm.run():
                     raise FlyError(f"JSBSim stopped at t = {t:.3f} s")
                 # pdot is the acceleration of the step just taken, from the state at t_k
-                flight.rows.append((t, rel[0], rel[1], rel[2], rel[3] * D, rel[4] * D, rel[5] * D,
-                                    rates[0] * D, rates[1] * D, rates[2] * D, fdm["accelerations/pdot-rad_sec2"] * D,
-                                    fdm["accelerations/rdot-rad_sec2"] * D,
-                                    fdm["aero/alpha-deg"], fdm["aero/beta-deg"], fdm["velocities/vt-fps"] * FT_M,
-                                    fdm["aero/qbar-psf"] * PSF_PA,
-                                    fdm["position/h-sl-ft"] * FT_M, *cmd, float(target is not None),
-                                    float(inside), *wake))
+                flight.rows.append(
+                    (
+                        t,
+                        rel[0],
+                        rel[1],
+                        rel[2],
+                        rel[3] * D,
+                        rel[4] * D,
+                        rel[5] * D,
+                        rates[0] * D,
+                        rates[1] * D,
+                        rates[2] * D,
+                        fdm["accelerations/pdot-rad_sec2"] * D,
+                        fdm["accelerations/rdot-rad_sec2"] * D,
+                        fdm["aero/alpha-deg"],
+                        fdm["aero/beta-deg"],
+                        fdm["velocities/vt-fps"] * FT_M,
+                        fdm["aero/qbar-psf"] * PSF_PA,
+                        fdm["position/h-sl-ft"] * FT_M,
+                        *cmd,
+                        float(target is not None),
+                        float(inside),
+                        *wake,
+                    )
+                )
                 if bar is not None and k % 120 == 0:
                     bar.update(min(120, n_steps - bar.n))
             flight.timing_s = {"setup": t_loop - t_start, "loop": time.perf_counter() - t_loop}
@@ -230,8 +300,14 @@ def summary(flight):
     p = flight.column("p_degps")
     k_bank = max(range(len(phi)), key=lambda k: abs(phi[k]))
     k_p = max(range(len(p)), key=lambda k: abs(p[k]))
-    return {"duration_s": len(flight.rows) / flight.rate_hz, "peak_bank_deg": phi[k_bank],
-            "peak_bank_t_s": flight.rows[k_bank][0], "peak_roll_rate_degps": p[k_p],
-            "lateral_displacement_m": y[-1] - y[0], "max_lateral_excursion_m": max(abs(v - y[0]) for v in y),
-            "vertical_displacement_m": z[-1] - z[0], "end_T_m": (flight.rows[-1][1], y[-1], z[-1]),
-            "left_table": 0.0 in flight.column("in_table")}
+    return {
+        "duration_s": len(flight.rows) / flight.rate_hz,
+        "peak_bank_deg": phi[k_bank],
+        "peak_bank_t_s": flight.rows[k_bank][0],
+        "peak_roll_rate_degps": p[k_p],
+        "lateral_displacement_m": y[-1] - y[0],
+        "max_lateral_excursion_m": max(abs(v - y[0]) for v in y),
+        "vertical_displacement_m": z[-1] - z[0],
+        "end_T_m": (flight.rows[-1][1], y[-1], z[-1]),
+        "left_table": 0.0 in flight.column("in_table"),
+    }

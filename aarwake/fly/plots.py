@@ -57,6 +57,8 @@ def plot_trajectory(flight, path) -> Path:
     ax.plot(flight.column("y_m")[-1:], flight.column("z_m")[-1:], "rs", label="end")
     ax.legend(fontsize=8, loc="lower left")
     ax.set_xlabel("y (m, starboard positive)")
-    ax.set_title(f"Trajectory over the downwash W_w at x = {x:.1f} m (one span behind), seen from behind\n"
-                 + _title(flight), fontsize=10)
+    ax.set_title(
+        f"Trajectory over the downwash W_w at x = {x:.1f} m (one span behind), seen from behind\n" + _title(flight),
+        fontsize=10,
+    )
     return plots._save(fig, path)

@@ -12,8 +12,7 @@ from dataclasses import dataclass
 
 from ..errors import FlyError
 
-__all__ = ["SCENARIOS", "Scenario", "starboard_tip_vortex", "make_scenario", "check_position",
-           "RELEASE_INBOARD_M"]
+__all__ = ["SCENARIOS", "Scenario", "starboard_tip_vortex", "make_scenario", "check_position", "RELEASE_INBOARD_M"]
 
 SCENARIOS = ("station", "traverse", "release")
 #: how far inboard of the starboard tip vortex's centre the release starts, m
@@ -45,8 +44,10 @@ def check_position(table, position_T_m, what="position"):
     for value, (lo, hi), axis in zip(position_T_m, bounds, "xyz"):
         if not lo <= value <= hi:
             box = ", ".join(f"{a} {low:.1f} .. {high:.1f}" for a, (low, high) in zip("xyz", bounds))
-            raise FlyError(f"the {what} {axis} = {value:g} m lies outside the wake table ({box} m, tanker "
-                           "axes); choose one inside with --position x,y,z")
+            raise FlyError(
+                f"the {what} {axis} = {value:g} m lies outside the wake table ({box} m, tanker "
+                "axes); choose one inside with --position x,y,z"
+            )
 
 
 @dataclass
@@ -58,7 +59,7 @@ class Scenario:
     start_T_m: tuple
     duration_s: float
     hold_s: float | None = None
-    sweep_mps: float = 0.0      # traverse: the target's lateral speed
+    sweep_mps: float = 0.0  # traverse: the target's lateral speed
 
     def target(self, t_s):
         if self.hold_s is not None and t_s >= self.hold_s:
@@ -83,14 +84,19 @@ def make_scenario(name, table, position_T_m=None, duration_s=None, hold_s=None):
         dur = 16.0 if duration_s is None else duration_s
         # sweep 16 m across (8 m either side of the start's vortex offset) in the duration
         sc = Scenario(name, tuple(position_T_m), dur, sweep_mps=16.0 / dur)
-        check_position(table, (sc.start_T_m[0], sc.start_T_m[1] + sc.sweep_mps * dur, sc.start_T_m[2]),
-                       "traverse's end")
+        check_position(
+            table, (sc.start_T_m[0], sc.start_T_m[1] + sc.sweep_mps * dur, sc.start_T_m[2]), "traverse's end"
+        )
     else:
         if position_T_m is None:
             yv, zv = starboard_tip_vortex(table, x)
             position_T_m = (x, yv - RELEASE_INBOARD_M, zv)
-        sc = Scenario(name, tuple(position_T_m), 8.0 if duration_s is None else duration_s,
-                      hold_s=1.0 if hold_s is None else hold_s)
+        sc = Scenario(
+            name,
+            tuple(position_T_m),
+            8.0 if duration_s is None else duration_s,
+            hold_s=1.0 if hold_s is None else hold_s,
+        )
     if not sc.duration_s > 0:
         raise FlyError(f"--duration must be > 0 s, got {sc.duration_s:g}")
     check_position(table, sc.start_T_m)

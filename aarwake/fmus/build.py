@@ -38,8 +38,18 @@ from ..shipped import default_table_path, fmu_source_path
 from ..errors import FmuBuildError
 
 __all__ = [
-    "MODEL_NAME", "VARIABLES", "INPUT_NAMES", "OUTPUT_NAMES", "UNITS", "FmuBuildError", "runtime_modules",
-    "default_fmu_path", "slave_source_path", "build_fmu", "embed_landmarks", "package_fmu",
+    "MODEL_NAME",
+    "VARIABLES",
+    "INPUT_NAMES",
+    "OUTPUT_NAMES",
+    "UNITS",
+    "FmuBuildError",
+    "runtime_modules",
+    "default_fmu_path",
+    "slave_source_path",
+    "build_fmu",
+    "embed_landmarks",
+    "package_fmu",
     "complete_model_description",
 ]
 
@@ -69,8 +79,10 @@ def slave_source_path(slave_module=SLAVE_MODULE) -> Path:
     package is installed from; :class:`FmuBuildError` if it is missing."""
     path = fmu_source_path(f"{slave_module}.py")
     if not path.is_file():
-        raise FmuBuildError(f"the FMU's slave source {path} is missing: build the FMU from a source "
-                            "checkout of aarwake (pip install -e .)")
+        raise FmuBuildError(
+            f"the FMU's slave source {path} is missing: build the FMU from a source "
+            "checkout of aarwake (pip install -e .)"
+        )
     return path
 
 
@@ -102,19 +114,33 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         shutil.copy2(table_path, embedded_table)
         project_files = [runtime_copy, embedded_table, work / "aarwake_fmu_build.json"]
         project_files += embed_landmarks(loaded, work)
-        (work / "aarwake_fmu_build.json").write_text(json.dumps({
-            "aarwake_version": __version__, "table_source": str(table_path.resolve()),
-            "table_meta": loaded.meta, "grid_shape": list(loaded.shape), "bounds_m": loaded.bounds_m,
-        }, indent=2, sort_keys=True, default=str))
+        (work / "aarwake_fmu_build.json").write_text(
+            json.dumps(
+                {
+                    "aarwake_version": __version__,
+                    "table_source": str(table_path.resolve()),
+                    "table_meta": loaded.meta,
+                    "grid_shape": list(loaded.shape),
+                    "bounds_m": loaded.bounds_m,
+                },
+                indent=2,
+                sort_keys=True,
+                default=str,
+            )
+        )
         package_fmu(work, SLAVE_MODULE, MODEL_NAME, project_files, VARIABLES, loaded.meta, output_path)
     if not quiet:
         m = loaded.meta
-        condition = ", ".join(f"{label} {m[key]:g}" for key, label in (("mach", "M"), ("CL", "CL"),
-                                                                         ("altitude_m", "altitude (m)"))
-                              if isinstance(m.get(key), (int, float)))
-        print(f"wrote {output_path}: it embeds {table_path} ({m.get('tanker', 'tanker ?')}, "
-              f"{condition or 'no Mach or CL in meta'}, V_ref {loaded.V_ref_mps:g} m/s; grid {loaded.shape[0]} x "
-              f"{loaded.shape[1]} x {loaded.shape[2]})")
+        condition = ", ".join(
+            f"{label} {m[key]:g}"
+            for key, label in (("mach", "M"), ("CL", "CL"), ("altitude_m", "altitude (m)"))
+            if isinstance(m.get(key), (int, float))
+        )
+        print(
+            f"wrote {output_path}: it embeds {table_path} ({m.get('tanker', 'tanker ?')}, "
+            f"{condition or 'no Mach or CL in meta'}, V_ref {loaded.V_ref_mps:g} m/s; grid {loaded.shape[0]} x "
+            f"{loaded.shape[1]} x {loaded.shape[2]})"
+        )
         problem = name_disagreement(table_path.name, m)
         if problem is not None:
             print(f"warning: the embedded table {table_path}: {problem}", file=sys.stderr)
@@ -197,24 +223,35 @@ def complete_model_description(fmu_path, variables, meta: dict) -> None:
         raise FmuBuildError("the slave defines no DefaultExperiment")
     registered = list(root.find("ModelVariables"))
     if [v.get("name") for v in registered] != [v.name for v in variables]:
-        raise FmuBuildError(f"the slave registered {[v.get('name') for v in registered]}, the declaration "
-                            f"says {[v.name for v in variables]}")
+        raise FmuBuildError(
+            f"the slave registered {[v.get('name') for v in registered]}, the declaration "
+            f"says {[v.name for v in variables]}"
+        )
     starts = declared.start_values(variables, meta)
     output_indices = []
     for index, (xml, var) in enumerate(zip(registered, variables), start=1):
-        seen = (int(xml.get("valueReference")), xml.get("causality"), xml.get("variability", "continuous"),
-                xml[0].tag, xml.get("description"))
+        seen = (
+            int(xml.get("valueReference")),
+            xml.get("causality"),
+            xml.get("variability", "continuous"),
+            xml[0].tag,
+            xml.get("description"),
+        )
         if seen != (index - 1, var.causality, var.variability, var.type, var.description):
-            raise FmuBuildError(f"variable '{var.name}' in the slave is {seen}, the declaration says "
-                                f"{(index - 1, var.causality, var.variability, var.type, var.description)}")
+            raise FmuBuildError(
+                f"variable '{var.name}' in the slave is {seen}, the declaration says "
+                f"{(index - 1, var.causality, var.variability, var.type, var.description)}"
+            )
         if var.type == "Real":
             xml[0].set("unit", var.unit)
             if var.start_from is not None:
                 if xml[0].get("start") is None:
                     raise FmuBuildError(f"variable '{var.name}' has no start value to set")
                 if float(xml[0].get("start")) != float(f"{starts[var.name]:.16g}"):  # pythonfmu's rounding
-                    raise FmuBuildError(f"start of '{var.name}' is {xml[0].get('start')} in the slave, "
-                                        f"{starts[var.name]!r} from the table")
+                    raise FmuBuildError(
+                        f"start of '{var.name}' is {xml[0].get('start')} in the slave, "
+                        f"{starts[var.name]!r} from the table"
+                    )
                 xml[0].set("start", repr(float(starts[var.name])))
         if var.causality == "output":
             output_indices.append(index)

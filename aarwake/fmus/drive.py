@@ -83,7 +83,9 @@ class FmuSession:
 
         unknown = sorted(set(inputs) - set(self.input_names))
         if unknown:
-            raise KeyError(f"{self.fmu_path} has no input(s) {', '.join(unknown)}; inputs: {', '.join(self.input_names)}")
+            raise KeyError(
+                f"{self.fmu_path} has no input(s) {', '.join(unknown)}; inputs: {', '.join(self.input_names)}"
+            )
         names = [n for n in self.input_names if n in inputs]
         columns = np.broadcast_arrays(*(np.asarray(inputs[n], float) for n in names))
         n = columns[0].size if columns else 1
@@ -92,8 +94,12 @@ class FmuSession:
         booleans = [o for o in self.output_names if self._type[o] == "Boolean"]
         out = {o: np.empty(n) for o in reals} | {o: np.empty(n, dtype=bool) for o in booleans}
         md = self.model_description
-        fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
-                        instanceName=self.instance_name)
+        fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=self._unzipped,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=self.instance_name,
+        )
         try:
             fmu.instantiate()
             fmu.setupExperiment(startTime=0.0)
@@ -154,6 +160,13 @@ def simulate(fmu_path, signals: np.ndarray, step_size_s: float, *, start_values=
     import fmpy
 
     return fmpy.simulate_fmu(
-        str(fmu_path), start_time=float(signals["time"][0]), stop_time=float(signals["time"][-1]),
-        step_size=step_size_s, output_interval=step_size_s, input=signals,
-        output=list(OUTPUT_NAMES), start_values=dict(start_values or {}), **fmpy_options)
+        str(fmu_path),
+        start_time=float(signals["time"][0]),
+        stop_time=float(signals["time"][-1]),
+        step_size=step_size_s,
+        output_interval=step_size_s,
+        input=signals,
+        output=list(OUTPUT_NAMES),
+        start_values=dict(start_values or {}),
+        **fmpy_options,
+    )

@@ -54,13 +54,17 @@ def build_loads_fmu(receiver_path, table_path=None, output_path=None, *, quiet=T
         raise FmuBuildError(f"output path {output_path} must end in .fmu")
     receiver_path = Path(receiver_path)
     if not receiver_path.is_file():
-        raise FmuBuildError(f"receiver file {receiver_path}: no such file (give a receiver geometry .toml, e.g. "
-                            "aarwake/aircraft/tornado.toml)")
+        raise FmuBuildError(
+            f"receiver file {receiver_path}: no such file (give a receiver geometry .toml, e.g. "
+            "aarwake/aircraft/tornado.toml)"
+        )
     loaded = load_table(table_path)
     for key in ("mach", "rho_kgpm3"):
         if key not in loaded.meta:
-            raise FmuBuildError(f"wake table {table_path}: meta has no '{key}', which the loads FMU needs (the "
-                                "lattice's Mach number and the default density); regenerate the table")
+            raise FmuBuildError(
+                f"wake table {table_path}: meta has no '{key}', which the loads FMU needs (the "
+                "lattice's Mach number and the default density); regenerate the table"
+            )
     with tempfile.TemporaryDirectory(prefix="aarwake_loads_fmu_") as work:
         work = Path(work)
         runtime_copy = work / RUNTIME_DIR
@@ -74,15 +78,34 @@ def build_loads_fmu(receiver_path, table_path=None, output_path=None, *, quiet=T
         except ReceiverError as exc:  # names the file and the field already
             raise FmuBuildError(str(exc)) from None
         info = work / "aarwake_fmu_build.json"
-        info.write_text(json.dumps({
-            "aarwake_version": __version__, "table_source": str(table_path.resolve()),
-            "receiver_source": str(receiver_path.resolve()), "receiver": receiver_meta,
-            "table_meta": loaded.meta, "grid_shape": list(loaded.shape), "bounds_m": loaded.bounds_m,
-        }, indent=2, sort_keys=True, default=str))
-        package_fmu(work, LOADS_SLAVE_MODULE, LOADS_MODEL_NAME,
-                    [runtime_copy, embedded_table, work / RECEIVER_FILE, info] + embed_landmarks(loaded, work),
-                    LOADS_VARIABLES, loaded.meta, output_path)
+        info.write_text(
+            json.dumps(
+                {
+                    "aarwake_version": __version__,
+                    "table_source": str(table_path.resolve()),
+                    "receiver_source": str(receiver_path.resolve()),
+                    "receiver": receiver_meta,
+                    "table_meta": loaded.meta,
+                    "grid_shape": list(loaded.shape),
+                    "bounds_m": loaded.bounds_m,
+                },
+                indent=2,
+                sort_keys=True,
+                default=str,
+            )
+        )
+        package_fmu(
+            work,
+            LOADS_SLAVE_MODULE,
+            LOADS_MODEL_NAME,
+            [runtime_copy, embedded_table, work / RECEIVER_FILE, info] + embed_landmarks(loaded, work),
+            LOADS_VARIABLES,
+            loaded.meta,
+            output_path,
+        )
     if not quiet:
-        print(f"wrote {output_path}: receiver {receiver_meta['name']} ({receiver_meta['panels']} panels, "
-              f"{receiver_meta['points']} sample points) in {table_path} (Mach {receiver_meta['mach']:g})")
+        print(
+            f"wrote {output_path}: receiver {receiver_meta['name']} ({receiver_meta['panels']} panels, "
+            f"{receiver_meta['points']} sample points) in {table_path} (Mach {receiver_meta['mach']:g})"
+        )
     return output_path

@@ -49,10 +49,23 @@ from ..runtime.table import WakeTable, WakeTableError, load_table
 from ..shipped import default_table_path, fmu_source_path
 from ..errors import FmuBuildError
 
-__all__ = ["NATIVE_MODEL_IDENTIFIER", "TABLE_MAGIC", "TABLE_VERSION", "HEADER_BYTES", "BINARY_TABLE_SUFFIX",
-           "default_native_fmu_path", "write_binary_table", "read_binary_table", "export_table",
-           "variables_header", "model_description", "compiler_command", "compile_binary", "build_native_fmu",
-           "native_sources"]
+__all__ = [
+    "NATIVE_MODEL_IDENTIFIER",
+    "TABLE_MAGIC",
+    "TABLE_VERSION",
+    "HEADER_BYTES",
+    "BINARY_TABLE_SUFFIX",
+    "default_native_fmu_path",
+    "write_binary_table",
+    "read_binary_table",
+    "export_table",
+    "variables_header",
+    "model_description",
+    "compiler_command",
+    "compile_binary",
+    "build_native_fmu",
+    "native_sources",
+]
 
 #: the native FMU's model identifier (its binary's name); it carries the single-point variables
 NATIVE_MODEL_IDENTIFIER = "AARWakeNative"
@@ -73,7 +86,7 @@ DEFAULT_EXPERIMENT = {"startTime": "0.0", "stopTime": "10.0", "stepSize": "0.01"
 #: the one description that differs from the declaration's: the native FMU reads .awt tables
 _NATIVE_DESCRIPTIONS = {
     "table": "path of a binary wake-table file (.awt, written by 'aarwake export-table') to use instead of the "
-             "embedded one; empty = embedded",
+    "embedded one; empty = embedded",
 }
 
 
@@ -114,13 +127,17 @@ def _table_bytes(table: WakeTable, landmarks=None, reason="") -> bytes:
     vel, grad = np.asarray(table.vel), np.asarray(table.grad)
     dtype = np.float32 if vel.dtype == np.float32 and grad.dtype == np.float32 else np.float64
     axes = [np.ascontiguousarray(a, dtype="<f8") for a in (table.x_m, table.y_m, table.z_m)]
-    arrays = axes + [np.ascontiguousarray(vel, dtype=np.dtype(dtype).newbyteorder("<")),
-                     np.ascontiguousarray(grad, dtype=np.dtype(dtype).newbyteorder("<"))]
+    arrays = axes + [
+        np.ascontiguousarray(vel, dtype=np.dtype(dtype).newbyteorder("<")),
+        np.ascontiguousarray(grad, dtype=np.dtype(dtype).newbyteorder("<")),
+    ]
     n_lm = n_f = 0
     if landmarks is not None:
         n_lm, n_f = landmarks.sheet_yz_m.shape[:2]
-        arrays += [np.ascontiguousarray(a, dtype="<f8") for a in
-                   (landmarks.x_m, landmarks.tip_yz_m, landmarks.kink_yz_m, landmarks.sheet_yz_m)]
+        arrays += [
+            np.ascontiguousarray(a, dtype="<f8")
+            for a in (landmarks.x_m, landmarks.tip_yz_m, landmarks.kink_yz_m, landmarks.sheet_yz_m)
+        ]
         reason = ""
     rule_keys = ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")
     n_rule = len(RULE["x_spans"])
@@ -129,10 +146,27 @@ def _table_bytes(table: WakeTable, landmarks=None, reason="") -> bytes:
     reason_bytes = reason.encode("utf-8")[:2000].decode("utf-8", "ignore").encode("utf-8")
     body = b"".join(a.tobytes() for a in arrays) + reason_bytes
     nx, ny, nz = table.shape
-    header = _HEADER.pack(TABLE_MAGIC, TABLE_VERSION, 0x01020304, nx, ny, nz, np.dtype(dtype).itemsize,
-                          table.V_ref_mps, table.span_m, HEADER_BYTES + len(body), HEADER_BYTES, 0,
-                          _meta_float(table.meta, "mach"), _meta_float(table.meta, "CL"), n_lm, n_f, n_rule,
-                          len(reason_bytes), float(RULE["span_ratio_limit"]))
+    header = _HEADER.pack(
+        TABLE_MAGIC,
+        TABLE_VERSION,
+        0x01020304,
+        nx,
+        ny,
+        nz,
+        np.dtype(dtype).itemsize,
+        table.V_ref_mps,
+        table.span_m,
+        HEADER_BYTES + len(body),
+        HEADER_BYTES,
+        0,
+        _meta_float(table.meta, "mach"),
+        _meta_float(table.meta, "CL"),
+        n_lm,
+        n_f,
+        n_rule,
+        len(reason_bytes),
+        float(RULE["span_ratio_limit"]),
+    )
     assert len(header) == HEADER_BYTES
     return header + body
 
@@ -160,17 +194,51 @@ def read_binary_table(path) -> dict:
     if len(data) < HEADER_BYTES or data[:8] != TABLE_MAGIC:
         raise WakeTableError(f"wake table {path}: not an aarwake binary table (no AARWAKET header)")
     if len(data) < 12 or int.from_bytes(data[8:12], "little") != TABLE_VERSION or len(data) < HEADER_BYTES:
-        raise WakeTableError(f"wake table {path}: format version {int.from_bytes(data[8:12], 'little')}, "
-                             f"this aarwake reads version {TABLE_VERSION} (re-export it with 'aarwake export-table')")
-    (magic, version, bom, nx, ny, nz, value_bytes, V_ref, span, size, header, _, mach, CL, n_lm, n_f, n_rule,
-     n_reason, ratio_limit) = _HEADER.unpack_from(data)
-    if version != TABLE_VERSION or bom != 0x01020304 or header != HEADER_BYTES or size != len(data) \
-            or value_bytes not in (4, 8):
-        raise WakeTableError(f"wake table {path}: header does not match the file (version {version}, "
-                             f"{size} bytes declared, {len(data)} found)")
+        raise WakeTableError(
+            f"wake table {path}: format version {int.from_bytes(data[8:12], 'little')}, "
+            f"this aarwake reads version {TABLE_VERSION} (re-export it with 'aarwake export-table')"
+        )
+    (
+        magic,
+        version,
+        bom,
+        nx,
+        ny,
+        nz,
+        value_bytes,
+        V_ref,
+        span,
+        size,
+        header,
+        _,
+        mach,
+        CL,
+        n_lm,
+        n_f,
+        n_rule,
+        n_reason,
+        ratio_limit,
+    ) = _HEADER.unpack_from(data)
+    if (
+        version != TABLE_VERSION
+        or bom != 0x01020304
+        or header != HEADER_BYTES
+        or size != len(data)
+        or value_bytes not in (4, 8)
+    ):
+        raise WakeTableError(
+            f"wake table {path}: header does not match the file (version {version}, "
+            f"{size} bytes declared, {len(data)} found)"
+        )
     offset = HEADER_BYTES
-    out = {"V_ref_mps": V_ref, "span_m": span, "value_bytes": value_bytes, "mach": mach, "CL": CL,
-           "span_ratio_limit": ratio_limit}
+    out = {
+        "V_ref_mps": V_ref,
+        "span_m": span,
+        "value_bytes": value_bytes,
+        "mach": mach,
+        "CL": CL,
+        "span_ratio_limit": ratio_limit,
+    }
     for key, n in (("x", nx), ("y", ny), ("z", nz)):
         out[key] = np.frombuffer(data, "<f8", n, offset)
         offset += 8 * n
@@ -181,15 +249,21 @@ def read_binary_table(path) -> dict:
         offset += value_bytes * count
     sections = []
     if n_lm:
-        sections += [("landmark_x_m", (n_lm,)), ("landmark_tip_yz_m", (n_lm, 2, 2)),
-                     ("landmark_kink_yz_m", (n_lm, 2, 2)), ("landmark_sheet_yz_m", (n_lm, n_f, 2))]
-    sections += [(f"rule_{k}", (n_rule,)) for k in
-                 ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")]
+        sections += [
+            ("landmark_x_m", (n_lm,)),
+            ("landmark_tip_yz_m", (n_lm, 2, 2)),
+            ("landmark_kink_yz_m", (n_lm, 2, 2)),
+            ("landmark_sheet_yz_m", (n_lm, n_f, 2)),
+        ]
+    sections += [
+        (f"rule_{k}", (n_rule,))
+        for k in ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")
+    ]
     for key, shape in sections:
         count = int(np.prod(shape))
         out[key] = np.frombuffer(data, "<f8", count, offset).reshape(shape)
         offset += 8 * count
-    out["no_landmarks_reason"] = data[offset:offset + n_reason].decode("utf-8")
+    out["no_landmarks_reason"] = data[offset : offset + n_reason].decode("utf-8")
     return out
 
 
@@ -225,7 +299,9 @@ def variables_header(variables, meta: dict, guid: str) -> str:
     lines = [
         "/* Generated by aarwake.fmus.native from aarwake/runtime/variables.py and single_point.py's",
         " * _RATE_TERMS at FMU build time: do not edit; edit the declaration and rebuild. */",
-        "#ifndef AARWAKE_NATIVE_VARIABLES_H", "#define AARWAKE_NATIVE_VARIABLES_H", "",
+        "#ifndef AARWAKE_NATIVE_VARIABLES_H",
+        "#define AARWAKE_NATIVE_VARIABLES_H",
+        "",
         f"#define AW_MODEL_IDENTIFIER {_c_string(NATIVE_MODEL_IDENTIFIER)}",
         f"#define AW_GUID {_c_string(guid)}",
         f"#define AW_EMBEDDED_TABLE {_c_string(EMBEDDED_TABLE_FILE)}",
@@ -234,7 +310,8 @@ def variables_header(variables, meta: dict, guid: str) -> str:
         f"#define AW_N_REAL_OUTPUTS {len(declared.names(variables, 'output', 'Real'))}",
         f"#define AW_N_BOOLEAN_OUTPUTS {len(declared.names(variables, 'output', 'Boolean'))}",
         f"#define AW_N_OTHER_OUTPUTS {len(declared.names(variables, 'output')) - len(declared.names(variables, 'output', 'Real')) - len(declared.names(variables, 'output', 'Boolean'))}",
-        f"#define AW_N_PARAMETERS {len(declared.names(variables, 'parameter'))}", "",
+        f"#define AW_N_PARAMETERS {len(declared.names(variables, 'parameter'))}",
+        "",
     ]
     if any(v.type != "Real" for v in variables if v.causality == "input"):
         raise FmuBuildError("the native FMU takes Real inputs only; the declaration has another")
@@ -249,29 +326,51 @@ def variables_header(variables, meta: dict, guid: str) -> str:
         f"#define AW_VARIABLE_CAUSALITIES {_c_string(''.join(v.causality[0] for v in variables))}",
         "#define AW_VARIABLE_NAMES {" + ", ".join(_c_string(v.name) for v in variables) + "}",
         # repr: the shortest decimal that reads back as the same double (strtod is exact)
-        "#define AW_REAL_STARTS {" + ", ".join(
-            repr(float(starts[v.name])) if v.type == "Real" and v.name in starts else "0.0" for v in variables) + "}",
+        "#define AW_REAL_STARTS {"
+        + ", ".join(repr(float(starts[v.name])) if v.type == "Real" and v.name in starts else "0.0" for v in variables)
+        + "}",
         "#define AW_RATE_TERMS {" + ", ".join(f"{{{i}, {j}, {sign!r}}}" for i, j, sign in _RATE_TERMS) + "}",
-        "", "#endif", "",
+        "",
+        "#endif",
+        "",
     ]
     return "\n".join(lines)
 
 
 def model_description(variables, meta: dict, guid: str, source_files) -> bytes:
     """modelDescription.xml of the native FMU, from the declaration (as the pythonfmu FMU's)."""
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "2.0", "modelName": NATIVE_MODEL_IDENTIFIER, "guid": guid,
-        "description": "Tanker wake for air-to-air refuelling: wake velocity and Etkin's equivalent rates at the "
-                       "receiver CG, from a tabulated vortex-lattice free wake (aarwake; native C, no Python)",
-        "author": "aarwake developers", "license": "MIT", "generationTool": f"aarwake {__version__} (native)",
-        "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
-    cosim = ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": NATIVE_MODEL_IDENTIFIER, "needsExecutionTool": "false",
-        "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "false",
-        "maxOutputDerivativeOrder": "0", "canRunAsynchronuously": "false",
-        "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "true",
-        "canGetAndSetFMUstate": "false", "canSerializeFMUstate": "false",
-        "providesDirectionalDerivative": "false"})
+    root = ET.Element(
+        "fmiModelDescription",
+        {
+            "fmiVersion": "2.0",
+            "modelName": NATIVE_MODEL_IDENTIFIER,
+            "guid": guid,
+            "description": "Tanker wake for air-to-air refuelling: wake velocity and Etkin's equivalent rates at the "
+            "receiver CG, from a tabulated vortex-lattice free wake (aarwake; native C, no Python)",
+            "author": "aarwake developers",
+            "license": "MIT",
+            "generationTool": f"aarwake {__version__} (native)",
+            "variableNamingConvention": "structured",
+            "numberOfEventIndicators": "0",
+        },
+    )
+    cosim = ET.SubElement(
+        root,
+        "CoSimulation",
+        {
+            "modelIdentifier": NATIVE_MODEL_IDENTIFIER,
+            "needsExecutionTool": "false",
+            "canHandleVariableCommunicationStepSize": "true",
+            "canInterpolateInputs": "false",
+            "maxOutputDerivativeOrder": "0",
+            "canRunAsynchronuously": "false",
+            "canBeInstantiatedOnlyOncePerProcess": "false",
+            "canNotUseMemoryManagementFunctions": "true",
+            "canGetAndSetFMUstate": "false",
+            "canSerializeFMUstate": "false",
+            "providesDirectionalDerivative": "false",
+        },
+    )
     sources = ET.SubElement(cosim, "SourceFiles")
     for name in source_files:
         ET.SubElement(sources, "File", name=name)
@@ -280,15 +379,20 @@ def model_description(variables, meta: dict, guid: str, source_files) -> bytes:
         ET.SubElement(ET.SubElement(units, "Unit", name=name), "BaseUnit", exponents)
     categories = ET.SubElement(root, "LogCategories")
     for status in ("Warning", "Discard", "Error"):
-        ET.SubElement(categories, "Category", name=f"logStatus{status}",
-                      description=f"Log messages with fmi2{status} status.")
+        ET.SubElement(
+            categories, "Category", name=f"logStatus{status}", description=f"Log messages with fmi2{status} status."
+        )
     ET.SubElement(root, "DefaultExperiment", DEFAULT_EXPERIMENT)
     model_variables = ET.SubElement(root, "ModelVariables")
     starts = declared.start_values(variables, meta)
     outputs = []
     for vr, v in enumerate(variables, start=0):
-        attributes = {"name": v.name, "valueReference": str(vr),
-                      "description": _NATIVE_DESCRIPTIONS.get(v.name, v.description), "causality": v.causality}
+        attributes = {
+            "name": v.name,
+            "valueReference": str(vr),
+            "description": _NATIVE_DESCRIPTIONS.get(v.name, v.description),
+            "causality": v.causality,
+        }
         if v.variability != "continuous":
             attributes["variability"] = v.variability
         scalar = ET.SubElement(model_variables, "ScalarVariable", attributes)
@@ -315,8 +419,10 @@ def native_sources() -> list:
     folder = fmu_source_path("native/aarwake_model.c").parent
     files = sorted(p for p in folder.iterdir() if p.suffix in (".c", ".h"))
     if not any(p.name == "aarwake_fmi2.c" for p in files):
-        raise FmuBuildError(f"the native FMU's C sources are missing from {folder}: build from a source checkout "
-                            "of aarwake (pip install -e .)")
+        raise FmuBuildError(
+            f"the native FMU's C sources are missing from {folder}: build from a source checkout "
+            "of aarwake (pip install -e .)"
+        )
     return files
 
 
@@ -326,14 +432,16 @@ def compiler_command() -> list:
     command = shlex.split(cc) if cc else ["cc"]
     if shutil.which(command[0]) is None:
         where = f"CC={cc!r}" if cc else "'cc' on PATH"
-        raise FmuBuildError(f"no C compiler: {where} was not found; install one (e.g. 'apt-get install gcc') or "
-                            "set CC to a C99 compiler")
+        raise FmuBuildError(
+            f"no C compiler: {where} was not found; install one (e.g. 'apt-get install gcc') or "
+            "set CC to a C99 compiler"
+        )
     return command
 
 
 def platform_folder() -> str:
     """The FMI 2.0 binaries folder of this machine (linux64, darwin64, win64, ...)."""
-    bits = "64" if sys.maxsize > 2 ** 32 else "32"
+    bits = "64" if sys.maxsize > 2**32 else "32"
     system = {"linux": "linux", "darwin": "darwin", "win32": "win"}.get(sys.platform)
     if system is None:
         raise FmuBuildError(f"no FMI 2.0 platform name for {sys.platform} ({platform.machine()})")
@@ -349,9 +457,22 @@ def compile_binary(sources_dir, output_path, extra_flags=()) -> Path:
     sources_dir, output_path = Path(sources_dir), Path(output_path)
     c_files = sorted(str(p) for p in sources_dir.glob("*.c"))
     # -ffp-contract=off: no fused multiply-adds, so the C code rounds as numpy does term by term
-    command = compiler_command() + ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden",
-                                    "-ffp-contract=off", "-Wall", "-Wextra", *extra_flags,
-                                    f"-I{sources_dir}", "-o", str(output_path), *c_files, "-lm"]
+    command = compiler_command() + [
+        "-std=c99",
+        "-O2",
+        "-fPIC",
+        "-shared",
+        "-fvisibility=hidden",
+        "-ffp-contract=off",
+        "-Wall",
+        "-Wextra",
+        *extra_flags,
+        f"-I{sources_dir}",
+        "-o",
+        str(output_path),
+        *c_files,
+        "-lm",
+    ]
     output_path.parent.mkdir(parents=True, exist_ok=True)
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
@@ -393,15 +514,18 @@ def build_native_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         binary = work / "binaries" / platform_folder() / (NATIVE_MODEL_IDENTIFIER + _shared_suffix())
         compile_binary(src, binary)
         c_files = sorted(p.name for p in src.glob("*.c"))
-        entries = [("modelDescription.xml", model_description(variables, table.meta, guid, c_files)),
-                   (f"resources/{EMBEDDED_TABLE_FILE}", table_bytes),
-                   (f"binaries/{platform_folder()}/{binary.name}", binary.read_bytes())]
+        entries = [
+            ("modelDescription.xml", model_description(variables, table.meta, guid, c_files)),
+            (f"resources/{EMBEDDED_TABLE_FILE}", table_bytes),
+            (f"binaries/{platform_folder()}/{binary.name}", binary.read_bytes()),
+        ]
         entries += [(f"sources/{p.name}", p.read_bytes()) for p in sorted(src.iterdir())]
         with atomic_output(output_path) as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
             for name, data in entries:
                 zf.writestr(name, data)
     if not quiet:
         nx, ny, nz = table.shape
-        print(f"wrote {output_path} from {table_path} (native C, grid {nx} x {ny} x {nz}, "
-              f"V_ref {table.V_ref_mps:g} m/s)")
+        print(
+            f"wrote {output_path} from {table_path} (native C, grid {nx} x {ny} x {nz}, V_ref {table.V_ref_mps:g} m/s)"
+        )
     return output_path

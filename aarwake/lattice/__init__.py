@@ -18,8 +18,20 @@ from .system import SolvedLattice, freestream_onset, rotation_onset, solve_circu
 from .forces import Loads, batch_loads, compute_loads, stability_coefficients
 
 __all__ = [
-    "Aircraft", "GeometryError", "Section", "Surface", "load_aircraft",
-    "Lattice", "build_lattice",
-    "LatticeSystem", "SolvedLattice", "freestream_onset", "rotation_onset", "solve_circulation",
-    "Loads", "batch_loads", "compute_loads", "stability_coefficients",
+    "Aircraft",
+    "GeometryError",
+    "Section",
+    "Surface",
+    "load_aircraft",
+    "Lattice",
+    "build_lattice",
+    "LatticeSystem",
+    "SolvedLattice",
+    "freestream_onset",
+    "rotation_onset",
+    "solve_circulation",
+    "Loads",
+    "batch_loads",
+    "compute_loads",
+    "stability_coefficients",
 ]

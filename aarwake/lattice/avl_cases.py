@@ -13,24 +13,64 @@ import numpy as np
 __all__ = ["SIMPLE_WING", "WING_TAIL_FIN", "AVL_REFERENCE", "comparison_rows"]
 
 SIMPLE_WING = {
-    "aircraft": {"name": "simple wing", "S_ref_m2": 30.0, "c_ref_m": 2.0, "b_ref_m": 15.0,
-                 "ref_point_m": [0.5, 0.0, 0.0]},
-    "surfaces": [{"name": "wing", "kind": "wing", "n_span": 12, "n_chord": 1, "mirror": True, "sections": [
-        {"le_m": [0.0, 0.0, 0.0], "chord_m": 2.2, "incidence_deg": 2.0},
-        {"le_m": [0.4, 7.5, 0.0], "chord_m": 1.8, "incidence_deg": 2.0}]}],
+    "aircraft": {
+        "name": "simple wing",
+        "S_ref_m2": 30.0,
+        "c_ref_m": 2.0,
+        "b_ref_m": 15.0,
+        "ref_point_m": [0.5, 0.0, 0.0],
+    },
+    "surfaces": [
+        {
+            "name": "wing",
+            "kind": "wing",
+            "n_span": 12,
+            "n_chord": 1,
+            "mirror": True,
+            "sections": [
+                {"le_m": [0.0, 0.0, 0.0], "chord_m": 2.2, "incidence_deg": 2.0},
+                {"le_m": [0.4, 7.5, 0.0], "chord_m": 1.8, "incidence_deg": 2.0},
+            ],
+        }
+    ],
 }
 
 WING_TAIL_FIN = {
-    "aircraft": {"name": "wing, tailplane and fin", "S_ref_m2": 9.0, "c_ref_m": 0.9, "b_ref_m": 10.0,
-                 "ref_point_m": [0.5, 0.0, 0.0]},
+    "aircraft": {
+        "name": "wing, tailplane and fin",
+        "S_ref_m2": 9.0,
+        "c_ref_m": 0.9,
+        "b_ref_m": 10.0,
+        "ref_point_m": [0.5, 0.0, 0.0],
+    },
     "surfaces": [
-        {"name": "wing", "kind": "wing", "n_span": 12, "n_chord": 1, "mirror": True, "sections": [
-            {"le_m": [0.0, 0.0, 0.0], "chord_m": 1.0, "incidence_deg": 2.0},
-            {"le_m": [0.2, 5.0, 1.0], "chord_m": 0.6, "incidence_deg": 2.0}]},
-        {"name": "tailplane", "kind": "tailplane", "n_span": 6, "n_chord": 1, "mirror": True, "sections": [
-            {"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 1.25, 0.0], "chord_m": 0.42}]},
-        {"name": "fin", "kind": "fin", "n_span": 5, "n_chord": 1, "mirror": False, "sections": [
-            {"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 0.0, 1.0], "chord_m": 0.42}]},
+        {
+            "name": "wing",
+            "kind": "wing",
+            "n_span": 12,
+            "n_chord": 1,
+            "mirror": True,
+            "sections": [
+                {"le_m": [0.0, 0.0, 0.0], "chord_m": 1.0, "incidence_deg": 2.0},
+                {"le_m": [0.2, 5.0, 1.0], "chord_m": 0.6, "incidence_deg": 2.0},
+            ],
+        },
+        {
+            "name": "tailplane",
+            "kind": "tailplane",
+            "n_span": 6,
+            "n_chord": 1,
+            "mirror": True,
+            "sections": [{"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 1.25, 0.0], "chord_m": 0.42}],
+        },
+        {
+            "name": "fin",
+            "kind": "fin",
+            "n_span": 5,
+            "n_chord": 1,
+            "mirror": False,
+            "sections": [{"le_m": [4.0, 0.0, 0.0], "chord_m": 0.7}, {"le_m": [4.14, 0.0, 1.0], "chord_m": 0.42}],
+        },
     ],
 }
 
@@ -71,7 +111,7 @@ def computed_values():
     cb = flight_coefficients(sys_sw, sw, np.radians(1.0), np.radians(15.0))
     wtf = aircraft_from_dict(WING_TAIL_FIN)
     c5 = flight_coefficients(LatticeSystem(build_lattice(wtf.surfaces)), wtf, np.radians(5.0))
-    for (case, cond, q) in AVL_REFERENCE:
+    for case, cond, q in AVL_REFERENCE:
         if case == "simple wing" and cond == "alpha 1":
             out[(case, cond, q)] = c[q] if q in c else d[q]
         elif case == "simple wing":
@@ -84,8 +124,10 @@ def computed_values():
 def comparison_rows():
     """Rows (case, condition, quantity, AVL, aarwake, relative difference)."""
     ours = computed_values()
-    return [(case, cond, q, avl, ours[(case, cond, q)], ours[(case, cond, q)] / avl - 1.0)
-            for (case, cond, q), avl in AVL_REFERENCE.items()]
+    return [
+        (case, cond, q, avl, ours[(case, cond, q)], ours[(case, cond, q)] / avl - 1.0)
+        for (case, cond, q), avl in AVL_REFERENCE.items()
+    ]
 
 
 def comparison_table() -> str:

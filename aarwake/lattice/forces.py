@@ -30,25 +30,35 @@ __all__ = ["Loads", "cross3", "compute_loads", "leg_forces", "batch_loads", "sta
 
 def cross3(a, b):
     """np.cross for (..., 3) arrays without its argument checks (hot in a receiver's trim)."""
-    return np.stack((a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]), axis=-1)
+    return np.stack(
+        (
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ),
+        axis=-1,
+    )
 
 
 @dataclass(frozen=True)
 class Loads:
     """Aerodynamic loads, body axes: total force (N) and moment (N m) about ``ref_point_m``."""
 
-    force_N: np.ndarray           # (3,)
-    moment_Nm: np.ndarray         # (3,)
-    panel_force_N: np.ndarray     # (n, 3) per horseshoe (its three on-surface legs)
-    panel_moment_Nm: np.ndarray   # (n, 3) per horseshoe, about ref_point_m
-    ref_point_m: np.ndarray       # (3,) body axes
+    force_N: np.ndarray  # (3,)
+    moment_Nm: np.ndarray  # (3,)
+    panel_force_N: np.ndarray  # (n, 3) per horseshoe (its three on-surface legs)
+    panel_moment_Nm: np.ndarray  # (n, 3) per horseshoe, about ref_point_m
+    ref_point_m: np.ndarray  # (3,) body axes
 
     def subset(self, mask):
         """Loads of the panels selected by a boolean mask (e.g. ``lattice.mask('fin')``)."""
-        return Loads(self.panel_force_N[mask].sum(axis=0), self.panel_moment_Nm[mask].sum(axis=0),
-                     self.panel_force_N[mask], self.panel_moment_Nm[mask], self.ref_point_m)
+        return Loads(
+            self.panel_force_N[mask].sum(axis=0),
+            self.panel_moment_Nm[mask].sum(axis=0),
+            self.panel_force_N[mask],
+            self.panel_moment_Nm[mask],
+            self.ref_point_m,
+        )
 
 
 def leg_forces(system: LatticeSystem, gamma_m2ps, onset_force_mps, rho_kgpm3):
@@ -60,8 +70,8 @@ def leg_forces(system: LatticeSystem, gamma_m2ps, onset_force_mps, rho_kgpm3):
     """
     lat = system.lattice
     gamma = np.asarray(gamma_m2ps, float)
-    seg = lat.surface_segments()                       # (n, 3, 2, 3)
-    dl = seg[:, :, 1] - seg[:, :, 0]                   # (n, 3, 3)
+    seg = lat.surface_segments()  # (n, 3, 2, 3)
+    dl = seg[:, :, 1] - seg[:, :, 0]  # (n, 3, 3)
     onset = np.asarray(onset_force_mps, float)
     v_local = np.broadcast_to(onset, np.broadcast_shapes(onset.shape, gamma.shape + (3, 3))).copy()
     v_local[..., BOUND_LEG, :] += (gamma @ system.bound_force_influence.T).reshape(gamma.shape + (3,))
@@ -108,5 +118,11 @@ def stability_coefficients(loads: Loads, q_Pa, S_m2, b_m, c_m, alpha_rad=0.0):
     F = R @ loads.force_N
     M = R @ loads.moment_Nm
     qS = q_Pa * S_m2
-    return {"CL": -F[2] / qS, "CD": -F[0] / qS, "CY": F[1] / qS,
-            "Cl": M[0] / (qS * b_m), "Cm": M[1] / (qS * c_m), "Cn": M[2] / (qS * b_m)}
+    return {
+        "CL": -F[2] / qS,
+        "CD": -F[0] / qS,
+        "CY": F[1] / qS,
+        "Cl": M[0] / (qS * b_m),
+        "Cm": M[1] / (qS * c_m),
+        "Cn": M[2] / (qS * b_m),
+    }

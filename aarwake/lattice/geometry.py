@@ -95,23 +95,33 @@ class Surface:
             if not (np.isfinite(s.chord_m) and s.chord_m > 0):
                 raise GeometryError(f"{where}: sections[{k}].chord_m must be > 0, got {s.chord_m!r}")
             if not (np.isfinite(s.incidence_deg) and abs(s.incidence_deg) < 45):
-                raise GeometryError(f"{where}: sections[{k}].incidence_deg must be within +-45, got {s.incidence_deg!r}")
+                raise GeometryError(
+                    f"{where}: sections[{k}].incidence_deg must be within +-45, got {s.incidence_deg!r}"
+                )
         le = np.array([s.le_m for s in self.sections], float)
         steps = np.hypot(np.diff(le[:, 1]), np.diff(le[:, 2]))
         if not np.all(steps > 0):
             k = int(np.argmin(steps))
-            raise GeometryError(f"{where}: sections[{k}] and sections[{k + 1}] are at the same span-wise station "
-                                "(their y-z positions coincide); sections must advance along the span")
+            raise GeometryError(
+                f"{where}: sections[{k}] and sections[{k + 1}] are at the same span-wise station "
+                "(their y-z positions coincide); sections must advance along the span"
+            )
         if self.mirror and np.any(le[:, 1] < -1e-9):
-            raise GeometryError(f"{where}: a mirrored surface is given by its starboard half (y >= 0), "
-                                f"but a section has y = {le[:, 1].min()}")
+            raise GeometryError(
+                f"{where}: a mirrored surface is given by its starboard half (y >= 0), "
+                f"but a section has y = {le[:, 1].min()}"
+            )
         return self
 
     def scaled(self, factor):
         """The surface with every length multiplied by ``factor`` (same panel counts)."""
-        return replace(self, sections=tuple(
-            Section(tuple(float(factor) * np.asarray(s.le_m)), float(factor) * s.chord_m, s.incidence_deg)
-            for s in self.sections))
+        return replace(
+            self,
+            sections=tuple(
+                Section(tuple(float(factor) * np.asarray(s.le_m)), float(factor) * s.chord_m, s.incidence_deg)
+                for s in self.sections
+            ),
+        )
 
 
 @dataclass(frozen=True)
@@ -155,10 +165,15 @@ class Aircraft:
         """Geometrically similar aircraft: lengths x factor, areas x factor^2 (mass unchanged)."""
         f = float(factor)
         return replace(
-            self, name=f"{self.name} x{f:g}", surfaces=tuple(s.scaled(f) for s in self.surfaces),
-            S_ref_m2=self.S_ref_m2 * f * f, c_ref_m=self.c_ref_m * f, b_ref_m=self.b_ref_m * f,
+            self,
+            name=f"{self.name} x{f:g}",
+            surfaces=tuple(s.scaled(f) for s in self.surfaces),
+            S_ref_m2=self.S_ref_m2 * f * f,
+            c_ref_m=self.c_ref_m * f,
+            b_ref_m=self.b_ref_m * f,
             ref_point_m=tuple(f * np.asarray(self.ref_point_m)),
-            cg_m=None if self.cg_m is None else tuple(f * np.asarray(self.cg_m)))
+            cg_m=None if self.cg_m is None else tuple(f * np.asarray(self.cg_m)),
+        )
 
 
 def _get(table, key, where, kind=None, default=...):
@@ -176,8 +191,11 @@ def _get(table, key, where, kind=None, default=...):
             raise GeometryError(f"{where}: field '{key}' must be a whole number, got {value!r}")
         return value
     if kind == "vec3":
-        if not (isinstance(value, list) and len(value) == 3
-                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+        if not (
+            isinstance(value, list)
+            and len(value) == 3
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        ):
             raise GeometryError(f"{where}: field '{key}' must be a list of 3 numbers, got {value!r}")
         return tuple(float(v) for v in value)
     if kind is str and not isinstance(value, str):
@@ -217,26 +235,43 @@ def aircraft_from_dict(doc: dict, source="<memory>", extra_tables=(), what="airc
                 raise GeometryError(f"{ws}.sections[{j}]: must be a table {{le_m = ..., chord_m = ...}}, got {sec!r}")
             check_keys(sec, SECTION_FIELDS, f"{ws}.sections[{j}]", GeometryError)
         sections = tuple(
-            Section(_get(sec, "le_m", f"{ws}.sections[{j}]", "vec3"),
-                    _get(sec, "chord_m", f"{ws}.sections[{j}]", float),
-                    _get(sec, "incidence_deg", f"{ws}.sections[{j}]", float, 0.0))
-            for j, sec in enumerate(raw_sections))
-        surfaces.append(Surface(
-            name=_get(s, "name", ws, str), kind=_get(s, "kind", ws, str), sections=sections,
-            n_span=_get(s, "n_span", ws, int), n_chord=_get(s, "n_chord", ws, int),
-            mirror=_get(s, "mirror", ws, bool, True)))
+            Section(
+                _get(sec, "le_m", f"{ws}.sections[{j}]", "vec3"),
+                _get(sec, "chord_m", f"{ws}.sections[{j}]", float),
+                _get(sec, "incidence_deg", f"{ws}.sections[{j}]", float, 0.0),
+            )
+            for j, sec in enumerate(raw_sections)
+        )
+        surfaces.append(
+            Surface(
+                name=_get(s, "name", ws, str),
+                kind=_get(s, "kind", ws, str),
+                sections=sections,
+                n_span=_get(s, "n_span", ws, int),
+                n_chord=_get(s, "n_chord", ws, int),
+                mirror=_get(s, "mirror", ws, bool, True),
+            )
+        )
     extra = {k: v for k, v in doc.items() if k not in ("aircraft", "surfaces")}
     mass = _get(a, "mass_kg", wa, float, None)
     cg = _get(a, "cg_m", wa, "vec3", None)
     return Aircraft(
-        name=_get(a, "name", wa, str), surfaces=tuple(surfaces),
-        S_ref_m2=_get(a, "S_ref_m2", wa, float), c_ref_m=_get(a, "c_ref_m", wa, float),
-        b_ref_m=_get(a, "b_ref_m", wa, float), ref_point_m=_get(a, "ref_point_m", wa, "vec3", (0.0, 0.0, 0.0)),
-        mass_kg=mass, cg_m=cg, extra=extra, source=str(source)).validate()
+        name=_get(a, "name", wa, str),
+        surfaces=tuple(surfaces),
+        S_ref_m2=_get(a, "S_ref_m2", wa, float),
+        c_ref_m=_get(a, "c_ref_m", wa, float),
+        b_ref_m=_get(a, "b_ref_m", wa, float),
+        ref_point_m=_get(a, "ref_point_m", wa, "vec3", (0.0, 0.0, 0.0)),
+        mass_kg=mass,
+        cg_m=cg,
+        extra=extra,
+        source=str(source),
+    ).validate()
 
 
-def read_toml(path, what="aircraft file", hint="copy one of aarwake/aircraft/*.toml and edit it",
-              error=GeometryError) -> dict:
+def read_toml(
+    path, what="aircraft file", hint="copy one of aarwake/aircraft/*.toml and edit it", error=GeometryError
+) -> dict:
     """The parsed TOML document at ``path``; ``error`` names the file (as ``what``) if it is absent or not TOML.
 
     The one reader of the project's geometry files: aircraft files here, tanker files in

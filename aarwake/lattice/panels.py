@@ -46,16 +46,16 @@ _X_AFT = np.array([1.0, 0.0, 0.0])
 class Lattice:
     """Horseshoe-vortex lattice in body axes (m). Arrays are over the n panels."""
 
-    bound_a_m: np.ndarray      # (n, 3) start of the bound leg
-    bound_b_m: np.ndarray      # (n, 3) end of the bound leg
-    te_a_m: np.ndarray         # (n, 3) trailing-edge point of the a-side edge
-    te_b_m: np.ndarray         # (n, 3) trailing-edge point of the b-side edge
-    control_m: np.ndarray      # (n, 3) control point
-    normal: np.ndarray         # (n, 3) unit normal (lift direction for positive circulation)
-    area_m2: np.ndarray        # (n,) panel area
+    bound_a_m: np.ndarray  # (n, 3) start of the bound leg
+    bound_b_m: np.ndarray  # (n, 3) end of the bound leg
+    te_a_m: np.ndarray  # (n, 3) trailing-edge point of the a-side edge
+    te_b_m: np.ndarray  # (n, 3) trailing-edge point of the b-side edge
+    control_m: np.ndarray  # (n, 3) control point
+    normal: np.ndarray  # (n, 3) unit normal (lift direction for positive circulation)
+    area_m2: np.ndarray  # (n,) panel area
     surface_index: np.ndarray  # (n,) index into ``surface_names``
-    strip_index: np.ndarray    # (n,) spanwise strip, numbered per lattice (port to starboard per surface)
-    chord_index: np.ndarray    # (n,) chordwise position, 0 at the leading edge
+    strip_index: np.ndarray  # (n,) spanwise strip, numbered per lattice (port to starboard per surface)
+    chord_index: np.ndarray  # (n,) chordwise position, 0 at the leading edge
     surface_names: tuple
     surface_kinds: tuple
     strip_chord_m: np.ndarray  # (n_strips,) local chord of each strip (mean of its edges)
@@ -72,11 +72,14 @@ class Lattice:
 
     def surface_segments(self):
         """On-surface legs (n, 3, 2, 3): te_a -> a, a -> b, b -> te_b of every horseshoe."""
-        return np.stack((
-            np.stack((self.te_a_m, self.bound_a_m), axis=1),
-            np.stack((self.bound_a_m, self.bound_b_m), axis=1),
-            np.stack((self.bound_b_m, self.te_b_m), axis=1),
-        ), axis=1)
+        return np.stack(
+            (
+                np.stack((self.te_a_m, self.bound_a_m), axis=1),
+                np.stack((self.bound_a_m, self.bound_b_m), axis=1),
+                np.stack((self.bound_b_m, self.te_b_m), axis=1),
+            ),
+            axis=1,
+        )
 
     def horseshoe_segments(self, far_m):
         """All five legs (n, 5, 2, 3), the free legs running ``far_m`` aft (-x) of the trailing edge."""
@@ -84,11 +87,14 @@ class Lattice:
         far_a = self.te_a_m + aft
         far_b = self.te_b_m + aft
         on = self.surface_segments()
-        return np.concatenate((
-            np.stack((far_a, self.te_a_m), axis=1)[:, None],
-            on,
-            np.stack((self.te_b_m, far_b), axis=1)[:, None],
-        ), axis=1)
+        return np.concatenate(
+            (
+                np.stack((far_a, self.te_a_m), axis=1)[:, None],
+                on,
+                np.stack((self.te_b_m, far_b), axis=1)[:, None],
+            ),
+            axis=1,
+        )
 
     @property
     def force_points_m(self):
@@ -122,8 +128,9 @@ def _stations(surface):
     s_edge = np.linspace(0.0, arc[-1], surface.n_span + 1)
     le_e = np.stack([np.interp(s_edge, arc, le[:, k]) for k in range(3)], axis=1)
     chord_vec = np.interp(s_edge, arc, chord)[:, None] * np.array([1.0, 0.0, 0.0])
-    chord_sin_cos = np.stack((np.interp(s_edge, arc, chord * np.sin(inc)), np.interp(s_edge, arc, chord * np.cos(inc))),
-                             axis=1)
+    chord_sin_cos = np.stack(
+        (np.interp(s_edge, arc, chord * np.sin(inc)), np.interp(s_edge, arc, chord * np.cos(inc))), axis=1
+    )
     return le_e, chord_vec, chord_sin_cos
 
 
@@ -147,8 +154,10 @@ def build_lattice(surfaces) -> Lattice:
         for le_h, cv_h, inc_h in halves:
             for j in range(le_h.shape[0] - 1):
                 if np.allclose(le_h[j], le_h[j + 1]):
-                    raise GeometryError(f"surface {surface.name}: zero-width strip at its root; "
-                                        "a mirrored surface must not start on the plane of symmetry twice")
+                    raise GeometryError(
+                        f"surface {surface.name}: zero-width strip at its root; "
+                        "a mirrored surface must not start on the plane of symmetry twice"
+                    )
                 for k in range(nc):
                     f0, f1 = k / nc, (k + 1) / nc
                     fq, f3 = (k + 0.25) / nc, (k + 0.75) / nc
@@ -190,9 +199,19 @@ def build_lattice(surfaces) -> Lattice:
         return np.asarray(cols[key], float) @ T.T
 
     return Lattice(
-        bound_a_m=body("a"), bound_b_m=body("b"), te_a_m=body("ta"), te_b_m=body("tb"),
-        control_m=body("cp"), normal=body("nrm"), area_m2=np.asarray(cols["area"]),
-        surface_index=np.asarray(cols["surf"], int), strip_index=np.asarray(cols["strip"], int),
-        chord_index=np.asarray(cols["chord"], int), surface_names=tuple(names), surface_kinds=tuple(kinds),
-        strip_chord_m=np.asarray(strip_chord), strip_centre_m=np.asarray(strip_centre) @ T.T,
-        strip_width_m=np.asarray(strip_width))
+        bound_a_m=body("a"),
+        bound_b_m=body("b"),
+        te_a_m=body("ta"),
+        te_b_m=body("tb"),
+        control_m=body("cp"),
+        normal=body("nrm"),
+        area_m2=np.asarray(cols["area"]),
+        surface_index=np.asarray(cols["surf"], int),
+        strip_index=np.asarray(cols["strip"], int),
+        chord_index=np.asarray(cols["chord"], int),
+        surface_names=tuple(names),
+        surface_kinds=tuple(kinds),
+        strip_chord_m=np.asarray(strip_chord),
+        strip_centre_m=np.asarray(strip_centre) @ T.T,
+        strip_width_m=np.asarray(strip_width),
+    )

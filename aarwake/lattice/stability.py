@@ -18,8 +18,15 @@ from .system import LatticeSystem, freestream_onset, rotation_onset
 __all__ = ["flight_coefficients", "stability_derivatives"]
 
 
-def flight_coefficients(system: LatticeSystem, aircraft: Aircraft, alpha_rad, beta_rad=0.0,
-                        rates_hat=(0.0, 0.0, 0.0), V_mps=1.0, rho_kgpm3=1.0):
+def flight_coefficients(
+    system: LatticeSystem,
+    aircraft: Aircraft,
+    alpha_rad,
+    beta_rad=0.0,
+    rates_hat=(0.0, 0.0, 0.0),
+    V_mps=1.0,
+    rho_kgpm3=1.0,
+):
     """Coefficients (stability axes, about the aircraft's reference point) in steady flight.
 
     ``rates_hat`` = (p b/2V, q c/2V, r b/2V) in stability axes.
@@ -27,14 +34,15 @@ def flight_coefficients(system: LatticeSystem, aircraft: Aircraft, alpha_rad, be
     lat = system.lattice
     ref = FILE_TO_BODY @ np.asarray(aircraft.ref_point_m, float)
     ph, qh, rh = rates_hat
-    omega_s = np.array([ph * 2 * V_mps / aircraft.b_ref_m, qh * 2 * V_mps / aircraft.c_ref_m,
-                        rh * 2 * V_mps / aircraft.b_ref_m])
+    omega_s = np.array(
+        [ph * 2 * V_mps / aircraft.b_ref_m, qh * 2 * V_mps / aircraft.c_ref_m, rh * 2 * V_mps / aircraft.b_ref_m]
+    )
     omega_b = stability_axes(alpha_rad).T @ omega_s
     v_inf = freestream_onset(V_mps, alpha_rad, beta_rad)
     solved = system.solve(v_inf + rotation_onset(omega_b, lat.control_m, ref))
     fp = lat.force_points_m
     loads = compute_loads(solved, v_inf + rotation_onset(omega_b, fp, ref), rho_kgpm3, ref)
-    q = 0.5 * rho_kgpm3 * V_mps ** 2
+    q = 0.5 * rho_kgpm3 * V_mps**2
     return stability_coefficients(loads, q, aircraft.S_ref_m2, aircraft.b_ref_m, aircraft.c_ref_m, alpha_rad)
 
 

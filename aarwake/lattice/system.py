@@ -27,8 +27,17 @@ from ..kernel import influence_matrix as _influence_kernel, segment_velocity
 from .panels import Lattice
 from ..errors import LatticeTooLargeError
 
-__all__ = ["prandtl_glauert_beta", "freestream_onset", "rotation_onset", "LatticeSystem",
-           "SolvedLattice", "solve_circulation", "LatticeTooLargeError", "MAX_SYSTEM_BYTES", "SYSTEM_BYTES_PER_PANEL2"]
+__all__ = [
+    "prandtl_glauert_beta",
+    "freestream_onset",
+    "rotation_onset",
+    "LatticeSystem",
+    "SolvedLattice",
+    "solve_circulation",
+    "LatticeTooLargeError",
+    "MAX_SYSTEM_BYTES",
+    "SYSTEM_BYTES_PER_PANEL2",
+]
 
 #: the free trailing legs run this many lattice extents aft: the semi-infinite legs' stand-in
 FAR_FACTOR = 1.0e4
@@ -78,16 +87,17 @@ class LatticeSystem:
             raise LatticeTooLargeError(
                 f"a lattice of {lattice.n:,} panels needs about {need / 1e9:,.0f} GB for its influence and loads "
                 f"(limit {MAX_SYSTEM_BYTES / 1e9:g} GB, about {most:,} panels); use fewer spanwise or chordwise "
-                "panels (n_span, n_chord or n_span_per_side in the aircraft file)")
+                "panels (n_span, n_chord or n_span_per_side in the aircraft file)"
+            )
         self.lattice = lattice
         self.mach = float(mach)
         self.beta = prandtl_glauert_beta(mach)
         extent = float(np.ptp(np.concatenate((lattice.te_a_m, lattice.te_b_m, lattice.control_m)), axis=0).max())
         self.far_m = FAR_FACTOR * max(extent, 1e-3)
-        seg = lattice.horseshoe_segments(self.far_m)                     # (n, 5, 2, 3)
+        seg = lattice.horseshoe_segments(self.far_m)  # (n, 5, 2, 3)
         self._seg_flat = seg.reshape(-1, 2, 3)
         self._owner = np.repeat(np.arange(lattice.n), seg.shape[1])
-        A = self.influence(lattice.control_m)                            # (n, n, 3)
+        A = self.influence(lattice.control_m)  # (n, n, 3)
         self.normalwash = np.einsum("ik,ijk->ij", lattice.normal, A)
         self._lu = scipy.linalg.lu_factor(self.normalwash)
 
@@ -151,7 +161,7 @@ class LatticeSystem:
         feel it in the loads (``forces`` says why the trailing legs do not).
         """
         n = self.lattice.n
-        A = self.influence(self.lattice.force_points_m[:, 1])               # (n, n, 3)
+        A = self.influence(self.lattice.force_points_m[:, 1])  # (n, n, 3)
         return np.ascontiguousarray(A.transpose(0, 2, 1).reshape(-1, n))
 
 

@@ -60,8 +60,9 @@ def map_agreement(table, receiver_path, study_csv) -> dict:
     got = np.empty_like(want)
     inside = np.empty(n, bool)
     for k in range(n):
-        out, inside[k] = wake_increments(lattice, lookup, pos[k], 0.0, theta[k], 0.0, np.zeros(3), condition.V_mps,
-                                         condition.rho_kgpm3)
+        out, inside[k] = wake_increments(
+            lattice, lookup, pos[k], 0.0, theta[k], 0.0, np.zeros(3), condition.V_mps, condition.rho_kgpm3
+        )
         got[k] = [out[LOADS_OUTPUTS.index(name)] for name in COMPARED]
     points = receiver.points_T_m(pos, L)
     distance = min_distance_to_segments(points.reshape(-1, 3), table.segments_m).reshape(n, -1).min(axis=1)
@@ -74,7 +75,12 @@ def map_agreement(table, receiver_path, study_csv) -> dict:
         if mask.any():
             for j, name in enumerate(COMPARED):
                 p50, p95, p99 = np.percentile(diff[mask, j], [50, 95, 99])
-                entry[name] = {"p50": float(p50), "p95": float(p95), "p99": float(p99), "max": float(diff[mask, j].max())}
+                entry[name] = {
+                    "p50": float(p50),
+                    "p95": float(p95),
+                    "p99": float(p99),
+                    "max": float(diff[mask, j].max()),
+                }
         report["groups"][group] = entry
     report["max_abs"] = {name: float(np.abs(want[:, j]).max()) for j, name in enumerate(COMPARED)}
     return report
@@ -98,8 +104,7 @@ def single_point_increments(table, receiver_path, positions_T_m, theta_rad=0.0) 
     zero = np.zeros(n)
     L = attitude_dcm(zero, np.broadcast_to(np.asarray(theta_rad, float), (n,)), zero, n)
     model = SinglePointWake(receiver, DirectSinglePoint(table, condition.V_mps), condition.V_mps)
-    F, M, _ = receiver.loads(*model.onset(model.sample(pos, L, (zero, zero + theta_rad, zero)), L),
-                             condition.rho_kgpm3)
+    F, M, _ = receiver.loads(*model.onset(model.sample(pos, L, (zero, zero + theta_rad, zero)), L), condition.rho_kgpm3)
     free = NoWake(receiver, condition.V_mps)
     F0, M0, _ = receiver.loads(*free.onset(free.sample(pos, L, None), L), condition.rho_kgpm3)
     ac = receiver.aircraft
@@ -119,10 +124,13 @@ def coverage(table, receiver_path, scale=1.0, theta_rad=0.05) -> dict:
     r_T = receiver.points_T_m(np.zeros((1, 3)), attitude_dcm(0.0, theta_rad, 0.0, 1))[0]
     lo, hi = r_T.min(axis=0), r_T.max(axis=0)
     bounds = table.bounds_m
-    return {"receiver": receiver.aircraft.name, "span_m": receiver.span_m,
-            "extent_T_m": [[float(a), float(b)] for a, b in zip(lo, hi)],
-            "cg_range_T_m": [[float(b[0] - a), float(b[1] - c)] for b, a, c in zip(bounds, lo, hi)],
-            "grid_T_m": [list(b) for b in bounds]}
+    return {
+        "receiver": receiver.aircraft.name,
+        "span_m": receiver.span_m,
+        "extent_T_m": [[float(a), float(b)] for a, b in zip(lo, hi)],
+        "cg_range_T_m": [[float(b[0] - a), float(b[1] - c)] for b, a, c in zip(bounds, lo, hi)],
+        "grid_T_m": [list(b) for b in bounds],
+    }
 
 
 def trimmed_map(table, receiver_path, study_csv, criterion=0.001) -> dict:
@@ -151,10 +159,13 @@ def trimmed_map(table, receiver_path, study_csv, criterion=0.001) -> dict:
     report = {"receiver": receiver.aircraft.name, "table": str(table.source), "criterion": criterion, "regions": {}}
     for region in [*dict.fromkeys(regions), "all"]:
         mask = np.ones(len(rows), bool) if region == "all" else regions == region
-        report["regions"][region] = {"positions": int(mask.sum()), "over": int((dcl[mask] > criterion).sum()),
-                                     "max_abs_dCl": float(dcl[mask].max()),
-                                     "max_abs_dtheta_deg": float(dtheta[mask].max()),
-                                     "outside_grid": int((~model.inside[mask]).sum())}
+        report["regions"][region] = {
+            "positions": int(mask.sum()),
+            "over": int((dcl[mask] > criterion).sum()),
+            "max_abs_dCl": float(dcl[mask].max()),
+            "max_abs_dtheta_deg": float(dtheta[mask].max()),
+            "outside_grid": int((~model.inside[mask]).sum()),
+        }
     report["Cl_loads"] = [float(v) for v in result.coefficients["Cl"]]
     report["outside_grid"] = [bool(v) for v in ~model.inside]
     return report
@@ -176,8 +187,9 @@ def span_ratio_map(table, receiver_path, span_ratios=None, criterion=0.001, sett
     condition = flight_condition(table)
     settings = StudySettings() if settings is None else settings  # the span-ratio map's positions and ratios
     span_ratios = settings.span_ratios if span_ratios is None else span_ratios
-    pos = map_positions(table, settings.x_spans, settings.y_max_spans, settings.span_ratio_n_y,
-                        settings.span_ratio_heights_m)
+    pos = map_positions(
+        table, settings.x_spans, settings.y_max_spans, settings.span_ratio_n_y, settings.span_ratio_heights_m
+    )
     base = Receiver.from_file(receiver_path, condition.mach)
     rows = []
     for ratio in span_ratios:
@@ -187,9 +199,16 @@ def span_ratio_map(table, receiver_path, span_ratios=None, criterion=0.001, sett
         model = TableWake(receiver, table, condition.V_mps)
         loads = trim(receiver, model, pos, condition.rho_kgpm3, condition.q_Pa, theta0_rad=exact.theta_rad)
         dcl = np.abs(loads.coefficients["Cl"] - exact.coefficients["Cl"])
-        rows.append({"span_ratio": float(ratio), "span_m": receiver.span_m, "positions": int(pos.shape[0]),
-                     "over": int((dcl > criterion).sum()), "max_abs_dCl": float(dcl.max()),
-                     "max_abs_dtheta_deg": float(np.degrees(np.abs(loads.theta_rad - exact.theta_rad)).max()),
-                     "outside_grid": int((~model.inside).sum()),
-                     "max_abs_Cl_exact": float(np.abs(exact.coefficients["Cl"]).max())})
+        rows.append(
+            {
+                "span_ratio": float(ratio),
+                "span_m": receiver.span_m,
+                "positions": int(pos.shape[0]),
+                "over": int((dcl > criterion).sum()),
+                "max_abs_dCl": float(dcl.max()),
+                "max_abs_dtheta_deg": float(np.degrees(np.abs(loads.theta_rad - exact.theta_rad)).max()),
+                "outside_grid": int((~model.inside).sum()),
+                "max_abs_Cl_exact": float(np.abs(exact.coefficients["Cl"]).max()),
+            }
+        )
     return rows

@@ -26,7 +26,7 @@ def receiver_arrays(receiver: Receiver, source=""):
     """(arrays, meta) of :data:`aarwake.runtime.loads.RESOURCE_ARRAYS` for a :class:`Receiver`."""
     lat = receiver.lattice
     n = lat.n
-    seg = lat.surface_segments()                                   # (n, 3, 2, 3)
+    seg = lat.surface_segments()  # (n, 3, 2, 3)
     kinds = np.asarray(lat.surface_kinds)[lat.surface_index]
     arrays = {
         "points_B_m": receiver.sample_points_m(),
@@ -40,10 +40,19 @@ def receiver_arrays(receiver: Receiver, source=""):
         "surface_kind": kinds.astype("U16"),
     }
     ac = receiver.aircraft
-    meta = {"format": RESOURCE_FORMAT, "name": ac.name, "aircraft_file": str(source or ac.source),
-            "S_ref_m2": float(ac.S_ref_m2), "b_ref_m": float(ac.b_ref_m), "c_ref_m": float(ac.c_ref_m),
-            "mach": float(receiver.mach), "panels": int(n), "points": int(arrays["points_B_m"].shape[0]),
-            "cg_body_m": receiver.cg_body_m.tolist(), "generator": f"aarwake.receiver.loads_model {__version__}"}
+    meta = {
+        "format": RESOURCE_FORMAT,
+        "name": ac.name,
+        "aircraft_file": str(source or ac.source),
+        "S_ref_m2": float(ac.S_ref_m2),
+        "b_ref_m": float(ac.b_ref_m),
+        "c_ref_m": float(ac.c_ref_m),
+        "mach": float(receiver.mach),
+        "panels": int(n),
+        "points": int(arrays["points_B_m"].shape[0]),
+        "cg_body_m": receiver.cg_body_m.tolist(),
+        "generator": f"aarwake.receiver.loads_model {__version__}",
+    }
     return arrays, meta
 
 

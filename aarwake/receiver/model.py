@@ -54,8 +54,16 @@ from ..lattice.system import LatticeTooLargeError
 from ..tanker.layout import row_layout
 from ..errors import ReceiverError
 
-__all__ = ["Receiver", "FormationFlight", "flight_condition", "coefficients",
-           "SINGLE_POINT_VARIANTS", "GRAVITY_MPS2", "ReceiverError", "attitude_dcm"]
+__all__ = [
+    "Receiver",
+    "FormationFlight",
+    "flight_condition",
+    "coefficients",
+    "SINGLE_POINT_VARIANTS",
+    "GRAVITY_MPS2",
+    "ReceiverError",
+    "attitude_dcm",
+]
 
 #: standard gravity, m/s^2
 GRAVITY_MPS2 = 9.80665
@@ -74,7 +82,7 @@ class FormationFlight:
 
     @property
     def q_Pa(self) -> float:
-        return 0.5 * self.rho_kgpm3 * self.V_mps ** 2
+        return 0.5 * self.rho_kgpm3 * self.V_mps**2
 
 
 def flight_condition(table, V_tanker_mps=None) -> FormationFlight:
@@ -111,12 +119,15 @@ class Receiver:
 
     def __init__(self, aircraft: Aircraft, mach, mass_kg=None):
         if aircraft.cg_m is None:
-            raise ReceiverError(f"aircraft file {aircraft.source}: [aircraft] needs cg_m (the centre of "
-                                "gravity, AVL axes, m): the receiver's loads are taken about it")
+            raise ReceiverError(
+                f"aircraft file {aircraft.source}: [aircraft] needs cg_m (the centre of "
+                "gravity, AVL axes, m): the receiver's loads are taken about it"
+            )
         mass = aircraft.mass_kg if mass_kg is None else float(mass_kg)
         if mass is None or not (np.isfinite(mass) and mass > 0):
-            raise ReceiverError(f"aircraft file {aircraft.source}: [aircraft] needs mass_kg > 0 "
-                                "(the trim balances lift against weight)")
+            raise ReceiverError(
+                f"aircraft file {aircraft.source}: [aircraft] needs mass_kg > 0 (the trim balances lift against weight)"
+            )
         self.aircraft = aircraft
         self.mass_kg = float(mass)
         self.lattice = lat = build_lattice(aircraft.surfaces)
@@ -126,8 +137,8 @@ class Receiver:
             raise LatticeTooLargeError(f"aircraft file {aircraft.source}: {exc}") from None
         self.mach = self.system.mach
         self.cg_body_m = FILE_TO_BODY @ np.asarray(aircraft.cg_m, float)
-        self.control_m = lat.control_m - self.cg_body_m                   # (n, 3)
-        self.force_m = lat.force_points_m - self.cg_body_m                # (n, 3, 3)
+        self.control_m = lat.control_m - self.cg_body_m  # (n, 3)
+        self.force_m = lat.force_points_m - self.cg_body_m  # (n, 3, 3)
         # neighbouring strips share their side legs: sample the wake once per distinct point
         flat = self.force_m.reshape(-1, 3)
         _, first, inverse = np.unique(np.round(flat, 9), axis=0, return_index=True, return_inverse=True)
@@ -135,7 +146,7 @@ class Receiver:
         self._force_inverse = inverse.reshape(-1)
         _ = self.system.bound_force_influence  # computed once here rather than at the first loads
         kinds = np.asarray(lat.surface_kinds)[lat.surface_index]
-        self.is_fin = kinds == "fin"                                      # (n,)
+        self.is_fin = kinds == "fin"  # (n,)
 
     @classmethod
     def from_file(cls, path, mach, scale=1.0, keep_wing_loading=True):
@@ -187,8 +198,13 @@ class Receiver:
         marched wake's rows through the row kernel (the table's row_layout), the same sum.
         """
         pts = self.points_T_m(position_T_m, L_RT)
-        v = induced_velocity(pts.reshape(-1, 3), table.segments_m, np.asarray(table.gamma_m, float) * V_tanker_mps,
-                             float(table.meta["delta_m"]), rows=row_layout(table))
+        v = induced_velocity(
+            pts.reshape(-1, 3),
+            table.segments_m,
+            np.asarray(table.gamma_m, float) * V_tanker_mps,
+            float(table.meta["delta_m"]),
+            rows=row_layout(table),
+        )
         return v.reshape(pts.shape)
 
     def exact_onset(self, wake_T_mps, L_RT, V_tanker_mps, body_rate_radps=None):
@@ -214,10 +230,10 @@ class Receiver:
             raise ReceiverError(f"single-point variant must be one of {SINGLE_POINT_VARIANTS}, got {variant!r}")
         wT = np.stack([np.asarray(sample[k], float) for k in ("u_wT", "v_wT", "w_wT")], axis=-1)
         air_T = wT - np.array([V_tanker_mps, 0.0, 0.0])
-        uniform_B = np.einsum("Nij,Nj->Ni", L_RT, air_T)                          # (N, 3)
+        uniform_B = np.einsum("Nij,Nj->Ni", L_RT, air_T)  # (N, 3)
         p1, p2, q = (np.asarray(sample[k], float) for k in ("p_w", "p2_w", "q_w"))
         r1, r2 = (np.asarray(sample[k], float) for k in ("r_w", "r2_w"))
-        omega_wt = np.stack((p1, q, r1), axis=-1)                                 # wing, tailplane
+        omega_wt = np.stack((p1, q, r1), axis=-1)  # wing, tailplane
         omega_fin = np.stack((p2, q, r2), axis=-1) if variant == "per_surface" else omega_wt
         # (N, n, 3): each panel's rotation of the air
         omega = np.where(self.is_fin[None, :, None], omega_fin[:, None, :], omega_wt[:, None, :])
@@ -254,12 +270,18 @@ def coefficients(force_B_N, moment_B_Nm, L_RT, receiver: Receiver, q_Pa):
     Lift is the force component opposing the weight (-z_T), induced drag the component along
     the undisturbed stream (-x_T), side force along y_T.
     """
-    F_T = np.einsum("Nji,Nj->Ni", L_RT, force_B_N)            # L_RT^T F_B
+    F_T = np.einsum("Nji,Nj->Ni", L_RT, force_B_N)  # L_RT^T F_B
     ac = receiver.aircraft
     qS = q_Pa * ac.S_ref_m2
     M = np.asarray(moment_B_Nm)
-    return {"CL": -F_T[:, 2] / qS, "CDi": -F_T[:, 0] / qS, "CY": F_T[:, 1] / qS,
-            "Cl": M[:, 0] / (qS * ac.b_ref_m), "Cm": M[:, 1] / (qS * ac.c_ref_m), "Cn": M[:, 2] / (qS * ac.b_ref_m)}
+    return {
+        "CL": -F_T[:, 2] / qS,
+        "CDi": -F_T[:, 0] / qS,
+        "CY": F_T[:, 1] / qS,
+        "Cl": M[:, 0] / (qS * ac.b_ref_m),
+        "Cm": M[:, 1] / (qS * ac.c_ref_m),
+        "Cn": M[:, 2] / (qS * ac.b_ref_m),
+    }
 
 
 def attitude_dcm(phi_rad, theta_rad, psi_rad, n):

@@ -48,9 +48,25 @@ from ..files import atomic_output
 from ..tanker.layout import line_vortices
 from ..errors import StudyError
 
-__all__ = ["WakeFeatures", "wake_features", "StudySettings", "map_positions", "run_map", "classify",
-           "feature_distances", "near_a_vortex", "summarise", "span_ratio_study", "run_study", "plot_study",
-           "CRITERION_CL", "TIP_RADIUS_SPANS", "KINK_RADIUS_SPANS", "SHEET_HALF_THICKNESS_SPANS", "FIN_NEAR_FIELD_SPANS"]
+__all__ = [
+    "WakeFeatures",
+    "wake_features",
+    "StudySettings",
+    "map_positions",
+    "run_map",
+    "classify",
+    "feature_distances",
+    "near_a_vortex",
+    "summarise",
+    "span_ratio_study",
+    "run_study",
+    "plot_study",
+    "CRITERION_CL",
+    "TIP_RADIUS_SPANS",
+    "KINK_RADIUS_SPANS",
+    "SHEET_HALF_THICKNESS_SPANS",
+    "FIN_NEAR_FIELD_SPANS",
+]
 
 #: the note's acceptable rolling-moment error (about 3 deg/s of steady roll for the Tornado)
 CRITERION_CL = 0.001
@@ -92,10 +108,15 @@ class WakeFeatures:
     delta_m: float
 
     def as_dict(self):
-        return {"x_T_m": self.x_T_m, "tip_centre_yz_m": list(self.tip_centre_yz_m),
-                "tip_line_vortex_yz_m": list(self.tip_line_vortex_yz_m), "kink_te_y_m": self.kink_te_y_m,
-                "kink_yz_m": None if self.kink_yz_m is None else list(self.kink_yz_m), "n_line_vortices": int(self.line_vortices_yz_m.shape[0]),
-                "delta_m": self.delta_m}
+        return {
+            "x_T_m": self.x_T_m,
+            "tip_centre_yz_m": list(self.tip_centre_yz_m),
+            "tip_line_vortex_yz_m": list(self.tip_line_vortex_yz_m),
+            "kink_te_y_m": self.kink_te_y_m,
+            "kink_yz_m": None if self.kink_yz_m is None else list(self.kink_yz_m),
+            "n_line_vortices": int(self.line_vortices_yz_m.shape[0]),
+            "delta_m": self.delta_m,
+        }
 
 
 #: the smallest change of the trailing edge's dx/dy between neighbouring strip edges that counts
@@ -155,8 +176,17 @@ def wake_features(table, x_T_m=None, box_m=None, h_m=None) -> WakeFeatures:
     centre = (float(np.average(P[core, 1], weights=omega[core])), float(np.average(P[core, 2], weights=omega[core])))
     if kink < 0:
         return WakeFeatures(x0, cross, gamma, centre, (float(yc), float(zc)), None, None, -1, delta)
-    return WakeFeatures(x0, cross, gamma, centre, (float(yc), float(zc)), float(te[kink, 1]),
-                        (float(cross[kink, 0]), float(cross[kink, 1])), kink, delta)
+    return WakeFeatures(
+        x0,
+        cross,
+        gamma,
+        centre,
+        (float(yc), float(zc)),
+        float(te[kink, 1]),
+        (float(cross[kink, 0]), float(cross[kink, 1])),
+        kink,
+        delta,
+    )
 
 
 # ---------------------------------------------------------------------------------- the map
@@ -236,8 +266,13 @@ def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True,
 
         # the main bar counts the three trims (a total, hence an ETA); the resamplings, an event
         # count with no total known in advance, ride on it as its postfix
-        bar = tqdm(total=len(MODELS), desc=f"{desc}: trims of {len(pos)} positions (models)", unit="", leave=False,
-                   file=sys.stderr)
+        bar = tqdm(
+            total=len(MODELS),
+            desc=f"{desc}: trims of {len(pos)} positions (models)",
+            unit="",
+            leave=False,
+            file=sys.stderr,
+        )
         counter = _EventCount(bar, "trim resamplings")
     out = {"x_m": pos[:, 0], "y_m": pos[:, 1], "z_m": pos[:, 2]}
     timings, iters = {}, {}
@@ -246,17 +281,33 @@ def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True,
         for name, variant in (("sp", "per_surface"), ("sp1", "p1_everywhere")):
             t0 = time.perf_counter()
             models[name] = SinglePointWake(receiver, source, fc.V_mps, variant)
-            results[name] = trim(receiver, models[name], pos, fc.rho_kgpm3, fc.q_Pa, tol_rad=tol_rad,
-                                 progress=counter, allow_unconverged=True)
+            results[name] = trim(
+                receiver,
+                models[name],
+                pos,
+                fc.rho_kgpm3,
+                fc.q_Pa,
+                tol_rad=tol_rad,
+                progress=counter,
+                allow_unconverged=True,
+            )
             timings[name] = time.perf_counter() - t0
             if bar is not None:
                 bar.update(1)
         t0 = time.perf_counter()
         # the single-point pitch is within a fraction of a degree of the exact one: a good start
         models["exact"] = ExactWake(receiver, table, fc.V_mps)
-        results["exact"] = trim(receiver, models["exact"], pos, fc.rho_kgpm3, fc.q_Pa,
-                                theta0_rad=results["sp"].theta_rad, tol_rad=tol_rad, progress=counter,
-                                allow_unconverged=True)
+        results["exact"] = trim(
+            receiver,
+            models["exact"],
+            pos,
+            fc.rho_kgpm3,
+            fc.q_Pa,
+            theta0_rad=results["sp"].theta_rad,
+            tol_rad=tol_rad,
+            progress=counter,
+            allow_unconverged=True,
+        )
         timings["exact"] = time.perf_counter() - t0
         if bar is not None:
             bar.update(1)
@@ -291,8 +342,9 @@ def run_map(receiver, table, positions_T_m, source, tol_rad=1e-8, progress=True,
 def _polyline_distance(p, line):
     """Distance (n,) from points p (n, 2) to the polyline through ``line`` (m, 2)."""
     a, ab = line[:-1], np.diff(line, axis=0)
-    t = np.clip(np.einsum("nmk,mk->nm", p[:, None, :] - a, ab) / np.maximum(np.einsum("mk,mk->m", ab, ab), 1e-300),
-                0.0, 1.0)
+    t = np.clip(
+        np.einsum("nmk,mk->nm", p[:, None, :] - a, ab) / np.maximum(np.einsum("mk,mk->m", ab, ab), 1e-300), 0.0, 1.0
+    )
     return np.linalg.norm(p[:, None, :] - (a + t[..., None] * ab), axis=-1).min(axis=1)
 
 
@@ -304,12 +356,17 @@ def feature_distances(y_m, z_m, features: WakeFeatures):
     are mirrored: the wake is symmetric."""
     p = np.stack((np.abs(np.asarray(y_m, float)), np.asarray(z_m, float)), axis=-1).reshape(-1, 2)
     fil = np.asarray(features.line_vortices_yz_m, float)
-    starboard = fil[fil.shape[0] // 2:]  # port to starboard at the trailing edge: the centre one, then outward
-    return {"tip": np.hypot(*(p - np.asarray(features.tip_centre_yz_m)).T),
-            "kink": (np.full(p.shape[0], np.inf) if features.kink_yz_m is None  # no kink: never near it
-                     else np.hypot(*(p - np.asarray(features.kink_yz_m)).T)),
-            "sheet": _polyline_distance(p, starboard),
-            "vortex": np.linalg.norm(p[:, None, :] - starboard, axis=-1).min(axis=1)}
+    starboard = fil[fil.shape[0] // 2 :]  # port to starboard at the trailing edge: the centre one, then outward
+    return {
+        "tip": np.hypot(*(p - np.asarray(features.tip_centre_yz_m)).T),
+        "kink": (
+            np.full(p.shape[0], np.inf)
+            if features.kink_yz_m is None  # no kink: never near it
+            else np.hypot(*(p - np.asarray(features.kink_yz_m)).T)
+        ),
+        "sheet": _polyline_distance(p, starboard),
+        "vortex": np.linalg.norm(p[:, None, :] - starboard, axis=-1).min(axis=1),
+    }
 
 
 def classify(y_m, z_m, features: WakeFeatures, receiver_span_m):
@@ -326,8 +383,11 @@ REGIONS = ("clear", "tip", "kink", "sheet")
 
 def _region_rule():
     """The regions' sizes in receiver spans, as study.json records them (summary 'region_rule_spans')."""
-    return {"tip_radius": TIP_RADIUS_SPANS, "kink_radius": KINK_RADIUS_SPANS,
-            "sheet_half_thickness": SHEET_HALF_THICKNESS_SPANS}
+    return {
+        "tip_radius": TIP_RADIUS_SPANS,
+        "kink_radius": KINK_RADIUS_SPANS,
+        "sheet_half_thickness": SHEET_HALF_THICKNESS_SPANS,
+    }
 
 
 def _stats(a):
@@ -341,8 +401,7 @@ def near_a_vortex(distances, features: WakeFeatures, receiver_span_m):
     """Boolean mask of the positions where the single point's linear field cannot describe the
     sidewash over the fin: the CG within ``FIN_NEAR_FIELD_SPANS`` b_R of the tip vortex's centre
     or within two smoothing lengths of a line vortex. ``distances`` is :func:`feature_distances`'."""
-    return ((distances["tip"] < FIN_NEAR_FIELD_SPANS * receiver_span_m)
-            | (distances["vortex"] < 2.0 * features.delta_m))
+    return (distances["tip"] < FIN_NEAR_FIELD_SPANS * receiver_span_m) | (distances["vortex"] < 2.0 * features.delta_m)
 
 
 def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_CL):
@@ -355,9 +414,12 @@ def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_
     """
     region = classify(res["y_m"], res["z_m"], features, receiver_span_m)
     dist = feature_distances(res["y_m"], res["z_m"], features)
-    out = {"criterion_Cl": criterion, "receiver_span_m": receiver_span_m,
-           "region_rule_spans": _region_rule(),
-           "regions": {}}
+    out = {
+        "criterion_Cl": criterion,
+        "receiver_span_m": receiver_span_m,
+        "region_rule_spans": _region_rule(),
+        "regions": {},
+    }
     trimmed = np.asarray(res["trimmed"], bool)
     out["n_untrimmed"] = int((~trimmed).sum())
     bad_all = (np.abs(res["dCl_sp"]) > criterion) & trimmed
@@ -374,27 +436,37 @@ def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_
             r[f"{c}_exact_max"] = float(ref)
             for v in ("sp", "sp1"):
                 # error relative to the largest exact value in the region: the note's "up to 30 %"
-                r[f"{c}_max_rel_error_{v}"] = (float(np.abs(res[f"d{c}_{v}"][m]).max() / ref) if ref > 0 else None)
+                r[f"{c}_max_rel_error_{v}"] = float(np.abs(res[f"d{c}_{v}"][m]).max() / ref) if ref > 0 else None
         if bad.any():
             y, z = res["y_m"][bad], res["z_m"][bad]
             r["over_criterion_extent"] = {
-                "y_m": [float(y.min()), float(y.max())], "z_m": [float(z.min()), float(z.max())],
+                "y_m": [float(y.min()), float(y.max())],
+                "z_m": [float(z.min()), float(z.max())],
                 "max_distance_from_tip_centre_m": float(dist["tip"][bad].max()),
-                "max_distance_from_sheet_m": float(dist["sheet"][bad].max())}
+                "max_distance_from_sheet_m": float(dist["sheet"][bad].max()),
+            }
             if features.kink_yz_m is not None:
                 yk, zk = features.kink_yz_m
-                r["over_criterion_extent"].update({
-                    "max_distance_from_kink_m": float(dist["kink"][bad].max()),
-                    "y_minus_kink_m": [float((y - yk).min()), float((y - yk).max())],
-                    "z_minus_kink_m": [float((z - zk).min()), float((z - zk).max())]})
+                r["over_criterion_extent"].update(
+                    {
+                        "max_distance_from_kink_m": float(dist["kink"][bad].max()),
+                        "y_minus_kink_m": [float((y - yk).min()), float((y - yk).max())],
+                        "z_minus_kink_m": [float((z - zk).min()), float((z - zk).max())],
+                    }
+                )
         out["regions"][name] = r
     near = near_a_vortex(dist, features, receiver_span_m)
-    sf = {"near_rule": f"CG within {FIN_NEAR_FIELD_SPANS:g} b_R of the tip vortex's centre or within 2 delta of a "
-                       "line vortex", "n_near": int((near & trimmed).sum())}
+    sf = {
+        "near_rule": f"CG within {FIN_NEAR_FIELD_SPANS:g} b_R of the tip vortex's centre or within 2 delta of a "
+        "line vortex",
+        "n_near": int((near & trimmed).sum()),
+    }
     for c in FIN_COEFFS:
         e = {v: np.asarray(res[f"d{c}_{v}"], float) for v in ("sp", "sp1")}
         sq = np.sum(e["sp"][trimmed] ** 2)
-        sf[c] = {"share_of_sp_sum_of_squares_near": float(np.sum(e["sp"][near & trimmed] ** 2) / sq) if sq > 0 else None}
+        sf[c] = {
+            "share_of_sp_sum_of_squares_near": float(np.sum(e["sp"][near & trimmed] ** 2) / sq) if sq > 0 else None
+        }
         for side, m in (("near", near & trimmed), ("elsewhere", ~near & trimmed), ("all", trimmed)):
             sf[c][side] = {v: _stats(e[v][m]) for v in e}
             # the fin's part of the error and the split of the squared error: sum(total^2) =
@@ -408,10 +480,13 @@ def summarise(res, features: WakeFeatures, receiver_span_m, criterion=CRITERION_
                 den = float(np.sum(tot * tot))
                 sf[c][side][f"{v}_fin"] = _stats(fin)
                 sf[c][side][f"{v}_rest"] = _stats(rest)
-                part = (lambda a, den=den: float(a / den) if den > 0 else None)  # noqa: E731
+                part = lambda a, den=den: float(a / den) if den > 0 else None  # noqa: E731
                 sf[c][side][f"{v}_fin_share"] = part(np.sum(fin * tot))
-                sf[c][side][f"{v}_squared_error_split"] = {"fin": part(np.sum(fin * fin)), "rest": part(np.sum(rest * rest)),
-                                                           "cross": part(2.0 * np.sum(fin * rest))}
+                sf[c][side][f"{v}_squared_error_split"] = {
+                    "fin": part(np.sum(fin * fin)),
+                    "rest": part(np.sum(rest * rest)),
+                    "cross": part(2.0 * np.sum(fin * rest)),
+                }
     out["side_force_rates"] = sf
     return out
 
@@ -429,8 +504,9 @@ def span_ratio_study(receiver_path, table, features, source, settings: StudySett
 
     fc = flight_condition(table)
     base = load_aircraft(receiver_path)
-    pos = map_positions(table, settings.x_spans, settings.y_max_spans, settings.span_ratio_n_y,
-                        settings.span_ratio_heights_m)
+    pos = map_positions(
+        table, settings.x_spans, settings.y_max_spans, settings.span_ratio_n_y, settings.span_ratio_heights_m
+    )
     rows = []
     for ratio in settings.span_ratios:
         scale = ratio * table.span_m / base.b_ref_m
@@ -439,17 +515,26 @@ def span_ratio_study(receiver_path, table, features, source, settings: StudySett
         summ = summarise(res, features, rec.span_m)
         reg = summ["regions"]
         over = (np.abs(res["dCl_sp"]) > CRITERION_CL)[res["trimmed"]]
-        rows.append({
-            "span_ratio": float(ratio), "span_m": rec.span_m, "scale": scale, "mass_kg": rec.mass_kg,
-            "n_positions": int(pos.shape[0]), "n_untrimmed": summ["n_untrimmed"],
-            "fraction_over_criterion": float(over.mean()),
-            "max_abs_dCl": reg["all"]["dCl_sp"]["max"], "median_abs_dCl": reg["all"]["dCl_sp"]["median"],
-            "p90_abs_dCl": float(np.percentile(np.abs(res["dCl_sp"][res["trimmed"]]), 90)),
-            "max_abs_dCl_clear": reg["clear"]["dCl_sp"]["max"], "n_clear": reg["clear"]["n_positions"],
-            "rms_dCY": reg["all"]["dCY_sp"]["rms"], "rms_dCn": reg["all"]["dCn_sp"]["rms"],
-            "max_abs_dtheta_deg": reg["all"]["dtheta_deg_sp"]["max"],
-            "max_abs_Cl_exact": float(np.abs(res["Cl_exact"][res["trimmed"]]).max()),
-        })
+        rows.append(
+            {
+                "span_ratio": float(ratio),
+                "span_m": rec.span_m,
+                "scale": scale,
+                "mass_kg": rec.mass_kg,
+                "n_positions": int(pos.shape[0]),
+                "n_untrimmed": summ["n_untrimmed"],
+                "fraction_over_criterion": float(over.mean()),
+                "max_abs_dCl": reg["all"]["dCl_sp"]["max"],
+                "median_abs_dCl": reg["all"]["dCl_sp"]["median"],
+                "p90_abs_dCl": float(np.percentile(np.abs(res["dCl_sp"][res["trimmed"]]), 90)),
+                "max_abs_dCl_clear": reg["clear"]["dCl_sp"]["max"],
+                "n_clear": reg["clear"]["n_positions"],
+                "rms_dCY": reg["all"]["dCY_sp"]["rms"],
+                "rms_dCn": reg["all"]["dCn_sp"]["rms"],
+                "max_abs_dtheta_deg": reg["all"]["dtheta_deg_sp"]["max"],
+                "max_abs_Cl_exact": float(np.abs(res["Cl_exact"][res["trimmed"]]).max()),
+            }
+        )
     return rows
 
 
@@ -574,8 +659,14 @@ def plot_study(out_dir, fig4_heights_m=None):
     # cells centred on the positions (what shading="nearest" draws), built here so that a map of
     # one height or one y still has cells: one receiver span tall or wide
     y_edges, z_edges = _cell_edges(ys, bR), _cell_edges(zs, bR)
-    pc = ax.pcolormesh(y_edges, z_edges, np.maximum(D, floor), shading="flat", cmap="viridis",
-                       norm=LogNorm(vmin=floor, vmax=max(np.nanmax(D), 10 * CRITERION_CL)))
+    pc = ax.pcolormesh(
+        y_edges,
+        z_edges,
+        np.maximum(D, floor),
+        shading="flat",
+        cmap="viridis",
+        norm=LogNorm(vmin=floor, vmax=max(np.nanmax(D), 10 * CRITERION_CL)),
+    )
     fig.colorbar(pc, ax=ax, label="|Cl single point - Cl exact|")
     if min(D.shape) >= 2:  # a contour needs a 2-D map
         ax.contour(ys, zs, D, levels=[CRITERION_CL], colors="w", linewidths=1.5)
@@ -584,19 +675,31 @@ def plot_study(out_dir, fig4_heights_m=None):
     if kink is not None:
         ax.add_patch(Circle(tuple(kink), rule["kink_radius"] * bR, fill=False, ec="orange", lw=1.2, ls="--"))
     fil = np.asarray(doc["wake_features"]["line_vortices_yz_m"])
-    sheet = fil[fil.shape[0] // 2:]
+    sheet = fil[fil.shape[0] // 2 :]
     # the sheet's band drawn where the sheet is still a sheet (y increasing), before the roll-up
     flat = sheet[: int(np.argmax(np.diff(sheet[:, 0]) <= 0)) + 1] if np.any(np.diff(sheet[:, 0]) <= 0) else sheet
     h = rule["sheet_half_thickness"] * bR
     for sign in (-1.0, 1.0):  # edges, not a fill: a fill vanishes on the colour map
-        ax.plot(flat[:, 0], flat[:, 1] + sign * h, color="c", lw=1.0, ls="--",
-                label=f"sheet band: +- {rule['sheet_half_thickness']:g} b_R" if sign > 0 else None)
+        ax.plot(
+            flat[:, 0],
+            flat[:, 1] + sign * h,
+            color="c",
+            lw=1.0,
+            ls="--",
+            label=f"sheet band: +- {rule['sheet_half_thickness']:g} b_R" if sign > 0 else None,
+        )
     st = fil[:, 0] >= 0
     ax.plot(fil[st, 0], fil[st, 1], "k.", ms=2, label="line vortices (table segments)")
     ax.plot([yc], [zc], "r+", ms=10, label=f"tip-vortex centre; circle: {rule['tip_radius']:g} b_R")
     if kink is not None:
-        ax.plot([kink[0]], [kink[1]], "x", color="orange", ms=8,
-                label=f"kink's line vortex; circle: {rule['kink_radius']:g} b_R")
+        ax.plot(
+            [kink[0]],
+            [kink[1]],
+            "x",
+            color="orange",
+            ms=8,
+            label=f"kink's line vortex; circle: {rule['kink_radius']:g} b_R",
+        )
     ax.plot([], [], "w-", label=f"|dCl| = {CRITERION_CL:g}")
     ax.set_xlim(*((y_edges[0], y_edges[-1]) if ys.size == 1 else (ys.min() - 0.5, ys.max() + 0.5)))
     z_lo, z_hi = (z_edges[0], z_edges[-1]) if zs.size == 1 else (zs.min() - 0.5, zs.max() + 0.5)
@@ -637,8 +740,16 @@ def plot_study(out_dir, fig4_heights_m=None):
 
 
 # ---------------------------------------------------------------------------------- the command
-def run_study(table_path=None, receiver_path=None, out_dir="study", settings: StudySettings | None = None,
-              span_ratio=True, plots=True, progress=True, loads_model=True):
+def run_study(
+    table_path=None,
+    receiver_path=None,
+    out_dir="study",
+    settings: StudySettings | None = None,
+    span_ratio=True,
+    plots=True,
+    progress=True,
+    loads_model=True,
+):
     """Run the study and write its files to ``out_dir``; returns the summary dict (also in study.json).
 
     ``table_path`` defaults to the shipped VC10 table, ``receiver_path`` to the shipped Tornado.
@@ -653,8 +764,10 @@ def run_study(table_path=None, receiver_path=None, out_dir="study", settings: St
     from .trim import single_point_source
 
     settings = (settings or StudySettings()).validate()
-    recorded = {"table": _recorded_path(table_path, default_table_path()),
-                "receiver": _recorded_path(receiver_path, default_receiver_path())}
+    recorded = {
+        "table": _recorded_path(table_path, default_table_path()),
+        "receiver": _recorded_path(receiver_path, default_receiver_path()),
+    }
     table_path = default_table_path() if table_path is None else Path(table_path)
     receiver_path = default_receiver_path() if receiver_path is None else Path(receiver_path)
     table = load_table(table_path)
@@ -664,8 +777,9 @@ def run_study(table_path=None, receiver_path=None, out_dir="study", settings: St
     features = wake_features(table, -settings.x_spans * table.span_m)
     source = single_point_source(settings.single_point, table, settings.fmu_path, Path(table_path).resolve())
     try:
-        doc = _study(receiver, table, recorded, receiver_path, source, settings, features, out_dir, span_ratio,
-                     progress)
+        doc = _study(
+            receiver, table, recorded, receiver_path, source, settings, features, out_dir, span_ratio, progress
+        )
     finally:
         if hasattr(source, "close"):
             source.close()
@@ -699,8 +813,10 @@ def _loads_model(table_path, receiver_path, out_dir, span_ratio_settings):
     report = trimmed_map(table, receiver_path, out_dir / "study.csv")
     with open(out_dir / "study.csv", newline="") as fh:
         positions = [(r["x_m"], r["y_m"], r["z_m"], r["region"]) for r in csv.DictReader(fh)]
-    rows = [{"x_m": x, "y_m": y, "z_m": z, "region": region, "Cl_loads": cl, "outside_grid": outside}
-            for (x, y, z, region), cl, outside in zip(positions, report.pop("Cl_loads"), report.pop("outside_grid"))]
+    rows = [
+        {"x_m": x, "y_m": y, "z_m": z, "region": region, "Cl_loads": cl, "outside_grid": outside}
+        for (x, y, z, region), cl, outside in zip(positions, report.pop("Cl_loads"), report.pop("outside_grid"))
+    ]
     _atomic_write(out_dir / "loads_model.csv", _csv_bytes(rows, list(rows[0])))
     report["table"] = _recorded_path(use, use)
     if span_ratio_settings is not None:
@@ -734,14 +850,26 @@ def _study(receiver, table, recorded, receiver_path, source, settings, features,
     _atomic_write(out_dir / "study.csv", _csv_bytes(rows, cols))
     doc = {
         "settings": asdict(settings),
-        "table": {"path": recorded["table"], "tanker": table.meta.get("tanker", "?"), "span_m": table.span_m,
-                  "V_mps": fc.V_mps, "rho_kgpm3": fc.rho_kgpm3, "mach": fc.mach},
-        "receiver": {"path": recorded["receiver"], "name": receiver.aircraft.name, "span_m": receiver.span_m,
-                     "mass_kg": receiver.mass_kg, "n_panels": receiver.n,
-                     "free_flight_theta_deg": math.degrees(free_flight_trim(receiver, fc.V_mps, fc.rho_kgpm3))},
+        "table": {
+            "path": recorded["table"],
+            "tanker": table.meta.get("tanker", "?"),
+            "span_m": table.span_m,
+            "V_mps": fc.V_mps,
+            "rho_kgpm3": fc.rho_kgpm3,
+            "mach": fc.mach,
+        },
+        "receiver": {
+            "path": recorded["receiver"],
+            "name": receiver.aircraft.name,
+            "span_m": receiver.span_m,
+            "mass_kg": receiver.mass_kg,
+            "n_panels": receiver.n,
+            "free_flight_theta_deg": math.degrees(free_flight_trim(receiver, fc.V_mps, fc.rho_kgpm3)),
+        },
         "wake_features": dict(features.as_dict(), line_vortices_yz_m=features.line_vortices_yz_m.tolist()),
         "summary": summary,
-        "timings_s": res["timings_s"], "outer_iterations": res["outer_iterations"],
+        "timings_s": res["timings_s"],
+        "outer_iterations": res["outer_iterations"],
         "single_point_source": settings.single_point,
     }
     if span_ratio:

@@ -38,8 +38,19 @@ from ..runtime.single_point import POINT_FIELDS, POINT_OUTPUTS, single_point
 from ..errors import TrimError
 from ..errors import ReceiverError
 
-__all__ = ["TrimResult", "ExactWake", "SinglePointWake", "TableWake", "DirectSinglePoint", "FmuSinglePoint",
-           "single_point_source", "trim", "free_flight_trim", "TrimError", "POINT_FIELDS"]
+__all__ = [
+    "TrimResult",
+    "ExactWake",
+    "SinglePointWake",
+    "TableWake",
+    "DirectSinglePoint",
+    "FmuSinglePoint",
+    "single_point_source",
+    "trim",
+    "free_flight_trim",
+    "TrimError",
+    "POINT_FIELDS",
+]
 
 
 # ---------------------------------------------------------------------------- single-point sources
@@ -57,8 +68,12 @@ class DirectSinglePoint:
         s = single_point(self.table, position_T_m, phi_rad, theta_rad, psi_rad, self.V_tanker_mps)
         r = s.rates
         # the order of POINT_OUTPUTS: receiver-axes velocity, P1w, P2w, Q_w, R1w, R2w, tanker-axes velocity
-        out = dict(zip(POINT_OUTPUTS, (*s.velocity_R_mps.T, r.p1_radps, r.p2_radps, r.q_radps, r.r1_radps,
-                                       r.r2_radps, *s.velocity_T_mps.T)))
+        out = dict(
+            zip(
+                POINT_OUTPUTS,
+                (*s.velocity_R_mps.T, r.p1_radps, r.p2_radps, r.q_radps, r.r1_radps, r.r2_radps, *s.velocity_T_mps.T),
+            )
+        )
         out["in_table"] = np.asarray(s.in_table, bool)
         return out
 
@@ -96,12 +111,16 @@ class FmuSinglePoint:
 
     def sample(self, position_T_m, phi_rad, theta_rad, psi_rad):
         p = np.asarray(position_T_m, float).reshape(-1, 3)
-        out = self._session.run({"x": p[:, 0], "y": p[:, 1], "z": p[:, 2], "phi": phi_rad, "theta": theta_rad,
-                                 "psi": psi_rad})
-        missing = set(POINT_FIELDS) - set(out)  # (the FMU's other outputs, e.g. its landmark distances, are not used here)
+        out = self._session.run(
+            {"x": p[:, 0], "y": p[:, 1], "z": p[:, 2], "phi": phi_rad, "theta": theta_rad, "psi": psi_rad}
+        )
+        missing = set(POINT_FIELDS) - set(
+            out
+        )  # (the FMU's other outputs, e.g. its landmark distances, are not used here)
         if missing:
-            raise TrimError(f"FMU {self.fmu_path} has outputs {sorted(out)}, without the single-point model's "
-                            f"{sorted(missing)}")
+            raise TrimError(
+                f"FMU {self.fmu_path} has outputs {sorted(out)}, without the single-point model's {sorted(missing)}"
+            )
         return {name: out[name] for name in POINT_FIELDS}
 
 
@@ -222,7 +241,7 @@ class TrimResult:
     outer_iterations: int
     converged: np.ndarray
     sample: object = field(repr=False, default=None)
-    phi_rad: np.ndarray = None   # (N,) the bank and yaw the trim held
+    phi_rad: np.ndarray = None  # (N,) the bank and yaw the trim held
     psi_rad: np.ndarray = None
 
 
@@ -231,7 +250,7 @@ def _lift_and_loads(receiver, model, frozen, phi, theta, psi, rho):
     L = attitude_dcm(phi, theta, psi, n)
     cp, fp = model.onset(frozen, L)
     F, M, _ = receiver.loads(cp, fp, rho)
-    lift = -np.einsum("Nj,Nj->N", L[:, :, 2], F)           # -(L_RT^T F)_z
+    lift = -np.einsum("Nj,Nj->N", L[:, :, 2], F)  # -(L_RT^T F)_z
     return lift, F, M, L
 
 
@@ -249,16 +268,30 @@ def _inner_trim(receiver, model, frozen, phi, theta0, psi, rho, tol_N, max_iter=
         slope = (lp - lm) / (2.0 * h_rad)
         if not np.all(slope > 0):
             bad = np.flatnonzero(~(slope > 0))
-            raise TrimError(f"lift does not grow with pitch at {bad.size} position(s) (first: index {bad[0]}); "
-                            "the receiver cannot be trimmed there")
+            raise TrimError(
+                f"lift does not grow with pitch at {bad.size} position(s) (first: index {bad[0]}); "
+                "the receiver cannot be trimmed there"
+            )
         # a step of at most 5 deg keeps Newton inside the lattice's linear range
         theta = theta - np.clip(res / slope, -0.087, 0.087)
     raise TrimError(f"inner trim did not converge: max |lift - weight| = {np.max(np.abs(res)):.3g} N")
 
 
-def trim(receiver: Receiver, model, position_T_m, rho_kgpm3, q_Pa, phi_rad=0.0, psi_rad=0.0, theta0_rad=None,
-         tol_rad=1e-8, max_outer=30, rel_tol_lift=1e-10, progress=None,
-         allow_unconverged=False) -> TrimResult:
+def trim(
+    receiver: Receiver,
+    model,
+    position_T_m,
+    rho_kgpm3,
+    q_Pa,
+    phi_rad=0.0,
+    psi_rad=0.0,
+    theta0_rad=None,
+    tol_rad=1e-8,
+    max_outer=30,
+    rel_tol_lift=1e-10,
+    progress=None,
+    allow_unconverged=False,
+) -> TrimResult:
     """Trim the receiver at each position (N, 3) in the wake ``model`` (see the module docstring).
 
     ``theta0_rad`` is the first guess (scalar or (N,)); default the free-flight trim pitch.
@@ -307,8 +340,10 @@ def trim(receiver: Receiver, model, position_T_m, rho_kgpm3, q_Pa, phi_rad=0.0, 
         theta = np.where(done, theta, new)
     converged = np.abs(h) < tol_rad
     if not np.all(converged) and not allow_unconverged:
-        raise TrimError(f"{model.name}: the pitch still changed by {np.max(np.abs(h)):.3g} rad after {max_outer} "
-                        f"resamplings of the wake at {int((~converged).sum())} position(s)")
+        raise TrimError(
+            f"{model.name}: the pitch still changed by {np.max(np.abs(h)):.3g} rad after {max_outer} "
+            f"resamplings of the wake at {int((~converged).sum())} position(s)"
+        )
     coeffs = coefficients(F, M, L, receiver, q_Pa)
     return TrimResult(model.name, g, coeffs, F, M, res, outer, converged, frozen, phi, psi)
 
@@ -333,6 +368,5 @@ def free_flight_trim(receiver: Receiver, V_mps, rho_kgpm3):
     pos = np.zeros((1, 3))
     zero = np.zeros(1)
     frozen = model.sample(pos, None, None)
-    theta, *_ = _inner_trim(receiver, model, frozen, zero, np.full(1, 0.05), zero, rho_kgpm3,
-                            1e-10 * receiver.weight_N)
+    theta, *_ = _inner_trim(receiver, model, frozen, zero, np.full(1, 0.05), zero, rho_kgpm3, 1e-10 * receiver.weight_N)
     return float(theta[0])

@@ -46,8 +46,9 @@ def _read(study_dir):
         with open(study_dir / "study.csv", newline="") as fh:
             rows = list(csv.DictReader(fh))
     except (OSError, ValueError) as exc:
-        raise StudyError(f"{study_dir}: not the folder of an 'aarwake study' run ({exc}); run "
-                         f"'aarwake study -o {study_dir}' first") from None
+        raise StudyError(
+            f"{study_dir}: not the folder of an 'aarwake study' run ({exc}); run 'aarwake study -o {study_dir}' first"
+        ) from None
     return doc, rows
 
 
@@ -68,13 +69,27 @@ def measure_region_sizes(study_dir, landmarks) -> dict:
         i = q.index(min(q))
         # the smallest multiple of 0.01 strictly above q_i
         factors[i] = max(factors[i], round(math.floor(q[i] * 100.0) / 100.0 + 0.01, 2))
-        outside.append({"y_m": float(r["y_m"]), "z_m": float(r["z_m"]), "dCl_sp": float(r["dCl_sp"]),
-                        # (rounded: the record stays the same under round-off of the distances)
-                        "ratios": [round(v, 4) for v in q], "enlarges": _REGIONS[i]})
-    return {"x_spans": x_spans, "study": Path(study_dir).as_posix(), "receiver_span_m": b_R,
-            "span_ratio": b_R / b_T, "n_positions": len(rows), "n_over_criterion": n_over,
-            "over_outside_nominal": outside, "factors": factors,
-            "sizes_spans": [k * s for k, s in zip(factors, NOMINAL_SPANS)]}
+        outside.append(
+            {
+                "y_m": float(r["y_m"]),
+                "z_m": float(r["z_m"]),
+                "dCl_sp": float(r["dCl_sp"]),
+                # (rounded: the record stays the same under round-off of the distances)
+                "ratios": [round(v, 4) for v in q],
+                "enlarges": _REGIONS[i],
+            }
+        )
+    return {
+        "x_spans": x_spans,
+        "study": Path(study_dir).as_posix(),
+        "receiver_span_m": b_R,
+        "span_ratio": b_R / b_T,
+        "n_positions": len(rows),
+        "n_over_criterion": n_over,
+        "over_outside_nominal": outside,
+        "factors": factors,
+        "sizes_spans": [k * s for k, s in zip(factors, NOMINAL_SPANS)],
+    }
 
 
 def trust_module(study_dirs, landmarks):
@@ -83,18 +98,22 @@ def trust_module(study_dirs, landmarks):
     xs = [m["x_spans"] for m in runs]
     if not runs or any(b <= a for a, b in zip(xs, xs[1:])):
         raise StudyError(f"need study runs at distinct distances, got x_spans {xs}")
-    rule = {"x_spans": xs,
-            "tip_radius_spans": [m["sizes_spans"][0] for m in runs],
-            "kink_radius_spans": [m["sizes_spans"][1] for m in runs],
-            "sheet_half_thickness_spans": [m["sizes_spans"][2] for m in runs],
-            "span_ratio_limit": max(m["span_ratio"] for m in runs),
-            "measured": runs}
-    text = ('"""The region rule\'s sizes measured at several distances behind the tanker (generated: do not edit).\n\n'
-            "Written by ``aarwake trust-regions`` (:mod:`aarwake.receiver.trust`, which defines the sizes that\n"
-            "hold) from the study runs listed in RULE['measured']; read by the FMU's single_point_trusted\n"
-            "(:func:`aarwake.runtime.landmarks.untrusted_reason`). Sizes in receiver spans, x in tanker spans\n"
-            'behind the apex. Plain data: the FMU embeds this module.\n"""\n\n'
-            f"RULE = {json.dumps(rule, indent=1)}\n")
+    rule = {
+        "x_spans": xs,
+        "tip_radius_spans": [m["sizes_spans"][0] for m in runs],
+        "kink_radius_spans": [m["sizes_spans"][1] for m in runs],
+        "sheet_half_thickness_spans": [m["sizes_spans"][2] for m in runs],
+        "span_ratio_limit": max(m["span_ratio"] for m in runs),
+        "measured": runs,
+    }
+    text = (
+        '"""The region rule\'s sizes measured at several distances behind the tanker (generated: do not edit).\n\n'
+        "Written by ``aarwake trust-regions`` (:mod:`aarwake.receiver.trust`, which defines the sizes that\n"
+        "hold) from the study runs listed in RULE['measured']; read by the FMU's single_point_trusted\n"
+        "(:func:`aarwake.runtime.landmarks.untrusted_reason`). Sizes in receiver spans, x in tanker spans\n"
+        'behind the apex. Plain data: the FMU embeds this module.\n"""\n\n'
+        f"RULE = {json.dumps(rule, indent=1)}\n"
+    )
     return rule, text.replace("true", "True").replace("false", "False").replace("null", "None")
 
 

@@ -18,28 +18,35 @@ import math
 
 import numpy as np
 
-__all__ = ["dcm_receiver_from_tanker", "velocity_to_receiver", "gradient_to_receiver",
-           "dcm_rows", "to_receiver_point"]
+__all__ = ["dcm_receiver_from_tanker", "velocity_to_receiver", "gradient_to_receiver", "dcm_rows", "to_receiver_point"]
 
 
 def _dcm_rows(cf, sf, ct, st, cp, sp):
     """The nine entries of eq. (3), row by row, from the cosines and sines of phi, theta, psi."""
-    return ((ct * cp, ct * sp, -st),
-            (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
-            (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct))
+    return (
+        (ct * cp, ct * sp, -st),
+        (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
+        (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct),
+    )
 
 
 def dcm_rows(phi_rad: float, theta_rad: float, psi_rad: float):
     """L_RT of one attitude as three row tuples of floats (math, no arrays: the one-point path)."""
-    return _dcm_rows(math.cos(phi_rad), math.sin(phi_rad), math.cos(theta_rad), math.sin(theta_rad),
-                     math.cos(psi_rad), math.sin(psi_rad))
+    return _dcm_rows(
+        math.cos(phi_rad),
+        math.sin(phi_rad),
+        math.cos(theta_rad),
+        math.sin(theta_rad),
+        math.cos(psi_rad),
+        math.sin(psi_rad),
+    )
 
 
 def dcm_receiver_from_tanker(phi_rad, theta_rad, psi_rad):
     """L_RT (..., 3, 3) of the note's eq. (3) from bank phi, pitch theta, yaw psi (rad)."""
     phi, theta, psi = np.broadcast_arrays(
-        np.asarray(phi_rad, dtype=float), np.asarray(theta_rad, dtype=float),
-        np.asarray(psi_rad, dtype=float))
+        np.asarray(phi_rad, dtype=float), np.asarray(theta_rad, dtype=float), np.asarray(psi_rad, dtype=float)
+    )
     rows = _dcm_rows(np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi))
     L = np.empty(phi.shape + (3, 3))
     for i, row in enumerate(rows):
@@ -96,6 +103,14 @@ def _rotate_gradient(L_rows, g00, g01, g02, g10, g11, g12, g20, g21, g22):
     h02 = g00 * a20 + g01 * a21 + g02 * a22
     h12 = g10 * a20 + g11 * a21 + g12 * a22
     h22 = g20 * a20 + g21 * a21 + g22 * a22
-    return (a00 * h00 + a01 * h10 + a02 * h20, a00 * h01 + a01 * h11 + a02 * h21, a00 * h02 + a01 * h12 + a02 * h22,
-            a10 * h00 + a11 * h10 + a12 * h20, a10 * h01 + a11 * h11 + a12 * h21, a10 * h02 + a11 * h12 + a12 * h22,
-            a20 * h00 + a21 * h10 + a22 * h20, a20 * h01 + a21 * h11 + a22 * h21, a20 * h02 + a21 * h12 + a22 * h22)
+    return (
+        a00 * h00 + a01 * h10 + a02 * h20,
+        a00 * h01 + a01 * h11 + a02 * h21,
+        a00 * h02 + a01 * h12 + a02 * h22,
+        a10 * h00 + a11 * h10 + a12 * h20,
+        a10 * h01 + a11 * h11 + a12 * h21,
+        a10 * h02 + a11 * h12 + a12 * h22,
+        a20 * h00 + a21 * h10 + a22 * h20,
+        a20 * h01 + a21 * h11 + a22 * h21,
+        a20 * h02 + a21 * h12 + a22 * h22,
+    )

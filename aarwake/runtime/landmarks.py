@@ -33,10 +33,24 @@ import numpy as np
 
 from .errors import AarwakeError
 
-__all__ = ["Landmarks", "LandmarkError", "compute_landmarks", "landmarks_of", "landmark_arrays", "read_landmarks",
-           "streamwise_vorticity", "distances_point", "distances", "untrusted_reason", "untrusted_cause",
-           "untrusted_text", "trusted_point",
-           "region_sizes_spans", "LANDMARK_KEYS", "NO_KINK_DISTANCE_M"]
+__all__ = [
+    "Landmarks",
+    "LandmarkError",
+    "compute_landmarks",
+    "landmarks_of",
+    "landmark_arrays",
+    "read_landmarks",
+    "streamwise_vorticity",
+    "distances_point",
+    "distances",
+    "untrusted_reason",
+    "untrusted_cause",
+    "untrusted_text",
+    "trusted_point",
+    "region_sizes_spans",
+    "LANDMARK_KEYS",
+    "NO_KINK_DISTANCE_M",
+]
 
 #: the table keys of the record (docs/table_format.md)
 LANDMARK_KEYS = ("landmark_x_m", "landmark_tip_yz_m", "landmark_kink_yz_m", "landmark_sheet_yz_m")
@@ -107,18 +121,23 @@ def _marched_points(table):
     try:
         n_f, n_steps = int(meta["n_line_vortices"]), int(meta["n_steps"])
     except (KeyError, TypeError, ValueError):
-        raise LandmarkError(f"wake table {table.source}: meta lacks whole numbers 'n_line_vortices' and 'n_steps', "
-                            "so the line vortices cannot be read from its segments; regenerate it with "
-                            "'aarwake regenerate'") from None
+        raise LandmarkError(
+            f"wake table {table.source}: meta lacks whole numbers 'n_line_vortices' and 'n_steps', "
+            "so the line vortices cannot be read from its segments; regenerate it with "
+            "'aarwake regenerate'"
+        ) from None
     seg = np.asarray(table.segments_m, float)
     first = seg.shape[0] - n_f * (n_steps + 1)
     if n_f < 3 or n_steps < 1 or first < 0:
-        raise LandmarkError(f"wake table {table.source}: {seg.shape[0]} segments, fewer than meta's layout needs "
-                            f"({n_f} line vortices x ({n_steps} steps + 1))")
-    rows = seg[first:first + n_steps * n_f].reshape(n_steps, n_f, 2, 3)
+        raise LandmarkError(
+            f"wake table {table.source}: {seg.shape[0]} segments, fewer than meta's layout needs "
+            f"({n_f} line vortices x ({n_steps} steps + 1))"
+        )
+    rows = seg[first : first + n_steps * n_f].reshape(n_steps, n_f, 2, 3)
     if not np.allclose(rows[1:, :, 0], rows[:-1, :, 1], atol=1e-9):
-        raise LandmarkError(f"wake table {table.source}: the marched segments are not chained row by row "
-                            "as meta 'segments_layout' says")
+        raise LandmarkError(
+            f"wake table {table.source}: the marched segments are not chained row by row as meta 'segments_layout' says"
+        )
     return np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0)
 
 
@@ -142,8 +161,9 @@ def _tip_and_kink(te):
         side = side[np.argsort(sign * te[side, 1])]  # from the centreline outward
         ys, xs = sign * te[side, 1], te[side, 0]
         dslope = np.abs(np.diff(np.diff(xs) / np.diff(ys)))
-        kinks.append(int(side[int(np.argmax(dslope)) + 1])
-                     if dslope.size and dslope.max() >= _KINK_MIN_SLOPE_CHANGE else -1)
+        kinks.append(
+            int(side[int(np.argmax(dslope)) + 1]) if dslope.size and dslope.max() >= _KINK_MIN_SLOPE_CHANGE else -1
+        )
         tips.append(int(side[-1]))
     return tips, kinks
 
@@ -163,7 +183,7 @@ def streamwise_vorticity(P, seg, gamma, delta):
     d2 = delta * delta
     step = max(1, 65536 // max(1, P.shape[0]))
     for lo in range(0, seg.shape[0], step):
-        a, b, g = seg[lo:lo + step, 0], seg[lo:lo + step, 1], gamma[lo:lo + step]
+        a, b, g = seg[lo : lo + step, 0], seg[lo : lo + step, 1], gamma[lo : lo + step]
         r0 = np.broadcast_to((b - a)[None], (P.shape[0],) + a.shape)
         r1 = P[:, None, :] - a[None]
         r2 = P[:, None, :] - b[None]
@@ -173,13 +193,14 @@ def streamwise_vorticity(P, seg, gamma, delta):
         t1, t2 = r1 / n1[..., None], r2 / n2[..., None]
         s = np.einsum("nmk,nmk->nm", r0, t1 - t2)
         D = np.einsum("nmk,nmk->nm", c, c) + d2 * np.einsum("nmk,nmk->nm", r0, r0)
-        ds = ((r0 - np.einsum("nmk,nmk->nm", r0, t1)[..., None] * t1) / n1[..., None]
-              - (r0 - np.einsum("nmk,nmk->nm", r0, t2)[..., None] * t2) / n2[..., None])
+        ds = (r0 - np.einsum("nmk,nmk->nm", r0, t1)[..., None] * t1) / n1[..., None] - (
+            r0 - np.einsum("nmk,nmk->nm", r0, t2)[..., None] * t2
+        ) / n2[..., None]
         dD = 2.0 * np.cross(c, r0)
         # G[i, j] = K (dc_j/dp_i s / D + c_j ds_i / D - c_j s dD_i / D^2), dc_j/dp_i = (r0 x e_i)_j:
         # dW/dy = G[1, 2] with (r0 x e_y)_z = r0_x; dV/dz = G[2, 1] with (r0 x e_z)_y = -r0_x
-        g12 = (r0[..., 0] * s + c[..., 2] * ds[..., 1]) / D - c[..., 2] * s * dD[..., 1] / D ** 2
-        g21 = (-r0[..., 0] * s + c[..., 1] * ds[..., 2]) / D - c[..., 1] * s * dD[..., 2] / D ** 2
+        g12 = (r0[..., 0] * s + c[..., 2] * ds[..., 1]) / D - c[..., 2] * s * dD[..., 1] / D**2
+        g21 = (-r0[..., 0] * s + c[..., 1] * ds[..., 2]) / D - c[..., 1] * s * dD[..., 2] / D**2
         out += (g12 - g21) @ (g / (4.0 * math.pi))
     return out
 
@@ -196,8 +217,9 @@ def _vorticity_centroid(table, x0, yz, box_m, h_m, delta, vorticity):
     rough = G[:, 1, 2] - G[:, 2, 1]
     rough = rough * np.sign(rough[np.argmax(np.abs(rough))])
     cand = np.flatnonzero(rough >= _CANDIDATE_FRACTION * rough.max())
-    omega = vorticity(P[cand], np.asarray(table.segments_m, float),
-                                  np.asarray(table.gamma_m, float) * table.V_ref_mps, delta)
+    omega = vorticity(
+        P[cand], np.asarray(table.segments_m, float), np.asarray(table.gamma_m, float) * table.V_ref_mps, delta
+    )
     omega = omega * np.sign(omega[np.argmax(np.abs(omega))])
     core = omega >= 0.5 * omega.max()
     Pc, w = P[cand][core], omega[core]
@@ -218,9 +240,10 @@ def compute_landmarks(table, vorticity=None) -> Landmarks:
     pts = _marched_points(table)
     te = pts[0]
     (tip_p, tip_s), (kink_p, kink_s) = _tip_and_kink(te)
-    gamma_f = np.asarray(table.gamma_m, float)[-te.shape[0]:]
-    symmetric = (np.allclose(te[::-1] * [1.0, -1.0, 1.0], te, atol=1e-9, rtol=0.0)
-                 and np.allclose(gamma_f[::-1], -gamma_f, rtol=1e-12, atol=1e-15))
+    gamma_f = np.asarray(table.gamma_m, float)[-te.shape[0] :]
+    symmetric = np.allclose(te[::-1] * [1.0, -1.0, 1.0], te, atol=1e-9, rtol=0.0) and np.allclose(
+        gamma_f[::-1], -gamma_f, rtol=1e-12, atol=1e-15
+    )
     b = table.span_m
     try:
         delta = float(table.meta["delta_m"])
@@ -234,8 +257,11 @@ def compute_landmarks(table, vorticity=None) -> Landmarks:
         cross = _crossings(pts, x0)
         sheet[k] = cross
         tip[k, 1] = _vorticity_centroid(table, x0, cross[tip_s], 0.1 * b, delta / 3.0, delta, vorticity)
-        tip[k, 0] = ((-tip[k, 1, 0], tip[k, 1, 1]) if symmetric
-                     else _vorticity_centroid(table, x0, cross[tip_p], 0.1 * b, delta / 3.0, delta, vorticity))
+        tip[k, 0] = (
+            (-tip[k, 1, 0], tip[k, 1, 1])
+            if symmetric
+            else _vorticity_centroid(table, x0, cross[tip_p], 0.1 * b, delta / 3.0, delta, vorticity)
+        )
         if kink_p >= 0 and kink_s >= 0:
             kink[k] = cross[[kink_p, kink_s]]
     return Landmarks(xs, tip, kink, sheet, b)
@@ -257,11 +283,21 @@ def landmarks_of(table, vorticity=None) -> Landmarks:
 def _from_arrays(arrays, source, span_m) -> Landmarks:
     x, tip, kink, sheet = (np.asarray(arrays[k], float) for k in LANDMARK_KEYS)
     n = x.shape[0] if x.ndim == 1 else -1
-    if (n < 2 or not np.all(np.diff(x) > 0) or tip.shape != (n, 2, 2) or kink.shape != (n, 2, 2)
-            or sheet.ndim != 3 or sheet.shape[0] != n or sheet.shape[1] < 3 or sheet.shape[2] != 2
-            or not (np.all(np.isfinite(tip)) and np.all(np.isfinite(sheet)))):
-        raise LandmarkError(f"{source}: the landmark keys {', '.join(LANDMARK_KEYS)} break docs/table_format.md's "
-                            "shapes; remove them (they are then computed on load) or regenerate the table")
+    if (
+        n < 2
+        or not np.all(np.diff(x) > 0)
+        or tip.shape != (n, 2, 2)
+        or kink.shape != (n, 2, 2)
+        or sheet.ndim != 3
+        or sheet.shape[0] != n
+        or sheet.shape[1] < 3
+        or sheet.shape[2] != 2
+        or not (np.all(np.isfinite(tip)) and np.all(np.isfinite(sheet)))
+    ):
+        raise LandmarkError(
+            f"{source}: the landmark keys {', '.join(LANDMARK_KEYS)} break docs/table_format.md's "
+            "shapes; remove them (they are then computed on load) or regenerate the table"
+        )
     return Landmarks(x, tip, kink, sheet, float(span_m))
 
 
@@ -373,13 +409,19 @@ def _floats_match_numpy():
     pseudo-random segments and points, some on and beside the segments); else the one-point path uses numpy."""
     rng = np.random.default_rng(12)
     line = rng.normal(size=25) * 20.0 + 1j * rng.normal(size=25) * 5.0
-    points = np.concatenate((rng.normal(size=60) * 20.0 + 1j * rng.normal(size=60) * 5.0,
-                             line[:-1] + 0.37 * (line[1:] - line[:-1]), line[:-1]))
+    points = np.concatenate(
+        (
+            rng.normal(size=60) * 20.0 + 1j * rng.normal(size=60) * 5.0,
+            line[:-1] + 0.37 * (line[1:] - line[:-1]),
+            line[:-1],
+        )
+    )
     ends = list(zip(line[:-1].tolist(), line[1:].tolist()))
     try:
         for q in points.tolist():
-            if [_segment_distance(q.real, q.imag, a.real, a.imag, b.real, b.imag) for a, b in ends] != \
-                    _segment_distances(q, line).tolist():
+            if [
+                _segment_distance(q.real, q.imag, a.real, a.imag, b.real, b.imag) for a, b in ends
+            ] != _segment_distances(q, line).tolist():
                 return False
     except Exception:  # noqa: BLE001 - any surprise means: use numpy
         return False
@@ -409,9 +451,17 @@ def _cell(lm: Landmarks, k):
     boxes = list(zip(ys.min(0).tolist(), ys.max(0).tolist(), zs.min(0).tolist(), zs.max(0).tolist()))
     blocks = []
     for lo in range(0, len(boxes), _BLOCK):
-        part = boxes[lo:lo + _BLOCK]
-        blocks.append((min(b[0] for b in part), max(b[1] for b in part), min(b[2] for b in part),
-                       max(b[3] for b in part), lo, lo + len(part)))
+        part = boxes[lo : lo + _BLOCK]
+        blocks.append(
+            (
+                min(b[0] for b in part),
+                max(b[1] for b in part),
+                min(b[2] for b in part),
+                max(b[3] for b in part),
+                lo,
+                lo + len(part),
+            )
+        )
     n = len(y0) - 4
     halves = {}
     for side, idx in ((1.0, range(4 + n // 2, 4 + n)), (-1.0, range(3 + n - n // 2, 3, -1))):
@@ -475,11 +525,18 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
     y0, z0, y1, z1, boxes, blocks, halves = lm._cells.get(k) or _cell(lm, k)
     u = 1.0 - w
     q = complex(y, z)
-    d_tip = min(abs(q - complex(u * y0[0] + w * y1[0], u * z0[0] + w * z1[0])),
-                abs(q - complex(u * y0[1] + w * y1[1], u * z0[1] + w * z1[1])))
-    d_kink = (min(abs(q - complex(u * y0[2] + w * y1[2], u * z0[2] + w * z1[2])),
-                  abs(q - complex(u * y0[3] + w * y1[3], u * z0[3] + w * z1[3])))
-              if lm.has_kink else NO_KINK_DISTANCE_M)
+    d_tip = min(
+        abs(q - complex(u * y0[0] + w * y1[0], u * z0[0] + w * z1[0])),
+        abs(q - complex(u * y0[1] + w * y1[1], u * z0[1] + w * z1[1])),
+    )
+    d_kink = (
+        min(
+            abs(q - complex(u * y0[2] + w * y1[2], u * z0[2] + w * z1[2])),
+            abs(q - complex(u * y0[3] + w * y1[3], u * z0[3] + w * z1[3])),
+        )
+        if lm.has_kink
+        else NO_KINK_DISTANCE_M
+    )
     n = len(y0) - 4
     skip = n // 2 - 1 if n % 2 == 0 else -1
     # the sheet: the segments the last search in this cell estimated, if every other segment's box was
@@ -493,8 +550,14 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
     if last.k == k:
         for s in last.candidates:
             i = 4 + s
-            e = _segment_distance_rounded(y, z, u * y0[i] + w * y1[i], u * z0[i] + w * z1[i],
-                                          u * y0[i + 1] + w * y1[i + 1], u * z0[i + 1] + w * z1[i + 1])
+            e = _segment_distance_rounded(
+                y,
+                z,
+                u * y0[i] + w * y1[i],
+                u * z0[i] + w * z1[i],
+                u * y0[i + 1] + w * y1[i + 1],
+                u * z0[i + 1] + w * z1[i + 1],
+            )
             estimates.append((e, s))
             if e < least:
                 least = e
@@ -506,8 +569,14 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
     if estimates is None:
         best = last.best if 0 <= last.best < n - 1 and last.best != skip else (1 if skip == 0 else 0)
         i = 4 + best
-        least = _segment_distance_rounded(y, z, u * y0[i] + w * y1[i], u * z0[i] + w * z1[i],
-                                          u * y0[i + 1] + w * y1[i + 1], u * z0[i + 1] + w * z1[i + 1])
+        least = _segment_distance_rounded(
+            y,
+            z,
+            u * y0[i] + w * y1[i],
+            u * z0[i] + w * z1[i],
+            u * y0[i + 1] + w * y1[i + 1],
+            u * z0[i + 1] + w * z1[i + 1],
+        )
         y_lo, y_hi, z_lo, z_hi = boxes[best]
         dy = y_lo - y if y < y_lo else (y - y_hi if y > y_hi else 0.0)
         dz = z_lo - z if z < z_lo else (z - z_hi if z > z_hi else 0.0)
@@ -536,8 +605,14 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
                         gap2 = d2
                     continue
                 i = 4 + s
-                e = _segment_distance_rounded(y, z, u * y0[i] + w * y1[i], u * z0[i] + w * z1[i],
-                                              u * y0[i + 1] + w * y1[i + 1], u * z0[i + 1] + w * z1[i + 1])
+                e = _segment_distance_rounded(
+                    y,
+                    z,
+                    u * y0[i] + w * y1[i],
+                    u * z0[i] + w * z1[i],
+                    u * y0[i + 1] + w * y1[i + 1],
+                    u * z0[i + 1] + w * z1[i + 1],
+                )
                 estimates.append((e, s))
                 box2[s] = d2
                 if e < least:
@@ -558,8 +633,14 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
     for e, s in estimates:
         if e <= bound:
             i = 4 + s
-            d = _segment_distance(y, z, u * y0[i] + w * y1[i], u * z0[i] + w * z1[i],
-                                  u * y0[i + 1] + w * y1[i + 1], u * z0[i + 1] + w * z1[i + 1])
+            d = _segment_distance(
+                y,
+                z,
+                u * y0[i] + w * y1[i],
+                u * z0[i] + w * z1[i],
+                u * y0[i + 1] + w * y1[i + 1],
+                u * z0[i + 1] + w * z1[i + 1],
+            )
             if d < d_sheet:
                 d_sheet, last.best = d, s
     # the half on the CG's side, from the centre outward: over its prefix where |y| surely increases, the
@@ -569,8 +650,11 @@ def distances_point(lm: Landmarks, x_m, y_m, z_m):
     idx, m = halves[1.0 - 2.0 * side]
     py = abs(y_m)
     lo = last.first[side]  # the last step's answer, if it still is one
-    if not (0 <= lo <= m and (lo == m or py <= abs(u * y0[idx[lo]] + w * y1[idx[lo]]))
-            and (lo == 0 or py > abs(u * y0[idx[lo - 1]] + w * y1[idx[lo - 1]]))):
+    if not (
+        0 <= lo <= m
+        and (lo == m or py <= abs(u * y0[idx[lo]] + w * y1[idx[lo]]))
+        and (lo == 0 or py > abs(u * y0[idx[lo - 1]] + w * y1[idx[lo - 1]]))
+    ):
         lo, hi = 0, m
         while lo < hi:
             mid = (lo + hi) // 2
@@ -598,7 +682,7 @@ def _distances_point_numpy(lm: Landmarks, x_m, y_m, z_m):
     # the two halves, each from the centre outward, are the whole polyline in order (port tip to
     # starboard tip); for an even n_f the segment between the two centre line vortices belongs to neither
     d_sheet = _polyline_distance(q, sheet, n // 2 - 1 if n % 2 == 0 else -1)
-    half = sheet[n // 2:] if y_m >= 0.0 else sheet[n - n // 2 - 1::-1]
+    half = sheet[n // 2 :] if y_m >= 0.0 else sheet[n - n // 2 - 1 :: -1]
     height = _sheet_height(abs(y_m), z_m, half.tolist())
     return d_tip, d_kink, d_sheet, height
 
@@ -664,11 +748,14 @@ def untrusted_text(rule, cause):
     if kind == "grid":
         return "off the table's grid"
     if kind == "ratio":
-        return (f"span ratio b_receiver / b_tanker {cause[1]:.3g} above the measured limit "
-                f"{rule['span_ratio_limit']:.3g}")
+        return (
+            f"span ratio b_receiver / b_tanker {cause[1]:.3g} above the measured limit {rule['span_ratio_limit']:.3g}"
+        )
     if kind == "x":
-        return (f"{cause[1]:.3g} tanker spans behind, outside the measured {rule['x_spans'][0]:g} to "
-                f"{rule['x_spans'][-1]:g} spans")
+        return (
+            f"{cause[1]:.3g} tanker spans behind, outside the measured {rule['x_spans'][0]:g} to "
+            f"{rule['x_spans'][-1]:g} spans"
+        )
     _, j, d, size, b_receiver_m = cause
     return f"{d:.3g} m from {_LANDMARK_NAMES[j]}, within {size:.3g} b_receiver = {size * b_receiver_m:.3g} m"
 

@@ -36,23 +36,47 @@ from .errors import AarwakeError
 from .frames import dcm_receiver_from_tanker
 from .table import _CORNERS, _corner_weights
 
-__all__ = ["ReceiverLattice", "ReceiverResourceError", "VelocityLookup", "load_receiver", "receiver_from_arrays",
-           "wake_increments", "LOADS_OUTPUTS", "RESOURCE_ARRAYS", "RESOURCE_FORMAT"]
+__all__ = [
+    "ReceiverLattice",
+    "ReceiverResourceError",
+    "VelocityLookup",
+    "load_receiver",
+    "receiver_from_arrays",
+    "wake_increments",
+    "LOADS_OUTPUTS",
+    "RESOURCE_ARRAYS",
+    "RESOURCE_FORMAT",
+]
 
 #: the order of :func:`wake_increments`' outputs (the FMU's Real output names)
-LOADS_OUTPUTS = ("dF_x", "dF_y", "dF_z", "dM_x", "dM_y", "dM_z", "dC_X", "dC_Y", "dC_Z", "dC_l", "dC_m", "dC_n",
-                 "dC_l_wing", "dC_l_tail", "dC_l_fin")
+LOADS_OUTPUTS = (
+    "dF_x",
+    "dF_y",
+    "dF_z",
+    "dM_x",
+    "dM_y",
+    "dM_z",
+    "dC_X",
+    "dC_Y",
+    "dC_Z",
+    "dC_l",
+    "dC_m",
+    "dC_n",
+    "dC_l_wing",
+    "dC_l_tail",
+    "dC_l_fin",
+)
 
 #: the receiver resource's arrays: name -> (shape with n panels and k sample points, dtype kind)
 RESOURCE_ARRAYS = {
-    "points_B_m": ("k3", "f"),        # control points, then the distinct force points, body axes, from the CG
-    "force_index": ("n3", "i"),       # row of points_B_m of every on-surface leg's mid-point
-    "normal_B": ("n3", "f"),          # unit normals, body axes
-    "solve": ("nn", "f"),             # -inverse(normalwash): circulation = solve @ (normal . onset)
+    "points_B_m": ("k3", "f"),  # control points, then the distinct force points, body axes, from the CG
+    "force_index": ("n3", "i"),  # row of points_B_m of every on-surface leg's mid-point
+    "normal_B": ("n3", "f"),  # unit normals, body axes
+    "solve": ("nn", "f"),  # -inverse(normalwash): circulation = solve @ (normal . onset)
     "bound_influence": ("3nn", "f"),  # lattice velocity at the bound legs' mid-points per unit circulation
-    "legs_B_m": ("n33", "f"),         # on-surface leg vectors (te_a -> a, a -> b, b -> te_b)
-    "arms_B_m": ("n33", "f"),         # their mid-points from the CG (moment arms)
-    "surface_kind": ("n", "U"),       # wing | tailplane | fin of every panel
+    "legs_B_m": ("n33", "f"),  # on-surface leg vectors (te_a -> a, a -> b, b -> te_b)
+    "arms_B_m": ("n33", "f"),  # their mid-points from the CG (moment arms)
+    "surface_kind": ("n", "U"),  # wing | tailplane | fin of every panel
 }
 #: the resource file's format version (meta ``format``)
 RESOURCE_FORMAT = 1
@@ -85,11 +109,12 @@ class ReceiverLattice:
         # Kutta-Joukowski, rho Gamma (v x l), as a matrix on v: v x l = -[l]x v; its moment about the
         # CG [r]x (v x l). Rows: force (3), moment (3), the rolling moment of wing, tailplane, fin;
         # columns: (panel, leg, component) of Gamma v. The loads are then one matrix product.
-        force = -_skew(self.legs_B_m)                                           # (n, 3, 3, 3)
+        force = -_skew(self.legs_B_m)  # (n, 3, 3, 3)
         moment = np.einsum("nlab,nlbc->nlac", _skew(self.arms_B_m), force)
         rows = [force[..., a, :] for a in range(3)] + [moment[..., a, :] for a in range(3)]
-        rows += [np.where(self.masks[kind][:, None, None], moment[..., 0, :], 0.0)
-                 for kind in ("wing", "tailplane", "fin")]
+        rows += [
+            np.where(self.masks[kind][:, None, None], moment[..., 0, :], 0.0) for kind in ("wing", "tailplane", "fin")
+        ]
         self.loads_matrix = np.ascontiguousarray(np.stack([r.reshape(-1) for r in rows]))  # (9, 9 n)
         self.bound_influence_T = np.ascontiguousarray(self.bound_influence.T)
         self.solve_T = np.ascontiguousarray(self.solve.T)
@@ -104,8 +129,9 @@ class ReceiverLattice:
 
 
 def _fail(source, problem):
-    raise ReceiverResourceError(f"receiver resource {source}: {problem} (rebuild the loads FMU with "
-                                "'python build_fmu.py --receiver FILE')")
+    raise ReceiverResourceError(
+        f"receiver resource {source}: {problem} (rebuild the loads FMU with 'python build_fmu.py --receiver FILE')"
+    )
 
 
 def receiver_from_arrays(arrays: dict, meta: dict, source="<memory>") -> ReceiverLattice:
@@ -204,8 +230,11 @@ class VelocityLookup:
         self._strides = np.array([(ny - 1) * (nz - 1), nz - 1, 1])
         vel = np.asarray(table.vel, float)
         # (cells, 8, 3): the corners in the table's order (_CORNERS: z fastest, then y, then x)
-        self._cells = np.ascontiguousarray(np.stack(
-            [vel[i:nx - 1 + i, j:ny - 1 + j, k:nz - 1 + k] for i, j, k in _CORNERS], axis=3).reshape(-1, 8, 3))
+        self._cells = np.ascontiguousarray(
+            np.stack([vel[i : nx - 1 + i, j : ny - 1 + j, k : nz - 1 + k] for i, j, k in _CORNERS], axis=3).reshape(
+                -1, 8, 3
+            )
+        )
 
     def cells(self, points_T_m):
         """(cell indices (k, 3), fractions (k, 3) in them) of points (k, 3), m: the table's clamp rule."""
@@ -223,8 +252,8 @@ class VelocityLookup:
         q = points_T_m
         inside = bool((q >= self._lo).all() and (q <= self._hi).all())
         i, t = self.cells(q)
-        corners = self._cells[i @ self._strides]                              # (k, 8, 3)
-        weights = np.array(_corner_weights(t[:, 0], t[:, 1], t[:, 2]))        # (8, k)
+        corners = self._cells[i @ self._strides]  # (k, 8, 3)
+        weights = np.array(_corner_weights(t[:, 0], t[:, 1], t[:, 2]))  # (8, k)
         return np.einsum("ck,kcj->kj", weights, corners), inside
 
 
@@ -252,15 +281,24 @@ def lattice_loads(lattice: ReceiverLattice, onset_points_B_mps, rho_kgpm3):
     n = lattice.n
     m = onset_points_B_mps.shape[0]
     gamma = np.einsum("ik,mik->mi", lattice.normal_B, onset_points_B_mps[:, :n]) @ lattice.solve_T  # (m, n)
-    v = onset_points_B_mps[:, lattice.force_index]                                          # (m, n, 3, 3)
+    v = onset_points_B_mps[:, lattice.force_index]  # (m, n, 3, 3)
     v[:, :, _BOUND_LEG] += (gamma @ lattice.bound_influence_T).reshape(m, n, 3)
-    loads = (gamma[:, :, None, None] * v).reshape(m, -1) @ lattice.loads_matrix.T             # (m, 9)
+    loads = (gamma[:, :, None, None] * v).reshape(m, -1) @ lattice.loads_matrix.T  # (m, 9)
     loads *= rho_kgpm3
     return loads[:, :3], loads[:, 3:6], loads[:, 6:]
 
 
-def wake_increments(lattice: ReceiverLattice, lookup: VelocityLookup, position_T_m, phi_rad, theta_rad, psi_rad,
-                    rate_B_radps, V_tanker_mps, rho_kgpm3):
+def wake_increments(
+    lattice: ReceiverLattice,
+    lookup: VelocityLookup,
+    position_T_m,
+    phi_rad,
+    theta_rad,
+    psi_rad,
+    rate_B_radps,
+    V_tanker_mps,
+    rho_kgpm3,
+):
     """The wake's load increments for one state: (list of floats in :data:`LOADS_OUTPUTS`' order, in_table).
 
     ``position_T_m`` (3,) the CG in tanker axes, m; the attitude relative to tanker axes, rad;
@@ -282,13 +320,25 @@ def _increments(lattice, wake_T_mps, L_RT, rate_B_radps, V_tanker_mps, rho_kgpm3
     # the freestream L_RT (-V, 0, 0), and the air seen from a receiver turning at omega: -omega x r
     onset[1] = -V_tanker_mps * L_RT[:, 0]
     if w[0] or w[1] or w[2]:
-        onset[1] -= np.stack((w[1] * r[:, 2] - w[2] * r[:, 1], w[2] * r[:, 0] - w[0] * r[:, 2],
-                              w[0] * r[:, 1] - w[1] * r[:, 0]), axis=-1)
+        onset[1] -= np.stack(
+            (w[1] * r[:, 2] - w[2] * r[:, 1], w[2] * r[:, 0] - w[0] * r[:, 2], w[0] * r[:, 1] - w[1] * r[:, 0]), axis=-1
+        )
     np.add(onset[1], wake_T_mps @ L_RT.T, out=onset[0])
     force, moment, rolling = lattice_loads(lattice, onset, rho_kgpm3)
     dF, dM, dl = (force[0] - force[1]).tolist(), (moment[0] - moment[1]).tolist(), (rolling[0] - rolling[1]).tolist()
     meta = lattice.meta
     qS = 0.5 * rho_kgpm3 * V_tanker_mps * V_tanker_mps * meta["S_ref_m2"]
     qSb, qSc = qS * meta["b_ref_m"], qS * meta["c_ref_m"]
-    return [*dF, *dM, dF[0] / qS, dF[1] / qS, dF[2] / qS, dM[0] / qSb, dM[1] / qSc, dM[2] / qSb,
-            dl[0] / qSb, dl[1] / qSb, dl[2] / qSb]
+    return [
+        *dF,
+        *dM,
+        dF[0] / qS,
+        dF[1] / qS,
+        dF[2] / qS,
+        dM[0] / qSb,
+        dM[1] / qSc,
+        dM[2] / qSb,
+        dl[0] / qSb,
+        dl[1] / qSb,
+        dl[2] / qSb,
+    ]

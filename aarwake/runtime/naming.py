@@ -45,6 +45,8 @@ def name_disagreement(file_name, meta):
         return None
     if round(1000 * mach) == round(1000 * stated[0]) and round(1000 * CL) == round(1000 * stated[1]):
         return None
-    return (f"its file name {file_name} says M {stated[0]:.3f}, CL {stated[1]:.3f}, but the table was made at "
-            f"M {mach:.4g}, CL {CL:.4g} (its meta): the name is wrong, the numbers are the meta's; rename the "
-            "file or regenerate it")
+    return (
+        f"its file name {file_name} says M {stated[0]:.3f}, CL {stated[1]:.3f}, but the table was made at "
+        f"M {mach:.4g}, CL {CL:.4g} (its meta): the name is wrong, the numbers are the meta's; rename the "
+        "file or regenerate it"
+    )

@@ -26,8 +26,15 @@ import numpy as np
 
 from .frames import dcm_receiver_from_tanker, dcm_rows, gradient_to_receiver, to_receiver_point, velocity_to_receiver
 
-__all__ = ["EquivalentRates", "equivalent_rates", "SinglePointSample", "single_point", "POINT_OUTPUTS",
-           "POINT_FIELDS", "single_point_floats"]
+__all__ = [
+    "EquivalentRates",
+    "equivalent_rates",
+    "SinglePointSample",
+    "single_point",
+    "POINT_OUTPUTS",
+    "POINT_FIELDS",
+    "single_point_floats",
+]
 
 
 @dataclass(frozen=True)

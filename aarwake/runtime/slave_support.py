@@ -26,8 +26,15 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["FmuInitializationError", "register_declared", "table_landmarks_for", "fail_initialization", "step_size_problem",
-           "nonfinite_inputs", "guard_python_host_exit"]
+__all__ = [
+    "FmuInitializationError",
+    "register_declared",
+    "table_landmarks_for",
+    "fail_initialization",
+    "step_size_problem",
+    "nonfinite_inputs",
+    "guard_python_host_exit",
+]
 
 _KEEP_ALIVE_AFTER_FATAL = []
 #: the FMU binaries (resolved paths) to reset at exit if they are still loaded then
@@ -99,8 +106,9 @@ def register_declared(slave, pythonfmu_classes, variables_module, declared, star
     output_vrs = [vr[n] for n in real_outputs]
     n_out = next((k for k, v in enumerate(output_vrs) if v != n_in + k), len(output_vrs))
     if [vr[n] for n in slave._input_names] != list(range(n_in)) or n_out == 0:
-        raise FmuInitializationError(f"{type(slave).__name__}: the declared variables are not inputs, then Real "
-                                     "outputs")
+        raise FmuInitializationError(
+            f"{type(slave).__name__}: the declared variables are not inputs, then Real outputs"
+        )
     slave._n_in, slave._n_out, slave._vr = n_in, n_out, vr
     slave._real = [None] * len(declared)
     slave._set_parameters = set()
@@ -112,15 +120,24 @@ def register_declared(slave, pythonfmu_classes, variables_module, declared, star
         if var.type in ("Boolean", "String"):
             kind = Boolean if var.type == "Boolean" else String
             setattr(slave, var.name, False if var.type == "Boolean" else (var.start or ""))
-            slave.register_variable(kind(var.name, causality=causality, variability=variability,
-                                         description=var.description))
+            slave.register_variable(
+                kind(var.name, causality=causality, variability=variability, description=var.description)
+            )
             continue
         index = len(slave.vars)
         slave._real[index] = starts.get(var.name, 0.0)
-        slave.register_variable(Real(var.name, causality=causality, description=var.description,
-                                     variability=variability, getter=_getter(slave._real, index),
-                                     setter=_setter(slave._real, index, slave._set_parameters,
-                                                    var.name if var.causality == "parameter" else None)))
+        slave.register_variable(
+            Real(
+                var.name,
+                causality=causality,
+                description=var.description,
+                variability=variability,
+                getter=_getter(slave._real, index),
+                setter=_setter(
+                    slave._real, index, slave._set_parameters, var.name if var.causality == "parameter" else None
+                ),
+            )
+        )
     slave._input_vrs = list(range(n_in))
     slave._output_vrs = output_vrs
 
@@ -151,6 +168,7 @@ def _setter(real, index, marks, name):
         real[index] = value
         if name is not None:
             marks.add(name)
+
     return setter
 
 
@@ -184,8 +202,11 @@ def guard_python_host_exit(resources):
     try:
         import threading
 
-        if not (sys.platform.startswith("linux") and getattr(sys, "orig_argv", None)
-                and threading.main_thread().native_id == os.getpid()):
+        if not (
+            sys.platform.startswith("linux")
+            and getattr(sys, "orig_argv", None)
+            and threading.main_thread().native_id == os.getpid()
+        ):
             return
         for binary in (Path(resources).parent / "binaries" / "linux64").glob("*.so"):
             path = str(binary.resolve())

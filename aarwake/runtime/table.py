@@ -65,7 +65,8 @@ class WakeTable:
         # one (nx, ny, nz, 12) array: a single gather serves velocity and gradient
         self._values = np.ascontiguousarray(
             np.concatenate((self.vel.reshape(nx, ny, nz, 3), self.grad.reshape(nx, ny, nz, 9)), axis=3),
-            dtype=np.float64)
+            dtype=np.float64,
+        )
         self._axes = (np.asarray(self.x_m, float), np.asarray(self.y_m, float), np.asarray(self.z_m, float))
         self._lo = np.array([a[0] for a in self._axes])
         self._hi = np.array([a[-1] for a in self._axes])
@@ -166,8 +167,7 @@ class WakeTable:
         if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(z_m)):
             raise ValueError("positions must be finite")
         cell = self._last_cell
-        if (cell is not None and cell[0] <= x_m <= cell[1] and cell[2] <= y_m <= cell[3]
-                and cell[4] <= z_m <= cell[5]):
+        if cell is not None and cell[0] <= x_m <= cell[1] and cell[2] <= y_m <= cell[3] and cell[4] <= z_m <= cell[5]:
             tx = (x_m - cell[0]) * cell[6]
             ty = (y_m - cell[2]) * cell[7]
             tz = (z_m - cell[4]) * cell[8]
@@ -180,11 +180,20 @@ class WakeTable:
             iy, ty = _cell(ay, y_m)
             iz, tz = _cell(az, z_m)
             # corner order z fastest, then y, then x (the weights below follow it)
-            block = self._values[ix:ix + 2, iy:iy + 2, iz:iz + 2].reshape(8, 12)
+            block = self._values[ix : ix + 2, iy : iy + 2, iz : iz + 2].reshape(8, 12)
             if inside:
-                self._last_cell = (ax[ix], ax[ix + 1], ay[iy], ay[iy + 1], az[iz], az[iz + 1],
-                                   1.0 / (ax[ix + 1] - ax[ix]), 1.0 / (ay[iy + 1] - ay[iy]),
-                                   1.0 / (az[iz + 1] - az[iz]), block)
+                self._last_cell = (
+                    ax[ix],
+                    ax[ix + 1],
+                    ay[iy],
+                    ay[iy + 1],
+                    az[iz],
+                    az[iz + 1],
+                    1.0 / (ax[ix + 1] - ax[ix]),
+                    1.0 / (ay[iy + 1] - ay[iy]),
+                    1.0 / (az[iz + 1] - az[iz]),
+                    block,
+                )
         return np.dot(_corner_weights(tx, ty, tz, scale), block), inside
 
     @classmethod
@@ -259,8 +268,11 @@ def _readable_archive(path) -> Path:
     if not path.is_file():
         _fail(path, "no such file (give the path of a .npz table written by 'aarwake regenerate')")
     if not zipfile.is_zipfile(path):
-        _fail(path, "not a readable .npz archive: the file is not a zip archive, which every .npz is "
-              "(give the path of a .npz table written by 'aarwake regenerate')")
+        _fail(
+            path,
+            "not a readable .npz archive: the file is not a zip archive, which every .npz is "
+            "(give the path of a .npz table written by 'aarwake regenerate')",
+        )
     return path
 
 
@@ -299,9 +311,14 @@ def load_table(path) -> WakeTable:
         _fail(path, f"missing key(s) {', '.join(missing)}")
     meta = _parse_meta(path, data["meta"])
     return WakeTable(
-        x_m=data["x"], y_m=data["y"], z_m=data["z"], vel=data["vel"], grad=data["grad"],
-        segments_m=data["segments"], gamma_m=data["gamma"], meta=meta, source=str(path),
+        x_m=data["x"],
+        y_m=data["y"],
+        z_m=data["z"],
+        vel=data["vel"],
+        grad=data["grad"],
+        segments_m=data["segments"],
+        gamma_m=data["gamma"],
+        meta=meta,
+        source=str(path),
         extra={k: v for k, v in data.items() if k not in TABLE_KEYS},
     )
-
-

@@ -15,22 +15,38 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Variable", "UNITS", "TABLE_STARTS", "SINGLE_POINT_MODEL", "SINGLE_POINT_VARIABLES", "LANDMARK_OUTPUTS",
-           "LOADS_MODEL", "LOADS_VARIABLES", "variables_of",
-           "names", "value_references", "start_values"]
+__all__ = [
+    "Variable",
+    "UNITS",
+    "TABLE_STARTS",
+    "SINGLE_POINT_MODEL",
+    "SINGLE_POINT_VARIABLES",
+    "LANDMARK_OUTPUTS",
+    "LOADS_MODEL",
+    "LOADS_VARIABLES",
+    "variables_of",
+    "names",
+    "value_references",
+    "start_values",
+]
 
 #: every unit an FMU uses: name -> SI base-unit exponents (the model description's UnitDefinitions)
 UNITS = {
-    "m": {"m": "1"}, "rad": {"rad": "1"}, "m/s": {"m": "1", "s": "-1"}, "rad/s": {"rad": "1", "s": "-1"},
-    "N": {"kg": "1", "m": "1", "s": "-2"}, "N.m": {"kg": "1", "m": "2", "s": "-2"},
-    "kg/m3": {"kg": "1", "m": "-3"}, "1": {},
+    "m": {"m": "1"},
+    "rad": {"rad": "1"},
+    "m/s": {"m": "1", "s": "-1"},
+    "rad/s": {"rad": "1", "s": "-1"},
+    "N": {"kg": "1", "m": "1", "s": "-2"},
+    "N.m": {"kg": "1", "m": "2", "s": "-2"},
+    "kg/m3": {"kg": "1", "m": "-3"},
+    "1": {},
 }
 
 #: starts taken from the table in use: name -> (meta key, factor); start = factor * meta[key]
 TABLE_STARTS = {
-    "V_ref": ("V_ref_mps", 1.0),        # the table's airspeed
+    "V_ref": ("V_ref_mps", 1.0),  # the table's airspeed
     "one_span_behind": ("span_m", -1.0),  # the note's contact position, one tanker span behind the apex
-    "density": ("rho_kgpm3", 1.0),      # the table's air density
+    "density": ("rho_kgpm3", 1.0),  # the table's air density
 }
 
 
@@ -77,8 +93,13 @@ SINGLE_POINT_MODEL = "AARWake"
 
 #: the single-point FMU (docs/conventions.md's contract), in value-reference order
 SINGLE_POINT_VARIABLES = (
-    _real("x", "input", "m", "receiver CG position along the tanker's x axis (forward), tanker axes",
-          start_from="one_span_behind"),
+    _real(
+        "x",
+        "input",
+        "m",
+        "receiver CG position along the tanker's x axis (forward), tanker axes",
+        start_from="one_span_behind",
+    ),
     _real("y", "input", "m", "receiver CG position along the tanker's y axis (starboard), tanker axes", 0.0),
     _real("z", "input", "m", "receiver CG position along the tanker's z axis (down), tanker axes", 0.0),
     _real("phi", "input", "rad", "receiver bank angle relative to tanker axes (Euler roll, applied last)", 0.0),
@@ -95,31 +116,81 @@ SINGLE_POINT_VARIABLES = (
     _real("u_wT", "output", "m/s", "wake velocity along the tanker's x axis (tanker axes)"),
     _real("v_wT", "output", "m/s", "wake velocity along the tanker's y axis (tanker axes)"),
     _real("w_wT", "output", "m/s", "wake velocity along the tanker's z axis, positive = downwash (tanker axes)"),
-    Variable("in_table", "output", "discrete", "Boolean", None,
-             "true when the receiver CG lies inside the table's grid box; outside, the position is clamped "
-             "to the box"),
-    Variable("V_tanker", "parameter", "fixed", "Real", "m/s",
-             "tanker true airspeed, m/s; velocities and rates scale with V_tanker / V_ref; unset = the V_ref "
-             "of the table in use", start_from="V_ref"),
-    Variable("table", "parameter", "fixed", "String", None,
-             "path of a wake-table .npz file to use instead of the embedded one; empty = embedded", ""),
+    Variable(
+        "in_table",
+        "output",
+        "discrete",
+        "Boolean",
+        None,
+        "true when the receiver CG lies inside the table's grid box; outside, the position is clamped to the box",
+    ),
+    Variable(
+        "V_tanker",
+        "parameter",
+        "fixed",
+        "Real",
+        "m/s",
+        "tanker true airspeed, m/s; velocities and rates scale with V_tanker / V_ref; unset = the V_ref "
+        "of the table in use",
+        start_from="V_ref",
+    ),
+    Variable(
+        "table",
+        "parameter",
+        "fixed",
+        "String",
+        None,
+        "path of a wake-table .npz file to use instead of the embedded one; empty = embedded",
+        "",
+    ),
     # where the CG is in the wake (aarwake/runtime/landmarks.py), after the contract's variables so
     # that their value references stay those of docs/conventions.md
-    _real("distance_tip_m", "output", "m", "distance of the receiver CG to the nearer tip-vortex centre, in the "
-          "plane x = const (tanker axes)"),
-    _real("distance_kink_m", "output", "m", "distance of the receiver CG to the nearer line vortex shed at the "
-          "trailing-edge kink, in the plane x = const (1e9 for a tanker without a kink)"),
-    _real("distance_sheet_m", "output", "m", "distance of the receiver CG to the vortex sheet (the line vortices' "
-          "crossings, centreline to tip), in the plane x = const"),
-    _real("height_above_sheet_m", "output", "m", "height of the receiver CG above the vortex sheet at its y "
-          "(z_sheet - z; negative below)"),
-    Variable("b_receiver", "parameter", "fixed", "Real", "m",
-             "receiver wing span, m, for single_point_trusted; default the Tornado's 13.91 m "
-             "(aarwake/aircraft/tornado.toml)", 13.91),
-    Variable("single_point_trusted", "output", "discrete", "Boolean", None,
-             "false where the accuracy study's region rule (docs/accuracy.md) says the single-point model "
-             "misses the 0.001 rolling-moment criterion: near a tip vortex, the kink's vortex or the sheet, "
-             "outside the measured x range or the table, or for a span ratio above the measured limit"),
+    _real(
+        "distance_tip_m",
+        "output",
+        "m",
+        "distance of the receiver CG to the nearer tip-vortex centre, in the plane x = const (tanker axes)",
+    ),
+    _real(
+        "distance_kink_m",
+        "output",
+        "m",
+        "distance of the receiver CG to the nearer line vortex shed at the "
+        "trailing-edge kink, in the plane x = const (1e9 for a tanker without a kink)",
+    ),
+    _real(
+        "distance_sheet_m",
+        "output",
+        "m",
+        "distance of the receiver CG to the vortex sheet (the line vortices' "
+        "crossings, centreline to tip), in the plane x = const",
+    ),
+    _real(
+        "height_above_sheet_m",
+        "output",
+        "m",
+        "height of the receiver CG above the vortex sheet at its y (z_sheet - z; negative below)",
+    ),
+    Variable(
+        "b_receiver",
+        "parameter",
+        "fixed",
+        "Real",
+        "m",
+        "receiver wing span, m, for single_point_trusted; default the Tornado's 13.91 m "
+        "(aarwake/aircraft/tornado.toml)",
+        13.91,
+    ),
+    Variable(
+        "single_point_trusted",
+        "output",
+        "discrete",
+        "Boolean",
+        None,
+        "false where the accuracy study's region rule (docs/accuracy.md) says the single-point model "
+        "misses the 0.001 rolling-moment criterion: near a tip vortex, the kink's vortex or the sheet, "
+        "outside the measured x range or the table, or for a span ratio above the measured limit",
+    ),
 )
 
 #: the single-point FMU's Real outputs that :func:`aarwake.runtime.landmarks.distances_point` gives, in its order
@@ -128,8 +199,10 @@ LANDMARK_OUTPUTS = ("distance_tip_m", "distance_kink_m", "distance_sheet_m", "he
 #: the receiver-loads FMU's model name and model identifier
 LOADS_MODEL = "AARWakeLoads"
 
-_ADD_NOT_ALSO = ("; the wake's increment (with wake minus without, same attitude and rates): add it to your own "
-                 "aerodynamics and do not also apply the single-point wake velocity or rates")
+_ADD_NOT_ALSO = (
+    "; the wake's increment (with wake minus without, same attitude and rates): add it to your own "
+    "aerodynamics and do not also apply the single-point wake velocity or rates"
+)
 
 
 def _increment(name, unit, text):
@@ -139,36 +212,53 @@ def _increment(name, unit, text):
 #: the receiver-loads FMU (docs/conventions.md's contract), in value-reference order: inputs, Real
 #: outputs, the rest, then the landmark distances (the slave's step reads and writes them as slices)
 _SINGLE_POINT_BY_NAME = {v.name: v for v in SINGLE_POINT_VARIABLES}
-LOADS_VARIABLES = SINGLE_POINT_VARIABLES[:6] + (
-    _real("p", "input", "rad/s", "receiver body roll rate (receiver axes)", 0.0),
-    _real("q", "input", "rad/s", "receiver body pitch rate (receiver axes)", 0.0),
-    _real("r", "input", "rad/s", "receiver body yaw rate (receiver axes)", 0.0),
-    _increment("dF_x", "N", "wake force increment along the receiver's x axis (forward), receiver body axes"),
-    _increment("dF_y", "N", "wake force increment along the receiver's y axis (starboard), receiver body axes"),
-    _increment("dF_z", "N", "wake force increment along the receiver's z axis (down), receiver body axes"),
-    _increment("dM_x", "N.m", "wake rolling-moment increment about the receiver's CG, receiver body axes"),
-    _increment("dM_y", "N.m", "wake pitching-moment increment about the receiver's CG, receiver body axes"),
-    _increment("dM_z", "N.m", "wake yawing-moment increment about the receiver's CG, receiver body axes"),
-    _increment("dC_X", "1", "dF_x / (0.5 rho V_tanker^2 S_ref)"),
-    _increment("dC_Y", "1", "dF_y / (0.5 rho V_tanker^2 S_ref)"),
-    _increment("dC_Z", "1", "dF_z / (0.5 rho V_tanker^2 S_ref)"),
-    _increment("dC_l", "1", "dM_x / (0.5 rho V_tanker^2 S_ref b_ref)"),
-    _increment("dC_m", "1", "dM_y / (0.5 rho V_tanker^2 S_ref c_ref)"),
-    _increment("dC_n", "1", "dM_z / (0.5 rho V_tanker^2 S_ref b_ref)"),
-    _increment("dC_l_wing", "1", "the wing's part of dC_l"),
-    _increment("dC_l_tail", "1", "the tailplane's part of dC_l"),
-    _increment("dC_l_fin", "1", "the fin's part of dC_l"),
-    Variable("in_table", "output", "discrete", "Boolean", None,
-             "true when every lattice point of the receiver lies inside the table's grid box; outside, each "
-             "point is clamped to the box and the increments are not to be trusted"),
-    _SINGLE_POINT_BY_NAME["V_tanker"],
-    Variable("rho", "parameter", "fixed", "Real", "kg/m3",
-             "air density, kg/m3, of the dynamic pressure 0.5 rho V_tanker^2 and the loads; unset = the density "
-             "in the meta of the table in use", start_from="density"),
-    _SINGLE_POINT_BY_NAME["table"],
-    # the CG's distances to the wake's landmarks, the single-point FMU's variables (issue 12), after the
-    # contract's variables so that their value references stay
-) + tuple(_SINGLE_POINT_BY_NAME[name] for name in LANDMARK_OUTPUTS)
+LOADS_VARIABLES = (
+    SINGLE_POINT_VARIABLES[:6]
+    + (
+        _real("p", "input", "rad/s", "receiver body roll rate (receiver axes)", 0.0),
+        _real("q", "input", "rad/s", "receiver body pitch rate (receiver axes)", 0.0),
+        _real("r", "input", "rad/s", "receiver body yaw rate (receiver axes)", 0.0),
+        _increment("dF_x", "N", "wake force increment along the receiver's x axis (forward), receiver body axes"),
+        _increment("dF_y", "N", "wake force increment along the receiver's y axis (starboard), receiver body axes"),
+        _increment("dF_z", "N", "wake force increment along the receiver's z axis (down), receiver body axes"),
+        _increment("dM_x", "N.m", "wake rolling-moment increment about the receiver's CG, receiver body axes"),
+        _increment("dM_y", "N.m", "wake pitching-moment increment about the receiver's CG, receiver body axes"),
+        _increment("dM_z", "N.m", "wake yawing-moment increment about the receiver's CG, receiver body axes"),
+        _increment("dC_X", "1", "dF_x / (0.5 rho V_tanker^2 S_ref)"),
+        _increment("dC_Y", "1", "dF_y / (0.5 rho V_tanker^2 S_ref)"),
+        _increment("dC_Z", "1", "dF_z / (0.5 rho V_tanker^2 S_ref)"),
+        _increment("dC_l", "1", "dM_x / (0.5 rho V_tanker^2 S_ref b_ref)"),
+        _increment("dC_m", "1", "dM_y / (0.5 rho V_tanker^2 S_ref c_ref)"),
+        _increment("dC_n", "1", "dM_z / (0.5 rho V_tanker^2 S_ref b_ref)"),
+        _increment("dC_l_wing", "1", "the wing's part of dC_l"),
+        _increment("dC_l_tail", "1", "the tailplane's part of dC_l"),
+        _increment("dC_l_fin", "1", "the fin's part of dC_l"),
+        Variable(
+            "in_table",
+            "output",
+            "discrete",
+            "Boolean",
+            None,
+            "true when every lattice point of the receiver lies inside the table's grid box; outside, each "
+            "point is clamped to the box and the increments are not to be trusted",
+        ),
+        _SINGLE_POINT_BY_NAME["V_tanker"],
+        Variable(
+            "rho",
+            "parameter",
+            "fixed",
+            "Real",
+            "kg/m3",
+            "air density, kg/m3, of the dynamic pressure 0.5 rho V_tanker^2 and the loads; unset = the density "
+            "in the meta of the table in use",
+            start_from="density",
+        ),
+        _SINGLE_POINT_BY_NAME["table"],
+        # the CG's distances to the wake's landmarks, the single-point FMU's variables (issue 12), after the
+        # contract's variables so that their value references stay
+    )
+    + tuple(_SINGLE_POINT_BY_NAME[name] for name in LANDMARK_OUTPUTS)
+)
 
 _MODELS = {SINGLE_POINT_MODEL: SINGLE_POINT_VARIABLES, LOADS_MODEL: LOADS_VARIABLES}
 
@@ -183,8 +273,11 @@ def variables_of(model: str) -> tuple:
 
 def names(variables, causality=None, type=None) -> tuple:
     """The names of ``variables`` with the given causality and type (None: any), in declaration order."""
-    return tuple(v.name for v in variables
-                 if (causality is None or v.causality == causality) and (type is None or v.type == type))
+    return tuple(
+        v.name
+        for v in variables
+        if (causality is None or v.causality == causality) and (type is None or v.type == type)
+    )
 
 
 def value_references(variables) -> dict:

@@ -52,8 +52,11 @@ def line_vortices(table: WakeTable) -> LineVortices:
     meta = table.meta
     missing = [k for k in ("n_line_vortices", "n_steps") if k not in meta]
     if missing:
-        _fail(table, f"meta lacks {', '.join(missing)}: the line vortices are read from the segment "
-              "layout of 'aarwake regenerate' (meta 'segments_layout'), which this table does not record")
+        _fail(
+            table,
+            f"meta lacks {', '.join(missing)}: the line vortices are read from the segment "
+            "layout of 'aarwake regenerate' (meta 'segments_layout'), which this table does not record",
+        )
     try:
         n_f, n_steps = int(meta["n_line_vortices"]), int(meta["n_steps"])
     except (TypeError, ValueError):
@@ -61,13 +64,16 @@ def line_vortices(table: WakeTable) -> LineVortices:
     seg = np.asarray(table.segments_m, float)
     first = seg.shape[0] - n_f * (n_steps + 1)
     if n_f < 1 or n_steps < 1 or first < 0:
-        _fail(table, f"{seg.shape[0]} segments, fewer than the layout in meta needs "
-              f"({n_f} line vortices x ({n_steps} steps + 1 extension))")
-    rows = seg[first:first + n_steps * n_f].reshape(n_steps, n_f, 2, 3)
+        _fail(
+            table,
+            f"{seg.shape[0]} segments, fewer than the layout in meta needs "
+            f"({n_f} line vortices x ({n_steps} steps + 1 extension))",
+        )
+    rows = seg[first : first + n_steps * n_f].reshape(n_steps, n_f, 2, 3)
     if not np.allclose(rows[1:, :, 0], rows[:-1, :, 1], atol=1e-9):
         _fail(table, "the marched segments are not chained row by row as meta 'segments_layout' says")
     points = np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0)
-    gamma = np.asarray(table.gamma_m, float)[first:first + n_f] * table.V_ref_mps
+    gamma = np.asarray(table.gamma_m, float)[first : first + n_f] * table.V_ref_mps
     return LineVortices(first, points, gamma)
 
 

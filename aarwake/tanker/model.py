@@ -33,16 +33,35 @@ from ..lattice.system import LatticeTooLargeError, freestream_onset
 from ..errors import TankerError
 from ..settings_check import check_keys
 
-__all__ = ["TankerError", "TankerFile", "TankerFlight", "TankerSolution", "load_tanker",
-           "planform_sections", "isa_atmosphere", "solve_tanker"]
+__all__ = [
+    "TankerError",
+    "TankerFile",
+    "TankerFlight",
+    "TankerSolution",
+    "load_tanker",
+    "planform_sections",
+    "isa_atmosphere",
+    "solve_tanker",
+]
 
 
 # ---------------------------------------------------------------------------------- file
 #: the keys a tanker file may hold, table by table (checked by aarwake.settings_check); [wake]
 #: and [grid] have their fields in aarwake.tanker.tablegen's settings classes
 TANKER_TABLES = ("planform", "flight", "wake", "grid", "aircraft", "surfaces")
-PLANFORM_FIELDS = ("name", "span_m", "area_m2", "sweep_quarter_chord_deg", "taper", "dihedral_deg", "kink_y_m",
-                   "root_incidence_deg", "tip_incidence_deg", "n_span_per_side", "n_chord")
+PLANFORM_FIELDS = (
+    "name",
+    "span_m",
+    "area_m2",
+    "sweep_quarter_chord_deg",
+    "taper",
+    "dihedral_deg",
+    "kink_y_m",
+    "root_incidence_deg",
+    "tip_incidence_deg",
+    "n_span_per_side",
+    "n_chord",
+)
 FLIGHT_FIELDS = ("mach", "CL", "altitude_m")
 
 
@@ -102,8 +121,16 @@ def isa_atmosphere(altitude_m):
     return T, p, p / (R * T), math.sqrt(gam * R * T)
 
 
-def planform_sections(span_m, area_m2, sweep_quarter_chord_deg, taper, dihedral_deg, kink_y_m,
-                      root_incidence_deg=0.0, tip_incidence_deg=0.0):
+def planform_sections(
+    span_m,
+    area_m2,
+    sweep_quarter_chord_deg,
+    taper,
+    dihedral_deg,
+    kink_y_m,
+    root_incidence_deg=0.0,
+    tip_incidence_deg=0.0,
+):
     """Root, kink and tip sections (AVL axes) of a wing with a straight leading edge, an unswept
     trailing edge from the root to the kink and a straight trailing edge from the kink to the tip.
 
@@ -117,8 +144,12 @@ def planform_sections(span_m, area_m2, sweep_quarter_chord_deg, taper, dihedral_
     # unknowns: root chord c_r and t = tan(leading-edge sweep); the kink chord c_k = c_r - yk t
     #   outer quarter-chord sweep: c_k - taper c_r = 4 (s - yk) (t - T)
     #   area: S/2 = (c_r + c_k)/2 yk + (c_k + taper c_r)/2 (s - yk)
-    A = np.array([[1.0 - taper, -(yk + 4.0 * (s - yk))],
-                  [yk + 0.5 * (1.0 + taper) * (s - yk), -0.5 * yk * yk - 0.5 * yk * (s - yk)]])
+    A = np.array(
+        [
+            [1.0 - taper, -(yk + 4.0 * (s - yk))],
+            [yk + 0.5 * (1.0 + taper) * (s - yk), -0.5 * yk * yk - 0.5 * yk * (s - yk)],
+        ]
+    )
     rhs = np.array([-4.0 * (s - yk) * T, 0.5 * area_m2])
     c_r, t = np.linalg.solve(A, rhs)
     c_k = c_r - yk * t
@@ -147,8 +178,10 @@ def _planform_aircraft(doc, where, source):
     dihedral = _number(p, "dihedral_deg", wp, minimum=-15.0, maximum=15.0)
     kink = _number(p, "kink_y_m", wp)
     if not 0.0 < kink < 0.5 * span:
-        raise TankerError(f"{wp}: field 'kink_y_m' = {kink} lies outside the semispan: it must be "
-                          f"between 0 and span_m / 2 = {0.5 * span}")
+        raise TankerError(
+            f"{wp}: field 'kink_y_m' = {kink} lies outside the semispan: it must be "
+            f"between 0 and span_m / 2 = {0.5 * span}"
+        )
     inc_r = _number(p, "root_incidence_deg", wp, minimum=-15.0, maximum=15.0, default=0.0)
     inc_t = _number(p, "tip_incidence_deg", wp, minimum=-15.0, maximum=15.0, default=0.0)
     n_span = _whole(p, "n_span_per_side", wp)
@@ -156,12 +189,21 @@ def _planform_aircraft(doc, where, source):
     sections, _ = planform_sections(span, area, sweep, taper, dihedral, kink, inc_r, inc_t)
     chords = [sec.chord_m for sec in sections]
     if min(chords) <= 0:
-        raise TankerError(f"{wp}: span_m, area_m2, sweep_quarter_chord_deg, taper and kink_y_m give a "
-                          f"non-positive chord (root, kink, tip = {chords}); check these fields")
+        raise TankerError(
+            f"{wp}: span_m, area_m2, sweep_quarter_chord_deg, taper and kink_y_m give a "
+            f"non-positive chord (root, kink, tip = {chords}); check these fields"
+        )
     wing = Surface("wing", "wing", sections, n_span, n_chord, True)
-    return Aircraft(name=name, surfaces=(wing,), S_ref_m2=area, c_ref_m=area / span, b_ref_m=span,
-                    ref_point_m=(0.0, 0.0, 0.0), extra={k: v for k, v in doc.items() if k != "planform"},
-                    source=str(source)).validate()
+    return Aircraft(
+        name=name,
+        surfaces=(wing,),
+        S_ref_m2=area,
+        c_ref_m=area / span,
+        b_ref_m=span,
+        ref_point_m=(0.0, 0.0, 0.0),
+        extra={k: v for k, v in doc.items() if k != "planform"},
+        source=str(source),
+    ).validate()
 
 
 @dataclass(frozen=True)
@@ -189,8 +231,10 @@ def tanker_from_dict(doc: dict, source="<memory>") -> TankerFile:
     check_keys(doc, TANKER_TABLES, where, TankerError, "table")
     if "planform" in doc and ("surfaces" in doc or "aircraft" in doc):
         # one of the two wings would be ignored without a word
-        raise TankerError(f"{where}: gives both [planform] and [aircraft]/[[surfaces]]; give one wing: "
-                          "remove [planform] or remove [aircraft] and [[surfaces]]")
+        raise TankerError(
+            f"{where}: gives both [planform] and [aircraft]/[[surfaces]]; give one wing: "
+            "remove [planform] or remove [aircraft] and [[surfaces]]"
+        )
     if "planform" in doc:
         aircraft = _planform_aircraft(doc, where, source)
     elif "surfaces" in doc:
@@ -237,9 +281,9 @@ class TankerSolution:
     tanker: TankerFile
     system: LatticeSystem
     alpha_rad: float
-    gamma_m2ps: np.ndarray          # (n,) per horseshoe
-    coefficients: dict              # CL, CD, Cm, ... from the Kutta-Joukowski loads
-    body_to_T: np.ndarray           # (3, 3)
+    gamma_m2ps: np.ndarray  # (n,) per horseshoe
+    coefficients: dict  # CL, CD, Cm, ... from the Kutta-Joukowski loads
+    body_to_T: np.ndarray  # (3, 3)
 
     @property
     def lattice(self):
@@ -300,8 +344,10 @@ def solve_tanker(tanker: TankerFile) -> TankerSolution:
 
     lo, hi = math.radians(-10.0), math.radians(20.0)
     if residual(lo) * residual(hi) > 0:
-        raise TankerError(f"tanker file {tanker.source}: no angle of attack in [-10, 20] deg gives "
-                          f"[flight] CL = {target}; check the planform and CL")
+        raise TankerError(
+            f"tanker file {tanker.source}: no angle of attack in [-10, 20] deg gives "
+            f"[flight] CL = {target}; check the planform and CL"
+        )
     alpha = scipy.optimize.brentq(residual, lo, hi, xtol=1e-12, rtol=1e-12)
     solved, coeffs = _lift_coefficient(system, tanker, alpha)
     return TankerSolution(tanker, system, float(alpha), solved.gamma_m2ps, coeffs, stability_axes(alpha))

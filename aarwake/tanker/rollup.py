@@ -162,14 +162,24 @@ class _WakeStore:
         px, py, pz = (np.ascontiguousarray(points[:, c]) for c in range(3))
         u, v, w = segment_velocity(px, py, pz, *self.cols, self.gamma, delta)
         if n_rows >= 2:
-            ur, vr, wr = row_segment_velocity(px, py, pz, *(c[:n_rows * n_f] for c in self.nodes), n_f, gamma,
-                                              delta)
+            ur, vr, wr = row_segment_velocity(px, py, pz, *(c[: n_rows * n_f] for c in self.nodes), n_f, gamma, delta)
             u, v, w = u + ur, v + vr, w + wr
         return np.stack((u, v, w), axis=1)
 
 
-def march_wake(te_points_T_m, gamma_m2ps, wing_segments_T_m, wing_gamma_m2ps, V_mps, step_m, n_steps,
-               delta_m, extension_m, progress=None, threads=1):
+def march_wake(
+    te_points_T_m,
+    gamma_m2ps,
+    wing_segments_T_m,
+    wing_gamma_m2ps,
+    V_mps,
+    step_m,
+    n_steps,
+    delta_m,
+    extension_m,
+    progress=None,
+    threads=1,
+):
     """March the trailing line vortices ``n_steps`` steps of ``step_m`` downstream (see module doc).
 
     ``te_points_T_m`` (n_f, 3) trailing-edge points, ``gamma_m2ps`` (n_f,) line-vortex
@@ -227,6 +237,13 @@ def march_wake(te_points_T_m, gamma_m2ps, wing_segments_T_m, wing_gamma_m2ps, V_
     finally:
         numba.set_num_threads(previous)
 
-    return RolledUpWake(points_T_m=rows, gamma_m2ps=gam, extension_end_T_m=rows[-1] + far,
-                        wing_segments_T_m=wing_seg, wing_gamma_m2ps=wing_gam, step_m=ds,
-                        delta_m=float(delta_m), V_mps=V)
+    return RolledUpWake(
+        points_T_m=rows,
+        gamma_m2ps=gam,
+        extension_end_T_m=rows[-1] + far,
+        wing_segments_T_m=wing_seg,
+        wing_gamma_m2ps=wing_gam,
+        step_m=ds,
+        delta_m=float(delta_m),
+        V_mps=V,
+    )

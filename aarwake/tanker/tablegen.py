@@ -49,17 +49,45 @@ from ..lattice.system import SYSTEM_BYTES_PER_PANEL2
 from .rollup import RolledUpWake, line_vortex_strengths, march_wake
 from ..runtime.table import WakeTable
 from ..shipped import default_table_path
-from .model import (FLIGHT_FIELDS, PLANFORM_FIELDS, TANKER_TABLES, TankerError, TankerFile, TankerSolution,
-                    load_tanker, read_toml_document, solve_tanker, tanker_from_dict)
+from .model import (
+    FLIGHT_FIELDS,
+    PLANFORM_FIELDS,
+    TANKER_TABLES,
+    TankerError,
+    TankerFile,
+    TankerSolution,
+    load_tanker,
+    read_toml_document,
+    solve_tanker,
+    tanker_from_dict,
+)
 from ..shipped import default_tanker_path
 from ..files import refuse_existing, save_table
 from ..runtime.naming import table_file_name
 from ..settings_check import check_keys
 
-__all__ = ["WakeSettings", "GridSettings", "read_settings", "CostLimits", "CostEstimate", "estimate_cost",
-           "check_cost", "compute_wake", "design_grid", "sample_grid",
-           "build_table", "regenerate", "accuracy_report", "min_distance_to_segments", "parse_overrides",
-           "graded_axis", "default_roll_arm_m", "default_output_path", "override_schema", "announce_compilation"]
+__all__ = [
+    "WakeSettings",
+    "GridSettings",
+    "read_settings",
+    "CostLimits",
+    "CostEstimate",
+    "estimate_cost",
+    "check_cost",
+    "compute_wake",
+    "design_grid",
+    "sample_grid",
+    "build_table",
+    "regenerate",
+    "accuracy_report",
+    "min_distance_to_segments",
+    "parse_overrides",
+    "graded_axis",
+    "default_roll_arm_m",
+    "default_output_path",
+    "override_schema",
+    "announce_compilation",
+]
 
 
 # ---------------------------------------------------------------------------------- settings
@@ -102,8 +130,11 @@ def _positive(table, key, where, default):
 
 def _pair(table, key, where, default):
     value = table.get(key, list(default))
-    if not (isinstance(value, (list, tuple)) and len(value) == 2
-            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
+    if not (
+        isinstance(value, (list, tuple))
+        and len(value) == 2
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+    ):
         raise TankerError(f"{where}: field '{key}' must be a list of 2 numbers [low, high], got {value!r}")
     if not value[0] < value[1]:
         raise TankerError(f"{where}: field '{key}' must have low < high, got {value!r}")
@@ -132,20 +163,26 @@ def read_settings(tanker: TankerFile):
     if grid.x_spans[1] > 0:
         raise TankerError(f"{wg}: field 'x_spans' must lie behind the apex (x <= 0), got {list(grid.x_spans)}")
     if -grid.x_spans[0] > wake.rollup_spans:
-        raise TankerError(f"{wg}: field 'x_spans' reaches {grid.x_spans[0]} spans, beyond the marched wake "
-                          f"([wake] rollup_spans = {wake.rollup_spans}); shorten the grid or march further")
+        raise TankerError(
+            f"{wg}: field 'x_spans' reaches {grid.x_spans[0]} spans, beyond the marched wake "
+            f"([wake] rollup_spans = {wake.rollup_spans}); shorten the grid or march further"
+        )
     if grid.y_max_spans > MAX_Y_SPANS:
-        raise TankerError(f"{wg}: field 'y_max_spans' = {grid.y_max_spans:g} puts the grid's edge "
-                          f"{grid.y_max_spans - 0.5:g} spans outboard of the wing tip, far beyond the marched wake "
-                          f"(its line vortices leave the trailing edge within |y| <= 0.5 span and roll up inboard); "
-                          f"it must be <= {MAX_Y_SPANS:g} spans: use a smaller value (the default is "
-                          f"{GridSettings().y_max_spans:g})")
+        raise TankerError(
+            f"{wg}: field 'y_max_spans' = {grid.y_max_spans:g} puts the grid's edge "
+            f"{grid.y_max_spans - 0.5:g} spans outboard of the wing tip, far beyond the marched wake "
+            f"(its line vortices leave the trailing edge within |y| <= 0.5 span and roll up inboard); "
+            f"it must be <= {MAX_Y_SPANS:g} spans: use a smaller value (the default is "
+            f"{GridSettings().y_max_spans:g})"
+        )
     if max(abs(z) for z in grid.z_spans) > MAX_ABS_Z_SPANS:
-        raise TankerError(f"{wg}: field 'z_spans' = {list(grid.z_spans)} reaches {max(map(abs, grid.z_spans)):g} "
-                          f"spans from the wing's plane, far beyond the marched wake (it leaves the trailing edge "
-                          f"near that plane and descends slowly); both ends must lie within "
-                          f"[-{MAX_ABS_Z_SPANS:g}, {MAX_ABS_Z_SPANS:g}] spans: use a narrower range (the default "
-                          f"is {list(GridSettings().z_spans)})")
+        raise TankerError(
+            f"{wg}: field 'z_spans' = {list(grid.z_spans)} reaches {max(map(abs, grid.z_spans)):g} "
+            f"spans from the wing's plane, far beyond the marched wake (it leaves the trailing edge "
+            f"near that plane and descends slowly); both ends must lie within "
+            f"[-{MAX_ABS_Z_SPANS:g}, {MAX_ABS_Z_SPANS:g}] spans: use a narrower range (the default "
+            f"is {list(GridSettings().z_spans)})"
+        )
     return wake, grid
 
 
@@ -247,8 +284,9 @@ def _x_axis_bound(length_m, h0, h1):
     return _finite_ceil(steps) + 2.0
 
 
-def estimate_cost(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettings,
-                  accuracy_points=10_000) -> CostEstimate:
+def estimate_cost(
+    tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettings, accuracy_points=10_000
+) -> CostEstimate:
     """Counts, time (s, at the measured rates above) and peak memory of each stage of a regeneration.
 
     Made from the settings alone (nothing is solved or marched), so it is cheap for any input.
@@ -259,59 +297,81 @@ def estimate_cost(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSet
     n_f = sum(2 * s.n_span + 1 if s.mirror else s.n_span + 1 for s in surfaces)
     n_w = 3 * n_panels
     b = tanker.span_m
-    n_steps = _finite_ceil(wake_settings.rollup_spans * b / (wake_settings.step_mean_chords * tanker.mean_chord_m)
-                           - 1e-9)
+    n_steps = _finite_ceil(
+        wake_settings.rollup_spans * b / (wake_settings.step_mean_chords * tanker.mean_chord_m) - 1e-9
+    )
     n_seg = n_w + n_f * n_steps + n_f
     # step k: n_f points against n_w + k n_f segments + n_f continuations (predictor) and
     # against one row more (corrector), summed over k < n_steps (rollup.py's module doc)
     march_pairs = n_f * n_steps * (2.0 * n_w + n_f * (n_steps + 2.0))
-    shape = (_x_axis_bound((grid.x_spans[1] - grid.x_spans[0]) * b, grid.h_x_upstream_m, grid.h_x_downstream_m),
-             _axis_bound(2.0 * grid.y_max_spans * b, grid.h_fine_y_m, grid.h_max_y_m),
-             _axis_bound((grid.z_spans[1] - grid.z_spans[0]) * b, grid.h_fine_z_m, grid.h_max_z_m))
+    shape = (
+        _x_axis_bound((grid.x_spans[1] - grid.x_spans[0]) * b, grid.h_x_upstream_m, grid.h_x_downstream_m),
+        _axis_bound(2.0 * grid.y_max_spans * b, grid.h_fine_y_m, grid.h_max_y_m),
+        _axis_bound((grid.z_spans[1] - grid.z_spans[0]) * b, grid.h_fine_z_m, grid.h_max_z_m),
+    )
     n_nodes = shape[0] * shape[1] * shape[2]
     grid_pairs = n_nodes * n_seg
     # the accuracy check: about 2 candidates per point against every segment (clearance),
     # then the direct kernel sum with the gradient at each point
     accuracy_pairs = 3.0 * accuracy_points * n_seg
     n2 = float(n_panels) ** 2
-    seconds = {"lattice": LATTICE_S_PER_PANEL2 * n2 + 2.0 / 3.0 * n2 * n_panels / LU_FLOPS_PER_S,
-               "roll-up": march_pairs / MARCH_PAIRS_PER_S,
-               "grid": grid_pairs / GRID_PAIRS_PER_S, "accuracy": accuracy_pairs / GRID_PAIRS_PER_S}
-    memory = {"lattice": SYSTEM_BYTES_PER_PANEL2 * n2, "roll-up": SEGMENT_BYTES * n_seg,
-              "grid": NODE_BYTES * n_nodes, "accuracy": 0.0}
-    return CostEstimate(n_panels, n_f, n_steps, n_seg, shape, march_pairs, grid_pairs, accuracy_pairs,
-                        seconds, memory)
+    seconds = {
+        "lattice": LATTICE_S_PER_PANEL2 * n2 + 2.0 / 3.0 * n2 * n_panels / LU_FLOPS_PER_S,
+        "roll-up": march_pairs / MARCH_PAIRS_PER_S,
+        "grid": grid_pairs / GRID_PAIRS_PER_S,
+        "accuracy": accuracy_pairs / GRID_PAIRS_PER_S,
+    }
+    memory = {
+        "lattice": SYSTEM_BYTES_PER_PANEL2 * n2,
+        "roll-up": SEGMENT_BYTES * n_seg,
+        "grid": NODE_BYTES * n_nodes,
+        "accuracy": 0.0,
+    }
+    return CostEstimate(n_panels, n_f, n_steps, n_seg, shape, march_pairs, grid_pairs, accuracy_pairs, seconds, memory)
 
 
 def _stage_causes(tanker, wake_settings, grid, est, accuracy_points):
     """What drives each stage's cost, naming its fields and values, and how to make it cheaper."""
     w, g = wake_settings, grid
     nx, ny, nz = (int(n) if math.isfinite(n) else n for n in est.grid_shape)
-    panels = (f"{est.n_panels:,} lattice panels ([planform] n_span_per_side x 2 x n_chord, or [[surfaces]] "
-              f"n_span x n_chord: {', '.join(f'{s.name} {s.n_span} x {s.n_chord}' for s in tanker.aircraft.surfaces)})")
-    steps = (f"{est.n_steps:,.0f} roll-up steps ([wake] step_mean_chords = {w.step_mean_chords:g} mean chords of "
-             f"{tanker.mean_chord_m:.3g} m over rollup_spans = {w.rollup_spans:g} spans) of {est.n_line_vortices} "
-             f"line vortices")
+    panels = (
+        f"{est.n_panels:,} lattice panels ([planform] n_span_per_side x 2 x n_chord, or [[surfaces]] "
+        f"n_span x n_chord: {', '.join(f'{s.name} {s.n_span} x {s.n_chord}' for s in tanker.aircraft.surfaces)})"
+    )
+    steps = (
+        f"{est.n_steps:,.0f} roll-up steps ([wake] step_mean_chords = {w.step_mean_chords:g} mean chords of "
+        f"{tanker.mean_chord_m:.3g} m over rollup_spans = {w.rollup_spans:g} spans) of {est.n_line_vortices} "
+        f"line vortices"
+    )
     return {
-        "lattice": (f"{panels}: a {est.n_panels:,} x {est.n_panels:,} influence system",
-                    "use fewer panels (the note's lattice is n_span_per_side = 30, n_chord = 2)"),
-        "roll-up": (f"{steps}: {est.march_pairs:.3g} point-segment pairs, {est.n_segments:.3g} segments",
-                    f"make [wake] step_mean_chords larger or rollup_spans shorter (the note's step is "
-                    f"{WakeSettings().step_mean_chords:g}), or use fewer line vortices (n_span_per_side)"),
-        "grid": (f"up to {nx:,} x {ny:,} x {nz:,} grid nodes ([grid] x_spans = {list(g.x_spans)}, "
-                 f"h_x_upstream_m = {g.h_x_upstream_m:g}, h_x_downstream_m = {g.h_x_downstream_m:g}; "
-                 f"y_max_spans = {g.y_max_spans:g}, h_fine_y_m = {g.h_fine_y_m:g}, h_max_y_m = {g.h_max_y_m:g}; "
-                 f"z_spans = {list(g.z_spans)}, h_fine_z_m = {g.h_fine_z_m:g}, h_max_z_m = {g.h_max_z_m:g}) "
-                 f"against {est.n_segments:.3g} segments from the {steps}: {est.grid_pairs:.3g} point-segment pairs",
-                 "make the [grid] spacings (h_*) coarser or the domain smaller, or [wake] step_mean_chords "
-                 "larger (fewer segments)"),
-        "accuracy": (f"the accuracy check at {accuracy_points:,} points against {est.n_segments:.3g} segments",
-                     "check fewer points (--accuracy N, 0 skips)"),
+        "lattice": (
+            f"{panels}: a {est.n_panels:,} x {est.n_panels:,} influence system",
+            "use fewer panels (the note's lattice is n_span_per_side = 30, n_chord = 2)",
+        ),
+        "roll-up": (
+            f"{steps}: {est.march_pairs:.3g} point-segment pairs, {est.n_segments:.3g} segments",
+            f"make [wake] step_mean_chords larger or rollup_spans shorter (the note's step is "
+            f"{WakeSettings().step_mean_chords:g}), or use fewer line vortices (n_span_per_side)",
+        ),
+        "grid": (
+            f"up to {nx:,} x {ny:,} x {nz:,} grid nodes ([grid] x_spans = {list(g.x_spans)}, "
+            f"h_x_upstream_m = {g.h_x_upstream_m:g}, h_x_downstream_m = {g.h_x_downstream_m:g}; "
+            f"y_max_spans = {g.y_max_spans:g}, h_fine_y_m = {g.h_fine_y_m:g}, h_max_y_m = {g.h_max_y_m:g}; "
+            f"z_spans = {list(g.z_spans)}, h_fine_z_m = {g.h_fine_z_m:g}, h_max_z_m = {g.h_max_z_m:g}) "
+            f"against {est.n_segments:.3g} segments from the {steps}: {est.grid_pairs:.3g} point-segment pairs",
+            "make the [grid] spacings (h_*) coarser or the domain smaller, or [wake] step_mean_chords "
+            "larger (fewer segments)",
+        ),
+        "accuracy": (
+            f"the accuracy check at {accuracy_points:,} points against {est.n_segments:.3g} segments",
+            "check fewer points (--accuracy N, 0 skips)",
+        ),
     }
 
 
-def check_cost(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettings, limits=CostLimits(),
-               accuracy_points=10_000) -> CostEstimate:
+def check_cost(
+    tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettings, limits=CostLimits(), accuracy_points=10_000
+) -> CostEstimate:
     """:func:`estimate_cost`, refused with a :class:`TankerError` if it exceeds ``limits``.
 
     The message names the file, the estimate and the limit, the stage that costs most with the
@@ -336,10 +396,12 @@ def check_cost(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettin
         if stage not in stages:
             stages.append(stage)
     detail = "; ".join(f"the {s} stage costs most, from {causes[s][0]}; {causes[s][1]}" for s in stages)
-    raise TankerError(f"tanker file {tanker.source}: this regeneration would take "
-                      f"{' and '.join(text for text, _ in over)}, estimated from the settings before "
-                      f"starting: {detail}. For a deliberate big run raise the limits "
-                      f"(aarwake regenerate --max-minutes M --max-memory-gb G)")
+    raise TankerError(
+        f"tanker file {tanker.source}: this regeneration would take "
+        f"{' and '.join(text for text, _ in over)}, estimated from the settings before "
+        f"starting: {detail}. For a deliberate big run raise the limits "
+        f"(aarwake regenerate --max-minutes M --max-memory-gb G)"
+    )
 
 
 # ---------------------------------------------------------------------------------- wake
@@ -375,9 +437,18 @@ def compute_wake(tanker: TankerFile, wake_settings: WakeSettings, progress=True)
     n_steps = int(math.ceil(wake_settings.rollup_spans * b / step - 1e-9))
     bar = _bar(n_steps, "roll-up (steps)", progress)
     try:
-        wake = march_wake(te, gam, wing_seg, wing_gam, tanker.flight.V_mps, step, n_steps,
-                          wake_settings.delta_spans * b, wake_settings.extension_spans * b,
-                          progress=bar.update if bar else None)
+        wake = march_wake(
+            te,
+            gam,
+            wing_seg,
+            wing_gam,
+            tanker.flight.V_mps,
+            step,
+            n_steps,
+            wake_settings.delta_spans * b,
+            wake_settings.extension_spans * b,
+            progress=bar.update if bar else None,
+        )
     finally:
         if bar:
             bar.close()
@@ -392,8 +463,13 @@ def _cold_kernels():
 
     try:
         cold, folder = [], None
-        for disp in (kernel.influence_matrix, kernel.row_segment_velocity, kernel.segment_velocity,
-                     kernel.segment_velocity_gradient, _min_distance):
+        for disp in (
+            kernel.influence_matrix,
+            kernel.row_segment_velocity,
+            kernel.segment_velocity,
+            kernel.segment_velocity_gradient,
+            _min_distance,
+        ):
             cache_file = disp._cache._cache_file
             folder = folder or cache_file._cache_path
             # an index whose source stamp no longer matches loads as empty: that is cold too
@@ -414,11 +490,18 @@ def announce_compilation(stream=None):
     stream = sys.stderr if stream is None else stream
     cold, folder = _cold_kernels()
     if cold is None:
-        print("compiling the numba kernels if this is the first run (their code is cached afterwards)...",
-              file=stream, flush=True)
+        print(
+            "compiling the numba kernels if this is the first run (their code is cached afterwards)...",
+            file=stream,
+            flush=True,
+        )
     elif cold:
-        print(f"compiling the numba kernels (first run only; cached afterwards in {folder}): "
-              f"{', '.join(cold)}; the first steps wait for it...", file=stream, flush=True)
+        print(
+            f"compiling the numba kernels (first run only; cached afterwards in {folder}): "
+            f"{', '.join(cold)}; the first steps wait for it...",
+            file=stream,
+            flush=True,
+        )
     return cold
 
 
@@ -547,8 +630,9 @@ def sample_grid(x_m, y_m, z_m, segments_m, gamma_m2ps, delta_m, progress=True):
 
 
 # ---------------------------------------------------------------------------------- table
-def build_table(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettings, progress=True,
-                source="<memory>") -> WakeTable:
+def build_table(
+    tanker: TankerFile, wake_settings: WakeSettings, grid: GridSettings, progress=True, source="<memory>"
+) -> WakeTable:
     """Everything but the file: the :class:`WakeTable` for a tanker and settings."""
     model = compute_wake(tanker, wake_settings, progress)
     t0 = time.perf_counter()
@@ -583,16 +667,27 @@ def build_table(tanker: TankerFile, wake_settings: WakeSettings, grid: GridSetti
         "extension_m": wake_settings.extension_spans * tanker.span_m,
         "n_segments": int(seg.shape[0]),
         "segments_layout": "wing on-surface legs (3 per horseshoe), then the marched wake row by row, "
-                           "then one far-wake extension per line vortex",
+        "then one far-wake extension per line vortex",
         "compressibility": "Prandtl-Glauert in the wing solution only; the table is the incompressible "
-                           "kernel sum over the physical segments",
+        "kernel sum over the physical segments",
         "generator": f"aarwake.tanker.tablegen {__version__}",
-        "settings": {"wake": wake_settings.__dict__, "grid": {k: (list(v) if isinstance(v, tuple) else v)
-                                                              for k, v in grid.__dict__.items()}},
+        "settings": {
+            "wake": wake_settings.__dict__,
+            "grid": {k: (list(v) if isinstance(v, tuple) else v) for k, v in grid.__dict__.items()},
+        },
         "grid_shape": [len(x), len(y), len(z)],
     }
-    table = WakeTable(x_m=x, y_m=y, z_m=z, vel=(vel / V).astype(np.float32), grad=(grad / V).astype(np.float32),
-                      segments_m=seg, gamma_m=gam / V, meta=meta, source=str(source))
+    table = WakeTable(
+        x_m=x,
+        y_m=y,
+        z_m=z,
+        vel=(vel / V).astype(np.float32),
+        grad=(grad / V).astype(np.float32),
+        segments_m=seg,
+        gamma_m=gam / V,
+        meta=meta,
+        source=str(source),
+    )
     t2 = time.perf_counter()
     # the wake's landmarks (docs/table_format.md): the FMU reads them instead of computing them on load
     from .landmarks import table_landmarks
@@ -607,8 +702,13 @@ def override_schema() -> dict:
     """The tables ``--set`` may change and their known fields (a list of surfaces cannot be overridden)."""
     from ..lattice.geometry import AIRCRAFT_FIELDS
 
-    return {"planform": PLANFORM_FIELDS, "flight": FLIGHT_FIELDS, "wake": tuple(WakeSettings.__dataclass_fields__),
-            "grid": tuple(GridSettings.__dataclass_fields__), "aircraft": AIRCRAFT_FIELDS}
+    return {
+        "planform": PLANFORM_FIELDS,
+        "flight": FLIGHT_FIELDS,
+        "wake": tuple(WakeSettings.__dataclass_fields__),
+        "grid": tuple(GridSettings.__dataclass_fields__),
+        "aircraft": AIRCRAFT_FIELDS,
+    }
 
 
 def read_tanker(path, overrides=None) -> TankerFile:
@@ -641,14 +741,24 @@ def default_output_path(geometry_path, tanker: TankerFile) -> Path:
     here = Path.cwd().resolve()
     for protected in (default_table_path().resolve().parent, Path(__file__).resolve().parents[1]):
         if here == protected or protected in here.parents:
-            raise TankerError(f"the current directory {here} is inside {protected}, where a regeneration without "
-                              "-o would add a table to the shipped files; run it from another folder or give -o "
-                              "PATH (and --force to replace an existing table)")
+            raise TankerError(
+                f"the current directory {here} is inside {protected}, where a regeneration without "
+                "-o would add a table to the shipped files; run it from another folder or give -o "
+                "PATH (and --force to replace an existing table)"
+            )
     return out
 
 
-def regenerate(geometry_path=None, out_path=None, overrides=None, progress=True, accuracy_points=10_000, roll_arm_m=None,
-               limits=CostLimits(), force=False) -> WakeTable:
+def regenerate(
+    geometry_path=None,
+    out_path=None,
+    overrides=None,
+    progress=True,
+    accuracy_points=10_000,
+    roll_arm_m=None,
+    limits=CostLimits(),
+    force=False,
+) -> WakeTable:
     """Regenerate a wake table from a tanker file and write it atomically to ``out_path``.
 
     ``geometry_path`` defaults to the shipped VC10 file; ``out_path`` to
@@ -771,7 +881,7 @@ def accuracy_report(table: WakeTable, n_points=10_000, seed=20240611, roll_arm_m
     v_ex, g_ex = [], []
     try:
         for start in range(0, len(pts), chunk):
-            v, g = _direct(pts[start:start + chunk], table.segments_m, table.gamma_m * V, delta)
+            v, g = _direct(pts[start : start + chunk], table.segments_m, table.gamma_m * V, delta)
             v_ex.append(v)
             g_ex.append(g)
             if bar:
@@ -785,15 +895,20 @@ def accuracy_report(table: WakeTable, n_points=10_000, seed=20240611, roll_arm_m
     dv = np.linalg.norm(v_in * V - v_ex, axis=1) / V
     dg = np.abs(g_in * V - g_ex) * roll_arm_m / V
     q = (50, 95, 99, 100)
-    report = {"n_points": int(len(pts)), "seed": seed, "roll_arm_m": roll_arm_m,
-              "velocity": dict(zip(("p50", "p95", "p99", "max"), map(float, np.percentile(dv, q)))),
-              "dWdy": dict(zip(("p50", "p95", "p99", "max"), map(float, np.percentile(dg[:, 1, 2], q))))}
+    report = {
+        "n_points": int(len(pts)),
+        "seed": seed,
+        "roll_arm_m": roll_arm_m,
+        "velocity": dict(zip(("p50", "p95", "p99", "max"), map(float, np.percentile(dv, q)))),
+        "dWdy": dict(zip(("p50", "p95", "p99", "max"), map(float, np.percentile(dg[:, 1, 2], q)))),
+    }
     names = "xyz"
     comp = "UVW"
     for i in range(3):
         for j in range(3):
-            report[f"d{comp[j]}d{names[i]}"] = dict(zip(("p50", "p95", "p99", "max"),
-                                                        map(float, np.percentile(dg[:, i, j], q))))
+            report[f"d{comp[j]}d{names[i]}"] = dict(
+                zip(("p50", "p95", "p99", "max"), map(float, np.percentile(dg[:, i, j], q)))
+            )
     return report, pts
 
 
@@ -820,17 +935,22 @@ def parse_overrides(items) -> dict:
         key, sep, value = item.partition("=")
         section, dot, name = key.strip().partition(".")
         if not (sep and dot and section and name):
-            raise TankerError(f"--set expects TABLE.FIELD=VALUE, got {item!r}; write it as TABLE.FIELD=VALUE, "
-                              "e.g. --set grid.h_fine_y_m=0.6")
+            raise TankerError(
+                f"--set expects TABLE.FIELD=VALUE, got {item!r}; write it as TABLE.FIELD=VALUE, "
+                "e.g. --set grid.h_fine_y_m=0.6"
+            )
         try:
             parsed = tomllib.loads(f"v = {value.strip()}")["v"]
         except tomllib.TOMLDecodeError as exc:
-            raise TankerError(f"--set {item!r}: the value is not a TOML value ({exc}); write a number as 0.6, "
-                              "a string in quotes, a list as [a, b]") from None
+            raise TankerError(
+                f"--set {item!r}: the value is not a TOML value ({exc}); write a number as 0.6, "
+                "a string in quotes, a list as [a, b]"
+            ) from None
         values = out.setdefault(section, {})
         if name in values and values[name] != parsed:
             # the later one would win without a word
-            raise TankerError(f"--set {section}.{name} is given twice, as {values[name]!r} and {parsed!r}; "
-                              "give it once")
+            raise TankerError(
+                f"--set {section}.{name} is given twice, as {values[name]!r} and {parsed!r}; give it once"
+            )
         values[name] = parsed
     return out

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import AarwakeError
+from .layout import line_vortices
+from .table import WakeTableError
 
 __all__ = [
     "Landmarks",
@@ -116,29 +118,17 @@ def _station(x_list, x):
 # ---------------------------------------------------------------------------------- computing the record
 def _marched_points(table):
     """(n_steps + 1, n_f, 3) the marched line vortices' nodes, read back by the generator's layout
-    (the same reading as :func:`aarwake.tanker.layout.line_vortices`, which needs numba's package)."""
-    meta = table.meta
+    (:func:`aarwake.runtime.layout.line_vortices`); a table whose segments do not follow it, or
+    that has fewer than three line vortices, has no landmarks."""
     try:
-        n_f, n_steps = int(meta["n_line_vortices"]), int(meta["n_steps"])
-    except (KeyError, TypeError, ValueError):
+        lines = line_vortices(table)
+    except WakeTableError as exc:
+        raise LandmarkError(f"{exc}; regenerate the table with 'aarwake regenerate'") from None
+    if lines.n < 3:
         raise LandmarkError(
-            f"wake table {table.source}: meta lacks whole numbers 'n_line_vortices' and 'n_steps', "
-            "so the line vortices cannot be read from its segments; regenerate it with "
-            "'aarwake regenerate'"
-        ) from None
-    seg = np.asarray(table.segments_m, float)
-    first = seg.shape[0] - n_f * (n_steps + 1)
-    if n_f < 3 or n_steps < 1 or first < 0:
-        raise LandmarkError(
-            f"wake table {table.source}: {seg.shape[0]} segments, fewer than meta's layout needs "
-            f"({n_f} line vortices x ({n_steps} steps + 1))"
+            f"wake table {table.source}: {lines.n} line vortices, fewer than the 3 a tip and a sheet need"
         )
-    rows = seg[first : first + n_steps * n_f].reshape(n_steps, n_f, 2, 3)
-    if not np.allclose(rows[1:, :, 0], rows[:-1, :, 1], atol=1e-9):
-        raise LandmarkError(
-            f"wake table {table.source}: the marched segments are not chained row by row as meta 'segments_layout' says"
-        )
-    return np.concatenate((rows[:, :, 0], rows[-1:, :, 1]), axis=0)
+    return lines.points_T_m
 
 
 def _crossings(pts, x0):

@@ -91,6 +91,19 @@ def runtime_modules() -> list:
     return sorted(RUNTIME_PACKAGE_DIR.glob("*.py"))
 
 
+def stage_runtime_and_table(work, table_path):
+    """Copy the runtime (every module, verbatim) and the table into the build folder ``work``, as every
+    Python FMU embeds them; returns (the runtime folder, the embedded table) for pythonfmu's project files."""
+    work = Path(work)
+    runtime_copy = work / RUNTIME_DIR
+    runtime_copy.mkdir()
+    for module in runtime_modules():
+        shutil.copy2(module, runtime_copy / module.name)
+    embedded_table = work / TABLE_FILE
+    shutil.copy2(table_path, embedded_table)
+    return runtime_copy, embedded_table
+
+
 def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
     """Build the AARWake FMU from a wake table and return the FMU's path.
 
@@ -106,12 +119,7 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
     output_path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="aarwake_fmu_") as work:
         work = Path(work)
-        runtime_copy = work / RUNTIME_DIR
-        runtime_copy.mkdir()
-        for module in runtime_modules():
-            shutil.copy2(module, runtime_copy / module.name)
-        embedded_table = work / TABLE_FILE
-        shutil.copy2(table_path, embedded_table)
+        runtime_copy, embedded_table = stage_runtime_and_table(work, table_path)
         project_files = [runtime_copy, embedded_table, work / "aarwake_fmu_build.json"]
         project_files += embed_landmarks(loaded, work)
         (work / "aarwake_fmu_build.json").write_text(

@@ -16,7 +16,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 import tempfile
 from pathlib import Path
 
@@ -24,7 +23,7 @@ from .. import __version__
 from ..runtime import variables as declared
 from ..runtime.table import load_table
 from ..shipped import default_table_path
-from .build import RUNTIME_DIR, TABLE_FILE, FmuBuildError, embed_landmarks, package_fmu, runtime_modules
+from .build import FmuBuildError, embed_landmarks, package_fmu, stage_runtime_and_table
 
 __all__ = ["LOADS_MODEL_NAME", "LOADS_VARIABLES", "RECEIVER_FILE", "default_loads_fmu_path", "build_loads_fmu"]
 
@@ -67,12 +66,7 @@ def build_loads_fmu(receiver_path, table_path=None, output_path=None, *, quiet=T
             )
     with tempfile.TemporaryDirectory(prefix="aarwake_loads_fmu_") as work:
         work = Path(work)
-        runtime_copy = work / RUNTIME_DIR
-        runtime_copy.mkdir()
-        for module in runtime_modules():
-            shutil.copy2(module, runtime_copy / module.name)
-        embedded_table = work / TABLE_FILE
-        shutil.copy2(table_path, embedded_table)
+        runtime_copy, embedded_table = stage_runtime_and_table(work, table_path)
         try:
             receiver_meta = write_receiver_resource(receiver_path, loaded, work / RECEIVER_FILE)
         except ReceiverError as exc:  # names the file and the field already

@@ -66,7 +66,12 @@ def load_runtime(resources):
         except BaseException:
             del sys.modules[name]
             raise
-    return tuple(importlib.import_module(f"{name}.{module}") for module in _MODULES)
+    # slave_support imports the standard library only, so it loads where numpy does not
+    support = importlib.import_module(f"{name}.slave_support")
+    try:
+        return tuple(importlib.import_module(f"{name}.{module}") for module in _MODULES)
+    except ImportError as exc:
+        raise support.MissingModule(support.missing_module_message(exc)) from exc
 
 
 class _InstantiationError(RuntimeError):
@@ -93,6 +98,9 @@ class AARWakeLoads(Fmi2Slave):
         super().__init__(**kwargs)
         try:
             self._table_module, self._loads, variables, support, self._landmarks_module = load_runtime(self.resources)
+        except ImportError as exc:
+            # numpy (or another module) missing from the host's Python: the FMU is fine
+            raise _InstantiationError(f"{_MODEL} '{self.instance_name}': instantiation failed: {exc}") from exc
         except Exception as exc:
             raise _InstantiationError(
                 f"{_MODEL} '{self.instance_name}': instantiation failed: {exc}; the FMU "

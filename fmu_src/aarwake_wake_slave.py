@@ -23,7 +23,7 @@ Behaviour (docs/fmu.md has the full account):
 - outside the table's grid the position is clamped to the grid's box, ``in_table`` is false,
   and one warning is logged per excursion (at its first step), not one per step;
 - a Python without numpy fails instantiation with a message naming that Python and the fix
-  (:func:`missing_module_message`), not with advice to rebuild an FMU that is fine;
+  (``slave_support.missing_module_message``), not with advice to rebuild an FMU that is fine;
 - at initialization a V_tanker more than 10 % from the table's V_ref, and a table whose file
   name states another condition than its meta, are logged as warnings (:func:`speed_warning`).
 - the distances to the wake's landmarks and ``single_point_trusted`` (``aarwake/runtime/landmarks.py``,
@@ -73,33 +73,19 @@ def load_runtime(resources):
         except BaseException:
             del sys.modules[name]
             raise
-    return tuple(
-        importlib.import_module(f"{name}.{module}")
-        for module in ("table", "single_point", "variables", "slave_support", "landmarks", "trust_regions")
-    )
+    # slave_support imports the standard library only, so it loads where numpy does not
+    support = importlib.import_module(f"{name}.slave_support")
+    try:
+        return tuple(
+            importlib.import_module(f"{name}.{module}")
+            for module in ("table", "single_point", "variables", "slave_support", "landmarks", "trust_regions")
+        )
+    except ImportError as exc:
+        raise support.MissingModule(support.missing_module_message(exc)) from exc
 
 
 #: how far (fraction) V_tanker may be from the table's V_ref before the Mach mismatch is warned about
 SPEED_TOLERANCE = 0.10
-
-
-def missing_module_message(instance_name, exc):
-    """The instantiation message for an ImportError while loading the runtime: which Python, and the fix.
-
-    The FMU's binary runs whatever Python the host process provides (the host's own, or the
-    libpython it loaded with PYTHONHOME); when that one lacks numpy the FMU is fine and the
-    fix is the host's Python, so the message names it as the slave sees it.
-    """
-    module = getattr(exc, "name", None) or "a module"
-    return (
-        f"AARWake '{instance_name}': instantiation failed: the Python this FMU runs in cannot import {module} "
-        f"({exc}); the FMU is not damaged. That Python is sys.executable = {sys.executable!r}, "
-        f"Python {sys.version.split()[0]}, sys.prefix = {sys.prefix!r}. Install {module} into it "
-        f"('{sys.executable or 'python3'} -m pip install {module if module != 'a module' else 'numpy'}'), or "
-        "start the host with PYTHONHOME set to a Python installation that has numpy and, when numpy lives in "
-        "a virtual environment, PYTHONPATH set to that environment's site-packages folder (docs/fmu.md, "
-        "'Troubleshooting')"
-    )
 
 
 def speed_warning(instance_name, V_mps, meta):
@@ -172,7 +158,7 @@ class AARWake(Fmi2Slave):
             self._naming = importlib.import_module(self._table_module.__name__.rpartition(".")[0] + ".naming")
         except ImportError as exc:
             # numpy (or another module) missing from the host's Python: the FMU is fine
-            raise AARWakeInitializationError(missing_module_message(self.instance_name, exc)) from exc
+            raise AARWakeInitializationError(f"AARWake '{self.instance_name}': instantiation failed: {exc}") from exc
         except Exception as exc:
             raise AARWakeInitializationError(
                 f"AARWake '{self.instance_name}': instantiation failed: {exc}; the FMU's runtime could not be "

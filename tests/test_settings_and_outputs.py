@@ -301,6 +301,29 @@ def test_a_python_without_numpy_is_named_with_the_fix(wrongly_named_fmu, tmp_pat
     assert "pip install numpy" in message and "damaged" in message and "not damaged" in message
 
 
+def test_the_loads_fmu_names_a_python_without_numpy_too(tmp_path):
+    """The receiver-loads FMU's slave gives the same message (the one text, in the shared slave support)."""
+    from aarwake.fmus.loads import build_loads_fmu
+    from aarwake.shipped import default_receiver_path
+
+    fmu = build_loads_fmu(default_receiver_path(), None, tmp_path / "AARWakeLoads.fmu")
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(tmp_path / "x")
+    resources = tmp_path / "x" / "resources"
+    probe = _BLOCKED_NUMPY.replace("import aarwake_wake_slave as slave", "import aarwake_loads_slave as slave")
+    probe = probe.replace("slave.AARWake(", "slave.AARWakeLoads(").replace(
+        "except slave.AARWakeInitializationError as exc:", "except Exception as exc:"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe, str(resources), str(resources)], capture_output=True, text=True, timeout=60
+    )
+    message = done.stdout.strip()
+    assert message.startswith(
+        "AARWakeLoads 'probe': instantiation failed: the Python this FMU runs in cannot import numpy"
+    ), message + done.stderr
+    assert repr(sys.executable) in message and "pip install numpy" in message and "not damaged" in message
+
+
 def _logged_start(fmu, **parameters):
     from test_fmu import LoggedSlave
 

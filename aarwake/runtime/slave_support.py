@@ -236,3 +236,27 @@ def _reset_loaded_binaries():
             pass
         finally:
             _ctypes.dlclose(library._handle)  # give back the reference RTLD_NOLOAD took
+
+
+class MissingModule(ImportError):
+    """The host's Python lacks a module the runtime needs (numpy): the FMU is fine; the message says which
+    Python it runs in and the fix (:func:`missing_module_message`)."""
+
+
+def missing_module_message(exc):
+    """What to say when the runtime cannot import a module: which Python the FMU runs in, and the fix.
+
+    The FMU's binary runs whatever Python the host process provides (the host's own, or the
+    libpython it loaded with PYTHONHOME); when that one lacks numpy the FMU is fine and the
+    fix is the host's Python, so the message names it as the slave sees it.
+    """
+    module = getattr(exc, "name", None) or "a module"
+    return (
+        f"the Python this FMU runs in cannot import {module} "
+        f"({exc}); the FMU is not damaged. That Python is sys.executable = {sys.executable!r}, "
+        f"Python {sys.version.split()[0]}, sys.prefix = {sys.prefix!r}. Install {module} into it "
+        f"('{sys.executable or 'python3'} -m pip install {module if module != 'a module' else 'numpy'}'), or "
+        "start the host with PYTHONHOME set to a Python installation that has numpy and, when numpy lives in "
+        "a virtual environment, PYTHONPATH set to that environment's site-packages folder (docs/fmu.md, "
+        "'Troubleshooting')"
+    )

@@ -171,25 +171,20 @@ def trimmed_map(table, receiver_path, study_csv, criterion=0.001) -> dict:
     return report
 
 
-def span_ratio_map(table, receiver_path, span_ratios=None, criterion=0.001, settings=None) -> list:
-    """The study's span-ratio map trimmed with the exact model and with the exact-in-table model.
+def span_ratio_map(table, receiver_path, positions_T_m, span_ratios, criterion=0.001) -> list:
+    """The span-ratio map trimmed with the exact model and with the exact-in-table model.
 
-    The positions of :func:`aarwake.receiver.study.span_ratio_study` (its default settings: one
-    span behind, 18 across y to 0.75 spans, at z = -4, 2, 8, 14 m), geometrically similar
+    At CG positions (n, 3), m, tanker axes (the study's span-ratio map:
+    :func:`aarwake.receiver.study.map_positions` of its settings), geometrically similar
     receivers of the given span ratios (mass scaled with the area). Both trims use ``table``:
     its segments for the exact model, its grid for the loads model. One row per ratio: positions,
     those over ``criterion`` in |dCl| (loads - exact), max |dCl|, max |dtheta| (deg), positions
     with a lattice point outside the grid.
     """
-    from .study import StudySettings, map_positions
     from .trim import ExactWake, TableWake, trim
 
     condition = flight_condition(table)
-    settings = StudySettings() if settings is None else settings  # the span-ratio map's positions and ratios
-    span_ratios = settings.span_ratios if span_ratios is None else span_ratios
-    pos = map_positions(
-        table, settings.x_spans, settings.y_max_spans, settings.span_ratio_n_y, settings.span_ratio_heights_m
-    )
+    pos = np.asarray(positions_T_m, float).reshape(-1, 3)
     base = Receiver.from_file(receiver_path, condition.mach)
     rows = []
     for ratio in span_ratios:

@@ -820,7 +820,9 @@ def _loads_model(table_path, receiver_path, out_dir, span_ratio_settings):
     _atomic_write(out_dir / "loads_model.csv", _csv_bytes(rows, list(rows[0])))
     report["table"] = _recorded_path(use, use)
     if span_ratio_settings is not None:
-        report["span_ratio"] = span_ratio_map(table, receiver_path, settings=span_ratio_settings)
+        st = span_ratio_settings
+        positions = map_positions(table, st.x_spans, st.y_max_spans, st.span_ratio_n_y, st.span_ratio_heights_m)
+        report["span_ratio"] = span_ratio_map(table, receiver_path, positions, st.span_ratios)
     return report
 
 

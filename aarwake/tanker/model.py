@@ -257,7 +257,7 @@ def tanker_from_dict(doc: dict, source="<memory>") -> TankerFile:
     tanker = TankerFile(aircraft, flight, settings, str(source))
     # [wake] and [grid] are checked here too (their fields are the table generator's settings
     # classes), so that no reader of a tanker file passes over a misspelt setting
-    from .tablegen import read_settings
+    from .settings import read_settings
 
     read_settings(tanker)
     return tanker

@@ -64,6 +64,8 @@ UNITS = declared.UNITS
 RUNTIME_PACKAGE_DIR = Path(runtime.__file__).resolve().parent
 RUNTIME_DIR = "aarwake_fmu_runtime"
 TABLE_FILE = "wake_table.npz"
+#: the build's record in the FMU's resources (:func:`write_build_record`)
+BUILD_RECORD_FILE = "aarwake_fmu_build.json"
 #: the embedded table's landmarks (aarwake/runtime/landmarks.py), as the slave's LANDMARKS_FILE
 LANDMARKS_FILE = "wake_landmarks.npz"
 SLAVE_MODULE = "aarwake_wake_slave"
@@ -104,6 +106,21 @@ def stage_runtime_and_table(work, table_path):
     return runtime_copy, embedded_table
 
 
+def write_build_record(work, table_path, table, **extra) -> Path:
+    """``aarwake_fmu_build.json`` in the build folder ``work``: the version, the table embedded (its path,
+    meta, grid and bounds) and ``extra`` fields; what ``aarwake info`` and the slaves read back."""
+    record = Path(work) / BUILD_RECORD_FILE
+    fields = {
+        "aarwake_version": __version__,
+        "table_source": str(Path(table_path).resolve()),
+        "table_meta": table.meta,
+        "grid_shape": list(table.shape),
+        "bounds_m": table.bounds_m,
+    }
+    record.write_text(json.dumps(dict(fields, **extra), indent=2, sort_keys=True, default=str))
+    return record
+
+
 def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
     """Build the AARWake FMU from a wake table and return the FMU's path.
 
@@ -120,22 +137,9 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
     with tempfile.TemporaryDirectory(prefix="aarwake_fmu_") as work:
         work = Path(work)
         runtime_copy, embedded_table = stage_runtime_and_table(work, table_path)
-        project_files = [runtime_copy, embedded_table, work / "aarwake_fmu_build.json"]
+        project_files = [runtime_copy, embedded_table, work / BUILD_RECORD_FILE]
         project_files += embed_landmarks(loaded, work)
-        (work / "aarwake_fmu_build.json").write_text(
-            json.dumps(
-                {
-                    "aarwake_version": __version__,
-                    "table_source": str(table_path.resolve()),
-                    "table_meta": loaded.meta,
-                    "grid_shape": list(loaded.shape),
-                    "bounds_m": loaded.bounds_m,
-                },
-                indent=2,
-                sort_keys=True,
-                default=str,
-            )
-        )
+        write_build_record(work, table_path, loaded)
         package_fmu(work, SLAVE_MODULE, MODEL_NAME, project_files, VARIABLES, loaded.meta, output_path)
     if not quiet:
         m = loaded.meta

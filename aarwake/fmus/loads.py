@@ -15,15 +15,13 @@
 
 from __future__ import annotations
 
-import json
 import tempfile
 from pathlib import Path
 
-from .. import __version__
 from ..runtime import variables as declared
 from ..runtime.table import load_table
 from ..shipped import default_table_path
-from .build import FmuBuildError, embed_landmarks, package_fmu, stage_runtime_and_table
+from .build import FmuBuildError, embed_landmarks, package_fmu, stage_runtime_and_table, write_build_record
 
 __all__ = ["LOADS_MODEL_NAME", "LOADS_VARIABLES", "RECEIVER_FILE", "default_loads_fmu_path", "build_loads_fmu"]
 
@@ -71,22 +69,8 @@ def build_loads_fmu(receiver_path, table_path=None, output_path=None, *, quiet=T
             receiver_meta = write_receiver_resource(receiver_path, loaded, work / RECEIVER_FILE)
         except ReceiverError as exc:  # names the file and the field already
             raise FmuBuildError(str(exc)) from None
-        info = work / "aarwake_fmu_build.json"
-        info.write_text(
-            json.dumps(
-                {
-                    "aarwake_version": __version__,
-                    "table_source": str(table_path.resolve()),
-                    "receiver_source": str(receiver_path.resolve()),
-                    "receiver": receiver_meta,
-                    "table_meta": loaded.meta,
-                    "grid_shape": list(loaded.shape),
-                    "bounds_m": loaded.bounds_m,
-                },
-                indent=2,
-                sort_keys=True,
-                default=str,
-            )
+        info = write_build_record(
+            work, table_path, loaded, receiver_source=str(Path(receiver_path).resolve()), receiver=receiver_meta
         )
         package_fmu(
             work,

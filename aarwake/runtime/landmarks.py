@@ -25,7 +25,6 @@ exactly for the native FMU); :func:`trusted_point` the region rule of docs/accur
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from math import fsum as _fsum
 from dataclasses import dataclass
 
@@ -33,7 +32,7 @@ import numpy as np
 
 from .errors import AarwakeError
 from .layout import line_vortices
-from .table import WakeTableError
+from .table import WakeTableError, _cell
 
 __all__ = [
     "Landmarks",
@@ -104,15 +103,9 @@ class Landmarks:
         return (1.0 - w) * self._packed[k] + w * self._packed[k + 1]
 
 
-def _station(x_list, x):
-    """(k, w): x lies between stations k and k + 1 at fraction w, clamped to [0, 1] outside."""
-    last = len(x_list) - 2
-    if x <= x_list[0]:
-        return 0, 0.0
-    if x >= x_list[-1]:
-        return last, 1.0
-    k = min(bisect_right(x_list, x) - 1, last)
-    return k, (x - x_list[k]) / (x_list[k + 1] - x_list[k])
+#: (k, w): x lies between stations k and k + 1 at fraction w, clamped to [0, 1] outside: the table's
+#: own one-point cell rule, the same arithmetic the grid interpolation uses
+_station = _cell
 
 
 # ---------------------------------------------------------------------------------- computing the record

@@ -148,6 +148,7 @@ class AARWakeLoads(Fmi2Slave):
             )
         self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
         self._vr_V, self._vr_rho = vr["V_tanker"], vr["rho"]
+        self._in_table_vrs = [vr["in_table"]]
         self._table = None
         self._landmarks = None
         self._lookup = None
@@ -164,7 +165,13 @@ class AARWakeLoads(Fmi2Slave):
     def get_real(self, vrs):
         if vrs == self._output_vrs:
             return self._real[self._n_in : self._n_in + self._n_out] + self._real[self._lm_slice]
-        return super().get_real(vrs)
+        values = self._support.real_values(self, vrs)
+        return super().get_real(vrs) if values is None else values
+
+    def get_boolean(self, vrs):
+        if vrs == self._in_table_vrs:
+            return [self.in_table]
+        return super().get_boolean(vrs)
 
     # ------------------------------------------------------------------ FMI calls
     def exit_initialization_mode(self):

@@ -222,7 +222,8 @@ class AARWake(Fmi2Slave):
     def get_real(self, vrs):
         if vrs == self._output_vrs:
             return self._real[self._n_in : self._n_in + self._n_out] + self._real[self._lm_slice]
-        return super().get_real(vrs)
+        values = self._support.real_values(self, vrs)
+        return super().get_real(vrs) if values is None else values
 
     # ------------------------------------------------------------------ FMI calls
     def exit_initialization_mode(self):

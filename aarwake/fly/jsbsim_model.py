@@ -55,6 +55,8 @@ WAKE_RATE_PROPERTIES = {
 }
 #: axes whose aerodynamics see the fin's rates (P2w, R2w); every other axis sees the wing's
 _FIN_AXES = ("SIDE", "YAW")
+#: the controls the autopilot writes every step, in the order of its commands
+CONTROL_PROPERTIES = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm", "fcs/throttle-cmd-norm")
 FORCE_NAME = "aarwake_wake_force"
 MOMENT_NAME = "aarwake_wake_moment"
 
@@ -234,12 +236,30 @@ class JSBSimAircraft:
         fdm[f"external_reactions/{FORCE_NAME}/magnitude"] = 1.0
         fdm[f"external_reactions/{MOMENT_NAME}/magnitude-lbsft"] = 1.0
         self.fdm = fdm
+        # the properties written every step, as bound setters of their nodes: fdm[name] = value looks the
+        # path up on every call (0.8 us), a node's set_double_value does not (0.1 us); the same write
+        pm = fdm.get_property_manager()
+        setters = {
+            name: pm.get_node(name, True).set_double_value
+            for name in (
+                *CONTROL_PROPERTIES,
+                *WAKE_RATE_PROPERTIES.values(),
+                *(f"atmosphere/wind-{d}-fps" for d in ("north", "east", "down")),
+                *(f"external_reactions/{FORCE_NAME}/{c}" for c in ("location-x-in", "location-y-in", "location-z-in")),
+                *(f"external_reactions/{FORCE_NAME}/{c}" for c in "xyz"),
+                *(f"external_reactions/{MOMENT_NAME}/{c}" for c in "lmn"),
+            )
+        }
+        self._set_controls = tuple(setters[name] for name in CONTROL_PROPERTIES)
+        self._set_wake_rates = tuple(setters[WAKE_RATE_PROPERTIES[k]] for k in ("p1", "p2", "q", "r1", "r2"))
+        self._set_wind = tuple(setters[f"atmosphere/wind-{d}-fps"] for d in ("north", "east", "down"))
+        self._set_force_location = tuple(setters[f"external_reactions/{FORCE_NAME}/location-{c}-in"] for c in "xyz")
+        self._set_force = tuple(setters[f"external_reactions/{FORCE_NAME}/{c}"] for c in "xyz")
+        self._set_moment = tuple(setters[f"external_reactions/{MOMENT_NAME}/{c}"] for c in "lmn")
+        self._get_cg = tuple(pm.get_node(f"inertia/cg-{c}-in").get_double_value for c in "xyz")
         self.spec = spec
         self.dt_s = 1.0 / rate_hz
-        self.trim_controls = {
-            k: fdm[k]
-            for k in ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm", "fcs/throttle-cmd-norm")
-        }
+        self.trim_controls = {k: fdm[k] for k in CONTROL_PROPERTIES}
         self.inertia_kgm2 = self.inertia()
 
     def inertia(self):
@@ -248,33 +268,31 @@ class JSBSimAircraft:
         f = self.fdm
         return tuple(f[f"inertia/{n}-slugs_ft2"] * SLUGFT2_KGM2 for n in ("ixx", "iyy", "izz", "ixz"))
 
+    def set_controls(self, aileron, elevator, rudder, throttle):
+        """The controls of :data:`CONTROL_PROPERTIES` (normalised commands)."""
+        a, e, r, t = self._set_controls
+        a(aileron)
+        e(elevator)
+        r(rudder)
+        t(throttle)
+
     def set_wake_rates(self, p1, p2, q, r1, r2):
-        f = self.fdm
-        f[WAKE_RATE_PROPERTIES["p1"]] = p1
-        f[WAKE_RATE_PROPERTIES["p2"]] = p2
-        f[WAKE_RATE_PROPERTIES["q"]] = q
-        f[WAKE_RATE_PROPERTIES["r1"]] = r1
-        f[WAKE_RATE_PROPERTIES["r2"]] = r2
+        for setter, value in zip(self._set_wake_rates, (p1, p2, q, r1, r2)):
+            setter(value)
 
     def set_wind_NED(self, north_mps, east_mps, down_mps):
-        f = self.fdm
-        f["atmosphere/wind-north-fps"] = north_mps / FT_M
-        f["atmosphere/wind-east-fps"] = east_mps / FT_M
-        f["atmosphere/wind-down-fps"] = down_mps / FT_M
+        n, e, d = self._set_wind
+        n(north_mps / FT_M)
+        e(east_mps / FT_M)
+        d(down_mps / FT_M)
 
     def set_body_loads(self, force_R_N, moment_R_Nm):
         """Force (N) and moment about the CG (N m), body axes x forward, y starboard, z down."""
-        f = self.fdm
-        base = f"external_reactions/{FORCE_NAME}"
         # JSBSim's structural frame (x aft, z up) locates the force: put it on the CG
-        f[base + "/location-x-in"] = f["inertia/cg-x-in"]
-        f[base + "/location-y-in"] = f["inertia/cg-y-in"]
-        f[base + "/location-z-in"] = f["inertia/cg-z-in"]
-        f[base + "/x"] = force_R_N[0] / LBF_N
-        f[base + "/y"] = force_R_N[1] / LBF_N
-        f[base + "/z"] = force_R_N[2] / LBF_N
-        m = f"external_reactions/{MOMENT_NAME}"
+        for setter, getter in zip(self._set_force_location, self._get_cg):
+            setter(getter())
+        for setter, value in zip(self._set_force, force_R_N):
+            setter(value / LBF_N)
         k = 1.0 / (LBF_N * FT_M)
-        f[m + "/l"] = moment_R_Nm[0] * k
-        f[m + "/m"] = moment_R_Nm[1] * k
-        f[m + "/n"] = moment_R_Nm[2] * k
+        for setter, value in zip(self._set_moment, moment_R_Nm):
+            setter(value * k)

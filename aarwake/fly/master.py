@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import FlyError
-from .jsbsim_model import FT_M, JSBSimAircraft, receiver
+from .jsbsim_model import CONTROL_PROPERTIES, FT_M, JSBSimAircraft, receiver
 from .coupling import LoadsCoupling, NoWake, SinglePointCoupling, TankerFrame
 from .autopilot import StationKeeper
 from .scenarios import make_scenario
@@ -199,7 +199,7 @@ def fly(
             coupling = LoadsCoupling(fmu, V_T, float(table.meta["rho_kgpm3"]))
         frame = TankerFrame.at_start(fdm, sc.start_T_m, V_T)
         pilot = StationKeeper(ac.trim_controls, fdm["attitude/theta-rad"])
-        trim = ac.trim_controls
+        trim_cmd = tuple(ac.trim_controls[name] for name in CONTROL_PROPERTIES)
         cols = STATE_COLUMNS + coupling.columns
         flight = Flight(
             aircraft,
@@ -225,16 +225,10 @@ def fly(
                 wake, inside = coupling.step(ac, t, dt, rel, rates)
                 target = sc.target(t)
                 if target is None:
-                    cmd = (
-                        trim["fcs/aileron-cmd-norm"],
-                        trim["fcs/elevator-cmd-norm"],
-                        trim["fcs/rudder-cmd-norm"],
-                        trim["fcs/throttle-cmd-norm"],
-                    )
+                    cmd = trim_cmd
                 else:
                     cmd = pilot.command(target, rel, rates, dt)
-                fdm["fcs/aileron-cmd-norm"], fdm["fcs/elevator-cmd-norm"] = cmd[0], cmd[1]
-                fdm["fcs/rudder-cmd-norm"], fdm["fcs/throttle-cmd-norm"] = cmd[2], cmd[3]
+                ac.set_controls(*cmd)
                 if not fdm.run():
                     raise FlyError(f"JSBSim stopped at t = {t:.3f} s")
                 # pdot is the acceleration of the step just taken, from the state at t_k

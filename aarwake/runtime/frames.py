@@ -18,7 +18,14 @@ import math
 
 import numpy as np
 
-__all__ = ["dcm_receiver_from_tanker", "velocity_to_receiver", "gradient_to_receiver", "dcm_rows", "to_receiver_point"]
+__all__ = [
+    "dcm_receiver_from_tanker",
+    "dcm_one",
+    "velocity_to_receiver",
+    "gradient_to_receiver",
+    "dcm_rows",
+    "to_receiver_point",
+]
 
 
 def _dcm_rows(cf, sf, ct, st, cp, sp):
@@ -53,6 +60,19 @@ def dcm_receiver_from_tanker(phi_rad, theta_rad, psi_rad):
         for j, entry in enumerate(row):
             L[..., i, j] = entry
     return L
+
+
+def dcm_one(phi_rad, theta_rad, psi_rad):
+    """L_RT (3, 3) of one attitude: :func:`dcm_receiver_from_tanker`'s numbers without its broadcasting.
+
+    numpy's cosine and sine of the three angles in one call each (the functions
+    :func:`dcm_receiver_from_tanker` calls, so the same values, unlike :mod:`math`'s, which may
+    round differently), the products on floats: a third of the cost for the loads FMU's step.
+    """
+    angles = np.array((phi_rad, theta_rad, psi_rad), dtype=float)
+    cf, ct, cp = np.cos(angles).tolist()
+    sf, st, sp = np.sin(angles).tolist()
+    return np.array(_dcm_rows(cf, sf, ct, st, cp, sp))
 
 
 def velocity_to_receiver(L_RT, velocity_T):

@@ -33,8 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import AarwakeError
-from .frames import dcm_receiver_from_tanker
-from .table import _CORNERS, _corner_weights
+from .frames import dcm_one
+from .table import _CORNERS
 
 __all__ = [
     "ReceiverLattice",
@@ -118,6 +118,18 @@ class ReceiverLattice:
         self.loads_matrix = np.ascontiguousarray(np.stack([r.reshape(-1) for r in rows]))  # (9, 9 n)
         self.bound_influence_T = np.ascontiguousarray(self.bound_influence.T)
         self.solve_T = np.ascontiguousarray(self.solve.T)
+        # lattice_loads' work rows hold the onsets at the points (3 k), then the bound legs' onsets
+        # plus the induced velocity (3 n); every leg's onset is then one np.take from them, in the
+        # order (panel, leg, component) of loads_matrix' columns
+        k3 = self.points_B_m.size
+        self.bound_take = (self.force_index[:, _BOUND_LEG, None] * 3 + np.arange(3)).reshape(-1)
+        take = self.force_index[:, :, None] * 3 + np.arange(3)
+        take[:, _BOUND_LEG] = k3 + 3 * np.arange(self.n)[:, None] + np.arange(3)
+        self.force_take = take.reshape(-1)
+        # omega x r = omega_120 r_201 - omega_201 r_120 (the components' indices rotated), on the
+        # points' transpose (3, k) whose rows are contiguous
+        self.points_201_T = np.ascontiguousarray(self.points_B_m.T[[2, 0, 1]])
+        self.points_120_T = np.ascontiguousarray(self.points_B_m.T[[1, 2, 0]])
 
     @property
     def n(self) -> int:
@@ -201,6 +213,14 @@ class VelocityLookup:
     uniform bin map per axis (bins no wider than the narrowest cell, so a bin holds at most
     one cell edge and one comparison settles the cell) instead of a binary search, and each
     cell's 8 corner velocities are stored together, so one gather serves a point.
+
+    The cells of the last call are kept (for up to :data:`_KEEP_POINTS` points): a receiver
+    moves centimetres per step, so its points usually stay in their cells, and then the search,
+    the gather and the grid check are skipped; only the points that left their cells are searched
+    again. A kept cell is used only where the point lies at least a margin (1e-9 of the
+    coordinates, far above the bin map's rounding of some 1e-13 m) inside its faces: there the
+    search finds that very cell, so the numbers are the search's. An instance keeps state: one
+    per thread (each FMU instance has its own).
     """
 
     def __init__(self, table):
@@ -226,41 +246,106 @@ class VelocityLookup:
         self._edges = np.concatenate(edges)
         self._inv_widths = np.concatenate(inv_widths)
         self._bin_last = np.array(self._bin_last, float)
+        # the per-axis constants as columns: the search runs on the points' transpose (3, k), where
+        # each axis' coordinates are contiguous
+        self._lo_c, self._hi_c, self._last_c = self._lo[:, None], self._hi[:, None], self._last[:, None]
+        self._inv_bin_c, self._bin_last_c = self._inv_bin[:, None], self._bin_last[:, None]
+        self._bin_offset_c, self._edge_offset_c = self._bin_offset[:, None], self._edge_offset[:, None]
+        # a kept cell serves a point whose fraction t in it is at least tau from 0 and 1: tau is the
+        # margin of the class docstring in the narrowest cell's widths
+        margin_m = 1e-9 * (1.0 + np.maximum(np.abs(self._lo), np.abs(self._hi)))
+        self._tau = float(np.max(margin_m * self._inv_bin))
         nx, ny, nz = table.shape
         self._strides = np.array([(ny - 1) * (nz - 1), nz - 1, 1])
         vel = np.asarray(table.vel, float)
-        # (cells, 8, 3): the corners in the table's order (_CORNERS: z fastest, then y, then x)
+        # (cells, 24): a cell's 8 corners in the table's order (_CORNERS: z fastest, then y, then x),
+        # each corner's (u, v, w)
         self._cells = np.ascontiguousarray(
             np.stack([vel[i : nx - 1 + i, j : ny - 1 + j, k : nz - 1 + k] for i, j, k in _CORNERS], axis=3).reshape(
-                -1, 8, 3
+                -1, 24
             )
         )
+        self._kept = None
 
     def cells(self, points_T_m):
         """(cell indices (k, 3), fractions (k, 3) in them) of points (k, 3), m: the table's clamp rule."""
-        q = points_T_m
-        b = np.minimum(np.maximum((q - self._lo) * self._inv_bin, 0.0), self._bin_last).astype(np.intp)
-        i = self._bins[b + self._bin_offset]
-        i += q >= self._edges[i + (self._edge_offset + 1)]
-        np.minimum(i, self._last, out=i)
-        at = i + self._edge_offset
-        t = np.minimum(np.maximum((q - self._edges[at]) * self._inv_widths[at], 0.0), 1.0)
-        return i, t
+        i, t, _ = self._search(np.asarray(points_T_m, float).T)
+        return i.T, t.T
+
+    def _search(self, qT):
+        """(cell indices (3, k), fractions (3, k), rows of the edges (3, k)) of the points' transpose qT."""
+        b = np.minimum(np.maximum((qT - self._lo_c) * self._inv_bin_c, 0.0), self._bin_last_c).astype(np.intp)
+        i = self._bins[b + self._bin_offset_c]
+        i += qT >= self._edges[i + (self._edge_offset_c + 1)]
+        np.minimum(i, self._last_c, out=i)
+        at = i + self._edge_offset_c
+        t = np.minimum(np.maximum((qT - self._edges[at]) * self._inv_widths[at], 0.0), 1.0)
+        return i, t, at
 
     def velocity(self, points_T_m):
         """(velocity / V_ref (k, 3), tanker axes; True if every point (k, 3), m, is inside the grid)."""
-        q = points_T_m
-        inside = bool((q >= self._lo).all() and (q <= self._hi).all())
-        i, t = self.cells(q)
-        corners = self._cells[i @ self._strides]  # (k, 8, 3)
-        weights = np.array(_corner_weights(t[:, 0], t[:, 1], t[:, 2]))  # (8, k)
-        return np.einsum("ck,kcj->kj", weights, corners), inside
+        v, inside = self.velocity_columns(np.asarray(points_T_m, float).T)
+        return np.ascontiguousarray(v.T), inside
+
+    def velocity_columns(self, points_columns_T_m):
+        """:meth:`velocity` on the points' transpose (3, k): (velocity / V_ref (3, k), inside)."""
+        qT = points_columns_T_m
+        kept = self._kept
+        if kept is not None and kept[0].shape == qT.shape:
+            edge, inv_width, corners = kept
+            t = np.subtract(qT, edge)
+            t *= inv_width
+            # every point a margin inside its kept cell: so inside the grid, and t needs no clamp
+            if t.min() >= self._tau and t.max() <= 1.0 - self._tau:
+                inside = True
+            else:
+                inside = self._refresh(qT, t, kept)
+        else:
+            inside = bool((qT >= self._lo_c).all() and (qT <= self._hi_c).all())
+            i, t, at = self._search(qT)
+            corners = self._corners(i)
+            if qT.shape[1] <= _KEEP_POINTS:
+                self._kept = (self._edges[at], self._inv_widths[at], corners)
+        # the weights of _corner_weights, (s_a s_b) s_c over the corners (a, b, c) of _CORNERS with
+        # s = [1 - t, t] per axis: the same products in the same order, on broadcast factors
+        s = np.empty((3, 2) + t.shape[1:])
+        np.subtract(1.0, t, out=s[:, 0])
+        s[:, 1] = t
+        xy = s[0][:, None] * s[1]  # (2, 2, k)
+        weights = (xy.reshape(4, 1, -1) * s[2]).reshape(8, 1, -1)
+        # the corners summed in order, as the table's interpolation does
+        return np.add.reduce(weights * corners, axis=0), inside
+
+    def _corners(self, i):
+        """The 8 corner velocities (8, 3, k) of the cells i (3, k): corner, component, point."""
+        return np.ascontiguousarray(np.take(self._cells, self._strides @ i, axis=0).T).reshape(8, 3, -1)
+
+    def _refresh(self, qT, t, kept):
+        """Search anew the points that left the margin of their kept cells, in place in ``t`` and ``kept``;
+        whether every point is inside the grid (those that stayed are)."""
+        edge, inv_width, corners = kept
+        moved = np.flatnonzero(~((t >= self._tau) & (t <= 1.0 - self._tau)).all(axis=0))
+        q = qT[:, moved]
+        i, t[:, moved], at = self._search(q)
+        edge[:, moved], inv_width[:, moved] = self._edges[at], self._inv_widths[at]
+        corners[:, :, moved] = self._corners(i)
+        return bool((q >= self._lo_c).all() and (q <= self._hi_c).all())
+
+
+#: the most points whose cells :class:`VelocityLookup` keeps (a lattice has a few hundred; a
+#: batch of many positions is not kept)
+_KEEP_POINTS = 4096
 
 
 def sample_points_T(lattice: ReceiverLattice, position_T_m, L_RT):
     """Tanker-axes positions (k, 3) of the lattice's points for one CG position (3,) and L_RT (3, 3)."""
+    return np.ascontiguousarray(_sample_points_columns(lattice, position_T_m, L_RT).T)
+
+
+def _sample_points_columns(lattice, position_T_m, L_RT):
+    """:func:`sample_points_T`'s transpose (3, k)."""
     # r_T = L_RT^T r_B, i.e. r_B @ L_RT row by row
-    return np.asarray(position_T_m, float) + lattice.points_B_m @ L_RT
+    return np.add((lattice.points_B_m @ L_RT).T, np.asarray(position_T_m, float)[:, None])
 
 
 def _skew(a):
@@ -270,20 +355,29 @@ def _skew(a):
     return np.stack((np.stack((z, -w, y), -1), np.stack((w, z, -x), -1), np.stack((-y, x, z), -1)), -2)
 
 
-def lattice_loads(lattice: ReceiverLattice, onset_points_B_mps, rho_kgpm3):
+def _onset_work(lattice: ReceiverLattice, m):
+    """(work (m, 3 k + 3 n), its onsets (m, k, 3) view): :func:`lattice_loads`' input, the onsets to be written."""
+    work = np.empty((m, lattice.points_B_m.size + 3 * lattice.n))
+    return work, work[:, : lattice.points_B_m.size].reshape(m, -1, 3)
+
+
+def lattice_loads(lattice: ReceiverLattice, work, rho_kgpm3):
     """Force (m, 3), N, moment about the CG (m, 3), N m, body axes, and the rolling moments of wing,
-    tailplane and fin (m, 3), N m, for m onsets (m, k, 3) at :attr:`ReceiverLattice.points_B_m`.
+    tailplane and fin (m, 3), N m, for m onsets (m, k, 3) at :attr:`ReceiverLattice.points_B_m`,
+    written in the view :func:`_onset_work` gives with ``work``.
 
     The lattice core's Kutta-Joukowski (:func:`aarwake.lattice.forces.leg_forces`): rho Gamma (V x l)
     on every on-surface leg, V the onset plus, on the bound leg only, the velocity the lattice
     induces there; here summed by :attr:`ReceiverLattice.loads_matrix`.
     """
     n = lattice.n
-    m = onset_points_B_mps.shape[0]
-    gamma = np.einsum("ik,mik->mi", lattice.normal_B, onset_points_B_mps[:, :n]) @ lattice.solve_T  # (m, n)
-    v = onset_points_B_mps[:, lattice.force_index]  # (m, n, 3, 3)
-    v[:, :, _BOUND_LEG] += (gamma @ lattice.bound_influence_T).reshape(m, n, 3)
-    loads = (gamma[:, :, None, None] * v).reshape(m, -1) @ lattice.loads_matrix.T  # (m, 9)
+    m, k3 = work.shape[0], lattice.points_B_m.size
+    onset = work[:, :k3].reshape(m, -1, 3)
+    gamma = np.einsum("ik,mik->mi", lattice.normal_B, onset[:, :n]) @ lattice.solve_T  # (m, n)
+    np.add(np.take(work[:, :k3], lattice.bound_take, axis=1), gamma @ lattice.bound_influence_T, out=work[:, k3:])
+    v = np.take(work, lattice.force_take, axis=1)  # (m, 9 n): (panel, leg, component)
+    v.reshape(m, n, 9)[...] *= gamma[:, :, None]
+    loads = v @ lattice.loads_matrix.T  # (m, 9)
     loads *= rho_kgpm3
     return loads[:, :3], loads[:, 3:6], loads[:, 6:]
 
@@ -306,26 +400,29 @@ def wake_increments(
     air density, kg/m^3. Forces N, moments N m about the CG, body axes; coefficients on
     0.5 rho V^2, S_ref, b_ref (rolling and yawing) and c_ref (pitching).
     """
-    L = dcm_receiver_from_tanker(phi_rad, theta_rad, psi_rad)
-    wake_T, inside = lookup.velocity(sample_points_T(lattice, position_T_m, L))
-    increments = _increments(lattice, wake_T * V_tanker_mps, L, rate_B_radps, V_tanker_mps, rho_kgpm3)
-    return increments, inside
+    L = dcm_one(phi_rad, theta_rad, psi_rad)
+    wake, inside = lookup.velocity_columns(_sample_points_columns(lattice, position_T_m, L))
+    # (k, 3) in C order: the matrix product that follows is then the very one of VelocityLookup.velocity's
+    wake_T_mps = np.multiply(wake.T, V_tanker_mps, order="C")
+    return _increments(lattice, wake_T_mps, L, rate_B_radps, V_tanker_mps, rho_kgpm3), inside
 
 
 def _increments(lattice, wake_T_mps, L_RT, rate_B_radps, V_tanker_mps, rho_kgpm3):
     """:func:`wake_increments` from the wake velocity (k, 3), m/s, tanker axes, at the lattice's points."""
     w = rate_B_radps
-    r = lattice.points_B_m
-    onset = np.empty((2,) + r.shape)
+    work, onset = _onset_work(lattice, 2)
     # the freestream L_RT (-V, 0, 0), and the air seen from a receiver turning at omega: -omega x r
-    onset[1] = -V_tanker_mps * L_RT[:, 0]
+    freestream = (-V_tanker_mps * L_RT[:, 0])[:, None]
     if w[0] or w[1] or w[2]:
-        onset[1] -= np.stack(
-            (w[1] * r[:, 2] - w[2] * r[:, 1], w[2] * r[:, 0] - w[0] * r[:, 2], w[0] * r[:, 1] - w[1] * r[:, 0]), axis=-1
-        )
+        omega_x_r = np.multiply(np.array(((w[1],), (w[2],), (w[0],)), float), lattice.points_201_T)
+        omega_x_r -= np.multiply(np.array(((w[2],), (w[0],), (w[1],)), float), lattice.points_120_T)
+        np.subtract(freestream, omega_x_r, out=onset[1].T)
+    else:
+        onset[1].T[...] = freestream
     np.add(onset[1], wake_T_mps @ L_RT.T, out=onset[0])
-    force, moment, rolling = lattice_loads(lattice, onset, rho_kgpm3)
-    dF, dM, dl = (force[0] - force[1]).tolist(), (moment[0] - moment[1]).tolist(), (rolling[0] - rolling[1]).tolist()
+    force, moment, rolling = lattice_loads(lattice, work, rho_kgpm3)
+    d = (force[0] - force[1]).tolist() + (moment[0] - moment[1]).tolist() + (rolling[0] - rolling[1]).tolist()
+    dF, dM, dl = d[:3], d[3:6], d[6:]
     meta = lattice.meta
     qS = 0.5 * rho_kgpm3 * V_tanker_mps * V_tanker_mps * meta["S_ref_m2"]
     qSb, qSc = qS * meta["b_ref_m"], qS * meta["c_ref_m"]

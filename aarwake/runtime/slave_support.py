@@ -7,7 +7,8 @@ import it from their own private copy.
 
 - :func:`register_declared`: registers an FMU's variables from their one declaration
   (:mod:`.variables`), every Real in one list at its value reference, so that a co-simulation
-  cycle's get/set of all inputs or all outputs is one slice;
+  cycle's get/set of all inputs or all outputs is one slice, and :func:`real_values` reads any
+  other set of Reals from that list;
 - :func:`fail_initialization`: the one way an instantiation or initialization failure reaches
   the host with its whole reason (pythonfmu 0.7.0 loses queued messages on its fatal path);
 - :func:`step_size_problem`, :func:`nonfinite_inputs`: the step's input checks (a bad step is
@@ -29,6 +30,7 @@ from pathlib import Path
 __all__ = [
     "FmuInitializationError",
     "register_declared",
+    "real_values",
     "table_landmarks_for",
     "fail_initialization",
     "step_size_problem",
@@ -140,6 +142,20 @@ def register_declared(slave, pythonfmu_classes, variables_module, declared, star
         )
     slave._input_vrs = list(range(n_in))
     slave._output_vrs = output_vrs
+    slave._real_vrs = frozenset(vr[var.name] for var in declared if var.type == "Real")
+
+
+def real_values(slave, vrs):
+    """The values of the Real variables ``vrs`` (value references) of a slave set up by :func:`register_declared`,
+    read from ``slave._real``; None if one of them is not a Real, so that pythonfmu's get_real raises its error.
+
+    A host's fmi2GetReal of some of the outputs (``aarwake fly`` reads seven of the loads FMU's) costs
+    about a microsecond this way, against one getter call per variable in pythonfmu's.
+    """
+    if not slave._real_vrs.issuperset(vrs):
+        return None
+    real = slave._real
+    return [real[vr] for vr in vrs]
 
 
 def table_landmarks_for(landmarks_module, table, record_path=None):

@@ -196,6 +196,33 @@ def test_the_same_flight_twice_is_the_same_bit_for_bit(fmu):
     assert np.ptp(col(a, "y_m")) > 0.0  # something happened
 
 
+# ---------------------------------------------------------------------- the FMUs it builds
+def test_an_fmu_built_by_other_code_is_built_anew(fmu, tmp_path):
+    """fly reuses build/*.fmu only if this code built it: an older checkout's FMU would fly its older runtime."""
+    import json
+    import zipfile
+
+    from aarwake.fly.master import _built_from, single_point_fmu
+    from aarwake.fmus.build import SLAVE_MODULE, embedded_code_digest
+
+    record = "resources/aarwake_fmu_build.json"
+    assert _built_from(fmu, default_table_path(), slave_module=SLAVE_MODULE)
+    older = tmp_path / "AARWake.fmu"
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(older, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == record:
+                info = json.loads(data)
+                assert info["code_sha256"] == embedded_code_digest(SLAVE_MODULE)
+                data = json.dumps(dict(info, code_sha256="0" * 64)).encode()
+            dst.writestr(item, data)
+    assert _built_from(older, default_table_path()) and not _built_from(
+        older, default_table_path(), slave_module=SLAVE_MODULE
+    )
+    assert single_point_fmu(default_table_path(), older) == older
+    assert _built_from(older, default_table_path(), slave_module=SLAVE_MODULE)
+
+
 # ---------------------------------------------------------------------- bad input
 def test_unknown_aircraft_lists_the_available_ones():
     with pytest.raises(FlyError, match=r"unknown aircraft 'c172'; available: A320, f16"):

@@ -401,6 +401,27 @@ def test_fmu_embeds_verbatim_copies_of_the_numpy_modules_and_the_table(main_fmu,
     assert "binaries/linux64/AARWake.so" in names
 
 
+def test_a_build_after_an_fmu_imported_pythonfmu_fails_instead_of_writing_no_binaries(
+    main_fmu, tables, main_name, tmp_path
+):
+    """A process that ran a Python FMU before importing pythonfmu holds the FMU's copy, without binaries:
+    pythonfmu's builder would write an FMU no host can load; the build says why instead."""
+    script = (
+        "import sys\n"
+        "from fmpy import simulate_fmu\n"
+        "from aarwake.errors import FmuBuildError\n"
+        "from aarwake.fmus.build import build_fmu\n"
+        f"simulate_fmu({str(main_fmu)!r}, stop_time=0.02)\n"
+        "try:\n"
+        f"    build_fmu({str(tables[main_name])!r}, {str(tmp_path / 'AARWake.fmu')!r})\n"
+        "except FmuBuildError as exc:\n"
+        "    print(exc)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert "which holds no FMU binaries" in run.stdout, run.stdout + run.stderr
+    assert not (tmp_path / "AARWake.fmu").exists()
+
+
 def test_build_fmu_command_line(work, horseshoe_path):
     script = REPO / "build_fmu.py"
     helped = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, check=True)

@@ -108,6 +108,11 @@ class WakeFMU:
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
 
+        try:  # the installed pythonfmu first: else the FMU's slave imports its own copy, and a later build
+            import pythonfmu  # noqa: F401 - in this process (aarwake.fmus.build) would find no binaries
+        except ImportError:
+            pass
+
         md = read_model_description(str(fmu_path))
         vr = {v.name: v.valueReference for v in md.modelVariables}
         missing = [n for n in (*inputs, *real_outputs, "in_table") if n not in vr]

@@ -19,6 +19,7 @@ documented in ``docs/fmu.md``.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 import sys
@@ -47,6 +48,7 @@ __all__ = [
     "runtime_modules",
     "default_fmu_path",
     "slave_source_path",
+    "embedded_code_digest",
     "build_fmu",
     "embed_landmarks",
     "package_fmu",
@@ -106,12 +108,24 @@ def stage_runtime_and_table(work, table_path):
     return runtime_copy, embedded_table
 
 
-def write_build_record(work, table_path, table, **extra) -> Path:
-    """``aarwake_fmu_build.json`` in the build folder ``work``: the version, the table embedded (its path,
-    meta, grid and bounds) and ``extra`` fields; what ``aarwake info`` and the slaves read back."""
+def embedded_code_digest(slave_module=SLAVE_MODULE) -> str:
+    """sha256 of the code an FMU of the slave ``fmu_src/<slave_module>.py`` embeds (every runtime module, then
+    the slave): its build record's ``code_sha256``, so that an FMU built by other code (an older checkout)
+    is told apart from one this code would build."""
+    digest = hashlib.sha256()
+    for path in runtime_modules() + [slave_source_path(slave_module)]:
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def write_build_record(work, table_path, table, slave_module, **extra) -> Path:
+    """``aarwake_fmu_build.json`` in the build folder ``work``: the version, the digest of the embedded code
+    (:func:`embedded_code_digest` of ``slave_module``), the table embedded (its path, meta, grid and bounds)
+    and ``extra`` fields; what ``aarwake info``, ``aarwake fly`` and the slaves read back."""
     record = Path(work) / BUILD_RECORD_FILE
     fields = {
         "aarwake_version": __version__,
+        "code_sha256": embedded_code_digest(slave_module),
         "table_source": str(Path(table_path).resolve()),
         "table_meta": table.meta,
         "grid_shape": list(table.shape),
@@ -139,7 +153,7 @@ def build_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
         runtime_copy, embedded_table = stage_runtime_and_table(work, table_path)
         project_files = [runtime_copy, embedded_table, work / BUILD_RECORD_FILE]
         project_files += embed_landmarks(loaded, work)
-        write_build_record(work, table_path, loaded)
+        write_build_record(work, table_path, loaded, SLAVE_MODULE)
         package_fmu(work, SLAVE_MODULE, MODEL_NAME, project_files, VARIABLES, loaded.meta, output_path)
     if not quiet:
         m = loaded.meta
@@ -180,8 +194,18 @@ def package_fmu(work, slave_module, model_name, project_files, variables, meta, 
 
     The part every aarwake FMU's build shares; ``project_files`` go into its resources.
     """
+    import pythonfmu
     from pythonfmu import FmuBuilder  # lazy: only building needs it
 
+    # pythonfmu's builder copies the binaries from beside its own module; a process that ran a Python
+    # FMU before it first imported pythonfmu holds that FMU's copy, which has none
+    binaries = Path(pythonfmu.__file__).parent / "resources" / "binaries"
+    if not any(binaries.rglob("*.so")) and not any(binaries.rglob("*.dll")):
+        raise FmuBuildError(
+            f"cannot build the FMU: this process imported pythonfmu from {Path(pythonfmu.__file__).parent}, "
+            "which holds no FMU binaries (a Python FMU's resources folder: an FMU ran before pythonfmu was "
+            "imported); build in a new process, or import pythonfmu before running an FMU"
+        )
     slave_path = slave_source_path(slave_module)
     raw_fmu = Path(work) / f"{model_name}.fmu"
     saved_path, saved_module = list(sys.path), sys.modules.get(slave_module)

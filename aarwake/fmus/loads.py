@@ -70,7 +70,12 @@ def build_loads_fmu(receiver_path, table_path=None, output_path=None, *, quiet=T
         except ReceiverError as exc:  # names the file and the field already
             raise FmuBuildError(str(exc)) from None
         info = write_build_record(
-            work, table_path, loaded, receiver_source=str(Path(receiver_path).resolve()), receiver=receiver_meta
+            work,
+            table_path,
+            loaded,
+            LOADS_SLAVE_MODULE,
+            receiver_source=str(Path(receiver_path).resolve()),
+            receiver=receiver_meta,
         )
         package_fmu(
             work,

@@ -138,19 +138,25 @@ class WakeFMU:
             self._fmu.setReal([vr[name]], [float(value)])
         self._started = False
 
+    def start(self, values):
+        """Set the initial inputs and leave initialization mode (the FMU loads its table and computes its
+        outputs from them): part of a flight's set-up, before its first step."""
+        self._fmu.setReal(self._in, list(values))
+        self._fmu.exitInitializationMode()
+        self._started = True
+        self._prepare()
+
     def step(self, t_s, dt_s, values):
         """Set the inputs, take one doStep from ``t_s`` over ``dt_s``; returns (outputs list, in_table).
 
-        After initialization the step calls the FMU's fmi2SetReal, fmi2DoStep, fmi2GetReal and
-        fmi2GetBoolean through the ctypes functions fmpy's FMU2Slave loaded, with arrays made
-        once: fmpy's per-call wrapper costs four times the FMU's own work (docs/fly.md). Any
-        status other than OK or Warning stops the flight with a FlyError.
+        The first call starts the FMU with these inputs if :meth:`start` has not. The step calls the
+        FMU's fmi2SetReal, fmi2DoStep, fmi2GetReal and fmi2GetBoolean through the ctypes functions
+        fmpy's FMU2Slave loaded, with arrays made once: fmpy's per-call wrapper costs four times the
+        FMU's own work (docs/fly.md). Any status other than OK or Warning stops the flight with a
+        FlyError.
         """
         if not self._started:
-            self._fmu.setReal(self._in, list(values))
-            self._fmu.exitInitializationMode()
-            self._started = True
-            self._prepare()
+            self.start(values)
         self._in_values[:] = values
         if (
             self._set(self._c, self._in_vr, self._n_in, self._in_values) > 1
@@ -194,6 +200,9 @@ class NoWake:
     name = "none"
     columns = ()
 
+    def start(self, rel, rates):
+        pass
+
     def step(self, aircraft, t_s, dt_s, rel, rates):
         return (), True
 
@@ -227,6 +236,10 @@ class SinglePointCoupling:
         self.fmu = WakeFMU(fmu_path, ("x", "y", "z", "phi", "theta", "psi"), self.OUTPUTS, {"V_tanker": V_tanker_mps})
         self.wind, self.rates = wind, rates
 
+    def start(self, rel, rates):
+        """Initialize the FMU with the flight's first state (set-up, not a step)."""
+        self.fmu.start(rel)
+
     def step(self, aircraft, t_s, dt_s, rel, rates):
         out, inside = self.fmu.step(t_s, dt_s, rel)
         u, v, w, p1, p2, q, r1, r2, uT, vT, wT = out
@@ -254,6 +267,10 @@ class LoadsCoupling:
             self.OUTPUTS,
             {"V_tanker": V_tanker_mps, "rho": rho_kgpm3},
         )
+
+    def start(self, rel, rates):
+        """Initialize the FMU with the flight's first state (set-up, not a step)."""
+        self.fmu.start((*rel, *rates))
 
     def step(self, aircraft, t_s, dt_s, rel, rates):
         out, inside = self.fmu.step(t_s, dt_s, (*rel, *rates))

@@ -225,12 +225,14 @@ def fly(
             from tqdm import tqdm
 
             bar = tqdm(total=n_steps, unit="step", desc=f"fly {aircraft} {model} {scenario}", leave=False)
-        t_loop = time.perf_counter()
         try:
+            # the FMU starts from the state of the first step (its table is loaded here, in the set-up)
+            coupling.start(frame.relative(fdm, 0.0), _body_rates(fdm))
+            t_loop = time.perf_counter()
             for k in range(n_steps):
                 t = k * dt
                 rel = frame.relative(fdm, t)
-                rates = (fdm["velocities/p-rad_sec"], fdm["velocities/q-rad_sec"], fdm["velocities/r-rad_sec"])
+                rates = _body_rates(fdm)
                 wake, inside = coupling.step(ac, t, dt, rel, rates)
                 target = sc.target(t)
                 if target is None:
@@ -275,6 +277,11 @@ def fly(
             coupling.close()
             del fdm, ac
     return flight
+
+
+def _body_rates(fdm):
+    """JSBSim's body rates (p, q, r), rad/s."""
+    return fdm["velocities/p-rad_sec"], fdm["velocities/q-rad_sec"], fdm["velocities/r-rad_sec"]
 
 
 def write_outputs(flight, out_dir, plots=True):

@@ -26,6 +26,7 @@ Outside the table's grid a point is clamped to the grid's box (the table's rule)
 from __future__ import annotations
 
 import json
+import math
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -126,10 +127,9 @@ class ReceiverLattice:
         take = self.force_index[:, :, None] * 3 + np.arange(3)
         take[:, _BOUND_LEG] = k3 + 3 * np.arange(self.n)[:, None] + np.arange(3)
         self.force_take = take.reshape(-1)
-        # omega x r = omega_120 r_201 - omega_201 r_120 (the components' indices rotated), on the
-        # points' transpose (3, k) whose rows are contiguous
-        self.points_201_T = np.ascontiguousarray(self.points_B_m.T[[2, 0, 1]])
-        self.points_120_T = np.ascontiguousarray(self.points_B_m.T[[1, 2, 0]])
+        # omega x r = omega_120 r_201 - omega_201 r_120 (the components' indices rotated): both products in
+        # one, on the points' transpose whose rows are contiguous
+        self.points_201_120_T = np.ascontiguousarray(self.points_B_m.T[[2, 0, 1, 1, 2, 0]])  # (6, k)
 
     @property
     def n(self) -> int:
@@ -211,8 +211,8 @@ class VelocityLookup:
     point, the point clamped to the grid's box, the weights of
     :func:`~aarwake.runtime.table._corner_weights`), arranged for speed: the cell search is a
     uniform bin map per axis (bins no wider than the narrowest cell, so a bin holds at most
-    one cell edge and one comparison settles the cell) instead of a binary search, and each
-    cell's 8 corner velocities are stored together, so one gather serves a point.
+    one cell edge and one comparison settles the cell) instead of a binary search, and one
+    gather fetches the 8 corner velocities of all points.
 
     The cells of the last call are kept (for up to :data:`_KEEP_POINTS` points): a receiver
     moves centimetres per step, so its points usually stay in their cells, and then the search,
@@ -256,16 +256,31 @@ class VelocityLookup:
         margin_m = 1e-9 * (1.0 + np.maximum(np.abs(self._lo), np.abs(self._hi)))
         self._tau = float(np.max(margin_m * self._inv_bin))
         nx, ny, nz = table.shape
-        self._strides = np.array([(ny - 1) * (nz - 1), nz - 1, 1])
-        vel = np.asarray(table.vel, float)
-        # (cells, 24): a cell's 8 corners in the table's order (_CORNERS: z fastest, then y, then x),
-        # each corner's (u, v, w)
-        self._cells = np.ascontiguousarray(
-            np.stack([vel[i : nx - 1 + i, j : ny - 1 + j, k : nz - 1 + k] for i, j, k in _CORNERS], axis=3).reshape(
-                -1, 24
+        # the velocity at the grid's nodes (u, v, w rows) and, for a cell's lower corner node, the
+        # offsets of its 8 corners in the table's order (_CORNERS: z fastest, then y, then x)
+        self._vel_T = np.ascontiguousarray(np.asarray(table.vel, float).reshape(-1, 3).T)
+        self._vel_nodes = np.ascontiguousarray(self._vel_T.T)
+        self._strides = np.array([ny * nz, nz, 1])
+        self._corner_offsets = np.array([i * ny * nz + j * nz + k for i, j, k in _CORNERS])
+        self._edge_inv = np.stack((self._edges, self._inv_widths))  # one gather serves both
+        self._kept = None
+        # the search's arrays as Python numbers, for a few points on floats (_refresh_few)
+        self._floats = tuple(
+            a.tolist()
+            for a in (
+                self._lo,
+                self._hi,
+                self._inv_bin,
+                self._bin_last,
+                self._bins,
+                self._edges,
+                self._inv_widths,
+                self._bin_offset,
+                self._edge_offset,
+                self._last,
+                self._strides,
             )
         )
-        self._kept = None
 
     def cells(self, points_T_m):
         """(cell indices (k, 3), fractions (k, 3) in them) of points (k, 3), m: the table's clamp rule."""
@@ -273,14 +288,15 @@ class VelocityLookup:
         return i.T, t.T
 
     def _search(self, qT):
-        """(cell indices (3, k), fractions (3, k), rows of the edges (3, k)) of the points' transpose qT."""
+        """(cell indices (3, k), fractions (3, k), the cells' lower edges and inverse widths (2, 3, k)) of the
+        points' transpose qT."""
         b = np.minimum(np.maximum((qT - self._lo_c) * self._inv_bin_c, 0.0), self._bin_last_c).astype(np.intp)
         i = self._bins[b + self._bin_offset_c]
         i += qT >= self._edges[i + (self._edge_offset_c + 1)]
         np.minimum(i, self._last_c, out=i)
-        at = i + self._edge_offset_c
-        t = np.minimum(np.maximum((qT - self._edges[at]) * self._inv_widths[at], 0.0), 1.0)
-        return i, t, at
+        edge_inv = self._edge_inv[:, i + self._edge_offset_c]
+        t = np.minimum(np.maximum((qT - edge_inv[0]) * edge_inv[1], 0.0), 1.0)
+        return i, t, edge_inv
 
     def velocity(self, points_T_m):
         """(velocity / V_ref (k, 3), tanker axes; True if every point (k, 3), m, is inside the grid)."""
@@ -291,21 +307,24 @@ class VelocityLookup:
         """:meth:`velocity` on the points' transpose (3, k): (velocity / V_ref (3, k), inside)."""
         qT = points_columns_T_m
         kept = self._kept
-        if kept is not None and kept[0].shape == qT.shape:
-            edge, inv_width, corners = kept
-            t = np.subtract(qT, edge)
-            t *= inv_width
-            # every point a margin inside its kept cell: so inside the grid, and t needs no clamp
-            if t.min() >= self._tau and t.max() <= 1.0 - self._tau:
+        if kept is not None and kept[1].shape[2] == qT.shape[1]:
+            edge_inv, corners, _ = kept
+            t = np.subtract(qT, edge_inv[0])
+            t *= edge_inv[1]
+            t_min, t_max = t.min(), t.max()
+            if t_min >= self._tau and t_max <= 1.0 - self._tau:
+                # every point a margin inside its kept cell: so inside the grid, and t needs no clamp
                 inside = True
-            else:
+            elif t_min == t_min and t_max == t_max:  # no NaN (that one goes to the search, which rejects it)
                 inside = self._refresh(qT, t, kept)
-        else:
+            else:
+                kept = None
+        if kept is None or kept[1].shape[2] != qT.shape[1]:
             inside = bool((qT >= self._lo_c).all() and (qT <= self._hi_c).all())
-            i, t, at = self._search(qT)
+            i, t, edge_inv = self._search(qT)
             corners = self._corners(i)
             if qT.shape[1] <= _KEEP_POINTS:
-                self._kept = (self._edges[at], self._inv_widths[at], corners)
+                self._kept = (edge_inv, corners, i.tolist())
         # the weights of _corner_weights, (s_a s_b) s_c over the corners (a, b, c) of _CORNERS with
         # s = [1 - t, t] per axis: the same products in the same order, on broadcast factors
         s = np.empty((3, 2) + t.shape[1:])
@@ -318,23 +337,62 @@ class VelocityLookup:
 
     def _corners(self, i):
         """The 8 corner velocities (8, 3, k) of the cells i (3, k): corner, component, point."""
-        return np.ascontiguousarray(np.take(self._cells, self._strides @ i, axis=0).T).reshape(8, 3, -1)
+        nodes = self._corner_offsets[:, None] + self._strides @ i  # (8, k)
+        return np.ascontiguousarray(np.take(self._vel_T, nodes, axis=1).transpose(1, 0, 2))
 
     def _refresh(self, qT, t, kept):
         """Search anew the points that left the margin of their kept cells, in place in ``t`` and ``kept``;
         whether every point is inside the grid (those that stayed are)."""
-        edge, inv_width, corners = kept
-        moved = np.flatnonzero(~((t >= self._tau) & (t <= 1.0 - self._tau)).all(axis=0))
+        edge_inv, corners, cell = kept
+        left = np.flatnonzero((t < self._tau) | (t > 1.0 - self._tau)).tolist()  # axis * k + point
+        if len(left) <= _FEW_AXES:
+            inside = self._refresh_few(qT, left, t, kept)
+            if inside is not None:
+                return inside
+        k = qT.shape[1]
+        moved = sorted({f % k for f in left})
         q = qT[:, moved]
-        i, t[:, moved], at = self._search(q)
-        edge[:, moved], inv_width[:, moved] = self._edges[at], self._inv_widths[at]
+        i, t[:, moved], edge_inv[:, :, moved] = self._search(q)
         corners[:, :, moved] = self._corners(i)
+        for c, column in enumerate(i.tolist()):
+            for j, index in zip(moved, column):
+                cell[c][j] = index
         return bool((q >= self._lo_c).all() and (q <= self._hi_c).all())
+
+    def _refresh_few(self, qT, left, t, kept):
+        """:meth:`_refresh` for a few (axis, point) pairs ``left`` (flat indices into (3, k)), on floats:
+        :meth:`_search`'s IEEE double operations one by one, so the same numbers, without numpy's cost per
+        call, and only on the axes a point left its cell on. None for a fraction of -0.0, whose clamp numpy
+        may give either zero (then :meth:`_search` redoes the points)."""
+        edge_inv, corners, cell = kept
+        lo, hi, inv_bin, bin_last, bins, edges, inv_widths, bin_offset, edge_offset, last, strides = self._floats
+        k = qT.shape[1]
+        inside, moved = True, set()
+        for f, q in zip(left, np.take(qT, left).tolist()):
+            c, j = divmod(f, k)
+            inside = inside and lo[c] <= q <= hi[c]
+            i = bins[int(min(max((q - lo[c]) * inv_bin[c], 0.0), bin_last[c])) + bin_offset[c]]
+            if q >= edges[i + edge_offset[c] + 1]:
+                i += 1
+            i = min(i, last[c])
+            e, w = edges[i + edge_offset[c]], inv_widths[i + edge_offset[c]]
+            fraction = (q - e) * w
+            if fraction == 0.0 and math.copysign(1.0, fraction) < 0.0:
+                return None
+            edge_inv[0, c, j], edge_inv[1, c, j], t[c, j] = e, w, min(max(fraction, 0.0), 1.0)
+            cell[c][j] = i
+            moved.add(j)
+        for j in moved:
+            node = cell[0][j] * strides[0] + cell[1][j] * strides[1] + cell[2][j] * strides[2]
+            corners[:, :, j] = self._vel_nodes[self._corner_offsets + node]
+        return inside
 
 
 #: the most points whose cells :class:`VelocityLookup` keeps (a lattice has a few hundred; a
 #: batch of many positions is not kept)
 _KEEP_POINTS = 4096
+#: up to this many (axis, point) pairs that left their kept cells are searched on floats, more with numpy
+_FEW_AXES = 12
 
 
 def sample_points_T(lattice: ReceiverLattice, position_T_m, L_RT):
@@ -414,9 +472,10 @@ def _increments(lattice, wake_T_mps, L_RT, rate_B_radps, V_tanker_mps, rho_kgpm3
     # the freestream L_RT (-V, 0, 0), and the air seen from a receiver turning at omega: -omega x r
     freestream = (-V_tanker_mps * L_RT[:, 0])[:, None]
     if w[0] or w[1] or w[2]:
-        omega_x_r = np.multiply(np.array(((w[1],), (w[2],), (w[0],)), float), lattice.points_201_T)
-        omega_x_r -= np.multiply(np.array(((w[2],), (w[0],), (w[1],)), float), lattice.points_120_T)
-        np.subtract(freestream, omega_x_r, out=onset[1].T)
+        products = np.multiply(
+            np.array(((w[1],), (w[2],), (w[0],), (w[2],), (w[0],), (w[1],)), float), lattice.points_201_120_T
+        )
+        np.subtract(freestream, np.subtract(products[:3], products[3:]), out=onset[1].T)
     else:
         onset[1].T[...] = freestream
     np.add(onset[1], wake_T_mps @ L_RT.T, out=onset[0])

@@ -23,7 +23,9 @@ Behaviour (docs/fmu.md), the single-point FMU's contract:
   warning is logged per excursion;
 - the CG's distances to the wake's landmarks (``distance_tip_m`` ... ``height_above_sheet_m``), the
   single-point FMU's outputs computed by the same ``aarwake/runtime/landmarks.py``; 0, with a warning
-  at initialization, for a table without a marched wake.
+  at initialization, for a table without a marched wake. They are computed at the first fmi2GetReal
+  of one of them after the step (from that step's CG: the same numbers), so that a host that reads
+  none of them does not pay for them.
 """
 
 from __future__ import annotations
@@ -147,6 +149,9 @@ class AARWakeLoads(Fmi2Slave):
                 "loads' Real outputs, and the landmark outputs in one block"
             )
         self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
+        self._lm_vrs = frozenset(range(lm0, lm0 + len(landmark_outputs)))
+        # the CG whose distances are still to be computed: at the first read of one of them (_settle_distances)
+        self._lm_pending = None
         self._vr_V, self._vr_rho = vr["V_tanker"], vr["rho"]
         self._in_table_vrs = [vr["in_table"]]
         self._table = None
@@ -163,6 +168,8 @@ class AARWakeLoads(Fmi2Slave):
             super().set_real(vrs, values)
 
     def get_real(self, vrs):
+        if self._lm_pending is not None and not self._lm_vrs.isdisjoint(vrs):
+            self._settle_distances()
         if vrs == self._output_vrs:
             return self._real[self._n_in : self._n_in + self._n_out] + self._real[self._lm_slice]
         values = self._support.real_values(self, vrs)
@@ -241,6 +248,22 @@ class AARWakeLoads(Fmi2Slave):
             return f"{problem} (the initial inputs and outputs must be finite)"
         return None
 
+    def _settle_distances(self):
+        """The landmark distances of the last evaluated CG (:meth:`_evaluate`), into the outputs; NaN, with
+        the reason logged, should their computation fail (an exception here would be fmi2Fatal)."""
+        (x, y, z), self._lm_pending = self._lm_pending, None
+        lm = self._landmarks
+        try:
+            distances = (0.0, 0.0, 0.0, 0.0) if lm is None else self._landmarks_module.distances_point(lm, x, y, z)
+        except Exception as exc:
+            distances = (math.nan,) * 4
+            self.log(
+                f"{_MODEL} '{self.instance_name}': the landmark distances of CG ({x:g}, {y:g}, {z:g}) m failed "
+                f"({type(exc).__name__}: {exc}); they are NaN",
+                Fmi2Status.error,
+            )
+        self._real[self._lm_slice] = distances
+
     def do_step(self, current_time, step_size):
         problem = self._support.step_size_problem(step_size)
         if problem is None:
@@ -272,10 +295,9 @@ class AARWakeLoads(Fmi2Slave):
         if not math.isfinite(sum(outputs)):
             return f"non-finite outputs {outputs}"
         real[n_in : n_in + self._n_out] = outputs
-        lm = self._landmarks
-        real[self._lm_slice] = (
-            (0.0, 0.0, 0.0, 0.0) if lm is None else self._landmarks_module.distances_point(lm, x, y, z)
-        )
+        # the distances (a fifth of a step) are computed when one is first read: a host that reads none, as
+        # aarwake fly, does not pay for them; the numbers are those of this step's CG either way
+        self._lm_pending = (x, y, z)
         self.in_table = inside
         if not inside and self._was_inside:
             (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m

@@ -458,6 +458,18 @@ def test_the_distances_are_the_single_point_fmus_at_the_same_positions(fmus, shi
     for s in (loads, sp):
         s.close()
 
+    # computed at their first read after a step: read at every third step only, or with the increments
+    # alone read in between, they are still those of the step's CG
+    lazy = Slave(fmus["tornado"], "lazy").start([*positions[0], 0.0, 0.05, 0.0])
+    increments = [lazy.vr[n] for n in LOADS_OUTPUTS]
+    for k, position in enumerate(positions[1:], 1):
+        lazy.set([*position, 0.0, 0.05, 0.0])
+        lazy.slave.doStep((k - 1) * STEP_S, STEP_S)
+        lazy.slave.getReal(increments)
+        if k % 3 == 0:
+            assert lazy.slave.getReal([lazy.vr[n] for n in names]) == seen[k].tolist(), position
+    lazy.close()
+
 
 FATAL_CASE = """
 import json, sys

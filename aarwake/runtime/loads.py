@@ -262,7 +262,6 @@ class VelocityLookup:
         self._vel_nodes = np.ascontiguousarray(self._vel_T.T)
         self._strides = np.array([ny * nz, nz, 1])
         self._corner_offsets = np.array([i * ny * nz + j * nz + k for i, j, k in _CORNERS])
-        self._edge_inv = np.stack((self._edges, self._inv_widths))  # one gather serves both
         self._kept = None
         # the search's arrays as Python numbers, for a few points on floats (_refresh_few)
         self._floats = tuple(
@@ -284,19 +283,20 @@ class VelocityLookup:
 
     def cells(self, points_T_m):
         """(cell indices (k, 3), fractions (k, 3) in them) of points (k, 3), m: the table's clamp rule."""
-        i, t, _ = self._search(np.asarray(points_T_m, float).T)
+        i, t, _, _ = self._search(np.asarray(points_T_m, float).T)
         return i.T, t.T
 
     def _search(self, qT):
-        """(cell indices (3, k), fractions (3, k), the cells' lower edges and inverse widths (2, 3, k)) of the
+        """(cell indices, fractions in them, the cells' lower edges and inverse widths), each (3, k), of the
         points' transpose qT."""
         b = np.minimum(np.maximum((qT - self._lo_c) * self._inv_bin_c, 0.0), self._bin_last_c).astype(np.intp)
         i = self._bins[b + self._bin_offset_c]
         i += qT >= self._edges[i + (self._edge_offset_c + 1)]
         np.minimum(i, self._last_c, out=i)
-        edge_inv = self._edge_inv[:, i + self._edge_offset_c]
-        t = np.minimum(np.maximum((qT - edge_inv[0]) * edge_inv[1], 0.0), 1.0)
-        return i, t, edge_inv
+        at = i + self._edge_offset_c
+        edge, inv_width = self._edges[at], self._inv_widths[at]
+        t = np.minimum(np.maximum((qT - edge) * inv_width, 0.0), 1.0)
+        return i, t, edge, inv_width
 
     def velocity(self, points_T_m):
         """(velocity / V_ref (k, 3), tanker axes; True if every point (k, 3), m, is inside the grid)."""
@@ -306,25 +306,22 @@ class VelocityLookup:
     def velocity_columns(self, points_columns_T_m):
         """:meth:`velocity` on the points' transpose (3, k): (velocity / V_ref (3, k), inside)."""
         qT = points_columns_T_m
-        kept = self._kept
-        if kept is not None and kept[1].shape[2] == qT.shape[1]:
-            edge_inv, corners, _ = kept
-            t = np.subtract(qT, edge_inv[0])
-            t *= edge_inv[1]
+        kept, inside = self._kept, None
+        if kept is not None and kept[0].shape == qT.shape:
+            edge, inv_width, corners, _ = kept
+            t = np.subtract(qT, edge)
+            t *= inv_width
             t_min, t_max = t.min(), t.max()
             if t_min >= self._tau and t_max <= 1.0 - self._tau:
                 # every point a margin inside its kept cell: so inside the grid, and t needs no clamp
                 inside = True
             elif t_min == t_min and t_max == t_max:  # no NaN (that one goes to the search, which rejects it)
                 inside = self._refresh(qT, t, kept)
-            else:
-                kept = None
-        if kept is None or kept[1].shape[2] != qT.shape[1]:
+        if inside is None:
             inside = bool((qT >= self._lo_c).all() and (qT <= self._hi_c).all())
-            i, t, edge_inv = self._search(qT)
+            i, t, edge, inv_width = self._search(qT)
             corners = self._corners(i)
-            if qT.shape[1] <= _KEEP_POINTS:
-                self._kept = (edge_inv, corners, i.tolist())
+            self._kept = (edge, inv_width, corners, i) if qT.shape[1] <= _KEEP_POINTS else None
         # the weights of _corner_weights, (s_a s_b) s_c over the corners (a, b, c) of _CORNERS with
         # s = [1 - t, t] per axis: the same products in the same order, on broadcast factors
         s = np.empty((3, 2) + t.shape[1:])
@@ -342,8 +339,9 @@ class VelocityLookup:
 
     def _refresh(self, qT, t, kept):
         """Search anew the points that left the margin of their kept cells, in place in ``t`` and ``kept``;
-        whether every point is inside the grid (those that stayed are)."""
-        edge_inv, corners, cell = kept
+        whether every point is inside the grid (those that stayed are), or None if so many left that the
+        whole search is the cheaper (then ``kept`` is dropped)."""
+        edge, inv_width, corners, cell = kept
         left = np.flatnonzero((t < self._tau) | (t > 1.0 - self._tau)).tolist()  # axis * k + point
         if len(left) <= _FEW_AXES:
             inside = self._refresh_few(qT, left, t, kept)
@@ -351,12 +349,11 @@ class VelocityLookup:
                 return inside
         k = qT.shape[1]
         moved = sorted({f % k for f in left})
+        if len(moved) > k // 8:
+            return None  # most of the cells anew: the whole search costs no more
         q = qT[:, moved]
-        i, t[:, moved], edge_inv[:, :, moved] = self._search(q)
-        corners[:, :, moved] = self._corners(i)
-        for c, column in enumerate(i.tolist()):
-            for j, index in zip(moved, column):
-                cell[c][j] = index
+        cell[:, moved], t[:, moved], edge[:, moved], inv_width[:, moved] = self._search(q)
+        corners[:, :, moved] = self._corners(cell[:, moved])
         return bool((q >= self._lo_c).all() and (q <= self._hi_c).all())
 
     def _refresh_few(self, qT, left, t, kept):
@@ -364,7 +361,7 @@ class VelocityLookup:
         :meth:`_search`'s IEEE double operations one by one, so the same numbers, without numpy's cost per
         call, and only on the axes a point left its cell on. None for a fraction of -0.0, whose clamp numpy
         may give either zero (then :meth:`_search` redoes the points)."""
-        edge_inv, corners, cell = kept
+        edge, inv_width, corners, cell = kept
         lo, hi, inv_bin, bin_last, bins, edges, inv_widths, bin_offset, edge_offset, last, strides = self._floats
         k = qT.shape[1]
         inside, moved = True, set()
@@ -379,11 +376,14 @@ class VelocityLookup:
             fraction = (q - e) * w
             if fraction == 0.0 and math.copysign(1.0, fraction) < 0.0:
                 return None
-            edge_inv[0, c, j], edge_inv[1, c, j], t[c, j] = e, w, min(max(fraction, 0.0), 1.0)
-            cell[c][j] = i
+            edge[c, j], inv_width[c, j], t[c, j], cell[c, j] = e, w, min(max(fraction, 0.0), 1.0), i
             moved.add(j)
+        if len(moved) > 3:  # one gather for them all
+            moved = sorted(moved)
+            corners[:, :, moved] = self._corners(cell[:, moved])
+            return inside
         for j in moved:
-            node = cell[0][j] * strides[0] + cell[1][j] * strides[1] + cell[2][j] * strides[2]
+            node = cell.item(0, j) * strides[0] + cell.item(1, j) * strides[1] + cell.item(2, j) * strides[2]
             corners[:, :, j] = self._vel_nodes[self._corner_offsets + node]
         return inside
 

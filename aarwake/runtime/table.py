@@ -57,16 +57,10 @@ class WakeTable:
     source: str = "<memory>"
     #: the file's keys beyond the contract's (e.g. the landmarks, docs/table_format.md), kept as read
     extra: dict = field(default_factory=dict, repr=False)
-    _values: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
         self.validate()
-        nx, ny, nz = self.shape
-        # one (nx, ny, nz, 12) array: a single gather serves velocity and gradient
-        self._values = np.ascontiguousarray(
-            np.concatenate((self.vel.reshape(nx, ny, nz, 3), self.grad.reshape(nx, ny, nz, 9)), axis=3),
-            dtype=np.float64,
-        )
+        self._values_array = None
         self._axes = (np.asarray(self.x_m, float), np.asarray(self.y_m, float), np.asarray(self.z_m, float))
         self._lo = np.array([a[0] for a in self._axes])
         self._hi = np.array([a[-1] for a in self._axes])
@@ -75,6 +69,19 @@ class WakeTable:
         self._last_cell = None
 
     # ------------------------------------------------------------------ properties
+    @property
+    def _values(self):
+        """Velocity and gradient at the nodes, one (nx, ny, nz, 12) float64 array (a single gather serves
+        both), made at the first interpolation: 16 MB and 50 ms that the loads FMU, which interpolates
+        the velocity alone (:mod:`.loads`), never spends."""
+        if self._values_array is None:
+            nx, ny, nz = self.shape
+            self._values_array = np.ascontiguousarray(
+                np.concatenate((self.vel.reshape(nx, ny, nz, 3), self.grad.reshape(nx, ny, nz, 9)), axis=3),
+                dtype=np.float64,
+            )
+        return self._values_array
+
     @property
     def shape(self):
         return (len(self.x_m), len(self.y_m), len(self.z_m))

@@ -9,10 +9,12 @@ What is measured, in one process, side by side:
 - one cycle = set inputs (one fmi2SetReal), fmi2DoStep, get the Real outputs (one fmi2GetReal)
   and in_table (fmi2GetBoolean), through fmpy's ``FMU2Slave``. The three FMUs' cycles are
   interleaved (the order rotating every cycle) so that all see the same machine load, on the
-  same trajectory: a lateral traverse one tanker span behind, the bank varying, so the lookup
-  does its full work every step. Figures are medians over all cycles;
+  same trajectory: a lateral traverse one tanker span behind at 1.5 m/s, the bank varying, so
+  that points leave their cells every step and the lookup searches again (it keeps the cells of
+  the last step, docs/fmu.md). Figures are medians over all cycles;
 - the loads model's step alone (``aarwake.runtime.loads.wake_increments``, no FMI) split into
-  its parts: the lattice's points in tanker axes, the velocity lookup, the loads;
+  its parts: the lattice's points in tanker axes, the velocity lookup, the loads (each part and
+  the whole step on a lookup of its own, so that each sees the trajectory's every other step);
 - instantiation + initialization (fmi2Instantiate to ExitInitializationMode): the first instance
   of each FMU in the process and the median of the next ones.
 
@@ -141,7 +143,7 @@ def main(argv=None):
         parts = {}
         for name, receiver in (("Tornado", default_receiver_path()), ("C-130", aircraft_path("c130.toml"))):
             lattice = receiver_lattice(Receiver.from_file(receiver, condition.mach))
-            lookup = loads.VelocityLookup(table)
+            lookup, whole_lookup = loads.VelocityLookup(table), loads.VelocityLookup(table)
             split = {"points": [], "lookup": [], "loads": [], "whole step": []}
             rate = np.array([0.0, 0.01, 0.0])
             for k in range(0, n, 2):
@@ -159,7 +161,15 @@ def main(argv=None):
                 timed(
                     split["whole step"],
                     lambda: loads.wake_increments(
-                        lattice, lookup, position, phi_rad[k], 0.05, -0.01, rate, condition.V_mps, condition.rho_kgpm3
+                        lattice,
+                        whole_lookup,
+                        position,
+                        phi_rad[k],
+                        0.05,
+                        -0.01,
+                        rate,
+                        condition.V_mps,
+                        condition.rho_kgpm3,
                     ),
                 )
             parts[name] = (lattice.n, lattice.points_B_m.shape[0], {k: statistics.median(v) for k, v in split.items()})

@@ -117,6 +117,82 @@ def test_velocity_lookup_is_the_tables_interpolation(shipped):
     assert VelocityLookup(shipped).velocity(q[contained])[1]
 
 
+def test_the_lookup_is_the_plain_trilinear_formula_bit_for_bit(shipped):
+    """The lookup's arrangement (points' transpose, weights from broadcast factors, corners gathered from the
+    node velocities) gives the numbers of the plain formula: _corner_weights times the 8 corners, summed in
+    order, at the cells the search finds."""
+    from aarwake.runtime.table import _CORNERS, _corner_weights
+
+    rng = np.random.default_rng(11)
+    (x0, x1), (y0, y1), (z0, z1) = shipped.bounds_m
+    q = np.column_stack(
+        (rng.uniform(x0 - 3, x1 + 3, 4000), rng.uniform(y0 - 3, y1 + 3, 4000), rng.uniform(z0, z1, 4000))
+    )
+    q[:300, 1] = shipped.y_m[rng.integers(0, len(shipped.y_m), 300)]  # on grid lines
+    lookup = VelocityLookup(shipped)
+    i, t = lookup.cells(q)
+    vel = np.asarray(shipped.vel, float)
+    corners = np.stack([vel[i[:, 0] + a, i[:, 1] + b, i[:, 2] + c] for a, b, c in _CORNERS])  # (8, k, 3)
+    want = np.einsum("ck,ckj->kj", np.array(_corner_weights(t[:, 0], t[:, 1], t[:, 2])), corners)
+    got, _ = lookup.velocity(q)
+    assert np.array_equal(got, want)
+
+
+def test_the_kept_cells_give_the_searchs_numbers_bit_for_bit(shipped, tornado_lattice, condition):
+    """Along a flight the lookup keeps its cells and searches again only where points left them (a few on
+    floats, more with numpy, most: the whole search): every step's velocity, in_table and increments equal
+    those of a fresh lookup, which searches every point."""
+    from aarwake.runtime.frames import dcm_one
+    from aarwake.runtime.loads import _sample_points_columns
+
+    rng = np.random.default_rng(5)
+    kept = VelocityLookup(shipped)
+    used = {"_refresh_few": 0, "_refresh": 0, "_search": 0}
+    for name in used:
+        method = getattr(kept, name)
+
+        def counted(*args, _method=method, _name=name):
+            used[_name] += 1
+            return _method(*args)
+
+        setattr(kept, name, counted)
+    position, attitude = np.array([-44.55, 0.0, 4.0]), np.array([0.0, 0.05, 0.0])
+    y_edge = shipped.bounds_m[1][1]
+    for k in range(400):
+        # drifts of 1 mm to 20 cm a step, rolls, a jump now and then, and the wing tip out of the grid
+        position = position + rng.normal(0.0, (0.001, 0.004, 0.002) if k % 50 else (0.5, 2.0, 0.5))
+        attitude = attitude + rng.normal(0.0, 0.0005 if k % 7 else 0.01, 3)
+        if 200 <= k < 220:
+            position[1] = y_edge - 3.0 + 0.05 * (k - 200)
+        L = dcm_one(*attitude)
+        qT = _sample_points_columns(tornado_lattice, position, L)
+        got, inside = kept.velocity_columns(qT)
+        want, want_inside = VelocityLookup(shipped).velocity_columns(qT)
+        assert np.array_equal(got, want) and inside == want_inside, k
+        rate = rng.normal(0.0, 0.02, 3) if k % 3 else np.zeros(3)
+        args = (position, *attitude, rate, condition.V_mps, condition.rho_kgpm3)
+        assert wake_increments(tornado_lattice, kept, *args) == wake_increments(
+            tornado_lattice, VelocityLookup(shipped), *args
+        )
+    assert min(used.values()) > 10, used  # every path ran
+
+
+def test_the_loads_are_the_plain_kutta_joukowski_sum_bit_for_bit(tornado_lattice, condition):
+    """lattice_loads' arrangement (one np.take of every leg's onset, the bound legs' induced velocity added
+    in its work rows) gives the numbers of the plain formula on the same matrices."""
+    from aarwake.runtime.loads import _onset_work, lattice_loads
+
+    lat, n = tornado_lattice, tornado_lattice.n
+    work, onset = _onset_work(lat, 2)
+    onset[...] = np.random.default_rng(2).normal(0.0, 50.0, onset.shape) + np.array([-178.0, 0.0, 0.0])
+    gamma = np.einsum("ik,mik->mi", lat.normal_B, onset[:, :n]) @ lat.solve_T
+    v = onset[:, lat.force_index]
+    v[:, :, 1] += (gamma @ lat.bound_influence_T).reshape(2, n, 3)
+    want = (gamma[:, :, None, None] * v).reshape(2, -1) @ lat.loads_matrix.T * condition.rho_kgpm3
+    got = np.concatenate(lattice_loads(lat, work, condition.rho_kgpm3), axis=1)
+    assert np.array_equal(got, want)
+
+
 @pytest.mark.parametrize("state", STATES)
 def test_runtime_equals_the_packages_exact_in_table_model(state, shipped, condition, tornado, tornado_lattice):
     position, attitude, rate = state

@@ -12,7 +12,8 @@ tanker speed V and density rho:
 
 1. the tanker-axes positions of the control points and the distinct force points;
 2. the wake velocity there: trilinear interpolation of the table's velocity only (the
-   table's clamp rule and corner weights, :mod:`.table`), times V (:class:`VelocityLookup`);
+   table's clamp rule and corner weights, :mod:`.table`), times V (:class:`VelocityLookup`, which
+   keeps the last step's cells and searches again only where a point left its cell);
 3. the onset in body axes: L_RT (-V x_T + v_w) - omega x r (and the same without v_w);
 4. the circulation (one matrix product) and the Kutta-Joukowski force on every on-surface
    leg, the bound leg's velocity adding what the lattice induces there, the trailing legs
@@ -21,6 +22,10 @@ tanker speed V and density rho:
 
 Outside the table's grid a point is clamped to the grid's box (the table's rule) and
 ``in_table`` is False unless every lattice point is inside.
+
+Every arrangement for speed here (the kept cells, the points' transpose, the weights from
+broadcast factors, the onsets taken in one gather) performs the same IEEE operations in the same
+order as the plain formulas, so the numbers are the same bit for bit; the tests hold it.
 """
 
 from __future__ import annotations

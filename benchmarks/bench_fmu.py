@@ -7,8 +7,10 @@ What is measured, in one process, side by side:
 - one cycle = set inputs (one fmi2SetReal call), fmi2DoStep, get outputs (fmi2GetReal, plus
   fmi2GetBoolean for AARWake's in_table and single_point_trusted) through fmpy's ``FMU2Slave``. The trivial FMU (one Real
   input, one Real output, y = u), which this script builds, runs the same cycle with its one
-  input and output. The two cycles are interleaved (alternating which goes first) so that both
-  see the same machine load; the figures are medians over all cycles. AARWake moves the
+  input and output. A second trivial FMU with AARWake's interface (every declared variable,
+  registered the plain pythonfmu way, a doStep that computes nothing) runs AARWake's own cycle,
+  which shows what the interface alone costs. The three cycles are interleaved (the order
+  rotating every cycle) so that all see the same machine load; the figures are medians over all cycles. AARWake moves the
   receiver along a lateral traverse one span behind the tanker (a new position every cycle,
   attitude varying too), so the table lookup does its full work each step.
 - the model's step alone: the package's ``single_point_floats`` (what doStep runs) on the same
@@ -56,16 +58,56 @@ TRIVIAL_SLAVE = textwrap.dedent('''
 ''')
 
 
-def build_trivial(folder: Path) -> Path:
+def trivial_interface_slave(declared=VARIABLES) -> str:
+    """Source of a trivial pythonfmu slave with AARWake's interface: every variable of ``declared``
+    (same names, causalities, types and order, so the same value references), registered the
+    plain pythonfmu way (an attribute each), and a do_step that computes nothing. Generated from the
+    declaration, so it follows the FMU's variables without being typed again."""
+    lines = [
+        '"""Trivial pythonfmu FMU for aarwake\'s benchmarks: the AARWake interface, no model."""',
+        "from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, String",
+        "",
+        "",
+        "class AARWakeBenchTrivialInterface(Fmi2Slave):",
+        "    def __init__(self, **kwargs):",
+        "        super().__init__(**kwargs)",
+    ]
+    for var in declared:
+        start = {"Real": 0.0, "Boolean": False, "String": ""}[var.type]
+        if var.type == "Real" and isinstance(var.start, float):
+            start = var.start
+        variability = "None" if var.variability == "continuous" else f"Fmi2Variability.{var.variability}"
+        lines.append(f"        self.{var.name} = {start!r}")
+        lines.append(
+            f"        self.register_variable({var.type}({var.name!r}, causality=Fmi2Causality.{var.causality}, "
+            f"variability={variability}))"
+        )
+    lines += ["", "    def do_step(self, current_time, step_size):", "        return True", ""]
+    return "\n".join(lines)
+
+
+def _build_slave(folder: Path, module: str, text: str, fmu_name: str) -> Path:
     from pythonfmu import FmuBuilder
 
-    source = folder / "aarwake_bench_trivial_slave.py"
-    source.write_text(TRIVIAL_SLAVE)
+    source = folder / f"{module}.py"
+    source.write_text(text)
     saved = list(sys.path)
     try:
-        return Path(FmuBuilder.build_FMU(source, dest=folder / "AARWakeBenchTrivial.fmu"))
+        return Path(FmuBuilder.build_FMU(source, dest=folder / fmu_name))
     finally:
         sys.path[:] = saved
+
+
+def build_trivial(folder: Path) -> Path:
+    """The trivial FMU: one Real input, one Real output, y = u."""
+    return _build_slave(folder, "aarwake_bench_trivial_slave", TRIVIAL_SLAVE, "AARWakeBenchTrivial.fmu")
+
+
+def build_trivial_interface(folder: Path) -> Path:
+    """The trivial FMU with AARWake's interface (:func:`trivial_interface_slave`)."""
+    return _build_slave(
+        folder, "aarwake_bench_trivial_interface_slave", trivial_interface_slave(), "AARWakeBenchTrivialInterface.fmu"
+    )
 
 
 class Instance:
@@ -121,9 +163,11 @@ def main(argv=None):
         size_mb = table_path.stat().st_size / 1e6
         aar_fmu = build_fmu(table_path, work / "AARWake.fmu")
         trivial_fmu = build_trivial(work)
+        interface_fmu = build_trivial_interface(work)
 
         aar = Instance(aar_fmu, "aarwake")
         trivial = Instance(trivial_fmu, "trivial")
+        interface = Instance(interface_fmu, "trivial_interface")
         init_times = []
         for _ in range(args.instances):
             slave, elapsed = aar.start()
@@ -132,6 +176,7 @@ def main(argv=None):
             slave.freeInstance()
         aar_slave, _ = aar.start()
         trivial_slave, trivial_init = trivial.start()
+        interface_slave, _ = interface.start()
 
         vr_in = [aar.vr[n] for n in INPUT_NAMES]
         vr_real_out = [aar.vr[n] for n in names(VARIABLES, "output", "Real")]
@@ -142,7 +187,7 @@ def main(argv=None):
         y_m = np.linspace(-0.6 * span, 0.6 * span, n).tolist()
         phi_rad = (0.2 * np.sin(np.linspace(0.0, 20.0, n))).tolist()
         h = 0.01
-        t_aar, t_trivial = [], []
+        t_aar, t_trivial, t_interface = [], [], []
         clock = time.perf_counter
 
         def cycle_aar(k, t):
@@ -153,6 +198,14 @@ def main(argv=None):
             aar_slave.getBoolean(vr_bool_out)
             t_aar.append(clock() - a)
 
+        def cycle_interface(k, t):
+            a = clock()
+            interface_slave.setReal(vr_in, [-span, y_m[k], 3.0, phi_rad[k], 0.03, -0.01])
+            interface_slave.doStep(t, h)
+            interface_slave.getReal(vr_real_out)
+            interface_slave.getBoolean(vr_bool_out)
+            t_interface.append(clock() - a)
+
         def cycle_trivial(k, t):
             a = clock()
             trivial_slave.setReal(vr_u, [y_m[k]])
@@ -160,14 +213,11 @@ def main(argv=None):
             trivial_slave.getReal(vr_y)
             t_trivial.append(clock() - a)
 
+        cycles = (cycle_aar, cycle_trivial, cycle_interface)
         for k in range(n):
             t = k * h
-            if k % 2:
-                cycle_aar(k, t)
-                cycle_trivial(k, t)
-            else:
-                cycle_trivial(k, t)
-                cycle_aar(k, t)
+            for j in range(len(cycles)):  # the order rotates every cycle: all three see the same load
+                cycles[(k + j) % len(cycles)](k, t)
 
         # the model's own step outside FMI: the package's one-point path on the same trajectory
         from aarwake.runtime.single_point import single_point_floats
@@ -189,6 +239,11 @@ def main(argv=None):
         print(f"| trivial FMU cycle, median | {med_trivial * 1e6:.1f} us | |")
         print(f"| AARWake cycle, median | {med_aar * 1e6:.1f} us | |")
         print(f"| ratio AARWake / trivial | {med_aar / med_trivial:.2f} | <= 3.0 |")
+        med_interface = statistics.median(t_interface)
+        print(
+            f"| trivial FMU with AARWake's interface, the same cycle as AARWake's, median | {med_interface * 1e6:.1f} us | |"
+        )
+        print(f"| ratio AARWake / trivial with AARWake's interface | {med_aar / med_interface:.2f} | |")
         print(
             f"| the model's step alone (single_point_floats, no FMI), median | "
             f"{statistics.median(t_model) * 1e6:.1f} us | |"
@@ -199,7 +254,7 @@ def main(argv=None):
             f"{statistics.median(init_times[1:]):.3f} s | <= 0.5 s |"
         )
         print(f"| trivial FMU instantiation + initialization | {trivial_init:.3f} s | |")
-        for slave in (aar_slave, trivial_slave):
+        for slave in (aar_slave, trivial_slave, interface_slave):
             slave.terminate()
             slave.freeInstance()
 

@@ -7,16 +7,20 @@ What is measured, in one run:
 
 - through fmpy's ``FMU2Slave``, side by side: one cycle = set the inputs (one fmi2SetReal), fmi2DoStep,
   get the outputs (fmi2GetReal of the 11 Reals and fmi2GetBoolean of in_table; the trivial FMU
-  its one input and output), for the native FMU, the trivial pythonfmu FMU and the pythonfmu
-  AARWake. The three cycles are interleaved (the order rotating every cycle) so that all see the
-  same load; medians over all cycles. The trivial FMU and the fmpy instance helper are those of
-  benchmarks/bench_fmu.py (imported, not copied). The trajectory is bench_fmu.py's lateral
+  its one input and output), for the native FMU, the trivial pythonfmu FMU, the trivial pythonfmu
+  FMU with AARWake's interface (every variable of the declaration, registered the plain pythonfmu
+  way, a doStep that computes nothing: the same full cycle as the native FMU's, so the two
+  compare like for like) and the pythonfmu AARWake. The cycles are interleaved (the order
+  rotating every cycle) so that all see the same load; medians over all cycles. The trivial
+  FMUs and the fmpy instance helper are those of benchmarks/bench_fmu.py (imported, not copied). The trajectory is bench_fmu.py's lateral
   traverse one span behind the tanker with the attitude varying.
 - from the plain C host examples/c_host/aarwake_c_host.c (no Python in the process): the median
   cost per cycle over N cycles along a smooth trajectory and at random points (in and out of the
   grid, attitudes over +-pi), and the median instantiation + initialization time of 21.
 
-The issue's targets: native / trivial <= 1.0 through fmpy; <= 1 us per cycle and <= 50 ms
+The issue's targets: native / trivial <= 1.0 through fmpy (reported for the same cycle, the full
+one against the trivial interface FMU and the one-in-one-out one against the trivial FMU, and for
+each FMU's own cycle); <= 1 us per cycle and <= 50 ms
 initialization from the C host.
 """
 
@@ -37,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_fmu import Instance, build_trivial  # noqa: E402  (the trivial FMU and the fmpy helper)
+from bench_fmu import Instance, build_trivial, build_trivial_interface  # noqa: E402  (the trivial FMUs, the fmpy helper)
 
 from aarwake.fmus.build import INPUT_NAMES, build_fmu  # noqa: E402
 from aarwake.runtime.variables import SINGLE_POINT_VARIABLES, names  # noqa: E402
@@ -163,6 +167,7 @@ def main(argv=None):
             "native": (native_fmu, False),
             "native_1": (native_fmu, True),
             "trivial": (build_trivial(work), True),
+            "trivial_interface": (build_trivial_interface(work), False),
             "AARWake": (build_fmu(table_path, work / "AARWake.fmu"), False),
         }
         times = fmpy_cycles(fmus, args.cycles)
@@ -172,6 +177,10 @@ def main(argv=None):
         print("| --- | --- | --- |")
         print(f"| native AARWake cycle through fmpy, median | {med['native'] * 1e6:.1f} us | |")
         print(f"| trivial pythonfmu FMU cycle through fmpy, median | {med['trivial'] * 1e6:.1f} us | |")
+        print(
+            f"| trivial pythonfmu FMU with AARWake's interface, the full cycle, median | "
+            f"{med['trivial_interface'] * 1e6:.1f} us | |"
+        )
         print(f"| pythonfmu AARWake cycle through fmpy, median | {med['AARWake'] * 1e6:.1f} us | |")
         print(f"| native AARWake, the trivial FMU's cycle (y in, w_w out), median | {med['native_1'] * 1e6:.1f} us | |")
         print(
@@ -179,7 +188,12 @@ def main(argv=None):
             f"{med['native'] / med['trivial']:.2f} | <= 1.0 |"
         )
         print(
-            f"| ratio native / trivial pythonfmu, the same one-in-one-out cycle | {med['native_1'] / med['trivial']:.2f} | |"
+            f"| ratio native / trivial pythonfmu, the same full cycle (trivial FMU with AARWake's interface) | "
+            f"{med['native'] / med['trivial_interface']:.2f} | <= 1.0 |"
+        )
+        print(
+            f"| ratio native / trivial pythonfmu, the same one-in-one-out cycle | "
+            f"{med['native_1'] / med['trivial']:.2f} | <= 1.0 |"
         )
         print(f"| ratio native / pythonfmu AARWake | {med['native'] / med['AARWake']:.2f} | |")
         print(f"C host, {args.host_cycles} cycles of each kind:")

@@ -1271,11 +1271,31 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+#: options whose value may begin with '-' (a negative x): argparse would take "-44.55,0,4" for an option
+_VALUES_MAY_BE_NEGATIVE = ("--position",)
+
+
+def _attach_negative_values(argv):
+    """``argv`` with ``--position -44.55,0,4`` written as ``--position=-44.55,0,4``, which argparse reads."""
+    out = []
+    it = iter(argv)
+    for token in it:
+        if token in _VALUES_MAY_BE_NEGATIVE:
+            value = next(it, None)
+            if value is not None and value.startswith("-") and value[1:2] in tuple("0123456789."):
+                token = f"{token}={value}"
+            elif value is not None:
+                out.append(token)
+                token = value
+        out.append(token)
+    return out
+
+
 def main(argv=None) -> int:
     """Run the ``aarwake`` command; returns the exit status (0 done, 2 a user error)."""
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(_attach_negative_values(sys.argv[1:] if argv is None else list(argv)))
         if args.command is None:
             parser.print_help()
             return 2

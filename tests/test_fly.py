@@ -234,6 +234,7 @@ def test_a_trim_failure_is_one_line(monkeypatch):
         (["--aircraft", "c172"], "unknown aircraft 'c172'"),
         (["--model", "loads", "--loads-fmu", "missing.fmu"], "the loads FMU missing.fmu does not exist"),
         (["--position=-44.55,50,0"], "lies outside the wake table"),
+        (["--position", "-44.55,50,0"], "lies outside the wake table"),
         (["--duration", "-1"], "--duration must be > 0"),
     ],
 )
@@ -245,6 +246,16 @@ def test_command_line_errors_write_nothing(tmp_path, capsys, args, message):
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
     assert not out.exists()
+
+
+def test_a_negative_position_needs_no_equals_sign():
+    from aarwake.cli import _attach_negative_values, build_parser
+
+    parser = build_parser()
+    for argv in (["fly", "--position", "-44.55,0,4"], ["fly", "--position=-44.55,0,4"]):
+        assert parser.parse_args(_attach_negative_values(argv)).position == "-44.55,0,4"
+    # a following option is still an option, not the position's value
+    assert _attach_negative_values(["fly", "--position", "--duration", "1"]) == ["fly", "--position", "--duration", "1"]
 
 
 def test_command_line_writes_the_csv_and_plots(tmp_path, capsys, fmu):

@@ -456,7 +456,9 @@ def compile_binary(sources_dir, output_path, extra_flags=()) -> Path:
     """Compile every ``.c`` file of ``sources_dir`` into the shared library ``output_path``."""
     sources_dir, output_path = Path(sources_dir), Path(output_path)
     c_files = sorted(str(p) for p in sources_dir.glob("*.c"))
-    # -ffp-contract=off: no fused multiply-adds, so the C code rounds as numpy does term by term
+    # -ffp-contract=off: no fused multiply-adds, so the C code rounds as numpy does term by term;
+    # -pthread: the shared embedded table's mutex (aarwake_table_cache.c; in libc itself on
+    # glibc, macOS and the BSDs' libc links it with this flag)
     command = compiler_command() + [
         "-std=c99",
         "-O2",
@@ -464,6 +466,7 @@ def compile_binary(sources_dir, output_path, extra_flags=()) -> Path:
         "-shared",
         "-fvisibility=hidden",
         "-ffp-contract=off",
+        "-pthread",
         "-Wall",
         "-Wextra",
         *extra_flags,

@@ -12,6 +12,7 @@
 #include "fmi2Functions.h"
 #include "aarwake_model.h"
 #include "aarwake_native_variables.h"
+#include "aarwake_table_cache.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -74,8 +75,13 @@ typedef struct {
     char *embedded_table;    /* resources/wake_table.awt */
     double embedded_V_ref;
     int V_tanker_set;
-    aw_table table;
-    int table_loaded;
+    /* the table in use from exitInitializationMode on: the shared embedded one (table_shared)
+     * or the instance's own copy of its `table` parameter's file (own_table); NULL before */
+    const aw_table *table;
+    int table_shared;
+    aw_table own_table;
+    double *lm_work;         /* aw_landmark_distances' scratch, this instance's */
+    char grid_text[256];     /* the grid's box as the outside-the-grid warning prints it */
     aw_hint hint;
     int was_inside;
     int was_trusted;
@@ -134,9 +140,31 @@ static const char *repr(double v, char *buf, size_t size) {
     if (isnan(v)) { snprintf(buf, size, "nan"); return buf; }
     if (isinf(v)) { snprintf(buf, size, v > 0 ? "inf" : "-inf"); return buf; }
     int digits = 1;
-    for (; digits < 17; digits++) {
-        snprintf(buf, size, "%.*g", digits, v);
-        if (strtod(buf, NULL) == v) break;
+    if (fabs(v) >= 1e-300) {
+        /* a normal double: the decimal of d <= 15 significant digits that reads back as v, if one
+         * does, is the nearest of 15 digits, as its rounding interval (half an ulp, under 1.2e-16
+         * of v) is narrower than half their spacing (5e-16 of v and more): so %.15g has the
+         * shortest one's digits and two conversions replace the 15 of counting up from 1 (the
+         * same digits; printing a step's time is most of a warning's cost) */
+        snprintf(buf, size, "%.15g", v);
+        if (strtod(buf, NULL) == v) {
+            const char *p = buf + (*buf == '-');
+            int n = 0, last = 0;
+            for (; *p && *p != 'e'; p++) {
+                if (*p < '0' || *p > '9' || (n == 0 && *p == '0')) continue; /* sign, point, leading zeros */
+                n++;
+                if (*p != '0') last = n;
+            }
+            digits = last;
+        } else {
+            snprintf(buf, size, "%.16g", v);
+            digits = strtod(buf, NULL) == v ? 16 : 17;
+        }
+    } else {
+        for (; digits < 17; digits++) {
+            snprintf(buf, size, "%.*g", digits, v);
+            if (strtod(buf, NULL) == v) break;
+        }
     }
     /* Python writes positional notation for decimal exponents -4 to 15 (%g only below the
      * precision): 100.0, not 1e+02 */
@@ -197,8 +225,19 @@ static void set_starts(aw_instance *s) {
     s->V_tanker_set = 0;
     s->was_inside = 1;
     s->was_trusted = 1;
-    s->hint.cell[0] = s->hint.cell[1] = s->hint.cell[2] = 0;
+    memset(&s->hint, 0, sizeof s->hint);
     s->time = 0.0;
+}
+
+/* Not FMI: how many copies of the embedded table this binary holds now and how many instances
+ * use them (aarwake_table_cache.h). For the tests, through the C host's share mode; a host has
+ * no need of it. */
+FMI2_Export void AARWakeNative_sharedTableCounts(int *copies, int *users);
+void AARWakeNative_sharedTableCounts(int *copies, int *users) {
+    int n = 0, u = 0;
+    aw_shared_table_counts(&n, &u);
+    if (copies != NULL) *copies = n;
+    if (users != NULL) *users = u;
 }
 
 /* ------------------------------------------------------------------ common functions */
@@ -274,10 +313,20 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return s;
 }
 
+/* let go of the instance's table (the shared copy or its own) and its scratch */
+static void release_table(aw_instance *s) {
+    if (s->table_shared) aw_shared_table_release(s->table);
+    else aw_table_free(&s->own_table);
+    s->table = NULL;
+    s->table_shared = 0;
+    free(s->lm_work);
+    s->lm_work = NULL;
+}
+
 void fmi2FreeInstance(fmi2Component c) {
     aw_instance *s = c;
     if (s == NULL) return;
-    aw_table_free(&s->table);
+    release_table(s);
     free(s->table_parameter);
     free(s->embedded_table);
     free(s->name);
@@ -304,9 +353,11 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 }
 
 /* "at initialization" or "in the step from t = T s", for the log: made only when a message is
- * written, since printing a float the way Python's repr does costs more than the step itself */
+ * written, since printing a float the way Python's repr does costs more than the step itself,
+ * and once a step (buf is kept when it already holds the text) */
 static const char *when_text(int at_init, double t, char *buf, size_t size) {
     char v[32];
+    if (buf[0] != '\0') return buf;
     if (at_init) snprintf(buf, size, "at initialization");
     else snprintf(buf, size, "in the step from t = %s s", repr(t, v, sizeof v));
     return buf;
@@ -328,7 +379,7 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
     }
     if (n) return 1;
     double out[AW_POINT_REAL_OUTPUTS], lm[AW_LANDMARK_REAL_OUTPUTS] = {0.0, 0.0, 0.0, 0.0};
-    int inside = aw_single_point(&s->table, &s->hint, in[0], in[1], in[2], in[3], in[4], in[5], r[AW_VR_V_tanker], out);
+    int inside = aw_single_point(s->table, &s->hint, in[0], in[1], in[2], in[3], in[4], in[5], r[AW_VR_V_tanker], out);
     for (int k = 0; k < AW_POINT_REAL_OUTPUTS; k++) {
         if (!isfinite(out[k])) {
             char v[32];
@@ -340,28 +391,29 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
     memcpy(r + AW_VR_u_w, out, sizeof out);
     s->boolean[AW_VR_in_table] = inside ? fmi2True : fmi2False;
     /* the slave's _evaluate: distances 0 and not trusted for a table without landmarks */
-    if (s->table.n_lm > 0) aw_landmark_distances(&s->table, in[0], in[1], in[2], lm);
+    if (s->table->n_lm > 0) aw_landmark_distances(s->table, &s->hint, s->lm_work, in[0], in[1], in[2], lm);
     memcpy(r + AW_VR_distance_tip_m, lm, sizeof lm);
-    aw_reason reason = aw_untrusted_reason(&s->table, in[0], lm, r[AW_VR_b_receiver], inside);
+    aw_reason reason = aw_untrusted_reason(s->table, in[0], lm, r[AW_VR_b_receiver], inside);
     s->boolean[AW_VR_single_point_trusted] = reason.code == AW_TRUSTED ? fmi2True : fmi2False;
+    /* the warnings, one per excursion; their text is made only when the host has a logger (at
+     * random points they come every few steps: the formatting is kept short, the step's time
+     * written once for both) */
     char when[80];
-    if (reason.code != AW_TRUSTED && s->was_trusted) {
+    when[0] = '\0';
+    if (reason.code != AW_TRUSTED && s->was_trusted && s->logger != NULL) {
         char text[512];
-        aw_reason_text(&s->table, reason, text, sizeof text);
+        aw_reason_text(s->table, reason, text, sizeof text);
         logf_status(s, fmi2Warning, "logStatusWarning",
                     "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m: the single-point model is not trusted here "
                     "(%s; docs/accuracy.md); single_point_trusted is false until it leaves (warned once per excursion)",
                     s->name, when_text(at_init, t, when, sizeof when), in[0], in[1], in[2], text);
     }
     s->was_trusted = reason.code == AW_TRUSTED;
-    if (!inside && s->was_inside) {
-        const aw_table *g = &s->table;
+    if (!inside && s->was_inside && s->logger != NULL) {
         logf_status(s, fmi2Warning, "logStatusWarning",
-                    "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m is outside the table's grid x [%g, %g], "
-                    "y [%g, %g], z [%g, %g] m; outputs use the nearest point of the grid's box until it returns "
-                    "(warned once per excursion)", s->name, when_text(at_init, t, when, sizeof when), in[0], in[1], in[2],
-                    g->axis[0][0], g->axis[0][g->n[0] - 1], g->axis[1][0], g->axis[1][g->n[1] - 1],
-                    g->axis[2][0], g->axis[2][g->n[2] - 1]);
+                    "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m is outside the table's grid %s; outputs use the "
+                    "nearest point of the grid's box until it returns (warned once per excursion)", s->name,
+                    when_text(at_init, t, when, sizeof when), in[0], in[1], in[2], s->grid_text);
     }
     s->was_inside = inside;
     return 0;
@@ -369,7 +421,7 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
 
 /* the slave's speed_warning: V_tanker more than 10 percent from the table's V_ref */
 static void speed_warning(aw_instance *s, double V) {
-    const aw_table *t = &s->table;
+    const aw_table *t = s->table;
     double V_ref = t->V_ref_mps, ratio = V / V_ref;
     if (fabs(ratio - 1.0) <= 0.10) return;
     char text[1800];
@@ -399,8 +451,7 @@ static void speed_warning(aw_instance *s, double V) {
 
 static fmi2Status initialization_failed(aw_instance *s, const char *problem) {
     logf_status(s, fmi2Error, "logStatusError", "AARWakeNative '%s': initialization failed: %s", s->name, problem);
-    aw_table_free(&s->table);
-    s->table_loaded = 0;
+    release_table(s);
     s->state = AW_ERROR;
     return fmi2Error;
 }
@@ -409,14 +460,25 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     CHECK(c, "fmi2ExitInitializationMode", AW_INITIALIZATION);
     aw_instance *s = c;
     char err[1024], why[1200], v[32];
-    const char *path = s->table_parameter[0] ? s->table_parameter : s->embedded_table;
-    aw_table_free(&s->table);
-    if (aw_table_load(path, &s->table, err, sizeof err) != 0) {
+    release_table(s);
+    if (s->table_parameter[0] == '\0') { /* the embedded table: one copy for all the instances using it */
+        s->table = aw_shared_table_acquire(s->embedded_table, err, sizeof err);
+        s->table_shared = s->table != NULL;
+    } else if (aw_table_load(s->table_parameter, &s->own_table, err, sizeof err) == 0) {
+        s->table = &s->own_table;
+    }
+    if (s->table == NULL) {
         snprintf(why, sizeof why, "cannot use the wake table: %s", err);
         return initialization_failed(s, why);
     }
-    s->table_loaded = 1;
-    if (!s->V_tanker_set) s->real[AW_VR_V_tanker] = s->table.V_ref_mps;
+    const aw_table *g = s->table;
+    if (g->n_lm > 0 && (s->lm_work = malloc(sizeof(double) * aw_landmark_work_doubles(g))) == NULL)
+        return initialization_failed(s, "out of memory");
+    /* the one part of the outside-the-grid warning that is the table's, written once here: an
+     * excursion's warning then formats only its own numbers */
+    snprintf(s->grid_text, sizeof s->grid_text, "x [%g, %g], y [%g, %g], z [%g, %g] m", g->axis[0][0],
+             g->axis[0][g->n[0] - 1], g->axis[1][0], g->axis[1][g->n[1] - 1], g->axis[2][0], g->axis[2][g->n[2] - 1]);
+    if (!s->V_tanker_set) s->real[AW_VR_V_tanker] = g->V_ref_mps;
     double V = s->real[AW_VR_V_tanker];
     if (!(isfinite(V) && V > 0.0)) {
         snprintf(why, sizeof why, "V_tanker must be a positive finite speed in m/s, got %s", repr(V, v, sizeof v));
@@ -429,10 +491,10 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
                  repr(b_R, v, sizeof v));
         return initialization_failed(s, why);
     }
-    if (s->table.n_lm == 0)
+    if (g->n_lm == 0)
         logf_status(s, fmi2Warning, "logStatusWarning", "AARWakeNative '%s' at initialization: %s; the table has no "
                     "wake landmarks, so single_point_trusted is false everywhere and the distance outputs are 0",
-                    s->name, s->table.no_landmarks_reason);
+                    s->name, g->no_landmarks_reason);
     if (evaluate(s, 1, 0.0, err, sizeof err) != 0) {
         snprintf(why, sizeof why, "%s (the initial inputs and outputs must be finite)", err);
         return initialization_failed(s, why);
@@ -450,8 +512,7 @@ fmi2Status fmi2Terminate(fmi2Component c) {
 fmi2Status fmi2Reset(fmi2Component c) {
     CHECK(c, "fmi2Reset", AW_INSTANTIATED | AW_INITIALIZATION | AW_STEP_COMPLETE | AW_TERMINATED | AW_ERROR);
     aw_instance *s = c;
-    aw_table_free(&s->table);
-    s->table_loaded = 0;
+    release_table(s);
     char *empty = copy_string("");
     if (empty == NULL) return caller_error(s, "fmi2Reset", "out of memory");
     free(s->table_parameter);
@@ -615,7 +676,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(c, "fmi2DoStep", AW_STEP_COMPLETE);
     aw_instance *s = c;
-    char h[32], why[1024], when[80];
+    char h[32], why[1024], when[80] = ""; /* when_text fills it */
     if (!(isfinite(communicationStepSize) && communicationStepSize > 0.0)) {
         logf_status(s, fmi2Discard, "logStatusDiscard", "AARWakeNative '%s' %s: the communication step size must "
                     "be a finite number > 0 s, got %s; step discarded, outputs keep their last values", s->name,

@@ -23,6 +23,10 @@
 #define AW_MAX_NODES 100000000ull
 #define AW_MAX_RULE_PLANES 1000u
 #define AW_MAX_REASON_BYTES 4096u
+/* the sheet's segments in groups of AW_GROUP consecutive ones, each with the box of its
+ * segments (aw_landmark_distances looks into a group only if its box may hold the nearest) */
+#define AW_GROUP 8
+#define AW_GROUPS(n_f) (((size_t)(n_f) - 1 + AW_GROUP - 1) / AW_GROUP)
 
 static uint32_t rd_u32(const unsigned char *p) {
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
@@ -196,7 +200,8 @@ void aw_table_free(aw_table *t) {
     free(t->values64);
     free(t->lm_x);
     free(t->lm_points);
-    free(t->lm_work);
+    free(t->lm_boxes);
+    free(t->lm_group_boxes);
     free(t->rule);
     free(t->no_landmarks_reason);
     memset(t, 0, sizeof *t);
@@ -223,12 +228,14 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     if (hd.n_lm) {
         t->lm_x = malloc(sizeof(double) * hd.n_lm);
         t->lm_points = malloc(sizeof(double) * 2 * n_points);
-        t->lm_work = malloc(sizeof(double) * (2 * n_points + (size_t)hd.n_f));
+        t->lm_boxes = malloc(sizeof(double) * 4 * ((size_t)hd.n_lm - 1) * ((size_t)hd.n_f - 1));
+        t->lm_group_boxes = malloc(sizeof(double) * 4 * ((size_t)hd.n_lm - 1) * AW_GROUPS(hd.n_f));
     }
     t->rule = malloc(sizeof(double) * 4 * hd.n_rule);
     t->no_landmarks_reason = malloc((size_t)hd.n_reason + 1);
     if (raw == NULL || t->axis[0] == NULL || t->axis[1] == NULL || t->axis[2] == NULL
-        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL || t->lm_work == NULL))
+        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL || t->lm_boxes == NULL
+                       || t->lm_group_boxes == NULL))
         || t->rule == NULL || t->no_landmarks_reason == NULL) {
         fail(err, err_size, path, "out of memory for its grid");
         goto failed;
@@ -311,6 +318,30 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
         }
         if (!t->has_kink) /* landmarks.py's nan_to_num: the kink's points are 0 and not used */
             for (size_t k = 0; k < n; k++) for (int c = 0; c < 4; c++) t->lm_points[2 * (4 + nf) * k + 4 + c] = 0.0;
+        t->lm_extent_m = 0.0;
+        for (size_t c = 0; c < 2 * (4 + nf) * n; c++)
+            if (fabs(t->lm_points[c]) > t->lm_extent_m) t->lm_extent_m = fabs(t->lm_points[c]);
+        for (size_t k = 0; k + 1 < n; k++) {
+            const double *sa = t->lm_points + 2 * (4 + nf) * k + 8, *sb = sa + 2 * (4 + nf);
+            double *box = t->lm_boxes + 4 * (nf - 1) * k, *group = t->lm_group_boxes + 4 * AW_GROUPS(nf) * k;
+            for (size_t i = 0; i + 1 < nf; i++, box += 4) {
+                for (int c = 0; c < 2; c++) { /* y, then z */
+                    const double q[4] = {sa[2 * i + c], sa[2 * i + 2 + c], sb[2 * i + c], sb[2 * i + 2 + c]};
+                    double lo = q[0], hi = q[0];
+                    for (int j = 1; j < 4; j++) {
+                        lo = q[j] < lo ? q[j] : lo;
+                        hi = q[j] > hi ? q[j] : hi;
+                    }
+                    box[2 * c] = lo;
+                    box[2 * c + 1] = hi;
+                }
+                double *g = group + 4 * (i / AW_GROUP);
+                for (int c = 0; c < 4; c += 2) {
+                    g[c] = i % AW_GROUP == 0 || box[c] < g[c] ? box[c] : g[c];
+                    g[c + 1] = i % AW_GROUP == 0 || box[c + 1] > g[c + 1] ? box[c + 1] : g[c + 1];
+                }
+            }
+        }
         p = sheet + 8 * n * nf * 2;
     }
     int rule_ok = 1;
@@ -351,13 +382,16 @@ static int cell(const double *a, int n, double q, int *hint, double *t) {
     if (q >= a[n - 1]) { *t = 1.0; return last; }
     int i = *hint;
     if (!(i >= 0 && i <= last && a[i] <= q && q < a[i + 1])) {
-        /* bisect_right - 1: the largest i with a[i] <= q (a[0] <= q < a[n-1] here) */
-        int lo = 0, hi = n - 1;
-        while (hi - lo > 1) {
-            int mid = lo + (hi - lo) / 2;
-            if (a[mid] <= q) lo = mid; else hi = mid;
+        /* bisect_right - 1: the largest i with a[i] <= q (a[0] <= q < a[n-1] here), kept in
+         * [i, i + len); the same halving whichever way each test goes, so a compiler can make it
+         * branch-free (the tests of a random point mispredict half the time) */
+        int len = n - 1;
+        i = 0;
+        while (len > 1) {
+            int half = len / 2;
+            i = a[i + half] <= q ? i + half : i;
+            len -= half;
         }
-        i = lo;
         *hint = i;
     }
     double lo_q = a[i];
@@ -377,27 +411,21 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
     int ix = cell(ax, t->n[0], x, &hint->cell[0], &tx);
     int iy = cell(ay, t->n[1], y, &hint->cell[1], &ty);
     int iz = cell(az, t->n[2], z, &hint->cell[2], &tz);
-
-    /* table.py's _corner_weights, same association of the products; corner order z fastest,
-     * then y, then x (_CORNERS) */
-    double sx = 1.0 - tx, sy = 1.0 - ty, sz = 1.0 - tz;
-    double sxy = V_mps * sx * sy, sxty = V_mps * sx * ty, txsy = V_mps * tx * sy, txty = V_mps * tx * ty;
-    const double w[8] = {sxy * sz, sxy * tz, sxty * sz, sxty * tz, txsy * sz, txsy * tz, txty * sz, txty * tz};
-    double v[AW_NODE_VALUES] = {0};
-    int k = 0;
-    for (int di = 0; di < 2; di++)
-        for (int dj = 0; dj < 2; dj++)
-            for (int dk = 0; dk < 2; dk++, k++) {
-                size_t at = (((size_t)(ix + di) * t->n[1] + (size_t)(iy + dj)) * t->n[2] + (size_t)(iz + dk))
-                            * AW_NODE_VALUES;
-                if (t->values32) {
-                    const float *node = t->values32 + at;
-                    for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * (double)node[c];
-                } else {
-                    const double *node = t->values64 + at;
-                    for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * node[c];
-                }
-            }
+    /* the 8 corners: 4 pairs of nodes adjacent in z, each pair 2 x 12 values, the pairs far
+     * apart in the table (megabytes): at random points they are not in the cache */
+    size_t at[4];
+    for (int d = 0; d < 4; d++)
+        at[d] = (((size_t)(ix + (d >> 1)) * t->n[1] + (size_t)(iy + (d & 1))) * t->n[2] + (size_t)iz) * AW_NODE_VALUES;
+#if defined(__GNUC__) || defined(__clang__)
+    /* so ask for them now: their loads overlap the trigonometry below instead of following it
+     * (a hint only; the arithmetic is the same without it) */
+    for (int d = 0; d < 4; d++) {
+        const char *first = t->values32 ? (const char *)(t->values32 + at[d]) : (const char *)(t->values64 + at[d]);
+        size_t bytes = 2 * AW_NODE_VALUES * (t->values32 ? sizeof(float) : sizeof(double));
+        for (size_t o = 0; o < bytes; o += 64) __builtin_prefetch(first + o);
+        __builtin_prefetch(first + bytes - 1);
+    }
+#endif
 
     /* frames.py's _dcm_rows: the note's eq. (3) */
     double cf = cos(phi), sf = sin(phi), ct = cos(theta), st = sin(theta), cp = cos(psi), sp = sin(psi);
@@ -405,6 +433,24 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
         {ct * cp, ct * sp, -st},
         {sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct},
         {cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct}};
+
+    /* table.py's _corner_weights, same association of the products; corner order z fastest,
+     * then y, then x (_CORNERS) */
+    double sx = 1.0 - tx, sy = 1.0 - ty, sz = 1.0 - tz;
+    double sxy = V_mps * sx * sy, sxty = V_mps * sx * ty, txsy = V_mps * tx * sy, txty = V_mps * tx * ty;
+    const double w[8] = {sxy * sz, sxy * tz, sxty * sz, sxty * tz, txsy * sz, txsy * tz, txty * sz, txty * tz};
+    double v[AW_NODE_VALUES] = {0};
+    for (int k = 0; k < 8; k++) {
+        size_t node_at = at[k >> 1] + (size_t)(k & 1) * AW_NODE_VALUES;
+        if (t->values32) {
+            const float *node = t->values32 + node_at;
+            for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * (double)node[c];
+        } else {
+            const double *node = t->values64 + node_at;
+            for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * node[c];
+        }
+    }
+
     const double *g = v + 3;
     double H[3][3], G[3][3];
     /* frames.py's _rotate_gradient: H = G_T L^T, then G_R = L H */
@@ -422,21 +468,6 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
 
 /* ------------------------------------------------------------------ landmarks.py, line by line */
 
-/* landmarks.py's _station: x between stations k and k + 1 at fraction w, clamped to [0, 1] outside */
-static int station(const double *xs, int n, double x, double *w) {
-    int last = n - 2;
-    if (x <= xs[0]) { *w = 0.0; return 0; }
-    if (x >= xs[n - 1]) { *w = 1.0; return last; }
-    int lo = 0, hi = n - 1; /* bisect_right - 1 */
-    while (hi - lo > 1) {
-        int mid = lo + (hi - lo) / 2;
-        if (xs[mid] <= x) lo = mid; else hi = mid;
-    }
-    int k = lo < last ? lo : last;
-    *w = (x - xs[k]) / (xs[k + 1] - xs[k]);
-    return k;
-}
-
 /* _polyline_distance's residual ap - t ab of the CG (y, z) to the segment from a[0..1] to a[2..3],
  * as numpy forms it; returns its squared length */
 static double sheet_residual(const double *a, double y, double z, double *rr, double *ri) {
@@ -452,50 +483,130 @@ static double sheet_residual(const double *a, double y, double z, double *rr, do
     return *rr * *rr + *ri * *ri;
 }
 
-void aw_landmark_distances(const aw_table *t, double x, double y, double z, double out[AW_LANDMARK_REAL_OUTPUTS]) {
-    double w;
-    int k = station(t->lm_x, t->n_lm, x, &w);
-    int n = t->n_f, m = 4 + n;
-    /* Landmarks._at_packed: every point (1 - w) P_k + w P_{k+1}, y and z alike */
-    double *p = t->lm_work, *res = t->lm_work + 2 * m;
-    const double *a = t->lm_points + 2 * (size_t)m * k, *b = a + 2 * m;
-    for (int i = 0; i < 2 * m; i++) p[i] = (1.0 - w) * a[i] + w * b[i];
-    double d0 = hypot(y - p[0], z - p[1]), d1 = hypot(y - p[2], z - p[3]);
-    out[0] = d1 < d0 ? d1 : d0;
-    if (t->has_kink) {
-        d0 = hypot(y - p[4], z - p[5]);
-        d1 = hypot(y - p[6], z - p[7]);
-        out[1] = d1 < d0 ? d1 : d0;
-    } else {
-        out[1] = AW_NO_KINK_DISTANCE_M;
+/* min(hypot(dy0, dz0), hypot(dy1, dz1)), chosen as `d1 < d0 ? d1 : d0`: where the squares differ
+ * by more than 1e-9 (far beyond rounding and hypot's error of under an ulp) they decide it and
+ * one hypot is taken, else both, so the value is always that of the two hypots */
+static double nearer(double dy0, double dz0, double dy1, double dz1) {
+    double q0 = dy0 * dy0 + dz0 * dz0, q1 = dy1 * dy1 + dz1 * dz1;
+    if (q0 >= 1e-200 && q1 >= 1e-200 && q0 <= 1e300 && q1 <= 1e300) {
+        if (q1 < q0 * (1.0 - 1e-9)) return hypot(dy1, dz1);
+        if (q0 < q1 * (1.0 - 1e-9)) return hypot(dy0, dz0);
     }
+    double d0 = hypot(dy0, dz0), d1 = hypot(dy1, dz1);
+    return d1 < d0 ? d1 : d0;
+}
+
+size_t aw_landmark_work_doubles(const aw_table *t) { return 3 * (size_t)(t->n_f > 1 ? t->n_f - 1 : 1); }
+
+/* the squared distance of (y, z) from the box b (y_min, y_max, z_min, z_max), each axis's
+ * distance less eps first: a lower bound of the squared residual of any segment in the box */
+static double box_bound(const double *b, double y, double z, double eps) {
+    double dy = b[0] - y > y - b[1] ? b[0] - y : y - b[1];
+    double dz = b[2] - z > z - b[3] ? b[2] - z : z - b[3];
+    dy = dy - eps > 0.0 ? dy - eps : 0.0;
+    dz = dz - eps > 0.0 ? dz - eps : 0.0;
+    return dy * dy + dz * dz;
+}
+
+/* may a segment or group whose bound is lb hold a residual within the final 1e-12 test of the
+ * least found so far? (1e-9: the bound's own rounding, far beyond it) */
+static int may_matter(double lb, double least) { return !(lb * (1.0 - 1e-9) > least * (1.0 + 1e-12) + 1e-300); }
+
+/* Landmarks._at_packed's point value i at the fraction w between the stations' rows a and b */
+static double at_packed(const double *a, const double *b, double u, double w, int i) { return u * a[i] + w * b[i]; }
+
+/* sheet segment i (from sheet point i to i + 1) at that x: its residual (r[1], r[2]) and, as
+ * the result and r[0], its squared length */
+static double form_segment(const double *a, const double *b, double u, double w, int i, double y, double z,
+                           double r[3]) {
+    double q[4];
+    for (int c = 0; c < 4; c++) q[c] = at_packed(a, b, u, w, 8 + 2 * i + c);
+    return r[0] = sheet_residual(q, y, z, &r[1], &r[2]);
+}
+
+void aw_landmark_distances(const aw_table *t, aw_hint *hint, double *work, double x, double y, double z,
+                           double out[AW_LANDMARK_REAL_OUTPUTS]) {
+    /* landmarks.py's _station is the table's one-point cell rule: x between stations k and
+     * k + 1 at fraction w, clamped to [0, 1] outside */
+    double w;
+    int k = cell(t->lm_x, t->n_lm, x, &hint->station, &w);
+    int n = t->n_f, m = 4 + n;
+    /* Landmarks._at_packed: a point (1 - w) P_k + w P_{k+1}, y and z alike, formed only for the
+     * points used (the same expression, so the same number, as forming all of them) */
+    const double *a = t->lm_points + 2 * (size_t)m * k, *b = a + 2 * m, u = 1.0 - w;
+#define AW_AT(i) at_packed(a, b, u, w, i)
+    out[0] = nearer(y - AW_AT(0), z - AW_AT(1), y - AW_AT(2), z - AW_AT(3));
+    out[1] = t->has_kink ? nearer(y - AW_AT(4), z - AW_AT(5), y - AW_AT(6), z - AW_AT(7)) : AW_NO_KINK_DISTANCE_M;
+
     /* _polyline_distance over the whole sheet, leaving out the segment between the two centre
      * line vortices of an even n_f: each segment's residual ap - t ab as numpy forms it; its
      * length, hypot as numpy's abs, only for the segments whose squared length is within 1e-12 of
-     * the least (no other can be the least hypot), so that the minimum is numpy's exactly */
-    const double *sh = p + 8;
-    int skip = n % 2 == 0 ? n / 2 - 1 : -1;
-    double least = INFINITY, d_sheet = INFINITY, rr, ri;
-    for (int i = 0; i < n - 1; i++) {
-        res[i] = i == skip ? INFINITY : sheet_residual(sh + 2 * i, y, z, &rr, &ri);
-        if (res[i] < least) least = res[i];
+     * the least (no other can be the least hypot), so that the minimum is numpy's exactly.
+     * The least squared length is found without forming every segment's: a segment lies in its
+     * box (lm_boxes) at every x of the interval, so the box's distance, less eps for the
+     * rounding of the interpolated ends and the residual (eps is thousands of times that
+     * rounding), bounds its residual from below, and a group's box (lm_group_boxes) bounds its
+     * segments'; a segment or a group whose bound fails may_matter against the least found so
+     * far can neither be the least nor pass the final 1e-12 test. The group of the least bound
+     * is looked into first, and in each group the segment of the least bound first, so that
+     * the least found so far is soon near the least. Which segments are formed changes, never
+     * the number. */
+    int ng = (int)AW_GROUPS(n), skip = n % 2 == 0 ? n / 2 - 1 : -1;
+    const double *boxes = t->lm_boxes + 4 * (size_t)(n - 1) * k, *groups = t->lm_group_boxes + 4 * (size_t)ng * k;
+    double mag = fabs(y) > fabs(z) ? fabs(y) : fabs(z);
+    double eps = 1e-12 * (mag > t->lm_extent_m ? mag : t->lm_extent_m), least = INFINITY;
+    double *seg = work; /* (residual, rr, ri) of each segment formed */
+    int formed = 0, g_first = 0;
+    double g_least = INFINITY;
+    for (int g = 0; g < ng; g++) {
+        double lb = box_bound(groups + 4 * g, y, z, eps);
+        if (lb < g_least) {
+            g_least = lb;
+            g_first = g;
+        }
     }
-    double bound = least * (1.0 + 1e-12) + 1e-300;
-    for (int i = 0; i < n - 1; i++) {
-        if (res[i] <= bound) {
-            sheet_residual(sh + 2 * i, y, z, &rr, &ri);
-            double d = hypot(rr, ri);
+    for (int j = -1; j < ng; j++) {
+        int g = j < 0 ? g_first : j; /* g_first, then every other group */
+        if (j == g_first || (j >= 0 && !may_matter(box_bound(groups + 4 * g, y, z, eps), least))) continue;
+        int lo = AW_GROUP * g, hi = lo + AW_GROUP < n - 1 ? lo + AW_GROUP : n - 1, first = -1;
+        double lb[AW_GROUP];
+        for (int i = lo; i < hi; i++) {
+            lb[i - lo] = box_bound(boxes + 4 * i, y, z, eps);
+            if (i != skip && (first < 0 || lb[i - lo] < lb[first - lo])) first = i;
+        }
+        for (int q = lo - 1; q < hi; q++) {
+            int i = q < lo ? first : q; /* first, then every other segment of the group */
+            if (i < 0 || i == skip || q == first || !may_matter(lb[i - lo], least)) continue;
+            double r = form_segment(a, b, u, w, i, y, z, seg + 3 * formed++);
+            if (r < least) least = r;
+        }
+    }
+    double bound = least * (1.0 + 1e-12) + 1e-300, d_sheet = INFINITY;
+    if (least < INFINITY) {
+        for (int j = 0; j < formed; j++) {
+            if (seg[3 * j] <= bound) {
+                double d = hypot(seg[3 * j + 1], seg[3 * j + 2]);
+                if (d < d_sheet) d_sheet = d;
+            }
+        }
+    } else {
+        /* squares beyond the double range (|y| or |z| above 1e154 m): every segment, the centre
+         * one too, passes the test, as in the rule above with its infinite least */
+        for (int i = 0; i < n - 1; i++) {
+            double r[3];
+            form_segment(a, b, u, w, i, y, z, r);
+            double d = hypot(r[1], r[2]);
             if (d < d_sheet) d_sheet = d;
         }
     }
     out[2] = d_sheet;
     /* _sheet_height on the CG's half, from the centre outward */
     int start = y >= 0.0 ? n / 2 : n - n / 2 - 1, step = y >= 0.0 ? 1 : -1, end = y >= 0.0 ? n : -1;
-    double py = fabs(y), ay = fabs(sh[2 * start]), az = sh[2 * start + 1], height = az - z;
+    double py = fabs(y), ay = fabs(AW_AT(8 + 2 * start)), az = AW_AT(9 + 2 * start), height = az - z;
     if (py > ay) {
         int found = 0;
         for (int i = start + step; i != end && !found; i += step) {
-            double by = fabs(sh[2 * i]), bz = sh[2 * i + 1];
+            double by = fabs(AW_AT(8 + 2 * i)), bz = AW_AT(9 + 2 * i);
             if (by <= ay) break; /* the sheet turns inward: it rolls into the tip; the height stops here */
             if (py <= by) {
                 height = az + (bz - az) * (py - ay) / (by - ay) - z;
@@ -507,6 +618,7 @@ void aw_landmark_distances(const aw_table *t, double x, double y, double z, doub
         }
         if (!found) height = az - z;
     }
+#undef AW_AT
     out[3] = height;
 }
 
@@ -536,7 +648,8 @@ aw_reason aw_untrusted_reason(const aw_table *t, double x, const double d[AW_LAN
         for (int j = 0; j < 3; j++) sizes[j] = xs[n * (j + 1)];
     } else {
         double w;
-        int k = station(xs, n, x_spans, &w);
+        int hint = 0;
+        int k = cell(xs, n, x_spans, &hint, &w);
         for (int j = 0; j < 3; j++) sizes[j] = (1.0 - w) * xs[n * (j + 1) + k] + w * xs[n * (j + 1) + k + 1];
     }
     for (int j = 0; j < 3; j++) {

@@ -4,8 +4,10 @@
  * order, trilinear weights) and aarwake/runtime/single_point.py (L_RT, G_R = L G_T L^T, the rate
  * signs), held to the Python one by tests/test_native_fmu.py. The table is read from the binary
  * form docs/table_format.md describes ("AARWAKET" files, written by aarwake export-table and by
- * the FMU build). C99, libc and libm only; no global mutable state, so instances on different
- * threads never share anything but read-only constants.
+ * the FMU build). C99, libc and libm only. Nothing here has global mutable state: a loaded
+ * aw_table is read-only (aarwake_table_cache.c shares one among instances), and what a step
+ * changes (the search hints, the landmark scratch) is the caller's, one per instance, so
+ * instances on different threads share nothing they write.
  */
 #ifndef AARWAKE_MODEL_H
 #define AARWAKE_MODEL_H
@@ -33,7 +35,14 @@ typedef struct {
     int n_lm, n_f, has_kink;
     double *lm_x;      /* n_lm stations, m */
     double *lm_points; /* n_lm x (4 + n_f) x 2 */
-    double *lm_work;   /* one step's interpolated points and residuals (per instance: no shared state) */
+    /* for each station interval k and sheet segment i, (n_lm - 1) x (n_f - 1) x 4: the box
+     * y_min, y_max, z_min, z_max of the segment's ends at stations k and k + 1, which holds the
+     * segment at every x between them; the boxes of groups of 8 consecutive segments; and the
+     * largest |coordinate| of any landmark point, m. aw_landmark_distances skips with them the
+     * segments that cannot be the nearest. Made by aw_table_load. */
+    double *lm_boxes;
+    double *lm_group_boxes;
+    double lm_extent_m;
     char *no_landmarks_reason;
     /* the region rule (aarwake/runtime/trust_regions.py's RULE): n_rule planes, rule[4 n_rule]:
      * x_spans, tip_radius_spans, kink_radius_spans, sheet_half_thickness_spans */
@@ -42,9 +51,10 @@ typedef struct {
     double span_ratio_limit;
 } aw_table;
 
-/* the last cell used on each axis: a receiver moves centimetres per step, so the search is
- * mostly skipped (the result never depends on it) */
-typedef struct { int cell[3]; } aw_hint;
+/* the last cell used on each axis of the grid and the last landmark station interval: a
+ * receiver moves centimetres per step, so the search is mostly skipped (the result never
+ * depends on it) */
+typedef struct { int cell[3]; int station; } aw_hint;
 
 /* Header fields of a table file without reading its grid (instantiation checks the embedded
  * table with it). 0 on success; else the reason, prefixed by "wake table PATH: ", is in err. */
@@ -72,9 +82,14 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
                     double phi, double theta, double psi, double V_mps,
                     double out[AW_POINT_REAL_OUTPUTS]);
 
+/* the doubles of scratch aw_landmark_distances needs for table t (a table with landmarks) */
+size_t aw_landmark_work_doubles(const aw_table *t);
+
 /* landmarks.py's distances_point: (tip, kink, sheet, height above the sheet), m, of the CG at
- * (x, y, z); the table must have landmarks (n_lm > 0). */
-void aw_landmark_distances(const aw_table *t, double x, double y, double z, double out[AW_LANDMARK_REAL_OUTPUTS]);
+ * (x, y, z); the table must have landmarks (n_lm > 0); work: aw_landmark_work_doubles(t)
+ * doubles of the caller's, hint the caller's too. */
+void aw_landmark_distances(const aw_table *t, aw_hint *hint, double *work, double x, double y, double z,
+                           double out[AW_LANDMARK_REAL_OUTPUTS]);
 
 /* landmarks.py's untrusted_reason, as a code and the numbers its message prints */
 enum {

@@ -103,6 +103,10 @@ static void logf_status(const aw_instance *s, fmi2Status status, const char *cat
     va_start(ap, fmt);
     vsnprintf(message, sizeof message, fmt, ap);
     va_end(ap);
+    if (strchr(message, '%') == NULL) { /* nothing to double (a warning's usual case): no copy */
+        s->logger(s->env, s->name, status, category, message);
+        return;
+    }
     size_t o = 0;
     for (const char *p = message; *p && o + 2 < sizeof escaped; p++) {
         if (*p == '%') escaped[o++] = '%';
@@ -146,7 +150,7 @@ static const char *repr(double v, char *buf, size_t size) {
          * of v) is narrower than half their spacing (5e-16 of v and more): so %.15g has the
          * shortest one's digits and two conversions replace the 15 of counting up from 1 (the
          * same digits; printing a step's time is most of a warning's cost) */
-        snprintf(buf, size, "%.15g", v);
+        aw_format_g(v, 15, buf, size);
         if (strtod(buf, NULL) == v) {
             const char *p = buf + (*buf == '-');
             int n = 0, last = 0;
@@ -157,8 +161,7 @@ static const char *repr(double v, char *buf, size_t size) {
             }
             digits = last;
         } else {
-            snprintf(buf, size, "%.16g", v);
-            digits = strtod(buf, NULL) == v ? 16 : 17;
+            digits = strtod(aw_format_g(v, 16, buf, size), NULL) == v ? 16 : 17;
         }
     } else {
         for (; digits < 17; digits++) {
@@ -170,7 +173,7 @@ static const char *repr(double v, char *buf, size_t size) {
      * precision): 100.0, not 1e+02 */
     int exponent = v != 0.0 ? (int)floor(log10(fabs(v))) : 0;
     if (exponent >= digits && exponent < 16) digits = exponent + 1;
-    snprintf(buf, size, "%.*g", digits, v);
+    aw_format_g(v, digits, buf, size);
     if (strpbrk(buf, ".en") == NULL && strlen(buf) + 2 < size) strcat(buf, ".0");
     return buf;
 }
@@ -353,11 +356,9 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 }
 
 /* "at initialization" or "in the step from t = T s", for the log: made only when a message is
- * written, since printing a float the way Python's repr does costs more than the step itself,
- * and once a step (buf is kept when it already holds the text) */
+ * written, since printing a float the way Python's repr does costs more than the step itself */
 static const char *when_text(int at_init, double t, char *buf, size_t size) {
     char v[32];
-    if (buf[0] != '\0') return buf;
     if (at_init) snprintf(buf, size, "at initialization");
     else snprintf(buf, size, "in the step from t = %s s", repr(t, v, sizeof v));
     return buf;
@@ -395,26 +396,30 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
     memcpy(r + AW_VR_distance_tip_m, lm, sizeof lm);
     aw_reason reason = aw_untrusted_reason(s->table, in[0], lm, r[AW_VR_b_receiver], inside);
     s->boolean[AW_VR_single_point_trusted] = reason.code == AW_TRUSTED ? fmi2True : fmi2False;
-    /* the warnings, one per excursion; their text is made only when the host has a logger (at
-     * random points they come every few steps: the formatting is kept short, the step's time
-     * written once for both) */
-    char when[80];
-    when[0] = '\0';
-    if (reason.code != AW_TRUSTED && s->was_trusted && s->logger != NULL) {
-        char text[512];
-        aw_reason_text(s->table, reason, text, sizeof text);
-        logf_status(s, fmi2Warning, "logStatusWarning",
-                    "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m: the single-point model is not trusted here "
-                    "(%s; docs/accuracy.md); single_point_trusted is false until it leaves (warned once per excursion)",
-                    s->name, when_text(at_init, t, when, sizeof when), in[0], in[1], in[2], text);
+    /* the warnings, one per excursion; their text is made only when the host has a logger, and
+     * quickly (at random points they come every few steps): the CG and the step's time written
+     * once for both, the numbers by aw_format_g, the grid's box taken as written at
+     * initialization */
+    int warn_trust = reason.code != AW_TRUSTED && s->was_trusted, warn_grid = !inside && s->was_inside;
+    if ((warn_trust || warn_grid) && s->logger != NULL) {
+        char when[80], cg[3][32];
+        when_text(at_init, t, when, sizeof when);
+        for (int k = 0; k < 3; k++) aw_format_g(in[k], 6, cg[k], sizeof cg[k]); /* %g */
+        if (warn_trust) {
+            char text[512];
+            aw_reason_text(s->table, reason, text, sizeof text);
+            logf_status(s, fmi2Warning, "logStatusWarning",
+                        "AARWakeNative '%s' %s: receiver CG (%s, %s, %s) m: the single-point model is not trusted "
+                        "here (%s; docs/accuracy.md); single_point_trusted is false until it leaves (warned once per "
+                        "excursion)", s->name, when, cg[0], cg[1], cg[2], text);
+        }
+        if (warn_grid)
+            logf_status(s, fmi2Warning, "logStatusWarning",
+                        "AARWakeNative '%s' %s: receiver CG (%s, %s, %s) m is outside the table's grid %s; outputs use "
+                        "the nearest point of the grid's box until it returns (warned once per excursion)", s->name,
+                        when, cg[0], cg[1], cg[2], s->grid_text);
     }
     s->was_trusted = reason.code == AW_TRUSTED;
-    if (!inside && s->was_inside && s->logger != NULL) {
-        logf_status(s, fmi2Warning, "logStatusWarning",
-                    "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m is outside the table's grid %s; outputs use the "
-                    "nearest point of the grid's box until it returns (warned once per excursion)", s->name,
-                    when_text(at_init, t, when, sizeof when), in[0], in[1], in[2], s->grid_text);
-    }
     s->was_inside = inside;
     return 0;
 }
@@ -676,7 +681,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(c, "fmi2DoStep", AW_STEP_COMPLETE);
     aw_instance *s = c;
-    char h[32], why[1024], when[80] = ""; /* when_text fills it */
+    char h[32], why[1024], when[80];
     if (!(isfinite(communicationStepSize) && communicationStepSize > 0.0)) {
         logf_status(s, fmi2Discard, "logStatusDiscard", "AARWakeNative '%s' %s: the communication step size must "
                     "be a finite number > 0 s, got %s; step discarded, outputs keep their last values", s->name,

@@ -664,21 +664,118 @@ aw_reason aw_untrusted_reason(const aw_table *t, double x, const double d[AW_LAN
     return r;
 }
 
+/* (hi, lo) = a b, the full 128-bit product of two 64-bit integers, in C99 */
+static void mul_64x64(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *lo) {
+    uint64_t a0 = a & 0xffffffffu, a1 = a >> 32, b0 = b & 0xffffffffu, b1 = b >> 32;
+    uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0, p11 = a1 * b1;
+    uint64_t mid = (p00 >> 32) + (p01 & 0xffffffffu) + (p10 & 0xffffffffu);
+    *lo = (p00 & 0xffffffffu) | (mid << 32);
+    *hi = p11 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
+}
+
+const char *aw_format_g(double v, int P, char *buf, size_t size) {
+    static const uint64_t pow10[20] = {1ull, 10ull, 100ull, 1000ull, 10000ull, 100000ull, 1000000ull, 10000000ull,
+        100000000ull, 1000000000ull, 10000000000ull, 100000000000ull, 1000000000000ull, 10000000000000ull,
+        100000000000000ull, 1000000000000000ull, 10000000000000000ull, 100000000000000000ull,
+        1000000000000000000ull, 10000000000000000000ull};
+    double a = fabs(v);
+    /* the exact path: |v| = m 2^-s with 0 < s < 64 + 64 (1e-22 < |v| < 2^52) and the P digits
+     * m 10^k 2^-s with 0 <= k <= 19, so that m 10^k is a 128-bit integer; printf elsewhere */
+    if (!(a >= 1e-22 && a < 4503599627370496.0) || P < 1 || P > 17 || size < 32) {
+        snprintf(buf, size, "%.*g", P, v);
+        return buf;
+    }
+    int e2;
+    uint64_t m = (uint64_t)ldexp(frexp(a, &e2), 53); /* a = m 2^(e2 - 53), exactly */
+    int s = 53 - e2, X = (int)floor(log10(a)); /* X: the decimal exponent, log10 may miss it by one */
+    uint64_t D = 0;
+    for (int tries = 0;; tries++) {
+        int k = P - 1 - X;
+        if (tries == 3 || k < 0 || k > 19 || s >= 128) {
+            snprintf(buf, size, "%.*g", P, v);
+            return buf;
+        }
+        uint64_t hi, lo, q;
+        int round, sticky; /* q = m 10^k >> s; the bit below it; any bit below that */
+        mul_64x64(m, pow10[k], &hi, &lo);
+        if (s >= 64) {
+            int r = s - 65; /* the round bit is bit r of hi (r >= 0) or the top bit of lo */
+            q = hi >> (s - 64);
+            round = r >= 0 ? (int)((hi >> r) & 1) : (int)(lo >> 63);
+            sticky = r >= 0 ? ((hi & ((1ull << r) - 1)) | lo) != 0 : (lo << 1) != 0;
+        } else {
+            if (hi >> s) { /* more than 64 bits of digits: not reached for P <= 17 */
+                snprintf(buf, size, "%.*g", P, v);
+                return buf;
+            }
+            q = (lo >> s) | (hi << (64 - s));
+            round = (int)((lo >> (s - 1)) & 1);
+            sticky = (lo & ((1ull << (s - 1)) - 1)) != 0;
+        }
+        if (q >= pow10[P]) X++;
+        else if (q < pow10[P - 1]) X--;
+        else { /* rounded to nearest, ties to even, as printf in the default rounding mode */
+            D = q + (uint64_t)(round && (sticky || (q & 1)));
+            break;
+        }
+    }
+    if (D == pow10[P]) { /* rounded up to the next power of ten */
+        D = pow10[P - 1];
+        X++;
+    }
+    char digits[20];
+    int nd = P;
+    for (int i = P - 1; i >= 0; i--, D /= 10) digits[i] = (char)('0' + D % 10);
+    char *o = buf;
+    if (v < 0) *o++ = '-';
+    if (X >= -4 && X < P) { /* style f with P - 1 - X decimals, less the trailing zeros */
+        int decimals = P - 1 - X;
+        while (decimals > 0 && digits[nd - 1] == '0') { nd--; decimals--; }
+        if (X >= 0) {
+            for (int i = 0; i <= X; i++) *o++ = digits[i];
+            if (decimals > 0) *o++ = '.';
+            for (int i = X + 1; i < nd; i++) *o++ = digits[i];
+        } else {
+            *o++ = '0';
+            *o++ = '.';
+            for (int i = 0; i < -X - 1; i++) *o++ = '0';
+            for (int i = 0; i < nd; i++) *o++ = digits[i];
+        }
+    } else { /* style e with P - 1 decimals, less the trailing zeros; two exponent digits at least */
+        while (nd > 1 && digits[nd - 1] == '0') nd--;
+        *o++ = digits[0];
+        if (nd > 1) *o++ = '.';
+        for (int i = 1; i < nd; i++) *o++ = digits[i];
+        int ax = X < 0 ? -X : X;
+        *o++ = 'e';
+        *o++ = X < 0 ? '-' : '+';
+        if (ax >= 100) *o++ = (char)('0' + ax / 100);
+        *o++ = (char)('0' + ax / 10 % 10);
+        *o++ = (char)('0' + ax % 10);
+    }
+    *o = '\0';
+    return buf;
+}
+
 void aw_reason_text(const aw_table *t, aw_reason r, char *buf, size_t size) {
     static const char *const what[3] = {"a tip-vortex centre", "the kink's line vortex", "the vortex sheet"};
+    char a[32], b[32], c[32];
     (void)t;
     switch (r.code) {
     case AW_TRUSTED: snprintf(buf, size, "trusted"); break;
     case AW_NO_LANDMARKS: snprintf(buf, size, "the table has no wake landmarks"); break;
     case AW_OFF_GRID: snprintf(buf, size, "off the table's grid"); break;
     case AW_SPAN_RATIO:
-        snprintf(buf, size, "span ratio b_receiver / b_tanker %.3g above the measured limit %.3g", r.v[0], r.v[1]);
+        snprintf(buf, size, "span ratio b_receiver / b_tanker %s above the measured limit %s",
+                 aw_format_g(r.v[0], 3, a, sizeof a), aw_format_g(r.v[1], 3, b, sizeof b));
         break;
     case AW_OUTSIDE_MEASURED_X:
-        snprintf(buf, size, "%.3g tanker spans behind, outside the measured %g to %g spans", r.v[0], r.v[1], r.v[2]);
+        snprintf(buf, size, "%s tanker spans behind, outside the measured %s to %s spans",
+                 aw_format_g(r.v[0], 3, a, sizeof a), aw_format_g(r.v[1], 6, b, sizeof b),
+                 aw_format_g(r.v[2], 6, c, sizeof c));
         break;
     default:
-        snprintf(buf, size, "%.3g m from %s, within %.3g b_receiver = %.3g m", r.v[0], what[r.code - AW_NEAR_TIP],
-                 r.v[1], r.v[2]);
+        snprintf(buf, size, "%s m from %s, within %s b_receiver = %s m", aw_format_g(r.v[0], 3, a, sizeof a),
+                 what[r.code - AW_NEAR_TIP], aw_format_g(r.v[1], 3, b, sizeof b), aw_format_g(r.v[2], 3, c, sizeof c));
     }
 }

@@ -105,4 +105,11 @@ aw_reason aw_untrusted_reason(const aw_table *t, double x, const double d[AW_LAN
 /* the reason's phrase, as landmarks.py's untrusted_reason words it (Python's {:.3g} and {:g} are C's) */
 void aw_reason_text(const aw_table *t, aw_reason r, char *buf, size_t size);
 
+/* printf's "%.Pg" of v (1 <= P <= 17), into buf (32 bytes or more), returned: the same
+ * characters, correctly rounded (ties to even) as glibc's printf and Python's format, in a
+ * fraction of the time for the numbers the warnings print (an exact 128-bit integer path for
+ * 1e-22 < |v| < 2^52, printf itself for the rest). At random points the warnings come every
+ * few steps, and glibc's conversion of a double costs about as much as the step. */
+const char *aw_format_g(double v, int P, char *buf, size_t size);
+
 #endif

@@ -42,6 +42,7 @@ from aarwake.shipped import default_table_path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 HOST_SOURCE = ROOT / "examples" / "c_host" / "aarwake_c_host.c"
+FORMAT_CHECK_SOURCE = Path(__file__).resolve().parent / "native" / "format_check.c"
 VARIABLES = declared.variables_of(declared.SINGLE_POINT_MODEL)
 REAL_OUTPUTS = declared.names(VARIABLES, "output", "Real")
 INPUTS = declared.names(VARIABLES, "input")
@@ -463,6 +464,7 @@ def test_the_fmus_sources_compile_on_their_own_into_a_working_fmu(unzipped, tabl
             "-fPIC",
             "-shared",
             "-fvisibility=hidden",
+            "-pthread",
             "-Wall",
             "-Wextra",
             "-Werror",
@@ -625,8 +627,111 @@ def test_c_host_runs_it_and_exits_cleanly_20_of_20(host, unzipped):
 
 @needs_cc
 def test_threads_give_the_results_of_one_instance_alone(host, unzipped):
+    # 4 threads, each making, stepping and freeing 3 instances one after the other, the even
+    # threads' on the shared embedded table, the odd ones' on their own copy of its file
     done = run_host(host, unzipped, "threads", 4, 20000)
-    assert done.returncode == 0 and "identical to one instance alone" in done.stdout, done.stdout + done.stderr
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "4 threads x 3 instances x 20000 steps: identical to one instance alone" in done.stdout
+
+
+@pytest.fixture(scope="module")
+def other_folder(unzipped, work):
+    """A copy of the unzipped FMU whose embedded table is another one (a horseshoe wake of another CL)."""
+    folder = work / "other_folder"
+    shutil.copytree(unzipped, folder)
+    npz = work / "other_cl.npz"
+    horseshoe_table(npz, CL=0.5)
+    native.export_table(npz, folder / "resources" / "wake_table.awt")
+    return folder
+
+
+@needs_cc
+def test_instances_on_the_embedded_table_share_one_copy_of_it(host, unzipped, other_folder):
+    done = run_host(host, unzipped, "share", 16, other_folder)
+    assert done.returncode == 0, done.stdout + done.stderr
+    # the binary's own counts: one copy for 16 instances, none left when they are freed; an
+    # instance given the table's file as its parameter has a copy of its own, outside the count
+    m = re.search(
+        r"share 16: before: 0 copies, 0 users; 16 instances initialised: 1 copies, 16 users, resident memory grew "
+        r"([0-9.]+) MB; with one on its own table: 1 copies, 16 users; half freed: 1 copies, 8 users; all freed: "
+        r"0 copies, 0 users; 0 steps that differ from the own table's",
+        done.stdout,
+    )
+    assert m, done.stdout
+    # and the memory says so: 16 copies would be 16 x the table
+    table_mb = (unzipped / "resources" / "wake_table.awt").stat().st_size / 1e6
+    assert float(m[1]) < 3 * table_mb, (m[1], table_mb)
+    # the same binary given another FMU folder's resources reads that folder's table, not the shared one
+    other = re.search(
+        r"other folder: 2 copies, 17 users; of 1000 steps 1000 equal its table's own copy's, (\d+) differ", done.stdout
+    )
+    assert other and int(other[1]) > 0, done.stdout
+
+
+def test_a_bad_embedded_table_fails_each_initialization_and_is_not_kept(unzipped, native_fmu, bad_tables, work):
+    folder = work / "bad_embedded"
+    shutil.copytree(unzipped, folder)
+    embedded = folder / "resources" / "wake_table.awt"
+    shutil.copy(bad_tables["nonfinite"][0], embedded)  # a sound header: instantiation passes, loading fails
+    for name in ("first", "second"):
+        s = Slave(native_fmu, name, unzipped=folder)
+        with pytest.raises(FMICallException) as failed:
+            s.start([-44.55, 3.0, 2.0, 0, 0, 0])
+        assert failed.value.status == 3
+        errors = [m for status, m in s.logs if status == 3]
+        assert len(errors) == 1 and str(embedded) in errors[0] and "'vel' has non-finite values" in errors[0], errors
+        s.fmu.freeInstance()
+    # repaired on disk, the next instance loads it (nothing of the bad one was kept)
+    shutil.copy(unzipped / "resources" / "wake_table.awt", embedded)
+    s = Slave(native_fmu, "repaired", unzipped=folder).start([-44.55, 3.0, 2.0, 0, 0, 0])
+    assert s.outputs()[1]
+    s.close()
+
+
+@needs_cc
+def test_numbers_print_as_python_prints_them(unzipped, work):
+    """The warnings' numbers: repr as Python's repr, aw_format_g as '%.*g' (both correctly rounded)."""
+    exe = work / "format_check"
+    subprocess.run(
+        [
+            "cc",
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            f"-I{unzipped / 'sources'}",
+            "-o",
+            str(exe),
+            str(FORMAT_CHECK_SOURCE),
+            str(unzipped / "sources" / "aarwake_model.c"),
+            str(unzipped / "sources" / "aarwake_table_cache.c"),
+            "-pthread",
+            "-lm",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    rng = np.random.default_rng(11)
+    values = [0.0, -0.0, math.inf, -math.inf, math.nan, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308]
+    values += list(1e-3 * np.arange(20000)) + list(2.5 * np.arange(2000) + 0.1 * (np.arange(2000) % 3))
+    bits = rng.integers(0, 2**63, 20000, dtype=np.uint64) | (rng.integers(0, 2, 20000, dtype=np.uint64) << 63)
+    values += [v for v in bits.view(np.float64).tolist() if math.isfinite(v)]
+    values += list(rng.random(20000) * 10.0 ** rng.integers(-25, 25, 20000))
+    for e in range(-30, 30):  # powers of ten and their neighbours, halves (ties at some precision)
+        for v in (10.0**e, 5 * 10.0**e, 9.5 * 10.0**e, 0.125 * 10.0**e):
+            values += [v, math.nextafter(v, 0), math.nextafter(v, math.inf), -v]
+    values += [(int(k) + 0.5) * 2.0**-j for k, j in zip(rng.integers(0, 2**40, 5000), rng.integers(0, 30, 5000))]
+    done = subprocess.run(
+        [str(exe)], input="".join(float(v).hex() + "\n" for v in values), capture_output=True, text=True, check=True
+    )
+    rows = [line.split("\t") for line in done.stdout.splitlines()]
+    assert len(rows) == len(values)
+    wrong = [
+        (v, row) for v, row in zip(values, rows) if row != [repr(float(v))] + ["%.*g" % (P, v) for P in range(1, 18)]
+    ]
+    assert not wrong, wrong[:5]
 
 
 @needs_cc
@@ -637,7 +742,13 @@ def test_c_host_bad_calls_and_inputs_get_the_documented_answers(host, unzipped, 
 
 @needs_cc
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed: memcheck not run")
-def test_valgrind_memcheck_is_clean_with_no_leak(host, unzipped, bad_tables):
+@pytest.mark.parametrize("mode", ["abuse", "share", "threads"])
+def test_valgrind_memcheck_is_clean_with_no_leak(host, unzipped, bad_tables, other_folder, mode):
+    args = {
+        "abuse": ["abuse", str(bad_tables["misshaped"][0])],
+        "share": ["share", "4", str(other_folder)],
+        "threads": ["threads", "3", "300"],
+    }[mode]
     done = subprocess.run(
         [
             "valgrind",
@@ -647,16 +758,31 @@ def test_valgrind_memcheck_is_clean_with_no_leak(host, unzipped, bad_tables):
             "--error-exitcode=99",
             str(host),
             str(unzipped),
-            "abuse",
-            str(bad_tables["misshaped"][0]),
+            *args,
         ],
         capture_output=True,
         text=True,
         timeout=600,
     )
-    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.returncode == 0, done.stdout + done.stderr[-3000:]
     assert "ERROR SUMMARY: 0 errors" in done.stderr
     assert re.search(r"definitely lost: 0 bytes|All heap blocks were freed", done.stderr), done.stderr[-2000:]
+
+
+@needs_cc
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed: helgrind not run")
+@pytest.mark.parametrize("args", [["threads", "3", "200"], ["share", "4"]])
+def test_helgrind_finds_no_race_in_the_shared_table(host, unzipped, args):
+    """Instances made, stepped and freed on several threads at once: helgrind (valgrind's race
+    detector) sees every access to the shared table's list under its mutex."""
+    done = subprocess.run(
+        ["valgrind", "--tool=helgrind", "--error-exitcode=99", str(host), str(unzipped), *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in done.stderr
 
 
 def test_a_missing_compiler_is_named(table_path, work, monkeypatch):
@@ -698,5 +824,6 @@ def test_the_binary_needs_only_libc_and_libm(unzipped):
         ["ldd", str(unzipped / "binaries" / "linux64" / "AARWakeNative.so")], capture_output=True, text=True, check=True
     ).stdout
     libraries = {line.split()[0] for line in listed.splitlines() if line.strip()}
-    extra = {lib for lib in libraries if not re.match(r"(linux-vdso|libc\.|libm\.|/lib.*/ld-linux)", lib)}
+    # (libpthread: part of libc since glibc 2.34; the mutex of the shared table links it before)
+    extra = {lib for lib in libraries if not re.match(r"(linux-vdso|libc\.|libm\.|libpthread\.|/lib.*/ld-linux)", lib)}
     assert not extra, extra

@@ -7,7 +7,15 @@
  *     aarwake_c_host FMU_DIR bench N        median cost per cycle over N cycles (smooth and random) and init time
  *     aarwake_c_host FMU_DIR stdin          one line "x y z phi theta psi" in -> one line out: status, in_table,
  *                                           single_point_trusted, the 15 Real outputs
- *     aarwake_c_host FMU_DIR threads K N    K instances on K threads at once give bit-identical outputs
+ *     aarwake_c_host FMU_DIR threads K N    K threads at once, each 3 times: create an instance (the even ones
+ *                                           on the shared embedded table, the odd ones on their own copy of
+ *                                           its file), N steps, free it: outputs bit-identical to one alone
+ *     aarwake_c_host FMU_DIR share K [DIR2] K instances alive at once on the embedded table hold one copy
+ *                                           of it (the binary's counts, the resident memory), one given
+ *                                           the table's file as its parameter its own; all freed: none.
+ *                                           With DIR2 (an FMU folder with another table), one more instance
+ *                                           of this binary whose resources are DIR2's: a second copy, its
+ *                                           outputs those of DIR2's table
  *     aarwake_c_host FMU_DIR abuse BADTABLE bad calls, bad inputs, a bad table: every answer as documented
  * It exits with status 0 when all went as expected, 1 otherwise (the message says what).
  */
@@ -42,17 +50,20 @@ static struct {
     fmi2GetFMUstateTYPE *get_state;
 } api;
 
-static char guid[128], resources[4096];
+static char guid[128], resources[4096], embedded_table[4096];
 static fmi2ValueReference vr_in[N_IN], vr_out[N_OUT], vr_flags[2], vr_table, vr_b_receiver; /* in_table, single_point_trusted */
 static const char *in_names[N_IN] = {"x", "y", "z", "phi", "theta", "psi"};
 static const char *out_names[N_OUT] = {"u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT",
                                        "distance_tip_m", "distance_kink_m", "distance_sheet_m", "height_above_sheet_m"};
 static int quiet_log = 0;
 static int n_logged[5];
+static pthread_mutex_t log_lock = PTHREAD_MUTEX_INITIALIZER;
 
+/* called by instances on several threads at once (threads mode): the counts and the lines under a lock */
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                    fmi2String message, ...) {
     (void)env; (void)category;
+    pthread_mutex_lock(&log_lock);
     if (status >= 0 && status < 5) n_logged[status]++;
     if (!quiet_log) {
         va_list ap;
@@ -62,6 +73,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
         fputc('\n', stderr);
         va_end(ap);
     }
+    pthread_mutex_unlock(&log_lock);
 }
 
 static const fmi2CallbackFunctions callbacks = {logger, NULL, NULL, NULL, NULL};
@@ -108,6 +120,7 @@ static void load(const char *dir) {
     vr_table = find_vr(xml, "table");
     vr_b_receiver = find_vr(xml, "b_receiver");
     snprintf(resources, sizeof resources, "file://%s/resources", dir);
+    snprintf(embedded_table, sizeof embedded_table, "%s/resources/wake_table.awt", dir);
     snprintf(path, sizeof path, "%s/binaries/linux64/AARWakeNative.so", dir);
     api.lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (api.lib == NULL) { fprintf(stderr, "%s\n", dlerror()); die("dlopen failed"); }
@@ -125,14 +138,17 @@ static void load(const char *dir) {
     api.get_state = sym("fmi2GetFMUstate");
 }
 
-static fmi2Component start(const char *name, const char *table) {
-    fmi2Component c = api.instantiate(name, fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
+/* instantiated with the resources at resources_uri, set up, in initialization mode, the table parameter set */
+static fmi2Component start_at(const char *name, const char *table, const char *resources_uri) {
+    fmi2Component c = api.instantiate(name, fmi2CoSimulation, guid, resources_uri, &callbacks, fmi2False, fmi2False);
     if (c == NULL) die("fmi2Instantiate failed");
     if (api.setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) != fmi2OK) die("fmi2SetupExperiment failed");
     if (api.enter_init(c) != fmi2OK) die("fmi2EnterInitializationMode failed");
     if (table != NULL && api.set_string(c, &vr_table, 1, &table) != fmi2OK) die("fmi2SetString failed");
     return c;
 }
+
+static fmi2Component start(const char *name, const char *table) { return start_at(name, table, resources); }
 
 /* a smooth pass across the wake one span behind, attitude varying */
 static void trajectory(long i, double in[N_IN]) {
@@ -269,49 +285,141 @@ static int from_stdin(void) {
     return 0;
 }
 
-typedef struct { long n; char name[32]; double checksum[N_OUT]; unsigned long long bits; } job;
+#define ROUNDS 3
+typedef struct { long n; char name[32]; const char *table; unsigned long long bits[ROUNDS]; } job;
 
+/* ROUNDS times: an instance made, initialised, stepped n times along a trajectory, freed; bits[r]
+ * hashes every output of every step of round r */
 static void *run_job(void *arg) {
     job *j = arg;
     double in[N_IN], out[N_OUT];
     fmi2Boolean inside[2];
-    fmi2Component c = start(j->name, NULL);
-    if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
-    j->bits = 0;
-    for (long i = 0; i < j->n; i++) {
-        trajectory(37 * i, in);
-        cycle(c, in, 1e-3 * i, out, inside);
-        for (int k = 0; k < N_OUT; k++) {
-            unsigned long long b;
-            memcpy(&b, &out[k], sizeof b);
-            j->bits = j->bits * 1099511628211ull ^ b; /* order-sensitive: every output of every step */
+    for (int r = 0; r < ROUNDS; r++) {
+        fmi2Component c = start(j->name, j->table);
+        if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+        j->bits[r] = 0;
+        for (long i = 0; i < j->n; i++) {
+            trajectory(37 * i, in);
+            cycle(c, in, 1e-3 * i, out, inside);
+            for (int k = 0; k < N_OUT; k++) {
+                unsigned long long b;
+                memcpy(&b, &out[k], sizeof b);
+                j->bits[r] = j->bits[r] * 1099511628211ull ^ b; /* order-sensitive: every output of every step */
+            }
         }
+        api.terminate(c);
+        api.free_instance(c);
     }
-    api.terminate(c);
-    api.free_instance(c);
     return NULL;
 }
 
 static int threads(int k, long n) {
-    job alone = {n, "alone", {0}, 0};
+    job alone = {n, "alone", NULL, {0}};
     job *jobs = calloc((size_t)k, sizeof(job));
     pthread_t *tid = calloc((size_t)k, sizeof(pthread_t));
+    if (jobs == NULL || tid == NULL) die("out of memory");
     quiet_log = 1;
     run_job(&alone);
+    /* the threads' instances are made, stepped and freed while the others' are: the shared
+     * table is taken and let go of from several threads at once */
     for (int i = 0; i < k; i++) {
         jobs[i].n = n;
+        jobs[i].table = i % 2 ? embedded_table : NULL;
         snprintf(jobs[i].name, sizeof jobs[i].name, "thread%d", i);
         if (pthread_create(&tid[i], NULL, run_job, &jobs[i]) != 0) die("pthread_create failed");
     }
     int same = 1;
     for (int i = 0; i < k; i++) {
         pthread_join(tid[i], NULL);
-        same &= jobs[i].bits == alone.bits;
+        for (int r = 0; r < ROUNDS; r++) same &= jobs[i].bits[r] == alone.bits[0];
     }
+    same &= alone.bits[1] == alone.bits[0] && alone.bits[2] == alone.bits[0];
     free(jobs);
     free(tid);
-    printf("%d threads x %ld steps: %s\n", k, n, same ? "identical to one instance alone" : "DIFFERENT");
+    printf("%d threads x %d instances x %ld steps: %s\n", k, ROUNDS, n,
+           same ? "identical to one instance alone" : "DIFFERENT");
     return same ? 0 : 1;
+}
+
+/* the process's resident memory, bytes (Linux), -1 where unknown */
+static double resident_bytes(void) {
+    long pages = -1, resident = -1;
+    FILE *f = fopen("/proc/self/statm", "r");
+    if (f == NULL) return -1.0;
+    int got = fscanf(f, "%ld %ld", &pages, &resident);
+    fclose(f);
+    return got == 2 ? (double)resident * 4096.0 : -1.0;
+}
+
+typedef void shared_counts_fn(int *copies, int *users);
+
+/* k instances at once on the embedded table: one copy between them; one with its own table; with
+ * other_dir, an instance on that folder's embedded table: a copy of its own, its outputs that table's */
+static int share(int k, const char *other_dir) {
+    shared_counts_fn *counts = (shared_counts_fn *)sym("AARWakeNative_sharedTableCounts");
+    fmi2Component *c = calloc((size_t)k, sizeof *c);
+    double in[N_IN], out[N_OUT], out_own[N_OUT];
+    fmi2Boolean inside[2];
+    int copies[4], users[4], failures = 0, differ = 0;
+    if (c == NULL) die("out of memory");
+    quiet_log = 1;
+    counts(&copies[0], &users[0]);
+    double before = resident_bytes();
+    for (int i = 0; i < k; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "shared%d", i);
+        c[i] = start(name, NULL);
+        if (api.exit_init(c[i]) != fmi2OK) die("fmi2ExitInitializationMode failed");
+    }
+    double grown = resident_bytes() - before;
+    counts(&copies[1], &users[1]);
+    fmi2Component own = start("own", embedded_table);
+    if (api.exit_init(own) != fmi2OK) die("fmi2ExitInitializationMode failed (own table)");
+    counts(&copies[2], &users[2]);
+    int other_copies = 0, other_users = 0, other_same = 0, other_differs = 0;
+    if (other_dir != NULL) {
+        char uri[4200], file[4200];
+        snprintf(uri, sizeof uri, "file://%s/resources", other_dir);
+        snprintf(file, sizeof file, "%s/resources/wake_table.awt", other_dir);
+        fmi2Component other = start_at("other", NULL, uri), other_own = start("other own", file);
+        if (api.exit_init(other) != fmi2OK || api.exit_init(other_own) != fmi2OK) die("the other folder's table failed");
+        counts(&other_copies, &other_users);
+        for (long i = 0; i < 1000; i++) {
+            double a[N_OUT], b[N_OUT];
+            trajectory(i, in);
+            cycle(other, in, 1e-3 * i, a, inside);
+            cycle(other_own, in, 1e-3 * i, b, inside);
+            cycle(c[0], in, 1e-3 * i, out, inside);
+            other_same += memcmp(a, b, sizeof a) == 0;
+            other_differs += memcmp(a, out, sizeof a) != 0;
+        }
+        api.free_instance(other);
+        api.free_instance(other_own);
+        printf("other folder: %d copies, %d users; of 1000 steps %d equal its table's own copy's, %d differ from "
+               "this folder's\n", other_copies, other_users, other_same, other_differs);
+        if (other_same != 1000 || other_differs == 0) failures++;
+    }
+    for (long i = 0; i < 1000; i++) {
+        trajectory(i, in);
+        cycle(own, in, 1e-3 * i, out_own, inside);
+        for (int j = 0; j < k; j++) {
+            cycle(c[j], in, 1e-3 * i, out, inside);
+            differ += memcmp(out, out_own, sizeof out) != 0;
+        }
+    }
+    api.free_instance(own);
+    for (int i = 0; i < k; i++) {
+        if (i == k / 2) counts(&copies[3], &users[3]); /* half freed: still the one copy */
+        api.free_instance(c[i]);
+    }
+    int copies_after, users_after;
+    counts(&copies_after, &users_after);
+    printf("share %d: before: %d copies, %d users; %d instances initialised: %d copies, %d users, resident memory "
+           "grew %.1f MB; with one on its own table: %d copies, %d users; half freed: %d copies, %d users; all freed: "
+           "%d copies, %d users; %d steps that differ from the own table's\n", k, copies[0], users[0], k, copies[1],
+           users[1], grown / 1e6, copies[2], users[2], copies[3], users[3], copies_after, users_after, differ);
+    free(c);
+    return failures || differ ? 1 : 0;
 }
 
 #define EXPECT(call, status, what) \
@@ -396,13 +504,14 @@ static int abuse(const char *bad_table) {
 }
 
 int main(int argc, char **argv) {
-    if (argc < 3) die("usage: aarwake_c_host FMU_DIR run N | bench N | stdin | threads K N | abuse BADTABLE");
+    if (argc < 3) die("usage: aarwake_c_host FMU_DIR run N | bench N | stdin | threads K N | share K [DIR2] | abuse BADTABLE");
     load(argv[1]);
     int status;
     if (strcmp(argv[2], "run") == 0 && argc == 4) status = run(atol(argv[3]));
     else if (strcmp(argv[2], "bench") == 0 && argc == 4) status = bench(atol(argv[3]));
     else if (strcmp(argv[2], "stdin") == 0) status = from_stdin();
     else if (strcmp(argv[2], "threads") == 0 && argc == 5) status = threads(atoi(argv[3]), atol(argv[4]));
+    else if (strcmp(argv[2], "share") == 0 && (argc == 4 || argc == 5)) status = share(atoi(argv[3]), argc == 5 ? argv[4] : NULL);
     else if (strcmp(argv[2], "abuse") == 0 && argc == 4) status = abuse(argv[3]);
     else die("unknown mode");
     dlclose(api.lib);

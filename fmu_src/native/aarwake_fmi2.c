@@ -170,7 +170,12 @@ static const char *repr(double v, char *buf, size_t size) {
         }
     }
     /* Python writes positional notation for decimal exponents -4 to 15 (%g only below the
-     * precision): 100.0, not 1e+02 */
+     * precision): 100.0, not 1e+02; and scientific from 1e16 on (1e16 is a double: a shortest
+     * decimal of 1e16 or more is one of a double of 1e16 or more) */
+    if (fabs(v) >= 1e16) {
+        snprintf(buf, size, "%.*e", digits - 1, v);
+        return buf;
+    }
     int exponent = v != 0.0 ? (int)floor(log10(fabs(v))) : 0;
     if (exponent >= digits && exponent < 16) digits = exponent + 1;
     aw_format_g(v, digits, buf, size);

@@ -201,8 +201,9 @@ static int run(long n) {
 }
 
 /* median cost of one cycle (set 6 inputs, doStep, get 15 Reals, in_table and single_point_trusted): cycles in
- * batches of 100, each batch timed, the median over the batches divided by 100 */
-static double bench_cycles(fmi2Component c, long n, int random_points) {
+ * batches of 100, each batch timed, the median over the batches divided by 100; *warnings: those logged
+ * per cycle (each one made and handed to the logger is part of the cost) */
+static double bench_cycles(fmi2Component c, long n, int random_points, double *warnings) {
     enum { BATCH = 100 };
     long batches = n / BATCH;
     double *per = malloc(sizeof(double) * (size_t)batches), out[N_OUT];
@@ -227,12 +228,14 @@ static double bench_cycles(fmi2Component c, long n, int random_points) {
         }
     }
     long i = 0;
+    int logged = n_logged[fmi2Warning];
     for (long b = 0; b < batches; b++) {
         double t0 = now();
         for (int k = 0; k < BATCH; k++, i++)
             cycle(c, inputs[i % (BATCH * 64)], 1e-3 * i, out, inside);
         per[b] = (now() - t0) / BATCH;
     }
+    *warnings = (double)(n_logged[fmi2Warning] - logged) / (double)(batches * BATCH);
     qsort(per, (size_t)batches, sizeof(double), cmp_double);
     double median = per[batches / 2];
     free(per);
@@ -258,10 +261,13 @@ static int bench(long n) {
     trajectory(0, in);
     api.set_real(c, vr_in, N_IN, in);
     if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
-    double smooth = bench_cycles(c, n, 0), random = bench_cycles(c, n, 1);
+    double warned_smooth, warned_random;
+    double smooth = bench_cycles(c, n, 0, &warned_smooth), random = bench_cycles(c, n, 1, &warned_random);
     printf("instantiate + initialize: median %.2f ms of 21\n", 1e3 * init_s[10]);
-    printf("cycle, smooth trajectory: median %.3f us over %ld cycles\n", 1e6 * smooth, n);
-    printf("cycle, random points: median %.3f us over %ld cycles\n", 1e6 * random, n);
+    printf("cycle, smooth trajectory: median %.3f us over %ld cycles (%.4f warnings a cycle)\n", 1e6 * smooth, n,
+           warned_smooth);
+    printf("cycle, random points: median %.3f us over %ld cycles (%.3f warnings a cycle)\n", 1e6 * random, n,
+           warned_random);
     api.terminate(c);
     api.free_instance(c);
     return 0;

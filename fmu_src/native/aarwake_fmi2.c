@@ -95,14 +95,11 @@ static const char *const variable_names[AW_N_VARIABLES] = AW_VARIABLE_NAMES;
 /* Log through the host's logger. The message goes as the format of a printf-like logger (FMI
  * 2.0 makes it one), so every '%' in it is doubled: a path with a '%' must not become a
  * conversion the logger would read arguments for. */
-static void logf_status(const aw_instance *s, fmi2Status status, const char *category, const char *fmt, ...) {
-    char message[2048], escaped[4096];
-    va_list ap;
+#define AW_MESSAGE_BYTES 2048
+static void log_message(const aw_instance *s, fmi2Status status, const char *category, const char *message) {
+    char escaped[2 * AW_MESSAGE_BYTES];
     if (s == NULL || s->logger == NULL) return;
     if (!s->logging_on && status == fmi2OK) return;
-    va_start(ap, fmt);
-    vsnprintf(message, sizeof message, fmt, ap);
-    va_end(ap);
     if (strchr(message, '%') == NULL) { /* nothing to double (a warning's usual case): no copy */
         s->logger(s->env, s->name, status, category, message);
         return;
@@ -114,6 +111,16 @@ static void logf_status(const aw_instance *s, fmi2Status status, const char *cat
     }
     escaped[o] = '\0';
     s->logger(s->env, s->name, status, category, escaped);
+}
+
+static void logf_status(const aw_instance *s, fmi2Status status, const char *category, const char *fmt, ...) {
+    char message[AW_MESSAGE_BYTES];
+    va_list ap;
+    if (s == NULL || s->logger == NULL || (!s->logging_on && status == fmi2OK)) return;
+    va_start(ap, fmt);
+    vsnprintf(message, sizeof message, fmt, ap);
+    va_end(ap);
+    log_message(s, status, category, message);
 }
 
 static fmi2Status caller_error(const aw_instance *s, const char *function, const char *fmt, ...) {
@@ -403,26 +410,30 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
     s->boolean[AW_VR_single_point_trusted] = reason.code == AW_TRUSTED ? fmi2True : fmi2False;
     /* the warnings, one per excursion; their text is made only when the host has a logger, and
      * quickly (at random points they come every few steps): the CG and the step's time written
-     * once for both, the numbers by aw_format_g, the grid's box taken as written at
-     * initialization */
+     * once for both, the numbers by aw_format_g, the words joined without a format, the grid's
+     * box taken as written at initialization */
     int warn_trust = reason.code != AW_TRUSTED && s->was_trusted, warn_grid = !inside && s->was_inside;
     if ((warn_trust || warn_grid) && s->logger != NULL) {
         char when[80], cg[3][32];
         when_text(at_init, t, when, sizeof when);
         for (int k = 0; k < 3; k++) aw_format_g(in[k], 6, cg[k], sizeof cg[k]); /* %g */
+        char message[AW_MESSAGE_BYTES];
         if (warn_trust) {
             char text[512];
             aw_reason_text(s->table, reason, text, sizeof text);
-            logf_status(s, fmi2Warning, "logStatusWarning",
-                        "AARWakeNative '%s' %s: receiver CG (%s, %s, %s) m: the single-point model is not trusted "
-                        "here (%s; docs/accuracy.md); single_point_trusted is false until it leaves (warned once per "
-                        "excursion)", s->name, when, cg[0], cg[1], cg[2], text);
+            const char *const parts[] = {
+                "AARWakeNative '", s->name, "' ", when, ": receiver CG (", cg[0], ", ", cg[1], ", ", cg[2],
+                ") m: the single-point model is not trusted here (", text, "; docs/accuracy.md); "
+                "single_point_trusted is false until it leaves (warned once per excursion)"};
+            log_message(s, fmi2Warning, "logStatusWarning", aw_join(message, sizeof message, (int)(sizeof parts / sizeof parts[0]), parts));
         }
-        if (warn_grid)
-            logf_status(s, fmi2Warning, "logStatusWarning",
-                        "AARWakeNative '%s' %s: receiver CG (%s, %s, %s) m is outside the table's grid %s; outputs use "
-                        "the nearest point of the grid's box until it returns (warned once per excursion)", s->name,
-                        when, cg[0], cg[1], cg[2], s->grid_text);
+        if (warn_grid) {
+            const char *const parts[] = {
+                "AARWakeNative '", s->name, "' ", when, ": receiver CG (", cg[0], ", ", cg[1], ", ", cg[2],
+                ") m is outside the table's grid ", s->grid_text, "; outputs use the nearest point of the grid's box "
+                "until it returns (warned once per excursion)"};
+            log_message(s, fmi2Warning, "logStatusWarning", aw_join(message, sizeof message, (int)(sizeof parts / sizeof parts[0]), parts));
+        }
     }
     s->was_trusted = reason.code == AW_TRUSTED;
     s->was_inside = inside;

@@ -757,6 +757,19 @@ const char *aw_format_g(double v, int P, char *buf, size_t size) {
     return buf;
 }
 
+const char *aw_join(char *buf, size_t size, int n, const char *const parts[]) {
+    size_t o = 0;
+    if (size == 0) return buf;
+    for (int k = 0; k < n; k++) {
+        size_t len = strlen(parts[k]);
+        if (len > size - 1 - o) len = size - 1 - o;
+        memcpy(buf + o, parts[k], len);
+        o += len;
+    }
+    buf[o] = '\0';
+    return buf;
+}
+
 void aw_reason_text(const aw_table *t, aw_reason r, char *buf, size_t size) {
     static const char *const what[3] = {"a tip-vortex centre", "the kink's line vortex", "the vortex sheet"};
     char a[32], b[32], c[32];
@@ -774,8 +787,11 @@ void aw_reason_text(const aw_table *t, aw_reason r, char *buf, size_t size) {
                  aw_format_g(r.v[0], 3, a, sizeof a), aw_format_g(r.v[1], 6, b, sizeof b),
                  aw_format_g(r.v[2], 6, c, sizeof c));
         break;
-    default:
-        snprintf(buf, size, "%s m from %s, within %s b_receiver = %s m", aw_format_g(r.v[0], 3, a, sizeof a),
-                 what[r.code - AW_NEAR_TIP], aw_format_g(r.v[1], 3, b, sizeof b), aw_format_g(r.v[2], 3, c, sizeof c));
+    default: { /* the one of every excursion near a landmark: joined, not formatted */
+        const char *const parts[] = {aw_format_g(r.v[0], 3, a, sizeof a), " m from ", what[r.code - AW_NEAR_TIP],
+                                     ", within ", aw_format_g(r.v[1], 3, b, sizeof b), " b_receiver = ",
+                                     aw_format_g(r.v[2], 3, c, sizeof c), " m"};
+        aw_join(buf, size, (int)(sizeof parts / sizeof parts[0]), parts);
+    }
     }
 }

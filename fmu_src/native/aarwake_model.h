@@ -112,4 +112,8 @@ void aw_reason_text(const aw_table *t, aw_reason r, char *buf, size_t size);
  * few steps, and glibc's conversion of a double costs about as much as the step. */
 const char *aw_format_g(double v, int P, char *buf, size_t size);
 
+/* the n strings of parts one after the other into buf, cut to size - 1 characters as snprintf
+ * cuts (a message of fixed words and numbers already printed, without a format to parse) */
+const char *aw_join(char *buf, size_t size, int n, const char *const parts[]);
+
 #endif

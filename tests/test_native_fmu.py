@@ -94,31 +94,23 @@ def unzipped(native_fmu, work):
     return folder
 
 
-@pytest.fixture(scope="module")
-def host(unzipped, work):
-    """The C host example, compiled against the FMU's own headers."""
-    exe = work / "aarwake_c_host"
+def compile_program(exe, sources, unzipped, libraries):
+    """Compile a C program against the unzipped FMU's headers (warnings are errors); returns exe."""
     subprocess.run(
-        [
-            "cc",
-            "-std=c99",
-            "-O2",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            f"-I{unzipped / 'sources'}",
-            "-o",
-            str(exe),
-            str(HOST_SOURCE),
-            "-ldl",
-            "-lpthread",
-            "-lm",
-        ],
+        ["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{unzipped / 'sources'}", "-o", str(exe)]
+        + [str(source) for source in sources]
+        + libraries,
         check=True,
         capture_output=True,
         text=True,
     )
     return exe
+
+
+@pytest.fixture(scope="module")
+def host(unzipped, work):
+    """The C host example, compiled against the FMU's own headers."""
+    return compile_program(work / "aarwake_c_host", [HOST_SOURCE], unzipped, ["-ldl", "-lpthread", "-lm"])
 
 
 @pytest.fixture(scope="module")
@@ -691,28 +683,12 @@ def test_a_bad_embedded_table_fails_each_initialization_and_is_not_kept(unzipped
 @needs_cc
 def test_numbers_print_as_python_prints_them(unzipped, work):
     """The warnings' numbers: repr as Python's repr, aw_format_g as '%.*g' (both correctly rounded)."""
-    exe = work / "format_check"
-    subprocess.run(
-        [
-            "cc",
-            "-std=c99",
-            "-O2",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            f"-I{unzipped / 'sources'}",
-            "-o",
-            str(exe),
-            str(FORMAT_CHECK_SOURCE),
-            str(unzipped / "sources" / "aarwake_model.c"),
-            str(unzipped / "sources" / "aarwake_table_cache.c"),
-            "-pthread",
-            "-lm",
-        ],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
+    sources = [
+        FORMAT_CHECK_SOURCE,
+        unzipped / "sources" / "aarwake_model.c",
+        unzipped / "sources" / "aarwake_table_cache.c",
+    ]
+    exe = compile_program(work / "format_check", sources, unzipped, ["-pthread", "-lm"])
     rng = np.random.default_rng(11)
     values = [0.0, -0.0, math.inf, -math.inf, math.nan, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308]
     values += list(1e-3 * np.arange(20000)) + list(2.5 * np.arange(2000) + 0.1 * (np.arange(2000) % 3))

@@ -151,7 +151,6 @@ def bad_tables(work, table):
     bad_tip = bytearray(data)
     bad_tip[tip : tip + 8] = np.float64(np.nan).tobytes()
     write("nonfinite_landmark", bytes(bad_tip), "landmark record")
-    out["npz"] = (Path(table.source), "aarwake export-table")
     out["missing"] = (work / "no_such_table.awt", "cannot open")
     return out
 
@@ -517,7 +516,6 @@ def test_non_finite_input_and_bad_step_size_are_discarded_with_the_reason(native
         "not_a_table",
         "old_version",
         "nonfinite_landmark",
-        "npz",
         "missing",
     ],
 )

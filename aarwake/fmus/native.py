@@ -18,7 +18,9 @@
    variables, value references, units, descriptions and starts); the FMU is zipped atomically.
 
 :func:`export_table` converts a ``.npz`` table (what ``aarwake regenerate`` writes) into the
-binary form, for the native FMU's ``table`` parameter (``aarwake export-table``).
+binary form (``aarwake export-table``); the native FMU's ``table`` parameter takes either (the C
+reader of a ``.npz`` is ``fmu_src/native/aarwake_npz.c``; a ``.npz`` without the landmark record
+needs the conversion for the landmark outputs, which only Python can compute).
 """
 
 from __future__ import annotations
@@ -83,10 +85,10 @@ GENERATED_HEADER = "aarwake_native_variables.h"
 _HEADER = struct.Struct("<8sIIIIIIddQIIddIIIId24x")
 #: what the pythonfmu slave declares as its DefaultExperiment (fmu_src/aarwake_wake_slave.py)
 DEFAULT_EXPERIMENT = {"startTime": "0.0", "stopTime": "10.0", "stepSize": "0.01"}
-#: the one description that differs from the declaration's: the native FMU reads .awt tables
+#: the one description that differs from the declaration's: the native FMU also reads .awt tables
 _NATIVE_DESCRIPTIONS = {
-    "table": "path of a binary wake-table file (.awt, written by 'aarwake export-table') to use instead of the "
-    "embedded one; empty = embedded",
+    "table": "path of another wake-table file to use instead of the embedded one: a .npz as 'aarwake regenerate' "
+    "writes it, or its binary form (.awt, 'aarwake export-table'); empty = embedded",
 }
 
 
@@ -122,8 +124,6 @@ def _table_bytes(table: WakeTable, landmarks=None, reason="") -> bytes:
     Python runtime uses (it converts to float64, which is exact). ``landmarks`` (a
     :class:`~aarwake.runtime.landmarks.Landmarks`, or None with the ``reason`` there are none)
     and the region rule of :mod:`aarwake.runtime.trust_regions` follow the grid."""
-    from ..runtime.trust_regions import RULE
-
     vel, grad = np.asarray(table.vel), np.asarray(table.grad)
     dtype = np.float32 if vel.dtype == np.float32 and grad.dtype == np.float32 else np.float64
     axes = [np.ascontiguousarray(a, dtype="<f8") for a in (table.x_m, table.y_m, table.z_m)]
@@ -139,9 +139,8 @@ def _table_bytes(table: WakeTable, landmarks=None, reason="") -> bytes:
             for a in (landmarks.x_m, landmarks.tip_yz_m, landmarks.kink_yz_m, landmarks.sheet_yz_m)
         ]
         reason = ""
-    rule_keys = ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")
-    n_rule = len(RULE["x_spans"])
-    arrays += [np.asarray(RULE[k], dtype="<f8") for k in rule_keys]
+    n_rule, rule_sizes, ratio_limit = _rule_planes()
+    arrays.append(np.asarray(rule_sizes, dtype="<f8"))
     # the C reader takes at most 4096 bytes (a message, not data): cut at a character boundary
     reason_bytes = reason.encode("utf-8")[:2000].decode("utf-8", "ignore").encode("utf-8")
     body = b"".join(a.tobytes() for a in arrays) + reason_bytes
@@ -165,7 +164,7 @@ def _table_bytes(table: WakeTable, landmarks=None, reason="") -> bytes:
         n_f,
         n_rule,
         len(reason_bytes),
-        float(RULE["span_ratio_limit"]),
+        ratio_limit,
     )
     assert len(header) == HEADER_BYTES
     return header + body
@@ -257,7 +256,7 @@ def read_binary_table(path) -> dict:
         ]
     sections += [
         (f"rule_{k}", (n_rule,))
-        for k in ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")
+        for k in _RULE_KEYS
     ]
     for key, shape in sections:
         count = int(np.prod(shape))
@@ -292,10 +291,29 @@ def _c_string(text):
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def variables_header(variables, meta: dict, guid: str) -> str:
+def _rule_planes():
+    """The region rule of :mod:`aarwake.runtime.trust_regions` as the binary table carries it: the
+    planes' count, their 4 x n sizes (x_spans, then the three radii, each over the planes) and the
+    span-ratio limit; the .awt's section and the generated header both come from here."""
+    from ..runtime.trust_regions import RULE
+
+    n = len(RULE["x_spans"])
+    sizes = [float(v) for k in _RULE_KEYS for v in RULE[k]]
+    if any(len(RULE[k]) != n for k in _RULE_KEYS):
+        raise FmuBuildError("trust_regions.RULE's lists differ in length: regenerate it with 'aarwake trust-regions'")
+    return n, sizes, float(RULE["span_ratio_limit"])
+
+
+_RULE_KEYS = ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")
+
+
+def variables_header(variables, meta: dict, guid: str, table_source: str = "") -> str:
     """The C header of the native FMU: value references, types, causalities, names and starts of
-    ``variables`` (the declaration), the rate signs, the GUID and the embedded table's name."""
+    ``variables`` (the declaration), the rate signs, the GUID, the embedded table's name and the
+    name of the table it was built from (``table_source``, for the table-naming warning), and the
+    region rule a ``.npz`` given through ``table`` is used with (:func:`_rule_planes`)."""
     starts = declared.start_values(variables, meta)
+    n_rule, rule_sizes, ratio_limit = _rule_planes()
     lines = [
         "/* Generated by aarwake.fmus.native from aarwake/runtime/variables.py and single_point.py's",
         " * _RATE_TERMS at FMU build time: do not edit; edit the declaration and rebuild. */",
@@ -305,6 +323,10 @@ def variables_header(variables, meta: dict, guid: str) -> str:
         f"#define AW_MODEL_IDENTIFIER {_c_string(NATIVE_MODEL_IDENTIFIER)}",
         f"#define AW_GUID {_c_string(guid)}",
         f"#define AW_EMBEDDED_TABLE {_c_string(EMBEDDED_TABLE_FILE)}",
+        f"#define AW_EMBEDDED_TABLE_SOURCE {_c_string(Path(table_source).name)}",
+        f"#define AW_RULE_PLANES {n_rule}",
+        "#define AW_RULE {" + ", ".join(repr(v) for v in rule_sizes) + "}",
+        f"#define AW_SPAN_RATIO_LIMIT {ratio_limit!r}",
         f"#define AW_N_VARIABLES {len(variables)}",
         f"#define AW_N_INPUTS {len(declared.names(variables, 'input'))}",
         f"#define AW_N_REAL_OUTPUTS {len(declared.names(variables, 'output', 'Real'))}",
@@ -501,9 +523,9 @@ def build_native_fmu(table_path=None, output_path=None, *, quiet=True) -> Path:
     digest = hashlib.sha256(table_bytes)
     for path in sources:
         digest.update(path.read_bytes())
-    digest.update(variables_header(variables, table.meta, "").encode())
+    digest.update(variables_header(variables, table.meta, "", table_path).encode())
     guid = str(uuid.uuid5(uuid.NAMESPACE_OID, digest.hexdigest()))
-    header = variables_header(variables, table.meta, guid)
+    header = variables_header(variables, table.meta, guid, table_path)
     with tempfile.TemporaryDirectory(prefix="aarwake_native_") as work:
         work = Path(work)
         src = work / "sources"

@@ -2,7 +2,8 @@
 
 The rule (``aarwake regenerate`` without ``-o``): ``<tanker file stem>_m<MMMM>_cl<CCCC>.npz``,
 MMMM and CCCC the Mach number and the lift coefficient times 1000, rounded, four digits; the
-shipped VC10 table at M 0.544, CL 0.335 is ``vc10_m0544_cl0335.npz``. A name that states a
+shipped VC10 table at M 0.544, CL 0.335 is ``vc10_m0544_cl0335.npz`` (and ``aarwake export-table``
+makes ``vc10_m0544_cl0335.awt`` of it: the rule reads either suffix). A name that states a
 condition other than the table's meta would tell its user the wrong Mach or CL, so ``aarwake
 info`` and the FMU warn about it (:func:`name_disagreement`). No import beyond the standard
 library: the FMU embeds this file.
@@ -14,7 +15,8 @@ import re
 
 __all__ = ["table_file_name", "condition_in_name", "name_disagreement"]
 
-_CONDITION = re.compile(r"_m(\d{4})_cl(\d{4})(?:\.npz)?$", re.IGNORECASE)
+#: the condition at the name's end, before a table suffix (.npz, or the native FMU's .awt) or none
+_CONDITION = re.compile(r"_m(\d{4})_cl(\d{4})(?:\.npz|\.awt)?$", re.IGNORECASE)
 
 
 def table_file_name(tanker_stem, mach, CL) -> str:

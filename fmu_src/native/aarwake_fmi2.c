@@ -11,6 +11,7 @@
  */
 #include "fmi2Functions.h"
 #include "aarwake_model.h"
+#include "aarwake_naming.h"
 #include "aarwake_native_variables.h"
 
 #include <math.h>
@@ -423,6 +424,10 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
         return initialization_failed(s, why);
     }
     speed_warning(s, V);
+    char name_warning[2048];
+    if (aw_name_warning(s->name, path, s->table_parameter[0] ? NULL : AW_EMBEDDED_TABLE_SOURCE, s->table.mach,
+                        s->table.CL, name_warning, sizeof name_warning))
+        logf_status(s, fmi2Warning, "logStatusWarning", "%s", name_warning);
     double b_R = s->real[AW_VR_b_receiver];
     if (!(isfinite(b_R) && b_R > 0.0)) {
         snprintf(why, sizeof why, "b_receiver must be the receiver's wing span, a positive finite length in m, got %s",

@@ -6,6 +6,7 @@
  */
 #include "aarwake_model.h"
 #include "aarwake_native_variables.h"
+#include "aarwake_npz.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -65,15 +66,6 @@ static int fail(char *err, size_t size, const char *path, const char *problem) {
 static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size, const char *path,
                         aw_header *hd, char *err, size_t size) {
     char why[1024];
-    if (got >= 2 && h[0] == 'P' && h[1] == 'K') {
-        /* the fix, spelt out: the same name with .awt when the file is called *.npz */
-        size_t n = strlen(path);
-        int npz = n > 4 && strcmp(path + n - 4, ".npz") == 0;
-        snprintf(why, sizeof why, "is a .npz (zip) table, which the native FMU does not read; convert it with "
-                 "'aarwake export-table %s -o %.*s.awt' and give the .awt file", path, npz ? (int)(n - 4) : 5,
-                 npz ? path : "TABLE");
-        return fail(err, size, path, why);
-    }
     if (got < AW_HEADER_BYTES) {
         snprintf(why, sizeof why, "truncated: %lu bytes, shorter than the %u-byte header of an aarwake binary "
                  "table (write one with 'aarwake export-table')", (unsigned long)got, AW_HEADER_BYTES);
@@ -183,6 +175,7 @@ int aw_table_peek(const char *path, double *V_ref_mps, double *span_m, char *err
     if (f == NULL) return -1;
     size_t got = fread(h, 1, sizeof h, f);
     fclose(f);
+    if (got >= 2 && h[0] == 'P' && h[1] == 'K') return aw_npz_peek(path, V_ref_mps, span_m, err, err_size);
     if (parse_header(h, got, file_size, path, &hd, err, err_size) != 0) return -1;
     *V_ref_mps = hd.V_ref_mps;
     *span_m = hd.span_m;
@@ -212,6 +205,10 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     FILE *f = open_table(path, &file_size, err, err_size);
     if (f == NULL) return -1;
     size_t got = fread(h, 1, sizeof h, f);
+    if (got >= 2 && h[0] == 'P' && h[1] == 'K') { /* a zip: the .npz aarwake regenerate writes */
+        fclose(f);
+        return aw_npz_load(path, t, err, err_size);
+    }
     if (parse_header(h, got, file_size, path, &hd, err, err_size) != 0) goto failed;
     size_t body = (size_t)(hd.file_size - AW_HEADER_BYTES);
     size_t nodes = (size_t)hd.n[0] * hd.n[1] * hd.n[2];

@@ -4,8 +4,9 @@
  * order, trilinear weights) and aarwake/runtime/single_point.py (L_RT, G_R = L G_T L^T, the rate
  * signs), held to the Python one by tests/test_native_fmu.py. The table is read from the binary
  * form docs/table_format.md describes ("AARWAKET" files, written by aarwake export-table and by
- * the FMU build). C99, libc and libm only; no global mutable state, so instances on different
- * threads never share anything but read-only constants.
+ * the FMU build), or from the .npz aarwake regenerate writes (aarwake_npz.h). C99, libc and
+ * libm only; no global mutable state, so instances on different threads never share anything
+ * but read-only constants.
  */
 #ifndef AARWAKE_MODEL_H
 #define AARWAKE_MODEL_H
@@ -50,7 +51,8 @@ typedef struct { int cell[3]; } aw_hint;
  * table with it). 0 on success; else the reason, prefixed by "wake table PATH: ", is in err. */
 int aw_table_peek(const char *path, double *V_ref_mps, double *span_m, char *err, size_t err_size);
 
-/* Read and validate a table file into t (t is zeroed first). 0 on success; on failure nothing
+/* Read and validate a table file into t (t is zeroed first): an .awt, or a .npz (a zip, read by
+ * aarwake_npz.c into the same table its exported .awt gives). 0 on success; on failure nothing
  * stays allocated and err holds "wake table PATH: problem". */
 int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size);
 

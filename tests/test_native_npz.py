@@ -197,7 +197,9 @@ def test_inflate_matches_zlib_on_every_block_type(harness):
                 stream = (
                     c.compress(data[: n // 2]) + c.flush(zlib.Z_FULL_FLUSH) + c.compress(data[n // 2 :]) + c.flush()
                 )
-                done = subprocess.run([str(harness), "inflate", str(len(data))], input=stream, capture_output=True, timeout=60)
+                done = subprocess.run(
+                    [str(harness), "inflate", str(len(data))], input=stream, capture_output=True, timeout=60
+                )
                 assert done.returncode == 0 and done.stdout == data, (kind, n, level, strategy, done.stderr)
                 checked += 1
             crc = subprocess.run([str(harness), "crc"], input=data, capture_output=True, timeout=60).stdout

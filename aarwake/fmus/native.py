@@ -254,10 +254,7 @@ def read_binary_table(path) -> dict:
             ("landmark_kink_yz_m", (n_lm, 2, 2)),
             ("landmark_sheet_yz_m", (n_lm, n_f, 2)),
         ]
-    sections += [
-        (f"rule_{k}", (n_rule,))
-        for k in _RULE_KEYS
-    ]
+    sections += [(f"rule_{k}", (n_rule,)) for k in _RULE_KEYS]
     for key, shape in sections:
         count = int(np.prod(shape))
         out[key] = np.frombuffer(data, "<f8", count, offset).reshape(shape)

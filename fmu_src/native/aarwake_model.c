@@ -72,7 +72,8 @@ static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size
         return fail(err, size, path, why);
     }
     if (memcmp(h, AW_MAGIC, 8) != 0)
-        return fail(err, size, path, "not an aarwake binary table (no AARWAKET magic); write one with "
+        return fail(err, size, path, "not a wake table: neither a .npz (zip) nor an aarwake binary table (no "
+                    "AARWAKET magic); give a .npz as 'aarwake regenerate' writes it, or write an .awt with "
                     "'aarwake export-table TABLE.npz -o TABLE.awt'");
     if (rd_u32(h + 8) != AW_FORMAT_VERSION) {
         snprintf(why, sizeof why, "format version %u, this FMU reads version %u (re-export the table with this "

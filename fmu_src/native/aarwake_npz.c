@@ -33,15 +33,34 @@
 #define JSON_MAX_DEPTH 900
 
 /* ================================================================== CRC-32 */
+/* eight bytes a step ("slicing by 8"): table[k][b] is the CRC of byte b followed by k zero bytes;
+ * the tables are made per call (8 kB, microseconds) so that nothing is shared between threads */
 uint32_t aw_crc32(const unsigned char *data, size_t n) {
-    uint32_t table[256];
-    for (uint32_t i = 0; i < 256; i++) {
-        uint32_t c = i;
-        for (int k = 0; k < 8; k++) c = c & 1u ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-        table[i] = c;
-    }
+    uint32_t (*table)[256] = malloc(8 * sizeof *table);
     uint32_t crc = 0xFFFFFFFFu;
-    for (size_t i = 0; i < n; i++) crc = table[(crc ^ data[i]) & 0xFFu] ^ (crc >> 8);
+    size_t i = 0;
+    if (table != NULL) {
+        for (uint32_t b = 0; b < 256; b++) {
+            uint32_t c = b;
+            for (int k = 0; k < 8; k++) c = c & 1u ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+            table[0][b] = c;
+        }
+        for (uint32_t b = 0; b < 256; b++)
+            for (int k = 1; k < 8; k++) table[k][b] = table[0][table[k - 1][b] & 0xFFu] ^ (table[k - 1][b] >> 8);
+        for (; i + 8 <= n; i += 8) {
+            const unsigned char *p = data + i;
+            uint32_t lo = crc ^ ((uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24);
+            crc = table[7][lo & 0xFFu] ^ table[6][lo >> 8 & 0xFFu] ^ table[5][lo >> 16 & 0xFFu] ^ table[4][lo >> 24]
+                  ^ table[3][p[4]] ^ table[2][p[5]] ^ table[1][p[6]] ^ table[0][p[7]];
+        }
+        for (; i < n; i++) crc = table[0][(crc ^ data[i]) & 0xFFu] ^ (crc >> 8);
+        free(table);
+        return crc ^ 0xFFFFFFFFu;
+    }
+    for (; i < n; i++) { /* no memory for the tables: bit by bit */
+        crc ^= data[i];
+        for (int k = 0; k < 8; k++) crc = crc & 1u ? 0xEDB88320u ^ (crc >> 1) : crc >> 1;
+    }
     return crc ^ 0xFFFFFFFFu;
 }
 
@@ -165,7 +184,8 @@ static const short len_base[29] = {3,  4,  5,  6,  7,  8,  9,  10, 11,  13,  15,
 static const short len_extra[29] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0};
 static const int dist_base[30] = {1,   2,   3,   4,   5,   7,    9,    13,   17,   25,   33,   49,    65,    97,    129,
                                   193, 257, 385, 513, 769, 1025, 1537, 2049, 3073, 4097, 6145, 8193, 12289, 16385, 24577};
-static const short dist_extra[30] = {0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13};
+static const short dist_extra[30] = {0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6,
+                                     6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13};
 
 /* one block's literals and matches, up to its end-of-block code */
 static int codes(inflater *s, const huffman *lencode, const huffman *distcode, const char **why) {
@@ -500,7 +520,10 @@ static int read_directory(npz_reader *r) {
         const unsigned char *x = c + 46 + name_len;
         for (size_t left = extra_len; left >= 4 && status == 0;) {
             size_t tp = u16(x), ln = u16(x + 2);
-            if (ln + 4 > left) { status = failf(r, NOT_ZIP ": corrupt zip extra field %04x (size=%u)", (unsigned)tp, (unsigned)ln); break; }
+            if (ln + 4 > left) {
+                status = failf(r, NOT_ZIP ": corrupt zip extra field %04x (size=%u)", (unsigned)tp, (unsigned)ln);
+                break;
+            }
             if (tp == 0x0001) {
                 const unsigned char *d = x + 4;
                 size_t dl = ln;
@@ -999,7 +1022,8 @@ static int json_meta(json *j, meta_fields *m, int *is_object) {
             if (want >= 0) { /* a container: float() of it is a TypeError */
                 m->present[want] = 1;
                 m->numeric[want] = 0;
-                snprintf(m->quoted[want], sizeof m->quoted[want], "%.*s...", (int)(j->end - j->p > 40 ? 40 : j->end - j->p), j->p);
+                int shown = (int)(j->end - j->p > 40 ? 40 : j->end - j->p);
+                snprintf(m->quoted[want], sizeof m->quoted[want], "%.*s...", shown, j->p);
                 want = -1;
             }
             if (depth == JSON_MAX_DEPTH) return json_fail(j, "nested too deeply (Python's json stops near 1000 levels)");
@@ -1220,7 +1244,8 @@ static int read_landmarks(npz_reader *r, aw_table *t) {
                  any ? "has only some of the landmark record's keys" : "carries no landmark record", r->path);
         reason = why;
     } else {
-        const npy_header *x = &r->npy[K_LM_X], *tip = &r->npy[K_LM_TIP], *kink = &r->npy[K_LM_KINK], *sheet = &r->npy[K_LM_SHEET];
+        const npy_header *x = &r->npy[K_LM_X], *tip = &r->npy[K_LM_TIP], *kink = &r->npy[K_LM_KINK];
+        const npy_header *sheet = &r->npy[K_LM_SHEET];
         for (int k = K_LM_X; k <= K_LM_SHEET; k++)
             if (need_floats(r, k) != 0) return -1;
         int ok = x->ndim == 1;
@@ -1310,7 +1335,8 @@ static int load(npz_reader *r, aw_table *t) {
         for (int i = 0; i < t->n[k]; i++)
             if (!isfinite(t->axis[k][i])) return failf(r, "grid axis '%s' has non-finite values", key_names[k]);
         for (int i = 1; i < t->n[k]; i++)
-            if (!(t->axis[k][i] > t->axis[k][i - 1])) return failf(r, "grid axis '%s' is not strictly increasing", key_names[k]);
+            if (!(t->axis[k][i] > t->axis[k][i - 1]))
+                return failf(r, "grid axis '%s' is not strictly increasing", key_names[k]);
     }
     uint64_t nodes = (uint64_t)t->n[0] * (uint64_t)t->n[1] * (uint64_t)t->n[2];
     if (nodes > NPZ_MAX_NODES) return failf(r, "grid has more than 1e8 nodes");

@@ -486,6 +486,29 @@ def test_valgrind_memcheck_is_clean_over_every_refusal_and_a_good_table(harness,
     assert "definitely lost" not in stderr and "Invalid" not in stderr, stderr[-2000:]
 
 
+@has_valgrind
+def test_valgrind_memcheck_is_clean_for_the_fmu_given_a_bad_npz(harness, native_fmu, bad_npz, work):
+    """The C host's abuse run (instantiate, 100,000 steps, bad calls, a bad table, free) with a .npz
+    whose DEFLATE data is corrupt: exitInitializationMode refuses it, nothing leaks."""
+    host = work / "aarwake_c_host"
+    sources = work / "unzipped" / "sources"  # the harness fixture unzipped the FMU
+    subprocess.run(
+        ["cc", "-std=c99", "-O1", "-g", f"-I{sources}", "-o", str(host), str(ROOT / "examples/c_host/aarwake_c_host.c")]
+        + ["-ldl", "-lpthread", "-lm"],
+        check=True,
+        capture_output=True,
+    )
+    done = subprocess.run(
+        ["valgrind", "--tool=memcheck", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect"]
+        + ["--error-exitcode=99", str(host), str(work / "unzipped"), "abuse", str(bad_npz["corrupt_deflate"][0])],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert done.returncode == 0 and "0 unexpected answers" in done.stdout, done.stdout + done.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in done.stderr
+
+
 # ---------------------------------------------------------------------- fuzzing
 def _corrupt(data: bytes, rng: random.Random) -> bytes:
     b = bytearray(data)
@@ -633,3 +656,53 @@ def test_the_fmus_sources_list_the_reader(native_fmu):
     for name in ("aarwake_npz.c", "aarwake_npz.h", "aarwake_naming.c", "aarwake_naming.h"):
         assert f"sources/{name}" in names
     assert '<File name="aarwake_npz.c"' in listed and '<File name="aarwake_naming.c"' in listed
+
+
+# ---------------------------------------------------------------------- the JSON meta, edge by edge
+_META = '"CL": 0.335, "mach": 0.544, "span_m": 44.55'
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        '{"V_ref_mps": "179.0", ' + _META + "}",  # a number in a string: float() reads it
+        '{"V_ref_mps": " 1_79 ", ' + _META + "}",  # float()'s whitespace and digit grouping
+        '{"settings": {"V_ref_mps": -1, "x": [1, {"span_m": 0}]}, "V_ref_mps": 179, ' + _META + "}",  # nested keys
+        '{"V_ref_mps": 1, "V_ref_mps": 179, ' + _META + "}",  # repeated: the last wins, as in a dict
+        '{"V\\u005fref_mps": 1.79e2, ' + _META + "}",  # an escaped key, an exponent
+        '{"V_ref_mps": 179, "span_m": 44.55, "mach": NaN, "CL": true}',  # json's NaN; float(True) is 1.0
+        '{"tanker": "VC10 \\u2013 K.3 \\ud83d\\ude00 \u00e9", "V_ref_mps": 179, ' + _META + "}",  # non-ASCII text
+        ' \n\t{"V_ref_mps": 179.000000000000000000001, ' + _META + ', "big": 123456789012345678901234567890}\r\n',
+        '{"V_ref_mps": 179, "span_m": 44.55, "mach": "fast", "CL": null}',  # mach, CL not numbers: NaN
+    ],
+)
+def test_meta_that_python_reads_loads_as_its_awt(harness, small_table, work, text):
+    arrays = _tiny(small_table)
+    arrays["meta"] = np.array(text)
+    npz = write_npz(work / "meta_edge.npz", arrays)
+    awt = native.export_table(npz, work / "meta_edge.awt")
+    assert dump(harness, npz, work / "a.dump") == dump(harness, awt, work / "b.dump")
+
+
+@pytest.mark.parametrize(
+    "text, phrase",
+    [
+        ('{"V_ref_mps": 179, ' + _META + "} x", "'meta' is not valid JSON (extra data"),
+        ("\ufeff{" + '"V_ref_mps": 179, ' + _META + "}", "'meta' is not valid JSON"),
+        ('{"V_ref_mps": 179, ' + _META + ",}", "'meta' is not valid JSON (expecting property name"),
+        ('{"V_ref_mps": "17 9", ' + _META + "}", "meta field 'V_ref_mps' is not a number"),
+        ('{"V_ref_mps": "tab\there", ' + _META + "}", "'meta' is not valid JSON (invalid control character"),
+        ('{"V_ref_mps": ' + "1" * 4301 + ", " + _META + "}", "'meta' is not valid JSON (an integer of more digits"),
+        ('{"V_ref_mps": 179, "span_m": Infinity, "CL": 0.3}', "meta field 'span_m' must be positive and finite"),
+        ('{"V_ref_mps": 0179, ' + _META + "}", "'meta' is not valid JSON"),
+        ("[" * 2000 + "]" * 2000, "'meta' is not valid JSON (nested too deeply"),
+    ],
+)
+def test_meta_that_python_refuses_is_refused(harness, small_table, work, text, phrase):
+    arrays = _tiny(small_table)
+    arrays["meta"] = np.array(text)
+    npz = write_npz(work / "meta_bad.npz", arrays)
+    with pytest.raises((WakeTableError, RecursionError)):  # json's recursion limit is not a ValueError
+        load_table(npz)
+    (line,), _ = load_many(harness, [npz])
+    assert line.startswith(f"ERR wake table {npz}: ") and phrase in line, line

@@ -207,6 +207,19 @@ class Slave:
         self.fmu.freeInstance()
 
 
+def failed_initialization(fmu_path, table, name="bad"):
+    """An instance given the ``table`` parameter whose exitInitializationMode must answer fmi2Error:
+    the slave (now in the error state) and the errors it logged."""
+    s = Slave(fmu_path, name)
+    s.fmu.setupExperiment(startTime=0.0)
+    s.fmu.enterInitializationMode()
+    s.fmu.setString([s.vr["table"]], [str(table)])
+    with pytest.raises(FMICallException) as failed:
+        s.fmu.exitInitializationMode()
+    assert failed.value.status == 3  # fmi2Error
+    return s, [m for status, m in s.logs if status == 3]
+
+
 def sample_points(table, n, seed=10):
     """n positions and attitudes: inside the grid, outside it, near the vortex segments, on grid
     nodes and faces (cell edges), attitudes over +-pi."""
@@ -521,14 +534,7 @@ def test_non_finite_input_and_bad_step_size_are_discarded_with_the_reason(native
 )
 def test_a_bad_table_fails_initialization_naming_file_and_problem(native_fmu, bad_tables, kind):
     path, word = bad_tables[kind]
-    s = Slave(native_fmu, "bad")
-    s.fmu.setupExperiment(startTime=0.0)
-    s.fmu.enterInitializationMode()
-    s.fmu.setString([s.vr["table"]], [str(path)])
-    with pytest.raises(FMICallException) as failed:
-        s.fmu.exitInitializationMode()
-    assert failed.value.status == 3  # fmi2Error
-    errors = [m for status, m in s.logs if status == 3]
+    s, errors = failed_initialization(native_fmu, path)
     assert len(errors) == 1 and str(path) in errors[0] and word in errors[0], errors
     with pytest.raises(FMICallException):  # the instance is in the error state now
         s.fmu.doStep(0.0, 0.01)

@@ -32,10 +32,10 @@ from aarwake.fmus.build import build_fmu  # noqa: E402
 from aarwake.runtime.landmarks import LANDMARK_KEYS, landmark_arrays  # noqa: E402
 from aarwake.runtime.naming import name_disagreement  # noqa: E402
 from aarwake.runtime.single_point import POINT_OUTPUTS  # noqa: E402
-from aarwake.runtime.table import WakeTable, WakeTableError, load_table  # noqa: E402
+from aarwake.runtime.table import WakeTableError, load_table  # noqa: E402
 from aarwake.shipped import default_table_path  # noqa: E402
 from aarwake.tanker.landmarks import table_landmarks  # noqa: E402
-from test_native_fmu import Slave, assert_parity, sample_points  # noqa: E402
+from test_native_fmu import Slave, assert_parity, failed_initialization, sample_points  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 HARNESS_SOURCE = ROOT / "tests" / "c" / "aw_table_harness.c"
@@ -46,22 +46,6 @@ has_valgrind = pytest.mark.skipif(
 
 
 # ---------------------------------------------------------------------- tables
-def _arrays(table: WakeTable) -> dict:
-    """The keys save_table writes for ``table`` (its extra keys too), as a dict to alter."""
-    out = dict(
-        x=np.asarray(table.x_m, float),
-        y=np.asarray(table.y_m, float),
-        z=np.asarray(table.z_m, float),
-        vel=np.asarray(table.vel),
-        grad=np.asarray(table.grad),
-        segments=np.asarray(table.segments_m, float),
-        gamma=np.asarray(table.gamma_m, float),
-        meta=np.array(json.dumps(table.meta, sort_keys=True)),
-    )
-    out.update(table.extra)
-    return out
-
-
 def _tiny(small_table_path, dtype=np.float32) -> dict:
     """A few hundred nodes cut from the stand-in table, with a landmark record of the right shapes
     (numbers of no physical meaning: the readers only carry them), meta stating M and CL."""
@@ -258,6 +242,15 @@ def test_a_npz_without_landmarks_loads_the_awts_grid_and_says_what_to_run(harnes
         assert n_lm == 0 and n_f == 0
         reason = a[grid + 24 + 8 + 8 * 4 * 4 + 8 + 8 :].decode()
         assert reason.startswith(f"the table {npz} carries no landmark record") and "aarwake export-table" in reason
+
+
+def test_peek_reads_v_ref_and_span_of_a_npz_from_its_meta_alone(harness, tiny, bad_npz):
+    meta = load_table(tiny).meta
+    done = subprocess.run([str(harness), "peek", str(tiny)], capture_output=True, text=True)
+    assert done.returncode == 0 and [float(v) for v in done.stdout.split()] == [meta["V_ref_mps"], meta["span_m"]]
+    path = bad_npz["meta_missing_key"][0]
+    done = subprocess.run([str(harness), "peek", str(path)], capture_output=True, text=True)
+    assert done.returncode == 2 and done.stdout.startswith(f"wake table {path}: 'meta' lacks the field 'V_ref_mps'")
 
 
 # ---------------------------------------------------------------------- through the FMU
@@ -463,14 +456,7 @@ def test_a_bad_npz_fails_initialization_naming_file_and_problem(native_fmu, bad_
     if python_refuses:  # what the Python reader refuses, the C one refuses
         with pytest.raises(WakeTableError):
             load_table(path)
-    s = Slave(native_fmu, "bad")
-    s.fmu.setupExperiment(startTime=0.0)
-    s.fmu.enterInitializationMode()
-    s.fmu.setString([s.vr["table"]], [str(path)])
-    with pytest.raises(FMICallException) as failed:
-        s.fmu.exitInitializationMode()
-    assert failed.value.status == 3  # fmi2Error
-    errors = [m for status, m in s.logs if status == 3]
+    s, errors = failed_initialization(native_fmu, path)
     assert len(errors) == 1 and f"wake table {path}: " in errors[0] and phrase in errors[0], errors
     if not python_refuses and kind != "zip_bomb_size":
         load_table(path)  # numpy reads it: the message says how to convert it for the native FMU

@@ -8,6 +8,7 @@
  *                                        "ERR <reason>", a line each
  *     aw_table_harness inflate SIZE      raw DEFLATE on stdin -> the SIZE bytes it makes on stdout
  *                                        (exit 2 with the reason on stderr if refused)
+ *     aw_table_harness peek TABLE        V_ref and span from the table's header or meta alone, or the reason
  *     aw_table_harness crc               stdin -> its CRC-32 in hex
  *     aw_table_harness name FILE MACH CL the table-naming warning of a file name, or nothing
  */
@@ -111,6 +112,12 @@ int main(int argc, char **argv) {
         free(out);
         return 0;
     }
+    if (argc == 3 && strcmp(argv[1], "peek") == 0) {
+        double V_ref, span;
+        if (aw_table_peek(argv[2], &V_ref, &span, err, sizeof err) != 0) { printf("%s\n", err); return 2; }
+        printf("%.17g %.17g\n", V_ref, span);
+        return 0;
+    }
     if (argc == 2 && strcmp(argv[1], "crc") == 0) {
         size_t n;
         unsigned char *in = read_all(stdin, &n);
@@ -124,6 +131,6 @@ int main(int argc, char **argv) {
             printf("%s\n", text);
         return 0;
     }
-    fprintf(stderr, "usage: aw_table_harness dump TABLE OUT | many | inflate SIZE | crc | name FILE MACH CL\n");
+    fprintf(stderr, "usage: aw_table_harness dump TABLE OUT | many | inflate SIZE | peek TABLE | crc | name FILE MACH CL\n");
     return 1;
 }

@@ -191,6 +191,34 @@ def test_inflate_matches_zlib_on_every_block_type(harness):
     assert checked == 4 * 6 * 6
 
 
+def test_inflate_agrees_with_zlib_on_damaged_and_random_streams(harness):
+    """Accepted or refused as zlib does, and the same bytes where both accept."""
+    rng = random.Random(29)
+    data = rng.randbytes(3000) + b"abc" * 3000
+    outcomes = {True: 0, False: 0}
+    for k in range(400):
+        if k % 3 == 0:
+            stream = rng.randbytes(rng.randint(0, 300))
+        else:
+            strategy = rng.choice([zlib.Z_DEFAULT_STRATEGY, zlib.Z_FIXED, zlib.Z_HUFFMAN_ONLY])
+            c = zlib.compressobj(rng.choice([0, 1, 9]), zlib.DEFLATED, -15, 9, strategy)
+            damaged = bytearray(c.compress(data[: rng.randint(0, len(data))]) + c.flush())
+            for _ in range(rng.randint(1, 5)):
+                if damaged:
+                    damaged[rng.randrange(len(damaged))] ^= 1 << rng.randrange(8)
+            stream = bytes(damaged)
+        done = subprocess.run([str(harness), "inflate", "100000"], input=stream, capture_output=True, timeout=60)
+        d = zlib.decompressobj(-15)
+        try:
+            out, ok = d.decompress(stream), d.eof
+        except zlib.error:
+            out, ok = b"", False
+        assert (done.returncode == 0) == ok and done.returncode in (0, 2), (k, done.stderr)
+        assert not ok or done.stdout == out
+        outcomes[ok] += 1
+    assert min(outcomes.values()) > 50, outcomes
+
+
 @pytest.mark.parametrize(
     "stream, size, reason",
     [

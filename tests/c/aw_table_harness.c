@@ -106,11 +106,12 @@ int main(int argc, char **argv) {
         size_t n, size = (size_t)strtoull(argv[2], NULL, 10), got;
         unsigned char *in = read_all(stdin, &n), *out = malloc(size ? size : 1);
         const char *why;
-        if (aw_inflate(in, n, out, size, 0, &got, &why) != 0) { fprintf(stderr, "%s\n", why); return 2; }
-        fwrite(out, 1, got, stdout);
+        int status = aw_inflate(in, n, out, size, 0, &got, &why) != 0 ? 2 : 0;
+        if (status) fprintf(stderr, "%s\n", why);
+        else fwrite(out, 1, got, stdout);
         free(in);
         free(out);
-        return 0;
+        return status;
     }
     if (argc == 3 && strcmp(argv[1], "peek") == 0) {
         double V_ref, span;

@@ -254,6 +254,49 @@ def test_a_npz_loads_bit_for_bit_as_the_awt_exported_from_it(harness, shipped_wi
         assert a == b, npz
 
 
+def _zip64_everywhere(data: bytes) -> bytes:
+    """The zip ``data`` with every size and offset of its central directory in zip64 extra fields
+    and a zip64 end record (what a table over 4 GB gets): the same archive to zipfile."""
+    end = data.rindex(b"PK\x05\x06")
+    count, cd_size, cd_offset = struct.unpack_from("<HII", data, end + 10)
+    cd, at = b"", cd_offset
+    for _ in range(count):
+        fixed = bytearray(data[at : at + 46])
+        n, m, k = struct.unpack_from("<HHH", fixed, 28)
+        csize, usize = struct.unpack_from("<II", fixed, 20)
+        offset = struct.unpack_from("<I", fixed, 42)[0]
+        fixed[20:28] = b"\xff" * 8
+        fixed[42:46] = b"\xff" * 4
+        extra = struct.pack("<HHQQQ", 1, 24, usize, csize, offset) + data[at + 46 + n : at + 46 + n + m]
+        struct.pack_into("<H", fixed, 30, len(extra))
+        cd += bytes(fixed) + data[at + 46 : at + 46 + n] + extra + data[at + 46 + n + m : at + 46 + n + m + k]
+        at += 46 + n + m + k
+    record_at = cd_offset + len(cd)
+    record = struct.pack("<IQHHIIQQQQ", 0x06064B50, 44, 45, 45, 0, 0, count, count, len(cd), cd_offset)
+    locator = struct.pack("<IIQI", 0x07064B50, 0, record_at, 1)
+    eocd = struct.pack("<IHHHHIIH", 0x06054B50, 0, 0, 0xFFFF, 0xFFFF, 0xFFFFFFFF, 0xFFFFFFFF, 0)
+    return data[:cd_offset] + cd + record + locator + eocd
+
+
+def test_zip64_directory_fields_and_end_record_are_read(harness, tiny, work):
+    path = work / "zip64.npz"
+    path.write_bytes(_zip64_everywhere(tiny.read_bytes()))
+    with zipfile.ZipFile(path) as zf:  # Python's zipfile takes it: the same archive
+        assert zf.getinfo("vel.npy").file_size == zipfile.ZipFile(tiny).getinfo("vel.npy").file_size
+    assert np.array_equal(load_table(path).vel, load_table(tiny).vel)
+    assert dump(harness, path, work / "a.dump") == dump(harness, tiny, work / "b.dump")
+    # a zip64 field that lacks what its 32-bit fields promise
+    short = bytearray(path.read_bytes())
+    at = short.index(struct.pack("<HH", 1, 24))
+    short[at + 2 : at + 4] = struct.pack("<H", 8)  # only the file size: the extra field parse then breaks
+    bad = work / "zip64_short.npz"
+    bad.write_bytes(bytes(short))
+    (line,), _ = load_many(harness, [bad])
+    assert line.startswith(f"ERR wake table {bad}: not a readable .npz archive"), line
+    with pytest.raises(WakeTableError):
+        load_table(bad)
+
+
 def test_a_npz_without_landmarks_loads_the_awts_grid_and_says_what_to_run(harness, small_table, work):
     """The shipped table has no landmark record: everything but the landmarks is the .awt's; the
     reason names 'aarwake export-table', which computes them."""

@@ -508,8 +508,9 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     }
     speed_warning(s, V);
     char name_warning[2048];
-    if (aw_name_warning(s->name, path, s->table_parameter[0] ? NULL : AW_EMBEDDED_TABLE_SOURCE, s->table.mach,
-                        s->table.CL, name_warning, sizeof name_warning))
+    if (aw_name_warning(s->name, s->table_parameter[0] ? s->table_parameter : s->embedded_table,
+                        s->table_parameter[0] ? NULL : AW_EMBEDDED_TABLE_SOURCE, g->mach, g->CL, name_warning,
+                        sizeof name_warning))
         logf_status(s, fmi2Warning, "logStatusWarning", "%s", name_warning);
     double b_R = s->real[AW_VR_b_receiver];
     if (!(isfinite(b_R) && b_R > 0.0)) {

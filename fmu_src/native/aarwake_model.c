@@ -201,6 +201,47 @@ void aw_table_free(aw_table *t) {
     memset(t, 0, sizeof *t);
 }
 
+/* What both table readers do after filling lm_points (n_lm stations of n_f sheet points): the
+ * kink is present only if all its points are finite (landmarks.py's nan_to_num sets them 0
+ * otherwise), and the boxes aw_landmark_distances prunes with. 0, or -1 out of memory. */
+int aw_landmarks_prepare(aw_table *t) {
+    size_t n = (size_t)t->n_lm, nf = (size_t)t->n_f;
+    t->has_kink = 1;
+    for (size_t k = 0; k < n; k++)
+        for (int c = 0; c < 4; c++)
+            if (!isfinite(t->lm_points[2 * (4 + nf) * k + 4 + c])) t->has_kink = 0;
+    if (!t->has_kink) /* landmarks.py's nan_to_num: the kink's points are 0 and not used */
+        for (size_t k = 0; k < n; k++) for (int c = 0; c < 4; c++) t->lm_points[2 * (4 + nf) * k + 4 + c] = 0.0;
+    t->lm_extent_m = 0.0;
+    for (size_t c = 0; c < 2 * (4 + nf) * n; c++)
+        if (fabs(t->lm_points[c]) > t->lm_extent_m) t->lm_extent_m = fabs(t->lm_points[c]);
+    t->lm_boxes = malloc(sizeof(double) * 4 * (n - 1) * (nf - 1));
+    t->lm_group_boxes = malloc(sizeof(double) * 4 * (n - 1) * AW_GROUPS(nf));
+    if (t->lm_boxes == NULL || t->lm_group_boxes == NULL) return -1; /* aw_table_free frees what was made */
+    for (size_t k = 0; k + 1 < n; k++) {
+        const double *sa = t->lm_points + 2 * (4 + nf) * k + 8, *sb = sa + 2 * (4 + nf);
+        double *box = t->lm_boxes + 4 * (nf - 1) * k, *group = t->lm_group_boxes + 4 * AW_GROUPS(nf) * k;
+        for (size_t i = 0; i + 1 < nf; i++, box += 4) {
+            for (int c = 0; c < 2; c++) { /* y, then z */
+                const double q[4] = {sa[2 * i + c], sa[2 * i + 2 + c], sb[2 * i + c], sb[2 * i + 2 + c]};
+                double lo = q[0], hi = q[0];
+                for (int j = 1; j < 4; j++) {
+                    lo = q[j] < lo ? q[j] : lo;
+                    hi = q[j] > hi ? q[j] : hi;
+                }
+                box[2 * c] = lo;
+                box[2 * c + 1] = hi;
+            }
+            double *g = group + 4 * (i / AW_GROUP);
+            for (int c = 0; c < 4; c += 2) {
+                g[c] = i % AW_GROUP == 0 || box[c] < g[c] ? box[c] : g[c];
+                g[c + 1] = i % AW_GROUP == 0 || box[c + 1] > g[c + 1] ? box[c + 1] : g[c + 1];
+            }
+        }
+    }
+    return 0;
+}
+
 int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     uint64_t file_size;
     unsigned char h[AW_HEADER_BYTES];
@@ -226,14 +267,11 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     if (hd.n_lm) {
         t->lm_x = malloc(sizeof(double) * hd.n_lm);
         t->lm_points = malloc(sizeof(double) * 2 * n_points);
-        t->lm_boxes = malloc(sizeof(double) * 4 * ((size_t)hd.n_lm - 1) * ((size_t)hd.n_f - 1));
-        t->lm_group_boxes = malloc(sizeof(double) * 4 * ((size_t)hd.n_lm - 1) * AW_GROUPS(hd.n_f));
     }
     t->rule = malloc(sizeof(double) * 4 * hd.n_rule);
     t->no_landmarks_reason = malloc((size_t)hd.n_reason + 1);
     if (raw == NULL || t->axis[0] == NULL || t->axis[1] == NULL || t->axis[2] == NULL
-        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL || t->lm_boxes == NULL
-                       || t->lm_group_boxes == NULL))
+        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL))
         || t->rule == NULL || t->no_landmarks_reason == NULL) {
         fail(err, err_size, path, "out of memory for its grid");
         goto failed;
@@ -292,7 +330,6 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
         size_t n = hd.n_lm, nf = hd.n_f;
         const unsigned char *tip = p + 8 * n, *kink = tip + 8 * n * 4, *sheet = kink + 8 * n * 4;
         int finite = 1, increasing = 1;
-        t->has_kink = 1;
         for (size_t k = 0; k < n; k++) {
             t->lm_x[k] = rd_f64(p + 8 * k);
             finite &= isfinite(t->lm_x[k]) != 0;
@@ -302,7 +339,6 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
                 row[c] = rd_f64(tip + 8 * (4 * k + c));
                 row[4 + c] = rd_f64(kink + 8 * (4 * k + c));
                 finite &= isfinite(row[c]) != 0;
-                if (!isfinite(row[4 + c])) t->has_kink = 0;
             }
             for (size_t c = 0; c < 2 * nf; c++) {
                 row[8 + c] = rd_f64(sheet + 8 * (2 * nf * k + c));
@@ -314,31 +350,11 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
                  "increase (re-export the table with 'aarwake export-table')");
             goto failed;
         }
-        if (!t->has_kink) /* landmarks.py's nan_to_num: the kink's points are 0 and not used */
-            for (size_t k = 0; k < n; k++) for (int c = 0; c < 4; c++) t->lm_points[2 * (4 + nf) * k + 4 + c] = 0.0;
-        t->lm_extent_m = 0.0;
-        for (size_t c = 0; c < 2 * (4 + nf) * n; c++)
-            if (fabs(t->lm_points[c]) > t->lm_extent_m) t->lm_extent_m = fabs(t->lm_points[c]);
-        for (size_t k = 0; k + 1 < n; k++) {
-            const double *sa = t->lm_points + 2 * (4 + nf) * k + 8, *sb = sa + 2 * (4 + nf);
-            double *box = t->lm_boxes + 4 * (nf - 1) * k, *group = t->lm_group_boxes + 4 * AW_GROUPS(nf) * k;
-            for (size_t i = 0; i + 1 < nf; i++, box += 4) {
-                for (int c = 0; c < 2; c++) { /* y, then z */
-                    const double q[4] = {sa[2 * i + c], sa[2 * i + 2 + c], sb[2 * i + c], sb[2 * i + 2 + c]};
-                    double lo = q[0], hi = q[0];
-                    for (int j = 1; j < 4; j++) {
-                        lo = q[j] < lo ? q[j] : lo;
-                        hi = q[j] > hi ? q[j] : hi;
-                    }
-                    box[2 * c] = lo;
-                    box[2 * c + 1] = hi;
-                }
-                double *g = group + 4 * (i / AW_GROUP);
-                for (int c = 0; c < 4; c += 2) {
-                    g[c] = i % AW_GROUP == 0 || box[c] < g[c] ? box[c] : g[c];
-                    g[c + 1] = i % AW_GROUP == 0 || box[c + 1] > g[c + 1] ? box[c + 1] : g[c + 1];
-                }
-            }
+        t->n_lm = (int)hd.n_lm;
+        t->n_f = (int)hd.n_f;
+        if (aw_landmarks_prepare(t) != 0) {
+            fail(err, err_size, path, "out of memory for its landmark record");
+            goto failed;
         }
         p = sheet + 8 * n * nf * 2;
     }

@@ -68,6 +68,11 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size);
 
 void aw_table_free(aw_table *t);
 
+/* For the table readers: after lm_points, n_lm and n_f are filled, settle has_kink (the kink's
+ * points are zeroed when any is not finite) and make the boxes aw_landmark_distances prunes
+ * with. 0, or -1 when out of memory (aw_table_free frees what was made). */
+int aw_landmarks_prepare(aw_table *t);
+
 /* the number of Real outputs aw_single_point computes, in its order:
  * u_w v_w w_w (receiver axes), P1w P2w Q_w R1w R2w, u_wT v_wT w_wT (tanker axes) */
 #define AW_POINT_REAL_OUTPUTS 11

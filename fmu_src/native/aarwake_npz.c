@@ -1284,24 +1284,23 @@ static int read_landmarks(npz_reader *r, aw_table *t) {
             t->n_f = (int)nf;
             t->lm_x = lx;
             t->lm_points = malloc(sizeof(double) * 2 * m * n);
-            t->lm_work = malloc(sizeof(double) * (2 * m * n + nf));
             lx = NULL;
-            if (t->lm_points == NULL || t->lm_work == NULL) {
+            if (t->lm_points == NULL) {
                 free(ltip); free(lkink); free(lsheet);
                 return failf(r, "out of memory");
             }
-            t->has_kink = 1;
             for (size_t k = 0; k < n; k++) {
                 double *row = t->lm_points + 2 * m * k;
                 for (int c = 0; c < 4; c++) {
                     row[c] = ltip[4 * k + c];
                     row[4 + c] = lkink[4 * k + c];
-                    if (!isfinite(row[4 + c])) t->has_kink = 0;
                 }
                 memcpy(row + 8, lsheet + 2 * nf * k, sizeof(double) * 2 * nf);
             }
-            if (!t->has_kink) /* landmarks.py's nan_to_num: the kink's points are 0 and not used */
-                for (size_t k = 0; k < n; k++) for (int c = 0; c < 4; c++) t->lm_points[2 * m * k + 4 + c] = 0.0;
+            if (aw_landmarks_prepare(t) != 0) { /* the kink's presence and the boxes, as the .awt reader */
+                free(ltip); free(lkink); free(lsheet);
+                return failf(r, "out of memory");
+            }
         }
         free(lx); free(ltip); free(lkink); free(lsheet);
     }

@@ -688,7 +688,10 @@ def test_a_bad_embedded_table_fails_each_initialization_and_is_not_kept(unzipped
 def test_numbers_print_as_python_prints_them(unzipped, work):
     """The warnings' numbers: repr as Python's repr, aw_format_g as '%.*g' (both correctly rounded)."""
     # every source of the FMU but its FMI layer: the printing lives in the model, which the table readers feed
-    sources = [FORMAT_CHECK_SOURCE, *sorted(p for p in (unzipped / "sources").glob("*.c") if p.name != "aarwake_fmi2.c")]
+    sources = [
+        FORMAT_CHECK_SOURCE,
+        *sorted(p for p in (unzipped / "sources").glob("*.c") if p.name != "aarwake_fmi2.c"),
+    ]
     exe = compile_program(work / "format_check", sources, unzipped, ["-pthread", "-lm"])
     rng = np.random.default_rng(11)
     values = [0.0, -0.0, math.inf, -math.inf, math.nan, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308]

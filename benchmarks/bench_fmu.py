@@ -110,6 +110,25 @@ def build_trivial_interface(folder: Path) -> Path:
     )
 
 
+def full_cycle(slave, vrs, times, y_m, phi_rad, span_m, step_s):
+    """AARWake's co-simulation cycle on ``slave`` (an fmpy FMU2Slave): cycle(k, t) sets the 6 inputs
+    (one fmi2SetReal: the traverse's y_m[k] one span behind, bank phi_rad[k]), steps from t by step_s,
+    gets every Real and Boolean output (one call each) and appends its seconds to ``times``.
+    ``vrs``: (input, Real output, Boolean output) value references."""
+    vr_in, vr_real_out, vr_bool_out = vrs
+    clock = time.perf_counter
+
+    def cycle(k, t):
+        a = clock()
+        slave.setReal(vr_in, [-span_m, y_m[k], 3.0, phi_rad[k], 0.03, -0.01])
+        slave.doStep(t, step_s)
+        slave.getReal(vr_real_out)
+        slave.getBoolean(vr_bool_out)
+        times.append(clock() - a)
+
+    return cycle
+
+
 class Instance:
     """An fmpy FMU2Slave of one FMU, instantiated and initialized; value references by name."""
 
@@ -190,21 +209,10 @@ def main(argv=None):
         t_aar, t_trivial, t_interface = [], [], []
         clock = time.perf_counter
 
-        def cycle_aar(k, t):
-            a = clock()
-            aar_slave.setReal(vr_in, [-span, y_m[k], 3.0, phi_rad[k], 0.03, -0.01])
-            aar_slave.doStep(t, h)
-            aar_slave.getReal(vr_real_out)
-            aar_slave.getBoolean(vr_bool_out)
-            t_aar.append(clock() - a)
-
-        def cycle_interface(k, t):
-            a = clock()
-            interface_slave.setReal(vr_in, [-span, y_m[k], 3.0, phi_rad[k], 0.03, -0.01])
-            interface_slave.doStep(t, h)
-            interface_slave.getReal(vr_real_out)
-            interface_slave.getBoolean(vr_bool_out)
-            t_interface.append(clock() - a)
+        cycle_aar = full_cycle(aar_slave, (vr_in, vr_real_out, vr_bool_out), t_aar, y_m, phi_rad, span, h)
+        cycle_interface = full_cycle(
+            interface_slave, (vr_in, vr_real_out, vr_bool_out), t_interface, y_m, phi_rad, span, h
+        )
 
         def cycle_trivial(k, t):
             a = clock()

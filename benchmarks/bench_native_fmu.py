@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_fmu import Instance, build_trivial, build_trivial_interface  # noqa: E402  (the trivial FMUs, the fmpy helper)
+from bench_fmu import Instance, build_trivial, build_trivial_interface, full_cycle  # noqa: E402  (the trivial FMUs, the fmpy helper)
 
 from aarwake.fmus.build import INPUT_NAMES, build_fmu  # noqa: E402
 from aarwake.runtime.variables import SINGLE_POINT_VARIABLES, names  # noqa: E402
@@ -94,14 +94,7 @@ def fmpy_cycles(fmus: dict, n: int) -> dict:
             # every output, as the declaration types them (Reals in one call, Booleans in another)
             vr_real = [inst.vr[v] for v in names(SINGLE_POINT_VARIABLES, "output", "Real")]
             vr_bool = [inst.vr[v] for v in names(SINGLE_POINT_VARIABLES, "output", "Boolean")]
-
-            def cycle(k, t):
-                a = clock()
-                slave.setReal(vr_in, [-span, y_m[k], 3.0, phi_rad[k], 0.03, -0.01])
-                slave.doStep(t, h)
-                slave.getReal(vr_real)
-                slave.getBoolean(vr_bool)
-                out.append(clock() - a)
+            cycle = full_cycle(slave, (vr_in, vr_real, vr_bool), out, y_m, phi_rad, span, h)
 
         return cycle
 

@@ -6,6 +6,7 @@
  */
 #include "aarwake_model.h"
 #include "aarwake_native_variables.h"
+#include "aarwake_npz.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -23,6 +24,10 @@
 #define AW_MAX_NODES 100000000ull
 #define AW_MAX_RULE_PLANES 1000u
 #define AW_MAX_REASON_BYTES 4096u
+/* the sheet's segments in groups of AW_GROUP consecutive ones, each with the box of its
+ * segments (aw_landmark_distances looks into a group only if its box may hold the nearest) */
+#define AW_GROUP 8
+#define AW_GROUPS(n_f) (((size_t)(n_f) - 1 + AW_GROUP - 1) / AW_GROUP)
 
 static uint32_t rd_u32(const unsigned char *p) {
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
@@ -65,22 +70,14 @@ static int fail(char *err, size_t size, const char *path, const char *problem) {
 static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size, const char *path,
                         aw_header *hd, char *err, size_t size) {
     char why[1024];
-    if (got >= 2 && h[0] == 'P' && h[1] == 'K') {
-        /* the fix, spelt out: the same name with .awt when the file is called *.npz */
-        size_t n = strlen(path);
-        int npz = n > 4 && strcmp(path + n - 4, ".npz") == 0;
-        snprintf(why, sizeof why, "is a .npz (zip) table, which the native FMU does not read; convert it with "
-                 "'aarwake export-table %s -o %.*s.awt' and give the .awt file", path, npz ? (int)(n - 4) : 5,
-                 npz ? path : "TABLE");
-        return fail(err, size, path, why);
-    }
     if (got < AW_HEADER_BYTES) {
         snprintf(why, sizeof why, "truncated: %lu bytes, shorter than the %u-byte header of an aarwake binary "
                  "table (write one with 'aarwake export-table')", (unsigned long)got, AW_HEADER_BYTES);
         return fail(err, size, path, why);
     }
     if (memcmp(h, AW_MAGIC, 8) != 0)
-        return fail(err, size, path, "not an aarwake binary table (no AARWAKET magic); write one with "
+        return fail(err, size, path, "not a wake table: neither a .npz (zip) nor an aarwake binary table (no "
+                    "AARWAKET magic); give a .npz as 'aarwake regenerate' writes it, or write an .awt with "
                     "'aarwake export-table TABLE.npz -o TABLE.awt'");
     if (rd_u32(h + 8) != AW_FORMAT_VERSION) {
         snprintf(why, sizeof why, "format version %u, this FMU reads version %u (re-export the table with this "
@@ -183,6 +180,7 @@ int aw_table_peek(const char *path, double *V_ref_mps, double *span_m, char *err
     if (f == NULL) return -1;
     size_t got = fread(h, 1, sizeof h, f);
     fclose(f);
+    if (got >= 2 && h[0] == 'P' && h[1] == 'K') return aw_npz_peek(path, V_ref_mps, span_m, err, err_size);
     if (parse_header(h, got, file_size, path, &hd, err, err_size) != 0) return -1;
     *V_ref_mps = hd.V_ref_mps;
     *span_m = hd.span_m;
@@ -196,10 +194,52 @@ void aw_table_free(aw_table *t) {
     free(t->values64);
     free(t->lm_x);
     free(t->lm_points);
-    free(t->lm_work);
+    free(t->lm_boxes);
+    free(t->lm_group_boxes);
     free(t->rule);
     free(t->no_landmarks_reason);
     memset(t, 0, sizeof *t);
+}
+
+/* What both table readers do after filling lm_points (n_lm stations of n_f sheet points): the
+ * kink is present only if all its points are finite (landmarks.py's nan_to_num sets them 0
+ * otherwise), and the boxes aw_landmark_distances prunes with. 0, or -1 out of memory. */
+int aw_landmarks_prepare(aw_table *t) {
+    size_t n = (size_t)t->n_lm, nf = (size_t)t->n_f;
+    t->has_kink = 1;
+    for (size_t k = 0; k < n; k++)
+        for (int c = 0; c < 4; c++)
+            if (!isfinite(t->lm_points[2 * (4 + nf) * k + 4 + c])) t->has_kink = 0;
+    if (!t->has_kink) /* landmarks.py's nan_to_num: the kink's points are 0 and not used */
+        for (size_t k = 0; k < n; k++) for (int c = 0; c < 4; c++) t->lm_points[2 * (4 + nf) * k + 4 + c] = 0.0;
+    t->lm_extent_m = 0.0;
+    for (size_t c = 0; c < 2 * (4 + nf) * n; c++)
+        if (fabs(t->lm_points[c]) > t->lm_extent_m) t->lm_extent_m = fabs(t->lm_points[c]);
+    t->lm_boxes = malloc(sizeof(double) * 4 * (n - 1) * (nf - 1));
+    t->lm_group_boxes = malloc(sizeof(double) * 4 * (n - 1) * AW_GROUPS(nf));
+    if (t->lm_boxes == NULL || t->lm_group_boxes == NULL) return -1; /* aw_table_free frees what was made */
+    for (size_t k = 0; k + 1 < n; k++) {
+        const double *sa = t->lm_points + 2 * (4 + nf) * k + 8, *sb = sa + 2 * (4 + nf);
+        double *box = t->lm_boxes + 4 * (nf - 1) * k, *group = t->lm_group_boxes + 4 * AW_GROUPS(nf) * k;
+        for (size_t i = 0; i + 1 < nf; i++, box += 4) {
+            for (int c = 0; c < 2; c++) { /* y, then z */
+                const double q[4] = {sa[2 * i + c], sa[2 * i + 2 + c], sb[2 * i + c], sb[2 * i + 2 + c]};
+                double lo = q[0], hi = q[0];
+                for (int j = 1; j < 4; j++) {
+                    lo = q[j] < lo ? q[j] : lo;
+                    hi = q[j] > hi ? q[j] : hi;
+                }
+                box[2 * c] = lo;
+                box[2 * c + 1] = hi;
+            }
+            double *g = group + 4 * (i / AW_GROUP);
+            for (int c = 0; c < 4; c += 2) {
+                g[c] = i % AW_GROUP == 0 || box[c] < g[c] ? box[c] : g[c];
+                g[c + 1] = i % AW_GROUP == 0 || box[c + 1] > g[c + 1] ? box[c + 1] : g[c + 1];
+            }
+        }
+    }
+    return 0;
 }
 
 int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
@@ -212,6 +252,10 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     FILE *f = open_table(path, &file_size, err, err_size);
     if (f == NULL) return -1;
     size_t got = fread(h, 1, sizeof h, f);
+    if (got >= 2 && h[0] == 'P' && h[1] == 'K') { /* a zip: the .npz aarwake regenerate writes */
+        fclose(f);
+        return aw_npz_load(path, t, err, err_size);
+    }
     if (parse_header(h, got, file_size, path, &hd, err, err_size) != 0) goto failed;
     size_t body = (size_t)(hd.file_size - AW_HEADER_BYTES);
     size_t nodes = (size_t)hd.n[0] * hd.n[1] * hd.n[2];
@@ -223,12 +267,11 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     if (hd.n_lm) {
         t->lm_x = malloc(sizeof(double) * hd.n_lm);
         t->lm_points = malloc(sizeof(double) * 2 * n_points);
-        t->lm_work = malloc(sizeof(double) * (2 * n_points + (size_t)hd.n_f));
     }
     t->rule = malloc(sizeof(double) * 4 * hd.n_rule);
     t->no_landmarks_reason = malloc((size_t)hd.n_reason + 1);
     if (raw == NULL || t->axis[0] == NULL || t->axis[1] == NULL || t->axis[2] == NULL
-        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL || t->lm_work == NULL))
+        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL))
         || t->rule == NULL || t->no_landmarks_reason == NULL) {
         fail(err, err_size, path, "out of memory for its grid");
         goto failed;
@@ -287,7 +330,6 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
         size_t n = hd.n_lm, nf = hd.n_f;
         const unsigned char *tip = p + 8 * n, *kink = tip + 8 * n * 4, *sheet = kink + 8 * n * 4;
         int finite = 1, increasing = 1;
-        t->has_kink = 1;
         for (size_t k = 0; k < n; k++) {
             t->lm_x[k] = rd_f64(p + 8 * k);
             finite &= isfinite(t->lm_x[k]) != 0;
@@ -297,7 +339,6 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
                 row[c] = rd_f64(tip + 8 * (4 * k + c));
                 row[4 + c] = rd_f64(kink + 8 * (4 * k + c));
                 finite &= isfinite(row[c]) != 0;
-                if (!isfinite(row[4 + c])) t->has_kink = 0;
             }
             for (size_t c = 0; c < 2 * nf; c++) {
                 row[8 + c] = rd_f64(sheet + 8 * (2 * nf * k + c));
@@ -309,8 +350,12 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
                  "increase (re-export the table with 'aarwake export-table')");
             goto failed;
         }
-        if (!t->has_kink) /* landmarks.py's nan_to_num: the kink's points are 0 and not used */
-            for (size_t k = 0; k < n; k++) for (int c = 0; c < 4; c++) t->lm_points[2 * (4 + nf) * k + 4 + c] = 0.0;
+        t->n_lm = (int)hd.n_lm;
+        t->n_f = (int)hd.n_f;
+        if (aw_landmarks_prepare(t) != 0) {
+            fail(err, err_size, path, "out of memory for its landmark record");
+            goto failed;
+        }
         p = sheet + 8 * n * nf * 2;
     }
     int rule_ok = 1;
@@ -351,13 +396,16 @@ static int cell(const double *a, int n, double q, int *hint, double *t) {
     if (q >= a[n - 1]) { *t = 1.0; return last; }
     int i = *hint;
     if (!(i >= 0 && i <= last && a[i] <= q && q < a[i + 1])) {
-        /* bisect_right - 1: the largest i with a[i] <= q (a[0] <= q < a[n-1] here) */
-        int lo = 0, hi = n - 1;
-        while (hi - lo > 1) {
-            int mid = lo + (hi - lo) / 2;
-            if (a[mid] <= q) lo = mid; else hi = mid;
+        /* bisect_right - 1: the largest i with a[i] <= q (a[0] <= q < a[n-1] here), kept in
+         * [i, i + len); the same halving whichever way each test goes, so a compiler can make it
+         * branch-free (the tests of a random point mispredict half the time) */
+        int len = n - 1;
+        i = 0;
+        while (len > 1) {
+            int half = len / 2;
+            i = a[i + half] <= q ? i + half : i;
+            len -= half;
         }
-        i = lo;
         *hint = i;
     }
     double lo_q = a[i];
@@ -377,27 +425,21 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
     int ix = cell(ax, t->n[0], x, &hint->cell[0], &tx);
     int iy = cell(ay, t->n[1], y, &hint->cell[1], &ty);
     int iz = cell(az, t->n[2], z, &hint->cell[2], &tz);
-
-    /* table.py's _corner_weights, same association of the products; corner order z fastest,
-     * then y, then x (_CORNERS) */
-    double sx = 1.0 - tx, sy = 1.0 - ty, sz = 1.0 - tz;
-    double sxy = V_mps * sx * sy, sxty = V_mps * sx * ty, txsy = V_mps * tx * sy, txty = V_mps * tx * ty;
-    const double w[8] = {sxy * sz, sxy * tz, sxty * sz, sxty * tz, txsy * sz, txsy * tz, txty * sz, txty * tz};
-    double v[AW_NODE_VALUES] = {0};
-    int k = 0;
-    for (int di = 0; di < 2; di++)
-        for (int dj = 0; dj < 2; dj++)
-            for (int dk = 0; dk < 2; dk++, k++) {
-                size_t at = (((size_t)(ix + di) * t->n[1] + (size_t)(iy + dj)) * t->n[2] + (size_t)(iz + dk))
-                            * AW_NODE_VALUES;
-                if (t->values32) {
-                    const float *node = t->values32 + at;
-                    for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * (double)node[c];
-                } else {
-                    const double *node = t->values64 + at;
-                    for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * node[c];
-                }
-            }
+    /* the 8 corners: 4 pairs of nodes adjacent in z, each pair 2 x 12 values, the pairs far
+     * apart in the table (megabytes): at random points they are not in the cache */
+    size_t at[4];
+    for (int d = 0; d < 4; d++)
+        at[d] = (((size_t)(ix + (d >> 1)) * t->n[1] + (size_t)(iy + (d & 1))) * t->n[2] + (size_t)iz) * AW_NODE_VALUES;
+#if defined(__GNUC__) || defined(__clang__)
+    /* so ask for them now: their loads overlap the trigonometry below instead of following it
+     * (a hint only; the arithmetic is the same without it) */
+    for (int d = 0; d < 4; d++) {
+        const char *first = t->values32 ? (const char *)(t->values32 + at[d]) : (const char *)(t->values64 + at[d]);
+        size_t bytes = 2 * AW_NODE_VALUES * (t->values32 ? sizeof(float) : sizeof(double));
+        for (size_t o = 0; o < bytes; o += 64) __builtin_prefetch(first + o);
+        __builtin_prefetch(first + bytes - 1);
+    }
+#endif
 
     /* frames.py's _dcm_rows: the note's eq. (3) */
     double cf = cos(phi), sf = sin(phi), ct = cos(theta), st = sin(theta), cp = cos(psi), sp = sin(psi);
@@ -405,6 +447,24 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
         {ct * cp, ct * sp, -st},
         {sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct},
         {cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct}};
+
+    /* table.py's _corner_weights, same association of the products; corner order z fastest,
+     * then y, then x (_CORNERS) */
+    double sx = 1.0 - tx, sy = 1.0 - ty, sz = 1.0 - tz;
+    double sxy = V_mps * sx * sy, sxty = V_mps * sx * ty, txsy = V_mps * tx * sy, txty = V_mps * tx * ty;
+    const double w[8] = {sxy * sz, sxy * tz, sxty * sz, sxty * tz, txsy * sz, txsy * tz, txty * sz, txty * tz};
+    double v[AW_NODE_VALUES] = {0};
+    for (int k = 0; k < 8; k++) {
+        size_t node_at = at[k >> 1] + (size_t)(k & 1) * AW_NODE_VALUES;
+        if (t->values32) {
+            const float *node = t->values32 + node_at;
+            for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * (double)node[c];
+        } else {
+            const double *node = t->values64 + node_at;
+            for (int c = 0; c < AW_NODE_VALUES; c++) v[c] += w[k] * node[c];
+        }
+    }
+
     const double *g = v + 3;
     double H[3][3], G[3][3];
     /* frames.py's _rotate_gradient: H = G_T L^T, then G_R = L H */
@@ -422,21 +482,6 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
 
 /* ------------------------------------------------------------------ landmarks.py, line by line */
 
-/* landmarks.py's _station: x between stations k and k + 1 at fraction w, clamped to [0, 1] outside */
-static int station(const double *xs, int n, double x, double *w) {
-    int last = n - 2;
-    if (x <= xs[0]) { *w = 0.0; return 0; }
-    if (x >= xs[n - 1]) { *w = 1.0; return last; }
-    int lo = 0, hi = n - 1; /* bisect_right - 1 */
-    while (hi - lo > 1) {
-        int mid = lo + (hi - lo) / 2;
-        if (xs[mid] <= x) lo = mid; else hi = mid;
-    }
-    int k = lo < last ? lo : last;
-    *w = (x - xs[k]) / (xs[k + 1] - xs[k]);
-    return k;
-}
-
 /* _polyline_distance's residual ap - t ab of the CG (y, z) to the segment from a[0..1] to a[2..3],
  * as numpy forms it; returns its squared length */
 static double sheet_residual(const double *a, double y, double z, double *rr, double *ri) {
@@ -452,50 +497,130 @@ static double sheet_residual(const double *a, double y, double z, double *rr, do
     return *rr * *rr + *ri * *ri;
 }
 
-void aw_landmark_distances(const aw_table *t, double x, double y, double z, double out[AW_LANDMARK_REAL_OUTPUTS]) {
-    double w;
-    int k = station(t->lm_x, t->n_lm, x, &w);
-    int n = t->n_f, m = 4 + n;
-    /* Landmarks._at_packed: every point (1 - w) P_k + w P_{k+1}, y and z alike */
-    double *p = t->lm_work, *res = t->lm_work + 2 * m;
-    const double *a = t->lm_points + 2 * (size_t)m * k, *b = a + 2 * m;
-    for (int i = 0; i < 2 * m; i++) p[i] = (1.0 - w) * a[i] + w * b[i];
-    double d0 = hypot(y - p[0], z - p[1]), d1 = hypot(y - p[2], z - p[3]);
-    out[0] = d1 < d0 ? d1 : d0;
-    if (t->has_kink) {
-        d0 = hypot(y - p[4], z - p[5]);
-        d1 = hypot(y - p[6], z - p[7]);
-        out[1] = d1 < d0 ? d1 : d0;
-    } else {
-        out[1] = AW_NO_KINK_DISTANCE_M;
+/* min(hypot(dy0, dz0), hypot(dy1, dz1)), chosen as `d1 < d0 ? d1 : d0`: where the squares differ
+ * by more than 1e-9 (far beyond rounding and hypot's error of under an ulp) they decide it and
+ * one hypot is taken, else both, so the value is always that of the two hypots */
+static double nearer(double dy0, double dz0, double dy1, double dz1) {
+    double q0 = dy0 * dy0 + dz0 * dz0, q1 = dy1 * dy1 + dz1 * dz1;
+    if (q0 >= 1e-200 && q1 >= 1e-200 && q0 <= 1e300 && q1 <= 1e300) {
+        if (q1 < q0 * (1.0 - 1e-9)) return hypot(dy1, dz1);
+        if (q0 < q1 * (1.0 - 1e-9)) return hypot(dy0, dz0);
     }
+    double d0 = hypot(dy0, dz0), d1 = hypot(dy1, dz1);
+    return d1 < d0 ? d1 : d0;
+}
+
+size_t aw_landmark_work_doubles(const aw_table *t) { return 3 * (size_t)(t->n_f > 1 ? t->n_f - 1 : 1); }
+
+/* the squared distance of (y, z) from the box b (y_min, y_max, z_min, z_max), each axis's
+ * distance less eps first: a lower bound of the squared residual of any segment in the box */
+static double box_bound(const double *b, double y, double z, double eps) {
+    double dy = b[0] - y > y - b[1] ? b[0] - y : y - b[1];
+    double dz = b[2] - z > z - b[3] ? b[2] - z : z - b[3];
+    dy = dy - eps > 0.0 ? dy - eps : 0.0;
+    dz = dz - eps > 0.0 ? dz - eps : 0.0;
+    return dy * dy + dz * dz;
+}
+
+/* may a segment or group whose bound is lb hold a residual within the final 1e-12 test of the
+ * least found so far? (1e-9: the bound's own rounding, far beyond it) */
+static int may_matter(double lb, double least) { return !(lb * (1.0 - 1e-9) > least * (1.0 + 1e-12) + 1e-300); }
+
+/* Landmarks._at_packed's point value i at the fraction w between the stations' rows a and b */
+static double at_packed(const double *a, const double *b, double u, double w, int i) { return u * a[i] + w * b[i]; }
+
+/* sheet segment i (from sheet point i to i + 1) at that x: its residual (r[1], r[2]) and, as
+ * the result and r[0], its squared length */
+static double form_segment(const double *a, const double *b, double u, double w, int i, double y, double z,
+                           double r[3]) {
+    double q[4];
+    for (int c = 0; c < 4; c++) q[c] = at_packed(a, b, u, w, 8 + 2 * i + c);
+    return r[0] = sheet_residual(q, y, z, &r[1], &r[2]);
+}
+
+void aw_landmark_distances(const aw_table *t, aw_hint *hint, double *work, double x, double y, double z,
+                           double out[AW_LANDMARK_REAL_OUTPUTS]) {
+    /* landmarks.py's _station is the table's one-point cell rule: x between stations k and
+     * k + 1 at fraction w, clamped to [0, 1] outside */
+    double w;
+    int k = cell(t->lm_x, t->n_lm, x, &hint->station, &w);
+    int n = t->n_f, m = 4 + n;
+    /* Landmarks._at_packed: a point (1 - w) P_k + w P_{k+1}, y and z alike, formed only for the
+     * points used (the same expression, so the same number, as forming all of them) */
+    const double *a = t->lm_points + 2 * (size_t)m * k, *b = a + 2 * m, u = 1.0 - w;
+#define AW_AT(i) at_packed(a, b, u, w, i)
+    out[0] = nearer(y - AW_AT(0), z - AW_AT(1), y - AW_AT(2), z - AW_AT(3));
+    out[1] = t->has_kink ? nearer(y - AW_AT(4), z - AW_AT(5), y - AW_AT(6), z - AW_AT(7)) : AW_NO_KINK_DISTANCE_M;
+
     /* _polyline_distance over the whole sheet, leaving out the segment between the two centre
      * line vortices of an even n_f: each segment's residual ap - t ab as numpy forms it; its
      * length, hypot as numpy's abs, only for the segments whose squared length is within 1e-12 of
-     * the least (no other can be the least hypot), so that the minimum is numpy's exactly */
-    const double *sh = p + 8;
-    int skip = n % 2 == 0 ? n / 2 - 1 : -1;
-    double least = INFINITY, d_sheet = INFINITY, rr, ri;
-    for (int i = 0; i < n - 1; i++) {
-        res[i] = i == skip ? INFINITY : sheet_residual(sh + 2 * i, y, z, &rr, &ri);
-        if (res[i] < least) least = res[i];
+     * the least (no other can be the least hypot), so that the minimum is numpy's exactly.
+     * The least squared length is found without forming every segment's: a segment lies in its
+     * box (lm_boxes) at every x of the interval, so the box's distance, less eps for the
+     * rounding of the interpolated ends and the residual (eps is thousands of times that
+     * rounding), bounds its residual from below, and a group's box (lm_group_boxes) bounds its
+     * segments'; a segment or a group whose bound fails may_matter against the least found so
+     * far can neither be the least nor pass the final 1e-12 test. The group of the least bound
+     * is looked into first, and in each group the segment of the least bound first, so that
+     * the least found so far is soon near the least. Which segments are formed changes, never
+     * the number. */
+    int ng = (int)AW_GROUPS(n), skip = n % 2 == 0 ? n / 2 - 1 : -1;
+    const double *boxes = t->lm_boxes + 4 * (size_t)(n - 1) * k, *groups = t->lm_group_boxes + 4 * (size_t)ng * k;
+    double mag = fabs(y) > fabs(z) ? fabs(y) : fabs(z);
+    double eps = 1e-12 * (mag > t->lm_extent_m ? mag : t->lm_extent_m), least = INFINITY;
+    double *seg = work; /* (residual, rr, ri) of each segment formed */
+    int formed = 0, g_first = 0;
+    double g_least = INFINITY;
+    for (int g = 0; g < ng; g++) {
+        double lb = box_bound(groups + 4 * g, y, z, eps);
+        if (lb < g_least) {
+            g_least = lb;
+            g_first = g;
+        }
     }
-    double bound = least * (1.0 + 1e-12) + 1e-300;
-    for (int i = 0; i < n - 1; i++) {
-        if (res[i] <= bound) {
-            sheet_residual(sh + 2 * i, y, z, &rr, &ri);
-            double d = hypot(rr, ri);
+    for (int j = -1; j < ng; j++) {
+        int g = j < 0 ? g_first : j; /* g_first, then every other group */
+        if (j == g_first || (j >= 0 && !may_matter(box_bound(groups + 4 * g, y, z, eps), least))) continue;
+        int lo = AW_GROUP * g, hi = lo + AW_GROUP < n - 1 ? lo + AW_GROUP : n - 1, first = -1;
+        double lb[AW_GROUP];
+        for (int i = lo; i < hi; i++) {
+            lb[i - lo] = box_bound(boxes + 4 * i, y, z, eps);
+            if (i != skip && (first < 0 || lb[i - lo] < lb[first - lo])) first = i;
+        }
+        for (int q = lo - 1; q < hi; q++) {
+            int i = q < lo ? first : q; /* first, then every other segment of the group */
+            if (i < 0 || i == skip || q == first || !may_matter(lb[i - lo], least)) continue;
+            double r = form_segment(a, b, u, w, i, y, z, seg + 3 * formed++);
+            if (r < least) least = r;
+        }
+    }
+    double bound = least * (1.0 + 1e-12) + 1e-300, d_sheet = INFINITY;
+    if (least < INFINITY) {
+        for (int j = 0; j < formed; j++) {
+            if (seg[3 * j] <= bound) {
+                double d = hypot(seg[3 * j + 1], seg[3 * j + 2]);
+                if (d < d_sheet) d_sheet = d;
+            }
+        }
+    } else {
+        /* squares beyond the double range (|y| or |z| above 1e154 m): every segment, the centre
+         * one too, passes the test, as in the rule above with its infinite least */
+        for (int i = 0; i < n - 1; i++) {
+            double r[3];
+            form_segment(a, b, u, w, i, y, z, r);
+            double d = hypot(r[1], r[2]);
             if (d < d_sheet) d_sheet = d;
         }
     }
     out[2] = d_sheet;
     /* _sheet_height on the CG's half, from the centre outward */
     int start = y >= 0.0 ? n / 2 : n - n / 2 - 1, step = y >= 0.0 ? 1 : -1, end = y >= 0.0 ? n : -1;
-    double py = fabs(y), ay = fabs(sh[2 * start]), az = sh[2 * start + 1], height = az - z;
+    double py = fabs(y), ay = fabs(AW_AT(8 + 2 * start)), az = AW_AT(9 + 2 * start), height = az - z;
     if (py > ay) {
         int found = 0;
         for (int i = start + step; i != end && !found; i += step) {
-            double by = fabs(sh[2 * i]), bz = sh[2 * i + 1];
+            double by = fabs(AW_AT(8 + 2 * i)), bz = AW_AT(9 + 2 * i);
             if (by <= ay) break; /* the sheet turns inward: it rolls into the tip; the height stops here */
             if (py <= by) {
                 height = az + (bz - az) * (py - ay) / (by - ay) - z;
@@ -507,6 +632,7 @@ void aw_landmark_distances(const aw_table *t, double x, double y, double z, doub
         }
         if (!found) height = az - z;
     }
+#undef AW_AT
     out[3] = height;
 }
 
@@ -536,7 +662,8 @@ aw_reason aw_untrusted_reason(const aw_table *t, double x, const double d[AW_LAN
         for (int j = 0; j < 3; j++) sizes[j] = xs[n * (j + 1)];
     } else {
         double w;
-        int k = station(xs, n, x_spans, &w);
+        int hint = 0;
+        int k = cell(xs, n, x_spans, &hint, &w);
         for (int j = 0; j < 3; j++) sizes[j] = (1.0 - w) * xs[n * (j + 1) + k] + w * xs[n * (j + 1) + k + 1];
     }
     for (int j = 0; j < 3; j++) {
@@ -551,21 +678,134 @@ aw_reason aw_untrusted_reason(const aw_table *t, double x, const double d[AW_LAN
     return r;
 }
 
+/* (hi, lo) = a b, the full 128-bit product of two 64-bit integers, in C99 */
+static void mul_64x64(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *lo) {
+    uint64_t a0 = a & 0xffffffffu, a1 = a >> 32, b0 = b & 0xffffffffu, b1 = b >> 32;
+    uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0, p11 = a1 * b1;
+    uint64_t mid = (p00 >> 32) + (p01 & 0xffffffffu) + (p10 & 0xffffffffu);
+    *lo = (p00 & 0xffffffffu) | (mid << 32);
+    *hi = p11 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
+}
+
+const char *aw_format_g(double v, int P, char *buf, size_t size) {
+    static const uint64_t pow10[20] = {1ull, 10ull, 100ull, 1000ull, 10000ull, 100000ull, 1000000ull, 10000000ull,
+        100000000ull, 1000000000ull, 10000000000ull, 100000000000ull, 1000000000000ull, 10000000000000ull,
+        100000000000000ull, 1000000000000000ull, 10000000000000000ull, 100000000000000000ull,
+        1000000000000000000ull, 10000000000000000000ull};
+    double a = fabs(v);
+    /* the exact path: |v| = m 2^-s with 0 < s < 64 + 64 (1e-22 < |v| < 2^52) and the P digits
+     * m 10^k 2^-s with 0 <= k <= 19, so that m 10^k is a 128-bit integer; printf elsewhere */
+    if (!(a >= 1e-22 && a < 4503599627370496.0) || P < 1 || P > 17 || size < 32) {
+        snprintf(buf, size, "%.*g", P, v);
+        return buf;
+    }
+    int e2;
+    uint64_t m = (uint64_t)ldexp(frexp(a, &e2), 53); /* a = m 2^(e2 - 53), exactly */
+    int s = 53 - e2, X = (int)floor(log10(a)); /* X: the decimal exponent, log10 may miss it by one */
+    uint64_t D = 0;
+    for (int tries = 0;; tries++) {
+        int k = P - 1 - X;
+        if (tries == 3 || k < 0 || k > 19 || s >= 128) {
+            snprintf(buf, size, "%.*g", P, v);
+            return buf;
+        }
+        uint64_t hi, lo, q;
+        int round, sticky; /* q = m 10^k >> s; the bit below it; any bit below that */
+        mul_64x64(m, pow10[k], &hi, &lo);
+        if (s >= 64) {
+            int r = s - 65; /* the round bit is bit r of hi (r >= 0) or the top bit of lo */
+            q = hi >> (s - 64);
+            round = r >= 0 ? (int)((hi >> r) & 1) : (int)(lo >> 63);
+            sticky = r >= 0 ? ((hi & ((1ull << r) - 1)) | lo) != 0 : (lo << 1) != 0;
+        } else {
+            if (hi >> s) { /* more than 64 bits of digits: not reached for P <= 17 */
+                snprintf(buf, size, "%.*g", P, v);
+                return buf;
+            }
+            q = (lo >> s) | (hi << (64 - s));
+            round = (int)((lo >> (s - 1)) & 1);
+            sticky = (lo & ((1ull << (s - 1)) - 1)) != 0;
+        }
+        if (q >= pow10[P]) X++;
+        else if (q < pow10[P - 1]) X--;
+        else { /* rounded to nearest, ties to even, as printf in the default rounding mode */
+            D = q + (uint64_t)(round && (sticky || (q & 1)));
+            break;
+        }
+    }
+    if (D == pow10[P]) { /* rounded up to the next power of ten */
+        D = pow10[P - 1];
+        X++;
+    }
+    char digits[20];
+    int nd = P;
+    for (int i = P - 1; i >= 0; i--, D /= 10) digits[i] = (char)('0' + D % 10);
+    char *o = buf;
+    if (v < 0) *o++ = '-';
+    if (X >= -4 && X < P) { /* style f with P - 1 - X decimals, less the trailing zeros */
+        int decimals = P - 1 - X;
+        while (decimals > 0 && digits[nd - 1] == '0') { nd--; decimals--; }
+        if (X >= 0) {
+            for (int i = 0; i <= X; i++) *o++ = digits[i];
+            if (decimals > 0) *o++ = '.';
+            for (int i = X + 1; i < nd; i++) *o++ = digits[i];
+        } else {
+            *o++ = '0';
+            *o++ = '.';
+            for (int i = 0; i < -X - 1; i++) *o++ = '0';
+            for (int i = 0; i < nd; i++) *o++ = digits[i];
+        }
+    } else { /* style e with P - 1 decimals, less the trailing zeros; two exponent digits at least */
+        while (nd > 1 && digits[nd - 1] == '0') nd--;
+        *o++ = digits[0];
+        if (nd > 1) *o++ = '.';
+        for (int i = 1; i < nd; i++) *o++ = digits[i];
+        int ax = X < 0 ? -X : X;
+        *o++ = 'e';
+        *o++ = X < 0 ? '-' : '+';
+        if (ax >= 100) *o++ = (char)('0' + ax / 100);
+        *o++ = (char)('0' + ax / 10 % 10);
+        *o++ = (char)('0' + ax % 10);
+    }
+    *o = '\0';
+    return buf;
+}
+
+const char *aw_join(char *buf, size_t size, int n, const char *const parts[]) {
+    size_t o = 0;
+    if (size == 0) return buf;
+    for (int k = 0; k < n; k++) {
+        size_t len = strlen(parts[k]);
+        if (len > size - 1 - o) len = size - 1 - o;
+        memcpy(buf + o, parts[k], len);
+        o += len;
+    }
+    buf[o] = '\0';
+    return buf;
+}
+
 void aw_reason_text(const aw_table *t, aw_reason r, char *buf, size_t size) {
     static const char *const what[3] = {"a tip-vortex centre", "the kink's line vortex", "the vortex sheet"};
+    char a[32], b[32], c[32];
     (void)t;
     switch (r.code) {
     case AW_TRUSTED: snprintf(buf, size, "trusted"); break;
     case AW_NO_LANDMARKS: snprintf(buf, size, "the table has no wake landmarks"); break;
     case AW_OFF_GRID: snprintf(buf, size, "off the table's grid"); break;
     case AW_SPAN_RATIO:
-        snprintf(buf, size, "span ratio b_receiver / b_tanker %.3g above the measured limit %.3g", r.v[0], r.v[1]);
+        snprintf(buf, size, "span ratio b_receiver / b_tanker %s above the measured limit %s",
+                 aw_format_g(r.v[0], 3, a, sizeof a), aw_format_g(r.v[1], 3, b, sizeof b));
         break;
     case AW_OUTSIDE_MEASURED_X:
-        snprintf(buf, size, "%.3g tanker spans behind, outside the measured %g to %g spans", r.v[0], r.v[1], r.v[2]);
+        snprintf(buf, size, "%s tanker spans behind, outside the measured %s to %s spans",
+                 aw_format_g(r.v[0], 3, a, sizeof a), aw_format_g(r.v[1], 6, b, sizeof b),
+                 aw_format_g(r.v[2], 6, c, sizeof c));
         break;
-    default:
-        snprintf(buf, size, "%.3g m from %s, within %.3g b_receiver = %.3g m", r.v[0], what[r.code - AW_NEAR_TIP],
-                 r.v[1], r.v[2]);
+    default: { /* the one of every excursion near a landmark: joined, not formatted */
+        const char *const parts[] = {aw_format_g(r.v[0], 3, a, sizeof a), " m from ", what[r.code - AW_NEAR_TIP],
+                                     ", within ", aw_format_g(r.v[1], 3, b, sizeof b), " b_receiver = ",
+                                     aw_format_g(r.v[2], 3, c, sizeof c), " m"};
+        aw_join(buf, size, (int)(sizeof parts / sizeof parts[0]), parts);
+    }
     }
 }

@@ -83,14 +83,35 @@ def test_baseline_hands_off_flies_straight_for_30_s(aircraft, table):
     assert np.max(np.abs(y - y[0])) < 2.0
 
 
-def test_station_on_the_centreline_stays_wings_level(table, fmu):
+@pytest.mark.parametrize("aircraft", ["f16", "A320"])
+def test_station_on_the_centreline_stays_wings_level(aircraft, table, fmu):
     b = table.span_m
-    f = fly("f16", "single-point", "station", duration_s=10.0, fmu_path=fmu)
+    f = fly(aircraft, "single-point", "station", duration_s=30.0, fmu_path=fmu)
     assert f.start_T_m == pytest.approx((-b, 0.0, 0.1 * b))
     assert np.min(col(f, "w_w_mps")) > 1.0  # the receiver is in the tanker's downwash
     assert np.max(np.abs(col(f, "phi_deg"))) < 0.5
     z = col(f, "z_m")
     assert np.max(np.abs(z - z[0])) < 3.0  # and the autopilot holds its height against it
+
+
+def test_the_large_receiver_with_the_loads_model_stays_wings_level_on_the_centreline(tmp_path):
+    from aarwake.fmus import loads
+    from aarwake.shipped import aircraft_path
+
+    fmu = loads.build_loads_fmu(aircraft_path("a320.toml"), default_table_path(), tmp_path / "AARWakeLoads_A320.fmu")
+    f = fly("A320", "loads", "station", duration_s=30.0, loads_fmu_path=fmu)
+    assert np.max(np.abs(col(f, "phi_deg"))) < 0.5
+    assert np.max(np.abs(col(f, "y_m"))) < 1.0
+
+
+def test_the_heading_hold_turns_the_receiver_back():
+    from aarwake.fly.autopilot import Gains, StationKeeper
+
+    trim = dict.fromkeys(("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm"), 0.0)
+    trim["fcs/throttle-cmd-norm"] = 0.5
+    pilot = StationKeeper(trim, 0.0, Gains(k_psi=10.0))
+    # yawed to starboard (psi > 0): positive rudder, JSBSim's nose-left (Cndr < 0 in both aircraft)
+    assert pilot.command((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0, 0.01), (0.0, 0.0, 0.0), 1 / 120)[2] > 0.0
 
 
 # ---------------------------------------------------------------------- the note's upset

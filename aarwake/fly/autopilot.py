@@ -2,9 +2,10 @@
 
 Cascaded loops on the tanker-relative state (tanker axes, z down): lateral position error ->
 bank command -> aileron; height error -> pitch command -> elevator; longitudinal error ->
-throttle; a yaw damper on the rudder. Commands are increments on the trim controls JSBSim
-found, clipped to +-1 (throttle to 0..1). Gains are set for the F-16's rate-command flight
-controls and work for the A320 too (docs/fly.md); they are an engineering choice, not data.
+throttle; a yaw damper and a heading hold on the rudder. Commands are increments on the trim
+controls JSBSim found, clipped to +-1 (throttle to 0..1). The gains are set for the F-16's
+rate-command flight controls; each receiver may set its own (``jsbsim_model.Receiver.gains``:
+the A320 holds its heading, docs/fly.md). They are an engineering choice, not data.
 """
 
 from __future__ import annotations
@@ -39,6 +40,9 @@ class Gains:
     k_vx: float = 0.05  # throttle per m/s
     i_x: float = 0.002  # throttle per m s
     k_r: float = 0.5  # rudder per rad/s of yaw rate
+    # rudder per rad of heading off the tanker's. JSBSim's rudder: positive = nose left (Cndr < 0
+    # in both aircraft files; the A320's own yaw damper adds +2 r), so +k_psi psi turns it back
+    k_psi: float = 0.0
 
 
 @dataclass
@@ -80,7 +84,7 @@ class StationKeeper:
         e_x = xt - x
         self.int_x = _clip(self.int_x + e_x * dt_s, -100.0, 100.0)
         throttle = g.k_x * e_x - g.k_vx * vx + g.i_x * self.int_x
-        rudder = -g.k_r * r
+        rudder = -g.k_r * r + g.k_psi * psi
         t = self.trim
         return (
             _clip(t["fcs/aileron-cmd-norm"] + aileron, -1.0, 1.0),

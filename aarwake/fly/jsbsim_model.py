@@ -22,11 +22,12 @@ from __future__ import annotations
 import os
 import shutil
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..shipped import aircraft_path
 from ..errors import FlyError
+from .autopilot import Gains
 
 __all__ = [
     "Receiver",
@@ -69,6 +70,7 @@ class Receiver:
     jsbsim_model: str
     geometry_file: str | None
     description: str
+    gains: Gains = field(default_factory=Gains)  # the station keeper's (autopilot.Gains)
 
     def geometry_path(self) -> Path | None:
         return None if self.geometry_file is None else aircraft_path(self.geometry_file)
@@ -82,6 +84,9 @@ RECEIVERS = {
         "A320",
         "a320.toml",
         "Airbus A320 (JSBSim A320), span 33.9 m: the large receiver (the stock C130 does not trim)",
+        # on the centreline in the wake its heading drifts (0.1 deg in 15 s) and the lateral
+        # loop banks 0.67 deg to correct it; holding the heading keeps it within 0.33 deg (docs/fly.md)
+        Gains(k_psi=10.0),
     ),
 }
 

@@ -207,7 +207,7 @@ def fly(
         else:
             coupling = LoadsCoupling(fmu, V_T, float(table.meta["rho_kgpm3"]))
         frame = TankerFrame.at_start(fdm, sc.start_T_m, V_T)
-        pilot = StationKeeper(ac.trim_controls, fdm["attitude/theta-rad"])
+        pilot = StationKeeper(ac.trim_controls, fdm["attitude/theta-rad"], spec.gains)
         trim_cmd = tuple(ac.trim_controls[name] for name in CONTROL_PROPERTIES)
         cols = STATE_COLUMNS + coupling.columns
         flight = Flight(

@@ -1280,7 +1280,8 @@ def _attach_negative_values(argv):
     out = []
     it = iter(argv)
     for token in it:
-        if token in _VALUES_MAY_BE_NEGATIVE:
+        # the option or an abbreviation argparse accepts ("--pos"): at least "--" and three letters
+        if len(token) >= 5 and any(option.startswith(token) for option in _VALUES_MAY_BE_NEGATIVE):
             value = next(it, None)
             if value is not None and value.startswith("-") and value[1:2] in tuple("0123456789."):
                 token = f"{token}={value}"

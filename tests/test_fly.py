@@ -300,7 +300,7 @@ def test_a_negative_position_needs_no_equals_sign():
     from aarwake.cli import _attach_negative_values, build_parser
 
     parser = build_parser()
-    for argv in (["fly", "--position", "-44.55,0,4"], ["fly", "--position=-44.55,0,4"]):
+    for argv in (["fly", "--position", "-44.55,0,4"], ["fly", "--position=-44.55,0,4"], ["fly", "--pos", "-44.55,0,4"]):
         assert parser.parse_args(_attach_negative_values(argv)).position == "-44.55,0,4"
     # a following option is still an option, not the position's value
     assert _attach_negative_values(["fly", "--position", "--duration", "1"]) == ["fly", "--position", "--duration", "1"]

@@ -117,6 +117,13 @@ def test_velocity_lookup_is_the_tables_interpolation(shipped):
     assert VelocityLookup(shipped).velocity(q[contained])[1]
 
 
+def test_the_lookup_of_no_points_is_empty_every_time(shipped):
+    lookup = VelocityLookup(shipped)
+    for _ in range(3):  # the second call once found kept cells of no points and failed
+        v, inside = lookup.velocity(np.empty((0, 3)))
+        assert v.shape == (0, 3) and inside
+
+
 def test_the_lookup_is_the_plain_trilinear_formula_bit_for_bit(shipped):
     """The lookup's arrangement (points' transpose, weights from broadcast factors, corners gathered from the
     node velocities) gives the numbers of the plain formula: _corner_weights times the 8 corners, summed in

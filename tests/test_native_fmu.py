@@ -12,7 +12,9 @@ from __future__ import annotations
 import importlib.util
 import math
 import re
+import os
 import shutil
+import struct
 import subprocess
 import zipfile
 from pathlib import Path
@@ -682,6 +684,30 @@ def test_a_bad_embedded_table_fails_each_initialization_and_is_not_kept(unzipped
     s = Slave(native_fmu, "repaired", unzipped=folder).start([-44.55, 3.0, 2.0, 0, 0, 0])
     assert s.outputs()[1]
     s.close()
+
+
+def test_an_embedded_table_rewritten_on_disk_is_read_anew_while_the_old_copy_is_held(unzipped, native_fmu, work):
+    """The same size and, put back, the same modification time: the shared copy must still not be reused."""
+    folder = work / "rewritten_embedded"
+    shutil.copytree(unzipped, folder)
+    embedded = folder / "resources" / "wake_table.awt"
+    point = [-44.55, 3.0, 2.0, 0.0, 0.0, 0.0]
+    old = Slave(native_fmu, "old", unzipped=folder).start(point)
+    before = old.outputs()[0]
+    stat = embedded.stat()
+    data = bytearray(embedded.read_bytes())
+    n = struct.unpack_from("<3I", data, 16)
+    start = 128 + 8 * sum(n)
+    vel = np.frombuffer(data, "<f4", count=3 * n[0] * n[1] * n[2], offset=start) * np.float32(2.0)
+    data[start : start + vel.nbytes] = vel.astype("<f4").tobytes()
+    embedded.write_bytes(bytes(data))  # in place: the same inode and size
+    os.utime(embedded, ns=(stat.st_atime_ns, stat.st_mtime_ns))  # and the same modification time
+    new = Slave(native_fmu, "new", unzipped=folder).start(point)
+    after = new.outputs()[0]
+    assert np.allclose(after[:3], 2.0 * before[:3], rtol=1e-12)  # the rewritten file's wake, twice as strong
+    assert np.array_equal(old.step(point)[0], before)  # the old instance keeps the copy it had
+    old.close()
+    new.close()
 
 
 @needs_cc

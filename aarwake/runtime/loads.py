@@ -326,7 +326,8 @@ class VelocityLookup:
             inside = bool((qT >= self._lo_c).all() and (qT <= self._hi_c).all())
             i, t, edge, inv_width = self._search(qT)
             corners = self._corners(i)
-            self._kept = (edge, inv_width, corners, i) if qT.shape[1] <= _KEEP_POINTS else None
+            # (no points: nothing to keep, and the kept path's min/max would have nothing to reduce)
+            self._kept = (edge, inv_width, corners, i) if 0 < qT.shape[1] <= _KEEP_POINTS else None
         # the weights of _corner_weights, (s_a s_b) s_c over the corners (a, b, c) of _CORNERS with
         # s = [1 - t, t] per axis: the same products in the same order, on broadcast factors
         s = np.empty((3, 2) + t.shape[1:])

@@ -539,9 +539,10 @@ fmi2Status fmi2Terminate(fmi2Component c) {
 fmi2Status fmi2Reset(fmi2Component c) {
     CHECK(c, "fmi2Reset", AW_INSTANTIATED | AW_INITIALIZATION | AW_STEP_COMPLETE | AW_TERMINATED | AW_ERROR);
     aw_instance *s = c;
-    release_table(s);
+    /* the one allocation first: out of memory leaves the instance as it was, its table kept */
     char *empty = copy_string("");
     if (empty == NULL) return caller_error(s, "fmi2Reset", "out of memory");
+    release_table(s);
     free(s->table_parameter);
     s->table_parameter = empty;
     set_starts(s);

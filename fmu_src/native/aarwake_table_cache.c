@@ -6,8 +6,11 @@
  * up or tear down when the library is loaded or unloaded). A copy is loaded by the first
  * instance that needs it, under the mutex (an instance initialising at the same time waits the
  * few milliseconds and then shares it), and freed by the last one that lets it go. A copy is
- * found by its file's resolved path, size and modification time: two FMU folders in one process
- * never share, nor does a file changed on disk with a copy of the old one.
+ * found by its file's resolved path and identity (device and inode), size, and modification and
+ * status-change times to the nanosecond where the file system keeps them: two FMU folders in
+ * one process never share, nor does a file rewritten on disk (even within the same second, at
+ * the same size) with a copy of the old one. The file is stat'ed before and after it is read, so
+ * a copy read while the file changed is not kept.
  */
 #ifndef _WIN32
 #define _XOPEN_SOURCE 700 /* POSIX.1-2008 with XSI: realpath, stat, pthread */
@@ -27,6 +30,7 @@ static SRWLOCK cache_lock = SRWLOCK_INIT;
 #define AW_UNLOCK() ReleaseSRWLockExclusive(&cache_lock)
 typedef struct _stat aw_stat_t;
 #define aw_stat _stat
+#define AW_NSEC(st, field) 0LL /* _stat keeps whole seconds */
 #else
 #include <pthread.h>
 static pthread_mutex_t cache_lock = PTHREAD_MUTEX_INITIALIZER;
@@ -34,12 +38,39 @@ static pthread_mutex_t cache_lock = PTHREAD_MUTEX_INITIALIZER;
 #define AW_UNLOCK() pthread_mutex_unlock(&cache_lock)
 typedef struct stat aw_stat_t;
 #define aw_stat stat
+#ifdef __APPLE__
+#define AW_NSEC(st, field) ((long long)(st).st_##field##timespec.tv_nsec)
+#else
+#define AW_NSEC(st, field) ((long long)(st).st_##field##tim.tv_nsec) /* POSIX.1-2008 */
 #endif
+#endif
+
+/* what tells one version of a file from another: equal keys, the same bytes */
+typedef struct {
+    long long dev, ino, size, mtime_s, mtime_ns, ctime_s, ctime_ns;
+} aw_file_key;
+
+static aw_file_key file_key(const aw_stat_t *st) {
+    aw_file_key k;
+    k.dev = (long long)st->st_dev;
+    k.ino = (long long)st->st_ino;
+    k.size = (long long)st->st_size;
+    k.mtime_s = (long long)st->st_mtime;
+    k.mtime_ns = AW_NSEC(*st, m);
+    k.ctime_s = (long long)st->st_ctime;
+    k.ctime_ns = AW_NSEC(*st, c);
+    return k;
+}
+
+static int same_key(const aw_file_key *a, const aw_file_key *b) {
+    return a->dev == b->dev && a->ino == b->ino && a->size == b->size && a->mtime_s == b->mtime_s
+           && a->mtime_ns == b->mtime_ns && a->ctime_s == b->ctime_s && a->ctime_ns == b->ctime_ns;
+}
 
 typedef struct aw_cached {
     struct aw_cached *next;
     char *resolved_path;
-    long long size, mtime;
+    aw_file_key key;
     int users;
     aw_table table;
 } aw_cached;
@@ -68,10 +99,10 @@ const aw_table *aw_shared_table_acquire(const char *path, char *err, size_t err_
         }
         return NULL;
     }
+    aw_file_key key = file_key(&st);
     AW_LOCK();
     aw_cached *c = cache_head;
-    while (c != NULL && !(strcmp(c->resolved_path, resolved) == 0 && c->size == (long long)st.st_size
-                          && c->mtime == (long long)st.st_mtime))
+    while (c != NULL && !(strcmp(c->resolved_path, resolved) == 0 && same_key(&c->key, &key)))
         c = c->next;
     if (c != NULL) {
         c->users++;
@@ -86,12 +117,26 @@ const aw_table *aw_shared_table_acquire(const char *path, char *err, size_t err_
             free(resolved);
             c = NULL;
         } else {
-            c->resolved_path = resolved;
-            c->size = (long long)st.st_size;
-            c->mtime = (long long)st.st_mtime;
-            c->users = 1;
-            c->next = cache_head;
-            cache_head = c;
+            aw_stat_t after;
+            int unchanged = aw_stat(resolved, &after) == 0;
+            if (unchanged) {
+                aw_file_key key_after = file_key(&after);
+                unchanged = same_key(&key, &key_after);
+            }
+            if (!unchanged) {
+                /* what was read may mix two versions of the file: neither kept nor used */
+                snprintf(err, err_size, "wake table %s: the file changed while it was being read", path);
+                aw_table_free(&c->table);
+                free(c);
+                free(resolved);
+                c = NULL;
+            } else {
+                c->resolved_path = resolved;
+                c->key = key;
+                c->users = 1;
+                c->next = cache_head;
+                cache_head = c;
+            }
         }
     }
     AW_UNLOCK();

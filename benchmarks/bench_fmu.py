@@ -110,6 +110,17 @@ def build_trivial_interface(folder: Path) -> Path:
     )
 
 
+def bench_table(table_path, work: Path) -> Path:
+    """``table_path``, or by default the shipped table, or a horseshoe stand-in written into ``work``
+    when the shipped one is absent (a checkout without its LFS data)."""
+    if table_path is not None:
+        return Path(table_path)
+    if default_table_path().is_file():
+        return default_table_path()
+    horseshoe_table(work / "horseshoe.npz")
+    return work / "horseshoe.npz"
+
+
 def full_cycle(slave, vrs, times, y_m, phi_rad, span_m, step_s):
     """AARWake's co-simulation cycle on ``slave`` (an fmpy FMU2Slave): cycle(k, t) sets the 6 inputs
     (one fmi2SetReal: the traverse's y_m[k] one span behind, bank phi_rad[k]), steps from t by step_s,
@@ -139,6 +150,11 @@ class Instance:
         self.md = read_model_description(str(fmu_path))
         self.unzipped = extract(str(fmu_path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        variables = self.md.modelVariables
+        # every input, every Real output (model-description order) and in_table, for a full cycle
+        self.inputs = [v.valueReference for v in variables if v.causality == "input"]
+        self.reals = [v.valueReference for v in variables if v.causality == "output" and v.type == "Real"]
+        self.boolean = [self.vr["in_table"]] if "in_table" in self.vr else []
         self._FMU2Slave = FMU2Slave
         self.name = name
 
@@ -173,12 +189,7 @@ def main(argv=None):
 
     with tempfile.TemporaryDirectory(prefix="aarwake_bench_") as work:
         work = Path(work)
-        table_path = args.table
-        if table_path is None:
-            table_path = default_table_path()
-            if not table_path.is_file():
-                table_path = work / "horseshoe.npz"
-                horseshoe_table(table_path)
+        table_path = bench_table(args.table, work)
         size_mb = table_path.stat().st_size / 1e6
         aar_fmu = build_fmu(table_path, work / "AARWake.fmu")
         trivial_fmu = build_trivial(work)

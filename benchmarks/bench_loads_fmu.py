@@ -28,6 +28,7 @@ import argparse
 import os
 import platform
 import statistics
+import sys
 import tempfile
 import time
 from datetime import date
@@ -35,40 +36,12 @@ from pathlib import Path
 
 import numpy as np
 
-from aarwake.fmus.build import build_fmu
-from aarwake.fmus.loads import build_loads_fmu
-from aarwake.shipped import aircraft_path, default_receiver_path, default_table_path
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_fmu import Instance  # noqa: E402  (the fmpy instance helper of the FMU benchmarks)
 
-
-class Instance:
-    """One FMU, extracted once; :meth:`start` makes an initialized slave and times it."""
-
-    def __init__(self, fmu_path, name):
-        from fmpy import extract, read_model_description
-
-        self.md = read_model_description(str(fmu_path))
-        self.unzipped = extract(str(fmu_path))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.inputs = [self.vr[v.name] for v in self.md.modelVariables if v.causality == "input"]
-        self.reals = [self.vr[v.name] for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
-        self.boolean = [self.vr["in_table"]]
-        self.name = name
-
-    def start(self):
-        from fmpy.fmi2 import FMU2Slave
-
-        t0 = time.perf_counter()
-        slave = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=self.unzipped,
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=self.name,
-        )
-        slave.instantiate()
-        slave.setupExperiment(startTime=0.0)
-        slave.enterInitializationMode()
-        slave.exitInitializationMode()
-        return slave, time.perf_counter() - t0
+from aarwake.fmus.build import build_fmu  # noqa: E402
+from aarwake.fmus.loads import build_loads_fmu  # noqa: E402
+from aarwake.shipped import aircraft_path, default_receiver_path, default_table_path  # noqa: E402
 
 
 def timed(seconds_s, fn):

@@ -41,13 +41,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_fmu import Instance, build_trivial, build_trivial_interface, full_cycle  # noqa: E402  (the trivial FMUs, the fmpy helper)
+from bench_fmu import Instance, bench_table, build_trivial, build_trivial_interface, full_cycle  # noqa: E402  (the trivial FMUs, the fmpy helper)
 
 from aarwake.fmus.build import INPUT_NAMES, build_fmu  # noqa: E402
 from aarwake.runtime.variables import SINGLE_POINT_VARIABLES, names  # noqa: E402
-from aarwake.tanker.horseshoe import horseshoe_table  # noqa: E402
 from aarwake.fmus.native import build_native_fmu, compiler_command  # noqa: E402
-from aarwake.shipped import default_table_path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -149,12 +147,7 @@ def main(argv=None):
     print(f"machine: {machine()}")
     with tempfile.TemporaryDirectory(prefix="aarwake_bench_native_") as work:
         work = Path(work)
-        table_path = args.table
-        if table_path is None:
-            table_path = default_table_path()
-            if not table_path.is_file():
-                table_path = work / "horseshoe.npz"
-                horseshoe_table(table_path)
+        table_path = bench_table(args.table, work)
         native_fmu = build_native_fmu(table_path, work / "AARWakeNative.fmu")
         fmus = {
             "native": (native_fmu, False),

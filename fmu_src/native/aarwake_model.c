@@ -204,6 +204,14 @@ void aw_table_free(aw_table *t) {
 /* What both table readers do after filling lm_points (n_lm stations of n_f sheet points): the
  * kink is present only if all its points are finite (landmarks.py's nan_to_num sets them 0
  * otherwise), and the boxes aw_landmark_distances prunes with. 0, or -1 out of memory. */
+const char *aw_axis_problem(const double *axis, int n) {
+    for (int i = 0; i < n; i++)
+        if (!isfinite(axis[i])) return "has non-finite values";
+    for (int i = 1; i < n; i++)
+        if (!(axis[i] > axis[i - 1])) return "is not strictly increasing";
+    return NULL;
+}
+
 int aw_landmarks_prepare(aw_table *t) {
     size_t n = (size_t)t->n_lm, nf = (size_t)t->n_f;
     t->has_kink = 1;
@@ -284,17 +292,11 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     for (int k = 0; k < 3; k++) {
         t->n[k] = (int)hd.n[k];
         for (uint32_t i = 0; i < hd.n[k]; i++, p += 8) t->axis[k][i] = rd_f64(p);
-        for (uint32_t i = 0; i < hd.n[k]; i++) {
-            if (!isfinite(t->axis[k][i])) {
-                snprintf(why, sizeof why, "grid axis '%c' has non-finite values", "xyz"[k]);
-                fail(err, err_size, path, why);
-                goto failed;
-            }
-            if (i > 0 && !(t->axis[k][i] > t->axis[k][i - 1])) {
-                snprintf(why, sizeof why, "grid axis '%c' is not strictly increasing", "xyz"[k]);
-                fail(err, err_size, path, why);
-                goto failed;
-            }
+        const char *problem = aw_axis_problem(t->axis[k], t->n[k]);
+        if (problem != NULL) {
+            snprintf(why, sizeof why, "grid axis '%c' %s", "xyz"[k], problem);
+            fail(err, err_size, path, why);
+            goto failed;
         }
     }
     /* the file holds vel (nodes x 3) then grad (nodes x 9); memory holds 12 per node, as the

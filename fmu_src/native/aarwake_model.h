@@ -73,6 +73,11 @@ void aw_table_free(aw_table *t);
  * with. 0, or -1 when out of memory (aw_table_free frees what was made). */
 int aw_landmarks_prepare(aw_table *t);
 
+/* For the table readers: what is wrong with a grid axis of n values by table.py's rule, checked in
+ * its order (every value finite, then strictly increasing), as the words after "grid axis 'x' ";
+ * NULL when it is sound. */
+const char *aw_axis_problem(const double *axis, int n);
+
 /* the number of Real outputs aw_single_point computes, in its order:
  * u_w v_w w_w (receiver axes), P1w P2w Q_w R1w R2w, u_wT v_wT w_wT (tanker axes) */
 #define AW_POINT_REAL_OUTPUTS 11

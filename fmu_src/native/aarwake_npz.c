@@ -1331,11 +1331,8 @@ static int load(npz_reader *r, aw_table *t) {
                          (unsigned long long)h->shape[0], NPZ_MAX_AXIS_POINTS);
         if (read_doubles(r, k, &t->axis[k]) != 0) return -1;
         t->n[k] = (int)h->shape[0];
-        for (int i = 0; i < t->n[k]; i++)
-            if (!isfinite(t->axis[k][i])) return failf(r, "grid axis '%s' has non-finite values", key_names[k]);
-        for (int i = 1; i < t->n[k]; i++)
-            if (!(t->axis[k][i] > t->axis[k][i - 1]))
-                return failf(r, "grid axis '%s' is not strictly increasing", key_names[k]);
+        const char *problem = aw_axis_problem(t->axis[k], t->n[k]);
+        if (problem != NULL) return failf(r, "grid axis '%s' %s", key_names[k], problem);
     }
     uint64_t nodes = (uint64_t)t->n[0] * (uint64_t)t->n[1] * (uint64_t)t->n[2];
     if (nodes > NPZ_MAX_NODES) return failf(r, "grid has more than 1e8 nodes");

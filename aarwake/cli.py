@@ -638,18 +638,6 @@ def _cmd_info(args):
 
 
 # ---------------------------------------------------------------------------------- demo
-def _fmu_is_current(fmu_path: Path, table_path: Path) -> bool:
-    """True if ``fmu_path`` exists, is newer than the table and was built from that table."""
-    if not fmu_path.is_file() or fmu_path.stat().st_mtime < table_path.stat().st_mtime:
-        return False
-    try:
-        with zipfile.ZipFile(fmu_path) as zf:
-            build = json.loads(zf.read("resources/aarwake_fmu_build.json"))
-    except (KeyError, ValueError, zipfile.BadZipFile):
-        return False
-    return Path(build.get("table_source", "")) == table_path.resolve()
-
-
 def _plot_traverse(y_m, out, title, path):
     import numpy as np
 
@@ -766,7 +754,7 @@ def _demo_loads(args, table, table_path, receiver, png, x, y, z):
 def _cmd_demo(args):
     import numpy as np
 
-    from .fmus.build import default_fmu_path
+    from .fmus.build import SLAVE_MODULE, default_fmu_path, fmu_is_current
     from .runtime.single_point import POINT_OUTPUTS, single_point_floats
     from .runtime.table import load_table
 
@@ -789,7 +777,7 @@ def _cmd_demo(args):
             args.receiver, "receiver file", "give a receiver geometry .toml such as aarwake/aircraft/tornado.toml"
         )
         return _demo_loads(args, table, table_path, receiver, png, x, np.linspace(-y_max, y_max, args.points), z)
-    rebuild = args.rebuild or not _fmu_is_current(fmu_path, table_path)
+    rebuild = args.rebuild or not fmu_is_current(fmu_path, table_path, slave_module=SLAVE_MODULE)
     from .files import refuse_existing
 
     refuse_existing([png] + ([fmu_path] if rebuild else []), args.force)

@@ -223,11 +223,11 @@ def test_an_fmu_built_by_other_code_is_built_anew(fmu, tmp_path):
     import json
     import zipfile
 
-    from aarwake.fly.master import _built_from, single_point_fmu
-    from aarwake.fmus.build import SLAVE_MODULE, embedded_code_digest
+    from aarwake.fly.master import single_point_fmu
+    from aarwake.fmus.build import SLAVE_MODULE, embedded_code_digest, fmu_is_current
 
     record = "resources/aarwake_fmu_build.json"
-    assert _built_from(fmu, default_table_path(), slave_module=SLAVE_MODULE)
+    assert fmu_is_current(fmu, default_table_path(), slave_module=SLAVE_MODULE)
     older = tmp_path / "AARWake.fmu"
     with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(older, "w") as dst:
         for item in src.infolist():
@@ -237,11 +237,11 @@ def test_an_fmu_built_by_other_code_is_built_anew(fmu, tmp_path):
                 assert info["code_sha256"] == embedded_code_digest(SLAVE_MODULE)
                 data = json.dumps(dict(info, code_sha256="0" * 64)).encode()
             dst.writestr(item, data)
-    assert _built_from(older, default_table_path()) and not _built_from(
+    assert fmu_is_current(older, default_table_path()) and not fmu_is_current(
         older, default_table_path(), slave_module=SLAVE_MODULE
     )
     assert single_point_fmu(default_table_path(), older) == older
-    assert _built_from(older, default_table_path(), slave_module=SLAVE_MODULE)
+    assert fmu_is_current(older, default_table_path(), slave_module=SLAVE_MODULE)
 
 
 # ---------------------------------------------------------------------- bad input

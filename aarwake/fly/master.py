@@ -94,10 +94,10 @@ class Flight:
 def single_point_fmu(table_path, fmu_path=None):
     """The single-point FMU for ``table_path``: ``fmu_path`` (default build/AARWake.fmu), built if it is
     missing or was built from another table."""
-    from ..fmus.build import SLAVE_MODULE, build_fmu, default_fmu_path
+    from ..fmus.build import SLAVE_MODULE, build_fmu, default_fmu_path, fmu_is_current
 
     fmu_path = Path(fmu_path or default_fmu_path())
-    if not _built_from(fmu_path, table_path, slave_module=SLAVE_MODULE):
+    if not fmu_is_current(fmu_path, table_path, slave_module=SLAVE_MODULE):
         build_fmu(table_path, fmu_path)
     return fmu_path
 
@@ -117,48 +117,13 @@ def loads_fmu(spec, table_path, fmu_path=None):
                 f"the loads FMU {fmu_path} does not exist; build it with 'python build_fmu.py --receiver {geometry}'"
             )
         return Path(fmu_path)
-    try:
-        from ..fmus import loads as loads_module
-    except ImportError:
-        raise FlyError(
-            "the receiver-loads FMU builder (aarwake.fmus.loads) is not in this installation; "
-            "give a built AARWakeLoads.fmu with --loads-fmu PATH or use --model single-point"
-        ) from None
-    build = getattr(loads_module, "build_loads_fmu", None)
-    if build is None:
-        raise FlyError(
-            "aarwake.fmus.loads has no build_loads_fmu(receiver_path, table_path, output_path); "
-            "give a built AARWakeLoads.fmu with --loads-fmu PATH"
-        )
+    from ..fmus.build import fmu_is_current
+    from ..fmus.loads import LOADS_SLAVE_MODULE, build_loads_fmu
+
     path = Path("build") / f"AARWakeLoads_{spec.name}.fmu"
-    if not _built_from(path, table_path, geometry, getattr(loads_module, "LOADS_SLAVE_MODULE", None)):
-        build(geometry, table_path, path)
+    if not fmu_is_current(path, table_path, geometry, LOADS_SLAVE_MODULE):
+        build_loads_fmu(geometry, table_path, path)
     return path
-
-
-def _built_from(fmu_path, table_path, geometry_path=None, slave_module=None):
-    """Whether the FMU at ``fmu_path`` was built from this table (and, for a loads FMU, this geometry
-    file) by this code (the digest of the code of ``slave_module``'s FMU, when given), by the build
-    record every aarwake FMU carries: an FMU an older checkout built is built anew."""
-    import json
-    import zipfile
-
-    from ..fmus.build import FmuBuildError, embedded_code_digest
-
-    try:
-        with zipfile.ZipFile(fmu_path) as zf:
-            info = json.loads(zf.read("resources/aarwake_fmu_build.json"))
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return False
-    try:
-        code = None if slave_module is None else embedded_code_digest(slave_module)
-    except FmuBuildError:  # no slave source here (not a checkout): nothing could be built anew anyway
-        code = None
-    return (
-        Path(info.get("table_source", "")) == Path(table_path).resolve()
-        and (geometry_path is None or Path(info.get("receiver_source", "")) == Path(geometry_path).resolve())
-        and (code is None or info.get("code_sha256") == code)
-    )
 
 
 def fly(

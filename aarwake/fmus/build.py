@@ -118,6 +118,32 @@ def embedded_code_digest(slave_module=SLAVE_MODULE) -> str:
     return digest.hexdigest()
 
 
+def fmu_is_current(fmu_path, table_path, geometry_path=None, slave_module=None) -> bool:
+    """Whether the FMU at ``fmu_path`` is what a build now would make, so that a command may use it
+    instead of building it again: it exists, is newer than the table (and, for a loads FMU, the
+    geometry file ``geometry_path``), its build record names that table (and file), and, when
+    ``slave_module`` is given and this checkout has its source, the code it embeds is this
+    checkout's (:func:`embedded_code_digest`): an FMU an older checkout built is not current."""
+    fmu_path = Path(fmu_path)
+    sources = [Path(table_path)] + ([Path(geometry_path)] if geometry_path is not None else [])
+    try:
+        if any(fmu_path.stat().st_mtime < source.stat().st_mtime for source in sources):
+            return False
+        with zipfile.ZipFile(fmu_path) as zf:
+            info = json.loads(zf.read(f"resources/{BUILD_RECORD_FILE}"))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return False
+    try:
+        code = None if slave_module is None else embedded_code_digest(slave_module)
+    except FmuBuildError:  # no slave source here (not a checkout): nothing could be built anew anyway
+        code = None
+    return (
+        Path(info.get("table_source", "")) == Path(table_path).resolve()
+        and (geometry_path is None or Path(info.get("receiver_source", "")) == Path(geometry_path).resolve())
+        and (code is None or info.get("code_sha256") == code)
+    )
+
+
 def write_build_record(work, table_path, table, slave_module, **extra) -> Path:
     """``aarwake_fmu_build.json`` in the build folder ``work``: the version, the digest of the embedded code
     (:func:`embedded_code_digest` of ``slave_module``), the table embedded (its path, meta, grid and bounds)

@@ -18,7 +18,7 @@ What is measured, in one run:
   cost per cycle over N cycles along a smooth trajectory and at random points (in and out of the
   grid, attitudes over +-pi), and the median instantiation + initialization time of 21.
 
-The issue's targets: native / trivial <= 1.0 through fmpy (reported for the same cycle, the full
+The targets: native / trivial <= 1.0 through fmpy (reported for the same cycle, the full
 one against the trivial interface FMU and the one-in-one-out one against the trivial FMU, and for
 each FMU's own cycle); <= 1 us per cycle and <= 50 ms
 initialization from the C host.

@@ -3,8 +3,10 @@
 Parity is against ``aarwake.runtime.single_point.single_point_floats`` and the landmark functions
 (``aarwake.runtime.landmarks.distances_point``, ``untrusted_reason``: what the pythonfmu FMU runs
 every step) at 10,000 points through a plain C host, and against the pythonfmu FMU itself
-through fmpy on a subset and a traverse. The C host (examples/c_host/aarwake_c_host.c) is
-compiled here with cc; the tests that need a compiler or valgrind skip, saying so, without one.
+through fmpy on a subset and a traverse, by the parity rule (max(4 ulp, 1e-12 x each output's
+scale declared in aarwake/runtime/variables.py; tests/parity.py); log messages are held to the
+same facts, not the same bytes. The C host (examples/c_host/aarwake_c_host.c) is compiled here
+with cc; the tests that need a compiler, cmake or valgrind skip, saying so, without one.
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ import math
 import re
 import os
 import shutil
+import shlex
 import struct
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
@@ -29,7 +33,8 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE  
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from aarwake.fmus import native  # noqa: E402
+from aarwake.fmus import cbuild, native  # noqa: E402
+from parity import assert_outputs_agree, assert_same_facts  # noqa: E402
 from aarwake.errors import FmuBuildError  # noqa: E402
 from aarwake.fmus.build import build_fmu  # noqa: E402
 from aarwake.fmus.drive import input_signals, simulate  # noqa: E402
@@ -44,11 +49,13 @@ from aarwake.shipped import default_table_path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 HOST_SOURCE = ROOT / "examples" / "c_host" / "aarwake_c_host.c"
-FORMAT_CHECK_SOURCE = Path(__file__).resolve().parent / "native" / "format_check.c"
 VARIABLES = declared.variables_of(declared.SINGLE_POINT_MODEL)
 REAL_OUTPUTS = declared.names(VARIABLES, "output", "Real")
+REAL_OUTPUT_VARIABLES = tuple(v for v in VARIABLES if v.name in REAL_OUTPUTS)
 INPUTS = declared.names(VARIABLES, "input")
 needs_cc = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler 'cc' on PATH")
+needs_cmake = pytest.mark.skipif(cbuild.cmake_executable() is None, reason="cmake is not installed")
+needs_nm = pytest.mark.skipif(shutil.which("nm") is None, reason="no nm to list the binary's symbols")
 
 
 # ---------------------------------------------------------------------- fixtures
@@ -147,6 +154,9 @@ def bad_tables(work, table):
     bad_tip[tip : tip + 8] = np.float64(np.nan).tobytes()
     write("nonfinite_landmark", bytes(bad_tip), "landmark record")
     out["missing"] = (work / "no_such_table.awt", "cannot open")
+    # the .npz itself: refused, with the command that converts it
+    out["npz"] = (table.source, f"'aarwake export-table {table.source} -o TABLE.awt'")
+    out["npz_embed"] = (table.source, f"'python build_fmu.py --native --table {table.source}'")
     return out
 
 
@@ -263,15 +273,12 @@ def reference(table, points, V, landmarks=None, b_receiver=13.91, with_trusted=F
     return np.array(rows), np.array(inside)
 
 
-def assert_parity(got, ref, got_inside, ref_inside):
-    """Every output within 1e-9 of its scale (the largest |value| of that output here); in_table equal.
-    Returns each output's largest difference relative to its scale."""
-    scale = np.abs(ref).max(axis=0)
-    assert np.all(scale > 0)
-    worst = (np.abs(got - ref) / scale).max(axis=0)
-    assert np.all(worst <= 1e-9), dict(zip(REAL_OUTPUTS, worst))
+def assert_parity(got, ref, got_inside, ref_inside, V_mps, span_m, variables=REAL_OUTPUT_VARIABLES):
+    """Every output within the parity rule (its scale declared beside it, at V_mps and span_m); in_table
+    equal. Returns each output's largest difference relative to its scale."""
+    worst = assert_outputs_agree(variables, got, ref, V_mps, span_m)
     assert np.array_equal(got_inside, ref_inside)
-    return dict(zip(REAL_OUTPUTS, worst))
+    return worst
 
 
 def run_host(host, unzipped, *args, stdin=None, timeout=300):
@@ -334,15 +341,18 @@ def test_generated_header_holds_the_declared_value_references(unzipped):
 
 
 @needs_cc
-def test_an_output_added_to_the_declaration_is_a_compile_error_not_a_misalignment(unzipped, table, work):
+@pytest.mark.parametrize("with_cmake", [False, True])
+def test_an_output_added_to_the_declaration_is_a_compile_error_not_a_misalignment(unzipped, table, work, with_cmake):
+    if with_cmake and cbuild.cmake_executable() is None:
+        pytest.skip("cmake is not installed")
     grown = list(VARIABLES)
     at = [v.name for v in grown].index("in_table")
     grown.insert(at, declared.Variable("d_tip", "output", "continuous", "Real", "m", "distance to the tip vortex, m"))
-    src = work / "grown_sources"
+    src = work / f"grown_sources_{with_cmake}"
     shutil.copytree(unzipped / "sources", src)
     (src / native.GENERATED_HEADER).write_text(native.variables_header(tuple(grown), table.meta, "guid"))
     with pytest.raises(FmuBuildError, match="declared_real_outputs_differ_from_the_computed_ones"):
-        native.compile_binary(src, work / "grown.so")
+        native.compile_binary(src, work / "grown.so", cmake=with_cmake)
 
 
 def test_binary_table_holds_the_npz_values_exactly(table, landmarks, work):
@@ -384,7 +394,7 @@ def test_parity_at_10000_points_through_the_c_host(host, unzipped, table, landma
     ref, ref_inside, ref_trusted = reference(table, points, table.V_ref_mps, landmarks, with_trusted=True)
     assert 0 < ref_inside.sum() < len(points)  # both sides of the grid's box were visited
     assert 0 < ref_trusted.sum() < len(points)  # trusted and untrusted points both
-    worst = assert_parity(got, ref, got_inside, ref_inside)
+    worst = assert_parity(got, ref, got_inside, ref_inside, table.V_ref_mps, table.span_m)
     assert np.array_equal(got_trusted, ref_trusted)
     print("largest difference / scale:", {k: f"{v:.2g}" for k, v in worst.items()})
 
@@ -397,7 +407,7 @@ def test_parity_with_the_pythonfmu_fmu_through_fmpy(native_fmu, python_fmu, tabl
     rows = {}
     for name, fmu in (("native", native_fmu), ("python", python_fmu)):
         s = Slave(fmu, "wake").start(points[0], V_tanker=151.5, b_receiver=11.0)
-        # times like 100.0 and 0.30000000000000004: the warnings print them as Python's repr does
+        # times like 100.0 and 0.30000000000000004: the warnings state them to 6 significant figures
         outs = []
         for k, p in enumerate(points):
             outs.append(s.step(p, 2.5 * k + 0.1 * (k % 3), 2.5) + (s.trusted(),))
@@ -408,15 +418,15 @@ def test_parity_with_the_pythonfmu_fmu_through_fmpy(native_fmu, python_fmu, tabl
             np.array([o[2] for o in outs]),
         )
         s.close()
-    assert_parity(rows["native"][0], rows["python"][0], rows["native"][1], rows["python"][1])
+    assert_parity(rows["native"][0], rows["python"][0], rows["native"][1], rows["python"][1], 151.5, table.span_m)
     assert np.array_equal(rows["native"][3], rows["python"][3])
     ref, _, trusted = reference(table, points, 151.5, landmarks, b_receiver=11.0, with_trusted=True)
-    assert_parity(rows["native"][0], ref, rows["native"][1], rows["python"][1])
+    assert_parity(rows["native"][0], ref, rows["native"][1], rows["python"][1], 151.5, table.span_m)
     assert np.array_equal(rows["native"][3], trusted) and 0 < trusted.sum() < len(trusted)
     # every warning the same, at the same steps: V_tanker = 151.5 m/s more than 10 percent from V_ref
     # (at initialization), one per excursion out of the grid, one per excursion into an untrusted region
     warnings = {name: [m for status, m in rows[name][2] if status == 1] for name in rows}
-    assert [w.replace("AARWakeNative", "AARWake") for w in warnings["native"]] == warnings["python"]
+    assert_same_facts([w.replace("AARWakeNative", "AARWake") for w in warnings["native"]], warnings["python"])
     inside = rows["python"][1]
     excursions = int(np.sum(~inside[1:] & inside[:-1])) + int(not inside[0])
     untrusted = int(np.sum(~trusted[1:] & trusted[:-1])) + int(not trusted[0])
@@ -435,7 +445,7 @@ def test_traverse_by_simulate_fmu_equals_the_pythonfmu_fmu(native_fmu, python_fm
     ours, theirs = simulate(native_fmu, signals, 0.01), simulate(python_fmu, signals, 0.01)
     got = np.column_stack([ours[n] for n in REAL_OUTPUTS])
     ref = np.column_stack([theirs[n] for n in REAL_OUTPUTS])
-    assert_parity(got, ref, ours["in_table"], theirs["in_table"])
+    assert_parity(got, ref, ours["in_table"], theirs["in_table"], table.V_ref_mps, table.span_m)
     assert ours["in_table"].any() and not ours["in_table"].all()
 
 
@@ -455,46 +465,125 @@ def test_libcosim_runs_it_and_matches_fmpy(native_fmu, table):
     s.close()
 
 
-@needs_cc
-def test_the_fmus_sources_compile_on_their_own_into_a_working_fmu(unzipped, table, landmarks, work):
-    fresh = work / "fresh"
-    shutil.copytree(unzipped, fresh)
-    binary = fresh / "binaries" / "linux64" / "AARWakeNative.so"
-    binary.unlink()
-    # the command docs/fmu.md gives for another platform, nothing of the package's build
-    subprocess.run(
-        [
-            "cc",
-            "-std=c99",
-            "-O2",
-            "-fPIC",
-            "-shared",
-            "-fvisibility=hidden",
-            "-pthread",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            f"-I{fresh / 'sources'}",
-            "-o",
-            str(binary),
-            *map(str, sorted((fresh / "sources").glob("*.c"))),
-            "-lm",
-        ],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
-    fmu = work / "fresh.fmu"
+# ---------------------------------------------------------------------- building from sources/
+DOCS_BUILD = ROOT / "docs" / "native_build.md"
+BINARY = Path("binaries") / cbuild.platform_folder() / (native.NATIVE_MODEL_IDENTIFIER + cbuild.shared_suffix())
+
+
+def docs_commands(program):
+    """The shell lines of docs/native_build.md's code blocks that run ``program``, split as a shell would."""
+    lines, inside = [], False
+    for line in DOCS_BUILD.read_text().splitlines():
+        if line.startswith("```"):
+            inside = not inside
+        elif inside and line.split("#")[0].strip().startswith(program + " "):
+            lines.append(shlex.split(line.split("  #")[0]))
+    return lines
+
+
+def rebuilt_fmu(unzipped, work, name, commands):
+    """The unzipped FMU copied, its binary removed and built again by ``commands`` (run in the copy's
+    folder), zipped: (the .fmu, the copy's folder)."""
+    folder = work / name
+    shutil.copytree(unzipped, folder)
+    (folder / BINARY).unlink()
+    for command in commands:
+        done = subprocess.run(command, cwd=folder, capture_output=True, text=True)
+        assert done.returncode == 0, (command, done.stdout[-3000:], done.stderr[-3000:])
+    shutil.rmtree(folder / "build", ignore_errors=True)
+    fmu = work / f"{name}.fmu"
     with zipfile.ZipFile(fmu, "w") as zf:
-        for path in sorted(fresh.rglob("*")):
+        for path in sorted(folder.rglob("*")):
             if path.is_file():
-                zf.write(path, path.relative_to(fresh).as_posix())
+                zf.write(path, path.relative_to(folder).as_posix())
+    return fmu, folder
+
+
+def assert_a_working_fmu(fmu, table, landmarks):
+    assert validate_fmu(str(fmu)) == []
     points = sample_points(table, 300, seed=5)
-    s = Slave(fmu, "fresh").start(points[0])
+    s = Slave(fmu, "rebuilt").start(points[0])
     outs = [s.step(p, 0.01 * k) for k, p in enumerate(points)]
     s.close()
     ref, inside = reference(table, points, table.V_ref_mps, landmarks)
-    assert_parity(np.array([o[0] for o in outs]), ref, np.array([o[1] for o in outs]), inside)
+    got = np.array([o[0] for o in outs])
+    assert_parity(got, ref, np.array([o[1] for o in outs]), inside, table.V_ref_mps, table.span_m)
+
+
+def symbols(binary, *options):
+    return subprocess.run(["nm", "-D", *options, str(binary)], capture_output=True, text=True, check=True).stdout
+
+
+def assert_links_libm(binary):
+    """A binary calling libm (sin and cos become sincos, hypot) must name libm among its libraries."""
+    undefined = {line.split()[-1].split("@")[0] for line in symbols(binary, "--undefined-only").splitlines()}
+    assert undefined & {"sincos", "sin", "cos", "hypot"}, undefined
+    needed = subprocess.run(["readelf", "-d", str(binary)], capture_output=True, text=True, check=True).stdout
+    assert re.search(r"NEEDED.*\[libm\.so", needed), needed
+
+
+def test_the_docs_build_commands_are_the_builds_own(unzipped):
+    """docs/native_build.md's cmake commands and compiler line are those aarwake.fmus.cbuild runs."""
+    assert docs_commands("cmake") == cbuild.cmake_commands("sources", "build", ".")
+    (cc,) = docs_commands("cc")
+    real = cbuild.compiler_line(unzipped / "sources", BINARY.as_posix(), ["cc"])
+    assert cc == [arg.replace(str(unzipped / "sources"), "sources") for arg in real]
+    assert sorted(a for a in cc if a.endswith(".c")) == [f"sources/{p.name}" for p in native_sources_c()]
+
+
+def native_sources_c():
+    return sorted(p for p in native.native_sources() if p.suffix == ".c")
+
+
+@needs_cc
+@pytest.mark.skipif(sys.platform != "linux", reason="the docs' commands are checked on Linux")
+@pytest.mark.parametrize("program", ["cmake", "cc"])
+def test_the_fmus_sources_build_by_the_docs_commands_into_a_working_fmu(unzipped, table, landmarks, work, program):
+    """docs/native_build.md's cmake commands, and its one compiler call (where there is no cmake), run
+    as written in the unzipped FMU's folder: a valid FMU within the parity rule, linked to libm."""
+    if program == "cmake" and shutil.which("cmake") is None:
+        pytest.skip("cmake is not on PATH")
+    fmu, folder = rebuilt_fmu(unzipped, work, f"{program}_built", docs_commands(program))
+    assert_a_working_fmu(fmu, table, landmarks)
+    if shutil.which("readelf") and shutil.which("nm"):
+        assert_links_libm(folder / BINARY)
+
+
+@needs_cmake
+@needs_nm
+def test_a_prefixed_build_exports_only_prefixed_fmi_names(unzipped, work):
+    options = ("-DAARWAKE_FUNCTION_PREFIX=AARWakeNative_",)
+    commands = cbuild.cmake_commands("sources", "build", ".", options, cbuild.cmake_executable())
+    _, folder = rebuilt_fmu(unzipped, work, "prefixed", commands)
+    exported = set(symbols(folder / BINARY, "--defined-only").split())
+    plain = set(symbols(unzipped / BINARY, "--defined-only").split())
+    assert "fmi2DoStep" in plain and "AARWakeNative_fmi2DoStep" not in plain
+    assert {"AARWakeNative_fmi2DoStep", "AARWakeNative_fmi2Instantiate", "AARWakeNative_fmi2GetReal"} <= exported
+    assert not {name for name in exported if name.startswith("fmi2")}, exported
+
+
+@pytest.fixture(scope="module")
+def test_build(unzipped, work):
+    """The unzipped FMU with a test build of its binary (cmake -DAARWAKE_TEST_HOOKS=ON: the shared-table counts)."""
+    if cbuild.cmake_executable() is None:
+        pytest.skip("cmake is not installed: no test build of the binary")
+    options = ("-DAARWAKE_TEST_HOOKS=ON",)
+    commands = cbuild.cmake_commands("sources", "build", ".", options, cbuild.cmake_executable())
+    return rebuilt_fmu(unzipped, work, "test_build", commands)[1]
+
+
+@needs_nm
+def test_the_production_binary_exports_no_test_hook(unzipped, test_build):
+    hook = "AARWakeNative_sharedTableCounts"
+    assert hook not in symbols(unzipped / BINARY, "--defined-only").split()
+    assert hook in symbols(test_build / BINARY, "--defined-only").split()
+
+
+@needs_cc
+def test_without_cmake_the_build_falls_back_to_the_compiler_call(table_path, table, landmarks, work, monkeypatch):
+    monkeypatch.setattr(cbuild, "cmake_executable", lambda: None)
+    fmu = native.build_native_fmu(table_path, work / "no_cmake" / "AARWakeNative.fmu")
+    assert_a_working_fmu(fmu, table, landmarks)
 
 
 # ---------------------------------------------------------------------- behaviour
@@ -526,6 +615,8 @@ def test_non_finite_input_and_bad_step_size_are_discarded_with_the_reason(native
         "old_version",
         "nonfinite_landmark",
         "missing",
+        "npz",
+        "npz_embed",
     ],
 )
 def test_a_bad_table_fails_initialization_naming_file_and_problem(native_fmu, bad_tables, kind):
@@ -567,10 +658,9 @@ def test_a_table_without_landmarks_warns_gives_zeros_and_untrusted_as_the_python
     assert np.all(reals[:, len(POINT_OUTPUTS) :] == 0.0) and not any(trusted)
     theirs = got["python"][0]
     assert np.all(theirs[:, len(POINT_OUTPUTS) :] == 0.0)
-    scale = np.abs(theirs[:, : len(POINT_OUTPUTS)]).max(axis=0)
-    assert np.all(np.abs(reals - theirs)[:, : len(POINT_OUTPUTS)] <= 1e-9 * scale)
+    assert_parity(reals, theirs, inside, got["python"][1], table.V_ref_mps, table.span_m)
     assert inside == got["python"][1] and trusted == got["python"][2] and 0 < sum(inside) < len(inside)
-    assert [w.replace("AARWakeNative", "AARWake") for w in warnings] == got["python"][3]
+    assert_same_facts([w.replace("AARWakeNative", "AARWake") for w in warnings], got["python"][3])
     assert "the table has no wake landmarks, so single_point_trusted is false everywhere" in warnings[0]
     assert sum("not trusted here (the table has no wake landmarks;" in w for w in warnings) == 1
 
@@ -644,10 +734,10 @@ def other_folder(unzipped, work):
 
 
 @needs_cc
-def test_instances_on_the_embedded_table_share_one_copy_of_it(host, unzipped, other_folder):
-    done = run_host(host, unzipped, "share", 16, other_folder)
+def test_instances_on_the_embedded_table_share_one_copy_of_it(host, unzipped, test_build, other_folder):
+    done = run_host(host, test_build, "share", 16, other_folder)
     assert done.returncode == 0, done.stdout + done.stderr
-    # the binary's own counts: one copy for 16 instances, none left when they are freed; an
+    # the test build's own counts: one copy for 16 instances, none left when they are freed; an
     # instance given the table's file as its parameter has a copy of its own, outside the count
     m = re.search(
         r"share 16: before: 0 copies, 0 users; 16 instances initialised: 1 copies, 16 users, resident memory grew "
@@ -711,45 +801,16 @@ def test_an_embedded_table_rewritten_on_disk_is_read_anew_while_the_old_copy_is_
 
 
 @needs_cc
-def test_numbers_print_as_python_prints_them(unzipped, work):
-    """The warnings' numbers: repr as Python's repr, aw_format_g as '%.*g' (both correctly rounded)."""
-    # every source of the FMU but its FMI layer: the printing lives in the model, which the table readers feed
-    sources = [
-        FORMAT_CHECK_SOURCE,
-        *sorted(p for p in (unzipped / "sources").glob("*.c") if p.name != "aarwake_fmi2.c"),
-    ]
-    exe = compile_program(work / "format_check", sources, unzipped, ["-pthread", "-lm"])
-    rng = np.random.default_rng(11)
-    values = [0.0, -0.0, math.inf, -math.inf, math.nan, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308]
-    values += list(1e-3 * np.arange(20000)) + list(2.5 * np.arange(2000) + 0.1 * (np.arange(2000) % 3))
-    bits = rng.integers(0, 2**63, 20000, dtype=np.uint64) | (rng.integers(0, 2, 20000, dtype=np.uint64) << 63)
-    values += [v for v in bits.view(np.float64).tolist() if math.isfinite(v)]
-    values += list(rng.random(20000) * 10.0 ** rng.integers(-25, 25, 20000))
-    for e in range(-30, 30):  # powers of ten and their neighbours, halves (ties at some precision)
-        for v in (10.0**e, 5 * 10.0**e, 9.5 * 10.0**e, 0.125 * 10.0**e):
-            values += [v, math.nextafter(v, 0), math.nextafter(v, math.inf), -v]
-    values += [(int(k) + 0.5) * 2.0**-j for k, j in zip(rng.integers(0, 2**40, 5000), rng.integers(0, 30, 5000))]
-    done = subprocess.run(
-        [str(exe)], input="".join(float(v).hex() + "\n" for v in values), capture_output=True, text=True, check=True
-    )
-    rows = [line.split("\t") for line in done.stdout.splitlines()]
-    assert len(rows) == len(values)
-    wrong = [
-        (v, row) for v, row in zip(values, rows) if row != [repr(float(v))] + ["%.*g" % (P, v) for P in range(1, 18)]
-    ]
-    assert not wrong, wrong[:5]
-
-
-@needs_cc
 def test_c_host_bad_calls_and_inputs_get_the_documented_answers(host, unzipped, bad_tables):
     done = run_host(host, unzipped, "abuse", bad_tables["truncated"][0])
     assert done.returncode == 0 and "0 unexpected answers" in done.stdout, done.stdout + done.stderr
 
 
 @needs_cc
+@pytest.mark.sanitizer
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed: memcheck not run")
 @pytest.mark.parametrize("mode", ["abuse", "share", "threads"])
-def test_valgrind_memcheck_is_clean_with_no_leak(host, unzipped, bad_tables, other_folder, mode):
+def test_valgrind_memcheck_is_clean_with_no_leak(host, unzipped, test_build, bad_tables, other_folder, mode):
     args = {
         "abuse": ["abuse", str(bad_tables["misshaped"][0])],
         "share": ["share", "4", str(other_folder)],
@@ -763,7 +824,7 @@ def test_valgrind_memcheck_is_clean_with_no_leak(host, unzipped, bad_tables, oth
             "--errors-for-leak-kinds=definite,indirect",
             "--error-exitcode=99",
             str(host),
-            str(unzipped),
+            str(test_build if mode == "share" else unzipped),  # share mode reads the test build's counts
             *args,
         ],
         capture_output=True,
@@ -776,13 +837,21 @@ def test_valgrind_memcheck_is_clean_with_no_leak(host, unzipped, bad_tables, oth
 
 
 @needs_cc
+@pytest.mark.sanitizer
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed: helgrind not run")
 @pytest.mark.parametrize("args", [["threads", "3", "200"], ["share", "4"]])
-def test_helgrind_finds_no_race_in_the_shared_table(host, unzipped, args):
+def test_helgrind_finds_no_race_in_the_shared_table(host, unzipped, test_build, args):
     """Instances made, stepped and freed on several threads at once: helgrind (valgrind's race
     detector) sees every access to the shared table's list under its mutex."""
     done = subprocess.run(
-        ["valgrind", "--tool=helgrind", "--error-exitcode=99", str(host), str(unzipped), *args],
+        [
+            "valgrind",
+            "--tool=helgrind",
+            "--error-exitcode=99",
+            str(host),
+            str(test_build if args[0] == "share" else unzipped),
+            *args,
+        ],
         capture_output=True,
         text=True,
         timeout=600,

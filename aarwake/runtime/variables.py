@@ -8,11 +8,14 @@ Adding an output is one line here. Plain data, no imports beyond the standard li
 FMU embeds this module.
 
 A start that depends on the table in use is named by ``start_from`` (a key of
-:data:`TABLE_STARTS`), not typed as a number.
+:data:`TABLE_STARTS`), not typed as a number. An output's size for the parity rule between two
+implementations (the C FMU and the Python one) is named by ``parity_scale`` (a key of
+:data:`PARITY_SCALES`), and :func:`parity_report` applies the rule.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 __all__ = [
@@ -28,6 +31,10 @@ __all__ = [
     "names",
     "value_references",
     "start_values",
+    "PARITY_RELATIVE",
+    "PARITY_SCALES",
+    "parity_scale",
+    "parity_report",
 ]
 
 #: every unit an FMU uses: name -> SI base-unit exponents (the model description's UnitDefinitions)
@@ -50,6 +57,22 @@ TABLE_STARTS = {
 }
 
 
+#: the parity rule: two implementations of an output agree within max(4 ulp, PARITY_RELATIVE x its
+#: scale) (:func:`parity_report`); each output's scale is one of these, as a multiple of the flight's
+#: airspeed V (m/s) and the tanker's span b (m): name -> (V exponent, b exponent, factor, why)
+PARITY_RELATIVE = 1e-12
+PARITY_SCALES = {
+    "speed": (1, 0, 1.0, "V: the wake's velocities are a fraction of the airspeed"),
+    "rate": (
+        1,
+        -1,
+        100.0,
+        "V / delta, delta = b / 100 (the Krasny core): the steepest gradient of the smoothed kernel",
+    ),
+    "length": (0, 1, 1.0, "b: the wake's landmarks lie within a few spans of the tanker"),
+}
+
+
 @dataclass(frozen=True)
 class Variable:
     """One FMI 2.0 scalar variable.
@@ -69,6 +92,8 @@ class Variable:
     description: str
     start: float | bool | str | None = None
     start_from: str | None = None
+    #: an output's size for the parity rule (a key of :data:`PARITY_SCALES`), None if not stated
+    parity_scale: str | None = None
 
     def __post_init__(self):
         if self.causality not in ("input", "output", "parameter"):
@@ -81,11 +106,13 @@ class Variable:
             raise ValueError(f"{self.name}: a Real needs a unit of UNITS, other types none (got {self.unit!r})")
         if self.start_from is not None and self.start_from not in TABLE_STARTS:
             raise ValueError(f"{self.name}: start_from {self.start_from!r} is not among {sorted(TABLE_STARTS)}")
+        if self.parity_scale is not None and self.parity_scale not in PARITY_SCALES:
+            raise ValueError(f"{self.name}: parity_scale {self.parity_scale!r} is not among {sorted(PARITY_SCALES)}")
 
 
-def _real(name, causality, unit, text, start=None, start_from=None, variability="continuous"):
+def _real(name, causality, unit, text, start=None, start_from=None, variability="continuous", parity_scale=None):
     # a Real's description carries its unit at the end, as the FMU has always shown it
-    return Variable(name, causality, variability, "Real", unit, f"{text}, {unit}", start, start_from)
+    return Variable(name, causality, variability, "Real", unit, f"{text}, {unit}", start, start_from, parity_scale)
 
 
 #: the single-point FMU's model name and model identifier (its binary is named after it)
@@ -105,17 +132,59 @@ SINGLE_POINT_VARIABLES = (
     _real("phi", "input", "rad", "receiver bank angle relative to tanker axes (Euler roll, applied last)", 0.0),
     _real("theta", "input", "rad", "receiver pitch angle relative to tanker axes (Euler pitch)", 0.0),
     _real("psi", "input", "rad", "receiver yaw angle relative to tanker axes (Euler yaw, applied first)", 0.0),
-    _real("u_w", "output", "m/s", "wake velocity U_w along the receiver's x axis (receiver axes)"),
-    _real("v_w", "output", "m/s", "wake velocity V_w along the receiver's y axis (receiver axes)"),
-    _real("w_w", "output", "m/s", "wake velocity W_w along the receiver's z axis, positive = downwash (receiver axes)"),
-    _real("p_w", "output", "rad/s", "P1w = dW_w/dy, equivalent roll rate for wing and tailplane (receiver axes)"),
-    _real("p2_w", "output", "rad/s", "P2w = -dV_w/dz, equivalent roll rate for the fin (receiver axes)"),
-    _real("q_w", "output", "rad/s", "Q_w = -dW_w/dx, equivalent pitch rate for all surfaces (receiver axes)"),
-    _real("r_w", "output", "rad/s", "R1w = -dU_w/dy, equivalent yaw rate for wing and tailplane (receiver axes)"),
-    _real("r2_w", "output", "rad/s", "R2w = dV_w/dx, equivalent yaw rate for the fin (receiver axes)"),
-    _real("u_wT", "output", "m/s", "wake velocity along the tanker's x axis (tanker axes)"),
-    _real("v_wT", "output", "m/s", "wake velocity along the tanker's y axis (tanker axes)"),
-    _real("w_wT", "output", "m/s", "wake velocity along the tanker's z axis, positive = downwash (tanker axes)"),
+    _real(
+        "u_w", "output", "m/s", "wake velocity U_w along the receiver's x axis (receiver axes)", parity_scale="speed"
+    ),
+    _real(
+        "v_w", "output", "m/s", "wake velocity V_w along the receiver's y axis (receiver axes)", parity_scale="speed"
+    ),
+    _real(
+        "w_w",
+        "output",
+        "m/s",
+        "wake velocity W_w along the receiver's z axis, positive = downwash (receiver axes)",
+        parity_scale="speed",
+    ),
+    _real(
+        "p_w",
+        "output",
+        "rad/s",
+        "P1w = dW_w/dy, equivalent roll rate for wing and tailplane (receiver axes)",
+        parity_scale="rate",
+    ),
+    _real(
+        "p2_w",
+        "output",
+        "rad/s",
+        "P2w = -dV_w/dz, equivalent roll rate for the fin (receiver axes)",
+        parity_scale="rate",
+    ),
+    _real(
+        "q_w",
+        "output",
+        "rad/s",
+        "Q_w = -dW_w/dx, equivalent pitch rate for all surfaces (receiver axes)",
+        parity_scale="rate",
+    ),
+    _real(
+        "r_w",
+        "output",
+        "rad/s",
+        "R1w = -dU_w/dy, equivalent yaw rate for wing and tailplane (receiver axes)",
+        parity_scale="rate",
+    ),
+    _real(
+        "r2_w", "output", "rad/s", "R2w = dV_w/dx, equivalent yaw rate for the fin (receiver axes)", parity_scale="rate"
+    ),
+    _real("u_wT", "output", "m/s", "wake velocity along the tanker's x axis (tanker axes)", parity_scale="speed"),
+    _real("v_wT", "output", "m/s", "wake velocity along the tanker's y axis (tanker axes)", parity_scale="speed"),
+    _real(
+        "w_wT",
+        "output",
+        "m/s",
+        "wake velocity along the tanker's z axis, positive = downwash (tanker axes)",
+        parity_scale="speed",
+    ),
     Variable(
         "in_table",
         "output",
@@ -150,6 +219,7 @@ SINGLE_POINT_VARIABLES = (
         "output",
         "m",
         "distance of the receiver CG to the nearer tip-vortex centre, in the plane x = const (tanker axes)",
+        parity_scale="length",
     ),
     _real(
         "distance_kink_m",
@@ -157,6 +227,7 @@ SINGLE_POINT_VARIABLES = (
         "m",
         "distance of the receiver CG to the nearer line vortex shed at the "
         "trailing-edge kink, in the plane x = const (1e9 for a tanker without a kink)",
+        parity_scale="length",
     ),
     _real(
         "distance_sheet_m",
@@ -164,12 +235,14 @@ SINGLE_POINT_VARIABLES = (
         "m",
         "distance of the receiver CG to the vortex sheet (the line vortices' "
         "crossings, centreline to tip), in the plane x = const",
+        parity_scale="length",
     ),
     _real(
         "height_above_sheet_m",
         "output",
         "m",
         "height of the receiver CG above the vortex sheet at its y (z_sheet - z; negative below)",
+        parity_scale="length",
     ),
     Variable(
         "b_receiver",
@@ -254,7 +327,7 @@ LOADS_VARIABLES = (
             start_from="density",
         ),
         _SINGLE_POINT_BY_NAME["table"],
-        # the CG's distances to the wake's landmarks, the single-point FMU's variables (issue 12), after the
+        # the CG's distances to the wake's landmarks, the single-point FMU's variables, after the
         # contract's variables so that their value references stay
     )
     + tuple(_SINGLE_POINT_BY_NAME[name] for name in LANDMARK_OUTPUTS)
@@ -295,3 +368,31 @@ def start_values(variables, meta: dict) -> dict:
         elif v.start is not None:
             starts[v.name] = v.start
     return starts
+
+
+def parity_scale(variable: Variable, V_mps: float, span_m: float) -> float:
+    """The size of ``variable`` (an output with a ``parity_scale``) at airspeed V_mps and tanker span span_m."""
+    if variable.parity_scale is None:
+        raise ValueError(f"{variable.name}: no parity_scale is declared (add one beside its declaration)")
+    v_exp, b_exp, factor, _ = PARITY_SCALES[variable.parity_scale]
+    return factor * V_mps**v_exp * span_m**b_exp
+
+
+def parity_report(variables, got_rows, ref_rows, V_mps: float, span_m: float) -> dict:
+    """The parity rule applied to rows of outputs (one row a pose, one column a variable of
+    ``variables``, in their order): name -> (largest |got - ref| / scale, largest |got - ref| /
+    allowed), allowed = max(4 ulp of ref, PARITY_RELATIVE x scale); the second is at most 1 where
+    the two implementations agree. NaN or infinity where ref is finite counts as infinitely far."""
+    scales = [parity_scale(v, V_mps, span_m) for v in variables]
+    worst = {v.name: [0.0, 0.0] for v in variables}
+    for got, ref in zip(got_rows, ref_rows):
+        for v, scale, g, r in zip(variables, scales, got, ref):
+            g, r = float(g), float(r)
+            diff = 0.0 if g == r else abs(g - r)
+            if math.isnan(diff):
+                diff = math.inf
+            allowed = max(4.0 * math.ulp(r) if math.isfinite(r) else 0.0, PARITY_RELATIVE * scale)
+            entry = worst[v.name]
+            entry[0] = max(entry[0], diff / scale)
+            entry[1] = max(entry[1], diff / allowed)
+    return {name: tuple(entry) for name, entry in worst.items()}

@@ -1,6 +1,6 @@
 /* A plain C host for the native AARWake FMU: dlopen, FMI 2.0 co-simulation calls, no Python.
  *
- * What docs/fmu.md shows and tests/test_native_fmu.py runs. Build (Linux):
+ * What docs/native_build.md shows and tests/test_native_fmu.py runs. Build (Linux):
  *     cc -std=c99 -O2 -I FMU/sources -o aarwake_c_host aarwake_c_host.c -ldl -lpthread -lm
  * Run with the folder of an unzipped AARWakeNative.fmu:
  *     aarwake_c_host FMU_DIR run N          N steps along a smooth trajectory, print the last outputs
@@ -11,7 +11,8 @@
  *                                           on the shared embedded table, the odd ones on their own copy of
  *                                           its file), N steps, free it: outputs bit-identical to one alone
  *     aarwake_c_host FMU_DIR share K [DIR2] K instances alive at once on the embedded table hold one copy
- *                                           of it (the binary's counts, the resident memory), one given
+ *                                           of it (the counts of a test build, cmake -DAARWAKE_TEST_HOOKS=ON,
+ *                                           and the resident memory), one given
  *                                           the table's file as its parameter its own; all freed: none.
  *                                           With DIR2 (an FMU folder with another table), one more instance
  *                                           of this binary whose resources are DIR2's: a second copy, its
@@ -362,7 +363,10 @@ typedef void shared_counts_fn(int *copies, int *users);
 /* k instances at once on the embedded table: one copy between them; one with its own table; with
  * other_dir, an instance on that folder's embedded table: a copy of its own, its outputs that table's */
 static int share(int k, const char *other_dir) {
-    shared_counts_fn *counts = (shared_counts_fn *)sym("AARWakeNative_sharedTableCounts");
+    shared_counts_fn *counts = (shared_counts_fn *)dlsym(api.lib, "AARWakeNative_sharedTableCounts");
+    if (counts == NULL)
+        die("share mode needs a test build of the binary, which exports AARWakeNative_sharedTableCounts: "
+            "cmake -S FMU/sources -B build -DAARWAKE_TEST_HOOKS=ON (docs/native_build.md)");
     fmi2Component *c = calloc((size_t)k, sizeof *c);
     double in[N_IN], out[N_OUT], out_own[N_OUT];
     fmi2Boolean inside[2];

@@ -146,51 +146,6 @@ static int allowed(aw_instance *s, const char *function, int states) {
         if (!allowed((aw_instance *)(c), function, states)) return fmi2Error; \
     } while (0)
 
-/* Python's repr of a float, as the pythonfmu slave prints times and values: the shortest
- * form that reads back the same, "nan", "inf", "-inf" */
-static const char *repr(double v, char *buf, size_t size) {
-    if (isnan(v)) { snprintf(buf, size, "nan"); return buf; }
-    if (isinf(v)) { snprintf(buf, size, v > 0 ? "inf" : "-inf"); return buf; }
-    int digits = 1;
-    if (fabs(v) >= 1e-300) {
-        /* a normal double: the decimal of d <= 15 significant digits that reads back as v, if one
-         * does, is the nearest of 15 digits, as its rounding interval (half an ulp, under 1.2e-16
-         * of v) is narrower than half their spacing (5e-16 of v and more): so %.15g has the
-         * shortest one's digits and two conversions replace the 15 of counting up from 1 (the
-         * same digits; printing a step's time is most of a warning's cost) */
-        aw_format_g(v, 15, buf, size);
-        if (strtod(buf, NULL) == v) {
-            const char *p = buf + (*buf == '-');
-            int n = 0, last = 0;
-            for (; *p && *p != 'e'; p++) {
-                if (*p < '0' || *p > '9' || (n == 0 && *p == '0')) continue; /* sign, point, leading zeros */
-                n++;
-                if (*p != '0') last = n;
-            }
-            digits = last;
-        } else {
-            digits = strtod(aw_format_g(v, 16, buf, size), NULL) == v ? 16 : 17;
-        }
-    } else {
-        for (; digits < 17; digits++) {
-            snprintf(buf, size, "%.*g", digits, v);
-            if (strtod(buf, NULL) == v) break;
-        }
-    }
-    /* Python writes positional notation for decimal exponents -4 to 15 (%g only below the
-     * precision): 100.0, not 1e+02; and scientific from 1e16 on (1e16 is a double: a shortest
-     * decimal of 1e16 or more is one of a double of 1e16 or more) */
-    if (fabs(v) >= 1e16) {
-        snprintf(buf, size, "%.*e", digits - 1, v);
-        return buf;
-    }
-    int exponent = v != 0.0 ? (int)floor(log10(fabs(v))) : 0;
-    if (exponent >= digits && exponent < 16) digits = exponent + 1;
-    aw_format_g(v, digits, buf, size);
-    if (strpbrk(buf, ".en") == NULL && strlen(buf) + 2 < size) strcat(buf, ".0");
-    return buf;
-}
-
 static char *copy_string(const char *text) {
     size_t n = strlen(text) + 1;
     char *c = malloc(n);
@@ -245,9 +200,10 @@ static void set_starts(aw_instance *s) {
     s->time = 0.0;
 }
 
-/* Not FMI: how many copies of the embedded table this binary holds now and how many instances
- * use them (aarwake_table_cache.h). For the tests, through the C host's share mode; a host has
- * no need of it. */
+#ifdef AW_TEST_HOOKS
+/* Not FMI, and only in a test build (cmake -DAARWAKE_TEST_HOOKS=ON): how many copies of the
+ * embedded table this binary holds now and how many instances use them (aarwake_table_cache.h),
+ * for the C host's share mode. A production binary does not export it. */
 FMI2_Export void AARWakeNative_sharedTableCounts(int *copies, int *users);
 void AARWakeNative_sharedTableCounts(int *copies, int *users) {
     int n = 0, u = 0;
@@ -255,6 +211,7 @@ void AARWakeNative_sharedTableCounts(int *copies, int *users) {
     if (copies != NULL) *copies = n;
     if (users != NULL) *users = u;
 }
+#endif
 
 /* ------------------------------------------------------------------ common functions */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -354,10 +311,9 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     (void)toleranceDefined; (void)tolerance;
     CHECK(c, "fmi2SetupExperiment", AW_INSTANTIATED);
     aw_instance *s = c;
-    char a[32], b[32];
     if (!isfinite(startTime) || (stopTimeDefined && !(isfinite(stopTime) && stopTime >= startTime)))
-        return caller_error(s, "fmi2SetupExperiment", "startTime %s s and stopTime %s s must be finite, stop >= start",
-                            repr(startTime, a, sizeof a), repr(stopTime, b, sizeof b));
+        return caller_error(s, "fmi2SetupExperiment", "startTime %.6g s and stopTime %.6g s must be finite, stop >= start",
+                            startTime, stopTime);
     s->time = startTime;
     return fmi2OK;
 }
@@ -368,12 +324,10 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-/* "at initialization" or "in the step from t = T s", for the log: made only when a message is
- * written, since printing a float the way Python's repr does costs more than the step itself */
+/* "at initialization" or "in the step from t = T s", for the log */
 static const char *when_text(int at_init, double t, char *buf, size_t size) {
-    char v[32];
     if (at_init) snprintf(buf, size, "at initialization");
-    else snprintf(buf, size, "in the step from t = %s s", repr(t, v, sizeof v));
+    else snprintf(buf, size, "in the step from t = %.6g s", t);
     return buf;
 }
 
@@ -385,20 +339,17 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
     int n = 0;
     why[0] = '\0';
     for (int k = 0; k < AW_N_INPUTS; k++) {
-        if (!isfinite(in[k])) {
-            char v[32];
-            n += snprintf(why + n, size > (size_t)n ? size - n : 0, "%s%s = %s", n ? ", " : "non-finite input ",
-                          variable_names[AW_VR_x + k], repr(in[k], v, sizeof v));
-        }
+        if (!isfinite(in[k]))
+            n += snprintf(why + n, size > (size_t)n ? size - n : 0, "%s%s = %g", n ? ", " : "non-finite input ",
+                          variable_names[AW_VR_x + k], in[k]);
     }
     if (n) return 1;
     double out[AW_POINT_REAL_OUTPUTS], lm[AW_LANDMARK_REAL_OUTPUTS] = {0.0, 0.0, 0.0, 0.0};
     int inside = aw_single_point(s->table, &s->hint, in[0], in[1], in[2], in[3], in[4], in[5], r[AW_VR_V_tanker], out);
     for (int k = 0; k < AW_POINT_REAL_OUTPUTS; k++) {
         if (!isfinite(out[k])) {
-            char v[32];
-            snprintf(why, size, "non-finite output %s = %s (is V_tanker = %s m/s sane?)",
-                     variable_names[AW_VR_u_w + k], repr(out[k], v, sizeof v), repr(r[AW_VR_V_tanker], v, sizeof v));
+            snprintf(why, size, "non-finite output %s = %g (is V_tanker = %.6g m/s sane?)", variable_names[AW_VR_u_w + k],
+                     out[k], r[AW_VR_V_tanker]);
             return 1;
         }
     }
@@ -409,32 +360,22 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
     memcpy(r + AW_VR_distance_tip_m, lm, sizeof lm);
     aw_reason reason = aw_untrusted_reason(s->table, in[0], lm, r[AW_VR_b_receiver], inside);
     s->boolean[AW_VR_single_point_trusted] = reason.code == AW_TRUSTED ? fmi2True : fmi2False;
-    /* the warnings, one per excursion; their text is made only when the host has a logger, and
-     * quickly (at random points they come every few steps): the CG and the step's time written
-     * once for both, the numbers by aw_format_g, the words joined without a format, the grid's
-     * box taken as written at initialization */
+    /* the warnings, one per excursion (not a hot path); made only when the host has a logger */
     int warn_trust = reason.code != AW_TRUSTED && s->was_trusted, warn_grid = !inside && s->was_inside;
     if ((warn_trust || warn_grid) && s->logger != NULL) {
-        char when[80], cg[3][32];
+        char when[80];
         when_text(at_init, t, when, sizeof when);
-        for (int k = 0; k < 3; k++) aw_format_g(in[k], 6, cg[k], sizeof cg[k]); /* %g */
-        char message[AW_MESSAGE_BYTES];
         if (warn_trust) {
             char text[512];
             aw_reason_text(s->table, reason, text, sizeof text);
-            const char *const parts[] = {
-                "AARWakeNative '", s->name, "' ", when, ": receiver CG (", cg[0], ", ", cg[1], ", ", cg[2],
-                ") m: the single-point model is not trusted here (", text, "; docs/accuracy.md); "
-                "single_point_trusted is false until it leaves (warned once per excursion)"};
-            log_message(s, fmi2Warning, "logStatusWarning", aw_join(message, sizeof message, (int)(sizeof parts / sizeof parts[0]), parts));
+            logf_status(s, fmi2Warning, "logStatusWarning", "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m: the "
+                        "single-point model is not trusted here (%s; docs/accuracy.md); single_point_trusted is false "
+                        "until it leaves (warned once per excursion)", s->name, when, in[0], in[1], in[2], text);
         }
-        if (warn_grid) {
-            const char *const parts[] = {
-                "AARWakeNative '", s->name, "' ", when, ": receiver CG (", cg[0], ", ", cg[1], ", ", cg[2],
-                ") m is outside the table's grid ", s->grid_text, "; outputs use the nearest point of the grid's box "
-                "until it returns (warned once per excursion)"};
-            log_message(s, fmi2Warning, "logStatusWarning", aw_join(message, sizeof message, (int)(sizeof parts / sizeof parts[0]), parts));
-        }
+        if (warn_grid)
+            logf_status(s, fmi2Warning, "logStatusWarning", "AARWakeNative '%s' %s: receiver CG (%g, %g, %g) m is "
+                        "outside the table's grid %s; outputs use the nearest point of the grid's box until it returns "
+                        "(warned once per excursion)", s->name, when, in[0], in[1], in[2], s->grid_text);
     }
     s->was_trusted = reason.code == AW_TRUSTED;
     s->was_inside = inside;
@@ -481,7 +422,7 @@ static fmi2Status initialization_failed(aw_instance *s, const char *problem) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     CHECK(c, "fmi2ExitInitializationMode", AW_INITIALIZATION);
     aw_instance *s = c;
-    char err[1024], why[1200], v[32];
+    char err[1024], why[1200];
     release_table(s);
     if (s->table_parameter[0] == '\0') { /* the embedded table: one copy for all the instances using it */
         s->table = aw_shared_table_acquire(s->embedded_table, err, sizeof err);
@@ -503,7 +444,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     if (!s->V_tanker_set) s->real[AW_VR_V_tanker] = g->V_ref_mps;
     double V = s->real[AW_VR_V_tanker];
     if (!(isfinite(V) && V > 0.0)) {
-        snprintf(why, sizeof why, "V_tanker must be a positive finite speed in m/s, got %s", repr(V, v, sizeof v));
+        snprintf(why, sizeof why, "V_tanker must be a positive finite speed in m/s, got %.6g", V);
         return initialization_failed(s, why);
     }
     speed_warning(s, V);
@@ -514,8 +455,8 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
         logf_status(s, fmi2Warning, "logStatusWarning", "%s", name_warning);
     double b_R = s->real[AW_VR_b_receiver];
     if (!(isfinite(b_R) && b_R > 0.0)) {
-        snprintf(why, sizeof why, "b_receiver must be the receiver's wing span, a positive finite length in m, got %s",
-                 repr(b_R, v, sizeof v));
+        snprintf(why, sizeof why, "b_receiver must be the receiver's wing span, a positive finite length in m, got %.6g",
+                 b_R);
         return initialization_failed(s, why);
     }
     if (g->n_lm == 0)
@@ -704,11 +645,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(c, "fmi2DoStep", AW_STEP_COMPLETE);
     aw_instance *s = c;
-    char h[32], why[1024], when[80];
+    char why[1024], when[80];
     if (!(isfinite(communicationStepSize) && communicationStepSize > 0.0)) {
         logf_status(s, fmi2Discard, "logStatusDiscard", "AARWakeNative '%s' %s: the communication step size must "
-                    "be a finite number > 0 s, got %s; step discarded, outputs keep their last values", s->name,
-                    when_text(0, currentCommunicationPoint, when, sizeof when), repr(communicationStepSize, h, sizeof h));
+                    "be a finite number > 0 s, got %.6g; step discarded, outputs keep their last values", s->name,
+                    when_text(0, currentCommunicationPoint, when, sizeof when), communicationStepSize);
         return fmi2Discard;
     }
     if (evaluate(s, 0, currentCommunicationPoint, why, sizeof why) != 0) {

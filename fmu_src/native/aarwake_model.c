@@ -6,7 +6,7 @@
  */
 #include "aarwake_model.h"
 #include "aarwake_native_variables.h"
-#include "aarwake_npz.h"
+#include "aarwake_awt_layout.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -14,16 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* the file's fixed header (docs/table_format.md): all fields little-endian */
-#define AW_MAGIC "AARWAKET"
-#define AW_FORMAT_VERSION 2u
-#define AW_BYTE_ORDER_MARK 0x01020304u
-#define AW_HEADER_BYTES 128u
-/* far beyond any table this project makes; keeps every size computation below overflow */
-#define AW_MAX_AXIS_POINTS 100000u
-#define AW_MAX_NODES 100000000ull
-#define AW_MAX_RULE_PLANES 1000u
-#define AW_MAX_REASON_BYTES 4096u
+/* the file's header: offsets, sizes and limits come from aarwake_awt_layout.h, generated from the
+ * one declaration of the layout (aarwake/fmus/awt.py) that the Python writer packs with */
 /* the sheet's segments in groups of AW_GROUP consecutive ones, each with the box of its
  * segments (aw_landmark_distances looks into a group only if its box may hold the nearest) */
 #define AW_GROUP 8
@@ -70,40 +62,45 @@ static int fail(char *err, size_t size, const char *path, const char *problem) {
 static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size, const char *path,
                         aw_header *hd, char *err, size_t size) {
     char why[1024];
-    if (got < AW_HEADER_BYTES) {
+    if (got >= 2 && h[0] == 'P' && h[1] == 'K') { /* a zip: the .npz aarwake regenerate writes */
+        snprintf(why, sizeof why, "a .npz table (a zip archive), which this FMU does not read: convert it with "
+                 "'aarwake export-table %s -o TABLE.awt' and give the .awt, or embed it in an FMU with "
+                 "'python build_fmu.py --native --table %s'", path, path);
+        return fail(err, size, path, why);
+    }
+    if (got < AW_AWT_HEADER_BYTES) {
         snprintf(why, sizeof why, "truncated: %lu bytes, shorter than the %u-byte header of an aarwake binary "
-                 "table (write one with 'aarwake export-table')", (unsigned long)got, AW_HEADER_BYTES);
+                 "table (write one with 'aarwake export-table')", (unsigned long)got, AW_AWT_HEADER_BYTES);
         return fail(err, size, path, why);
     }
-    if (memcmp(h, AW_MAGIC, 8) != 0)
-        return fail(err, size, path, "not a wake table: neither a .npz (zip) nor an aarwake binary table (no "
-                    "AARWAKET magic); give a .npz as 'aarwake regenerate' writes it, or write an .awt with "
-                    "'aarwake export-table TABLE.npz -o TABLE.awt'");
-    if (rd_u32(h + 8) != AW_FORMAT_VERSION) {
+    if (memcmp(h, AW_AWT_MAGIC, AW_AWT_MAGIC_BYTES) != 0)
+        return fail(err, size, path, "not an aarwake binary table (no " AW_AWT_MAGIC " magic): write one "
+                    "from a .npz with 'aarwake export-table TABLE.npz -o TABLE.awt'");
+    if (rd_u32(h + AW_AWT_AT_version) != AW_AWT_VERSION) {
         snprintf(why, sizeof why, "format version %u, this FMU reads version %u (re-export the table with this "
-                 "aarwake's 'aarwake export-table')", (unsigned)rd_u32(h + 8), AW_FORMAT_VERSION);
+                 "aarwake's 'aarwake export-table')", (unsigned)rd_u32(h + AW_AWT_AT_version), AW_AWT_VERSION);
         return fail(err, size, path, why);
     }
-    if (rd_u32(h + 12) != AW_BYTE_ORDER_MARK)
+    if (rd_u32(h + AW_AWT_AT_byte_order_mark) != AW_AWT_BYTE_ORDER_MARK)
         return fail(err, size, path, "byte-order mark is not 0x01020304 read little-endian: the file was not "
                     "written by 'aarwake export-table'");
-    if (rd_u32(h + 56) != AW_HEADER_BYTES)
-        return fail(err, size, path, "header size field is not 128");
+    if (rd_u32(h + AW_AWT_AT_header_bytes) != AW_AWT_HEADER_BYTES)
+        return fail(err, size, path, "header size field is not the header's size");
     for (int k = 0; k < 3; k++) {
-        hd->n[k] = rd_u32(h + 16 + 4 * k);
-        if (hd->n[k] < 2 || hd->n[k] > AW_MAX_AXIS_POINTS) {
+        hd->n[k] = rd_u32(h + (k == 0 ? AW_AWT_AT_nx : k == 1 ? AW_AWT_AT_ny : AW_AWT_AT_nz));
+        if (hd->n[k] < 2 || hd->n[k] > AW_AWT_MAX_AXIS_POINTS) {
             snprintf(why, sizeof why, "grid axis '%c' has %u points, must have 2 to %u", "xyz"[k],
-                     (unsigned)hd->n[k], AW_MAX_AXIS_POINTS);
+                     (unsigned)hd->n[k], AW_AWT_MAX_AXIS_POINTS);
             return fail(err, size, path, why);
         }
     }
-    hd->value_bytes = rd_u32(h + 28);
+    hd->value_bytes = rd_u32(h + AW_AWT_AT_value_bytes);
     if (hd->value_bytes != 4 && hd->value_bytes != 8) {
         snprintf(why, sizeof why, "value size %u bytes, must be 4 (float32) or 8 (float64)", (unsigned)hd->value_bytes);
         return fail(err, size, path, why);
     }
-    hd->V_ref_mps = rd_f64(h + 32);
-    hd->span_m = rd_f64(h + 40);
+    hd->V_ref_mps = rd_f64(h + AW_AWT_AT_V_ref_mps);
+    hd->span_m = rd_f64(h + AW_AWT_AT_span_m);
     if (!(isfinite(hd->V_ref_mps) && hd->V_ref_mps > 0.0)) {
         snprintf(why, sizeof why, "V_ref must be positive and finite, got %g", hd->V_ref_mps);
         return fail(err, size, path, why);
@@ -113,23 +110,23 @@ static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size
         return fail(err, size, path, why);
     }
     uint64_t nodes = (uint64_t)hd->n[0] * hd->n[1] * hd->n[2];
-    if (nodes > AW_MAX_NODES)
-        return fail(err, size, path, "grid has more than 1e8 nodes");
-    hd->mach = rd_f64(h + 64);
-    hd->CL = rd_f64(h + 72);
-    hd->n_lm = rd_u32(h + 80);
-    hd->n_f = rd_u32(h + 84);
-    hd->n_rule = rd_u32(h + 88);
-    hd->n_reason = rd_u32(h + 92);
-    hd->span_ratio_limit = rd_f64(h + 96);
-    if (hd->n_lm != 0 && (hd->n_lm < 2 || hd->n_lm > AW_MAX_AXIS_POINTS || hd->n_f < 3 || hd->n_f > AW_MAX_AXIS_POINTS)) {
+    if (nodes > AW_AWT_MAX_NODES)
+        return fail(err, size, path, "grid has more nodes than the binary table's limit");
+    hd->mach = rd_f64(h + AW_AWT_AT_mach);
+    hd->CL = rd_f64(h + AW_AWT_AT_CL);
+    hd->n_lm = rd_u32(h + AW_AWT_AT_n_landmark_stations);
+    hd->n_f = rd_u32(h + AW_AWT_AT_n_sheet_points);
+    hd->n_rule = rd_u32(h + AW_AWT_AT_n_rule_planes);
+    hd->n_reason = rd_u32(h + AW_AWT_AT_n_reason_bytes);
+    hd->span_ratio_limit = rd_f64(h + AW_AWT_AT_span_ratio_limit);
+    if (hd->n_lm != 0 && (hd->n_lm < 2 || hd->n_lm > AW_AWT_MAX_AXIS_POINTS || hd->n_f < 3 || hd->n_f > AW_AWT_MAX_AXIS_POINTS)) {
         snprintf(why, sizeof why, "landmark record of %u stations and %u sheet points, must be 2 to %u and 3 to %u",
-                 (unsigned)hd->n_lm, (unsigned)hd->n_f, AW_MAX_AXIS_POINTS, AW_MAX_AXIS_POINTS);
+                 (unsigned)hd->n_lm, (unsigned)hd->n_f, AW_AWT_MAX_AXIS_POINTS, AW_AWT_MAX_AXIS_POINTS);
         return fail(err, size, path, why);
     }
-    if (hd->n_rule < 1 || hd->n_rule > AW_MAX_RULE_PLANES || hd->n_reason > AW_MAX_REASON_BYTES) {
+    if (hd->n_rule < 1 || hd->n_rule > AW_AWT_MAX_RULE_PLANES || hd->n_reason > AW_AWT_MAX_REASON_BYTES) {
         snprintf(why, sizeof why, "region rule of %u planes (must be 1 to %u) or a reason of %u bytes (at most %u)",
-                 (unsigned)hd->n_rule, AW_MAX_RULE_PLANES, (unsigned)hd->n_reason, AW_MAX_REASON_BYTES);
+                 (unsigned)hd->n_rule, AW_AWT_MAX_RULE_PLANES, (unsigned)hd->n_reason, AW_AWT_MAX_REASON_BYTES);
         return fail(err, size, path, why);
     }
     if (!(isfinite(hd->span_ratio_limit) && hd->span_ratio_limit > 0.0)) {
@@ -137,9 +134,9 @@ static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size
         return fail(err, size, path, why);
     }
     uint64_t lm_values = hd->n_lm ? (uint64_t)hd->n_lm * (1 + 2 * (4 + (uint64_t)hd->n_f)) : 0;
-    uint64_t expected = AW_HEADER_BYTES + 8ull * (hd->n[0] + hd->n[1] + hd->n[2]) + nodes * AW_NODE_VALUES * hd->value_bytes
+    uint64_t expected = AW_AWT_HEADER_BYTES + 8ull * (hd->n[0] + hd->n[1] + hd->n[2]) + nodes * AW_NODE_VALUES * hd->value_bytes
                         + 8ull * (lm_values + 4ull * hd->n_rule) + hd->n_reason;
-    hd->file_size = rd_u64(h + 48);
+    hd->file_size = rd_u64(h + AW_AWT_AT_file_bytes);
     if (hd->file_size != expected) {
         snprintf(why, sizeof why, "header says %llu bytes, its grid %u x %u x %u needs %llu (mis-shaped)",
                  (unsigned long long)hd->file_size, (unsigned)hd->n[0], (unsigned)hd->n[1], (unsigned)hd->n[2],
@@ -174,13 +171,12 @@ static FILE *open_table(const char *path, uint64_t *file_size, char *err, size_t
 
 int aw_table_peek(const char *path, double *V_ref_mps, double *span_m, char *err, size_t err_size) {
     uint64_t file_size;
-    unsigned char h[AW_HEADER_BYTES];
+    unsigned char h[AW_AWT_HEADER_BYTES];
     aw_header hd;
     FILE *f = open_table(path, &file_size, err, err_size);
     if (f == NULL) return -1;
     size_t got = fread(h, 1, sizeof h, f);
     fclose(f);
-    if (got >= 2 && h[0] == 'P' && h[1] == 'K') return aw_npz_peek(path, V_ref_mps, span_m, err, err_size);
     if (parse_header(h, got, file_size, path, &hd, err, err_size) != 0) return -1;
     *V_ref_mps = hd.V_ref_mps;
     *span_m = hd.span_m;
@@ -201,10 +197,9 @@ void aw_table_free(aw_table *t) {
     memset(t, 0, sizeof *t);
 }
 
-/* What both table readers do after filling lm_points (n_lm stations of n_f sheet points): the
- * kink is present only if all its points are finite (landmarks.py's nan_to_num sets them 0
- * otherwise), and the boxes aw_landmark_distances prunes with. 0, or -1 out of memory. */
-const char *aw_axis_problem(const double *axis, int n) {
+/* what is wrong with a grid axis of n values by table.py's rule, checked in its order (every value
+ * finite, then strictly increasing), as the words after "grid axis 'x' "; NULL when it is sound */
+static const char *axis_problem(const double *axis, int n) {
     for (int i = 0; i < n; i++)
         if (!isfinite(axis[i])) return "has non-finite values";
     for (int i = 1; i < n; i++)
@@ -212,7 +207,10 @@ const char *aw_axis_problem(const double *axis, int n) {
     return NULL;
 }
 
-int aw_landmarks_prepare(aw_table *t) {
+/* after lm_points, n_lm and n_f are filled: the kink is present only if all its points are finite
+ * (landmarks.py's nan_to_num sets them 0 otherwise), and the boxes aw_landmark_distances prunes
+ * with. 0, or -1 out of memory (aw_table_free frees what was made). */
+static int landmarks_prepare(aw_table *t) {
     size_t n = (size_t)t->n_lm, nf = (size_t)t->n_f;
     t->has_kink = 1;
     for (size_t k = 0; k < n; k++)
@@ -252,7 +250,7 @@ int aw_landmarks_prepare(aw_table *t) {
 
 int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     uint64_t file_size;
-    unsigned char h[AW_HEADER_BYTES];
+    unsigned char h[AW_AWT_HEADER_BYTES];
     aw_header hd;
     char why[1024];
     unsigned char *raw = NULL;
@@ -260,12 +258,8 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     FILE *f = open_table(path, &file_size, err, err_size);
     if (f == NULL) return -1;
     size_t got = fread(h, 1, sizeof h, f);
-    if (got >= 2 && h[0] == 'P' && h[1] == 'K') { /* a zip: the .npz aarwake regenerate writes */
-        fclose(f);
-        return aw_npz_load(path, t, err, err_size);
-    }
     if (parse_header(h, got, file_size, path, &hd, err, err_size) != 0) goto failed;
-    size_t body = (size_t)(hd.file_size - AW_HEADER_BYTES);
+    size_t body = (size_t)(hd.file_size - AW_AWT_HEADER_BYTES);
     size_t nodes = (size_t)hd.n[0] * hd.n[1] * hd.n[2];
     raw = malloc(body);
     for (int k = 0; k < 3; k++) t->axis[k] = malloc(sizeof(double) * hd.n[k]);
@@ -292,7 +286,7 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     for (int k = 0; k < 3; k++) {
         t->n[k] = (int)hd.n[k];
         for (uint32_t i = 0; i < hd.n[k]; i++, p += 8) t->axis[k][i] = rd_f64(p);
-        const char *problem = aw_axis_problem(t->axis[k], t->n[k]);
+        const char *problem = axis_problem(t->axis[k], t->n[k]);
         if (problem != NULL) {
             snprintf(why, sizeof why, "grid axis '%c' %s", "xyz"[k], problem);
             fail(err, err_size, path, why);
@@ -354,7 +348,7 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
         }
         t->n_lm = (int)hd.n_lm;
         t->n_f = (int)hd.n_f;
-        if (aw_landmarks_prepare(t) != 0) {
+        if (landmarks_prepare(t) != 0) {
             fail(err, err_size, path, "out of memory for its landmark record");
             goto failed;
         }
@@ -680,134 +674,21 @@ aw_reason aw_untrusted_reason(const aw_table *t, double x, const double d[AW_LAN
     return r;
 }
 
-/* (hi, lo) = a b, the full 128-bit product of two 64-bit integers, in C99 */
-static void mul_64x64(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *lo) {
-    uint64_t a0 = a & 0xffffffffu, a1 = a >> 32, b0 = b & 0xffffffffu, b1 = b >> 32;
-    uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0, p11 = a1 * b1;
-    uint64_t mid = (p00 >> 32) + (p01 & 0xffffffffu) + (p10 & 0xffffffffu);
-    *lo = (p00 & 0xffffffffu) | (mid << 32);
-    *hi = p11 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
-}
-
-const char *aw_format_g(double v, int P, char *buf, size_t size) {
-    static const uint64_t pow10[20] = {1ull, 10ull, 100ull, 1000ull, 10000ull, 100000ull, 1000000ull, 10000000ull,
-        100000000ull, 1000000000ull, 10000000000ull, 100000000000ull, 1000000000000ull, 10000000000000ull,
-        100000000000000ull, 1000000000000000ull, 10000000000000000ull, 100000000000000000ull,
-        1000000000000000000ull, 10000000000000000000ull};
-    double a = fabs(v);
-    /* the exact path: |v| = m 2^-s with 0 < s < 64 + 64 (1e-22 < |v| < 2^52) and the P digits
-     * m 10^k 2^-s with 0 <= k <= 19, so that m 10^k is a 128-bit integer; printf elsewhere */
-    if (!(a >= 1e-22 && a < 4503599627370496.0) || P < 1 || P > 17 || size < 32) {
-        snprintf(buf, size, "%.*g", P, v);
-        return buf;
-    }
-    int e2;
-    uint64_t m = (uint64_t)ldexp(frexp(a, &e2), 53); /* a = m 2^(e2 - 53), exactly */
-    int s = 53 - e2, X = (int)floor(log10(a)); /* X: the decimal exponent, log10 may miss it by one */
-    uint64_t D = 0;
-    for (int tries = 0;; tries++) {
-        int k = P - 1 - X;
-        if (tries == 3 || k < 0 || k > 19 || s >= 128) {
-            snprintf(buf, size, "%.*g", P, v);
-            return buf;
-        }
-        uint64_t hi, lo, q;
-        int round, sticky; /* q = m 10^k >> s; the bit below it; any bit below that */
-        mul_64x64(m, pow10[k], &hi, &lo);
-        if (s >= 64) {
-            int r = s - 65; /* the round bit is bit r of hi (r >= 0) or the top bit of lo */
-            q = hi >> (s - 64);
-            round = r >= 0 ? (int)((hi >> r) & 1) : (int)(lo >> 63);
-            sticky = r >= 0 ? ((hi & ((1ull << r) - 1)) | lo) != 0 : (lo << 1) != 0;
-        } else {
-            if (hi >> s) { /* more than 64 bits of digits: not reached for P <= 17 */
-                snprintf(buf, size, "%.*g", P, v);
-                return buf;
-            }
-            q = (lo >> s) | (hi << (64 - s));
-            round = (int)((lo >> (s - 1)) & 1);
-            sticky = (lo & ((1ull << (s - 1)) - 1)) != 0;
-        }
-        if (q >= pow10[P]) X++;
-        else if (q < pow10[P - 1]) X--;
-        else { /* rounded to nearest, ties to even, as printf in the default rounding mode */
-            D = q + (uint64_t)(round && (sticky || (q & 1)));
-            break;
-        }
-    }
-    if (D == pow10[P]) { /* rounded up to the next power of ten */
-        D = pow10[P - 1];
-        X++;
-    }
-    char digits[20];
-    int nd = P;
-    for (int i = P - 1; i >= 0; i--, D /= 10) digits[i] = (char)('0' + D % 10);
-    char *o = buf;
-    if (v < 0) *o++ = '-';
-    if (X >= -4 && X < P) { /* style f with P - 1 - X decimals, less the trailing zeros */
-        int decimals = P - 1 - X;
-        while (decimals > 0 && digits[nd - 1] == '0') { nd--; decimals--; }
-        if (X >= 0) {
-            for (int i = 0; i <= X; i++) *o++ = digits[i];
-            if (decimals > 0) *o++ = '.';
-            for (int i = X + 1; i < nd; i++) *o++ = digits[i];
-        } else {
-            *o++ = '0';
-            *o++ = '.';
-            for (int i = 0; i < -X - 1; i++) *o++ = '0';
-            for (int i = 0; i < nd; i++) *o++ = digits[i];
-        }
-    } else { /* style e with P - 1 decimals, less the trailing zeros; two exponent digits at least */
-        while (nd > 1 && digits[nd - 1] == '0') nd--;
-        *o++ = digits[0];
-        if (nd > 1) *o++ = '.';
-        for (int i = 1; i < nd; i++) *o++ = digits[i];
-        int ax = X < 0 ? -X : X;
-        *o++ = 'e';
-        *o++ = X < 0 ? '-' : '+';
-        if (ax >= 100) *o++ = (char)('0' + ax / 100);
-        *o++ = (char)('0' + ax / 10 % 10);
-        *o++ = (char)('0' + ax % 10);
-    }
-    *o = '\0';
-    return buf;
-}
-
-const char *aw_join(char *buf, size_t size, int n, const char *const parts[]) {
-    size_t o = 0;
-    if (size == 0) return buf;
-    for (int k = 0; k < n; k++) {
-        size_t len = strlen(parts[k]);
-        if (len > size - 1 - o) len = size - 1 - o;
-        memcpy(buf + o, parts[k], len);
-        o += len;
-    }
-    buf[o] = '\0';
-    return buf;
-}
-
 void aw_reason_text(const aw_table *t, aw_reason r, char *buf, size_t size) {
     static const char *const what[3] = {"a tip-vortex centre", "the kink's line vortex", "the vortex sheet"};
-    char a[32], b[32], c[32];
     (void)t;
     switch (r.code) {
     case AW_TRUSTED: snprintf(buf, size, "trusted"); break;
     case AW_NO_LANDMARKS: snprintf(buf, size, "the table has no wake landmarks"); break;
     case AW_OFF_GRID: snprintf(buf, size, "off the table's grid"); break;
     case AW_SPAN_RATIO:
-        snprintf(buf, size, "span ratio b_receiver / b_tanker %s above the measured limit %s",
-                 aw_format_g(r.v[0], 3, a, sizeof a), aw_format_g(r.v[1], 3, b, sizeof b));
+        snprintf(buf, size, "span ratio b_receiver / b_tanker %.3g above the measured limit %.3g", r.v[0], r.v[1]);
         break;
     case AW_OUTSIDE_MEASURED_X:
-        snprintf(buf, size, "%s tanker spans behind, outside the measured %s to %s spans",
-                 aw_format_g(r.v[0], 3, a, sizeof a), aw_format_g(r.v[1], 6, b, sizeof b),
-                 aw_format_g(r.v[2], 6, c, sizeof c));
+        snprintf(buf, size, "%.3g tanker spans behind, outside the measured %g to %g spans", r.v[0], r.v[1], r.v[2]);
         break;
-    default: { /* the one of every excursion near a landmark: joined, not formatted */
-        const char *const parts[] = {aw_format_g(r.v[0], 3, a, sizeof a), " m from ", what[r.code - AW_NEAR_TIP],
-                                     ", within ", aw_format_g(r.v[1], 3, b, sizeof b), " b_receiver = ",
-                                     aw_format_g(r.v[2], 3, c, sizeof c), " m"};
-        aw_join(buf, size, (int)(sizeof parts / sizeof parts[0]), parts);
-    }
+    default:
+        snprintf(buf, size, "%.3g m from %s, within %.3g b_receiver = %.3g m", r.v[0], what[r.code - AW_NEAR_TIP],
+                 r.v[1], r.v[2]);
     }
 }

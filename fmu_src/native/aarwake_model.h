@@ -4,8 +4,8 @@
  * order, trilinear weights) and aarwake/runtime/single_point.py (L_RT, G_R = L G_T L^T, the rate
  * signs), held to the Python one by tests/test_native_fmu.py. The table is read from the binary
  * form docs/table_format.md describes ("AARWAKET" files, written by aarwake export-table and by
- * the FMU build), or from the .npz aarwake regenerate writes (aarwake_npz.h). C99, libc and
- * libm only. Nothing here has global mutable state: a loaded aw_table is read-only
+ * the FMU build; a .npz is refused with the command that converts it). C99, libc and libm only.
+ * Nothing here has global mutable state: a loaded aw_table is read-only
  * (aarwake_table_cache.c shares one among instances), and what a step changes (the search
  * hints, the landmark scratch) is the caller's, one per instance, so instances on different
  * threads share nothing they write.
@@ -61,22 +61,11 @@ typedef struct { int cell[3]; int station; } aw_hint;
  * table with it). 0 on success; else the reason, prefixed by "wake table PATH: ", is in err. */
 int aw_table_peek(const char *path, double *V_ref_mps, double *span_m, char *err, size_t err_size);
 
-/* Read and validate a table file into t (t is zeroed first): an .awt, or a .npz (a zip, read by
- * aarwake_npz.c into the same table its exported .awt gives). 0 on success; on failure nothing
+/* Read and validate a binary table file (.awt) into t (t is zeroed first). 0 on success; on failure nothing
  * stays allocated and err holds "wake table PATH: problem". */
 int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size);
 
 void aw_table_free(aw_table *t);
-
-/* For the table readers: after lm_points, n_lm and n_f are filled, settle has_kink (the kink's
- * points are zeroed when any is not finite) and make the boxes aw_landmark_distances prunes
- * with. 0, or -1 when out of memory (aw_table_free frees what was made). */
-int aw_landmarks_prepare(aw_table *t);
-
-/* For the table readers: what is wrong with a grid axis of n values by table.py's rule, checked in
- * its order (every value finite, then strictly increasing), as the words after "grid axis 'x' ";
- * NULL when it is sound. */
-const char *aw_axis_problem(const double *axis, int n);
 
 /* the number of Real outputs aw_single_point computes, in its order:
  * u_w v_w w_w (receiver axes), P1w P2w Q_w R1w R2w, u_wT v_wT w_wT (tanker axes) */
@@ -114,18 +103,7 @@ typedef struct { int code; double v[3]; } aw_reason;
 aw_reason aw_untrusted_reason(const aw_table *t, double x, const double d[AW_LANDMARK_REAL_OUTPUTS],
                               double b_receiver_m, int in_table);
 
-/* the reason's phrase, as landmarks.py's untrusted_reason words it (Python's {:.3g} and {:g} are C's) */
+/* the reason's phrase: the facts landmarks.py's untrusted_reason states, its numbers by snprintf */
 void aw_reason_text(const aw_table *t, aw_reason r, char *buf, size_t size);
-
-/* printf's "%.Pg" of v (1 <= P <= 17), into buf (32 bytes or more), returned: the same
- * characters, correctly rounded (ties to even) as glibc's printf and Python's format, in a
- * fraction of the time for the numbers the warnings print (an exact 128-bit integer path for
- * 1e-22 < |v| < 2^52, printf itself for the rest). At random points the warnings come every
- * few steps, and glibc's conversion of a double costs about as much as the step. */
-const char *aw_format_g(double v, int P, char *buf, size_t size);
-
-/* the n strings of parts one after the other into buf, cut to size - 1 characters as snprintf
- * cuts (a message of fixed words and numbers already printed, without a format to parse) */
-const char *aw_join(char *buf, size_t size, int n, const char *const parts[]);
 
 #endif

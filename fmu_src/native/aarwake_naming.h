@@ -1,7 +1,7 @@
 /* aarwake native FMU: a wake table's file name against the flight condition its meta states.
  *
  * The second implementation of aarwake/runtime/naming.py (the rule <stem>_m<1000 M>_cl<1000 CL>,
- * four digits each, and name_disagreement's sentence), held to it by tests/test_native_npz.py.
+ * four digits each, and name_disagreement's sentence), held to it by tests/test_native_naming.py.
  */
 #ifndef AARWAKE_NAMING_H
 #define AARWAKE_NAMING_H

@@ -164,6 +164,7 @@ void aw_shared_table_release(const aw_table *t) {
     }
 }
 
+#ifdef AW_TEST_HOOKS
 void aw_shared_table_counts(int *copies, int *users) {
     int n = 0, u = 0;
     AW_LOCK();
@@ -175,3 +176,4 @@ void aw_shared_table_counts(int *copies, int *users) {
     *copies = n;
     *users = u;
 }
+#endif

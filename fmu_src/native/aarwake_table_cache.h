@@ -18,8 +18,10 @@ const aw_table *aw_shared_table_acquire(const char *path, char *err, size_t err_
 /* Let go of a copy aw_shared_table_acquire gave; the last holder's release frees it. NULL: nothing. */
 void aw_shared_table_release(const aw_table *t);
 
-/* the copies loaded now and the holds on them, all together (the tests read them through the
- * binary's AARWakeNative_sharedTableCounts) */
+#ifdef AW_TEST_HOOKS
+/* the copies loaded now and the holds on them, all together: a test build only (the C host's
+ * share mode reads them through the binary's AARWakeNative_sharedTableCounts) */
 void aw_shared_table_counts(int *copies, int *users);
+#endif
 
 #endif

@@ -159,11 +159,18 @@ This definition has been changed to always export the symbols.
 #endif
 
 
-/* 
-Macro to construct the real function name.
-This definition has been changed to add no prefix.
+/*
+Macro to construct the real function name: FMI2_FUNCTION_PREFIX prepended when it is defined (a
+source FMU compiled and linked beside others, e.g. -DFMI2_FUNCTION_PREFIX=AARWakeNative_), else
+the plain fmi2 names of a shared library (as in the standard's header and the Reference-FMUs).
 */
-#define fmi2FullName(name) name
+#ifdef FMI2_FUNCTION_PREFIX
+  #define fmi2Paste(a,b)     a ## b
+  #define fmi2PasteB(a,b)    fmi2Paste(a,b)
+  #define fmi2FullName(name) fmi2PasteB(FMI2_FUNCTION_PREFIX, name)
+#else
+  #define fmi2FullName(name) name
+#endif
 
 
 /***************************************************

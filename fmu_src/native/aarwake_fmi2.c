@@ -81,7 +81,6 @@ typedef struct {
     const aw_table *table;
     int table_shared;
     aw_table own_table;
-    double *lm_work;         /* aw_landmark_distances' scratch, this instance's */
     char grid_text[256];     /* the grid's box as the outside-the-grid warning prints it */
     aw_hint hint;
     int was_inside;
@@ -286,14 +285,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return s;
 }
 
-/* let go of the instance's table (the shared copy or its own) and its scratch */
+/* let go of the instance's table (the shared copy or its own) */
 static void release_table(aw_instance *s) {
     if (s->table_shared) aw_shared_table_release(s->table);
     else aw_table_free(&s->own_table);
     s->table = NULL;
     s->table_shared = 0;
-    free(s->lm_work);
-    s->lm_work = NULL;
 }
 
 void fmi2FreeInstance(fmi2Component c) {
@@ -356,7 +353,7 @@ static int evaluate(aw_instance *s, int at_init, double t, char *why, size_t siz
     memcpy(r + AW_VR_u_w, out, sizeof out);
     s->boolean[AW_VR_in_table] = inside ? fmi2True : fmi2False;
     /* the slave's _evaluate: distances 0 and not trusted for a table without landmarks */
-    if (s->table->n_lm > 0) aw_landmark_distances(s->table, &s->hint, s->lm_work, in[0], in[1], in[2], lm);
+    if (s->table->n_lm > 0) aw_landmark_distances(s->table, &s->hint, in[0], in[1], in[2], lm);
     memcpy(r + AW_VR_distance_tip_m, lm, sizeof lm);
     aw_reason reason = aw_untrusted_reason(s->table, in[0], lm, r[AW_VR_b_receiver], inside);
     s->boolean[AW_VR_single_point_trusted] = reason.code == AW_TRUSTED ? fmi2True : fmi2False;
@@ -435,8 +432,6 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
         return initialization_failed(s, why);
     }
     const aw_table *g = s->table;
-    if (g->n_lm > 0 && (s->lm_work = malloc(sizeof(double) * aw_landmark_work_doubles(g))) == NULL)
-        return initialization_failed(s, "out of memory");
     /* the one part of the outside-the-grid warning that is the table's, written once here: an
      * excursion's warning then formats only its own numbers */
     snprintf(s->grid_text, sizeof s->grid_text, "x [%g, %g], y [%g, %g], z [%g, %g] m", g->axis[0][0],

@@ -1,8 +1,10 @@
 /* aarwake native FMU: reading the binary wake table, trilinear interpolation, L_RT and the rates.
  *
- * See aarwake_model.h. Every formula here is a transcription of aarwake/runtime/table.py and
- * frames.py, term for term, so that the two implementations round alike; the rate signs come
- * from the generated header (single_point.py's _RATE_TERMS), not typed here again.
+ * See aarwake_model.h. The formulas follow aarwake/runtime/table.py, frames.py and landmarks.py
+ * (the same clamp rules, corner order and landmark rules), held to them within the parity rule
+ * (4 ulp or 1e-12 of each output's scale), not bit for bit, so no floating-point flag or pragma
+ * is needed (docs/native_build.md); the rate signs come from the generated header (single_point.py's
+ * _RATE_TERMS), not typed here again.
  */
 #include "aarwake_model.h"
 #include "aarwake_native_variables.h"
@@ -493,20 +495,12 @@ static double sheet_residual(const double *a, double y, double z, double *rr, do
     return *rr * *rr + *ri * *ri;
 }
 
-/* min(hypot(dy0, dz0), hypot(dy1, dz1)), chosen as `d1 < d0 ? d1 : d0`: where the squares differ
- * by more than 1e-9 (far beyond rounding and hypot's error of under an ulp) they decide it and
- * one hypot is taken, else both, so the value is always that of the two hypots */
+/* the distance of the nearer of two points, (dy0, dz0) and (dy1, dz1) away: the squares choose it
+ * (where they tie within rounding the two distances agree within rounding too), one hypot is taken */
 static double nearer(double dy0, double dz0, double dy1, double dz1) {
     double q0 = dy0 * dy0 + dz0 * dz0, q1 = dy1 * dy1 + dz1 * dz1;
-    if (q0 >= 1e-200 && q1 >= 1e-200 && q0 <= 1e300 && q1 <= 1e300) {
-        if (q1 < q0 * (1.0 - 1e-9)) return hypot(dy1, dz1);
-        if (q0 < q1 * (1.0 - 1e-9)) return hypot(dy0, dz0);
-    }
-    double d0 = hypot(dy0, dz0), d1 = hypot(dy1, dz1);
-    return d1 < d0 ? d1 : d0;
+    return q1 < q0 ? hypot(dy1, dz1) : hypot(dy0, dz0);
 }
-
-size_t aw_landmark_work_doubles(const aw_table *t) { return 3 * (size_t)(t->n_f > 1 ? t->n_f - 1 : 1); }
 
 /* the squared distance of (y, z) from the box b (y_min, y_max, z_min, z_max), each axis's
  * distance less eps first: a lower bound of the squared residual of any segment in the box */
@@ -518,9 +512,9 @@ static double box_bound(const double *b, double y, double z, double eps) {
     return dy * dy + dz * dz;
 }
 
-/* may a segment or group whose bound is lb hold a residual within the final 1e-12 test of the
- * least found so far? (1e-9: the bound's own rounding, far beyond it) */
-static int may_matter(double lb, double least) { return !(lb * (1.0 - 1e-9) > least * (1.0 + 1e-12) + 1e-300); }
+/* may a segment or group whose bound is lb hold a residual below the least found so far? (1e-9:
+ * the bound's own rounding, far beyond it) */
+static int may_matter(double lb, double least) { return !(lb * (1.0 - 1e-9) > least); }
 
 /* Landmarks._at_packed's point value i at the fraction w between the stations' rows a and b */
 static double at_packed(const double *a, const double *b, double u, double w, int i) { return u * a[i] + w * b[i]; }
@@ -534,7 +528,7 @@ static double form_segment(const double *a, const double *b, double u, double w,
     return r[0] = sheet_residual(q, y, z, &r[1], &r[2]);
 }
 
-void aw_landmark_distances(const aw_table *t, aw_hint *hint, double *work, double x, double y, double z,
+void aw_landmark_distances(const aw_table *t, aw_hint *hint, double x, double y, double z,
                            double out[AW_LANDMARK_REAL_OUTPUTS]) {
     /* landmarks.py's _station is the table's one-point cell rule: x between stations k and
      * k + 1 at fraction w, clamped to [0, 1] outside */
@@ -549,24 +543,20 @@ void aw_landmark_distances(const aw_table *t, aw_hint *hint, double *work, doubl
     out[1] = t->has_kink ? nearer(y - AW_AT(4), z - AW_AT(5), y - AW_AT(6), z - AW_AT(7)) : AW_NO_KINK_DISTANCE_M;
 
     /* _polyline_distance over the whole sheet, leaving out the segment between the two centre
-     * line vortices of an even n_f: each segment's residual ap - t ab as numpy forms it; its
-     * length, hypot as numpy's abs, only for the segments whose squared length is within 1e-12 of
-     * the least (no other can be the least hypot), so that the minimum is numpy's exactly.
-     * The least squared length is found without forming every segment's: a segment lies in its
-     * box (lm_boxes) at every x of the interval, so the box's distance, less eps for the
-     * rounding of the interpolated ends and the residual (eps is thousands of times that
-     * rounding), bounds its residual from below, and a group's box (lm_group_boxes) bounds its
-     * segments'; a segment or a group whose bound fails may_matter against the least found so
-     * far can neither be the least nor pass the final 1e-12 test. The group of the least bound
-     * is looked into first, and in each group the segment of the least bound first, so that
-     * the least found so far is soon near the least. Which segments are formed changes, never
-     * the number. */
+     * line vortices of an even n_f: the length (hypot) of the least of the segments' residuals
+     * ap - t ab. The least is found without forming every segment's: a segment lies in its box
+     * (lm_boxes) at every x of the interval, so the box's distance, less eps for the rounding
+     * of the interpolated ends and the residual (eps is thousands of times that rounding),
+     * bounds its residual from below, and a group's box (lm_group_boxes) bounds its segments';
+     * a segment or a group whose bound fails may_matter against the least found so far cannot
+     * be the least. The group of the least bound is looked into first, and in each group the
+     * segment of the least bound first, so that the least found so far is soon near the least. */
     int ng = (int)AW_GROUPS(n), skip = n % 2 == 0 ? n / 2 - 1 : -1;
     const double *boxes = t->lm_boxes + 4 * (size_t)(n - 1) * k, *groups = t->lm_group_boxes + 4 * (size_t)ng * k;
     double mag = fabs(y) > fabs(z) ? fabs(y) : fabs(z);
     double eps = 1e-12 * (mag > t->lm_extent_m ? mag : t->lm_extent_m), least = INFINITY;
-    double *seg = work; /* (residual, rr, ri) of each segment formed */
-    int formed = 0, g_first = 0;
+    double best[3] = {INFINITY, 0.0, 0.0}; /* (squared residual, rr, ri) of the least so far */
+    int g_first = 0;
     double g_least = INFINITY;
     for (int g = 0; g < ng; g++) {
         double lb = box_bound(groups + 4 * g, y, z, eps);
@@ -587,21 +577,19 @@ void aw_landmark_distances(const aw_table *t, aw_hint *hint, double *work, doubl
         for (int q = lo - 1; q < hi; q++) {
             int i = q < lo ? first : q; /* first, then every other segment of the group */
             if (i < 0 || i == skip || q == first || !may_matter(lb[i - lo], least)) continue;
-            double r = form_segment(a, b, u, w, i, y, z, seg + 3 * formed++);
-            if (r < least) least = r;
-        }
-    }
-    double bound = least * (1.0 + 1e-12) + 1e-300, d_sheet = INFINITY;
-    if (least < INFINITY) {
-        for (int j = 0; j < formed; j++) {
-            if (seg[3 * j] <= bound) {
-                double d = hypot(seg[3 * j + 1], seg[3 * j + 2]);
-                if (d < d_sheet) d_sheet = d;
+            double r[3];
+            if (form_segment(a, b, u, w, i, y, z, r) < least) {
+                least = r[0];
+                memcpy(best, r, sizeof best);
             }
         }
+    }
+    double d_sheet = INFINITY;
+    if (least < INFINITY) {
+        d_sheet = hypot(best[1], best[2]);
     } else {
-        /* squares beyond the double range (|y| or |z| above 1e154 m): every segment, the centre
-         * one too, passes the test, as in the rule above with its infinite least */
+        /* squares beyond the double range (|y| or |z| above 1e154 m): the least hypot of every
+         * segment, the centre one too (landmarks.py's rule then has no least square to skip it by) */
         for (int i = 0; i < n - 1; i++) {
             double r[3];
             form_segment(a, b, u, w, i, y, z, r);

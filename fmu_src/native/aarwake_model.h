@@ -7,7 +7,7 @@
  * the FMU build; a .npz is refused with the command that converts it). C99, libc and libm only.
  * Nothing here has global mutable state: a loaded aw_table is read-only
  * (aarwake_table_cache.c shares one among instances), and what a step changes (the search
- * hints, the landmark scratch) is the caller's, one per instance, so instances on different
+ * hints) is the caller's, one per instance, so instances on different
  * threads share nothing they write.
  */
 #ifndef AARWAKE_MODEL_H
@@ -83,13 +83,9 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
                     double phi, double theta, double psi, double V_mps,
                     double out[AW_POINT_REAL_OUTPUTS]);
 
-/* the doubles of scratch aw_landmark_distances needs for table t (a table with landmarks) */
-size_t aw_landmark_work_doubles(const aw_table *t);
-
 /* landmarks.py's distances_point: (tip, kink, sheet, height above the sheet), m, of the CG at
- * (x, y, z); the table must have landmarks (n_lm > 0); work: aw_landmark_work_doubles(t)
- * doubles of the caller's, hint the caller's too. */
-void aw_landmark_distances(const aw_table *t, aw_hint *hint, double *work, double x, double y, double z,
+ * (x, y, z); the table must have landmarks (n_lm > 0); hint is the caller's. */
+void aw_landmark_distances(const aw_table *t, aw_hint *hint, double x, double y, double z,
                            double out[AW_LANDMARK_REAL_OUTPUTS]);
 
 /* landmarks.py's untrusted_reason, as a code and the numbers its message prints */

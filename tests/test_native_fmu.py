@@ -33,7 +33,7 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE  
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from aarwake.fmus import cbuild, native  # noqa: E402
+from aarwake.fmus import awt, cbuild, native  # noqa: E402
 from parity import assert_outputs_agree, assert_same_facts  # noqa: E402
 from aarwake.errors import FmuBuildError  # noqa: E402
 from aarwake.fmus.build import build_fmu  # noqa: E402
@@ -137,7 +137,8 @@ def bad_tables(work, table):
     write("truncated", data[: len(data) // 2], "truncated")
     write("header_only", data[:40], "truncated")
     misshaped = bytearray(data)
-    misshaped[16:20] = (table.shape[0] + 1).to_bytes(4, "little")
+    at = awt.HEADER_OFFSETS
+    misshaped[at["nx"] : at["nx"] + 4] = (table.shape[0] + 1).to_bytes(4, "little")
     write("misshaped", bytes(misshaped), "mis-shaped")
     nonfinite = bytearray(data)
     first_value = native.HEADER_BYTES + 8 * sum(table.shape)
@@ -145,7 +146,7 @@ def bad_tables(work, table):
     write("nonfinite", bytes(nonfinite), "non-finite")
     write("not_a_table", b"just some text, no table here" * 10, "AARWAKET")
     old = bytearray(data)
-    old[8:12] = (1).to_bytes(4, "little")
+    old[at["version"] : at["version"] + 4] = (1).to_bytes(4, "little")
     write("old_version", bytes(old), "format version 1")
     # a NaN tip-vortex centre in the landmark record (after the grid and the stations)
     back = native.read_binary_table(good)
@@ -353,6 +354,19 @@ def test_an_output_added_to_the_declaration_is_a_compile_error_not_a_misalignmen
     (src / native.GENERATED_HEADER).write_text(native.variables_header(tuple(grown), table.meta, "guid"))
     with pytest.raises(FmuBuildError, match="declared_real_outputs_differ_from_the_computed_ones"):
         native.compile_binary(src, work / "grown.so", cmake=with_cmake)
+
+
+def test_the_c_readers_offsets_are_generated_from_the_one_layout(unzipped):
+    header = (unzipped / "sources" / awt.LAYOUT_HEADER).read_text()
+    assert header == awt.layout_header()
+    found = {name: int(at) for name, at in re.findall(r"#define AW_AWT_AT_(\w+) (\d+)", header)}
+    assert found == awt.HEADER_OFFSETS and set(found) == {name for name, _ in awt.HEADER_FIELDS}
+    limits = {name: int(v) for name, v in re.findall(r"#define AW_AWT_(MAX_\w+) (\d+)u", header)}
+    assert limits == awt.LIMITS
+    # the reader takes every header field through the generated names, no offset typed in the C
+    reader = (unzipped / "sources" / "aarwake_model.c").read_text()
+    assert not re.search(r"rd_(?:u32|u64|f64)\(h \+ \d", reader)
+    assert all(f"AW_AWT_AT_{name}" in reader for name in found if name not in ("magic", "reserved"))
 
 
 def test_binary_table_holds_the_npz_values_exactly(table, landmarks, work):
@@ -786,8 +800,8 @@ def test_an_embedded_table_rewritten_on_disk_is_read_anew_while_the_old_copy_is_
     before = old.outputs()[0]
     stat = embedded.stat()
     data = bytearray(embedded.read_bytes())
-    n = struct.unpack_from("<3I", data, 16)
-    start = 128 + 8 * sum(n)
+    n = struct.unpack_from("<3I", data, awt.HEADER_OFFSETS["nx"])
+    start = awt.HEADER_BYTES + 8 * sum(n)
     vel = np.frombuffer(data, "<f4", count=3 * n[0] * n[1] * n[2], offset=start) * np.float32(2.0)
     data[start : start + vel.nbytes] = vel.astype("<f4").tobytes()
     embedded.write_bytes(bytes(data))  # in place: the same inode and size

@@ -30,6 +30,7 @@ __all__ = [
     "BYTE_ORDER_MARK",
     "HEADER_BYTES",
     "HEADER_FIELDS",
+    "HEADER_OFFSETS",
     "LIMITS",
     "BINARY_TABLE_SUFFIX",
     "LAYOUT_HEADER",
@@ -91,12 +92,15 @@ RULE_KEYS = ("x_spans", "tip_radius_spans", "kink_radius_spans", "sheet_half_thi
 
 
 def _offsets() -> dict:
-    """name -> byte offset of each header field."""
     out, at = {}, 0
     for name, code in HEADER_FIELDS:
         out[name] = at
         at += struct.calcsize("<" + code)
     return out
+
+
+#: name -> byte offset of each header field
+HEADER_OFFSETS = _offsets()
 
 
 def layout_header() -> str:
@@ -115,7 +119,7 @@ def layout_header() -> str:
         "",
         "/* byte offset of each header field (little-endian) */",
     ]
-    lines += [f"#define AW_AWT_AT_{name} {at}" for name, at in _offsets().items()]
+    lines += [f"#define AW_AWT_AT_{name} {at}" for name, at in HEADER_OFFSETS.items()]
     lines += ["", "/* limits the Python writer and this reader share */"]
     lines += [f"#define AW_AWT_{name} {value}u" for name, value in LIMITS.items()]
     lines += ["", "#endif", ""]

@@ -63,7 +63,7 @@ _EXPORTS = {
     "load_tanker": "aarwake.tanker.model",
     "solve_tanker": "aarwake.tanker.model",
     "regenerate_table": "aarwake.tanker.tablegen:regenerate",
-    "accuracy_report": "aarwake.tanker.tablegen",
+    "accuracy_report": "aarwake.tanker.accuracy",
     "horseshoe_table": "aarwake.tanker.horseshoe",
     # the receiver and the study
     "Receiver": "aarwake.receiver.model",

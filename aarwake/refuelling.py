@@ -89,7 +89,7 @@ RECEIVERS = (
         40.4,
         (15.5, 1.0, -3.0),
         ("HDU (centreline)",),
-        "span 40.4 m (C-130, issue 12); the probe above the cockpit on the starboard side, its tip 15.5 m "
+        "span 40.4 m (C-130); the probe above the cockpit on the starboard side, its tip 15.5 m "
         "ahead of, 1 m to starboard of and 3 m above the CG: estimates; behind the centreline hose only",
     ),
 )

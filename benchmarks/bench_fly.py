@@ -8,7 +8,7 @@ flown ``--repeats`` times, the runs of the different cases interleaved so that a
 machine load. Reported, medians over the repeats: the loop's real-time factor (the steps:
 JSBSim, the FMU, the autopilot, the history), the set-up time (table, FMU instantiation and
 initialization, JSBSim load and trim) and the real-time factor of the whole run, set-up included.
-The issue's targets: >= 50 with the single-point FMU, >= 20 with the loads FMU.
+The targets: >= 50 with the single-point FMU, >= 20 with the loads FMU.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def main(argv=None):
 
         cases += [("f16", "loads"), ("A320", "loads")]
     except ImportError:
-        print("loads: not measured, aarwake.fmus.loads (the receiver-loads FMU, issue 9) is not installed")
+        print("loads: not measured, aarwake.fmus.loads (the receiver-loads FMU) is not installed")
     print(
         f"{datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, {platform.processor() or platform.machine()}, "
         f"{os.cpu_count()} CPUs, Python {sys.version.split()[0]}; load average at start "

@@ -8,7 +8,7 @@ and ``segment_velocity_gradient`` (velocity and its analytic 3 x 3 gradient) on 
 random points and M random segments (a wake-like size: the default table samples ~18k
 segments), after a warm-up call that compiles them. The two are interleaved repeat by repeat
 so that both see the same machine load; the figures are medians over the repeats of
-N * M / wall time, with all of numba's threads (``numba.get_num_threads()``). The issue's
+N * M / wall time, with all of numba's threads (``numba.get_num_threads()``). The
 target: velocity >= 0.8 G pairs/s on the project's two-core machine.
 
 Then the same for the velocity of the shipped table's marched wake, the general kernel on its

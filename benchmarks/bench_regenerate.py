@@ -8,7 +8,7 @@ What is measured, in one process:
 1. the default regeneration, exactly what ``aarwake regenerate`` does with the shipped
    ``vc10.toml`` (lattice, roll-up, grid design and sampling, 10,000-point accuracy check,
    atomic write to a temporary folder), ``R`` times after a warm-up run that loads numba's
-   cache; per stage and total, medians. The issue's target: total <= 120 s on this machine.
+   cache; per stage and total, medians. The target: total <= 120 s on this machine.
 2. roll-up scaling: the march alone (``compute_wake`` minus the lattice) for 21, 41, 61 and 81
    line vortices (10, 20, 30, 40 strips per side) at the default 292 steps, and for 73, 146 and
    292 steps (1.25, 2.5 and 5 spans) at 61 line vortices; medians of ``R`` runs each,

@@ -66,7 +66,7 @@ def test_shipped_table_keeps_the_file_contract(shipped):
     assert m["delta_m"] == pytest.approx(0.01 * b)
     assert m["step_m"] == pytest.approx(m["mean_chord_m"] / 8)
     assert m["rollup_length_m"] >= 5 * b
-    # the grid covers the domain of the issue: 0.5 to 3 spans behind, |y| <= 0.8 b, -0.3 b to 0.5 b in z
+    # the grid covers the specified domain: 0.5 to 3 spans behind, |y| <= 0.8 b, -0.3 b to 0.5 b in z
     (x0, x1), (y0, y1), (z0, z1) = shipped.bounds_m
     assert x0 <= -3 * b + 1e-9 and x1 >= -0.5 * b - 1e-9
     assert y0 <= -0.8 * b + 1e-9 and y1 >= 0.8 * b - 1e-9
@@ -81,7 +81,7 @@ def test_shipped_table_keeps_the_file_contract(shipped):
 
 
 def test_interpolated_table_matches_the_direct_kernel_sum(shipped):
-    # the issue's targets at the issue's 10,000 points, measured live (docs/tanker_wake.md's table)
+    # the accuracy targets at 10,000 points, measured live (docs/tanker_wake.md's table)
     report, pts = accuracy_report(shipped, n_points=10_000)
     assert len(pts) == 10_000
     d = min_distance_to_segments(pts, shipped.segments_m)

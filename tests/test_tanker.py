@@ -180,7 +180,7 @@ def test_bad_field_names_field_and_file_and_writes_no_table(tmp_path, key, value
     assert not list(tmp_path.rglob("*.part"))
 
 
-# the reviewer's runaway settings (issue 2): each refused before any work, naming field, file, estimate, limit
+# runaway settings: each refused before any work, naming field, file, estimate, limit
 @pytest.mark.parametrize(
     "item, expected",
     [

@@ -16,7 +16,7 @@ import csv
 import numpy as np
 
 from ..runtime.loads import LOADS_OUTPUTS, VelocityLookup, wake_increments
-from ..tanker.tablegen import min_distance_to_segments
+from ..tanker.accuracy import min_distance_to_segments
 from .loads_model import receiver_lattice
 from .model import Receiver, attitude_dcm, flight_condition
 from .trim import ExactWake, NoWake

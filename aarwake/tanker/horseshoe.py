@@ -13,7 +13,7 @@ from .. import __version__
 from ..files import save_table
 from ..kernel import induced_velocity_gradient
 from ..runtime.table import WakeTable
-from .tablegen import graded_axis
+from .grid import graded_axis
 
 __all__ = ["horseshoe_table"]
 

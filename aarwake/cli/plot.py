@@ -1,0 +1,107 @@
+"""``aarwake plot``: PNG plots of a table's wake, the axes drawing and the study's figures
+(:func:`aarwake.plot_sets.write_plots`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import UsageError
+from ..plot_sets import PLOT_CHOICES, expand_choices
+from ..runtime.variables import SINGLE_POINT_VARIABLES
+from .common import finite, force_parent, table_parent, table_path, tanker_file, writable_dir
+
+HELP = "PNG plots of the wake, the axes drawing and the study's figures"
+
+#: the FMU's default receiver span (its declared start), the plot's default
+B_RECEIVER_M = next(v.start for v in SINGLE_POINT_VARIABLES if v.name == "b_receiver")
+_TANKER_HINT = "give the tanker TOML the table was made from with --tanker"
+
+
+def add_parser(sub):
+    p = sub.add_parser(
+        "plot",
+        parents=[
+            table_parent(),
+            force_parent(
+                "PNG files of these names in --out-dir (the study's own figures in --study-dir are redrawn regardless)",
+                plural=True,
+            ),
+        ],
+        help=HELP,
+        description="Write PNG plots: fig1 (spanwise downwash one span behind, the note's Fig. 1), "
+        "sections (the rolled-up wake at several stations), tip (its starboard tip there, true to scale), "
+        "oyz (downwash and sidewash contours), "
+        "span-loading (the tanker's spanwise loading from its lattice solution, kink marked; "
+        "from --tanker), axes (the axes and signs drawing), study (the note's Fig. 4 and the |dCl| error map, "
+        "redrawn from the results of 'aarwake study'), all (every one).",
+    )
+    p.add_argument("--out-dir", default="plots", metavar="DIR", help="folder for the PNG files (default: plots)")
+    p.add_argument(
+        "--which",
+        action="append",
+        choices=PLOT_CHOICES,
+        metavar="NAME",
+        help=f"which plot (repeatable; one of {', '.join(PLOT_CHOICES)}; default all)",
+    )
+    p.add_argument(
+        "--tanker",
+        metavar="TOML",
+        help="for 'span-loading': the tanker file (default: the shipped aarwake/aircraft/vc10.toml)",
+    )
+    p.add_argument(
+        "--x-spans",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="distance behind the apex, in tanker spans, of fig1 and oyz (default 1; it must lie inside the table's grid, 0.5 to 3 spans for the shipped table)",
+    )
+    p.add_argument(
+        "--b-receiver",
+        type=float,
+        default=B_RECEIVER_M,
+        metavar="M",
+        help=f"for 'trust': the receiver's wing span, m (default {B_RECEIVER_M:g}, the FMU's b_receiver)",
+    )
+    p.add_argument(
+        "--study-dir",
+        default="study",
+        metavar="DIR",
+        help="for 'study': the folder of an 'aarwake study' run; its plots are redrawn there (default: study)",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args):
+    from ..plots import WAKE_PLOTS
+
+    which = expand_choices(args.which, args.study_dir)
+    out_dir = writable_dir(args.out_dir, "output folder")
+    x_spans = -abs(finite(args.x_spans, "--x-spans"))
+    # a missing input is named before an existing output
+    tanker = tanker_file(args.tanker, _TANKER_HINT) if "span-loading" in which else None
+    needs_table = any(w in WAKE_PLOTS or w in ("trust", "positions") for w in which)
+    table = table_path(args.table) if needs_table else None
+    if "trust" in which:
+        b_R = finite(args.b_receiver, "--b-receiver")
+        if not b_R > 0:
+            raise UsageError(f"--b-receiver must be the receiver's span, a positive length in m, got {b_R:g}")
+    study_dir = Path(args.study_dir)
+    if "study" in which and not (study_dir / "study.csv").is_file():
+        raise UsageError(
+            f"no study results in {study_dir} (study.csv); run 'aarwake study -o {study_dir}' first, or give --study-dir"
+        )
+    from ..plot_sets import write_plots
+
+    written = write_plots(
+        which,
+        out_dir,
+        table_path=table,
+        tanker_path=tanker,
+        study_dir=study_dir,
+        x_spans=x_spans,
+        b_receiver_m=args.b_receiver,
+        force=args.force,
+    )
+    for path in written:
+        print(f"wrote {path}")
+    return 0

@@ -155,6 +155,7 @@ def test_malformed_override(tmp_path, capsys):
     assert "TABLE.FIELD=VALUE" in _error_line(capsys)
 
 
+@pytest.mark.slow
 def test_regenerate_stores_and_prints_one_accuracy_report(tmp_path, capsys):
     """--accuracy N: the report printed is the one stored in meta (measured once, at N points)."""
     out = tmp_path / "coarse.npz"
@@ -318,6 +319,7 @@ def test_plot_station_outside_the_table(which, small_table, tmp_path, capsys):
     assert not list(tmp_path.glob("*.png"))
 
 
+@pytest.mark.slow
 def test_demo_runs_and_agrees_with_the_package(small_table, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     assert main(["demo", "--table", str(small_table), "--points", "7", "-o", "traverse.png"]) == 0
@@ -361,6 +363,7 @@ def test_demo_traverse_matches_single_point(small_fmu, small_table):
         assert bool(out["in_table"][k]) == inside
 
 
+@pytest.mark.slow
 def test_study_and_its_plots(tmp_path, capsys):
     """A two-position study on the shipped table, then its Fig. 4 and |dCl| map redrawn by 'plot'."""
     from aarwake.shipped import default_table_path

@@ -23,6 +23,7 @@ from aarwake.fly.coupling import wind_NED_from_tanker  # noqa: E402
 from aarwake.fly.jsbsim_model import JSBSimAircraft, jsbsim_root, receiver, write_working_copy  # noqa: E402
 from aarwake.fly.scenarios import RELEASE_INBOARD_M, starboard_tip_vortex  # noqa: E402
 from aarwake.fmus.build import build_fmu  # noqa: E402
+from aarwake.receiver.study import CRITERION_CL  # noqa: E402
 from aarwake.runtime.table import load_table  # noqa: E402
 from aarwake.shipped import default_table_path  # noqa: E402
 
@@ -73,6 +74,7 @@ def test_wind_rotation_from_tanker_axes():
 
 
 # ---------------------------------------------------------------------- baseline and symmetry
+@pytest.mark.slow
 @pytest.mark.parametrize("aircraft", ["f16", "A320"])
 def test_baseline_hands_off_flies_straight_for_30_s(aircraft, table):
     b = table.span_m
@@ -83,6 +85,7 @@ def test_baseline_hands_off_flies_straight_for_30_s(aircraft, table):
     assert np.max(np.abs(y - y[0])) < 2.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("aircraft", ["f16", "A320"])
 def test_station_on_the_centreline_stays_wings_level(aircraft, table, fmu):
     b = table.span_m
@@ -94,6 +97,7 @@ def test_station_on_the_centreline_stays_wings_level(aircraft, table, fmu):
     assert np.max(np.abs(z - z[0])) < 3.0  # and the autopilot holds its height against it
 
 
+@pytest.mark.slow
 def test_the_large_receiver_with_the_loads_model_stays_wings_level_on_the_centreline(tmp_path):
     from aarwake.fmus import loads
     from aarwake.shipped import aircraft_path
@@ -104,6 +108,7 @@ def test_the_large_receiver_with_the_loads_model_stays_wings_level_on_the_centre
     assert np.max(np.abs(col(f, "y_m"))) < 1.0
 
 
+@pytest.mark.slow
 def test_the_heading_hold_turns_the_receiver_back():
     from aarwake.fly.autopilot import Gains, StationKeeper
 
@@ -115,6 +120,7 @@ def test_the_heading_hold_turns_the_receiver_back():
 
 
 # ---------------------------------------------------------------------- the note's upset
+@pytest.mark.slow
 def test_release_near_the_tip_vortex_rolls_as_the_rates_say_and_is_pushed_away(table, fmu):
     b = table.span_m
     y_v, z_v = starboard_tip_vortex(table, -b)
@@ -131,12 +137,14 @@ def test_release_near_the_tip_vortex_rolls_as_the_rates_say_and_is_pushed_away(t
     assert abs(y[-1] - y_v) > abs(y[0] - y_v) + 1.0
 
 
+@pytest.mark.slow
 def test_initial_roll_acceleration_is_the_roll_damping_of_the_wake_rate(fmu):
     check = roll_acceleration_check(fmu_path=fmu)
     assert abs(check["p_w_radps"]) > 0.1  # a real wake rate, not noise
     assert check["relative_error"] < 0.10
 
 
+@pytest.mark.slow
 def test_an_external_moment_goes_through_jsbsims_inertia(tmp_path):
     """The loads coupling's path into JSBSim (external reactions), with a known moment in place of
     the loads FMU: the roll acceleration it adds is J^-1 M, the cross product included."""
@@ -172,6 +180,7 @@ def loads_fmu(tmp_path_factory):
     )
 
 
+@pytest.mark.slow
 def test_loads_coupling_roll_acceleration_is_dM_x_through_the_inertia(loads_fmu):
     kw = dict(hold_s=0.0, duration_s=1.0 / 120.0)
     f = fly("f16", "loads", "release", loads_fmu_path=loads_fmu, **kw)
@@ -184,14 +193,16 @@ def test_loads_coupling_roll_acceleration_is_dM_x_through_the_inertia(loads_fmu)
     assert math.radians(row["pdot_degps2"] - base["pdot_degps2"]) == pytest.approx(expected, rel=0.10)
 
 
+@pytest.mark.slow
 def test_loads_release_rolls_as_dC_l_says_and_is_pushed_away(table, loads_fmu):
     y_v, _ = starboard_tip_vortex(table, -table.span_m)
     f = fly("f16", "loads", "release", loads_fmu_path=loads_fmu)
     dC_l, pdot, y = col(f, "dC_l"), col(f, "pdot_degps2"), col(f, "y_m")
-    assert abs(dC_l[0]) > 1e-3 and np.sign(pdot[0]) == np.sign(dC_l[0])
+    assert abs(dC_l[0]) > CRITERION_CL and np.sign(pdot[0]) == np.sign(dC_l[0])
     assert abs(y[-1] - y_v) > abs(y[0] - y_v) + 1.0
 
 
+@pytest.mark.slow
 def test_the_two_models_agree_in_the_clear_and_differ_at_the_vortex(table, fmu, loads_fmu):
     b = table.span_m
     clear = (-b, 8.0, 0.1 * b)
@@ -210,6 +221,7 @@ def test_the_two_models_agree_in_the_clear_and_differ_at_the_vortex(table, fmu, 
 
 
 # ---------------------------------------------------------------------- repeatability
+@pytest.mark.slow
 def test_the_same_flight_twice_is_the_same_bit_for_bit(fmu):
     a = fly("f16", "single-point", "traverse", duration_s=2.0, fmu_path=fmu)
     b = fly("f16", "single-point", "traverse", duration_s=2.0, fmu_path=fmu)
@@ -306,6 +318,7 @@ def test_a_negative_position_needs_no_equals_sign():
     assert _attach_negative_values(["fly", "--position", "--duration", "1"]) == ["fly", "--position", "--duration", "1"]
 
 
+@pytest.mark.slow
 def test_command_line_writes_the_csv_and_plots(tmp_path, capsys, fmu):
     from aarwake.cli import main
 

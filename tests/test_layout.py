@@ -123,7 +123,7 @@ def test_the_runtime_imports_numpy_the_standard_library_and_itself_only():
 
 def test_no_library_module_has_a_command_line():
     for path in sorted(PACKAGE.rglob("*.py")):
-        if path.name == "cli.py":
+        if path.relative_to(PACKAGE).parts[0] == "cli":  # the command line's own package
             continue
         tree = ast.parse(path.read_text())
         assert (0, "argparse") not in _imports(path), f"{path.relative_to(ROOT)} imports argparse"

@@ -80,6 +80,7 @@ def test_shipped_table_keeps_the_file_contract(shipped):
     assert acc["velocity"]["p95"] <= 1e-3 and acc["velocity"]["p99"] <= 5e-3 and acc["dWdy"]["p95"] <= 5e-4
 
 
+@pytest.mark.slow
 def test_interpolated_table_matches_the_direct_kernel_sum(shipped):
     # the accuracy targets at 10,000 points, measured live (docs/tanker_wake.md's table)
     report, pts = accuracy_report(shipped, n_points=10_000)
@@ -91,6 +92,7 @@ def test_interpolated_table_matches_the_direct_kernel_sum(shipped):
     assert report["dWdy"]["p95"] <= 5e-4
 
 
+@pytest.mark.slow
 def test_regeneration_at_reduced_resolution_agrees_with_the_shipped_table(shipped, coarse):
     out, table = coarse
     again = load_table(out)
@@ -115,6 +117,7 @@ def test_regeneration_at_reduced_resolution_agrees_with_the_shipped_table(shippe
     assert np.allclose(again.x_m[[0, -1]], shipped.x_m[[0, -1]])
 
 
+@pytest.mark.slow
 def test_refinement_bands_follow_the_computed_wake(coarse):
     # the bands come from the wake itself: they hold the starboard circulation centroid in y
     # and the whole sheet in z over the table's x range
@@ -130,6 +133,7 @@ def test_refinement_bands_follow_the_computed_wake(coarse):
     assert z_mid[fine].min() <= pts[sel, 2].min() and z_mid[fine].max() >= pts[sel, 2].max()
 
 
+@pytest.mark.slow
 def test_bands_move_with_the_wake_for_another_tanker():
     from aarwake.tanker.tablegen import compute_wake, read_settings, read_tanker
 
@@ -148,6 +152,7 @@ def test_bands_move_with_the_wake_for_another_tanker():
     assert np.allclose(y, -y[::-1])
 
 
+@pytest.mark.slow
 def test_failed_regeneration_leaves_an_existing_table_untouched(tmp_path, coarse):
     out, _ = coarse
     target = tmp_path / "t.npz"
@@ -182,6 +187,7 @@ def test_command_line_help_runs(capsys):
     assert "tanker" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_meta_is_json_with_the_settings(coarse):
     out, _ = coarse
     with np.load(out) as npz:

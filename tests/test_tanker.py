@@ -325,6 +325,7 @@ altitude_m = 3048.0
     assert np.allclose(other.gamma_m2ps, sol.gamma_m2ps, rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_a_lattice_too_large_for_memory_is_refused_by_name_outside_regenerate_too(tmp_path):
     """solve_tanker (the span-loading plot, the study) has no cost check of its own: the lattice
     core refuses a system that would not fit in memory before allocating it, naming the file."""

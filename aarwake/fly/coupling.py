@@ -27,6 +27,7 @@ import shutil
 from dataclasses import dataclass
 
 from ..errors import FlyError
+from ..runtime.variables import LANDMARK_OUTPUTS, LOADS_VARIABLES, SINGLE_POINT_VARIABLES, names
 from .jsbsim_model import FT_M
 
 __all__ = [
@@ -42,7 +43,16 @@ __all__ = [
 
 #: the tanker's true heading: north, so NED axes are tanker axes (and no Coriolis drift on the equator)
 TANKER_HEADING_DEG = 0.0
+#: the loads FMU's outputs a flight uses: the force and moment increments JSBSim applies, and dC_l for the record
 LOADS_OUTPUTS = ("dF_x", "dF_y", "dF_z", "dM_x", "dM_y", "dM_z", "dC_l")
+#: a declared unit as the suffix of a history column's name (the unit "1" has none)
+_COLUMN_SUFFIX = {"m/s": "_mps", "rad/s": "_radps", "N": "_N", "N.m": "_Nm", "1": ""}
+
+
+def _columns(variables, wanted):
+    """The history's column names (name and unit) of the declared ``variables`` named ``wanted``, in that order."""
+    unit = {v.name: v.unit for v in variables}
+    return tuple(name + _COLUMN_SUFFIX[unit[name]] for name in wanted)
 
 
 #: the tanker's heading in radians (the default of wind_NED_from_tanker)
@@ -217,23 +227,13 @@ class SinglePointCoupling:
     acceleration check turns the rates off to see what they alone do)."""
 
     name = "single-point"
-    OUTPUTS = ("u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT")
-    columns = (
-        "u_w_mps",
-        "v_w_mps",
-        "w_w_mps",
-        "p_w_radps",
-        "p2_w_radps",
-        "q_w_radps",
-        "r_w_radps",
-        "r2_w_radps",
-        "u_wT_mps",
-        "v_wT_mps",
-        "w_wT_mps",
-    )
+    #: the single-point FMU's wake outputs as declared: its Real outputs but the landmark distances
+    OUTPUTS = tuple(n for n in names(SINGLE_POINT_VARIABLES, "output", "Real") if n not in LANDMARK_OUTPUTS)
+    columns = _columns(SINGLE_POINT_VARIABLES, OUTPUTS)
 
     def __init__(self, fmu_path, V_tanker_mps, wind=True, rates=True):
-        self.fmu = WakeFMU(fmu_path, ("x", "y", "z", "phi", "theta", "psi"), self.OUTPUTS, {"V_tanker": V_tanker_mps})
+        inputs = names(SINGLE_POINT_VARIABLES, "input")
+        self.fmu = WakeFMU(fmu_path, inputs, self.OUTPUTS, {"V_tanker": V_tanker_mps})
         self.wind, self.rates = wind, rates
 
     def start(self, rel, rates):
@@ -242,11 +242,11 @@ class SinglePointCoupling:
 
     def step(self, aircraft, t_s, dt_s, rel, rates):
         out, inside = self.fmu.step(t_s, dt_s, rel)
-        u, v, w, p1, p2, q, r1, r2, uT, vT, wT = out
+        o = dict(zip(self.OUTPUTS, out))
         if self.wind:
-            aircraft.set_wind_NED(*wind_NED_from_tanker(uT, vT, wT))
+            aircraft.set_wind_NED(*wind_NED_from_tanker(o["u_wT"], o["v_wT"], o["w_wT"]))
         if self.rates:
-            aircraft.set_wake_rates(p1, p2, q, r1, r2)
+            aircraft.set_wake_rates(o["p_w"], o["p2_w"], o["q_w"], o["r_w"], o["r2_w"])
         return out, inside
 
     def close(self):
@@ -258,12 +258,12 @@ class LoadsCoupling:
 
     name = "loads"
     OUTPUTS = LOADS_OUTPUTS
-    columns = ("dF_x_N", "dF_y_N", "dF_z_N", "dM_x_Nm", "dM_y_Nm", "dM_z_Nm", "dC_l")
+    columns = _columns(LOADS_VARIABLES, LOADS_OUTPUTS)
 
     def __init__(self, fmu_path, V_tanker_mps, rho_kgpm3):
         self.fmu = WakeFMU(
             fmu_path,
-            ("x", "y", "z", "phi", "theta", "psi", "p", "q", "r"),
+            names(LOADS_VARIABLES, "input"),
             self.OUTPUTS,
             {"V_tanker": V_tanker_mps, "rho": rho_kgpm3},
         )

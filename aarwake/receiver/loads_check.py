@@ -19,6 +19,7 @@ from ..runtime.loads import LOADS_OUTPUTS, VelocityLookup, wake_increments
 from ..tanker.accuracy import min_distance_to_segments
 from .loads_model import receiver_lattice
 from .model import Receiver, attitude_dcm, flight_condition
+from .study import CRITERION_CL
 from .trim import ExactWake, NoWake
 
 __all__ = ["map_agreement", "coverage", "single_point_increments", "COMPARED"]
@@ -133,7 +134,7 @@ def coverage(table, receiver_path, scale=1.0, theta_rad=0.05) -> dict:
     }
 
 
-def trimmed_map(table, receiver_path, study_csv, criterion=0.001) -> dict:
+def trimmed_map(table, receiver_path, study_csv, criterion=CRITERION_CL) -> dict:
     """The study's map trimmed with the exact-in-table model (the loads FMU's), against the exact trim.
 
     Each position of ``study_csv`` is trimmed (:func:`aarwake.receiver.trim.trim`, lift = weight,
@@ -171,7 +172,7 @@ def trimmed_map(table, receiver_path, study_csv, criterion=0.001) -> dict:
     return report
 
 
-def span_ratio_map(table, receiver_path, positions_T_m, span_ratios, criterion=0.001) -> list:
+def span_ratio_map(table, receiver_path, positions_T_m, span_ratios, criterion=CRITERION_CL) -> list:
     """The span-ratio map trimmed with the exact model and with the exact-in-table model.
 
     At CG positions (n, 3), m, tanker axes (the study's span-ratio map:

@@ -36,7 +36,6 @@ import numpy as np
 from .model import Receiver, attitude_dcm, coefficients
 from ..runtime.single_point import POINT_FIELDS, POINT_OUTPUTS, single_point
 from ..errors import TrimError
-from ..errors import ReceiverError
 
 __all__ = [
     "TrimResult",
@@ -44,8 +43,6 @@ __all__ = [
     "SinglePointWake",
     "TableWake",
     "DirectSinglePoint",
-    "FmuSinglePoint",
-    "single_point_source",
     "trim",
     "free_flight_trim",
     "TrimError",
@@ -76,76 +73,6 @@ class DirectSinglePoint:
         )
         out["in_table"] = np.asarray(s.in_table, bool)
         return out
-
-
-class FmuSinglePoint:
-    """The single-point model from fmpy co-simulation of the FMU: one step per position
-    (:class:`aarwake.fmus.drive.FmuSession`). ``table_path`` sets the FMU's ``table`` parameter;
-    empty uses the embedded table."""
-
-    name = "fmu"
-
-    def __init__(self, fmu_path, V_tanker_mps, table_path=""):
-        from ..fmus.drive import FmuSession
-
-        self.fmu_path = str(fmu_path)
-        self.V_tanker_mps = float(V_tanker_mps)
-        self.table_path = str(table_path or "")
-        start = {"V_tanker": self.V_tanker_mps}
-        if self.table_path:
-            start["table"] = self.table_path
-        self._session = FmuSession(self.fmu_path, start, instance_name="aarwake_study")
-        self.owned_folder = None
-
-    @property
-    def runs(self) -> int:
-        return self._session.runs
-
-    def close(self):
-        """Remove the extracted FMU (and the FMU itself if :func:`single_point_source` built it)."""
-        import shutil
-
-        self._session.close()
-        if self.owned_folder:
-            shutil.rmtree(self.owned_folder, ignore_errors=True)
-
-    def sample(self, position_T_m, phi_rad, theta_rad, psi_rad):
-        p = np.asarray(position_T_m, float).reshape(-1, 3)
-        out = self._session.run(
-            {"x": p[:, 0], "y": p[:, 1], "z": p[:, 2], "phi": phi_rad, "theta": theta_rad, "psi": psi_rad}
-        )
-        missing = set(POINT_FIELDS) - set(
-            out
-        )  # (the FMU's other outputs, e.g. its landmark distances, are not used here)
-        if missing:
-            raise TrimError(
-                f"FMU {self.fmu_path} has outputs {sorted(out)}, without the single-point model's {sorted(missing)}"
-            )
-        return {name: out[name] for name in POINT_FIELDS}
-
-
-def single_point_source(kind, table, fmu_path=None, table_path=""):
-    """``"direct"`` (in-process numpy) or ``"fmu"`` (fmpy co-simulation of ``fmu_path``).
-
-    For ``"fmu"`` without ``fmu_path`` the FMU is built from the table's file (``table.source``)
-    into a temporary folder (:func:`aarwake.fmus.build_fmu`, about 2 s), so the single-point inputs
-    come from the very table the exact model uses.
-    """
-    if kind == "direct":
-        return DirectSinglePoint(table)
-    if kind == "fmu":
-        if fmu_path is None:
-            import tempfile
-
-            from ..fmus.build import build_fmu
-
-            folder = tempfile.mkdtemp(prefix="aarwake-study-fmu-")
-            fmu_path = build_fmu(table.source, f"{folder}/AARWake.fmu")
-            source = FmuSinglePoint(fmu_path, table.V_ref_mps, "")  # the FMU embeds this very table
-            source.owned_folder = folder
-            return source
-        return FmuSinglePoint(fmu_path, table.V_ref_mps, table_path)
-    raise ReceiverError(f"single-point source must be 'direct' or 'fmu', got {kind!r}")
 
 
 # ---------------------------------------------------------------------------- wake models
@@ -370,3 +297,14 @@ def free_flight_trim(receiver: Receiver, V_mps, rho_kgpm3):
     frozen = model.sample(pos, None, None)
     theta, *_ = _inner_trim(receiver, model, frozen, zero, np.full(1, 0.05), zero, rho_kgpm3, 1e-10 * receiver.weight_N)
     return float(theta[0])
+
+
+def __getattr__(name):
+    # FmuSinglePoint and single_point_source drive an FMU, so they live above both the receiver and
+    # the FMUs (aarwake.study_sources); this forward keeps the old import path working for callers
+    # not yet moved to the new one, without a module-level arrow from the receiver to the FMUs
+    if name in ("FmuSinglePoint", "single_point_source"):
+        from .. import study_sources
+
+        return getattr(study_sources, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

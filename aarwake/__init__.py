@@ -19,8 +19,11 @@ accurate the single-point model is, and how it is shipped:
 - :mod:`aarwake.tanker`    the tanker file and its wing's solution, the roll-up, the table generator (``aarwake regenerate``)
 - :mod:`aarwake.receiver`  the receiver's lattice in the wake, trim, the accuracy study (``aarwake study``)
 - :mod:`aarwake.fmus`      building the FMUs (pythonfmu) and running them (fmpy)
-- :mod:`aarwake.plots`     PNG plots of the wake
-- :mod:`aarwake.cli`       the ``aarwake`` command, thin over the above
+- :mod:`aarwake.study_sources`  the study's single-point inputs: in-process numpy or an FMU (above both)
+- :mod:`aarwake.plots`     PNG plots of the wake; :mod:`aarwake.plot_sets` the sets ``aarwake plot`` writes
+- :mod:`aarwake.inspect`   what a table or an FMU holds, as text (``aarwake info``)
+- :mod:`aarwake.demo`      a receiver flown across the wake through an FMU (``aarwake demo``), plots in :mod:`aarwake.demo_plots`
+- :mod:`aarwake.cli`       the ``aarwake`` command, a module per subcommand, thin over the above
 - :mod:`aarwake.errors`    :class:`AarwakeError` and its subclasses
 - :mod:`aarwake.files`, :mod:`aarwake.shipped`   atomic writes; where the shipped files are
 """

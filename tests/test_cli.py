@@ -214,6 +214,18 @@ def test_bad_arguments_are_one_line_errors(argv, needle, capsys):
     assert needle in line and "--help" in line
 
 
+@pytest.mark.parametrize("argv", [["study", "--quik"], ["info", "--posit1ons"], ["regenerate", "--max-minutes-x", "1"]])
+def test_an_unknown_option_of_a_subcommand_points_to_its_own_help(argv, capsys):
+    assert main(argv) == 2
+    line = _error_line(capsys)
+    assert f"unrecognized arguments: {argv[1]}" in line and f"(see 'aarwake {argv[0]} --help')" in line
+
+
+def test_an_unknown_option_before_the_subcommand_points_to_the_top_level_help(capsys):
+    assert main(["--quik", "study"]) == 2
+    assert "(see 'aarwake --help')" in _error_line(capsys)
+
+
 @pytest.mark.parametrize("step", ["0", "-1", "nan"])
 def test_demo_refuses_a_step_that_is_not_positive(step, tmp_path, capsys):
     out = tmp_path / "new" / "t.png"

@@ -84,8 +84,11 @@ def _parse(parser, argv):
     error names 'aarwake SUBCOMMAND --help', where the options it takes are listed)."""
     args, extras = parser.parse_known_args(argv)
     if extras:
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        owner = sub.choices.get(args.command, parser)
+        owner = parser
+        # an extra after the subcommand's name is the subcommand's (before it, the top level's)
+        if args.command is not None and argv.index(extras[0]) > argv.index(args.command):
+            sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+            owner = sub.choices[args.command]
         owner.error(f"unrecognized arguments: {' '.join(extras)}")
     return args
 

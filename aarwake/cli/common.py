@@ -43,7 +43,7 @@ def force_parent(what, plural=False, build_outputs=False):
     one = "an existing one" if plural else "an existing file"
     text = f"replace {what} if {exist} (without it {one} is refused before any work"
     if build_outputs:
-        text += "; FMUs and plots under the current directory's build/ folder are build outputs and are replaced"
+        text += "; FMUs and plots under the current directory's build/ folder are build outputs, replaced without it"
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument("--force", action="store_true", help=text + ")")
     return p

@@ -155,6 +155,7 @@ def test_malformed_override(tmp_path, capsys):
     assert "TABLE.FIELD=VALUE" in _error_line(capsys)
 
 
+@pytest.mark.slow
 def test_regenerate_stores_and_prints_one_accuracy_report(tmp_path, capsys):
     """--accuracy N: the report printed is the one stored in meta (measured once, at N points)."""
     out = tmp_path / "coarse.npz"
@@ -211,6 +212,18 @@ def test_bad_arguments_are_one_line_errors(argv, needle, capsys):
     assert main(argv) == 2
     line = _error_line(capsys)
     assert needle in line and "--help" in line
+
+
+@pytest.mark.parametrize("argv", [["study", "--quik"], ["info", "--posit1ons"], ["regenerate", "--max-minutes-x", "1"]])
+def test_an_unknown_option_of_a_subcommand_points_to_its_own_help(argv, capsys):
+    assert main(argv) == 2
+    line = _error_line(capsys)
+    assert f"unrecognized arguments: {argv[1]}" in line and f"(see 'aarwake {argv[0]} --help')" in line
+
+
+def test_an_unknown_option_before_the_subcommand_points_to_the_top_level_help(capsys):
+    assert main(["--quik", "study"]) == 2
+    assert "(see 'aarwake --help')" in _error_line(capsys)
 
 
 @pytest.mark.parametrize("step", ["0", "-1", "nan"])
@@ -318,6 +331,7 @@ def test_plot_station_outside_the_table(which, small_table, tmp_path, capsys):
     assert not list(tmp_path.glob("*.png"))
 
 
+@pytest.mark.slow
 def test_demo_runs_and_agrees_with_the_package(small_table, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     assert main(["demo", "--table", str(small_table), "--points", "7", "-o", "traverse.png"]) == 0
@@ -361,6 +375,7 @@ def test_demo_traverse_matches_single_point(small_fmu, small_table):
         assert bool(out["in_table"][k]) == inside
 
 
+@pytest.mark.slow
 def test_study_and_its_plots(tmp_path, capsys):
     """A two-position study on the shipped table, then its Fig. 4 and |dCl| map redrawn by 'plot'."""
     from aarwake.shipped import default_table_path

@@ -180,7 +180,7 @@ def test_bad_field_names_field_and_file_and_writes_no_table(tmp_path, key, value
     assert not list(tmp_path.rglob("*.part"))
 
 
-# the reviewer's runaway settings (issue 2): each refused before any work, naming field, file, estimate, limit
+# runaway settings: each refused before any work, naming field, file, estimate, limit
 @pytest.mark.parametrize(
     "item, expected",
     [
@@ -325,6 +325,7 @@ altitude_m = 3048.0
     assert np.allclose(other.gamma_m2ps, sol.gamma_m2ps, rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_a_lattice_too_large_for_memory_is_refused_by_name_outside_regenerate_too(tmp_path):
     """solve_tanker (the span-loading plot, the study) has no cost check of its own: the lattice
     core refuses a system that would not fit in memory before allocating it, naming the file."""

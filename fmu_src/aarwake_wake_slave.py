@@ -27,7 +27,8 @@ Behaviour (docs/fmu.md has the full account):
 - at initialization a V_tanker more than 10 % from the table's V_ref, and a table whose file
   name states another condition than its meta, are logged as warnings (:func:`speed_warning`).
 - the distances to the wake's landmarks and ``single_point_trusted`` (``aarwake/runtime/landmarks.py``,
-  with the sizes of ``trust_regions.py``); one warning per excursion into an untrusted region.
+  with the sizes of ``trust_regions.json``); one warning per excursion into an untrusted region. A step
+  computes only the distances the region rule needs; the others when a distance output is read.
 """
 
 from __future__ import annotations
@@ -198,6 +199,9 @@ class AARWake(Fmi2Slave):
                 "point's Real outputs, and the landmark outputs in one block"
             )
         self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
+        self._lm_vrs = frozenset(range(lm0, lm0 + len(landmark_outputs)))
+        # the last evaluated CG's distances (a PointDistances), put into the outputs at their first read
+        self._lm_pending = None
         self._vr_in_table, self._vr_V_tanker = vr["in_table"], vr["V_tanker"]
         self._vr_trusted, self._vr_b_receiver = vr["single_point_trusted"], vr["b_receiver"]
         self._table = None
@@ -220,6 +224,8 @@ class AARWake(Fmi2Slave):
         return super().get_boolean(vrs)
 
     def get_real(self, vrs):
+        if self._lm_pending is not None and not self._lm_vrs.isdisjoint(vrs):
+            self._settle_distances()
         if vrs == self._output_vrs:
             return self._real[self._n_in : self._n_in + self._n_out] + self._real[self._lm_slice]
         values = self._support.real_values(self, vrs)
@@ -359,10 +365,11 @@ class AARWake(Fmi2Slave):
         lm = self._landmarks
         if lm is None:
             real[self._lm_slice] = (0.0, 0.0, 0.0, 0.0)
+            self._lm_pending = None
             cause = "the table has no wake landmarks"
         else:
-            dist = self._landmarks_module.distances_point(lm, x, y, z)
-            real[self._lm_slice] = dist
+            # the distances the rule reads now, the outputs at their first read (_settle_distances)
+            self._lm_pending = dist = self._landmarks_module.PointDistances(lm, x, y, z)
             # the cause unformatted: its phrase is made only for the warning
             cause = self._landmarks_module.untrusted_cause(self._rule, lm, x, dist, real[self._vr_b_receiver], inside)
         self.single_point_trusted = cause is None
@@ -386,6 +393,21 @@ class AARWake(Fmi2Slave):
             )
         self._was_inside = inside
         return None
+
+    def _settle_distances(self):
+        """The last evaluated CG's landmark distances (:meth:`_evaluate`) into the outputs; NaN, with the
+        reason logged, should their computation fail (an exception here would be fmi2Fatal)."""
+        dist, self._lm_pending = self._lm_pending, None
+        try:
+            values = dist.values()
+        except Exception as exc:
+            values = (math.nan,) * 4
+            self.log(
+                f"AARWake '{self.instance_name}': the landmark distances failed ({type(exc).__name__}: {exc}); "
+                "they are NaN",
+                Fmi2Status.error,
+            )
+        self._real[self._lm_slice] = values
 
     @staticmethod
     def _when(step_start_s):

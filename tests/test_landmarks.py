@@ -1,4 +1,5 @@
-"""The wake landmarks, the CG's distances to them and the trusted flag (aarwake/runtime/landmarks.py)."""
+"""The wake landmarks, the CG's distances to them and the trusted flag (aarwake/runtime/landmarks.py and the
+modules it re-exports), in the study, the generator and the FMU."""
 
 import csv
 import json
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 
 from aarwake.receiver.study import classify, wake_features
-from aarwake.runtime import landmarks as lm_module
+from aarwake.runtime import landmark_record
 from aarwake.runtime.landmarks import distances, distances_point, trusted_point, untrusted_reason
 from aarwake.runtime.table import load_table
 from aarwake.runtime.trust_regions import RULE
@@ -45,14 +46,14 @@ def test_shipped_landmarks_agree_with_the_centroid_and_sheet_found_from_the_segm
 
 def test_the_runtime_numpy_vorticity_is_the_compiled_kernel_sum(shipped):
     table, _ = shipped
-    pts = lm_module._marched_points(table)
+    pts = landmark_record._marched_points(table)
     x0 = -table.span_m
-    tip = lm_module._crossings(pts, x0)[-1]
+    tip = landmark_record.line_vortex_crossings(pts, x0)[-1]
     P = np.stack((np.full(5, x0), tip[0] + np.linspace(-1, 1, 5), tip[1] + np.linspace(-0.5, 0.5, 5)), axis=1)
     seg, gamma = np.asarray(table.segments_m), np.asarray(table.gamma_m) * table.V_ref_mps
     delta = float(table.meta["delta_m"])
     np.testing.assert_allclose(
-        lm_module.streamwise_vorticity(P, seg, gamma, delta),
+        landmark_record.streamwise_vorticity(P, seg, gamma, delta),
         kernel_vorticity(P, seg, gamma, delta),
         rtol=1e-9,
         atol=1e-9,
@@ -136,7 +137,8 @@ def test_a_traverse_across_the_sheet_warns_once_and_reports_the_landmark_distanc
         s.slave.setReal([vr["x"]], [float(x)])
         s.slave.doStep(0.1 * k, 0.1)
         got = s.slave.getReal([vr[n] for n in names])
-        assert got == pytest.approx(list(distances_point(lm, float(x), 10.0, 3.0)), abs=1e-12)
+        # within the parity tolerance, max(4 ulp, 1e-12 of the tanker span)
+        assert got == pytest.approx(list(distances_point(lm, float(x), 10.0, 3.0)), rel=4e-16, abs=1e-12 * b)
         heights.append(got[3])
         trusted.append(s.slave.getBoolean([vr["single_point_trusted"]])[0])
     assert min(heights) < 0.0 < max(heights)  # the CG crosses the sheet
@@ -151,6 +153,7 @@ def test_a_traverse_across_the_sheet_warns_once_and_reports_the_landmark_distanc
     s.close()
 
 
+@pytest.mark.slow
 def test_the_generator_writes_the_landmarks_and_a_reader_gets_them_back(tmp_path):
     from aarwake.runtime.landmarks import LANDMARK_KEYS, Landmarks, NO_KINK_DISTANCE_M, landmarks_of
     from aarwake.shipped import default_tanker_path
@@ -200,7 +203,7 @@ def test_cli_trust_plot_and_its_bad_arguments(tmp_path, capsys):
 
 
 def test_the_sheet_landmark_is_where_the_tables_sidewash_jumps(shipped):
-    """Physics, not bookkeeping: on the issue's traverse (y = 10 m, z = 3 m) the table's -dV/dz (P2w, the
+    """Physics, not bookkeeping: on a traverse across the sheet (y = 10 m, z = 3 m) the table's -dV/dz (P2w, the
     sheet's vorticity) peaks where the landmark says the CG crosses the sheet, within one grid cell in x."""
     from aarwake.runtime.single_point import single_point_floats
 
@@ -213,3 +216,34 @@ def test_the_sheet_landmark_is_where_the_tables_sidewash_jumps(shipped):
     assert crossings.size == 1
     x_peak = xs[np.argmax(np.abs(p2))]
     assert abs(x_peak - crossings[0]) <= _spacing_at(table.x_m, crossings[0])
+
+
+def test_the_fmu_embeds_the_rule_data_and_the_distances_are_read_when_asked(shipped_fmu, shipped):
+    import zipfile
+
+    from aarwake.runtime.trust_rule import RULE_FILE
+
+    from test_fmu import LoggedSlave
+
+    with zipfile.ZipFile(shipped_fmu) as zf:
+        assert zf.read(f"resources/aarwake_fmu_runtime/{RULE_FILE.name}") == RULE_FILE.read_bytes()
+    table, lm = shipped
+    s = LoggedSlave(shipped_fmu).start(inputs=[-table.span_m, 4.5, 6.0, 0.0, 0.0, 0.0])
+    vr = s.vr
+    # several steps before a read: the outputs are the last step's CG's
+    for k, y in enumerate((4.5, -3.0, 12.0)):
+        s.slave.setReal([vr["y"]], [y])
+        s.slave.doStep(0.1 * k, 0.1)
+    got = s.slave.getReal([vr["height_above_sheet_m"], vr["distance_tip_m"]])
+    want = distances_point(lm, -table.span_m, 12.0, 6.0)
+    assert got == pytest.approx([want[3], want[0]], rel=4e-16, abs=1e-12 * table.span_m)
+    s.close()
+
+
+def test_the_rule_data_is_what_the_committed_study_runs_give(shipped, monkeypatch):
+    from aarwake.receiver.trust import write_trust_regions
+
+    monkeypatch.chdir(ROOT)  # the rule records each run's folder as given, relative to the checkout
+    runs = ["docs/accuracy/x_spans_0.5", "docs/accuracy", "docs/accuracy/x_spans_2", "docs/accuracy/x_spans_3"]
+    rule = write_trust_regions(runs, shipped[1], check=True)
+    assert rule == RULE

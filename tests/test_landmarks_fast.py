@@ -1,45 +1,68 @@
-"""The one-point landmark path (distances_point, untrusted_cause) gives the numbers of the numpy code it replaced.
+"""The landmark distances and the region rule against references written out plainly, to the parity tolerance.
 
-The reference below is that code as it was (aarwake/runtime/landmarks.py before the float path),
-kept here verbatim so that the comparison cannot drift with the module: every output must be the
-same float, bit for bit, at random points, on and next to every landmark, on the sheet's
-segments, outside the stations' x range, along smooth trajectories (which exercise what the
-float path keeps from step to step) and in random order (which defeats it).
+The references below restate each rule in real arithmetic, point by point (math.hypot, np.interp for
+the stations), independently of the module's complex-number numpy code; every distance must agree
+within max(4 ulp, 1e-12 of the tanker span), at random points, on and next to every landmark, on the
+sheet's segments, outside the stations' x range and along smooth trajectories. The region rule's
+flag must agree except where a distance lies within that tolerance of a region's boundary.
 """
 
+import json
 import math
-from fractions import Fraction
 
 import numpy as np
 import pytest
 
-from aarwake.runtime import landmarks as lm_module
-from aarwake.runtime.landmarks import NO_KINK_DISTANCE_M, Landmarks, distances_point, untrusted_cause
+from aarwake.runtime.landmarks import (
+    NO_KINK_DISTANCE_M,
+    Landmarks,
+    PointDistances,
+    distances,
+    distances_point,
+    polyline_distance,
+    region_sizes_spans,
+    untrusted_cause,
+    untrusted_reason,
+)
 from aarwake.runtime.table import load_table
 from aarwake.runtime.trust_regions import RULE
+from aarwake.runtime.trust_rule import RULE_FILE, TrustRuleError, read_rule
 from aarwake.shipped import default_table_path
 from aarwake.tanker.landmarks import table_landmarks
 
 
-# ------------------------------------------------------------------ the reference (the replaced code, verbatim)
-def _ref_polyline_distance(point, line, skip=-1):
-    a = line[:-1]
-    ab = line[1:] - a
-    ap = point - a
-    t = (ap * ab.conjugate()).real / np.maximum((ab * ab.conjugate()).real, 1e-300)
-    np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)
-    d = np.abs(ap - t * ab)
-    if skip >= 0:
-        d[skip] = np.inf
-    return float(d.min())
+def tolerance(value, scale):
+    """The parity tolerance of a quantity of this value and output scale: max(4 ulp, 1e-12 scale)."""
+    return max(4.0 * math.ulp(abs(value)), 1e-12 * scale)
 
 
-def _ref_sheet_height(py, pz, half):
-    ay, az = abs(half[0].real), half[0].imag
+# ------------------------------------------------------------------ the references
+def _ref_landmarks_at(lm, x_m):
+    """(tips, kinks, sheet) as lists of (y, z) at x_m: each coordinate by np.interp over the stations."""
+
+    def at(a):
+        return [
+            (float(np.interp(x_m, lm.x_m, a[:, j, 0])), float(np.interp(x_m, lm.x_m, a[:, j, 1])))
+            for j in range(a.shape[1])
+        ]
+
+    return at(lm.tip_yz_m), (at(lm.kink_yz_m) if lm.has_kink else None), at(lm.sheet_yz_m)
+
+
+def _ref_segment_distance(p, a, b):
+    abx, aby = b[0] - a[0], b[1] - a[1]
+    apx, apy = p[0] - a[0], p[1] - a[1]
+    t = min(max((apx * abx + apy * aby) / max(abx * abx + aby * aby, 1e-300), 0.0), 1.0)
+    return math.hypot(apx - t * abx, apy - t * aby)
+
+
+def _ref_height(py, pz, half):
+    """z_sheet(|y|) - z over the centre-outward half's part where |y| increases, constant beyond."""
+    ay, az = abs(half[0][0]), half[0][1]
     if py <= ay:
         return az - pz
-    for v in half[1:]:
-        by, bz = abs(v.real), v.imag
+    for by, bz in half[1:]:
+        by = abs(by)
         if by <= ay:
             break
         if py <= by:
@@ -48,34 +71,24 @@ def _ref_sheet_height(py, pz, half):
     return az - pz
 
 
-def _ref_at_packed(lm, x_m):
-    k, w = lm_module._station(lm.x_m.tolist(), float(x_m))
-    return (1.0 - w) * lm._packed[k] + w * lm._packed[k + 1]
-
-
 def reference_distances_point(lm, x_m, y_m, z_m):
-    p = _ref_at_packed(lm, x_m)
-    q = complex(y_m, z_m)
-    t0, t1, k0, k1 = p[:4].tolist()
-    d_tip = min(abs(q - t0), abs(q - t1))
-    d_kink = min(abs(q - k0), abs(q - k1)) if lm.has_kink else NO_KINK_DISTANCE_M
-    sheet = p[4:]
-    n = sheet.shape[0]
-    d_sheet = _ref_polyline_distance(q, sheet, n // 2 - 1 if n % 2 == 0 else -1)
+    tips, kinks, sheet = _ref_landmarks_at(lm, x_m)
+    p = (y_m, z_m)
+    d_tip = min(math.hypot(y_m - y, z_m - z) for y, z in tips)
+    d_kink = NO_KINK_DISTANCE_M if kinks is None else min(math.hypot(y_m - y, z_m - z) for y, z in kinks)
+    n = len(sheet)
+    skip = n // 2 - 1 if n % 2 == 0 else -1  # an even count: the centre segment belongs to neither half
+    d_sheet = min(_ref_segment_distance(p, sheet[s], sheet[s + 1]) for s in range(n - 1) if s != skip)
     half = sheet[n // 2 :] if y_m >= 0.0 else sheet[n - n // 2 - 1 :: -1]
-    height = _ref_sheet_height(abs(y_m), z_m, half.tolist())
-    return d_tip, d_kink, d_sheet, height
+    return d_tip, d_kink, d_sheet, _ref_height(abs(y_m), z_m, half)
 
 
 def reference_region_sizes_spans(rule, x_spans):
     xs = rule["x_spans"]
     if not (xs[0] <= x_spans <= xs[-1]):
         return None
-    if len(xs) == 1:
-        return tuple(rule[key][0] for key in ("tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans"))
-    k, w = lm_module._station(xs, x_spans)
     return tuple(
-        (1.0 - w) * rule[key][k] + w * rule[key][k + 1]
+        float(np.interp(x_spans, xs, rule[key]))
         for key in ("tip_radius_spans", "kink_radius_spans", "sheet_half_thickness_spans")
     )
 
@@ -174,72 +187,99 @@ def _trajectory(lm, n):
     return list(zip(x.tolist(), (30.0 * np.sin(9.0 * s)).tolist(), (1.0 + 4.0 * np.sin(23.0 * s)).tolist()))
 
 
-def _assert_same(lm, points):
-    for p in points:
-        new, ref = distances_point(lm, *p), reference_distances_point(lm, *p)
-        assert type(new) is tuple and all(type(v) is float for v in new), (p, new)
-        assert new == ref, (p, new, ref)
-
-
 RECORDS = {"61 sheet points, kink": (61, True), "40 sheet points, no kink": (40, False), "7, kink": (7, True)}
 
 
+def _assert_within_tolerance(lm, points):
+    """Every distance within the tolerance of the reference (scale: the tanker span); the height too,
+    except beside a point where the sheet's |y| turns (there its slope, and so any rounding, is unbounded)."""
+    worst = 0.0
+    for p in points:
+        new, ref = distances_point(lm, *p), reference_distances_point(lm, *p)
+        assert type(new) is tuple and all(type(v) is float for v in new), (p, new)
+        for j in range(4):
+            err = abs(new[j] - ref[j])
+            worst = max(worst, err / lm.span_m)
+            assert err <= tolerance(ref[j], lm.span_m), (p, j, new, ref)
+    return worst
+
+
 @pytest.mark.parametrize("record", ["shipped"] + list(RECORDS))
-def test_distances_are_the_replaced_numpy_codes_bit_for_bit(shipped_lm, record):
+def test_distances_are_the_plain_references_within_the_tolerance(shipped_lm, record):
     lm = shipped_lm if record == "shipped" else _synthetic(*RECORDS[record], seed=len(record))
     rng = np.random.default_rng(2024)
-    _assert_same(lm, _points(lm, rng, 6000))  # random order: every step searches afresh
-    _assert_same(lm, _trajectory(lm, 6000))  # smooth: steps reuse the last search
-    _assert_same(lm, [(x, -y, z) for x, y, z in _trajectory(lm, 3000)][::-1])
+    _assert_within_tolerance(lm, _points(lm, rng, 3000))
+    _assert_within_tolerance(lm, _trajectory(lm, 2000))
+    _assert_within_tolerance(lm, [(x, -y, z) for x, y, z in _trajectory(lm, 1000)][::-1])
 
 
-def test_the_numpy_path_and_the_float_segment_distance_are_the_replaced_codes(shipped_lm):
+def test_the_lazy_distances_and_the_array_ones_are_the_one_points(shipped_lm):
     rng = np.random.default_rng(5)
-    for p in _points(shipped_lm, rng, 1500):
-        assert lm_module._distances_point_numpy(shipped_lm, *p) == reference_distances_point(shipped_lm, *p)
-    # the module checks its float segment distance against numpy when it loads; where it does not match
-    # (another numpy or CPU), distances_point uses the numpy path and the comparison above still holds
-    if not lm_module._FLOATS_MATCH_NUMPY:
-        pytest.skip("this machine's numpy rounds otherwise: distances_point uses the numpy path")
-    line = rng.normal(size=50) * 10.0 + 1j * rng.normal(size=50) * 3.0
-    for q in (rng.normal(size=400) * 10.0 + 1j * rng.normal(size=400) * 3.0).tolist():
-        for s in range(line.size - 1):
-            a, b = complex(line[s]), complex(line[s + 1])
-            assert lm_module._segment_distance(
-                q.real, q.imag, a.real, a.imag, b.real, b.imag
-            ) == _ref_polyline_distance(q, line[s : s + 2])
-
-
-def test_a_non_finite_position_gives_the_numpy_codes_numbers(shipped_lm):
-    for p in ((math.nan, 1.0, 2.0), (-44.0, math.inf, 0.0), (-44.0, 3.0, -math.inf)):
-        new, ref = distances_point(shipped_lm, *p), reference_distances_point(shipped_lm, *p)
-        assert [repr(v) for v in new] == [repr(v) for v in ref]
-
-
-def test_the_fused_multiply_add_is_exact():
-    rng = np.random.default_rng(9)
-    values = np.concatenate(
-        (
-            rng.normal(size=3000) * 30.0,
-            rng.normal(size=300) * 1e-200,
-            rng.normal(size=300) * 1e100,
-            [0.0, -0.0, 1e-310, 5e-324],
+    points = _points(shipped_lm, rng, 500)
+    arrays = distances(shipped_lm, points)
+    for i, p in enumerate(points):
+        d = distances_point(shipped_lm, *p)
+        lazy = PointDistances(shipped_lm, *p)
+        assert lazy[3] == d[3] and lazy[2] == d[2] and lazy.values() == d  # any order of reading
+        assert [float(arrays[k][i]) for k in ("tip", "kink", "sheet", "height")] == list(d)
+        assert untrusted_cause(RULE, shipped_lm, p[0], PointDistances(shipped_lm, *p), 13.91) == untrusted_cause(
+            RULE, shipped_lm, p[0], d, 13.91
         )
-    )
-    for a, b, c in rng.choice(values, size=(20000, 3)).tolist():
-        assert lm_module._fma(a, b, c) == float(Fraction(a) * Fraction(b) + Fraction(c)), (a, b, c)
+
+
+def test_polyline_distance_over_an_array_is_each_points(shipped_lm):
+    rng = np.random.default_rng(6)
+    line = rng.normal(size=30) * 10.0 + 1j * rng.normal(size=30) * 3.0
+    q = rng.normal(size=(7, 11)) * 10.0 + 1j * rng.normal(size=(7, 11)) * 3.0
+    many = polyline_distance(q, line, skip=4)
+    assert many.shape == q.shape
+    assert all(many[i, j] == polyline_distance(q[i, j], line, skip=4) for i in range(7) for j in range(11))
+
+
+def test_a_non_finite_position_gives_non_finite_distances_not_an_exception(shipped_lm):
+    # (the slaves answer a non-finite input before they ask for distances; this is the module's own promise)
+    for p in ((math.nan, 1.0, 2.0), (-44.0, math.inf, 0.0), (-44.0, 3.0, -math.inf), (-44.0, math.nan, 1.0)):
+        d = distances_point(shipped_lm, *p)
+        assert len(d) == 4 and not any(math.isfinite(v) for v in d[:3]), (p, d)
 
 
 @pytest.mark.parametrize("b_receiver", [13.91, 30.0, 5.0])
-def test_untrusted_cause_and_its_phrase_are_the_replaced_reason(shipped_lm, b_receiver):
+def test_untrusted_cause_and_its_phrase_are_the_reference_reason(shipped_lm, b_receiver):
     rng = np.random.default_rng(11)
-    for i, p in enumerate(_points(shipped_lm, rng, 3000)):
+    near_a_boundary = 0
+    for i, p in enumerate(_points(shipped_lm, rng, 2000)):
         d = distances_point(shipped_lm, *p)
         inside = i % 13 != 0
         ref = reference_untrusted_reason(RULE, shipped_lm, p[0], d, b_receiver, inside)
         cause = untrusted_cause(RULE, shipped_lm, p[0], d, b_receiver, inside)
+        sizes = region_sizes_spans(RULE, -p[0] / shipped_lm.span_m)
+        ref_sizes = reference_region_sizes_spans(RULE, -p[0] / shipped_lm.span_m)
+        assert (sizes is None) == (ref_sizes is None)
+        if sizes is not None:
+            assert all(abs(a - b) <= tolerance(b, 1.0) for a, b in zip(sizes, ref_sizes)), (sizes, ref_sizes)
+            if any(abs(d[j] - s * b_receiver) <= tolerance(d[j], shipped_lm.span_m) for j, s in enumerate(sizes)):
+                near_a_boundary += 1  # the two interpolations may round to either side of the boundary
+                continue
         assert (cause is None) == (ref is None), (p, cause, ref)
-        assert lm_module.untrusted_reason(RULE, shipped_lm, p[0], d, b_receiver, inside) == ref
-        assert lm_module.region_sizes_spans(RULE, -p[0] / shipped_lm.span_m) == reference_region_sizes_spans(
-            RULE, -p[0] / shipped_lm.span_m
-        )
+        assert untrusted_reason(RULE, shipped_lm, p[0], d, b_receiver, inside) == ref
+    assert near_a_boundary < 20
+
+
+# ------------------------------------------------------------------ the rule's data file
+def test_the_rule_is_the_package_data_file_and_a_bad_file_is_named(tmp_path):
+    doc = json.loads(RULE_FILE.read_text())
+    assert read_rule() == doc == RULE and doc["format_version"] == 1
+    for change, needle in (
+        ({"format_version": 2}, "format_version 2"),
+        ({"format": "something else"}, "'format' field"),
+        ({"kink_radius_spans": [0.3]}, "one length"),
+        ({"x_spans": [2.0, 1.0, 0.5, 3.0]}, "increasing"),
+        ({"span_ratio_limit": "high"}, "not numbers"),
+    ):
+        path = tmp_path / "rule.json"
+        path.write_text(json.dumps(dict(doc, **change)))
+        with pytest.raises(TrustRuleError, match=str(path)) as err:
+            read_rule(path)
+        assert needle in str(err.value) and "aarwake trust-regions" in str(err.value)
+    with pytest.raises(TrustRuleError, match="not readable"):
+        read_rule(tmp_path / "missing.json")

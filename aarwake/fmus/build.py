@@ -91,8 +91,9 @@ def slave_source_path(slave_module=SLAVE_MODULE) -> Path:
 
 
 def runtime_modules() -> list:
-    """The ``.py`` files of :mod:`aarwake.runtime` (what the FMU embeds), sorted by name."""
-    return sorted(RUNTIME_PACKAGE_DIR.glob("*.py"))
+    """The ``.py`` files of :mod:`aarwake.runtime` and its ``.json`` data (the region rule's sizes): what the
+    FMU embeds, sorted by name."""
+    return sorted([*RUNTIME_PACKAGE_DIR.glob("*.py"), *RUNTIME_PACKAGE_DIR.glob("*.json")])
 
 
 def stage_runtime_and_table(work, table_path):

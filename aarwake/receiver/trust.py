@@ -1,21 +1,22 @@
-"""The region rule measured at several distances: the sizes that hold, written as the FMU's data module.
+"""The region rule measured at several distances: the sizes that hold, written as the runtime's package data.
 
 For one study run (a folder of ``aarwake study``: ``study.csv`` and ``study.json``) at x_spans X
 behind the tanker, with receiver span b_R, every position where the single point misses the
-criterion (trimmed, inside the table, |dCl_sp| > 0.001) must lie inside an untrusted region.
-With the nominal sizes s_i (tip radius 1, kink radius 0.3, sheet half-thickness 0.1 receiver
-span: :mod:`aarwake.receiver.study`) and the position's distances d_i by the runtime's rule
-(:func:`aarwake.runtime.landmarks.distances_point`, the FMU's), its ratios are q_i = d_i / (s_i b_R).
-A position with some q_i < 1 is inside a nominal region. One with every q_i >= 1 enlarges the
-region it is relatively nearest to (the smallest q_i) to k_i s_i, k_i the smallest multiple of
-0.01 strictly above that q_i (so it lies strictly inside, as the rule's "within" needs). The
-sizes that **hold** at X are k_i s_i with k_i the largest such factor of region i, or 1: never
-smaller than the nominal rule, and just large enough that no over-criterion position of the map
-is trusted.
+criterion (trimmed, inside the table, |dCl_sp| > :data:`~aarwake.receiver.study.CRITERION_CL`) must
+lie inside an untrusted region. With the nominal sizes s_i (tip radius 1, kink radius 0.3, sheet
+half-thickness 0.1 receiver span: :mod:`aarwake.receiver.study`) and the position's distances d_i
+by the runtime's rule (:func:`aarwake.runtime.landmarks.distances_point`, the FMU's), its ratios
+are q_i = d_i / (s_i b_R). A position with some q_i < 1 is inside a nominal region. One with every
+q_i >= 1 enlarges the region it is relatively nearest to (the smallest q_i) to k_i s_i, k_i the
+smallest multiple of 0.01 strictly above that q_i (so it lies strictly inside, as the rule's
+"within" needs). The sizes that **hold** at X are k_i s_i with k_i the largest such factor of
+region i, or 1: never smaller than the nominal rule, and just large enough that no
+over-criterion position of the map is trusted.
 
-:func:`write_trust_module` writes ``aarwake/runtime/trust_regions.py`` (``aarwake trust-regions``):
-the sizes at each measured X and the span-ratio limit, the largest b_R / b_T of the measured
-maps (the span-ratio study finds no clear region from 0.6 up, docs/accuracy.md).
+:func:`write_trust_regions` writes ``aarwake/runtime/trust_regions.json`` (``aarwake trust-regions``;
+:func:`aarwake.runtime.trust_rule.read_rule` reads it): the sizes at each measured X and the
+span-ratio limit, the largest b_R / b_T of the measured maps (the span-ratio study finds no clear
+region from 0.6 up, docs/accuracy.md).
 """
 
 from __future__ import annotations
@@ -28,14 +29,25 @@ from pathlib import Path
 from ..errors import StudyError
 from ..files import atomic_output
 from ..runtime.landmarks import distances_point
-from .study import CRITERION_CL, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS, TIP_RADIUS_SPANS
+from ..runtime.trust_rule import RULE_FILE, RULE_FORMAT, RULE_FORMAT_VERSION
+from .regions import CRITERION_CL, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS, TIP_RADIUS_SPANS
 
-__all__ = ["measure_region_sizes", "trust_module", "write_trust_module", "NOMINAL_SPANS", "TRUST_MODULE_PATH"]
+__all__ = [
+    "measure_region_sizes",
+    "trust_regions_rule",
+    "write_trust_regions",
+    "trust_module",
+    "NOMINAL_SPANS",
+    "TRUST_REGIONS_PATH",
+    "TRUST_MODULE_PATH",
+]
 
 #: the nominal sizes (tip radius, kink radius, sheet half-thickness), receiver spans
 NOMINAL_SPANS = (TIP_RADIUS_SPANS, KINK_RADIUS_SPANS, SHEET_HALF_THICKNESS_SPANS)
-#: where the FMU's runtime reads the measured sizes
-TRUST_MODULE_PATH = Path(__file__).resolve().parents[1] / "runtime" / "trust_regions.py"
+#: where the FMU's runtime reads the measured sizes (package data)
+TRUST_REGIONS_PATH = RULE_FILE
+#: the earlier name of :data:`TRUST_REGIONS_PATH` (the file is JSON now, not a generated module)
+TRUST_MODULE_PATH = TRUST_REGIONS_PATH
 _REGIONS = ("tip", "kink", "sheet")
 
 
@@ -92,13 +104,16 @@ def measure_region_sizes(study_dir, landmarks) -> dict:
     }
 
 
-def trust_module(study_dirs, landmarks):
-    """(rule, text): the rule measured in every study run of ``study_dirs`` and the data module that holds it."""
+def trust_regions_rule(study_dirs, landmarks):
+    """(rule, text): the rule measured in every study run of ``study_dirs`` (with the table's ``landmarks``)
+    and the JSON text of :data:`TRUST_REGIONS_PATH` that holds it."""
     runs = sorted((measure_region_sizes(d, landmarks) for d in study_dirs), key=lambda m: m["x_spans"])
     xs = [m["x_spans"] for m in runs]
     if not runs or any(b <= a for a, b in zip(xs, xs[1:])):
         raise StudyError(f"need study runs at distinct distances, got x_spans {xs}")
     rule = {
+        "format": RULE_FORMAT,
+        "format_version": RULE_FORMAT_VERSION,
         "x_spans": xs,
         "tip_radius_spans": [m["sizes_spans"][0] for m in runs],
         "kink_radius_spans": [m["sizes_spans"][1] for m in runs],
@@ -106,20 +121,34 @@ def trust_module(study_dirs, landmarks):
         "span_ratio_limit": max(m["span_ratio"] for m in runs),
         "measured": runs,
     }
-    text = (
-        '"""The region rule\'s sizes measured at several distances behind the tanker (generated: do not edit).\n\n'
-        "Written by ``aarwake trust-regions`` (:mod:`aarwake.receiver.trust`, which defines the sizes that\n"
-        "hold) from the study runs listed in RULE['measured']; read by the FMU's single_point_trusted\n"
-        "(:func:`aarwake.runtime.landmarks.untrusted_reason`). Sizes in receiver spans, x in tanker spans\n"
-        'behind the apex. Plain data: the FMU embeds this module.\n"""\n\n'
-        f"RULE = {json.dumps(rule, indent=1)}\n"
-    )
-    return rule, text.replace("true", "True").replace("false", "False").replace("null", "None")
+    return rule, json.dumps(rule, indent=1) + "\n"
 
 
-def write_trust_module(study_dirs, landmarks, path=None) -> dict:
-    """Measure every study run in ``study_dirs`` and write the runtime's data module (atomically); returns the rule."""
-    rule, text = trust_module(study_dirs, landmarks)
-    with atomic_output(TRUST_MODULE_PATH if path is None else path) as fh:
+#: the earlier name of :func:`trust_regions_rule`
+trust_module = trust_regions_rule
+
+
+def write_trust_regions(study_dirs, landmarks=None, path=None, check=False) -> dict:
+    """Measure every study run in ``study_dirs`` and write the rule's JSON to ``path`` (default
+    :data:`TRUST_REGIONS_PATH`, atomically); returns the rule.
+
+    ``landmarks``: the table's (default the shipped table's, :func:`aarwake.tanker.landmarks.table_landmarks`).
+    ``check``: write nothing; :class:`~aarwake.errors.StudyError` unless the file holds what the runs give.
+    """
+    if landmarks is None:
+        from ..runtime.table import load_table
+        from ..shipped import default_table_path
+        from ..tanker.landmarks import table_landmarks
+
+        landmarks = table_landmarks(load_table(default_table_path()))
+    path = Path(TRUST_REGIONS_PATH if path is None else path)
+    rule, text = trust_regions_rule([Path(d).as_posix() for d in study_dirs], landmarks)
+    if check:
+        if not path.is_file() or path.read_text(encoding="utf-8") != text:
+            raise StudyError(
+                f"{path} is not what these study runs give; rewrite it: 'aarwake trust-regions' without --check"
+            )
+        return rule
+    with atomic_output(path) as fh:
         fh.write(text.encode())
     return rule

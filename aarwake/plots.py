@@ -12,11 +12,11 @@ Each ``plot_*`` function reads a :class:`aarwake.runtime.table.WakeTable` (the s
   :func:`plot_tip_vortex_rollup` the starboard tip at those stations, true to scale.
 - :func:`plot_oyz_contours`: downwash W_w and sidewash V_w contours in an Oyz plane, from the
   table's interpolation, with the wake's crossing points on top.
-- :func:`plot_span_loading`: the tanker's span loading c cl / c_mean (and Gamma / (V b))
-  against 2y/b from its lattice solution, the trailing-edge kink marked, with the elliptic
-  loading of the same CL (needs the tanker file, not the table).
-- :func:`plot_axes_drawing`: the tanker and receiver axes, the Euler angles and the sign of the
-  wake velocity (the drawing of docs/conventions.md).
+- :func:`plot_span_loading` (:mod:`aarwake.span_loading_plot`): the tanker's span loading
+  c cl / c_mean (and Gamma / (V b)) against 2y/b from its lattice solution, the trailing-edge kink
+  marked, with the elliptic loading of the same CL (needs the tanker file, not the table).
+- :func:`plot_axes_drawing` (:mod:`aarwake.axes_drawing`): the tanker and receiver axes, the Euler
+  angles and the sign of the wake velocity (the drawing of docs/conventions.md).
 
 The note's Fig. 4 and the error map of the single-point model come from
 :mod:`aarwake.receiver.study`; :func:`plot_study` calls it.
@@ -32,16 +32,16 @@ from pathlib import Path
 
 import numpy as np
 
-import matplotlib
-
-matplotlib.use("Agg")  # PNG only: no display needed, works on a headless CI machine
-import matplotlib.pyplot as plt  # noqa: E402
-
-from .runtime.table import WakeTable, WakeTableError, load_table  # noqa: E402
-from .files import atomic_output
-from .shipped import default_table_path
+from .axes_drawing import plot_axes_drawing
+from .errors import PlotError
+from .plot_support import condition_line as _condition
+from .plot_support import load_or_default, plt
+from .plot_support import save_png as _save
+from .plot_support import symmetric_levels as _symmetric_levels
+from .runtime.landmarks import LandmarkError, line_vortex_crossings
+from .runtime.table import WakeTable, WakeTableError
+from .span_loading_plot import plot_span_loading, span_loading
 from .tanker.layout import line_vortices, row_layout
-from .errors import PlotError  # noqa: E402
 
 __all__ = [
     "WAKE_PLOTS",
@@ -62,38 +62,6 @@ __all__ = [
 
 #: name -> (function, file name) of the plots that need only a table
 WAKE_PLOTS = {}
-
-_DPI = 150
-
-
-def load_or_default(table=None) -> WakeTable:
-    """A WakeTable as given, or loaded from a path, or the shipped table when None."""
-    if isinstance(table, WakeTable):
-        return table
-    return load_table(default_table_path() if table is None else table)
-
-
-def _save(fig, path) -> Path:
-    """Write a figure to ``path`` as PNG atomically (:func:`aarwake.files.atomic_output`) and close it."""
-    path = Path(path)
-    try:
-        with atomic_output(path) as fh:
-            fig.savefig(fh, format="png", dpi=_DPI)
-    finally:
-        plt.close(fig)
-    return path
-
-
-def _condition(table: WakeTable) -> str:
-    """One line naming the tanker and flight condition, for titles."""
-    m = table.meta
-    parts = [str(m.get("tanker", "tanker"))]
-    if "mach" in m:
-        parts.append(f"M = {float(m['mach']):g}")
-    if "CL" in m:
-        parts.append(f"CL = {float(m['CL']):g}")
-    parts.append(f"V = {table.V_ref_mps:.1f} m/s")
-    return ", ".join(parts)
 
 
 def _direct(table: WakeTable, points_T_m):
@@ -177,24 +145,34 @@ def plot_spanwise_downwash(table=None, path="fig1_spanwise_downwash.png", x_span
 
 # ---------------------------------------------------------------------------------- cross-sections
 def wake_crossings(table: WakeTable, x_m, free_wake_only=True):
-    """Where the table's segments cross the plane x = ``x_m``: (y_m (k,), z_m (k,), gamma_m2ps (k,)).
+    """Where the table's wake crosses the plane x = ``x_m``: (y_m (k,), z_m (k,), gamma_m2ps (k,)).
 
-    gamma_m2ps is each crossing segment's circulation, positive by the right-hand rule about
-    the downstream direction -x (so the starboard tip vortex is positive). When meta gives the
-    generator's segment layout (:func:`aarwake.tanker.layout.line_vortices`), only the free
-    (marched) wake is used with ``free_wake_only`` and the crossings are sorted by line vortex,
-    port to starboard at the trailing edge, so that joining them traces the sheet; otherwise
-    they come in the file's segment order.
+    gamma_m2ps is each crossing's circulation, positive by the right-hand rule about the
+    downstream direction -x (so the starboard tip vortex is positive). When meta gives the
+    generator's segment layout (:func:`aarwake.tanker.layout.line_vortices`) and ``free_wake_only``,
+    these are the line vortices' crossings (the runtime's
+    :func:`~aarwake.runtime.landmark_record.line_vortex_crossings`, over the marched wake and its
+    far-wake extension), port to starboard at the trailing edge, so that joining them traces the
+    sheet; otherwise every segment crossing the plane, in the file's segment order (sorted by line
+    vortex with the layout).
     """
-    seg = table.segments_m
-    xa, xb = seg[:, 0, 0], seg[:, 1, 0]
-    lo, hi = np.minimum(xa, xb), np.maximum(xa, xb)
-    hit = (lo <= x_m) & (x_m < hi) & (hi > lo)
-    index = np.nonzero(hit)[0]
     try:
         lines = line_vortices(table)
     except WakeTableError:  # not a generator's table (e.g. a stand-in): the file's order
         lines = None
+    seg = np.asarray(table.segments_m, float)
+    if lines is not None and free_wake_only:
+        n_rows, n_f = lines.points_T_m.shape[:2]
+        far_end = seg[lines.first_segment + (n_rows - 1) * n_f :][:n_f, 1]  # each extension's end
+        try:
+            yz = line_vortex_crossings(np.concatenate((lines.points_T_m, far_end[None])), x_m)
+            return yz[:, 0], yz[:, 1], lines.gamma_m2ps
+        except LandmarkError:  # the plane misses some line vortex (ahead of its trailing edge, or beyond the wake)
+            pass
+    xa, xb = seg[:, 0, 0], seg[:, 1, 0]
+    lo, hi = np.minimum(xa, xb), np.maximum(xa, xb)
+    hit = (lo <= x_m) & (x_m < hi) & (hi > lo)
+    index = np.nonzero(hit)[0]
     if lines is not None:
         first, n_f = lines.first_segment, lines.n
         if free_wake_only:
@@ -319,15 +297,6 @@ def plot_tip_vortex_rollup(
 
 
 # ---------------------------------------------------------------------------------- Oyz contours
-def _symmetric_levels(values, percentile=99.0):
-    """Levels symmetric about 0 up to the ``percentile`` of |values|, at a round step."""
-    from matplotlib.ticker import MaxNLocator
-
-    top = float(np.nanpercentile(np.abs(values), percentile))
-    if not top > 0:
-        top = 1.0
-    levels = MaxNLocator(nbins=20, steps=[1, 2, 2.5, 5, 10], symmetric=True).tick_values(-top, top)
-    return levels[(levels >= -top * 1.2) & (levels <= top * 1.2)]
 
 
 def draw_oyz_contour(fig, ax, table, x_m, component=2, n_y=241, n_z=161):
@@ -370,312 +339,6 @@ def plot_oyz_contours(table=None, path="oyz_contours.png", x_spans=-1.0, n_y=241
         f"Wake velocity in the Oyz plane at x = {x:.1f} m ({x_spans:g} spans), seen from behind\n"
         f"{_condition(table)}; colour scale clipped at the 99th percentile",
         fontsize=10,
-    )
-    return _save(fig, path)
-
-
-# ---------------------------------------------------------------------------------- span loading
-def span_loading(solution):
-    """The tanker's span loading from its lattice solution (:func:`aarwake.tanker.model.solve_tanker`), a dict.
-
-    Keys: ``eta`` (n_strips,) = 2y/b at the strip centres, port to starboard; ``ccl_over_cmean``
-    = c cl / c_mean = 2 Gamma / (V c_mean); ``gamma_over_Vb`` = Gamma / (V b); ``width_eta`` each
-    strip's width in 2y/b; ``elliptic`` the elliptic loading of the same CL at ``eta``,
-    (4 CL / pi) sqrt(1 - eta^2); ``breaks_eta`` the wing's interior sections (the trailing-edge kink
-    of a [planform] file) at +-2y/b; ``CL`` the lattice's lift coefficient.
-    """
-    t = solution.tanker
-    b, V = t.span_m, t.flight.V_mps
-    y, gamma, ccl = solution.span_loading()
-    lat = solution.lattice
-    width = lat.strip_width_m[np.argsort(lat.strip_centre_m[:, 1])]
-    eta = 2.0 * y / b
-    CL = float(solution.coefficients["CL"])
-    wing = next((s for s in t.aircraft.surfaces if s.kind == "wing"), t.aircraft.surfaces[0])
-    breaks = sorted({abs(float(sec.le_m[1])) for sec in wing.sections[1:-1]})
-    return {
-        "eta": eta,
-        "ccl_over_cmean": ccl,
-        "gamma_over_Vb": gamma / (V * b),
-        "width_eta": 2.0 * width / b,
-        "elliptic": 4.0 * CL / math.pi * np.sqrt(np.clip(1.0 - eta * eta, 0.0, None)),
-        "breaks_eta": [2.0 * yb / b for yb in breaks],
-        "CL": CL,
-    }
-
-
-def plot_span_loading(tanker=None, path="span_loading.png") -> Path:
-    """The tanker's spanwise loading c cl / c_mean (and Gamma / (V b)) against 2y/b, kink marked.
-
-    ``tanker``: a tanker TOML path (default the shipped VC10 file) or a solved
-    :class:`aarwake.tanker.model.TankerSolution`. The wing is solved as for the table (lattice core,
-    Prandtl-Glauert, alpha for the file's CL); the elliptic loading of the same CL is drawn
-    for comparison.
-    """
-    from .tanker.model import TankerSolution, load_tanker, solve_tanker  # the lattice core
-    from .shipped import default_tanker_path
-
-    if isinstance(tanker, TankerSolution):
-        sol = tanker
-    else:
-        sol = solve_tanker(load_tanker(default_tanker_path() if tanker is None else tanker))
-    data = span_loading(sol)
-    t = sol.tanker
-    b, c_mean = t.span_m, t.mean_chord_m
-    fig, ax = plt.subplots(figsize=(8.5, 5.0), constrained_layout=True)
-    # each strip's value drawn across the strip (the strips tile the span, port to starboard)
-    edges = np.concatenate(([data["eta"][0] - 0.5 * data["width_eta"][0]], data["eta"] + 0.5 * data["width_eta"]))
-    ax.stairs(
-        data["ccl_over_cmean"],
-        edges,
-        color="tab:blue",
-        lw=1.4,
-        label=f"lattice, {data['eta'].size} strips (Prandtl-Glauert at M = {t.flight.mach:g})",
-    )
-    ax.plot(data["eta"], data["ccl_over_cmean"], ".", color="tab:blue", ms=3)
-    fine = np.linspace(-1.0, 1.0, 401)
-    ax.plot(
-        fine,
-        4.0 * data["CL"] / math.pi * np.sqrt(1.0 - fine * fine),
-        "--",
-        color="0.45",
-        label="elliptic loading of the same CL",
-    )
-    for e in data["breaks_eta"]:
-        for sign in (-1, 1):
-            ax.axvline(
-                sign * e,
-                color="tab:red",
-                lw=1.0,
-                ls="-.",
-                label=f"section break (trailing-edge kink), 2y/b = +-{e:.3f}" if sign == 1 else None,
-            )
-    ax.set_xlim(-1.02, 1.02)
-    ax.set_ylim(0.0, None)
-    ax.set_xlabel("2y/b (starboard positive)")
-    ax.set_ylabel("c cl / c_mean = 2 Gamma / (V c_mean)")
-    # Gamma / (V b) = (c cl / c_mean) c_mean / (2 b): the same curve on a second scale
-    k = c_mean / (2.0 * b)
-    ax.secondary_yaxis("right", functions=(lambda v: v * k, lambda g: g / k)).set_ylabel("Gamma / (V b)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="lower center")
-    ax.set_title(
-        f"Span loading of the {t.aircraft.name}\nM = {t.flight.mach:g}, CL = {data['CL']:.3f}, "
-        f"alpha = {math.degrees(sol.alpha_rad):.3f} deg, b = {b:g} m, c_mean = {c_mean:.3f} m",
-        fontsize=10,
-    )
-    return _save(fig, path)
-
-
-# ---------------------------------------------------------------------------------- axes drawing
-def _arrow(ax, origin, vec, label, color, offset=(0.0, 0.0)):
-    ox, oy = origin
-    ax.annotate(
-        "",
-        xy=(ox + vec[0], oy + vec[1]),
-        xytext=(ox, oy),
-        arrowprops=dict(arrowstyle="-|>", color=color, lw=1.8, mutation_scale=14),
-    )
-    ax.text(
-        ox + 1.12 * vec[0] + offset[0],
-        oy + 1.12 * vec[1] + offset[1],
-        label,
-        color=color,
-        fontsize=10,
-        ha="center",
-        va="center",
-        fontweight="bold",
-    )
-
-
-def _out_of_page(ax, origin, label, color, into=True, size=1.0):
-    """The usual symbols for an axis normal to the page: a cross (into) or a dot (out of it)."""
-    ox, oy = origin
-    ax.add_patch(plt.Circle((ox, oy), 0.9 * size, fill=False, color=color, lw=1.5))
-    if into:
-        d = 0.6 * size
-        ax.plot([ox - d, ox + d], [oy - d, oy + d], color=color, lw=1.5)
-        ax.plot([ox - d, ox + d], [oy + d, oy - d], color=color, lw=1.5)
-    else:
-        ax.plot(ox, oy, "o", color=color, ms=3)
-    ax.text(ox + 1.6 * size, oy - 1.6 * size, label, color=color, fontsize=10, fontweight="bold")
-
-
-def _view(ax, title, xlabel, ylabel, xlim, ylim):
-    """Limits (a reversed ylim keeps z down), equal scales, title and labels of one view."""
-    ax.set_xlim(*xlim)
-    ax.set_ylim(*ylim)
-    ax.set_aspect("equal")
-    ax.set_title(title, fontsize=11)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-
-
-def _plan_outlines(aircraft, kinds=("wing",), x_origin_m=0.0):
-    """Plan-view outlines [(y, x), ...] in tanker-axis directions (x forward), m, of the surfaces
-    of ``aircraft`` (AVL axes, x aft) of the given kinds, mirrored ones drawn on both sides, with
-    x measured forward of ``x_origin_m`` (AVL x): the drawing shows the modelled planform."""
-    outlines = []
-    for surface in aircraft.surfaces:
-        if surface.kind not in kinds:
-            continue
-        le = [(sec.le_m[1], x_origin_m - sec.le_m[0]) for sec in surface.sections]
-        te = [(sec.le_m[1], x_origin_m - sec.le_m[0] - sec.chord_m) for sec in surface.sections]
-        ring = le + te[::-1]
-        if surface.mirror:
-            ring = ring + [(-yy, xx) for yy, xx in te + le[::-1]]
-        ring.append(ring[0])
-        y, x = np.array(ring).T
-        outlines.append((y, x))
-    return outlines
-
-
-def _rotate(y, x, angle_rad):
-    """Rotate plan-view points (y right, x up) by a yaw angle (nose to starboard positive)."""
-    c, s = math.cos(angle_rad), math.sin(angle_rad)
-    return c * y + s * x, -s * y + c * x
-
-
-def plot_axes_drawing(path="axes_and_signs.png", tanker=None, receiver=None) -> Path:
-    """Tanker axes T, receiver axes R, the Euler angles and the wake-velocity signs (3 views).
-
-    The planforms are those of the tanker and receiver files (default the shipped VC10 and
-    Tornado), the tanker's wing apex at the origin and the receiver's CG one span behind. The
-    receiver's attitude is exaggerated (psi 12, theta 8, phi 15 deg) so the angles show; every
-    arrow is drawn from the rows of L_RT (:func:`aarwake.runtime.frames.dcm_receiver_from_tanker`), so
-    the drawing cannot disagree with the code.
-    """
-    from .runtime.frames import dcm_receiver_from_tanker
-    from .lattice.geometry import load_aircraft
-    from .shipped import default_receiver_path
-    from .shipped import default_tanker_path
-    from .tanker.model import load_tanker
-
-    tanker_aircraft = load_tanker(default_tanker_path() if tanker is None else tanker).aircraft
-    receiver_aircraft = load_aircraft(default_receiver_path() if receiver is None else receiver)
-    b, br = tanker_aircraft.b_ref_m, receiver_aircraft.b_ref_m
-    cg_x_avl_m = (receiver_aircraft.cg_m or receiver_aircraft.ref_point_m)[0]
-    L = 0.2 * b
-    xr, zr = -b, 0.15 * b  # the receiver one span behind, below the apex
-    fig = plt.figure(figsize=(15.0, 9.0), constrained_layout=True)
-    grid = fig.add_gridspec(2, 2, width_ratios=[1.0, 1.25])
-    top, side, rear = fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
-    blue, red, green = "tab:blue", "tab:red", "tab:green"
-
-    # top view: x forward up the page, y starboard to the right, z down into the page
-    ax = top
-    psi = math.radians(12.0)
-    R = dcm_receiver_from_tanker(0.0, 0.0, psi)  # rows: x_R, y_R, z_R in tanker components
-    for y, x in _plan_outlines(tanker_aircraft):
-        ax.fill(y, x, color="0.85", ec="0.4")
-    for y, x in _plan_outlines(receiver_aircraft, ("wing", "tailplane"), x_origin_m=cg_x_avl_m):
-        yr, xr_ = _rotate(y, x, psi)
-        ax.fill(yr, xr_ + xr, color="#cfe0f5", ec=blue)
-    _arrow(ax, (0, 0), (0, L), "x_T", "k", (3.0, 0))
-    _arrow(ax, (0, 0), (L, 0), "y_T", "k", (0, -2.5))
-    _out_of_page(ax, (-9, 4), "z_T: down,\ninto the page", "k", into=True)
-    _arrow(ax, (0, xr), (L * R[0, 1], L * R[0, 0]), "x_R", blue, (3.0, 0))
-    _arrow(ax, (0, xr), (L * R[1, 1], L * R[1, 0]), "y_R", blue, (0, -2.5))
-    ax.plot([0, 0], [xr, xr + 1.15 * L], color=blue, ls=":", lw=1)
-    ax.text(-1.0, xr + 1.25 * L, "psi > 0: nose to starboard", color=blue, fontsize=9, ha="right")
-    ax.annotate(
-        "",
-        xy=(-0.45 * b, -0.95 * b),
-        xytext=(-0.45 * b, -0.45 * b),
-        arrowprops=dict(arrowstyle="-|>", color=green, lw=1.5),
-    )
-    ax.text(-0.43 * b, -0.7 * b, "air streams\nalong -x_T\nat V_T", color=green, fontsize=9, ha="left")
-    ax.text(
-        0.0, xr - 0.22 * b, "receiver CG at x = -b\n(one span behind the apex)", color=blue, fontsize=9, ha="center"
-    )
-    ax.annotate(
-        "tanker wing apex:\norigin of T",
-        xy=(0.5, 0.5),
-        xytext=(0.22 * b, 0.22 * b),
-        fontsize=9,
-        arrowprops=dict(arrowstyle="->", color="0.3"),
-    )
-    _view(
-        ax, "Top view (from above)", "y_T (m, starboard)", "x_T (m, forward)", (-0.6 * b, 0.6 * b), (-1.35 * b, 0.4 * b)
-    )
-
-    # side view from starboard: x forward to the right, z down (axis inverted), y out of the page
-    ax = side
-    theta = math.radians(8.0)
-    R = dcm_receiver_from_tanker(0.0, theta, 0.0)
-    ax.plot([-10.0, 0.0], [0.0, 0.0], color="0.4", lw=5, solid_capstyle="round")
-    chord = 6.0
-    ax.plot(
-        [xr - 0.6 * chord * R[0, 0], xr + 0.4 * chord * R[0, 0]],
-        [zr - 0.6 * chord * R[0, 2], zr + 0.4 * chord * R[0, 2]],
-        color=blue,
-        lw=5,
-        solid_capstyle="round",
-    )
-    _arrow(ax, (0, 0), (L, 0), "x_T", "k", (0, 2.0))
-    _arrow(ax, (0, 0), (0, L), "z_T", "k", (3.0, 0))
-    _out_of_page(ax, (-8, -5), "y_T: starboard, out of the page", "k", into=False)
-    _arrow(ax, (xr, zr), (L * R[0, 0], L * R[0, 2]), "x_R", blue, (0, -2.0))
-    _arrow(ax, (xr, zr), (L * R[2, 0], L * R[2, 2]), "z_R", blue, (3.0, 0))
-    ax.plot([xr, xr + 1.15 * L], [zr, zr], color=blue, ls=":", lw=1)
-    ax.text(xr + 1.2 * L, zr + 0.5, "theta > 0: nose up", color=blue, fontsize=9, va="center")
-    _arrow(ax, (-0.55 * b, -0.05 * b), (0, 0.15 * b), "", red)
-    ax.text(-0.53 * b, 0.03 * b, "W_w > 0:\ndownwash", color=red, fontsize=9, ha="left", va="center")
-    ax.text(xr, zr + 0.12 * b, "receiver below the apex: z > 0", color=blue, fontsize=9, ha="center")
-    _view(
-        ax,
-        "Side view (from starboard)",
-        "x_T (m, forward)",
-        "z_T (m, down)",
-        (-1.35 * b, 0.45 * b),
-        (0.42 * b, -0.2 * b),
-    )
-
-    # rear view (looking forward): y starboard to the right, z down (inverted), x into the page
-    ax = rear
-    phi = math.radians(15.0)
-    R = dcm_receiver_from_tanker(phi, 0.0, 0.0)
-    dz_tip = 0.5 * b * math.tan(math.radians(3.0))  # the tanker's dihedral: tips up (z < 0)
-    ax.plot([-0.5 * b, 0, 0.5 * b], [-dz_tip, 0, -dz_tip], color="0.4", lw=5, solid_capstyle="round")
-    half = 0.5 * br
-    yc = 0.25 * b  # drawn off the centre line so that its axes stay clear of the tanker's
-    ax.plot(
-        [yc - half * R[1, 1], yc + half * R[1, 1]],
-        [zr - half * R[1, 2], zr + half * R[1, 2]],
-        color=blue,
-        lw=5,
-        solid_capstyle="round",
-    )
-    _arrow(ax, (0, 0), (L, 0), "y_T", "k", (0, -2.0))
-    _arrow(ax, (0, 0), (0, L), "z_T", "k", (3.0, 0))
-    _out_of_page(ax, (-8, -5), "x_T: forward, into the page", "k", into=True)
-    _arrow(ax, (yc, zr), (L * R[1, 1], L * R[1, 2]), "y_R", blue, (0, 2.0))
-    _arrow(ax, (yc, zr), (L * R[2, 1], L * R[2, 2]), "z_R", blue, (-3.0, 0))
-    ax.plot([yc, yc + 1.15 * L], [zr, zr], color=blue, ls=":", lw=1)
-    ax.text(yc, zr + 0.17 * b, "phi > 0: starboard wing down", color=blue, fontsize=9, ha="center")
-    # P1w = dW_w/dy > 0: downwash growing to starboard, the flow an aircraft rolling to starboard feels
-    ys = np.linspace(-0.45 * b, -0.15 * b, 4)
-    for k, yy in enumerate(ys):
-        ax.annotate(
-            "",
-            xy=(yy, 0.12 * b + (k + 1) * 0.025 * b),
-            xytext=(yy, 0.12 * b),
-            arrowprops=dict(arrowstyle="-|>", color=red, lw=1.3),
-        )
-    ax.text(-0.3 * b, 0.07 * b, "P1w = dW_w/dy > 0", color=red, fontsize=9, ha="center")
-    _view(
-        ax,
-        "Rear view (from behind, looking forward)",
-        "y_T (m, starboard)",
-        "z_T (m, down)",
-        (-0.6 * b, 0.6 * b),
-        (0.42 * b, -0.2 * b),
-    )
-    fig.suptitle(
-        "aarwake axes. Black: tanker axes T, origin at the wing apex, x along the flight path. "
-        "Blue: receiver body axes R at its CG.\nEuler angles psi (yaw), theta (pitch), phi (bank), "
-        "applied in that order (attitudes exaggerated).",
-        fontsize=12,
     )
     return _save(fig, path)
 

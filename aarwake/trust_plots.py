@@ -1,7 +1,6 @@
 """Plots of where the single-point model is trusted: the region rule over the Oyz plane, and the refuelling positions on it.
 
-Both draw the downwash contours of :func:`aarwake.plots.plot_oyz_contours` (its helpers, the
-table's interpolation) and shade where :func:`aarwake.runtime.landmarks.untrusted_reason` finds a
+Both draw the downwash contours of :func:`aarwake.plots.plot_oyz_contours` (the table's interpolation) and shade where :func:`aarwake.runtime.landmarks.untrusted_reason` finds a
 reason (the FMU's ``single_point_trusted`` false), with the landmarks marked. Commands:
 ``aarwake plot --which trust`` and ``aarwake plot --which positions``.
 """
@@ -12,7 +11,10 @@ import numpy as np
 
 from pathlib import Path
 
-from .plots import _condition, _save, _symmetric_levels, load_or_default, plt
+from .plot_support import condition_line as _condition
+from .plot_support import load_or_default, plt
+from .plot_support import save_png as _save
+from .plot_support import symmetric_levels as _symmetric_levels
 from .runtime.landmarks import distances_point, untrusted_reason
 
 __all__ = ["trusted_grid", "plot_trust_region", "plot_refuelling_positions"]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from aarwake import plots
+from aarwake import axes_drawing, plots
 from aarwake.runtime.table import load_table
 
 SPAN_M = 44.55
@@ -152,12 +152,12 @@ def test_the_axes_drawing_shows_the_modelled_planforms():
     from aarwake.tanker.model import load_tanker, read_toml_document
 
     tanker = load_tanker(default_tanker_path()).aircraft
-    ((y, x),) = plots._plan_outlines(tanker)
+    ((y, x),) = axes_drawing._plan_outlines(tanker)
     assert x.max() == pytest.approx(0.0, abs=1e-9) and np.ptp(y) == pytest.approx(tanker.b_ref_m)
     kink_y = read_toml_document(default_tanker_path())["planform"]["kink_y_m"]
     root_te = x[np.isclose(y, 0.0)].min()
     inboard_te = np.isclose(x, root_te) & (np.abs(y) > 0)  # trailing-edge points level with the root's
     assert np.abs(y[inboard_te]) == pytest.approx(kink_y)
     receiver = load_aircraft(default_receiver_path())
-    outlines = plots._plan_outlines(receiver, ("wing", "tailplane"))
+    outlines = axes_drawing._plan_outlines(receiver, ("wing", "tailplane"))
     assert len(outlines) == 2 and np.ptp(outlines[0][0]) == pytest.approx(receiver.b_ref_m)

@@ -1,4 +1,4 @@
-"""Benchmark: the accuracy study's full map, both models trimmed, against the issue's 60 s target.
+"""Benchmark: the accuracy study's full map, both models trimmed, against a 60 s target.
 
 Run by hand (not part of the test suite): ``python benchmarks/bench_study.py [--repeats N] [--n-y N]``.
 
@@ -13,7 +13,7 @@ What is measured, in one process, on the shipped VC10 table and the shipped Torn
 - the exact model's kernel throughput: point-segment pairs per second over its resamplings
   (one batched kernel call per resampling, all positions' control and force points together).
 
-The issue's target: the full map (>= 300 positions, both models trimmed) in <= 60 s.
+The target: the full map (>= 300 positions, both models trimmed) in <= 60 s.
 """
 
 from __future__ import annotations

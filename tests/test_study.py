@@ -3,7 +3,7 @@
 The findings asserted (the note's, about the Tornado one span behind the VC10), on a coarse map
 computed live and on the committed full map (docs/accuracy/study.csv, study.json):
 
-- |dCl| <= 0.001 everywhere except within one receiver span of the tip vortex's centre, near
+- |dCl| <= CRITERION_CL (the note's 0.001) everywhere except within one receiver span of the tip vortex's centre, near
   the kink's line vortex and with the CG in the vortex sheet, with larger errors inside them;
   a control table without the kink (docs/accuracy/no_kink/) fails only in its sheet band and
   tip disc, and the kink disc holds every position that the kink alone puts over;
@@ -117,6 +117,7 @@ def test_wake_features_are_where_the_tanker_geometry_puts_them(table, features):
     assert features.kink_yz_m[1] > 0
 
 
+@pytest.mark.slow
 def test_a_straight_trailing_edge_has_no_kink(tmp_path, tornado):
     """The control tanker (docs/accuracy/no_kink/): its trailing edge's slope changes by round-off
     only, so no kink is reported and no position is put in a kink region."""
@@ -148,6 +149,7 @@ def test_a_straight_trailing_edge_has_no_kink(tmp_path, tornado):
     assert "kink" not in set(classify(y.ravel(), z.ravel(), f, tornado.span_m))
 
 
+@pytest.mark.slow
 def test_trim_balances_weight_in_every_model(coarse, tornado, table):
     fc = flight_condition(table)
     CL_w = tornado.weight_N / (fc.q_Pa * tornado.aircraft.S_ref_m2)
@@ -159,6 +161,7 @@ def test_trim_balances_weight_in_every_model(coarse, tornado, table):
     assert np.abs(coarse["dtheta_deg_sp"]).max() > 0.05
 
 
+@pytest.mark.slow
 def test_rolling_moment_error_is_within_the_criterion_outside_the_regions(coarse, features, tornado):
     region = classify(coarse["y_m"], coarse["z_m"], features, tornado.span_m)
     err = np.abs(coarse["dCl_sp"])
@@ -177,6 +180,7 @@ def test_rolling_moment_error_is_within_the_criterion_outside_the_regions(coarse
     assert err[region == "sheet"].max() > CRITERION_CL
 
 
+@pytest.mark.slow
 def test_per_surface_rates_beat_p1_everywhere_for_side_force_and_yaw(coarse, features, tornado):
     """On the live coarse map, what the committed full map supports (test_committed_map_side_force_rates):
     rms in the clear region, the maximum there away from the sheet, the median over the map."""
@@ -307,6 +311,7 @@ def test_control_without_the_kink_supports_the_regions():
     assert kd["kink"][off_sheet].max() > 0.8 * KINK_RADIUS_SPANS * bR
 
 
+@pytest.mark.slow
 def test_single_point_error_grows_with_span_ratio(table, features):
     settings = StudySettings(span_ratios=(0.3, 0.91), span_ratio_n_y=4, span_ratio_heights_m=(4.0, 12.0))
     rows = span_ratio_study(
@@ -318,6 +323,7 @@ def test_single_point_error_grows_with_span_ratio(table, features):
     assert large["fraction_over_criterion"] > small["fraction_over_criterion"]
 
 
+@pytest.mark.slow
 def test_fmu_and_direct_single_point_agree(tmp_path, table):
     from aarwake.fmus.build import build_fmu
 
@@ -338,6 +344,7 @@ def test_fmu_and_direct_single_point_agree(tmp_path, table):
             assert np.allclose(got[k], v, rtol=1e-12, atol=1e-12 * np.abs(v).max()), k
 
 
+@pytest.mark.slow
 def test_run_study_writes_results_and_plots(tmp_path):
     settings = StudySettings(
         n_y=4,
@@ -432,6 +439,7 @@ def test_documented_loads_model_figures_are_the_committed_results():
     assert [(r["y_m"], r["z_m"]) for r in rows] == [(r["y_m"], r["z_m"]) for r in study]
 
 
+@pytest.mark.slow
 def test_the_differences_are_converged_in_the_receiver_lattice(table, tornado):
     """Four times the panels (twice spanwise and chordwise): dCl moves by < 5 % of itself and no
     position changes side of the criterion, so the study measures the model, not the lattice."""

@@ -96,7 +96,7 @@ def plot_study(out_dir, fig4_heights_m=None):
     paths.append(_savefig(fig, out_dir / "fig4_rolling_moment.png"))
     plt.close(fig)
 
-    # |dCl| over the Oyz plane against the 0.001 criterion, with the two regions
+    # |dCl| over the Oyz plane against the criterion, with the regions
     ys, zs = np.unique(col["y_m"]), np.unique(col["z_m"])
     D = np.full((zs.size, ys.size), np.nan)
     iy, iz = np.searchsorted(ys, col["y_m"]), np.searchsorted(zs, col["z_m"])

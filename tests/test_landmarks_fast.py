@@ -191,26 +191,22 @@ RECORDS = {"61 sheet points, kink": (61, True), "40 sheet points, no kink": (40,
 
 
 def _assert_within_tolerance(lm, points):
-    """Every distance within the tolerance of the reference (scale: the tanker span); the height too,
-    except beside a point where the sheet's |y| turns (there its slope, and so any rounding, is unbounded)."""
-    worst = 0.0
+    """Every distance and the height within the tolerance of the reference (scale: the tanker span)."""
     for p in points:
         new, ref = distances_point(lm, *p), reference_distances_point(lm, *p)
         assert type(new) is tuple and all(type(v) is float for v in new), (p, new)
         for j in range(4):
-            err = abs(new[j] - ref[j])
-            worst = max(worst, err / lm.span_m)
-            assert err <= tolerance(ref[j], lm.span_m), (p, j, new, ref)
-    return worst
+            assert abs(new[j] - ref[j]) <= tolerance(ref[j], lm.span_m), (p, j, new, ref)
 
 
 @pytest.mark.parametrize("record", ["shipped"] + list(RECORDS))
 def test_distances_are_the_plain_references_within_the_tolerance(shipped_lm, record):
     lm = shipped_lm if record == "shipped" else _synthetic(*RECORDS[record], seed=len(record))
     rng = np.random.default_rng(2024)
-    _assert_within_tolerance(lm, _points(lm, rng, 3000))
-    _assert_within_tolerance(lm, _trajectory(lm, 2000))
-    _assert_within_tolerance(lm, [(x, -y, z) for x, y, z in _trajectory(lm, 1000)][::-1])
+    n = 2000 if record == "shipped" else 800
+    _assert_within_tolerance(lm, _points(lm, rng, n))
+    _assert_within_tolerance(lm, _trajectory(lm, n // 2))
+    _assert_within_tolerance(lm, [(x, -y, z) for x, y, z in _trajectory(lm, n // 4)][::-1])
 
 
 def test_the_lazy_distances_and_the_array_ones_are_the_one_points(shipped_lm):

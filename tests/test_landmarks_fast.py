@@ -279,3 +279,36 @@ def test_the_rule_is_the_package_data_file_and_a_bad_file_is_named(tmp_path):
         assert needle in str(err.value) and "aarwake trust-regions" in str(err.value)
     with pytest.raises(TrustRuleError, match="not readable"):
         read_rule(tmp_path / "missing.json")
+
+
+# ------------------------------------------------------------------ the wake's geometry
+def _trailing_edge(dslope):
+    """Trailing-edge points (n_f, 3), port to starboard, of a wing whose sweep changes by ``dslope`` at y = +-6 m."""
+    y = np.linspace(-20.0, 20.0, 21)
+    x = -np.where(np.abs(y) > 6.0, 0.1 * np.abs(y) + dslope * (np.abs(y) - 6.0), 0.1 * np.abs(y))
+    return np.column_stack((x, y, np.zeros_like(y)))
+
+
+def test_the_kink_is_found_where_the_sweep_changes_by_the_threshold_or_more():
+    from aarwake.runtime.landmark_record import KINK_MIN_SLOPE_CHANGE, tip_and_kink_indices
+
+    te = _trailing_edge(0.46)
+    (tip_p, tip_s), (kink_p, kink_s) = tip_and_kink_indices(te)
+    assert (te[tip_p, 1], te[tip_s, 1]) == (-20.0, 20.0)
+    assert (te[kink_p, 1], te[kink_s, 1]) == (-6.0, 6.0)
+    assert tip_and_kink_indices(_trailing_edge(0.0))[1] == (-1, -1)  # straight: round-off only
+    assert tip_and_kink_indices(_trailing_edge(0.5 * KINK_MIN_SLOPE_CHANGE))[1] == (-1, -1)
+    assert tip_and_kink_indices(_trailing_edge(2.0 * KINK_MIN_SLOPE_CHANGE))[1] != (-1, -1)
+
+
+def test_a_line_vortex_crossing_is_linear_between_its_nodes_and_a_plane_beyond_the_wake_is_named():
+    from aarwake.runtime.landmark_record import LandmarkError, line_vortex_crossings
+
+    # two line vortices marched downstream (x decreasing along the rows), y and z linear in x between nodes
+    x = np.array([-1.0, -3.0, -7.0])
+    pts = np.stack([np.column_stack((x, 2.0 + 0.5 * x, 0.1 * x**2)), np.column_stack((x, -2.0 - 0.5 * x, -x))], axis=1)
+    got = line_vortex_crossings(pts, -5.0)
+    z0 = 0.1 * 9.0 + (0.1 * 49.0 - 0.1 * 9.0) * 0.5  # halfway between the nodes at x = -3 and -7
+    np.testing.assert_allclose(got, [[2.0 - 2.5, z0], [-2.0 + 2.5, 5.0]], rtol=0.0, atol=1e-15)
+    with pytest.raises(LandmarkError, match="outside the marched wake"):
+        line_vortex_crossings(pts, -8.0)

@@ -34,8 +34,9 @@ def segment_distances(points, line):
     through the complex array ``line`` (m,), the projection parameter clamped to [0, 1]."""
     a = line[:-1]
     ab = line[1:] - a
-    ap = np.asarray(points)[..., None] - a
-    t = (ap * ab.conjugate()).real / np.maximum((ab * ab.conjugate()).real, 1e-300)
+    ap = (np.asarray(points)[..., None] if np.ndim(points) else points) - a
+    ab_conj = ab.conjugate()
+    t = (ap * ab_conj).real / np.maximum((ab * ab_conj).real, 1e-300)
     np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)  # (np.clip costs twice as much on 60 numbers)
     return np.abs(ap - t * ab)
 

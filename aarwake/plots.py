@@ -37,7 +37,7 @@ from .errors import PlotError
 from .plot_support import condition_line as _condition
 from .plot_support import load_or_default, plt
 from .plot_support import save_png as _save
-from .plot_support import symmetric_levels as _symmetric_levels
+from .plot_support import filled_velocity_contours, oyz_velocity_mps
 from .runtime.landmarks import LandmarkError, line_vortex_crossings
 from .runtime.table import WakeTable, WakeTableError
 from .span_loading_plot import plot_span_loading, span_loading
@@ -303,19 +303,12 @@ def draw_oyz_contour(fig, ax, table, x_m, component=2, n_y=241, n_z=161):
     """Draw the wake velocity component ``component`` (1: sidewash V_w, 2: downwash W_w; m/s) of
     ``table`` in the Oyz plane at x = ``x_m`` onto ``ax``, seen from behind (z down, tips dotted)."""
     b = table.span_m
-    (_, _), (y_lo, y_hi), (z_lo, z_hi) = table.bounds_m
-    y = np.linspace(y_lo, y_hi, n_y)
-    z = np.linspace(z_lo, z_hi, n_z)
-    Y, Z = np.meshgrid(y, z, indexing="xy")
-    pts = np.stack((np.full_like(Y, x_m), Y, Z), axis=-1)
-    vel, _, _ = table.interpolate(pts)
-    values = vel[..., component] * table.V_ref_mps
+    (_, _), _, (z_lo, z_hi) = table.bounds_m
+    Y, Z, values = oyz_velocity_mps(table, x_m, component, n_y, n_z)
     name = {2: "downwash W_w (m/s, positive down)", 1: "sidewash V_w (m/s, positive to starboard)"}[component]
     cy, cz, cg = wake_crossings(table, x_m)
-    levels = _symmetric_levels(values)
-    cs = ax.contourf(Y, Z, np.clip(values, levels[0], levels[-1]), levels=levels, cmap="RdBu_r", extend="both")
+    filled_velocity_contours(fig, ax, Y, Z, values, name.split(" (")[0] + " (m/s)")
     ax.contour(Y, Z, values, levels=[0.0], colors="k", linewidths=0.6)
-    fig.colorbar(cs, ax=ax, label=name.split(" (")[0] + " (m/s)")
     if cy.size:
         ax.plot(cy[cg != 0], cz[cg != 0], ".", color="k", ms=2, label="wake line vortices")
         ax.legend(fontsize=8, loc="lower left")

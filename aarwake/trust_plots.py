@@ -14,7 +14,7 @@ from pathlib import Path
 from .plot_support import condition_line as _condition
 from .plot_support import load_or_default, plt
 from .plot_support import save_png as _save
-from .plot_support import symmetric_levels as _symmetric_levels
+from .plot_support import filled_velocity_contours, oyz_velocity_mps
 from .runtime.landmarks import distances_point, untrusted_reason
 
 __all__ = ["trusted_grid", "plot_trust_region", "plot_refuelling_positions"]
@@ -34,13 +34,8 @@ def trusted_grid(table, lm, rule, x_m, b_receiver_m, n_y=121, n_z=81):
 
 
 def _panel(ax, fig, table, lm, rule, x_m, b_receiver_m, title):
-    (_, _), (y_lo, y_hi), (z_lo, z_hi) = table.bounds_m
-    Y, Z = np.meshgrid(np.linspace(y_lo, y_hi, 241), np.linspace(z_lo, z_hi, 161), indexing="xy")
-    vel, _, _ = table.interpolate(np.stack((np.full_like(Y, x_m), Y, Z), axis=-1))
-    w = vel[..., 2] * table.V_ref_mps
-    levels = _symmetric_levels(w)
-    cs = ax.contourf(Y, Z, np.clip(w, levels[0], levels[-1]), levels=levels, cmap="RdBu_r", extend="both")
-    fig.colorbar(cs, ax=ax, label="downwash W_w (m/s)")
+    (_, _), _, (z_lo, z_hi) = table.bounds_m
+    filled_velocity_contours(fig, ax, *oyz_velocity_mps(table, x_m, 2), "downwash W_w (m/s)")
     TY, TZ, ok = trusted_grid(table, lm, rule, x_m, b_receiver_m)
     ax.contourf(TY, TZ, (~ok).astype(float), levels=[0.5, 1.5], colors="none", hatches=["///"])
     ax.contour(TY, TZ, ok.astype(float), levels=[0.5], colors="k", linewidths=1.0)

@@ -75,7 +75,7 @@ _EXPORTS = {
     "ExactWake": "aarwake.receiver.trim",
     "SinglePointWake": "aarwake.receiver.trim",
     "StudySettings": "aarwake.receiver.study",
-    "run_study": "aarwake.receiver.study",
+    "run_study": "aarwake.study_sources",
     # FMUs
     "build_fmu": "aarwake.fmus.build",
     "FmuSession": "aarwake.fmus.drive",

@@ -1,6 +1,7 @@
 """Where a study's single-point inputs come from: in-process numpy, or an FMU through fmpy.
 
-:func:`single_point_source` gives the study (:func:`aarwake.receiver.study.run_study`) either
+:func:`single_point_source` gives the study (:func:`run_study`, which hands it to
+:func:`aarwake.receiver.study.run_study`) either
 :class:`aarwake.receiver.trim.DirectSinglePoint` or :class:`FmuSinglePoint`, the FMU's outputs one
 co-simulation step per position. This module drives an FMU, so it lives above both the receiver
 (:mod:`aarwake.receiver`, which never imports the FMUs) and :mod:`aarwake.fmus` (whose loads FMU
@@ -20,7 +21,7 @@ from .fmus.drive import FmuSession
 from .receiver.trim import DirectSinglePoint
 from .runtime.single_point import POINT_FIELDS
 
-__all__ = ["FmuSinglePoint", "single_point_source"]
+__all__ = ["FmuSinglePoint", "single_point_source", "run_study"]
 
 
 class FmuSinglePoint:
@@ -83,3 +84,12 @@ def single_point_source(kind, table, fmu_path=None, table_path=""):
             return source
         return FmuSinglePoint(fmu_path, table.V_ref_mps, table_path)
     raise ReceiverError(f"single-point source must be 'direct' or 'fmu', got {kind!r}")
+
+
+def run_study(*args, **kwargs):
+    """:func:`aarwake.receiver.study.run_study` with :func:`single_point_source`, so that its
+    ``settings.single_point`` may be ``"fmu"`` (the default) as well as ``"direct"``."""
+    from .receiver.study import run_study as run
+
+    kwargs.setdefault("single_point_source", single_point_source)
+    return run(*args, **kwargs)

@@ -27,7 +27,7 @@ from aarwake.shipped import default_receiver_path
 from aarwake.receiver.study import StudySettings, map_positions, run_map
 from aarwake.shipped import default_table_path
 from aarwake.runtime.table import load_table
-from aarwake.receiver.trim import single_point_source
+from aarwake.study_sources import single_point_source
 
 TARGET_S = 60.0
 

@@ -247,3 +247,20 @@ def test_the_rule_data_is_what_the_committed_study_runs_give(shipped, monkeypatc
     runs = ["docs/accuracy/x_spans_0.5", "docs/accuracy", "docs/accuracy/x_spans_2", "docs/accuracy/x_spans_3"]
     rule = write_trust_regions(runs, shipped[1], check=True)
     assert rule == RULE
+
+
+def test_trust_regions_command_checks_and_writes_the_rule_file(tmp_path, monkeypatch, capsys):
+    from aarwake.cli import main
+    from aarwake.receiver.trust import TRUST_REGIONS_PATH
+
+    monkeypatch.chdir(ROOT)
+    runs = ["docs/accuracy/x_spans_0.5", "docs/accuracy", "docs/accuracy/x_spans_2", "docs/accuracy/x_spans_3"]
+    assert main(["trust-regions", "--check", *runs]) == 0
+    assert "is what these study runs give" in capsys.readouterr().out
+    out = tmp_path / "rule.json"
+    out.write_text("{}")
+    assert main(["trust-regions", "--check", "-o", str(out), *runs]) == 2
+    assert "is not what these study runs give" in capsys.readouterr().err
+    assert out.read_text() == "{}"  # --check writes nothing
+    assert main(["trust-regions", "-o", str(out), *runs]) == 0
+    assert out.read_text(encoding="utf-8") == TRUST_REGIONS_PATH.read_text(encoding="utf-8")

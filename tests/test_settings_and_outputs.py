@@ -377,7 +377,8 @@ def test_a_cold_kernel_cache_is_announced_as_compiling(tmp_path):
 
 
 def test_the_study_bar_has_a_total_and_counts_resamplings_beside_it(tmp_path, capsys):
-    from aarwake.receiver.study import StudySettings, run_study
+    from aarwake.receiver.study import StudySettings
+    from aarwake.study_sources import run_study
     from aarwake.tanker.tablegen import regenerate
 
     coarse = parse_overrides([item.partition("=")[2] for item in COARSE if item.startswith("--set=")])

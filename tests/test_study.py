@@ -48,7 +48,9 @@ from aarwake.receiver.study import (
 )
 from aarwake.shipped import default_table_path
 from aarwake.runtime.table import load_table
-from aarwake.receiver.trim import DirectSinglePoint, FmuSinglePoint
+from aarwake.receiver.trim import DirectSinglePoint
+from aarwake.errors import StudyError
+from aarwake.study_sources import FmuSinglePoint
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "docs/accuracy"
@@ -465,3 +467,10 @@ def test_the_differences_are_converged_in_the_receiver_lattice(table, tornado):
     assert np.all(np.abs(d1 - d0) < 0.05 * np.abs(d0) + 2e-5)
     assert np.array_equal(np.abs(d0) > CRITERION_CL, np.abs(d1) > CRITERION_CL)
     assert (np.abs(d0) > CRITERION_CL).sum() >= 3 and (np.abs(d0) <= CRITERION_CL).sum() >= 3
+
+
+def test_the_receiver_study_alone_refuses_the_fmu_source_by_name(tmp_path):
+    # the receiver package never drives an FMU: the FMU-backed source comes from above it
+    with pytest.raises(StudyError, match="aarwake.study_sources.run_study"):
+        run_study(None, None, tmp_path, StudySettings(n_y=2, heights_m=(4.0,), fig4_heights_m=(4.0,)), progress=False)
+    assert not any(tmp_path.iterdir())

@@ -1,5 +1,5 @@
 """``aarwake study``: the single-point model's accuracy against the lattice receiver
-(:func:`aarwake.receiver.study.run_study`)."""
+(:func:`aarwake.study_sources.run_study`)."""
 
 from __future__ import annotations
 
@@ -149,7 +149,8 @@ def run(args):
     made += [] if no_span_ratio else ["span_ratio.csv", "span_ratio.png"]
     made += [] if args.no_loads_model else ["loads_model.csv"]
     refuse_existing([out_dir / name for name in made], args.force)
-    from ..receiver.study import CRITERION_CL, run_study  # numba and the receiver model: only for this subcommand
+    from ..receiver.study import CRITERION_CL  # numba and the receiver model: only for this subcommand
+    from ..study_sources import run_study
 
     doc = run_study(
         table, receiver, out_dir, settings, span_ratio=not no_span_ratio, loads_model=not args.no_loads_model

@@ -1,11 +1,10 @@
 """``aarwake trust-regions``: the trust rule's region sizes measured by study runs
-(:func:`aarwake.receiver.trust.trust_module`)."""
+(:func:`aarwake.receiver.trust.write_trust_regions`)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import UsageError
 from .common import existing_file, table_parent, table_path
 
 HELP = "the region rule's sizes measured by study runs, for the FMU's trusted flag"
@@ -20,22 +19,23 @@ def add_parser(sub):
         help=HELP,
         description="Measure, in each 'aarwake study' folder given, the sizes of the untrusted "
         f"regions that cover every position over the {CRITERION_CL:g} criterion (aarwake/receiver/trust.py "
-        "defines them) and write them as the FMU runtime's aarwake/runtime/trust_regions.py.",
+        "defines them) and write them as the rule file the FMU runtime reads, aarwake/runtime/trust_regions.json (versioned package data).",
     )
     p.add_argument("study_dirs", nargs="+", metavar="DIR", help="folders of 'aarwake study' runs, one per distance")
-    p.add_argument("-o", "--out", metavar="PY", help="the module to write (default: aarwake/runtime/trust_regions.py)")
+    p.add_argument(
+        "-o", "--out", metavar="JSON", help="the rule file to write (default: aarwake/runtime/trust_regions.json)"
+    )
     p.add_argument(
         "--check",
         action="store_true",
-        help="write nothing: fail (status 2) unless the module is what the study runs give",
+        help="write nothing: fail (status 2) unless the rule file is what the study runs give",
     )
     p.set_defaults(func=run)
 
 
 def run(args):
-    from ..files import atomic_output
     from ..receiver.study import CRITERION_CL
-    from ..receiver.trust import TRUST_MODULE_PATH, trust_module
+    from ..receiver.trust import TRUST_REGIONS_PATH, write_trust_regions
     from ..runtime.table import load_table
     from ..tanker.landmarks import table_landmarks
 
@@ -44,17 +44,13 @@ def run(args):
         for d in args.study_dirs
     ]
     table = load_table(table_path(args.table))
-    out = Path(args.out) if args.out else TRUST_MODULE_PATH
-    rule, text = trust_module([d.as_posix() for d in dirs], table_landmarks(table))
+    out = Path(args.out) if args.out else TRUST_REGIONS_PATH
     here = Path.cwd().resolve()
     shown = out.resolve().relative_to(here) if out.resolve().is_relative_to(here) else out
+    rule = write_trust_regions(dirs, table_landmarks(table), out, check=args.check)
     if args.check:
-        if not out.is_file() or out.read_text() != text:
-            raise UsageError(f"{shown} is not what these study runs give; rewrite it: the same command without --check")
         print(f"{shown} is what these study runs give: span ratio limit {rule['span_ratio_limit']:.4f}")
     else:
-        with atomic_output(out) as fh:
-            fh.write(text.encode())
         print(f"wrote {shown}: span ratio limit {rule['span_ratio_limit']:.4f}")
     print(
         "x_spans  tip radius  kink radius  sheet half-thickness  (receiver spans)  "

@@ -76,8 +76,14 @@ def run_study(
     plots=True,
     progress=True,
     loads_model=True,
+    single_point_source=None,
 ):
     """Run the study and write its files to ``out_dir``; returns the summary dict (also in study.json).
+
+    ``single_point_source(kind, table, fmu_path, table_path)`` makes the single-point model's
+    source for ``settings.single_point``; the default makes the in-process one (``"direct"``)
+    only, since driving an FMU is above the receiver: :func:`aarwake.study_sources.run_study`
+    (what ``aarwake study`` calls) passes the one that also drives the FMU.
 
     ``table_path`` defaults to the shipped VC10 table, ``receiver_path`` to the shipped Tornado.
     ``loads_model``: also trim every position with the third model, the receiver-loads FMU's
@@ -88,9 +94,9 @@ def run_study(
     from ..shipped import default_receiver_path
     from ..shipped import default_table_path
     from ..runtime.table import load_table
-    from .trim import single_point_source
 
     settings = (settings or StudySettings()).validate()
+    single_point_source = single_point_source or _direct_source
     recorded = {
         "table": recorded_path(table_path, default_table_path()),
         "receiver": recorded_path(receiver_path, default_receiver_path()),
@@ -119,6 +125,18 @@ def run_study(
     if plots:
         doc["plots"] = [str(p) for p in plot_study(out_dir)]
     return doc
+
+
+def _direct_source(kind, table, fmu_path=None, table_path=""):
+    from ..errors import StudyError
+    from .trim import DirectSinglePoint
+
+    if kind != "direct":
+        raise StudyError(
+            f"the single-point source {kind!r} drives an FMU: run the study with "
+            "aarwake.study_sources.run_study (as 'aarwake study' does), or use single_point='direct'"
+        )
+    return DirectSinglePoint(table)
 
 
 def _loads_model(table_path, receiver_path, out_dir, span_ratio_settings):

@@ -19,11 +19,11 @@ to the trimmed attitude. Freezing keeps tanker-axes wake velocities (turned with
 and, for the single-point model, the body-axes rates; the dependence left out is that of the
 sample points' positions (and of the rates) on the pitch, which the outer loop restores.
 
-Single-point sources (the one-line switch of the study, :func:`single_point_source`):
+Single-point sources (the one-line switch of the study, :func:`aarwake.study_sources.single_point_source`):
 
 - :class:`DirectSinglePoint`: :func:`aarwake.runtime.single_point.single_point` on the table, the same
   numpy code the FMU runs;
-- :class:`FmuSinglePoint`: fmpy co-simulation of the FMU, one communication step per
+- :class:`aarwake.study_sources.FmuSinglePoint` (above the receiver, since it drives an FMU): fmpy co-simulation of the FMU, one communication step per
   position and attitude (the tests check that both agree to round-off).
 """
 
@@ -297,14 +297,3 @@ def free_flight_trim(receiver: Receiver, V_mps, rho_kgpm3):
     frozen = model.sample(pos, None, None)
     theta, *_ = _inner_trim(receiver, model, frozen, zero, np.full(1, 0.05), zero, rho_kgpm3, 1e-10 * receiver.weight_N)
     return float(theta[0])
-
-
-def __getattr__(name):
-    # FmuSinglePoint and single_point_source drive an FMU, so they live above both the receiver and
-    # the FMUs (aarwake.study_sources); this forward keeps the old import path working for callers
-    # not yet moved to the new one, without a module-level arrow from the receiver to the FMUs
-    if name in ("FmuSinglePoint", "single_point_source"):
-        from .. import study_sources
-
-        return getattr(study_sources, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -171,16 +171,77 @@ def _figure_blocks():
     return [(p, m.group(1), m.group(2)) for p in DOCS for m in FIGURES_FROM.finditer(p.read_text())]
 
 
+def _table_rows(text):
+    """(cells, is_header) for every Markdown table row of ``text``."""
+    lines = text.splitlines()
+    rows = []
+    for k, line in enumerate(lines):
+        if line.startswith("|") and not re.fullmatch(r"\|[\s|:-]*", line):
+            header = k + 1 < len(lines) and re.fullmatch(r"\|(\s*:?-+:?\s*\|)+", lines[k + 1]) is not None
+            rows.append(([c.strip() for c in line.strip().strip("|").split("|")], header))
+    return rows
+
+
+def _is_subsequence(part, whole):
+    it = iter(whole)
+    return all(any(x == y for y in it) for x in part)
+
+
+def copied_figures_problems(block: str, source_text: str) -> list[str]:
+    """What is wrong with a block that quotes ``source_text``: each quoted table row must name a row
+    of the source by its first cell, and its numbers must be that row's, in the same order."""
+    problems = []
+    source = {}
+    for cells, header in _table_rows(source_text):
+        if not header:
+            source.setdefault(cells[0], []).append(NUMBER.findall(" | ".join(cells[1:])))
+    rows = _table_rows(block)
+    outside = re.sub(r"^\|.*$", "", block, flags=re.M)
+    if NUMBER.search(outside):
+        problems.append(f"figures outside a table row: {NUMBER.findall(outside)}")
+    if not [c for c, header in rows if not header]:
+        problems.append("no quoted rows")
+    for cells, header in rows:
+        numbers = NUMBER.findall(" | ".join(cells[1:]))
+        if header:
+            continue  # column names (a criterion such as "over 0.001"), not figures
+        if cells[0] not in source:
+            problems.append(f"no row '{cells[0]}' in the source")
+        elif not numbers:
+            problems.append(f"row '{cells[0]}' quotes no figure")
+        elif not any(_is_subsequence(numbers, theirs) for theirs in source[cells[0]]):
+            problems.append(f"row '{cells[0]}' quotes {numbers}, the source's row has {source[cells[0]]}")
+    return problems
+
+
 @pytest.mark.parametrize(
     "path, source, block", _figure_blocks(), ids=[f"{_ids(p)} <- {s}" for p, s, _ in _figure_blocks()]
 )
-def test_copied_figures_are_in_their_source(path, source, block):
-    """Numbers a doc copies from another (README's summaries) must still be there, verbatim."""
-    text = (path.parent / source).read_text()
-    numbers = set(NUMBER.findall(block))
-    assert numbers, f"no figures in the block of {path.name} that copies from {source}"
-    stale = sorted(n for n in numbers if not re.search(rf"(?<![\w.]){re.escape(n)}(?![\d])", text))
-    assert not stale, f"{_ids(path)} quotes {stale}, which {source} no longer has: copy the current figures"
+def test_copied_figures_are_the_sources_row_for_row(path, source, block):
+    """A doc that copies figures (the README's summaries, the guides' speeds from figures.md) copies
+    them as table rows, each the same row of the source: a stale or misplaced number fails."""
+    problems = copied_figures_problems(block, (path.parent / source).read_text())
+    assert not problems, f"{_ids(path)} quotes {source} wrongly: " + "; ".join(problems)
+
+
+def test_the_copied_figures_check_can_fail():
+    source = "| figure | value | unit |\n| --- | --- | --- |\n| cycle | 41.6 | us |\n| init | 0.116 | s |\n"
+    assert copied_figures_problems("| figure | value |\n| --- | --- |\n| cycle | 41.6 us |\n", source) == []
+    assert copied_figures_problems("| cycle | 0.116 us |\n", source)  # a number of another row
+    assert copied_figures_problems("| cycle | 41.7 us |\n", source)  # a stale number
+    assert copied_figures_problems("| speed | 41.6 us |\n", source)  # a row the source does not have
+    assert copied_figures_problems("the cycle takes 41.6 us\n", source)  # prose, not a row
+
+
+def test_the_figures_page_is_the_record():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import figures
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    assert (ROOT / "docs" / "figures.md").read_text() == figures.render(figures.read_record()), (
+        "docs/figures.md is not benchmarks/figures.json: run 'python benchmarks/figures.py'"
+    )
 
 
 def test_every_meta_key_of_the_shipped_table_is_documented():

@@ -40,7 +40,15 @@ def _needs(script):
     return [m for m in ("libcosimpy",) if f"from {m}" in script.read_text() or f"import {m}" in script.read_text()]
 
 
-@pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
+#: examples that draw many figures or fly a JSBSim receiver (several seconds each)
+SLOW = {"plot_wake.py", "fly_release.py"}
+
+
+@pytest.mark.parametrize(
+    "script",
+    [pytest.param(p, marks=[pytest.mark.slow] if p.name in SLOW else []) for p in EXAMPLES],
+    ids=lambda p: p.name,
+)
 def test_example_runs(script, small_table, tmp_path):
     for module in _needs(script):
         pytest.importorskip(module)

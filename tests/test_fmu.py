@@ -4,7 +4,7 @@ The FMUs are built once per session into a temporary folder. The validation tabl
 shipped VC10 table (when wake_tables/vc10_m0544_cl0335.npz exists) and a smoothed-horseshoe
 stand-in sampled from the package's kernel; on both, every FMU output is compared with the
 lattice model evaluated directly (the kernel on the table's own segments and circulations,
-times V_tanker, transformed with L_RT), with issue 2's accuracy thresholds on points at least
+times V_tanker, transformed with L_RT), with the tables' accuracy thresholds (|dv|/V <= 0.001 at the 95th percentile) on points at least
 3 delta from every segment, and with the package's own single_point to round-off everywhere.
 """
 
@@ -163,8 +163,13 @@ def main_table(tables, main_name):
     return load_table(tables[main_name])
 
 
-#: the validation runs on both FMUs of each table: the pythonfmu one and the native C one
-BOTH_FMUS = [f"{table}{kind}" for table in ("shipped", "horseshoe") for kind in ("", ":native")]
+#: the validation runs on both FMUs of each table: the pythonfmu one and the native C one (each native
+#: build compiles the C sources, several seconds: slow; the native FMU's own tests hold it to this one)
+BOTH_FMUS = [
+    pytest.param(f"{table}{kind}", id=f"{table}{kind}", marks=[pytest.mark.slow] if kind else [])
+    for table in ("shipped", "horseshoe")
+    for kind in ("", ":native")
+]
 
 
 @pytest.fixture(params=BOTH_FMUS)
@@ -260,8 +265,8 @@ def clear_of_segments(table, positions_T_m, deltas=3.0):
     return min_distance_to_segments(positions_T_m, table.segments_m) >= deltas * float(table.meta["delta_m"])
 
 
-def assert_issue2_accuracy(table, result, positions, phi, theta, psi):
-    """Issue 2's thresholds through the FMU on the positions at least 3 delta from every segment."""
+def assert_table_accuracy(table, result, positions, phi, theta, psi):
+    """The tables' accuracy thresholds through the FMU on the positions at least 3 delta from every segment."""
     V = table.V_ref_mps
     keep = clear_of_segments(table, positions)
     assert keep.sum() >= 0.5 * len(keep), "too few clear points for percentiles"
@@ -272,7 +277,7 @@ def assert_issue2_accuracy(table, result, positions, phi, theta, psi):
     dv_T = np.linalg.norm(out[:, 8:11] - v_T, axis=1) / V
     assert np.percentile(dv_T, 95) <= 0.001 and np.percentile(dv_T, 99) <= 0.005
     # every equivalent rate against the lattice's own analytic gradient, as the rolling-rate
-    # term dW/dy * 6.955 m / V of issue 2 (the others scaled the same way, with the same bound)
+    # term dW/dy * 6.955 m / V the tables are held to (the others scaled the same way, with the same bound)
     for k, name in enumerate(RATE_NAMES):
         err = np.abs(out[:, 3 + k] - rates[:, k]) * ROLL_ARM_M / V
         assert np.percentile(err, 95) <= 0.0005, (name, np.percentile(err, [95, 99]))
@@ -401,6 +406,7 @@ def test_fmu_embeds_verbatim_copies_of_the_numpy_modules_and_the_table(main_fmu,
     assert "binaries/linux64/AARWake.so" in names
 
 
+@pytest.mark.slow
 def test_a_build_after_an_fmu_imported_pythonfmu_fails_instead_of_writing_no_binaries(
     main_fmu, tables, main_name, tmp_path
 ):
@@ -422,6 +428,7 @@ def test_a_build_after_an_fmu_imported_pythonfmu_fails_instead_of_writing_no_bin
     assert not (tmp_path / "AARWake.fmu").exists()
 
 
+@pytest.mark.slow
 def test_build_fmu_command_line(work, horseshoe_path):
     script = REPO / "build_fmu.py"
     helped = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, check=True)
@@ -463,7 +470,7 @@ def test_lateral_traverse_one_span_behind_matches_the_lattice_model(validation):
     ref, inside = reference_outputs(table, pos, zeros, zeros, zeros, table.V_ref_mps)
     assert inside.all() and result["in_table"].all()
     assert np.allclose(result_array(result), ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
-    keep = assert_issue2_accuracy(table, result, pos, zeros, zeros, zeros)
+    keep = assert_table_accuracy(table, result, pos, zeros, zeros, zeros)
     # the traverse sees the wake: downwash inboard, and the rolling term changes sign across it
     assert result["w_w"][np.argmin(np.abs(pos[:, 1]))] > 0.0
     p1 = result["p_w"][keep]
@@ -493,7 +500,7 @@ def test_random_positions_and_attitudes_match_the_lattice_model(random_run):
     ref, inside = reference_outputs(table, pos, a["phi"], a["theta"], a["psi"], table.V_ref_mps)
     assert inside.all() and result["in_table"].all()
     assert np.allclose(result_array(result), ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
-    assert_issue2_accuracy(table, result, pos, a["phi"], a["theta"], a["psi"])
+    assert_table_accuracy(table, result, pos, a["phi"], a["theta"], a["psi"])
 
 
 def test_each_rate_equals_finite_differences_of_the_lattice_velocity_along_receiver_axes(random_run):
@@ -650,7 +657,7 @@ def run_fatal_case(fmu_path, case):
         [sys.executable, "-c", FATAL_CASE, str(fmu_path), json.dumps(case)], capture_output=True, text=True, timeout=120
     )
     assert done.returncode == 0, done.stderr
-    # pythonfmu 0.7.0 lost the message this way on Python 3.13 (docs/fmu.md, "Missing or corrupt table")
+    # pythonfmu 0.7.0 lost the message this way on Python 3.13 (docs/developer.md, "pythonfmu 0.7.0's limits")
     assert "exception set" not in done.stderr, done.stderr
     outcome = json.loads(done.stdout.strip().splitlines()[-1])
     assert not any("unknown error" in m for _, m in outcome["logs"]), outcome["logs"]
@@ -668,6 +675,7 @@ runpy.run_path(fatal_case, run_name="__main__")
 """
 
 
+@pytest.mark.sanitizer
 def test_a_python_host_exits_without_touching_freed_memory(main_fmu, work):
     """pythonfmu 0.7.0's binary resets a freed shared_ptr at exit unless the slave's guard ran
     (fmu_src/aarwake_wake_slave.py, guard_python_host_exit); valgrind sees every such access."""
@@ -892,7 +900,7 @@ def test_example_fmpy_traverse_prints_the_traverse(main_fmu):
 
 @pytest.fixture(scope="session")
 def c_host(work):
-    """(command prefix, environment) of the C host of docs/fmu.md, compiled; skips without cc or libpython.so."""
+    """(command prefix, environment) of the C host of docs/developer.md, compiled; skips without cc or libpython.so."""
     import shutil
     import sysconfig
 
@@ -900,7 +908,7 @@ def c_host(work):
     libpython = Path(sysconfig.get_config_var("LIBDIR") or "") / (sysconfig.get_config_var("LDLIBRARY") or "")
     if compiler is None or not libpython.name.endswith(".so") or not libpython.is_file():
         pytest.skip("needs a C compiler and a shared libpython")
-    text = (REPO / "docs" / "fmu.md").read_text()
+    text = (REPO / "docs" / "developer.md").read_text()
     source = re.search(r"<!-- c-host -->\n```c\n(.*?)```", text, flags=re.S).group(1)
     (work / "host.c").write_text(source)
     headers = Path(fmpy.__file__).parent / "c-code"
@@ -922,7 +930,7 @@ def test_the_c_hosts_value_references_are_the_fmus(main_fmu):
 
 
 def test_a_non_python_host_runs_the_fmu_with_libpython_preloaded(main_fmu, main_table, c_host):
-    """The C host of docs/fmu.md, compiled and run: no Python in the process until it loads libpython."""
+    """The C host of docs/developer.md, compiled and run: no Python in the process until it loads libpython."""
     command, env = c_host
     done = subprocess.run(command + [extract(str(main_fmu))], capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr

@@ -19,7 +19,8 @@ What is measured, in one process, side by side:
   which loads the table and computes the first outputs): the first instance in the process
   and the median of later instances.
 
-The issue's targets: cycle ratio <= 3.0, instantiation + initialization <= 0.5 s.
+Targets: cycle ratio <= 3.0, instantiation + initialization <= 0.5 s. The figures go to the
+record (benchmarks/figures.json, rendered as docs/figures.md) unless ``--no-record``.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from aarwake.fmus.build import INPUT_NAMES, VARIABLES, build_fmu
 from aarwake.runtime.variables import names
 from aarwake.tanker.horseshoe import horseshoe_table
 from aarwake.shipped import default_table_path
+from figures import load_average, record
 
 TRIVIAL_SLAVE = textwrap.dedent('''
     """Trivial pythonfmu FMU for aarwake's benchmark: one input, one output, y = u."""
@@ -185,7 +187,11 @@ def main(argv=None):
     )
     parser.add_argument("--cycles", type=int, default=20000, help="cycles per FMU (default 20000)")
     parser.add_argument("--instances", type=int, default=10, help="instantiations timed (default 10)")
+    parser.add_argument(
+        "--no-record", action="store_true", help="print the figures only, leave benchmarks/figures.json"
+    )
     args = parser.parse_args(argv)
+    load = load_average()
 
     with tempfile.TemporaryDirectory(prefix="aarwake_bench_") as work:
         work = Path(work)
@@ -253,26 +259,33 @@ def main(argv=None):
         med_trivial = statistics.median(t_trivial)
         print(f"table: {table_path.name} ({size_mb:.1f} MB)")
         print(f"cycles: {n} per FMU, interleaved")
-        print("| quantity | value | target |")
-        print("| --- | --- | --- |")
-        print(f"| trivial FMU cycle, median | {med_trivial * 1e6:.1f} us | |")
-        print(f"| AARWake cycle, median | {med_aar * 1e6:.1f} us | |")
-        print(f"| ratio AARWake / trivial | {med_aar / med_trivial:.2f} | <= 3.0 |")
         med_interface = statistics.median(t_interface)
+        figures = [
+            ("trivial FMU cycle (one in, one out), median", round(med_trivial * 1e6, 1), "us"),
+            ("AARWake cycle, median", round(med_aar * 1e6, 1), "us"),
+            ("ratio AARWake / trivial", round(med_aar / med_trivial, 2), ""),
+            ("trivial FMU with AARWake's interface, AARWake's cycle, median", round(med_interface * 1e6, 1), "us"),
+            ("ratio AARWake / trivial with AARWake's interface", round(med_aar / med_interface, 2), ""),
+            (
+                "the model's step alone (single_point_floats, no FMI), median",
+                round(statistics.median(t_model) * 1e6, 1),
+                "us",
+            ),
+            ("AARWake instantiation + initialization, first in process", round(init_times[0], 3), "s"),
+            (
+                f"AARWake instantiation + initialization, median of the next {len(init_times) - 1}",
+                round(statistics.median(init_times[1:]), 3),
+                "s",
+            ),
+        ]
+        print("| figure | value |\n| --- | --- |")
+        for name, value, unit in figures:
+            print(f"| {name} | {value} {unit}".rstrip() + " |")
         print(
-            f"| trivial FMU with AARWake's interface, the same cycle as AARWake's, median | {med_interface * 1e6:.1f} us | |"
+            f"(trivial FMU instantiation + initialization {trivial_init:.3f} s; targets: ratio <= 3.0, initialization <= 0.5 s)"
         )
-        print(f"| ratio AARWake / trivial with AARWake's interface | {med_aar / med_interface:.2f} | |")
-        print(
-            f"| the model's step alone (single_point_floats, no FMI), median | "
-            f"{statistics.median(t_model) * 1e6:.1f} us | |"
-        )
-        print(f"| AARWake instantiation + initialization, first in process | {init_times[0]:.3f} s | <= 0.5 s |")
-        print(
-            f"| AARWake instantiation + initialization, median of next {len(init_times) - 1} | "
-            f"{statistics.median(init_times[1:]):.3f} s | <= 0.5 s |"
-        )
-        print(f"| trivial FMU instantiation + initialization | {trivial_init:.3f} s | |")
+        if not args.no_record:
+            record("bench_fmu.py", figures, load)
         for slave in (aar_slave, trivial_slave, interface_slave):
             slave.terminate()
             slave.freeInstance()

@@ -11,15 +11,16 @@ What is measured, in one process, side by side:
   interleaved (the order rotating every cycle) so that all see the same machine load, on the
   same trajectory: a lateral traverse one tanker span behind at 1.5 m/s, the bank varying, so
   that points leave their cells every step and the lookup searches again (it keeps the cells of
-  the last step, docs/fmu.md). Figures are medians over all cycles;
+  the last step, docs/developer.md). Figures are medians over all cycles;
 - the loads model's step alone (``aarwake.runtime.loads.wake_increments``, no FMI) split into
   its parts: the lattice's points in tanker axes, the velocity lookup, the loads (each part and
   the whole step on a lookup of its own, so that each sees the trajectory's every other step);
 - instantiation + initialization (fmi2Instantiate to ExitInitializationMode): the first instance
   of each FMU in the process and the median of the next ones.
 
-The issue's targets: loads cycle <= 10 x the single-point cycle; <= 1 ms for the large receiver;
-instantiation + initialization <= 1 s; build <= 30 s.
+Targets: loads cycle <= 10 x the single-point cycle; <= 1 ms for the large receiver;
+instantiation + initialization <= 1 s; build <= 30 s. The figures go to the record
+(benchmarks/figures.json, rendered as docs/figures.md) unless ``--no-record``.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_fmu import Instance  # noqa: E402  (the fmpy instance helper of the FMU benchmarks)
+from figures import load_average, record  # noqa: E402
 
 from aarwake.fmus.build import build_fmu  # noqa: E402
 from aarwake.fmus.loads import build_loads_fmu  # noqa: E402
@@ -55,7 +57,11 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", type=int, default=5000, help="cycles per FMU (default 5000)")
     parser.add_argument("--instances", type=int, default=5, help="instantiations timed per FMU (default 5)")
+    parser.add_argument(
+        "--no-record", action="store_true", help="print the figures only, leave benchmarks/figures.json"
+    )
     args = parser.parse_args(argv)
+    start_load = load_average()
     table_path = default_table_path()
     with tempfile.TemporaryDirectory(prefix="aarwake_bench_loads_") as work:
         work = Path(work)
@@ -173,6 +179,39 @@ def main(argv=None):
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for name, (n_panels, n_points, split) in parts.items():
         print(f"| {name} | {n_panels} | {n_points} | " + " | ".join(f"{split[k] * 1e6:.0f}" for k in split) + " |")
+    if not args.no_record:
+        record("bench_loads_fmu.py", recorded_figures(names, med, init, builds, parts), start_load)
+
+
+def recorded_figures(names, med, init, builds, parts):
+    """The figures this benchmark records, under the names docs/figures.md shows."""
+
+    def label(name, what):  # "single point" -> "single-point FMU WHAT"; "loads, Tornado" -> "loads FMU WHAT, Tornado"
+        return f"single-point FMU {what}" if name == "single point" else f"loads FMU {what}, {name.split()[-1]}"
+
+    base = med["single point"]
+    rows = [("single-point FMU cycle beside the loads FMUs, median", round(base * 1e6), "us")]
+    for name in names[1:]:
+        receiver = name.split()[-1]
+        rows.append((f"loads FMU cycle, {receiver}, median", round(med[name] * 1e6), "us"))
+        rows.append((f"loads cycle / single-point cycle, {receiver}", round(med[name] / base, 1), ""))
+    rows += [(label(k, "instantiation + initialization, first"), round(init[k][0], 3), "s") for k in names]
+    rows += [
+        (label(k, "instantiation + initialization, median of the next"), round(statistics.median(init[k][1:]), 3), "s")
+        for k in names
+    ]
+    rows += [(label(k, "build"), round(builds[k], 2), "s") for k in names]
+    for receiver, (_, n_points, split) in parts.items():
+        rows.append(
+            (
+                f"loads step outside FMI, {receiver} ({n_points} points): lookup, median",
+                round(split["lookup"] * 1e6),
+                "us",
+            )
+        )
+        rows.append((f"loads step outside FMI, {receiver}: loads, median", round(split["loads"] * 1e6), "us"))
+        rows.append((f"loads step outside FMI, {receiver}: whole step, median", round(split["whole step"] * 1e6), "us"))
+    return rows
 
 
 if __name__ == "__main__":

@@ -107,14 +107,14 @@ def render(rows: list[dict]) -> str:
         "",
         "Every figure the project measures (times, rates, memory), as the benchmarks last recorded it,",
         "with the date, the 1-minute load average before the run (2 cores: 2.0 is a busy machine) and",
-        "the machine. The other documents quote this page; `python benchmarks/<name>.py` measures",
-        "again and updates the record, `python benchmarks/figures.py` this page. A load above about",
+        "the machine. The other documents quote this page; `.venv/bin/python benchmarks/<name>.py` measures",
+        "again and updates the record, `.venv/bin/python benchmarks/figures.py` this page. A load above about",
         "1 means the machine was shared: compare such figures only with figures measured beside them.",
         "",
     ]
     machines = sorted({r["machine"] for r in rows})
     for bench in sorted({r["benchmark"] for r in rows}, key=list(BENCHMARKS).index):
-        command = "no command" if bench == "manual" else f"`python benchmarks/{bench}`"
+        command = "no command" if bench == "manual" else f"`.venv/bin/python benchmarks/{bench}`"
         out += [f"## {BENCHMARKS[bench]}", "", command, ""]
         out += ["| figure | value | unit | measured | load | machine |", "| --- | --- | --- | --- | --- | --- |"]
         for r in (r for r in rows if r["benchmark"] == bench):

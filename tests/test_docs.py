@@ -253,3 +253,93 @@ def test_every_meta_key_of_the_shipped_table_is_documented():
     text = (ROOT / "docs" / "table_format.md").read_text()
     undocumented = sorted(k for k in read_table_meta(default_table_path()) if f"`{k}`" not in text)
     assert not undocumented, f"docs/table_format.md does not describe the meta key(s) {undocumented}"
+
+
+def test_the_guides_positions_table_is_the_refuelling_data():
+    """docs/fmu.md's table of contact and pre-contact positions is aarwake/refuelling.py's, with the
+    single point's verdict there (the shipped table's rule)."""
+    from aarwake.refuelling import positions, trust_at_positions
+    from aarwake.shipped import default_table_path
+
+    text = (ROOT / "docs" / "fmu.md").read_text()
+    start = text.index("| receiver, station | contact x, y, z |")
+    quoted = {}
+    for line in text[start:].splitlines()[2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        quoted[cells[0]] = cells[1:]
+    where = {(r, s, what): xyz for r, s, what, xyz in positions() if r != "-"}
+    expected = {
+        f"{r}, {s}": [", ".join(f"{v:.2f}" for v in where[(r, s, w)]) for w in ("contact", "pre-contact")]
+        for r, s, w in where
+    }
+    assert {k: v[:2] for k, v in quoted.items()} == expected
+    if default_table_path().is_file():
+        verdicts = {}
+        for receiver, station, _, verdict in trust_at_positions():
+            verdicts.setdefault(f"{receiver}, {station}", set()).add(verdict == "trusted")
+        for key, cells in quoted.items():
+            assert verdicts[key] == {cells[2] == "trusted"}, (key, cells[2])
+
+
+#: how a command in the docs must start: the README's set-up leaves the tools in .venv/bin, and a
+#: bare ``python`` or ``aarwake`` may be another interpreter, without numba or the package
+BARE_COMMAND = re.compile(r"^\s*(?:\$ )?(python3?|pip3?|pytest|aarwake|ruff)\b(?!-)")
+SHELL_LANGUAGES = {"", "sh", "bash", "console", "shell"}
+
+
+def _shell_blocks(text: str) -> list[str]:
+    """The contents of the fenced blocks of ``text`` that hold shell commands (no language, or sh)."""
+    blocks, language, lines = [], None, []
+    for line in text.splitlines():
+        fence = re.match(r"\s*```(\S*)", line)
+        if fence and language is None:
+            language, lines = fence.group(1), []
+        elif fence:
+            if language in SHELL_LANGUAGES:
+                blocks.append("\n".join(lines))
+            language = None
+        elif language is not None:
+            lines.append(line)
+    return blocks
+
+
+def bare_commands(text: str) -> list[str]:
+    """The command lines of ``text``'s shell blocks that call a tool without its .venv/bin path
+    (``python3 -m venv``, which makes the environment, is the one exception)."""
+    found = []
+    for block in _shell_blocks(text):
+        for line in block.splitlines():
+            for command in re.split(r"&&|;|\|", line.split("#")[0]):
+                if BARE_COMMAND.match(command) and not re.match(r"\s*python3 -m venv\b", command):
+                    found.append(command.strip())
+    return found
+
+
+INLINE_COMMAND = re.compile(r"(?<!`)`((?:python3?|pip3?|pytest) [^`]*)`")
+
+
+def bare_inline_commands(text: str) -> list[str]:
+    """Inline code spans outside fenced blocks that are a python, pip or pytest command without .venv/bin/."""
+    prose = re.sub(r"^\s*```.*?^\s*```", "", text, flags=re.S | re.M)
+    return [c for c in INLINE_COMMAND.findall(prose) if not c.startswith("python3 -m venv")]
+
+
+def test_bare_commands_are_found():
+    assert bare_inline_commands("run `python benchmarks/x.py` or `.venv/bin/python y.py`, `python3 -m venv`") == [
+        "python benchmarks/x.py"
+    ]
+    assert bare_commands("```\npython build_fmu.py\naarwake info x  # a comment\n```\n") == [
+        "python build_fmu.py",
+        "aarwake info x",
+    ]
+    assert bare_commands("```sh\npython3 -m venv .venv && .venv/bin/aarwake demo\n```\n") == []
+    assert bare_commands("```text\naarwake regenerate: done\n```\n") == []  # output, not a command
+
+
+@pytest.mark.parametrize("path", DOCS, ids=_ids)
+def test_the_docs_commands_work_after_the_readmes_set_up(path):
+    """Every command a doc shows runs as written after the README's set-up: tools from .venv/bin."""
+    bare = bare_commands(path.read_text()) + bare_inline_commands(path.read_text())
+    assert not bare, f"{_ids(path)} shows commands without .venv/bin/ (write .venv/bin/...): {bare}"

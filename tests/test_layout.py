@@ -3,6 +3,8 @@ the runtime room numpy only; no command line outside the CLI; the public API imp
 """
 
 import ast
+import importlib
+import inspect
 import re
 import shutil
 import subprocess
@@ -123,8 +125,8 @@ def test_the_runtime_imports_numpy_the_standard_library_and_itself_only():
 
 def test_no_library_module_has_a_command_line():
     for path in sorted(PACKAGE.rglob("*.py")):
-        if path.name == "cli.py":
-            continue
+        if path.name == "cli.py" or "cli" in path.relative_to(PACKAGE).parts[:-1]:
+            continue  # the command line: aarwake/cli.py, or the package aarwake/cli/
         tree = ast.parse(path.read_text())
         assert (0, "argparse") not in _imports(path), f"{path.relative_to(ROOT)} imports argparse"
         names = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
@@ -139,8 +141,20 @@ def test_every_module_says_its_job():
 
 
 @pytest.mark.parametrize("name", sorted(set(aarwake.__all__) - {"__version__"}))
-def test_the_public_api_resolves(name):
-    assert getattr(aarwake, name) is not None
+def test_the_public_api_is_the_packages_own_documented_objects(name):
+    """Each name of ``aarwake.__all__`` is a class or function the package defines (not a
+    re-export of numpy's or a placeholder), documented, and found where its module says."""
+    obj = getattr(aarwake, name)
+    assert inspect.isclass(obj) or inspect.isfunction(obj), f"aarwake.{name} is a {type(obj).__name__}"
+    assert obj.__module__.split(".")[0] == "aarwake", f"aarwake.{name} comes from {obj.__module__}"
+    assert getattr(importlib.import_module(obj.__module__), obj.__name__) is obj, f"aarwake.{name}"
+    assert inspect.getdoc(obj), f"aarwake.{name} has no docstring"
+
+
+def test_the_version_is_the_installed_distributions():
+    from importlib.metadata import version
+
+    assert aarwake.__version__ == version("aarwake")
 
 
 def test_importing_the_package_and_its_runtime_loads_no_numba():

@@ -107,7 +107,15 @@ def fmu_folder(tmp_path_factory, small_table):
     return folder
 
 
-@pytest.mark.parametrize("path, k, code", _run_blocks(), ids=[f"{p.name}-{k}" for p, k, _ in _run_blocks()])
+def _run_block_params():
+    """The blocks as test parameters; a block that builds the native FMU compiles C: slow."""
+    return [
+        pytest.param(p, k, code, id=f"{p.name}-{k}", marks=[pytest.mark.slow] if "build_native_fmu" in code else [])
+        for p, k, code in _run_blocks()
+    ]
+
+
+@pytest.mark.parametrize("path, k, code", _run_block_params())
 def test_run_blocks(path, k, code, fmu_folder):
     if "libcosimpy" in code:
         pytest.importorskip("libcosimpy")  # not installed on Python 3.10 (pyproject.toml)

@@ -40,8 +40,8 @@ def _needs(script):
     return [m for m in ("libcosimpy",) if f"from {m}" in script.read_text() or f"import {m}" in script.read_text()]
 
 
-#: examples that draw many figures or fly a JSBSim receiver (several seconds each)
-SLOW = {"plot_wake.py", "fly_release.py"}
+#: examples that draw many figures, build a loads FMU or fly a JSBSim receiver (several seconds each)
+SLOW = {"plot_wake.py", "fly_release.py", "fmpy_loads.py"}
 
 
 @pytest.mark.parametrize(

@@ -647,6 +647,7 @@ def test_a_broken_receiver_resource_fails_instantiation_naming_the_file(fmus):
     assert any(str(resource) in m and "missing array 'solve'" in m for _, m in outcome["logs"]), outcome["logs"]
 
 
+@pytest.mark.slow
 def test_build_fmu_command_line_builds_the_loads_fmu(tmp_path):
     out = tmp_path / "cli" / "AARWakeLoads.fmu"
     script = Path(__file__).resolve().parent.parent / "build_fmu.py"
@@ -712,6 +713,7 @@ def test_the_fmu_embeds_the_runtime_verbatim_and_its_slave_module_is_its_own(fmu
         assert {"resources/receiver_lattice.npz", "resources/wake_table.npz"} <= set(zf.namelist())
 
 
+@pytest.mark.slow
 def test_demo_with_a_receiver_flies_the_loads_fmu_beside_the_single_point_prediction(tmp_path, monkeypatch, capsys):
     """``aarwake demo --receiver``: the loads FMU's dC_l along the traverse, equal to the package's loads
     model, printed beside the single-point model's prediction, and a plot."""

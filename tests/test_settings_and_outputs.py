@@ -185,6 +185,7 @@ def test_force_replaces_a_table(tmp_path, capsys):
     assert load_table(out).meta["mach"] == 0.544
 
 
+@pytest.mark.slow
 def test_plot_refuses_to_replace_a_file_without_force_but_replaces_build_outputs(tmp_path, monkeypatch, capsys):
     out = tmp_path / "plots"
     assert main(["plot", "--which", "axes", "--out-dir", str(out)]) == 0
@@ -376,6 +377,7 @@ def test_a_cold_kernel_cache_is_announced_as_compiling(tmp_path):
     assert said.startswith("compiling the numba kernels (first run only") and "segment_velocity_gradient" in said
 
 
+@pytest.mark.slow
 def test_the_study_bar_has_a_total_and_counts_resamplings_beside_it(tmp_path, capsys):
     from aarwake.receiver.study import StudySettings, run_study
     from aarwake.tanker.tablegen import regenerate

@@ -90,6 +90,18 @@ def test_readme_variable_table_is_the_declaration():
     assert sorted(listed) == sorted(by_name)
 
 
+def test_the_loads_guides_variable_table_is_the_declaration():
+    rows = _markdown_rows((ROOT / "docs" / "fmu_loads.md").read_text(), "name | causality")
+    by_name = {v.name: v for v in declared.LOADS_VARIABLES}
+    listed = []
+    for names, causality, type_unit, _ in rows:
+        for name in re.findall(r"`(\w+)`", names):
+            v = by_name[name]
+            assert (causality, type_unit) == (v.causality, v.type + (f", {v.unit}" if v.unit else "")), name
+            listed.append(name)
+    assert sorted(listed) == sorted(by_name)
+
+
 def test_the_fmu_is_built_from_the_declaration(small_table, tmp_path):
     from fmpy import read_model_description
 

@@ -90,7 +90,7 @@ def record(benchmark: str, figures, load: float | None, path: Path = RECORD, whe
     if twice:
         raise ValueError(f"figure names must be unique over the record, {twice} appear twice")
     path.write_text(json.dumps({"figures": rows}, indent=1) + "\n")
-    print(f"recorded {len(new)} figures of {benchmark} in {path.relative_to(ROOT)}; run 'python benchmarks/figures.py'")
+    print(f"recorded {len(new)} figures of {benchmark} in {path}; 'python benchmarks/figures.py' renders them")
 
 
 def format_value(value) -> str:

@@ -241,13 +241,41 @@ def test_the_copied_figures_check_can_fail():
     assert copied_figures_problems("the cycle takes 41.6 us\n", source)  # prose, not a row
 
 
-def test_the_figures_page_is_the_record():
+def _figures_module():
     sys.path.insert(0, str(ROOT / "benchmarks"))
     try:
         import figures
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
-    assert (ROOT / "docs" / "figures.md").read_text() == figures.render(figures.read_record()), (
+    return figures
+
+
+def test_a_benchmark_replaces_its_own_figures_and_keeps_the_others(tmp_path):
+    import datetime
+
+    figures = _figures_module()
+    path = tmp_path / "figures.json"
+    when = datetime.datetime(2026, 12, 20, 10, 30, tzinfo=datetime.timezone.utc)
+    figures.record("bench_fmu.py", [("AARWake cycle, median", 41.6, "us"), ("ratio", 4.6, "")], 1.0, path, when)
+    figures.record("bench_kernel.py", [("kernel", 0.8, "G pairs/s")], 0.5, path, when)
+    figures.record("bench_fmu.py", [("AARWake cycle, median", 40.1, "us")], 0.2, path, when)
+    rows = {r["figure"]: r for r in figures.read_record(path)}
+    assert (rows["AARWake cycle, median"]["value"], rows["AARWake cycle, median"]["load"]) == (40.1, 0.2)
+    assert rows["ratio"]["value"] == 4.6 and rows["kernel"]["date"] == "2026-12-20 10:30 UTC"
+    with pytest.raises(ValueError, match="twice"):
+        figures.record("bench_kernel.py", [("ratio", 1.0, "")], None, path, when)
+    with pytest.raises(ValueError, match="unknown benchmark"):
+        figures.record("bench_nothing.py", [("x", 1.0, "")], None, path, when)
+
+
+def test_the_figures_page_is_the_record():
+    figures = _figures_module()
+    rows = figures.read_record()
+    names = [r["figure"] for r in rows]
+    assert len(names) == len(set(names)), "a figure name appears twice in benchmarks/figures.json"
+    assert {r["benchmark"] for r in rows} <= set(figures.BENCHMARKS)
+    assert all(set(r) == {"benchmark", "figure", "value", "unit", "date", "load", "machine"} for r in rows)
+    assert (ROOT / "docs" / "figures.md").read_text() == figures.render(rows), (
         "docs/figures.md is not benchmarks/figures.json: run 'python benchmarks/figures.py'"
     )
 

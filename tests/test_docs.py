@@ -107,7 +107,15 @@ def fmu_folder(tmp_path_factory, small_table):
     return folder
 
 
-@pytest.mark.parametrize("path, k, code", _run_blocks(), ids=[f"{p.name}-{k}" for p, k, _ in _run_blocks()])
+def _run_block_params():
+    """The blocks as test parameters; a block that builds the native FMU compiles C: slow."""
+    return [
+        pytest.param(p, k, code, id=f"{p.name}-{k}", marks=[pytest.mark.slow] if "build_native_fmu" in code else [])
+        for p, k, code in _run_blocks()
+    ]
+
+
+@pytest.mark.parametrize("path, k, code", _run_block_params())
 def test_run_blocks(path, k, code, fmu_folder):
     if "libcosimpy" in code:
         pytest.importorskip("libcosimpy")  # not installed on Python 3.10 (pyproject.toml)
@@ -171,16 +179,105 @@ def _figure_blocks():
     return [(p, m.group(1), m.group(2)) for p in DOCS for m in FIGURES_FROM.finditer(p.read_text())]
 
 
+def _table_rows(text):
+    """(cells, is_header) for every Markdown table row of ``text``."""
+    lines = text.splitlines()
+    rows = []
+    for k, line in enumerate(lines):
+        if line.startswith("|") and not re.fullmatch(r"\|[\s|:-]*", line):
+            header = k + 1 < len(lines) and re.fullmatch(r"\|(\s*:?-+:?\s*\|)+", lines[k + 1]) is not None
+            rows.append(([c.strip() for c in line.strip().strip("|").split("|")], header))
+    return rows
+
+
+def _is_subsequence(part, whole):
+    it = iter(whole)
+    return all(any(x == y for y in it) for x in part)
+
+
+def copied_figures_problems(block: str, source_text: str) -> list[str]:
+    """What is wrong with a block that quotes ``source_text``: each quoted table row must name a row
+    of the source by its first cell, and its numbers must be that row's, in the same order."""
+    problems = []
+    source = {}
+    for cells, header in _table_rows(source_text):
+        if not header:
+            source.setdefault(cells[0], []).append(NUMBER.findall(" | ".join(cells[1:])))
+    rows = _table_rows(block)
+    outside = re.sub(r"^\|.*$", "", block, flags=re.M)
+    if NUMBER.search(outside):
+        problems.append(f"figures outside a table row: {NUMBER.findall(outside)}")
+    if not [c for c, header in rows if not header]:
+        problems.append("no quoted rows")
+    for cells, header in rows:
+        numbers = NUMBER.findall(" | ".join(cells[1:]))
+        if header:
+            continue  # column names (a criterion such as "over 0.001"), not figures
+        if cells[0] not in source:
+            problems.append(f"no row '{cells[0]}' in the source")
+        elif not numbers:
+            problems.append(f"row '{cells[0]}' quotes no figure")
+        elif not any(_is_subsequence(numbers, theirs) for theirs in source[cells[0]]):
+            problems.append(f"row '{cells[0]}' quotes {numbers}, the source's row has {source[cells[0]]}")
+    return problems
+
+
 @pytest.mark.parametrize(
     "path, source, block", _figure_blocks(), ids=[f"{_ids(p)} <- {s}" for p, s, _ in _figure_blocks()]
 )
-def test_copied_figures_are_in_their_source(path, source, block):
-    """Numbers a doc copies from another (README's summaries) must still be there, verbatim."""
-    text = (path.parent / source).read_text()
-    numbers = set(NUMBER.findall(block))
-    assert numbers, f"no figures in the block of {path.name} that copies from {source}"
-    stale = sorted(n for n in numbers if not re.search(rf"(?<![\w.]){re.escape(n)}(?![\d])", text))
-    assert not stale, f"{_ids(path)} quotes {stale}, which {source} no longer has: copy the current figures"
+def test_copied_figures_are_the_sources_row_for_row(path, source, block):
+    """A doc that copies figures (the README's summaries, the guides' speeds from figures.md) copies
+    them as table rows, each the same row of the source: a stale or misplaced number fails."""
+    problems = copied_figures_problems(block, (path.parent / source).read_text())
+    assert not problems, f"{_ids(path)} quotes {source} wrongly: " + "; ".join(problems)
+
+
+def test_the_copied_figures_check_can_fail():
+    source = "| figure | value | unit |\n| --- | --- | --- |\n| cycle | 41.6 | us |\n| init | 0.116 | s |\n"
+    assert copied_figures_problems("| figure | value |\n| --- | --- |\n| cycle | 41.6 us |\n", source) == []
+    assert copied_figures_problems("| cycle | 0.116 us |\n", source)  # a number of another row
+    assert copied_figures_problems("| cycle | 41.7 us |\n", source)  # a stale number
+    assert copied_figures_problems("| speed | 41.6 us |\n", source)  # a row the source does not have
+    assert copied_figures_problems("the cycle takes 41.6 us\n", source)  # prose, not a row
+
+
+def _figures_module():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import figures
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    return figures
+
+
+def test_a_benchmark_replaces_its_own_figures_and_keeps_the_others(tmp_path):
+    import datetime
+
+    figures = _figures_module()
+    path = tmp_path / "figures.json"
+    when = datetime.datetime(2026, 12, 20, 10, 30, tzinfo=datetime.timezone.utc)
+    figures.record("bench_fmu.py", [("AARWake cycle, median", 41.6, "us"), ("ratio", 4.6, "")], 1.0, path, when)
+    figures.record("bench_kernel.py", [("kernel", 0.8, "G pairs/s")], 0.5, path, when)
+    figures.record("bench_fmu.py", [("AARWake cycle, median", 40.1, "us")], 0.2, path, when)
+    rows = {r["figure"]: r for r in figures.read_record(path)}
+    assert (rows["AARWake cycle, median"]["value"], rows["AARWake cycle, median"]["load"]) == (40.1, 0.2)
+    assert rows["ratio"]["value"] == 4.6 and rows["kernel"]["date"] == "2026-12-20 10:30 UTC"
+    with pytest.raises(ValueError, match="twice"):
+        figures.record("bench_kernel.py", [("ratio", 1.0, "")], None, path, when)
+    with pytest.raises(ValueError, match="unknown benchmark"):
+        figures.record("bench_nothing.py", [("x", 1.0, "")], None, path, when)
+
+
+def test_the_figures_page_is_the_record():
+    figures = _figures_module()
+    rows = figures.read_record()
+    names = [r["figure"] for r in rows]
+    assert len(names) == len(set(names)), "a figure name appears twice in benchmarks/figures.json"
+    assert {r["benchmark"] for r in rows} <= set(figures.BENCHMARKS)
+    assert all(set(r) == {"benchmark", "figure", "value", "unit", "date", "load", "machine"} for r in rows)
+    assert (ROOT / "docs" / "figures.md").read_text() == figures.render(rows), (
+        "docs/figures.md is not benchmarks/figures.json: run 'python benchmarks/figures.py'"
+    )
 
 
 def test_every_meta_key_of_the_shipped_table_is_documented():
@@ -192,3 +289,93 @@ def test_every_meta_key_of_the_shipped_table_is_documented():
     text = (ROOT / "docs" / "table_format.md").read_text()
     undocumented = sorted(k for k in read_table_meta(default_table_path()) if f"`{k}`" not in text)
     assert not undocumented, f"docs/table_format.md does not describe the meta key(s) {undocumented}"
+
+
+def test_the_guides_positions_table_is_the_refuelling_data():
+    """docs/fmu.md's table of contact and pre-contact positions is aarwake/refuelling.py's, with the
+    single point's verdict there (the shipped table's rule)."""
+    from aarwake.refuelling import positions, trust_at_positions
+    from aarwake.shipped import default_table_path
+
+    text = (ROOT / "docs" / "fmu.md").read_text()
+    start = text.index("| receiver, station | contact x, y, z |")
+    quoted = {}
+    for line in text[start:].splitlines()[2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        quoted[cells[0]] = cells[1:]
+    where = {(r, s, what): xyz for r, s, what, xyz in positions() if r != "-"}
+    expected = {
+        f"{r}, {s}": [", ".join(f"{v:.2f}" for v in where[(r, s, w)]) for w in ("contact", "pre-contact")]
+        for r, s, w in where
+    }
+    assert {k: v[:2] for k, v in quoted.items()} == expected
+    if default_table_path().is_file():
+        verdicts = {}
+        for receiver, station, _, verdict in trust_at_positions():
+            verdicts.setdefault(f"{receiver}, {station}", set()).add(verdict == "trusted")
+        for key, cells in quoted.items():
+            assert verdicts[key] == {cells[2] == "trusted"}, (key, cells[2])
+
+
+#: how a command in the docs must start: the README's set-up leaves the tools in .venv/bin, and a
+#: bare ``python`` or ``aarwake`` may be another interpreter, without numba or the package
+BARE_COMMAND = re.compile(r"^\s*(?:\$ )?(python3?|pip3?|pytest|aarwake|ruff)\b(?!-)")
+SHELL_LANGUAGES = {"", "sh", "bash", "console", "shell"}
+
+
+def _shell_blocks(text: str) -> list[str]:
+    """The contents of the fenced blocks of ``text`` that hold shell commands (no language, or sh)."""
+    blocks, language, lines = [], None, []
+    for line in text.splitlines():
+        fence = re.match(r"\s*```(\S*)", line)
+        if fence and language is None:
+            language, lines = fence.group(1), []
+        elif fence:
+            if language in SHELL_LANGUAGES:
+                blocks.append("\n".join(lines))
+            language = None
+        elif language is not None:
+            lines.append(line)
+    return blocks
+
+
+def bare_commands(text: str) -> list[str]:
+    """The command lines of ``text``'s shell blocks that call a tool without its .venv/bin path
+    (``python3 -m venv``, which makes the environment, is the one exception)."""
+    found = []
+    for block in _shell_blocks(text):
+        for line in block.splitlines():
+            for command in re.split(r"&&|;|\|", line.split("#")[0]):
+                if BARE_COMMAND.match(command) and not re.match(r"\s*python3 -m venv\b", command):
+                    found.append(command.strip())
+    return found
+
+
+INLINE_COMMAND = re.compile(r"(?<!`)`((?:python3?|pip3?|pytest) [^`]*)`")
+
+
+def bare_inline_commands(text: str) -> list[str]:
+    """Inline code spans outside fenced blocks that are a python, pip or pytest command without .venv/bin/."""
+    prose = re.sub(r"^\s*```.*?^\s*```", "", text, flags=re.S | re.M)
+    return [c for c in INLINE_COMMAND.findall(prose) if not c.startswith("python3 -m venv")]
+
+
+def test_bare_commands_are_found():
+    assert bare_inline_commands("run `python benchmarks/x.py` or `.venv/bin/python y.py`, `python3 -m venv`") == [
+        "python benchmarks/x.py"
+    ]
+    assert bare_commands("```\npython build_fmu.py\naarwake info x  # a comment\n```\n") == [
+        "python build_fmu.py",
+        "aarwake info x",
+    ]
+    assert bare_commands("```sh\npython3 -m venv .venv && .venv/bin/aarwake demo\n```\n") == []
+    assert bare_commands("```text\naarwake regenerate: done\n```\n") == []  # output, not a command
+
+
+@pytest.mark.parametrize("path", DOCS, ids=_ids)
+def test_the_docs_commands_work_after_the_readmes_set_up(path):
+    """Every command a doc shows runs as written after the README's set-up: tools from .venv/bin."""
+    bare = bare_commands(path.read_text()) + bare_inline_commands(path.read_text())
+    assert not bare, f"{_ids(path)} shows commands without .venv/bin/ (write .venv/bin/...): {bare}"

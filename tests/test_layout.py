@@ -3,6 +3,8 @@ the runtime room numpy only; no command line outside the CLI; the public API imp
 """
 
 import ast
+import importlib
+import inspect
 import re
 import shutil
 import subprocess
@@ -88,6 +90,18 @@ def test_readme_variable_table_is_the_declaration():
     assert sorted(listed) == sorted(by_name)
 
 
+def test_the_loads_guides_variable_table_is_the_declaration():
+    rows = _markdown_rows((ROOT / "docs" / "fmu_loads.md").read_text(), "name | causality")
+    by_name = {v.name: v for v in declared.LOADS_VARIABLES}
+    listed = []
+    for names, causality, type_unit, _ in rows:
+        for name in re.findall(r"`(\w+)`", names):
+            v = by_name[name]
+            assert (causality, type_unit) == (v.causality, v.type + (f", {v.unit}" if v.unit else "")), name
+            listed.append(name)
+    assert sorted(listed) == sorted(by_name)
+
+
 def test_the_fmu_is_built_from_the_declaration(small_table, tmp_path):
     from fmpy import read_model_description
 
@@ -139,8 +153,20 @@ def test_every_module_says_its_job():
 
 
 @pytest.mark.parametrize("name", sorted(set(aarwake.__all__) - {"__version__"}))
-def test_the_public_api_resolves(name):
-    assert getattr(aarwake, name) is not None
+def test_the_public_api_is_the_packages_own_documented_objects(name):
+    """Each name of ``aarwake.__all__`` is a class or function the package defines (not a
+    re-export of numpy's or a placeholder), documented, and found where its module says."""
+    obj = getattr(aarwake, name)
+    assert inspect.isclass(obj) or inspect.isfunction(obj), f"aarwake.{name} is a {type(obj).__name__}"
+    assert obj.__module__.split(".")[0] == "aarwake", f"aarwake.{name} comes from {obj.__module__}"
+    assert getattr(importlib.import_module(obj.__module__), obj.__name__) is obj, f"aarwake.{name}"
+    assert inspect.getdoc(obj), f"aarwake.{name} has no docstring"
+
+
+def test_the_version_is_the_installed_distributions():
+    from importlib.metadata import version
+
+    assert aarwake.__version__ == version("aarwake")
 
 
 def test_importing_the_package_and_its_runtime_loads_no_numba():

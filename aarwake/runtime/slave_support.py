@@ -212,7 +212,7 @@ def guard_python_host_exit(resources):
     freed. Only on Linux, in a Python executable whose interpreter runs on the process's
     main thread: where pythonfmu started the interpreter itself (a C host), it did so on a
     worker thread, Python's atexit runs inside that very static destructor, and such a host
-    calls the reset itself before it exits, or ends with ``_exit`` (docs/fmu.md's C host). Never raises: the guard is an aid, and
+    calls the reset itself before it exits, or ends with ``_exit`` (docs/developer.md's C host). Never raises: the guard is an aid, and
     instantiation must not fail for it.
     """
     try:

@@ -39,8 +39,9 @@ files they write; every run is a subprocess with the revision's root first on ``
 refuses to run if ``aarwake`` is imported from anywhere else. Each FMU is driven in its own
 process (the two revisions' slave modules share names). Prints a table per check, then one
 summary table (check, figure, largest difference / scale, tolerance, result); exits 0 if every
-check passes, 1 if one fails, 2 on a usage or set-up error. docs/refactoring_check.md describes
-the checks and the figures measured.
+check passes, 1 if one fails, 2 on a usage or set-up error. The comparisons and the report are
+in compare_results.py, the FMU driver and the poses in compare_drive.py; docs/refactoring_check.md
+describes the checks and the figures measured.
 """
 
 from __future__ import annotations
@@ -54,12 +55,16 @@ import subprocess
 import sys
 import tempfile
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
 from compare_drive import grid_box, sample_poses
 from compare_results import TOLERANCE, Report, compare_flights, compare_fmu, compare_study, compare_tables
+
+try:
+    import tomllib
+except ImportError:  # Python 3.10: the package's own dependency tomli
+    import tomli as tomllib
 
 DEFAULT_BEFORE = "b0730d1"
 WORKTREE = "WORKTREE"

@@ -198,9 +198,28 @@ def read_numeric_csv(path: Path):
     return rows[0], np.array([[float(v) for v in r] for r in rows[1:]], dtype=float).reshape(len(rows) - 1, -1)
 
 
+def _column_scales(header, rows) -> dict:
+    """name -> (scale, where from) of the numeric columns of a csv: the column's largest |value|, and
+    for a difference column ``dQ_m`` (``Q_m - Q_exact``, the study's naming) at least that of ``Q_m``
+    and ``Q_exact``: a difference carries the scale of what it differences (the study's dCL_sp is
+    round-off around 1e-15, its own largest value no scale at all)."""
+    own = {}
+    for j, name in enumerate(header):
+        own[name] = scale_of([float(r[j]) for r in rows if _is_number(r[j])])
+    scales = {}
+    for name in header:
+        related = []
+        if name.startswith("d") and name[1:] in own:
+            base = name[1:]
+            related = [n for n in (base, base.rsplit("_", 1)[0] + "_exact") if n in own and n != name]
+        scale = max([own[name]] + [own[n] for n in related])
+        scales[name] = (scale, "max |before| of " + ", ".join([name, *related]) if related else "max |before|")
+    return scales
+
+
 def compare_csv(a_path: Path, b_path: Path):
     """(ok, summary text, worst ratio, worst column, table rows): columns by name, numbers within the
-    tolerance (scale: the column's largest |value| in ``a_path``), other cells exactly."""
+    tolerance (scale: :func:`_column_scales` of ``a_path``), other cells exactly."""
     with open(a_path, newline="") as fh:
         ha, *ra = list(csv.reader(fh))
     with open(b_path, newline="") as fh:
@@ -210,6 +229,7 @@ def compare_csv(a_path: Path, b_path: Path):
         return False, f"{len(ra)} vs {len(rb)} rows; {text}", math.inf, "", []
     skipped = [h for h in ha if any(w in h.lower() for w in TIMING_WORDS)]
     rows, worst, worst_name, n_bad = [], 0.0, "", 0
+    scales = _column_scales(ha, ra)
     for j, name in enumerate(ha):
         if name in skipped:
             continue
@@ -219,12 +239,12 @@ def compare_csv(a_path: Path, b_path: Path):
         text_bad = sum(x != y for x, y in pairs if not (_is_number(x) and _is_number(y)))
         x = np.array([p[0] for p in numbers])
         y = np.array([p[1] for p in numbers])
-        scale = scale_of(x)
+        scale, source = scales[name]
         largest, ratio, beyond = difference(x, y, scale)
         beyond += text_bad
         if text_bad:
             ratio = math.inf
-        rows.append([name, f"{scale:.6g}", "max |before|", largest, ratio, beyond, _verdict(beyond)])
+        rows.append([name, f"{scale:.6g}", source, largest, ratio, beyond, _verdict(beyond)])
         if ratio > worst or not worst_name:
             worst, worst_name = ratio, name
         n_bad += beyond

@@ -31,7 +31,7 @@ def drive_fmu(fmu_path: str, poses_npy: str, out_npy: str) -> None:
     (output names, count of non-OK steps).
     """
     from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi2 import FMU2Slave, fmi2OK, fmi2True
 
     poses = np.load(poses_npy)
     in_names = json.loads(Path(poses_npy).with_suffix(".json").read_text())["names"]
@@ -69,8 +69,9 @@ def drive_fmu(fmu_path: str, poses_npy: str, out_npy: str) -> None:
         bool_vr = [v.valueReference for v in bools]
         for k in range(n_points):
             fmu.setReal(in_vr, [float(v) for v in poses[k]])
-            status = fmu.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
-            statuses += int(status != 0) if status is not None else 0
+            # the raw call: FMU2Slave.doStep drops the status (fmi2Warning, say, outside the grid)
+            status = fmu.fmi2DoStep(fmu.component, k * step, step, fmi2True)
+            statuses += int(status != fmi2OK)
             result[k, : len(reals)] = fmu.getReal(real_vr)
             result[k, len(reals) :] = [float(bool(v)) for v in fmu.getBoolean(bool_vr)] if bool_vr else []
         fmu.terminate()

@@ -116,6 +116,7 @@ class Report:
             "summary": self.summary,
             "tables": self.tables,
         }
+        path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(_finite(record), indent=1, allow_nan=False) + "\n")
         print(f"wrote {path}")
 

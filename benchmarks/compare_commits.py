@@ -12,9 +12,10 @@ each quantity. The checks (``--checks``, default all):
    random poses (``--points``), a third inside the table's grid, a third within 2 % of the
    grid's extent of one of its faces and a third outside (attitudes up to +-pi, pitch up to
    +-pi/2; the loads FMUs also with body rates p, q, r up to +-0.5 rad/s), one doStep per
-   pose, every output compared. An output's scale is the ``parity_scale`` (any declared field
-   whose name holds "scale") of the after revision's ``aarwake/runtime/variables.py`` when it
-   declares one, else the largest |value| of that output over the before revision's poses;
+   pose, every output compared. An output's scale is the one the after revision's
+   ``aarwake/runtime/variables.py`` declares (a number, or a name its ``parity_scale()`` turns
+   into one for the table's airspeed and span and the receiver's q S_ref and b_ref), else the
+   largest |value| of that output over the before revision's poses;
 2. ``study``: ``aarwake study -o DIR`` (the full default map): ``study.csv`` of the two runs
    (and ``span_ratio.csv``), and each run against its revision's committed
    ``docs/accuracy/study.csv``; a column's scale is its largest |value|;
@@ -58,7 +59,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from compare_drive import grid_box, sample_poses
+from compare_drive import embedded_grid, sample_poses
 from compare_results import TOLERANCE, Report, compare_flights, compare_fmu, compare_study, compare_tables
 
 try:
@@ -101,11 +102,15 @@ sys.exit(main(sys.argv[2:]))
 """
 )
 #: the per-output scales the revision declares beside its variables, if any, written as JSON to argv[2]
+#: the per-output scales the revision declares beside its variables, for each FMU of the JSON spec argv[3]
+#: (the flight's V_mps and span_m; per FMU its kind and, for a loads FMU, the receiver's qS_N and b_ref_m):
+#: a number, or a name its parity_scale(variable, V_mps, span_m[, qS_N, b_ref_m]) turns into one
 _SCALES = (
     _PRELUDE
     + """\
-import dataclasses, json, numbers
-found = {"models": {}, "ignored": [], "errors": []}
+import dataclasses, inspect, json, numbers
+spec = json.loads(sys.argv[3])
+found = {"fmus": {}, "ignored": [], "errors": []}
 try:
     import aarwake.runtime.variables as declared
 except ImportError as exc:
@@ -115,7 +120,10 @@ def usable(value):
     return isinstance(value, numbers.Real) and not isinstance(value, bool) and value > 0
 if declared is not None:
     tables = {k: v for k, v in vars(declared).items() if "SCALE" in k.upper() and isinstance(v, dict)}
-    for kind, attr in (("single", "SINGLE_POINT_MODEL"), ("loads", "LOADS_MODEL")):
+    size = getattr(declared, "parity_scale", None)
+    takes = set(inspect.signature(size).parameters) if callable(size) else set()
+    for key, fmu in spec["fmus"].items():
+        attr = {"single": "SINGLE_POINT_MODEL", "loads": "LOADS_MODEL"}[fmu["kind"]]
         try:
             variables = declared.variables_of(getattr(declared, attr))
         except Exception as exc:
@@ -128,12 +136,21 @@ if declared is not None:
                 value = getattr(var, field)
                 if usable(value):
                     scales[var.name] = [field, float(value)]
+                elif value is not None and callable(size) and spec["V_mps"] and spec["span_m"]:
+                    extra = {k: fmu[k] for k in ("qS_N", "b_ref_m") if k in takes and fmu.get(k)}
+                    try:
+                        number = size(var, spec["V_mps"], spec["span_m"], **extra)
+                    except Exception as exc:
+                        found["ignored"].append("%s: %s.%s = %r: %s" % (key, var.name, field, value, exc))
+                        continue
+                    if usable(number):
+                        scales[var.name] = ["%s %s" % (field, value), float(number)]
                 elif value is not None:
-                    found["ignored"].append("%s.%s = %r (not a positive number)" % (var.name, field, value))
+                    found["ignored"].append("%s: %s.%s = %r (not a positive number)" % (key, var.name, field, value))
             for table_name, table in tables.items():
                 if var.name not in scales and usable(table.get(var.name)):
                     scales[var.name] = [table_name, float(table[var.name])]
-        found["models"][kind] = scales
+        found["fmus"][key] = scales
 with open(sys.argv[2], "w") as fh:
     json.dump(found, fh)
 """
@@ -213,36 +230,52 @@ def in_revision(rev: Revision, code: str, *args) -> list:
 
 # ----------------------------------------------------------------------------- the checks
 def receiver_files(root: Path):
-    """(receiver geometry files under aarwake/aircraft/ (those with [[surfaces]]), the others as notes)."""
-    receivers, others = [], []
+    """(receiver geometry files under aarwake/aircraft/ (those with [[surfaces]]) -> their [aircraft]
+    table, the other files as notes)."""
+    receivers, others = {}, []
     for path in sorted((root / "aarwake" / "aircraft").glob("*.toml")):
         with open(path, "rb") as fh:
             data = tomllib.load(fh)
         if isinstance(data.get("surfaces"), list):
-            receivers.append(path.relative_to(root))
+            receivers[path.relative_to(root)] = data.get("aircraft", {})
         else:
             others.append(f"{path.name}: no [[surfaces]], not a receiver")
     return receivers, others
 
 
-def declared_scales(rev: Revision, work: Path) -> dict:
-    """kind ("single", "loads") -> {output: (scale, where it is declared)} from ``rev``'s variables.py."""
+def declared_scales(rev: Revision, work: Path, spec: dict) -> dict:
+    """FMU name -> {output: (scale, where it is declared)} from ``rev``'s variables.py (see _SCALES)."""
     out = work / "declared_scales.json"
-    run_stage(f"{rev.label}: declared output scales", in_revision(rev, _SCALES, out), rev.root, work / "scales.log")
+    argv = in_revision(rev, _SCALES, out, json.dumps(spec))
+    run_stage(f"{rev.label}: declared output scales", argv, rev.root, work / "scales.log")
     found = json.loads(out.read_text())
     for line in found["errors"] + found["ignored"]:
         print(f"    {line}")
     scales = {
-        kind: {name: (value, f"declared {field}") for name, (field, value) in per.items()}
-        for kind, per in found["models"].items()
+        key: {name: (value, f"declared {field}") for name, (field, value) in per.items()}
+        for key, per in found["fmus"].items()
     }
-    for kind in ("single", "loads"):
-        n = len(scales.get(kind, {}))
+    for key in spec["fmus"]:
+        n = len(scales.get(key, {}))
         print(
-            f"    {kind}: {n} outputs with a declared scale"
+            f"    {key}: {n} outputs with a declared scale"
             + ("" if n else " (none: each output's scale is its max |value| over the before run)")
         )
     return scales
+
+
+def scale_spec(meta: dict, specs, receivers: dict) -> dict:
+    """What the declared scales depend on: the table's airspeed and span, each loads FMU's q S_ref and b_ref."""
+    V, span, rho = (meta.get(k) for k in ("V_ref_mps", "span_m", "rho_kgpm3"))
+    fmus = {}
+    for name, options, kind, _ in specs:
+        fmus[name] = {"kind": kind}
+        if kind == "loads" and V and rho:
+            aircraft = receivers[options[1]]
+            if "S_ref_m2" in aircraft:
+                fmus[name]["qS_N"] = 0.5 * rho * V**2 * float(aircraft["S_ref_m2"])
+            fmus[name]["b_ref_m"] = aircraft.get("b_ref_m")
+    return {"V_mps": V, "span_m": span, "fmus": fmus}
 
 
 def check_fmu(revs, work, args, report) -> None:
@@ -273,8 +306,8 @@ def check_fmu(revs, work, args, report) -> None:
             except SetupError as exc:
                 last = [ln for ln in str(exc).splitlines() if ln.strip()][-1].strip()
                 report.add("fmu", f"{label}: build_fmu.py {shown}", last[:100], "builds", False)
-    scales = declared_scales(revs["after"], work["after"])
-    box = grid_box(built[("before", "AARWake")]) if ("before", "AARWake") in built else None
+    box, meta = embedded_grid(built["before", "AARWake"]) if ("before", "AARWake") in built else (None, {})
+    scales = declared_scales(revs["after"], work["after"], scale_spec(meta, specs, receivers))
     if box is None:
         b = SPAN_M
         box = (np.array([-3 * b, -1.2 * b, -0.5 * b]), np.array([0.0, 1.2 * b, 0.5 * b]))
@@ -288,7 +321,7 @@ def check_fmu(revs, work, args, report) -> None:
         np.save(path, p)
         path.with_suffix(".json").write_text(json.dumps({"names": names}))
         poses[rates] = path
-    for name, _, kind, rates in specs:
+    for name, _, _, rates in specs:
         if ("before", name) not in built or ("after", name) not in built:
             continue
         npy = {}
@@ -311,7 +344,7 @@ def check_fmu(revs, work, args, report) -> None:
                 last = [ln for ln in str(exc).splitlines() if ln.strip()][-1].strip()
                 report.add("fmu", f"{label}: {name}.fmu driven by fmpy", last[:100], "runs", False)
         if all(p.exists() for p in npy.values()):
-            compare_fmu(name, npy["before"], npy["after"], scales.get(kind, {}), report)
+            compare_fmu(name, npy["before"], npy["after"], scales.get(name, {}), report)
 
 
 def fly_cases():

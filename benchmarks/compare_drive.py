@@ -83,8 +83,9 @@ def drive_fmu(fmu_path: str, poses_npy: str, out_npy: str) -> None:
     print(f"drove {fmu_path}: {n_points} steps, {len(names)} outputs, {statuses} non-OK steps", flush=True)
 
 
-def grid_box(fmu_path: Path):
-    """(lower, upper) corners of the grid of the table embedded in an FMU (a resources/*.npz with x, y, z), or None."""
+def embedded_grid(fmu_path: Path):
+    """(box, meta) of the table embedded in an FMU (a resources/*.npz with x, y, z): box the grid's
+    (lower, upper) corners, meta its meta record (a dict, empty if it has none); (None, {}) without one."""
     with zipfile.ZipFile(fmu_path) as zf:
         tables = sorted(
             (n for n in zf.namelist() if n.startswith("resources/") and n.endswith(".npz")),
@@ -93,8 +94,9 @@ def grid_box(fmu_path: Path):
         for name in tables:
             with np.load(io.BytesIO(zf.read(name))) as t:
                 if all(k in t.files for k in "xyz"):
-                    return np.array([t[k].min() for k in "xyz"]), np.array([t[k].max() for k in "xyz"])
-    return None
+                    box = np.array([t[k].min() for k in "xyz"]), np.array([t[k].max() for k in "xyz"])
+                    return box, json.loads(str(t["meta"][()])) if "meta" in t.files else {}
+    return None, {}
 
 
 def sample_poses(box, n: int, seed: int, rates: bool):

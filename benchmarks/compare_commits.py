@@ -304,8 +304,7 @@ def check_fmu(revs, work, args, report) -> None:
                 )
                 built[label, name] = fmu
             except SetupError as exc:
-                last = [ln for ln in str(exc).splitlines() if ln.strip()][-1].strip()
-                report.add("fmu", f"{label}: build_fmu.py {shown}", last[:100], "builds", False)
+                report.add("fmu", f"{label}: build_fmu.py {shown}", _last_line(exc), "builds", False)
     box, meta = embedded_grid(built["before", "AARWake"]) if ("before", "AARWake") in built else (None, {})
     scales = declared_scales(revs["after"], work["after"], scale_spec(meta, specs, receivers))
     if box is None:
@@ -324,27 +323,56 @@ def check_fmu(revs, work, args, report) -> None:
     for name, _, _, rates in specs:
         if ("before", name) not in built or ("after", name) not in built:
             continue
-        npy = {}
-        for label in revs:
-            npy[label] = work[label] / "fmu" / f"{name}_outputs.npy"
-            try:
-                run_stage(
-                    f"{label}: fmpy, {name}.fmu, {args.points} doSteps",
-                    [
-                        sys.executable,
-                        str(Path(__file__).resolve().with_name("compare_drive.py")),
-                        built[label, name],
-                        poses[rates],
-                        npy[label],
-                    ],
-                    work[label],
-                    work[label] / "fmu" / f"drive_{name}.log",
-                )
-            except SetupError as exc:
-                last = [ln for ln in str(exc).splitlines() if ln.strip()][-1].strip()
-                report.add("fmu", f"{label}: {name}.fmu driven by fmpy", last[:100], "runs", False)
-        if all(p.exists() for p in npy.values()):
+        npy = {label: drive(label, built[label, name], poses[rates], work, args, report) for label in revs}
+        if all(p is not None for p in npy.values()):
             compare_fmu(name, npy["before"], npy["after"], scales.get(name, {}), report)
+    native_loads_against_python(revs["after"], work, receivers, poses[True], scales, args, report)
+
+
+def _last_line(exc: Exception) -> str:
+    return [ln for ln in str(exc).splitlines() if ln.strip()][-1].strip()[:100]
+
+
+def drive(label: str, fmu: Path, poses: Path, work: dict, args, report):
+    """Drive ``fmu`` at ``poses`` in a process of its own; the outputs' .npy, or None if it failed."""
+    npy = work[label] / "fmu" / f"{fmu.stem}_outputs.npy"
+    try:
+        run_stage(
+            f"{label}: fmpy, {fmu.name}, {args.points} doSteps",
+            [sys.executable, str(Path(__file__).resolve().with_name("compare_drive.py")), fmu, poses, npy],
+            work[label],
+            work[label] / "fmu" / f"drive_{fmu.stem}.log",
+        )
+    except SetupError as exc:
+        report.add("fmu", f"{label}: {fmu.name} driven by fmpy", _last_line(exc), "runs", False)
+        return None
+    return npy
+
+
+def native_loads_against_python(after: Revision, work: dict, receivers, poses: Path, scales, args, report) -> None:
+    """The after revision's native loads FMU (``--native --receiver``), if it builds one, against the before
+    revision's pythonfmu loads FMU of the same receiver at the same poses: two implementations, one tolerance."""
+    for receiver in receivers:
+        python_npy = work["before"] / "fmu" / f"AARWakeLoads_{receiver.stem}_outputs.npy"
+        if not python_npy.exists():
+            continue
+        fmu = work["after"] / "fmu" / f"AARWakeLoadsNative_{receiver.stem}.fmu"
+        try:
+            run_stage(
+                f"after: build_fmu.py --native --receiver {receiver} -o {fmu.name}",
+                in_revision(after, _BUILD_FMU, "--native", "--receiver", after.root / receiver, "-o", fmu),
+                after.root,
+                fmu.with_suffix(".log"),
+                after.root,
+            )
+        except SetupError as exc:
+            # a revision without a native loads FMU (b0730d1 has none) is not a failure: it is said
+            report.add("fmu", "after: build_fmu.py --native --receiver (not compared)", _last_line(exc), "", None)
+            return
+        npy = drive("after", fmu, poses, work, args, report)
+        if npy is not None:
+            name = f"AARWakeLoadsNative_{receiver.stem} (after) vs AARWakeLoads_{receiver.stem} (before)"
+            compare_fmu(name, python_npy, npy, scales.get(f"AARWakeLoads_{receiver.stem}", {}), report)
 
 
 def fly_cases():
@@ -378,8 +406,7 @@ def check_fly(revs, work, args, report) -> None:
                     rev.root,
                 )
             except SetupError as exc:
-                last = [ln for ln in str(exc).splitlines() if ln.strip()][-1].strip()
-                report.add("fly", f"{label}: aarwake fly {case}", last[:100], "runs", False)
+                report.add("fly", f"{label}: aarwake fly {case}", _last_line(exc), "runs", False)
     compare_flights(cases, out, report)
 
 

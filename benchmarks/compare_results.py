@@ -179,7 +179,7 @@ def compare_fmu(key: str, a_npy: Path, b_npy: Path, scales: dict, report: Report
     added = [n for n in mb["names"] if n not in ma["names"]]
     inside = f"{int(a[:, ma['names'].index('in_table')].sum())} in_table" if "in_table" in ma["names"] else ""
     title = (
-        f"{key}.fmu, {len(a)} poses ({inside}; steps not fmi2OK {ma['non_ok_steps']} before, "
+        f"{key}, {len(a)} poses ({inside}; steps not fmi2OK {ma['non_ok_steps']} before, "
         f"{mb['non_ok_steps']} after)" + (f"; outputs only in after, not compared: {added}" if added else "")
     )
     report.table("fmu", title, COLUMN_HEAD, rows)

@@ -52,7 +52,6 @@ import json
 import os
 import shutil
 import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -61,6 +60,20 @@ from pathlib import Path
 import numpy as np
 from compare_drive import embedded_grid, sample_poses
 from compare_results import TOLERANCE, Report, compare_flights, compare_fmu, compare_study, compare_tables
+from compare_revisions import (
+    BUILD_FMU_CODE,
+    CLI_CODE,
+    WORKTREE,
+    Revision,
+    SetupError,
+    last_line,
+    checkout,
+    declared_scales,
+    git,
+    in_revision,
+    remove_worktrees,
+    run_stage,
+)
 
 try:
     import tomllib
@@ -68,164 +81,11 @@ except ImportError:  # Python 3.10: the package's own dependency tomli
     import tomli as tomllib
 
 DEFAULT_BEFORE = "b0730d1"
-WORKTREE = "WORKTREE"
 ALL_CHECKS = ("fmu", "study", "regenerate", "fly")
 SPAN_M = 44.55  # the VC10's span b: the pose box if an FMU embeds no readable grid
 FLY_AIRCRAFT = ("f16", "A320")
 FLY_MODELS = ("none", "single-point", "loads")
 FLY_SCENARIOS = ("station", "traverse", "release")
-
-#: run in the revision's root: import aarwake from there or refuse, then hand over to a stable entry point
-_PRELUDE = """\
-import os, sys
-root = os.path.realpath(sys.argv[1])
-sys.path.insert(0, root)
-import aarwake
-where = os.path.realpath(aarwake.__file__)
-print("aarwake imported from", where, flush=True)
-if not where.startswith(root + os.sep):
-    sys.exit("refusing: aarwake imported from %s, not from %s" % (where, root))
-"""
-_BUILD_FMU = (
-    _PRELUDE
-    + """\
-import runpy
-sys.argv = ["build_fmu.py"] + sys.argv[2:]
-runpy.run_path(os.path.join(root, "build_fmu.py"), run_name="__main__")
-"""
-)
-_CLI = (
-    _PRELUDE
-    + """\
-from aarwake.cli import main
-sys.exit(main(sys.argv[2:]))
-"""
-)
-#: the per-output scales the revision declares beside its variables, if any, written as JSON to argv[2]
-#: the per-output scales the revision declares beside its variables, for each FMU of the JSON spec argv[3]
-#: (the flight's V_mps and span_m; per FMU its kind and, for a loads FMU, the receiver's qS_N and b_ref_m):
-#: a number, or a name its parity_scale(variable, V_mps, span_m[, qS_N, b_ref_m]) turns into one
-_SCALES = (
-    _PRELUDE
-    + """\
-import dataclasses, inspect, json, numbers
-spec = json.loads(sys.argv[3])
-found = {"fmus": {}, "ignored": [], "errors": []}
-try:
-    import aarwake.runtime.variables as declared
-except ImportError as exc:
-    declared = None
-    found["errors"].append("aarwake.runtime.variables: %s" % exc)
-def usable(value):
-    return isinstance(value, numbers.Real) and not isinstance(value, bool) and value > 0
-if declared is not None:
-    tables = {k: v for k, v in vars(declared).items() if "SCALE" in k.upper() and isinstance(v, dict)}
-    size = getattr(declared, "parity_scale", None)
-    takes = set(inspect.signature(size).parameters) if callable(size) else set()
-    for key, fmu in spec["fmus"].items():
-        attr = {"single": "SINGLE_POINT_MODEL", "loads": "LOADS_MODEL"}[fmu["kind"]]
-        try:
-            variables = declared.variables_of(getattr(declared, attr))
-        except Exception as exc:
-            found["errors"].append("%s: %s" % (attr, exc))
-            continue
-        scales = {}
-        for var in variables:
-            fields = {f.name for f in dataclasses.fields(var)} if dataclasses.is_dataclass(var) else set()
-            for field in sorted(f for f in fields | {"parity_scale"} if "scale" in f and hasattr(var, f)):
-                value = getattr(var, field)
-                if usable(value):
-                    scales[var.name] = [field, float(value)]
-                elif value is not None and callable(size) and spec["V_mps"] and spec["span_m"]:
-                    extra = {k: fmu[k] for k in ("qS_N", "b_ref_m") if k in takes and fmu.get(k)}
-                    try:
-                        number = size(var, spec["V_mps"], spec["span_m"], **extra)
-                    except Exception as exc:
-                        found["ignored"].append("%s: %s.%s = %r: %s" % (key, var.name, field, value, exc))
-                        continue
-                    if usable(number):
-                        scales[var.name] = ["%s %s" % (field, value), float(number)]
-                elif value is not None:
-                    found["ignored"].append("%s: %s.%s = %r (not a positive number)" % (key, var.name, field, value))
-            for table_name, table in tables.items():
-                if var.name not in scales and usable(table.get(var.name)):
-                    scales[var.name] = [table_name, float(table[var.name])]
-        found["fmus"][key] = scales
-with open(sys.argv[2], "w") as fh:
-    json.dump(found, fh)
-"""
-)
-
-
-class SetupError(Exception):
-    """A revision could not be checked out or a stage could not run."""
-
-
-# ----------------------------------------------------------------------------- revisions
-class Revision:
-    """One side of the comparison: a folder holding a checkout, and how to describe it."""
-
-    def __init__(self, label: str, root: Path, commit: str, note: str, temporary: bool):
-        self.label, self.root, self.commit, self.note, self.temporary = label, root, commit, note, temporary
-
-    def describe(self) -> str:
-        return f"{self.label}: {self.commit[:12]} {self.note} ({self.root})"
-
-
-def git(repo: Path, *args: str) -> str:
-    done = subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True)
-    if done.returncode != 0:
-        raise SetupError(f"git {' '.join(args)}: {done.stderr.strip()}")
-    return done.stdout.strip()
-
-
-def checkout(repo: Path, label: str, spec: str, tmp: Path, created: list) -> Revision:
-    """A Revision for ``spec``: WORKTREE (this checkout as is), an existing folder, or a git revision."""
-    if spec == WORKTREE or Path(spec).is_dir():
-        root = repo if spec == WORKTREE else Path(spec).resolve()
-        root = Path(git(root, "rev-parse", "--show-toplevel"))
-        commit = git(root, "rev-parse", "HEAD")
-        dirty = git(root, "status", "--porcelain", "--untracked-files=no")
-        note = "working tree" + (" with uncommitted changes" if dirty else ", clean")
-        return Revision(label, root, commit, note, temporary=False)
-    commit = git(repo, "rev-parse", "--verify", f"{spec}^{{commit}}")
-    root = tmp / f"wt-{label}"
-    created.append(root)
-    git(repo, "worktree", "add", "--detach", str(root), commit)
-    subject = git(repo, "log", "-1", "--format=%s", commit)
-    return Revision(label, root, commit, f"({spec}: {subject[:60]})", temporary=True)
-
-
-def remove_worktrees(repo: Path, created: list) -> None:
-    for root in created:
-        subprocess.run(
-            ["git", "-C", str(repo), "worktree", "remove", "--force", str(root)], capture_output=True, text=True
-        )
-        shutil.rmtree(root, ignore_errors=True)
-    if created:
-        subprocess.run(["git", "-C", str(repo), "worktree", "prune"], capture_output=True, text=True)
-
-
-def run_stage(title: str, argv: list, cwd: Path, log: Path, python_path: Path | None = None) -> float:
-    """Run one subprocess, output to ``log``; one progress line with the elapsed seconds. Returns them."""
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    env.pop("PYTHONPATH", None)
-    if python_path is not None:
-        env["PYTHONPATH"] = str(python_path)  # for any process the stage starts itself
-    print(f"  {title} ...", end="", flush=True)
-    t0 = time.perf_counter()
-    with open(log, "w") as fh:
-        done = subprocess.run(argv, cwd=cwd, stdout=fh, stderr=subprocess.STDOUT, env=env)
-    elapsed = time.perf_counter() - t0
-    print(f" {elapsed:.1f} s" + ("" if done.returncode == 0 else f"  FAILED (exit {done.returncode})"), flush=True)
-    if done.returncode != 0:
-        tail = "".join(log.read_text(errors="replace").splitlines(keepends=True)[-15:])
-        raise SetupError(f"{title} failed (exit {done.returncode}); end of {log.name}:\n{tail}")
-    return elapsed
-
-
-def in_revision(rev: Revision, code: str, *args) -> list:
-    return [sys.executable, "-c", code, str(rev.root), *map(str, args)]
 
 
 # ----------------------------------------------------------------------------- the checks
@@ -241,27 +101,6 @@ def receiver_files(root: Path):
         else:
             others.append(f"{path.name}: no [[surfaces]], not a receiver")
     return receivers, others
-
-
-def declared_scales(rev: Revision, work: Path, spec: dict) -> dict:
-    """FMU name -> {output: (scale, where it is declared)} from ``rev``'s variables.py (see _SCALES)."""
-    out = work / "declared_scales.json"
-    argv = in_revision(rev, _SCALES, out, json.dumps(spec))
-    run_stage(f"{rev.label}: declared output scales", argv, rev.root, work / "scales.log")
-    found = json.loads(out.read_text())
-    for line in found["errors"] + found["ignored"]:
-        print(f"    {line}")
-    scales = {
-        key: {name: (value, f"declared {field}") for name, (field, value) in per.items()}
-        for key, per in found["fmus"].items()
-    }
-    for key in spec["fmus"]:
-        n = len(scales.get(key, {}))
-        print(
-            f"    {key}: {n} outputs with a declared scale"
-            + ("" if n else " (none: each output's scale is its max |value| over the before run)")
-        )
-    return scales
 
 
 def scale_spec(meta: dict, specs, receivers: dict) -> dict:
@@ -297,14 +136,14 @@ def check_fmu(revs, work, args, report) -> None:
             try:
                 run_stage(
                     f"{label}: build_fmu.py {shown} -o {fmu.name}".replace("  ", " "),
-                    in_revision(rev, _BUILD_FMU, *opts, "-o", fmu),
+                    in_revision(rev, BUILD_FMU_CODE, *opts, "-o", fmu),
                     rev.root,
                     folder / f"build_{name}.log",
                     rev.root,
                 )
                 built[label, name] = fmu
             except SetupError as exc:
-                report.add("fmu", f"{label}: build_fmu.py {shown}", _last_line(exc), "builds", False)
+                report.add("fmu", f"{label}: build_fmu.py {shown}", last_line(exc), "builds", False)
     box, meta = embedded_grid(built["before", "AARWake"]) if ("before", "AARWake") in built else (None, {})
     scales = declared_scales(revs["after"], work["after"], scale_spec(meta, specs, receivers))
     if box is None:
@@ -326,11 +165,15 @@ def check_fmu(revs, work, args, report) -> None:
         npy = {label: drive(label, built[label, name], poses[rates], work, args, report) for label in revs}
         if all(p is not None for p in npy.values()):
             compare_fmu(name, npy["before"], npy["after"], scales.get(name, {}), report)
+    # the two implementations of the single-point model: the after revision's C FMU against the before's Python one
+    python_npy, native_npy = (
+        work["before"] / "fmu" / "AARWake_outputs.npy",
+        work["after"] / "fmu" / "AARWakeNative_outputs.npy",
+    )
+    if python_npy.exists() and native_npy.exists():
+        name = "AARWakeNative (after) vs AARWake (before)"
+        compare_fmu(name, python_npy, native_npy, scales.get("AARWakeNative", {}), report)
     native_loads_against_python(revs["after"], work, receivers, poses[True], scales, args, report)
-
-
-def _last_line(exc: Exception) -> str:
-    return [ln for ln in str(exc).splitlines() if ln.strip()][-1].strip()[:100]
 
 
 def drive(label: str, fmu: Path, poses: Path, work: dict, args, report):
@@ -344,7 +187,7 @@ def drive(label: str, fmu: Path, poses: Path, work: dict, args, report):
             work[label] / "fmu" / f"drive_{fmu.stem}.log",
         )
     except SetupError as exc:
-        report.add("fmu", f"{label}: {fmu.name} driven by fmpy", _last_line(exc), "runs", False)
+        report.add("fmu", f"{label}: {fmu.name} driven by fmpy", last_line(exc), "runs", False)
         return None
     return npy
 
@@ -360,14 +203,14 @@ def native_loads_against_python(after: Revision, work: dict, receivers, poses: P
         try:
             run_stage(
                 f"after: build_fmu.py --native --receiver {receiver} -o {fmu.name}",
-                in_revision(after, _BUILD_FMU, "--native", "--receiver", after.root / receiver, "-o", fmu),
+                in_revision(after, BUILD_FMU_CODE, "--native", "--receiver", after.root / receiver, "-o", fmu),
                 after.root,
                 fmu.with_suffix(".log"),
                 after.root,
             )
         except SetupError as exc:
             # a revision without a native loads FMU (b0730d1 has none) is not a failure: it is said
-            report.add("fmu", "after: build_fmu.py --native --receiver (not compared)", _last_line(exc), "", None)
+            report.add("fmu", "after: build_fmu.py --native --receiver (not compared)", last_line(exc), "", None)
             return
         npy = drive("after", fmu, poses, work, args, report)
         if npy is not None:
@@ -400,13 +243,13 @@ def check_fly(revs, work, args, report) -> None:
             try:
                 run_stage(
                     f"{label}: aarwake fly {case}",
-                    in_revision(rev, _CLI, *argv),
+                    in_revision(rev, CLI_CODE, *argv),
                     work[label],
                     work[label] / f"fly_{case}.log",
                     rev.root,
                 )
             except SetupError as exc:
-                report.add("fly", f"{label}: aarwake fly {case}", _last_line(exc), "runs", False)
+                report.add("fly", f"{label}: aarwake fly {case}", last_line(exc), "runs", False)
     compare_flights(cases, out, report)
 
 
@@ -417,7 +260,7 @@ def run_command_each(revs, work, command: str, output: str, *options) -> dict:
         out[label] = work[label] / output
         run_stage(
             f"{label}: aarwake {command} -o {output} {' '.join(options)}".rstrip(),
-            in_revision(rev, _CLI, command, "-o", out[label], *options),
+            in_revision(rev, CLI_CODE, command, "-o", out[label], *options),
             rev.root,
             work[label] / f"{command}.log",
             rev.root,

@@ -210,7 +210,8 @@ def native_loads_against_python(after: Revision, work: dict, receivers, poses: P
             )
         except SetupError as exc:
             # a revision without a native loads FMU (b0730d1 has none) is not a failure: it is said
-            report.add("fmu", "after: build_fmu.py --native --receiver (not compared)", last_line(exc), "", None)
+            report.add("fmu", "after: no native loads FMU (build_fmu.py --native --receiver)", "not compared", "", None)
+            print(f"    not built: {last_line(exc)}")
             return
         npy = drive("after", fmu, poses, work, args, report)
         if npy is not None:

@@ -1,465 +1,299 @@
 #!/usr/bin/env python
-"""Show that two revisions of aarwake behave the same: FMU outputs, study map, regenerated table.
+"""Show that two revisions of aarwake compute the same numbers, to the project's parity tolerance.
 
-The check issue 8 asks for ("What must not change"): a restructuring that changes no
-behaviour must give
+Every compared number must satisfy ``|a - b| <= max(4 ulp(a), 1e-12 * scale)``: ``a`` the
+before revision's value, ``b`` the after revision's, ``scale`` the quantity's scale, stated for
+each quantity. The checks (``--checks``, default all):
 
-1. ``fmu``: bit for bit the same outputs from the FMU built from the shipped table
-   (``python build_fmu.py -o PATH``), driven with fmpy at N seeded random positions and
-   attitudes, inside and outside the table's grid (one doStep per point; every output: all
-   Reals and ``in_table``);
-2. ``study``: the same ``study.csv`` from ``aarwake study`` (the full default map) to 1e-12,
-   and each revision's run equal to that revision's committed ``docs/accuracy/study.csv``;
-3. ``regenerate``: the same table from ``aarwake regenerate -o PATH`` (default tanker), every
-   array to 1e-12 relative (max |a - b| / max |a|) and every numeric meta field likewise
-   (string fields that differ, e.g. the generator's name, are reported, not failed).
+1. ``fmu``: every FMU the project builds, each revision's ``build_fmu.py``: the single-point
+   FMU (no options), the receiver-loads FMU of every receiver geometry file shipped in
+   ``aarwake/aircraft/`` (``--receiver FILE``; a file with ``[[surfaces]]`` is a receiver, the
+   tanker file is not) and the native FMU (``--native``). Each is driven with fmpy at N seeded
+   random poses (``--points``), a third inside the table's grid, a third within 2 % of the
+   grid's extent of one of its faces and a third outside (attitudes up to +-pi, pitch up to
+   +-pi/2; the loads FMUs also with body rates p, q, r up to +-0.5 rad/s), one doStep per
+   pose, every output compared. An output's scale is the one the after revision's
+   ``aarwake/runtime/variables.py`` declares (a number, or a name its ``parity_scale()`` turns
+   into one for the table's airspeed and span and the receiver's q S_ref and b_ref), else the
+   largest |value| of that output over the before revision's poses;
+2. ``study``: ``aarwake study -o DIR`` (the full default map): ``study.csv`` of the two runs
+   (and ``span_ratio.csv``), and each run against its revision's committed
+   ``docs/accuracy/study.csv``; a column's scale is its largest |value|;
+3. ``regenerate``: ``aarwake regenerate -o PATH --quiet`` (default tanker): every array (scale:
+   its largest |value|) and every numeric meta field (scale: its |value|); string fields that
+   differ and meta keys the after revision adds are reported, not failed;
+4. ``fly``: ``aarwake fly`` for the 18 cases (receivers f16 and A320, models none,
+   single-point and loads, scenarios station, traverse and release; default duration), the
+   histories (``flight.csv``) compared column by column (scale: the column's largest |value|).
 
 Usage::
 
     python benchmarks/compare_commits.py [--before REV] [--after REV|PATH|WORKTREE]
-                                         [--checks fmu,study,regenerate] [--points 2000]
+        [--checks fmu,study,regenerate,fly] [--points 2000] [--json PATH] [--keep]
 
-``--before`` defaults to 5606053 (the last commit before issue 8), ``--after`` to the working
-tree this script is run from, used as it is (uncommitted changes included). A revision is
-checked out into a temporary ``git worktree add --detach`` that is removed afterwards, also
-on failure or Ctrl-C. Each revision is driven only through interfaces that stay stable
-across the restructuring: its ``build_fmu.py``, its ``aarwake.cli.main`` (``study``,
-``regenerate``), fmpy and the files they write; every run is a subprocess with the
-revision's root first on ``sys.path``, and refuses to run if ``aarwake`` is imported from
-anywhere else. The two FMUs are driven in separate processes (their slave modules share a
-name). Prints a table (check, figure, tolerance, pass/fail) and exits 1 if anything fails,
-2 on a usage or set-up error. docs/refactoring_check.md has the figures measured.
+``--before`` defaults to b0730d1, ``--after`` to the working tree this script is run from, as
+it is (uncommitted changes included). A revision is checked out into a temporary
+``git worktree add --detach`` that is removed afterwards, also on failure or Ctrl-C. Each
+revision is driven only through interfaces that stay stable while modules move: its
+``build_fmu.py``, its ``aarwake.cli.main`` (``study``, ``regenerate``, ``fly``), fmpy and the
+files they write; every run is a subprocess with the revision's root first on ``sys.path`` that
+refuses to run if ``aarwake`` is imported from anywhere else. Each FMU is driven in its own
+process (the two revisions' slave modules share names). Prints a table per check, then one
+summary table (check, figure, largest difference / scale, tolerance, result); exits 0 if every
+check passes, 1 if one fails, 2 on a usage or set-up error. The comparisons and the report are
+in compare_results.py, the FMU driver and the poses in compare_drive.py; docs/refactoring_check.md
+describes the checks and the figures measured.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import json
-import math
 import os
 import shutil
 import signal
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-
-DEFAULT_BEFORE = "5606053"
-WORKTREE = "WORKTREE"
-ALL_CHECKS = ("fmu", "study", "regenerate")
-SPAN_M = 44.55  # the VC10's span b, for the sampling box
-STUDY_TOL = 1e-12
-TABLE_TOL = 1e-12
-TABLE_ARRAYS = ("x", "y", "z", "vel", "grad", "segments", "gamma")
-#: study.csv columns left out of the comparison if present (run times differ from run to run)
-TIMING_WORDS = ("time", "elapsed", "seconds", "wall")
-
-#: run in the revision's root: import aarwake from there or refuse, then hand over to a stable entry point
-_PRELUDE = """\
-import os, sys
-root = os.path.realpath(sys.argv[1])
-sys.path.insert(0, root)
-import aarwake
-where = os.path.realpath(aarwake.__file__)
-print("aarwake imported from", where, flush=True)
-if not where.startswith(root + os.sep):
-    sys.exit("refusing: aarwake imported from %s, not from %s" % (where, root))
-"""
-_BUILD_FMU = (
-    _PRELUDE
-    + """\
-import runpy
-sys.argv = ["build_fmu.py"] + sys.argv[2:]
-runpy.run_path(os.path.join(root, "build_fmu.py"), run_name="__main__")
-"""
-)
-_CLI = (
-    _PRELUDE
-    + """\
-from aarwake.cli import main
-sys.exit(main(sys.argv[2:]))
-"""
+from compare_drive import embedded_grid, sample_poses
+from compare_results import TOLERANCE, Report, compare_flights, compare_fmu, compare_study, compare_tables
+from compare_revisions import (
+    BUILD_FMU_CODE,
+    CLI_CODE,
+    WORKTREE,
+    Revision,
+    SetupError,
+    last_line,
+    checkout,
+    declared_scales,
+    git,
+    in_revision,
+    remove_worktrees,
+    run_stage,
 )
 
+try:
+    import tomllib
+except ImportError:  # Python 3.10: the package's own dependency tomli
+    import tomli as tomllib
 
-class SetupError(Exception):
-    """A revision could not be checked out or a stage could not run."""
-
-
-# ----------------------------------------------------------------------------- the FMU driver
-def drive_fmu(fmu_path: str, out_npy: str, n_points: int, seed: int) -> None:
-    """Drive one FMU at seeded random poses (one doStep each); save every output as (N, n_out) float64.
-
-    Runs in its own process (``--drive-fmu``): never import two AARWake FMUs in one process.
-    Writes ``out_npy`` and, next to it, ``<stem>.json`` with the output names and the inputs.
-    """
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    b = SPAN_M
-    rng = np.random.default_rng(seed)
-    poses = np.column_stack(
-        [
-            rng.uniform(-3.0 * b, 0.0, n_points),  # x
-            rng.uniform(-1.2 * b, 1.2 * b, n_points),  # y
-            rng.uniform(-0.5 * b, 0.5 * b, n_points),  # z
-            rng.uniform(-math.pi, math.pi, n_points),  # phi
-            rng.uniform(-math.pi / 2, math.pi / 2, n_points),  # theta
-            rng.uniform(-math.pi, math.pi, n_points),  # psi
-        ]
-    )
-    md = read_model_description(fmu_path)
-    var = {v.name: v for v in md.modelVariables}
-    in_names = ["x", "y", "z", "phi", "theta", "psi"]
-    missing = [n for n in in_names if n not in var]
-    if missing:
-        raise SystemExit(f"FMU has no input(s) {missing}")
-    outputs = [v for v in md.modelVariables if v.causality == "output"]
-    reals = [v for v in outputs if v.type == "Real"]
-    bools = [v for v in outputs if v.type == "Boolean"]
-    others = [v.name for v in outputs if v.type not in ("Real", "Boolean")]
-    if others:
-        raise SystemExit(f"outputs of an unexpected type: {others}")
-    names = [v.name for v in reals] + [v.name for v in bools]
-    unzip = extract(fmu_path)
-    fmu = FMU2Slave(
-        guid=md.guid,
-        unzipDirectory=unzip,
-        modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName="compare_commits",
-    )
-    result = np.empty((n_points, len(names)))
-    statuses = 0
-    step = 0.01
-    try:
-        fmu.instantiate(loggingOn=False)
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        in_vr = [var[n].valueReference for n in in_names]
-        fmu.setReal(in_vr, [float(v) for v in poses[0]])
-        fmu.exitInitializationMode()
-        real_vr = [v.valueReference for v in reals]
-        bool_vr = [v.valueReference for v in bools]
-        for k in range(n_points):
-            fmu.setReal(in_vr, [float(v) for v in poses[k]])
-            status = fmu.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
-            statuses += int(status != 0) if status is not None else 0
-            result[k, : len(reals)] = fmu.getReal(real_vr)
-            result[k, len(reals) :] = [float(bool(v)) for v in fmu.getBoolean(bool_vr)] if bool_vr else []
-        fmu.terminate()
-    finally:
-        fmu.freeInstance()
-        shutil.rmtree(unzip, ignore_errors=True)
-    np.save(out_npy, result)
-    Path(out_npy).with_suffix(".json").write_text(
-        json.dumps({"names": names, "inputs": in_names, "poses": poses.tolist(), "non_ok_steps": statuses})
-    )
-    print(f"drove {fmu_path}: {n_points} steps, {len(names)} outputs, {statuses} non-OK steps", flush=True)
+DEFAULT_BEFORE = "b0730d1"
+ALL_CHECKS = ("fmu", "study", "regenerate", "fly")
+SPAN_M = 44.55  # the VC10's span b: the pose box if an FMU embeds no readable grid
+FLY_AIRCRAFT = ("f16", "A320")
+FLY_MODELS = ("none", "single-point", "loads")
+FLY_SCENARIOS = ("station", "traverse", "release")
 
 
-# ----------------------------------------------------------------------------- revisions
-class Revision:
-    """One side of the comparison: a folder holding a checkout, and how to describe it."""
-
-    def __init__(self, label: str, root: Path, commit: str, note: str, temporary: bool):
-        self.label, self.root, self.commit, self.note, self.temporary = label, root, commit, note, temporary
-
-    def describe(self) -> str:
-        return f"{self.label}: {self.commit[:12]} {self.note} ({self.root})"
-
-
-def git(repo: Path, *args: str) -> str:
-    done = subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True)
-    if done.returncode != 0:
-        raise SetupError(f"git {' '.join(args)}: {done.stderr.strip()}")
-    return done.stdout.strip()
+# ----------------------------------------------------------------------------- the checks
+def receiver_files(root: Path):
+    """(receiver geometry files under aarwake/aircraft/ (those with [[surfaces]]) -> their [aircraft]
+    table, the other files as notes)."""
+    receivers, others = {}, []
+    for path in sorted((root / "aarwake" / "aircraft").glob("*.toml")):
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+        if isinstance(data.get("surfaces"), list):
+            receivers[path.relative_to(root)] = data.get("aircraft", {})
+        else:
+            others.append(f"{path.name}: no [[surfaces]], not a receiver")
+    return receivers, others
 
 
-def checkout(repo: Path, label: str, spec: str, tmp: Path, created: list) -> Revision:
-    """A Revision for ``spec``: WORKTREE (this checkout as is), an existing folder, or a git revision."""
-    if spec == WORKTREE or Path(spec).is_dir():
-        root = repo if spec == WORKTREE else Path(spec).resolve()
-        root = Path(git(root, "rev-parse", "--show-toplevel"))
-        commit = git(root, "rev-parse", "HEAD")
-        dirty = git(root, "status", "--porcelain", "--untracked-files=no")
-        note = "working tree" + (" with uncommitted changes" if dirty else ", clean")
-        return Revision(label, root, commit, note, temporary=False)
-    commit = git(repo, "rev-parse", "--verify", f"{spec}^{{commit}}")
-    root = tmp / f"wt-{label}"
-    created.append(root)
-    git(repo, "worktree", "add", "--detach", str(root), commit)
-    subject = git(repo, "log", "-1", "--format=%s", commit)
-    return Revision(label, root, commit, f"({spec}: {subject[:60]})", temporary=True)
+def scale_spec(meta: dict, specs, receivers: dict) -> dict:
+    """What the declared scales depend on: the table's airspeed and span, each loads FMU's q S_ref and b_ref."""
+    V, span, rho = (meta.get(k) for k in ("V_ref_mps", "span_m", "rho_kgpm3"))
+    fmus = {}
+    for name, options, kind, _ in specs:
+        fmus[name] = {"kind": kind}
+        if kind == "loads" and V and rho:
+            aircraft = receivers[options[1]]
+            if "S_ref_m2" in aircraft:
+                fmus[name]["qS_N"] = 0.5 * rho * V**2 * float(aircraft["S_ref_m2"])
+            fmus[name]["b_ref_m"] = aircraft.get("b_ref_m")
+    return {"V_mps": V, "span_m": span, "fmus": fmus}
 
 
-def remove_worktrees(repo: Path, created: list) -> None:
-    for root in created:
-        subprocess.run(
-            ["git", "-C", str(repo), "worktree", "remove", "--force", str(root)], capture_output=True, text=True
-        )
-        shutil.rmtree(root, ignore_errors=True)
-    if created:
-        subprocess.run(["git", "-C", str(repo), "worktree", "prune"], capture_output=True, text=True)
-
-
-def run_stage(title: str, argv: list, cwd: Path, log: Path, python_path: Path | None = None) -> float:
-    """Run one subprocess, output to ``log``; one progress line with the elapsed seconds. Returns them."""
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    env.pop("PYTHONPATH", None)
-    if python_path is not None:
-        env["PYTHONPATH"] = str(python_path)  # for any process the stage starts itself
-    print(f"  {title} ...", end="", flush=True)
-    t0 = time.perf_counter()
-    with open(log, "w") as fh:
-        done = subprocess.run(argv, cwd=cwd, stdout=fh, stderr=subprocess.STDOUT, env=env)
-    elapsed = time.perf_counter() - t0
-    print(f" {elapsed:.1f} s" + ("" if done.returncode == 0 else f"  FAILED (exit {done.returncode})"), flush=True)
-    if done.returncode != 0:
-        tail = "".join(log.read_text(errors="replace").splitlines(keepends=True)[-15:])
-        raise SetupError(f"{title} failed (exit {done.returncode}); end of {log.name}:\n{tail}")
-    return elapsed
-
-
-def in_revision(rev: Revision, code: str, *args) -> list:
-    return [sys.executable, "-c", code, str(rev.root), *map(str, args)]
-
-
-# ----------------------------------------------------------------------------- comparisons
-class Report:
-    def __init__(self):
-        self.rows = []  # (check, figure, value, tolerance, ok or None)
-
-    def add(self, check, figure, value, tolerance="", ok=None):
-        self.rows.append((check, figure, value, tolerance, ok))
-
-    @property
-    def failed(self):
-        return any(ok is False for *_, ok in self.rows)
-
-    def print(self):
-        head = ("check", "figure", "value", "tolerance", "result")
-        cells = [(c, f, v, t, {True: "pass", False: "FAIL", None: "info"}[ok]) for c, f, v, t, ok in self.rows]
-        widths = [max(len(str(r[i])) for r in [head, *cells]) for i in range(5)]
-        line = "  ".join("-" * w for w in widths)
-        print(line)
-        print("  ".join(str(h).ljust(w) for h, w in zip(head, widths)))
-        print(line)
-        for r in cells:
-            print("  ".join(str(x).ljust(w) for x, w in zip(r, widths)))
-        print(line)
-
-
-def compare_fmu(a_npy: Path, b_npy: Path, report: Report) -> None:
-    a, b = np.load(a_npy), np.load(b_npy)
-    ma = json.loads(a_npy.with_suffix(".json").read_text())
-    mb = json.loads(b_npy.with_suffix(".json").read_text())
-    same_names = ma["names"] == mb["names"]
-    report.add(
-        "fmu",
-        "output names",
-        f"{len(ma['names'])} vs {len(mb['names'])}" + ("" if same_names else f" ({ma['names']} vs {mb['names']})"),
-        "identical",
-        same_names,
-    )
-    in_table = a[:, ma["names"].index("in_table")] if "in_table" in ma["names"] else None
-    if in_table is not None:
-        report.add("fmu", "points inside the grid (before)", f"{int(in_table.sum())} of {len(a)}")
-    report.add("fmu", "non-OK doStep statuses", f"{ma['non_ok_steps']} / {mb['non_ok_steps']}")
-    if not same_names or a.shape != b.shape:
-        report.add("fmu", "outputs bit for bit", f"shapes {a.shape} vs {b.shape}", "identical", False)
-        return
-    bitwise = np.array_equal(a.view(np.uint64), b.view(np.uint64))
-    diff = np.abs(a - b)
-    n_diff = int(np.count_nonzero(a.view(np.uint64) != b.view(np.uint64)))
-    report.add(
-        "fmu",
-        f"outputs bit for bit ({a.size} values)",
-        "equal" if bitwise else f"{n_diff} differ",
-        "identical",
-        bitwise,
-    )
-    report.add("fmu", "max |difference|", f"{np.nanmax(diff) if diff.size else 0.0:.3g}", "0", bitwise)
-    if not bitwise:
-        for j, name in enumerate(ma["names"]):
-            nd = int(np.count_nonzero(a[:, j].view(np.uint64) != b[:, j].view(np.uint64)))
-            if nd:
-                report.add("fmu", f"  {name} differs", f"{nd} values, max {np.nanmax(diff[:, j]):.3g}", "", False)
-
-
-def read_csv(path: Path):
-    with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
-    return rows[0], rows[1:]
-
-
-def _num(s):
-    try:
-        return float(s)
-    except ValueError:
-        return None
-
-
-def compare_csv(a_path: Path, b_path: Path, tol: float):
-    """(ok, summary, details): same columns and rows, numbers to ``tol`` absolute, other cells exactly."""
-    ha, ra = read_csv(a_path)
-    hb, rb = read_csv(b_path)
-    if ha != hb:
-        return (
-            False,
-            f"columns differ: only in first {sorted(set(ha) - set(hb))}, only in second {sorted(set(hb) - set(ha))}",
-            [],
-        )
-    if len(ra) != len(rb):
-        return False, f"{len(ra)} vs {len(rb)} rows", []
-    skipped = [h for h in ha if any(w in h.lower() for w in TIMING_WORDS)]
-    worst, n_bad, details = 0.0, 0, []
-    for j, name in enumerate(ha):
-        if name in skipped:
-            continue
-        col_max, col_bad = 0.0, 0
-        for r1, r2 in zip(ra, rb):
-            x, y = _num(r1[j]), _num(r2[j])
-            if x is None or y is None:
-                bad = r1[j] != r2[j]
-            elif math.isnan(x) or math.isnan(y):
-                bad = not (math.isnan(x) and math.isnan(y))
-            else:
-                d = abs(x - y)
-                col_max = max(col_max, d)
-                bad = d > tol
-            col_bad += bad
-        worst = max(worst, col_max)
-        n_bad += col_bad
-        if col_bad:
-            details.append(f"{name}: {col_bad} rows, max {col_max:.3g}")
-    text_same = a_path.read_bytes() == b_path.read_bytes()
-    summary = (
-        f"{len(ha) - len(skipped)} cols x {len(ra)} rows, max |diff| {worst:.3g}"
-        + (", files byte-identical" if text_same else "")
-        + (f"; {n_bad} cells differ" if n_bad else "")
-        + (f"; timing columns left out: {skipped}" if skipped else "; no timing columns")
-    )
-    return n_bad == 0, summary, details
-
-
-def compare_study(out: dict, revs: dict, report: Report) -> None:
-    a, b = out["before"] / "study.csv", out["after"] / "study.csv"
-    ok, summary, details = compare_csv(a, b, STUDY_TOL)
-    report.add("study", "study.csv before vs after", summary, f"{STUDY_TOL:g} abs", ok)
-    for d in details[:10]:
-        report.add("study", "  differs", d, "", False)
-    for label in ("before", "after"):
-        committed = revs[label].root / "docs" / "accuracy" / "study.csv"
-        if not committed.exists():
-            report.add("study", f"{label} vs its committed docs/accuracy/study.csv", "no committed file", "", None)
-            continue
-        ok, summary, details = compare_csv(out[label] / "study.csv", committed, STUDY_TOL)
-        report.add("study", f"{label} vs its committed docs/accuracy/study.csv", summary, f"{STUDY_TOL:g} abs", ok)
-        for d in details[:10]:
-            report.add("study", "  differs", d, "", False)
-    sa, sb = out["before"] / "span_ratio.csv", out["after"] / "span_ratio.csv"
-    if sa.exists() and sb.exists():
-        ok, summary, details = compare_csv(sa, sb, STUDY_TOL)
-        report.add("study", "span_ratio.csv before vs after", summary, f"{STUDY_TOL:g} abs", ok)
-
-
-def _flatten(meta, prefix=""):
-    if isinstance(meta, dict):
-        for k, v in meta.items():
-            yield from _flatten(v, f"{prefix}{k}.")
-    elif isinstance(meta, (list, tuple)):
-        for i, v in enumerate(meta):
-            yield from _flatten(v, f"{prefix}{i}.")
+def check_fmu(revs, work, args, report) -> None:
+    receivers, others = receiver_files(revs["before"].root)
+    for note in others:
+        print(f"  {note}")
+    # (FMU name, build_fmu.py options, whose declarations hold its scales, with body rates)
+    specs = [("AARWake", [], "single", False)]
+    specs += [(f"AARWakeLoads_{r.stem}", ["--receiver", r], "loads", True) for r in receivers]
+    specs += [("AARWakeNative", ["--native"], "single", False)]
+    built = {}
+    for label, rev in revs.items():
+        folder = work[label] / "fmu"
+        folder.mkdir(exist_ok=True)
+        for name, options, _, _ in specs:
+            fmu = folder / f"{name}.fmu"
+            opts = [rev.root / o if isinstance(o, Path) else o for o in options]
+            shown = " ".join(str(o) for o in options)
+            try:
+                run_stage(
+                    f"{label}: build_fmu.py {shown} -o {fmu.name}".replace("  ", " "),
+                    in_revision(rev, BUILD_FMU_CODE, *opts, "-o", fmu),
+                    rev.root,
+                    folder / f"build_{name}.log",
+                    rev.root,
+                )
+                built[label, name] = fmu
+            except SetupError as exc:
+                report.add("fmu", f"{label}: build_fmu.py {shown}", last_line(exc), "builds", False)
+    box, meta = embedded_grid(built["before", "AARWake"]) if ("before", "AARWake") in built else (None, {})
+    scales = declared_scales(revs["after"], work["after"], scale_spec(meta, specs, receivers))
+    if box is None:
+        b = SPAN_M
+        box = (np.array([-3 * b, -1.2 * b, -0.5 * b]), np.array([0.0, 1.2 * b, 0.5 * b]))
+        print(f"  no grid found in the before FMU: poses around the box {box[0]} .. {box[1]} m")
     else:
-        yield prefix.rstrip("."), meta
-
-
-def compare_tables(a_path: Path, b_path: Path, report: Report) -> None:
-    with np.load(a_path) as fa, np.load(b_path) as fb:
-        a = {k: fa[k] for k in fa.files}
-        b = {k: fb[k] for k in fb.files}
-    keys = sorted(set(a) | set(b))
-    for key in [k for k in TABLE_ARRAYS if k in keys] + [k for k in keys if k not in TABLE_ARRAYS and k != "meta"]:
-        if key not in a or key not in b:
-            report.add(
-                "regenerate", f"array {key}", f"only in {'before' if key in a else 'after'}", "present in both", False
-            )
+        print(f"  poses around the before table's grid: {box[0]} .. {box[1]} m (tanker axes)")
+    poses = {}
+    for rates in (False, True):
+        path = work["before"] / f"poses_{'rates' if rates else 'still'}.npy"
+        p, names = sample_poses(box, args.points, args.seed + int(rates), rates)
+        np.save(path, p)
+        path.with_suffix(".json").write_text(json.dumps({"names": names}))
+        poses[rates] = path
+    for name, _, _, rates in specs:
+        if ("before", name) not in built or ("after", name) not in built:
             continue
-        x, y = a[key], b[key]
-        if x.shape != y.shape or x.dtype != y.dtype:
-            report.add("regenerate", f"array {key}", f"{x.shape} {x.dtype} vs {y.shape} {y.dtype}", "same shape", False)
-            continue
-        scale = float(np.max(np.abs(x))) if x.size else 0.0
-        dmax = float(np.max(np.abs(x.astype(float) - y.astype(float)))) if x.size else 0.0
-        rel = dmax / scale if scale > 0 else dmax
-        same = np.array_equal(x, y)
-        report.add(
-            "regenerate",
-            f"array {key} {x.shape} {x.dtype}",
-            f"rel {rel:.3g}" + (" (identical)" if same else f", {int(np.count_nonzero(x != y))} differ"),
-            f"{TABLE_TOL:g} rel",
-            rel <= TABLE_TOL,
-        )
-    if "meta" not in a or "meta" not in b:
-        report.add("regenerate", "meta", "missing", "present in both", False)
-        return
-    ma = dict(_flatten(json.loads(str(a["meta"][()]))))
-    mb = dict(_flatten(json.loads(str(b["meta"][()]))))
-    worst, bad, strings, n_num = 0.0, [], [], 0
-    # the table contract allows more meta keys: a key only the after revision writes is reported,
-    # a key it no longer writes is a difference
-    added = sorted(set(mb) - set(ma))
-    for key in sorted(set(ma) | set(mb)):
-        if key in added:
-            continue
-        x, y = ma.get(key), mb.get(key)
-        numeric = [isinstance(v, (int, float)) and not isinstance(v, bool) for v in (x, y)]
-        if any(numeric):
-            n_num += 1
-            if not all(numeric):
-                bad.append(f"{key}: {x!r} vs {y!r}")
-                continue
-            rel = abs(x - y) / abs(x) if x else abs(y)
-            worst = max(worst, rel)
-            if rel > TABLE_TOL:
-                bad.append(f"{key}: {x!r} vs {y!r}")
-        elif x != y:
-            strings.append(f"{key}: {x!r} vs {y!r}")
-    report.add(
-        "regenerate",
-        f"meta numeric fields ({n_num})",
-        f"max rel {worst:.3g}" + (f"; {len(bad)} differ" if bad else ""),
-        f"{TABLE_TOL:g} rel",
-        not bad,
+        npy = {label: drive(label, built[label, name], poses[rates], work, args, report) for label in revs}
+        if all(p is not None for p in npy.values()):
+            compare_fmu(name, npy["before"], npy["after"], scales.get(name, {}), report)
+    # the two implementations of the single-point model: the after revision's C FMU against the before's Python one
+    python_npy, native_npy = (
+        work["before"] / "fmu" / "AARWake_outputs.npy",
+        work["after"] / "fmu" / "AARWakeNative_outputs.npy",
     )
-    for d in bad[:10]:
-        report.add("regenerate", "  meta differs", d, "", False)
-    for key in added:
-        report.add("regenerate", "  meta key added", f"{key} = {mb[key]!r}", "reported only", None)
-    if not strings:
-        report.add("regenerate", "meta other fields", "identical", "reported only", None)
-    for d in strings:
-        report.add("regenerate", "  meta string differs", d if len(d) < 160 else d[:157] + "...", "reported only", None)
+    if python_npy.exists() and native_npy.exists():
+        name = "AARWakeNative (after) vs AARWake (before)"
+        compare_fmu(name, python_npy, native_npy, scales.get("AARWakeNative", {}), report)
+    native_loads_against_python(revs["after"], work, receivers, poses[True], scales, args, report)
+
+
+def drive(label: str, fmu: Path, poses: Path, work: dict, args, report):
+    """Drive ``fmu`` at ``poses`` in a process of its own; the outputs' .npy, or None if it failed."""
+    npy = work[label] / "fmu" / f"{fmu.stem}_outputs.npy"
+    try:
+        run_stage(
+            f"{label}: fmpy, {fmu.name}, {args.points} doSteps",
+            [sys.executable, str(Path(__file__).resolve().with_name("compare_drive.py")), fmu, poses, npy],
+            work[label],
+            work[label] / "fmu" / f"drive_{fmu.stem}.log",
+        )
+    except SetupError as exc:
+        report.add("fmu", f"{label}: {fmu.name} driven by fmpy", last_line(exc), "runs", False)
+        return None
+    return npy
+
+
+def native_loads_against_python(after: Revision, work: dict, receivers, poses: Path, scales, args, report) -> None:
+    """The after revision's native loads FMU (``--native --receiver``), if it builds one, against the before
+    revision's pythonfmu loads FMU of the same receiver at the same poses: two implementations, one tolerance."""
+    for receiver in receivers:
+        python_npy = work["before"] / "fmu" / f"AARWakeLoads_{receiver.stem}_outputs.npy"
+        if not python_npy.exists():
+            continue
+        fmu = work["after"] / "fmu" / f"AARWakeLoadsNative_{receiver.stem}.fmu"
+        try:
+            run_stage(
+                f"after: build_fmu.py --native --receiver {receiver} -o {fmu.name}",
+                in_revision(after, BUILD_FMU_CODE, "--native", "--receiver", after.root / receiver, "-o", fmu),
+                after.root,
+                fmu.with_suffix(".log"),
+                after.root,
+            )
+        except SetupError as exc:
+            # a revision without a native loads FMU (b0730d1 has none) is not a failure: it is said
+            report.add("fmu", "after: no native loads FMU (build_fmu.py --native --receiver)", "not compared", "", None)
+            print(f"    not built: {last_line(exc)}")
+            return
+        npy = drive("after", fmu, poses, work, args, report)
+        if npy is not None:
+            name = f"AARWakeLoadsNative_{receiver.stem} (after) vs AARWakeLoads_{receiver.stem} (before)"
+            compare_fmu(name, python_npy, npy, scales.get(f"AARWakeLoads_{receiver.stem}", {}), report)
+
+
+def fly_cases():
+    return [f"{a}_{m}_{s}" for a in FLY_AIRCRAFT for m in FLY_MODELS for s in FLY_SCENARIOS]
+
+
+def check_fly(revs, work, args, report) -> None:
+    cases = fly_cases()
+    out = {}
+    for label, rev in revs.items():
+        out[label] = work[label] / "fly"
+        folder = work[label] / "fmu"
+        folder.mkdir(exist_ok=True)
+        for case in cases:
+            aircraft, model, scenario = case.split("_")
+            argv = ["fly", "--aircraft", aircraft, "--model", model, "--scenario", scenario]
+            # the FMUs the fmu check built are reused (fly rebuilds one that is missing or not current);
+            # built here, in the run's own folder, never in the revision's build/
+            argv += ["--out", out[label] / case, "--fmu", folder / "AARWake.fmu"]
+            loads = folder / f"AARWakeLoads_{aircraft.lower()}.fmu"
+            if model == "loads" and loads.exists():
+                argv += ["--loads-fmu", loads]
+            if args.fly_duration is not None:
+                argv += ["--duration", f"{args.fly_duration:g}"]
+            try:
+                run_stage(
+                    f"{label}: aarwake fly {case}",
+                    in_revision(rev, CLI_CODE, *argv),
+                    work[label],
+                    work[label] / f"fly_{case}.log",
+                    rev.root,
+                )
+            except SetupError as exc:
+                report.add("fly", f"{label}: aarwake fly {case}", last_line(exc), "runs", False)
+    compare_flights(cases, out, report)
+
+
+def run_command_each(revs, work, command: str, output: str, *options) -> dict:
+    """Run ``aarwake COMMAND -o WORK/OUTPUT OPTIONS`` in each revision; label -> the output path."""
+    out = {}
+    for label, rev in revs.items():
+        out[label] = work[label] / output
+        run_stage(
+            f"{label}: aarwake {command} -o {output} {' '.join(options)}".rstrip(),
+            in_revision(rev, CLI_CODE, command, "-o", out[label], *options),
+            rev.root,
+            work[label] / f"{command}.log",
+            rev.root,
+        )
+    return out
+
+
+def check_study(revs, work, args, report) -> None:
+    compare_study(run_command_each(revs, work, "study", "study"), revs, report)
+
+
+def check_regenerate(revs, work, args, report) -> None:
+    tables = run_command_each(revs, work, "regenerate", "table.npz", "--quiet")
+    compare_tables(tables["before"], tables["after"], report)
+
+
+CHECKS = {"fmu": check_fmu, "study": check_study, "regenerate": check_regenerate, "fly": check_fly}
 
 
 # ----------------------------------------------------------------------------- main
 def parse_args(argv):
     ap = argparse.ArgumentParser(
-        description="Compare two revisions of aarwake for identical behaviour: the FMU's outputs bit for bit at "
-        "random poses, the study map (study.csv) to 1e-12 and a regenerated table to 1e-12 relative. "
-        "Each revision runs in a temporary git worktree (or the working tree as is), in its own "
-        "subprocesses. Exit status 0: all pass; 1: a check failed; 2: set-up error."
+        description="Compare two revisions of aarwake: every FMU's outputs at random poses, the study map, a "
+        f"regenerated table and the 18 fly histories, each number within {TOLERANCE} (scale stated per "
+        "quantity). Each revision runs in a temporary git worktree (or the working tree as is), in its "
+        "own subprocesses. Exit status 0: all pass; 1: a check failed; 2: set-up error."
     )
     ap.add_argument(
         "--before",
         default=DEFAULT_BEFORE,
         metavar="REV",
-        help=f"the reference revision (default {DEFAULT_BEFORE}, the last commit before issue 8); "
-        f"a git revision, a checkout folder or {WORKTREE}",
+        help=f"the reference revision (default {DEFAULT_BEFORE}); a git revision, a checkout folder or {WORKTREE}",
     )
     ap.add_argument(
         "--after",
@@ -472,21 +306,29 @@ def parse_args(argv):
         "--checks",
         default=",".join(ALL_CHECKS),
         metavar="LIST",
-        help=f"comma-separated subset of {','.join(ALL_CHECKS)} (default: all). Rough times on two "
-        "cores: fmu 3 s, study 2 x 35-75 s, regenerate 2 x 20-35 s",
+        help=f"comma-separated subset of {','.join(ALL_CHECKS)} (default: all; docs/refactoring_check.md "
+        "gives the measured run times)",
     )
-    ap.add_argument("--points", type=int, default=2000, metavar="N", help="FMU sample poses (default 2000)")
-    ap.add_argument("--seed", type=int, default=20261216, help="seed of the FMU sample poses (default 20261216)")
+    ap.add_argument("--points", type=int, default=2000, metavar="N", help="poses per FMU (default 2000)")
+    ap.add_argument("--seed", type=int, default=20261216, help="seed of the poses (default 20261216)")
+    ap.add_argument(
+        "--fly-duration",
+        type=float,
+        metavar="S",
+        help="simulated seconds of every fly case (default: each scenario's own; shorter only to try the script)",
+    )
+    ap.add_argument("--json", type=Path, metavar="PATH", help="also write the results (every table) as JSON")
     ap.add_argument("--keep", action="store_true", help="keep the temporary folder (logs, FMUs, outputs) and print it")
-    ap.add_argument("--drive-fmu", nargs=2, metavar=("FMU", "NPY"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     checks = [c.strip() for c in args.checks.split(",") if c.strip()]
     unknown = sorted(set(checks) - set(ALL_CHECKS))
     if unknown or not checks:
         ap.error(f"--checks: unknown {unknown}; choose from {','.join(ALL_CHECKS)}")
     args.checks = [c for c in ALL_CHECKS if c in checks]
-    if args.points < 1:
-        ap.error("--points must be at least 1")
+    if args.points < 3:
+        ap.error("--points must be at least 3 (inside, near and outside the grid)")
+    if args.fly_duration is not None and not args.fly_duration > 0:
+        ap.error("--fly-duration must be > 0 s")
     return args
 
 
@@ -496,9 +338,6 @@ def _terminate(signum, frame):
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    if args.drive_fmu:
-        drive_fmu(args.drive_fmu[0], args.drive_fmu[1], args.points, args.seed)
-        return 0
     signal.signal(signal.SIGTERM, _terminate)
     here = Path(__file__).resolve().parent
     try:
@@ -506,107 +345,24 @@ def main(argv=None) -> int:
     except SetupError as exc:
         print(f"compare_commits.py: error: not in a git checkout: {exc}", file=sys.stderr)
         return 2
+    load_start = list(os.getloadavg())
     tmp = Path(tempfile.mkdtemp(prefix="aarwake_compare_"))
     created: list = []
     report = Report()
-    timings = {}
+    revs = {}
     t_start = time.perf_counter()
     try:
-        revs = {}
         for label, spec in (("before", args.before), ("after", args.after)):
             revs[label] = checkout(repo, label, spec, tmp, created)
             print(revs[label].describe(), flush=True)
         work = {label: tmp / label for label in revs}
         for d in work.values():
             d.mkdir()
-
-        if "fmu" in args.checks:
-            print("fmu:", flush=True)
+        for check in args.checks:
+            print(f"{check}:", flush=True)
             t0 = time.perf_counter()
-            npy = {}
-            for label, rev in revs.items():
-                fmu = work[label] / "AARWake.fmu"
-                try:
-                    run_stage(
-                        f"{label}: build_fmu.py -o {fmu.name}",
-                        in_revision(rev, _BUILD_FMU, "-o", fmu),
-                        rev.root,
-                        work[label] / "build_fmu.log",
-                        rev.root,
-                    )
-                    report.add("fmu", f"{label}: build_fmu.py -o (default table)", "built", "exit 0", True)
-                except SetupError as exc:
-                    # a broken default must not hide the comparison: name the shipped table explicitly
-                    shipped = sorted((rev.root / "wake_tables").glob("*.npz"))
-                    if len(shipped) != 1:
-                        raise
-                    last = [ln for ln in str(exc).splitlines() if ln.strip()][-1].strip()
-                    report.add("fmu", f"{label}: build_fmu.py -o (default table)", last[:100], "exit 0", False)
-                    run_stage(
-                        f"{label}: build_fmu.py --table {shipped[0].relative_to(rev.root)} -o {fmu.name}",
-                        in_revision(rev, _BUILD_FMU, "--table", shipped[0], "-o", fmu),
-                        rev.root,
-                        work[label] / "build_fmu_table.log",
-                        rev.root,
-                    )
-                    report.add(
-                        "fmu",
-                        f"{label}: built instead with --table {shipped[0].relative_to(rev.root)}",
-                        "built",
-                        "",
-                        None,
-                    )
-                npy[label] = work[label] / "fmu_outputs.npy"
-                run_stage(
-                    f"{label}: fmpy, {args.points} doSteps",
-                    [
-                        sys.executable,
-                        str(Path(__file__).resolve()),
-                        "--drive-fmu",
-                        str(fmu),
-                        str(npy[label]),
-                        "--points",
-                        str(args.points),
-                        "--seed",
-                        str(args.seed),
-                    ],
-                    work[label],
-                    work[label] / "drive_fmu.log",
-                )
-            compare_fmu(npy["before"], npy["after"], report)
-            timings["fmu"] = time.perf_counter() - t0
-
-        if "study" in args.checks:
-            print("study:", flush=True)
-            t0 = time.perf_counter()
-            out = {}
-            for label, rev in revs.items():
-                out[label] = work[label] / "study"
-                run_stage(
-                    f"{label}: aarwake study -o study",
-                    in_revision(rev, _CLI, "study", "-o", out[label]),
-                    rev.root,
-                    work[label] / "study.log",
-                    rev.root,
-                )
-            compare_study(out, revs, report)
-            timings["study"] = time.perf_counter() - t0
-
-        if "regenerate" in args.checks:
-            print("regenerate:", flush=True)
-            t0 = time.perf_counter()
-            tables = {}
-            for label, rev in revs.items():
-                tables[label] = work[label] / "table.npz"
-                run_stage(
-                    f"{label}: aarwake regenerate -o table.npz --quiet",
-                    in_revision(rev, _CLI, "regenerate", "-o", tables[label], "--quiet"),
-                    rev.root,
-                    work[label] / "regenerate.log",
-                    rev.root,
-                )
-            compare_tables(tables["before"], tables["after"], report)
-            timings["regenerate"] = time.perf_counter() - t0
+            CHECKS[check](revs, work, args, report)
+            report.seconds[check] = round(time.perf_counter() - t0, 1)
     except SetupError as exc:
         print(f"\ncompare_commits.py: error: {exc}", file=sys.stderr)
         return 2
@@ -623,11 +379,14 @@ def main(argv=None) -> int:
     print()
     for rev in revs.values():
         print(rev.describe().replace(f" ({rev.root})", "") if rev.temporary else rev.describe())
-    for check, seconds in timings.items():
-        report.add(check, "run time (both revisions)", f"{seconds:.1f} s")
+    print(f"tolerance of every number: |a - b| <= {TOLERANCE} (a: before, b: after)")
     report.print()
     total = time.perf_counter() - t_start
-    print(f"{'FAILED' if report.failed else 'all checks pass'} ({', '.join(args.checks)}; {total:.0f} s in all)")
+    times = ", ".join(f"{c} {s:.0f} s" for c, s in report.seconds.items())
+    print(f"run times (both revisions): {times}; {total:.0f} s in all")
+    print(f"{'FAILED' if report.failed else 'all checks pass'} ({', '.join(args.checks)})")
+    if args.json:
+        report.write_json(args.json, revs, args, load_start)
     return 1 if report.failed else 0
 
 

@@ -19,7 +19,7 @@ from ..runtime.loads import LOADS_OUTPUTS, VelocityLookup, wake_increments
 from ..tanker.accuracy import min_distance_to_segments
 from .loads_model import receiver_lattice
 from .model import Receiver, attitude_dcm, flight_condition
-from .study import CRITERION_CL
+from .regions import CRITERION_CL
 from .trim import ExactWake, NoWake
 
 __all__ = ["map_agreement", "coverage", "single_point_increments", "COMPARED"]

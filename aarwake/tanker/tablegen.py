@@ -66,7 +66,8 @@ from .model import (
     solve_tanker,
     tanker_from_dict,
 )
-from .progress import announce_compilation, bar as _bar
+from .compilation import announce_compilation
+from .progress import bar as _bar
 from .rollup import RolledUpWake, line_vortex_strengths, march_wake
 from .sampling import sample_grid
 from .settings import GridSettings, WakeSettings, read_settings

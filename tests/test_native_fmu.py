@@ -29,7 +29,13 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy import extract, read_model_description  # noqa: E402
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE  # noqa: E402
+from fmpy.fmi2 import (  # noqa: E402
+    FMU2Slave,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2LastSuccessfulTime,
+    fmi2Terminated,
+)
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
@@ -293,7 +299,7 @@ def host_outputs(host, unzipped, points):
     assert done.returncode == 0, done.stderr
     rows = np.array([[float(v) for v in line.split()] for line in done.stdout.splitlines()])
     assert rows.shape == (len(points), 3 + len(REAL_OUTPUTS))
-    assert np.all(rows[:, 0] == 0)  # fmi2OK every step
+    assert np.all((rows[:, 0] == 0) | (rows[:, 0] == 1))  # fmi2OK, or fmi2Warning for a step that warned
     return rows[:, 3:], rows[:, 1] == 1, rows[:, 2] == 1
 
 
@@ -601,21 +607,38 @@ def test_without_cmake_the_build_falls_back_to_the_compiler_call(table_path, tab
 
 
 # ---------------------------------------------------------------------- behaviour
-def test_non_finite_input_and_bad_step_size_are_discarded_with_the_reason(native_fmu, table):
+def test_a_non_finite_input_is_discarded_with_the_reason_and_ends_the_run(native_fmu, table):
     s = Slave(native_fmu).start([-table.span_m, 1.0, 3.0, 0, 0, 0])
     before = s.step([-table.span_m, 2.0, 3.0, 0.1, 0, 0], 0.0)
     s.fmu.setReal([s.vr["y"], s.vr["psi"]], [math.nan, -math.inf])
-    with pytest.raises(FMICallException):
+    with pytest.raises(FMICallException) as discarded:
         s.fmu.doStep(0.01, 0.01)
+    assert discarded.value.status == 2  # fmi2Discard
     assert s.outputs() == (pytest.approx(before[0], abs=0), before[1])
     assert s.logs[-1][0] == 2 and "non-finite input y = nan, psi = -inf" in s.logs[-1][1]
-    s.fmu.setReal([s.vr["y"], s.vr["psi"]], [2.0, 0.0])
-    for h in (0.0, -0.01, math.nan):
-        with pytest.raises(FMICallException):
-            s.fmu.doStep(0.01, h)
-        assert s.logs[-1][0] == 2 and "step size must be a finite number > 0 s" in s.logs[-1][1]
-    s.fmu.doStep(0.01, 0.01)  # the instance goes on after a discarded step
+    # FMI 2.0's stepFailed: the slave says it cannot go on and where the last good step ended
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is True
+    assert s.fmu.getRealStatus(fmi2LastSuccessfulTime) == 0.01
+    for call in (lambda: s.fmu.doStep(0.01, 0.01), lambda: s.fmu.setReal([s.vr["y"]], [2.0])):
+        with pytest.raises(FMICallException, match=r"status 3 \(error\)"):
+            call()
+    assert "not allowed in state step failed" in s.logs[-1][1]
+    s.fmu.reset()  # and starts again
+    s.start([-table.span_m, 1.0, 3.0, 0, 0, 0])
+    assert s.step([-table.span_m, 2.0, 3.0, 0.1, 0, 0], 0.0)[0] == pytest.approx(before[0], abs=0)
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is False
     s.close()
+
+
+@pytest.mark.parametrize("h", [0.0, -0.01, math.nan, math.inf])
+def test_a_bad_step_size_is_discarded_with_the_reason_and_ends_the_run(native_fmu, table, h):
+    s = Slave(native_fmu).start([-table.span_m, 1.0, 3.0, 0, 0, 0])
+    with pytest.raises(FMICallException) as discarded:
+        s.fmu.doStep(0.0, h)
+    assert discarded.value.status == 2
+    assert s.logs[-1][0] == 2 and "step size must be a finite number > 0 s" in s.logs[-1][1]
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is True and s.fmu.getRealStatus(fmi2LastSuccessfulTime) == 0.0
+    s.close()  # fmi2Terminate is allowed in stepFailed
 
 
 @pytest.mark.parametrize(

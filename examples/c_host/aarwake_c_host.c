@@ -49,6 +49,9 @@ static struct {
     fmi2SetStringTYPE *set_string;
     fmi2DoStepTYPE *do_step;
     fmi2GetFMUstateTYPE *get_state;
+    fmi2ResetTYPE *reset;
+    fmi2GetBooleanStatusTYPE *get_boolean_status;
+    fmi2GetRealStatusTYPE *get_real_status;
 } api;
 
 static char guid[128], resources[4096], embedded_table[4096];
@@ -137,6 +140,9 @@ static void load(const char *dir) {
     api.set_string = sym("fmi2SetString");
     api.do_step = sym("fmi2DoStep");
     api.get_state = sym("fmi2GetFMUstate");
+    api.reset = sym("fmi2Reset");
+    api.get_boolean_status = sym("fmi2GetBooleanStatus");
+    api.get_real_status = sym("fmi2GetRealStatus");
 }
 
 /* instantiated with the resources at resources_uri, set up, in initialization mode, the table parameter set */
@@ -188,10 +194,10 @@ static int run(long n) {
     fmi2Component c = start("run", NULL);
     trajectory(0, in);
     api.set_real(c, vr_in, N_IN, in);
-    if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+    if (api.exit_init(c) > fmi2Warning) die("fmi2ExitInitializationMode failed");
     for (long i = 0; i < n; i++) {
         trajectory(i, in);
-        if (cycle(c, in, 1e-3 * i, out, inside) != fmi2OK) die("fmi2DoStep failed");
+        if (cycle(c, in, 1e-3 * i, out, inside) > fmi2Warning) die("fmi2DoStep failed"); /* a warning: an excursion */
     }
     printf("after %ld steps: in_table %d single_point_trusted %d", n, (int)inside[0], (int)inside[1]);
     for (int k = 0; k < N_OUT; k++) printf(" %s %.6g", out_names[k], out[k]);
@@ -252,7 +258,7 @@ static int bench(long n) {
         fmi2Component c = start("init", NULL);
         trajectory(0, in);
         api.set_real(c, vr_in, N_IN, in);
-        if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+        if (api.exit_init(c) > fmi2Warning) die("fmi2ExitInitializationMode failed");
         init_s[r] = now() - t0;
         api.terminate(c);
         api.free_instance(c);
@@ -261,7 +267,7 @@ static int bench(long n) {
     fmi2Component c = start("bench", NULL);
     trajectory(0, in);
     api.set_real(c, vr_in, N_IN, in);
-    if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+    if (api.exit_init(c) > fmi2Warning) die("fmi2ExitInitializationMode failed");
     double warned_smooth, warned_random;
     double smooth = bench_cycles(c, n, 0, &warned_smooth), random = bench_cycles(c, n, 1, &warned_random);
     printf("instantiate + initialize: median %.2f ms of 21\n", 1e3 * init_s[10]);
@@ -280,7 +286,7 @@ static int from_stdin(void) {
     long i = 0;
     fmi2Component c = start("stdin", NULL);
     quiet_log = 1;
-    if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+    if (api.exit_init(c) > fmi2Warning) die("fmi2ExitInitializationMode failed");
     while (scanf("%lf %lf %lf %lf %lf %lf", &in[0], &in[1], &in[2], &in[3], &in[4], &in[5]) == N_IN) {
         fmi2Status s = cycle(c, in, 1e-3 * i++, out, inside);
         printf("%d %d %d", (int)s, (int)inside[0], (int)inside[1]);
@@ -303,7 +309,7 @@ static void *run_job(void *arg) {
     fmi2Boolean inside[2];
     for (int r = 0; r < ROUNDS; r++) {
         fmi2Component c = start(j->name, j->table);
-        if (api.exit_init(c) != fmi2OK) die("fmi2ExitInitializationMode failed");
+        if (api.exit_init(c) > fmi2Warning) die("fmi2ExitInitializationMode failed");
         j->bits[r] = 0;
         for (long i = 0; i < j->n; i++) {
             trajectory(37 * i, in);
@@ -379,12 +385,12 @@ static int share(int k, const char *other_dir) {
         char name[32];
         snprintf(name, sizeof name, "shared%d", i);
         c[i] = start(name, NULL);
-        if (api.exit_init(c[i]) != fmi2OK) die("fmi2ExitInitializationMode failed");
+        if (api.exit_init(c[i]) > fmi2Warning) die("fmi2ExitInitializationMode failed");
     }
     double grown = resident_bytes() - before;
     counts(&copies[1], &users[1]);
     fmi2Component own = start("own", embedded_table);
-    if (api.exit_init(own) != fmi2OK) die("fmi2ExitInitializationMode failed (own table)");
+    if (api.exit_init(own) > fmi2Warning) die("fmi2ExitInitializationMode failed (own table)");
     counts(&copies[2], &users[2]);
     int other_copies = 0, other_users = 0, other_same = 0, other_differs = 0;
     if (other_dir != NULL) {
@@ -392,7 +398,7 @@ static int share(int k, const char *other_dir) {
         snprintf(uri, sizeof uri, "file://%s/resources", other_dir);
         snprintf(file, sizeof file, "%s/resources/wake_table.awt", other_dir);
         fmi2Component other = start_at("other", NULL, uri), other_own = start("other own", file);
-        if (api.exit_init(other) != fmi2OK || api.exit_init(other_own) != fmi2OK) die("the other folder's table failed");
+        if (api.exit_init(other) > fmi2Warning || api.exit_init(other_own) > fmi2Warning) die("the other folder's table failed");
         counts(&other_copies, &other_users);
         for (long i = 0; i < 1000; i++) {
             double a[N_OUT], b[N_OUT];
@@ -467,25 +473,43 @@ static int abuse(const char *bad_table) {
     EXPECT(api.exit_init(c), fmi2OK, "exitInitializationMode");
     for (long i = 0; i < 100000; i++) {
         trajectory(i, in);
-        if (cycle(c, in, 1e-3 * i, out, inside) != fmi2OK) { fprintf(stderr, "step %ld failed\n", i); failures++; break; }
+        if (cycle(c, in, 1e-3 * i, out, inside) > fmi2Warning) { fprintf(stderr, "step %ld failed\n", i); failures++; break; }
     }
-    memcpy(nan_in, in, sizeof in);
-    nan_in[1] = NAN;
-    nan_in[4] = INFINITY;
-    double before[N_OUT], after[N_OUT];
-    api.get_real(c, vr_out, N_OUT, before);
-    EXPECT(cycle(c, nan_in, 100.0, after, inside), fmi2Discard, "doStep with NaN and inf inputs");
-    if (memcmp(before, after, sizeof before) != 0) { fprintf(stderr, "outputs changed after a discarded step\n"); failures++; }
-    EXPECT(api.do_step(c, 100.0, 0.0, fmi2True), fmi2Discard, "doStep with step size 0");
-    EXPECT(api.do_step(c, 100.0, NAN, fmi2True), fmi2Discard, "doStep with step size NaN");
-    EXPECT(api.do_step(c, 100.0, -1.0, fmi2True), fmi2Discard, "doStep with step size < 0");
-    in[0] = -1e6; /* far outside the grid: clamped, finite */
-    EXPECT(cycle(c, in, 100.0, out, inside), fmi2OK, "doStep outside the grid");
+    in[0] = -1e6; /* far outside the grid: clamped, finite, and the call that warned returns fmi2Warning */
+    EXPECT(cycle(c, in, 100.0, out, inside), fmi2Warning, "doStep outside the grid");
     for (int k = 0; k < N_OUT; k++) if (!isfinite(out[k])) { fprintf(stderr, "non-finite output outside\n"); failures++; }
     if (inside[0] || inside[1]) { fprintf(stderr, "in_table or single_point_trusted true outside the grid\n"); failures++; }
     EXPECT(api.set_string(c, &vr_table, 1, &bad_table), fmi2Error, "setString of the fixed table after initialization");
+    /* a non-finite input: fmi2Discard, the outputs kept, the run over (stepFailed, terminated) */
+    memcpy(nan_in, in, sizeof in);
+    nan_in[1] = NAN;
+    nan_in[4] = INFINITY;
+    double before[N_OUT], after[N_OUT], last_time = -1.0;
+    fmi2Boolean terminated = fmi2False;
+    api.get_real(c, vr_out, N_OUT, before);
+    EXPECT(cycle(c, nan_in, 100.001, after, inside), fmi2Discard, "doStep with NaN and inf inputs");
+    if (memcmp(before, after, sizeof before) != 0) { fprintf(stderr, "outputs changed after a discarded step\n"); failures++; }
+    EXPECT(api.get_boolean_status(c, fmi2Terminated, &terminated), fmi2OK, "getBooleanStatus(fmi2Terminated)");
+    EXPECT(api.get_real_status(c, fmi2LastSuccessfulTime, &last_time), fmi2OK, "getRealStatus(fmi2LastSuccessfulTime)");
+    if (!terminated || last_time != 100.0 + 1e-3) { fprintf(stderr, "after the discard: terminated %d, last time %g\n", (int)terminated, last_time); failures++; }
+    EXPECT(api.do_step(c, 100.001, 1e-3, fmi2True), fmi2Error, "doStep after a discarded step");
+    EXPECT(api.set_real(c, vr_in, N_IN, in), fmi2Error, "setReal after a discarded step");
     EXPECT(api.terminate(c), fmi2OK, "terminate");
     EXPECT(api.do_step(c, 100.0, 0.1, fmi2True), fmi2Error, "doStep after terminate");
+    /* a step size that is not finite and > 0: the same, each on the instance reset and initialised again */
+    const double bad_h[3] = {0.0, NAN, -1.0};
+    for (int k = 0; k < 3; k++) {
+        EXPECT(api.reset(c), fmi2OK, "reset");
+        EXPECT(api.setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), fmi2OK, "setupExperiment after reset");
+        EXPECT(api.enter_init(c), fmi2OK, "enterInitializationMode after reset");
+        trajectory(0, in);
+        EXPECT(api.set_real(c, vr_in, N_IN, in), fmi2OK, "setReal after reset");
+        EXPECT(api.exit_init(c), fmi2OK, "exitInitializationMode after reset");
+        EXPECT(api.do_step(c, 0.0, bad_h[k], fmi2True), fmi2Discard, "doStep with a step size 0, NaN or < 0");
+        terminated = fmi2False;
+        api.get_boolean_status(c, fmi2Terminated, &terminated);
+        if (!terminated) { fprintf(stderr, "not terminated after a bad step size\n"); failures++; }
+    }
     api.free_instance(c);
     api.free_instance(NULL);
 

@@ -41,6 +41,7 @@ from fmpy.validation import validate_fmu  # noqa: E402
 
 from aarwake.fmus import awt, cbuild, native  # noqa: E402
 from parity import assert_outputs_agree, assert_same_facts  # noqa: E402
+from test_fmu_packaging import assert_packaged  # noqa: E402
 from aarwake.errors import FmuBuildError  # noqa: E402
 from aarwake.fmus.build import build_fmu  # noqa: E402
 from aarwake.fmus.drive import input_signals, simulate  # noqa: E402
@@ -135,9 +136,14 @@ def bad_tables(work, table):
     data = good.read_bytes()
     out = {}
 
-    def write(name, payload, word):
+    def write(name, payload, word, seal=True):
+        """The damaged file with its checksum made to match (seal), so that the check it is for is reached."""
+        payload = bytearray(payload)
+        if seal and len(payload) >= awt.HEADER_BYTES and payload.startswith(awt.TABLE_MAGIC):
+            at = awt.HEADER_OFFSETS["checksum"]
+            payload[at : at + 4] = awt.file_checksum(payload).to_bytes(4, "little")
         path = work / f"bad_{name}.awt"
-        path.write_bytes(payload)
+        path.write_bytes(bytes(payload))
         out[name] = (path, word)
 
     write("truncated", data[: len(data) // 2], "truncated")
@@ -160,6 +166,11 @@ def bad_tables(work, table):
     bad_tip = bytearray(data)
     bad_tip[tip : tip + 8] = np.float64(np.nan).tobytes()
     write("nonfinite_landmark", bytes(bad_tip), "landmark record")
+    # one bit of one tabulated value flipped: only the checksum sees it
+    flipped = bytearray(data)
+    flipped[first_value + 1] ^= 0x04
+    write("bit_flipped", bytes(flipped), "checksum mismatch", seal=False)
+    out["directory"] = (work, "is a directory")
     out["missing"] = (work / "no_such_table.awt", "cannot open")
     # the .npz itself: refused, with the command that converts it
     out["npz"] = (table.source, f"'aarwake export-table {table.source} -o TABLE.awt'")
@@ -339,6 +350,11 @@ def test_validate_fmu_reports_nothing_and_the_variables_are_the_pythonfmu_fmus(n
     assert listed == shipped_c and "aarwake_fmi2.c" in listed
 
 
+def test_both_fmus_are_zipped_with_modes_and_directory_entries(native_fmu, python_fmu):
+    for fmu in (native_fmu, python_fmu):
+        assert_packaged(fmu)
+
+
 def test_generated_header_holds_the_declared_value_references(unzipped):
     header = (unzipped / "sources" / native.GENERATED_HEADER).read_text()
     found = {name: int(vr) for name, vr in re.findall(r"#define AW_VR_(\w+) (\d+)", header)}
@@ -372,7 +388,7 @@ def test_the_c_readers_offsets_are_generated_from_the_one_layout(unzipped):
     # the reader takes every header field through the generated names, no offset typed in the C
     reader = (unzipped / "sources" / "aarwake_model.c").read_text()
     assert not re.search(r"rd_(?:u32|u64|f64)\(h \+ \d", reader)
-    assert all(f"AW_AWT_AT_{name}" in reader for name in found if name not in ("magic", "reserved"))
+    assert all(f"AW_AWT_AT_{name}" in reader for name in found if name != "magic")
 
 
 def test_binary_table_holds_the_npz_values_exactly(table, landmarks, work):
@@ -651,6 +667,8 @@ def test_a_bad_step_size_is_discarded_with_the_reason_and_ends_the_run(native_fm
         "not_a_table",
         "old_version",
         "nonfinite_landmark",
+        "bit_flipped",
+        "directory",
         "missing",
         "npz",
         "npz_embed",
@@ -827,6 +845,8 @@ def test_an_embedded_table_rewritten_on_disk_is_read_anew_while_the_old_copy_is_
     start = awt.HEADER_BYTES + 8 * sum(n)
     vel = np.frombuffer(data, "<f4", count=3 * n[0] * n[1] * n[2], offset=start) * np.float32(2.0)
     data[start : start + vel.nbytes] = vel.astype("<f4").tobytes()
+    at = awt.HEADER_OFFSETS["checksum"]
+    data[at : at + 4] = awt.file_checksum(data).to_bytes(4, "little")  # a sound table, not a damaged one
     embedded.write_bytes(bytes(data))  # in place: the same inode and size
     os.utime(embedded, ns=(stat.st_atime_ns, stat.st_mtime_ns))  # and the same modification time
     new = Slave(native_fmu, "new", unzipped=folder).start(point)

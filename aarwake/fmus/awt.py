@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import struct
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -38,10 +39,13 @@ __all__ = [
     "read_binary_table",
     "export_table",
     "layout_header",
+    "file_checksum",
 ]
 
 TABLE_MAGIC = b"AARWAKET"
-TABLE_VERSION = 2
+#: 3: the checksum field (2 had it reserved, 0); a version-2 file is refused with the command
+#: that writes it anew
+TABLE_VERSION = 3
 #: 0x01020304 read little-endian: a file written with another byte order is refused
 BYTE_ORDER_MARK = 0x01020304
 HEADER_BYTES = 128
@@ -63,7 +67,8 @@ HEADER_FIELDS = (
     ("span_m", "d"),
     ("file_bytes", "Q"),
     ("header_bytes", "I"),
-    ("reserved", "I"),
+    # zlib's CRC-32 (zlib.crc32; the C reader's aw_crc32) of the whole file with these 4 bytes zero
+    ("checksum", "I"),
     ("mach", "d"),  # the table's flight condition, NaN when its meta does not state it
     ("CL", "d"),
     ("n_landmark_stations", "I"),
@@ -206,7 +211,7 @@ def table_bytes(table: WakeTable, landmarks=None, reason="") -> bytes:
         "span_m": table.span_m,
         "file_bytes": HEADER_BYTES + len(body),
         "header_bytes": HEADER_BYTES,
-        "reserved": 0,
+        "checksum": 0,  # set below, over the file with this field zero
         "mach": _meta_float(table.meta, "mach"),
         "CL": _meta_float(table.meta, "CL"),
         "n_landmark_stations": n_lm,
@@ -215,7 +220,15 @@ def table_bytes(table: WakeTable, landmarks=None, reason="") -> bytes:
         "n_reason_bytes": len(reason_bytes),
         "span_ratio_limit": ratio_limit,
     }
-    return _HEADER.pack(*(fields[name] for name, _ in HEADER_FIELDS)) + body
+    data = bytearray(_HEADER.pack(*(fields[name] for name, _ in HEADER_FIELDS)) + body)
+    struct.pack_into("<I", data, HEADER_OFFSETS["checksum"], file_checksum(data))
+    return bytes(data)
+
+
+def file_checksum(data) -> int:
+    """The CRC-32 of a binary table's bytes with its checksum field taken as zero."""
+    at = HEADER_OFFSETS["checksum"]
+    return zlib.crc32(data[at + 4 :], zlib.crc32(b"\0\0\0\0", zlib.crc32(data[:at])))
 
 
 def write_binary_table(table: WakeTable, path, landmarks=None) -> Path:
@@ -238,6 +251,8 @@ def read_binary_table(path) -> dict:
     """The header fields and arrays of a binary table (for checks and ``aarwake info``); raises
     :class:`WakeTableError` naming the file if it is not one."""
     path = Path(path)
+    if path.is_dir():
+        raise WakeTableError(f"wake table {path}: is a directory, not a table file: give the path of an .awt file")
     data = path.read_bytes()
     if len(data) < HEADER_BYTES or data[: len(TABLE_MAGIC)] != TABLE_MAGIC:
         raise WakeTableError(f"wake table {path}: not an aarwake binary table (no AARWAKET header)")
@@ -256,6 +271,12 @@ def read_binary_table(path) -> dict:
         raise WakeTableError(
             f"wake table {path}: header does not match the file (version {h['version']}, "
             f"{h['file_bytes']} bytes declared, {len(data)} found)"
+        )
+    if file_checksum(data) != h["checksum"]:
+        raise WakeTableError(
+            f"wake table {path}: checksum mismatch: its contents' CRC-32 is 0x{file_checksum(data):08x}, its header "
+            f"says 0x{h['checksum']:08x}, so the file is damaged (a bad copy or disk): copy it again or write it "
+            "anew with 'aarwake export-table'"
         )
     nx, ny, nz, n_lm, n_f = (h[k] for k in ("nx", "ny", "nz", "n_landmark_stations", "n_sheet_points"))
     out = {k: h[k] for k in ("V_ref_mps", "span_m", "value_bytes", "mach", "CL", "span_ratio_limit")}

@@ -22,8 +22,10 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
+import stat
 import sys
 import tempfile
+import time
 import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
@@ -53,6 +55,7 @@ __all__ = [
     "embed_landmarks",
     "package_fmu",
     "complete_model_description",
+    "write_fmu_zip",
 ]
 
 #: model name and model identifier (the FMU's binary is named after it)
@@ -333,6 +336,31 @@ def complete_model_description(fmu_path, variables, meta: dict) -> None:
 
     ET.indent(root)
     xml = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    write_fmu_zip(fmu_path, [(info.filename, xml if i == md_index else data) for i, (info, data) in enumerate(entries)])
+
+
+#: the modes of an FMU's entries: readable by everyone (an ``unzip`` as root leaves files other
+#: users can read), directories searchable
+FILE_MODE, DIRECTORY_MODE = 0o644, 0o755
+
+
+def write_fmu_zip(fmu_path, entries) -> None:
+    """Write the FMU ``fmu_path`` atomically from ``entries`` ((name, bytes), in order; a name
+    ending in "/" is a directory): an entry for every directory (those given and every file's
+    parents) before the files, directories mode 0755, files 0644, deflated."""
+    files = [(name, data) for name, data in entries if not name.endswith("/")]
+    parents = {"/".join(name.split("/")[:k]) + "/" for name, _ in files for k in range(1, name.count("/") + 1)}
+    directories = sorted(parents | {name for name, _ in entries if name.endswith("/")})
+    now = time.localtime()[:6]
     with atomic_output(fmu_path) as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as out:
-        for i, (info, data) in enumerate(entries):
-            out.writestr(info.filename, xml if i == md_index else data, compress_type=zipfile.ZIP_DEFLATED)
+        for name in directories:
+            info = zipfile.ZipInfo(name, now)
+            info.create_system = 3  # Unix: the mode bits below are read by unzip
+            info.external_attr = (stat.S_IFDIR | DIRECTORY_MODE) << 16 | 0x10  # 0x10: MS-DOS directory flag
+            out.writestr(info, b"")
+        for name, data in files:
+            info = zipfile.ZipInfo(name, now)
+            info.create_system = 3
+            info.external_attr = (stat.S_IFREG | FILE_MODE) << 16
+            info.compress_type = zipfile.ZIP_DEFLATED
+            out.writestr(info, data)

@@ -30,13 +30,11 @@ import re
 import shutil
 import tempfile
 import uuid
-import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from .. import __version__
 from ..errors import FmuBuildError
-from ..files import atomic_output
 from ..runtime import variables as declared
 from ..runtime.single_point import _RATE_TERMS
 from ..runtime.table import load_table
@@ -54,6 +52,7 @@ from .awt import (
     table_bytes,
     write_binary_table,
 )
+from .build import write_fmu_zip
 from .cbuild import compile_binary, compiler_command, platform_folder, shared_suffix
 
 __all__ = [
@@ -309,9 +308,7 @@ def build_native_fmu(table_path=None, output_path=None, *, quiet=True, cmake=Non
             (f"binaries/{platform_folder()}/{binary.name}", binary.read_bytes()),
         ]
         entries += [(f"sources/{p.name}", p.read_bytes()) for p in sorted(src.iterdir())]
-        with atomic_output(output_path) as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
-            for name, data in entries:
-                zf.writestr(name, data)
+        write_fmu_zip(output_path, entries)
     if not quiet:
         nx, ny, nz = table.shape
         print(

@@ -9,6 +9,7 @@
 #include "aarwake_model.h"
 #include "aarwake_native_variables.h"
 #include "aarwake_awt_layout.h"
+#include "aarwake_file.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -155,6 +156,10 @@ static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size
 }
 
 static FILE *open_table(const char *path, uint64_t *file_size, char *err, size_t size) {
+    if (aw_is_directory(path)) {
+        fail(err, size, path, "is a directory, not a table file: give the path of an .awt file");
+        return NULL;
+    }
     FILE *f = fopen(path, "rb");
     if (f == NULL) {
         fail(err, size, path, "cannot open it (no such file, or not readable)");
@@ -282,6 +287,18 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     }
     if (fread(raw, 1, body, f) != body) {
         fail(err, err_size, path, "read error (the file changed or shrank while being read)");
+        goto failed;
+    }
+    /* the CRC-32 of the whole file with its checksum field zero (aarwake/fmus/awt.py) */
+    unsigned char h0[AW_AWT_HEADER_BYTES];
+    memcpy(h0, h, sizeof h0);
+    memset(h0 + AW_AWT_AT_checksum, 0, 4);
+    uint32_t crc = aw_crc32(aw_crc32(0, h0, sizeof h0), raw, body), stated = rd_u32(h + AW_AWT_AT_checksum);
+    if (crc != stated) {
+        snprintf(why, sizeof why, "checksum mismatch: its contents' CRC-32 is 0x%08lx, its header says 0x%08lx, so "
+                 "the file is damaged (a bad copy or disk): copy it again or write it anew with 'aarwake "
+                 "export-table'", (unsigned long)crc, (unsigned long)stated);
+        fail(err, err_size, path, why);
         goto failed;
     }
     const unsigned char *p = raw;

@@ -32,7 +32,17 @@ __all__ = [
 
 #: the flags of the compiler call, as the CMakeLists.txt sets them (-pthread: the shared embedded
 #: table's mutex, aarwake_table_cache.c; libc itself on glibc 2.34 and later, macOS and the BSDs)
-COMPILER_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-pthread", "-Wall", "-Wextra")
+COMPILER_FLAGS = (
+    "-std=c99",
+    "-O2",
+    "-fPIC",
+    "-shared",
+    "-fvisibility=hidden",
+    "-pthread",
+    "-Wall",
+    "-Wextra",
+    "-Werror=implicit-function-declaration",  # else a library with a symbol missing at load
+)
 
 
 def compiler_command() -> list:
@@ -48,13 +58,22 @@ def compiler_command() -> list:
     return command
 
 
-def platform_folder() -> str:
-    """The FMI 2.0 binaries folder of this machine (linux64, darwin64, win64, ...)."""
-    bits = "64" if sys.maxsize > 2**32 else "32"
+#: FMI 3.0's architecture names (its binaries folders are <architecture>-<system>)
+FMI3_ARCHITECTURES = {"x86_64": "x86_64", "amd64": "x86_64", "aarch64": "aarch64", "arm64": "aarch64"}
+
+
+def platform_folder(fmi_version: int = 2) -> str:
+    """The binaries folder of this machine: FMI 2.0's linux64, darwin64, win64, ...; FMI 3.0's
+    x86_64-linux, aarch64-darwin, x86_64-windows, ... (as the CMakeLists.txt names them)."""
     system = {"linux": "linux", "darwin": "darwin", "win32": "win"}.get(sys.platform)
     if system is None:
-        raise FmuBuildError(f"no FMI 2.0 platform name for {sys.platform} ({platform.machine()})")
-    return system + bits
+        raise FmuBuildError(f"no FMI platform name for {sys.platform} ({platform.machine()})")
+    if fmi_version == 3:
+        architecture = FMI3_ARCHITECTURES.get(platform.machine().lower())
+        if architecture is None or sys.maxsize <= 2**32:
+            raise FmuBuildError(f"no FMI 3.0 architecture name here ({platform.machine()}, {sys.platform})")
+        return f"{architecture}-{'windows' if system == 'win' else system}"
+    return system + ("64" if sys.maxsize > 2**32 else "32")
 
 
 def shared_suffix() -> str:
@@ -97,12 +116,13 @@ def _run(command, what):
     return done
 
 
-def compile_binary(sources_dir, output_path, extra_flags=(), *, cmake=None, options=()) -> Path:
+def compile_binary(sources_dir, output_path, extra_flags=(), *, cmake=None, options=(), fmi_version=2) -> Path:
     """Build the shared library ``output_path`` from ``sources_dir``.
 
     cmake: True builds with the sources' CMakeLists.txt (``options``: its ``-D`` settings), False
     with :func:`compiler_line` (``extra_flags``: more compiler flags), None with cmake when it is
-    installed. FmuBuildError names the command and its output if the build fails."""
+    installed. fmi_version: the standard of the glue in ``sources_dir`` (where cmake installs the
+    library). FmuBuildError names the command and its output if the build fails."""
     sources_dir, output_path = Path(sources_dir), Path(output_path)
     compiler = compiler_command()  # a missing compiler named in both ways
     cmake_path = cmake_executable() if cmake in (None, True) else None
@@ -119,7 +139,7 @@ def compile_binary(sources_dir, output_path, extra_flags=(), *, cmake=None, opti
             env_options.append(f"-DCMAKE_C_COMPILER={compiler[0]}")
         for command in cmake_commands(sources_dir, work / "build", work / "fmu", env_options, cmake_path):
             _run(command, "building the native FMU with cmake")
-        built = work / "fmu" / "binaries" / platform_folder()
+        built = work / "fmu" / "binaries" / platform_folder(fmi_version)
         libraries = [p for p in built.glob("*" + shared_suffix())] if built.is_dir() else []
         if len(libraries) != 1:
             raise FmuBuildError(f"cmake installed {libraries or 'nothing'} into {built}, not one library")

@@ -54,6 +54,7 @@ from .awt import (
 )
 from .build import write_fmu_zip
 from .cbuild import compile_binary, compiler_command, platform_folder, shared_suffix
+from .fmi3_description import build_description, model_description_fmi3
 
 __all__ = [
     "NATIVE_MODEL_IDENTIFIER",
@@ -70,6 +71,7 @@ __all__ = [
     "compiler_command",
     "compile_binary",
     "build_native_fmu",
+    "package_native_fmu",
     "native_sources",
 ]
 
@@ -152,16 +154,34 @@ def variables_header(
     return "\n".join(lines)
 
 
-def model_description(variables, meta: dict, guid: str, source_files) -> bytes:
-    """modelDescription.xml of the native FMU, from the declaration (as the pythonfmu FMU's)."""
+#: the single-point native FMU's description (the model description's)
+NATIVE_DESCRIPTION = (
+    "Tanker wake for air-to-air refuelling: wake velocity and Etkin's equivalent rates at the receiver CG, from a "
+    "tabulated vortex-lattice free wake (aarwake; native C, no Python)"
+)
+
+
+def model_description(
+    variables,
+    meta: dict,
+    guid: str,
+    source_files,
+    model_identifier: str = NATIVE_MODEL_IDENTIFIER,
+    description: str = NATIVE_DESCRIPTION,
+    descriptions=None,
+) -> bytes:
+    """modelDescription.xml (FMI 2.0) of a native FMU, from the declaration (as the pythonfmu FMU's).
+
+    descriptions: name -> a variable's description where the native FMU's differs (default
+    the single-point FMU's, :data:`_NATIVE_DESCRIPTIONS`)."""
+    descriptions = _NATIVE_DESCRIPTIONS if descriptions is None else descriptions
     root = ET.Element(
         "fmiModelDescription",
         {
             "fmiVersion": "2.0",
-            "modelName": NATIVE_MODEL_IDENTIFIER,
+            "modelName": model_identifier,
             "guid": guid,
-            "description": "Tanker wake for air-to-air refuelling: wake velocity and Etkin's equivalent rates at the "
-            "receiver CG, from a tabulated vortex-lattice free wake (aarwake; native C, no Python)",
+            "description": description,
             "author": "aarwake developers",
             "license": "MIT",
             "generationTool": f"aarwake {__version__} (native)",
@@ -173,7 +193,7 @@ def model_description(variables, meta: dict, guid: str, source_files) -> bytes:
         root,
         "CoSimulation",
         {
-            "modelIdentifier": NATIVE_MODEL_IDENTIFIER,
+            "modelIdentifier": model_identifier,
             "needsExecutionTool": "false",
             "canHandleVariableCommunicationStepSize": "true",
             "canInterpolateInputs": "false",
@@ -205,7 +225,7 @@ def model_description(variables, meta: dict, guid: str, source_files) -> bytes:
         attributes = {
             "name": v.name,
             "valueReference": str(vr),
-            "description": _NATIVE_DESCRIPTIONS.get(v.name, v.description),
+            "description": descriptions.get(v.name, v.description),
             "causality": v.causality,
         }
         if v.variability != "continuous":
@@ -251,8 +271,9 @@ def native_sources(model: str = "point", fmi_version: int = 2) -> list:
         other = re.fullmatch(r"aarwake_(\w+?)_model(_\w+)?\.[ch]", p.name)
         if other and other.group(1) != model:
             return False  # another model's (aarwake_<model>_model.c and its aarwake_<model>_model_*.c helpers)
-        if p.name in GLUE_SOURCE.values() and p.name != glue:
-            return False
+        glue_file = re.fullmatch(r"aarwake_fmi(\d)\w*\.[ch]", p.name)
+        if glue_file and int(glue_file.group(1)) != fmi_version:
+            return False  # the other standard's glue (aarwake_fmiN.c and its aarwake_fmiN_*.c)
         if re.fullmatch(r"fmi\d\w*\.h", p.name) and not p.name.startswith(FMI_HEADER_PREFIX[fmi_version]):
             return False  # the other standard's headers
         return p.suffix in (".c", ".h") or p.name == "CMakeLists.txt"
@@ -267,51 +288,99 @@ def native_sources(model: str = "point", fmi_version: int = 2) -> list:
     return files
 
 
-def build_native_fmu(table_path=None, output_path=None, *, quiet=True, cmake=None) -> Path:
+def build_native_fmu(table_path=None, output_path=None, *, quiet=True, cmake=None, fmi_version=2) -> Path:
     """Build ``AARWakeNative.fmu`` from a ``.npz`` wake table and return its path.
 
     table_path: default the shipped table; output_path: default ``build/AARWakeNative.fmu``;
     cmake: build with cmake (True), with one compiler call (False), or cmake when it is
-    installed (None). A bad table, a missing compiler or a compile error raises
-    (WakeTableError, FmuBuildError) and leaves the output as it was.
+    installed (None); fmi_version: 2 (FMI 2.0) or 3 (FMI 3.0, the same model source). A bad
+    table, a missing compiler or a compile error raises (WakeTableError, FmuBuildError) and
+    leaves the output as it was.
     """
     table_path = Path(default_table_path() if table_path is None else table_path)
     output_path = Path(default_native_fmu_path() if output_path is None else output_path)
-    if output_path.suffix != ".fmu":
-        raise FmuBuildError(f"output path {output_path} must end in .fmu")
     table = load_table(table_path)
-    variables = declared.variables_of(declared.SINGLE_POINT_MODEL)
-    sources = native_sources()
     # the landmarks as the pythonfmu build embeds them (a table without a marched wake has none)
     table_data = table_bytes(table, *landmark_section(table))
-    # a GUID that names exactly this build's code, declaration and table (reproducible)
-    digest = hashlib.sha256(table_data)
+    package_native_fmu(
+        model="point",
+        model_identifier=NATIVE_MODEL_IDENTIFIER,
+        variables=declared.variables_of(declared.SINGLE_POINT_MODEL),
+        meta=table.meta,
+        table_source=table_path,
+        resources=[(EMBEDDED_TABLE_FILE, table_data)],
+        output_path=output_path,
+        fmi_version=fmi_version,
+        cmake=cmake,
+    )
+    if not quiet:
+        nx, ny, nz = table.shape
+        print(
+            f"wrote {output_path} from {table_path} (native C, FMI {fmi_version}.0, grid {nx} x {ny} x {nz}, "
+            f"V_ref {table.V_ref_mps:g} m/s)"
+        )
+    return output_path
+
+
+def package_native_fmu(
+    *,
+    model: str,
+    model_identifier: str,
+    variables,
+    meta: dict,
+    resources,
+    output_path,
+    table_source="",
+    description: str = NATIVE_DESCRIPTION,
+    descriptions=None,
+    fmi_version: int = 2,
+    cmake=None,
+) -> Path:
+    """Compile the native model ``model`` (``fmu_src/native/aarwake_<model>_model.c``) with the glue
+    of ``fmi_version`` and zip the FMU ``output_path`` atomically.
+
+    variables: the declaration (:mod:`aarwake.runtime.variables`) the generated header and the
+    model description are made from; meta: the table's meta (table-dependent starts);
+    resources: (file name, bytes) pairs written into ``resources/``; table_source: the table the
+    embedded one was made from (for the table-naming warning); description, descriptions: the
+    model description's text and per-variable overrides (:func:`model_description`)."""
+    output_path = Path(output_path)
+    if output_path.suffix != ".fmu":
+        raise FmuBuildError(f"output path {output_path} must end in .fmu")
+    sources = native_sources(model, fmi_version)
+    resources = list(resources)
+    descriptions = _NATIVE_DESCRIPTIONS if descriptions is None else descriptions
+    # a GUID that names exactly this build's code, declaration, resources and standard (reproducible)
+    digest = hashlib.sha256(f"FMI {fmi_version}".encode())
+    for name, data in resources:
+        digest.update(name.encode() + b"\0" + data)
     for path in sources:
         digest.update(path.read_bytes())
-    digest.update(variables_header(variables, table.meta, "", table_path).encode())
+    digest.update(variables_header(variables, meta, "", table_source, model_identifier).encode())
     digest.update(layout_header().encode())
     guid = str(uuid.uuid5(uuid.NAMESPACE_OID, digest.hexdigest()))
+    folder = platform_folder(fmi_version)
     with tempfile.TemporaryDirectory(prefix="aarwake_native_") as work:
         work = Path(work)
         src = work / "sources"
         src.mkdir()
         for path in sources:
             shutil.copy2(path, src / path.name)
-        (src / GENERATED_HEADER).write_text(variables_header(variables, table.meta, guid, table_path))
+        (src / GENERATED_HEADER).write_text(variables_header(variables, meta, guid, table_source, model_identifier))
         (src / LAYOUT_HEADER).write_text(layout_header())
-        binary = work / "binaries" / platform_folder() / (NATIVE_MODEL_IDENTIFIER + shared_suffix())
-        compile_binary(src, binary, cmake=cmake)
         c_files = sorted(p.name for p in src.glob("*.c"))
-        entries = [
-            ("modelDescription.xml", model_description(variables, table.meta, guid, c_files)),
-            (f"resources/{EMBEDDED_TABLE_FILE}", table_data),
-            (f"binaries/{platform_folder()}/{binary.name}", binary.read_bytes()),
-        ]
+        if fmi_version == 3:
+            xml = model_description_fmi3(
+                variables, meta, guid, model_identifier, description, DEFAULT_EXPERIMENT, descriptions
+            )
+            (src / "buildDescription.xml").write_bytes(build_description(model_identifier, c_files))
+        else:
+            xml = model_description(variables, meta, guid, c_files, model_identifier, description, descriptions)
+        binary = work / "binaries" / folder / (model_identifier + shared_suffix())
+        compile_binary(src, binary, cmake=cmake, fmi_version=fmi_version)
+        entries = [("modelDescription.xml", xml)]
+        entries += [(f"resources/{name}", data) for name, data in resources]
+        entries.append((f"binaries/{folder}/{binary.name}", binary.read_bytes()))
         entries += [(f"sources/{p.name}", p.read_bytes()) for p in sorted(src.iterdir())]
         write_fmu_zip(output_path, entries)
-    if not quiet:
-        nx, ny, nz = table.shape
-        print(
-            f"wrote {output_path} from {table_path} (native C, grid {nx} x {ny} x {nz}, V_ref {table.V_ref_mps:g} m/s)"
-        )
     return output_path

@@ -19,6 +19,7 @@
  * fmi2Warning whether or not the host reads it.
  */
 #include "fmi2Functions.h"
+#include "aarwake_glue.h"
 #include "aarwake_model_api.h"
 #include "aarwake_native_variables.h"
 
@@ -45,10 +46,6 @@ static const char *state_name(aw_state s) {
     }
 }
 
-/* the statuses whose messages are sent before the host says otherwise: all but OK (there are no
- * OK messages unless loggingOn) */
-#define AW_DEFAULT_ENABLED ((1u << AW_WARNING) | (1u << AW_DISCARD) | (1u << AW_ERROR) | (1u << AW_FATAL))
-
 typedef struct {
     char *name;
     fmi2CallbackLogger logger;
@@ -59,10 +56,6 @@ typedef struct {
     int terminated;    /* fmi2Terminated: a step was discarded, the simulation cannot go on */
     aw_model *model;
 } aw_instance;
-
-static const char variable_types[] = AW_VARIABLE_TYPES;          /* 'R', 'B', 'S' per value reference */
-static const char variable_causalities[] = AW_VARIABLE_CAUSALITIES; /* 'i', 'o', 'p', 'c' (calculated) */
-static const char *const variable_names[AW_N_VARIABLES] = AW_VARIABLE_NAMES;
 
 /* The log sink: hand the message to the host's logger as the format of a printf-like logger
  * (FMI 2.0 makes it one), so every '%' in it is doubled: a path with a '%' must not become a
@@ -120,13 +113,6 @@ static fmi2Status result(const aw_instance *s, aw_status status) {
     return (fmi2Status)(s->log.worst > status ? s->log.worst : status);
 }
 
-static char *copy_string(const char *text) {
-    size_t n = strlen(text) + 1;
-    char *c = malloc(n);
-    if (c != NULL) memcpy(c, text, n);
-    return c;
-}
-
 /* ------------------------------------------------------------------ common functions */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -136,20 +122,9 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories, const fmi2String categories[]) {
     CHECK(c, "fmi2SetDebugLogging", AW_ANY_STATE);
     aw_instance *s = c;
-    if (nCategories > 0 && categories == NULL)
-        return caller_error(s, "fmi2SetDebugLogging", "categories is NULL with nCategories = %lu", (unsigned long)nCategories);
-    unsigned enabled = 0;
-    if (loggingOn && nCategories == 0) enabled = AW_DEFAULT_ENABLED | (1u << AW_OK);
-    for (size_t k = 0; loggingOn && k < nCategories; k++) {
-        aw_status status = AW_OK;
-        while (status <= AW_FATAL && (categories[k] == NULL || strcmp(categories[k], aw_log_category(status)) != 0))
-            status = (aw_status)(status + 1);
-        if (status > AW_FATAL || status == AW_OK || status == AW_FATAL)
-            return caller_error(s, "fmi2SetDebugLogging", "log category %s is not one of this FMU's (logStatusWarning, "
-                                "logStatusDiscard, logStatusError)", categories[k] ? categories[k] : "NULL");
-        enabled |= 1u << status;
-    }
-    s->log.enabled = enabled;
+    char why[AW_GLUE_WHY];
+    if (aw_glue_categories(loggingOn, nCategories, categories, &s->log.enabled, why))
+        return caller_error(s, "fmi2SetDebugLogging", "%s", why);
     return fmi2OK;
 }
 
@@ -201,7 +176,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         probe.log.sink = sink;
     }
     probe.log.glue = &probe;
-    probe.log.enabled = AW_DEFAULT_ENABLED;
+    probe.log.enabled = aw_glue_default_categories(loggingOn);
     if (instanceName == NULL || instanceName[0] == '\0') {
         aw_logf(&probe.log, AW_ERROR, AW_MODEL_IDENTIFIER ": fmi2Instantiate: instanceName is empty or NULL");
         return NULL;
@@ -228,8 +203,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (s == NULL) { free(resources); return NULL; }
     *s = probe;
     s->log.glue = s;
-    if (loggingOn) s->log.enabled |= 1u << AW_OK;
-    s->name = copy_string(instanceName);
+    s->name = aw_glue_copy_string(instanceName);
     if (s->name != NULL) s->model = aw_model_instantiate(instanceName, resources, &s->log);
     free(resources);
     if (s->model == NULL) { /* the model logged why */
@@ -301,32 +275,14 @@ fmi2Status fmi2Reset(fmi2Component c) {
 
 static fmi2Status check_refs(aw_instance *s, const char *function, const fmi2ValueReference vr[], size_t nvr,
                              const void *values, char type) {
-    if (nvr == 0) return fmi2OK;
-    if (vr == NULL || values == NULL)
-        return caller_error(s, function, "%s is NULL with nvr = %lu", vr == NULL ? "vr" : "value", (unsigned long)nvr);
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= AW_N_VARIABLES)
-            return caller_error(s, function, "value reference %u is unknown (this FMU has 0 to %d)", (unsigned)vr[k],
-                                AW_N_VARIABLES - 1);
-        if (variable_types[vr[k]] != type)
-            return caller_error(s, function, "value reference %u ('%s') is not of this type", (unsigned)vr[k],
-                                variable_names[vr[k]]);
-    }
-    return fmi2OK;
+    char why[AW_GLUE_WHY];
+    return aw_glue_refs_problem(vr, nvr, values, type, why) ? caller_error(s, function, "%s", why) : fmi2OK;
 }
 
-/* may the variable be set now? inputs always (in the setting states), parameters before
- * exitInitializationMode, outputs and calculated parameters never */
 static fmi2Status check_settable(aw_instance *s, const char *function, const fmi2ValueReference vr[], size_t nvr) {
-    for (size_t k = 0; k < nvr; k++) {
-        char causality = variable_causalities[vr[k]];
-        if (causality != 'i' && causality != 'p')
-            return caller_error(s, function, "'%s' is an %s and cannot be set", variable_names[vr[k]],
-                                causality == 'o' ? "output" : "calculated parameter");
-        if (causality == 'p' && s->state == AW_STEP_COMPLETE)
-            return caller_error(s, function, "'%s' is a fixed parameter: set it before fmi2ExitInitializationMode",
-                                variable_names[vr[k]]);
-    }
+    char why[AW_GLUE_WHY];
+    if (aw_glue_settable_problem(vr, nvr, s->state != AW_STEP_COMPLETE, "fmi2ExitInitializationMode", why))
+        return caller_error(s, function, "%s", why);
     return fmi2OK;
 }
 

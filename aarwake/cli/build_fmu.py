@@ -29,6 +29,14 @@ def add_parser(sub):
         help="build the native C FMU instead (no Python in the host; needs a C compiler, $CC or cc)",
     )
     p.add_argument(
+        "--fmi-version",
+        type=int,
+        choices=(2, 3),
+        default=2,
+        help="with --native: the FMI standard, 2 (FMI 2.0, the default) or 3 (FMI 3.0 co-simulation from the same "
+        "C model; default output build/fmi3/<model>.fmu)",
+    )
+    p.add_argument(
         "--receiver",
         metavar="TOML",
         help="build the receiver-loads FMU AARWakeLoads for this receiver geometry file instead",
@@ -46,8 +54,16 @@ def run(args):
         )
     # inputs first, then the output: a refused command names what is wrong with what it was given
     receiver = None if args.receiver is None else receiver_file(args.receiver)
+    if args.fmi_version != 2 and not args.native:
+        raise UsageError("--fmi-version 3 builds the native FMUs only: add --native (the pythonfmu FMUs are FMI 2.0)")
     if args.native:
-        from ..fmus.native import build_native_fmu as build, default_native_fmu_path as default_path
+        from ..fmus.native import build_native_fmu, default_native_fmu_path
+
+        def default_path():
+            return default_native_fmu_path(args.fmi_version)
+
+        def build(table, out, quiet):
+            return build_native_fmu(table, out, quiet=quiet, fmi_version=args.fmi_version)
     elif receiver is not None:
         from ..fmus.loads import build_loads_fmu, default_loads_fmu_path as default_path
 

@@ -88,9 +88,11 @@ _NATIVE_DESCRIPTIONS = {
 }
 
 
-def default_native_fmu_path() -> Path:
-    """``build/AARWakeNative.fmu`` in the current directory."""
-    return Path("build") / f"{NATIVE_MODEL_IDENTIFIER}.fmu"
+def default_native_fmu_path(fmi_version: int = 2) -> Path:
+    """``build/AARWakeNative.fmu`` in the current directory (FMI 3.0: ``build/fmi3/AARWakeNative.fmu``,
+    beside the FMI 2.0 build and named after the same model identifier)."""
+    folder = Path("build") if fmi_version == 2 else Path("build") / f"fmi{fmi_version}"
+    return folder / f"{NATIVE_MODEL_IDENTIFIER}.fmu"
 
 
 # ---------------------------------------------------------------------- generated from the declaration
@@ -298,7 +300,7 @@ def build_native_fmu(table_path=None, output_path=None, *, quiet=True, cmake=Non
     leaves the output as it was.
     """
     table_path = Path(default_table_path() if table_path is None else table_path)
-    output_path = Path(default_native_fmu_path() if output_path is None else output_path)
+    output_path = Path(default_native_fmu_path(fmi_version) if output_path is None else output_path)
     table = load_table(table_path)
     # the landmarks as the pythonfmu build embeds them (a table without a marched wake has none)
     table_data = table_bytes(table, *landmark_section(table))

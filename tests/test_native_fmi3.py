@@ -24,29 +24,20 @@ from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from aarwake.fmus import cbuild, native  # noqa: E402
-from aarwake.shipped import default_table_path  # noqa: E402
-from aarwake.tanker.horseshoe import horseshoe_table  # noqa: E402
 from aarwake.runtime import variables as declared  # noqa: E402
 from aarwake.runtime.table import load_table  # noqa: E402
+
+import test_native_contract as contract  # noqa: E402
 from test_native_contract import nan_row_csv, simulate_with_a_nan_row  # noqa: E402
+
+#: the contract tests' fixtures: the work folder, the table
+work, table_path = contract.work, contract.table_path
 
 VARIABLES = declared.variables_of(declared.SINGLE_POINT_MODEL)
 INPUTS = declared.names(VARIABLES, "input")
 REAL_OUTPUTS = declared.names(VARIABLES, "output", "Real")
 BOOLEAN_OUTPUTS = declared.names(VARIABLES, "output", "Boolean")
 ERROR = r"status 3 \(error\)"
-
-
-@pytest.fixture(scope="module")
-def work(tmp_path_factory):
-    return tmp_path_factory.mktemp("fmi3")
-
-
-@pytest.fixture(scope="module")
-def table_path(work):
-    if default_table_path().is_file():
-        return default_table_path()
-    return horseshoe_table(work / "horseshoe.npz") and work / "horseshoe.npz"
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,8 @@ Run by hand (not part of the test suite): ``python benchmarks/bench_native_fmu.p
 
 What is measured, in one run:
 
-- through fmpy's ``FMU2Slave``, side by side: one cycle = set the inputs (one fmi2SetReal), fmi2DoStep,
+- through fmpy's ``FMU2Slave`` (``FMU3Slave`` for the native FMU's FMI 3.0 build), side by side: one
+  cycle = set the inputs (one fmi2SetReal), fmi2DoStep,
   get the outputs (fmi2GetReal of the 11 Reals and fmi2GetBoolean of in_table; the trivial FMU
   its one input and output), for the native FMU, the trivial pythonfmu FMU, the trivial pythonfmu
   FMU with AARWake's interface (every variable of the declaration, registered the plain pythonfmu
@@ -63,11 +64,33 @@ def machine() -> str:
     )
 
 
+class Fmi3Instance(Instance):
+    """bench_fmu.Instance over fmpy's FMU3Slave: the FMI 3.0 build's slave answers setReal and getReal
+    (as setFloat64 and getFloat64), so that it runs the same cycle as the FMI 2.0 FMUs."""
+
+    def start(self):
+        from fmpy.fmi3 import FMU3Slave
+
+        t0 = time.perf_counter()
+        slave = FMU3Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.unzipped,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
+        slave.instantiate()
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        elapsed = time.perf_counter() - t0
+        slave.setReal, slave.getReal = slave.setFloat64, slave.getFloat64
+        return slave, elapsed
+
+
 def fmpy_cycles(fmus: dict, n: int) -> dict:
     """name -> per-cycle seconds through fmpy for each entry of ``fmus`` (name -> (path, one_in_one_out)),
     interleaved. one_in_one_out: the trivial FMU's cycle (one Real set, doStep, one Real got; for
     AARWake y in, w_w out), else the full cycle (6 inputs, 11 Reals and in_table out)."""
-    instances = {name: Instance(path, name) for name, (path, _) in fmus.items()}
+    instances = {name: (Fmi3Instance if "fmi3" in name else Instance)(path, name) for name, (path, _) in fmus.items()}
     slaves = {name: inst.start()[0] for name, inst in instances.items()}
     span = 44.55
     y_m = np.linspace(-0.6 * span, 0.6 * span, n).tolist()
@@ -149,8 +172,10 @@ def main(argv=None):
         work = Path(work)
         table_path = bench_table(args.table, work)
         native_fmu = build_native_fmu(table_path, work / "AARWakeNative.fmu")
+        native_fmi3 = build_native_fmu(table_path, work / "fmi3" / "AARWakeNative.fmu", fmi_version=3)
         fmus = {
             "native": (native_fmu, False),
+            "native_fmi3": (native_fmi3, False),
             "native_1": (native_fmu, True),
             "trivial": (build_trivial(work), True),
             "trivial_interface": (build_trivial_interface(work), False),
@@ -162,6 +187,9 @@ def main(argv=None):
         print("| quantity | value | target |")
         print("| --- | --- | --- |")
         print(f"| native AARWake cycle through fmpy, median | {med['native'] * 1e6:.1f} us | |")
+        print(
+            f"| native AARWake FMI 3.0 build, the same cycle through fmpy, median | {med['native_fmi3'] * 1e6:.1f} us | |"
+        )
         print(f"| trivial pythonfmu FMU cycle through fmpy, median | {med['trivial'] * 1e6:.1f} us | |")
         print(
             f"| trivial pythonfmu FMU with AARWake's interface, the full cycle, median | "

@@ -11,6 +11,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -151,3 +152,13 @@ def test_the_embedded_table_is_checked_under_the_name_it_was_built_from(tiny, wo
     ours = warned["native"][0].replace("AARWakeNative", "AARWake").replace(".awt:", ".npz:").split("resources/")[1]
     assert_same_facts([ours], [warned["python"][0].split("resources/")[1]])
     assert np.isfinite(float(table.meta["CL"]))
+
+
+@pytest.mark.parametrize("size", [0, 1, 7, 8, 9, 63, 1000, 4099])
+def test_the_c_crc32_is_zlibs_at_every_length_and_split(harness, work, size):
+    data = bytes((37 * k + 11) % 256 for k in range(size))
+    path = work / f"crc_{size}.bin"
+    path.write_bytes(data)
+    cut = size // 3
+    done = subprocess.run([str(harness), "crc", str(path), str(cut)], capture_output=True, text=True, check=True)
+    assert done.stdout.split() == [str(zlib.crc32(data))] * 2

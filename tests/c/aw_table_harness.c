@@ -3,7 +3,9 @@
  *
  *     aw_table_harness peek TABLE        V_ref and span from the table's header alone, or the reason
  *     aw_table_harness name FILE MACH CL the table-naming warning of a file name, or nothing
+ *     aw_table_harness crc FILE CUT      aw_crc32 of the file's bytes, whole and continued after CUT bytes
  */
+#include "aarwake_file.h"
 #include "aarwake_model.h"
 #include "aarwake_naming.h"
 
@@ -25,6 +27,16 @@ int main(int argc, char **argv) {
             printf("%s\n", text);
         return 0;
     }
-    fprintf(stderr, "usage: aw_table_harness peek TABLE | name FILE MACH CL\n");
+    if (argc == 4 && strcmp(argv[1], "crc") == 0) {
+        FILE *f = fopen(argv[2], "rb");
+        static unsigned char data[1 << 20];
+        size_t n = f ? fread(data, 1, sizeof data, f) : 0, cut = (size_t)strtoul(argv[3], NULL, 10);
+        if (f) fclose(f);
+        if (cut > n) cut = n;
+        printf("%lu %lu\n", (unsigned long)aw_crc32(0, data, n),
+               (unsigned long)aw_crc32(aw_crc32(0, data, cut), data + cut, n - cut));
+        return 0;
+    }
+    fprintf(stderr, "usage: aw_table_harness peek TABLE | name FILE MACH CL | crc FILE CUT\n");
     return 1;
 }

@@ -103,17 +103,21 @@ def unzipped(native_fmu, work):
     return folder
 
 
-@pytest.fixture(scope="module")
-def host(unzipped, work):
-    exe = work / "aw_contract_host"
+def compile_c_host(source, sources_dir, exe):
+    """A test host of tests/c compiled against an unzipped FMU's sources/ (warnings are errors)."""
     subprocess.run(
-        ["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{unzipped / 'sources'}", "-o", str(exe)]
-        + [str(HOST_SOURCE), "-ldl", "-lm"],
+        ["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{sources_dir}", "-o", str(exe)]
+        + [str(source), "-ldl", "-lm"],
         check=True,
         capture_output=True,
         text=True,
     )
     return exe
+
+
+@pytest.fixture(scope="module")
+def host(unzipped, work):
+    return compile_c_host(HOST_SOURCE, unzipped / "sources", work / "aw_contract_host")
 
 
 def run_host(host, unzipped, *args, timeout=60):

@@ -9,8 +9,12 @@ with terminateSimulation true and lastSuccessfulTime the last good time).
 from __future__ import annotations
 
 import math
+import re
 import shutil
+import subprocess
+import sys
 import zipfile
+from pathlib import Path
 from ctypes import byref
 
 import numpy as np
@@ -38,6 +42,7 @@ INPUTS = declared.names(VARIABLES, "input")
 REAL_OUTPUTS = declared.names(VARIABLES, "output", "Real")
 BOOLEAN_OUTPUTS = declared.names(VARIABLES, "output", "Boolean")
 ERROR = r"status 3 \(error\)"
+HOST3_SOURCE = Path(__file__).parent / "c" / "aw_fmi3_host.c"
 
 
 @pytest.fixture(scope="module")
@@ -247,3 +252,62 @@ def test_build_fmu_fmi_version_3_needs_native_and_builds_it(work, table_path, ca
     out = work / "cli" / "AARWakeNative.fmu"
     assert main(["build-fmu", "--native", "--fmi-version", "3", "--table", str(table_path), "-o", str(out)]) == 0
     assert "FMI 3.0" in capsys.readouterr().out and read_model_description(str(out)).fmiVersion == "3.0"
+
+
+# ---------------------------------------------------------------------- a plain C host of FMI 3.0
+@pytest.fixture(scope="module")
+def host3(fmus, work):
+    """tests/c/aw_fmi3_host.c compiled against the FMI 3.0 build's headers, and the build unzipped."""
+    if cbuild.platform_folder(3) != "x86_64-linux":
+        pytest.skip("the C host loads binaries/x86_64-linux/")
+    folder = work / "fmi3_unzipped"
+    with zipfile.ZipFile(fmus[1]) as zf:
+        zf.extractall(folder)
+    exe = contract.compile_c_host(HOST3_SOURCE, folder / "sources", work / "aw_fmi3_host")
+    return exe, folder
+
+
+def run_host3(host3, *args, prefix=(), timeout=120):
+    exe, folder = host3
+    done = subprocess.run(
+        [*prefix, str(exe), str(folder), *map(str, args)], capture_output=True, text=True, timeout=timeout
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    return done.stdout
+
+
+def test_a_c_host_retrying_while_not_terminated_ends_at_the_nan(host3):
+    out = run_host3(host3, "loop", timeout=30)
+    assert "loop: 50 steps, 0 retries, last status 2, terminateSimulation 1, earlyReturn 0" in out, out
+    assert "lastSuccessfulTime 0.500000, discards logged 1" in out and "terminate 0" in out
+
+
+def test_a_c_host_gets_fmi3error_for_every_mistake(host3):
+    assert "abuse: 0 unexpected answers" in run_host3(host3, "abuse", 20000)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/statm")
+def test_a_million_steps_logging_warnings_keep_memory_flat_in_fmi3(host3):
+    out = run_host3(host3, "soak", 1_000_000)
+    got = re.search(r"(\d+) warnings logged, resident memory (\d+) kB -> (\d+) kB", out)
+    warnings, before, after = map(int, got.groups())
+    assert warnings > 100_000 and after - before < 1024, out
+
+
+@pytest.mark.sanitizer
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed: memcheck not run")
+def test_valgrind_memcheck_is_clean_with_no_leak_in_fmi3(host3):
+    out = run_host3(
+        host3,
+        "abuse",
+        2000,
+        prefix=[
+            "valgrind",
+            "--error-exitcode=9",
+            "--leak-check=full",
+            "--errors-for-leak-kinds=definite,indirect,possible",
+            "-q",
+        ],
+        timeout=600,
+    )
+    assert "abuse: 0 unexpected answers" in out

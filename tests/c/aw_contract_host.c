@@ -17,13 +17,10 @@
 #define _POSIX_C_SOURCE 200809L
 #include "fmi2Functions.h"
 
+#include "aw_host_common.h"
+
 #include <dlfcn.h>
 #include <math.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
-#define N_IN 6
 
 static struct {
     void *lib;
@@ -59,19 +56,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 
 static const fmi2CallbackFunctions callbacks = {logger, NULL, NULL, NULL, NULL};
 
-static void die(const char *what) {
-    fprintf(stderr, "aw_contract_host: %s\n", what);
-    exit(1);
-}
-
-static fmi2ValueReference find_vr(const char *xml, const char *name) {
-    char key[96];
-    snprintf(key, sizeof key, "name=\"%s\" valueReference=\"", name);
-    const char *p = strstr(xml, key);
-    if (p == NULL) die("a variable is missing from modelDescription.xml");
-    return (fmi2ValueReference)strtoul(p + strlen(key), NULL, 10);
-}
-
 static void *sym(const char *name) {
     void *f = dlsym(api.lib, name);
     if (f == NULL) die("an FMI function is missing from the binary");
@@ -79,18 +63,10 @@ static void *sym(const char *name) {
 }
 
 static void load(const char *dir) {
-    static char xml[1 << 17];
     char path[4200];
-    snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
-    FILE *f = fopen(path, "rb");
-    if (f == NULL) die("cannot open modelDescription.xml");
-    xml[fread(xml, 1, sizeof xml - 1, f)] = '\0';
-    fclose(f);
-    const char *g = strstr(xml, "guid=\"");
-    if (g == NULL || strcspn(g + 6, "\"") >= sizeof guid) die("no guid in modelDescription.xml");
-    memcpy(guid, g + 6, strcspn(g + 6, "\""));
-    static const char *in_names[N_IN] = {"x", "y", "z", "phi", "theta", "psi"};
-    for (int k = 0; k < N_IN; k++) vr_in[k] = find_vr(xml, in_names[k]);
+    const char *xml = read_model_description(dir);
+    xml_attribute(xml, "guid", guid, sizeof guid);
+    input_vrs(xml, vr_in);
     vr_V_tanker = find_vr(xml, "V_tanker");
     vr_u_w = find_vr(xml, "u_w");
     snprintf(resources, sizeof resources, "file://%s/resources", dir);
@@ -114,9 +90,6 @@ static void load(const char *dir) {
     api.get_boolean_status = sym("fmi2GetBooleanStatus");
     api.get_string_status = sym("fmi2GetStringStatus");
 }
-
-/* one span behind, a little below: inside the grid, trusted or not as the rule says */
-static const double contact[N_IN] = {-44.55, 0.0, 3.0, 0.0, 0.0, 0.0};
 
 static fmi2Component instance(const char *name) {
     fmi2Component c = api.instantiate(name, fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
@@ -161,29 +134,6 @@ static int loop(void) {
     api.free_instance(c);
     printf("terminate %d\n", (int)ended);
     return 0;
-}
-
-static unsigned long long rng = 88172645463325252ull;
-static double uniform(void) {
-    rng ^= rng << 13; rng ^= rng >> 7; rng ^= rng << 17;
-    return (double)(rng >> 11) / 9007199254740992.0;
-}
-
-/* a random pose in and around the refuelling box: it leaves the grid and the trusted region often */
-static void random_pose(double in[N_IN]) {
-    in[0] = -150.0 + 140.0 * uniform();
-    in[1] = -45.0 + 90.0 * uniform();
-    in[2] = -20.0 + 40.0 * uniform();
-    for (int k = 3; k < N_IN; k++) in[k] = -1.0 + 2.0 * uniform();
-}
-
-static long resident_kb(void) {
-    long pages = 0, resident = 0;
-    FILE *f = fopen("/proc/self/statm", "r");
-    if (f == NULL) return -1;
-    if (fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = -1;
-    fclose(f);
-    return resident * 4; /* 4 KiB pages on the Linux machines this test runs on */
 }
 
 static int random_steps(long n, int only_errors) {

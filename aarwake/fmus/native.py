@@ -337,6 +337,7 @@ def package_native_fmu(
     descriptions=None,
     fmi_version: int = 2,
     cmake=None,
+    generated=(),
 ) -> Path:
     """Compile the native model ``model`` (``fmu_src/native/aarwake_<model>_model.c``) with the glue
     of ``fmi_version`` and zip the FMU ``output_path`` atomically.
@@ -345,7 +346,8 @@ def package_native_fmu(
     model description are made from; meta: the table's meta (table-dependent starts);
     resources: (file name, bytes) pairs written into ``resources/``; table_source: the table the
     embedded one was made from (for the table-naming warning); description, descriptions: the
-    model description's text and per-variable overrides (:func:`model_description`)."""
+    model description's text and per-variable overrides (:func:`model_description`); generated: more
+    generated headers of the model, (file name, text) pairs written beside the sources."""
     output_path = Path(output_path)
     if output_path.suffix != ".fmu":
         raise FmuBuildError(f"output path {output_path} must end in .fmu")
@@ -360,6 +362,8 @@ def package_native_fmu(
         digest.update(path.read_bytes())
     digest.update(variables_header(variables, meta, "", table_source, model_identifier).encode())
     digest.update(layout_header().encode())
+    for name, text in generated:
+        digest.update(name.encode() + b"\0" + text.encode())
     guid = str(uuid.uuid5(uuid.NAMESPACE_OID, digest.hexdigest()))
     folder = platform_folder(fmi_version)
     with tempfile.TemporaryDirectory(prefix="aarwake_native_") as work:
@@ -370,6 +374,8 @@ def package_native_fmu(
             shutil.copy2(path, src / path.name)
         (src / GENERATED_HEADER).write_text(variables_header(variables, meta, guid, table_source, model_identifier))
         (src / LAYOUT_HEADER).write_text(layout_header())
+        for name, text in generated:
+            (src / name).write_text(text)
         c_files = sorted(p.name for p in src.glob("*.c"))
         if fmi_version == 3:
             xml = model_description_fmi3(

@@ -3,7 +3,9 @@
 The rule (a file named ``<stem>_m<1000 M>_cl<1000 CL>`` states a flight condition) is held to
 ``aarwake.runtime.naming.name_disagreement`` through a harness compiled here from the FMU's own
 sources (tests/c/aw_table_harness.c), and the warning at initialization to the pythonfmu FMU's
-(the same facts). The harness's ``peek`` also shows the refusal of a ``.npz`` at instantiation.
+(the same facts). The harness's ``peek`` also shows the refusal of a ``.npz`` at instantiation;
+its ``crc`` holds the C CRC-32 of the tables to zlib's and its ``log`` shows that a silenced
+warning is recorded (the call returns Warning) but never formatted.
 """
 
 from __future__ import annotations
@@ -162,3 +164,14 @@ def test_the_c_crc32_is_zlibs_at_every_length_and_split(harness, work, size):
     cut = size // 3
     done = subprocess.run([str(harness), "crc", str(path), str(cut)], capture_output=True, text=True, check=True)
     assert done.stdout.split() == [str(zlib.crc32(data))] * 2
+
+
+def test_a_silenced_warning_is_recorded_but_never_formatted(harness):
+    # the harness hands aw_logf an argument that crashes the formatting: silenced, it must not be touched
+    done = subprocess.run([str(harness), "log"], capture_output=True, text=True, timeout=30)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == [
+        "silenced: sent 0, worst 1",
+        "sent 1 logStatusWarning a warning 7",
+        "enabled: sent 1, worst 1",
+    ]

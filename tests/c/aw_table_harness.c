@@ -4,14 +4,25 @@
  *     aw_table_harness peek TABLE        V_ref and span from the table's header alone, or the reason
  *     aw_table_harness name FILE MACH CL the table-naming warning of a file name, or nothing
  *     aw_table_harness crc FILE CUT      aw_crc32 of the file's bytes, whole and continued after CUT bytes
+ *     aw_table_harness log               aw_logf with warnings silenced formats nothing (an argument that
+ *                                        would crash the formatting is given) yet records the warning
  */
 #include "aarwake_file.h"
 #include "aarwake_model.h"
+#include "aarwake_model_api.h"
 #include "aarwake_naming.h"
 
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+static int sent;
+static void count_sink(void *glue, aw_status status, const char *category, const char *message) {
+    (void)glue;
+    sent++;
+    printf("sent %d %s %s\n", (int)status, category, message);
+}
 
 int main(int argc, char **argv) {
     char err[2048];
@@ -37,6 +48,16 @@ int main(int argc, char **argv) {
                (unsigned long)aw_crc32(aw_crc32(0, data, cut), data + cut, n - cut));
         return 0;
     }
-    fprintf(stderr, "usage: aw_table_harness peek TABLE | name FILE MACH CL | crc FILE CUT\n");
+    if (argc == 2 && strcmp(argv[1], "log") == 0) {
+        aw_log log = {count_sink, NULL, 1u << AW_ERROR, AW_OK};
+        const char *unformattable = (const char *)(uintptr_t)1; /* formatting it as %s would crash */
+        aw_logf(&log, AW_WARNING, "%s", unformattable);
+        printf("silenced: sent %d, worst %d\n", sent, (int)log.worst);
+        log.enabled |= 1u << AW_WARNING;
+        aw_logf(&log, AW_WARNING, "%s %d", "a warning", 7);
+        printf("enabled: sent %d, worst %d\n", sent, (int)log.worst);
+        return 0;
+    }
+    fprintf(stderr, "usage: aw_table_harness peek TABLE | name FILE MACH CL | crc FILE CUT | log\n");
     return 1;
 }

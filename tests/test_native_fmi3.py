@@ -244,6 +244,7 @@ def test_simulate_fmu_with_a_nan_row_ends_within_10_s_with_the_reason(fmus, work
         assert max(got["time"]) == pytest.approx(0.5)
 
 
+@pytest.mark.slow  # a third build of the FMU, about 6 s
 def test_build_fmu_fmi_version_3_needs_native_and_builds_it(work, table_path, capsys):
     from aarwake.cli import main
 

@@ -29,12 +29,19 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy import extract, read_model_description  # noqa: E402
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE  # noqa: E402
+from fmpy.fmi2 import (  # noqa: E402
+    FMU2Slave,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2LastSuccessfulTime,
+    fmi2Terminated,
+)
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from aarwake.fmus import awt, cbuild, native  # noqa: E402
 from parity import assert_outputs_agree, assert_same_facts  # noqa: E402
+from test_fmu_packaging import assert_packaged  # noqa: E402
 from aarwake.errors import FmuBuildError  # noqa: E402
 from aarwake.fmus.build import build_fmu  # noqa: E402
 from aarwake.fmus.drive import input_signals, simulate  # noqa: E402
@@ -129,9 +136,14 @@ def bad_tables(work, table):
     data = good.read_bytes()
     out = {}
 
-    def write(name, payload, word):
+    def write(name, payload, word, seal=True):
+        """The damaged file with its checksum made to match (seal), so that the check it is for is reached."""
+        payload = bytearray(payload)
+        if seal and len(payload) >= awt.HEADER_BYTES and payload.startswith(awt.TABLE_MAGIC):
+            at = awt.HEADER_OFFSETS["checksum"]
+            payload[at : at + 4] = awt.file_checksum(payload).to_bytes(4, "little")
         path = work / f"bad_{name}.awt"
-        path.write_bytes(payload)
+        path.write_bytes(bytes(payload))
         out[name] = (path, word)
 
     write("truncated", data[: len(data) // 2], "truncated")
@@ -154,6 +166,11 @@ def bad_tables(work, table):
     bad_tip = bytearray(data)
     bad_tip[tip : tip + 8] = np.float64(np.nan).tobytes()
     write("nonfinite_landmark", bytes(bad_tip), "landmark record")
+    # one bit of one tabulated value flipped: only the checksum sees it
+    flipped = bytearray(data)
+    flipped[first_value + 1] ^= 0x04
+    write("bit_flipped", bytes(flipped), "checksum mismatch", seal=False)
+    out["directory"] = (work, "is a directory")
     out["missing"] = (work / "no_such_table.awt", "cannot open")
     # the .npz itself: refused, with the command that converts it
     out["npz"] = (table.source, f"'aarwake export-table {table.source} -o TABLE.awt'")
@@ -293,7 +310,7 @@ def host_outputs(host, unzipped, points):
     assert done.returncode == 0, done.stderr
     rows = np.array([[float(v) for v in line.split()] for line in done.stdout.splitlines()])
     assert rows.shape == (len(points), 3 + len(REAL_OUTPUTS))
-    assert np.all(rows[:, 0] == 0)  # fmi2OK every step
+    assert np.all((rows[:, 0] == 0) | (rows[:, 0] == 1))  # fmi2OK, or fmi2Warning for a step that warned
     return rows[:, 3:], rows[:, 1] == 1, rows[:, 2] == 1
 
 
@@ -333,6 +350,11 @@ def test_validate_fmu_reports_nothing_and_the_variables_are_the_pythonfmu_fmus(n
     assert listed == shipped_c and "aarwake_fmi2.c" in listed
 
 
+def test_both_fmus_are_zipped_with_modes_and_directory_entries(native_fmu, python_fmu):
+    for fmu in (native_fmu, python_fmu):
+        assert_packaged(fmu)
+
+
 def test_generated_header_holds_the_declared_value_references(unzipped):
     header = (unzipped / "sources" / native.GENERATED_HEADER).read_text()
     found = {name: int(vr) for name, vr in re.findall(r"#define AW_VR_(\w+) (\d+)", header)}
@@ -366,7 +388,7 @@ def test_the_c_readers_offsets_are_generated_from_the_one_layout(unzipped):
     # the reader takes every header field through the generated names, no offset typed in the C
     reader = (unzipped / "sources" / "aarwake_model.c").read_text()
     assert not re.search(r"rd_(?:u32|u64|f64)\(h \+ \d", reader)
-    assert all(f"AW_AWT_AT_{name}" in reader for name in found if name not in ("magic", "reserved"))
+    assert all(f"AW_AWT_AT_{name}" in reader for name in found if name != "magic")
 
 
 def test_binary_table_holds_the_npz_values_exactly(table, landmarks, work):
@@ -601,21 +623,38 @@ def test_without_cmake_the_build_falls_back_to_the_compiler_call(table_path, tab
 
 
 # ---------------------------------------------------------------------- behaviour
-def test_non_finite_input_and_bad_step_size_are_discarded_with_the_reason(native_fmu, table):
+def test_a_non_finite_input_is_discarded_with_the_reason_and_ends_the_run(native_fmu, table):
     s = Slave(native_fmu).start([-table.span_m, 1.0, 3.0, 0, 0, 0])
     before = s.step([-table.span_m, 2.0, 3.0, 0.1, 0, 0], 0.0)
     s.fmu.setReal([s.vr["y"], s.vr["psi"]], [math.nan, -math.inf])
-    with pytest.raises(FMICallException):
+    with pytest.raises(FMICallException) as discarded:
         s.fmu.doStep(0.01, 0.01)
+    assert discarded.value.status == 2  # fmi2Discard
     assert s.outputs() == (pytest.approx(before[0], abs=0), before[1])
     assert s.logs[-1][0] == 2 and "non-finite input y = nan, psi = -inf" in s.logs[-1][1]
-    s.fmu.setReal([s.vr["y"], s.vr["psi"]], [2.0, 0.0])
-    for h in (0.0, -0.01, math.nan):
-        with pytest.raises(FMICallException):
-            s.fmu.doStep(0.01, h)
-        assert s.logs[-1][0] == 2 and "step size must be a finite number > 0 s" in s.logs[-1][1]
-    s.fmu.doStep(0.01, 0.01)  # the instance goes on after a discarded step
+    # FMI 2.0's stepFailed: the slave says it cannot go on and where the last good step ended
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is True
+    assert s.fmu.getRealStatus(fmi2LastSuccessfulTime) == 0.01
+    for call in (lambda: s.fmu.doStep(0.01, 0.01), lambda: s.fmu.setReal([s.vr["y"]], [2.0])):
+        with pytest.raises(FMICallException, match=r"status 3 \(error\)"):
+            call()
+    assert "not allowed in state step failed" in s.logs[-1][1]
+    s.fmu.reset()  # and starts again
+    s.start([-table.span_m, 1.0, 3.0, 0, 0, 0])
+    assert s.step([-table.span_m, 2.0, 3.0, 0.1, 0, 0], 0.0)[0] == pytest.approx(before[0], abs=0)
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is False
     s.close()
+
+
+@pytest.mark.parametrize("h", [0.0, -0.01, math.nan, math.inf])
+def test_a_bad_step_size_is_discarded_with_the_reason_and_ends_the_run(native_fmu, table, h):
+    s = Slave(native_fmu).start([-table.span_m, 1.0, 3.0, 0, 0, 0])
+    with pytest.raises(FMICallException) as discarded:
+        s.fmu.doStep(0.0, h)
+    assert discarded.value.status == 2
+    assert s.logs[-1][0] == 2 and "step size must be a finite number > 0 s" in s.logs[-1][1]
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is True and s.fmu.getRealStatus(fmi2LastSuccessfulTime) == 0.0
+    s.close()  # fmi2Terminate is allowed in stepFailed
 
 
 @pytest.mark.parametrize(
@@ -628,6 +667,8 @@ def test_non_finite_input_and_bad_step_size_are_discarded_with_the_reason(native
         "not_a_table",
         "old_version",
         "nonfinite_landmark",
+        "bit_flipped",
+        "directory",
         "missing",
         "npz",
         "npz_embed",
@@ -804,6 +845,8 @@ def test_an_embedded_table_rewritten_on_disk_is_read_anew_while_the_old_copy_is_
     start = awt.HEADER_BYTES + 8 * sum(n)
     vel = np.frombuffer(data, "<f4", count=3 * n[0] * n[1] * n[2], offset=start) * np.float32(2.0)
     data[start : start + vel.nbytes] = vel.astype("<f4").tobytes()
+    at = awt.HEADER_OFFSETS["checksum"]
+    data[at : at + 4] = awt.file_checksum(data).to_bytes(4, "little")  # a sound table, not a damaged one
     embedded.write_bytes(bytes(data))  # in place: the same inode and size
     os.utime(embedded, ns=(stat.st_atime_ns, stat.st_mtime_ns))  # and the same modification time
     new = Slave(native_fmu, "new", unzipped=folder).start(point)

@@ -3,7 +3,9 @@
 The rule (a file named ``<stem>_m<1000 M>_cl<1000 CL>`` states a flight condition) is held to
 ``aarwake.runtime.naming.name_disagreement`` through a harness compiled here from the FMU's own
 sources (tests/c/aw_table_harness.c), and the warning at initialization to the pythonfmu FMU's
-(the same facts). The harness's ``peek`` also shows the refusal of a ``.npz`` at instantiation.
+(the same facts). The harness's ``peek`` also shows the refusal of a ``.npz`` at instantiation;
+its ``crc`` holds the C CRC-32 of the tables to zlib's and its ``log`` shows that a silenced
+warning is recorded (the call returns Warning) but never formatted.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -151,3 +154,24 @@ def test_the_embedded_table_is_checked_under_the_name_it_was_built_from(tiny, wo
     ours = warned["native"][0].replace("AARWakeNative", "AARWake").replace(".awt:", ".npz:").split("resources/")[1]
     assert_same_facts([ours], [warned["python"][0].split("resources/")[1]])
     assert np.isfinite(float(table.meta["CL"]))
+
+
+@pytest.mark.parametrize("size", [0, 1, 7, 8, 9, 63, 1000, 4099])
+def test_the_c_crc32_is_zlibs_at_every_length_and_split(harness, work, size):
+    data = bytes((37 * k + 11) % 256 for k in range(size))
+    path = work / f"crc_{size}.bin"
+    path.write_bytes(data)
+    cut = size // 3
+    done = subprocess.run([str(harness), "crc", str(path), str(cut)], capture_output=True, text=True, check=True)
+    assert done.stdout.split() == [str(zlib.crc32(data))] * 2
+
+
+def test_a_silenced_warning_is_recorded_but_never_formatted(harness):
+    # the harness hands aw_logf an argument that crashes the formatting: silenced, it must not be touched
+    done = subprocess.run([str(harness), "log"], capture_output=True, text=True, timeout=30)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == [
+        "silenced: sent 0, worst 1",
+        "sent 1 logStatusWarning a warning 7",
+        "enabled: sent 1, worst 1",
+    ]

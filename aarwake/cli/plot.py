@@ -1,5 +1,5 @@
-"""``aarwake plot``: PNG plots of a table's wake, the axes drawing and the study's figures
-(:func:`aarwake.plot_sets.write_plots`)."""
+"""``aarwake plot``: PNG plots of a table's wake, the tanker's span loading, the trust map, the
+refuelling positions, the axes drawing and the study's figures (:func:`aarwake.plot_sets.write_plots`)."""
 
 from __future__ import annotations
 
@@ -8,13 +8,12 @@ from pathlib import Path
 from ..errors import UsageError
 from ..plot_sets import PLOT_CHOICES, expand_choices
 from ..runtime.variables import SINGLE_POINT_VARIABLES
-from .common import finite, force_parent, table_parent, table_path, tanker_file, writable_dir
+from .common import existing_file, finite, force_parent, table_parent, table_path, writable_dir
 
 HELP = "PNG plots of the wake, the axes drawing and the study's figures"
 
 #: the FMU's default receiver span (its declared start), the plot's default
 B_RECEIVER_M = next(v.start for v in SINGLE_POINT_VARIABLES if v.name == "b_receiver")
-_TANKER_HINT = "give the tanker TOML the table was made from with --tanker"
 
 
 def add_parser(sub):
@@ -31,9 +30,12 @@ def add_parser(sub):
         description="Write PNG plots: fig1 (spanwise downwash one span behind, the note's Fig. 1), "
         "sections (the rolled-up wake at several stations), tip (its starboard tip there, true to scale), "
         "oyz (downwash and sidewash contours), "
-        "span-loading (the tanker's spanwise loading from its lattice solution, kink marked; "
-        "from --tanker), axes (the axes and signs drawing), study (the note's Fig. 4 and the |dCl| error map, "
-        "redrawn from the results of 'aarwake study'), all (every one).",
+        "span-loading (the spanwise loading of the table's tanker from its lattice solution, kink marked; "
+        "the tanker file named in the table's meta, or --tanker), axes (the axes and signs drawing), "
+        "trust (where the single point is trusted, at --x-spans), positions (the refuelling positions "
+        "over the wake), study (the note's Fig. 4, the |dCl| error map and the span-ratio curve, "
+        "redrawn from the results of 'aarwake study' in --study-dir), all (the default: every one of "
+        "these nine, study included when --study-dir holds a study's results, else the other eight).",
     )
     p.add_argument("--out-dir", default="plots", metavar="DIR", help="folder for the PNG files (default: plots)")
     p.add_argument(
@@ -46,14 +48,15 @@ def add_parser(sub):
     p.add_argument(
         "--tanker",
         metavar="TOML",
-        help="for 'span-loading': the tanker file (default: the shipped aarwake/aircraft/vc10.toml)",
+        help="for 'span-loading': the tanker file (default: the one the table was made from, named in its "
+        "meta and looked for beside the table, in the current folder and among the shipped aircraft)",
     )
     p.add_argument(
         "--x-spans",
         type=float,
         default=1.0,
         metavar="S",
-        help="distance behind the apex, in tanker spans, of fig1 and oyz (default 1; it must lie inside the table's grid, 0.5 to 3 spans for the shipped table)",
+        help="distance behind the apex, in tanker spans, of fig1, oyz and trust (default 1; it must lie inside the table's grid, 0.5 to 3 spans for the shipped table)",
     )
     p.add_argument(
         "--b-receiver",
@@ -66,7 +69,8 @@ def add_parser(sub):
         "--study-dir",
         default="study",
         metavar="DIR",
-        help="for 'study': the folder of an 'aarwake study' run; its plots are redrawn there (default: study)",
+        help="for 'study' (and 'all'): the folder of an 'aarwake study' run; its plots are redrawn there "
+        "(default: study)",
     )
     p.set_defaults(func=run)
 
@@ -78,9 +82,16 @@ def run(args):
     out_dir = writable_dir(args.out_dir, "output folder")
     x_spans = -abs(finite(args.x_spans, "--x-spans"))
     # a missing input is named before an existing output
-    tanker = tanker_file(args.tanker, _TANKER_HINT) if "span-loading" in which else None
-    needs_table = any(w in WAKE_PLOTS or w in ("trust", "positions") for w in which)
+    needs_table = any(w in WAKE_PLOTS or w in ("trust", "positions", "span-loading") for w in which)
     table = table_path(args.table) if needs_table else None
+    tanker = None
+    if "span-loading" in which:
+        if args.tanker is not None:
+            tanker = existing_file(args.tanker, "tanker file", "give the tanker TOML the table was made from")
+        else:  # the table's own tanker, never a default one
+            from ..plot_sets import table_tanker
+
+            tanker = table_tanker(table)
     if "trust" in which:
         b_R = finite(args.b_receiver, "--b-receiver")
         if not b_R > 0:
@@ -96,7 +107,7 @@ def run(args):
         which,
         out_dir,
         table_path=table,
-        tanker_path=tanker,
+        tanker=tanker,
         study_dir=study_dir,
         x_spans=x_spans,
         b_receiver_m=args.b_receiver,

@@ -11,7 +11,10 @@ import numpy as np
 from ..files import atomic_output
 from .regions import CRITERION_CL, region_rule
 
-__all__ = ["plot_study"]
+__all__ = ["plot_study", "fig4_heights"]
+
+#: Fig. 4 draws every height of a map with at most this many (as the note's Fig. 4 does), else the chosen ones
+FIG4_MAX_HEIGHTS = 4
 
 
 def _savefig(fig, path):
@@ -30,6 +33,17 @@ def _cell_edges(centres, single_width):
         return c[0] + np.array([-0.5, 0.5]) * single_width
     mid = 0.5 * (c[1:] + c[:-1])
     return np.concatenate(([c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]))
+
+
+def fig4_heights(computed_m, chosen_m):
+    """The heights, m, that Fig. 4 draws: every one of ``computed_m`` (the map's heights) when there
+    are at most :data:`FIG4_MAX_HEIGHTS`, else those of ``chosen_m`` (the study's ``fig4_heights_m``)
+    the map computed (or its first :data:`FIG4_MAX_HEIGHTS` when it computed none of them)."""
+    computed = sorted({float(z) for z in computed_m})
+    if len(computed) <= FIG4_MAX_HEIGHTS:
+        return computed
+    chosen = [float(h) for h in chosen_m if np.isclose(computed, h).any()]
+    return chosen or computed[:FIG4_MAX_HEIGHTS]
 
 
 def plot_study(out_dir, fig4_heights_m=None):
@@ -52,12 +66,16 @@ def plot_study(out_dir, fig4_heights_m=None):
         except ValueError:  # the region names and the True/False flags
             continue
     trimmed = np.array([r["trimmed"] == "True" for r in rows])
+    computed_z_m = col["z_m"]
     col = {k: v[trimmed] for k, v in col.items()}
     feat = doc["wake_features"]
     bR = doc["receiver"]["span_m"]
     yc, zc = feat["tip_centre_yz_m"]
     kink = feat.get("kink_yz_m")  # None: a trailing edge without a kink
-    heights = doc["settings"]["fig4_heights_m"] if fig4_heights_m is None else fig4_heights_m
+    if fig4_heights_m is None:
+        heights = fig4_heights(computed_z_m, doc["settings"]["fig4_heights_m"])
+    else:
+        heights = list(fig4_heights_m)
     paths = []
     # the third model, the receiver-loads FMU's, where the study ran it (loads_model.csv, same rows)
     loads = None
@@ -70,7 +88,7 @@ def plot_study(out_dir, fig4_heights_m=None):
             loads = loads[trimmed]
 
     # the note's Fig. 4: rolling moment against y, exact and single point, several heights
-    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    fig, ax = plt.subplots(figsize=(7.5, 4.8), constrained_layout=True)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, zh in enumerate(heights):
         m = np.isclose(col["z_m"], zh)
@@ -89,10 +107,10 @@ def plot_study(out_dir, fig4_heights_m=None):
         ax.text(kink[0], ax.get_ylim()[1], " kink", va="top", fontsize=8)
     ax.set_xlabel("y, m (starboard of the tanker's centreline)")
     ax.set_ylabel("rolling moment coefficient Cl")
-    ax.set_title(f"{doc['receiver']['name']} one span behind the {doc['table']['tanker']}", fontsize=9)
+    # two lines: a receiver's and a tanker's full names do not fit one line of the figure's width
+    ax.set_title(f"{doc['receiver']['name']}\none span behind the {doc['table']['tanker']}", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
     paths.append(_savefig(fig, out_dir / "fig4_rolling_moment.png"))
     plt.close(fig)
 

@@ -310,6 +310,7 @@ def regenerate(
     t0 = time.perf_counter()
     table = build_table(tanker, wake_settings, grid, progress, source=str(out_path))
     table.meta["overrides"] = overrides or {}
+    table.meta["tanker_file"] = geometry_path.name  # the file's name alone, not the overrides' source text
     if accuracy_points:
         ta = time.perf_counter()
         table.meta["accuracy"], _ = accuracy_report(table, accuracy_points, roll_arm_m=roll_arm_m, progress=progress)

@@ -1,0 +1,170 @@
+"""What a new user meets in the first hour: the docs' C host on every FMU it is offered for, the
+plots of another tanker's table, ``plot --which all``, the study's Fig. 4, the flight's real-time
+factor and plots, and ``aarwake compare`` of the two receiver models along a path."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from aarwake.cli import main
+from aarwake.files import save_table
+from aarwake.runtime.table import load_table
+from aarwake.shipped import default_table_path, default_tanker_path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _error_line(capsys):
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+# ---------------------------------------------------------------------- plots of another tanker's table
+def _other_tanker(folder, name="KC-135 stand-in (the VC10 renamed)", span_m=None):
+    """A tanker file in ``folder`` (the shipped VC10's, renamed, its span changed when given) and the
+    shipped table with a meta saying it was made from that file."""
+    text = default_tanker_path().read_text()
+    text = text.replace('name = "Vickers VC10 (K.2/K.3 tanker)"', f'name = "{name}"')
+    if span_m is not None:
+        text = text.replace("span_m = 44.55", f"span_m = {span_m}")
+    (folder / "kc135.toml").write_text(text)
+    table = load_table(default_table_path())
+    table.meta.update(tanker=name, tanker_file="kc135.toml", span_m=span_m or table.meta["span_m"])
+    save_table(table, folder / "kc135.npz")
+    return folder / "kc135.toml", folder / "kc135.npz"
+
+
+@pytest.fixture
+def drawn_tankers(monkeypatch):
+    """The aircraft names whose span loading ``aarwake plot`` draws (the real plot, spied on)."""
+    from aarwake import plots
+
+    names = []
+    real = plots.plot_span_loading
+
+    def spy(tanker, path):
+        names.append(tanker.tanker.aircraft.name)
+        return real(tanker, path)
+
+    monkeypatch.setattr(plots, "plot_span_loading", spy)
+    return names
+
+
+def test_plot_of_a_table_draws_the_span_loading_of_its_own_tanker(tmp_path, drawn_tankers, capsys):
+    tanker, table = _other_tanker(tmp_path, span_m=40.0)
+    out = tmp_path / "plots_kc"
+    assert main(["plot", "--table", str(table), "--which", "span-loading", "--out-dir", str(out)]) == 0
+    assert drawn_tankers == ["KC-135 stand-in (the VC10 renamed)"]
+    assert (out / "span_loading.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the shipped table still draws the VC10
+    assert main(["plot", "--which", "span-loading", "--out-dir", str(tmp_path / "vc10")]) == 0
+    assert drawn_tankers[-1] == "Vickers VC10 (K.2/K.3 tanker)"
+    # an explicit --tanker is the user's choice
+    assert main(["plot", "--which", "span-loading", "--tanker", str(tanker), "--out-dir", str(tmp_path / "t")]) == 0
+    assert drawn_tankers[-1] == "KC-135 stand-in (the VC10 renamed)"
+
+
+def test_plot_of_a_table_whose_tanker_cannot_be_found_refuses_naming_the_option(tmp_path, monkeypatch, capsys):
+    tanker, table = _other_tanker(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    tanker.rename(tmp_path / "elsewhere.toml")
+    argv = ["plot", "--table", str(table), "--which", "span-loading", "--out-dir", str(tmp_path / "p")]
+    assert main(argv) == 2
+    line = _error_line(capsys)
+    assert "kc135.toml" in line and "--tanker FILE" in line
+    # a file of that name that describes another tanker (edited since) is not taken for it
+    (tmp_path / "kc135.toml").write_text(default_tanker_path().read_text())
+    assert main(argv) == 2
+    line = _error_line(capsys)
+    assert "another aircraft or condition" in line and "--tanker FILE" in line
+    # a table whose meta names no tanker file (the horseshoe stand-in's)
+    loaded = load_table(table)
+    del loaded.meta["tanker_file"]
+    save_table(loaded, table)
+    assert main(argv) == 2
+    assert "does not name the tanker file" in _error_line(capsys)
+    assert not (tmp_path / "p").exists()
+
+
+def test_plot_of_a_regenerated_table_of_another_tanker_file(tmp_path, monkeypatch, drawn_tankers, capsys):
+    """docs/other_aircraft.md's steps 2 and 3 at a coarse test grid, the tanker file in the current folder."""
+    from test_settings_and_outputs import COARSE
+
+    monkeypatch.chdir(tmp_path)
+    text = default_tanker_path().read_text().replace('name = "Vickers VC10 (K.2/K.3 tanker)"', 'name = "KC-135"')
+    Path("kc135.toml").write_text(text.replace("span_m = 44.55", "span_m = 39.88"))
+    Path("tables").mkdir()
+    assert main(["regenerate", "--tanker", "kc135.toml", "-o", "tables/kc135.npz", *COARSE]) == 0
+    assert main(["plot", "--table", "tables/kc135.npz", "--which", "span-loading", "--out-dir", "plots_kc"]) == 0
+    assert drawn_tankers == ["KC-135"] and Path("plots_kc/span_loading.png").is_file()
+
+
+# ---------------------------------------------------------------------- plot --which all
+def test_plot_all_means_every_figure(tmp_path):
+    from aarwake.plot_sets import EVERY_PLOT, PLOT_CHOICES, expand_choices
+
+    assert set(EVERY_PLOT) | {"study", "all"} == set(PLOT_CHOICES)
+    (tmp_path / "study.csv").write_text("x_m\n")
+    assert expand_choices(None, tmp_path) == [*EVERY_PLOT, "study"]
+    assert expand_choices(["all"], tmp_path / "none") == list(EVERY_PLOT)
+
+
+@pytest.mark.slow
+def test_plot_all_writes_the_nine_figures(tmp_path, capsys):
+    """--which all on the shipped table with a study folder: the eight figures and the study's."""
+    study = tmp_path / "study"
+    shutil.copytree(REPO / "docs" / "accuracy", study)
+    out = tmp_path / "plots"
+    assert main(["plot", "--which", "all", "--study-dir", str(study), "--out-dir", str(out)]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert names >= {
+        "fig1_spanwise_downwash.png",
+        "wake_cross_sections.png",
+        "tip_vortex_rollup.png",
+        "oyz_contours.png",
+        "span_loading.png",
+        "axes_and_signs.png",
+        "trust_region.png",
+        "refuelling_positions.png",
+        "fig4_rolling_moment.png",
+        "dCl_map.png",
+    }
+
+
+# ---------------------------------------------------------------------- the study's Fig. 4
+def test_fig4_draws_every_height_of_a_small_map():
+    from aarwake.receiver.study_plots import fig4_heights
+
+    # 'aarwake study --quick' computes -2 and 4 m; its recorded Fig. 4 heights keep only 4 m
+    assert fig4_heights([-2.0, -2.0, 4.0, 4.0], [4.0]) == [-2.0, 4.0]
+    many = [-6.0, -4.0, -2.0, 0.0, 2.0, 4.0, 6.0, 8.0]
+    assert fig4_heights(many, [4.0, 6.0, 8.0, 12.0]) == [4.0, 6.0, 8.0]
+    assert fig4_heights(many, [100.0]) == many[:4]
+
+
+def test_fig4_title_fits_the_figure(tmp_path, monkeypatch):
+    """The title's text lies inside the figure (a receiver's and a tanker's full names are long)."""
+    import matplotlib.figure
+
+    from aarwake.receiver.study_plots import plot_study
+
+    study = tmp_path / "study"
+    shutil.copytree(REPO / "docs" / "accuracy", study)
+    extents = []
+    real = matplotlib.figure.Figure.savefig
+
+    def measure(fig, *args, **kwargs):
+        real(fig, *args, **kwargs)  # drawn: the layout is done
+        renderer = fig.canvas.get_renderer()
+        box = fig.bbox
+        for ax in fig.axes:
+            t = ax.title.get_window_extent(renderer)
+            extents.append((t.x0 >= box.x0, t.x1 <= box.x1, ax.title.get_text()))
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", measure)
+    plot_study(study)
+    assert extents and all(left and right for left, right, _ in extents), extents

@@ -4,9 +4,13 @@ factor and plots, and ``aarwake compare`` of the two receiver models along a pat
 
 from __future__ import annotations
 
+import re
 import shutil
+import subprocess
+import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from aarwake.cli import main
@@ -21,6 +25,58 @@ def _error_line(capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
     return err[0]
+
+
+# ---------------------------------------------------------------------- the docs' C host
+def _docs_c_host(work):
+    """The C host of docs/developer.md compiled (warnings are errors) against fmpy's FMI 2.0 headers."""
+    import fmpy
+
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        pytest.skip("needs a C compiler")
+    text = (REPO / "docs" / "developer.md").read_text()
+    (work / "host.c").write_text(re.search(r"<!-- c-host -->\n```c\n(.*?)```", text, flags=re.S).group(1))
+    headers = Path(fmpy.__file__).parent / "c-code"
+    subprocess.run(
+        [compiler, "-std=c99", "-O1", "-Wall", "-Werror", "-Wno-unused-parameter", "-I", str(headers)]
+        + [str(work / "host.c"), "-o", str(work / "host"), "-ldl"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return work / "host"
+
+
+@pytest.mark.slow
+def test_the_docs_c_host_runs_the_native_fmu(tmp_path):
+    """The host of docs/developer.md against AARWakeNative: the GUID and the binary's name come from
+    its model description, no libpython ('-'); the outputs are the package's single point."""
+    from aarwake.fmus.native import build_native_fmu
+    from aarwake.runtime.single_point import single_point_floats
+
+    host = _docs_c_host(tmp_path)
+    fmu = build_native_fmu(default_table_path(), tmp_path / "AARWakeNative.fmu")
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(tmp_path / "native")
+    done = subprocess.run(
+        [str(host), "-", str(tmp_path / "native")], capture_output=True, text=True, timeout=120, env={}
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "GUID" not in done.stdout and "instantiate failed" not in done.stdout
+    rows = [line.split() for line in done.stdout.splitlines() if line.startswith("y ")]
+    assert [float(r[1]) for r in rows] == [-10.0, 0.0, 10.0]
+    table = load_table(default_table_path())
+    for row in rows:
+        ref, inside = single_point_floats(table, -44.55, float(row[1]), 4.0, 0.0, 0.0, 0.0, table.V_ref_mps)
+        values = [float(row[k]) for k in (3, 5, 7)]
+        # parity of the C model with the numpy one: 4 ulp or 1e-12 of the output's scale
+        assert np.allclose(values, ref[:3], rtol=0, atol=1e-12 * max(1.0, max(abs(v) for v in ref[:3])))
+        assert row[9] == str(int(inside))
+    # a folder that is not an FMU: the host says what it could not read
+    (tmp_path / "empty").mkdir()
+    done = subprocess.run([str(host), "-", str(tmp_path / "empty")], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1 and "modelDescription.xml" in done.stdout
 
 
 # ---------------------------------------------------------------------- plots of another tanker's table

@@ -224,3 +224,99 @@ def test_fig4_title_fits_the_figure(tmp_path, monkeypatch):
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig", measure)
     plot_study(study)
     assert extents and all(left and right for left, right, _ in extents), extents
+
+
+# ---------------------------------------------------------------------- aarwake fly
+def _flight(model="none", scenario="station", let_go_at=None, y=None, z=None, n=121):
+    """A hand-made flight history (no JSBSim): round-off motion unless ``y``/``z`` are given."""
+    from aarwake.fly.master import Flight
+
+    t = np.arange(n) / 120.0
+    y = 1e-5 * np.sin(t) if y is None else y
+    z = 4.455 + 1e-4 * t if z is None else z
+    on = np.ones(n) if let_go_at is None else (t < let_go_at).astype(float)
+    columns = ("t_s", "y_m", "z_m", "phi_deg", "p_degps", "autopilot_on", "in_table")
+    rows = list(zip(t, y + 0 * t, z + 0 * t, 1e-4 * t, 1e-4 * t, on, np.ones(n)))
+    flight = Flight("f16", model, scenario, (-44.55, 0.0, 4.455), 120.0, columns, rows, str(default_table_path()))
+    flight.timing_s = {"setup": 0.5, "loop": 0.25}
+    return flight
+
+
+@pytest.fixture
+def saved_figures(monkeypatch):
+    """The matplotlib figures the flight's plots save (still open)."""
+    from aarwake import plots
+
+    figures = []
+    real = plots._save
+
+    def keep(fig, path):
+        figures.append(fig)
+        fig.canvas.draw()
+        return Path(path)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    yield figures
+    import matplotlib.pyplot as plt
+
+    for fig in figures:
+        plt.close(fig)
+    del real
+
+
+def test_the_real_time_factor():
+    from aarwake.fly.master import realtime_factors
+
+    rt = realtime_factors(_flight())  # 121 steps at 120 Hz in 0.25 s of loop, 0.75 s in all
+    assert rt["simulated_s"] == pytest.approx(121 / 120)
+    assert rt["loop"] == pytest.approx(121 / 120 / 0.25) and rt["run"] == pytest.approx(121 / 120 / 0.75)
+    assert realtime_factors(_flight(), run_wall_s=2.0)["run"] == pytest.approx(121 / 120 / 2.0)
+
+
+@pytest.mark.slow
+def test_fly_prints_its_real_time_factor(tmp_path, capsys):
+    pytest.importorskip("jsbsim")
+    assert main(["fly", "--model", "none", "--duration", "0.5", "--out", str(tmp_path / "fly")]) == 0
+    out = capsys.readouterr().out
+    found = re.search(r"real-time factor ([\d.]+) in the loop \(0\.5 s simulated in ([\d.]+) s\), ([\d.]+) over", out)
+    assert found, out
+    loop_factor, loop_s, run_factor = (float(v) for v in found.groups())
+    assert loop_factor > run_factor > 0 and loop_factor == pytest.approx(0.5 / loop_s, rel=0.2)
+
+
+def test_history_axes_span_at_least_a_degree_and_a_metre(tmp_path, saved_figures):
+    from aarwake.fly.plots import MIN_SPANS, plot_history
+
+    plot_history(_flight(), tmp_path / "h.png")
+    axes = saved_figures[0].axes
+    for ax, name in zip(axes, ("phi_deg", "y_m", "z_m", "p_degps")):
+        lo, hi = sorted(ax.get_ylim())
+        assert hi - lo >= MIN_SPANS[name] * (1 - 1e-9), (name, lo, hi)
+    assert axes[2].yaxis_inverted()  # z down stays down
+    assert "lets go" not in axes[-1].get_xlabel()
+
+
+def test_only_a_release_says_the_autopilot_lets_go(tmp_path, saved_figures):
+    from aarwake.fly.plots import plot_history
+
+    plot_history(_flight("single-point", "release", let_go_at=0.5), tmp_path / "r.png")
+    plot_history(_flight("single-point", "traverse"), tmp_path / "t.png")
+    release, traverse = saved_figures
+    assert "dotted: the autopilot lets go" in release.axes[-1].get_xlabel()
+    assert any(line.get_linestyle() == ":" for line in release.axes[0].get_lines())
+    assert "lets go" not in traverse.axes[-1].get_xlabel()
+    assert not any(line.get_linestyle() == ":" for line in traverse.axes[0].get_lines())
+
+
+def test_a_trajectory_leaving_the_grid_ends_in_view(tmp_path, saved_figures):
+    from aarwake.fly.plots import plot_trajectory
+
+    n = 121
+    (_, _), (y_lo, y_hi), (z_lo, z_hi) = load_table(default_table_path()).bounds_m
+    y = np.linspace(19.0, y_lo - 5.0, n)
+    z = np.linspace(0.3, z_lo - 4.0, n)  # up and out of the top of the grid
+    plot_trajectory(_flight("loads", "release", 1.0, y=y, z=z, n=n), tmp_path / "o.png")
+    ax = saved_figures[0].axes[0]
+    (x0, x1), (z_bottom, z_top) = ax.get_xlim(), ax.get_ylim()
+    assert x0 < y[-1] < x1 and z_top < z[-1] < z_bottom  # z down: the top is the smaller z
+    assert "outside the table's grid" in ax.get_xlabel()

@@ -71,9 +71,12 @@ def attach_negative_values(argv):
 
 
 def run(args):
-    from ..files import refuse_existing
-    from ..fly.master import fly, summary, write_outputs
+    import time
 
+    from ..files import refuse_existing
+    from ..fly.master import fly, realtime_factors, summary, write_outputs
+
+    t_start = time.perf_counter()
     out = writable_dir(args.out, "output folder")
     refuse_existing([out / name for name in OUTPUTS], args.force)
     position = None if args.position is None else tuple(float(v) for v in args.position.split(","))
@@ -105,6 +108,11 @@ def run(args):
         f"{s['peak_roll_rate_degps']:.1f} deg/s, lateral displacement {s['lateral_displacement_m']:.2f} m "
         f"(largest {s['max_lateral_excursion_m']:.2f} m), vertical {s['vertical_displacement_m']:.2f} m (down +)"
         + ("; the receiver left the table's grid" if s["left_table"] else "")
+    )
+    rt = realtime_factors(flight, time.perf_counter() - t_start)
+    print(
+        f"real-time factor {rt['loop']:.1f} in the loop ({rt['simulated_s']:g} s simulated in {rt['loop_s']:.3g} s), "
+        f"{rt['run']:.1f} over the whole run ({rt['run_s']:.3g} s: set-up, FMU build if any, loop and files)"
     )
     for path in paths:
         print(f"wrote {path}")

@@ -29,7 +29,16 @@ from .coupling import LoadsCoupling, NoWake, SinglePointCoupling, TankerFrame
 from .autopilot import StationKeeper
 from .scenarios import make_scenario
 
-__all__ = ["MODELS", "Flight", "fly", "write_outputs", "summary", "single_point_fmu", "loads_fmu"]
+__all__ = [
+    "MODELS",
+    "Flight",
+    "fly",
+    "write_outputs",
+    "summary",
+    "realtime_factors",
+    "single_point_fmu",
+    "loads_fmu",
+]
 
 MODELS = ("none", "single-point", "loads")
 STATE_COLUMNS = (
@@ -285,4 +294,20 @@ def summary(flight):
         "vertical_displacement_m": z[-1] - z[0],
         "end_T_m": (flight.rows[-1][1], y[-1], z[-1]),
         "left_table": 0.0 in flight.column("in_table"),
+    }
+
+
+def realtime_factors(flight, run_wall_s=None):
+    """Simulated time over wall time: ``loop`` (the steps alone) and ``run`` (``run_wall_s``, the wall
+    time of the whole run, e.g. a command's from its start to its last file; default :func:`fly`'s
+    set-up and loop). Above 1 the flight runs faster than real time."""
+    simulated_s = len(flight.rows) / flight.rate_hz
+    timing = flight.timing_s
+    run_s = timing["setup"] + timing["loop"] if run_wall_s is None else run_wall_s
+    return {
+        "simulated_s": simulated_s,
+        "loop_s": timing["loop"],
+        "run_s": run_s,
+        "loop": simulated_s / timing["loop"],
+        "run": simulated_s / run_s,
     }

@@ -320,3 +320,132 @@ def test_a_trajectory_leaving_the_grid_ends_in_view(tmp_path, saved_figures):
     (x0, x1), (z_bottom, z_top) = ax.get_xlim(), ax.get_ylim()
     assert x0 < y[-1] < x1 and z_top < z[-1] < z_bottom  # z down: the top is the smaller z
     assert "outside the table's grid" in ax.get_xlabel()
+
+
+# ---------------------------------------------------------------------- aarwake compare
+def _write_path(path, rows, columns=("t", "x", "y", "z", "phi", "theta", "psi", "p", "q", "r")):
+    path.write_text(",".join(columns) + "\n" + "".join(",".join(repr(float(v)) for v in row) + "\n" for row in rows))
+    return path
+
+
+@pytest.fixture(scope="module")
+def mirrored_path():
+    """A short path across the starboard wake at one span behind, rolled, pitched, yawed and turning,
+    then the same path mirrored in the tanker's plane of symmetry (y, phi, psi, p and r change sign)."""
+    from aarwake.fly.scenarios import starboard_tip_vortex
+
+    table = load_table(default_table_path())
+    x = -table.span_m
+    y_tip, z_tip = starboard_tip_vortex(table, x)
+    rows = [
+        (0.0, x, 2.0, 8.0, 0.05, 0.04, 0.02, 0.01, 0.005, -0.01),  # low, near the centreline: clear
+        (0.1, x, 10.0, 6.0, 0.10, 0.05, -0.03, 0.02, 0.0, 0.01),
+        (0.2, x, y_tip, z_tip, -0.05, 0.06, 0.01, 0.0, 0.01, 0.0),  # in the tip vortex's core
+        (0.3, x, y_tip + 6.0, z_tip + 3.0, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0),
+    ]
+    mirrored = [(t + 0.4, x_, -y, z, -phi, theta, -psi, -p, q, -r) for t, x_, y, z, phi, theta, psi, p, q, r in rows]
+    return table, rows + mirrored
+
+
+@pytest.mark.slow
+def test_compare_on_a_short_path(tmp_path, mirrored_path, capsys):
+    """The command: its table (a row per point, the columns of compare_path), its plot and its summary."""
+    import csv
+
+    from aarwake.compare import compare_path, read_path
+
+    table, rows = mirrored_path
+    path = _write_path(tmp_path / "path.csv", rows)
+    out = tmp_path / "cmp"
+    receiver = REPO / "aarwake" / "aircraft" / "tornado.toml"
+    assert main(["compare", "--path", str(path), "--receiver", str(receiver), "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "max |single point - loads| dC_l" in printed and "over 0.001" in printed and "not trusted at" in printed
+    assert (out / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with open(out / "compare.csv", newline="") as fh:
+        got = list(csv.DictReader(fh))
+    want = compare_path(table, receiver, read_path(path))
+    assert list(got[0]) == list(want) and len(got) == len(rows)
+    for name, values in want.items():
+        written = [r[name] for r in got]
+        if values.dtype == bool:
+            assert written == [str(v) for v in values.tolist()]
+        else:
+            assert [float(v) for v in written] == values.tolist()  # repr: the floats themselves
+    # a second run is refused before any work, as every command's outputs are
+    assert main(["compare", "--path", str(path), "--receiver", str(receiver), "-o", str(out)]) == 2
+    assert "--force" in _error_line(capsys)
+
+
+def test_both_models_along_a_path_mirror_and_the_trust_flag_holds(mirrored_path, tmp_path):
+    from aarwake.compare import compare_path, read_path, summary
+    from aarwake.receiver.loads_check import single_point_increments
+
+    table, rows = mirrored_path
+    receiver = REPO / "aarwake" / "aircraft" / "tornado.toml"
+    result = compare_path(table, receiver, read_path(_write_path(tmp_path / "path.csv", rows)))
+    trusted = result["single_point_trusted"]
+    n = len(rows) // 2
+    # both models mirror: dC_l and dC_n change sign with y, phi, psi, p and r, dC_m does not
+    for c, sign in (("dC_l", -1.0), ("dC_m", 1.0), ("dC_n", -1.0)):
+        for model in ("loads", "sp"):
+            a, b = result[f"{c}_{model}"][:n], result[f"{c}_{model}"][n:]
+            assert np.allclose(b, sign * a, rtol=1e-6, atol=1e-9 * np.abs(a).max()), (c, model, a, b)
+        assert np.array_equal(result[f"{c}_diff"], result[f"{c}_sp"] - result[f"{c}_loads"])
+    # in the clear the single point is trusted and meets the note's criterion; in the core it is not trusted
+    assert trusted[0] and trusted[n] and abs(result["dC_l_diff"][0]) < 0.001
+    assert not trusted[2] and not trusted[n + 2]
+    s = summary(result)
+    assert s["share_untrusted"] == 1.0 - trusted.mean() and s["points"] == len(rows)
+    assert s["max_abs_diff"]["dC_l"] == np.abs(result["dC_l_diff"]).max()
+    # the single point's loads are the demo's implementation's; the attitude and the rates count
+    level = single_point_increments(table, receiver, [r[1:4] for r in rows], [r[5] for r in rows])
+    assert not np.allclose(level["dC_l"], result["dC_l_sp"], rtol=1e-3, atol=0)
+    same = single_point_increments(
+        table,
+        receiver,
+        [r[1:4] for r in rows],
+        [r[5] for r in rows],
+        phi_rad=[r[4] for r in rows],
+        psi_rad=[r[6] for r in rows],
+        body_rate_radps=[r[7:10] for r in rows],
+    )
+    assert np.array_equal(same["dC_l"], result["dC_l_sp"])
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("t,x,y,z,phi,theta\n0,-44,0,4,0,0\n", "no column(s) psi"),
+        ("t,x,y,z,phi,theta,psi\n", "no rows"),
+        ("t,x,y,z,phi,theta,psi\n0,-44,0,4,0,nan,0\n", "row 2, column theta"),
+        ("t,x,y,z,phi,theta,psi\n0,-44,0,4,0,0,0\n0,-44,1,4,0,0,0\n", "row 3: the time t must increase"),
+    ],
+)
+def test_compare_refuses_a_bad_path_naming_what_is_wrong(tmp_path, capsys, text, message):
+    (tmp_path / "bad.csv").write_text(text)
+    receiver = REPO / "aarwake" / "aircraft" / "tornado.toml"
+    argv = ["compare", "--path", str(tmp_path / "bad.csv"), "--receiver", str(receiver), "-o", str(tmp_path / "o")]
+    assert main(argv) == 2
+    line = _error_line(capsys)
+    assert message in line and "bad.csv" in line
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_compares_trust_flag_is_the_single_point_fmus(tmp_path, mirrored_path):
+    from aarwake.compare import compare_path, read_path
+    from aarwake.fmus.build import build_fmu
+    from aarwake.fmus.drive import FmuSession
+    from aarwake.lattice import load_aircraft
+
+    table, rows = mirrored_path
+    receiver = REPO / "aarwake" / "aircraft" / "tornado.toml"
+    path = read_path(_write_path(tmp_path / "path.csv", rows))
+    result = compare_path(table, receiver, path)
+    fmu = build_fmu(default_table_path(), tmp_path / "AARWake.fmu")
+    span = load_aircraft(receiver).b_ref_m
+    with FmuSession(fmu, start_values={"b_receiver": span}) as session:
+        out = session.run({c: path[c] for c in ("x", "y", "z", "phi", "theta", "psi")}, 0.1)
+    assert out["single_point_trusted"].tolist() == result["single_point_trusted"].tolist()
+    assert out["in_table"].tolist() == result["in_table"].tolist()

@@ -11,6 +11,7 @@
     aarwake lattice-check the lattice core against AVL's reference numbers (aarwake.lattice.avl_cases)
     aarwake demo          build the FMU if needed and fly a receiver across the wake through fmpy (aarwake.demo)
     aarwake fly           fly a JSBSim receiver through the wake with a wake FMU (aarwake.fly)
+    aarwake compare       both receiver models' moments along a path (aarwake.compare)
 
 Each module ``aarwake.cli.<command>`` has ``add_parser(subparsers)`` and ``run(args)``: ``run``
 checks the arguments, hands the work to the library and prints what it returns. The options
@@ -32,6 +33,7 @@ from ..inspect import describe_fmu, describe_positions, describe_table
 from ..plot_sets import PLOT_CHOICES as _PLOT_CHOICES
 from . import (
     build_fmu,
+    compare,
     demo,
     export_table,
     fly,
@@ -59,7 +61,7 @@ __all__ = [
 ]
 
 #: the subcommands, in the order of the help
-COMMANDS = (regenerate, build_fmu, export_table, study, trust_regions, plot, info, lattice_check, demo, fly)
+COMMANDS = (regenerate, build_fmu, export_table, study, trust_regions, plot, info, lattice_check, demo, fly, compare)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -87,13 +87,17 @@ def map_agreement(table, receiver_path, study_csv) -> dict:
     return report
 
 
-def single_point_increments(table, receiver_path, positions_T_m, theta_rad=0.0) -> dict:
+def single_point_increments(
+    table, receiver_path, positions_T_m, theta_rad=0.0, *, phi_rad=0.0, psi_rad=0.0, body_rate_radps=None
+) -> dict:
     """What the single-point model predicts for the wake's increments of the receiver's coefficients.
 
     The receiver's lattice under the single-point onset (the wake velocity and Etkin's rates at
     the CG, per surface: :class:`aarwake.receiver.trim.SinglePointWake` on the table's own
-    numpy model) minus the lattice without the wake, wings level at pitch ``theta_rad``, for
-    CG positions (n, 3), m, tanker axes. Returns {name: (n,) array} for dC_Y, dC_l, dC_m, dC_n
+    numpy model) minus the lattice without the wake, at the same attitude and body rates, for
+    CG positions (n, 3), m, tanker axes, attitudes ``phi_rad``, ``theta_rad``, ``psi_rad``
+    relative to tanker axes (scalars or (n,)) and body rates ``body_rate_radps`` (p, q, r; (3,)
+    or (n, 3), rad/s; None: not turning). Returns {name: (n,) array} for dC_Y, dC_l, dC_m, dC_n
     (on the receiver file's S_ref, b_ref, c_ref), the loads FMU's outputs of the same names.
     """
     from .trim import DirectSinglePoint, SinglePointWake
@@ -102,12 +106,13 @@ def single_point_increments(table, receiver_path, positions_T_m, theta_rad=0.0) 
     receiver = Receiver.from_file(receiver_path, condition.mach)
     pos = np.asarray(positions_T_m, float).reshape(-1, 3)
     n = pos.shape[0]
-    zero = np.zeros(n)
-    L = attitude_dcm(zero, np.broadcast_to(np.asarray(theta_rad, float), (n,)), zero, n)
+    phi, theta, psi = (np.broadcast_to(np.asarray(a, float), (n,)) for a in (phi_rad, theta_rad, psi_rad))
+    L = attitude_dcm(phi, theta, psi, n)
     model = SinglePointWake(receiver, DirectSinglePoint(table, condition.V_mps), condition.V_mps)
-    F, M, _ = receiver.loads(*model.onset(model.sample(pos, L, (zero, zero + theta_rad, zero)), L), condition.rho_kgpm3)
+    onset = model.onset(model.sample(pos, L, (phi, theta, psi)), L, body_rate_radps)
+    F, M, _ = receiver.loads(*onset, condition.rho_kgpm3)
     free = NoWake(receiver, condition.V_mps)
-    F0, M0, _ = receiver.loads(*free.onset(free.sample(pos, L, None), L), condition.rho_kgpm3)
+    F0, M0, _ = receiver.loads(*free.onset(free.sample(pos, L, None), L, body_rate_radps), condition.rho_kgpm3)
     ac = receiver.aircraft
     qS = condition.q_Pa * ac.S_ref_m2
     dM = (M - M0) / (qS * np.array([ac.b_ref_m, ac.c_ref_m, ac.b_ref_m]))

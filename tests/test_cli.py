@@ -28,6 +28,7 @@ SUBCOMMANDS = (
     "lattice-check",
     "fly",
     "trust-regions",
+    "compare",
 )
 
 

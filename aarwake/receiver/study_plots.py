@@ -72,6 +72,8 @@ def plot_study(out_dir, fig4_heights_m=None):
     bR = doc["receiver"]["span_m"]
     yc, zc = feat["tip_centre_yz_m"]
     kink = feat.get("kink_yz_m")  # None: a trailing edge without a kink
+    x_spans = float(doc["settings"].get("x_spans", 1.0))
+    behind = "one span" if x_spans == 1.0 else f"{x_spans:g} spans"
     if fig4_heights_m is None:
         heights = fig4_heights(computed_z_m, doc["settings"]["fig4_heights_m"])
     else:
@@ -108,7 +110,7 @@ def plot_study(out_dir, fig4_heights_m=None):
     ax.set_xlabel("y, m (starboard of the tanker's centreline)")
     ax.set_ylabel("rolling moment coefficient Cl")
     # two lines: a receiver's and a tanker's full names do not fit one line of the figure's width
-    ax.set_title(f"{doc['receiver']['name']}\none span behind the {doc['table']['tanker']}", fontsize=9)
+    ax.set_title(f"{doc['receiver']['name']}\n{behind} behind the {doc['table']['tanker']}", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     paths.append(_savefig(fig, out_dir / "fig4_rolling_moment.png"))
@@ -172,7 +174,7 @@ def plot_study(out_dir, fig4_heights_m=None):
     ax.set_aspect("equal")
     ax.set_xlabel("y, m")
     ax.set_ylabel("z, m (below the wing apex)")
-    ax.set_title("Single-point rolling-moment error, one span behind the tanker", fontsize=9)
+    ax.set_title(f"Single-point rolling-moment error, {behind} behind the tanker", fontsize=9)
     ax.legend(fontsize=7, loc="lower left", facecolor="0.85")
     fig.tight_layout()
     paths.append(_savefig(fig, out_dir / "dCl_map.png"))

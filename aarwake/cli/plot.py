@@ -115,4 +115,9 @@ def run(args):
     )
     for path in written:
         print(f"wrote {path}")
+    if (args.which is None or "all" in args.which) and "study" not in which:
+        print(
+            f"(the study's figures left out: no study results in {study_dir}; run 'aarwake study -o {study_dir}' "
+            "or give --study-dir)"
+        )
     return 0

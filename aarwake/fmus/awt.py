@@ -71,6 +71,7 @@ HEADER_FIELDS = (
     ("n_rule_planes", "I"),
     ("n_reason_bytes", "I"),
     ("span_ratio_limit", "d"),
+    ("rho_kgpm3", "d"),  # the table's air density (the loads FMU's default), NaN when its meta does not state it
 )
 
 #: what both sides accept: far beyond any table this project makes, and small enough that no size
@@ -214,6 +215,7 @@ def table_bytes(table: WakeTable, landmarks=None, reason="") -> bytes:
         "n_rule_planes": n_rule,
         "n_reason_bytes": len(reason_bytes),
         "span_ratio_limit": ratio_limit,
+        "rho_kgpm3": _meta_float(table.meta, "rho_kgpm3"),
     }
     return _HEADER.pack(*(fields[name] for name, _ in HEADER_FIELDS)) + body
 
@@ -258,7 +260,7 @@ def read_binary_table(path) -> dict:
             f"{h['file_bytes']} bytes declared, {len(data)} found)"
         )
     nx, ny, nz, n_lm, n_f = (h[k] for k in ("nx", "ny", "nz", "n_landmark_stations", "n_sheet_points"))
-    out = {k: h[k] for k in ("V_ref_mps", "span_m", "value_bytes", "mach", "CL", "span_ratio_limit")}
+    out = {k: h[k] for k in ("V_ref_mps", "span_m", "value_bytes", "mach", "CL", "span_ratio_limit", "rho_kgpm3")}
     offset = HEADER_BYTES
     sections = [(key, "<f8", (n,)) for key, n in (("x", nx), ("y", ny), ("z", nz))]
     value_dtype = "<f4" if h["value_bytes"] == 4 else "<f8"

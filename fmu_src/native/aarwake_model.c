@@ -39,6 +39,10 @@ static double rd_f64(const unsigned char *p) {
     return v;
 }
 
+uint32_t aw_le_u32(const unsigned char *p) { return rd_u32(p); }
+uint64_t aw_le_u64(const unsigned char *p) { return rd_u64(p); }
+double aw_le_f64(const unsigned char *p) { return rd_f64(p); }
+
 /* kept as float in memory; widened to double where it is used, exactly, as numpy's float32 -> float64 */
 static float rd_float(const unsigned char *p) {
     uint32_t bits = rd_u32(p);
@@ -50,7 +54,7 @@ static float rd_float(const unsigned char *p) {
 typedef struct {
     uint32_t n[3];
     uint32_t value_bytes;
-    double V_ref_mps, span_m, mach, CL, span_ratio_limit;
+    double V_ref_mps, span_m, mach, CL, span_ratio_limit, rho_kgpm3;
     uint32_t n_lm, n_f, n_rule, n_reason;
     uint64_t file_size;
 } aw_header;
@@ -121,6 +125,7 @@ static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size
     hd->n_rule = rd_u32(h + AW_AWT_AT_n_rule_planes);
     hd->n_reason = rd_u32(h + AW_AWT_AT_n_reason_bytes);
     hd->span_ratio_limit = rd_f64(h + AW_AWT_AT_span_ratio_limit);
+    hd->rho_kgpm3 = rd_f64(h + AW_AWT_AT_rho_kgpm3);
     if (hd->n_lm != 0 && (hd->n_lm < 2 || hd->n_lm > AW_AWT_MAX_AXIS_POINTS || hd->n_f < 3 || hd->n_f > AW_AWT_MAX_AXIS_POINTS)) {
         snprintf(why, sizeof why, "landmark record of %u stations and %u sheet points, must be 2 to %u and 3 to %u",
                  (unsigned)hd->n_lm, (unsigned)hd->n_f, AW_AWT_MAX_AXIS_POINTS, AW_AWT_MAX_AXIS_POINTS);
@@ -373,6 +378,8 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     t->n_f = (int)hd.n_f;
     t->n_rule = (int)hd.n_rule;
     t->span_ratio_limit = hd.span_ratio_limit;
+    /* a file written before the field was added has zero padding there: no density stated */
+    t->rho_kgpm3 = isfinite(hd.rho_kgpm3) && hd.rho_kgpm3 > 0.0 ? hd.rho_kgpm3 : NAN;
     t->mach = hd.mach;
     t->CL = hd.CL;
     t->V_ref_mps = hd.V_ref_mps;
@@ -411,6 +418,16 @@ static int cell(const double *a, int n, double q, int *hint, double *t) {
     return i;
 }
 
+int aw_axis_cell(const double *a, int n, double q, int *hint, double *t) { return cell(a, n, q, hint, t); }
+
+void aw_dcm(double phi, double theta, double psi, double L[3][3]) {
+    /* frames.py's _dcm_rows: the note's eq. (3) */
+    double cf = cos(phi), sf = sin(phi), ct = cos(theta), st = sin(theta), cp = cos(psi), sp = sin(psi);
+    L[0][0] = ct * cp, L[0][1] = ct * sp, L[0][2] = -st;
+    L[1][0] = sf * st * cp - cf * sp, L[1][1] = sf * st * sp + cf * cp, L[1][2] = sf * ct;
+    L[2][0] = cf * st * cp + sf * sp, L[2][1] = cf * st * sp - sf * cp, L[2][2] = cf * ct;
+}
+
 static const struct { int i, j; double sign; } rate_terms[5] = AW_RATE_TERMS;
 
 int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double z,
@@ -439,12 +456,8 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
     }
 #endif
 
-    /* frames.py's _dcm_rows: the note's eq. (3) */
-    double cf = cos(phi), sf = sin(phi), ct = cos(theta), st = sin(theta), cp = cos(psi), sp = sin(psi);
-    const double L[3][3] = {
-        {ct * cp, ct * sp, -st},
-        {sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct},
-        {cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct}};
+    double L[3][3];
+    aw_dcm(phi, theta, psi, L);
 
     /* table.py's _corner_weights, same association of the products; corner order z fastest,
      * then y, then x (_CORNERS) */

@@ -14,6 +14,7 @@
 #define AARWAKE_MODEL_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 /* the 12 values tabulated at each grid node: velocity / V_ref, then the gradient / V_ref row by
  * row (grad[i][j] = d(v_j / V_ref) / d x_i at 3 + 3 i + j), as the Python runtime's _values */
@@ -30,6 +31,7 @@ typedef struct {
     double V_ref_mps;  /* the table's airspeed */
     double span_m;     /* the tanker's span */
     double mach, CL;   /* the table's flight condition (meta), NaN when the table did not state it */
+    double rho_kgpm3;  /* the table's air density (meta), NaN when the table did not state it */
     /* the wake landmarks (aarwake/runtime/landmarks.py), n_lm stations (0: the table has none,
      * no_landmarks_reason says why): at each, 4 + n_f points (y, z): the two tip-vortex centres,
      * the two kink points (0 without a kink), the n_f sheet crossings, as landmarks.py's packed row */
@@ -66,6 +68,19 @@ int aw_table_peek(const char *path, double *V_ref_mps, double *span_m, char *err
 int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size);
 
 void aw_table_free(aw_table *t);
+
+/* little-endian file fields, whatever the host's byte order (the .awt and .awl readers') */
+uint32_t aw_le_u32(const unsigned char *p);
+uint64_t aw_le_u64(const unsigned char *p);
+double aw_le_f64(const unsigned char *p);
+
+/* table.py's one-axis cell rule: the cell [a[i], a[i+1]] of the n increasing coordinates a holding q
+ * clamped to [a[0], a[n-1]], returned as i, the fraction in it in *t; *hint (the caller's) is
+ * tried first and updated */
+int aw_axis_cell(const double *a, int n, double q, int *hint, double *t);
+
+/* frames.py's L_RT (the note's eq. (3)) of the Euler angles, rad */
+void aw_dcm(double phi, double theta, double psi, double L[3][3]);
 
 /* the number of Real outputs aw_single_point computes, in its order:
  * u_w v_w w_w (receiver axes), P1w P2w Q_w R1w R2w, u_wT v_wT w_wT (tanker axes) */

@@ -1,0 +1,77 @@
+/* aarwake native loads FMU: the receiver's vortex lattice in the tabulated wake, no FMI in here.
+ *
+ * The second implementation of aarwake/runtime/loads.py (wake_increments), held to it by
+ * tests/test_native_loads.py within the parity rule. The lattice is what the build precomputed
+ * (aarwake/fmus/awl.py: the points, normals, the transposed inverse influence and bound-leg
+ * influence, the force-and-moment matrix and the no-wake loads' quadratic form), read from the
+ * ".awl" resource whose layout header aarwake_awl_layout.h is generated from that one
+ * declaration. The table is aarwake_model.h's aw_table. C99, libc and libm only.
+ *
+ * A loaded aw_lattice is read-only (instances may share one); what a step changes (the kept
+ * cells, the scratch) is the caller's aw_loads_work, one per instance, allocated once by
+ * aw_loads_work_init: the step allocates nothing.
+ */
+#ifndef AARWAKE_LOADS_MODEL_H
+#define AARWAKE_LOADS_MODEL_H
+
+#include "aarwake_model.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+typedef struct {
+    int n, k;          /* panels; sample points: the n control points, then the distinct force points */
+    double S_ref_m2, b_ref_m, c_ref_m, mach;
+    /* the layout's arrays (aarwake/fmus/awl.py's BODY_ARRAYS), in one allocation */
+    double *points_B_m;        /* 3 x k: x, y, z rows, body axes from the CG, m */
+    double *normal_B;          /* 3 x n */
+    double *solve_T;           /* n x n: row j, the circulations per unit normal onset at control point j */
+    double *bound_influence_T; /* n x 3n: row j, the velocity at the bound legs per unit circulation j */
+    double *loads_matrix;      /* 9 x 9n: the 9 loads per unit Gamma v of each (panel, leg, component) */
+    double *no_wake_form;      /* 9 x 6 x 6 */
+    int32_t *force_index;      /* n x 3: point row of each on-surface leg's mid-point */
+    char *meta;                /* the JSON meta (receiver name, file, generator), NUL-terminated */
+    void *block;
+} aw_lattice;
+
+/* Read and check a lattice file (.awl): header, size, CRC-32, finite values, force rows in [n, k).
+ * 0 on success; on failure nothing stays allocated and err holds "receiver lattice PATH: problem". */
+int aw_lattice_load(const char *path, aw_lattice *lat, char *err, size_t err_size);
+void aw_lattice_free(aw_lattice *lat);
+
+/* one instance's state of the step: the kept cells of the points and the scratch */
+typedef struct {
+    int k, n;
+    double *q[3];         /* the points, tanker axes, m */
+    double *t[3];         /* their fractions in their cells */
+    double *edge[3];      /* the kept cells' lower edges, m (NaN: no cell kept) */
+    double *inv_width[3]; /* and inverse widths, 1/m */
+    double *corner;       /* 24 x k: the kept cells' corner velocities / V_ref, (corner, component) rows */
+    double *onset[3];     /* the onset with the wake, body axes, m/s */
+    double *gamma;        /* n circulations */
+    double *normal_onset; /* n */
+    double *induced;      /* 3n: the lattice's velocity at the bound legs */
+    double *weighted;     /* 9n: Gamma v of every on-surface leg */
+    int *cell[3];         /* the kept cells */
+    void *block;
+} aw_loads_work;
+
+/* Allocate the step's state for a lattice (no cell kept). 0, or -1 if out of memory. */
+int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat);
+/* forget the kept cells (a table change, a reset) */
+void aw_loads_work_forget(aw_loads_work *w);
+void aw_loads_work_free(aw_loads_work *w);
+
+/* loads.py's LOADS_OUTPUTS: dF_x dF_y dF_z (N), dM_x dM_y dM_z (N m), dC_X dC_Y dC_Z dC_l dC_m dC_n,
+ * dC_l_wing dC_l_tail dC_l_fin */
+#define AW_LOADS_REAL_OUTPUTS 15
+
+/* loads.py's wake_increments: the wake's load increments, body axes, about the CG, for the CG at
+ * position_T_m (tanker axes), attitude phi, theta, psi (rad), body rates rate_B_radps (rad/s),
+ * tanker speed V_mps and density rho_kgpm3. Returns 1 if every lattice point lies inside the
+ * grid's box (else the outside ones were clamped to it). Inputs must be finite. */
+int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, const double position_T_m[3],
+                  double phi, double theta, double psi, const double rate_B_radps[3], double V_mps,
+                  double rho_kgpm3, double out[AW_LOADS_REAL_OUTPUTS]);
+
+#endif

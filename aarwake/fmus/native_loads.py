@@ -16,18 +16,24 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
+import tempfile
+import uuid
+import zipfile
 from pathlib import Path
+from xml.etree import ElementTree as ET
 
 from ..errors import FmuBuildError
 from ..files import atomic_output
 from ..runtime import variables as declared
 from ..runtime.table import load_table
-from ..shipped import fmu_source_path
+from ..shipped import default_table_path, fmu_source_path
 from .awl import LATTICE_LAYOUT_HEADER, lattice_bytes
 from .awl import layout_header as lattice_layout_header
-from .awt import LAYOUT_HEADER, layout_header
+from .awt import LAYOUT_HEADER, landmark_section, layout_header, table_bytes
+from .cbuild import compile_binary, platform_folder, shared_suffix
 
 __all__ = [
     "LOADS_NATIVE_MODEL_IDENTIFIER",
@@ -37,12 +43,13 @@ __all__ = [
     "lattice_resource",
     "write_lattice_resource",
     "stage_model_sources",
+    "build_native_loads_fmu",
 ]
 
 LOADS_NATIVE_MODEL_IDENTIFIER = "AARWakeLoadsNative"
 EMBEDDED_LATTICE_FILE = "receiver_lattice.awl"
 #: the model's C sources without FMI (the table reader and the loads step), in fmu_src/native/
-MODEL_SOURCES = ("aarwake_model.c", "aarwake_model.h", "aarwake_loads_model.c", "aarwake_loads_model.h")
+MODEL_SOURCES = ("aarwake_model.c", "aarwake_model.h", "aarwake_loads_model_lattice.c", "aarwake_loads_model_lattice.h")
 
 
 def default_native_loads_fmu_path() -> Path:
@@ -108,3 +115,89 @@ def stage_model_sources(folder, table, variables_header_text: str) -> Path:
 def loads_variables():
     """The loads FMU's declared variables (the pythonfmu ``AARWakeLoads``'s)."""
     return declared.variables_of(declared.LOADS_MODEL)
+
+
+_DESCRIPTION = (
+    "Tanker wake for air-to-air refuelling: the increments of the receiver's aerodynamic force and moment from "
+    "its vortex lattice in a tabulated free wake (aarwake; native C, no Python); add them to your own "
+    "aerodynamics and apply no single-point wake velocity or rates on top"
+)
+
+
+def _retitled(description_xml: bytes, receiver_meta: dict, panels: int) -> bytes:
+    """The single-point native FMU's model description (:func:`aarwake.fmus.native.model_description`,
+    the same generator of variables, units and structure) with this FMU's name and description."""
+    root = ET.fromstring(description_xml)
+    root.set("modelName", LOADS_NATIVE_MODEL_IDENTIFIER)
+    root.set(
+        "description",
+        f"{_DESCRIPTION}. Receiver: {receiver_meta.get('name', '?')} ({receiver_meta.get('aircraft_file', '?')}, "
+        f"{panels} panels)",
+    )
+    for element in root:
+        if "modelIdentifier" in element.attrib:
+            element.set("modelIdentifier", LOADS_NATIVE_MODEL_IDENTIFIER)
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def build_native_loads_fmu(receiver_path, table_path=None, output_path=None, *, quiet=True, cmake=None) -> Path:
+    """Build ``AARWakeLoadsNative.fmu`` for the receiver file ``receiver_path`` in a ``.npz`` wake table.
+
+    table_path: default the shipped table; output_path: default ``build/AARWakeLoadsNative.fmu``
+    (written atomically); cmake: as :func:`aarwake.fmus.native.build_native_fmu`. A bad table or
+    receiver file, a missing compiler or a compile error raises and leaves the output as it was.
+    """
+    from .native import GENERATED_HEADER, model_description, native_sources, variables_header
+
+    table_path = Path(default_table_path() if table_path is None else table_path)
+    output_path = Path(default_native_loads_fmu_path() if output_path is None else output_path)
+    if output_path.suffix != ".fmu":
+        raise FmuBuildError(f"output path {output_path} must end in .fmu")
+    table = _checked_table(table_path)
+    lattice_data, receiver_meta = lattice_resource(receiver_path, table)
+    variables = loads_variables()
+    sources = native_sources("loads")
+    table_data = table_bytes(table, *landmark_section(table))
+
+    def header(guid):
+        return variables_header(variables, table.meta, guid, table_path, model_identifier=LOADS_NATIVE_MODEL_IDENTIFIER)
+
+    # a GUID that names exactly this build's code, declaration, table and lattice (reproducible)
+    digest = hashlib.sha256(table_data)
+    digest.update(lattice_data)
+    for path in sources:
+        digest.update(path.read_bytes())
+    for text in (header(""), layout_header(), lattice_layout_header()):
+        digest.update(text.encode())
+    guid = str(uuid.uuid5(uuid.NAMESPACE_OID, digest.hexdigest()))
+    with tempfile.TemporaryDirectory(prefix="aarwake_native_loads_") as work:
+        src = Path(work) / "sources"
+        src.mkdir()
+        for path in sources:
+            shutil.copy2(path, src / path.name)
+        (src / GENERATED_HEADER).write_text(header(guid))
+        (src / LAYOUT_HEADER).write_text(layout_header())
+        (src / LATTICE_LAYOUT_HEADER).write_text(lattice_layout_header())
+        binary = Path(work) / "binaries" / platform_folder() / (LOADS_NATIVE_MODEL_IDENTIFIER + shared_suffix())
+        compile_binary(src, binary, cmake=cmake)
+        c_files = sorted(p.name for p in src.glob("*.c"))
+        description = _retitled(
+            model_description(variables, table.meta, guid, c_files), receiver_meta, receiver_meta["panels"]
+        )
+        entries = [
+            ("modelDescription.xml", description),
+            ("resources/wake_table.awt", table_data),
+            (f"resources/{EMBEDDED_LATTICE_FILE}", lattice_data),
+            (f"binaries/{platform_folder()}/{binary.name}", binary.read_bytes()),
+        ]
+        entries += [(f"sources/{p.name}", p.read_bytes()) for p in sorted(src.iterdir())]
+        with atomic_output(output_path) as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
+            for name, data in entries:
+                zf.writestr(name, data)
+    if not quiet:
+        print(
+            f"wrote {output_path}: receiver {receiver_meta['name']} ({receiver_meta['panels']} panels, "
+            f"{receiver_meta['points']} sample points) in {table_path} (native C, Mach {receiver_meta['mach']:g})"
+        )
+    return output_path

@@ -1,436 +1,339 @@
-/* aarwake native loads FMU: reading the receiver lattice, and the step of aarwake/runtime/loads.py.
+/* aarwake native FMU AARWakeLoadsNative: the receiver-loads model behind the generic FMI glue.
  *
- * See aarwake_loads_model.h. A step, as loads.py's wake_increments:
- *
- * 1. the points in tanker axes, q = position + L_RT^T r;
- * 2. the wake velocity there, trilinear in the table's velocity (table.py's clamp rule and
- *    corner weights) with each point's cell kept from the last step: a point that stayed in its
- *    cell costs its weights and 24 multiply-adds on the kept corners, one that left it (or lies
- *    outside the grid, clamped) is searched again (aw_axis_cell);
- * 3. the onset with the wake, body axes: L_RT (-V x_T + v_w) - omega x r;
- * 4. the circulation (solve_T), the lattice's velocity at the bound legs (bound_influence_T) and
- *    the loads (loads_matrix), the first two as contiguous multiply-adds y += A[:, j] x_j over
- *    the transposed matrices (vectorised without reordering a sum), the third in partial sums;
- * 5. the loads without the wake are the quadratic form of aarwake/fmus/awl.py's no_wake_form in
- *    s = (L_RT (-V, 0, 0), omega), the same numbers within rounding; the increments are the
- *    difference.
- *
- * Not bit for bit loads.py's (numpy's products sum in another order): within the parity rule.
+ * Implements aarwake_model_api.h over aarwake_loads_model_lattice.c (the lattice and the step)
+ * and aarwake_model.c (the table and the landmark distances). Behaviour and messages match the
+ * pythonfmu slave fmu_src/aarwake_loads_slave.py (docs/fmu.md): a broken embedded table or
+ * lattice resource fails instantiation naming the file; at initialization the table in use
+ * (embedded and shared, or the `table` parameter's own copy) must be of the lattice's Mach
+ * number, V_tanker defaults to its V_ref and rho to its density; a non-finite input discards the
+ * step with the reason; a lattice point outside the grid is clamped, in_table false, warned once
+ * per excursion; the landmark distances of the CG are computed when first read after a step.
  */
-#include "aarwake_loads_model.h"
-#include "aarwake_awl_layout.h"
+#include "aarwake_loads_model_lattice.h"
+#include "aarwake_model.h"
+#include "aarwake_model_api.h"
+#include "aarwake_native_variables.h"
+#include "aarwake_table_cache.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-/* ------------------------------------------------------------------ reading the lattice */
+/* C99 has no _Static_assert: a negative array size is the compile error */
+#define AW_STATIC_ASSERT(cond, name) typedef char aw_static_assert_##name[(cond) ? 1 : -1]
 
-static int fail(char *err, size_t size, const char *path, const char *problem) {
-    snprintf(err, size, "receiver lattice %s: %s (rebuild the FMU with 'python build_fmu.py --native --receiver FILE')",
-             path, problem);
-    return -1;
+/* what this file and aw_loads_step compute, against the declaration */
+AW_STATIC_ASSERT(AW_N_INPUTS == 9, declared_inputs_are_not_the_pose_and_the_rates);
+AW_STATIC_ASSERT(AW_N_REAL_OUTPUTS == AW_LOADS_REAL_OUTPUTS + AW_LANDMARK_REAL_OUTPUTS, declared_real_outputs_differ);
+AW_STATIC_ASSERT(AW_N_BOOLEAN_OUTPUTS == 1, declared_boolean_outputs_are_not_in_table);
+AW_STATIC_ASSERT(AW_N_PARAMETERS == 3, declared_parameters_are_not_V_tanker_rho_and_table);
+AW_STATIC_ASSERT(AW_VR_y == AW_VR_x + 1 && AW_VR_z == AW_VR_x + 2 && AW_VR_phi == AW_VR_x + 3 && AW_VR_theta == AW_VR_x + 4
+                 && AW_VR_psi == AW_VR_x + 5 && AW_VR_p == AW_VR_x + 6 && AW_VR_q == AW_VR_x + 7 && AW_VR_r == AW_VR_x + 8,
+                 inputs_are_not_declared_in_order);
+/* evaluate() writes aw_loads_step's outputs as one block from dF_x, in loads.py's LOADS_OUTPUTS order */
+#define AW_AT(name, k) (AW_VR_##name == AW_VR_dF_x + (k))
+AW_STATIC_ASSERT(AW_AT(dF_y, 1) && AW_AT(dF_z, 2) && AW_AT(dM_x, 3) && AW_AT(dM_y, 4) && AW_AT(dM_z, 5) && AW_AT(dC_X, 6)
+                 && AW_AT(dC_Y, 7) && AW_AT(dC_Z, 8) && AW_AT(dC_l, 9) && AW_AT(dC_m, 10) && AW_AT(dC_n, 11)
+                 && AW_AT(dC_l_wing, 12) && AW_AT(dC_l_tail, 13) && AW_AT(dC_l_fin, 14),
+                 loads_outputs_are_not_declared_in_the_computed_order);
+AW_STATIC_ASSERT(AW_VR_distance_kink_m == AW_VR_distance_tip_m + 1 && AW_VR_distance_sheet_m == AW_VR_distance_tip_m + 2
+                 && AW_VR_height_above_sheet_m == AW_VR_distance_tip_m + 3, landmark_outputs_are_not_contiguous);
+
+#define AW_NAME AW_MODEL_IDENTIFIER /* the messages' first word */
+#define AW_EMBEDDED_LATTICE "receiver_lattice.awl"
+#define AW_REBUILD "rebuild it with 'python build_fmu.py --native --receiver FILE'"
+
+struct aw_model {
+    char *name;
+    aw_log *log;
+    double real[AW_N_VARIABLES];
+    int boolean[AW_N_VARIABLES];
+    char *table_parameter; /* "" = the embedded table */
+    char *embedded_table;  /* resources/wake_table.awt */
+    double embedded_V_ref;
+    int V_tanker_set, rho_set;
+    aw_lattice lattice;    /* resources/receiver_lattice.awl, read at instantiation */
+    aw_loads_work work;    /* the step's kept cells and scratch, allocated at instantiation */
+    const aw_table *table; /* from initialize on: shared (table_shared) or own_table; NULL before */
+    int table_shared;
+    aw_table own_table;
+    char grid_text[256];   /* the grid's box as the outside-the-grid warning prints it */
+    aw_hint hint;          /* the landmark distances' station */
+    int was_inside;
+    int distances_pending; /* the CG of the last evaluation awaits its distances (computed when read) */
+};
+
+static const char *const variable_names[AW_N_VARIABLES] = AW_VARIABLE_NAMES;
+
+static char *copy_string(const char *text) {
+    size_t n = strlen(text) + 1;
+    char *c = malloc(n);
+    if (c != NULL) memcpy(c, text, n);
+    return c;
 }
 
-/* zlib's CRC-32 (reflected 0xEDB88320), continued from crc over len bytes */
-static uint32_t crc32_update(uint32_t crc, const unsigned char *p, size_t len) {
-    uint32_t table[256];
-    for (uint32_t i = 0; i < 256; i++) {
-        uint32_t c = i;
-        for (int b = 0; b < 8; b++) c = c & 1u ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-        table[i] = c;
-    }
-    crc = ~crc;
-    for (size_t i = 0; i < len; i++) crc = table[(crc ^ p[i]) & 0xffu] ^ (crc >> 8);
-    return ~crc;
+static void set_starts(aw_model *s) {
+    static const double starts[AW_N_VARIABLES] = AW_REAL_STARTS;
+    memcpy(s->real, starts, sizeof starts);
+    s->real[AW_VR_V_tanker] = s->embedded_V_ref;
+    memset(s->boolean, 0, sizeof s->boolean);
+    s->V_tanker_set = s->rho_set = 0;
+    s->was_inside = 1;
+    s->distances_pending = 0;
+    memset(&s->hint, 0, sizeof s->hint);
+    if (s->work.block != NULL) aw_loads_work_forget(&s->work);
 }
 
-/* the whole file, malloc'd; NULL with err set */
-static unsigned char *read_file(const char *path, size_t *bytes, char *err, size_t err_size) {
-    FILE *f = fopen(path, "rb");
-    if (f == NULL) {
-        fail(err, err_size, path, "cannot open it (no such file, or not readable)");
+static void release_table(aw_model *s) {
+    if (s->table_shared) aw_shared_table_release(s->table);
+    else aw_table_free(&s->own_table);
+    s->table = NULL;
+    s->table_shared = 0;
+}
+
+/* the resources' file name, malloc'd */
+static char *resource(const char *resources_dir, const char *file) {
+    char *path = malloc(strlen(resources_dir) + strlen(file) + 2);
+    if (path != NULL) sprintf(path, "%s/%s", resources_dir, file);
+    return path;
+}
+
+aw_model *aw_model_instantiate(const char *instance_name, const char *resources_dir, aw_log *log) {
+    aw_model *s = calloc(1, sizeof *s);
+    if (s == NULL) return NULL;
+    s->log = log;
+    s->name = copy_string(instance_name);
+    s->table_parameter = copy_string("");
+    s->embedded_table = resource(resources_dir, AW_EMBEDDED_TABLE);
+    char *lattice_path = resource(resources_dir, AW_EMBEDDED_LATTICE), err[1536];
+    double span;
+    if (s->name == NULL || s->table_parameter == NULL || s->embedded_table == NULL || lattice_path == NULL) {
+        aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: out of memory", instance_name);
+        free(lattice_path);
+        aw_model_free(s);
         return NULL;
     }
-    long end = -1;
-    if (fseek(f, 0, SEEK_END) == 0) end = ftell(f);
-    unsigned char *data = NULL;
-    if (end < 0 || fseek(f, 0, SEEK_SET) != 0) {
-        fail(err, err_size, path, "cannot read it (not a regular file?)");
-    } else if ((data = malloc(end > 0 ? (size_t)end : 1)) == NULL) {
-        fail(err, err_size, path, "out of memory");
-    } else if (fread(data, 1, (size_t)end, f) != (size_t)end) {
-        fail(err, err_size, path, "cannot read it");
-        free(data);
-        data = NULL;
+    /* a broken embedded table or lattice fails instantiation, as in the pythonfmu FMU */
+    int failed = aw_table_peek(s->embedded_table, &s->embedded_V_ref, &span, err, sizeof err) != 0
+                 || aw_lattice_load(lattice_path, &s->lattice, err, sizeof err) != 0;
+    free(lattice_path);
+    if (failed) {
+        aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: %s; the FMU itself is damaged: " AW_REBUILD,
+                s->name, err);
+        aw_model_free(s);
+        return NULL;
     }
-    fclose(f);
-    *bytes = end > 0 ? (size_t)end : 0;
-    return data;
+    if (aw_loads_work_init(&s->work, &s->lattice) != 0) {
+        aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: out of memory", s->name);
+        aw_model_free(s);
+        return NULL;
+    }
+    set_starts(s);
+    return s;
 }
 
-/* the element count of a layout array for n panels and k points */
-#define AW_COUNT(nn, n1, k1, fixed) ((size_t)(nn) * n * n + (size_t)(n1) * n + (size_t)(k1) * k + (size_t)(fixed))
-
-static size_t body_bytes(size_t n, size_t k) {
-    size_t total = 0;
-#define AW_ADD(name, type, nn, n1, k1, fixed) total += AW_COUNT(nn, n1, k1, fixed) * sizeof(type);
-    AW_AWL_ARRAYS(AW_ADD)
-#undef AW_ADD
-    return total;
+void aw_model_free(aw_model *s) {
+    if (s == NULL) return;
+    release_table(s);
+    aw_loads_work_free(&s->work);
+    aw_lattice_free(&s->lattice);
+    free(s->table_parameter);
+    free(s->embedded_table);
+    free(s->name);
+    free(s);
 }
 
-int aw_lattice_load(const char *path, aw_lattice *lat, char *err, size_t err_size) {
-    char why[512];
-    size_t got;
-    memset(lat, 0, sizeof *lat);
-    unsigned char *data = read_file(path, &got, err, err_size);
-    if (data == NULL) return -1;
-    const unsigned char *h = data;
-    if (got < AW_AWL_HEADER_BYTES || memcmp(h, AW_AWL_MAGIC, AW_AWL_MAGIC_BYTES) != 0) {
-        free(data);
-        return fail(err, err_size, path, "not an aarwake binary lattice (no " AW_AWL_MAGIC " header)");
+aw_status aw_model_reset(aw_model *s) {
+    char *empty = copy_string(""); /* the one allocation first: out of memory leaves the instance as it was */
+    if (empty == NULL) {
+        aw_logf(s->log, AW_ERROR, AW_NAME " '%s': reset: out of memory", s->name);
+        return AW_ERROR;
     }
-    if (aw_le_u32(h + AW_AWL_AT_version) != AW_AWL_VERSION || aw_le_u32(h + AW_AWL_AT_byte_order_mark) != AW_AWL_BYTE_ORDER_MARK
-        || aw_le_u32(h + AW_AWL_AT_header_bytes) != AW_AWL_HEADER_BYTES) {
-        snprintf(why, sizeof why, "format version %u, this FMU reads version %u with byte-order mark 0x%08x",
-                 (unsigned)aw_le_u32(h + AW_AWL_AT_version), AW_AWL_VERSION, AW_AWL_BYTE_ORDER_MARK);
-        free(data);
-        return fail(err, err_size, path, why);
+    release_table(s);
+    free(s->table_parameter);
+    s->table_parameter = empty;
+    set_starts(s);
+    return AW_OK;
+}
+
+static const char *when_text(int at_init, double t, char *buf, size_t size) {
+    if (at_init) snprintf(buf, size, "at initialization");
+    else snprintf(buf, size, "in the step from t = %.6g s", t);
+    return buf;
+}
+
+/* Outputs from the current inputs. 0, or 1 with the reason in why (nothing written then). */
+static int evaluate(aw_model *s, int at_init, double t, char *why, size_t size) {
+    double *r = s->real;
+    const double *in = r + AW_VR_x;
+    int n = 0;
+    why[0] = '\0';
+    for (int k = 0; k < AW_N_INPUTS; k++) {
+        if (!isfinite(in[k]))
+            n += snprintf(why + n, size > (size_t)n ? size - n : 0, "%s%s = %g", n ? ", " : "non-finite input ",
+                          variable_names[AW_VR_x + k], in[k]);
     }
-    uint32_t n32 = aw_le_u32(h + AW_AWL_AT_n_panels), k32 = aw_le_u32(h + AW_AWL_AT_n_points);
-    uint32_t meta_bytes = aw_le_u32(h + AW_AWL_AT_n_meta_bytes);
-    if (n32 < 1 || n32 > AW_AWL_MAX_PANELS || k32 < n32 || k32 > 4 * n32 || meta_bytes > AW_AWL_MAX_META_BYTES) {
-        snprintf(why, sizeof why, "%u panels and %u points with %u bytes of meta (1 to %u panels, n to 4 n points, "
-                 "at most %u bytes)", (unsigned)n32, (unsigned)k32, (unsigned)meta_bytes, AW_AWL_MAX_PANELS,
-                 AW_AWL_MAX_META_BYTES);
-        free(data);
-        return fail(err, err_size, path, why);
+    if (n) return 1;
+    double out[AW_LOADS_REAL_OUTPUTS];
+    int inside = aw_loads_step(&s->lattice, s->table, &s->work, in, in[3], in[4], in[5], in + 6, r[AW_VR_V_tanker],
+                               r[AW_VR_rho], out);
+    for (int k = 0; k < AW_LOADS_REAL_OUTPUTS; k++) {
+        if (!isfinite(out[k])) {
+            snprintf(why, size, "non-finite output %s = %g", variable_names[AW_VR_dF_x + k], out[k]);
+            return 1;
+        }
     }
-    size_t n = n32, k = k32, body = body_bytes(n, k);
-    uint64_t expected = AW_AWL_HEADER_BYTES + (uint64_t)body + meta_bytes;
-    if (aw_le_u64(h + AW_AWL_AT_file_bytes) != expected || got != expected) {
-        snprintf(why, sizeof why, "%s: the file has %llu bytes, its header says %llu and its %u panels need %llu",
-                 got < expected ? "truncated" : "mis-sized", (unsigned long long)got,
-                 (unsigned long long)aw_le_u64(h + AW_AWL_AT_file_bytes), (unsigned)n32, (unsigned long long)expected);
-        free(data);
-        return fail(err, err_size, path, why);
+    memcpy(r + AW_VR_dF_x, out, sizeof out);
+    s->boolean[AW_VR_in_table] = inside;
+    s->distances_pending = 1;
+    if (!inside && s->was_inside) {
+        char when[80];
+        aw_logf(s->log, AW_WARNING, AW_NAME " '%s' %s: part of the receiver at CG (%g, %g, %g) m lies outside the "
+                "table's grid %s; those points use the nearest point of the grid's box until it returns (warned once "
+                "per excursion)", s->name, when_text(at_init, t, when, sizeof when), in[0], in[1], in[2], s->grid_text);
     }
-    static const unsigned char zero[4] = {0, 0, 0, 0};
-    uint32_t crc = crc32_update(0, data, AW_AWL_AT_crc32);
-    crc = crc32_update(crc, zero, 4);
-    crc = crc32_update(crc, data + AW_AWL_AT_crc32 + 4, got - AW_AWL_AT_crc32 - 4);
-    if (crc != aw_le_u32(h + AW_AWL_AT_crc32)) {
-        snprintf(why, sizeof why, "damaged: its CRC-32 is 0x%08x, the header says 0x%08x", (unsigned)crc,
-                 (unsigned)aw_le_u32(h + AW_AWL_AT_crc32));
-        free(data);
-        return fail(err, err_size, path, why);
-    }
-    lat->n = (int)n;
-    lat->k = (int)k;
-    lat->S_ref_m2 = aw_le_f64(h + AW_AWL_AT_S_ref_m2);
-    lat->b_ref_m = aw_le_f64(h + AW_AWL_AT_b_ref_m);
-    lat->c_ref_m = aw_le_f64(h + AW_AWL_AT_c_ref_m);
-    lat->mach = aw_le_f64(h + AW_AWL_AT_mach);
-    if (!(isfinite(lat->S_ref_m2) && lat->S_ref_m2 > 0 && isfinite(lat->b_ref_m) && lat->b_ref_m > 0
-          && isfinite(lat->c_ref_m) && lat->c_ref_m > 0 && isfinite(lat->mach) && lat->mach >= 0)) {
-        free(data);
-        return fail(err, err_size, path, "S_ref, b_ref and c_ref must be positive and finite, the Mach number finite");
-    }
-    /* one block: the arrays (doubles first: every double array is 8-byte aligned), then the meta */
-    lat->block = malloc(body + meta_bytes + 1);
-    if (lat->block == NULL) {
-        free(data);
-        return fail(err, err_size, path, "out of memory");
-    }
-    unsigned char *to = lat->block;
-    const unsigned char *from = data + AW_AWL_HEADER_BYTES;
-    int finite = 1, rows_ok = 1;
-#define AW_READ(name, type, nn, n1, k1, fixed)                                                   \
-    {                                                                                            \
-        size_t count = AW_COUNT(nn, n1, k1, fixed);                                              \
-        type *a = (type *)(void *)to;                                                            \
-        lat->name = a;                                                                           \
-        for (size_t i = 0; i < count; i++, from += sizeof(type)) {                               \
-            if (sizeof(type) == 8) {                                                             \
-                double v = aw_le_f64(from);                                                      \
-                memcpy(&a[i], &v, sizeof v);                                                     \
-                finite &= isfinite(v) != 0;                                                      \
-            } else {                                                                             \
-                uint32_t bits = aw_le_u32(from);                                                 \
-                memcpy(&a[i], &bits, sizeof bits);                                               \
-            }                                                                                    \
-        }                                                                                        \
-        to += count * sizeof(type);                                                              \
-    }
-    AW_AWL_ARRAYS(AW_READ)
-#undef AW_READ
-    for (size_t i = 0; i < 3 * n; i++) rows_ok &= lat->force_index[i] >= (int32_t)n && lat->force_index[i] < (int32_t)k;
-    memcpy(to, from, meta_bytes);
-    to[meta_bytes] = '\0';
-    lat->meta = (char *)to;
-    free(data);
-    if (!finite || !rows_ok) {
-        aw_lattice_free(lat);
-        return fail(err, err_size, path, finite ? "a force point's row lies outside the force points"
-                                                : "the arrays hold non-finite values");
-    }
+    s->was_inside = inside;
     return 0;
 }
 
-void aw_lattice_free(aw_lattice *lat) {
-    free(lat->block);
-    memset(lat, 0, sizeof *lat);
+static aw_status initialization_failed(aw_model *s, const char *problem) {
+    aw_logf(s->log, AW_ERROR, AW_NAME " '%s': initialization failed: %s", s->name, problem);
+    release_table(s);
+    return AW_ERROR;
 }
 
-/* ------------------------------------------------------------------ the step's state */
-
-int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
-    size_t k = (size_t)lat->k, n = (size_t)lat->n;
-    size_t doubles = 3 * 5 * k + 24 * k + n + n + 3 * n + 9 * n;
-    memset(w, 0, sizeof *w);
-    w->block = malloc(doubles * sizeof(double) + 3 * k * sizeof(int));
-    if (w->block == NULL) return -1;
-    w->k = (int)k;
-    w->n = (int)n;
-    double *d = w->block;
-    for (int c = 0; c < 3; c++) {
-        w->q[c] = d, d += k;
-        w->t[c] = d, d += k;
-        w->edge[c] = d, d += k;
-        w->inv_width[c] = d, d += k;
-        w->onset[c] = d, d += k;
+aw_status aw_model_initialize(aw_model *s) {
+    char err[1536], why[1800];
+    release_table(s);
+    const char *path = s->table_parameter[0] ? s->table_parameter : s->embedded_table;
+    if (s->table_parameter[0] == '\0') {
+        s->table = aw_shared_table_acquire(s->embedded_table, err, sizeof err);
+        s->table_shared = s->table != NULL;
+    } else if (aw_table_load(s->table_parameter, &s->own_table, err, sizeof err) == 0) {
+        s->table = &s->own_table;
     }
-    w->corner = d, d += 24 * k;
-    w->gamma = d, d += n;
-    w->normal_onset = d, d += n;
-    w->induced = d, d += 3 * n;
-    w->weighted = d, d += 9 * n;
-    int *cells = (int *)(void *)d;
-    for (int c = 0; c < 3; c++) w->cell[c] = cells + c * k;
-    aw_loads_work_forget(w);
-    return 0;
-}
-
-void aw_loads_work_forget(aw_loads_work *w) {
-    for (int c = 0; c < 3; c++)
-        for (int i = 0; i < w->k; i++) {
-            w->edge[c][i] = NAN; /* its fraction is NaN: searched at the next step */
-            w->inv_width[c][i] = 0.0;
-            w->cell[c][i] = 0;
+    if (s->table == NULL) {
+        snprintf(why, sizeof why, "cannot use the wake table: %s", err);
+        return initialization_failed(s, why);
+    }
+    const aw_table *g = s->table;
+    if (isnan(g->mach)) {
+        snprintf(why, sizeof why, "wake table %s: meta has no number 'mach' (the lattice needs the table's Mach number)",
+                 path);
+        return initialization_failed(s, why);
+    }
+    if (fabs(g->mach - s->lattice.mach) > 1e-9) {
+        snprintf(why, sizeof why, "wake table %s is at Mach %g, the receiver lattice was built at Mach %g (its "
+                 "Prandtl-Glauert factor is built in); rebuild the FMU with --table for this table", path, g->mach,
+                 s->lattice.mach);
+        return initialization_failed(s, why);
+    }
+    snprintf(s->grid_text, sizeof s->grid_text, "x [%g, %g], y [%g, %g], z [%g, %g] m", g->axis[0][0],
+             g->axis[0][g->n[0] - 1], g->axis[1][0], g->axis[1][g->n[1] - 1], g->axis[2][0], g->axis[2][g->n[2] - 1]);
+    if (!s->V_tanker_set) s->real[AW_VR_V_tanker] = g->V_ref_mps;
+    if (!s->rho_set) {
+        if (isnan(g->rho_kgpm3)) {
+            snprintf(why, sizeof why, "wake table %s: meta has no 'rho_kgpm3'; set the parameter rho (kg/m3)", path);
+            return initialization_failed(s, why);
         }
+        s->real[AW_VR_rho] = g->rho_kgpm3;
+    }
+    double V = s->real[AW_VR_V_tanker], rho = s->real[AW_VR_rho];
+    if (!(isfinite(V) && V > 0.0)) {
+        snprintf(why, sizeof why, "V_tanker must be a positive finite speed in m/s, got %.6g", V);
+        return initialization_failed(s, why);
+    }
+    if (!(isfinite(rho) && rho > 0.0)) {
+        snprintf(why, sizeof why, "rho must be a positive finite density in kg/m3, got %.6g", rho);
+        return initialization_failed(s, why);
+    }
+    if (fabs(V / g->V_ref_mps - 1.0) > 0.01)
+        aw_logf(s->log, AW_WARNING, AW_NAME " '%s': V_tanker = %g m/s is not the table's V_ref %g m/s; the lattice "
+                "keeps the table's Mach number %g", s->name, V, g->V_ref_mps, g->mach);
+    if (g->n_lm == 0)
+        aw_logf(s->log, AW_WARNING, AW_NAME " '%s' at initialization: %s; the table has no wake landmarks, so the "
+                "distance outputs are 0", s->name, g->no_landmarks_reason);
+    aw_loads_work_forget(&s->work); /* cells of another table are no use */
+    s->was_inside = 1;
+    if (evaluate(s, 1, 0.0, err, sizeof err) != 0) {
+        snprintf(why, sizeof why, "%s (the initial inputs and outputs must be finite)", err);
+        return initialization_failed(s, why);
+    }
+    return AW_OK;
 }
 
-void aw_loads_work_free(aw_loads_work *w) {
-    free(w->block);
-    memset(w, 0, sizeof *w);
+aw_status aw_model_do_step(aw_model *s, double t, double h) {
+    char why[1024], when[80];
+    (void)h; /* the wake is steady: the outputs are those of the inputs at the step's end */
+    if (evaluate(s, 0, t, why, sizeof why) != 0) {
+        aw_logf(s->log, AW_DISCARD, AW_NAME " '%s' %s: %s; step discarded, outputs keep their last values, the "
+                "simulation ends at t = %.6g s", s->name, when_text(0, t, when, sizeof when), why, t);
+        return AW_DISCARD;
+    }
+    return AW_OK;
 }
 
-/* ------------------------------------------------------------------ the step */
-
-/* Where GCC can, the loops below get a second version for processors with AVX2, chosen at load
- * time (target_clones); the same operations in the same order either way (ISO C99 forbids
- * contracting them into fused multiply-adds). */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define AW_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define AW_VECTOR_CLONES
-#endif
-
-/* y[0..len) = sum over j of A[j][0..len) x[j], in the order of j: the step's long matrix products.
- * Four rows of A at a time, each y[i] still summed in the order of j (((y + a0 x0) + a1 x1) ...),
- * so that y is loaded and stored once per four rows instead of once per row. */
-AW_VECTOR_CLONES
-static void columns_product(const double *restrict A, int rows, int len, const double *restrict x,
-                            double *restrict y) {
-    for (int i = 0; i < len; i++) y[i] = 0.0;
-    int j = 0;
-    for (; j + 4 <= rows; j += 4) {
-        const double *a0 = A + (size_t)j * len, *a1 = a0 + len, *a2 = a1 + len, *a3 = a2 + len;
-        double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
-        for (int i = 0; i < len; i++) y[i] = (((y[i] + a0[i] * x0) + a1[i] * x1) + a2[i] * x2) + a3[i] * x3;
-    }
-    for (; j < rows; j++) {
-        const double *a = A + (size_t)j * len;
-        double xj = x[j];
-        for (int i = 0; i < len; i++) y[i] += a[i] * xj;
-    }
-}
-
-/* y[r] = sum over j of A[r][j] x[j] for the rows r < rows of A (rows x len), each sum in eight
- * interleaved partial sums (a short, wide product: the nine loads over the 9n leg terms) */
-AW_VECTOR_CLONES
-static void rows_product(const double *restrict A, int rows, int len, const double *restrict x, double *restrict y) {
-    for (int r = 0; r < rows; r++) {
-        const double *a = A + (size_t)r * len;
-        double part[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-        int j = 0;
-        for (; j + 8 <= len; j += 8)
-            for (int l = 0; l < 8; l++) part[l] += a[j + l] * x[j + l];
-        double total = ((part[0] + part[4]) + (part[1] + part[5])) + ((part[2] + part[6]) + (part[3] + part[7]));
-        for (; j < len; j++) total += a[j] * x[j];
-        y[r] = total;
-    }
-}
-
-/* the onset with the wake at the k points, body axes (loads.py's freestream - omega x r plus
- * L_RT v_w, v_w the trilinear velocity of the kept corners, table.py's weights (s_x s_y) s_z
- * over the corners in order, times V) */
-AW_VECTOR_CLONES
-static void onsets(int k, const double *restrict tx, const double *restrict ty, const double *restrict tz,
-                   const double *restrict C, const double *restrict rx, const double *restrict ry,
-                   const double *restrict rz, const double L[3][3], const double fs[3], const double om[3],
-                   double V_mps, double *restrict o0, double *restrict o1, double *restrict o2) {
-    const double l00 = L[0][0], l01 = L[0][1], l02 = L[0][2], l10 = L[1][0], l11 = L[1][1], l12 = L[1][2];
-    const double l20 = L[2][0], l21 = L[2][1], l22 = L[2][2], om0 = om[0], om1 = om[1], om2 = om[2];
-    const double f0 = fs[0], f1 = fs[1], f2 = fs[2];
-    const size_t K = (size_t)k;
-    for (int i = 0; i < k; i++) {
-        double sx = 1.0 - tx[i], sy = 1.0 - ty[i], sz = 1.0 - tz[i];
-        double a = sx * sy, b = sx * ty[i], c = tx[i] * sy, d = tx[i] * ty[i];
-        double w0 = a * sz, w1 = a * tz[i], w2 = b * sz, w3 = b * tz[i];
-        double w4 = c * sz, w5 = c * tz[i], w6 = d * sz, w7 = d * tz[i];
-#define AW_COMPONENT(m)                                                                                     \
-    ((((((((w0 * C[(0 + m) * K + i] + w1 * C[(3 + m) * K + i]) + w2 * C[(6 + m) * K + i])                    \
-          + w3 * C[(9 + m) * K + i]) + w4 * C[(12 + m) * K + i]) + w5 * C[(15 + m) * K + i])                 \
-        + w6 * C[(18 + m) * K + i]) + w7 * C[(21 + m) * K + i]) * V_mps)
-        double v0 = AW_COMPONENT(0), v1 = AW_COMPONENT(1), v2 = AW_COMPONENT(2);
-#undef AW_COMPONENT
-        o0[i] = (f0 - (om1 * rz[i] - om2 * ry[i])) + ((v0 * l00 + v1 * l01) + v2 * l02);
-        o1[i] = (f1 - (om2 * rx[i] - om0 * rz[i])) + ((v0 * l10 + v1 * l11) + v2 * l12);
-        o2[i] = (f2 - (om0 * ry[i] - om1 * rx[i])) + ((v0 * l20 + v1 * l21) + v2 * l22);
-    }
-}
-
-/* the points in tanker axes (loads.py's points_B_m @ L_RT, plus the CG) and their fractions in the
- * kept cells; returns 1 if a fraction lies outside [0, 1] (or is NaN: no cell kept), and sets
- * *outside if a point lies outside the grid's box */
-AW_VECTOR_CLONES
-static int place_points(int k, const double *restrict rx, const double *restrict ry, const double *restrict rz,
-                        double l0, double l1, double l2, double p, double lo, double hi, double *restrict q,
-                        const double *restrict edge, const double *restrict inv_width, double *restrict f,
-                        int *outside) {
-    int bad = 0, off = 0;
-    for (int i = 0; i < k; i++) {
-        double qi = (rx[i] * l0 + ry[i] * l1 + rz[i] * l2) + p;
-        double fi = (qi - edge[i]) * inv_width[i];
-        q[i] = qi;
-        f[i] = fi;
-        off |= (qi < lo) | (qi > hi);
-        bad |= !((fi >= 0.0) & (fi <= 1.0));
-    }
-    *outside |= off;
-    return bad;
-}
-
-/* the kept cell of point i is searched again on every axis; its corners fetched */
-static void search_point(const aw_table *t, aw_loads_work *w, int i) {
-    int ix[3];
-    for (int c = 0; c < 3; c++) {
-        const double *a = t->axis[c];
-        double frac;
-        int hint = w->cell[c][i];
-        int at = aw_axis_cell(a, t->n[c], w->q[c][i], &hint, &frac);
-        ix[c] = at;
-        w->cell[c][i] = at;
-        w->edge[c][i] = a[at];
-        w->inv_width[c][i] = 1.0 / (a[at + 1] - a[at]);
-        double f = (w->q[c][i] - a[at]) * w->inv_width[c][i];
-        w->t[c][i] = f < 0.0 ? 0.0 : f > 1.0 ? 1.0 : f;
-    }
-    size_t ny = (size_t)t->n[1], nz = (size_t)t->n[2], k = (size_t)w->k;
-    size_t base = ((size_t)ix[0] * ny + (size_t)ix[1]) * nz + (size_t)ix[2];
-    /* corner order z fastest, then y, then x (table.py's _CORNERS) */
-    for (int corner = 0; corner < 8; corner++) {
-        size_t node = base + (size_t)(corner >> 2) * ny * nz + (size_t)((corner >> 1) & 1) * nz + (size_t)(corner & 1);
-        for (int c = 0; c < 3; c++) {
-            size_t v = node * AW_NODE_VALUES + (size_t)c;
-            w->corner[(size_t)(3 * corner + c) * k + (size_t)i] = t->values32 ? (double)t->values32[v] : t->values64[v];
-        }
-    }
-}
-
-int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, const double position_T_m[3],
-                  double phi, double theta, double psi, const double rate_B_radps[3], double V_mps,
-                  double rho_kgpm3, double out[AW_LOADS_REAL_OUTPUTS]) {
-    const int k = lat->k, n = lat->n;
-    const double *rx = lat->points_B_m, *ry = rx + k, *rz = ry + k;
-    double L[3][3];
-    aw_dcm(phi, theta, psi, L);
-
-    /* 1. the points in tanker axes, their fractions in the kept cells */
-    int outside = 0, again = 0;
-    for (int c = 0; c < 3; c++)
-        again |= place_points(k, rx, ry, rz, L[0][c], L[1][c], L[2][c], position_T_m[c], t->axis[c][0],
-                              t->axis[c][t->n[c] - 1], w->q[c], w->edge[c], w->inv_width[c], w->t[c], &outside);
-    /* 2. a point whose fraction left [0, 1] (other than by the clamp of an end cell) or that has no
-     * cell (NaN) is searched again */
-    for (int i = 0; again && i < k; i++) {
-        int search = 0;
-        for (int c = 0; c < 3; c++) {
-            double f = w->t[c][i];
-            int cl = w->cell[c][i];
-            if (f >= 0.0 && f <= 1.0) continue;
-            if ((f < 0.0 && cl == 0) || (f > 1.0 && cl == t->n[c] - 2)) {
-                w->t[c][i] = f < 0.0 ? 0.0 : 1.0; /* clamped to the grid's box */
-                continue;
-            }
-            search = 1; /* left its cell, or NaN */
-        }
-        if (search) search_point(t, w, i);
-    }
-    /* the onset: the wake velocity at the points plus the air seen without it */
-    const double om[3] = {rate_B_radps[0], rate_B_radps[1], rate_B_radps[2]};
-    const double om0 = om[0], om1 = om[1], om2 = om[2];
-    const double fs[3] = {-V_mps * L[0][0], -V_mps * L[1][0], -V_mps * L[2][0]};
-    onsets(k, w->t[0], w->t[1], w->t[2], w->corner, rx, ry, rz, (const double(*)[3])L, fs, om, V_mps, w->onset[0],
-           w->onset[1], w->onset[2]);
-
-    /* 3. the circulation: solve (normal . onset) at the control points */
-    const double *nx = lat->normal_B, *ny = nx + n, *nz = ny + n;
-    for (int i = 0; i < n; i++)
-        w->normal_onset[i] = nx[i] * w->onset[0][i] + ny[i] * w->onset[1][i] + nz[i] * w->onset[2][i];
-    columns_product(lat->solve_T, n, n, w->normal_onset, w->gamma);
-    /* 4. the lattice's velocity at the bound legs, then Gamma v on every on-surface leg: the bound
-     * leg's onset plus that velocity, the trailing legs' onset alone */
-    columns_product(lat->bound_influence_T, n, 3 * n, w->gamma, w->induced);
-    for (int p = 0; p < n; p++) {
-        double g = w->gamma[p];
-        for (int leg = 0; leg < 3; leg++) {
-            int at = lat->force_index[3 * p + leg];
-            for (int c = 0; c < 3; c++) {
-                double v = w->onset[c][at] + (leg == 1 ? w->induced[3 * p + c] : 0.0);
-                w->weighted[9 * p + 3 * leg + c] = v * g;
+/* ------------------------------------------------------------------ getting and setting */
+aw_status aw_model_get_real(aw_model *s, const unsigned vr[], size_t n, double value[]) {
+    if (s->distances_pending && s->table != NULL) {
+        for (size_t k = 0; k < n; k++) {
+            if (vr[k] >= AW_VR_distance_tip_m && vr[k] < AW_VR_distance_tip_m + AW_LANDMARK_REAL_OUTPUTS) {
+                /* the slave's _settle_distances: those of the last evaluated CG, 0 without landmarks */
+                double lm[AW_LANDMARK_REAL_OUTPUTS] = {0.0, 0.0, 0.0, 0.0};
+                const double *cg = s->real + AW_VR_x;
+                if (s->table->n_lm > 0) aw_landmark_distances(s->table, &s->hint, cg[0], cg[1], cg[2], lm);
+                memcpy(s->real + AW_VR_distance_tip_m, lm, sizeof lm);
+                s->distances_pending = 0;
+                break;
             }
         }
     }
-    double with_wake[9];
-    rows_product(lat->loads_matrix, 9, 9 * n, w->weighted, with_wake);
+    for (size_t k = 0; k < n; k++) value[k] = s->real[vr[k]];
+    return AW_OK;
+}
 
-    /* 5. without the wake: s^T Q_r s, s = (freestream, omega) */
-    const double s[6] = {fs[0], fs[1], fs[2], om0, om1, om2};
-    double d[9];
-    for (int r = 0; r < 9; r++) {
-        const double *Q = lat->no_wake_form + 36 * r;
-        double total = 0.0;
-        for (int a = 0; a < 6; a++) {
-            double row = 0.0;
-            for (int b = 0; b < 6; b++) row += Q[6 * a + b] * s[b];
-            total += s[a] * row;
+aw_status aw_model_set_real(aw_model *s, const unsigned vr[], size_t n, const double value[]) {
+    for (size_t k = 0; k < n; k++) {
+        /* an input set after the step changes the CG the pending distances are of: settle them first */
+        if (s->distances_pending && vr[k] <= AW_VR_z && s->real[vr[k]] != value[k]) {
+            unsigned lm = AW_VR_distance_tip_m;
+            double ignored;
+            aw_model_get_real(s, &lm, 1, &ignored);
         }
-        d[r] = with_wake[r] * rho_kgpm3 - total * rho_kgpm3;
+        s->real[vr[k]] = value[k];
+        if (vr[k] == AW_VR_V_tanker) s->V_tanker_set = 1;
+        if (vr[k] == AW_VR_rho) s->rho_set = 1;
     }
-    double qS = 0.5 * rho_kgpm3 * V_mps * V_mps * lat->S_ref_m2, qSb = qS * lat->b_ref_m, qSc = qS * lat->c_ref_m;
-    for (int r = 0; r < 6; r++) out[r] = d[r];
-    out[6] = d[0] / qS;
-    out[7] = d[1] / qS;
-    out[8] = d[2] / qS;
-    out[9] = d[3] / qSb;
-    out[10] = d[4] / qSc;
-    out[11] = d[5] / qSb;
-    out[12] = d[6] / qSb;
-    out[13] = d[7] / qSb;
-    out[14] = d[8] / qSb;
-    return !outside;
+    return AW_OK;
+}
+
+aw_status aw_model_get_boolean(aw_model *s, const unsigned vr[], size_t n, int value[]) {
+    for (size_t k = 0; k < n; k++) value[k] = s->boolean[vr[k]];
+    return AW_OK;
+}
+
+aw_status aw_model_set_boolean(aw_model *s, const unsigned vr[], size_t n, const int value[]) {
+    (void)s; (void)vr; (void)n; (void)value; /* the Boolean is an output: the glue never calls it */
+    return AW_OK;
+}
+
+aw_status aw_model_get_string(aw_model *s, const unsigned vr[], size_t n, const char *value[]) {
+    for (size_t k = 0; k < n; k++) value[k] = s->table_parameter; /* the one String */
+    (void)vr;
+    return AW_OK;
+}
+
+aw_status aw_model_set_string(aw_model *s, const unsigned vr[], size_t n, const char *const value[]) {
+    (void)vr;
+    for (size_t k = 0; k < n; k++) {
+        char *copy = copy_string(value[k]);
+        if (copy == NULL) {
+            aw_logf(s->log, AW_ERROR, AW_NAME " '%s': setting 'table': out of memory", s->name);
+            return AW_ERROR;
+        }
+        free(s->table_parameter);
+        s->table_parameter = copy;
+    }
+    return AW_OK;
 }

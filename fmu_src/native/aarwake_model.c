@@ -400,6 +400,13 @@ static int cell(const double *a, int n, double q, int *hint, double *t) {
     if (q <= a[0]) { *t = 0.0; return 0; }
     if (q >= a[n - 1]) { *t = 1.0; return last; }
     int i = *hint;
+    /* the hint's neighbours next (a receiver's next lattice point, or the CG a step on, is mostly
+     * in the same cell or the next one), then the whole search */
+    if (i >= 0 && i <= last && !(a[i] <= q && q < a[i + 1])) {
+        if (i > 0 && a[i - 1] <= q && q < a[i]) i--;
+        else if (i < last && a[i + 1] <= q && q < a[i + 2]) i++;
+        *hint = i;
+    }
     if (!(i >= 0 && i <= last && a[i] <= q && q < a[i + 1])) {
         /* bisect_right - 1: the largest i with a[i] <= q (a[0] <= q < a[n-1] here), kept in
          * [i, i + len); the same halving whichever way each test goes, so a compiler can make it

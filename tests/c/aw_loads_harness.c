@@ -15,7 +15,7 @@
  *                                                   of a step, us, and the loading time, ms
  */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime */
-#include "aarwake_loads_model.h"
+#include "aarwake_loads_model_lattice.h"
 
 #include <math.h>
 #include <stdio.h>

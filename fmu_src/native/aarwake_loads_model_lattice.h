@@ -11,8 +11,8 @@
  * cells, the scratch) is the caller's aw_loads_work, one per instance, allocated once by
  * aw_loads_work_init: the step allocates nothing.
  */
-#ifndef AARWAKE_LOADS_MODEL_H
-#define AARWAKE_LOADS_MODEL_H
+#ifndef AARWAKE_LOADS_MODEL_LATTICE_H
+#define AARWAKE_LOADS_MODEL_LATTICE_H
 
 #include "aarwake_model.h"
 
@@ -46,6 +46,7 @@ typedef struct {
     double *t[3];         /* their fractions in their cells */
     double *edge[3];      /* the kept cells' lower edges, m (NaN: no cell kept) */
     double *inv_width[3]; /* and inverse widths, 1/m */
+    double *f_lo[3], *f_hi[3]; /* the fractions a kept cell serves: [0, 1], unbounded outward at an end cell */
     double *corner;       /* 24 x k: the kept cells' corner velocities / V_ref, (corner, component) rows */
     double *onset[3];     /* the onset with the wake, body axes, m/s */
     double *gamma;        /* n circulations */

@@ -1,0 +1,446 @@
+/* aarwake native loads FMU: reading the receiver lattice, and the step of aarwake/runtime/loads.py.
+ *
+ * See aarwake_loads_model_lattice.h. A step, as loads.py's wake_increments:
+ *
+ * 1. the points in tanker axes, q = position + L_RT^T r;
+ * 2. the wake velocity there, trilinear in the table's velocity (table.py's clamp rule and
+ *    corner weights) with each point's cell kept from the last step: a point that stayed in its
+ *    cell costs its weights and 24 multiply-adds on the kept corners, one that left it (or lies
+ *    outside the grid, clamped) is searched again (aw_axis_cell);
+ * 3. the onset with the wake, body axes: L_RT (-V x_T + v_w) - omega x r;
+ * 4. the circulation (solve_T), the lattice's velocity at the bound legs (bound_influence_T) and
+ *    the loads (loads_matrix), the first two as contiguous multiply-adds y += A[:, j] x_j over
+ *    the transposed matrices (vectorised without reordering a sum), the third in partial sums;
+ * 5. the loads without the wake are the quadratic form of aarwake/fmus/awl.py's no_wake_form in
+ *    s = (L_RT (-V, 0, 0), omega), the same numbers within rounding; the increments are the
+ *    difference.
+ *
+ * Not bit for bit loads.py's (numpy's products sum in another order): within the parity rule.
+ */
+#include "aarwake_loads_model_lattice.h"
+#include "aarwake_awl_layout.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ------------------------------------------------------------------ reading the lattice */
+
+static int fail(char *err, size_t size, const char *path, const char *problem) {
+    snprintf(err, size, "receiver lattice %s: %s (rebuild the FMU with 'python build_fmu.py --native --receiver FILE')",
+             path, problem);
+    return -1;
+}
+
+/* zlib's CRC-32 (reflected 0xEDB88320), continued from crc over len bytes */
+static uint32_t crc32_update(uint32_t crc, const unsigned char *p, size_t len) {
+    uint32_t table[256];
+    for (uint32_t i = 0; i < 256; i++) {
+        uint32_t c = i;
+        for (int b = 0; b < 8; b++) c = c & 1u ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+        table[i] = c;
+    }
+    crc = ~crc;
+    for (size_t i = 0; i < len; i++) crc = table[(crc ^ p[i]) & 0xffu] ^ (crc >> 8);
+    return ~crc;
+}
+
+/* the whole file, malloc'd; NULL with err set */
+static unsigned char *read_file(const char *path, size_t *bytes, char *err, size_t err_size) {
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) {
+        fail(err, err_size, path, "cannot open it (no such file, or not readable)");
+        return NULL;
+    }
+    long end = -1;
+    if (fseek(f, 0, SEEK_END) == 0) end = ftell(f);
+    unsigned char *data = NULL;
+    if (end < 0 || fseek(f, 0, SEEK_SET) != 0) {
+        fail(err, err_size, path, "cannot read it (not a regular file?)");
+    } else if ((data = malloc(end > 0 ? (size_t)end : 1)) == NULL) {
+        fail(err, err_size, path, "out of memory");
+    } else if (fread(data, 1, (size_t)end, f) != (size_t)end) {
+        fail(err, err_size, path, "cannot read it");
+        free(data);
+        data = NULL;
+    }
+    fclose(f);
+    *bytes = end > 0 ? (size_t)end : 0;
+    return data;
+}
+
+/* the element count of a layout array for n panels and k points */
+#define AW_COUNT(nn, n1, k1, fixed) ((size_t)(nn) * n * n + (size_t)(n1) * n + (size_t)(k1) * k + (size_t)(fixed))
+
+static size_t body_bytes(size_t n, size_t k) {
+    size_t total = 0;
+#define AW_ADD(name, type, nn, n1, k1, fixed) total += AW_COUNT(nn, n1, k1, fixed) * sizeof(type);
+    AW_AWL_ARRAYS(AW_ADD)
+#undef AW_ADD
+    return total;
+}
+
+int aw_lattice_load(const char *path, aw_lattice *lat, char *err, size_t err_size) {
+    char why[512];
+    size_t got;
+    memset(lat, 0, sizeof *lat);
+    unsigned char *data = read_file(path, &got, err, err_size);
+    if (data == NULL) return -1;
+    const unsigned char *h = data;
+    if (got < AW_AWL_HEADER_BYTES || memcmp(h, AW_AWL_MAGIC, AW_AWL_MAGIC_BYTES) != 0) {
+        free(data);
+        return fail(err, err_size, path, "not an aarwake binary lattice (no " AW_AWL_MAGIC " header)");
+    }
+    if (aw_le_u32(h + AW_AWL_AT_version) != AW_AWL_VERSION || aw_le_u32(h + AW_AWL_AT_byte_order_mark) != AW_AWL_BYTE_ORDER_MARK
+        || aw_le_u32(h + AW_AWL_AT_header_bytes) != AW_AWL_HEADER_BYTES) {
+        snprintf(why, sizeof why, "format version %u, this FMU reads version %u with byte-order mark 0x%08x",
+                 (unsigned)aw_le_u32(h + AW_AWL_AT_version), AW_AWL_VERSION, AW_AWL_BYTE_ORDER_MARK);
+        free(data);
+        return fail(err, err_size, path, why);
+    }
+    uint32_t n32 = aw_le_u32(h + AW_AWL_AT_n_panels), k32 = aw_le_u32(h + AW_AWL_AT_n_points);
+    uint32_t meta_bytes = aw_le_u32(h + AW_AWL_AT_n_meta_bytes);
+    if (n32 < 1 || n32 > AW_AWL_MAX_PANELS || k32 < n32 || k32 > 4 * n32 || meta_bytes > AW_AWL_MAX_META_BYTES) {
+        snprintf(why, sizeof why, "%u panels and %u points with %u bytes of meta (1 to %u panels, n to 4 n points, "
+                 "at most %u bytes)", (unsigned)n32, (unsigned)k32, (unsigned)meta_bytes, AW_AWL_MAX_PANELS,
+                 AW_AWL_MAX_META_BYTES);
+        free(data);
+        return fail(err, err_size, path, why);
+    }
+    size_t n = n32, k = k32, body = body_bytes(n, k);
+    uint64_t expected = AW_AWL_HEADER_BYTES + (uint64_t)body + meta_bytes;
+    if (aw_le_u64(h + AW_AWL_AT_file_bytes) != expected || got != expected) {
+        snprintf(why, sizeof why, "%s: the file has %llu bytes, its header says %llu and its %u panels need %llu",
+                 got < expected ? "truncated" : "mis-sized", (unsigned long long)got,
+                 (unsigned long long)aw_le_u64(h + AW_AWL_AT_file_bytes), (unsigned)n32, (unsigned long long)expected);
+        free(data);
+        return fail(err, err_size, path, why);
+    }
+    static const unsigned char zero[4] = {0, 0, 0, 0};
+    uint32_t crc = crc32_update(0, data, AW_AWL_AT_crc32);
+    crc = crc32_update(crc, zero, 4);
+    crc = crc32_update(crc, data + AW_AWL_AT_crc32 + 4, got - AW_AWL_AT_crc32 - 4);
+    if (crc != aw_le_u32(h + AW_AWL_AT_crc32)) {
+        snprintf(why, sizeof why, "damaged: its CRC-32 is 0x%08x, the header says 0x%08x", (unsigned)crc,
+                 (unsigned)aw_le_u32(h + AW_AWL_AT_crc32));
+        free(data);
+        return fail(err, err_size, path, why);
+    }
+    lat->n = (int)n;
+    lat->k = (int)k;
+    lat->S_ref_m2 = aw_le_f64(h + AW_AWL_AT_S_ref_m2);
+    lat->b_ref_m = aw_le_f64(h + AW_AWL_AT_b_ref_m);
+    lat->c_ref_m = aw_le_f64(h + AW_AWL_AT_c_ref_m);
+    lat->mach = aw_le_f64(h + AW_AWL_AT_mach);
+    if (!(isfinite(lat->S_ref_m2) && lat->S_ref_m2 > 0 && isfinite(lat->b_ref_m) && lat->b_ref_m > 0
+          && isfinite(lat->c_ref_m) && lat->c_ref_m > 0 && isfinite(lat->mach) && lat->mach >= 0)) {
+        free(data);
+        return fail(err, err_size, path, "S_ref, b_ref and c_ref must be positive and finite, the Mach number finite");
+    }
+    /* one block: the arrays (doubles first: every double array is 8-byte aligned), then the meta */
+    lat->block = malloc(body + meta_bytes + 1);
+    if (lat->block == NULL) {
+        free(data);
+        return fail(err, err_size, path, "out of memory");
+    }
+    unsigned char *to = lat->block;
+    const unsigned char *from = data + AW_AWL_HEADER_BYTES;
+    int finite = 1, rows_ok = 1;
+#define AW_READ(name, type, nn, n1, k1, fixed)                                                   \
+    {                                                                                            \
+        size_t count = AW_COUNT(nn, n1, k1, fixed);                                              \
+        type *a = (type *)(void *)to;                                                            \
+        lat->name = a;                                                                           \
+        for (size_t i = 0; i < count; i++, from += sizeof(type)) {                               \
+            if (sizeof(type) == 8) {                                                             \
+                double v = aw_le_f64(from);                                                      \
+                memcpy(&a[i], &v, sizeof v);                                                     \
+                finite &= isfinite(v) != 0;                                                      \
+            } else {                                                                             \
+                uint32_t bits = aw_le_u32(from);                                                 \
+                memcpy(&a[i], &bits, sizeof bits);                                               \
+            }                                                                                    \
+        }                                                                                        \
+        to += count * sizeof(type);                                                              \
+    }
+    AW_AWL_ARRAYS(AW_READ)
+#undef AW_READ
+    for (size_t i = 0; i < 3 * n; i++) rows_ok &= lat->force_index[i] >= (int32_t)n && lat->force_index[i] < (int32_t)k;
+    memcpy(to, from, meta_bytes);
+    to[meta_bytes] = '\0';
+    lat->meta = (char *)to;
+    free(data);
+    if (!finite || !rows_ok) {
+        aw_lattice_free(lat);
+        return fail(err, err_size, path, finite ? "a force point's row lies outside the force points"
+                                                : "the arrays hold non-finite values");
+    }
+    return 0;
+}
+
+void aw_lattice_free(aw_lattice *lat) {
+    free(lat->block);
+    memset(lat, 0, sizeof *lat);
+}
+
+/* ------------------------------------------------------------------ the step's state */
+
+int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
+    size_t k = (size_t)lat->k, n = (size_t)lat->n;
+    size_t doubles = 3 * 7 * k + 24 * k + n + n + 3 * n + 9 * n;
+    memset(w, 0, sizeof *w);
+    w->block = malloc(doubles * sizeof(double) + 3 * k * sizeof(int));
+    if (w->block == NULL) return -1;
+    w->k = (int)k;
+    w->n = (int)n;
+    double *d = w->block;
+    for (int c = 0; c < 3; c++) {
+        w->q[c] = d, d += k;
+        w->t[c] = d, d += k;
+        w->edge[c] = d, d += k;
+        w->inv_width[c] = d, d += k;
+        w->onset[c] = d, d += k;
+        w->f_lo[c] = d, d += k;
+        w->f_hi[c] = d, d += k;
+    }
+    w->corner = d, d += 24 * k;
+    w->gamma = d, d += n;
+    w->normal_onset = d, d += n;
+    w->induced = d, d += 3 * n;
+    w->weighted = d, d += 9 * n;
+    int *cells = (int *)(void *)d;
+    for (int c = 0; c < 3; c++) w->cell[c] = cells + c * k;
+    aw_loads_work_forget(w);
+    return 0;
+}
+
+void aw_loads_work_forget(aw_loads_work *w) {
+    for (int c = 0; c < 3; c++)
+        for (int i = 0; i < w->k; i++) {
+            w->edge[c][i] = NAN; /* its fraction is NaN: searched at the next step */
+            w->inv_width[c][i] = 0.0;
+            w->f_lo[c][i] = 0.0;
+            w->f_hi[c][i] = 1.0;
+            w->cell[c][i] = 0;
+        }
+}
+
+void aw_loads_work_free(aw_loads_work *w) {
+    free(w->block);
+    memset(w, 0, sizeof *w);
+}
+
+/* ------------------------------------------------------------------ the step */
+
+/* Where GCC can, the loops below get a second version for processors with AVX2, chosen at load
+ * time (target_clones); the same operations in the same order either way (ISO C99 forbids
+ * contracting them into fused multiply-adds). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define AW_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define AW_VECTOR_CLONES
+#endif
+
+/* y[0..len) = sum over j of A[j][0..len) x[j], in the order of j: the step's long matrix products.
+ * Four rows of A at a time, each y[i] still summed in the order of j (((y + a0 x0) + a1 x1) ...),
+ * so that y is loaded and stored once per four rows instead of once per row. */
+AW_VECTOR_CLONES
+static void columns_product(const double *restrict A, int rows, int len, const double *restrict x,
+                            double *restrict y) {
+    for (int i = 0; i < len; i++) y[i] = 0.0;
+    int j = 0;
+    for (; j + 4 <= rows; j += 4) {
+        const double *a0 = A + (size_t)j * len, *a1 = a0 + len, *a2 = a1 + len, *a3 = a2 + len;
+        double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
+        for (int i = 0; i < len; i++) y[i] = (((y[i] + a0[i] * x0) + a1[i] * x1) + a2[i] * x2) + a3[i] * x3;
+    }
+    for (; j < rows; j++) {
+        const double *a = A + (size_t)j * len;
+        double xj = x[j];
+        for (int i = 0; i < len; i++) y[i] += a[i] * xj;
+    }
+}
+
+/* y[r] = sum over j of A[r][j] x[j] for the rows r < rows of A (rows x len), each sum in eight
+ * interleaved partial sums (a short, wide product: the nine loads over the 9n leg terms) */
+AW_VECTOR_CLONES
+static void rows_product(const double *restrict A, int rows, int len, const double *restrict x, double *restrict y) {
+    for (int r = 0; r < rows; r++) {
+        const double *a = A + (size_t)r * len;
+        double part[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        int j = 0;
+        for (; j + 8 <= len; j += 8)
+            for (int l = 0; l < 8; l++) part[l] += a[j + l] * x[j + l];
+        double total = ((part[0] + part[4]) + (part[1] + part[5])) + ((part[2] + part[6]) + (part[3] + part[7]));
+        for (; j < len; j++) total += a[j] * x[j];
+        y[r] = total;
+    }
+}
+
+/* the onset with the wake at the k points, body axes (loads.py's freestream - omega x r plus
+ * L_RT v_w, v_w the trilinear velocity of the kept corners, table.py's weights (s_x s_y) s_z
+ * over the corners in order, times V) */
+AW_VECTOR_CLONES
+static void onsets(int k, const double *restrict tx, const double *restrict ty, const double *restrict tz,
+                   const double *restrict C, const double *restrict rx, const double *restrict ry,
+                   const double *restrict rz, const double L[3][3], const double fs[3], const double om[3],
+                   double V_mps, double *restrict o0, double *restrict o1, double *restrict o2) {
+    const double l00 = L[0][0], l01 = L[0][1], l02 = L[0][2], l10 = L[1][0], l11 = L[1][1], l12 = L[1][2];
+    const double l20 = L[2][0], l21 = L[2][1], l22 = L[2][2], om0 = om[0], om1 = om[1], om2 = om[2];
+    const double f0 = fs[0], f1 = fs[1], f2 = fs[2];
+    const size_t K = (size_t)k;
+    for (int i = 0; i < k; i++) {
+        double sx = 1.0 - tx[i], sy = 1.0 - ty[i], sz = 1.0 - tz[i];
+        double a = sx * sy, b = sx * ty[i], c = tx[i] * sy, d = tx[i] * ty[i];
+        double w0 = a * sz, w1 = a * tz[i], w2 = b * sz, w3 = b * tz[i];
+        double w4 = c * sz, w5 = c * tz[i], w6 = d * sz, w7 = d * tz[i];
+#define AW_COMPONENT(m)                                                                                     \
+    ((((((((w0 * C[(0 + m) * K + i] + w1 * C[(3 + m) * K + i]) + w2 * C[(6 + m) * K + i])                    \
+          + w3 * C[(9 + m) * K + i]) + w4 * C[(12 + m) * K + i]) + w5 * C[(15 + m) * K + i])                 \
+        + w6 * C[(18 + m) * K + i]) + w7 * C[(21 + m) * K + i]) * V_mps)
+        double v0 = AW_COMPONENT(0), v1 = AW_COMPONENT(1), v2 = AW_COMPONENT(2);
+#undef AW_COMPONENT
+        o0[i] = (f0 - (om1 * rz[i] - om2 * ry[i])) + ((v0 * l00 + v1 * l01) + v2 * l02);
+        o1[i] = (f1 - (om2 * rx[i] - om0 * rz[i])) + ((v0 * l10 + v1 * l11) + v2 * l12);
+        o2[i] = (f2 - (om0 * ry[i] - om1 * rx[i])) + ((v0 * l20 + v1 * l21) + v2 * l22);
+    }
+}
+
+/* the points in tanker axes (loads.py's points_B_m @ L_RT, plus the CG) and their fractions in the
+ * kept cells; returns 1 if a fraction lies outside [0, 1] (or is NaN: no cell kept), and sets
+ * *outside if a point lies outside the grid's box */
+AW_VECTOR_CLONES
+static int place_points(int k, const double *restrict rx, const double *restrict ry, const double *restrict rz,
+                        double l0, double l1, double l2, double p, double lo, double hi, double *restrict q,
+                        const double *restrict edge, const double *restrict inv_width, const double *restrict f_lo,
+                        const double *restrict f_hi, double *restrict f, int *outside) {
+    int bad = 0, off = 0;
+    for (int i = 0; i < k; i++) {
+        double qi = (rx[i] * l0 + ry[i] * l1 + rz[i] * l2) + p;
+        double fi = (qi - edge[i]) * inv_width[i];
+        q[i] = qi;
+        off |= (qi < lo) | (qi > hi);
+        bad |= !((fi >= f_lo[i]) & (fi <= f_hi[i]));
+        fi = fi > 0.0 ? fi : 0.0;
+        f[i] = fi < 1.0 ? fi : 1.0;
+    }
+    *outside |= off;
+    return bad;
+}
+
+/* the kept cell of point i is searched again on every axis; its corners fetched */
+static void search_point(const aw_table *t, aw_loads_work *w, int i) {
+    int ix[3];
+    for (int c = 0; c < 3; c++) {
+        const double *a = t->axis[c];
+        double frac;
+        /* the point's own last cell, or the previous point's of this step where this one lies within a
+         * cell of it (a lattice's points come in strips: after a jump, the neighbour's cell is the nearer) */
+        double q = w->q[c][i];
+        int hint = w->cell[c][i], last = t->n[c] - 2;
+        if (i > 0) {
+            int h = w->cell[c][i - 1];
+            if (a[h > 0 ? h - 1 : 0] <= q && q < a[h < last ? h + 2 : last + 1]) hint = h;
+        }
+        int at = aw_axis_cell(a, t->n[c], q, &hint, &frac);
+        ix[c] = at;
+        w->cell[c][i] = at;
+        w->edge[c][i] = a[at];
+        w->inv_width[c][i] = 1.0 / (a[at + 1] - a[at]);
+        /* an end cell serves the points beyond its outer face too (clamped to the box) */
+        w->f_lo[c][i] = at == 0 ? -INFINITY : 0.0;
+        w->f_hi[c][i] = at == last ? INFINITY : 1.0;
+        double f = (q - a[at]) * w->inv_width[c][i];
+        w->t[c][i] = f < 0.0 ? 0.0 : f > 1.0 ? 1.0 : f;
+    }
+    size_t ny = (size_t)t->n[1], nz = (size_t)t->n[2], k = (size_t)w->k;
+    size_t base = ((size_t)ix[0] * ny + (size_t)ix[1]) * nz + (size_t)ix[2];
+    /* corner order z fastest, then y, then x (table.py's _CORNERS) */
+    for (int corner = 0; corner < 8; corner++) {
+        size_t node = base + (size_t)(corner >> 2) * ny * nz + (size_t)((corner >> 1) & 1) * nz + (size_t)(corner & 1);
+        for (int c = 0; c < 3; c++) {
+            size_t v = node * AW_NODE_VALUES + (size_t)c;
+            w->corner[(size_t)(3 * corner + c) * k + (size_t)i] = t->values32 ? (double)t->values32[v] : t->values64[v];
+        }
+    }
+}
+
+int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, const double position_T_m[3],
+                  double phi, double theta, double psi, const double rate_B_radps[3], double V_mps,
+                  double rho_kgpm3, double out[AW_LOADS_REAL_OUTPUTS]) {
+    const int k = lat->k, n = lat->n;
+    const double *rx = lat->points_B_m, *ry = rx + k, *rz = ry + k;
+    double L[3][3];
+    aw_dcm(phi, theta, psi, L);
+
+    /* 1. the points in tanker axes, their fractions in the kept cells */
+    int outside = 0, again = 0;
+    for (int c = 0; c < 3; c++)
+        again |= place_points(k, rx, ry, rz, L[0][c], L[1][c], L[2][c], position_T_m[c], t->axis[c][0],
+                              t->axis[c][t->n[c] - 1], w->q[c], w->edge[c], w->inv_width[c], w->f_lo[c], w->f_hi[c],
+                              w->t[c], &outside);
+    /* 2. a point that left its cell (its fraction outside [0, 1], or beyond an end cell's inner face)
+     * or has none (NaN) is searched again */
+    for (int i = 0; again && i < k; i++) {
+        int search = 0;
+        for (int c = 0; c < 3; c++) {
+            double f = (w->q[c][i] - w->edge[c][i]) * w->inv_width[c][i];
+            search |= !(f >= w->f_lo[c][i] && f <= w->f_hi[c][i]);
+        }
+        if (search) search_point(t, w, i);
+    }
+    /* the onset: the wake velocity at the points plus the air seen without it */
+    const double om[3] = {rate_B_radps[0], rate_B_radps[1], rate_B_radps[2]};
+    const double om0 = om[0], om1 = om[1], om2 = om[2];
+    const double fs[3] = {-V_mps * L[0][0], -V_mps * L[1][0], -V_mps * L[2][0]};
+    onsets(k, w->t[0], w->t[1], w->t[2], w->corner, rx, ry, rz, (const double(*)[3])L, fs, om, V_mps, w->onset[0],
+           w->onset[1], w->onset[2]);
+
+    /* 3. the circulation: solve (normal . onset) at the control points */
+    const double *nx = lat->normal_B, *ny = nx + n, *nz = ny + n;
+    for (int i = 0; i < n; i++)
+        w->normal_onset[i] = nx[i] * w->onset[0][i] + ny[i] * w->onset[1][i] + nz[i] * w->onset[2][i];
+    columns_product(lat->solve_T, n, n, w->normal_onset, w->gamma);
+    /* 4. the lattice's velocity at the bound legs, then Gamma v on every on-surface leg: the bound
+     * leg's onset plus that velocity, the trailing legs' onset alone */
+    columns_product(lat->bound_influence_T, n, 3 * n, w->gamma, w->induced);
+    for (int p = 0; p < n; p++) {
+        double g = w->gamma[p];
+        for (int leg = 0; leg < 3; leg++) {
+            int at = lat->force_index[3 * p + leg];
+            for (int c = 0; c < 3; c++) {
+                double v = w->onset[c][at] + (leg == 1 ? w->induced[3 * p + c] : 0.0);
+                w->weighted[9 * p + 3 * leg + c] = v * g;
+            }
+        }
+    }
+    double with_wake[9];
+    rows_product(lat->loads_matrix, 9, 9 * n, w->weighted, with_wake);
+
+    /* 5. without the wake: s^T Q_r s, s = (freestream, omega) */
+    const double s[6] = {fs[0], fs[1], fs[2], om0, om1, om2};
+    double d[9];
+    for (int r = 0; r < 9; r++) {
+        const double *Q = lat->no_wake_form + 36 * r;
+        double total = 0.0;
+        for (int a = 0; a < 6; a++) {
+            double row = 0.0;
+            for (int b = 0; b < 6; b++) row += Q[6 * a + b] * s[b];
+            total += s[a] * row;
+        }
+        d[r] = with_wake[r] * rho_kgpm3 - total * rho_kgpm3;
+    }
+    double qS = 0.5 * rho_kgpm3 * V_mps * V_mps * lat->S_ref_m2, qSb = qS * lat->b_ref_m, qSc = qS * lat->c_ref_m;
+    for (int r = 0; r < 6; r++) out[r] = d[r];
+    out[6] = d[0] / qS;
+    out[7] = d[1] / qS;
+    out[8] = d[2] / qS;
+    out[9] = d[3] / qSb;
+    out[10] = d[4] / qSc;
+    out[11] = d[5] / qSb;
+    out[12] = d[6] / qSb;
+    out[13] = d[7] / qSb;
+    out[14] = d[8] / qSb;
+    return !outside;
+}

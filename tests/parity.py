@@ -46,9 +46,10 @@ def assert_same_facts(ours, theirs):
         assert same_facts(a, b), (a, b)
 
 
-def assert_outputs_agree(variables, got, ref, V_mps, span_m):
-    """Every output of ``variables`` within the parity rule; returns each one's largest difference / scale."""
-    report = declared.parity_report(variables, got, ref, V_mps, span_m)
+def assert_outputs_agree(variables, got, ref, V_mps, span_m, qS_N=None, b_ref_m=None):
+    """Every output of ``variables`` within the parity rule; returns each one's largest difference / scale
+    (qS_N and b_ref_m: the receiver's, for the loads)."""
+    report = declared.parity_report(variables, got, ref, V_mps, span_m, qS_N, b_ref_m)
     beyond = {name: r for name, r in report.items() if not r[1] <= 1.0}
     assert not beyond, beyond
     return {name: r[0] for name, r in report.items()}

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from ..errors import UsageError
 from .common import force_parent, out_file, output_parent, receiver_file, table_parent, table_path
 
 HELP = "build the FMI 2.0 co-simulation FMU from a table"
@@ -16,7 +15,7 @@ def add_parser(sub):
             output_parent(
                 "FMU",
                 "FMU to write (default: build/AARWake.fmu; with --native build/AARWakeNative.fmu, with "
-                "--receiver build/AARWakeLoads.fmu)",
+                "--receiver build/AARWakeLoads.fmu, with both build/AARWakeLoadsNative.fmu)",
             ),
             force_parent("the output FMU", build_outputs=True),
         ],
@@ -26,7 +25,8 @@ def add_parser(sub):
     p.add_argument(
         "--native",
         action="store_true",
-        help="build the native C FMU instead (no Python in the host; needs a C compiler, $CC or cc)",
+        help="build the native C FMU instead (no Python in the host; needs a C compiler, $CC or cc); with "
+        "--receiver the native receiver-loads FMU AARWakeLoadsNative",
     )
     p.add_argument(
         "--receiver",
@@ -40,13 +40,14 @@ def run(args):
     from ..files import refuse_existing
 
     table = table_path(args.table)
-    if args.native and args.receiver:
-        raise UsageError(
-            "--native and --receiver build different FMUs; give one (the native FMU is the single-point model)"
-        )
     # inputs first, then the output: a refused command names what is wrong with what it was given
     receiver = None if args.receiver is None else receiver_file(args.receiver)
-    if args.native:
+    if args.native and receiver is not None:
+        from ..fmus.native_loads import build_native_loads_fmu, default_native_loads_fmu_path as default_path
+
+        def build(table, out, quiet):
+            return build_native_loads_fmu(receiver, table, out, quiet=quiet)
+    elif args.native:
         from ..fmus.native import build_native_fmu as build, default_native_fmu_path as default_path
     elif receiver is not None:
         from ..fmus.loads import build_loads_fmu, default_loads_fmu_path as default_path

@@ -148,7 +148,7 @@ def build_native_loads_fmu(receiver_path, table_path=None, output_path=None, *, 
     (written atomically); cmake: as :func:`aarwake.fmus.native.build_native_fmu`. A bad table or
     receiver file, a missing compiler or a compile error raises and leaves the output as it was.
     """
-    from .native import GENERATED_HEADER, model_description, native_sources, variables_header
+    from .native import EMBEDDED_TABLE_FILE, GENERATED_HEADER, model_description, native_sources, variables_header
 
     table_path = Path(default_table_path() if table_path is None else table_path)
     output_path = Path(default_native_loads_fmu_path() if output_path is None else output_path)
@@ -187,7 +187,7 @@ def build_native_loads_fmu(receiver_path, table_path=None, output_path=None, *, 
         )
         entries = [
             ("modelDescription.xml", description),
-            ("resources/wake_table.awt", table_data),
+            (f"resources/{EMBEDDED_TABLE_FILE}", table_data),
             (f"resources/{EMBEDDED_LATTICE_FILE}", lattice_data),
             (f"binaries/{platform_folder()}/{binary.name}", binary.read_bytes()),
         ]

@@ -33,6 +33,7 @@ __all__ = [
     "start_values",
     "PARITY_RELATIVE",
     "PARITY_SCALES",
+    "RECEIVER_PARITY_SCALES",
     "parity_scale",
     "parity_report",
 ]
@@ -71,6 +72,13 @@ PARITY_SCALES = {
     ),
     "length": (0, 1, 1.0, "b: the wake's landmarks lie within a few spans of the tanker"),
 }
+#: the loads FMU's scales, on the receiver: name -> (exponent of q S_ref (N), exponent of its b_ref (m), why);
+#: :func:`parity_scale` needs the receiver's q S_ref and b_ref for them
+RECEIVER_PARITY_SCALES = {
+    "force": (1, 0, "q S_ref: the dynamic pressure on the receiver's reference area"),
+    "moment": (1, 1, "q S_ref b_ref: the receiver's moments are a force times a fraction of its span"),
+    "coefficient": (0, 0, "1: the coefficients are of order one"),
+}
 
 
 @dataclass(frozen=True)
@@ -106,8 +114,9 @@ class Variable:
             raise ValueError(f"{self.name}: a Real needs a unit of UNITS, other types none (got {self.unit!r})")
         if self.start_from is not None and self.start_from not in TABLE_STARTS:
             raise ValueError(f"{self.name}: start_from {self.start_from!r} is not among {sorted(TABLE_STARTS)}")
-        if self.parity_scale is not None and self.parity_scale not in PARITY_SCALES:
-            raise ValueError(f"{self.name}: parity_scale {self.parity_scale!r} is not among {sorted(PARITY_SCALES)}")
+        known = {**PARITY_SCALES, **RECEIVER_PARITY_SCALES}
+        if self.parity_scale is not None and self.parity_scale not in known:
+            raise ValueError(f"{self.name}: parity_scale {self.parity_scale!r} is not among {sorted(known)}")
 
 
 def _real(name, causality, unit, text, start=None, start_from=None, variability="continuous", parity_scale=None):
@@ -279,7 +288,8 @@ _ADD_NOT_ALSO = (
 
 
 def _increment(name, unit, text):
-    return _real(name, "output", unit, text + _ADD_NOT_ALSO)
+    scale = {"N": "force", "N.m": "moment", "1": "coefficient"}[unit]
+    return _real(name, "output", unit, text + _ADD_NOT_ALSO, parity_scale=scale)
 
 
 #: the receiver-loads FMU (docs/conventions.md's contract), in value-reference order: inputs, Real
@@ -370,20 +380,26 @@ def start_values(variables, meta: dict) -> dict:
     return starts
 
 
-def parity_scale(variable: Variable, V_mps: float, span_m: float) -> float:
-    """The size of ``variable`` (an output with a ``parity_scale``) at airspeed V_mps and tanker span span_m."""
+def parity_scale(variable: Variable, V_mps: float, span_m: float, qS_N=None, b_ref_m=None) -> float:
+    """The size of ``variable`` (an output with a ``parity_scale``) at airspeed V_mps and tanker span span_m;
+    a load's (:data:`RECEIVER_PARITY_SCALES`) needs the receiver's dynamic pressure times S_ref, qS_N, and b_ref_m."""
     if variable.parity_scale is None:
         raise ValueError(f"{variable.name}: no parity_scale is declared (add one beside its declaration)")
+    if variable.parity_scale in RECEIVER_PARITY_SCALES:
+        if qS_N is None or b_ref_m is None:
+            raise ValueError(f"{variable.name}: its parity scale is the receiver's; give qS_N and b_ref_m")
+        qS_exp, b_exp, _ = RECEIVER_PARITY_SCALES[variable.parity_scale]
+        return qS_N**qS_exp * b_ref_m**b_exp
     v_exp, b_exp, factor, _ = PARITY_SCALES[variable.parity_scale]
     return factor * V_mps**v_exp * span_m**b_exp
 
 
-def parity_report(variables, got_rows, ref_rows, V_mps: float, span_m: float) -> dict:
+def parity_report(variables, got_rows, ref_rows, V_mps: float, span_m: float, qS_N=None, b_ref_m=None) -> dict:
     """The parity rule applied to rows of outputs (one row a pose, one column a variable of
     ``variables``, in their order): name -> (largest |got - ref| / scale, largest |got - ref| /
     allowed), allowed = max(4 ulp of ref, PARITY_RELATIVE x scale); the second is at most 1 where
     the two implementations agree. NaN or infinity where ref is finite counts as infinitely far."""
-    scales = [parity_scale(v, V_mps, span_m) for v in variables]
+    scales = [parity_scale(v, V_mps, span_m, qS_N, b_ref_m) for v in variables]
     worst = {v.name: [0.0, 0.0] for v in variables}
     for got, ref in zip(got_rows, ref_rows):
         for v, scale, g, r in zip(variables, scales, got, ref):

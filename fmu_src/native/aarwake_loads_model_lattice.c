@@ -17,6 +17,9 @@
  *
  * Not bit for bit loads.py's (numpy's products sum in another order): within the parity rule.
  */
+#ifdef AW_LOADS_PHASES
+#define _POSIX_C_SOURCE 199309L /* clock_gettime, in the benchmark's build only */
+#endif
 #include "aarwake_loads_model_lattice.h"
 #include "aarwake_awl_layout.h"
 
@@ -233,6 +236,23 @@ void aw_loads_work_free(aw_loads_work *w) {
 
 /* ------------------------------------------------------------------ the step */
 
+#ifdef AW_LOADS_PHASES
+/* Where a step's time goes, for benchmarks/bench_native_loads.py only (a build with
+ * -DAW_LOADS_PHASES; an FMU has none of it): seconds spent in each phase, summed over steps. */
+#include <time.h>
+double aw_loads_phase_seconds[AW_LOADS_PHASES];
+static double phase_clock(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+#define AW_PHASE_START double aw_phase_t = phase_clock(), aw_phase_now
+#define AW_PHASE(k) (aw_phase_now = phase_clock(), aw_loads_phase_seconds[k] += aw_phase_now - aw_phase_t, aw_phase_t = aw_phase_now)
+#else
+#define AW_PHASE_START
+#define AW_PHASE(k) ((void)0)
+#endif
+
 /* Where GCC can, the loops below get a second version for processors with AVX2, chosen at load
  * time (target_clones); the same operations in the same order either way (ISO C99 forbids
  * contracting them into fused multiply-adds). */
@@ -371,6 +391,7 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
                   double rho_kgpm3, double out[AW_LOADS_REAL_OUTPUTS]) {
     const int k = lat->k, n = lat->n;
     const double *rx = lat->points_B_m, *ry = rx + k, *rz = ry + k;
+    AW_PHASE_START;
     double L[3][3];
     aw_dcm(phi, theta, psi, L);
 
@@ -394,6 +415,7 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     const double om[3] = {rate_B_radps[0], rate_B_radps[1], rate_B_radps[2]};
     const double om0 = om[0], om1 = om[1], om2 = om[2];
     const double fs[3] = {-V_mps * L[0][0], -V_mps * L[1][0], -V_mps * L[2][0]};
+    AW_PHASE(0); /* the cells */
     onsets(k, w->t[0], w->t[1], w->t[2], w->corner, rx, ry, rz, (const double(*)[3])L, fs, om, V_mps, w->onset[0],
            w->onset[1], w->onset[2]);
 
@@ -401,10 +423,13 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     const double *nx = lat->normal_B, *ny = nx + n, *nz = ny + n;
     for (int i = 0; i < n; i++)
         w->normal_onset[i] = nx[i] * w->onset[0][i] + ny[i] * w->onset[1][i] + nz[i] * w->onset[2][i];
+    AW_PHASE(1); /* the velocity lookup and the onsets */
     columns_product(lat->solve_T, n, n, w->normal_onset, w->gamma);
+    AW_PHASE(2); /* the circulation */
     /* 4. the lattice's velocity at the bound legs, then Gamma v on every on-surface leg: the bound
      * leg's onset plus that velocity, the trailing legs' onset alone */
     columns_product(lat->bound_influence_T, n, 3 * n, w->gamma, w->induced);
+    AW_PHASE(3); /* the bound legs' induced velocity */
     for (int p = 0; p < n; p++) {
         double g = w->gamma[p];
         for (int leg = 0; leg < 3; leg++) {
@@ -442,5 +467,6 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     out[12] = d[6] / qSb;
     out[13] = d[7] / qSb;
     out[14] = d[8] / qSb;
+    AW_PHASE(4); /* the legs' Gamma v, the loads with and without the wake */
     return !outside;
 }

@@ -75,4 +75,10 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
                   double phi, double theta, double psi, const double rate_B_radps[3], double V_mps,
                   double rho_kgpm3, double out[AW_LOADS_REAL_OUTPUTS]);
 
+#ifdef AW_LOADS_PHASES
+/* a benchmark build's (-DAW_LOADS_PHASES=5) seconds per phase of aw_loads_step, summed: the cells, the
+ * lookup and onsets, the circulation, the bound legs' induced velocity, the loads */
+extern double aw_loads_phase_seconds[AW_LOADS_PHASES];
+#endif
+
 #endif

@@ -12,7 +12,9 @@
  *     aw_loads_harness bench TABLE LATTICE MODE N   N steps, MODE smooth (a trajectory at 100 Hz
  *                                                   through the refuelling box) or random (random
  *                                                   points in it); prints the median and quartiles
- *                                                   of a step, us, and the loading time, ms
+ *                                                   of a step, us, and the loading time, ms (built
+ *                                                   with -DAW_LOADS_PHASES=5: also the mean time of each
+ *                                                   phase of the step's median, us)
  */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime */
 #include "aarwake_loads_model_lattice.h"
@@ -147,17 +149,35 @@ int main(int argc, char **argv) {
         if (open_instance(&in, argv[3], err, sizeof err) != 0) { fprintf(stderr, "%s\n", err); return 2; }
         double t_lattice = now_s();
         double *times = malloc(sizeof(double) * (size_t)n), s[9], out[15], sink = 0.0;
+#ifdef AW_LOADS_PHASES
+        double *phase_times = malloc(sizeof(double) * (size_t)n * AW_LOADS_PHASES), before[AW_LOADS_PHASES];
+#endif
         for (int k = 0; k < n; k++) {
             pose(smooth, 0.01 * k, s);
+#ifdef AW_LOADS_PHASES
+            memcpy(before, aw_loads_phase_seconds, sizeof before);
+#endif
             double a = now_s();
             step(&in, &table, s, 179.0, 0.9, out);
             times[k] = now_s() - a;
             sink += out[0];
+#ifdef AW_LOADS_PHASES
+            for (int p = 0; p < AW_LOADS_PHASES; p++) phase_times[(size_t)p * n + k] = aw_loads_phase_seconds[p] - before[p];
+#endif
         }
         qsort(times, (size_t)n, sizeof *times, compare);
         printf("%s median %.3f us q1 %.3f q3 %.3f table %.2f ms lattice %.2f ms panels %d points %d (%g)\n", argv[4],
                1e6 * times[n / 2], 1e6 * times[n / 4], 1e6 * times[3 * n / 4], 1e3 * (t_table - t0),
                1e3 * (t_lattice - t_table), in.lat.n, in.lat.k, sink == sink ? 0.0 : 1.0);
+#ifdef AW_LOADS_PHASES
+        printf("phases");
+        for (int p = 0; p < AW_LOADS_PHASES; p++) {
+            qsort(phase_times + (size_t)p * n, (size_t)n, sizeof *times, compare);
+            printf(" %.3f", 1e6 * phase_times[(size_t)p * n + n / 2]);
+        }
+        printf(" us\n");
+        free(phase_times);
+#endif
         free(times);
         close_instance(&in);
     } else {

@@ -11,8 +11,8 @@ What is measured, in one run:
   the refuelling box and at random points in it, for each receiver; the runs interleaved (receiver
   by receiver, mode by mode, R times) and the median of the R medians reported;
 - the mean time of each phase of a step (a second build with -DAW_LOADS_PHASES=5: the cells, the
-  velocity lookup and onsets, the circulation product, the bound legs' induced-velocity product,
-  the legs' loads and the no-wake form), smooth trajectory;
+  velocity lookup and onsets, the one product giving the circulation and the induced velocity across
+  the bound legs, the legs' loads, the no-wake form), smooth trajectory;
 - the loading time (the table, the lattice resource and the step's state: what instantiation and
   initialization do besides the FMI bookkeeping), and through fmpy the instantiation +
   initialization of the built FMU and its full cycle (9 inputs set, doStep, 15 Reals and in_table got).
@@ -43,7 +43,7 @@ from aarwake.runtime.table import load_table  # noqa: E402
 from aarwake.shipped import default_table_path  # noqa: E402
 
 RECEIVERS = {"Tornado": ROOT / "aarwake/aircraft/tornado.toml", "C-130": ROOT / "aarwake/aircraft/c130.toml"}
-PHASES = ("cells", "lookup + onsets", "circulation (n x n)", "bound legs (3n x n)", "loads")
+PHASES = ("cells", "lookup + onsets", "circulation + induced (3n x n)", "loads", "no-wake form")
 
 
 def build_harness(work: Path, table, phases: bool) -> Path:

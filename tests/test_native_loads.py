@@ -26,7 +26,8 @@ from aarwake.fmus import awl, awt, native, native_loads
 from aarwake.receiver.loads_model import receiver_lattice
 from aarwake.receiver.model import Receiver, flight_condition
 from aarwake.runtime import variables as declared
-from aarwake.runtime.loads import LOADS_OUTPUTS, VelocityLookup, wake_increments
+from aarwake.runtime.frames import dcm_one
+from aarwake.runtime.loads import LOADS_OUTPUTS, VelocityLookup, _onset_work, lattice_loads, wake_increments
 from aarwake.runtime.table import load_table
 from aarwake.shipped import default_table_path
 from parity import assert_outputs_agree
@@ -152,15 +153,33 @@ def test_the_c_model_agrees_with_the_runtime_at_10000_states(receiver, harness, 
 
 
 def test_the_lattice_file_holds_the_runtimes_arrays_and_loads_form(lattices):
-    """The .awl arrays are the runtime's (transposed as the layout says); the no-wake form gives lattice_loads'."""
+    """The .awl arrays are the runtime's (transposed as the layout says); the induced velocity across the
+    bound legs gives the loads of all of it; the no-wake form gives lattice_loads' without the wake."""
     path, lattice = lattices["tornado"]
     got = awl.read_lattice(path)
     n, k = lattice.n, lattice.points_B_m.shape[0]
     assert (got["n_panels"], got["n_points"]) == (n, k)
-    assert np.array_equal(got["solve_T"].reshape(n, n), lattice.solve.T)
-    assert np.array_equal(got["bound_influence_T"].reshape(n, 3 * n), lattice.bound_influence.T)
+    response = got["response_T"].reshape(n, 3 * n).T
+    assert np.array_equal(response[:n], lattice.solve)
     assert np.array_equal(got["points_B_m"].reshape(3, k), lattice.points_B_m.T)
     assert np.array_equal(got["force_index"].reshape(n, 3), lattice.force_index)
+    rng = np.random.default_rng(5)
+    b = rng.normal(0.0, 10.0, n)  # normal onsets, m/s
+    gamma = lattice.solve @ b
+    induced = (lattice.bound_influence @ gamma).reshape(n, 3)
+    bound = lattice.loads_matrix.reshape(9, n, 3, 3)[:, :, 1, :]
+    want = np.einsum("rpc,pc->r", bound, induced * gamma[:, None])
+    across = (response[n:] @ b).reshape(n, 2) * gamma[:, None]
+    loads = got["loads_matrix"].reshape(9, 11 * n)[:, 9 * n :] @ across.reshape(-1)
+    assert np.abs(loads - want).max() < 1e-12 * np.abs(want).max()
+    # without the wake, at an attitude and rates
+    L, V, omega = dcm_one(0.1, 0.05, -0.2), 179.0, np.array([0.1, -0.2, 0.05])
+    work, onset = _onset_work(lattice, 1)
+    onset[0] = -V * L[:, 0] + np.cross(lattice.points_B_m, omega)
+    direct = np.concatenate(lattice_loads(lattice, work, 1.0), axis=1)[0]
+    s = np.concatenate([-V * L[:, 0], omega])
+    form = np.einsum("a,rab,b->r", s, got["no_wake_form"].reshape(9, 6, 6), s)
+    assert np.abs(form - direct).max() < 1e-14 * 0.5 * V * V * lattice.meta["S_ref_m2"]
 
 
 def test_the_c_readers_offsets_and_arrays_are_generated_from_the_one_layout():

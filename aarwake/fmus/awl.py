@@ -2,11 +2,13 @@
 
 What :mod:`aarwake.runtime.loads` precomputes for a receiver (:class:`~aarwake.runtime.loads.ReceiverLattice`),
 in the arrangement the C step (fmu_src/native/aarwake_loads_model.c) reads without copying:
-structure of arrays for the points and normals, the two long matrices transposed so that their
-products are sequences of contiguous multiply-adds (``y += A[:, j] x_j``), and the loads of the
-air seen without the wake as a quadratic form in the six numbers that decide them (the
-freestream in body axes and the body rates: :func:`no_wake_loads_form`), so that a step computes
-the lattice's loads once, with the wake.
+structure of arrays for the points and normals; the circulation and the induced velocity at the
+bound legs as one response to the normal onsets, transposed so that its product is a sequence of
+contiguous multiply-adds (``y += A[:, j] x_j``), the induced velocity only across each leg (the
+part along it gives no load: :func:`across_bound_legs`); and the loads of the air seen without the
+wake as a quadratic form in the six numbers that decide them (the freestream in body axes and the
+body rates: :func:`no_wake_loads_form`), so that a step computes the lattice's loads once, with
+the wake.
 
 :data:`HEADER_FIELDS`, :data:`BODY_ARRAYS` and :data:`LIMITS` are the format: :func:`lattice_bytes`
 packs with them, :func:`read_lattice` unpacks with them, and :func:`layout_header` writes the C
@@ -39,6 +41,7 @@ __all__ = [
     "read_lattice",
     "layout_header",
     "no_wake_loads_form",
+    "across_bound_legs",
 ]
 
 LATTICE_MAGIC = b"AARWAKEL"
@@ -72,18 +75,19 @@ HEADER_FIELDS = (
 BODY_ARRAYS = (
     ("points_B_m", "double", (0, 0, 3), "points, body axes from the CG, m: the x row, y row, z row (3 x k)"),
     ("normal_B", "double", (0, 3, 0), "unit normals of the control points: the x, y, z rows (3 x n)"),
-    ("solve_T", "double", (1, 0, 0), "(-inverse normalwash)^T: row j is the circulations per unit normal onset j"),
     (
-        "bound_influence_T",
+        "response_T",
         "double",
         (3, 0, 0),
-        "row j: the velocity (panel, component) at the bound legs per unit circulation j",
+        "n x 3n: row j, the circulations (n), then the bound legs' induced velocity across each leg (2n), per "
+        "unit normal onset j",
     ),
     (
         "loads_matrix",
         "double",
-        (0, 81, 0),
-        "9 x 9n: force, moment, rolling moment of wing, tail, fin per unit Gamma v of each (panel, leg, component)",
+        (0, 99, 0),
+        "9 x 11n: force, moment, rolling moment of wing, tail, fin per unit Gamma v of each (panel, leg, "
+        "component), then per unit Gamma times each across-leg induced component",
     ),
     (
         "no_wake_form",
@@ -187,13 +191,32 @@ def no_wake_loads_form(lattice: ReceiverLattice) -> np.ndarray:
     return 0.5 * (Q + Q.transpose(0, 2, 1))  # the symmetric part: the same form
 
 
+def across_bound_legs(lattice: ReceiverLattice) -> np.ndarray:
+    """E (n, 3, 2): two unit vectors across each bound leg, body axes. Kutta-Joukowski's v x l has no part
+    of v along the leg, so the induced velocity at a bound leg enters the loads only through its two
+    components across it: the step computes those (2n rows) instead of all three (3n)."""
+    along = lattice.legs_B_m[:, 1]
+    along = along / np.linalg.norm(along, axis=1, keepdims=True)
+    least = np.eye(3)[np.argmin(np.abs(along), axis=1)]  # the axis least along the leg
+    e1 = np.cross(along, least)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    return np.stack([e1, np.cross(along, e1)], axis=-1)
+
+
 def _body_arrays(lattice: ReceiverLattice) -> dict:
+    n = lattice.n
+    E = across_bound_legs(lattice)
+    across = np.einsum("pce,pcj->pej", E, lattice.bound_influence.reshape(n, 3, n)).reshape(2 * n, n)
+    # the circulation and the induced velocity across the bound legs, both one product with the normal onsets
+    response = np.vstack([lattice.solve, across @ lattice.solve])
+    # the loads of the bound legs' induced velocity: the bound leg's columns of loads_matrix on E
+    bound_columns = lattice.loads_matrix.reshape(9, n, 3, 3)[:, :, 1, :]
+    induced_columns = np.einsum("rpc,pce->rpe", bound_columns, E).reshape(9, 2 * n)
     return {
         "points_B_m": lattice.points_B_m.T,
         "normal_B": lattice.normal_B.T,
-        "solve_T": lattice.solve.T,
-        "bound_influence_T": lattice.bound_influence.T,
-        "loads_matrix": lattice.loads_matrix,
+        "response_T": response.T,
+        "loads_matrix": np.hstack([lattice.loads_matrix, induced_columns]),
         "no_wake_form": no_wake_loads_form(lattice),
         "force_index": lattice.force_index,
     }

@@ -8,9 +8,9 @@
  *    cell costs its weights and 24 multiply-adds on the kept corners, one that left it (or lies
  *    outside the grid, clamped) is searched again (aw_axis_cell);
  * 3. the onset with the wake, body axes: L_RT (-V x_T + v_w) - omega x r;
- * 4. the circulation (solve_T), the lattice's velocity at the bound legs (bound_influence_T) and
- *    the loads (loads_matrix), the first two as contiguous multiply-adds y += A[:, j] x_j over
- *    the transposed matrices (vectorised without reordering a sum), the third in partial sums;
+ * 4. the circulation and the lattice's velocity across the bound legs (response_T: one product,
+ *    contiguous multiply-adds y += A[:, j] x_j over the transposed matrix, vectorised without
+ *    reordering a sum), then the loads (loads_matrix, in partial sums);
  * 5. the loads without the wake are the quadratic form of aarwake/fmus/awl.py's no_wake_form in
  *    s = (L_RT (-V, 0, 0), omega), the same numbers within rounding; the increments are the
  *    difference.
@@ -191,7 +191,7 @@ void aw_lattice_free(aw_lattice *lat) {
 
 int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
     size_t k = (size_t)lat->k, n = (size_t)lat->n;
-    size_t doubles = 3 * 7 * k + 24 * k + n + n + 3 * n + 9 * n;
+    size_t doubles = 3 * 7 * k + 24 * k + 3 * n + n + 11 * n;
     memset(w, 0, sizeof *w);
     w->block = malloc(doubles * sizeof(double) + 3 * k * sizeof(int));
     if (w->block == NULL) return -1;
@@ -208,10 +208,9 @@ int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
         w->f_hi[c] = d, d += k;
     }
     w->corner = d, d += 24 * k;
-    w->gamma = d, d += n;
+    w->response = d, d += 3 * n;
     w->normal_onset = d, d += n;
-    w->induced = d, d += 3 * n;
-    w->weighted = d, d += 9 * n;
+    w->weighted = d, d += 11 * n;
     int *cells = (int *)(void *)d;
     for (int c = 0; c < 3; c++) w->cell[c] = cells + c * k;
     aw_loads_work_forget(w);
@@ -419,29 +418,28 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     onsets(k, w->t[0], w->t[1], w->t[2], w->corner, rx, ry, rz, (const double(*)[3])L, fs, om, V_mps, w->onset[0],
            w->onset[1], w->onset[2]);
 
-    /* 3. the circulation: solve (normal . onset) at the control points */
+    /* 3. the circulation and the induced velocity across the bound legs: one product with the
+     * normal onsets at the control points */
     const double *nx = lat->normal_B, *ny = nx + n, *nz = ny + n;
     for (int i = 0; i < n; i++)
         w->normal_onset[i] = nx[i] * w->onset[0][i] + ny[i] * w->onset[1][i] + nz[i] * w->onset[2][i];
     AW_PHASE(1); /* the velocity lookup and the onsets */
-    columns_product(lat->solve_T, n, n, w->normal_onset, w->gamma);
-    AW_PHASE(2); /* the circulation */
-    /* 4. the lattice's velocity at the bound legs, then Gamma v on every on-surface leg: the bound
-     * leg's onset plus that velocity, the trailing legs' onset alone */
-    columns_product(lat->bound_influence_T, n, 3 * n, w->gamma, w->induced);
-    AW_PHASE(3); /* the bound legs' induced velocity */
+    columns_product(lat->response_T, n, 3 * n, w->normal_onset, w->response);
+    AW_PHASE(2); /* the circulation and the induced velocity */
+    /* 4. Gamma v on every on-surface leg (the onset at its mid-point), then Gamma times the induced
+     * velocity across the bound leg; the loads (loads.py's Kutta-Joukowski sum) */
+    const double *gamma = w->response, *induced = w->response + n;
     for (int p = 0; p < n; p++) {
-        double g = w->gamma[p];
+        double g = gamma[p];
         for (int leg = 0; leg < 3; leg++) {
             int at = lat->force_index[3 * p + leg];
-            for (int c = 0; c < 3; c++) {
-                double v = w->onset[c][at] + (leg == 1 ? w->induced[3 * p + c] : 0.0);
-                w->weighted[9 * p + 3 * leg + c] = v * g;
-            }
+            for (int c = 0; c < 3; c++) w->weighted[9 * p + 3 * leg + c] = w->onset[c][at] * g;
         }
     }
+    for (int i = 0; i < 2 * n; i++) w->weighted[9 * n + i] = induced[i] * gamma[i / 2];
     double with_wake[9];
-    rows_product(lat->loads_matrix, 9, 9 * n, w->weighted, with_wake);
+    rows_product(lat->loads_matrix, 9, 11 * n, w->weighted, with_wake);
+    AW_PHASE(3); /* the loads */
 
     /* 5. without the wake: s^T Q_r s, s = (freestream, omega) */
     const double s[6] = {fs[0], fs[1], fs[2], om0, om1, om2};
@@ -467,6 +465,6 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     out[12] = d[6] / qSb;
     out[13] = d[7] / qSb;
     out[14] = d[8] / qSb;
-    AW_PHASE(4); /* the legs' Gamma v, the loads with and without the wake */
+    AW_PHASE(4); /* the loads without the wake, the increments */
     return !outside;
 }

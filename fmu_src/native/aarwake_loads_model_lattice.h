@@ -25,9 +25,10 @@ typedef struct {
     /* the layout's arrays (aarwake/fmus/awl.py's BODY_ARRAYS), in one allocation */
     double *points_B_m;        /* 3 x k: x, y, z rows, body axes from the CG, m */
     double *normal_B;          /* 3 x n */
-    double *solve_T;           /* n x n: row j, the circulations per unit normal onset at control point j */
-    double *bound_influence_T; /* n x 3n: row j, the velocity at the bound legs per unit circulation j */
-    double *loads_matrix;      /* 9 x 9n: the 9 loads per unit Gamma v of each (panel, leg, component) */
+    double *response_T;        /* n x 3n: row j, the circulations (n) and the bound legs' induced velocity
+                                * across each leg (2n) per unit normal onset at control point j */
+    double *loads_matrix;      /* 9 x 11n: the 9 loads per unit Gamma v of each (panel, leg, component),
+                                * then per unit Gamma times each across-leg induced component */
     double *no_wake_form;      /* 9 x 6 x 6 */
     int32_t *force_index;      /* n x 3: point row of each on-surface leg's mid-point */
     char *meta;                /* the JSON meta (receiver name, file, generator), NUL-terminated */
@@ -49,10 +50,9 @@ typedef struct {
     double *f_lo[3], *f_hi[3]; /* the fractions a kept cell serves: [0, 1], unbounded outward at an end cell */
     double *corner;       /* 24 x k: the kept cells' corner velocities / V_ref, (corner, component) rows */
     double *onset[3];     /* the onset with the wake, body axes, m/s */
-    double *gamma;        /* n circulations */
+    double *response;     /* 3n: the n circulations, then the induced velocity across each bound leg (2n) */
     double *normal_onset; /* n */
-    double *induced;      /* 3n: the lattice's velocity at the bound legs */
-    double *weighted;     /* 9n: Gamma v of every on-surface leg */
+    double *weighted;     /* 11n: Gamma v of every on-surface leg, then Gamma times the induced across the bound legs */
     int *cell[3];         /* the kept cells */
     void *block;
 } aw_loads_work;
@@ -77,7 +77,7 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
 
 #ifdef AW_LOADS_PHASES
 /* a benchmark build's (-DAW_LOADS_PHASES=5) seconds per phase of aw_loads_step, summed: the cells, the
- * lookup and onsets, the circulation, the bound legs' induced velocity, the loads */
+ * lookup and onsets, the circulation and induced velocity, the loads with the wake, without it */
 extern double aw_loads_phase_seconds[AW_LOADS_PHASES];
 #endif
 

@@ -21,7 +21,6 @@ import json
 import shutil
 import tempfile
 import uuid
-import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
@@ -33,6 +32,7 @@ from ..shipped import default_table_path, fmu_source_path
 from .awl import LATTICE_LAYOUT_HEADER, lattice_bytes
 from .awl import layout_header as lattice_layout_header
 from .awt import LAYOUT_HEADER, landmark_section, layout_header, table_bytes
+from .build import write_fmu_zip
 from .cbuild import compile_binary, platform_folder, shared_suffix
 
 __all__ = [
@@ -49,7 +49,14 @@ __all__ = [
 LOADS_NATIVE_MODEL_IDENTIFIER = "AARWakeLoadsNative"
 EMBEDDED_LATTICE_FILE = "receiver_lattice.awl"
 #: the model's C sources without FMI (the table reader and the loads step), in fmu_src/native/
-MODEL_SOURCES = ("aarwake_model.c", "aarwake_model.h", "aarwake_loads_model_lattice.c", "aarwake_loads_model_lattice.h")
+MODEL_SOURCES = (
+    "aarwake_model.c",
+    "aarwake_model.h",
+    "aarwake_file.c",
+    "aarwake_file.h",
+    "aarwake_loads_model_lattice.c",
+    "aarwake_loads_model_lattice.h",
+)
 
 
 def default_native_loads_fmu_path() -> Path:
@@ -192,9 +199,7 @@ def build_native_loads_fmu(receiver_path, table_path=None, output_path=None, *, 
             (f"binaries/{platform_folder()}/{binary.name}", binary.read_bytes()),
         ]
         entries += [(f"sources/{p.name}", p.read_bytes()) for p in sorted(src.iterdir())]
-        with atomic_output(output_path) as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
-            for name, data in entries:
-                zf.writestr(name, data)
+        write_fmu_zip(output_path, entries)
     if not quiet:
         print(
             f"wrote {output_path}: receiver {receiver_meta['name']} ({receiver_meta['panels']} panels, "

@@ -22,6 +22,7 @@
 #endif
 #include "aarwake_loads_model_lattice.h"
 #include "aarwake_awl_layout.h"
+#include "aarwake_file.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -36,21 +37,12 @@ static int fail(char *err, size_t size, const char *path, const char *problem) {
     return -1;
 }
 
-/* zlib's CRC-32 (reflected 0xEDB88320), continued from crc over len bytes */
-static uint32_t crc32_update(uint32_t crc, const unsigned char *p, size_t len) {
-    uint32_t table[256];
-    for (uint32_t i = 0; i < 256; i++) {
-        uint32_t c = i;
-        for (int b = 0; b < 8; b++) c = c & 1u ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-        table[i] = c;
-    }
-    crc = ~crc;
-    for (size_t i = 0; i < len; i++) crc = table[(crc ^ p[i]) & 0xffu] ^ (crc >> 8);
-    return ~crc;
-}
-
 /* the whole file, malloc'd; NULL with err set */
 static unsigned char *read_file(const char *path, size_t *bytes, char *err, size_t err_size) {
+    if (aw_is_directory(path)) {
+        fail(err, err_size, path, "a directory, not a file");
+        return NULL;
+    }
     FILE *f = fopen(path, "rb");
     if (f == NULL) {
         fail(err, err_size, path, "cannot open it (no such file, or not readable)");
@@ -121,9 +113,9 @@ int aw_lattice_load(const char *path, aw_lattice *lat, char *err, size_t err_siz
         return fail(err, err_size, path, why);
     }
     static const unsigned char zero[4] = {0, 0, 0, 0};
-    uint32_t crc = crc32_update(0, data, AW_AWL_AT_crc32);
-    crc = crc32_update(crc, zero, 4);
-    crc = crc32_update(crc, data + AW_AWL_AT_crc32 + 4, got - AW_AWL_AT_crc32 - 4);
+    uint32_t crc = aw_crc32(0, data, AW_AWL_AT_crc32);
+    crc = aw_crc32(crc, zero, 4);
+    crc = aw_crc32(crc, data + AW_AWL_AT_crc32 + 4, got - AW_AWL_AT_crc32 - 4);
     if (crc != aw_le_u32(h + AW_AWL_AT_crc32)) {
         snprintf(why, sizeof why, "damaged: its CRC-32 is 0x%08x, the header says 0x%08x", (unsigned)crc,
                  (unsigned)aw_le_u32(h + AW_AWL_AT_crc32));
@@ -191,7 +183,7 @@ void aw_lattice_free(aw_lattice *lat) {
 
 int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
     size_t k = (size_t)lat->k, n = (size_t)lat->n;
-    size_t doubles = 3 * 7 * k + 24 * k + 3 * n + n + 11 * n;
+    size_t doubles = 3 * 7 * k + 25 * k + 3 * n + n + 11 * n;
     memset(w, 0, sizeof *w);
     w->block = malloc(doubles * sizeof(double) + 3 * k * sizeof(int));
     if (w->block == NULL) return -1;
@@ -208,6 +200,7 @@ int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
         w->f_hi[c] = d, d += k;
     }
     w->corner = d, d += 24 * k;
+    w->miss = d, d += k;
     w->response = d, d += 3 * n;
     w->normal_onset = d, d += n;
     w->weighted = d, d += 11 * n;
@@ -326,21 +319,25 @@ static void onsets(int k, const double *restrict tx, const double *restrict ty, 
     }
 }
 
-/* the points in tanker axes (loads.py's points_B_m @ L_RT, plus the CG) and their fractions in the
- * kept cells; returns 1 if a fraction lies outside [0, 1] (or is NaN: no cell kept), and sets
+/* the points in tanker axes (loads.py's points_B_m @ L_RT, plus the CG) on axis c and their fractions
+ * in the kept cells; miss[i] counts the axes on which point i left its kept cell (its fraction outside
+ * [0, 1], or beyond an end cell's inner face) or has none (NaN); returns 1 if any did, and sets
  * *outside if a point lies outside the grid's box */
 AW_VECTOR_CLONES
-static int place_points(int k, const double *restrict rx, const double *restrict ry, const double *restrict rz,
-                        double l0, double l1, double l2, double p, double lo, double hi, double *restrict q,
-                        const double *restrict edge, const double *restrict inv_width, const double *restrict f_lo,
-                        const double *restrict f_hi, double *restrict f, int *outside) {
+static int place_points(int k, int c, const double *restrict rx, const double *restrict ry,
+                        const double *restrict rz, double l0, double l1, double l2, double p, double lo, double hi,
+                        double *restrict q, const double *restrict edge, const double *restrict inv_width,
+                        const double *restrict f_lo, const double *restrict f_hi, double *restrict f,
+                        double *restrict miss, int *outside) {
     int bad = 0, off = 0;
     for (int i = 0; i < k; i++) {
         double qi = (rx[i] * l0 + ry[i] * l1 + rz[i] * l2) + p;
         double fi = (qi - edge[i]) * inv_width[i];
+        int left = !((fi >= f_lo[i]) & (fi <= f_hi[i]));
         q[i] = qi;
         off |= (qi < lo) | (qi > hi);
-        bad |= !((fi >= f_lo[i]) & (fi <= f_hi[i]));
+        bad |= left;
+        miss[i] = (c == 0 ? 0.0 : miss[i]) + (double)left;
         fi = fi > 0.0 ? fi : 0.0;
         f[i] = fi < 1.0 ? fi : 1.0;
     }
@@ -397,19 +394,12 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     /* 1. the points in tanker axes, their fractions in the kept cells */
     int outside = 0, again = 0;
     for (int c = 0; c < 3; c++)
-        again |= place_points(k, rx, ry, rz, L[0][c], L[1][c], L[2][c], position_T_m[c], t->axis[c][0],
+        again |= place_points(k, c, rx, ry, rz, L[0][c], L[1][c], L[2][c], position_T_m[c], t->axis[c][0],
                               t->axis[c][t->n[c] - 1], w->q[c], w->edge[c], w->inv_width[c], w->f_lo[c], w->f_hi[c],
-                              w->t[c], &outside);
-    /* 2. a point that left its cell (its fraction outside [0, 1], or beyond an end cell's inner face)
-     * or has none (NaN) is searched again */
-    for (int i = 0; again && i < k; i++) {
-        int search = 0;
-        for (int c = 0; c < 3; c++) {
-            double f = (w->q[c][i] - w->edge[c][i]) * w->inv_width[c][i];
-            search |= !(f >= w->f_lo[c][i] && f <= w->f_hi[c][i]);
-        }
-        if (search) search_point(t, w, i);
-    }
+                              w->t[c], w->miss, &outside);
+    /* 2. the points that left their cells are searched again */
+    for (int i = 0; again && i < k; i++)
+        if (w->miss[i] != 0.0) search_point(t, w, i);
     /* the onset: the wake velocity at the points plus the air seen without it */
     const double om[3] = {rate_B_radps[0], rate_B_radps[1], rate_B_radps[2]};
     const double om0 = om[0], om1 = om[1], om2 = om[2];

@@ -48,6 +48,7 @@ typedef struct {
     double *edge[3];      /* the kept cells' lower edges, m (NaN: no cell kept) */
     double *inv_width[3]; /* and inverse widths, 1/m */
     double *f_lo[3], *f_hi[3]; /* the fractions a kept cell serves: [0, 1], unbounded outward at an end cell */
+    double *miss;         /* k: on how many axes each point left its kept cell this step */
     double *corner;       /* 24 x k: the kept cells' corner velocities / V_ref, (corner, component) rows */
     double *onset[3];     /* the onset with the wake, body axes, m/s */
     double *response;     /* 3n: the n circulations, then the induced velocity across each bound leg (2n) */

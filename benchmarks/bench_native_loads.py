@@ -14,8 +14,10 @@ What is measured, in one run:
   velocity lookup and onsets, the one product giving the circulation and the induced velocity across
   the bound legs, the legs' loads, the no-wake form), smooth trajectory;
 - the loading time (the table, the lattice resource and the step's state: what instantiation and
-  initialization do besides the FMI bookkeeping), and through fmpy the instantiation +
-  initialization of the built FMU and its full cycle (9 inputs set, doStep, 15 Reals and in_table got).
+  initialization do besides the FMI bookkeeping); the built FMU's instantiation + initialization
+  (alone, the embedded table loaded, and beside an instance holding it) and its full cycle (9
+  inputs set, doStep, 15 Reals and in_table got) from the plain C host tests/c/aw_loads_fmi_host.c,
+  and through fmpy.
 
 The targets: at most 10 us a step (Tornado) and 15 us (C-130) along the smooth trajectory, twice that at
 random points; instantiation + initialization at most 50 ms.
@@ -30,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -143,12 +146,30 @@ def main(argv=None) -> int:
             total = sum(phases)
             parts = ", ".join(f"{name} {t:.2f} ({100 * t / total:.0f} %)" for name, t in zip(PHASES, phases))
             print(f"  {r:8s} {parts}")
-        if args.fmpy_cycles:
-            print("\nthrough fmpy (the built FMU):")
-            for r, toml in RECEIVERS.items():
-                fmu = native_loads.build_native_loads_fmu(toml, args.table, work / f"{r}.fmu")
+        print("\nthe built FMU, from the plain C host tests/c/aw_loads_fmi_host.c (FMI 2.0, dlopen) and through fmpy:")
+        for r, toml in RECEIVERS.items():
+            fmu = native_loads.build_native_loads_fmu(toml, args.table, work / r / "AARWakeLoadsNative.fmu")
+            folder = work / r / "unzipped"
+            with zipfile.ZipFile(fmu) as zf:
+                zf.extractall(folder)
+            host = work / r / "fmi_host"
+            subprocess.run(
+                [*compiler_command(), "-std=c99", "-O2", f"-I{folder / 'sources'}", "-o", str(host)]
+                + [str(ROOT / "tests/c/aw_loads_fmi_host.c"), "-ldl", "-lm"],
+                check=True,
+            )
+            words = subprocess.run(
+                [str(host), str(folder), "bench", str(args.steps)], capture_output=True, text=True, check=True
+            ).stdout.split()
+            print(
+                f"  {r:8s} C host: instantiation + initialization {words[1]} ms alone (the table loaded), "
+                f"{words[4]} ms beside an instance holding it; full cycle {words[7]} us"
+            )
+            if args.fmpy_cycles:
                 init, cycle = fmpy_figures(fmu, args.fmpy_cycles)
-                print(f"  {r:8s} instantiation + initialization {1e3 * init:.1f} ms, full cycle {1e6 * cycle:.1f} us")
+                print(
+                    f"  {r:8s} fmpy: instantiation + initialization {1e3 * init:.1f} ms, full cycle {1e6 * cycle:.1f} us"
+                )
     return 0
 
 

@@ -417,3 +417,70 @@ def test_a_bad_table_parameter_fails_initialization_naming_the_file(tornado_fmu,
         errors = [m for status, m in s.logs if status == 3]
         assert len(errors) == 1 and str(path) in errors[0] and words in errors[0], errors
         s.fmu.freeInstance()
+
+
+@pytest.fixture(scope="module")
+def fmi_host(unzipped, work):
+    """tests/c/aw_loads_fmi_host.c: a plain C host of the FMU through FMI 2.0 (dlopen, no Python)."""
+    exe = work / "aw_loads_fmi_host"
+    subprocess.run(
+        ["cc", "-std=c99", "-O2", "-g", "-Wall", "-Wextra", "-Werror", f"-I{unzipped / 'sources'}", "-o", str(exe)]
+        + [str(ROOT / "tests/c/aw_loads_fmi_host.c"), "-ldl", "-lm"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return exe
+
+
+def fmi_host_rows(done):
+    assert done.returncode == 0, done.stderr[-3000:]
+    rows = np.array([[float(v) for v in line.split()] for line in done.stdout.splitlines()])
+    assert rows.shape == (2, len(INPUTS) + len(LOADS_OUTPUTS) + 2)
+    return rows
+
+
+def test_a_plain_c_host_runs_two_instances_with_the_runtimes_loads(fmi_host, unzipped, shipped, lattices):
+    rows = fmi_host_rows(subprocess.run([str(fmi_host), str(unzipped), "run", "50"], capture_output=True, text=True))
+    states_now = rows[:, : len(INPUTS)]
+    got = rows[:, len(INPUTS) : len(INPUTS) + len(LOADS_OUTPUTS)]
+    inside = assert_runtime_outputs(states_now, got, shipped, lattices["tornado"][1])
+    assert np.array_equal(rows[:, -2] == 1, inside)
+    assert np.all(rows[:, -1] > 0)  # the tip-vortex distance, computed when read
+
+
+@pytest.mark.sanitizer
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_valgrind_memcheck_is_clean_through_fmi(fmi_host, unzipped):
+    done = subprocess.run(
+        ["valgrind", "--error-exitcode=9", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect", "-q"]
+        + [str(fmi_host), str(unzipped), "run", "20"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    fmi_host_rows(done)
+
+
+@pytest.mark.slow
+def test_twenty_fmu_instances_of_two_receivers_in_one_process(tornado_fmu, unzipped, shipped, lattices, work):
+    """10 Tornado and 10 C-130 instances through fmpy, stepped in turn along one path: every instance of a
+    receiver gives the same numbers, and those are the runtime's."""
+    c130 = native_loads.build_native_loads_fmu(RECEIVERS["c130"], output_path=work / "c130" / "AARWakeLoadsNative.fmu")
+    fmus = {"tornado": (tornado_fmu, unzipped), "c130": (c130, None)}
+    slaves = [(name, Slave(fmus[name][0], f"{name}{k}", fmus[name][1])) for k in range(10) for name in fmus]
+    rows = states(shipped, 30, seed=21)
+    got = {name: [] for name in fmus}
+    for _, s in slaves:
+        s.start(rows[0])
+    for k, r in enumerate(rows[1:]):
+        outputs = {}
+        for name, s in slaves:
+            out = s.step(r, 0.01 * k)[0]
+            assert np.array_equal(outputs.setdefault(name, out), out)
+        for name in fmus:
+            got[name].append(outputs[name])
+    for _, s in slaves:
+        s.close()
+    for name in fmus:
+        assert_runtime_outputs(rows[1:], got[name], shipped, lattices[name][1])

@@ -170,8 +170,10 @@ def test_the_lattice_file_holds_the_runtimes_arrays_and_loads_form(lattices):
     bound = lattice.loads_matrix.reshape(9, n, 3, 3)[:, :, 1, :]
     want = np.einsum("rpc,pc->r", bound, induced * gamma[:, None])
     across = (response[n:] @ b).reshape(n, 2) * gamma[:, None]
-    loads = got["loads_matrix"].reshape(9, 11 * n)[:, 9 * n :] @ across.reshape(-1)
-    assert np.abs(loads - want).max() < 1e-12 * np.abs(want).max()
+    loads = got["loads_matrix"].reshape(6, 11 * n)[:, 9 * n :] @ across.reshape(-1)
+    assert np.abs(loads - want[:6]).max() < 1e-12 * np.abs(want).max()
+    kinds = np.array(awl.SURFACES + ("",))[got["surface"]]
+    assert np.array_equal(kinds, lattice.surface_kind) and set(kinds) == set(awl.SURFACES)
     # without the wake, at an attitude and rates
     L, V, omega = dcm_one(0.1, 0.05, -0.2), 179.0, np.array([0.1, -0.2, 0.05])
     work, onset = _onset_work(lattice, 1)

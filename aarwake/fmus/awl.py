@@ -37,6 +37,7 @@ __all__ = [
     "HEADER_OFFSETS",
     "BODY_ARRAYS",
     "LIMITS",
+    "SURFACES",
     "lattice_bytes",
     "read_lattice",
     "layout_header",
@@ -85,9 +86,9 @@ BODY_ARRAYS = (
     (
         "loads_matrix",
         "double",
-        (0, 99, 0),
-        "9 x 11n: force, moment, rolling moment of wing, tail, fin per unit Gamma v of each (panel, leg, "
-        "component), then per unit Gamma times each across-leg induced component",
+        (0, 66, 0),
+        "6 x 11n: force and moment per unit Gamma v of each (panel, leg, component), then per unit Gamma times "
+        "each across-leg induced component (the rolling moment of a surface: its panels' part of row 3)",
     ),
     (
         "no_wake_form",
@@ -96,7 +97,10 @@ BODY_ARRAYS = (
         "9 x 6 x 6: the loads without the wake, s^T Q_r s / rho, s = (freestream, rates), body axes",
     ),
     ("force_index", "int32_t", (0, 3, 0), "row of points_B_m of each on-surface leg's mid-point, (panel, leg)"),
+    ("surface", "int32_t", (0, 1, 0), "each panel's surface: 0 wing, 1 tailplane, 2 fin (SURFACES), -1 another"),
 )
+#: the surfaces whose rolling moments the loads FMU gives, in its order (dC_l_wing, dC_l_tail, dC_l_fin)
+SURFACES = ("wing", "tailplane", "fin")
 #: the fixed part of an array's element count (no_wake_form: 9 x 6 x 6)
 BODY_FIXED = {"no_wake_form": 9 * 6 * 6}
 
@@ -216,7 +220,8 @@ def _body_arrays(lattice: ReceiverLattice) -> dict:
         "points_B_m": lattice.points_B_m.T,
         "normal_B": lattice.normal_B.T,
         "response_T": response.T,
-        "loads_matrix": np.hstack([lattice.loads_matrix, induced_columns]),
+        "loads_matrix": np.hstack([lattice.loads_matrix, induced_columns])[:6],
+        "surface": np.array([SURFACES.index(kind) if kind in SURFACES else -1 for kind in lattice.surface_kind]),
         "no_wake_form": no_wake_loads_form(lattice),
         "force_index": lattice.force_index,
     }

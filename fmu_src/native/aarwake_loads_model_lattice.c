@@ -162,13 +162,15 @@ int aw_lattice_load(const char *path, aw_lattice *lat, char *err, size_t err_siz
     AW_AWL_ARRAYS(AW_READ)
 #undef AW_READ
     for (size_t i = 0; i < 3 * n; i++) rows_ok &= lat->force_index[i] >= (int32_t)n && lat->force_index[i] < (int32_t)k;
+    for (size_t i = 0; i < n; i++) rows_ok &= lat->surface[i] >= -1 && lat->surface[i] <= 2;
     memcpy(to, from, meta_bytes);
     to[meta_bytes] = '\0';
     lat->meta = (char *)to;
     free(data);
     if (!finite || !rows_ok) {
         aw_lattice_free(lat);
-        return fail(err, err_size, path, finite ? "a force point's row lies outside the force points"
+        return fail(err, err_size, path, finite ? "a force point's row lies outside the force points, or a surface "
+                                                  "code is not -1 to 2"
                                                 : "the arrays hold non-finite values");
     }
     return 0;
@@ -345,9 +347,13 @@ static int place_points(int k, int c, const double *restrict rx, const double *r
     return bad;
 }
 
-/* the kept cell of point i is searched again on every axis; its corners fetched */
+/* the table's index of the lower corner node of point i's kept cell */
+static size_t base_node(const aw_table *t, const aw_loads_work *w, int i) {
+    return ((size_t)w->cell[0][i] * (size_t)t->n[1] + (size_t)w->cell[1][i]) * (size_t)t->n[2] + (size_t)w->cell[2][i];
+}
+
+/* the cell of point i searched again on every axis (its kept cell's edge, width and fraction) */
 static void search_point(const aw_table *t, aw_loads_work *w, int i) {
-    int ix[3];
     for (int c = 0; c < 3; c++) {
         const double *a = t->axis[c];
         double frac;
@@ -360,7 +366,6 @@ static void search_point(const aw_table *t, aw_loads_work *w, int i) {
             if (a[h > 0 ? h - 1 : 0] <= q && q < a[h < last ? h + 2 : last + 1]) hint = h;
         }
         int at = aw_axis_cell(a, t->n[c], q, &hint, &frac);
-        ix[c] = at;
         w->cell[c][i] = at;
         w->edge[c][i] = a[at];
         w->inv_width[c][i] = 1.0 / (a[at + 1] - a[at]);
@@ -370,9 +375,23 @@ static void search_point(const aw_table *t, aw_loads_work *w, int i) {
         double f = (q - a[at]) * w->inv_width[c][i];
         w->t[c][i] = f < 0.0 ? 0.0 : f > 1.0 ? 1.0 : f;
     }
-    size_t ny = (size_t)t->n[1], nz = (size_t)t->n[2], k = (size_t)w->k;
-    size_t base = ((size_t)ix[0] * ny + (size_t)ix[1]) * nz + (size_t)ix[2];
-    /* corner order z fastest, then y, then x (table.py's _CORNERS) */
+#if defined(__GNUC__) || defined(__clang__)
+    /* its 8 corners are 4 pairs of nodes adjacent in z: asked for now, so that the loads of all the
+     * moved points overlap (a hint only) before fetch_corners reads them */
+    size_t base = base_node(t, w, i), plane = (size_t)t->n[1] * (size_t)t->n[2], nz = (size_t)t->n[2];
+    size_t bytes = t->values32 ? sizeof(float) : sizeof(double);
+    const char *v = t->values32 ? (const char *)t->values32 : (const char *)t->values64;
+    for (int d = 0; d < 4; d++) {
+        size_t node = base + (size_t)(d >> 1) * plane + (size_t)(d & 1) * nz;
+        __builtin_prefetch(v + node * AW_NODE_VALUES * bytes);
+        __builtin_prefetch(v + (node + 1) * AW_NODE_VALUES * bytes + 2 * bytes);
+    }
+#endif
+}
+
+/* the 8 corner velocities of point i's kept cell, in table.py's _CORNERS order (z fastest, then y, then x) */
+static void fetch_corners(const aw_table *t, aw_loads_work *w, int i) {
+    size_t ny = (size_t)t->n[1], nz = (size_t)t->n[2], k = (size_t)w->k, base = base_node(t, w, i);
     for (int corner = 0; corner < 8; corner++) {
         size_t node = base + (size_t)(corner >> 2) * ny * nz + (size_t)((corner >> 1) & 1) * nz + (size_t)(corner & 1);
         for (int c = 0; c < 3; c++) {
@@ -397,9 +416,11 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
         again |= place_points(k, c, rx, ry, rz, L[0][c], L[1][c], L[2][c], position_T_m[c], t->axis[c][0],
                               t->axis[c][t->n[c] - 1], w->q[c], w->edge[c], w->inv_width[c], w->f_lo[c], w->f_hi[c],
                               w->t[c], w->miss, &outside);
-    /* 2. the points that left their cells are searched again */
+    /* 2. the points that left their cells are searched again, then their corners fetched */
     for (int i = 0; again && i < k; i++)
         if (w->miss[i] != 0.0) search_point(t, w, i);
+    for (int i = 0; again && i < k; i++)
+        if (w->miss[i] != 0.0) fetch_corners(t, w, i);
     /* the onset: the wake velocity at the points plus the air seen without it */
     const double om[3] = {rate_B_radps[0], rate_B_radps[1], rate_B_radps[2]};
     const double om0 = om[0], om1 = om[1], om2 = om[2];
@@ -427,8 +448,18 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
         }
     }
     for (int i = 0; i < 2 * n; i++) w->weighted[9 * n + i] = induced[i] * gamma[i / 2];
-    double with_wake[9];
-    rows_product(lat->loads_matrix, 9, 11 * n, w->weighted, with_wake);
+    double with_wake[9] = {0.0};
+    rows_product(lat->loads_matrix, 6, 11 * n, w->weighted, with_wake);
+    /* the rolling moment of each surface: its panels' terms of the rolling moment's row */
+    const double *roll = lat->loads_matrix + 3 * (size_t)11 * n, *u = w->weighted;
+    for (int p = 0; p < n; p++) {
+        int sfc = lat->surface[p];
+        if (sfc < 0) continue;
+        double m = 0.0;
+        for (int j = 9 * p; j < 9 * p + 9; j++) m += roll[j] * u[j];
+        m += roll[9 * n + 2 * p] * u[9 * n + 2 * p] + roll[9 * n + 2 * p + 1] * u[9 * n + 2 * p + 1];
+        with_wake[6 + sfc] += m;
+    }
     AW_PHASE(3); /* the loads */
 
     /* 5. without the wake: s^T Q_r s, s = (freestream, omega) */

@@ -27,10 +27,11 @@ typedef struct {
     double *normal_B;          /* 3 x n */
     double *response_T;        /* n x 3n: row j, the circulations (n) and the bound legs' induced velocity
                                 * across each leg (2n) per unit normal onset at control point j */
-    double *loads_matrix;      /* 9 x 11n: the 9 loads per unit Gamma v of each (panel, leg, component),
+    double *loads_matrix;      /* 6 x 11n: force and moment per unit Gamma v of each (panel, leg, component),
                                 * then per unit Gamma times each across-leg induced component */
     double *no_wake_form;      /* 9 x 6 x 6 */
     int32_t *force_index;      /* n x 3: point row of each on-surface leg's mid-point */
+    int32_t *surface;          /* n: 0 wing, 1 tailplane, 2 fin, -1 another (in no rolling moment of a surface) */
     char *meta;                /* the JSON meta (receiver name, file, generator), NUL-terminated */
     void *block;
 } aw_lattice;

@@ -16,13 +16,9 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 import shutil
-import tempfile
-import uuid
 from pathlib import Path
-from xml.etree import ElementTree as ET
 
 from ..errors import FmuBuildError
 from ..files import atomic_output
@@ -32,8 +28,6 @@ from ..shipped import default_table_path, fmu_source_path
 from .awl import LATTICE_LAYOUT_HEADER, lattice_bytes
 from .awl import layout_header as lattice_layout_header
 from .awt import LAYOUT_HEADER, landmark_section, layout_header, table_bytes
-from .build import write_fmu_zip
-from .cbuild import compile_binary, platform_folder, shared_suffix
 
 __all__ = [
     "LOADS_NATIVE_MODEL_IDENTIFIER",
@@ -59,9 +53,10 @@ MODEL_SOURCES = (
 )
 
 
-def default_native_loads_fmu_path() -> Path:
-    """``build/AARWakeLoadsNative.fmu`` in the current directory."""
-    return Path("build") / f"{LOADS_NATIVE_MODEL_IDENTIFIER}.fmu"
+def default_native_loads_fmu_path(fmi_version: int = 2) -> Path:
+    """``build/AARWakeLoadsNative.fmu`` in the current directory (FMI 3.0: ``build/fmi3/AARWakeLoadsNative.fmu``)."""
+    folder = Path("build") if fmi_version == 2 else Path("build") / f"fmi{fmi_version}"
+    return folder / f"{LOADS_NATIVE_MODEL_IDENTIFIER}.fmu"
 
 
 def _checked_table(table_path):
@@ -131,78 +126,45 @@ _DESCRIPTION = (
 )
 
 
-def _retitled(description_xml: bytes, receiver_meta: dict, panels: int) -> bytes:
-    """The single-point native FMU's model description (:func:`aarwake.fmus.native.model_description`,
-    the same generator of variables, units and structure) with this FMU's name and description."""
-    root = ET.fromstring(description_xml)
-    root.set("modelName", LOADS_NATIVE_MODEL_IDENTIFIER)
-    root.set(
-        "description",
-        f"{_DESCRIPTION}. Receiver: {receiver_meta.get('name', '?')} ({receiver_meta.get('aircraft_file', '?')}, "
-        f"{panels} panels)",
-    )
-    for element in root:
-        if "modelIdentifier" in element.attrib:
-            element.set("modelIdentifier", LOADS_NATIVE_MODEL_IDENTIFIER)
-    ET.indent(root)
-    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-
-
-def build_native_loads_fmu(receiver_path, table_path=None, output_path=None, *, quiet=True, cmake=None) -> Path:
+def build_native_loads_fmu(
+    receiver_path, table_path=None, output_path=None, *, quiet=True, cmake=None, fmi_version: int = 2
+) -> Path:
     """Build ``AARWakeLoadsNative.fmu`` for the receiver file ``receiver_path`` in a ``.npz`` wake table.
 
-    table_path: default the shipped table; output_path: default ``build/AARWakeLoadsNative.fmu``
-    (written atomically); cmake: as :func:`aarwake.fmus.native.build_native_fmu`. A bad table or
-    receiver file, a missing compiler or a compile error raises and leaves the output as it was.
+    table_path: default the shipped table; output_path: default :func:`default_native_loads_fmu_path`
+    (written atomically); cmake, fmi_version (2 or 3): as :func:`aarwake.fmus.native.build_native_fmu`.
+    A bad table or receiver file, a missing compiler or a compile error raises and leaves the output
+    as it was.
     """
-    from .native import EMBEDDED_TABLE_FILE, GENERATED_HEADER, model_description, native_sources, variables_header
+    from .native import EMBEDDED_TABLE_FILE, package_native_fmu
 
     table_path = Path(default_table_path() if table_path is None else table_path)
-    output_path = Path(default_native_loads_fmu_path() if output_path is None else output_path)
+    output_path = Path(default_native_loads_fmu_path(fmi_version) if output_path is None else output_path)
     if output_path.suffix != ".fmu":
         raise FmuBuildError(f"output path {output_path} must end in .fmu")
     table = _checked_table(table_path)
     lattice_data, receiver_meta = lattice_resource(receiver_path, table)
-    variables = loads_variables()
-    sources = native_sources("loads")
-    table_data = table_bytes(table, *landmark_section(table))
-
-    def header(guid):
-        return variables_header(variables, table.meta, guid, table_path, model_identifier=LOADS_NATIVE_MODEL_IDENTIFIER)
-
-    # a GUID that names exactly this build's code, declaration, table and lattice (reproducible)
-    digest = hashlib.sha256(table_data)
-    digest.update(lattice_data)
-    for path in sources:
-        digest.update(path.read_bytes())
-    for text in (header(""), layout_header(), lattice_layout_header()):
-        digest.update(text.encode())
-    guid = str(uuid.uuid5(uuid.NAMESPACE_OID, digest.hexdigest()))
-    with tempfile.TemporaryDirectory(prefix="aarwake_native_loads_") as work:
-        src = Path(work) / "sources"
-        src.mkdir()
-        for path in sources:
-            shutil.copy2(path, src / path.name)
-        (src / GENERATED_HEADER).write_text(header(guid))
-        (src / LAYOUT_HEADER).write_text(layout_header())
-        (src / LATTICE_LAYOUT_HEADER).write_text(lattice_layout_header())
-        binary = Path(work) / "binaries" / platform_folder() / (LOADS_NATIVE_MODEL_IDENTIFIER + shared_suffix())
-        compile_binary(src, binary, cmake=cmake)
-        c_files = sorted(p.name for p in src.glob("*.c"))
-        description = _retitled(
-            model_description(variables, table.meta, guid, c_files), receiver_meta, receiver_meta["panels"]
-        )
-        entries = [
-            ("modelDescription.xml", description),
-            (f"resources/{EMBEDDED_TABLE_FILE}", table_data),
-            (f"resources/{EMBEDDED_LATTICE_FILE}", lattice_data),
-            (f"binaries/{platform_folder()}/{binary.name}", binary.read_bytes()),
-        ]
-        entries += [(f"sources/{p.name}", p.read_bytes()) for p in sorted(src.iterdir())]
-        write_fmu_zip(output_path, entries)
+    package_native_fmu(
+        model="loads",
+        model_identifier=LOADS_NATIVE_MODEL_IDENTIFIER,
+        variables=loads_variables(),
+        meta=table.meta,
+        table_source=table_path,
+        resources=[
+            (EMBEDDED_TABLE_FILE, table_bytes(table, *landmark_section(table))),
+            (EMBEDDED_LATTICE_FILE, lattice_data),
+        ],
+        output_path=output_path,
+        description=f"{_DESCRIPTION}. Receiver: {receiver_meta.get('name', '?')} "
+        f"({receiver_meta.get('aircraft_file', '?')}, {receiver_meta['panels']} panels)",
+        fmi_version=fmi_version,
+        cmake=cmake,
+        generated=[(LATTICE_LAYOUT_HEADER, lattice_layout_header())],
+    )
     if not quiet:
         print(
             f"wrote {output_path}: receiver {receiver_meta['name']} ({receiver_meta['panels']} panels, "
-            f"{receiver_meta['points']} sample points) in {table_path} (native C, Mach {receiver_meta['mach']:g})"
+            f"{receiver_meta['points']} sample points) in {table_path} (native C, FMI {fmi_version}.0, "
+            f"Mach {receiver_meta['mach']:g})"
         )
     return output_path

@@ -16,6 +16,7 @@ import math
 import shutil
 import struct
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -486,3 +487,56 @@ def test_twenty_fmu_instances_of_two_receivers_in_one_process(tornado_fmu, unzip
         s.close()
     for name in fmus:
         assert_runtime_outputs(rows[1:], got[name], shipped, lattices[name][1])
+
+
+@pytest.fixture(scope="module")
+def tornado_fmu3(work):
+    return native_loads.build_native_loads_fmu(
+        RECEIVERS["tornado"], output_path=work / "fmi3" / "AARWakeLoadsNative.fmu", fmi_version=3
+    )
+
+
+def test_the_fmi3_build_validates_and_gives_the_fmi2_builds_outputs(tornado_fmu, tornado_fmu3, shipped):
+    import fmpy
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(tornado_fmu3)) == []
+    md = read_model_description(str(tornado_fmu3))
+    assert md.fmiVersion == "3.0" and md.coSimulation.modelIdentifier == native_loads.LOADS_NATIVE_MODEL_IDENTIFIER
+    assert [v.name for v in md.modelVariables if v.name != "time"] == [
+        v.name for v in VARIABLES
+    ]  # FMI 3.0 declares time
+    outputs = list(LOADS_OUTPUTS) + ["in_table", "distance_tip_m"]
+    for state in states(shipped, 100, seed=4)[::20]:
+        start = dict(zip(INPUTS, map(float, state)))
+        runs = [
+            fmpy.simulate_fmu(str(fmu), stop_time=0.02, output_interval=0.01, start_values=start, output=outputs)
+            for fmu in (tornado_fmu, tornado_fmu3)
+        ]
+        for name in outputs:
+            assert np.array_equal(runs[0][name], runs[1][name]), name
+
+
+@pytest.mark.slow
+def test_build_fmu_command_line_builds_the_native_loads_fmu(tmp_path):
+    out = tmp_path / "L.fmu"
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "build_fmu.py"),
+            "--native",
+            "--receiver",
+            str(RECEIVERS["tornado"]),
+            "-o",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "receiver Panavia Tornado" in done.stdout and out.is_file()
+    with zipfile.ZipFile(out) as zf:
+        names = zf.namelist()
+    assert f"resources/{native_loads.EMBEDDED_LATTICE_FILE}" in names
+    assert "binaries/linux64/AARWakeLoadsNative.so" in names or sys.platform != "linux"

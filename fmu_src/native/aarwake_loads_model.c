@@ -254,7 +254,9 @@ aw_status aw_model_initialize(aw_model *s) {
     if (g->n_lm == 0)
         aw_logf(s->log, AW_WARNING, AW_NAME " '%s' at initialization: %s; the table has no wake landmarks, so the "
                 "distance outputs are 0", s->name, g->no_landmarks_reason);
-    aw_loads_work_forget(&s->work); /* cells of another table are no use */
+    if (aw_loads_work_table(&s->work, g) != 0) /* cells of another table are no use; its bin maps */
+        aw_logf(s->log, AW_WARNING, AW_NAME " '%s' at initialization: out of memory for the table's bin maps; the "
+                "cells are searched by bisection (slower, the same numbers)", s->name);
     s->was_inside = 1;
     if (evaluate(s, 1, 0.0, err, sizeof err) != 0) {
         snprintf(why, sizeof why, "%s (the initial inputs and outputs must be finite)", err);

@@ -223,7 +223,36 @@ void aw_loads_work_forget(aw_loads_work *w) {
         }
 }
 
+/* the most bins an axis's map may have (a grid whose narrowest cell is very narrow uses the bisection) */
+#define AW_MAX_BINS (1 << 20)
+
+int aw_loads_work_table(aw_loads_work *w, const aw_table *t) {
+    int status = 0;
+    aw_loads_work_forget(w);
+    for (int c = 0; c < 3; c++) {
+        const double *a = t->axis[c];
+        int n = t->n[c], hint = 0;
+        double narrowest = INFINITY, frac;
+        for (int i = 0; i + 1 < n; i++) narrowest = a[i + 1] - a[i] < narrowest ? a[i + 1] - a[i] : narrowest;
+        free(w->bins[c]);
+        w->bins[c] = NULL;
+        double count = floor((a[n - 1] - a[0]) / narrowest) + 1.0;
+        if (!(count <= AW_MAX_BINS)) continue;
+        w->bins[c] = malloc(sizeof(int) * (size_t)count);
+        if (w->bins[c] == NULL) {
+            status = -1;
+            continue;
+        }
+        w->bin_lo[c] = a[0];
+        w->inv_bin[c] = 1.0 / narrowest;
+        w->bin_last[c] = count - 1.0;
+        for (int b = 0; b < (int)count; b++) w->bins[c][b] = aw_axis_cell(a, n, a[0] + b * narrowest, &hint, &frac);
+    }
+    return status;
+}
+
 void aw_loads_work_free(aw_loads_work *w) {
+    for (int c = 0; c < 3; c++) free(w->bins[c]);
     free(w->block);
     memset(w, 0, sizeof *w);
 }
@@ -365,7 +394,19 @@ static void search_point(const aw_table *t, aw_loads_work *w, int i) {
             int h = w->cell[c][i - 1];
             if (a[h > 0 ? h - 1 : 0] <= q && q < a[h < last ? h + 2 : last + 1]) hint = h;
         }
-        int at = aw_axis_cell(a, t->n[c], q, &hint, &frac);
+        int at;
+        if (w->bins[c] != NULL) {
+            /* the bin's cell, then the one or two steps the bin's edge and rounding may need: table.py's
+             * cell (a[at] <= q < a[at + 1], clamped to the end cells) exactly */
+            double u = (q - w->bin_lo[c]) * w->inv_bin[c];
+            u = u > 0.0 ? u : 0.0;
+            u = u < w->bin_last[c] ? u : w->bin_last[c];
+            at = w->bins[c][(int)u];
+            while (at < last && q >= a[at + 1]) at++;
+            while (at > 0 && q < a[at]) at--;
+        } else {
+            at = aw_axis_cell(a, t->n[c], q, &hint, &frac);
+        }
         w->cell[c][i] = at;
         w->edge[c][i] = a[at];
         w->inv_width[c][i] = 1.0 / (a[at + 1] - a[at]);

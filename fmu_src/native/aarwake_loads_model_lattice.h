@@ -57,12 +57,19 @@ typedef struct {
     double *weighted;     /* 11n: Gamma v of every on-surface leg, then Gamma times the induced across the bound legs */
     int *cell[3];         /* the kept cells */
     void *block;
+    /* the table's cell search as a uniform bin map per axis (loads.py's VelocityLookup): bins no wider
+     * than the axis's narrowest cell, each the cell of its start; NULL: the bisection (aw_axis_cell) */
+    int *bins[3];
+    double bin_lo[3], inv_bin[3], bin_last[3];
 } aw_loads_work;
 
 /* Allocate the step's state for a lattice (no cell kept). 0, or -1 if out of memory. */
 int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat);
 /* forget the kept cells (a table change, a reset) */
 void aw_loads_work_forget(aw_loads_work *w);
+/* forget the kept cells and make the bin maps of the table t the steps will use (initialization, not
+ * the step, allocates them). 0, or -1 if out of memory (the bisection is then used). */
+int aw_loads_work_table(aw_loads_work *w, const aw_table *t);
 void aw_loads_work_free(aw_loads_work *w);
 
 /* loads.py's LOADS_OUTPUTS: dF_x dF_y dF_z (N), dM_x dM_y dM_z (N m), dC_X dC_Y dC_Z dC_l dC_m dC_n,

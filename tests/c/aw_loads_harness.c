@@ -64,9 +64,9 @@ typedef struct {
     aw_loads_work work;
 } instance;
 
-static int open_instance(instance *in, const char *lattice, char *err, size_t size) {
+static int open_instance(instance *in, const char *lattice, const aw_table *t, char *err, size_t size) {
     if (aw_lattice_load(lattice, &in->lat, err, size) != 0) return -1;
-    if (aw_loads_work_init(&in->work, &in->lat) != 0) {
+    if (aw_loads_work_init(&in->work, &in->lat) != 0 || aw_loads_work_table(&in->work, t) != 0) {
         aw_lattice_free(&in->lat);
         snprintf(err, size, "out of memory");
         return -1;
@@ -111,7 +111,7 @@ int main(int argc, char **argv) {
     int rc = 0;
     if (argc == 4 && strcmp(argv[1], "eval") == 0) {
         instance in;
-        if (open_instance(&in, argv[3], err, sizeof err) != 0) { fprintf(stderr, "%s\n", err); return 2; }
+        if (open_instance(&in, argv[3], &table, err, sizeof err) != 0) { fprintf(stderr, "%s\n", err); return 2; }
         double s[11], out[15];
         while (1) {
             int got = 0;
@@ -126,7 +126,7 @@ int main(int argc, char **argv) {
         int count = atoi(argv[5]);
         instance *many = calloc((size_t)count + 2, sizeof *many);
         for (int i = 0; i < count + 2 && rc == 0; i++)
-            if (open_instance(&many[i], argv[3 + i % 2], err, sizeof err) != 0) { fprintf(stderr, "%s\n", err); rc = 2; }
+            if (open_instance(&many[i], argv[3 + i % 2], &table, err, sizeof err) != 0) { fprintf(stderr, "%s\n", err); rc = 2; }
         /* the last two are the lone references of each lattice, stepped alone afterwards */
         double s[9], out[15], ref[15];
         for (int k = 0; k < 200 && rc == 0; k++) {
@@ -146,7 +146,7 @@ int main(int argc, char **argv) {
     } else if (argc == 6 && strcmp(argv[1], "bench") == 0) {
         int smooth = strcmp(argv[4], "smooth") == 0, n = atoi(argv[5]);
         instance in;
-        if (open_instance(&in, argv[3], err, sizeof err) != 0) { fprintf(stderr, "%s\n", err); return 2; }
+        if (open_instance(&in, argv[3], &table, err, sizeof err) != 0) { fprintf(stderr, "%s\n", err); return 2; }
         double t_lattice = now_s();
         double *times = malloc(sizeof(double) * (size_t)n), s[9], out[15], sink = 0.0;
 #ifdef AW_LOADS_PHASES

@@ -50,6 +50,7 @@ MODEL_SOURCES = (
     "aarwake_file.h",
     "aarwake_loads_model_lattice.c",
     "aarwake_loads_model_lattice.h",
+    "aarwake_loads_model_read.c",
 )
 
 

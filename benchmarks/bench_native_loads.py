@@ -83,7 +83,7 @@ def run_bench(exe, table_awt, lattice, mode, steps):
 def fmpy_figures(fmu, cycles):
     """(median instantiation + initialization, s; median full cycle, s) through fmpy, the FMU unzipped once."""
     from fmpy import extract
-    from test_native_loads import INPUTS, Slave
+    from test_native_loads_fmu import INPUTS, Slave
 
     folder = extract(str(fmu))
     init = []

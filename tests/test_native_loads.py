@@ -160,17 +160,25 @@ def test_the_lattice_file_holds_the_runtimes_arrays_and_loads_form(lattices):
     got = awl.read_lattice(path)
     n, k = lattice.n, lattice.points_B_m.shape[0]
     assert (got["n_panels"], got["n_points"]) == (n, k)
-    response = got["response_T"].reshape(n, 3 * n).T
-    assert np.array_equal(response[:n], lattice.solve)
     assert np.array_equal(got["points_B_m"].reshape(3, k), lattice.points_B_m.T)
     assert np.array_equal(got["force_index"].reshape(n, 3), lattice.force_index)
+    # the response through its mirror transforms: the circulations, and the loads of the induced velocity
     rng = np.random.default_rng(5)
     b = rng.normal(0.0, 10.0, n)  # normal onsets, m/s
+    n_plus, m_plus = got["n_plus"], got["m_plus"]
+    assert 0 < n_plus < n  # the receiver is mirror-symmetric: two blocks
+    onset = (got["onset_coef"].reshape(n, 2) * b[got["onset_index"].reshape(n, 2)]).sum(axis=1)
+    blocks = got["response_T"].reshape(n, 3 * n)
+    y = np.concatenate(
+        [blocks[:n_plus, : n_plus + m_plus].T @ onset[:n_plus], blocks[n_plus:, n_plus + m_plus :].T @ onset[n_plus:]]
+    )
+    response = (got["response_coef"].reshape(3 * n, 2) * y[got["response_index"].reshape(3 * n, 2)]).sum(axis=1)
     gamma = lattice.solve @ b
+    assert np.abs(response[:n] - gamma).max() < 1e-13 * np.abs(gamma).max()
     induced = (lattice.bound_influence @ gamma).reshape(n, 3)
     bound = lattice.loads_matrix.reshape(9, n, 3, 3)[:, :, 1, :]
     want = np.einsum("rpc,pc->r", bound, induced * gamma[:, None])
-    across = (response[n:] @ b).reshape(n, 2) * gamma[:, None]
+    across = response[n:].reshape(n, 2) * gamma[:, None]
     loads = got["loads_matrix"].reshape(6, 11 * n)[:, 9 * n :] @ across.reshape(-1)
     assert np.abs(loads - want[:6]).max() < 1e-12 * np.abs(want).max()
     kinds = np.array(awl.SURFACES + ("",))[got["surface"]]
@@ -183,6 +191,24 @@ def test_the_lattice_file_holds_the_runtimes_arrays_and_loads_form(lattices):
     s = np.concatenate([-V * L[:, 0], omega])
     form = np.einsum("a,rab,b->r", s, got["no_wake_form"].reshape(9, 6, 6), s)
     assert np.abs(form - direct).max() < 1e-14 * 0.5 * V * V * lattice.meta["S_ref_m2"]
+
+
+def test_a_lattice_without_the_mirror_symmetry_is_stepped_whole(
+    harness, lattices, shipped, table_awt, work, monkeypatch
+):
+    """A receiver that is not mirror-symmetric (here: the symmetry not looked for) gets one block, n_plus = n,
+    and the same loads within the parity rule."""
+    _, lattice = lattices["tornado"]
+    monkeypatch.setattr(awl, "mirror_map", lambda lattice: None)
+    path = work / "whole.awl"
+    native_loads.write_lattice_resource(RECEIVERS["tornado"], shipped, path)
+    assert awl.read_lattice(path)["n_plus"] == lattice.n
+    V, rho = shipped.V_ref_mps, float(shipped.meta["rho_kgpm3"])
+    rows = states(shipped, 400, seed=9)
+    ref, _ = runtime_rows(lattice, shipped, rows, V, rho)
+    got, _ = harness_rows(harness, table_awt, path, rows, V, rho)
+    qS = 0.5 * rho * V * V * lattice.meta["S_ref_m2"]
+    assert_outputs_agree(LOADS_VARIABLES, got, ref, V, shipped.span_m, qS, lattice.meta["b_ref_m"])
 
 
 def test_the_c_readers_offsets_and_arrays_are_generated_from_the_one_layout():

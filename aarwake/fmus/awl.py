@@ -43,6 +43,8 @@ __all__ = [
     "layout_header",
     "no_wake_loads_form",
     "across_bound_legs",
+    "mirror_map",
+    "mirror_split",
 ]
 
 LATTICE_MAGIC = b"AARWAKEL"
@@ -68,7 +70,10 @@ HEADER_FIELDS = (
     ("c_ref_m", "d"),
     ("mach", "d"),  # the Mach number of the lattice's Prandtl-Glauert factor
     ("n_meta_bytes", "I"),  # the JSON meta (receiver name and file, generator) after the arrays
-    ("reserved", "I"),
+    # the mirror-symmetric and antisymmetric blocks of response_T (mirror_split): the first n_plus
+    # transformed onsets drive the first n_plus + m_plus transformed responses, the rest the rest
+    ("n_plus", "I"),
+    ("m_plus", "I"),
 )
 
 #: the body's arrays in file order: (name, C type, element count as (n^2, n, k) coefficients, meaning);
@@ -80,9 +85,19 @@ BODY_ARRAYS = (
         "response_T",
         "double",
         (3, 0, 0),
-        "n x 3n: row j, the circulations (n), then the bound legs' induced velocity across each leg (2n), per "
-        "unit normal onset j",
+        "n x 3n: row j, the transformed circulations and induced velocity across the bound legs per unit "
+        "transformed normal onset j (mirror_split: block-diagonal, the blocks' other entries 0 and not read)",
     ),
+    ("onset_index", "int32_t", (0, 2, 0), "n x 2: the normal onsets each transformed onset is made of"),
+    ("onset_coef", "double", (0, 2, 0), "n x 2: and their coefficients"),
+    (
+        "response_index",
+        "int32_t",
+        (0, 6, 0),
+        "3n x 2: the transformed responses each circulation (n), then "
+        "induced velocity across a bound leg (2n), is made of",
+    ),
+    ("response_coef", "double", (0, 6, 0), "3n x 2: and their coefficients"),
     (
         "loads_matrix",
         "double",
@@ -195,24 +210,138 @@ def no_wake_loads_form(lattice: ReceiverLattice) -> np.ndarray:
     return 0.5 * (Q + Q.transpose(0, 2, 1))  # the symmetric part: the same form
 
 
-def across_bound_legs(lattice: ReceiverLattice) -> np.ndarray:
+#: the mirror in the receiver's plane of symmetry, y -> -y (body axes)
+_MIRROR = np.array([1.0, -1.0, 1.0])
+
+
+def mirror_map(lattice: ReceiverLattice):
+    """(m, s): panel m[p] is panel p's mirror image, its normal s[p] times the mirrored normal; None if the
+    lattice is not mirror-symmetric (to 1e-9 of its size)."""
+    n = lattice.n
+    cp = lattice.points_B_m[:n]
+    size = max(1.0, float(np.abs(cp).max()))
+    distance = np.linalg.norm(cp[None, :, :] - (cp * _MIRROR)[:, None, :], axis=2)
+    m = distance.argmin(axis=1)
+    if distance[np.arange(n), m].max() > 1e-9 * size or not np.array_equal(m[m], np.arange(n)):
+        return None
+    s = np.einsum("ij,ij->i", lattice.normal_B[m], lattice.normal_B * _MIRROR)
+    if np.abs(np.abs(s) - 1.0).max() > 1e-9 or not np.array_equal(np.sign(s), np.sign(s)[m]):
+        return None
+    return m, np.sign(s)
+
+
+def across_bound_legs(lattice: ReceiverLattice, mirror=None) -> np.ndarray:
     """E (n, 3, 2): two unit vectors across each bound leg, body axes. Kutta-Joukowski's v x l has no part
     of v along the leg, so the induced velocity at a bound leg enters the loads only through its two
-    components across it: the step computes those (2n rows) instead of all three (3n)."""
+    components across it: the step computes those (2n rows) instead of all three (3n). With the lattice's
+    mirror map, a mirror image's are the mirrored vectors and a leg in the plane of symmetry's lie in it
+    and across it, so that the components mirror as the lattice does."""
     along = lattice.legs_B_m[:, 1]
     along = along / np.linalg.norm(along, axis=1, keepdims=True)
     least = np.eye(3)[np.argmin(np.abs(along), axis=1)]  # the axis least along the leg
+    if mirror is not None:
+        m = mirror[0]
+        least[m == np.arange(lattice.n)] = (0.0, 1.0, 0.0)
     e1 = np.cross(along, least)
     e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    return np.stack([e1, np.cross(along, e1)], axis=-1)
+    E = np.stack([e1, np.cross(along, e1)], axis=-1)
+    if mirror is not None:
+        images = np.flatnonzero(mirror[0] < np.arange(lattice.n))
+        E[images] = E[mirror[0][images]] * _MIRROR[None, :, None]
+    return E
+
+
+def _split(signed):
+    """(forward rows, their coefficients, the inverse's rows and coefficients, the count of the +1 part) of
+    the signed involution ``signed`` (m, s): the forward transform takes v to its mirror-symmetric parts
+    v_p + s_p v_m(p) (and v_p alone for m(p) = p, s_p = 1), then its antisymmetric ones."""
+    m, s = signed
+    plus, minus = [], []
+    for p in range(len(m)):
+        q = int(m[p])
+        if q == p:
+            (plus if s[p] > 0 else minus).append(((p, 1.0), (p, 0.0)))
+        elif p < q:
+            plus.append(((p, 1.0), (q, float(s[p]))))
+            minus.append(((p, 1.0), (q, -float(s[p]))))
+    rows = plus + minus
+    forward = np.zeros((len(m), len(m)))
+    for r, ((a, ca), (b, cb)) in enumerate(rows):
+        forward[r, a] += ca
+        forward[r, b] += cb
+    return forward, len(plus)
+
+
+def _signed_match(R, RP, m2):
+    """s2 with (R P)[r] = s2[r] R[m2[r]] for every row r (to rounding), or None."""
+    scale = np.abs(R).max()
+    s2 = np.sign(np.einsum("ij,ij->i", RP, R[m2]))
+    if np.abs(RP - s2[:, None] * R[m2]).max() > 1e-9 * scale:
+        return None
+    return s2
+
+
+def mirror_split(lattice: ReceiverLattice, E, response):
+    """The response (3n x n: circulations, then induced velocity across the bound legs, per unit normal
+    onset) in the lattice's mirror-symmetric and antisymmetric parts, where it is block-diagonal: a step's
+    product then reads half the matrix. (transformed response (3n x n), onset transform (n x n), inverse
+    response transform (3n x 3n), n_plus, m_plus); a lattice without the symmetry: the identity, n_plus = n."""
+    n = lattice.n
+    identity = (response, np.eye(n), np.eye(3 * n), n, 2 * n)
+    mirror = mirror_map(lattice)
+    if mirror is None:
+        return identity
+    m, s = mirror
+    P = np.zeros((n, n))
+    P[np.arange(n), m] = s
+    m2 = (2 * m[:, None] + np.arange(2)).reshape(-1)
+    s2 = _signed_match(response[n:], response[n:] @ P, m2)
+    if s2 is None or np.abs(P @ response[:n] @ P - response[:n]).max() > 1e-9 * np.abs(response[:n]).max():
+        return identity
+    T, n_plus = _split((m, s))
+    T2, m_plus = _split((m2, s2))
+    # the responses' order: plus circulations, plus induced, minus circulations, minus induced
+    order = np.concatenate(
+        [np.arange(n_plus), n + np.arange(m_plus), np.arange(n_plus, n), n + np.arange(m_plus, 2 * n)]
+    )
+    out = np.zeros((3 * n, 3 * n))
+    out[:n, :n], out[n:, n:] = T, T2
+    out = out[order]
+    transformed = out @ response @ np.linalg.inv(T)
+    off = max(
+        np.abs(transformed[: n_plus + m_plus, n_plus:]).max(), np.abs(transformed[n_plus + m_plus :, :n_plus]).max()
+    )
+    if off > 1e-9 * np.abs(transformed).max():
+        return identity
+    transformed[: n_plus + m_plus, n_plus:] = 0.0
+    transformed[n_plus + m_plus :, :n_plus] = 0.0
+    return transformed, T, np.linalg.inv(out), n_plus, m_plus
+
+
+def _two_per_row(matrix):
+    """(indices, coefficients), each (rows, 2), of a matrix with at most two nonzeros a row."""
+    index = np.zeros((matrix.shape[0], 2), np.int64)
+    coef = np.zeros((matrix.shape[0], 2))
+    for r, row in enumerate(matrix):
+        nz = np.flatnonzero(np.abs(row) > 1e-12)
+        if nz.size > 2:  # pragma: no cover - mirror_split's transforms have at most two
+            raise AssertionError("a transform row has more than two entries")
+        index[r, : nz.size], coef[r, : nz.size] = nz, row[nz]
+        index[r, nz.size :] = nz[0] if nz.size else 0
+    return index, coef
 
 
 def _body_arrays(lattice: ReceiverLattice) -> dict:
     n = lattice.n
-    E = across_bound_legs(lattice)
+    mirror = mirror_map(lattice)
+    E = across_bound_legs(lattice, mirror)
     across = np.einsum("pce,pcj->pej", E, lattice.bound_influence.reshape(n, 3, n)).reshape(2 * n, n)
     # the circulation and the induced velocity across the bound legs, both one product with the normal onsets
-    response = np.vstack([lattice.solve, across @ lattice.solve])
+    response, forward, inverse, n_plus, m_plus = mirror_split(
+        lattice, E, np.vstack([lattice.solve, across @ lattice.solve])
+    )
+    onset_index, onset_coef = _two_per_row(forward)
+    response_index, response_coef = _two_per_row(inverse)
     # the loads of the bound legs' induced velocity: the bound leg's columns of loads_matrix on E
     bound_columns = lattice.loads_matrix.reshape(9, n, 3, 3)[:, :, 1, :]
     induced_columns = np.einsum("rpc,pce->rpe", bound_columns, E).reshape(9, 2 * n)
@@ -220,10 +349,16 @@ def _body_arrays(lattice: ReceiverLattice) -> dict:
         "points_B_m": lattice.points_B_m.T,
         "normal_B": lattice.normal_B.T,
         "response_T": response.T,
+        "onset_index": onset_index,
+        "onset_coef": onset_coef,
+        "response_index": response_index,
+        "response_coef": response_coef,
         "loads_matrix": np.hstack([lattice.loads_matrix, induced_columns])[:6],
-        "surface": np.array([SURFACES.index(kind) if kind in SURFACES else -1 for kind in lattice.surface_kind]),
         "no_wake_form": no_wake_loads_form(lattice),
         "force_index": lattice.force_index,
+        "surface": np.array([SURFACES.index(kind) if kind in SURFACES else -1 for kind in lattice.surface_kind]),
+        "n_plus": n_plus,
+        "m_plus": m_plus,
     }
 
 
@@ -260,7 +395,8 @@ def lattice_bytes(lattice: ReceiverLattice) -> bytes:
         "c_ref_m": m["c_ref_m"],
         "mach": m["mach"],
         "n_meta_bytes": len(meta),
-        "reserved": 0,
+        "n_plus": int(arrays["n_plus"]),
+        "m_plus": int(arrays["m_plus"]),
     }
     data = bytearray(_HEADER.pack(*(fields[name] for name, _ in HEADER_FIELDS)) + body)
     struct.pack_into("<I", data, HEADER_OFFSETS["crc32"], zlib.crc32(data))

@@ -31,7 +31,7 @@
 
 int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
     size_t k = (size_t)lat->k, n = (size_t)lat->n;
-    size_t doubles = 3 * 7 * k + 25 * k + 3 * n + n + 11 * n;
+    size_t doubles = 3 * 7 * k + 25 * k + 3 * n + n + 4 * n + 11 * n;
     memset(w, 0, sizeof *w);
     w->block = malloc(doubles * sizeof(double) + 3 * k * sizeof(int));
     if (w->block == NULL) return -1;
@@ -51,6 +51,7 @@ int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
     w->miss = d, d += k;
     w->response = d, d += 3 * n;
     w->normal_onset = d, d += n;
+    w->transformed = d, d += 4 * n;
     w->weighted = d, d += 11 * n;
     int *cells = (int *)(void *)d;
     for (int c = 0; c < 3; c++) w->cell[c] = cells + c * k;
@@ -135,20 +136,26 @@ static double phase_clock(void) {
  * Four rows of A at a time, each y[i] still summed in the order of j (((y + a0 x0) + a1 x1) ...),
  * so that y is loaded and stored once per four rows instead of once per row. */
 AW_VECTOR_CLONES
-static void columns_product(const double *restrict A, int rows, int len, const double *restrict x,
+static void columns_product(const double *restrict A, size_t stride, int rows, int len, const double *restrict x,
                             double *restrict y) {
     for (int i = 0; i < len; i++) y[i] = 0.0;
     int j = 0;
     for (; j + 4 <= rows; j += 4) {
-        const double *a0 = A + (size_t)j * len, *a1 = a0 + len, *a2 = a1 + len, *a3 = a2 + len;
+        const double *a0 = A + (size_t)j * stride, *a1 = a0 + stride, *a2 = a1 + stride, *a3 = a2 + stride;
         double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
         for (int i = 0; i < len; i++) y[i] = (((y[i] + a0[i] * x0) + a1[i] * x1) + a2[i] * x2) + a3[i] * x3;
     }
     for (; j < rows; j++) {
-        const double *a = A + (size_t)j * len;
+        const double *a = A + (size_t)j * stride;
         double xj = x[j];
         for (int i = 0; i < len; i++) y[i] += a[i] * xj;
     }
+}
+
+/* y[r] = c[r][0] x[i[r][0]] + c[r][1] x[i[r][1]] for r < rows: the mirror transforms (two terms a row) */
+static void two_term_rows(int rows, const int32_t *restrict index, const double *restrict coef,
+                          const double *restrict x, double *restrict y) {
+    for (int r = 0; r < rows; r++) y[r] = coef[2 * r] * x[index[2 * r]] + coef[2 * r + 1] * x[index[2 * r + 1]];
 }
 
 /* y[r] = sum over j of A[r][j] x[j] for the rows r < rows of A (rows x len), each sum in eight
@@ -322,7 +329,18 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     for (int i = 0; i < n; i++)
         w->normal_onset[i] = nx[i] * w->onset[0][i] + ny[i] * w->onset[1][i] + nz[i] * w->onset[2][i];
     AW_PHASE(1); /* the velocity lookup and the onsets */
-    columns_product(lat->response_T, n, 3 * n, w->normal_onset, w->response);
+    {
+        /* in the mirror-symmetric and antisymmetric parts, where the response is block-diagonal: half the
+         * matrix is read (aarwake/fmus/awl.py's mirror_split) */
+        double *b = w->transformed, *y = w->transformed + n;
+        int np = lat->n_plus, mp = lat->m_plus;
+        size_t stride = 3 * (size_t)n;
+        two_term_rows(n, lat->onset_index, lat->onset_coef, w->normal_onset, b);
+        columns_product(lat->response_T, stride, np, np + mp, b, y);
+        columns_product(lat->response_T + (size_t)np * stride + (size_t)(np + mp), stride, n - np, 3 * n - np - mp,
+                        b + np, y + np + mp);
+        two_term_rows(3 * n, lat->response_index, lat->response_coef, y, w->response);
+    }
     AW_PHASE(2); /* the circulation and the induced velocity */
     /* 4. Gamma v on every on-surface leg (the onset at its mid-point), then Gamma times the induced
      * velocity across the bound leg; the loads (loads.py's Kutta-Joukowski sum) */

@@ -25,8 +25,15 @@ typedef struct {
     /* the layout's arrays (aarwake/fmus/awl.py's BODY_ARRAYS), in one allocation */
     double *points_B_m;        /* 3 x k: x, y, z rows, body axes from the CG, m */
     double *normal_B;          /* 3 x n */
-    double *response_T;        /* n x 3n: row j, the circulations (n) and the bound legs' induced velocity
-                                * across each leg (2n) per unit normal onset at control point j */
+    /* the circulations (n) and the bound legs' induced velocity across each leg (2n) per unit normal onset,
+     * in the mirror-symmetric and antisymmetric parts (aarwake/fmus/awl.py's mirror_split): the onsets
+     * transformed (onset_index, onset_coef: two terms each), the product with the block-diagonal
+     * response_T (n x 3n: its first n_plus rows drive the first n_plus + m_plus responses, the rest the
+     * rest), the responses transformed back (response_index, response_coef); n_plus = n: no symmetry */
+    int n_plus, m_plus;
+    double *response_T;
+    int32_t *onset_index, *response_index;
+    double *onset_coef, *response_coef;
     double *loads_matrix;      /* 6 x 11n: force and moment per unit Gamma v of each (panel, leg, component),
                                 * then per unit Gamma times each across-leg induced component */
     double *no_wake_form;      /* 9 x 6 x 6 */
@@ -54,6 +61,7 @@ typedef struct {
     double *onset[3];     /* the onset with the wake, body axes, m/s */
     double *response;     /* 3n: the n circulations, then the induced velocity across each bound leg (2n) */
     double *normal_onset; /* n */
+    double *transformed;  /* 4n: the transformed normal onsets (n) and responses (3n) */
     double *weighted;     /* 11n: Gamma v of every on-surface leg, then Gamma times the induced across the bound legs */
     int *cell[3];         /* the kept cells */
     void *block;

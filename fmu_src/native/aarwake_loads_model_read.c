@@ -110,6 +110,12 @@ int aw_lattice_load(const char *path, aw_lattice *lat, char *err, size_t err_siz
     lat->b_ref_m = aw_le_f64(h + AW_AWL_AT_b_ref_m);
     lat->c_ref_m = aw_le_f64(h + AW_AWL_AT_c_ref_m);
     lat->mach = aw_le_f64(h + AW_AWL_AT_mach);
+    lat->n_plus = (int)aw_le_u32(h + AW_AWL_AT_n_plus);
+    lat->m_plus = (int)aw_le_u32(h + AW_AWL_AT_m_plus);
+    if (aw_le_u32(h + AW_AWL_AT_n_plus) > n32 || aw_le_u32(h + AW_AWL_AT_m_plus) > 2 * n32) {
+        free(data);
+        return fail(err, err_size, path, "the symmetric blocks are larger than the lattice");
+    }
     if (!(isfinite(lat->S_ref_m2) && lat->S_ref_m2 > 0 && isfinite(lat->b_ref_m) && lat->b_ref_m > 0
           && isfinite(lat->c_ref_m) && lat->c_ref_m > 0 && isfinite(lat->mach) && lat->mach >= 0)) {
         free(data);
@@ -145,14 +151,16 @@ int aw_lattice_load(const char *path, aw_lattice *lat, char *err, size_t err_siz
 #undef AW_READ
     for (size_t i = 0; i < 3 * n; i++) rows_ok &= lat->force_index[i] >= (int32_t)n && lat->force_index[i] < (int32_t)k;
     for (size_t i = 0; i < n; i++) rows_ok &= lat->surface[i] >= -1 && lat->surface[i] <= 2;
+    for (size_t i = 0; i < 2 * n; i++) rows_ok &= lat->onset_index[i] >= 0 && lat->onset_index[i] < (int32_t)n;
+    for (size_t i = 0; i < 6 * n; i++) rows_ok &= lat->response_index[i] >= 0 && lat->response_index[i] < (int32_t)(3 * n);
     memcpy(to, from, meta_bytes);
     to[meta_bytes] = '\0';
     lat->meta = (char *)to;
     free(data);
     if (!finite || !rows_ok) {
         aw_lattice_free(lat);
-        return fail(err, err_size, path, finite ? "a force point's row lies outside the force points, or a surface "
-                                                  "code is not -1 to 2"
+        return fail(err, err_size, path, finite ? "a force point's row, a surface code or a transform's index lies "
+                                                  "outside its range"
                                                 : "the arrays hold non-finite values");
     }
     return 0;

@@ -375,6 +375,8 @@ def lattice_bytes(lattice: ReceiverLattice) -> bytes:
         a = np.ascontiguousarray(arrays[name], dtype=_DTYPES[ctype])
         if a.size != _count(name, counts, n, k):  # pragma: no cover - a layout error
             raise AssertionError(f"{name}: {a.size} values, the layout says {_count(name, counts, n, k)}")
+        if ctype == "double" and len(body) % 8:  # pragma: no cover - the C reader casts its block
+            raise AssertionError(f"{name}: a double array at an offset not a multiple of 8 (reorder BODY_ARRAYS)")
         body += a.tobytes()
     meta = json.dumps(lattice.meta, sort_keys=True).encode("utf-8")
     if len(meta) > LIMITS["MAX_META_BYTES"]:

@@ -121,7 +121,8 @@ int aw_lattice_load(const char *path, aw_lattice *lat, char *err, size_t err_siz
         free(data);
         return fail(err, err_size, path, "S_ref, b_ref and c_ref must be positive and finite, the Mach number finite");
     }
-    /* one block: the arrays (doubles first: every double array is 8-byte aligned), then the meta */
+    /* one block: the arrays in the file's order (awl.py's lattice_bytes checks that every double array
+     * starts 8-byte aligned), then the meta */
     lat->block = malloc(body + meta_bytes + 1);
     if (lat->block == NULL) {
         free(data);

@@ -82,14 +82,22 @@ int aw_loads_work_table(aw_loads_work *w, const aw_table *t) {
         double narrowest = INFINITY, frac;
         for (int i = 0; i + 1 < n; i++) narrowest = a[i + 1] - a[i] < narrowest ? a[i + 1] - a[i] : narrowest;
         free(w->bins[c]);
+        free(w->inv_widths[c]);
         w->bins[c] = NULL;
+        w->inv_widths[c] = NULL;
         double count = floor((a[n - 1] - a[0]) / narrowest) + 1.0;
         if (!(count <= AW_MAX_BINS)) continue;
         w->bins[c] = malloc(sizeof(int) * (size_t)count);
-        if (w->bins[c] == NULL) {
+        w->inv_widths[c] = malloc(sizeof(double) * (size_t)(n - 1));
+        if (w->bins[c] == NULL || w->inv_widths[c] == NULL) {
+            free(w->bins[c]);
+            free(w->inv_widths[c]);
+            w->bins[c] = NULL;
+            w->inv_widths[c] = NULL;
             status = -1;
             continue;
         }
+        for (int i = 0; i + 1 < n; i++) w->inv_widths[c][i] = 1.0 / (a[i + 1] - a[i]);
         w->bin_lo[c] = a[0];
         w->inv_bin[c] = 1.0 / narrowest;
         w->bin_last[c] = count - 1.0;
@@ -99,7 +107,10 @@ int aw_loads_work_table(aw_loads_work *w, const aw_table *t) {
 }
 
 void aw_loads_work_free(aw_loads_work *w) {
-    for (int c = 0; c < 3; c++) free(w->bins[c]);
+    for (int c = 0; c < 3; c++) {
+        free(w->bins[c]);
+        free(w->inv_widths[c]);
+    }
     free(w->block);
     memset(w, 0, sizeof *w);
 }
@@ -262,7 +273,7 @@ static void search_point(const aw_table *t, aw_loads_work *w, int i) {
         }
         w->cell[c][i] = at;
         w->edge[c][i] = a[at];
-        w->inv_width[c][i] = 1.0 / (a[at + 1] - a[at]);
+        w->inv_width[c][i] = w->inv_widths[c] != NULL ? w->inv_widths[c][at] : 1.0 / (a[at + 1] - a[at]);
         /* an end cell serves the points beyond its outer face too (clamped to the box) */
         w->f_lo[c][i] = at == 0 ? -INFINITY : 0.0;
         w->f_hi[c][i] = at == last ? INFINITY : 1.0;
@@ -273,12 +284,12 @@ static void search_point(const aw_table *t, aw_loads_work *w, int i) {
     /* its 8 corners are 4 pairs of nodes adjacent in z: asked for now, so that the loads of all the
      * moved points overlap (a hint only) before fetch_corners reads them */
     size_t base = base_node(t, w, i), plane = (size_t)t->n[1] * (size_t)t->n[2], nz = (size_t)t->n[2];
-    size_t bytes = t->values32 ? sizeof(float) : sizeof(double);
-    const char *v = t->values32 ? (const char *)t->values32 : (const char *)t->values64;
+    size_t bytes = t->vel32 ? sizeof(float) : sizeof(double);
+    const char *v = t->vel32 ? (const char *)t->vel32 : (const char *)t->vel64;
     for (int d = 0; d < 4; d++) {
         size_t node = base + (size_t)(d >> 1) * plane + (size_t)(d & 1) * nz;
-        __builtin_prefetch(v + node * AW_NODE_VALUES * bytes);
-        __builtin_prefetch(v + (node + 1) * AW_NODE_VALUES * bytes + 2 * bytes);
+        __builtin_prefetch(v + node * 3 * bytes);
+        __builtin_prefetch(v + (node * 3 + 5) * bytes);
     }
 #endif
 }
@@ -289,8 +300,8 @@ static void fetch_corners(const aw_table *t, aw_loads_work *w, int i) {
     for (int corner = 0; corner < 8; corner++) {
         size_t node = base + (size_t)(corner >> 2) * ny * nz + (size_t)((corner >> 1) & 1) * nz + (size_t)(corner & 1);
         for (int c = 0; c < 3; c++) {
-            size_t v = node * AW_NODE_VALUES + (size_t)c;
-            w->corner[(size_t)(3 * corner + c) * k + (size_t)i] = t->values32 ? (double)t->values32[v] : t->values64[v];
+            size_t v = node * 3 + (size_t)c;
+            w->corner[(size_t)(3 * corner + c) * k + (size_t)i] = t->vel32 ? (double)t->vel32[v] : t->vel64[v];
         }
     }
 }

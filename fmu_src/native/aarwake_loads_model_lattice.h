@@ -69,6 +69,7 @@ typedef struct {
      * than the axis's narrowest cell, each the cell of its start; NULL: the bisection (aw_axis_cell) */
     int *bins[3];
     double bin_lo[3], inv_bin[3], bin_last[3];
+    double *inv_widths[3]; /* 1 / the width of each cell of the table's axes (with the bins) */
 } aw_loads_work;
 
 /* Allocate the step's state for a lattice (no cell kept). 0, or -1 if out of memory. */

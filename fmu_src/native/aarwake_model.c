@@ -200,6 +200,8 @@ void aw_table_free(aw_table *t) {
     for (int k = 0; k < 3; k++) free(t->axis[k]);
     free(t->values32);
     free(t->values64);
+    free(t->vel32);
+    free(t->vel64);
     free(t->lm_x);
     free(t->lm_points);
     free(t->lm_boxes);
@@ -275,8 +277,13 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     size_t nodes = (size_t)hd.n[0] * hd.n[1] * hd.n[2];
     raw = malloc(body);
     for (int k = 0; k < 3; k++) t->axis[k] = malloc(sizeof(double) * hd.n[k]);
-    if (hd.value_bytes == 4) t->values32 = malloc(sizeof(float) * nodes * AW_NODE_VALUES);
-    else t->values64 = malloc(sizeof(double) * nodes * AW_NODE_VALUES);
+    if (hd.value_bytes == 4) {
+        t->values32 = malloc(sizeof(float) * nodes * AW_NODE_VALUES);
+        t->vel32 = malloc(sizeof(float) * nodes * 3);
+    } else {
+        t->values64 = malloc(sizeof(double) * nodes * AW_NODE_VALUES);
+        t->vel64 = malloc(sizeof(double) * nodes * 3);
+    }
     size_t n_points = (size_t)hd.n_lm * (4 + (size_t)hd.n_f);
     if (hd.n_lm) {
         t->lm_x = malloc(sizeof(double) * hd.n_lm);
@@ -285,7 +292,7 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     t->rule = malloc(sizeof(double) * 4 * hd.n_rule);
     t->no_landmarks_reason = malloc((size_t)hd.n_reason + 1);
     if (raw == NULL || t->axis[0] == NULL || t->axis[1] == NULL || t->axis[2] == NULL
-        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL))
+        || (t->values32 == NULL && t->values64 == NULL) || (t->vel32 == NULL && t->vel64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL))
         || t->rule == NULL || t->no_landmarks_reason == NULL) {
         fail(err, err_size, path, "out of memory for its grid");
         goto failed;
@@ -336,8 +343,10 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     }
     if (t->values32) {
         AW_FILL(t->values32, rd_float, 4)
+        for (size_t i = 0; i < 3 * nodes; i++) t->vel32[i] = t->values32[i / 3 * AW_NODE_VALUES + i % 3];
     } else {
         AW_FILL(t->values64, rd_f64, 8)
+        for (size_t i = 0; i < 3 * nodes; i++) t->vel64[i] = t->values64[i / 3 * AW_NODE_VALUES + i % 3];
     }
 #undef AW_FILL
     if (bad_vel || bad_grad) {

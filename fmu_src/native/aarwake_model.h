@@ -28,6 +28,10 @@ typedef struct {
      * double when used, which is exact, as the Python runtime's float32 -> float64 */
     float *values32;
     double *values64;
+    /* the velocity alone, 3 values a node in the same precision (vel32 or vel64): the loads model's
+     * lookup of hundreds of points reads a quarter of the bytes */
+    float *vel32;
+    double *vel64;
     double V_ref_mps;  /* the table's airspeed */
     double span_m;     /* the tanker's span */
     double mach, CL;   /* the table's flight condition (meta), NaN when the table did not state it */

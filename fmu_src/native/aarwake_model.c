@@ -40,6 +40,10 @@ static double rd_f64(const unsigned char *p) {
     return v;
 }
 
+uint32_t aw_le_u32(const unsigned char *p) { return rd_u32(p); }
+uint64_t aw_le_u64(const unsigned char *p) { return rd_u64(p); }
+double aw_le_f64(const unsigned char *p) { return rd_f64(p); }
+
 /* kept as float in memory; widened to double where it is used, exactly, as numpy's float32 -> float64 */
 static float rd_float(const unsigned char *p) {
     uint32_t bits = rd_u32(p);
@@ -51,7 +55,7 @@ static float rd_float(const unsigned char *p) {
 typedef struct {
     uint32_t n[3];
     uint32_t value_bytes;
-    double V_ref_mps, span_m, mach, CL, span_ratio_limit;
+    double V_ref_mps, span_m, mach, CL, span_ratio_limit, rho_kgpm3;
     uint32_t n_lm, n_f, n_rule, n_reason;
     uint64_t file_size;
 } aw_header;
@@ -122,6 +126,7 @@ static int parse_header(const unsigned char *h, size_t got, uint64_t actual_size
     hd->n_rule = rd_u32(h + AW_AWT_AT_n_rule_planes);
     hd->n_reason = rd_u32(h + AW_AWT_AT_n_reason_bytes);
     hd->span_ratio_limit = rd_f64(h + AW_AWT_AT_span_ratio_limit);
+    hd->rho_kgpm3 = rd_f64(h + AW_AWT_AT_rho_kgpm3);
     if (hd->n_lm != 0 && (hd->n_lm < 2 || hd->n_lm > AW_AWT_MAX_AXIS_POINTS || hd->n_f < 3 || hd->n_f > AW_AWT_MAX_AXIS_POINTS)) {
         snprintf(why, sizeof why, "landmark record of %u stations and %u sheet points, must be 2 to %u and 3 to %u",
                  (unsigned)hd->n_lm, (unsigned)hd->n_f, AW_AWT_MAX_AXIS_POINTS, AW_AWT_MAX_AXIS_POINTS);
@@ -195,6 +200,8 @@ void aw_table_free(aw_table *t) {
     for (int k = 0; k < 3; k++) free(t->axis[k]);
     free(t->values32);
     free(t->values64);
+    free(t->vel32);
+    free(t->vel64);
     free(t->lm_x);
     free(t->lm_points);
     free(t->lm_boxes);
@@ -270,8 +277,13 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     size_t nodes = (size_t)hd.n[0] * hd.n[1] * hd.n[2];
     raw = malloc(body);
     for (int k = 0; k < 3; k++) t->axis[k] = malloc(sizeof(double) * hd.n[k]);
-    if (hd.value_bytes == 4) t->values32 = malloc(sizeof(float) * nodes * AW_NODE_VALUES);
-    else t->values64 = malloc(sizeof(double) * nodes * AW_NODE_VALUES);
+    if (hd.value_bytes == 4) {
+        t->values32 = malloc(sizeof(float) * nodes * AW_NODE_VALUES);
+        t->vel32 = malloc(sizeof(float) * nodes * 3);
+    } else {
+        t->values64 = malloc(sizeof(double) * nodes * AW_NODE_VALUES);
+        t->vel64 = malloc(sizeof(double) * nodes * 3);
+    }
     size_t n_points = (size_t)hd.n_lm * (4 + (size_t)hd.n_f);
     if (hd.n_lm) {
         t->lm_x = malloc(sizeof(double) * hd.n_lm);
@@ -280,7 +292,7 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     t->rule = malloc(sizeof(double) * 4 * hd.n_rule);
     t->no_landmarks_reason = malloc((size_t)hd.n_reason + 1);
     if (raw == NULL || t->axis[0] == NULL || t->axis[1] == NULL || t->axis[2] == NULL
-        || (t->values32 == NULL && t->values64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL))
+        || (t->values32 == NULL && t->values64 == NULL) || (t->vel32 == NULL && t->vel64 == NULL) || (hd.n_lm && (t->lm_x == NULL || t->lm_points == NULL))
         || t->rule == NULL || t->no_landmarks_reason == NULL) {
         fail(err, err_size, path, "out of memory for its grid");
         goto failed;
@@ -331,8 +343,10 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     }
     if (t->values32) {
         AW_FILL(t->values32, rd_float, 4)
+        for (size_t i = 0; i < 3 * nodes; i++) t->vel32[i] = t->values32[i / 3 * AW_NODE_VALUES + i % 3];
     } else {
         AW_FILL(t->values64, rd_f64, 8)
+        for (size_t i = 0; i < 3 * nodes; i++) t->vel64[i] = t->values64[i / 3 * AW_NODE_VALUES + i % 3];
     }
 #undef AW_FILL
     if (bad_vel || bad_grad) {
@@ -390,6 +404,8 @@ int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size) {
     t->n_f = (int)hd.n_f;
     t->n_rule = (int)hd.n_rule;
     t->span_ratio_limit = hd.span_ratio_limit;
+    /* a file written before the field was added has zero padding there: no density stated */
+    t->rho_kgpm3 = isfinite(hd.rho_kgpm3) && hd.rho_kgpm3 > 0.0 ? hd.rho_kgpm3 : NAN;
     t->mach = hd.mach;
     t->CL = hd.CL;
     t->V_ref_mps = hd.V_ref_mps;
@@ -410,6 +426,13 @@ static int cell(const double *a, int n, double q, int *hint, double *t) {
     if (q <= a[0]) { *t = 0.0; return 0; }
     if (q >= a[n - 1]) { *t = 1.0; return last; }
     int i = *hint;
+    /* the hint's neighbours next (a receiver's next lattice point, or the CG a step on, is mostly
+     * in the same cell or the next one), then the whole search */
+    if (i >= 0 && i <= last && !(a[i] <= q && q < a[i + 1])) {
+        if (i > 0 && a[i - 1] <= q && q < a[i]) i--;
+        else if (i < last && a[i + 1] <= q && q < a[i + 2]) i++;
+        *hint = i;
+    }
     if (!(i >= 0 && i <= last && a[i] <= q && q < a[i + 1])) {
         /* bisect_right - 1: the largest i with a[i] <= q (a[0] <= q < a[n-1] here), kept in
          * [i, i + len); the same halving whichever way each test goes, so a compiler can make it
@@ -426,6 +449,16 @@ static int cell(const double *a, int n, double q, int *hint, double *t) {
     double lo_q = a[i];
     *t = (q - lo_q) / (a[i + 1] - lo_q);
     return i;
+}
+
+int aw_axis_cell(const double *a, int n, double q, int *hint, double *t) { return cell(a, n, q, hint, t); }
+
+void aw_dcm(double phi, double theta, double psi, double L[3][3]) {
+    /* frames.py's _dcm_rows: the note's eq. (3) */
+    double cf = cos(phi), sf = sin(phi), ct = cos(theta), st = sin(theta), cp = cos(psi), sp = sin(psi);
+    L[0][0] = ct * cp, L[0][1] = ct * sp, L[0][2] = -st;
+    L[1][0] = sf * st * cp - cf * sp, L[1][1] = sf * st * sp + cf * cp, L[1][2] = sf * ct;
+    L[2][0] = cf * st * cp + sf * sp, L[2][1] = cf * st * sp - sf * cp, L[2][2] = cf * ct;
 }
 
 static const struct { int i, j; double sign; } rate_terms[5] = AW_RATE_TERMS;
@@ -456,12 +489,8 @@ int aw_single_point(const aw_table *t, aw_hint *hint, double x, double y, double
     }
 #endif
 
-    /* frames.py's _dcm_rows: the note's eq. (3) */
-    double cf = cos(phi), sf = sin(phi), ct = cos(theta), st = sin(theta), cp = cos(psi), sp = sin(psi);
-    const double L[3][3] = {
-        {ct * cp, ct * sp, -st},
-        {sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct},
-        {cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct}};
+    double L[3][3];
+    aw_dcm(phi, theta, psi, L);
 
     /* table.py's _corner_weights, same association of the products; corner order z fastest,
      * then y, then x (_CORNERS) */

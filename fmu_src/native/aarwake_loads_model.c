@@ -1,0 +1,341 @@
+/* aarwake native FMU AARWakeLoadsNative: the receiver-loads model behind the generic FMI glue.
+ *
+ * Implements aarwake_model_api.h over aarwake_loads_model_lattice.c (the lattice and the step)
+ * and aarwake_model.c (the table and the landmark distances). Behaviour and messages match the
+ * pythonfmu slave fmu_src/aarwake_loads_slave.py (docs/fmu.md): a broken embedded table or
+ * lattice resource fails instantiation naming the file; at initialization the table in use
+ * (embedded and shared, or the `table` parameter's own copy) must be of the lattice's Mach
+ * number, V_tanker defaults to its V_ref and rho to its density; a non-finite input discards the
+ * step with the reason; a lattice point outside the grid is clamped, in_table false, warned once
+ * per excursion; the landmark distances of the CG are computed when first read after a step.
+ */
+#include "aarwake_loads_model_lattice.h"
+#include "aarwake_model.h"
+#include "aarwake_model_api.h"
+#include "aarwake_native_variables.h"
+#include "aarwake_table_cache.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* C99 has no _Static_assert: a negative array size is the compile error */
+#define AW_STATIC_ASSERT(cond, name) typedef char aw_static_assert_##name[(cond) ? 1 : -1]
+
+/* what this file and aw_loads_step compute, against the declaration */
+AW_STATIC_ASSERT(AW_N_INPUTS == 9, declared_inputs_are_not_the_pose_and_the_rates);
+AW_STATIC_ASSERT(AW_N_REAL_OUTPUTS == AW_LOADS_REAL_OUTPUTS + AW_LANDMARK_REAL_OUTPUTS, declared_real_outputs_differ);
+AW_STATIC_ASSERT(AW_N_BOOLEAN_OUTPUTS == 1, declared_boolean_outputs_are_not_in_table);
+AW_STATIC_ASSERT(AW_N_PARAMETERS == 3, declared_parameters_are_not_V_tanker_rho_and_table);
+AW_STATIC_ASSERT(AW_VR_y == AW_VR_x + 1 && AW_VR_z == AW_VR_x + 2 && AW_VR_phi == AW_VR_x + 3 && AW_VR_theta == AW_VR_x + 4
+                 && AW_VR_psi == AW_VR_x + 5 && AW_VR_p == AW_VR_x + 6 && AW_VR_q == AW_VR_x + 7 && AW_VR_r == AW_VR_x + 8,
+                 inputs_are_not_declared_in_order);
+/* evaluate() writes aw_loads_step's outputs as one block from dF_x, in loads.py's LOADS_OUTPUTS order */
+#define AW_AT(name, k) (AW_VR_##name == AW_VR_dF_x + (k))
+AW_STATIC_ASSERT(AW_AT(dF_y, 1) && AW_AT(dF_z, 2) && AW_AT(dM_x, 3) && AW_AT(dM_y, 4) && AW_AT(dM_z, 5) && AW_AT(dC_X, 6)
+                 && AW_AT(dC_Y, 7) && AW_AT(dC_Z, 8) && AW_AT(dC_l, 9) && AW_AT(dC_m, 10) && AW_AT(dC_n, 11)
+                 && AW_AT(dC_l_wing, 12) && AW_AT(dC_l_tail, 13) && AW_AT(dC_l_fin, 14),
+                 loads_outputs_are_not_declared_in_the_computed_order);
+AW_STATIC_ASSERT(AW_VR_distance_kink_m == AW_VR_distance_tip_m + 1 && AW_VR_distance_sheet_m == AW_VR_distance_tip_m + 2
+                 && AW_VR_height_above_sheet_m == AW_VR_distance_tip_m + 3, landmark_outputs_are_not_contiguous);
+
+#define AW_NAME AW_MODEL_IDENTIFIER /* the messages' first word */
+#define AW_EMBEDDED_LATTICE "receiver_lattice.awl"
+#define AW_REBUILD "rebuild it with 'python build_fmu.py --native --receiver FILE'"
+
+struct aw_model {
+    char *name;
+    aw_log *log;
+    double real[AW_N_VARIABLES];
+    int boolean[AW_N_VARIABLES];
+    char *table_parameter; /* "" = the embedded table */
+    char *embedded_table;  /* resources/wake_table.awt */
+    double embedded_V_ref;
+    int V_tanker_set, rho_set;
+    aw_lattice lattice;    /* resources/receiver_lattice.awl, read at instantiation */
+    aw_loads_work work;    /* the step's kept cells and scratch, allocated at instantiation */
+    const aw_table *table; /* from initialize on: shared (table_shared) or own_table; NULL before */
+    int table_shared;
+    aw_table own_table;
+    char grid_text[256];   /* the grid's box as the outside-the-grid warning prints it */
+    aw_hint hint;          /* the landmark distances' station */
+    int was_inside;
+    int distances_pending; /* the CG of the last evaluation awaits its distances (computed when read) */
+};
+
+static const char *const variable_names[AW_N_VARIABLES] = AW_VARIABLE_NAMES;
+
+static char *copy_string(const char *text) {
+    size_t n = strlen(text) + 1;
+    char *c = malloc(n);
+    if (c != NULL) memcpy(c, text, n);
+    return c;
+}
+
+static void set_starts(aw_model *s) {
+    static const double starts[AW_N_VARIABLES] = AW_REAL_STARTS;
+    memcpy(s->real, starts, sizeof starts);
+    s->real[AW_VR_V_tanker] = s->embedded_V_ref;
+    memset(s->boolean, 0, sizeof s->boolean);
+    s->V_tanker_set = s->rho_set = 0;
+    s->was_inside = 1;
+    s->distances_pending = 0;
+    memset(&s->hint, 0, sizeof s->hint);
+    if (s->work.block != NULL) aw_loads_work_forget(&s->work);
+}
+
+static void release_table(aw_model *s) {
+    if (s->table_shared) aw_shared_table_release(s->table);
+    else aw_table_free(&s->own_table);
+    s->table = NULL;
+    s->table_shared = 0;
+}
+
+/* the resources' file name, malloc'd */
+static char *resource(const char *resources_dir, const char *file) {
+    char *path = malloc(strlen(resources_dir) + strlen(file) + 2);
+    if (path != NULL) sprintf(path, "%s/%s", resources_dir, file);
+    return path;
+}
+
+aw_model *aw_model_instantiate(const char *instance_name, const char *resources_dir, aw_log *log) {
+    aw_model *s = calloc(1, sizeof *s);
+    if (s == NULL) return NULL;
+    s->log = log;
+    s->name = copy_string(instance_name);
+    s->table_parameter = copy_string("");
+    s->embedded_table = resource(resources_dir, AW_EMBEDDED_TABLE);
+    char *lattice_path = resource(resources_dir, AW_EMBEDDED_LATTICE), err[1536];
+    double span;
+    if (s->name == NULL || s->table_parameter == NULL || s->embedded_table == NULL || lattice_path == NULL) {
+        aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: out of memory", instance_name);
+        free(lattice_path);
+        aw_model_free(s);
+        return NULL;
+    }
+    /* a broken embedded table or lattice fails instantiation, as in the pythonfmu FMU */
+    int failed = aw_table_peek(s->embedded_table, &s->embedded_V_ref, &span, err, sizeof err) != 0
+                 || aw_lattice_load(lattice_path, &s->lattice, err, sizeof err) != 0;
+    free(lattice_path);
+    if (failed) {
+        aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: %s; the FMU itself is damaged: " AW_REBUILD,
+                s->name, err);
+        aw_model_free(s);
+        return NULL;
+    }
+    if (aw_loads_work_init(&s->work, &s->lattice) != 0) {
+        aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: out of memory", s->name);
+        aw_model_free(s);
+        return NULL;
+    }
+    set_starts(s);
+    return s;
+}
+
+void aw_model_free(aw_model *s) {
+    if (s == NULL) return;
+    release_table(s);
+    aw_loads_work_free(&s->work);
+    aw_lattice_free(&s->lattice);
+    free(s->table_parameter);
+    free(s->embedded_table);
+    free(s->name);
+    free(s);
+}
+
+aw_status aw_model_reset(aw_model *s) {
+    char *empty = copy_string(""); /* the one allocation first: out of memory leaves the instance as it was */
+    if (empty == NULL) {
+        aw_logf(s->log, AW_ERROR, AW_NAME " '%s': reset: out of memory", s->name);
+        return AW_ERROR;
+    }
+    release_table(s);
+    free(s->table_parameter);
+    s->table_parameter = empty;
+    set_starts(s);
+    return AW_OK;
+}
+
+static const char *when_text(int at_init, double t, char *buf, size_t size) {
+    if (at_init) snprintf(buf, size, "at initialization");
+    else snprintf(buf, size, "in the step from t = %.6g s", t);
+    return buf;
+}
+
+/* Outputs from the current inputs. 0, or 1 with the reason in why (nothing written then). */
+static int evaluate(aw_model *s, int at_init, double t, char *why, size_t size) {
+    double *r = s->real;
+    const double *in = r + AW_VR_x;
+    int n = 0;
+    why[0] = '\0';
+    for (int k = 0; k < AW_N_INPUTS; k++) {
+        if (!isfinite(in[k]))
+            n += snprintf(why + n, size > (size_t)n ? size - n : 0, "%s%s = %g", n ? ", " : "non-finite input ",
+                          variable_names[AW_VR_x + k], in[k]);
+    }
+    if (n) return 1;
+    double out[AW_LOADS_REAL_OUTPUTS];
+    int inside = aw_loads_step(&s->lattice, s->table, &s->work, in, in[3], in[4], in[5], in + 6, r[AW_VR_V_tanker],
+                               r[AW_VR_rho], out);
+    for (int k = 0; k < AW_LOADS_REAL_OUTPUTS; k++) {
+        if (!isfinite(out[k])) {
+            snprintf(why, size, "non-finite output %s = %g", variable_names[AW_VR_dF_x + k], out[k]);
+            return 1;
+        }
+    }
+    memcpy(r + AW_VR_dF_x, out, sizeof out);
+    s->boolean[AW_VR_in_table] = inside;
+    s->distances_pending = 1;
+    if (!inside && s->was_inside) {
+        char when[80];
+        aw_logf(s->log, AW_WARNING, AW_NAME " '%s' %s: part of the receiver at CG (%g, %g, %g) m lies outside the "
+                "table's grid %s; those points use the nearest point of the grid's box until it returns (warned once "
+                "per excursion)", s->name, when_text(at_init, t, when, sizeof when), in[0], in[1], in[2], s->grid_text);
+    }
+    s->was_inside = inside;
+    return 0;
+}
+
+static aw_status initialization_failed(aw_model *s, const char *problem) {
+    aw_logf(s->log, AW_ERROR, AW_NAME " '%s': initialization failed: %s", s->name, problem);
+    release_table(s);
+    return AW_ERROR;
+}
+
+aw_status aw_model_initialize(aw_model *s) {
+    char err[1536], why[1800];
+    release_table(s);
+    const char *path = s->table_parameter[0] ? s->table_parameter : s->embedded_table;
+    if (s->table_parameter[0] == '\0') {
+        s->table = aw_shared_table_acquire(s->embedded_table, err, sizeof err);
+        s->table_shared = s->table != NULL;
+    } else if (aw_table_load(s->table_parameter, &s->own_table, err, sizeof err) == 0) {
+        s->table = &s->own_table;
+    }
+    if (s->table == NULL) {
+        snprintf(why, sizeof why, "cannot use the wake table: %s", err);
+        return initialization_failed(s, why);
+    }
+    const aw_table *g = s->table;
+    if (isnan(g->mach)) {
+        snprintf(why, sizeof why, "wake table %s: meta has no number 'mach' (the lattice needs the table's Mach number)",
+                 path);
+        return initialization_failed(s, why);
+    }
+    if (fabs(g->mach - s->lattice.mach) > 1e-9) {
+        snprintf(why, sizeof why, "wake table %s is at Mach %g, the receiver lattice was built at Mach %g (its "
+                 "Prandtl-Glauert factor is built in); rebuild the FMU with --table for this table", path, g->mach,
+                 s->lattice.mach);
+        return initialization_failed(s, why);
+    }
+    snprintf(s->grid_text, sizeof s->grid_text, "x [%g, %g], y [%g, %g], z [%g, %g] m", g->axis[0][0],
+             g->axis[0][g->n[0] - 1], g->axis[1][0], g->axis[1][g->n[1] - 1], g->axis[2][0], g->axis[2][g->n[2] - 1]);
+    if (!s->V_tanker_set) s->real[AW_VR_V_tanker] = g->V_ref_mps;
+    if (!s->rho_set) {
+        if (isnan(g->rho_kgpm3)) {
+            snprintf(why, sizeof why, "wake table %s: meta has no 'rho_kgpm3'; set the parameter rho (kg/m3)", path);
+            return initialization_failed(s, why);
+        }
+        s->real[AW_VR_rho] = g->rho_kgpm3;
+    }
+    double V = s->real[AW_VR_V_tanker], rho = s->real[AW_VR_rho];
+    if (!(isfinite(V) && V > 0.0)) {
+        snprintf(why, sizeof why, "V_tanker must be a positive finite speed in m/s, got %.6g", V);
+        return initialization_failed(s, why);
+    }
+    if (!(isfinite(rho) && rho > 0.0)) {
+        snprintf(why, sizeof why, "rho must be a positive finite density in kg/m3, got %.6g", rho);
+        return initialization_failed(s, why);
+    }
+    if (fabs(V / g->V_ref_mps - 1.0) > 0.01)
+        aw_logf(s->log, AW_WARNING, AW_NAME " '%s': V_tanker = %g m/s is not the table's V_ref %g m/s; the lattice "
+                "keeps the table's Mach number %g", s->name, V, g->V_ref_mps, g->mach);
+    if (g->n_lm == 0)
+        aw_logf(s->log, AW_WARNING, AW_NAME " '%s' at initialization: %s; the table has no wake landmarks, so the "
+                "distance outputs are 0", s->name, g->no_landmarks_reason);
+    if (aw_loads_work_table(&s->work, g) != 0) /* cells of another table are no use; its bin maps */
+        aw_logf(s->log, AW_WARNING, AW_NAME " '%s' at initialization: out of memory for the table's bin maps; the "
+                "cells are searched by bisection (slower, the same numbers)", s->name);
+    s->was_inside = 1;
+    if (evaluate(s, 1, 0.0, err, sizeof err) != 0) {
+        snprintf(why, sizeof why, "%s (the initial inputs and outputs must be finite)", err);
+        return initialization_failed(s, why);
+    }
+    return AW_OK;
+}
+
+aw_status aw_model_do_step(aw_model *s, double t, double h) {
+    char why[1024], when[80];
+    (void)h; /* the wake is steady: the outputs are those of the inputs at the step's end */
+    if (evaluate(s, 0, t, why, sizeof why) != 0) {
+        aw_logf(s->log, AW_DISCARD, AW_NAME " '%s' %s: %s; step discarded, outputs keep their last values, the "
+                "simulation ends at t = %.6g s", s->name, when_text(0, t, when, sizeof when), why, t);
+        return AW_DISCARD;
+    }
+    return AW_OK;
+}
+
+/* ------------------------------------------------------------------ getting and setting */
+aw_status aw_model_get_real(aw_model *s, const unsigned vr[], size_t n, double value[]) {
+    if (s->distances_pending && s->table != NULL) {
+        for (size_t k = 0; k < n; k++) {
+            if (vr[k] >= AW_VR_distance_tip_m && vr[k] < AW_VR_distance_tip_m + AW_LANDMARK_REAL_OUTPUTS) {
+                /* the slave's _settle_distances: those of the last evaluated CG, 0 without landmarks */
+                double lm[AW_LANDMARK_REAL_OUTPUTS] = {0.0, 0.0, 0.0, 0.0};
+                const double *cg = s->real + AW_VR_x;
+                if (s->table->n_lm > 0) aw_landmark_distances(s->table, &s->hint, cg[0], cg[1], cg[2], lm);
+                memcpy(s->real + AW_VR_distance_tip_m, lm, sizeof lm);
+                s->distances_pending = 0;
+                break;
+            }
+        }
+    }
+    for (size_t k = 0; k < n; k++) value[k] = s->real[vr[k]];
+    return AW_OK;
+}
+
+aw_status aw_model_set_real(aw_model *s, const unsigned vr[], size_t n, const double value[]) {
+    for (size_t k = 0; k < n; k++) {
+        /* an input set after the step changes the CG the pending distances are of: settle them first */
+        if (s->distances_pending && vr[k] <= AW_VR_z && s->real[vr[k]] != value[k]) {
+            unsigned lm = AW_VR_distance_tip_m;
+            double ignored;
+            aw_model_get_real(s, &lm, 1, &ignored);
+        }
+        s->real[vr[k]] = value[k];
+        if (vr[k] == AW_VR_V_tanker) s->V_tanker_set = 1;
+        if (vr[k] == AW_VR_rho) s->rho_set = 1;
+    }
+    return AW_OK;
+}
+
+aw_status aw_model_get_boolean(aw_model *s, const unsigned vr[], size_t n, int value[]) {
+    for (size_t k = 0; k < n; k++) value[k] = s->boolean[vr[k]];
+    return AW_OK;
+}
+
+aw_status aw_model_set_boolean(aw_model *s, const unsigned vr[], size_t n, const int value[]) {
+    (void)s; (void)vr; (void)n; (void)value; /* the Boolean is an output: the glue never calls it */
+    return AW_OK;
+}
+
+aw_status aw_model_get_string(aw_model *s, const unsigned vr[], size_t n, const char *value[]) {
+    for (size_t k = 0; k < n; k++) value[k] = s->table_parameter; /* the one String */
+    (void)vr;
+    return AW_OK;
+}
+
+aw_status aw_model_set_string(aw_model *s, const unsigned vr[], size_t n, const char *const value[]) {
+    (void)vr;
+    for (size_t k = 0; k < n; k++) {
+        char *copy = copy_string(value[k]);
+        if (copy == NULL) {
+            aw_logf(s->log, AW_ERROR, AW_NAME " '%s': setting 'table': out of memory", s->name);
+            return AW_ERROR;
+        }
+        free(s->table_parameter);
+        s->table_parameter = copy;
+    }
+    return AW_OK;
+}

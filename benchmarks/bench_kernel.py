@@ -1,7 +1,7 @@
 """Benchmark: the smoothed Biot-Savart kernel in point-segment pairs per second, float64.
 
 Run by hand (not part of the test suite): ``python benchmarks/bench_kernel.py [--points N]
-[--segments M] [--repeats R]``.
+[--segments M] [--repeats R] [--no-record] [--record PATH]``.
 
 What is measured, in one process, side by side: ``aarwake.kernel.segment_velocity`` (velocity)
 and ``segment_velocity_gradient`` (velocity and its analytic 3 x 3 gradient) on the same N
@@ -13,13 +13,13 @@ target: velocity >= 0.8 G pairs/s on the project's two-core machine.
 
 Then the same for the velocity of the shipped table's marched wake, the general kernel on its
 segments against ``row_segment_velocity`` on its nodes (one square root per pair instead of
-two), side by side.
+two), side by side. The figures go to the record (benchmarks/figures.json, rendered as
+docs/figures.md) unless ``--no-record``.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import time
 
@@ -28,6 +28,7 @@ import numpy as np
 
 from aarwake.kernel import segment_velocity, segment_velocity_gradient
 from aarwake.tanker.layout import row_layout
+from figures import add_record_options, publish, start
 
 
 def _columns(rng, n, m):
@@ -98,37 +99,39 @@ def run_wake(n_points=4096, repeats=7, table_path=None):
     }
 
 
+def recorded_figures(threads, res, wake):
+    """The figures this benchmark records (``run``'s and ``run_wake``'s results), in G pairs/s."""
+    v, g = res["velocity"]["pairs_per_s"], res["velocity + gradient"]["pairs_per_s"]
+    general, row = wake["velocity, general kernel"]["pairs_per_s"], wake["velocity, row kernel"]["pairs_per_s"]
+    return [
+        (f"kernel, velocity, {threads} threads", round(v / 1e9, 3), "G pairs/s"),
+        (f"kernel, velocity + gradient, {threads} threads", round(g / 1e9, 3), "G pairs/s"),
+        ("kernel, velocity / velocity + gradient", round(v / g, 2), ""),
+        ("the wake's marched rows: row kernel", round(row / 1e9, 3), "G pairs/s"),
+        ("the wake's marched rows: general kernel", round(general / 1e9, 3), "G pairs/s"),
+        ("the wake's marched rows: row kernel / general kernel", round(row / general, 2), ""),
+    ]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--points", type=int, default=4096)
     ap.add_argument("--segments", type=int, default=18_000)
     ap.add_argument("--repeats", type=int, default=7)
+    add_record_options(ap)
     args = ap.parse_args(argv)
-    load0 = os.getloadavg()
+    load = start("bench_kernel.py")
     res = run(args.points, args.segments, args.repeats)
-    load1 = os.getloadavg()
     print(
         f"kernel benchmark: {args.points} points x {args.segments} segments, float64, "
         f"{numba.get_num_threads()} numba threads, median of {args.repeats} repeats"
     )
-    print("| kernel | median time (s) | G pairs/s |")
-    print("| --- | --- | --- |")
-    for name, r in res.items():
-        print(f"| {name} | {r['median_s']:.4f} | {r['pairs_per_s'] / 1e9:.3f} |")
-    v, g = res["velocity"]["pairs_per_s"], res["velocity + gradient"]["pairs_per_s"]
-    print(f"ratio velocity / (velocity + gradient): {v / g:.2f}")
     m, wake = run_wake(args.points, args.repeats)
-    print(f"\nthe shipped table's marched wake: {args.points} points x {m} segments, median of {args.repeats} repeats")
-    print("| kernel | median time (s) | G pairs/s |")
-    print("| --- | --- | --- |")
-    for name, r in wake.items():
-        print(f"| {name} | {r['median_s']:.4f} | {r['pairs_per_s'] / 1e9:.3f} |")
-    gen, row = (wake[k]["pairs_per_s"] for k in wake)
-    print(f"ratio row kernel / general kernel: {row / gen:.2f}")
-    print(
-        f"load average (1 min) before / after: {load0[0]:.2f} / {load1[0]:.2f} on {os.cpu_count()} cores "
-        "(other processes share the cores: figures are for this load)"
-    )
+    print(f"the shipped table's marched wake: {args.points} points x {m} segments, median of {args.repeats} repeats")
+    print("| kernel | median time (s) |\n| --- | --- |")
+    for name, r in {**res, **wake}.items():
+        print(f"| {name} | {r['median_s']:.4f} |")
+    publish("bench_kernel.py", recorded_figures(numba.get_num_threads(), res, wake), load, args)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """Benchmark: full regeneration of the default wake table, its stages, and how the roll-up scales.
 
 Run by hand (not part of the test suite): ``python benchmarks/bench_regenerate.py [--repeats R]
-[--no-scaling]``.
+[--no-scaling] [--convergence] [--no-record] [--record PATH]``.
 
 What is measured, in one process:
 
@@ -22,13 +22,15 @@ What is measured, in one process:
    far-wake extension 300 instead of 100 spans; differences of the velocity (|dv| / V) and
    of dW/dy * 6.955 m / V at 4,000 random points of the planes x = -1 and -3 spans (points
    within 3 delta of a segment left out).
+
+The timings (1 to 3) go to the record (benchmarks/figures.json, rendered as docs/figures.md)
+unless ``--no-record``.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 import statistics
 import tempfile
 import time
@@ -38,6 +40,7 @@ import numpy as np
 
 from aarwake.tanker.tablegen import compute_wake, read_settings, read_tanker, regenerate
 from aarwake.shipped import default_tanker_path
+from figures import add_record_options, publish, start
 
 
 def bench_default(repeats):
@@ -49,9 +52,7 @@ def bench_default(repeats):
             table = regenerate(None, out, progress=False, force=True)
             for k, v in table.timings_s.items():
                 stages.setdefault(k, []).append(v)
-        shape = table.shape
-        n_seg = table.segments_m.shape[0]
-    return {k: statistics.median(v) for k, v in stages.items()}, shape, n_seg
+    return {k: statistics.median(v) for k, v in stages.items()}, table
 
 
 def _rollup_time(tanker, settings):
@@ -154,6 +155,7 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--no-scaling", action="store_true")
     ap.add_argument("--convergence", action="store_true", help="only the convergence study (item 3)")
+    add_record_options(ap)
     args = ap.parse_args(argv)
     if args.convergence:
         print("| x (spans) | change | abs(dv)/V p50 / p95 / max | abs(d dW/dy) 6.955 m/V p50 / p95 / max |")
@@ -167,45 +169,63 @@ def main(argv=None):
                 + " |"
             )
         return
-    print(
-        "load average (1, 5, 15 min) at start: "
-        + ", ".join(f"{v:.2f}" for v in os.getloadavg())
-        + f" on {os.cpu_count()} cores"
-    )
-    stages, shape, n_seg = bench_default(args.repeats)
-    print(
-        f"default regeneration (grid {shape[0]} x {shape[1]} x {shape[2]}, {n_seg} segments), "
-        f"median of {args.repeats} runs:"
-    )
-    print("| stage | median (s) |")
-    print("| --- | --- |")
-    for k, v in stages.items():
-        print(f"| {k} | {v:.2f} |")
-    if args.no_scaling:
-        return
-    rows = bench_scaling(args.repeats)
-    print(f"\nroll-up scaling (march only), median of {args.repeats} runs:")
-    print("| varied | line vortices | steps | roll-up (s) | point-segment pairs | G pairs/s |")
-    print("| --- | --- | --- | --- | --- | --- |")
-    for kind, nf, ns, t in rows:
-        # per step: predictor and corrector, n_f points each, against the wing's 6 (n_f - 1) legs,
-        # the rows marched so far and the n_f extensions
-        pairs = sum(nf * (12 * (nf - 1) + (2 * k + 3) * nf) for k in range(ns))
-        print(f"| {kind} | {nf} | {ns} | {t:.3f} | {pairs:.3g} | {pairs / t / 1e9:.3f} |")
-    thr = bench_threads(args.repeats)
-    print(
-        f"\nroll-up march by numba threads, median of {args.repeats} interleaved runs: "
-        + ", ".join(f"{k} {v:.3f} s" for k, v in thr.items())
-    )
-    fil = [(nf, t) for kind, nf, ns, t in rows if kind == "line vortices"]
-    default_ns = fil and [ns for kind, nf, ns, t in rows if kind == "line vortices"][0]
-    steps = [(ns, t) for kind, nf, ns, t in rows if kind == "steps"]
-    steps.append((default_ns, [t for kind, nf, ns, t in rows if kind == "line vortices" and nf == 61][0]))
-    print("load average at end: " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
-    print(
-        f"fitted exponent of roll-up time: vs line vortices {_slope(*zip(*fil)):.2f}, "
-        f"vs steps {_slope(*zip(*sorted(steps))):.2f} (pair count model: 2 and 2)"
-    )
+    load = start("bench_regenerate.py")
+    stages, table = bench_default(args.repeats)
+    print(f"default regeneration, median of {args.repeats} runs")
+    figures = default_figures(stages, table)
+    if not args.no_scaling:
+        rows = bench_scaling(args.repeats)
+        print(f"\nroll-up scaling (march only), median of {args.repeats} runs:")
+        print("| varied | line vortices | steps | roll-up (s) | point-segment pairs | G pairs/s |")
+        print("| --- | --- | --- | --- | --- | --- |")
+        for kind, nf, ns, t in rows:
+            # per step: predictor and corrector, n_f points each, against the wing's 6 (n_f - 1) legs,
+            # the rows marched so far and the n_f extensions
+            pairs = sum(nf * (12 * (nf - 1) + (2 * k + 3) * nf) for k in range(ns))
+            print(f"| {kind} | {nf} | {ns} | {t:.3f} | {pairs:.3g} | {pairs / t / 1e9:.3f} |")
+        thr = bench_threads(args.repeats)
+        fil = [(nf, t) for kind, nf, ns, t in rows if kind == "line vortices"]
+        default_ns = fil and [ns for kind, nf, ns, t in rows if kind == "line vortices"][0]
+        steps = [(ns, t) for kind, nf, ns, t in rows if kind == "steps"]
+        steps.append((default_ns, [t for kind, nf, ns, t in rows if kind == "line vortices" and nf == 61][0]))
+        print(
+            f"fitted exponent of roll-up time: vs line vortices {_slope(*zip(*fil)):.2f}, "
+            f"vs steps {_slope(*zip(*sorted(steps))):.2f} (pair count model: 2 and 2)"
+        )
+        figures += rollup_figures(rows, thr, table.meta)
+    publish("bench_regenerate.py", figures, load, args)
+
+
+def default_figures(stages, table):
+    """The figures of the default regeneration: its stages' medians (``stages``: name -> seconds,
+    as ``timings_s`` names them) and the sizes of the table it wrote."""
+    meta = table.meta
+    what = {
+        "total": "default regeneration, median",
+        "lattice": "of which the lattice (build, factorise, alpha for CL)",
+        "rollup": f"of which the roll-up ({meta['n_steps']} steps x {meta['n_line_vortices']} line vortices)",
+        "grid": f"of which the grid ({int(np.prod(table.shape)):,} nodes x {table.segments_m.shape[0]:,} segments)",
+        "landmarks": "of which the landmark record",
+        "accuracy": f"of which the accuracy check ({meta['accuracy']['n_points']:,} points)",
+        "write": "of which the write",
+    }
+    unknown = sorted(set(stages) - set(what))
+    if unknown:
+        raise ValueError(f"regeneration stages {unknown} have no figure name: add them to default_figures")
+    return [(what[k], round(stages[k], 2), "s") for k in what if k in stages]
+
+
+def rollup_figures(rows, threads, meta):
+    """The roll-up's figures: ``rows`` of ``bench_scaling`` (one thread each), ``threads`` of
+    ``bench_threads`` (the default table's march by thread count, interleaved)."""
+    figures = [
+        (f"roll-up alone, {nf} line vortices x {ns} steps, one thread", round(t, 3), "s") for _, nf, ns, t in rows
+    ]
+    case = f"roll-up alone, {meta['n_line_vortices']} line vortices x {meta['n_steps']} steps"
+    one, many = threads
+    figures.append((f"{case}, {one}, interleaved with {many.split()[0]}", round(threads[one], 3), "s"))
+    figures.append((f"{case}, {many}", round(threads[many], 3), "s"))
+    return figures
 
 
 if __name__ == "__main__":

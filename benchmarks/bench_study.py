@@ -1,6 +1,7 @@
 """Benchmark: the accuracy study's full map, both models trimmed, against a 60 s target.
 
-Run by hand (not part of the test suite): ``python benchmarks/bench_study.py [--repeats N] [--n-y N]``.
+Run by hand (not part of the test suite): ``python benchmarks/bench_study.py [--repeats N] [--n-y N] [--no-record]
+[--record PATH]``.
 
 What is measured, in one process, on the shipped VC10 table and the shipped Tornado:
 
@@ -13,7 +14,8 @@ What is measured, in one process, on the shipped VC10 table and the shipped Torn
 - the exact model's kernel throughput: point-segment pairs per second over its resamplings
   (one batched kernel call per resampling, all positions' control and force points together).
 
-The target: the full map (>= 300 positions, both models trimmed) in <= 60 s.
+The target: the full map (>= 300 positions, both models trimmed) in <= 60 s. The figures go to
+the record (benchmarks/figures.json, rendered as docs/figures.md) unless ``--no-record``.
 """
 
 from __future__ import annotations
@@ -28,15 +30,30 @@ from aarwake.receiver.study import StudySettings, map_positions, run_map
 from aarwake.shipped import default_table_path
 from aarwake.runtime.table import load_table
 from aarwake.study_sources import single_point_source
+from figures import add_record_options, publish, start
 
 TARGET_S = 60.0
+
+
+def recorded_figures(n_positions, median_runs):
+    """The figures this benchmark records: ``median_runs`` is source ("fmu", "direct") -> the run
+    with the median total, (total seconds, the run's timings_s, its outer iterations)."""
+    fmu_s, direct_s = median_runs["fmu"][0], median_runs["direct"][0]
+    return [
+        (f"study map ({n_positions} positions), single point through the FMU, median total", round(fmu_s, 2), "s"),
+        (f"study map ({n_positions} positions), single point in-process, median total", round(direct_s, 2), "s"),
+        ("study map, exact trim in the median FMU run", round(median_runs["fmu"][1]["exact"], 2), "s"),
+        ("study map, FMU / in-process", round(fmu_s / direct_s, 2), ""),
+    ]
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--n-y", type=int, default=StudySettings().n_y)
+    add_record_options(ap)
     a = ap.parse_args(argv)
+    load = start("bench_study.py")
     s = StudySettings(n_y=a.n_y)
     table = load_table(default_table_path())
     fc = flight_condition(table)
@@ -61,22 +78,22 @@ def main(argv=None):
         f"map: {pos.shape[0]} positions, receiver {receiver.n} panels ({n_points} wake points each), "
         f"table {n_seg} segments; receiver set-up (lattice, LU, force influence) {t_receiver:.3f} s"
     )
-    med = {}
+    median_runs = {}
     for name, rr in runs.items():
         # the run with the median total, reported whole so that its parts add up
-        tot, t, it = sorted(rr, key=lambda r: r[0])[len(rr) // 2]
+        tot, t, it = median_runs[name] = sorted(rr, key=lambda r: r[0])[len(rr) // 2]
         pairs = it["exact"] * pos.shape[0] * n_points * n_seg
-        med[name] = tot
         print(
             f"single point from {name:6s}: total {tot:6.2f} s (median of {len(rr)}: "
             f"{', '.join(f'{r[0]:.2f}' for r in rr)}); in that run exact trim {t['exact']:6.2f} s "
             f"({it['exact']} resamplings, {pairs / t['exact'] / 1e9:.2f} G pairs/s incl. the trim's solves), "
             f"single-point trims {t['sp']:5.2f} + {t['sp1']:5.2f} s ({it['sp']} + {it['sp1']} resamplings)"
         )
+    slowest_s = max(run[0] for run in median_runs.values())
     print(
-        f"ratio fmu / direct: {med['fmu'] / med['direct']:.2f}; target {TARGET_S:.0f} s: "
-        f"{'met' if max(med.values()) <= TARGET_S else 'NOT met'} (slowest median {max(med.values()):.2f} s)"
+        f"target {TARGET_S:.0f} s: {'met' if slowest_s <= TARGET_S else 'NOT met'} (slowest median {slowest_s:.2f} s)"
     )
+    publish("bench_study.py", recorded_figures(pos.shape[0], median_runs), load, a)
     return 0
 
 

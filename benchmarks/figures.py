@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import datetime
 import json
+import math
 import os
 import platform
 import sys
@@ -20,6 +21,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 RECORD = ROOT / "benchmarks" / "figures.json"
 PAGE = ROOT / "docs" / "figures.md"
+#: the environment variable naming another record to write (a trial run's copy), as ``--record`` does
+RECORD_ENV = "AARWAKE_FIGURES"
 
 #: the benchmarks in the order the page shows them, with what each measures (the page's headings)
 BENCHMARKS = {
@@ -71,6 +74,11 @@ def record(benchmark: str, figures, load: float | None, path: Path = RECORD, whe
     stamp = when.strftime("%Y-%m-%d %H:%M UTC")
     rows = read_record(path)
     new = {name: (value, unit) for name, value, unit in figures}
+    for name, (value, unit) in new.items():
+        if not (name and isinstance(name, str) and isinstance(unit, str)):
+            raise ValueError(f"{benchmark}: a figure needs a name and a unit (text), got {name!r}, {unit!r}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ValueError(f"{benchmark}: figure {name!r} is {value!r}, not a finite int or float")
     rows = [r for r in rows if not (r["benchmark"] == benchmark and r["figure"] in new)]
     machine = this_machine()
     for name, (value, unit) in new.items():
@@ -91,6 +99,42 @@ def record(benchmark: str, figures, load: float | None, path: Path = RECORD, whe
         raise ValueError(f"figure names must be unique over the record, {twice} appear twice")
     path.write_text(json.dumps({"figures": rows}, indent=1) + "\n")
     print(f"recorded {len(new)} figures of {benchmark} in {path}; 'python benchmarks/figures.py' renders them")
+
+
+def add_record_options(parser) -> None:
+    """The options every benchmark shares: ``--no-record`` and ``--record PATH``."""
+    parser.add_argument("--no-record", action="store_true", help="print the figures only, leave the record as it is")
+    parser.add_argument(
+        "--record",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help=f"the record to write (default: ${RECORD_ENV} if set, else benchmarks/figures.json)",
+    )
+
+
+def record_path(path: Path | None = None) -> Path:
+    """The record a run writes: ``path``, else the file ``$AARWAKE_FIGURES`` names, else RECORD."""
+    return Path(path or os.environ.get(RECORD_ENV) or RECORD)
+
+
+def start(benchmark: str) -> float | None:
+    """Print when, where and at what load ``benchmark`` starts; returns the load (for ``publish``)."""
+    load = load_average()
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    print(f"{benchmark}: {now}, {this_machine()}, load average (1 min) {load} at start")
+    return load
+
+
+def publish(benchmark: str, figures, load: float | None, args) -> None:
+    """Print ``figures`` (``(name, value, unit)`` triples) as a table and record them, unless
+    ``args.no_record``, in ``record_path(args.record)`` (``args``: parsed with ``add_record_options``)."""
+    print("| figure | value | unit |\n| --- | --- | --- |")
+    for name, value, unit in figures:
+        print(f"| {name} | {format_value(value)} | {unit} |")
+    print(f"load average (1 min) at the end: {load_average()}")
+    if not args.no_record:
+        record(benchmark, figures, load, record_path(args.record))
 
 
 def format_value(value) -> str:

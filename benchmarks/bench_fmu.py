@@ -39,7 +39,7 @@ from aarwake.fmus.build import INPUT_NAMES, VARIABLES, build_fmu
 from aarwake.runtime.variables import names
 from aarwake.tanker.horseshoe import horseshoe_table
 from aarwake.shipped import default_table_path
-from figures import load_average, record
+from figures import add_record_options, publish, start
 
 TRIVIAL_SLAVE = textwrap.dedent('''
     """Trivial pythonfmu FMU for aarwake's benchmark: one input, one output, y = u."""
@@ -187,11 +187,9 @@ def main(argv=None):
     )
     parser.add_argument("--cycles", type=int, default=20000, help="cycles per FMU (default 20000)")
     parser.add_argument("--instances", type=int, default=10, help="instantiations timed (default 10)")
-    parser.add_argument(
-        "--no-record", action="store_true", help="print the figures only, leave benchmarks/figures.json"
-    )
+    add_record_options(parser)
     args = parser.parse_args(argv)
-    load = load_average()
+    load = start("bench_fmu.py")
 
     with tempfile.TemporaryDirectory(prefix="aarwake_bench_") as work:
         work = Path(work)
@@ -278,14 +276,10 @@ def main(argv=None):
                 "s",
             ),
         ]
-        print("| figure | value |\n| --- | --- |")
-        for name, value, unit in figures:
-            print(f"| {name} | {value} {unit}".rstrip() + " |")
         print(
             f"(trivial FMU instantiation + initialization {trivial_init:.3f} s; targets: ratio <= 3.0, initialization <= 0.5 s)"
         )
-        if not args.no_record:
-            record("bench_fmu.py", figures, load)
+        publish("bench_fmu.py", figures, load, args)
         for slave in (aar_slave, trivial_slave, interface_slave):
             slave.terminate()
             slave.freeInstance()

@@ -26,20 +26,17 @@ instantiation + initialization <= 1 s; build <= 30 s. The figures go to the reco
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import sys
 import tempfile
 import time
-from datetime import date
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_fmu import Instance  # noqa: E402  (the fmpy instance helper of the FMU benchmarks)
-from figures import load_average, record  # noqa: E402
+from figures import add_record_options, publish, start  # noqa: E402
 
 from aarwake.fmus.build import build_fmu  # noqa: E402
 from aarwake.fmus.loads import build_loads_fmu  # noqa: E402
@@ -57,11 +54,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", type=int, default=5000, help="cycles per FMU (default 5000)")
     parser.add_argument("--instances", type=int, default=5, help="instantiations timed per FMU (default 5)")
-    parser.add_argument(
-        "--no-record", action="store_true", help="print the figures only, leave benchmarks/figures.json"
-    )
+    add_record_options(parser)
     args = parser.parse_args(argv)
-    start_load = load_average()
+    start_load = start("bench_loads_fmu.py")
     table_path = default_table_path()
     with tempfile.TemporaryDirectory(prefix="aarwake_bench_loads_") as work:
         work = Path(work)
@@ -155,11 +150,6 @@ def main(argv=None):
 
     med = {name: statistics.median(v) for name, v in cycle.items()}
     base = med["single point"]
-    load = os.getloadavg()
-    print(
-        f"date {date.today().isoformat()}; machine {platform.machine()}, {os.cpu_count()} cores, "
-        f"{platform.processor() or platform.platform()}; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
-    )
     print(f"cycles: {n} per FMU, interleaved; table {table_path.name}")
     print("| quantity | single point | loads, Tornado | loads, C-130 | target |")
     print("| --- | --- | --- | --- | --- |")
@@ -179,8 +169,7 @@ def main(argv=None):
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for name, (n_panels, n_points, split) in parts.items():
         print(f"| {name} | {n_panels} | {n_points} | " + " | ".join(f"{split[k] * 1e6:.0f}" for k in split) + " |")
-    if not args.no_record:
-        record("bench_loads_fmu.py", recorded_figures(names, med, init, builds, parts), start_load)
+    publish("bench_loads_fmu.py", recorded_figures(names, med, init, builds, parts), start_load, args)
 
 
 def recorded_figures(names, med, init, builds, parts):

@@ -1,7 +1,7 @@
 """Benchmark: the native (C) AARWake FMU against the trivial pythonfmu FMU and the pythonfmu AARWake.
 
 Run by hand (not part of the test suite): ``python benchmarks/bench_native_fmu.py [--table PATH]
-[--cycles N] [--host-cycles N]``. Needs a C compiler (``$CC`` or ``cc``).
+[--cycles N] [--host-cycles N] [--no-record] [--record PATH]``. Needs a C compiler (``$CC`` or ``cc``).
 
 What is measured, in one run:
 
@@ -22,15 +22,14 @@ What is measured, in one run:
 The targets: native / trivial <= 1.0 through fmpy (reported for the same cycle, the full
 one against the trivial interface FMU and the one-in-one-out one against the trivial FMU, and for
 each FMU's own cycle); <= 1 us per cycle and <= 50 ms
-initialization from the C host.
+initialization from the C host. The figures go to the record (benchmarks/figures.json, rendered
+as docs/figures.md) unless ``--no-record``.
 """
 
 from __future__ import annotations
 
 import argparse
-import datetime
-import os
-import platform
+import re
 import statistics
 import subprocess
 import sys
@@ -47,21 +46,9 @@ from bench_fmu import Instance, bench_table, build_trivial, build_trivial_interf
 from aarwake.fmus.build import INPUT_NAMES, build_fmu  # noqa: E402
 from aarwake.runtime.variables import SINGLE_POINT_VARIABLES, names  # noqa: E402
 from aarwake.fmus.native import build_native_fmu, compiler_command  # noqa: E402
+from figures import add_record_options, publish, start  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    load = " / ".join(f"{v:.2f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
-    return (
-        f"{datetime.date.today().isoformat()}, {cpu}, {os.cpu_count()} logical cores, {platform.system()} "
-        f"{platform.release()}, Python {platform.python_version()}, load average {load} (1/5/15 min) at start"
-    )
 
 
 class Fmi3Instance(Instance):
@@ -166,8 +153,9 @@ def main(argv=None):
     parser.add_argument(
         "--host-cycles", type=int, default=1_000_000, help="cycles of each kind from the C host (default 1000000)"
     )
+    add_record_options(parser)
     args = parser.parse_args(argv)
-    print(f"machine: {machine()}")
+    load = start("bench_native_fmu.py")
     with tempfile.TemporaryDirectory(prefix="aarwake_bench_native_") as work:
         work = Path(work)
         table_path = bench_table(args.table, work)
@@ -182,36 +170,56 @@ def main(argv=None):
             "AARWake": (build_fmu(table_path, work / "AARWake.fmu"), False),
         }
         times = fmpy_cycles(fmus, args.cycles)
-        med = {name: statistics.median(t) for name, t in times.items()}
         print(f"table: {table_path.name}; {args.cycles} cycles per FMU through fmpy, interleaved")
-        print("| quantity | value | target |")
-        print("| --- | --- | --- |")
-        print(f"| native AARWake cycle through fmpy, median | {med['native'] * 1e6:.1f} us | |")
-        print(
-            f"| native AARWake FMI 3.0 build, the same cycle through fmpy, median | {med['native_fmi3'] * 1e6:.1f} us | |"
-        )
-        print(f"| trivial pythonfmu FMU cycle through fmpy, median | {med['trivial'] * 1e6:.1f} us | |")
-        print(
-            f"| trivial pythonfmu FMU with AARWake's interface, the full cycle, median | "
-            f"{med['trivial_interface'] * 1e6:.1f} us | |"
-        )
-        print(f"| pythonfmu AARWake cycle through fmpy, median | {med['AARWake'] * 1e6:.1f} us | |")
-        print(f"| native AARWake, the trivial FMU's cycle (y in, w_w out), median | {med['native_1'] * 1e6:.1f} us | |")
-        print(
-            f"| ratio native / trivial pythonfmu, full cycle against its one-in-one-out cycle | "
-            f"{med['native'] / med['trivial']:.2f} | <= 1.0 |"
-        )
-        print(
-            f"| ratio native / trivial pythonfmu, the same full cycle (trivial FMU with AARWake's interface) | "
-            f"{med['native'] / med['trivial_interface']:.2f} | <= 1.0 |"
-        )
-        print(
-            f"| ratio native / trivial pythonfmu, the same one-in-one-out cycle | "
-            f"{med['native_1'] / med['trivial']:.2f} | <= 1.0 |"
-        )
-        print(f"| ratio native / pythonfmu AARWake | {med['native'] / med['AARWake']:.2f} | |")
-        print(f"C host, {args.host_cycles} cycles of each kind:")
-        print(c_host(native_fmu, work, args.host_cycles), end="")
+        host = c_host(native_fmu, work, args.host_cycles)
+        print(f"C host, {args.host_cycles} cycles of each kind:\n{host}", end="")
+    figures = fmpy_figures({name: statistics.median(t) for name, t in times.items()}) + host_figures(host)
+    publish("bench_native_fmu.py", figures, load, args)
+    print("targets: native / trivial <= 1.0; from the C host <= 1 us per cycle, <= 50 ms initialization")
+
+
+def fmpy_figures(med):
+    """The figures of the cycles through fmpy (``med``: the FMU's name in ``main`` -> median seconds)."""
+    return [
+        ("native AARWake cycle through fmpy, median", round(med["native"] * 1e6, 1), "us"),
+        ("native AARWake FMI 3.0 build, the same cycle through fmpy, median", round(med["native_fmi3"] * 1e6, 1), "us"),
+        (
+            "trivial pythonfmu FMU with AARWake's interface, the same full cycle, median",
+            round(med["trivial_interface"] * 1e6, 1),
+            "us",
+        ),
+        ("trivial pythonfmu FMU cycle (one in, one out) through fmpy, median", round(med["trivial"] * 1e6, 1), "us"),
+        (
+            "native AARWake doing the trivial FMU's cycle (y in, w_w out), median",
+            round(med["native_1"] * 1e6, 1),
+            "us",
+        ),
+        ("pythonfmu AARWake cycle through fmpy beside the native one, median", round(med["AARWake"] * 1e6, 1), "us"),
+        ("ratio native / trivial, the same full cycle", round(med["native"] / med["trivial_interface"], 2), ""),
+        ("ratio native / trivial, the same one-in-one-out cycle", round(med["native_1"] / med["trivial"], 2), ""),
+        ("ratio native full cycle / trivial one-in-one-out cycle", round(med["native"] / med["trivial"], 2), ""),
+        ("ratio native / pythonfmu AARWake", round(med["native"] / med["AARWake"], 2), ""),
+    ]
+
+
+#: the C host's bench lines (examples/c_host/aarwake_c_host.c, bench())
+HOST_INIT = re.compile(r"instantiate \+ initialize: median (\S+) ms of (\d+)")
+HOST_CYCLE = re.compile(r"cycle, (smooth trajectory|random points): median (\S+) us over (\d+) cycles \((\S+) warnings")
+
+
+def host_figures(output: str):
+    """The figures of the C host's bench mode, read from what it printed."""
+    init = HOST_INIT.search(output)
+    cycles = {m[1]: m for m in HOST_CYCLE.finditer(output)}
+    if init is None or set(cycles) != {"smooth trajectory", "random points"}:
+        raise RuntimeError(f"the C host's bench output is not what bench_native_fmu.py reads:\n{output}")
+    smooth, random = cycles["smooth trajectory"], cycles["random points"]
+    return [
+        (f"C host, cycle along a smooth trajectory, median over {int(smooth[3]):,}", float(smooth[2]), "us"),
+        (f"C host, cycle at random points, median over {int(random[3]):,}", float(random[2]), "us"),
+        ("C host, warnings logged per cycle at random points", float(random[4]), ""),
+        (f"C host, instantiation + initialization, median of {init[2]}", float(init[1]), "ms"),
+    ]
 
 
 if __name__ == "__main__":

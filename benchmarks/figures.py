@@ -99,6 +99,11 @@ def record(benchmark: str, figures, load: float | None, path: Path = RECORD, whe
         raise ValueError(f"figure names must be unique over the record, {twice} appear twice")
     path.write_text(json.dumps({"figures": rows}, indent=1) + "\n")
     print(f"recorded {len(new)} figures of {benchmark} in {path}; 'python benchmarks/figures.py' renders them")
+    older = [r["figure"] for r in rows if r["benchmark"] == benchmark and r["figure"] not in new]
+    if older:
+        # a run with other options (fewer positions, a shorter flight) names some figures differently
+        print(f"{len(older)} older figures of {benchmark} were not measured by this run and stay as they were:")
+        print("".join(f"  {name}\n" for name in older), end="")
 
 
 def add_record_options(parser) -> None:

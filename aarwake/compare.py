@@ -193,5 +193,7 @@ def write_comparison(result, out_dir, title, criterion=None):
         fh.write(buf.getvalue().encode())
     from .receiver.regions import CRITERION_CL
 
-    plot = plot_comparison(result, out_dir / "compare.png", title, CRITERION_CL if criterion is None else criterion)
+    plot = plot_comparison(
+        result, out_dir / "compare.png", title, CRITERION_CL if criterion is None else criterion, COEFFICIENTS
+    )
     return [table_path, plot]

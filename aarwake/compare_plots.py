@@ -30,18 +30,17 @@ def _shade(ax, t, flag, **style):
             k += 1
 
 
-def plot_comparison(result, path, title, criterion) -> Path:
-    """Four panels against t: dC_l, dC_m, dC_n of the loads model (line) and of the single point
-    (dashed), then |single point - loads| of dC_l on a log scale with ``criterion``; grey where
-    ``single_point_trusted`` is false. Returns ``path``."""
+def plot_comparison(result, path, title, criterion, coefficients=("dC_l", "dC_m", "dC_n")) -> Path:
+    """Four panels against t: the ``coefficients`` (:data:`aarwake.compare.COEFFICIENTS`) of the
+    loads model (line) and of the single point (dashed), then |single point - loads| of the first
+    on a log scale with ``criterion``; grey where ``single_point_trusted`` is false. Returns ``path``."""
     from .plot_support import plt, save_png
-    from .compare import COEFFICIENTS
 
     t = result["t"]
     untrusted = ~np.asarray(result["single_point_trusted"], bool)
     fig, axes = plt.subplots(4, 1, figsize=(8.5, 9.0), sharex=True, constrained_layout=True)
     marker = "o" if t.size < 40 else None
-    for ax, c in zip(axes, COEFFICIENTS):
+    for ax, c in zip(axes, coefficients):
         ax.plot(t, result[f"{c}_loads"], "-", marker=marker, ms=3, color="tab:blue", label="loads model (lattice)")
         ax.plot(t, result[f"{c}_sp"], "--", marker=marker, ms=3, color="tab:orange", label="single point")
         ax.set_ylabel(f"wake {c}")

@@ -49,7 +49,19 @@ def add_parser(sub):
         help=f"output folder (default out/fly) for {', '.join(OUTPUTS[:-1])} and {OUTPUTS[-1]}",
     )
     p.add_argument("--fmu", metavar="FMU", help="single-point FMU to use or build (default: build/AARWake.fmu)")
-    p.add_argument("--loads-fmu", metavar="FMU", help="a built AARWakeLoads FMU for --model loads")
+    p.add_argument(
+        "--loads-fmu",
+        metavar="FMU",
+        help="a built loads FMU for --model loads (AARWakeLoads or AARWakeLoadsNative, FMI 2.0 or 3.0)",
+    )
+    p.add_argument(
+        "--loads-kind",
+        default="auto",
+        choices=("auto", "native", "pythonfmu"),
+        help="without --loads-fmu, the loads FMU to build and reuse in build/: the native C one "
+        "(AARWakeLoadsNative_<aircraft>.fmu), the pythonfmu one (AARWakeLoads_<aircraft>.fmu), or auto "
+        "(default: native where a C compiler is found)",
+    )
     p.set_defaults(func=run)
 
 
@@ -95,6 +107,7 @@ def run(args):
         fmu_path=args.fmu,
         loads_fmu_path=args.loads_fmu,
         progress=True,
+        loads_kind=args.loads_kind,
     )
     paths = write_outputs(flight, out)
     s = summary(flight)

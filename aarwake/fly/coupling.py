@@ -112,11 +112,10 @@ class TankerFrame:
 
 
 class WakeFMU:
-    """One wake FMU (the single-point or the loads FMU) through fmpy's FMU2Slave, stepped by hand."""
+    """One wake FMU (the single-point or the loads FMU, FMI 2.0 or 3.0) through fmpy, stepped by hand."""
 
     def __init__(self, fmu_path, inputs, real_outputs, start_values=None, instance="aarwake_fly"):
         from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave
 
         try:  # the installed pythonfmu first: else the FMU's slave imports its own copy, and a later build
             import pythonfmu  # noqa: F401 - in this process (aarwake.fmus.build) would find no binaries
@@ -130,8 +129,13 @@ class WakeFMU:
             raise FlyError(
                 f"the FMU {fmu_path} has no variable(s) {', '.join(missing)}; rebuild it (aarwake build-fmu)"
             )
+        self.fmi3 = md.fmiVersion.startswith("3")
+        if self.fmi3:
+            from fmpy.fmi3 import FMU3Slave as Slave
+        else:
+            from fmpy.fmi2 import FMU2Slave as Slave
         self._unzip = extract(str(fmu_path))
-        self._fmu = FMU2Slave(
+        self._fmu = Slave(
             guid=md.guid,
             unzipDirectory=self._unzip,
             modelIdentifier=md.coSimulation.modelIdentifier,
@@ -142,16 +146,21 @@ class WakeFMU:
         self._in_table = [vr["in_table"]]
         self.output_names = tuple(real_outputs)
         self._fmu.instantiate()
-        self._fmu.setupExperiment(startTime=0.0)
-        self._fmu.enterInitializationMode()
+        if self.fmi3:
+            self._fmu.enterInitializationMode(startTime=0.0)
+            self._set_reals = self._fmu.setFloat64
+        else:
+            self._fmu.setupExperiment(startTime=0.0)
+            self._fmu.enterInitializationMode()
+            self._set_reals = self._fmu.setReal
         for name, value in (start_values or {}).items():
-            self._fmu.setReal([vr[name]], [float(value)])
+            self._set_reals([vr[name]], [float(value)])
         self._started = False
 
     def start(self, values):
         """Set the initial inputs and leave initialization mode (the FMU loads its table and computes its
         outputs from them): part of a flight's set-up, before its first step."""
-        self._fmu.setReal(self._in, list(values))
+        self._set_reals(self._in, list(values))
         self._fmu.exitInitializationMode()
         self._started = True
         self._prepare()
@@ -160,19 +169,19 @@ class WakeFMU:
         """Set the inputs, take one doStep from ``t_s`` over ``dt_s``; returns (outputs list, in_table).
 
         The first call starts the FMU with these inputs if :meth:`start` has not. The step calls the
-        FMU's fmi2SetReal, fmi2DoStep, fmi2GetReal and fmi2GetBoolean through the ctypes functions
-        fmpy's FMU2Slave loaded, with arrays made once: fmpy's per-call wrapper costs four times the
-        FMU's own work (docs/fly.md). Any status other than OK or Warning stops the flight with a
-        FlyError.
+        FMU's set, doStep and get functions (fmi2SetReal, fmi2DoStep, fmi2GetReal, fmi2GetBoolean, or
+        FMI 3.0's Float64 and Boolean ones) through the ctypes functions fmpy loaded, with arrays made
+        once: fmpy's per-call wrapper costs four times the FMU's own work (docs/fly.md). Any status
+        other than OK or Warning stops the flight with a FlyError.
         """
         if not self._started:
             self.start(values)
         self._in_values[:] = values
         if (
-            self._set(self._c, self._in_vr, self._n_in, self._in_values) > 1
-            or self._do(self._c, t_s, dt_s, 1) > 1
-            or self._get(self._c, self._out_vr, self._n_out, self._out_values) > 1
-            or self._get_bool(self._c, self._in_table_vr, 1, self._in_table_value) > 1
+            self._set(self._c, self._in_vr, self._n_in, self._in_values, *self._set_sizes) > 1
+            or self._do(self._c, t_s, dt_s, 1, *self._do_flags) > 1
+            or self._get(self._c, self._out_vr, self._n_out, self._out_values, *self._get_sizes) > 1
+            or self._get_bool(self._c, self._in_table_vr, 1, self._in_table_value, *self._bool_sizes) > 1
         ):
             raise FlyError(
                 f"the wake FMU refused a step at t = {t_s:.4f} s with inputs "
@@ -184,16 +193,27 @@ class WakeFMU:
         import ctypes
 
         dll = self._fmu.dll
-        self._c = self._fmu.component
-        self._set, self._do = dll.fmi2SetReal, dll.fmi2DoStep
-        self._get, self._get_bool = dll.fmi2GetReal, dll.fmi2GetBoolean
         self._n_in, self._n_out = len(self._in), len(self._out)
         self._in_vr = (ctypes.c_uint * self._n_in)(*self._in)
         self._in_values = (ctypes.c_double * self._n_in)()
         self._out_vr = (ctypes.c_uint * self._n_out)(*self._out)
         self._out_values = (ctypes.c_double * self._n_out)()
         self._in_table_vr = (ctypes.c_uint * 1)(*self._in_table)
-        self._in_table_value = (ctypes.c_int * 1)()
+        self._c = self._fmu.component
+        if self.fmi3:
+            self._set, self._do = dll.fmi3SetFloat64, dll.fmi3DoStep
+            self._get, self._get_bool = dll.fmi3GetFloat64, dll.fmi3GetBoolean
+            self._in_table_value = (ctypes.c_bool * 1)()
+            # FMI 3.0's calls take the values' count after the array, and doStep four results back
+            self._set_sizes, self._get_sizes = (self._n_in,), (self._n_out,)
+            self._bool_sizes = (1,)
+            self._do_results = (ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double())
+            self._do_flags = tuple(ctypes.byref(v) for v in self._do_results)
+        else:
+            self._set, self._do = dll.fmi2SetReal, dll.fmi2DoStep
+            self._get, self._get_bool = dll.fmi2GetReal, dll.fmi2GetBoolean
+            self._in_table_value = (ctypes.c_int * 1)()
+            self._set_sizes = self._get_sizes = self._bool_sizes = self._do_flags = ()
 
     def close(self):
         try:

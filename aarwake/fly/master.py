@@ -20,6 +20,7 @@ import io
 import math
 import tempfile
 import time
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,6 +39,9 @@ __all__ = [
     "realtime_factors",
     "single_point_fmu",
     "loads_fmu",
+    "LOADS_FMU_KINDS",
+    "native_build_possible",
+    "native_loads_fmu_is_current",
 ]
 
 MODELS = ("none", "single-point", "loads")
@@ -111,9 +115,17 @@ def single_point_fmu(table_path, fmu_path=None):
     return fmu_path
 
 
-def loads_fmu(spec, table_path, fmu_path=None):
+#: which receiver-loads FMU ``--model loads`` builds when no ``--loads-fmu`` is given: the native (C) one
+#: where a C compiler is found ("auto"), or the one named
+LOADS_FMU_KINDS = ("auto", "native", "pythonfmu")
+
+
+def loads_fmu(spec, table_path, fmu_path=None, kind="auto"):
     """The receiver-loads FMU for ``spec``: ``fmu_path`` if given (any FMU with the AARWakeLoads
-    variables of CONVENTIONS.md), else built by :mod:`aarwake.fmus.loads` from the receiver's geometry."""
+    variables of CONVENTIONS.md, FMI 2.0 or 3.0), else one built from the receiver's geometry, reused
+    while current: ``kind`` "native" (build/AARWakeLoadsNative_<name>.fmu, :mod:`aarwake.fmus.native_loads`),
+    "pythonfmu" (build/AARWakeLoads_<name>.fmu, :mod:`aarwake.fmus.loads`) or "auto" (native where a
+    C compiler is found, else pythonfmu)."""
     geometry = spec.geometry_path()
     if geometry is None or not geometry.is_file():
         raise FlyError(
@@ -123,9 +135,21 @@ def loads_fmu(spec, table_path, fmu_path=None):
     if fmu_path is not None:
         if not Path(fmu_path).is_file():
             raise FlyError(
-                f"the loads FMU {fmu_path} does not exist; build it with 'python build_fmu.py --receiver {geometry}'"
+                f"the loads FMU {fmu_path} does not exist; build it with 'python build_fmu.py "
+                f"[--native] --receiver {geometry}'"
             )
         return Path(fmu_path)
+    if kind not in LOADS_FMU_KINDS:
+        raise FlyError(f"unknown loads FMU kind {kind!r}; available: {', '.join(LOADS_FMU_KINDS)}")
+    if kind == "auto":
+        kind = "native" if native_build_possible() else "pythonfmu"
+    if kind == "native":
+        from ..fmus.native_loads import build_native_loads_fmu
+
+        path = Path("build") / f"AARWakeLoadsNative_{spec.name}.fmu"
+        if not native_loads_fmu_is_current(path, table_path, geometry):
+            build_native_loads_fmu(geometry, table_path, path)
+        return path
     from ..fmus.build import fmu_is_current
     from ..fmus.loads import LOADS_SLAVE_MODULE, build_loads_fmu
 
@@ -133,6 +157,56 @@ def loads_fmu(spec, table_path, fmu_path=None):
     if not fmu_is_current(path, table_path, geometry, LOADS_SLAVE_MODULE):
         build_loads_fmu(geometry, table_path, path)
     return path
+
+
+def native_build_possible() -> bool:
+    """Whether a native FMU can be built here: a C compiler (``$CC`` or ``cc``) is found."""
+    from ..errors import FmuBuildError
+    from ..fmus.cbuild import compiler_command
+
+    try:
+        compiler_command()
+    except FmuBuildError:
+        return False
+    return True
+
+
+#: the modules a native loads FMU's content comes from besides its C sources: a change to any makes it stale
+_NATIVE_BUILDERS = (
+    "fmus/native.py",
+    "fmus/native_loads.py",
+    "fmus/awl.py",
+    "fmus/awt.py",
+    "runtime/variables.py",
+    "receiver/loads_model.py",
+)
+
+
+def native_loads_fmu_is_current(fmu_path, table_path, geometry_path) -> bool:
+    """Whether the native loads FMU at ``fmu_path`` is what a build now would make (so that a flight may
+    use it instead of building it again): it exists, is newer than the table, the geometry file, its C
+    sources and the modules that write it, and embeds a table and a receiver of those file names.
+
+    The native FMU carries no build record (its GUID digests its content, which would take the build
+    itself to recompute): the dates and names are the check, as make's."""
+    from fmpy import read_model_description
+
+    from ..fmus.native import GENERATED_HEADER, native_sources
+
+    fmu_path = Path(fmu_path)
+    package = Path(__file__).resolve().parent.parent
+    sources = [Path(table_path), Path(geometry_path), *native_sources("loads", 2)]
+    sources += [package / name for name in _NATIVE_BUILDERS]
+    try:
+        built = fmu_path.stat().st_mtime
+        if any(built < source.stat().st_mtime for source in sources):
+            return False
+        with zipfile.ZipFile(fmu_path) as zf:
+            header = zf.read(f"sources/{GENERATED_HEADER}").decode()
+        description = read_model_description(str(fmu_path)).description or ""
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return False
+    return f'"{Path(table_path).name}"' in header and f"{Path(geometry_path).name}, " in description
 
 
 def fly(
@@ -146,10 +220,13 @@ def fly(
     fmu_path=None,
     loads_fmu_path=None,
     hold_s=None,
+    loads_kind="auto",
     progress=False,
     coupling_options=None,
 ):
-    """Fly one scenario; returns a :class:`Flight`. Nothing is written (see :func:`write_outputs`)."""
+    """Fly one scenario; returns a :class:`Flight`. Nothing is written (see :func:`write_outputs`).
+
+    ``loads_kind``: which loads FMU ``model="loads"`` builds without ``loads_fmu_path`` (:func:`loads_fmu`)."""
     from ..runtime.table import load_table
     from ..shipped import default_table_path
 
@@ -164,7 +241,7 @@ def fly(
     sc = make_scenario(scenario, table, position_T_m, duration_s, hold_s)
     V_T = table.V_ref_mps
     if model == "loads":
-        fmu = loads_fmu(spec, table_path, loads_fmu_path)
+        fmu = loads_fmu(spec, table_path, loads_fmu_path, loads_kind)
     elif model == "single-point":
         fmu = single_point_fmu(table_path, fmu_path)
     x0, y0, z0 = sc.start_T_m

@@ -64,6 +64,8 @@ class LoadsTraverse:
     predicted: dict
     criterion: float
     plot_path: Path
+    #: which loads FMU flew it: "native" (C) or "pythonfmu"
+    fmu_kind: str = "pythonfmu"
 
     @property
     def n_over_criterion(self) -> int:
@@ -118,9 +120,13 @@ def single_point_traverse(table_path, fmu_path, plot_path, *, line, step_s, rebu
     return run
 
 
-def loads_traverse(table_path, receiver_path, fmu_path, plot_path, *, line, step_s, force=False, say=print):
+def loads_traverse(
+    table_path, receiver_path, fmu_path, plot_path, *, line, step_s, force=False, say=print, native=False
+):
     """Fly ``line`` (see :func:`single_point_traverse`) through the loads FMU of ``receiver_path``,
-    built from ``table_path`` into ``fmu_path`` for the run, beside the single-point prediction."""
+    built from ``table_path`` into ``fmu_path`` for the run, beside the single-point prediction:
+    the pythonfmu AARWakeLoads, or with ``native`` the C AARWakeLoadsNative (the same outputs to
+    the parity rule; no Python in the FMU)."""
     from .files import refuse_existing
     from .fmus.drive import FmuSession
     from .fmus.loads import build_loads_fmu
@@ -133,12 +139,18 @@ def loads_traverse(table_path, receiver_path, fmu_path, plot_path, *, line, step
     x, y, z = traverse_line(table, *line)
     refuse_existing([plot_path, fmu_path], force)
     say(f"building {fmu_path} for {receiver_path} from {table_path} ...")
-    build_loads_fmu(receiver_path, table_path, fmu_path, quiet=False)
+    if native:
+        from .fmus.native_loads import build_native_loads_fmu
+
+        build_native_loads_fmu(receiver_path, table_path, fmu_path, quiet=False)
+    else:
+        build_loads_fmu(receiver_path, table_path, fmu_path, quiet=False)
     with FmuSession(fmu_path, instance_name="aarwake_demo_loads") as session:
         out = session.run({"x": x, "y": y, "z": z}, step_s)
     positions = np.column_stack((np.full_like(y, x), y, np.full_like(y, z)))
     predicted = single_point_increments(table, receiver_path, positions)
-    run = LoadsTraverse(table, Path(receiver_path), x, y, z, out, predicted, CRITERION_CL, Path(plot_path))
+    kind = "native" if native else "pythonfmu"
+    run = LoadsTraverse(table, Path(receiver_path), x, y, z, out, predicted, CRITERION_CL, Path(plot_path), kind)
     from .demo_plots import plot_loads_traverse
 
     b = table.span_m

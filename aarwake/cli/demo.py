@@ -27,13 +27,19 @@ def add_parser(sub):
     p.add_argument(
         "--fmu",
         metavar="FMU",
-        help="FMU to use or build (default: build/AARWake.fmu; with --receiver build/AARWakeLoads.fmu)",
+        help="FMU to use or build (default: build/AARWake.fmu; with --receiver build/AARWakeLoads.fmu, "
+        "with --native too build/AARWakeLoadsNative.fmu)",
     )
     p.add_argument(
         "--receiver",
         metavar="TOML",
         help="fly the traverse with the receiver-loads FMU of this receiver "
         "file (built for the run) and plot its dC_l beside the single-point model's prediction",
+    )
+    p.add_argument(
+        "--native",
+        action="store_true",
+        help="with --receiver: build and run the native (C) loads FMU instead of the pythonfmu one (needs a C compiler)",
     )
     p.add_argument(
         "--x-spans", type=float, default=1.0, metavar="S", help="distance behind the apex in tanker spans (default 1)"
@@ -57,7 +63,13 @@ def add_parser(sub):
 def run(args):
     table = table_path(args.table).resolve()
     loads = args.receiver is not None
-    if loads:
+    if args.native and not loads:
+        raise UsageError(
+            "--native runs the native loads FMU and needs --receiver FILE (e.g. aarwake/aircraft/tornado.toml)"
+        )
+    if loads and args.native:
+        from ..fmus.native_loads import default_native_loads_fmu_path as default_path
+    elif loads:
         from ..fmus.loads import default_loads_fmu_path as default_path
     else:
         from ..fmus.build import default_fmu_path as default_path
@@ -79,7 +91,10 @@ def run(args):
         from ..demo import loads_traverse
 
         receiver = receiver_file(args.receiver)
-        _print_loads(loads_traverse(table, receiver, fmu_path, png, line=line, step_s=args.step, force=args.force))
+        run = loads_traverse(
+            table, receiver, fmu_path, png, line=line, step_s=args.step, force=args.force, native=args.native
+        )
+        _print_loads(run)
         return 0
     from ..demo import single_point_traverse
 
@@ -134,7 +149,7 @@ def _print_loads(run):
     b = table.span_m
     print(
         f"\nlateral traverse at x = {x:.2f} m ({x / b:g} spans), z = {z:.2f} m below the apex, wings level, "
-        f"V_tanker = {table.V_ref_mps:.2f} m/s, receiver {run.receiver_path} (loads FMU through fmpy, {y.size} steps)"
+        f"V_tanker = {table.V_ref_mps:.2f} m/s, receiver {run.receiver_path} ({run.fmu_kind} loads FMU through fmpy, {y.size} steps)"
     )
     print(f"{'y (m)':>8} {'dC_l FMU':>10} {'dC_l sp':>10} {'|diff|':>9} {'dF_z (N)':>10} {'dM_x (N m)':>11} in_table")
     for k in range(y.size):

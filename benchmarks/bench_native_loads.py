@@ -17,10 +17,15 @@ What is measured, in one run:
   initialization do besides the FMI bookkeeping); the built FMU's instantiation + initialization
   (alone, the embedded table loaded, and beside an instance holding it) and its full cycle (9
   inputs set, doStep, 15 Reals and in_table got) from the plain C host tests/c/aw_loads_fmi_host.c,
-  and through fmpy.
+  and through fmpy;
+- through fmpy, the native loads FMU's full cycle (every input set, doStep, every Real output and
+  in_table got: one call each) beside the trivial pythonfmu FMU with the same interface (made from the
+  loads declaration by benchmarks/bench_fmu.py's generator: every variable, a do_step that computes
+  nothing), the two interleaved cycle by cycle on the same trajectory.
 
 The targets: at most 10 us a step (Tornado) and 15 us (C-130) along the smooth trajectory, twice that at
-random points; instantiation + initialization at most 50 ms.
+random points; instantiation + initialization at most 50 ms; through fmpy, a cycle at most the trivial
+pythonfmu FMU's.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from aarwake.fmus import awt, native, native_loads  # noqa: E402
 from aarwake.fmus.native import compiler_command  # noqa: E402
@@ -109,6 +115,42 @@ def fmpy_figures(fmu, cycles):
     return statistics.median(init), statistics.median(times)
 
 
+def against_trivial(fmu, work: Path, cycles: int):
+    """(median full cycle of ``fmu``, of the trivial pythonfmu FMU with the loads interface), s, through
+    fmpy, the two interleaved (the order alternating) on a traverse one span behind, the bank varying."""
+    from bench_fmu import Instance, _build_slave, trivial_interface_slave
+
+    folder = work / "trivial_loads"
+    folder.mkdir(exist_ok=True)
+    trivial = _build_slave(
+        folder,
+        "aarwake_bench_trivial_loads_slave",
+        trivial_interface_slave(declared.variables_of(declared.LOADS_MODEL)),
+        "AARWakeBenchTrivialLoads.fmu",
+    )
+    slaves = []
+    for path in (fmu, trivial):
+        instance = Instance(Path(path), "cycle")
+        slave, _ = instance.start()
+        slaves.append((slave, instance.inputs, instance.reals, instance.boolean))
+    times = ([], [])
+    clock = time.perf_counter
+    for k in range(cycles):
+        state = [-44.55, -5.0 + 10.0 * k / cycles, 3.0, 0.05 * ((k % 200) / 100.0 - 1.0), 0.02, 0.0, 0.01, 0.0, 0.0]
+        for j in (0, 1) if k % 2 == 0 else (1, 0):
+            slave, vr_in, vr_real, vr_bool = slaves[j]
+            a = clock()
+            slave.setReal(vr_in, state)
+            slave.doStep(0.01 * k, 0.01)
+            slave.getReal(vr_real)
+            slave.getBoolean(vr_bool)
+            times[j].append(clock() - a)
+    for slave, *_ in slaves:
+        slave.terminate()
+        slave.freeInstance()
+    return statistics.median(times[0]), statistics.median(times[1])
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--table", default=str(default_table_path()))
@@ -169,6 +211,11 @@ def main(argv=None) -> int:
                 init, cycle = fmpy_figures(fmu, args.fmpy_cycles)
                 print(
                     f"  {r:8s} fmpy: instantiation + initialization {1e3 * init:.1f} ms, full cycle {1e6 * cycle:.1f} us"
+                )
+                native_s, trivial_s = against_trivial(fmu, work / r, args.fmpy_cycles)
+                print(
+                    f"  {r:8s} fmpy, interleaved: native loads FMU cycle {1e6 * native_s:.1f} us, trivial pythonfmu "
+                    f"FMU with its interface {1e6 * trivial_s:.1f} us (ratio {native_s / trivial_s:.2f}; target <= 1)"
                 )
     return 0
 

@@ -1,8 +1,11 @@
-/* A plain C host for the native AARWake FMU: dlopen, FMI 2.0 co-simulation calls, no Python.
+/* A plain C host for the native AARWake FMUs: dlopen, FMI 2.0 co-simulation calls, no Python.
  *
  * What docs/native_build.md shows and tests/test_native_fmu.py runs. Build (Linux):
  *     cc -std=c99 -O2 -I FMU/sources -o aarwake_c_host aarwake_c_host.c -ldl -lpthread -lm
- * Run with the folder of an unzipped AARWakeNative.fmu:
+ * Run with the folder of an unzipped AARWakeLoadsNative.fmu (the receiver-loads FMU, docs/fmu_loads_native.md):
+ *     aarwake_c_host FMU_DIR loads N        N steps of 0.01 s along a smooth trajectory with body rates, print
+ *                                           in_table and the 15 loads (dF, dM in N and N m, body axes, about the CG)
+ * Run with the folder of an unzipped AARWakeNative.fmu (the single-point FMU):
  *     aarwake_c_host FMU_DIR run N          N steps along a smooth trajectory, print the last outputs
  *     aarwake_c_host FMU_DIR bench N        median cost per cycle over N cycles (smooth and random) and init time
  *     aarwake_c_host FMU_DIR stdin          one line "x y z phi theta psi" in -> one line out: status, in_table,
@@ -54,7 +57,7 @@ static struct {
     fmi2GetRealStatusTYPE *get_real_status;
 } api;
 
-static char guid[128], resources[4096], embedded_table[4096];
+static char guid[128], resources[4096], embedded_table[4096], model_identifier[128];
 static fmi2ValueReference vr_in[N_IN], vr_out[N_OUT], vr_flags[2], vr_table, vr_b_receiver; /* in_table, single_point_trusted */
 static const char *in_names[N_IN] = {"x", "y", "z", "phi", "theta", "psi"};
 static const char *out_names[N_OUT] = {"u_w", "v_w", "w_w", "p_w", "p2_w", "q_w", "r_w", "r2_w", "u_wT", "v_wT", "w_wT",
@@ -102,6 +105,20 @@ static void *sym(const char *name) {
     return f;
 }
 
+/* the receiver-loads FMU's inputs (the pose and the body rates) and outputs (the increments of force,
+ * moment and their coefficients), as its modelDescription.xml lists them */
+#define N_LOADS_IN 9
+#define N_LOADS_OUT 15
+static fmi2ValueReference vr_loads_in[N_LOADS_IN], vr_loads_out[N_LOADS_OUT];
+static const char *loads_in_names[N_LOADS_IN] = {"x", "y", "z", "phi", "theta", "psi", "p", "q", "r"};
+static const char *loads_out_names[N_LOADS_OUT] = {"dF_x", "dF_y", "dF_z", "dM_x", "dM_y", "dM_z", "dC_X", "dC_Y",
+                                                   "dC_Z", "dC_l", "dC_m", "dC_n", "dC_l_wing", "dC_l_tail", "dC_l_fin"};
+
+static void find_loads_vrs(const char *xml) {
+    for (int k = 0; k < N_LOADS_IN; k++) vr_loads_in[k] = find_vr(xml, loads_in_names[k]);
+    for (int k = 0; k < N_LOADS_OUT; k++) vr_loads_out[k] = find_vr(xml, loads_out_names[k]);
+}
+
 static void load(const char *dir) {
     char path[4096];
     snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
@@ -117,15 +134,25 @@ static void load(const char *dir) {
     size_t len = strcspn(g, "\"");
     if (len >= sizeof guid) die("guid too long");
     memcpy(guid, g, len);
-    for (int k = 0; k < N_IN; k++) vr_in[k] = find_vr(xml, in_names[k]);
-    for (int k = 0; k < N_OUT; k++) vr_out[k] = find_vr(xml, out_names[k]);
+    const char *m = strstr(xml, "modelIdentifier=\"");
+    if (m == NULL) die("no modelIdentifier in modelDescription.xml");
+    m += 17;
+    len = strcspn(m, "\"");
+    if (len >= sizeof model_identifier) die("modelIdentifier too long");
+    memcpy(model_identifier, m, len);
+    if (strcmp(model_identifier, "AARWakeLoadsNative") == 0) {
+        find_loads_vrs(xml);
+    } else {
+        for (int k = 0; k < N_IN; k++) vr_in[k] = find_vr(xml, in_names[k]);
+        for (int k = 0; k < N_OUT; k++) vr_out[k] = find_vr(xml, out_names[k]);
+        vr_flags[1] = find_vr(xml, "single_point_trusted");
+        vr_b_receiver = find_vr(xml, "b_receiver");
+    }
     vr_flags[0] = find_vr(xml, "in_table");
-    vr_flags[1] = find_vr(xml, "single_point_trusted");
     vr_table = find_vr(xml, "table");
-    vr_b_receiver = find_vr(xml, "b_receiver");
     snprintf(resources, sizeof resources, "file://%s/resources", dir);
     snprintf(embedded_table, sizeof embedded_table, "%s/resources/wake_table.awt", dir);
-    snprintf(path, sizeof path, "%s/binaries/linux64/AARWakeNative.so", dir);
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, model_identifier);
     api.lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (api.lib == NULL) { fprintf(stderr, "%s\n", dlerror()); die("dlopen failed"); }
     api.instantiate = sym("fmi2Instantiate");
@@ -201,6 +228,35 @@ static int run(long n) {
     }
     printf("after %ld steps: in_table %d single_point_trusted %d", n, (int)inside[0], (int)inside[1]);
     for (int k = 0; k < N_OUT; k++) printf(" %s %.6g", out_names[k], out[k]);
+    printf("\n");
+    api.terminate(c);
+    api.free_instance(c);
+    return 0;
+}
+
+/* the loads FMU: N steps of 0.01 s along the smooth trajectory, the body rates those of its attitude's
+ * wobble (rad/s); a warning (the receiver leaving the grid) is no failure */
+static int run_loads(long n) {
+    double in[N_LOADS_IN], out[N_LOADS_OUT];
+    fmi2Boolean inside = fmi2False;
+    fmi2Component c = start("loads", NULL);
+    for (long i = 0; i <= n; i++) {
+        trajectory(10 * i, in); /* the pose: 10 ms a step */
+        double t = 1e-2 * (double)i;
+        in[6] = 0.21 * cos(0.7 * t);
+        in[7] = 0.015 * cos(0.3 * t);
+        in[8] = -0.04 * sin(0.4 * t);
+        api.set_real(c, vr_loads_in, N_LOADS_IN, in);
+        if (i == 0) {
+            if (api.exit_init(c) > fmi2Warning) die("fmi2ExitInitializationMode failed");
+            continue;
+        }
+        if (api.do_step(c, t - 1e-2, 1e-2, fmi2True) > fmi2Warning) die("fmi2DoStep failed");
+        if (api.get_real(c, vr_loads_out, N_LOADS_OUT, out) > fmi2Warning) die("fmi2GetReal failed");
+        if (api.get_boolean(c, vr_flags, 1, &inside) > fmi2Warning) die("fmi2GetBoolean failed");
+    }
+    printf("after %ld steps: in_table %d", n, (int)inside);
+    for (int k = 0; k < N_LOADS_OUT; k++) printf(" %s %.6g", loads_out_names[k], out[k]);
     printf("\n");
     api.terminate(c);
     api.free_instance(c);
@@ -538,10 +594,16 @@ static int abuse(const char *bad_table) {
 }
 
 int main(int argc, char **argv) {
-    if (argc < 3) die("usage: aarwake_c_host FMU_DIR run N | bench N | stdin | threads K N | share K [DIR2] | abuse BADTABLE");
+    if (argc < 3)
+        die("usage: aarwake_c_host FMU_DIR loads N (AARWakeLoadsNative) | run N | bench N | stdin | threads K N | "
+            "share K [DIR2] | abuse BADTABLE (AARWakeNative)");
     load(argv[1]);
-    int status;
-    if (strcmp(argv[2], "run") == 0 && argc == 4) status = run(atol(argv[3]));
+    int loads = strcmp(model_identifier, "AARWakeLoadsNative") == 0, status;
+    if (loads != (strcmp(argv[2], "loads") == 0))
+        die(loads ? "this is the loads FMU (AARWakeLoadsNative): its mode is 'loads N'"
+                  : "mode 'loads N' is the loads FMU's (AARWakeLoadsNative); this FMU is another");
+    if (loads && argc == 4) status = run_loads(atol(argv[3]));
+    else if (strcmp(argv[2], "run") == 0 && argc == 4) status = run(atol(argv[3]));
     else if (strcmp(argv[2], "bench") == 0 && argc == 4) status = bench(atol(argv[3]));
     else if (strcmp(argv[2], "stdin") == 0) status = from_stdin();
     else if (strcmp(argv[2], "threads") == 0 && argc == 5) status = threads(atoi(argv[3]), atol(argv[4]));

@@ -4,8 +4,9 @@ Run by hand (not part of the test suite): ``python benchmarks/bench_fly_native.p
 [--repeats N] [--fmi-version 2|3]``. Needs a C compiler (the native FMU is built) and jsbsim.
 
 For each receiver (f16, A320), a station-keeping flight of ``--duration`` s at 120 Hz with the
-native AARWakeLoadsNative FMU and with the pythonfmu AARWakeLoads FMU (both built once, outside
-the timing, as ``aarwake fly`` builds them), ``--repeats`` times, the cases interleaved (the order
+native AARWakeLoadsNative FMU, with the pythonfmu AARWakeLoads FMU (both built once, outside the
+timing, as ``aarwake fly`` builds them) and without a wake (``--model none``: the floor),
+``--repeats`` times, the cases interleaved (the order
 reversed every other repeat) so that all see the same machine load. Reported, medians over the
 repeats: the loop's real-time factor and cost a step (JSBSim, the FMU, the autopilot, the
 history), the set-up (table, FMU instantiation and initialization, JSBSim load and trim) and the
@@ -51,7 +52,8 @@ def main(argv=None):
                 Path(work) / a / "AARWakeLoadsNative.fmu",
                 fmi_version=args.fmi_version,
             )
-        cases = list(fmus)
+        # the no-wake baseline: JSBSim, the autopilot and the history alone (the floor under both)
+        cases = [(a, kind) for a in RECEIVERS for kind in ("none", "pythonfmu", "native")]
         print(
             f"{datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, "
             f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, Python {sys.version.split()[0]}; "
@@ -60,13 +62,14 @@ def main(argv=None):
         times = {c: [] for c in cases}
         for r in range(args.repeats):
             for c in cases if r % 2 == 0 else cases[::-1]:
-                f = fly(c[0], "loads", "station", duration_s=args.duration, loads_fmu_path=fmus[c])
+                model = "none" if c[1] == "none" else "loads"
+                f = fly(c[0], model, "station", duration_s=args.duration, loads_fmu_path=fmus.get(c))
                 times[c].append(f.timing_s)
     print(
         f"station keeping, --model loads, {args.duration:g} s at 120 Hz, medians of {args.repeats} "
         f"(native: FMI {args.fmi_version}.0):"
     )
-    print(f"{'aircraft':8} {'loads FMU':10} {'loop RTF':>9} {'µs/step':>8} {'set-up s':>9} {'whole RTF':>10}")
+    print(f"{'aircraft':8} {'coupling':10} {'loop RTF':>9} {'µs/step':>8} {'set-up s':>9} {'whole RTF':>10}")
     for (a, kind), ts in times.items():
         loop = statistics.median(t["loop"] for t in ts)
         setup = statistics.median(t["setup"] for t in ts)

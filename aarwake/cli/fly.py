@@ -115,6 +115,7 @@ def run(args):
     print(
         f"{flight.aircraft}, model {flight.model}, scenario {flight.scenario}: {s['duration_s']:g} s at "
         f"{flight.rate_hz:g} Hz from x, y, z = {x:.2f}, {y:.2f}, {z:.2f} m (tanker axes)"
+        + (f", wake FMU {flight.fmu_path}" if flight.fmu_path else "")
     )
     print(
         f"peak bank {s['peak_bank_deg']:.2f} deg at {s['peak_bank_t_s']:.2f} s, peak roll rate "

@@ -86,6 +86,8 @@ class Flight:
     columns: tuple
     rows: list = field(default_factory=list)
     table_path: str = ""
+    #: the wake FMU flown ("" for the no-wake baseline)
+    fmu_path: str = ""
     #: JSBSim's (Ixx, Iyy, Izz, Ixz) at the start, kg m^2 (Ixz: the inertia matrix's x-z entry)
     inertia_kgm2: tuple = ()
     #: wall-clock seconds: 'setup' (table, FMU, JSBSim load and trim) and 'loop' (the steps); measured, for benchmarks
@@ -270,6 +272,7 @@ def fly(
             cols,
             table_path=str(table_path),
             inertia_kgm2=ac.inertia_kgm2,
+            fmu_path="" if model == "none" else str(fmu),
         )
         bar = None
         if progress and n_steps > 1200:

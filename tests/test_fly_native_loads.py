@@ -112,6 +112,7 @@ def test_on_the_centreline_the_fmus_agree_open_loop_along_the_same_trajectory(fm
     assert not beyond(got["native2"], got["pythonfmu"])
 
 
+@pytest.mark.slow
 def test_fly_builds_the_native_loads_fmu_and_reuses_it(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     spec, table = receiver("f16"), default_table_path()

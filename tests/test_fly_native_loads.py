@@ -123,5 +123,5 @@ def test_fly_builds_the_native_loads_fmu_and_reuses_it(tmp_path, monkeypatch):
     built = path.stat().st_mtime_ns
     assert loads_fmu(spec, table, kind="native") == path and path.stat().st_mtime_ns == built  # reused
     assert not native_loads_fmu_is_current(path, table, receiver("A320").geometry_path())  # another receiver
-    os.utime(path, ns=(built - 10**12, built - 10**12))  # older than its sources: stale
+    os.utime(path, (0, 0))  # older than its sources (1970): stale
     assert not native_loads_fmu_is_current(path, table, spec.geometry_path())

@@ -18,9 +18,6 @@ the other couplings.)
 from __future__ import annotations
 
 import argparse
-import datetime
-import os
-import platform
 import statistics
 import sys
 import tempfile
@@ -32,7 +29,11 @@ from aarwake.fly.master import loads_fmu
 from aarwake.fmus.native_loads import build_native_loads_fmu
 from aarwake.shipped import default_table_path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from figures import add_record_options, publish, start  # noqa: E402  (benchmarks/figures.py: the one record)
+
 RECEIVERS = ("f16", "A320")
+BENCHMARK = "bench_fly_native.py"
 
 
 def main(argv=None):
@@ -40,7 +41,9 @@ def main(argv=None):
     ap.add_argument("--duration", type=float, default=60.0, help="simulated seconds per flight (default 60)")
     ap.add_argument("--repeats", type=int, default=5, help="flights per case (default 5)")
     ap.add_argument("--fmi-version", type=int, default=2, choices=(2, 3), help="the native FMU's (default 2)")
+    add_record_options(ap)
     args = ap.parse_args(argv)
+    load = start(BENCHMARK)
     table = default_table_path()
     with tempfile.TemporaryDirectory(prefix="bench_fly_native_") as work:
         fmus = {}
@@ -54,11 +57,6 @@ def main(argv=None):
             )
         # the no-wake baseline: JSBSim, the autopilot and the history alone (the floor under both)
         cases = [(a, kind) for a in RECEIVERS for kind in ("none", "pythonfmu", "native")]
-        print(
-            f"{datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, "
-            f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, Python {sys.version.split()[0]}; "
-            "load average at start " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
-        )
         times = {c: [] for c in cases}
         for r in range(args.repeats):
             for c in cases if r % 2 == 0 else cases[::-1]:
@@ -69,15 +67,24 @@ def main(argv=None):
         f"station keeping, --model loads, {args.duration:g} s at 120 Hz, medians of {args.repeats} "
         f"(native: FMI {args.fmi_version}.0):"
     )
-    print(f"{'aircraft':8} {'coupling':10} {'loop RTF':>9} {'µs/step':>8} {'set-up s':>9} {'whole RTF':>10}")
+    publish(BENCHMARK, recorded_figures(times, args.duration, args.fmi_version), load, args)
+
+
+def recorded_figures(times, duration_s, fmi_version):
+    """The record's rows: per receiver and coupling, the loop's and the whole run's real-time
+    factors, the loop's cost a step and the set-up (medians over the repeats)."""
+    rows = []
     for (a, kind), ts in times.items():
         loop = statistics.median(t["loop"] for t in ts)
         setup = statistics.median(t["setup"] for t in ts)
-        print(
-            f"{a:8} {kind:10} {args.duration / loop:9.0f} {loop / (args.duration * 120) * 1e6:8.1f} {setup:9.3f} "
-            f"{args.duration / (loop + setup):10.0f}"
-        )
-    print("load average at end: " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
+        what = f"{a}, station keeping {duration_s:g} s, {kind if kind != 'native' else f'native FMI {fmi_version}.0'}"
+        rows += [
+            (f"{what}: loop real-time factor", round(duration_s / loop), ""),
+            (f"{what}: loop cost a step", round(loop / (duration_s * 120) * 1e6, 1), "us"),
+            (f"{what}: set-up", round(setup, 3), "s"),
+            (f"{what}: whole-run real-time factor", round(duration_s / (loop + setup)), ""),
+        ]
+    return rows
 
 
 if __name__ == "__main__":

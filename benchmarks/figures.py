@@ -33,6 +33,8 @@ BENCHMARKS = {
     "bench_kernel.py": "The vortex kernel",
     "bench_study.py": "The accuracy study",
     "bench_fly.py": "Flights (aarwake fly)",
+    "bench_fly_native.py": "Flights with the native loads FMU beside the pythonfmu one",
+    "bench_native_loads.py": "The native receiver-loads FMU (AARWakeLoadsNative)",
     "manual": "Measured by hand (no benchmark records these yet)",
 }
 

@@ -12,13 +12,16 @@ resources folder, as the single-point FMU does). Resources: the wake table
 Behaviour (docs/fmu.md), the single-point FMU's contract:
 
 - outputs are computed in exitInitializationMode and in every doStep from the current inputs;
-- ``table`` (empty = embedded), ``V_tanker`` (default the table's V_ref) and ``rho`` (default
-  the table's meta density) are read at exitInitializationMode; a missing or corrupt table or
+- ``table`` (empty = embedded), ``V_tanker`` (start 0: the table's V_ref) and ``rho`` (start 0: the
+  table's meta density) are read at exitInitializationMode, the values in use reported as the
+  calculated parameters ``V_tanker_used`` and ``rho_used``; a missing or corrupt table or
   receiver resource fails with one fmi2Fatal message naming the file
   (:func:`aarwake.runtime.slave_support.fail_initialization`); a table of another Mach number
   than the lattice was built for fails too (the lattice's Prandtl-Glauert factor is built in);
-- a non-finite input or output makes doStep return Discard with a logged reason, the outputs
-  keeping their last finite values; no Python exception escapes from a step;
+- a non-finite input, step size or output makes doStep return Discard with a logged reason, the
+  outputs keeping their last finite values, and the FMU cannot go on (``slave_support``'s Discard
+  contract: fmi2Terminated true); no Python exception escapes from a step; warnings are logged
+  as fmi2Warning but the call returns fmi2OK (pythonfmu 0.7.0's binary cannot return another);
 - a lattice point outside the grid is clamped to the grid's box, ``in_table`` is false, and one
   warning is logged per excursion;
 - the CG's distances to the wake's landmarks (``distance_tip_m`` ... ``height_above_sheet_m``), the
@@ -130,9 +133,7 @@ class AARWakeLoads(Fmi2Slave):
                 f"{self._lattice.n} panels)"
             )
         declared = variables.variables_of(variables.LOADS_MODEL)
-        # a table without a density (the build refuses one for its embedded table) leaves rho to the host
-        starts = variables.start_values([v for v in declared if v.name != "rho"], meta)
-        starts["rho"] = float(meta.get("rho_kgpm3", 0.0))
+        starts = variables.start_values(declared, meta)
         support.register_declared(
             self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability), variables, declared, starts
         )
@@ -152,7 +153,9 @@ class AARWakeLoads(Fmi2Slave):
         self._lm_vrs = frozenset(range(lm0, lm0 + len(landmark_outputs)))
         # the CG whose distances are still to be computed: at the first read of one of them (_settle_distances)
         self._lm_pending = None
+        self._variables = variables
         self._vr_V, self._vr_rho = vr["V_tanker"], vr["rho"]
+        self._vr_V_used, self._vr_rho_used = vr["V_tanker_used"], vr["rho_used"]
         self._in_table_vrs = [vr["in_table"]]
         self._table = None
         self._landmarks = None
@@ -212,18 +215,15 @@ class AARWakeLoads(Fmi2Slave):
                 f"wake table {path} is at Mach {mach:g}, the receiver lattice was built at Mach {built:g} "
                 "(its Prandtl-Glauert factor is built in); rebuild the FMU with --table for this table"
             )
-        real = self._real
-        if "V_tanker" not in self._set_parameters:
-            real[self._vr_V] = self._table.V_ref_mps
-        if "rho" not in self._set_parameters:
-            if "rho_kgpm3" not in meta:
-                return f"wake table {path}: meta has no 'rho_kgpm3'; set the parameter rho (kg/m3)"
-            real[self._vr_rho] = float(meta["rho_kgpm3"])
-        V, rho = real[self._vr_V], real[self._vr_rho]
-        if not (isinstance(V, float) and math.isfinite(V) and V > 0.0):
-            return f"V_tanker must be a positive finite speed in m/s, got {V!r}"
-        if not (isinstance(rho, float) and math.isfinite(rho) and rho > 0.0):
-            return f"rho must be a positive finite density in kg/m3, got {rho!r}"
+        # V_tanker and rho keep what the host set (start 0: the table's); V_tanker_used and rho_used are in use
+        real, in_use = self._real, self._variables.value_in_use
+        if real[self._vr_rho] == self._variables.FROM_TABLE and "rho_kgpm3" not in meta:
+            return f"wake table {path}: meta has no 'rho_kgpm3'; set the parameter rho (kg/m3)"
+        try:
+            V = real[self._vr_V_used] = in_use("V_tanker", real[self._vr_V], self._table.V_ref_mps)
+            real[self._vr_rho_used] = in_use("rho", real[self._vr_rho], meta.get("rho_kgpm3", 0.0))
+        except ValueError as exc:
+            return str(exc)
         if abs(V / self._table.V_ref_mps - 1.0) > 0.01:
             self.log(
                 f"{_MODEL} '{self.instance_name}': V_tanker = {V:g} m/s is not the table's V_ref "
@@ -264,21 +264,23 @@ class AARWakeLoads(Fmi2Slave):
             )
         self._real[self._lm_slice] = distances
 
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        # every message through slave_support, which works around the binary's per-message leak
+        self._support.log_message(self, super().log, msg, status)
+
     def do_step(self, current_time, step_size):
-        problem = self._support.step_size_problem(step_size)
+        # the single-point FMU's Discard contract (slave_support's docstring); no exception may escape
+        support = self._support
+        support.release_delivered_logs(self)
+        problem = support.refused_step(self, step_size)
         if problem is None:
             try:
                 problem = self._evaluate(current_time)
-            except Exception as exc:  # an exception here would be fmi2Fatal with its message lost
+            except Exception as exc:
                 problem = f"{type(exc).__name__}: {exc}"
-        if problem is None:
-            return True
-        self.log(
-            f"{_MODEL} '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; step "
-            "discarded, outputs keep their last values",
-            Fmi2Status.discard,
-        )
-        return False
+            if problem is None:
+                return True
+        return support.discard_step(self, _MODEL, current_time, problem, Fmi2Status.discard)
 
     def _evaluate(self, step_start_s):
         """Outputs from the current inputs; None, or why not if an input or output is not finite."""
@@ -290,7 +292,15 @@ class AARWakeLoads(Fmi2Slave):
             return problem
         x, y, z, phi, theta, psi, p, q, r = inputs
         outputs, inside = self._loads.wake_increments(
-            self._lattice, self._lookup, (x, y, z), phi, theta, psi, (p, q, r), real[self._vr_V], real[self._vr_rho]
+            self._lattice,
+            self._lookup,
+            (x, y, z),
+            phi,
+            theta,
+            psi,
+            (p, q, r),
+            real[self._vr_V_used],
+            real[self._vr_rho_used],
         )
         if not math.isfinite(sum(outputs)):
             return f"non-finite outputs {outputs}"

@@ -13,13 +13,20 @@ built from another table, never shadows them. The embedded table is ``resources/
 Behaviour (docs/fmu.md has the full account):
 
 - outputs are computed in exitInitializationMode and in every doStep from the current inputs;
-- the ``table`` parameter (a path; empty = the embedded table) and ``V_tanker`` (default: the
-  table's V_ref) are read at exitInitializationMode; a missing or corrupt table fails there
+- the ``table`` parameter (a path; empty = the embedded table) and ``V_tanker`` (start 0: the V_ref of
+  the table in use; the value in use is the calculated parameter ``V_tanker_used``, so that a host that
+  writes the start values back changes nothing) are read at exitInitializationMode; a missing or corrupt table fails there
   (a missing or corrupt embedded table fails instantiation) with fmi2Fatal and one logged
   fmi2Fatal message naming the file and the problem (the text of the exception raised, see
   :meth:`AARWake._fail_initialization` for why nothing is queued in the log before it);
-- a non-finite input makes doStep return Discard with a logged reason, the outputs keeping
-  their last (finite) values; no Python exception escapes from a step;
+- a non-finite input or step size makes doStep return Discard with a logged reason, the outputs
+  keeping their last (finite) values, and the FMU cannot go on (fmi2Terminated true, the last
+  good time as fmi2LastSuccessfulTime: ``slave_support``'s Discard contract); no Python exception
+  escapes from a step;
+- a warning is logged with status fmi2Warning, but the call returns fmi2OK: pythonfmu 0.7.0's
+  binary returns fmi2OK from every call that does not raise (do_step can only say OK or Discard);
+- every message goes through ``slave_support.log_message``, which works around the binary's
+  per-message leak;
 - outside the table's grid the position is clamped to the grid's box, ``in_table`` is false,
   and one warning is logged per excursion (at its first step), not one per step;
 - a Python without numpy fails instantiation with a message naming that Python and the fix
@@ -202,7 +209,8 @@ class AARWake(Fmi2Slave):
         self._lm_vrs = frozenset(range(lm0, lm0 + len(landmark_outputs)))
         # the last evaluated CG's distances (a PointDistances), put into the outputs at their first read
         self._lm_pending = None
-        self._vr_in_table, self._vr_V_tanker = vr["in_table"], vr["V_tanker"]
+        self._variables = variables
+        self._vr_in_table, self._vr_V_tanker, self._vr_V_used = vr["in_table"], vr["V_tanker"], vr["V_tanker_used"]
         self._vr_trusted, self._vr_b_receiver = vr["single_point_trusted"], vr["b_receiver"]
         self._table = None
         self._landmarks = None
@@ -247,11 +255,12 @@ class AARWake(Fmi2Slave):
             self._table = self._table_module.load_table(path)
         except Exception as exc:
             return f"cannot use the wake table: {exc}"
-        if "V_tanker" not in self._set_parameters:
-            self._real[self._vr_V_tanker] = self._table.V_ref_mps
-        V = self._real[self._vr_V_tanker]
-        if not (isinstance(V, float) and math.isfinite(V) and V > 0.0):
-            return f"V_tanker must be a positive finite speed in m/s, got {V!r}"
+        # V_tanker keeps what the host set (its start 0: the table's V_ref); V_tanker_used is the value in use
+        try:
+            V = self._variables.value_in_use("V_tanker", self._real[self._vr_V_tanker], self._table.V_ref_mps)
+        except ValueError as exc:
+            return f"{exc} (a speed in m/s)"
+        self._real[self._vr_V_used] = V
         for warning in (speed_warning(self.instance_name, V, self._table.meta), self._name_warning(path)):
             if warning is not None:
                 self.log(warning, Fmi2Status.warning)
@@ -319,29 +328,24 @@ class AARWake(Fmi2Slave):
         """
         self._support.fail_initialization(self, "AARWake", problem, AARWakeInitializationError)
 
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        # every message through slave_support, which works around the binary's per-message leak
+        self._support.log_message(self, super().log, msg, status)
+
     def do_step(self, current_time, step_size):
-        # The Reference-FMUs answer a step size <= 0 with an error; pythonfmu's do_step can only
-        # say OK or Discard, so such a call is discarded with its reason logged.
-        problem = self._support.step_size_problem(step_size)
-        if problem is not None:
-            self.log(
-                f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; step "
-                "discarded, outputs keep their last values",
-                Fmi2Status.discard,
-            )
-            return False
-        try:
-            problem = self._evaluate(current_time)
-        except Exception as exc:  # an exception here would be fmi2Fatal with its message lost
-            problem = f"{type(exc).__name__}: {exc}"
+        # the one Discard contract (slave_support's docstring): a bad step is Discard with its reason
+        # logged, the slave terminated; no exception may escape (it would be fmi2Fatal)
+        support = self._support
+        support.release_delivered_logs(self)
+        problem = support.refused_step(self, step_size)
         if problem is None:
-            return True
-        self.log(
-            f"AARWake '{self.instance_name}' in the step from t = {current_time!r} s: {problem}; "
-            "step discarded, outputs keep their last values",
-            Fmi2Status.discard,
-        )
-        return False
+            try:
+                problem = self._evaluate(current_time)
+            except Exception as exc:
+                problem = f"{type(exc).__name__}: {exc}"
+            if problem is None:
+                return True
+        return support.discard_step(self, "AARWake", current_time, problem, Fmi2Status.discard)
 
     def _evaluate(self, step_start_s):
         """Outputs from the current inputs; None, or the reason why not if an input or output is not finite.
@@ -356,10 +360,10 @@ class AARWake(Fmi2Slave):
             if problem is not None:  # (else the sum of finite inputs overflowed: they are usable)
                 return problem
         outputs, inside = self._single_point.single_point_floats(
-            self._table, x, y, z, phi, theta, psi, real[self._vr_V_tanker]
+            self._table, x, y, z, phi, theta, psi, real[self._vr_V_used]
         )
         if not math.isfinite(sum(outputs)):
-            return f"non-finite outputs {outputs} (is V_tanker = {real[self._vr_V_tanker]!r} m/s sane?)"
+            return f"non-finite outputs {outputs} (is V_tanker_used = {real[self._vr_V_used]!r} m/s sane?)"
         real[n_in : n_in + self._n_out] = outputs
         self.in_table = inside
         lm = self._landmarks

@@ -259,8 +259,8 @@ def complete_model_description(fmu_path, variables, meta: dict) -> None:
     ``variables`` is the FMU's declaration (:mod:`aarwake.runtime.variables`), ``meta`` the
     embedded table's meta. Checks that the slave registered exactly the declared variables (name,
     value reference, causality, variability, type, description), then adds UnitDefinitions, the
-    declared unit of every Real, ModelStructure/InitialUnknowns (every output, which is
-    calculated at initialization) and the table-dependent Real starts with all 17 digits, and
+    declared unit of every Real, ModelStructure/InitialUnknowns (every output and calculated
+    parameter, which are calculated at initialization) and the table-dependent Real starts with all 17 digits, and
     checks that a DefaultExperiment is present.
     """
     fmu_path = Path(fmu_path)
@@ -291,7 +291,7 @@ def complete_model_description(fmu_path, variables, meta: dict) -> None:
             f"says {[v.name for v in variables]}"
         )
     starts = declared.start_values(variables, meta)
-    output_indices = []
+    output_indices, initial_indices = [], []
     for index, (xml, var) in enumerate(zip(registered, variables), start=1):
         seen = (
             int(xml.get("valueReference")),
@@ -318,6 +318,8 @@ def complete_model_description(fmu_path, variables, meta: dict) -> None:
                 xml[0].set("start", repr(float(starts[var.name])))
         if var.causality == "output":
             output_indices.append(index)
+        if var.causality in ("output", "calculatedParameter"):
+            initial_indices.append(index)
 
     structure = root.find("ModelStructure")
     for old in structure.findall("InitialUnknowns"):
@@ -326,8 +328,9 @@ def complete_model_description(fmu_path, variables, meta: dict) -> None:
     listed = sorted(int(u.get("index")) for u in outputs) if outputs is not None else []
     if listed != output_indices:
         raise FmuBuildError(f"ModelStructure/Outputs lists {listed}, the variables say {output_indices}")
+    # FMI 2.0: InitialUnknowns lists the outputs and the calculated parameters, by index
     initial = ET.Element("InitialUnknowns")
-    for index in output_indices:
+    for index in initial_indices:
         ET.SubElement(initial, "Unknown", index=str(index))
     # schema order: Outputs, Derivatives, InitialUnknowns
     structure.append(initial)

@@ -11,11 +11,37 @@ import it from their own private copy.
   other set of Reals from that list;
 - :func:`fail_initialization`: the one way an instantiation or initialization failure reaches
   the host with its whole reason (pythonfmu 0.7.0 loses queued messages on its fatal path);
-- :func:`step_size_problem`, :func:`nonfinite_inputs`: the step's input checks (a bad step is
-  Discard with a logged reason, never an exception);
+- :func:`step_size_problem`, :func:`nonfinite_inputs`: the step's input checks;
+  :func:`refused_step` and :func:`discard_step`: the one Discard contract (below);
+- :func:`log_message` and :func:`release_delivered_logs`: logging without the per-message leak of
+  pythonfmu 0.7.0's binary (below);
 - :func:`guard_python_host_exit`: keeps pythonfmu 0.7.0's binary from corrupting a Python
   host's heap at exit;
 - :func:`table_landmarks_for`: the landmarks of the table in use, for the distance outputs.
+
+The Discard contract (every aarwake FMU answers alike, the native one included). A non-finite
+input or step size, or a step whose outputs would not be finite, makes fmi2DoStep return
+fmi2Discard with the reason logged (status fmi2Discard), the outputs keeping their last good
+finite values. The slave cannot go on: FMI 2.0 puts a slave that returned fmi2Discard in the
+stepFailed state, where fmi2SetReal and fmi2DoStep are not allowed, and ends a simulation that
+cannot go on through ``fmi2GetBooleanStatus(fmi2Terminated)`` = true, with
+``fmi2GetRealStatus(fmi2LastSuccessfulTime)`` the last good time. pythonfmu 0.7.0's binary gives
+both answers itself after a do_step that returned False (its ``wantsToTerminate`` flag, and the
+failed step's start as the last successful time: the end of the last good step). So a master
+that retries while not terminated (fmusim) and ``fmpy.simulate_fmu`` stop at once. A doStep
+after that (outside the standard) is refused alike: Discard again, its reason logged, nothing
+computed. Measured facts of that binary a host meets (it cannot be changed from Python):
+``fmi2GetStatus`` answers fmi2Error ("not supported") in every state; ``fmi2GetRealStatus``
+answers NaN before the first step; the terminated flag is never cleared, not by fmi2Reset.
+
+The binary's leak. After every call it forwards the slave's log queue to the host's logger and
+empties the queue, but keeps one reference to each message's ``msg`` and ``category`` strings
+(``PyObject_GetAttr`` without the matching ``Py_DECREF``, in its ``clearLogBuffer``): 0.4 kB a
+message, forever (a soak of 50,000 steps with 13,050 warnings grew its host by 5.5 MB). The
+queue itself is pythonfmu's list and is emptied. :func:`log_message` queues each message with
+strings of its own, and :func:`release_delivered_logs` (at the next step) gives back the one
+reference the binary kept, for a string whose reference count shows exactly that one extra
+reference, so that the workaround does nothing with a binary that does not leak.
 """
 
 from __future__ import annotations
@@ -35,6 +61,10 @@ __all__ = [
     "fail_initialization",
     "step_size_problem",
     "nonfinite_inputs",
+    "refused_step",
+    "discard_step",
+    "log_message",
+    "release_delivered_logs",
     "guard_python_host_exit",
 ]
 
@@ -82,6 +112,83 @@ def step_size_problem(step_size):
     return f"the communication step size must be a finite number > 0 s, got {step_size!r}"
 
 
+def refused_step(slave, step_size):
+    """None, or why a doStep is refused before anything is computed: the slave already discarded a step
+    (:func:`discard_step`: it cannot go on), or the step size is unusable (:func:`step_size_problem`)."""
+    done = getattr(slave, "_terminated_at_s", None)
+    if done is not None:
+        return (
+            f"the FMU cannot go on: it discarded the step from t = {done!r} s ({slave._terminated_reason}) and "
+            "answers fmi2Terminated = true; after fmi2Discard FMI 2.0 allows no further fmi2DoStep (call "
+            "fmi2Terminate and fmi2FreeInstance, and instantiate anew)"
+        )
+    return step_size_problem(step_size)
+
+
+def discard_step(slave, model, current_time, problem, status):
+    """Log why the step from ``current_time`` is discarded (status ``status``, pythonfmu's Fmi2Status.discard),
+    mark ``slave`` terminated at its first discarded step, and return False (do_step's Discard)."""
+    slave.log(
+        f"{model} '{slave.instance_name}' in the step from t = {current_time!r} s: {problem}; step discarded, "
+        "outputs keep their last values; the simulation ends at the last good time (fmi2Terminated)",
+        status,
+    )
+    if getattr(slave, "_terminated_at_s", None) is None:
+        slave._terminated_at_s, slave._terminated_reason = current_time, problem
+    return False
+
+
+#: the log category of each FMI status (pythonfmu's names, declared in the model description)
+_CATEGORIES = {1: "logStatusWarning", 2: "logStatusDiscard", 3: "logStatusError", 4: "logStatusFatal"}
+
+
+def _own_copy(text):
+    # a new string object (never a shared constant, an interned or a one-character one), so that its
+    # reference count tells the binary's kept reference apart from every other
+    text = text if len(text) > 1 else text + " "
+    return (text + "_")[:-1]
+
+
+def log_message(slave, pythonfmu_log, msg, status):
+    """Queue ``msg`` with FMI status ``status`` through ``pythonfmu_log`` (the slave's ``Fmi2Slave.log``) with
+    strings of its own, and remember it for :func:`release_delivered_logs` (see the module docstring).
+
+    The slaves' ``log`` is this, so every message they log goes this way."""
+    category = _CATEGORIES.get(int(status), "logAll")
+    pythonfmu_log(_own_copy(str(msg)), status, _own_copy(category))
+    slave.__dict__.setdefault("_sent_logs", []).append(slave.log_queue[-1])
+
+
+def _references(entry):
+    return sys.getrefcount(entry.msg), sys.getrefcount(entry.category)
+
+
+_DECREF = ctypes.pythonapi.Py_DecRef
+_DECREF.argtypes, _DECREF.restype = [ctypes.py_object], None
+
+
+def release_delivered_logs(slave):
+    """Give back the reference pythonfmu 0.7.0's binary keeps to each delivered message's strings.
+
+    Called at the start of a step, when the binary has delivered and emptied the queue (a queue that
+    is not empty is left alone). A string is released only if it has exactly one reference more than
+    a string that only its message holds (a control measured here the same way), so nothing is
+    released with a binary that keeps none.
+    """
+    sent = slave.__dict__.get("_sent_logs")
+    if not sent or slave.log_queue:
+        return
+    control = type(sent[0])(0, _own_copy("control"), _own_copy("control"))
+    base_msg, base_category = _references(control)
+    for entry in sent:
+        n_msg, n_category = _references(entry)
+        if n_msg == base_msg + 1:
+            _DECREF(entry.msg)
+        if n_category == base_category + 1:
+            _DECREF(entry.category)
+    sent.clear()
+
+
 def nonfinite_inputs(names, values):
     """None, or "non-finite input a = nan, ..." for the inputs that are not finite numbers."""
     if math.isfinite(sum(values)):
@@ -98,8 +205,7 @@ def register_declared(slave, pythonfmu_classes, variables_module, declared, star
     of Real outputs (later Real outputs may follow in blocks of their own), so that the step
     reads all inputs and writes that block as one slice each; sets ``_input_names``, ``_n_in``,
     ``_n_out`` (the length of the first block), ``_vr``, ``_input_vrs``, ``_output_vrs`` (every Real
-    output, in declaration order) and ``_set_parameters`` (the names of the parameters the host
-    has set).
+    output, in declaration order).
     """
     vr = variables_module.value_references(declared)
     slave._input_names = variables_module.names(declared, "input")
@@ -113,7 +219,6 @@ def register_declared(slave, pythonfmu_classes, variables_module, declared, star
         )
     slave._n_in, slave._n_out, slave._vr = n_in, n_out, vr
     slave._real = [None] * len(declared)
-    slave._set_parameters = set()
     Real, Boolean, String, Causality, Variability = pythonfmu_classes
     for var in declared:
         causality = getattr(Causality, var.causality)
@@ -135,9 +240,7 @@ def register_declared(slave, pythonfmu_classes, variables_module, declared, star
                 description=var.description,
                 variability=variability,
                 getter=_getter(slave._real, index),
-                setter=_setter(
-                    slave._real, index, slave._set_parameters, var.name if var.causality == "parameter" else None
-                ),
+                setter=_setter(slave._real, index),
             )
         )
     slave._input_vrs = list(range(n_in))
@@ -179,11 +282,9 @@ def _getter(real, index):
     return lambda: real[index]
 
 
-def _setter(real, index, marks, name):
+def _setter(real, index):
     def setter(value):
         real[index] = value
-        if name is not None:
-            marks.add(name)
 
     return setter
 

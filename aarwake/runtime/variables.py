@@ -8,7 +8,10 @@ Adding an output is one line here. Plain data, no imports beyond the standard li
 FMU embeds this module.
 
 A start that depends on the table in use is named by ``start_from`` (a key of
-:data:`TABLE_STARTS`), not typed as a number. An output's size for the parity rule between two
+:data:`TABLE_STARTS`), not typed as a number. A parameter whose value the FMU derives from the
+table in use (V_tanker, rho) starts at :data:`FROM_TABLE` (0: "take it from the table"), and the
+value in use is a calculated parameter beside it (V_tanker_used, rho_used), so that a host that
+writes every start value back changes nothing. An output's size for the parity rule between two
 implementations (the C FMU and the Python one) is named by ``parity_scale`` (a key of
 :data:`PARITY_SCALES`), and :func:`parity_report` applies the rule.
 """
@@ -22,6 +25,8 @@ __all__ = [
     "Variable",
     "UNITS",
     "TABLE_STARTS",
+    "FROM_TABLE",
+    "CAUSALITIES",
     "SINGLE_POINT_MODEL",
     "SINGLE_POINT_VARIABLES",
     "LANDMARK_OUTPUTS",
@@ -31,6 +36,7 @@ __all__ = [
     "names",
     "value_references",
     "start_values",
+    "value_in_use",
     "PARITY_RELATIVE",
     "PARITY_SCALES",
     "parity_scale",
@@ -51,10 +57,12 @@ UNITS = {
 
 #: starts taken from the table in use: name -> (meta key, factor); start = factor * meta[key]
 TABLE_STARTS = {
-    "V_ref": ("V_ref_mps", 1.0),  # the table's airspeed
     "one_span_behind": ("span_m", -1.0),  # the note's contact position, one tanker span behind the apex
-    "density": ("rho_kgpm3", 1.0),  # the table's air density
 }
+#: the start of a parameter that the FMU takes from the table in use unless the host sets another value
+FROM_TABLE = 0.0
+#: the FMI 2.0 causalities the FMUs use (a calculated parameter: a value the FMU derives at initialization)
+CAUSALITIES = ("input", "output", "parameter", "calculatedParameter")
 
 
 #: the parity rule: two implementations of an output agree within max(4 ulp, PARITY_RELATIVE x its
@@ -77,7 +85,7 @@ PARITY_SCALES = {
 class Variable:
     """One FMI 2.0 scalar variable.
 
-    causality: "input", "output" or "parameter"; variability: "continuous", "discrete" or
+    causality: one of :data:`CAUSALITIES`; variability: "continuous", "discrete" or
     "fixed"; type: "Real", "Boolean" or "String"; unit: a key of :data:`UNITS` for a Real, else
     None; start: the start value (inputs and parameters), or ``start_from``, a key of
     :data:`TABLE_STARTS`; description: the model description's text, which for a Real ends in
@@ -96,7 +104,7 @@ class Variable:
     parity_scale: str | None = None
 
     def __post_init__(self):
-        if self.causality not in ("input", "output", "parameter"):
+        if self.causality not in CAUSALITIES:
             raise ValueError(f"{self.name}: causality {self.causality!r}")
         if self.variability not in ("continuous", "discrete", "fixed"):
             raise ValueError(f"{self.name}: variability {self.variability!r}")
@@ -199,9 +207,9 @@ SINGLE_POINT_VARIABLES = (
         "fixed",
         "Real",
         "m/s",
-        "tanker true airspeed, m/s; velocities and rates scale with V_tanker / V_ref; unset = the V_ref "
-        "of the table in use",
-        start_from="V_ref",
+        "tanker true airspeed, m/s; velocities and rates scale with V_tanker / V_ref; 0 (the start) = the "
+        "V_ref of the table in use; V_tanker_used is the value in use",
+        FROM_TABLE,
     ),
     Variable(
         "table",
@@ -264,6 +272,16 @@ SINGLE_POINT_VARIABLES = (
         "misses the 0.001 rolling-moment criterion: near a tip vortex, the kink's vortex or the sheet, "
         "outside the measured x range or the table, or for a span ratio above the measured limit",
     ),
+    # the values in use of the parameters taken from the table, after the variables above so that
+    # their value references stay
+    Variable(
+        "V_tanker_used",
+        "calculatedParameter",
+        "fixed",
+        "Real",
+        "m/s",
+        "tanker true airspeed in use, m/s: V_tanker, or the V_ref of the table in use where V_tanker is 0",
+    ),
 )
 
 #: the single-point FMU's Real outputs that :func:`aarwake.runtime.landmarks.distances_point` gives, in its order
@@ -322,15 +340,26 @@ LOADS_VARIABLES = (
             "fixed",
             "Real",
             "kg/m3",
-            "air density, kg/m3, of the dynamic pressure 0.5 rho V_tanker^2 and the loads; unset = the density "
-            "in the meta of the table in use",
-            start_from="density",
+            "air density, kg/m3, of the dynamic pressure 0.5 rho V_tanker^2 and the loads; 0 (the start) = the "
+            "density in the meta of the table in use; rho_used is the value in use",
+            FROM_TABLE,
         ),
         _SINGLE_POINT_BY_NAME["table"],
         # the CG's distances to the wake's landmarks, the single-point FMU's variables, after the
         # contract's variables so that their value references stay
     )
     + tuple(_SINGLE_POINT_BY_NAME[name] for name in LANDMARK_OUTPUTS)
+    + (
+        _SINGLE_POINT_BY_NAME["V_tanker_used"],
+        Variable(
+            "rho_used",
+            "calculatedParameter",
+            "fixed",
+            "Real",
+            "kg/m3",
+            "air density in use, kg/m3: rho, or the density in the meta of the table in use where rho is 0",
+        ),
+    )
 )
 
 _MODELS = {SINGLE_POINT_MODEL: SINGLE_POINT_VARIABLES, LOADS_MODEL: LOADS_VARIABLES}
@@ -368,6 +397,18 @@ def start_values(variables, meta: dict) -> dict:
         elif v.start is not None:
             starts[v.name] = v.start
     return starts
+
+
+def value_in_use(name: str, value, table_value: float):
+    """The value in use of the parameter ``name`` set to ``value``: ``table_value`` (the table's) where it is
+    :data:`FROM_TABLE`; else ``value`` if it is a positive finite number; ValueError naming the fix if not."""
+    if value == FROM_TABLE:
+        return float(table_value)
+    if isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0:
+        return float(value)
+    raise ValueError(
+        f"{name} must be {FROM_TABLE:g} (the start: the table's value) or a positive finite number, got {value!r}"
+    )
 
 
 def parity_scale(variable: Variable, V_mps: float, span_m: float) -> float:

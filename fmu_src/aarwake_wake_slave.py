@@ -209,6 +209,7 @@ class AARWake(Fmi2Slave):
         self._lm_vrs = frozenset(range(lm0, lm0 + len(landmark_outputs)))
         # the last evaluated CG's distances (a PointDistances), put into the outputs at their first read
         self._lm_pending = None
+        self._station = None
         self._variables = variables
         self._vr_in_table, self._vr_V_tanker, self._vr_V_used = vr["in_table"], vr["V_tanker"], vr["V_tanker_used"]
         self._vr_trusted, self._vr_b_receiver = vr["single_point_trusted"], vr["b_receiver"]
@@ -373,7 +374,9 @@ class AARWake(Fmi2Slave):
             cause = "the table has no wake landmarks"
         else:
             # the distances the rule reads now, the outputs at their first read (_settle_distances)
-            self._lm_pending = dist = self._landmarks_module.PointDistances(lm, x, y, z)
+            # the station (the landmarks in the CG's plane) is kept while x stays, for the steps and reads after
+            self._station = station = self._landmarks_module.station_at(lm, x, self._station)
+            self._lm_pending = dist = self._landmarks_module.PointDistances(lm, x, y, z, station)
             # the cause unformatted: its phrase is made only for the warning
             cause = self._landmarks_module.untrusted_cause(self._rule, lm, x, dist, real[self._vr_b_receiver], inside)
         self.single_point_trusted = cause is None

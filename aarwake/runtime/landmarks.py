@@ -10,9 +10,11 @@ from .landmark_distances import (
     DISTANCE_NAMES,
     NO_KINK_DISTANCE_M,
     PointDistances,
+    Station,
     distances,
     distances_point,
     polyline_distance,
+    station_at,
 )
 from .landmark_record import (
     KINK_MIN_SLOPE_CHANGE,
@@ -45,6 +47,8 @@ __all__ = [
     "distances_point",
     "distances",
     "PointDistances",
+    "Station",
+    "station_at",
     "untrusted_reason",
     "untrusted_cause",
     "untrusted_text",

@@ -9,7 +9,9 @@ What is measured, in one process, side by side:
   input, one Real output, y = u), which this script builds, runs the same cycle with its one
   input and output. A second trivial FMU with AARWake's interface (every declared variable,
   registered the plain pythonfmu way, a doStep that computes nothing) runs AARWake's own cycle,
-  which shows what the interface alone costs. The three cycles are interleaved (the order
+  which shows what the interface alone costs. A second AARWake instance runs the cycle of a host that
+  reads the wake outputs alone (the single point's Real outputs and the two Booleans: the landmark
+  distances are then never computed beyond what the region rule needs). The four cycles are interleaved (the order
   rotating every cycle) so that all see the same machine load; the figures are medians over all cycles. AARWake moves the
   receiver along a lateral traverse one span behind the tanker (a new position every cycle,
   attitude varying too), so the table lookup does its full work each step.
@@ -19,7 +21,8 @@ What is measured, in one process, side by side:
   which loads the table and computes the first outputs): the first instance in the process
   and the median of later instances.
 
-The issue's targets: cycle ratio <= 3.0, instantiation + initialization <= 0.5 s.
+The targets: cycle ratio <= 3.0 with every output read, <= 2.5 with the wake outputs alone,
+instantiation + initialization <= 0.5 s.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from aarwake.fmus.build import INPUT_NAMES, VARIABLES, build_fmu
+from aarwake.runtime.single_point import POINT_OUTPUTS
 from aarwake.runtime.variables import names
 from aarwake.tanker.horseshoe import horseshoe_table
 from aarwake.shipped import default_table_path
@@ -205,22 +209,25 @@ def main(argv=None):
             slave.terminate()
             slave.freeInstance()
         aar_slave, _ = aar.start()
+        wake_slave, _ = aar.start()
         trivial_slave, trivial_init = trivial.start()
         interface_slave, _ = interface.start()
 
         vr_in = [aar.vr[n] for n in INPUT_NAMES]
         vr_real_out = [aar.vr[n] for n in names(VARIABLES, "output", "Real")]
         vr_bool_out = [aar.vr[n] for n in names(VARIABLES, "output", "Boolean")]
+        vr_wake_out = [aar.vr[n] for n in POINT_OUTPUTS]
         vr_u, vr_y = [trivial.vr["u"]], [trivial.vr["y"]]
         span = 44.55
         n = args.cycles
         y_m = np.linspace(-0.6 * span, 0.6 * span, n).tolist()
         phi_rad = (0.2 * np.sin(np.linspace(0.0, 20.0, n))).tolist()
         h = 0.01
-        t_aar, t_trivial, t_interface = [], [], []
+        t_aar, t_trivial, t_interface, t_wake = [], [], [], []
         clock = time.perf_counter
 
         cycle_aar = full_cycle(aar_slave, (vr_in, vr_real_out, vr_bool_out), t_aar, y_m, phi_rad, span, h)
+        cycle_wake = full_cycle(wake_slave, (vr_in, vr_wake_out, vr_bool_out), t_wake, y_m, phi_rad, span, h)
         cycle_interface = full_cycle(
             interface_slave, (vr_in, vr_real_out, vr_bool_out), t_interface, y_m, phi_rad, span, h
         )
@@ -232,7 +239,7 @@ def main(argv=None):
             trivial_slave.getReal(vr_y)
             t_trivial.append(clock() - a)
 
-        cycles = (cycle_aar, cycle_trivial, cycle_interface)
+        cycles = (cycle_aar, cycle_trivial, cycle_interface, cycle_wake)
         for k in range(n):
             t = k * h
             for j in range(len(cycles)):  # the order rotates every cycle: all three see the same load
@@ -258,6 +265,9 @@ def main(argv=None):
         print(f"| trivial FMU cycle, median | {med_trivial * 1e6:.1f} us | |")
         print(f"| AARWake cycle, median | {med_aar * 1e6:.1f} us | |")
         print(f"| ratio AARWake / trivial | {med_aar / med_trivial:.2f} | <= 3.0 |")
+        med_wake = statistics.median(t_wake)
+        print(f"| AARWake cycle reading the wake outputs alone, median | {med_wake * 1e6:.1f} us | |")
+        print(f"| ratio AARWake wake outputs alone / trivial | {med_wake / med_trivial:.2f} | <= 2.5 |")
         med_interface = statistics.median(t_interface)
         print(
             f"| trivial FMU with AARWake's interface, the same cycle as AARWake's, median | {med_interface * 1e6:.1f} us | |"
@@ -273,7 +283,7 @@ def main(argv=None):
             f"{statistics.median(init_times[1:]):.3f} s | <= 0.5 s |"
         )
         print(f"| trivial FMU instantiation + initialization | {trivial_init:.3f} s | |")
-        for slave in (aar_slave, trivial_slave, interface_slave):
+        for slave in (aar_slave, wake_slave, trivial_slave, interface_slave):
             slave.terminate()
             slave.freeInstance()
 

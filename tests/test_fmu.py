@@ -370,10 +370,12 @@ def test_model_description_is_complete_and_valid(main_fmu, main_table):
     outputs = [i for i, v in enumerate(variables, 1) if v.get("causality") == "output"]
     structure = root.find("ModelStructure")
     assert [int(u.get("index")) for u in structure.find("Outputs")] == outputs
-    assert [int(u.get("index")) for u in structure.find("InitialUnknowns")] == outputs
+    # FMI 2.0: the initial unknowns are the outputs and the calculated parameters (V_tanker_used)
+    initial = [i for i, v in enumerate(variables, 1) if v.get("causality") in ("output", "calculatedParameter")]
+    assert [int(u.get("index")) for u in structure.find("InitialUnknowns")] == initial
     md = read_model_description(str(main_fmu))
     starts = {v.name: v.start for v in md.modelVariables}
-    assert float(starts["V_tanker"]) == main_table.V_ref_mps  # V_tanker's default: the table's V_ref
+    assert float(starts["V_tanker"]) == 0.0  # V_tanker's start: 0, the V_ref of the table in use
     assert float(starts["x"]) == -main_table.span_m  # inputs start one span behind the apex
     assert starts["table"] == ""
 
@@ -580,7 +582,7 @@ def test_outputs_follow_inputs_after_initialization_and_every_step_of_any_size(m
         got, inside = s.outputs()
         ref, ref_in = reference_outputs(main_table, np.array([u[:3]]), *u[3:], V)
         assert np.allclose(got, ref[0], rtol=1e-12, atol=1e-14) and inside == ref_in[0]
-    assert s.slave.getReal([s.vr["V_tanker"]]) == [pytest.approx(V)]
+    assert s.slave.getReal([s.vr["V_tanker"], s.vr["V_tanker_used"]]) == [0.0, V]  # set, and in use
     s.close()
 
 
@@ -728,7 +730,10 @@ def test_missing_or_corrupt_table_parameter_fails_initialization_naming_the_file
 
 @pytest.mark.parametrize(
     "case, problem",
-    [({"V_tanker": -5.0}, "V_tanker must be a positive finite speed"), ({"y": float("nan")}, "non-finite input y")],
+    [
+        ({"V_tanker": -5.0}, "V_tanker must be 0 (the start: the table's value) or a positive finite number"),
+        ({"y": float("nan")}, "non-finite input y"),
+    ],
 )
 def test_bad_parameter_or_initial_input_fails_initialization_with_the_reason(main_fmu, case, problem):
     outcome = run_fatal_case(main_fmu, case)
@@ -756,9 +761,10 @@ def test_non_finite_input_discards_the_step_with_a_logged_reason_and_finite_outp
     after, _ = s.outputs()
     assert np.all(np.isfinite(after)) and np.array_equal(after, before)
     assert any(status == 2 and "non-finite input phi" in m for status, m in s.logs), s.logs
-    s.set_inputs([-45.0, 3.0, 2.0, 0.2, 0.0, 0.0])  # the next good step works again
-    s.slave.doStep(STEP_S, STEP_S)
-    assert not np.array_equal(s.outputs()[0], before)
+    s.set_inputs([-45.0, 3.0, 2.0, 0.2, 0.0, 0.0])  # it cannot go on (fmi2Terminated): a later step is refused
+    with pytest.raises(FMICallException, match="discard"):
+        s.slave.doStep(0.0, STEP_S)
+    assert np.array_equal(s.outputs()[0], before)
     s.close()
 
 
@@ -773,8 +779,9 @@ def test_a_step_size_that_is_not_positive_is_discarded_with_a_logged_reason(main
     assert any(
         status == 2 and "step size must be a finite number > 0" in m and repr(step_s) in m for status, m in s.logs
     ), s.logs
-    s.slave.doStep(0.0, STEP_S)  # a proper step goes on
-    assert not np.array_equal(s.outputs()[0], before)
+    with pytest.raises(FMICallException, match="discard"):  # terminated: a proper step is refused too
+        s.slave.doStep(0.0, STEP_S)
+    assert np.array_equal(s.outputs()[0], before)
     s.close()
 
 

@@ -386,3 +386,76 @@ def test_memory_stays_flat_over_a_million_steps_that_log_a_warning_every_fourth(
     growth, warnings = soak(fmus[model], 1_000_000)
     assert warnings >= 0.2 * 1_000_000
     assert growth < 1_000_000
+
+
+# ---------------------------------------------------------------------- the one-point paths
+@pytest.fixture(scope="module")
+def shipped_landmarks(tmp_path_factory):
+    from aarwake.fmus.build import embed_landmarks
+    from aarwake.runtime.landmarks import read_landmarks
+
+    table = load_table(default_table_path())
+    work = tmp_path_factory.mktemp("landmarks")
+    (record,) = embed_landmarks(table, work)
+    return table, read_landmarks(record, table)
+
+
+def _poses(table, n, seed):
+    rng = np.random.default_rng(seed)
+    (x0, x1), (y0, y1), (z0, z1) = table.bounds_m
+    # a few stations, as a receiver keeps one for many steps, and positions across the grid and beyond it
+    x = rng.choice(np.linspace(x0 + 1.0, x1 - 1.0, 7), n)
+    return x, rng.uniform(1.2 * y0, 1.2 * y1, n), rng.uniform(z0 - 2.0, z1 + 2.0, n), rng.uniform(-0.6, 0.6, (n, 3))
+
+
+def test_the_one_point_step_equals_the_array_model_at_10000_poses(shipped_landmarks):
+    from aarwake.runtime.single_point import POINT_OUTPUTS, single_point, single_point_floats
+    from aarwake.runtime.variables import SINGLE_POINT_VARIABLES, parity_report
+
+    table, _ = shipped_landmarks
+    x, y, z, att = _poses(table, 10_000, 18)
+    V = 1.02 * table.V_ref_mps
+    got = [single_point_floats(table, *p, *a, V)[0] for p, a in zip(zip(x, y, z), att.tolist())]
+    ref = single_point(table, np.stack((x, y, z), axis=-1), att[:, 0], att[:, 1], att[:, 2], V)
+    r = ref.rates
+    ref_rows = np.column_stack(
+        (ref.velocity_R_mps, r.p1_radps, r.p2_radps, r.q_radps, r.r1_radps, r.r2_radps, ref.velocity_T_mps)
+    )
+    by_name = {v.name: v for v in SINGLE_POINT_VARIABLES}
+    report = parity_report([by_name[n] for n in POINT_OUTPUTS], got, ref_rows, V, table.span_m)
+    assert max(worst for _, worst in report.values()) <= 1.0, report
+
+
+def test_the_distances_through_a_kept_station_equal_the_array_rule_at_10000_poses(shipped_landmarks):
+    from aarwake.runtime.landmark_distances import (
+        NO_KINK_DISTANCE_M,
+        PointDistances,
+        _centre_skip,
+        polyline_distance,
+        sheet_height,
+        station_at,
+    )
+    from aarwake.runtime.variables import PARITY_RELATIVE
+
+    table, lm = shipped_landmarks
+    x, y, z, _ = _poses(table, 10_000, 19)
+    station, got = None, []
+    for p in zip(x.tolist(), y.tolist(), z.tolist()):
+        station = station_at(lm, p[0], station)  # the FMU's way: the station kept while x stays
+        got.append(PointDistances(lm, *p, station).values())
+    got = np.array(got)
+    # the array rule: each station's row, the tips, kinks and sheet polyline over all its points at once
+    q = y + 1j * z
+    want = np.empty_like(got)
+    for xs in np.unique(x):
+        at = x == xs
+        row = lm.packed_at(xs)
+        want[at, 0] = np.abs(q[at, None] - row[None, :2]).min(axis=1)
+        want[at, 1] = np.abs(q[at, None] - row[None, 2:4]).min(axis=1) if lm.has_kink else NO_KINK_DISTANCE_M
+        sheet = row[4:]
+        want[at, 2] = polyline_distance(q[at], sheet, _centre_skip(sheet.shape[0]))
+        n = sheet.shape[0]
+        halves = (sheet[n // 2 :].tolist(), sheet[n - n // 2 - 1 :: -1].tolist())
+        want[at, 3] = [sheet_height(abs(b), c, halves[int(b < 0.0)]) for b, c in zip(y[at].tolist(), z[at].tolist())]
+    allowed = np.maximum(4 * np.spacing(np.abs(want)), PARITY_RELATIVE * table.span_m)
+    assert np.all(np.abs(got - want) <= allowed)

@@ -442,7 +442,7 @@ def test_model_description_is_valid_and_complete(fmus, shipped):
             if v.name in LOADS_OUTPUTS:  # the increments (not the distances, which are the single point's)
                 assert "do not also apply the single-point wake" in v.description
         starts = {v.name: v.start for v in md.modelVariables}
-        assert float(starts["rho"]) == shipped.meta["rho_kgpm3"] and float(starts["V_tanker"]) == shipped.V_ref_mps
+        assert float(starts["rho"]) == 0.0 and float(starts["V_tanker"]) == 0.0  # 0 = from the table in use
         assert float(starts["p"]) == 0.0
     assert "Tornado" in read_model_description(str(fmus["tornado"])).description
     assert "Hercules" in read_model_description(str(fmus["c130"])).description
@@ -489,9 +489,10 @@ def test_a_non_finite_input_discards_the_step_and_keeps_the_outputs(fmus, bad):
         s.slave.doStep(0.0, STEP_S)
     assert s.outputs()[0] == before
     assert any(status == 2 and "non-finite input q" in m for status, m in s.logs), s.logs
-    s.set([-44.55, 11.0, 2.0, 0, 0.06, 0, 0, 0, 0])
-    s.slave.doStep(STEP_S, STEP_S)
-    assert s.outputs()[0] != before
+    s.set([-44.55, 11.0, 2.0, 0, 0.06, 0, 0, 0, 0])  # it cannot go on (fmi2Terminated): a later step is refused
+    with pytest.raises(FMICallException, match="discard"):
+        s.slave.doStep(0.0, STEP_S)
+    assert s.outputs()[0] == before
     s.close()
 
 

@@ -89,6 +89,9 @@ def region_sizes_spans(rule, x_spans):
     return u * tip[k] + w * tip[k + 1], u * kink[k] + w * kink[k + 1], u * sheet[k] + w * sheet[k + 1]
 
 
+#: (rule, x_spans, region_sizes_spans(rule, x_spans)) of the last call of untrusted_cause
+_LAST_SIZES = [None, None, None]
+
 _LANDMARK_NAMES = ("a tip-vortex centre", "the kink's line vortex", "the vortex sheet")
 
 
@@ -110,7 +113,13 @@ def untrusted_cause(rule, lm, x_m, dist, b_receiver_m, in_table=True):
     if not ratio <= rule["span_ratio_limit"]:
         return ("ratio", ratio)
     x_spans = -x_m / lm.span_m
-    sizes = region_sizes_spans(rule, x_spans)
+    # a receiver keeps its station for many steps: the sizes of the last plane are kept
+    last = _LAST_SIZES
+    if last[0] is rule and last[1] == x_spans:
+        sizes = last[2]
+    else:
+        sizes = region_sizes_spans(rule, x_spans)
+        last[:] = (rule, x_spans, sizes)
     if sizes is None:
         return ("x", x_spans)
     for j in range(3):

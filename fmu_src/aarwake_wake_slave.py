@@ -210,6 +210,9 @@ class AARWake(Fmi2Slave):
         # the last evaluated CG's distances (a PointDistances), put into the outputs at their first read
         self._lm_pending = None
         self._station = None
+        # the Discard contract's state and the messages to release (slave_support)
+        self._terminated_at_s = None
+        self.__dict__.setdefault("_sent_logs", [])
         self._variables = variables
         self._vr_in_table, self._vr_V_tanker, self._vr_V_used = vr["in_table"], vr["V_tanker"], vr["V_tanker_used"]
         self._vr_trusted, self._vr_b_receiver = vr["single_point_trusted"], vr["b_receiver"]
@@ -337,8 +340,12 @@ class AARWake(Fmi2Slave):
         # the one Discard contract (slave_support's docstring): a bad step is Discard with its reason
         # logged, the slave terminated; no exception may escape (it would be fmi2Fatal)
         support = self._support
-        support.release_delivered_logs(self)
-        problem = support.refused_step(self, step_size)
+        if self._sent_logs:
+            support.release_delivered_logs(self)
+        # (the checks spelt out here first: the step costs a few microseconds)
+        problem = None
+        if self._terminated_at_s is not None or not 0.0 < step_size < math.inf:
+            problem = support.refused_step(self, step_size)
         if problem is None:
             try:
                 problem = self._evaluate(current_time)

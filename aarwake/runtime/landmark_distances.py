@@ -7,9 +7,13 @@ point-to-polyline distance, which the study's regions use too.
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_left, bisect_right
+
 import numpy as np
 
 from .landmark_record import Landmarks
+from .table import _cell
 
 __all__ = [
     "NO_KINK_DISTANCE_M",
@@ -98,34 +102,137 @@ def _centre_skip(n):
     return n // 2 - 1 if n % 2 == 0 else -1
 
 
-class Station:
-    """The landmarks in the plane x = ``x_m`` (:meth:`Landmarks.packed_at`'s row), with what every distance
-    from a CG in that plane needs, made once: a step and the reads after it share one (:func:`station_at`)."""
+class _SheetPair:
+    """Two neighbouring stations of a landmark record, as every CG between their planes needs them: their rows
+    (:meth:`Landmarks.packed_at`'s layout) as Python lists, the sheet points' y and z as floats, and a box
+    around each sheet segment that holds it in every plane between them (its ends' y and z at both
+    stations), the segments sorted by the boxes' least y.
 
-    __slots__ = ("lm", "x_m", "row", "tips", "kinks", "_sheet", "_halves")
+    A distance to the sheet then measures only the segments whose box is nearer than the nearest segment
+    found so far: the segments of a plane are interpolated between the two rows as
+    :meth:`Landmarks.packed_at` does, and each is measured by :meth:`Polyline.segment_distances`' rule,
+    written out on floats (the same operations, so the same numbers to round-off: a few segments instead
+    of sixty numpy element-wise passes).
+    """
+
+    __slots__ = ("row0", "row1", "y0", "z0", "y1", "z1", "order", "order_ylo", "ylo", "yhi", "zlo", "zhi", "reach")
+
+    def __init__(self, row0, row1):
+        self.row0, self.row1 = row0.tolist(), row1.tolist()
+        s0, s1 = row0[4:], row1[4:]
+        self.y0, self.z0, self.y1, self.z1 = s0.real.tolist(), s0.imag.tolist(), s1.real.tolist(), s1.imag.tolist()
+        n = s0.shape[0]
+        ends = np.stack((s0[:-1], s0[1:], s1[:-1], s1[1:]))
+        ylo, yhi = ends.real.min(axis=0).tolist(), ends.real.max(axis=0).tolist()
+        zlo, zhi = ends.imag.min(axis=0).tolist(), ends.imag.max(axis=0).tolist()
+        skip = _centre_skip(n)
+        self.order = sorted((i for i in range(n - 1) if i != skip), key=ylo.__getitem__)
+        self.order_ylo = [ylo[i] for i in self.order]
+        self.ylo, self.yhi, self.zlo, self.zhi = ylo, yhi, zlo, zhi
+        self.reach = max((yhi[i] - ylo[i] for i in self.order), default=0.0)
+
+    def point(self, j, u, w):
+        """Row entry ``j`` in the plane at weights u = 1 - w, w (:meth:`Landmarks.packed_at`'s arithmetic)."""
+        return u * self.row0[j] + w * self.row1[j]
+
+    def segment(self, i, u, w):
+        """Sheet segment ``i`` in the plane u, w: (ay, az, aby, abz, |ab|^2 held above 1e-300), its start and
+        its vector (:meth:`Landmarks.packed_at`'s interpolation, :class:`Polyline`'s quantities)."""
+        y0, z0, y1, z1 = self.y0, self.z0, self.y1, self.z1
+        ay = u * y0[i] + w * y1[i]
+        az = u * z0[i] + w * z1[i]
+        aby = (u * y0[i + 1] + w * y1[i + 1]) - ay
+        abz = (u * z0[i + 1] + w * z1[i + 1]) - az
+        n2 = aby * aby + abz * abz
+        return ay, az, aby, abz, n2 if n2 > 1e-300 else 1e-300
+
+    @staticmethod
+    def segment_distance(segment, qy, qz):
+        """Distance of the CG (qy, qz) to a :meth:`segment`: :meth:`Polyline.segment_distances`' complex arithmetic
+        on the components (the real part of ap conj(ab) is apy aby + apz abz; abs is hypot)."""
+        ay, az, aby, abz, n2 = segment
+        apy, apz = qy - ay, qz - az
+        t = (apy * aby + apz * abz) / n2
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+        return abs(complex(apy - t * aby, apz - t * abz))
+
+    def sheet_distance(self, qy, qz, segments):
+        """distance_sheet_m of the CG (qy, qz) in a plane whose :meth:`segment` i is ``segments[i]`` (a mapping
+        that makes them when first asked): the least segment distance, the centre segment of an even n_f
+        left out (as :func:`polyline_distance` with ``skip``)."""
+        order, order_ylo, distance = self.order, self.order_ylo, self.segment_distance
+        start = bisect_right(order_ylo, qy)
+        best = math.inf
+        for j in (start - 1, start):
+            if 0 <= j < len(order):
+                d = distance(segments[order[j]], qy, qz)
+                if d < best:
+                    best = d
+        ylo, yhi, zlo, zhi = self.ylo, self.yhi, self.zlo, self.zhi
+        for i in order[bisect_left(order_ylo, qy - best - self.reach) : bisect_right(order_ylo, qy + best)]:
+            # the box's distance bounds the segment's from below in every plane between the stations
+            if ylo[i] - qy < best and qy - yhi[i] < best and zlo[i] - qz < best and qz - zhi[i] < best:
+                d = distance(segments[i], qy, qz)
+                if d < best:
+                    best = d
+        return best
+
+
+class _PlaneSegments(dict):
+    """The sheet segments of one plane (:meth:`_SheetPair.segment`), each made when first asked and kept."""
+
+    __slots__ = ("_pair", "_u", "_w")
+
+    def __init__(self, pair, u, w):
+        super().__init__()
+        self._pair, self._u, self._w = pair, u, w
+
+    def __missing__(self, i):
+        segment = self[i] = self._pair.segment(i, self._u, self._w)
+        return segment
+
+
+def _sheet_pair(lm: Landmarks, k):
+    """The :class:`_SheetPair` of stations k, k + 1 of ``lm``, made at its first use and kept with the record."""
+    pairs = lm.__dict__.get("_sheet_pairs")
+    if pairs is None:
+        pairs = {}
+        object.__setattr__(lm, "_sheet_pairs", pairs)  # (the record is a frozen dataclass)
+    pair = pairs.get(k)
+    if pair is None:
+        pair = pairs[k] = _SheetPair(lm._packed[k], lm._packed[k + 1])
+    return pair
+
+
+class Station:
+    """The landmarks in the plane x = ``x_m``, interpolated between the record's two neighbouring stations by
+    :meth:`Landmarks.packed_at`'s rule, with what every distance from a CG in that plane needs."""
+
+    __slots__ = ("lm", "x_m", "tips", "kinks", "_pair", "_u", "_w", "_halves", "_segments")
 
     def __init__(self, lm: Landmarks, x_m):
         self.lm, self.x_m = lm, x_m
-        self.row = row = lm.packed_at(x_m)
-        t0, t1, k0, k1 = row[:4].tolist()
-        self.tips = (t0, t1)
-        self.kinks = (k0, k1) if lm.has_kink else None
-        self._sheet = self._halves = None
+        k, w = _cell(lm._x_list, float(x_m))
+        self._pair = pair = _sheet_pair(lm, k)
+        self._u, self._w = u, w = 1.0 - w, w
+        self.tips = (pair.point(0, u, w), pair.point(1, u, w))
+        self.kinks = (pair.point(2, u, w), pair.point(3, u, w)) if lm.has_kink else None
+        self._halves = self._segments = None
 
     def sheet_distance(self, q):
         """distance_sheet_m of the complex CG ``q`` (y + i z)."""
-        if self._sheet is None:
-            sheet = self.row[4:]
-            # the two halves, each from the centre outward, are the whole polyline in order (port tip to
-            # starboard tip)
-            self._sheet = (Polyline(sheet), _centre_skip(sheet.shape[0]))
-        polyline, skip = self._sheet
-        return float(polyline.distance(q, skip))
+        if self._segments is None:
+            self._segments = _PlaneSegments(self._pair, self._u, self._w)
+        return self._pair.sheet_distance(q.real, q.imag, self._segments)
 
     def height(self, y_m, z_m):
-        """height_above_sheet_m of a CG at y_m, z_m: :func:`sheet_height` on the half of its side."""
+        """height_above_sheet_m of a CG at y_m, z_m: :func:`sheet_height` on the half of its side (the plane's
+        row, :meth:`Landmarks.packed_at`, made at the first height asked in this plane)."""
         if self._halves is None:
-            sheet = self.row[4:]
+            sheet = self.lm.packed_at(self.x_m)[4:]
             n = sheet.shape[0]
             self._halves = (sheet[n // 2 :].tolist(), sheet[n - n // 2 - 1 :: -1].tolist())
         return sheet_height(abs(y_m), z_m, self._halves[0 if y_m >= 0.0 else 1])
@@ -133,7 +240,7 @@ class Station:
 
 def station_at(lm: Landmarks, x_m, last=None):
     """The :class:`Station` of ``lm`` at ``x_m``: ``last`` if it is that one (a receiver often keeps its
-    station: the row and its segments are not made again), else a new one."""
+    station), else a new one."""
     if last is not None and last.x_m == x_m and last.lm is lm:
         return last
     return Station(lm, x_m)

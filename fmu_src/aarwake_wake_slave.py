@@ -206,6 +206,7 @@ class AARWake(Fmi2Slave):
                 "point's Real outputs, and the landmark outputs in one block"
             )
         self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
+        self._wake_vrs = self._output_vrs[: self._n_out]
         self._lm_vrs = frozenset(range(lm0, lm0 + len(landmark_outputs)))
         # the last evaluated CG's distances (a PointDistances), put into the outputs at their first read
         self._lm_pending = None
@@ -236,6 +237,8 @@ class AARWake(Fmi2Slave):
         return super().get_boolean(vrs)
 
     def get_real(self, vrs):
+        if vrs == self._wake_vrs:  # a host that reads the single point's outputs alone: one slice
+            return self._real[self._n_in : self._n_in + self._n_out]
         if self._lm_pending is not None and not self._lm_vrs.isdisjoint(vrs):
             self._settle_distances()
         if vrs == self._output_vrs:

@@ -23,6 +23,16 @@ What is measured, in one process, side by side:
 
 The targets: cycle ratio <= 3.0 with every output read, <= 2.5 with the wake outputs alone,
 instantiation + initialization <= 0.5 s.
+
+Where the time goes (measured on a 2-core machine shared by other work; profile with cProfile or
+time the pieces): the interface alone, AARWake's slave with an empty do_step and its one-slice
+get/set, costs about 1.7 times the trivial cycle (fmpy's ctypes calls and pythonfmu's binary
+building a Python list per call). The step (about 10 us in-process, half again under the binary):
+the trilinear lookup (about 3 us, one numpy dot of 8 weights by the cell's 8 x 12 values, the cell
+kept while the receiver stays in it), the DCM and the rotation of the velocity and gradient (about
+4 us of float arithmetic), the region rule (1 to 2 us: the distances to the tips and the kink; the
+sheet only near the centreline). Reading the distances adds the sheet distance (a few segments,
+about 4 us: ``landmark_distances._SheetPair``) and the height (about 1 us).
 """
 
 from __future__ import annotations

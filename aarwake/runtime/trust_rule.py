@@ -89,8 +89,8 @@ def region_sizes_spans(rule, x_spans):
     return u * tip[k] + w * tip[k + 1], u * kink[k] + w * kink[k + 1], u * sheet[k] + w * sheet[k + 1]
 
 
-#: (rule, x_spans, region_sizes_spans(rule, x_spans)) of the last call of untrusted_cause
-_LAST_SIZES = [None, None, None]
+#: [(rule, x_spans, region_sizes_spans(rule, x_spans))] of the last call of untrusted_cause
+_LAST_SIZES = [(None, None, None)]
 
 _LANDMARK_NAMES = ("a tip-vortex centre", "the kink's line vortex", "the vortex sheet")
 
@@ -114,12 +114,12 @@ def untrusted_cause(rule, lm, x_m, dist, b_receiver_m, in_table=True):
         return ("ratio", ratio)
     x_spans = -x_m / lm.span_m
     # a receiver keeps its station for many steps: the sizes of the last plane are kept
-    last = _LAST_SIZES
+    last = _LAST_SIZES[0]  # (one tuple, read and replaced whole: instances in other threads share it)
     if last[0] is rule and last[1] == x_spans:
         sizes = last[2]
     else:
         sizes = region_sizes_spans(rule, x_spans)
-        last[:] = (rule, x_spans, sizes)
+        _LAST_SIZES[0] = (rule, x_spans, sizes)
     if sizes is None:
         return ("x", x_spans)
     for j in range(3):

@@ -514,7 +514,8 @@ def test_the_distances_are_the_single_point_fmus_at_the_same_positions(fmus, shi
     names = declared.LANDMARK_OUTPUTS
     single = {v.name: v for v in declared.SINGLE_POINT_VARIABLES}
     assert [v for v in LOADS_VARIABLES if v.name in names] == [single[n] for n in names]
-    assert [v.name for v in LOADS_VARIABLES[-len(names) :]] == list(names)  # appended: the others' vrs stay
+    # appended (only the calculated parameters after them): the others' vrs stay
+    assert [v.name for v in LOADS_VARIABLES if v.causality != "calculatedParameter"][-len(names) :] == list(names)
     tip, _, sheet = table_landmarks(shipped).at(-44.55)
     positions = [
         (-44.55, float(tip[1, 0]), float(tip[1, 1])),

@@ -287,7 +287,7 @@ def read_table_meta(path) -> dict:
     """The meta dict of a table file, checked for the required fields, without reading the grid.
 
     Cheap (only the 'meta' member of the archive is decompressed): the FMU uses it at
-    instantiation to check its embedded table and take V_ref as V_tanker's default.
+    instantiation to check its embedded table and take the starts that depend on it (x: one span behind).
     """
     path = _readable_archive(path)
     try:

@@ -370,13 +370,14 @@ def soak(fmu_path, steps):
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/statm")
-@pytest.mark.parametrize(("model", "steps"), [("AARWake", 20_000), ("AARWakeLoads", 12_000)])
+@pytest.mark.parametrize(("model", "steps"), [("AARWake", 12_000), ("AARWakeLoads", 6_000)])
 def test_memory_stays_flat_over_steps_that_log_a_warning_every_fourth(fmus, model, steps):
-    # measured: 0.1 MB either way; without the slaves' release of the binary's references the host grew by
-    # 0.4 kB a warning besides (2.0 and 1.3 MB here)
+    # measured: about 0.1 MB whatever the number of messages (the allocator's pages); without the slaves'
+    # release of the binary's references the host grew besides by 0.43 (single point) and 0.48 (loads) kB a
+    # warning, 1.2 and 0.65 MB here
     growth, warnings = soak(fmus[model], steps)
     assert warnings >= 0.2 * steps
-    assert growth < 1_000_000
+    assert growth < 150_000 + 100 * warnings
 
 
 @pytest.mark.slow

@@ -2,9 +2,10 @@
 
 The FMI 2.0 build's variables (:mod:`aarwake.runtime.variables`) in FMI 3.0's terms: a Real is a
 ``Float64`` with the same name, value reference, unit, description and start; a Boolean a
-``Boolean``; a String a ``String`` with a ``Start`` element. FMI 3.0 asks for one independent
-variable: ``time``, value reference one past the declared ones (the glue, aarwake_fmi3.c, answers
-it). The ``instantiationToken`` is the FMI 2.0 build's GUID rule. The C sources are listed in
+``Boolean``; a String a ``String`` with a ``Start`` element; a calculated parameter (V_tanker_used,
+rho_used) keeps its causality and fixed variability and is an InitialUnknown, not an Output.
+FMI 3.0 asks for one independent variable: ``time``, value reference one past the declared ones
+(the glue, aarwake_fmi3.c, answers it). The ``instantiationToken`` is the FMI 2.0 build's GUID rule. The C sources are listed in
 ``sources/buildDescription.xml`` (FMI 3.0 has no SourceFiles element).
 """
 
@@ -83,7 +84,7 @@ def model_description_fmi3(
     ET.SubElement(root, "DefaultExperiment", default_experiment)
     model_variables = ET.SubElement(root, "ModelVariables")
     starts = declared.start_values(variables, meta)
-    outputs = []
+    outputs, initial_unknowns = [], []
     for vr, v in enumerate(variables):
         attributes = {
             "name": v.name,
@@ -102,6 +103,8 @@ def model_description_fmi3(
             ET.SubElement(element, "Start", value=str(starts[v.name]))
         if v.causality == "output":
             outputs.append(vr)
+        if v.causality in ("output", "calculatedParameter"):  # both are calculated at initialization
+            initial_unknowns.append(vr)
     ET.SubElement(
         model_variables,
         "Float64",
@@ -113,8 +116,8 @@ def model_description_fmi3(
         description="simulation time, s",
     )
     structure = ET.SubElement(root, "ModelStructure")
-    for tag in ("Output", "InitialUnknown"):  # every output is calculated at initialization too
-        for vr in outputs:
+    for tag, vrs in (("Output", outputs), ("InitialUnknown", initial_unknowns)):
+        for vr in vrs:
             ET.SubElement(structure, tag, valueReference=str(vr))
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)

@@ -8,7 +8,8 @@
    does, :func:`aarwake.tanker.landmarks.table_landmarks`) and the region rule's sizes
    (:mod:`aarwake.runtime.trust_regions`);
 2. two C headers are generated: ``aarwake_native_variables.h`` (value references, types,
-   causalities, names, starts, the rate signs) from :mod:`aarwake.runtime.variables` and
+   causalities, names, starts, the rate signs; the calculated parameters V_tanker_used and
+   rho_used among them) from :mod:`aarwake.runtime.variables` and
    ``single_point._RATE_TERMS``, the one declaration (the C sources assert at compile time that
    they compute exactly the declared outputs in the declared order), and ``aarwake_awt_layout.h``
    (the binary table's offsets and limits) from :mod:`aarwake.fmus.awt`;
@@ -130,6 +131,7 @@ def variables_header(
         f"#define AW_N_BOOLEAN_OUTPUTS {len(declared.names(variables, 'output', 'Boolean'))}",
         f"#define AW_N_OTHER_OUTPUTS {len(declared.names(variables, 'output')) - len(declared.names(variables, 'output', 'Real')) - len(declared.names(variables, 'output', 'Boolean'))}",
         f"#define AW_N_PARAMETERS {len(declared.names(variables, 'parameter'))}",
+        f"#define AW_N_CALCULATED_PARAMETERS {len(declared.names(variables, 'calculatedParameter'))}",
         "",
     ]
     if any(v.type != "Real" for v in variables if v.causality == "input"):
@@ -222,7 +224,7 @@ def model_description(
     ET.SubElement(root, "DefaultExperiment", DEFAULT_EXPERIMENT)
     model_variables = ET.SubElement(root, "ModelVariables")
     starts = declared.start_values(variables, meta)
-    outputs = []
+    outputs, initial_unknowns = [], []
     for vr, v in enumerate(variables, start=0):
         attributes = {
             "name": v.name,
@@ -241,10 +243,12 @@ def model_description(
         ET.SubElement(scalar, v.type, typed)
         if v.causality == "output":
             outputs.append(vr + 1)
+        if v.causality in ("output", "calculatedParameter"):  # both are calculated at initialization
+            initial_unknowns.append(vr + 1)
     structure = ET.SubElement(root, "ModelStructure")
-    for tag in ("Outputs", "InitialUnknowns"):  # every output is calculated at initialization too
+    for tag, indices in (("Outputs", outputs), ("InitialUnknowns", initial_unknowns)):
         element = ET.SubElement(structure, tag)
-        for index in outputs:
+        for index in indices:
             ET.SubElement(element, "Unknown", index=str(index))
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)

@@ -36,8 +36,8 @@ int aw_glue_settable_problem(const unsigned vr[], size_t nvr, int parameters_set
     for (size_t k = 0; k < nvr; k++) {
         char causality = variable_causalities[vr[k]];
         if (causality != 'i' && causality != 'p') {
-            snprintf(why, AW_GLUE_WHY, "'%s' is an %s and cannot be set", variable_names[vr[k]],
-                     causality == 'o' ? "output" : "calculated parameter");
+            snprintf(why, AW_GLUE_WHY, "'%s' is %s and cannot be set", variable_names[vr[k]],
+                     causality == 'o' ? "an output" : "a calculated parameter");
             return 1;
         }
         if (causality == 'p' && !parameters_settable) {

@@ -5,7 +5,8 @@
  * pythonfmu slave fmu_src/aarwake_loads_slave.py (docs/fmu.md): a broken embedded table or
  * lattice resource fails instantiation naming the file; at initialization the table in use
  * (embedded and shared, or the `table` parameter's own copy) must be of the lattice's Mach
- * number, V_tanker defaults to its V_ref and rho to its density; a non-finite input discards the
+ * number, V_tanker 0 (the start) means its V_ref and rho 0 its density, the values in use being the
+ * calculated parameters V_tanker_used and rho_used; a non-finite input discards the
  * step with the reason; a lattice point outside the grid is clamped, in_table false, warned once
  * per excursion; the landmark distances of the CG are computed when first read after a step.
  */
@@ -13,6 +14,7 @@
 #include "aarwake_model.h"
 #include "aarwake_model_api.h"
 #include "aarwake_native_variables.h"
+#include "aarwake_parameters.h"
 #include "aarwake_table_cache.h"
 
 #include <math.h>
@@ -28,6 +30,7 @@ AW_STATIC_ASSERT(AW_N_INPUTS == 9, declared_inputs_are_not_the_pose_and_the_rate
 AW_STATIC_ASSERT(AW_N_REAL_OUTPUTS == AW_LOADS_REAL_OUTPUTS + AW_LANDMARK_REAL_OUTPUTS, declared_real_outputs_differ);
 AW_STATIC_ASSERT(AW_N_BOOLEAN_OUTPUTS == 1, declared_boolean_outputs_are_not_in_table);
 AW_STATIC_ASSERT(AW_N_PARAMETERS == 3, declared_parameters_are_not_V_tanker_rho_and_table);
+AW_STATIC_ASSERT(AW_N_CALCULATED_PARAMETERS == 2, declared_calculated_parameters_are_not_V_tanker_used_and_rho_used);
 AW_STATIC_ASSERT(AW_VR_y == AW_VR_x + 1 && AW_VR_z == AW_VR_x + 2 && AW_VR_phi == AW_VR_x + 3 && AW_VR_theta == AW_VR_x + 4
                  && AW_VR_psi == AW_VR_x + 5 && AW_VR_p == AW_VR_x + 6 && AW_VR_q == AW_VR_x + 7 && AW_VR_r == AW_VR_x + 8,
                  inputs_are_not_declared_in_order);
@@ -51,8 +54,6 @@ struct aw_model {
     int boolean[AW_N_VARIABLES];
     char *table_parameter; /* "" = the embedded table */
     char *embedded_table;  /* resources/wake_table.awt */
-    double embedded_V_ref;
-    int V_tanker_set, rho_set;
     aw_lattice lattice;    /* resources/receiver_lattice.awl, read at instantiation */
     aw_loads_work work;    /* the step's kept cells and scratch, allocated at instantiation */
     const aw_table *table; /* from initialize on: shared (table_shared) or own_table; NULL before */
@@ -76,9 +77,7 @@ static char *copy_string(const char *text) {
 static void set_starts(aw_model *s) {
     static const double starts[AW_N_VARIABLES] = AW_REAL_STARTS;
     memcpy(s->real, starts, sizeof starts);
-    s->real[AW_VR_V_tanker] = s->embedded_V_ref;
     memset(s->boolean, 0, sizeof s->boolean);
-    s->V_tanker_set = s->rho_set = 0;
     s->was_inside = 1;
     s->distances_pending = 0;
     memset(&s->hint, 0, sizeof s->hint);
@@ -107,7 +106,7 @@ aw_model *aw_model_instantiate(const char *instance_name, const char *resources_
     s->table_parameter = copy_string("");
     s->embedded_table = resource(resources_dir, AW_EMBEDDED_TABLE);
     char *lattice_path = resource(resources_dir, AW_EMBEDDED_LATTICE), err[1536];
-    double span;
+    double V_ref, span;
     if (s->name == NULL || s->table_parameter == NULL || s->embedded_table == NULL || lattice_path == NULL) {
         aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: out of memory", instance_name);
         free(lattice_path);
@@ -115,7 +114,7 @@ aw_model *aw_model_instantiate(const char *instance_name, const char *resources_
         return NULL;
     }
     /* a broken embedded table or lattice fails instantiation, as in the pythonfmu FMU */
-    int failed = aw_table_peek(s->embedded_table, &s->embedded_V_ref, &span, err, sizeof err) != 0
+    int failed = aw_table_peek(s->embedded_table, &V_ref, &span, err, sizeof err) != 0
                  || aw_lattice_load(lattice_path, &s->lattice, err, sizeof err) != 0;
     free(lattice_path);
     if (failed) {
@@ -176,8 +175,8 @@ static int evaluate(aw_model *s, int at_init, double t, char *why, size_t size) 
     }
     if (n) return 1;
     double out[AW_LOADS_REAL_OUTPUTS];
-    int inside = aw_loads_step(&s->lattice, s->table, &s->work, in, in[3], in[4], in[5], in + 6, r[AW_VR_V_tanker],
-                               r[AW_VR_rho], out);
+    int inside = aw_loads_step(&s->lattice, s->table, &s->work, in, in[3], in[4], in[5], in + 6, r[AW_VR_V_tanker_used],
+                               r[AW_VR_rho_used], out);
     for (int k = 0; k < AW_LOADS_REAL_OUTPUTS; k++) {
         if (!isfinite(out[k])) {
             snprintf(why, size, "non-finite output %s = %g", variable_names[AW_VR_dF_x + k], out[k]);
@@ -231,23 +230,17 @@ aw_status aw_model_initialize(aw_model *s) {
     }
     snprintf(s->grid_text, sizeof s->grid_text, "x [%g, %g], y [%g, %g], z [%g, %g] m", g->axis[0][0],
              g->axis[0][g->n[0] - 1], g->axis[1][0], g->axis[1][g->n[1] - 1], g->axis[2][0], g->axis[2][g->n[2] - 1]);
-    if (!s->V_tanker_set) s->real[AW_VR_V_tanker] = g->V_ref_mps;
-    if (!s->rho_set) {
-        if (isnan(g->rho_kgpm3)) {
-            snprintf(why, sizeof why, "wake table %s: meta has no 'rho_kgpm3'; set the parameter rho (kg/m3)", path);
-            return initialization_failed(s, why);
-        }
-        s->real[AW_VR_rho] = g->rho_kgpm3;
-    }
-    double V = s->real[AW_VR_V_tanker], rho = s->real[AW_VR_rho];
-    if (!(isfinite(V) && V > 0.0)) {
-        snprintf(why, sizeof why, "V_tanker must be a positive finite speed in m/s, got %.6g", V);
+    /* V_tanker and rho keep what the host set (start 0: the table's); V_tanker_used and rho_used are in use */
+    if (s->real[AW_VR_rho] == AW_FROM_TABLE && isnan(g->rho_kgpm3)) {
+        snprintf(why, sizeof why, "wake table %s: meta has no 'rho_kgpm3'; set the parameter rho (kg/m3)", path);
         return initialization_failed(s, why);
     }
-    if (!(isfinite(rho) && rho > 0.0)) {
-        snprintf(why, sizeof why, "rho must be a positive finite density in kg/m3, got %.6g", rho);
+    double V, rho;
+    if (aw_value_in_use("V_tanker", s->real[AW_VR_V_tanker], g->V_ref_mps, &V, why, sizeof why) != 0
+        || aw_value_in_use("rho", s->real[AW_VR_rho], g->rho_kgpm3, &rho, why, sizeof why) != 0)
         return initialization_failed(s, why);
-    }
+    s->real[AW_VR_V_tanker_used] = V;
+    s->real[AW_VR_rho_used] = rho;
     if (fabs(V / g->V_ref_mps - 1.0) > 0.01)
         aw_logf(s->log, AW_WARNING, AW_NAME " '%s': V_tanker = %g m/s is not the table's V_ref %g m/s; the lattice "
                 "keeps the table's Mach number %g", s->name, V, g->V_ref_mps, g->mach);
@@ -304,8 +297,6 @@ aw_status aw_model_set_real(aw_model *s, const unsigned vr[], size_t n, const do
             aw_model_get_real(s, &lm, 1, &ignored);
         }
         s->real[vr[k]] = value[k];
-        if (vr[k] == AW_VR_V_tanker) s->V_tanker_set = 1;
-        if (vr[k] == AW_VR_rho) s->rho_set = 1;
     }
     return AW_OK;
 }

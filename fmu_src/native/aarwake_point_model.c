@@ -9,6 +9,7 @@
 #include "aarwake_model_api.h"
 #include "aarwake_model.h"
 #include "aarwake_naming.h"
+#include "aarwake_parameters.h"
 #include "aarwake_native_variables.h"
 #include "aarwake_table_cache.h"
 
@@ -25,6 +26,7 @@ AW_STATIC_ASSERT(AW_N_INPUTS == 6, declared_inputs_are_not_x_y_z_phi_theta_psi);
 AW_STATIC_ASSERT(AW_N_REAL_OUTPUTS == AW_COMPUTED_REAL_OUTPUTS, declared_real_outputs_differ_from_the_computed_ones);
 AW_STATIC_ASSERT(AW_N_BOOLEAN_OUTPUTS == 2, declared_boolean_outputs_are_not_in_table_and_single_point_trusted);
 AW_STATIC_ASSERT(AW_N_PARAMETERS == 3, declared_parameters_are_not_V_tanker_table_and_b_receiver);
+AW_STATIC_ASSERT(AW_N_CALCULATED_PARAMETERS == 1, declared_calculated_parameters_are_not_V_tanker_used);
 AW_STATIC_ASSERT(AW_REAL_OUTPUT_INDEX_u_w == 0 && AW_REAL_OUTPUT_INDEX_v_w == 1 && AW_REAL_OUTPUT_INDEX_w_w == 2,
                  receiver_axes_velocity_is_not_declared_first);
 AW_STATIC_ASSERT(AW_REAL_OUTPUT_INDEX_p_w == 3 && AW_REAL_OUTPUT_INDEX_p2_w == 4 && AW_REAL_OUTPUT_INDEX_q_w == 5
@@ -55,8 +57,6 @@ struct aw_model {
     int boolean[AW_N_VARIABLES];
     char *table_parameter;   /* "" = the embedded table */
     char *embedded_table;    /* resources/wake_table.awt */
-    double embedded_V_ref;
-    int V_tanker_set;
     /* the table in use from initialize on: the shared embedded one (table_shared) or the
      * instance's own copy of its `table` parameter's file (own_table); NULL before */
     const aw_table *table;
@@ -80,9 +80,7 @@ static char *copy_string(const char *text) {
 static void set_starts(aw_model *s) {
     static const double starts[AW_N_VARIABLES] = AW_REAL_STARTS;
     memcpy(s->real, starts, sizeof starts);
-    s->real[AW_VR_V_tanker] = s->embedded_V_ref;
     memset(s->boolean, 0, sizeof s->boolean);
-    s->V_tanker_set = 0;
     s->was_inside = 1;
     s->was_trusted = 1;
     memset(&s->hint, 0, sizeof s->hint);
@@ -110,9 +108,9 @@ aw_model *aw_model_instantiate(const char *instance_name, const char *resources_
     }
     sprintf(s->embedded_table, "%s/%s", resources_dir, AW_EMBEDDED_TABLE);
     char err[1024];
-    double span;
+    double V_ref, span;
     /* a broken embedded table fails instantiation, as in the pythonfmu FMU: the header is cheap */
-    if (aw_table_peek(s->embedded_table, &s->embedded_V_ref, &span, err, sizeof err) != 0) {
+    if (aw_table_peek(s->embedded_table, &V_ref, &span, err, sizeof err) != 0) {
         aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: %s; the FMU itself is damaged: rebuild it with "
                 "'python build_fmu.py --native'", s->name, err);
         aw_model_free(s);
@@ -166,11 +164,12 @@ static int evaluate(aw_model *s, int at_init, double t, char *why, size_t size) 
     }
     if (n) return 1;
     double out[AW_POINT_REAL_OUTPUTS], lm[AW_LANDMARK_REAL_OUTPUTS] = {0.0, 0.0, 0.0, 0.0};
-    int inside = aw_single_point(s->table, &s->hint, in[0], in[1], in[2], in[3], in[4], in[5], r[AW_VR_V_tanker], out);
+    int inside = aw_single_point(s->table, &s->hint, in[0], in[1], in[2], in[3], in[4], in[5], r[AW_VR_V_tanker_used],
+                                out);
     for (int k = 0; k < AW_POINT_REAL_OUTPUTS; k++) {
         if (!isfinite(out[k])) {
-            snprintf(why, size, "non-finite output %s = %g (is V_tanker = %.6g m/s sane?)", variable_names[AW_VR_u_w + k],
-                     out[k], r[AW_VR_V_tanker]);
+            snprintf(why, size, "non-finite output %s = %g (is V_tanker_used = %.6g m/s sane?)",
+                     variable_names[AW_VR_u_w + k], out[k], r[AW_VR_V_tanker_used]);
             return 1;
         }
     }
@@ -262,12 +261,13 @@ aw_status aw_model_initialize(aw_model *s) {
      * excursion's warning then formats only its own numbers */
     snprintf(s->grid_text, sizeof s->grid_text, "x [%g, %g], y [%g, %g], z [%g, %g] m", g->axis[0][0],
              g->axis[0][g->n[0] - 1], g->axis[1][0], g->axis[1][g->n[1] - 1], g->axis[2][0], g->axis[2][g->n[2] - 1]);
-    if (!s->V_tanker_set) s->real[AW_VR_V_tanker] = g->V_ref_mps;
-    double V = s->real[AW_VR_V_tanker];
-    if (!(isfinite(V) && V > 0.0)) {
-        snprintf(why, sizeof why, "V_tanker must be a positive finite speed in m/s, got %.6g", V);
+    /* V_tanker keeps what the host set (its start 0: the table's V_ref); V_tanker_used is the value in use */
+    double V;
+    if (aw_value_in_use("V_tanker", s->real[AW_VR_V_tanker], g->V_ref_mps, &V, err, sizeof err) != 0) {
+        snprintf(why, sizeof why, "%s (a speed in m/s)", err);
         return initialization_failed(s, why);
     }
+    s->real[AW_VR_V_tanker_used] = V;
     speed_warning(s, V);
     char name_warning[2048];
     if (aw_name_warning(s->name, s->table_parameter[0] ? s->table_parameter : s->embedded_table,
@@ -327,10 +327,7 @@ aw_status aw_model_get_real(aw_model *s, const unsigned vr[], size_t n, double v
 }
 
 aw_status aw_model_set_real(aw_model *s, const unsigned vr[], size_t n, const double value[]) {
-    for (size_t k = 0; k < n; k++) {
-        s->real[vr[k]] = value[k];
-        if (vr[k] == AW_VR_V_tanker) s->V_tanker_set = 1;
-    }
+    for (size_t k = 0; k < n; k++) s->real[vr[k]] = value[k];
     return AW_OK;
 }
 

@@ -7,16 +7,23 @@ point-to-polyline distance, which the study's regions use too.
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_left, bisect_right
+
 import numpy as np
 
 from .landmark_record import Landmarks
+from .table import _cell
 
 __all__ = [
     "NO_KINK_DISTANCE_M",
     "DISTANCE_NAMES",
     "segment_distances",
+    "Polyline",
     "polyline_distance",
     "sheet_height",
+    "Station",
+    "station_at",
     "sheet_distance",
     "distances_point",
     "PointDistances",
@@ -29,25 +36,47 @@ NO_KINK_DISTANCE_M = 1.0e9
 DISTANCE_NAMES = ("tip", "kink", "sheet", "height")
 
 
+class Polyline:
+    """The segments of a polyline through the complex array ``line`` (m,) (y + i z), with what every distance
+    to them needs made once: the one point-to-segment rule (:meth:`segment_distances`) for a point or an
+    array of points."""
+
+    __slots__ = ("a", "ab", "ab_conj", "ab_norm2")
+
+    def __init__(self, line):
+        line = np.asarray(line)
+        self.a = a = line[:-1]
+        self.ab = ab = line[1:] - a
+        self.ab_conj = ab_conj = ab.conjugate()
+        self.ab_norm2 = np.maximum((ab * ab_conj).real, 1e-300)
+
+    def segment_distances(self, points):
+        """Distances (..., m - 1) of the complex ``points`` (...) to each segment, the projection parameter
+        clamped to [0, 1]."""
+        ap = (points if isinstance(points, complex) else np.asarray(points)[..., None]) - self.a
+        t = (ap * self.ab_conj).real / self.ab_norm2
+        np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)  # (np.clip costs twice as much on 60 numbers)
+        return np.abs(ap - t * self.ab)
+
+    def distance(self, points, skip=-1):
+        """Distance (...) of the complex ``points`` (...) to the polyline, leaving out segment ``skip`` (none if
+        negative): :meth:`segment_distances`' least."""
+        d = self.segment_distances(points)
+        if skip >= 0:
+            d[..., skip] = np.inf
+        return d.min(axis=-1)
+
+
 def segment_distances(points, line):
     """Distances (..., m - 1) of the complex ``points`` (..., y + i z) to each segment of the polyline
     through the complex array ``line`` (m,), the projection parameter clamped to [0, 1]."""
-    a = line[:-1]
-    ab = line[1:] - a
-    ap = (np.asarray(points)[..., None] if np.ndim(points) else points) - a
-    ab_conj = ab.conjugate()
-    t = (ap * ab_conj).real / np.maximum((ab * ab_conj).real, 1e-300)
-    np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)  # (np.clip costs twice as much on 60 numbers)
-    return np.abs(ap - t * ab)
+    return Polyline(line).segment_distances(points)
 
 
 def polyline_distance(points, line, skip=-1):
     """Distance (...) of the complex ``points`` (...) to the polyline through the complex array ``line``,
     leaving out segment ``skip`` (none if negative): :func:`segment_distances`' least."""
-    d = segment_distances(points, line)
-    if skip >= 0:
-        d[..., skip] = np.inf
-    return d.min(axis=-1)
+    return Polyline(line).distance(points, skip)
 
 
 def sheet_height(py, pz, half):
@@ -73,47 +102,187 @@ def _centre_skip(n):
     return n // 2 - 1 if n % 2 == 0 else -1
 
 
+class _SheetPair:
+    """Two neighbouring stations of a landmark record, as every CG between their planes needs them: their rows
+    (:meth:`Landmarks.packed_at`'s layout) as Python lists, the sheet points' y and z as floats, and a box
+    around each sheet segment that holds it in every plane between them (its ends' y and z at both
+    stations), the segments sorted by the boxes' least y.
+
+    A distance to the sheet then measures only the segments whose box is nearer than the nearest segment
+    found so far: the segments of a plane are interpolated between the two rows as
+    :meth:`Landmarks.packed_at` does, and each is measured by :meth:`Polyline.segment_distances`' rule,
+    written out on floats (the same operations, so the same numbers to round-off: a few segments instead
+    of sixty numpy element-wise passes).
+    """
+
+    __slots__ = ("row0", "row1", "y0", "z0", "y1", "z1", "order", "order_ylo", "ylo", "yhi", "zlo", "zhi", "reach")
+
+    def __init__(self, row0, row1):
+        self.row0, self.row1 = row0.tolist(), row1.tolist()
+        s0, s1 = row0[4:], row1[4:]
+        self.y0, self.z0, self.y1, self.z1 = s0.real.tolist(), s0.imag.tolist(), s1.real.tolist(), s1.imag.tolist()
+        n = s0.shape[0]
+        ends = np.stack((s0[:-1], s0[1:], s1[:-1], s1[1:]))
+        ylo, yhi = ends.real.min(axis=0).tolist(), ends.real.max(axis=0).tolist()
+        zlo, zhi = ends.imag.min(axis=0).tolist(), ends.imag.max(axis=0).tolist()
+        skip = _centre_skip(n)
+        self.order = sorted((i for i in range(n - 1) if i != skip), key=ylo.__getitem__)
+        self.order_ylo = [ylo[i] for i in self.order]
+        self.ylo, self.yhi, self.zlo, self.zhi = ylo, yhi, zlo, zhi
+        self.reach = max((yhi[i] - ylo[i] for i in self.order), default=0.0)
+
+    def point(self, j, u, w):
+        """Row entry ``j`` in the plane at weights u = 1 - w, w (:meth:`Landmarks.packed_at`'s arithmetic)."""
+        return u * self.row0[j] + w * self.row1[j]
+
+    def segment(self, i, u, w):
+        """Sheet segment ``i`` in the plane u, w: (ay, az, aby, abz, |ab|^2 held above 1e-300), its start and
+        its vector (:meth:`Landmarks.packed_at`'s interpolation, :class:`Polyline`'s quantities)."""
+        y0, z0, y1, z1 = self.y0, self.z0, self.y1, self.z1
+        ay = u * y0[i] + w * y1[i]
+        az = u * z0[i] + w * z1[i]
+        aby = (u * y0[i + 1] + w * y1[i + 1]) - ay
+        abz = (u * z0[i + 1] + w * z1[i + 1]) - az
+        n2 = aby * aby + abz * abz
+        return ay, az, aby, abz, n2 if n2 > 1e-300 else 1e-300
+
+    @staticmethod
+    def segment_distance(segment, qy, qz):
+        """Distance of the CG (qy, qz) to a :meth:`segment`: :meth:`Polyline.segment_distances`' complex arithmetic
+        on the components (the real part of ap conj(ab) is apy aby + apz abz; abs is hypot)."""
+        ay, az, aby, abz, n2 = segment
+        apy, apz = qy - ay, qz - az
+        t = (apy * aby + apz * abz) / n2
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+        return abs(complex(apy - t * aby, apz - t * abz))
+
+    def sheet_distance(self, qy, qz, segments):
+        """distance_sheet_m of the CG (qy, qz) in a plane whose :meth:`segment` i is ``segments[i]`` (a mapping
+        that makes them when first asked): the least segment distance, the centre segment of an even n_f
+        left out (as :func:`polyline_distance` with ``skip``)."""
+        order, order_ylo, distance = self.order, self.order_ylo, self.segment_distance
+        start = bisect_right(order_ylo, qy)
+        best = math.inf
+        for j in (start - 1, start):
+            if 0 <= j < len(order):
+                d = distance(segments[order[j]], qy, qz)
+                if d < best:
+                    best = d
+        ylo, yhi, zlo, zhi = self.ylo, self.yhi, self.zlo, self.zhi
+        for i in order[bisect_left(order_ylo, qy - best - self.reach) : bisect_right(order_ylo, qy + best)]:
+            # the box's distance bounds the segment's from below in every plane between the stations
+            if ylo[i] - qy < best and qy - yhi[i] < best and zlo[i] - qz < best and qz - zhi[i] < best:
+                d = distance(segments[i], qy, qz)
+                if d < best:
+                    best = d
+        return best
+
+
+class _PlaneSegments(dict):
+    """The sheet segments of one plane (:meth:`_SheetPair.segment`), each made when first asked and kept."""
+
+    __slots__ = ("_pair", "_u", "_w")
+
+    def __init__(self, pair, u, w):
+        super().__init__()
+        self._pair, self._u, self._w = pair, u, w
+
+    def __missing__(self, i):
+        segment = self[i] = self._pair.segment(i, self._u, self._w)
+        return segment
+
+
+def _sheet_pair(lm: Landmarks, k):
+    """The :class:`_SheetPair` of stations k, k + 1 of ``lm``, made at its first use and kept with the record."""
+    pairs = lm.__dict__.get("_sheet_pairs")
+    if pairs is None:
+        pairs = {}
+        object.__setattr__(lm, "_sheet_pairs", pairs)  # (the record is a frozen dataclass)
+    pair = pairs.get(k)
+    if pair is None:
+        pair = pairs[k] = _SheetPair(lm._packed[k], lm._packed[k + 1])
+    return pair
+
+
+class Station:
+    """The landmarks in the plane x = ``x_m``, interpolated between the record's two neighbouring stations by
+    :meth:`Landmarks.packed_at`'s rule, with what every distance from a CG in that plane needs."""
+
+    __slots__ = ("lm", "x_m", "tips", "kinks", "_pair", "_u", "_w", "_halves", "_segments")
+
+    def __init__(self, lm: Landmarks, x_m):
+        self.lm, self.x_m = lm, x_m
+        k, w = _cell(lm._x_list, float(x_m))
+        self._pair = pair = _sheet_pair(lm, k)
+        self._u, self._w = u, w = 1.0 - w, w
+        self.tips = (pair.point(0, u, w), pair.point(1, u, w))
+        self.kinks = (pair.point(2, u, w), pair.point(3, u, w)) if lm.has_kink else None
+        self._halves = self._segments = None
+
+    def sheet_distance(self, q):
+        """distance_sheet_m of the complex CG ``q`` (y + i z)."""
+        if self._segments is None:
+            self._segments = _PlaneSegments(self._pair, self._u, self._w)
+        return self._pair.sheet_distance(q.real, q.imag, self._segments)
+
+    def height(self, y_m, z_m):
+        """height_above_sheet_m of a CG at y_m, z_m: :func:`sheet_height` on the half of its side (the plane's
+        row, :meth:`Landmarks.packed_at`, made at the first height asked in this plane)."""
+        if self._halves is None:
+            sheet = self.lm.packed_at(self.x_m)[4:]
+            n = sheet.shape[0]
+            self._halves = (sheet[n // 2 :].tolist(), sheet[n - n // 2 - 1 :: -1].tolist())
+        return sheet_height(abs(y_m), z_m, self._halves[0 if y_m >= 0.0 else 1])
+
+
+def station_at(lm: Landmarks, x_m, last=None):
+    """The :class:`Station` of ``lm`` at ``x_m``: ``last`` if it is that one (a receiver often keeps its
+    station), else a new one."""
+    if last is not None and last.x_m == x_m and last.lm is lm:
+        return last
+    return Station(lm, x_m)
+
+
 def sheet_distance(row, q):
     """distance_sheet_m of the complex CG ``q`` (y + i z) to the sheet of a station row (:meth:`Landmarks.packed_at`)."""
     sheet = row[4:]
-    # the two halves, each from the centre outward, are the whole polyline in order (port tip to
-    # starboard tip)
     return float(polyline_distance(q, sheet, _centre_skip(sheet.shape[0])))
 
 
-def distances_point(lm: Landmarks, x_m, y_m, z_m):
+def distances_point(lm: Landmarks, x_m, y_m, z_m, station=None):
     """(distance_tip_m, distance_kink_m, distance_sheet_m, height_above_sheet_m) of one CG position, m.
 
     distance_tip_m: to the nearer tip-vortex centre; distance_kink_m: to the nearer of the two
     kink line vortices (:data:`NO_KINK_DISTANCE_M` without a kink); distance_sheet_m: to the
     nearer half of the sheet, the polyline of the crossings from the centre line vortex outward
     (the study's rule); height_above_sheet_m: z_sheet(y) - z, positive above the sheet (z down),
-    on the CG's side. All in the plane x = x_m, the landmarks interpolated there.
+    on the CG's side. All in the plane x = x_m, the landmarks interpolated there (``station``: its
+    :class:`Station`, if the caller has it).
     """
-    row = lm.packed_at(x_m)
-    q = complex(y_m, z_m)
-    t0, t1, k0, k1 = row[:4].tolist()
-    d_tip = min(abs(q - t0), abs(q - t1))
-    d_kink = min(abs(q - k0), abs(q - k1)) if lm.has_kink else NO_KINK_DISTANCE_M
-    return d_tip, d_kink, sheet_distance(row, q), _height(row, y_m, z_m)
+    return PointDistances(lm, x_m, y_m, z_m, station).values()
 
 
 class PointDistances:
     """:func:`distances_point` of one CG, each distance computed when first read (``d[j]``, j in 0 to 3, or
     :meth:`values`): a step that needs only whether the region rule trusts the point
     (:func:`.trust_rule.untrusted_cause` reads them in order, up to the first region it is in) skips the
-    sheet's polyline where the CG is near a tip or the kink, and the height until an output is read."""
+    sheet's polyline where the CG is near a tip or the kink, and the height until an output is read.
+    ``station``: the :class:`Station` at x_m if the caller has it (:func:`station_at`)."""
 
-    __slots__ = ("_row", "_q", "_y", "_z", "_d")
+    __slots__ = ("station", "_q", "_y", "_z", "_d")
 
-    def __init__(self, lm: Landmarks, x_m, y_m, z_m):
-        self._row = row = lm.packed_at(x_m)
+    def __init__(self, lm: Landmarks, x_m, y_m, z_m, station=None):
+        self.station = st = Station(lm, x_m) if station is None else station
         self._q = q = complex(y_m, z_m)
         self._y, self._z = y_m, z_m
-        t0, t1, k0, k1 = row[:4].tolist()
+        t0, t1 = st.tips
+        kinks = st.kinks
         self._d = [
             min(abs(q - t0), abs(q - t1)),
-            min(abs(q - k0), abs(q - k1)) if lm.has_kink else NO_KINK_DISTANCE_M,
+            NO_KINK_DISTANCE_M if kinks is None else min(abs(q - kinks[0]), abs(q - kinks[1])),
             None,
             None,
         ]
@@ -121,19 +290,18 @@ class PointDistances:
     def __getitem__(self, j):
         d = self._d[j]
         if d is None:
-            d = self._d[j] = sheet_distance(self._row, self._q) if j == 2 else _height(self._row, self._y, self._z)
+            st = self.station
+            d = self._d[j] = st.sheet_distance(self._q) if j == 2 else st.height(self._y, self._z)
         return d
 
     def values(self):
         """The four distances (:func:`distances_point`'s tuple)."""
-        return tuple(self[j] for j in range(4))
-
-
-def _height(row, y_m, z_m):
-    sheet = row[4:]
-    n = sheet.shape[0]
-    half = sheet[n // 2 :] if y_m >= 0.0 else sheet[n - n // 2 - 1 :: -1]
-    return sheet_height(abs(y_m), z_m, half.tolist())
+        d = self._d
+        if d[2] is None:
+            self[2]
+        if d[3] is None:
+            self[3]
+        return tuple(d)
 
 
 def distances(lm: Landmarks, positions_T_m):

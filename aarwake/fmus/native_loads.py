@@ -46,6 +46,7 @@ EMBEDDED_LATTICE_FILE = "receiver_lattice.awl"
 MODEL_SOURCES = (
     "aarwake_model.c",
     "aarwake_model.h",
+    "aarwake_landmarks.c",
     "aarwake_file.c",
     "aarwake_file.h",
     "aarwake_loads_model_lattice.c",

@@ -70,6 +70,9 @@ int aw_table_peek(const char *path, double *V_ref_mps, double *span_m, char *err
 /* Read and validate a binary table file (.awt) into t (t is zeroed first). 0 on success; on failure nothing
  * stays allocated and err holds "wake table PATH: problem". */
 int aw_table_load(const char *path, aw_table *t, char *err, size_t err_size);
+/* aw_table_load's last step, once lm_points, n_lm and n_f are filled (aarwake_landmarks.c): the
+ * kink's presence, the landmark extent and the pruning boxes; 0, or -1 out of memory. */
+int aw_landmarks_prepare(aw_table *t);
 
 void aw_table_free(aw_table *t);
 

@@ -31,7 +31,7 @@ from aarwake.tanker.horseshoe import horseshoe_table
 
 pytestmark = pytest.mark.skipif(not default_table_path().is_file(), reason="the shipped table is not checked out")
 
-#: the hang guard of one host run in the child process, s (the issue's bound)
+#: the hang guard of one host run in the child process, s: a host that ends cleanly takes a few seconds
 HOST_TIMEOUT_S = 10.0
 STEP_S = 0.01
 

@@ -33,7 +33,7 @@ int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
     size_t k = (size_t)lat->k, n = (size_t)lat->n;
     size_t doubles = 3 * 7 * k + 25 * k + 3 * n + n + 4 * n + 11 * n;
     memset(w, 0, sizeof *w);
-    w->block = malloc(doubles * sizeof(double) + 3 * k * sizeof(int));
+    w->block = malloc(doubles * sizeof(double) + 4 * k * sizeof(int));
     if (w->block == NULL) return -1;
     w->k = (int)k;
     w->n = (int)n;
@@ -55,6 +55,7 @@ int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
     w->weighted = d, d += 11 * n;
     int *cells = (int *)(void *)d;
     for (int c = 0; c < 3; c++) w->cell[c] = cells + c * k;
+    w->moved = cells + 3 * k;
     aw_loads_work_forget(w);
     return 0;
 }
@@ -240,71 +241,80 @@ static int place_points(int k, int c, const double *restrict rx, const double *r
     return bad;
 }
 
-/* the table's index of the lower corner node of point i's kept cell */
-static size_t base_node(const aw_table *t, const aw_loads_work *w, int i) {
-    return ((size_t)w->cell[0][i] * (size_t)t->n[1] + (size_t)w->cell[1][i]) * (size_t)t->n[2] + (size_t)w->cell[2][i];
-}
-
-/* the cell of point i searched again on every axis (its kept cell's edge, width and fraction) */
-static void search_point(const aw_table *t, aw_loads_work *w, int i) {
-    for (int c = 0; c < 3; c++) {
-        const double *a = t->axis[c];
-        double frac;
-        /* the point's own last cell, or the previous point's of this step where this one lies within a
-         * cell of it (a lattice's points come in strips: after a jump, the neighbour's cell is the nearer) */
-        double q = w->q[c][i];
-        int hint = w->cell[c][i], last = t->n[c] - 2;
-        if (i > 0) {
-            int h = w->cell[c][i - 1];
-            if (a[h > 0 ? h - 1 : 0] <= q && q < a[h < last ? h + 2 : last + 1]) hint = h;
-        }
+/* the cells of the listed points on axis c searched again (table.py's cell: a[at] <= q < a[at + 1],
+ * clamped to the end cells), with their kept cell's edge, inverse width, served fractions and fraction */
+static void search_axis(const aw_table *t, aw_loads_work *w, int c, const int *restrict list, int m) {
+    const double *restrict a = t->axis[c], *restrict q = w->q[c];
+    const int last = t->n[c] - 2;
+    int *restrict cell = w->cell[c];
+    double *restrict edge = w->edge[c], *restrict inv_width = w->inv_width[c], *restrict f_lo = w->f_lo[c];
+    double *restrict f_hi = w->f_hi[c], *restrict frac = w->t[c];
+    const int *restrict bins = w->bins[c];
+    const double *restrict inv_widths = w->inv_widths[c];
+    const double bin_lo = w->bin_lo[c], inv_bin = w->inv_bin[c], bin_last = w->bin_last[c];
+    for (int j = 0; j < m; j++) {
+        const int i = list[j];
+        const double qi = q[i];
         int at;
-        if (w->bins[c] != NULL) {
-            /* the bin's cell, then the one or two steps the bin's edge and rounding may need: table.py's
-             * cell (a[at] <= q < a[at + 1], clamped to the end cells) exactly */
-            double u = (q - w->bin_lo[c]) * w->inv_bin[c];
+        if (bins != NULL) {
+            /* the bin's cell, then the step its edge needs, branch-free (a random point takes it about
+             * half the time: a branch would be mispredicted as often); the loops after it only run where
+             * rounding put the point a bin off (almost never) */
+            double u = (qi - bin_lo) * inv_bin;
             u = u > 0.0 ? u : 0.0;
-            u = u < w->bin_last[c] ? u : w->bin_last[c];
-            at = w->bins[c][(int)u];
-            while (at < last && q >= a[at + 1]) at++;
-            while (at > 0 && q < a[at]) at--;
+            u = u < bin_last ? u : bin_last;
+            at = bins[(int)u];
+            at += (at < last) & (qi >= a[at + 1]);
+            at -= (at > 0) & (qi < a[at]);
+            while (at < last && qi >= a[at + 1]) at++;
+            while (at > 0 && qi < a[at]) at--;
         } else {
-            at = aw_axis_cell(a, t->n[c], q, &hint, &frac);
+            /* the point's own last cell, or the previous point's where this one lies within a cell of it
+             * (a lattice's points come in strips: after a jump, the neighbour's cell is the nearer) */
+            int hint = cell[i];
+            double unused;
+            if (i > 0) {
+                int h = cell[i - 1];
+                if (a[h > 0 ? h - 1 : 0] <= qi && qi < a[h < last ? h + 2 : last + 1]) hint = h;
+            }
+            at = aw_axis_cell(a, t->n[c], qi, &hint, &unused);
         }
-        w->cell[c][i] = at;
-        w->edge[c][i] = a[at];
-        w->inv_width[c][i] = w->inv_widths[c] != NULL ? w->inv_widths[c][at] : 1.0 / (a[at + 1] - a[at]);
+        const double iw = inv_widths != NULL ? inv_widths[at] : 1.0 / (a[at + 1] - a[at]);
+        cell[i] = at;
+        edge[i] = a[at];
+        inv_width[i] = iw;
         /* an end cell serves the points beyond its outer face too (clamped to the box) */
-        w->f_lo[c][i] = at == 0 ? -INFINITY : 0.0;
-        w->f_hi[c][i] = at == last ? INFINITY : 1.0;
-        double f = (q - a[at]) * w->inv_width[c][i];
-        w->t[c][i] = f < 0.0 ? 0.0 : f > 1.0 ? 1.0 : f;
+        f_lo[i] = at == 0 ? -INFINITY : 0.0;
+        f_hi[i] = at == last ? INFINITY : 1.0;
+        double f = (qi - a[at]) * iw;
+        frac[i] = f < 0.0 ? 0.0 : f > 1.0 ? 1.0 : f;
     }
-#if defined(__GNUC__) || defined(__clang__)
-    /* its 8 corners are 4 pairs of nodes adjacent in z: asked for now, so that the loads of all the
-     * moved points overlap (a hint only) before fetch_corners reads them */
-    size_t base = base_node(t, w, i), plane = (size_t)t->n[1] * (size_t)t->n[2], nz = (size_t)t->n[2];
-    size_t bytes = t->vel32 ? sizeof(float) : sizeof(double);
-    const char *v = t->vel32 ? (const char *)t->vel32 : (const char *)t->vel64;
-    for (int d = 0; d < 4; d++) {
-        size_t node = base + (size_t)(d >> 1) * plane + (size_t)(d & 1) * nz;
-        __builtin_prefetch(v + node * 3 * bytes);
-        __builtin_prefetch(v + (node * 3 + 5) * bytes);
-    }
-#endif
 }
 
-/* the 8 corner velocities of point i's kept cell, in table.py's _CORNERS order (z fastest, then y, then x) */
-static void fetch_corners(const aw_table *t, aw_loads_work *w, int i) {
-    size_t ny = (size_t)t->n[1], nz = (size_t)t->n[2], k = (size_t)w->k, base = base_node(t, w, i);
-    for (int corner = 0; corner < 8; corner++) {
-        size_t node = base + (size_t)(corner >> 2) * ny * nz + (size_t)((corner >> 1) & 1) * nz + (size_t)(corner & 1);
-        for (int c = 0; c < 3; c++) {
-            size_t v = node * 3 + (size_t)c;
-            w->corner[(size_t)(3 * corner + c) * k + (size_t)i] = t->vel32 ? (double)t->vel32[v] : t->vel64[v];
-        }
+/* the 8 corner velocities of the listed points' kept cells, in table.py's _CORNERS order (z fastest,
+ * then y, then x): 4 pairs of nodes adjacent in z, each pair 6 contiguous values */
+#define AW_FETCH_CORNERS(vel)                                                                              \
+    for (int j = 0; j < m; j++) {                                                                          \
+        const size_t i = (size_t)list[j];                                                                  \
+        const size_t base = ((size_t)cx[i] * ny + (size_t)cy[i]) * nz + (size_t)cz[i];                     \
+        for (int d = 0; d < 4; d++) {                                                                      \
+            const size_t node = base + (size_t)(d >> 1) * ny * nz + (size_t)(d & 1) * nz;                  \
+            for (int v = 0; v < 6; v++) corner[(size_t)(6 * d + v) * k + i] = (double)vel[3 * node + (size_t)v]; \
+        }                                                                                                  \
+    }
+static void fetch_corners(const aw_table *t, aw_loads_work *w, const int *restrict list, int m) {
+    const size_t ny = (size_t)t->n[1], nz = (size_t)t->n[2], k = (size_t)w->k;
+    const int *restrict cx = w->cell[0], *restrict cy = w->cell[1], *restrict cz = w->cell[2];
+    double *restrict corner = w->corner;
+    if (t->vel32 != NULL) {
+        const float *restrict vel = t->vel32;
+        AW_FETCH_CORNERS(vel)
+    } else {
+        const double *restrict vel = t->vel64;
+        AW_FETCH_CORNERS(vel)
     }
 }
+#undef AW_FETCH_CORNERS
 
 int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, const double position_T_m[3],
                   double phi, double theta, double psi, const double rate_B_radps[3], double V_mps,
@@ -322,10 +332,15 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
                               t->axis[c][t->n[c] - 1], w->q[c], w->edge[c], w->inv_width[c], w->f_lo[c], w->f_hi[c],
                               w->t[c], w->miss, &outside);
     /* 2. the points that left their cells are searched again, then their corners fetched */
-    for (int i = 0; again && i < k; i++)
-        if (w->miss[i] != 0.0) search_point(t, w, i);
-    for (int i = 0; again && i < k; i++)
-        if (w->miss[i] != 0.0) fetch_corners(t, w, i);
+    if (again) {
+        int m = 0;
+        for (int i = 0; i < k; i++) {
+            w->moved[m] = i;
+            m += w->miss[i] != 0.0;
+        }
+        for (int c = 0; c < 3; c++) search_axis(t, w, c, w->moved, m);
+        fetch_corners(t, w, w->moved, m);
+    }
     /* the onset: the wake velocity at the points plus the air seen without it */
     const double om[3] = {rate_B_radps[0], rate_B_radps[1], rate_B_radps[2]};
     const double om0 = om[0], om1 = om[1], om2 = om[2];

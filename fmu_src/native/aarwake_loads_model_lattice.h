@@ -64,6 +64,7 @@ typedef struct {
     double *transformed;  /* 4n: the transformed normal onsets (n) and responses (3n) */
     double *weighted;     /* 11n: Gamma v of every on-surface leg, then Gamma times the induced across the bound legs */
     int *cell[3];         /* the kept cells */
+    int *moved;           /* k: the points searched again this step */
     void *block;
     /* the table's cell search as a uniform bin map per axis (loads.py's VelocityLookup): bins no wider
      * than the axis's narrowest cell, each the cell of its start; NULL: the bisection (aw_axis_cell) */

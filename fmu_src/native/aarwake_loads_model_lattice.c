@@ -291,6 +291,38 @@ static void search_axis(const aw_table *t, aw_loads_work *w, int c, const int *r
     }
 }
 
+/* search_axis over every point (most moved: a random jump), for the bin map: the same cells, in a
+ * loop without branches that vectorises (gathers); returns 1 if a point needs a second step (the
+ * loops of search_axis, run over all points then) */
+AW_VECTOR_CLONES
+static int search_axis_all(int k, int last, const double *restrict a, const int *restrict bins,
+                           const double *restrict inv_widths, double bin_lo, double inv_bin, double bin_last,
+                           const double *restrict q, int *restrict cell, double *restrict edge,
+                           double *restrict inv_width, double *restrict f_lo, double *restrict f_hi,
+                           double *restrict frac) {
+    int again = 0;
+    for (int i = 0; i < k; i++) {
+        const double qi = q[i];
+        double u = (qi - bin_lo) * inv_bin;
+        u = u > 0.0 ? u : 0.0;
+        u = u < bin_last ? u : bin_last;
+        int at = bins[(int)u];
+        at += (at < last) & (qi >= a[at + 1]);
+        at -= (at > 0) & (qi < a[at]);
+        const double lo = a[at], hi = a[at + 1], iw = inv_widths[at];
+        again |= ((at < last) & (qi >= hi)) | ((at > 0) & (qi < lo));
+        cell[i] = at;
+        edge[i] = lo;
+        inv_width[i] = iw;
+        f_lo[i] = at == 0 ? -INFINITY : 0.0;
+        f_hi[i] = at == last ? INFINITY : 1.0;
+        double f = (qi - lo) * iw;
+        f = f > 0.0 ? f : 0.0;
+        frac[i] = f < 1.0 ? f : 1.0;
+    }
+    return again;
+}
+
 /* the 8 corner velocities of the listed points' kept cells, in table.py's _CORNERS order (z fastest,
  * then y, then x): 4 pairs of nodes adjacent in z, each pair 6 contiguous values */
 #define AW_FETCH_CORNERS(vel)                                                                              \
@@ -338,7 +370,15 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
             w->moved[m] = i;
             m += w->miss[i] != 0.0;
         }
-        for (int c = 0; c < 3; c++) search_axis(t, w, c, w->moved, m);
+        for (int c = 0; c < 3; c++)
+            if (4 * m > 3 * k && w->bins[c] != NULL) {
+                if (search_axis_all(k, t->n[c] - 2, t->axis[c], w->bins[c], w->inv_widths[c], w->bin_lo[c], w->inv_bin[c],
+                                    w->bin_last[c], w->q[c], w->cell[c], w->edge[c], w->inv_width[c], w->f_lo[c],
+                                    w->f_hi[c], w->t[c]))
+                    search_axis(t, w, c, w->moved, m);
+            } else {
+                search_axis(t, w, c, w->moved, m);
+            }
         fetch_corners(t, w, w->moved, m);
     }
     /* the onset: the wake velocity at the points plus the air seen without it */

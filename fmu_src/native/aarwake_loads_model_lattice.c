@@ -370,8 +370,12 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
             w->moved[m] = i;
             m += w->miss[i] != 0.0;
         }
+        /* most moved: all are searched (a point whose cell the search changes must have its corners fetched) */
+        const int dense = 4 * m > 3 * k;
+        for (int i = 0; dense && i < k; i++) w->moved[i] = i;
+        m = dense ? k : m;
         for (int c = 0; c < 3; c++)
-            if (4 * m > 3 * k && w->bins[c] != NULL) {
+            if (dense && w->bins[c] != NULL) {
                 if (search_axis_all(k, t->n[c] - 2, t->axis[c], w->bins[c], w->inv_widths[c], w->bin_lo[c], w->inv_bin[c],
                                     w->bin_last[c], w->q[c], w->cell[c], w->edge[c], w->inv_width[c], w->f_lo[c],
                                     w->f_hi[c], w->t[c]))

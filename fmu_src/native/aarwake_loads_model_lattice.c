@@ -152,6 +152,15 @@ static void columns_product(const double *restrict A, size_t stride, int rows, i
                             double *restrict y) {
     for (int i = 0; i < len; i++) y[i] = 0.0;
     int j = 0;
+    for (; j + 8 <= rows; j += 8) {
+        const double *a0 = A + (size_t)j * stride, *a1 = a0 + stride, *a2 = a1 + stride, *a3 = a2 + stride;
+        const double *a4 = a3 + stride, *a5 = a4 + stride, *a6 = a5 + stride, *a7 = a6 + stride;
+        double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
+        double x4 = x[j + 4], x5 = x[j + 5], x6 = x[j + 6], x7 = x[j + 7];
+        for (int i = 0; i < len; i++)
+            y[i] = (((((((y[i] + a0[i] * x0) + a1[i] * x1) + a2[i] * x2) + a3[i] * x3) + a4[i] * x4) + a5[i] * x5)
+                    + a6[i] * x6) + a7[i] * x7;
+    }
     for (; j + 4 <= rows; j += 4) {
         const double *a0 = A + (size_t)j * stride, *a1 = a0 + stride, *a2 = a1 + stride, *a3 = a2 + stride;
         double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];

@@ -10,9 +10,11 @@ What is measured, in one run:
   the process), the median cost of a step over N steps along a smooth trajectory at 100 Hz through
   the refuelling box and at random points in it, for each receiver; the runs interleaved (receiver
   by receiver, mode by mode, R times) and the median of the R medians reported;
-- the mean time of each phase of a step (a second build with -DAW_LOADS_PHASES=5: the cells, the
-  velocity lookup and onsets, the one product giving the circulation and the induced velocity across
-  the bound legs, the legs' loads, the no-wake form), smooth trajectory;
+- the median time of each phase of a step (a second build with -DAW_LOADS_PHASES=7: the points and
+  their fractions in the kept cells, the cells of the points that left theirs searched again, their
+  corners fetched from the table, the velocity lookup and onsets, the one product giving the
+  circulation and the induced velocity across the bound legs, the legs' loads, the no-wake form),
+  along the smooth trajectory and at random points;
 - the loading time (the table, the lattice resource and the step's state: what instantiation and
   initialization do besides the FMI bookkeeping); the built FMU's instantiation + initialization
   (alone, the embedded table loaded, and beside an instance holding it) and its full cycle (9
@@ -46,7 +48,15 @@ from aarwake.runtime.table import load_table  # noqa: E402
 from aarwake.shipped import default_table_path  # noqa: E402
 
 RECEIVERS = {"Tornado": ROOT / "aarwake/aircraft/tornado.toml", "C-130": ROOT / "aarwake/aircraft/c130.toml"}
-PHASES = ("cells", "lookup + onsets", "circulation + induced (3n x n)", "loads", "no-wake form")
+PHASES = (
+    "points + kept cells",
+    "search",
+    "corners",
+    "lookup + onsets",
+    "circulation + induced (3n x n)",
+    "loads",
+    "no-wake form",
+)
 
 
 def build_harness(work: Path, table, phases: bool) -> Path:
@@ -59,7 +69,7 @@ def build_harness(work: Path, table, phases: bool) -> Path:
     src = native_loads.stage_model_sources(work / "src", table, header)
     exe = work / ("harness_phases" if phases else "harness")
     c_files = [str(src / n) for n in native_loads.MODEL_SOURCES if n.endswith(".c")]
-    flags = ["-DAW_LOADS_PHASES=5"] if phases else []
+    flags = [f"-DAW_LOADS_PHASES={len(PHASES)}"] if phases else []
     subprocess.run(
         [*compiler_command(), "-std=c99", "-O3", *flags, f"-I{src}", "-o", str(exe)]
         + [str(ROOT / "tests/c/aw_loads_harness.c"), *c_files, "-lm"],
@@ -140,12 +150,13 @@ def main(argv=None) -> int:
             print(
                 f"  {r:8s} smooth {s:6.2f}   random {q:6.2f}   loading (table + lattice) {statistics.median(loading[r]):.1f} ms"
             )
-        print("\nwhere a smooth step's time goes (median us of each phase; the phase clocks add ~0.1 us):")
+        print("\nwhere a step's time goes (median us of each phase; each phase's clock adds ~0.07 us):")
         for r in RECEIVERS:
-            _, _, _, phases = run_bench(exe_phases, table_awt, lattices[r], "smooth", args.steps)
-            total = sum(phases)
-            parts = ", ".join(f"{name} {t:.2f} ({100 * t / total:.0f} %)" for name, t in zip(PHASES, phases))
-            print(f"  {r:8s} {parts}")
+            for m in ("smooth", "random"):
+                _, _, _, phases = run_bench(exe_phases, table_awt, lattices[r], m, args.steps)
+                total = sum(phases)
+                parts = ", ".join(f"{name} {t:.2f} ({100 * t / total:.0f} %)" for name, t in zip(PHASES, phases))
+                print(f"  {r:8s} {m:6s} {parts}")
         print("\nthe built FMU, from the plain C host tests/c/aw_loads_fmi_host.c (FMI 2.0, dlopen) and through fmpy:")
         for r, toml in RECEIVERS.items():
             fmu = native_loads.build_native_loads_fmu(toml, args.table, work / r / "AARWakeLoadsNative.fmu")
@@ -170,6 +181,7 @@ def main(argv=None) -> int:
                 print(
                     f"  {r:8s} fmpy: instantiation + initialization {1e3 * init:.1f} ms, full cycle {1e6 * cycle:.1f} us"
                 )
+    print(f"\nload average {' / '.join(f'{v:.2f}' for v in os.getloadavg())} at the end")
     return 0
 
 

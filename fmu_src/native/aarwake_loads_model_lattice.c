@@ -6,7 +6,9 @@
  * 2. the wake velocity there, trilinear in the table's velocity (table.py's clamp rule and
  *    corner weights) with each point's cell kept from the last step: a point that stayed in its
  *    cell costs its weights and 24 multiply-adds on the kept corners, one that left it (or lies
- *    outside the grid, clamped) is searched again (aw_axis_cell);
+ *    outside the grid, clamped) is searched again, axis by axis over the list of such points, in
+ *    the table's uniform bin map (or aw_axis_cell), and its corners fetched; where most points
+ *    moved (a jump), every point is searched in one loop without branches (it vectorises);
  * 3. the onset with the wake, body axes: L_RT (-V x_T + v_w) - omega x r;
  * 4. the circulation and the lattice's velocity across the bound legs (response_T: one product,
  *    contiguous multiply-adds y += A[:, j] x_j over the transposed matrix, vectorised without
@@ -145,8 +147,9 @@ static double phase_clock(void) {
 #endif
 
 /* y[0..len) = sum over j of A[j][0..len) x[j], in the order of j: the step's long matrix products.
- * Four rows of A at a time, each y[i] still summed in the order of j (((y + a0 x0) + a1 x1) ...),
- * so that y is loaded and stored once per four rows instead of once per row. */
+ * Eight (then four) rows of A at a time, each y[i] still summed in the order of j (((y + a0 x0) + a1 x1)
+ * ...), so that y is loaded and stored once per eight rows instead of once per row: the product then
+ * runs at about the speed the matrix (1-2 x 10^5 bytes, in the level-2 cache) is read. */
 AW_VECTOR_CLONES
 static void columns_product(const double *restrict A, size_t stride, int rows, int len, const double *restrict x,
                             double *restrict y) {
@@ -372,6 +375,7 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
         again |= place_points(k, c, rx, ry, rz, L[0][c], L[1][c], L[2][c], position_T_m[c], t->axis[c][0],
                               t->axis[c][t->n[c] - 1], w->q[c], w->edge[c], w->inv_width[c], w->f_lo[c], w->f_hi[c],
                               w->t[c], w->miss, &outside);
+    AW_PHASE(0); /* the points and their fractions in the kept cells */
     /* 2. the points that left their cells are searched again, then their corners fetched */
     if (again) {
         int m = 0;
@@ -392,13 +396,14 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
             } else {
                 search_axis(t, w, c, w->moved, m);
             }
+        AW_PHASE(1); /* the cells searched */
         fetch_corners(t, w, w->moved, m);
     }
     /* the onset: the wake velocity at the points plus the air seen without it */
     const double om[3] = {rate_B_radps[0], rate_B_radps[1], rate_B_radps[2]};
     const double om0 = om[0], om1 = om[1], om2 = om[2];
     const double fs[3] = {-V_mps * L[0][0], -V_mps * L[1][0], -V_mps * L[2][0]};
-    AW_PHASE(0); /* the cells */
+    AW_PHASE(2); /* the corners fetched */
     onsets(k, w->t[0], w->t[1], w->t[2], w->corner, rx, ry, rz, (const double(*)[3])L, fs, om, V_mps, w->onset[0],
            w->onset[1], w->onset[2]);
 
@@ -407,7 +412,7 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     const double *nx = lat->normal_B, *ny = nx + n, *nz = ny + n;
     for (int i = 0; i < n; i++)
         w->normal_onset[i] = nx[i] * w->onset[0][i] + ny[i] * w->onset[1][i] + nz[i] * w->onset[2][i];
-    AW_PHASE(1); /* the velocity lookup and the onsets */
+    AW_PHASE(3); /* the velocity lookup and the onsets */
     {
         /* in the mirror-symmetric and antisymmetric parts, where the response is block-diagonal: half the
          * matrix is read (aarwake/fmus/awl.py's mirror_split) */
@@ -420,7 +425,7 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
                         b + np, y + np + mp);
         two_term_rows(3 * n, lat->response_index, lat->response_coef, y, w->response);
     }
-    AW_PHASE(2); /* the circulation and the induced velocity */
+    AW_PHASE(4); /* the circulation and the induced velocity */
     /* 4. Gamma v on every on-surface leg (the onset at its mid-point), then Gamma times the induced
      * velocity across the bound leg; the loads (loads.py's Kutta-Joukowski sum) */
     const double *gamma = w->response, *induced = w->response + n;
@@ -444,7 +449,7 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
         m += roll[9 * n + 2 * p] * u[9 * n + 2 * p] + roll[9 * n + 2 * p + 1] * u[9 * n + 2 * p + 1];
         with_wake[6 + sfc] += m;
     }
-    AW_PHASE(3); /* the loads */
+    AW_PHASE(5); /* the loads */
 
     /* 5. without the wake: s^T Q_r s, s = (freestream, omega) */
     const double s[6] = {fs[0], fs[1], fs[2], om0, om1, om2};
@@ -470,6 +475,6 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     out[12] = d[6] / qSb;
     out[13] = d[7] / qSb;
     out[14] = d[8] / qSb;
-    AW_PHASE(4); /* the loads without the wake, the increments */
+    AW_PHASE(6); /* the loads without the wake, the increments */
     return !outside;
 }

@@ -95,8 +95,9 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
                   double rho_kgpm3, double out[AW_LOADS_REAL_OUTPUTS]);
 
 #ifdef AW_LOADS_PHASES
-/* a benchmark build's (-DAW_LOADS_PHASES=5) seconds per phase of aw_loads_step, summed: the cells, the
- * lookup and onsets, the circulation and induced velocity, the loads with the wake, without it */
+/* a benchmark build's (-DAW_LOADS_PHASES=7) seconds per phase of aw_loads_step, summed: the points and
+ * their fractions in the kept cells, the cells searched again, their corners fetched, the lookup and
+ * onsets, the circulation and induced velocity, the loads with the wake, without it */
 extern double aw_loads_phase_seconds[AW_LOADS_PHASES];
 #endif
 

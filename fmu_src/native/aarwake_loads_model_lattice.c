@@ -8,7 +8,7 @@
  *    cell costs its weights and 24 multiply-adds on the kept corners, one that left it (or lies
  *    outside the grid, clamped) is searched again, axis by axis over the list of such points, in
  *    the table's uniform bin map (or aw_axis_cell), and its corners fetched; where most points
- *    moved (a jump), every point is searched in one loop without branches (it vectorises);
+ *    moved (a jump), every point is searched in a loop without branches;
  * 3. the onset with the wake, body axes: L_RT (-V x_T + v_w) - omega x r;
  * 4. the circulation and the lattice's velocity across the bound legs (response_T: one product,
  *    contiguous multiply-adds y += A[:, j] x_j over the transposed matrix, vectorised without
@@ -303,10 +303,25 @@ static void search_axis(const aw_table *t, aw_loads_work *w, int c, const int *r
     }
 }
 
-/* search_axis over every point (most moved: a random jump), for the bin map: the same cells, in a
- * loop without branches that vectorises (gathers); returns 1 if a point needs a second step (the
- * loops of search_axis, run over all points then) */
+/* the served fractions and the fractions of the points in their new cells (no lookups: vectorises) */
 AW_VECTOR_CLONES
+static void search_axis_finish(int k, int last, const double *restrict q, const int *restrict cell,
+                               const double *restrict edge, const double *restrict inv_width, double *restrict f_lo,
+                               double *restrict f_hi, double *restrict frac) {
+    for (int i = 0; i < k; i++) {
+        f_lo[i] = cell[i] == 0 ? -INFINITY : 0.0;
+        f_hi[i] = cell[i] == last ? INFINITY : 1.0;
+        double f = (q[i] - edge[i]) * inv_width[i];
+        f = f > 0.0 ? f : 0.0;
+        frac[i] = f < 1.0 ? f : 1.0;
+    }
+}
+
+/* search_axis over every point (most moved: a random jump), for the bin map: the same cells, the bin's
+ * cell and the one step its edge may need without branches (a random point takes the step about half
+ * the time), the lookups in a scalar loop of their own (vectorised, their emulated gathers cost more
+ * than they save) and the rest vectorised; returns 1 if a point needs another step (rounding put it a
+ * bin off: the loops of search_axis, run over all points then) */
 static int search_axis_all(int k, int last, const double *restrict a, const int *restrict bins,
                            const double *restrict inv_widths, double bin_lo, double inv_bin, double bin_last,
                            const double *restrict q, int *restrict cell, double *restrict edge,
@@ -318,20 +333,15 @@ static int search_axis_all(int k, int last, const double *restrict a, const int 
         double u = (qi - bin_lo) * inv_bin;
         u = u > 0.0 ? u : 0.0;
         u = u < bin_last ? u : bin_last;
-        int at = bins[(int)u];
-        at += (at < last) & (qi >= a[at + 1]);
-        at -= (at > 0) & (qi < a[at]);
-        const double lo = a[at], hi = a[at + 1], iw = inv_widths[at];
+        const int b = bins[(int)u];
+        const int at = b + ((b < last) & (qi >= a[b + 1]));
+        const double lo = a[at], hi = a[at + 1];
         again |= ((at < last) & (qi >= hi)) | ((at > 0) & (qi < lo));
         cell[i] = at;
         edge[i] = lo;
-        inv_width[i] = iw;
-        f_lo[i] = at == 0 ? -INFINITY : 0.0;
-        f_hi[i] = at == last ? INFINITY : 1.0;
-        double f = (qi - lo) * iw;
-        f = f > 0.0 ? f : 0.0;
-        frac[i] = f < 1.0 ? f : 1.0;
+        inv_width[i] = inv_widths[at];
     }
+    search_axis_finish(k, last, q, cell, edge, inv_width, f_lo, f_hi, frac);
     return again;
 }
 

@@ -319,9 +319,10 @@ static void search_axis_finish(int k, int last, const double *restrict q, const 
 
 /* search_axis over every point (most moved: a random jump), for the bin map: the same cells, the bin's
  * cell and the one step its edge may need without branches (a random point takes the step about half
- * the time), the lookups in a scalar loop of their own (vectorised, their emulated gathers cost more
- * than they save) and the rest vectorised; returns 1 if a point needs another step (rounding put it a
- * bin off: the loops of search_axis, run over all points then) */
+ * the time). The lookups stay in a scalar loop of their own: vectorised, they need gathers, which GCC
+ * emulates for this processor at a cost above the loop's (measured); the rest is vectorised. Returns 1
+ * if a point needs another step (rounding put it a bin off: the loops of search_axis, run over all
+ * points then) */
 static int search_axis_all(int k, int last, const double *restrict a, const int *restrict bins,
                            const double *restrict inv_widths, double bin_lo, double inv_bin, double bin_last,
                            const double *restrict q, int *restrict cell, double *restrict edge,

@@ -6,7 +6,9 @@
  * 2. the wake velocity there, trilinear in the table's velocity (table.py's clamp rule and
  *    corner weights) with each point's cell kept from the last step: a point that stayed in its
  *    cell costs its weights and 24 multiply-adds on the kept corners, one that left it (or lies
- *    outside the grid, clamped) is searched again (aw_axis_cell);
+ *    outside the grid, clamped) is searched again, axis by axis over the list of such points, in
+ *    the table's uniform bin map (or aw_axis_cell), and its corners fetched; where most points
+ *    moved (a jump), every point is searched in a loop without branches;
  * 3. the onset with the wake, body axes: L_RT (-V x_T + v_w) - omega x r;
  * 4. the circulation and the lattice's velocity across the bound legs (response_T: one product,
  *    contiguous multiply-adds y += A[:, j] x_j over the transposed matrix, vectorised without
@@ -33,7 +35,7 @@ int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
     size_t k = (size_t)lat->k, n = (size_t)lat->n;
     size_t doubles = 3 * 7 * k + 25 * k + 3 * n + n + 4 * n + 11 * n;
     memset(w, 0, sizeof *w);
-    w->block = malloc(doubles * sizeof(double) + 3 * k * sizeof(int));
+    w->block = malloc(doubles * sizeof(double) + 4 * k * sizeof(int));
     if (w->block == NULL) return -1;
     w->k = (int)k;
     w->n = (int)n;
@@ -55,6 +57,7 @@ int aw_loads_work_init(aw_loads_work *w, const aw_lattice *lat) {
     w->weighted = d, d += 11 * n;
     int *cells = (int *)(void *)d;
     for (int c = 0; c < 3; c++) w->cell[c] = cells + c * k;
+    w->moved = cells + 3 * k;
     aw_loads_work_forget(w);
     return 0;
 }
@@ -144,13 +147,23 @@ static double phase_clock(void) {
 #endif
 
 /* y[0..len) = sum over j of A[j][0..len) x[j], in the order of j: the step's long matrix products.
- * Four rows of A at a time, each y[i] still summed in the order of j (((y + a0 x0) + a1 x1) ...),
- * so that y is loaded and stored once per four rows instead of once per row. */
+ * Eight (then four) rows of A at a time, each y[i] still summed in the order of j (((y + a0 x0) + a1 x1)
+ * ...), so that y is loaded and stored once per eight rows instead of once per row: the product then
+ * runs at about the speed the matrix (1-2 x 10^5 bytes, in the level-2 cache) is read. */
 AW_VECTOR_CLONES
 static void columns_product(const double *restrict A, size_t stride, int rows, int len, const double *restrict x,
                             double *restrict y) {
     for (int i = 0; i < len; i++) y[i] = 0.0;
     int j = 0;
+    for (; j + 8 <= rows; j += 8) {
+        const double *a0 = A + (size_t)j * stride, *a1 = a0 + stride, *a2 = a1 + stride, *a3 = a2 + stride;
+        const double *a4 = a3 + stride, *a5 = a4 + stride, *a6 = a5 + stride, *a7 = a6 + stride;
+        double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
+        double x4 = x[j + 4], x5 = x[j + 5], x6 = x[j + 6], x7 = x[j + 7];
+        for (int i = 0; i < len; i++)
+            y[i] = (((((((y[i] + a0[i] * x0) + a1[i] * x1) + a2[i] * x2) + a3[i] * x3) + a4[i] * x4) + a5[i] * x5)
+                    + a6[i] * x6) + a7[i] * x7;
+    }
     for (; j + 4 <= rows; j += 4) {
         const double *a0 = A + (size_t)j * stride, *a1 = a0 + stride, *a2 = a1 + stride, *a3 = a2 + stride;
         double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
@@ -240,71 +253,123 @@ static int place_points(int k, int c, const double *restrict rx, const double *r
     return bad;
 }
 
-/* the table's index of the lower corner node of point i's kept cell */
-static size_t base_node(const aw_table *t, const aw_loads_work *w, int i) {
-    return ((size_t)w->cell[0][i] * (size_t)t->n[1] + (size_t)w->cell[1][i]) * (size_t)t->n[2] + (size_t)w->cell[2][i];
-}
-
-/* the cell of point i searched again on every axis (its kept cell's edge, width and fraction) */
-static void search_point(const aw_table *t, aw_loads_work *w, int i) {
-    for (int c = 0; c < 3; c++) {
-        const double *a = t->axis[c];
-        double frac;
-        /* the point's own last cell, or the previous point's of this step where this one lies within a
-         * cell of it (a lattice's points come in strips: after a jump, the neighbour's cell is the nearer) */
-        double q = w->q[c][i];
-        int hint = w->cell[c][i], last = t->n[c] - 2;
-        if (i > 0) {
-            int h = w->cell[c][i - 1];
-            if (a[h > 0 ? h - 1 : 0] <= q && q < a[h < last ? h + 2 : last + 1]) hint = h;
-        }
+/* the cells of the listed points on axis c searched again (table.py's cell: a[at] <= q < a[at + 1],
+ * clamped to the end cells), with their kept cell's edge, inverse width, served fractions and fraction */
+static void search_axis(const aw_table *t, aw_loads_work *w, int c, const int *restrict list, int m) {
+    const double *restrict a = t->axis[c], *restrict q = w->q[c];
+    const int last = t->n[c] - 2;
+    int *restrict cell = w->cell[c];
+    double *restrict edge = w->edge[c], *restrict inv_width = w->inv_width[c], *restrict f_lo = w->f_lo[c];
+    double *restrict f_hi = w->f_hi[c], *restrict frac = w->t[c];
+    const int *restrict bins = w->bins[c];
+    const double *restrict inv_widths = w->inv_widths[c];
+    const double bin_lo = w->bin_lo[c], inv_bin = w->inv_bin[c], bin_last = w->bin_last[c];
+    for (int j = 0; j < m; j++) {
+        const int i = list[j];
+        const double qi = q[i];
         int at;
-        if (w->bins[c] != NULL) {
-            /* the bin's cell, then the one or two steps the bin's edge and rounding may need: table.py's
-             * cell (a[at] <= q < a[at + 1], clamped to the end cells) exactly */
-            double u = (q - w->bin_lo[c]) * w->inv_bin[c];
+        if (bins != NULL) {
+            /* the bin's cell, then the step its edge needs, branch-free (a random point takes it about
+             * half the time: a branch would be mispredicted as often); the loops after it only run where
+             * rounding put the point a bin off (almost never) */
+            double u = (qi - bin_lo) * inv_bin;
             u = u > 0.0 ? u : 0.0;
-            u = u < w->bin_last[c] ? u : w->bin_last[c];
-            at = w->bins[c][(int)u];
-            while (at < last && q >= a[at + 1]) at++;
-            while (at > 0 && q < a[at]) at--;
+            u = u < bin_last ? u : bin_last;
+            at = bins[(int)u];
+            at += (at < last) & (qi >= a[at + 1]);
+            at -= (at > 0) & (qi < a[at]);
+            while (at < last && qi >= a[at + 1]) at++;
+            while (at > 0 && qi < a[at]) at--;
         } else {
-            at = aw_axis_cell(a, t->n[c], q, &hint, &frac);
+            /* the point's own last cell, or the previous point's where this one lies within a cell of it
+             * (a lattice's points come in strips: after a jump, the neighbour's cell is the nearer) */
+            int hint = cell[i];
+            double unused;
+            if (i > 0) {
+                int h = cell[i - 1];
+                if (a[h > 0 ? h - 1 : 0] <= qi && qi < a[h < last ? h + 2 : last + 1]) hint = h;
+            }
+            at = aw_axis_cell(a, t->n[c], qi, &hint, &unused);
         }
-        w->cell[c][i] = at;
-        w->edge[c][i] = a[at];
-        w->inv_width[c][i] = w->inv_widths[c] != NULL ? w->inv_widths[c][at] : 1.0 / (a[at + 1] - a[at]);
+        const double iw = inv_widths != NULL ? inv_widths[at] : 1.0 / (a[at + 1] - a[at]);
+        cell[i] = at;
+        edge[i] = a[at];
+        inv_width[i] = iw;
         /* an end cell serves the points beyond its outer face too (clamped to the box) */
-        w->f_lo[c][i] = at == 0 ? -INFINITY : 0.0;
-        w->f_hi[c][i] = at == last ? INFINITY : 1.0;
-        double f = (q - a[at]) * w->inv_width[c][i];
-        w->t[c][i] = f < 0.0 ? 0.0 : f > 1.0 ? 1.0 : f;
+        f_lo[i] = at == 0 ? -INFINITY : 0.0;
+        f_hi[i] = at == last ? INFINITY : 1.0;
+        double f = (qi - a[at]) * iw;
+        frac[i] = f < 0.0 ? 0.0 : f > 1.0 ? 1.0 : f;
     }
-#if defined(__GNUC__) || defined(__clang__)
-    /* its 8 corners are 4 pairs of nodes adjacent in z: asked for now, so that the loads of all the
-     * moved points overlap (a hint only) before fetch_corners reads them */
-    size_t base = base_node(t, w, i), plane = (size_t)t->n[1] * (size_t)t->n[2], nz = (size_t)t->n[2];
-    size_t bytes = t->vel32 ? sizeof(float) : sizeof(double);
-    const char *v = t->vel32 ? (const char *)t->vel32 : (const char *)t->vel64;
-    for (int d = 0; d < 4; d++) {
-        size_t node = base + (size_t)(d >> 1) * plane + (size_t)(d & 1) * nz;
-        __builtin_prefetch(v + node * 3 * bytes);
-        __builtin_prefetch(v + (node * 3 + 5) * bytes);
-    }
-#endif
 }
 
-/* the 8 corner velocities of point i's kept cell, in table.py's _CORNERS order (z fastest, then y, then x) */
-static void fetch_corners(const aw_table *t, aw_loads_work *w, int i) {
-    size_t ny = (size_t)t->n[1], nz = (size_t)t->n[2], k = (size_t)w->k, base = base_node(t, w, i);
-    for (int corner = 0; corner < 8; corner++) {
-        size_t node = base + (size_t)(corner >> 2) * ny * nz + (size_t)((corner >> 1) & 1) * nz + (size_t)(corner & 1);
-        for (int c = 0; c < 3; c++) {
-            size_t v = node * 3 + (size_t)c;
-            w->corner[(size_t)(3 * corner + c) * k + (size_t)i] = t->vel32 ? (double)t->vel32[v] : t->vel64[v];
-        }
+/* the served fractions and the fractions of the points in their new cells (no lookups: vectorises) */
+AW_VECTOR_CLONES
+static void search_axis_finish(int k, int last, const double *restrict q, const int *restrict cell,
+                               const double *restrict edge, const double *restrict inv_width, double *restrict f_lo,
+                               double *restrict f_hi, double *restrict frac) {
+    for (int i = 0; i < k; i++) {
+        f_lo[i] = cell[i] == 0 ? -INFINITY : 0.0;
+        f_hi[i] = cell[i] == last ? INFINITY : 1.0;
+        double f = (q[i] - edge[i]) * inv_width[i];
+        f = f > 0.0 ? f : 0.0;
+        frac[i] = f < 1.0 ? f : 1.0;
     }
 }
+
+/* search_axis over every point (most moved: a random jump), for the bin map: the same cells, the bin's
+ * cell and the one step its edge may need without branches (a random point takes the step about half
+ * the time). The lookups stay in a scalar loop of their own: vectorised, they need gathers, which GCC
+ * emulates for this processor at a cost above the loop's (measured); the rest is vectorised. Returns 1
+ * if a point needs another step (rounding put it a bin off: the loops of search_axis, run over all
+ * points then) */
+static int search_axis_all(int k, int last, const double *restrict a, const int *restrict bins,
+                           const double *restrict inv_widths, double bin_lo, double inv_bin, double bin_last,
+                           const double *restrict q, int *restrict cell, double *restrict edge,
+                           double *restrict inv_width, double *restrict f_lo, double *restrict f_hi,
+                           double *restrict frac) {
+    int again = 0;
+    for (int i = 0; i < k; i++) {
+        const double qi = q[i];
+        double u = (qi - bin_lo) * inv_bin;
+        u = u > 0.0 ? u : 0.0;
+        u = u < bin_last ? u : bin_last;
+        const int b = bins[(int)u];
+        const int at = b + ((b < last) & (qi >= a[b + 1]));
+        const double lo = a[at], hi = a[at + 1];
+        again |= ((at < last) & (qi >= hi)) | ((at > 0) & (qi < lo));
+        cell[i] = at;
+        edge[i] = lo;
+        inv_width[i] = inv_widths[at];
+    }
+    search_axis_finish(k, last, q, cell, edge, inv_width, f_lo, f_hi, frac);
+    return again;
+}
+
+/* the 8 corner velocities of the listed points' kept cells, in table.py's _CORNERS order (z fastest,
+ * then y, then x): 4 pairs of nodes adjacent in z, each pair 6 contiguous values */
+#define AW_FETCH_CORNERS(vel)                                                                              \
+    for (int j = 0; j < m; j++) {                                                                          \
+        const size_t i = (size_t)list[j];                                                                  \
+        const size_t base = ((size_t)cx[i] * ny + (size_t)cy[i]) * nz + (size_t)cz[i];                     \
+        for (int d = 0; d < 4; d++) {                                                                      \
+            const size_t node = base + (size_t)(d >> 1) * ny * nz + (size_t)(d & 1) * nz;                  \
+            for (int v = 0; v < 6; v++) corner[(size_t)(6 * d + v) * k + i] = (double)vel[3 * node + (size_t)v]; \
+        }                                                                                                  \
+    }
+static void fetch_corners(const aw_table *t, aw_loads_work *w, const int *restrict list, int m) {
+    const size_t ny = (size_t)t->n[1], nz = (size_t)t->n[2], k = (size_t)w->k;
+    const int *restrict cx = w->cell[0], *restrict cy = w->cell[1], *restrict cz = w->cell[2];
+    double *restrict corner = w->corner;
+    if (t->vel32 != NULL) {
+        const float *restrict vel = t->vel32;
+        AW_FETCH_CORNERS(vel)
+    } else {
+        const double *restrict vel = t->vel64;
+        AW_FETCH_CORNERS(vel)
+    }
+}
+#undef AW_FETCH_CORNERS
 
 int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, const double position_T_m[3],
                   double phi, double theta, double psi, const double rate_B_radps[3], double V_mps,
@@ -321,16 +386,35 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
         again |= place_points(k, c, rx, ry, rz, L[0][c], L[1][c], L[2][c], position_T_m[c], t->axis[c][0],
                               t->axis[c][t->n[c] - 1], w->q[c], w->edge[c], w->inv_width[c], w->f_lo[c], w->f_hi[c],
                               w->t[c], w->miss, &outside);
+    AW_PHASE(0); /* the points and their fractions in the kept cells */
     /* 2. the points that left their cells are searched again, then their corners fetched */
-    for (int i = 0; again && i < k; i++)
-        if (w->miss[i] != 0.0) search_point(t, w, i);
-    for (int i = 0; again && i < k; i++)
-        if (w->miss[i] != 0.0) fetch_corners(t, w, i);
+    if (again) {
+        int m = 0;
+        for (int i = 0; i < k; i++) {
+            w->moved[m] = i;
+            m += w->miss[i] != 0.0;
+        }
+        /* most moved: all are searched (a point whose cell the search changes must have its corners fetched) */
+        const int dense = 4 * m > 3 * k;
+        for (int i = 0; dense && i < k; i++) w->moved[i] = i;
+        m = dense ? k : m;
+        for (int c = 0; c < 3; c++)
+            if (dense && w->bins[c] != NULL) {
+                if (search_axis_all(k, t->n[c] - 2, t->axis[c], w->bins[c], w->inv_widths[c], w->bin_lo[c], w->inv_bin[c],
+                                    w->bin_last[c], w->q[c], w->cell[c], w->edge[c], w->inv_width[c], w->f_lo[c],
+                                    w->f_hi[c], w->t[c]))
+                    search_axis(t, w, c, w->moved, m);
+            } else {
+                search_axis(t, w, c, w->moved, m);
+            }
+        AW_PHASE(1); /* the cells searched */
+        fetch_corners(t, w, w->moved, m);
+    }
     /* the onset: the wake velocity at the points plus the air seen without it */
     const double om[3] = {rate_B_radps[0], rate_B_radps[1], rate_B_radps[2]};
     const double om0 = om[0], om1 = om[1], om2 = om[2];
     const double fs[3] = {-V_mps * L[0][0], -V_mps * L[1][0], -V_mps * L[2][0]};
-    AW_PHASE(0); /* the cells */
+    AW_PHASE(2); /* the corners fetched */
     onsets(k, w->t[0], w->t[1], w->t[2], w->corner, rx, ry, rz, (const double(*)[3])L, fs, om, V_mps, w->onset[0],
            w->onset[1], w->onset[2]);
 
@@ -339,7 +423,7 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     const double *nx = lat->normal_B, *ny = nx + n, *nz = ny + n;
     for (int i = 0; i < n; i++)
         w->normal_onset[i] = nx[i] * w->onset[0][i] + ny[i] * w->onset[1][i] + nz[i] * w->onset[2][i];
-    AW_PHASE(1); /* the velocity lookup and the onsets */
+    AW_PHASE(3); /* the velocity lookup and the onsets */
     {
         /* in the mirror-symmetric and antisymmetric parts, where the response is block-diagonal: half the
          * matrix is read (aarwake/fmus/awl.py's mirror_split) */
@@ -352,7 +436,7 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
                         b + np, y + np + mp);
         two_term_rows(3 * n, lat->response_index, lat->response_coef, y, w->response);
     }
-    AW_PHASE(2); /* the circulation and the induced velocity */
+    AW_PHASE(4); /* the circulation and the induced velocity */
     /* 4. Gamma v on every on-surface leg (the onset at its mid-point), then Gamma times the induced
      * velocity across the bound leg; the loads (loads.py's Kutta-Joukowski sum) */
     const double *gamma = w->response, *induced = w->response + n;
@@ -376,7 +460,7 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
         m += roll[9 * n + 2 * p] * u[9 * n + 2 * p] + roll[9 * n + 2 * p + 1] * u[9 * n + 2 * p + 1];
         with_wake[6 + sfc] += m;
     }
-    AW_PHASE(3); /* the loads */
+    AW_PHASE(5); /* the loads */
 
     /* 5. without the wake: s^T Q_r s, s = (freestream, omega) */
     const double s[6] = {fs[0], fs[1], fs[2], om0, om1, om2};
@@ -402,6 +486,6 @@ int aw_loads_step(const aw_lattice *lat, const aw_table *t, aw_loads_work *w, co
     out[12] = d[6] / qSb;
     out[13] = d[7] / qSb;
     out[14] = d[8] / qSb;
-    AW_PHASE(4); /* the loads without the wake, the increments */
+    AW_PHASE(6); /* the loads without the wake, the increments */
     return !outside;
 }

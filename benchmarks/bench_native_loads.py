@@ -33,7 +33,6 @@ pythonfmu FMU's.
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
@@ -52,6 +51,9 @@ from aarwake.runtime import variables as declared  # noqa: E402
 from aarwake.runtime.loads import LOADS_OUTPUTS  # noqa: E402
 from aarwake.runtime.table import load_table  # noqa: E402
 from aarwake.shipped import default_table_path  # noqa: E402
+from figures import add_record_options, publish, start  # noqa: E402  (benchmarks/figures.py: the one record)
+
+BENCHMARK = "bench_native_loads.py"
 
 RECEIVERS = {"Tornado": ROOT / "aarwake/aircraft/tornado.toml", "C-130": ROOT / "aarwake/aircraft/c130.toml"}
 PHASES = (
@@ -167,9 +169,11 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--fmpy-cycles", type=int, default=5000)
+    add_record_options(ap)
     args = ap.parse_args(argv)
     table = load_table(args.table)
-    print(f"load average {' / '.join(f'{v:.2f}' for v in os.getloadavg())} at start, {os.cpu_count()} cores")
+    load = start(BENCHMARK)
+    figures = []
     with tempfile.TemporaryDirectory(prefix="bench_native_loads_") as work:
         work = Path(work)
         table_awt = awt.write_binary_table(table, work / "wake_table.awt", landmarks=False)
@@ -192,6 +196,10 @@ def main(argv=None) -> int:
             print(
                 f"  {r:8s} smooth {s:6.2f}   random {q:6.2f}   loading (table + lattice) {statistics.median(loading[r]):.1f} ms"
             )
+            figures += [
+                (f"{r}: C host step along a smooth trajectory, median", round(s, 2), "us"),
+                (f"{r}: C host step at random points of the refuelling box, median", round(q, 2), "us"),
+            ]
         print("\nwhere a step's time goes (median us of each phase; each phase's clock adds ~0.07 us):")
         for r in RECEIVERS:
             for m in ("smooth", "random"):
@@ -218,6 +226,10 @@ def main(argv=None) -> int:
                 f"  {r:8s} C host: instantiation + initialization {words[1]} ms alone (the table loaded), "
                 f"{words[4]} ms beside an instance holding it; full cycle {words[7]} us"
             )
+            figures += [
+                (f"{r}: C host, FMU instantiation + initialization (the table loaded)", float(words[1]), "ms"),
+                (f"{r}: C host, FMU full cycle, median", float(words[7]), "us"),
+            ]
             if args.fmpy_cycles:
                 init, cycle = fmpy_figures(fmu, args.fmpy_cycles)
                 print(
@@ -228,7 +240,13 @@ def main(argv=None) -> int:
                     f"  {r:8s} fmpy, interleaved: native loads FMU cycle {1e6 * native_s:.1f} us, trivial pythonfmu "
                     f"FMU with its interface {1e6 * trivial_s:.1f} us (ratio {native_s / trivial_s:.2f}; target <= 1)"
                 )
-    print(f"\nload average {' / '.join(f'{v:.2f}' for v in os.getloadavg())} at the end")
+                figures += [
+                    (f"{r}: fmpy, instantiation + initialization", round(1e3 * init, 1), "ms"),
+                    (f"{r}: fmpy, native loads FMU full cycle, median", round(1e6 * native_s, 1), "us"),
+                    (f"{r}: fmpy, trivial pythonfmu FMU with its interface, median", round(1e6 * trivial_s, 1), "us"),
+                    (f"{r}: fmpy, ratio native loads / trivial", round(native_s / trivial_s, 2), ""),
+                ]
+    publish(BENCHMARK, figures, load, args)
     return 0
 
 

@@ -22,6 +22,7 @@ __all__ = [
     "Polyline",
     "polyline_distance",
     "sheet_height",
+    "SheetHalf",
     "Station",
     "station_at",
     "sheet_distance",
@@ -81,20 +82,39 @@ def polyline_distance(points, line, skip=-1):
 
 def sheet_height(py, pz, half):
     """z_sheet(|y|) - z on ``half`` (an iterable of complex y + i z, centre outward), over its part where
-    |y| keeps increasing, held constant beyond its ends."""
-    half = iter(half)
-    v = next(half)
-    ay, az = abs(v.real), v.imag
-    if py <= ay:
-        return az - pz
-    for v in half:
-        by, bz = abs(v.real), v.imag
-        if by <= ay:  # the sheet turns inward: it rolls into the tip; the height stops here
-            break
-        if py <= by:
-            return az + (bz - az) * (py - ay) / (by - ay) - pz
-        ay, az = by, bz
-    return az - pz
+    |y| keeps increasing, held constant beyond its ends: :class:`SheetHalf`'s rule, the half prepared for
+    this one call."""
+    return SheetHalf(half).height(py, pz)
+
+
+class SheetHalf:
+    """One half of a plane's sheet as :func:`sheet_height` reads it: the |y| and z of its points from the centre
+    outward, as far as |y| keeps increasing (beyond, the sheet turns inward: it rolls into the tip), as lists,
+    so that every height in the plane finds its segment by bisection."""
+
+    __slots__ = ("ys", "zs")
+
+    def __init__(self, half):
+        half = iter(half)
+        v = next(half)
+        self.ys, self.zs = ys, zs = [abs(v.real)], [v.imag]
+        for v in half:
+            by = abs(v.real)
+            if by <= ys[-1]:
+                break
+            ys.append(by)
+            zs.append(v.imag)
+
+    def height(self, py, pz):
+        """z_sheet(py) - pz, py >= 0: linear between the two points around py, the end's z beyond the ends."""
+        ys, zs = self.ys, self.zs
+        i = bisect_left(ys, py)
+        if i == 0:
+            return zs[0] - pz
+        if i == len(ys):
+            return zs[-1] - pz
+        ay, az = ys[i - 1], zs[i - 1]
+        return az + (zs[i] - az) * (py - ay) / (ys[i] - ay) - pz
 
 
 def _centre_skip(n):
@@ -159,26 +179,43 @@ class _SheetPair:
             t = 1.0
         return abs(complex(apy - t * aby, apz - t * abz))
 
-    def sheet_distance(self, qy, qz, segments):
-        """distance_sheet_m of the CG (qy, qz) in a plane whose :meth:`segment` i is ``segments[i]`` (a mapping
-        that makes them when first asked): the least segment distance, the centre segment of an even n_f
-        left out (as :func:`polyline_distance` with ``skip``)."""
+    def sheet_distance(self, qy, qz, segments, hint=-1):
+        """(distance_sheet_m, the nearest segment) of the CG (qy, qz) in a plane whose :meth:`segment` i is
+        ``segments[i]`` (a mapping that makes them when first asked): the least segment distance, the centre
+        segment of an even n_f left out (as :func:`polyline_distance` with ``skip``). ``hint``: a segment
+        likely near (the last CG's nearest in this plane; -1 for none), measured first so that the boxes
+        rule out more: the least is the same whichever segments are measured first."""
         order, order_ylo, distance = self.order, self.order_ylo, self.segment_distance
-        start = bisect_right(order_ylo, qy)
-        best = math.inf
-        for j in (start - 1, start):
-            if 0 <= j < len(order):
-                d = distance(segments[order[j]], qy, qz)
-                if d < best:
-                    best = d
+        best, best_i = math.inf, -1
+        if hint >= 0:
+            best, best_i = distance(segments[hint], qy, qz), hint
+        else:  # the segments whose boxes start either side of the CG's y
+            start = bisect_right(order_ylo, qy)
+            for j in (start - 1, start):
+                if 0 <= j < len(order):
+                    i = order[j]
+                    d = distance(segments[i], qy, qz)
+                    if d < best:
+                        best, best_i = d, i
         ylo, yhi, zlo, zhi = self.ylo, self.yhi, self.zlo, self.zhi
+        best2 = best * best
         for i in order[bisect_left(order_ylo, qy - best - self.reach) : bisect_right(order_ylo, qy + best)]:
             # the box's distance bounds the segment's from below in every plane between the stations
-            if ylo[i] - qy < best and qy - yhi[i] < best and zlo[i] - qz < best and qz - zhi[i] < best:
+            dy = ylo[i] - qy
+            if dy < 0.0:
+                dy = qy - yhi[i]
+                if dy < 0.0:
+                    dy = 0.0
+            dz = zlo[i] - qz
+            if dz < 0.0:
+                dz = qz - zhi[i]
+                if dz < 0.0:
+                    dz = 0.0
+            if dy * dy + dz * dz < best2 and i != hint:
                 d = distance(segments[i], qy, qz)
                 if d < best:
-                    best = d
-        return best
+                    best, best_i, best2 = d, i, d * d
+        return best, best_i
 
 
 class _PlaneSegments(dict):
@@ -211,7 +248,7 @@ class Station:
     """The landmarks in the plane x = ``x_m``, interpolated between the record's two neighbouring stations by
     :meth:`Landmarks.packed_at`'s rule, with what every distance from a CG in that plane needs."""
 
-    __slots__ = ("lm", "x_m", "tips", "kinks", "_pair", "_u", "_w", "_halves", "_segments")
+    __slots__ = ("lm", "x_m", "tips", "kinks", "_pair", "_u", "_w", "_halves", "_segments", "_hint")
 
     def __init__(self, lm: Landmarks, x_m):
         self.lm, self.x_m = lm, x_m
@@ -221,12 +258,15 @@ class Station:
         self.tips = (pair.point(0, u, w), pair.point(1, u, w))
         self.kinks = (pair.point(2, u, w), pair.point(3, u, w)) if lm.has_kink else None
         self._halves = self._segments = None
+        self._hint = -1
 
     def sheet_distance(self, q):
         """distance_sheet_m of the complex CG ``q`` (y + i z)."""
         if self._segments is None:
             self._segments = _PlaneSegments(self._pair, self._u, self._w)
-        return self._pair.sheet_distance(q.real, q.imag, self._segments)
+        # a receiver moves little between steps: the last nearest segment starts the search
+        d, self._hint = self._pair.sheet_distance(q.real, q.imag, self._segments, self._hint)
+        return d
 
     def height(self, y_m, z_m):
         """height_above_sheet_m of a CG at y_m, z_m: :func:`sheet_height` on the half of its side (the plane's
@@ -234,8 +274,8 @@ class Station:
         if self._halves is None:
             sheet = self.lm.packed_at(self.x_m)[4:]
             n = sheet.shape[0]
-            self._halves = (sheet[n // 2 :].tolist(), sheet[n - n // 2 - 1 :: -1].tolist())
-        return sheet_height(abs(y_m), z_m, self._halves[0 if y_m >= 0.0 else 1])
+            self._halves = (SheetHalf(sheet[n // 2 :].tolist()), SheetHalf(sheet[n - n // 2 - 1 :: -1].tolist()))
+        return self._halves[0 if y_m >= 0.0 else 1].height(abs(y_m), z_m)
 
 
 def station_at(lm: Landmarks, x_m, last=None):

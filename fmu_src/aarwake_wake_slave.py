@@ -163,7 +163,10 @@ class AARWake(Fmi2Slave):
                 load_runtime(self.resources)
             )
             self._rule = trust_regions.RULE
-            self._naming = importlib.import_module(self._table_module.__name__.rpartition(".")[0] + ".naming")
+            package = self._table_module.__name__.rpartition(".")[0]
+            self._naming = importlib.import_module(package + ".naming")
+            # the region rule's answer kept while the CG cannot have left its region (trust_rule.KeptCause)
+            self._kept_cause = importlib.import_module(package + ".trust_rule").KeptCause()
         except ImportError as exc:
             # numpy (or another module) missing from the host's Python: the FMU is fine
             raise AARWakeInitializationError(f"AARWake '{self.instance_name}': instantiation failed: {exc}") from exc
@@ -388,7 +391,7 @@ class AARWake(Fmi2Slave):
             self._station = station = self._landmarks_module.station_at(lm, x, self._station)
             self._lm_pending = dist = self._landmarks_module.PointDistances(lm, x, y, z, station)
             # the cause unformatted: its phrase is made only for the warning
-            cause = self._landmarks_module.untrusted_cause(self._rule, lm, x, dist, real[self._vr_b_receiver], inside)
+            cause = self._kept_cause.cause(self._rule, lm, station, y, z, dist, real[self._vr_b_receiver], inside)
         self.single_point_trusted = cause is None
         if cause is not None and self._was_trusted:
             reason = cause if lm is None else self._landmarks_module.untrusted_text(self._rule, cause)

@@ -135,10 +135,28 @@ class _SheetPair:
     of sixty numpy element-wise passes).
     """
 
-    __slots__ = ("row0", "row1", "y0", "z0", "y1", "z1", "order", "order_ylo", "ylo", "yhi", "zlo", "zhi", "reach")
+    __slots__ = (
+        "row0",
+        "row1",
+        "y0",
+        "z0",
+        "y1",
+        "z1",
+        "order",
+        "order_ylo",
+        "ylo",
+        "yhi",
+        "zlo",
+        "zhi",
+        "reach",
+        "speed",
+    )
 
-    def __init__(self, row0, row1):
+    def __init__(self, row0, row1, dx_m):
         self.row0, self.row1 = row0.tolist(), row1.tolist()
+        # how far (m) a landmark point moves in its plane per metre of x between the two stations, at most
+        # (the points move linearly in x between them): bounds how a distance changes with x (.trust_rule)
+        self.speed = float(np.nanmax(np.abs(row1 - row0))) / dx_m
         s0, s1 = row0[4:], row1[4:]
         self.y0, self.z0, self.y1, self.z1 = s0.real.tolist(), s0.imag.tolist(), s1.real.tolist(), s1.imag.tolist()
         n = s0.shape[0]
@@ -240,20 +258,23 @@ def _sheet_pair(lm: Landmarks, k):
         object.__setattr__(lm, "_sheet_pairs", pairs)  # (the record is a frozen dataclass)
     pair = pairs.get(k)
     if pair is None:
-        pair = pairs[k] = _SheetPair(lm._packed[k], lm._packed[k + 1])
+        pair = pairs[k] = _SheetPair(lm._packed[k], lm._packed[k + 1], lm._x_list[k + 1] - lm._x_list[k])
     return pair
 
 
 class Station:
     """The landmarks in the plane x = ``x_m``, interpolated between the record's two neighbouring stations by
-    :meth:`Landmarks.packed_at`'s rule, with what every distance from a CG in that plane needs."""
+    :meth:`Landmarks.packed_at`'s rule, with what every distance from a CG in that plane needs.
 
-    __slots__ = ("lm", "x_m", "tips", "kinks", "_pair", "_u", "_w", "_halves", "_segments", "_hint")
+    ``pair`` is the two stations' :class:`_SheetPair` (the same object for every plane between them);
+    ``pair.speed`` bounds how fast (m per m of x) any landmark, so any distance to them, moves with x there."""
+
+    __slots__ = ("lm", "x_m", "tips", "kinks", "pair", "_pair", "_u", "_w", "_halves", "_segments", "_hint")
 
     def __init__(self, lm: Landmarks, x_m):
         self.lm, self.x_m = lm, x_m
         k, w = _cell(lm._x_list, float(x_m))
-        self._pair = pair = _sheet_pair(lm, k)
+        self.pair = self._pair = pair = _sheet_pair(lm, k)
         self._u, self._w = u, w = 1.0 - w, w
         self.tips = (pair.point(0, u, w), pair.point(1, u, w))
         self.kinks = (pair.point(2, u, w), pair.point(3, u, w)) if lm.has_kink else None
@@ -309,39 +330,37 @@ class PointDistances:
     """:func:`distances_point` of one CG, each distance computed when first read (``d[j]``, j in 0 to 3, or
     :meth:`values`): a step that needs only whether the region rule trusts the point
     (:func:`.trust_rule.untrusted_cause` reads them in order, up to the first region it is in) skips the
-    sheet's polyline where the CG is near a tip or the kink, and the height until an output is read.
-    ``station``: the :class:`Station` at x_m if the caller has it (:func:`station_at`)."""
+    sheet's polyline where the CG is near a tip or the kink, and the height until an output is read (a step
+    whose answer :class:`.trust_rule.KeptCause` keeps reads none). ``station``: the :class:`Station` at x_m if the caller has it (:func:`station_at`)."""
 
     __slots__ = ("station", "_q", "_y", "_z", "_d")
 
     def __init__(self, lm: Landmarks, x_m, y_m, z_m, station=None):
-        self.station = st = Station(lm, x_m) if station is None else station
-        self._q = q = complex(y_m, z_m)
+        self.station = Station(lm, x_m) if station is None else station
+        self._q = complex(y_m, z_m)
         self._y, self._z = y_m, z_m
-        t0, t1 = st.tips
-        kinks = st.kinks
-        self._d = [
-            min(abs(q - t0), abs(q - t1)),
-            NO_KINK_DISTANCE_M if kinks is None else min(abs(q - kinks[0]), abs(q - kinks[1])),
-            None,
-            None,
-        ]
+        self._d = [None, None, None, None]
 
     def __getitem__(self, j):
         d = self._d[j]
         if d is None:
-            st = self.station
-            d = self._d[j] = st.sheet_distance(self._q) if j == 2 else st.height(self._y, self._z)
+            st, q = self.station, self._q
+            if j == 0:
+                t0, t1 = st.tips
+                d = min(abs(q - t0), abs(q - t1))
+            elif j == 1:
+                kinks = st.kinks
+                d = NO_KINK_DISTANCE_M if kinks is None else min(abs(q - kinks[0]), abs(q - kinks[1]))
+            elif j == 2:
+                d = st.sheet_distance(q)
+            else:
+                d = st.height(self._y, self._z)
+            self._d[j] = d
         return d
 
     def values(self):
         """The four distances (:func:`distances_point`'s tuple)."""
-        d = self._d
-        if d[2] is None:
-            self[2]
-        if d[3] is None:
-            self[3]
-        return tuple(d)
+        return self[0], self[1], self[2], self[3]
 
 
 def distances(lm: Landmarks, positions_T_m):

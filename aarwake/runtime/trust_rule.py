@@ -23,6 +23,7 @@ __all__ = [
     "read_rule",
     "region_sizes_spans",
     "untrusted_cause",
+    "KeptCause",
     "untrusted_text",
     "untrusted_reason",
     "trusted_point",
@@ -95,6 +96,16 @@ _LAST_SIZES = [(None, None, None)]
 _LANDMARK_NAMES = ("a tip-vortex centre", "the kink's line vortex", "the vortex sheet")
 
 
+def _sizes_at(rule, x_spans):
+    """:func:`region_sizes_spans`, the last plane's kept: a receiver keeps its station for many steps."""
+    last = _LAST_SIZES[0]  # (one tuple, read and replaced whole: instances in other threads share it)
+    if last[0] is rule and last[1] == x_spans:
+        return last[2]
+    sizes = region_sizes_spans(rule, x_spans)
+    _LAST_SIZES[0] = (rule, x_spans, sizes)
+    return sizes
+
+
 def untrusted_cause(rule, lm, x_m, dist, b_receiver_m, in_table=True):
     """None where the region rule (docs/accuracy.md) trusts the single point, else why not as a tuple
     (:func:`untrusted_text` is its phrase; a step needs only whether it is None, the phrase when it logs).
@@ -113,19 +124,68 @@ def untrusted_cause(rule, lm, x_m, dist, b_receiver_m, in_table=True):
     if not ratio <= rule["span_ratio_limit"]:
         return ("ratio", ratio)
     x_spans = -x_m / lm.span_m
-    # a receiver keeps its station for many steps: the sizes of the last plane are kept
-    last = _LAST_SIZES[0]  # (one tuple, read and replaced whole: instances in other threads share it)
-    if last[0] is rule and last[1] == x_spans:
-        sizes = last[2]
-    else:
-        sizes = region_sizes_spans(rule, x_spans)
-        _LAST_SIZES[0] = (rule, x_spans, sizes)
+    sizes = _sizes_at(rule, x_spans)
     if sizes is None:
         return ("x", x_spans)
     for j in range(3):
         if dist[j] < sizes[j] * b_receiver_m:
             return ("near", j, dist[j], sizes[j], b_receiver_m)
     return None
+
+
+class KeptCause:
+    """:func:`untrusted_cause` along a trajectory, evaluated only where its answer may have changed.
+
+    A distance to a set of points and segments changes by at most as much as the CG moves relative to them
+    (it is 1-Lipschitz): within one pair of landmark stations the landmarks move linearly in x, at most
+    ``station.pair.speed`` m per m of x, so from the CG where the rule was last evaluated (the anchor, its
+    distances kept) to a CG displaced by dq in its plane and dx in x every distance changes by at most
+    ``|dq| + speed |dx|``. While that is below every kept distance's margin to its region's size (the sizes
+    at the new x) by more than round-off, the answer's kind (trusted, or within the same region) cannot
+    have changed, and the anchor's cause (None, or why not) is returned without a distance computed. Any
+    other case (another rule, landmark record, receiver span or station pair, off the grid, outside the
+    measured x range, a margin not clear) evaluates :func:`untrusted_cause` and anchors there.
+
+    The kept cause's numbers are the anchor's: the FMU formats a cause only when the answer changes from
+    trusted, which a kept answer never does.
+    """
+
+    __slots__ = ("_key", "_y", "_z", "_x", "_d", "_j", "_cause", "_eps")
+
+    def __init__(self):
+        self._key = None
+
+    def cause(self, rule, lm, station, y_m, z_m, dist, b_receiver_m, in_table=True):
+        """:func:`untrusted_cause` (rule, lm, station.x_m, dist, b_receiver_m, in_table) at the CG
+        (station.x_m, y_m, z_m): ``dist`` its :class:`.landmark_distances.PointDistances` (read only when
+        evaluated), ``station`` its :class:`.landmark_distances.Station`."""
+        x_m = station.x_m
+        if in_table and self._key == (rule, lm, b_receiver_m, station.pair):
+            sizes = _sizes_at(rule, -x_m / lm.span_m)
+            if sizes is not None:
+                move = abs(complex(y_m - self._y, z_m - self._z)) + station.pair.speed * abs(x_m - self._x) + self._eps
+                d, j = self._d, self._j
+                if j < 0:  # trusted: clear of every region
+                    if (
+                        d[0] - sizes[0] * b_receiver_m > move
+                        and d[1] - sizes[1] * b_receiver_m > move
+                        and d[2] - sizes[2] * b_receiver_m > move
+                    ):
+                        return None
+                elif sizes[j] * b_receiver_m - d[j] > move:  # still within region j
+                    return self._cause
+        cause = untrusted_cause(rule, lm, x_m, dist, b_receiver_m, in_table)
+        if cause is None or cause[0] == "near":
+            self._key = (rule, lm, b_receiver_m, station.pair)
+            self._y, self._z, self._x = y_m, z_m, x_m
+            self._j = -1 if cause is None else cause[1]
+            self._d = (dist[0], dist[1], dist[2]) if cause is None else {cause[1]: dist[cause[1]]}
+            self._cause = cause
+            # round-off of the distances and sizes (m): far below any margin worth keeping
+            self._eps = 1e-9 * (lm.span_m + abs(x_m) + abs(y_m) + abs(z_m))
+        else:
+            self._key = None
+        return cause
 
 
 def untrusted_text(rule, cause):

@@ -211,7 +211,7 @@ class AARWake(Fmi2Slave):
         self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
         self._wake_vrs = self._output_vrs[: self._n_out]
         self._lm_vrs = frozenset(range(lm0, lm0 + len(landmark_outputs)))
-        # the last evaluated CG's distances (a PointDistances), put into the outputs at their first read
+        # the last evaluated CG (x, y, z, its Station): its distances go into the outputs at their first read
         self._lm_pending = None
         self._station = None
         # the Discard contract's state and the messages to release (slave_support)
@@ -386,12 +386,14 @@ class AARWake(Fmi2Slave):
             self._lm_pending = None
             cause = "the table has no wake landmarks"
         else:
-            # the distances the rule reads now, the outputs at their first read (_settle_distances)
             # the station (the landmarks in the CG's plane) is kept while x stays, for the steps and reads after
-            self._station = station = self._landmarks_module.station_at(lm, x, self._station)
-            self._lm_pending = dist = self._landmarks_module.PointDistances(lm, x, y, z, station)
-            # the cause unformatted: its phrase is made only for the warning
-            cause = self._kept_cause.cause(self._rule, lm, station, y, z, dist, real[self._vr_b_receiver], inside)
+            station = self._station
+            if station is None or station.x_m != x or station.lm is not lm:
+                self._station = station = self._landmarks_module.station_at(lm, x)
+            # the distances the outputs need, at their first read (_settle_distances); the rule's answer
+            # unformatted (its phrase is made only for the warning), computing distances only where it may change
+            self._lm_pending = (x, y, z, station)
+            cause = self._kept_cause.cause(self._rule, lm, station, y, z, real[self._vr_b_receiver], inside)
         self.single_point_trusted = cause is None
         if cause is not None and self._was_trusted:
             reason = cause if lm is None else self._landmarks_module.untrusted_text(self._rule, cause)
@@ -417,9 +419,9 @@ class AARWake(Fmi2Slave):
     def _settle_distances(self):
         """The last evaluated CG's landmark distances (:meth:`_evaluate`) into the outputs; NaN, with the
         reason logged, should their computation fail (an exception here would be fmi2Fatal)."""
-        dist, self._lm_pending = self._lm_pending, None
+        (x, y, z, station), self._lm_pending = self._lm_pending, None
         try:
-            values = dist.values()
+            values = self._landmarks_module.PointDistances(self._landmarks, x, y, z, station).values()
         except Exception as exc:
             values = (math.nan,) * 4
             self.log(

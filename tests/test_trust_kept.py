@@ -46,7 +46,7 @@ def _run(lm, path, b_receiver_m=13.91, in_table=None):
         inside = True if in_table is None else in_table[k]
         station = station_at(lm, x, station)
         dist = PointDistances(lm, x, y, z, station)
-        got.append(kept.cause(RULE, lm, station, y, z, dist, b_receiver_m, inside) is None)
+        got.append(kept.cause(RULE, lm, station, y, z, b_receiver_m, inside, dist) is None)
         unevaluated += dist._d == [None] * 4
         want.append(untrusted_cause(RULE, lm, x, distances_point(lm, x, y, z), b_receiver_m, inside) is None)
     return got, want, unevaluated
@@ -94,5 +94,5 @@ def test_a_change_of_span_or_of_the_grid_flag_is_evaluated(shipped_lm):
     x, y, z = path[len(path) // 2]
     station = station_at(shipped_lm, x)
     for b_receiver_m in (13.91, 40.0, 13.91, 60.0):
-        cause = kept.cause(RULE, shipped_lm, station, y, z, PointDistances(shipped_lm, x, y, z, station), b_receiver_m)
+        cause = kept.cause(RULE, shipped_lm, station, y, z, b_receiver_m)  # (the distances made when needed)
         assert cause == untrusted_cause(RULE, shipped_lm, x, distances_point(shipped_lm, x, y, z), b_receiver_m)

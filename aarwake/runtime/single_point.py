@@ -20,6 +20,7 @@ is used, as docs/conventions.md fixes. The receiver's effective rates are P - P_
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,8 +51,9 @@ class EquivalentRates:
 
 #: (i, j, sign) of P1w, P2w, Q_w, R1w, R2w = sign * G[i, j]: the one place the signs are written
 _RATE_TERMS = ((1, 2, 1.0), (2, 1, -1.0), (0, 2, -1.0), (1, 0, -1.0), (0, 1, 1.0))
-#: the same as (index into G flattened row by row, sign)
-_RATE_TERMS_FLAT = tuple((3 * i + j, sign) for i, j, sign in _RATE_TERMS)
+#: the same as the indices into G flattened row by row (one itemgetter) and the signs
+_RATE_ITEMS = operator.itemgetter(*(3 * i + j for i, j, _ in _RATE_TERMS))
+_RATE_SIGNS = tuple(sign for _, _, sign in _RATE_TERMS)
 
 
 def equivalent_rates(gradient_R_per_s) -> EquivalentRates:
@@ -118,4 +120,4 @@ def single_point_floats(table, x_m, y_m, z_m, phi_rad, theta_rad, psi_rad, V_tan
     values, inside = table.interpolate_point(x_m, y_m, z_m, V_tanker_mps)
     velocity_gradient_T = values.tolist()
     velocity_R, gradient_R = to_receiver_point(dcm_rows(phi_rad, theta_rad, psi_rad), velocity_gradient_T)
-    return [*velocity_R, *[sign * gradient_R[k] for k, sign in _RATE_TERMS_FLAT], *velocity_gradient_T[:3]], inside
+    return [*velocity_R, *map(operator.mul, _RATE_SIGNS, _RATE_ITEMS(gradient_R)), *velocity_gradient_T[:3]], inside

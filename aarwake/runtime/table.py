@@ -171,9 +171,8 @@ class WakeTable:
         The cell of the last inside position and its 8 corner values are kept: a receiver moves
         centimetres per step, so most steps reuse them and skip the search and the gather.
         """
-        if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(z_m)):
-            raise ValueError("positions must be finite")
         cell = self._last_cell
+        # (a non-finite coordinate fails these comparisons: it is refused below)
         if cell is not None and cell[0] <= x_m <= cell[1] and cell[2] <= y_m <= cell[3] and cell[4] <= z_m <= cell[5]:
             tx = (x_m - cell[0]) * cell[6]
             ty = (y_m - cell[2]) * cell[7]
@@ -181,6 +180,8 @@ class WakeTable:
             block = cell[9]
             inside = True
         else:
+            if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(z_m)):
+                raise ValueError("positions must be finite")
             ax, ay, az = self._axes_list
             inside = ax[0] <= x_m <= ax[-1] and ay[0] <= y_m <= ay[-1] and az[0] <= z_m <= az[-1]
             ix, tx = _cell(ax, x_m)

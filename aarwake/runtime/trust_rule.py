@@ -12,6 +12,7 @@ import math
 from pathlib import Path
 
 from .errors import AarwakeError
+from .landmark_distances import PointDistances
 from .table import _cell
 
 __all__ = [
@@ -155,10 +156,11 @@ class KeptCause:
     def __init__(self):
         self._key = None
 
-    def cause(self, rule, lm, station, y_m, z_m, dist, b_receiver_m, in_table=True):
+    def cause(self, rule, lm, station, y_m, z_m, b_receiver_m, in_table=True, dist=None):
         """:func:`untrusted_cause` (rule, lm, station.x_m, dist, b_receiver_m, in_table) at the CG
-        (station.x_m, y_m, z_m): ``dist`` its :class:`.landmark_distances.PointDistances` (read only when
-        evaluated), ``station`` its :class:`.landmark_distances.Station`."""
+        (station.x_m, y_m, z_m), ``station`` its :class:`.landmark_distances.Station`: ``dist`` its
+        :class:`.landmark_distances.PointDistances` if the caller has it (read only when evaluated), else
+        made only then."""
         x_m = station.x_m
         if in_table and self._key == (rule, lm, b_receiver_m, station.pair):
             sizes = _sizes_at(rule, -x_m / lm.span_m)
@@ -174,6 +176,8 @@ class KeptCause:
                         return None
                 elif sizes[j] * b_receiver_m - d[j] > move:  # still within region j
                     return self._cause
+        if dist is None:
+            dist = PointDistances(lm, x_m, y_m, z_m, station)
         cause = untrusted_cause(rule, lm, x_m, dist, b_receiver_m, in_table)
         if cause is None or cause[0] == "near":
             self._key = (rule, lm, b_receiver_m, station.pair)

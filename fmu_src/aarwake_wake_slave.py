@@ -419,9 +419,9 @@ class AARWake(Fmi2Slave):
     def _settle_distances(self):
         """The last evaluated CG's landmark distances (:meth:`_evaluate`) into the outputs; NaN, with the
         reason logged, should their computation fail (an exception here would be fmi2Fatal)."""
-        (x, y, z, station), self._lm_pending = self._lm_pending, None
+        (_, y, z, station), self._lm_pending = self._lm_pending, None
         try:
-            values = self._landmarks_module.PointDistances(self._landmarks, x, y, z, station).values()
+            values = station.distances(y, z)
         except Exception as exc:
             values = (math.nan,) * 4
             self.log(

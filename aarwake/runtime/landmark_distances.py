@@ -144,10 +144,7 @@ class _SheetPair:
         "z1",
         "order",
         "order_ylo",
-        "ylo",
-        "yhi",
-        "zlo",
-        "zhi",
+        "boxes",
         "reach",
         "speed",
     )
@@ -166,7 +163,8 @@ class _SheetPair:
         skip = _centre_skip(n)
         self.order = sorted((i for i in range(n - 1) if i != skip), key=ylo.__getitem__)
         self.order_ylo = [ylo[i] for i in self.order]
-        self.ylo, self.yhi, self.zlo, self.zhi = ylo, yhi, zlo, zhi
+        # (the boxes in that order, each with its segment, one tuple a segment: the search's loop unpacks them)
+        self.boxes = [(ylo[i], yhi[i], zlo[i], zhi[i], i) for i in self.order]
         self.reach = max((yhi[i] - ylo[i] for i in self.order), default=0.0)
 
     def point(self, j, u, w):
@@ -215,18 +213,18 @@ class _SheetPair:
                     d = distance(segments[i], qy, qz)
                     if d < best:
                         best, best_i = d, i
-        ylo, yhi, zlo, zhi = self.ylo, self.yhi, self.zlo, self.zhi
         best2 = best * best
-        for i in order[bisect_left(order_ylo, qy - best - self.reach) : bisect_right(order_ylo, qy + best)]:
+        boxes = self.boxes[bisect_left(order_ylo, qy - best - self.reach) : bisect_right(order_ylo, qy + best)]
+        for ylo, yhi, zlo, zhi, i in boxes:
             # the box's distance bounds the segment's from below in every plane between the stations
-            dy = ylo[i] - qy
+            dy = ylo - qy
             if dy < 0.0:
-                dy = qy - yhi[i]
+                dy = qy - yhi
                 if dy < 0.0:
                     dy = 0.0
-            dz = zlo[i] - qz
+            dz = zlo - qz
             if dz < 0.0:
-                dz = qz - zhi[i]
+                dz = qz - zhi
                 if dz < 0.0:
                     dz = 0.0
             if dy * dy + dz * dz < best2 and i != hint:
@@ -280,6 +278,21 @@ class Station:
         self.kinks = (pair.point(2, u, w), pair.point(3, u, w)) if lm.has_kink else None
         self._halves = self._segments = None
         self._hint = -1
+
+    def tip_distance(self, q):
+        """distance_tip_m of the complex CG ``q`` (y + i z): to the nearer tip-vortex centre."""
+        t0, t1 = self.tips
+        return min(abs(q - t0), abs(q - t1))
+
+    def kink_distance(self, q):
+        """distance_kink_m of the complex CG ``q``: to the nearer kink vortex (:data:`NO_KINK_DISTANCE_M` without)."""
+        kinks = self.kinks
+        return NO_KINK_DISTANCE_M if kinks is None else min(abs(q - kinks[0]), abs(q - kinks[1]))
+
+    def distances(self, y_m, z_m):
+        """:func:`distances_point`'s tuple of a CG at y_m, z_m in this plane, all four at once."""
+        q = complex(y_m, z_m)
+        return self.tip_distance(q), self.kink_distance(q), self.sheet_distance(q), self.height(y_m, z_m)
 
     def sheet_distance(self, q):
         """distance_sheet_m of the complex CG ``q`` (y + i z)."""
@@ -344,15 +357,13 @@ class PointDistances:
     def __getitem__(self, j):
         d = self._d[j]
         if d is None:
-            st, q = self.station, self._q
+            st = self.station
             if j == 0:
-                t0, t1 = st.tips
-                d = min(abs(q - t0), abs(q - t1))
+                d = st.tip_distance(self._q)
             elif j == 1:
-                kinks = st.kinks
-                d = NO_KINK_DISTANCE_M if kinks is None else min(abs(q - kinks[0]), abs(q - kinks[1]))
+                d = st.kink_distance(self._q)
             elif j == 2:
-                d = st.sheet_distance(q)
+                d = st.sheet_distance(self._q)
             else:
                 d = st.height(self._y, self._z)
             self._d[j] = d

@@ -389,7 +389,7 @@ class AARWake(Fmi2Slave):
             # the station (the landmarks in the CG's plane) is kept while x stays, for the steps and reads after
             station = self._station
             if station is None or station.x_m != x or station.lm is not lm:
-                self._station = station = self._landmarks_module.station_at(lm, x)
+                self._station = station = self._landmarks_module.station_at(lm, x, station)
             # the distances the outputs need, at their first read (_settle_distances); the rule's answer
             # unformatted (its phrase is made only for the warning), computing distances only where it may change
             self._lm_pending = (x, y, z, station)

@@ -145,6 +145,7 @@ class _SheetPair:
         "order",
         "order_ylo",
         "boxes",
+        "valid",
         "reach",
         "speed",
     )
@@ -165,6 +166,7 @@ class _SheetPair:
         self.order_ylo = [ylo[i] for i in self.order]
         # (the boxes in that order, each with its segment, one tuple a segment: the search's loop unpacks them)
         self.boxes = [(ylo[i], yhi[i], zlo[i], zhi[i], i) for i in self.order]
+        self.valid = frozenset(self.order)
         self.reach = max((yhi[i] - ylo[i] for i in self.order), default=0.0)
 
     def point(self, j, u, w):
@@ -195,26 +197,30 @@ class _SheetPair:
             t = 1.0
         return abs(complex(apy - t * aby, apz - t * abz))
 
-    def sheet_distance(self, qy, qz, segments, hint=-1):
-        """(distance_sheet_m, the nearest segment) of the CG (qy, qz) in a plane whose :meth:`segment` i is
-        ``segments[i]`` (a mapping that makes them when first asked): the least segment distance, the centre
-        segment of an even n_f left out (as :func:`polyline_distance` with ``skip``). ``hint``: a segment
-        likely near (the last CG's nearest in this plane; -1 for none), measured first so that the boxes
-        rule out more: the least is the same whichever segments are measured first."""
+    def sheet_search(self, qy, qz, segments, hint=-1):
+        """(distance_sheet_m, the nearest segment, the least distance of the others) of the CG (qy, qz) in a
+        plane whose :meth:`segment` i is ``segments[i]`` (a mapping that makes them when first asked): the least
+        segment distance, the centre segment of an even n_f left out (as :func:`polyline_distance` with
+        ``skip``). ``hint``: a segment likely nearest (the last CG's; -1 for none), measured first with its
+        neighbours so that the boxes rule out more: the least is the same whichever segments are measured first.
+        """
         order, order_ylo, distance = self.order, self.order_ylo, self.segment_distance
-        best, best_i = math.inf, -1
         if hint >= 0:
-            best, best_i = distance(segments[hint], qy, qz), hint
+            first = [i for i in (hint, hint - 1, hint + 1) if i in self.valid]
         else:  # the segments whose boxes start either side of the CG's y
             start = bisect_right(order_ylo, qy)
-            for j in (start - 1, start):
-                if 0 <= j < len(order):
-                    i = order[j]
-                    d = distance(segments[i], qy, qz)
-                    if d < best:
-                        best, best_i = d, i
-        best2 = best * best
-        boxes = self.boxes[bisect_left(order_ylo, qy - best - self.reach) : bisect_right(order_ylo, qy + best)]
+            first = [order[j] for j in (start - 1, start) if 0 <= j < len(order)]
+        best = second = math.inf
+        best_i = -1
+        for i in first:
+            d = distance(segments[i], qy, qz)
+            if d < best:
+                best, second, best_i = d, best, i
+            elif d < second:
+                second = d
+        # every segment that could be nearer than the second found so far
+        second2 = second * second
+        boxes = self.boxes[bisect_left(order_ylo, qy - second - self.reach) : bisect_right(order_ylo, qy + second)]
         for ylo, yhi, zlo, zhi, i in boxes:
             # the box's distance bounds the segment's from below in every plane between the stations
             dy = ylo - qy
@@ -227,11 +233,14 @@ class _SheetPair:
                 dz = qz - zhi
                 if dz < 0.0:
                     dz = 0.0
-            if dy * dy + dz * dz < best2 and i != hint:
+            if dy * dy + dz * dz < second2 and i not in first:
                 d = distance(segments[i], qy, qz)
                 if d < best:
-                    best, best_i, best2 = d, i, d * d
-        return best, best_i
+                    best, second, best_i = d, best, i
+                    second2 = second * second
+                elif d < second:
+                    second, second2 = d, d * d
+        return best, best_i, second
 
 
 class _PlaneSegments(dict):
@@ -267,7 +276,7 @@ class Station:
     ``pair`` is the two stations' :class:`_SheetPair` (the same object for every plane between them);
     ``pair.speed`` bounds how fast (m per m of x) any landmark, so any distance to them, moves with x there."""
 
-    __slots__ = ("lm", "x_m", "tips", "kinks", "pair", "_pair", "_u", "_w", "_halves", "_segments", "_hint")
+    __slots__ = ("lm", "x_m", "tips", "kinks", "pair", "_pair", "_u", "_w", "_halves", "_segments", "_near")
 
     def __init__(self, lm: Landmarks, x_m):
         self.lm, self.x_m = lm, x_m
@@ -277,7 +286,9 @@ class Station:
         self.tips = (pair.point(0, u, w), pair.point(1, u, w))
         self.kinks = (pair.point(2, u, w), pair.point(3, u, w)) if lm.has_kink else None
         self._halves = self._segments = None
-        self._hint = -1
+        # the last full sheet search in this pair of stations: (y, z, x of the CG, its nearest segment, the
+        # least distance of the others), handed on by station_at
+        self._near = None
 
     def tip_distance(self, q):
         """distance_tip_m of the complex CG ``q`` (y + i z): to the nearer tip-vortex centre."""
@@ -298,8 +309,18 @@ class Station:
         """distance_sheet_m of the complex CG ``q`` (y + i z)."""
         if self._segments is None:
             self._segments = _PlaneSegments(self._pair, self._u, self._w)
-        # a receiver moves little between steps: the last nearest segment starts the search
-        d, self._hint = self._pair.sheet_distance(q.real, q.imag, self._segments, self._hint)
+        qy, qz, pair, near = q.real, q.imag, self._pair, self._near
+        if near is not None:
+            # a receiver moves little between steps: while the last search's nearest segment stays nearer than
+            # every other could have come (each distance changes by at most the CG's move relative to the
+            # landmarks, pair.speed per m of x), it is the nearest, and its distance the sheet's
+            y0, z0, x0, i, second = near
+            d = pair.segment_distance(self._segments[i], qy, qz)
+            move = abs(complex(qy - y0, qz - z0)) + pair.speed * abs(self.x_m - x0)
+            if d + move < second - 1e-9 * (second + move):
+                return d
+        d, i, second = pair.sheet_search(qy, qz, self._segments, -1 if near is None else near[3])
+        self._near = (qy, qz, self.x_m, i, second)
         return d
 
     def height(self, y_m, z_m):
@@ -315,8 +336,13 @@ class Station:
 def station_at(lm: Landmarks, x_m, last=None):
     """The :class:`Station` of ``lm`` at ``x_m``: ``last`` if it is that one (a receiver often keeps its
     station), else a new one."""
-    if last is not None and last.x_m == x_m and last.lm is lm:
-        return last
+    if last is not None and last.lm is lm:
+        if last.x_m == x_m:
+            return last
+        station = Station(lm, x_m)
+        if station._pair is last._pair:
+            station._near = last._near
+        return station
     return Station(lm, x_m)
 
 

@@ -1,4 +1,6 @@
-"""The region rule's answer kept along a trajectory (trust_rule.KeptCause) is the rule's at every pose.
+"""What a step keeps along a trajectory is what it would compute afresh, at every pose.
+
+The region rule's answer (trust_rule.KeptCause) and the sheet's nearest segment (Station.sheet_distance).
 
 KeptCause answers without computing a distance while the CG cannot have left its region (the distances are
 1-Lipschitz in the CG's position and move with the landmarks' speed in x); these paths cross every region's
@@ -9,10 +11,11 @@ station pair, receiver span or grid shows as a flag that differs from untrusted_
 import numpy as np
 import pytest
 
-from aarwake.runtime.landmark_distances import PointDistances, distances_point, station_at
+from aarwake.runtime.landmark_distances import PointDistances, distances_point, sheet_distance, station_at
 from aarwake.runtime.table import load_table
 from aarwake.runtime.trust_regions import RULE
 from aarwake.runtime.trust_rule import KeptCause, untrusted_cause
+from aarwake.runtime.variables import PARITY_RELATIVE
 from aarwake.shipped import default_table_path
 from aarwake.tanker.landmarks import table_landmarks
 
@@ -96,3 +99,26 @@ def test_a_change_of_span_or_of_the_grid_flag_is_evaluated(shipped_lm):
     for b_receiver_m in (13.91, 40.0, 13.91, 60.0):
         cause = kept.cause(RULE, shipped_lm, station, y, z, b_receiver_m)  # (the distances made when needed)
         assert cause == untrusted_cause(RULE, shipped_lm, x, distances_point(shipped_lm, x, y, z), b_receiver_m)
+
+
+def _sheet_along(lm, path):
+    """(the kept stations' sheet distances, the array rule's, how many the kept nearest segment answered)."""
+    station, got, want, searched = None, [], [], 0
+    for x, y, z in path:
+        station = station_at(lm, x, station)
+        before = station._near
+        got.append(station.sheet_distance(complex(y, z)))
+        searched += station._near is not before
+        want.append(sheet_distance(lm.packed_at(x), complex(y, z)))
+    return np.array(got), np.array(want), len(path) - searched
+
+
+def test_the_sheet_distance_kept_along_a_path_is_the_array_rule_s(shipped_lm):
+    b = shipped_lm.span_m
+    s = np.linspace(0.0, 1.0, 4000)
+    # (x sweeping at a fixed y and z: the nearest segment changes because the sheet moves with x)
+    sweep = [(v, 0.1 * b, 0.5) for v in (-b * (2.0 + 0.9 * np.sin(6.0 * np.pi * s))).tolist()]
+    for path in [*_traverses(shipped_lm, 4000), _wander(shipped_lm, 20000, 4), sweep]:
+        got, want, kept = _sheet_along(shipped_lm, path)
+        assert np.all(np.abs(got - want) <= np.maximum(4 * np.spacing(want), PARITY_RELATIVE * b))
+        assert kept > len(path) // 50  # the kept segment answers (else this would test only the search)

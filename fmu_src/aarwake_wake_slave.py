@@ -220,6 +220,7 @@ class AARWake(Fmi2Slave):
         self._variables = variables
         self._vr_in_table, self._vr_V_tanker, self._vr_V_used = vr["in_table"], vr["V_tanker"], vr["V_tanker_used"]
         self._vr_trusted, self._vr_b_receiver = vr["single_point_trusted"], vr["b_receiver"]
+        self._in_table_vrs, self._both_flag_vrs = [self._vr_in_table], [self._vr_in_table, self._vr_trusted]
         self._table = None
         self._landmarks = None
         self._was_inside = True
@@ -233,10 +234,10 @@ class AARWake(Fmi2Slave):
             super().set_real(vrs, values)
 
     def get_boolean(self, vrs):
-        if vrs == [self._vr_in_table]:
-            return [self.in_table]
-        if vrs == [self._vr_in_table, self._vr_trusted]:
+        if vrs == self._both_flag_vrs:  # the host's every-step call (the lists compared, none built)
             return [self.in_table, self.single_point_trusted]
+        if vrs == self._in_table_vrs:
+            return [self.in_table]
         return super().get_boolean(vrs)
 
     def get_real(self, vrs):

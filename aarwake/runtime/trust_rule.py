@@ -151,7 +151,7 @@ class KeptCause:
     trusted, which a kept answer never does.
     """
 
-    __slots__ = ("_key", "_y", "_z", "_x", "_d", "_j", "_cause", "_eps")
+    __slots__ = ("_key", "_y", "_z", "_x", "_d", "_j", "_cause", "_eps", "_margin")
 
     def __init__(self):
         self._key = None
@@ -163,7 +163,12 @@ class KeptCause:
         made only then."""
         x_m = station.x_m
         if in_table and self._key == (rule, lm, b_receiver_m, station.pair):
-            sizes = _sizes_at(rule, -x_m / lm.span_m)
+            if x_m == self._x:  # in the anchor's plane: the anchor's sizes, so its least margin
+                if abs(complex(y_m - self._y, z_m - self._z)) + self._eps < self._margin:
+                    return self._cause
+                sizes = None
+            else:
+                sizes = _sizes_at(rule, -x_m / lm.span_m)
             if sizes is not None:
                 move = abs(complex(y_m - self._y, z_m - self._z)) + station.pair.speed * abs(x_m - self._x) + self._eps
                 d, j = self._d, self._j
@@ -185,6 +190,13 @@ class KeptCause:
             self._j = -1 if cause is None else cause[1]
             self._d = (dist[0], dist[1], dist[2]) if cause is None else {cause[1]: dist[cause[1]]}
             self._cause = cause
+            sizes = _sizes_at(rule, -x_m / lm.span_m)
+            d = self._d
+            self._margin = (
+                min(d[0] - sizes[0] * b_receiver_m, d[1] - sizes[1] * b_receiver_m, d[2] - sizes[2] * b_receiver_m)
+                if cause is None
+                else sizes[cause[1]] * b_receiver_m - d[cause[1]]
+            )
             # round-off of the distances and sizes (m): far below any margin worth keeping
             self._eps = 1e-9 * (lm.span_m + abs(x_m) + abs(y_m) + abs(z_m))
         else:

@@ -25,15 +25,23 @@ The targets: cycle ratio <= 3.0 with every output read, <= 2.5 with the wake out
 instantiation + initialization <= 0.5 s. The figures go to the record (benchmarks/figures.json,
 rendered as docs/figures.md) unless ``--no-record``.
 
-Where the time goes (measured on a 2-core machine shared by other work; profile with cProfile or
-time the pieces): the interface alone, AARWake's slave with an empty do_step and its one-slice
-get/set, costs about 1.7 times the trivial cycle (fmpy's ctypes calls and pythonfmu's binary
-building a Python list per call). The step (about 10 us in-process, half again under the binary):
-the trilinear lookup (about 3 us, one numpy dot of 8 weights by the cell's 8 x 12 values, the cell
-kept while the receiver stays in it), the DCM and the rotation of the velocity and gradient (about
-4 us of float arithmetic), the region rule (1 to 2 us: the distances to the tips and the kink; the
-sheet only near the centreline). Reading the distances adds the sheet distance (a few segments,
-about 4 us: ``landmark_distances._SheetPair``) and the height (about 1 us).
+Where the time goes (measured on a 2-core machine shared by other work, load 1.6 to 4; the per-call
+figures time each FMI call of a shorter pass one by one: compare them with the trivial FMU's calls of
+the same pass, not with the cycle). What the host and pythonfmu's binary cost whatever the model does
+(fmpy's ctypes calls, the binary building a Python list of value references per call and reading the
+returned list, the GIL taken and given back) is about 1.6 to 1.8 times the trivial cycle for AARWake's
+four calls, as the trivial FMU with AARWake's interface shows; the slave's own get/set are one list
+comparison and one slice each (under 1 us). The step, about 8.5 us in process (warm) and 1.3 to 1.8
+times that under the binary (Python's work there runs with caches the host and the other FMUs have
+cooled): ``single_point_floats`` about 6.5 us (the trilinear lookup 2.2 us, of which one numpy dot
+of the 8 weights by the cell's 8 x 12 values 1.4 us: plain floats take 3 us for the same sums; the
+DCM 0.7 us; the rotation of the velocity and the gradient, 63 products on floats, 1.9 us; the outputs
+list and the calls between the pieces the rest), the region rule about 0.5 us (``trust_rule.KeptCause``
+evaluates it only where the CG may have left its region: a step 2.7 mm from the last on this path
+compares one distance with one margin), the bookkeeping of ``do_step`` about 1 us. Reading the
+distances adds about 3 us in process (the sheet about 1.3 us: the last nearest segment answers while
+no other can have come nearer, else a search of a few segments; the height 0.7 us by bisection; the
+tips and kinks 1 us), 2 to 3 times that under the binary.
 """
 
 from __future__ import annotations
@@ -259,6 +267,34 @@ def main(argv=None):
             for j in range(len(cycles)):  # the order rotates every cycle: all three see the same load
                 cycles[(k + j) % len(cycles)](k, t)
 
+        # where the time goes: AARWake's and the trivial FMU's calls timed one by one (a shorter pass,
+        # interleaved the same way; the clock between calls costs each a little, so these do not sum to the cycle)
+        calls = {
+            key: [] for key in ("set", "step", "get_wake", "get_distances", "get_boolean", "t_set", "t_step", "t_get")
+        }
+        for k in range(min(n, 5000)):
+            t = k * h
+            a = clock()
+            wake_slave.setReal(vr_in, [-span, y_m[k], 3.0, phi_rad[k], 0.03, -0.01])
+            b = clock()
+            wake_slave.doStep(t, h)
+            c = clock()
+            wake_slave.getReal(vr_wake_out)
+            d = clock()
+            wake_slave.getReal(vr_real_out[len(vr_wake_out) :])  # the distances alone: computed at this read
+            e = clock()
+            wake_slave.getBoolean(vr_bool_out)
+            f = clock()
+            trivial_slave.setReal(vr_u, [y_m[k]])
+            g = clock()
+            trivial_slave.doStep(t, h)
+            i = clock()
+            trivial_slave.getReal(vr_y)
+            j = clock()
+            for key, dt in zip(calls, (b - a, c - b, d - c, e - d, f - e, g - f, i - g, j - i)):
+                calls[key].append(dt)
+        per_call = {key: round(statistics.median(v) * 1e6, 1) for key, v in calls.items()}
+
         # the model's own step outside FMI: the package's one-point path on the same trajectory
         from aarwake.runtime.single_point import single_point_floats
         from aarwake.runtime.table import load_table
@@ -289,6 +325,18 @@ def main(argv=None):
                 round(statistics.median(t_model) * 1e6, 1),
                 "us",
             ),
+            ("AARWake fmi2SetReal (6 inputs), median of a call", per_call["set"], "us"),
+            ("AARWake fmi2DoStep, median of a call", per_call["step"], "us"),
+            ("AARWake fmi2GetReal of the 11 wake outputs, median of a call", per_call["get_wake"], "us"),
+            (
+                "AARWake fmi2GetReal of the 4 distance outputs (computed there), median of a call",
+                per_call["get_distances"],
+                "us",
+            ),
+            ("AARWake fmi2GetBoolean (2 flags), median of a call", per_call["get_boolean"], "us"),
+            ("trivial FMU fmi2SetReal, median of a call", per_call["t_set"], "us"),
+            ("trivial FMU fmi2DoStep, median of a call", per_call["t_step"], "us"),
+            ("trivial FMU fmi2GetReal, median of a call", per_call["t_get"], "us"),
             ("AARWake instantiation + initialization, first in process", round(init_times[0], 3), "s"),
             (
                 f"AARWake instantiation + initialization, median of the next {len(init_times) - 1}",

@@ -243,10 +243,12 @@ class AARWake(Fmi2Slave):
     def get_real(self, vrs):
         if vrs == self._wake_vrs:  # a host that reads the single point's outputs alone: one slice
             return self._real[self._n_in : self._n_in + self._n_out]
+        if vrs == self._output_vrs:  # every output: two slices
+            if self._lm_pending is not None:
+                self._settle_distances()
+            return self._real[self._n_in : self._n_in + self._n_out] + self._real[self._lm_slice]
         if self._lm_pending is not None and not self._lm_vrs.isdisjoint(vrs):
             self._settle_distances()
-        if vrs == self._output_vrs:
-            return self._real[self._n_in : self._n_in + self._n_out] + self._real[self._lm_slice]
         values = self._support.real_values(self, vrs)
         return super().get_real(vrs) if values is None else values
 

@@ -172,12 +172,13 @@ class WakeTable:
         centimetres per step, so most steps reuse them and skip the search and the gather.
         """
         cell = self._last_cell
+        if cell is not None:
+            x0, x1, y0, y1, z0, z1, rx, ry, rz, block = cell
         # (a non-finite coordinate fails these comparisons: it is refused below)
-        if cell is not None and cell[0] <= x_m <= cell[1] and cell[2] <= y_m <= cell[3] and cell[4] <= z_m <= cell[5]:
-            tx = (x_m - cell[0]) * cell[6]
-            ty = (y_m - cell[2]) * cell[7]
-            tz = (z_m - cell[4]) * cell[8]
-            block = cell[9]
+        if cell is not None and x0 <= x_m <= x1 and y0 <= y_m <= y1 and z0 <= z_m <= z1:
+            tx = (x_m - x0) * rx
+            ty = (y_m - y0) * ry
+            tz = (z_m - z0) * rz
             inside = True
         else:
             if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(z_m)):

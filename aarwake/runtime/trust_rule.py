@@ -162,7 +162,9 @@ class KeptCause:
         :class:`.landmark_distances.PointDistances` if the caller has it (read only when evaluated), else
         made only then."""
         x_m = station.x_m
-        if in_table and self._key == (rule, lm, b_receiver_m, station.pair):
+        key = self._key
+        if in_table and key is not None and key[3] is station.pair and key[0] is rule and key[2] == b_receiver_m:
+            # (the pair belongs to the landmark record: the same pair, the same record)
             if x_m == self._x:  # in the anchor's plane: the anchor's sizes, so its least margin
                 if abs(complex(y_m - self._y, z_m - self._z)) + self._eps < self._margin:
                     return self._cause

@@ -163,7 +163,10 @@ class AARWake(Fmi2Slave):
                 load_runtime(self.resources)
             )
             self._rule = trust_regions.RULE
-            self._naming = importlib.import_module(self._table_module.__name__.rpartition(".")[0] + ".naming")
+            package = self._table_module.__name__.rpartition(".")[0]
+            self._naming = importlib.import_module(package + ".naming")
+            # the region rule's answer kept while the CG cannot have left its region (trust_rule.KeptCause)
+            self._kept_cause = importlib.import_module(package + ".trust_rule").KeptCause()
         except ImportError as exc:
             # numpy (or another module) missing from the host's Python: the FMU is fine
             raise AARWakeInitializationError(f"AARWake '{self.instance_name}': instantiation failed: {exc}") from exc
@@ -208,7 +211,7 @@ class AARWake(Fmi2Slave):
         self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
         self._wake_vrs = self._output_vrs[: self._n_out]
         self._lm_vrs = frozenset(range(lm0, lm0 + len(landmark_outputs)))
-        # the last evaluated CG's distances (a PointDistances), put into the outputs at their first read
+        # the last evaluated CG (x, y, z, its Station): its distances go into the outputs at their first read
         self._lm_pending = None
         self._station = None
         # the Discard contract's state and the messages to release (slave_support)
@@ -217,6 +220,7 @@ class AARWake(Fmi2Slave):
         self._variables = variables
         self._vr_in_table, self._vr_V_tanker, self._vr_V_used = vr["in_table"], vr["V_tanker"], vr["V_tanker_used"]
         self._vr_trusted, self._vr_b_receiver = vr["single_point_trusted"], vr["b_receiver"]
+        self._in_table_vrs, self._both_flag_vrs = [self._vr_in_table], [self._vr_in_table, self._vr_trusted]
         self._table = None
         self._landmarks = None
         self._was_inside = True
@@ -230,19 +234,21 @@ class AARWake(Fmi2Slave):
             super().set_real(vrs, values)
 
     def get_boolean(self, vrs):
-        if vrs == [self._vr_in_table]:
-            return [self.in_table]
-        if vrs == [self._vr_in_table, self._vr_trusted]:
+        if vrs == self._both_flag_vrs:  # the host's every-step call (the lists compared, none built)
             return [self.in_table, self.single_point_trusted]
+        if vrs == self._in_table_vrs:
+            return [self.in_table]
         return super().get_boolean(vrs)
 
     def get_real(self, vrs):
         if vrs == self._wake_vrs:  # a host that reads the single point's outputs alone: one slice
             return self._real[self._n_in : self._n_in + self._n_out]
+        if vrs == self._output_vrs:  # every output: two slices
+            if self._lm_pending is not None:
+                self._settle_distances()
+            return self._real[self._n_in : self._n_in + self._n_out] + self._real[self._lm_slice]
         if self._lm_pending is not None and not self._lm_vrs.isdisjoint(vrs):
             self._settle_distances()
-        if vrs == self._output_vrs:
-            return self._real[self._n_in : self._n_in + self._n_out] + self._real[self._lm_slice]
         values = self._support.real_values(self, vrs)
         return super().get_real(vrs) if values is None else values
 
@@ -383,12 +389,14 @@ class AARWake(Fmi2Slave):
             self._lm_pending = None
             cause = "the table has no wake landmarks"
         else:
-            # the distances the rule reads now, the outputs at their first read (_settle_distances)
             # the station (the landmarks in the CG's plane) is kept while x stays, for the steps and reads after
-            self._station = station = self._landmarks_module.station_at(lm, x, self._station)
-            self._lm_pending = dist = self._landmarks_module.PointDistances(lm, x, y, z, station)
-            # the cause unformatted: its phrase is made only for the warning
-            cause = self._landmarks_module.untrusted_cause(self._rule, lm, x, dist, real[self._vr_b_receiver], inside)
+            station = self._station
+            if station is None or station.x_m != x or station.lm is not lm:
+                self._station = station = self._landmarks_module.station_at(lm, x, station)
+            # the distances the outputs need, at their first read (_settle_distances); the rule's answer
+            # unformatted (its phrase is made only for the warning), computing distances only where it may change
+            self._lm_pending = (x, y, z, station)
+            cause = self._kept_cause.cause(self._rule, lm, station, y, z, real[self._vr_b_receiver], inside)
         self.single_point_trusted = cause is None
         if cause is not None and self._was_trusted:
             reason = cause if lm is None else self._landmarks_module.untrusted_text(self._rule, cause)
@@ -414,9 +422,9 @@ class AARWake(Fmi2Slave):
     def _settle_distances(self):
         """The last evaluated CG's landmark distances (:meth:`_evaluate`) into the outputs; NaN, with the
         reason logged, should their computation fail (an exception here would be fmi2Fatal)."""
-        dist, self._lm_pending = self._lm_pending, None
+        (_, y, z, station), self._lm_pending = self._lm_pending, None
         try:
-            values = dist.values()
+            values = station.distances(y, z)
         except Exception as exc:
             values = (math.nan,) * 4
             self.log(

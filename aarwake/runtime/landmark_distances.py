@@ -22,6 +22,7 @@ __all__ = [
     "Polyline",
     "polyline_distance",
     "sheet_height",
+    "SheetHalf",
     "Station",
     "station_at",
     "sheet_distance",
@@ -81,20 +82,39 @@ def polyline_distance(points, line, skip=-1):
 
 def sheet_height(py, pz, half):
     """z_sheet(|y|) - z on ``half`` (an iterable of complex y + i z, centre outward), over its part where
-    |y| keeps increasing, held constant beyond its ends."""
-    half = iter(half)
-    v = next(half)
-    ay, az = abs(v.real), v.imag
-    if py <= ay:
-        return az - pz
-    for v in half:
-        by, bz = abs(v.real), v.imag
-        if by <= ay:  # the sheet turns inward: it rolls into the tip; the height stops here
-            break
-        if py <= by:
-            return az + (bz - az) * (py - ay) / (by - ay) - pz
-        ay, az = by, bz
-    return az - pz
+    |y| keeps increasing, held constant beyond its ends: :class:`SheetHalf`'s rule, the half prepared for
+    this one call."""
+    return SheetHalf(half).height(py, pz)
+
+
+class SheetHalf:
+    """One half of a plane's sheet as :func:`sheet_height` reads it: the |y| and z of its points from the centre
+    outward, as far as |y| keeps increasing (beyond, the sheet turns inward: it rolls into the tip), as lists,
+    so that every height in the plane finds its segment by bisection."""
+
+    __slots__ = ("ys", "zs")
+
+    def __init__(self, half):
+        half = iter(half)
+        v = next(half)
+        self.ys, self.zs = ys, zs = [abs(v.real)], [v.imag]
+        for v in half:
+            by = abs(v.real)
+            if by <= ys[-1]:
+                break
+            ys.append(by)
+            zs.append(v.imag)
+
+    def height(self, py, pz):
+        """z_sheet(py) - pz, py >= 0: linear between the two points around py, the end's z beyond the ends."""
+        ys, zs = self.ys, self.zs
+        i = bisect_left(ys, py)
+        if i == 0:
+            return zs[0] - pz
+        if i == len(ys):
+            return zs[-1] - pz
+        ay, az = ys[i - 1], zs[i - 1]
+        return az + (zs[i] - az) * (py - ay) / (ys[i] - ay) - pz
 
 
 def _centre_skip(n):
@@ -115,10 +135,26 @@ class _SheetPair:
     of sixty numpy element-wise passes).
     """
 
-    __slots__ = ("row0", "row1", "y0", "z0", "y1", "z1", "order", "order_ylo", "ylo", "yhi", "zlo", "zhi", "reach")
+    __slots__ = (
+        "row0",
+        "row1",
+        "y0",
+        "z0",
+        "y1",
+        "z1",
+        "order",
+        "order_ylo",
+        "boxes",
+        "valid",
+        "reach",
+        "speed",
+    )
 
-    def __init__(self, row0, row1):
+    def __init__(self, row0, row1, dx_m):
         self.row0, self.row1 = row0.tolist(), row1.tolist()
+        # how far (m) a landmark point moves in its plane per metre of x between the two stations, at most
+        # (the points move linearly in x between them): bounds how a distance changes with x (.trust_rule)
+        self.speed = float(np.nanmax(np.abs(row1 - row0))) / dx_m
         s0, s1 = row0[4:], row1[4:]
         self.y0, self.z0, self.y1, self.z1 = s0.real.tolist(), s0.imag.tolist(), s1.real.tolist(), s1.imag.tolist()
         n = s0.shape[0]
@@ -128,7 +164,9 @@ class _SheetPair:
         skip = _centre_skip(n)
         self.order = sorted((i for i in range(n - 1) if i != skip), key=ylo.__getitem__)
         self.order_ylo = [ylo[i] for i in self.order]
-        self.ylo, self.yhi, self.zlo, self.zhi = ylo, yhi, zlo, zhi
+        # (the boxes in that order, each with its segment, one tuple a segment: the search's loop unpacks them)
+        self.boxes = [(ylo[i], yhi[i], zlo[i], zhi[i], i) for i in self.order]
+        self.valid = frozenset(self.order)
         self.reach = max((yhi[i] - ylo[i] for i in self.order), default=0.0)
 
     def point(self, j, u, w):
@@ -159,26 +197,50 @@ class _SheetPair:
             t = 1.0
         return abs(complex(apy - t * aby, apz - t * abz))
 
-    def sheet_distance(self, qy, qz, segments):
-        """distance_sheet_m of the CG (qy, qz) in a plane whose :meth:`segment` i is ``segments[i]`` (a mapping
-        that makes them when first asked): the least segment distance, the centre segment of an even n_f
-        left out (as :func:`polyline_distance` with ``skip``)."""
+    def sheet_search(self, qy, qz, segments, hint=-1):
+        """(distance_sheet_m, the nearest segment, the least distance of the others) of the CG (qy, qz) in a
+        plane whose :meth:`segment` i is ``segments[i]`` (a mapping that makes them when first asked): the least
+        segment distance, the centre segment of an even n_f left out (as :func:`polyline_distance` with
+        ``skip``). ``hint``: a segment likely nearest (the last CG's; -1 for none), measured first with its
+        neighbours so that the boxes rule out more: the least is the same whichever segments are measured first.
+        """
         order, order_ylo, distance = self.order, self.order_ylo, self.segment_distance
-        start = bisect_right(order_ylo, qy)
-        best = math.inf
-        for j in (start - 1, start):
-            if 0 <= j < len(order):
-                d = distance(segments[order[j]], qy, qz)
-                if d < best:
-                    best = d
-        ylo, yhi, zlo, zhi = self.ylo, self.yhi, self.zlo, self.zhi
-        for i in order[bisect_left(order_ylo, qy - best - self.reach) : bisect_right(order_ylo, qy + best)]:
+        if hint >= 0:
+            first = [i for i in (hint, hint - 1, hint + 1) if i in self.valid]
+        else:  # the segments whose boxes start either side of the CG's y
+            start = bisect_right(order_ylo, qy)
+            first = [order[j] for j in (start - 1, start) if 0 <= j < len(order)]
+        best = second = math.inf
+        best_i = -1
+        for i in first:
+            d = distance(segments[i], qy, qz)
+            if d < best:
+                best, second, best_i = d, best, i
+            elif d < second:
+                second = d
+        # every segment that could be nearer than the second found so far
+        second2 = second * second
+        boxes = self.boxes[bisect_left(order_ylo, qy - second - self.reach) : bisect_right(order_ylo, qy + second)]
+        for ylo, yhi, zlo, zhi, i in boxes:
             # the box's distance bounds the segment's from below in every plane between the stations
-            if ylo[i] - qy < best and qy - yhi[i] < best and zlo[i] - qz < best and qz - zhi[i] < best:
+            dy = ylo - qy
+            if dy < 0.0:
+                dy = qy - yhi
+                if dy < 0.0:
+                    dy = 0.0
+            dz = zlo - qz
+            if dz < 0.0:
+                dz = qz - zhi
+                if dz < 0.0:
+                    dz = 0.0
+            if dy * dy + dz * dz < second2 and i not in first:
                 d = distance(segments[i], qy, qz)
                 if d < best:
-                    best = d
-        return best
+                    best, second, best_i = d, best, i
+                    second2 = second * second
+                elif d < second:
+                    second, second2 = d, d * d
+        return best, best_i, second
 
 
 class _PlaneSegments(dict):
@@ -203,30 +265,63 @@ def _sheet_pair(lm: Landmarks, k):
         object.__setattr__(lm, "_sheet_pairs", pairs)  # (the record is a frozen dataclass)
     pair = pairs.get(k)
     if pair is None:
-        pair = pairs[k] = _SheetPair(lm._packed[k], lm._packed[k + 1])
+        pair = pairs[k] = _SheetPair(lm._packed[k], lm._packed[k + 1], lm._x_list[k + 1] - lm._x_list[k])
     return pair
 
 
 class Station:
     """The landmarks in the plane x = ``x_m``, interpolated between the record's two neighbouring stations by
-    :meth:`Landmarks.packed_at`'s rule, with what every distance from a CG in that plane needs."""
+    :meth:`Landmarks.packed_at`'s rule, with what every distance from a CG in that plane needs.
 
-    __slots__ = ("lm", "x_m", "tips", "kinks", "_pair", "_u", "_w", "_halves", "_segments")
+    ``pair`` is the two stations' :class:`_SheetPair` (the same object for every plane between them);
+    ``pair.speed`` bounds how fast (m per m of x) any landmark, so any distance to them, moves with x there."""
+
+    __slots__ = ("lm", "x_m", "tips", "kinks", "pair", "_pair", "_u", "_w", "_halves", "_segments", "_near")
 
     def __init__(self, lm: Landmarks, x_m):
         self.lm, self.x_m = lm, x_m
         k, w = _cell(lm._x_list, float(x_m))
-        self._pair = pair = _sheet_pair(lm, k)
+        self.pair = self._pair = pair = _sheet_pair(lm, k)
         self._u, self._w = u, w = 1.0 - w, w
         self.tips = (pair.point(0, u, w), pair.point(1, u, w))
         self.kinks = (pair.point(2, u, w), pair.point(3, u, w)) if lm.has_kink else None
         self._halves = self._segments = None
+        # the last full sheet search in this pair of stations: (y, z, x of the CG, its nearest segment, the
+        # least distance of the others), handed on by station_at
+        self._near = None
+
+    def tip_distance(self, q):
+        """distance_tip_m of the complex CG ``q`` (y + i z): to the nearer tip-vortex centre."""
+        t0, t1 = self.tips
+        return min(abs(q - t0), abs(q - t1))
+
+    def kink_distance(self, q):
+        """distance_kink_m of the complex CG ``q``: to the nearer kink vortex (:data:`NO_KINK_DISTANCE_M` without)."""
+        kinks = self.kinks
+        return NO_KINK_DISTANCE_M if kinks is None else min(abs(q - kinks[0]), abs(q - kinks[1]))
+
+    def distances(self, y_m, z_m):
+        """:func:`distances_point`'s tuple of a CG at y_m, z_m in this plane, all four at once."""
+        q = complex(y_m, z_m)
+        return self.tip_distance(q), self.kink_distance(q), self.sheet_distance(q), self.height(y_m, z_m)
 
     def sheet_distance(self, q):
         """distance_sheet_m of the complex CG ``q`` (y + i z)."""
         if self._segments is None:
             self._segments = _PlaneSegments(self._pair, self._u, self._w)
-        return self._pair.sheet_distance(q.real, q.imag, self._segments)
+        qy, qz, pair, near = q.real, q.imag, self._pair, self._near
+        if near is not None:
+            # a receiver moves little between steps: while the last search's nearest segment stays nearer than
+            # every other could have come (each distance changes by at most the CG's move relative to the
+            # landmarks, pair.speed per m of x), it is the nearest, and its distance the sheet's
+            y0, z0, x0, i, second = near
+            d = pair.segment_distance(self._segments[i], qy, qz)
+            move = abs(complex(qy - y0, qz - z0)) + pair.speed * abs(self.x_m - x0)
+            if d + move < second - 1e-9 * (second + move):
+                return d
+        d, i, second = pair.sheet_search(qy, qz, self._segments, -1 if near is None else near[3])
+        self._near = (qy, qz, self.x_m, i, second)
+        return d
 
     def height(self, y_m, z_m):
         """height_above_sheet_m of a CG at y_m, z_m: :func:`sheet_height` on the half of its side (the plane's
@@ -234,15 +329,20 @@ class Station:
         if self._halves is None:
             sheet = self.lm.packed_at(self.x_m)[4:]
             n = sheet.shape[0]
-            self._halves = (sheet[n // 2 :].tolist(), sheet[n - n // 2 - 1 :: -1].tolist())
-        return sheet_height(abs(y_m), z_m, self._halves[0 if y_m >= 0.0 else 1])
+            self._halves = (SheetHalf(sheet[n // 2 :].tolist()), SheetHalf(sheet[n - n // 2 - 1 :: -1].tolist()))
+        return self._halves[0 if y_m >= 0.0 else 1].height(abs(y_m), z_m)
 
 
 def station_at(lm: Landmarks, x_m, last=None):
     """The :class:`Station` of ``lm`` at ``x_m``: ``last`` if it is that one (a receiver often keeps its
     station), else a new one."""
-    if last is not None and last.x_m == x_m and last.lm is lm:
-        return last
+    if last is not None and last.lm is lm:
+        if last.x_m == x_m:
+            return last
+        station = Station(lm, x_m)
+        if station._pair is last._pair:
+            station._near = last._near
+        return station
     return Station(lm, x_m)
 
 
@@ -269,39 +369,35 @@ class PointDistances:
     """:func:`distances_point` of one CG, each distance computed when first read (``d[j]``, j in 0 to 3, or
     :meth:`values`): a step that needs only whether the region rule trusts the point
     (:func:`.trust_rule.untrusted_cause` reads them in order, up to the first region it is in) skips the
-    sheet's polyline where the CG is near a tip or the kink, and the height until an output is read.
-    ``station``: the :class:`Station` at x_m if the caller has it (:func:`station_at`)."""
+    sheet's polyline where the CG is near a tip or the kink, and the height until an output is read (a step
+    whose answer :class:`.trust_rule.KeptCause` keeps reads none). ``station``: the :class:`Station` at x_m if the caller has it (:func:`station_at`)."""
 
     __slots__ = ("station", "_q", "_y", "_z", "_d")
 
     def __init__(self, lm: Landmarks, x_m, y_m, z_m, station=None):
-        self.station = st = Station(lm, x_m) if station is None else station
-        self._q = q = complex(y_m, z_m)
+        self.station = Station(lm, x_m) if station is None else station
+        self._q = complex(y_m, z_m)
         self._y, self._z = y_m, z_m
-        t0, t1 = st.tips
-        kinks = st.kinks
-        self._d = [
-            min(abs(q - t0), abs(q - t1)),
-            NO_KINK_DISTANCE_M if kinks is None else min(abs(q - kinks[0]), abs(q - kinks[1])),
-            None,
-            None,
-        ]
+        self._d = [None, None, None, None]
 
     def __getitem__(self, j):
         d = self._d[j]
         if d is None:
             st = self.station
-            d = self._d[j] = st.sheet_distance(self._q) if j == 2 else st.height(self._y, self._z)
+            if j == 0:
+                d = st.tip_distance(self._q)
+            elif j == 1:
+                d = st.kink_distance(self._q)
+            elif j == 2:
+                d = st.sheet_distance(self._q)
+            else:
+                d = st.height(self._y, self._z)
+            self._d[j] = d
         return d
 
     def values(self):
         """The four distances (:func:`distances_point`'s tuple)."""
-        d = self._d
-        if d[2] is None:
-            self[2]
-        if d[3] is None:
-            self[3]
-        return tuple(d)
+        return self[0], self[1], self[2], self[3]
 
 
 def distances(lm: Landmarks, positions_T_m):

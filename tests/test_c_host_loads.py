@@ -19,7 +19,6 @@ import pytest
 
 from aarwake.fly.master import native_build_possible
 from aarwake.fmus.cbuild import compiler_command
-from aarwake.fmus.native_loads import build_native_loads_fmu
 from aarwake.receiver.loads_model import receiver_lattice
 from aarwake.receiver.model import Receiver, flight_condition
 from aarwake.runtime.loads import LOADS_OUTPUTS, VelocityLookup, wake_increments
@@ -49,9 +48,9 @@ def host_pose(i):
 
 
 @pytest.fixture(scope="module")
-def unzipped(tmp_path_factory):
+def unzipped(tmp_path_factory, native_loads_fmu):
     work = tmp_path_factory.mktemp("c_host_loads")
-    fmu = build_native_loads_fmu(default_receiver_path(), default_table_path(), work / "AARWakeLoadsNative.fmu")
+    fmu = native_loads_fmu("tornado", 2)  # default_receiver_path() in default_table_path(): the shared build
     with zipfile.ZipFile(fmu) as zf:
         zf.extractall(work / "fmu")
     exe = work / "aarwake_c_host"

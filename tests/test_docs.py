@@ -30,6 +30,8 @@ ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 OUTPUT_OF = re.compile(r"<!-- output-of: (aarwake [^>]*?) -->\n```text\n(.*?)```", re.S)
 RUN_BLOCK = re.compile(r"^([ ]*)```python\n(.*?)^[ ]*```", re.S | re.M)
+#: an example that regenerates a table or compiles a native FMU: seconds of its own, so a slow test
+BUILDS = re.compile(r"\bregenerate\(|\bbuild_native_\w*fmu\(")
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)#\s]+)(?:#[^)]*)?\)")
 
 
@@ -61,7 +63,16 @@ def _aarwake_output(args: str) -> str:
     return buf.getvalue()
 
 
-@pytest.mark.parametrize("path", [p for p in DOCS if ">>> " in p.read_text()], ids=_ids)
+def _doctest_params():
+    """The documents with examples as test parameters; one whose examples regenerate or compile C: slow."""
+    return [
+        pytest.param(p, id=_ids(p), marks=[pytest.mark.slow] if BUILDS.search(p.read_text()) else [])
+        for p in DOCS
+        if ">>> " in p.read_text()
+    ]
+
+
+@pytest.mark.parametrize("path", _doctest_params())
 def test_doctests(path, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     result = doctest.testfile(
@@ -108,9 +119,9 @@ def fmu_folder(tmp_path_factory, small_table):
 
 
 def _run_block_params():
-    """The blocks as test parameters; a block that builds the native FMU compiles C: slow."""
+    """The blocks as test parameters; a block that regenerates or builds a native FMU (compiles C): slow."""
     return [
-        pytest.param(p, k, code, id=f"{p.name}-{k}", marks=[pytest.mark.slow] if "build_native_fmu" in code else [])
+        pytest.param(p, k, code, id=f"{p.name}-{k}", marks=[pytest.mark.slow] if BUILDS.search(code) else [])
         for p, k, code in _run_blocks()
     ]
 

@@ -49,14 +49,13 @@ def _docs_c_host(work):
 
 
 @pytest.mark.slow
-def test_the_docs_c_host_runs_the_native_fmu(tmp_path):
+def test_the_docs_c_host_runs_the_native_fmu(tmp_path, native_point_fmu):
     """The host of docs/developer.md against AARWakeNative: the GUID and the binary's name come from
     its model description, no libpython ('-'); the outputs are the package's single point."""
-    from aarwake.fmus.native import build_native_fmu
     from aarwake.runtime.single_point import single_point_floats
 
     host = _docs_c_host(tmp_path)
-    fmu = build_native_fmu(default_table_path(), tmp_path / "AARWakeNative.fmu")
+    fmu = native_point_fmu(2)
     with zipfile.ZipFile(fmu) as zf:
         zf.extractall(tmp_path / "native")
     done = subprocess.run(
@@ -433,9 +432,8 @@ def test_compare_refuses_a_bad_path_naming_what_is_wrong(tmp_path, capsys, text,
 
 
 @pytest.mark.slow
-def test_compares_trust_flag_is_the_single_point_fmus(tmp_path, mirrored_path):
+def test_compares_trust_flag_is_the_single_point_fmus(tmp_path, mirrored_path, pythonfmu_fmu):
     from aarwake.compare import compare_path, read_path
-    from aarwake.fmus.build import build_fmu
     from aarwake.fmus.drive import FmuSession
     from aarwake.lattice import load_aircraft
 
@@ -443,7 +441,7 @@ def test_compares_trust_flag_is_the_single_point_fmus(tmp_path, mirrored_path):
     receiver = REPO / "aarwake" / "aircraft" / "tornado.toml"
     path = read_path(_write_path(tmp_path / "path.csv", rows))
     result = compare_path(table, receiver, path)
-    fmu = build_fmu(default_table_path(), tmp_path / "AARWake.fmu")
+    fmu = pythonfmu_fmu
     span = load_aircraft(receiver).b_ref_m
     with FmuSession(fmu, start_values={"b_receiver": span}) as session:
         out = session.run({c: path[c] for c in ("x", "y", "z", "phi", "theta", "psi")}, 0.1)

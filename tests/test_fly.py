@@ -22,7 +22,6 @@ from aarwake.fly.checks import roll_acceleration_check  # noqa: E402
 from aarwake.fly.coupling import wind_NED_from_tanker  # noqa: E402
 from aarwake.fly.jsbsim_model import JSBSimAircraft, jsbsim_root, receiver, write_working_copy  # noqa: E402
 from aarwake.fly.scenarios import RELEASE_INBOARD_M, starboard_tip_vortex  # noqa: E402
-from aarwake.fmus.build import build_fmu  # noqa: E402
 from aarwake.receiver.study import CRITERION_CL  # noqa: E402
 from aarwake.runtime.table import load_table  # noqa: E402
 from aarwake.shipped import default_table_path  # noqa: E402
@@ -34,8 +33,8 @@ def table():
 
 
 @pytest.fixture(scope="module")
-def fmu(tmp_path_factory):
-    return build_fmu(default_table_path(), tmp_path_factory.mktemp("fly") / "AARWake.fmu")
+def fmu(pythonfmu_fmu):
+    return pythonfmu_fmu  # the shipped table's, shared by the session
 
 
 def col(flight, name):

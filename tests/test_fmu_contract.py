@@ -23,10 +23,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from aarwake.fmus.build import build_fmu
-from aarwake.fmus.loads import build_loads_fmu
 from aarwake.runtime.table import load_table
-from aarwake.shipped import default_receiver_path, default_table_path
+from aarwake.shipped import default_table_path
 from aarwake.tanker.horseshoe import horseshoe_table
 
 pytestmark = pytest.mark.skipif(not default_table_path().is_file(), reason="the shipped table is not checked out")
@@ -37,13 +35,9 @@ STEP_S = 0.01
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    """Both pythonfmu FMUs, from the shipped table (and the Tornado for the loads FMU)."""
-    work = tmp_path_factory.mktemp("contract")
-    return {
-        "AARWake": build_fmu(default_table_path(), work / "AARWake.fmu"),
-        "AARWakeLoads": build_loads_fmu(default_receiver_path(), None, work / "AARWakeLoads.fmu"),
-    }
+def fmus(pythonfmu_fmu, pythonfmu_loads_fmu):
+    """Both pythonfmu FMUs, from the shipped table (and the Tornado for the loads FMU): the session's builds."""
+    return {"AARWake": pythonfmu_fmu, "AARWakeLoads": pythonfmu_loads_fmu("tornado")}
 
 
 @pytest.fixture(scope="module")

@@ -10,10 +10,9 @@ import pytest
 
 from aarwake.fly.master import native_build_possible
 from aarwake.fmus.cbuild import platform_folder
-from aarwake.fmus.native_loads import build_native_loads_fmu
 from aarwake.inspect import describe_fmu
 from aarwake.lattice import load_aircraft
-from aarwake.shipped import aircraft_path, default_table_path
+from aarwake.shipped import aircraft_path
 
 pytestmark = [
     pytest.mark.slow,
@@ -28,13 +27,11 @@ def line(lines, key):
 
 
 @pytest.mark.parametrize("fmi_version", [2, 3])
-def test_info_describes_the_native_loads_fmu(fmi_version, tmp_path):
+def test_info_describes_the_native_loads_fmu(fmi_version, native_loads_fmu, tmp_path):
     from fmpy import read_model_description
 
     receiver = aircraft_path("tornado.toml")
-    fmu = build_native_loads_fmu(
-        receiver, default_table_path(), tmp_path / "AARWakeLoadsNative.fmu", fmi_version=fmi_version
-    )
+    fmu = native_loads_fmu("tornado", fmi_version)  # receiver in default_table_path(), shared
     lines = describe_fmu(fmu)
     assert f"FMI {fmi_version}.0" in line(lines, "model")
     assert line(lines, "validation").endswith("no problems")

@@ -118,10 +118,8 @@ def test_b_receiver_defaults_to_the_shipped_receivers_span():
 
 
 @pytest.fixture(scope="module")
-def shipped_fmu(tmp_path_factory):
-    from aarwake.fmus.build import build_fmu
-
-    return build_fmu(default_table_path(), tmp_path_factory.mktemp("lm") / "AARWake.fmu")
+def shipped_fmu(pythonfmu_fmu):
+    return pythonfmu_fmu
 
 
 def test_a_traverse_across_the_sheet_warns_once_and_reports_the_landmark_distances(shipped_fmu, shipped):

@@ -29,7 +29,7 @@ from aarwake.receiver.model import Receiver, attitude_dcm, flight_condition
 from aarwake.receiver.trim import ExactWake, NoWake, TableWake
 from aarwake.runtime.loads import LOADS_OUTPUTS, VelocityLookup, wake_increments
 from aarwake.runtime.table import WakeTable, load_table
-from aarwake.shipped import aircraft_path, default_receiver_path, default_table_path
+from aarwake.shipped import default_receiver_path, default_table_path
 from aarwake.tanker.landmarks import table_landmarks
 from aarwake.tanker.tablegen import min_distance_to_segments
 
@@ -45,8 +45,7 @@ from fmpy.fmi2 import (  # noqa: E402
 )
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from aarwake.fmus.build import build_fmu  # noqa: E402
-from aarwake.fmus.loads import LOADS_VARIABLES, build_loads_fmu  # noqa: E402
+from aarwake.fmus.loads import LOADS_VARIABLES  # noqa: E402
 from aarwake.runtime import variables as declared  # noqa: E402
 
 INPUTS = declared.names(LOADS_VARIABLES, "input")
@@ -420,13 +419,13 @@ class Slave:
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory, shipped):
-    work = tmp_path_factory.mktemp("loads_fmu")
+def fmus(tmp_path_factory, shipped, pythonfmu_loads_fmu, pythonfmu_fmu):
+    """The session's pythonfmu builds in the shipped table, and a work folder of this module's own."""
     return {
-        "tornado": build_loads_fmu(default_receiver_path(), None, work / "tornado" / "AARWakeLoads.fmu"),
-        "c130": build_loads_fmu(aircraft_path("c130.toml"), None, work / "c130" / "AARWakeLoads.fmu"),
-        "single_point": build_fmu(None, work / "sp" / "AARWake.fmu"),
-        "work": work,
+        "tornado": pythonfmu_loads_fmu("tornado"),
+        "c130": pythonfmu_loads_fmu("c130"),
+        "single_point": pythonfmu_fmu,
+        "work": tmp_path_factory.mktemp("loads_fmu"),
     }
 
 

@@ -89,9 +89,11 @@ def table_path(work):
 
 
 @pytest.fixture(scope="module")
-def native_fmu(work, table_path):
+def native_fmu(work, table_path, native_point_fmu):
     if shutil.which("cc") is None:
         pytest.skip("no C compiler 'cc' on PATH: the native FMU cannot be built")
+    if table_path == default_table_path():
+        return native_point_fmu(2)  # the session's shared build
     return native.build_native_fmu(table_path, work / "AARWakeNative.fmu")
 
 

@@ -46,10 +46,12 @@ HOST3_SOURCE = Path(__file__).parent / "c" / "aw_fmi3_host.c"
 
 
 @pytest.fixture(scope="module")
-def fmus(work, table_path):
-    """(the FMI 2.0 build, the FMI 3.0 build) of the same table."""
+def fmus(work, table_path, native_point_fmu):
+    """(the FMI 2.0 build, the FMI 3.0 build) of the same table (the session's shared builds of the shipped one)."""
     if shutil.which("cc") is None:
         pytest.skip("no C compiler 'cc' on PATH: the native FMU cannot be built")
+    if table_path == contract.default_table_path():
+        return native_point_fmu(2), native_point_fmu(3)
     return (
         native.build_native_fmu(table_path, work / "fmi2" / "AARWakeNative.fmu"),
         native.build_native_fmu(table_path, work / "fmi3" / "AARWakeNative.fmu", fmi_version=3),

@@ -91,14 +91,18 @@ def landmarks(table):
 
 
 @pytest.fixture(scope="module")
-def native_fmu(work, table_path):
+def native_fmu(work, table_path, native_point_fmu):
     if shutil.which("cc") is None:
         pytest.skip("no C compiler 'cc' on PATH: the native FMU cannot be built")
+    if table_path == default_table_path():
+        return native_point_fmu(2)  # the session's shared build
     return native.build_native_fmu(table_path, work / "AARWakeNative.fmu")
 
 
 @pytest.fixture(scope="module")
-def python_fmu(work, table_path):
+def python_fmu(work, table_path, pythonfmu_fmu):
+    if table_path == default_table_path():
+        return pythonfmu_fmu
     return build_fmu(table_path, work / "AARWake.fmu")
 
 

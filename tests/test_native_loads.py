@@ -137,7 +137,8 @@ def harness_rows(harness, table_path, lattice_path, rows, V, rho):
     return got[:, :-1], got[:, -1] == 1
 
 
-@pytest.mark.parametrize("receiver", sorted(RECEIVERS))
+# the Tornado's 10,000 states stay in the fast tier; the C-130's (seconds more of the same check) are slow
+@pytest.mark.parametrize("receiver", [pytest.param("c130", marks=pytest.mark.slow), "tornado"])
 def test_the_c_model_agrees_with_the_runtime_at_10000_states(receiver, harness, lattices, shipped, table_awt):
     """Every output within the parity rule, in_table equal, inside, near and outside the grid, rates non-zero."""
     path, lattice = lattices[receiver]

@@ -61,8 +61,8 @@ INPUTS = ("x", "y", "z", "phi", "theta", "psi", "p", "q", "r")
 
 
 @pytest.fixture(scope="module")
-def tornado_fmu(work):
-    return native_loads.build_native_loads_fmu(RECEIVERS["tornado"], output_path=work / "AARWakeLoadsNative.fmu")
+def tornado_fmu(native_loads_fmu):
+    return native_loads_fmu("tornado", 2)
 
 
 @pytest.fixture(scope="module")
@@ -271,10 +271,12 @@ def test_valgrind_memcheck_is_clean_through_fmi(fmi_host, unzipped):
 
 
 @pytest.mark.slow
-def test_twenty_fmu_instances_of_two_receivers_in_one_process(tornado_fmu, unzipped, shipped, lattices, work):
+def test_twenty_fmu_instances_of_two_receivers_in_one_process(
+    tornado_fmu, unzipped, shipped, lattices, native_loads_fmu
+):
     """10 Tornado and 10 C-130 instances through fmpy, stepped in turn along one path: every instance of a
     receiver gives the same numbers, and those are the runtime's."""
-    c130 = native_loads.build_native_loads_fmu(RECEIVERS["c130"], output_path=work / "c130" / "AARWakeLoadsNative.fmu")
+    c130 = native_loads_fmu("c130", 2)
     fmus = {"tornado": (tornado_fmu, unzipped), "c130": (c130, None)}
     slaves = [(name, Slave(fmus[name][0], f"{name}{k}", fmus[name][1])) for k in range(10) for name in fmus]
     rows = states(shipped, 30, seed=21)
@@ -295,10 +297,8 @@ def test_twenty_fmu_instances_of_two_receivers_in_one_process(tornado_fmu, unzip
 
 
 @pytest.fixture(scope="module")
-def tornado_fmu3(work):
-    return native_loads.build_native_loads_fmu(
-        RECEIVERS["tornado"], output_path=work / "fmi3" / "AARWakeLoadsNative.fmu", fmi_version=3
-    )
+def tornado_fmu3(native_loads_fmu):
+    return native_loads_fmu("tornado", 3)
 
 
 def test_the_fmi3_build_validates_and_gives_the_fmi2_builds_outputs(tornado_fmu, tornado_fmu3, shipped):

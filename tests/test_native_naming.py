@@ -138,6 +138,7 @@ def test_a_misnamed_table_warns_at_initialization_as_the_pythonfmu_fmu(native_fm
     assert not [w for w in _warnings(native_fmu, points, table=str(native.export_table(tiny))) if "its file name" in w]
 
 
+@pytest.mark.slow  # two builds of a table of its own; the other naming tests stay in the fast tier
 def test_the_embedded_table_is_checked_under_the_name_it_was_built_from(tiny, work):
     table = load_table(tiny)
     misnamed = work / f"embedded_m{round(1000 * float(table.meta['mach'])):04d}_cl0999.npz"

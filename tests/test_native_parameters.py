@@ -29,9 +29,7 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE  
 from fmpy.fmi3 import FMU3Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from aarwake.fmus import awt, native, native_loads  # noqa: E402
-from aarwake.fmus.build import build_fmu  # noqa: E402
-from aarwake.fmus.loads import build_loads_fmu  # noqa: E402
+from aarwake.fmus import awt, native  # noqa: E402
 from aarwake.runtime import variables as declared  # noqa: E402
 from aarwake.runtime.table import load_table  # noqa: E402
 from aarwake.receiver.loads_model import receiver_lattice  # noqa: E402
@@ -74,18 +72,15 @@ def tables(work):
 
 
 @pytest.fixture(scope="module")
-def fmus(work):
-    """(model, FMI version) -> the native FMU; (model, "python") -> the pythonfmu FMU; the shipped table."""
+def fmus(native_point_fmu, native_loads_fmu, pythonfmu_fmu, pythonfmu_loads_fmu):
+    """(model, FMI version) -> the native FMU; (model, "python") -> the pythonfmu FMU; the shipped table, the
+    Tornado (the session's shared builds)."""
     built = {}
     for version in (2, 3):
-        built["point", version] = native.build_native_fmu(
-            None, work / f"fmi{version}" / "AARWakeNative.fmu", fmi_version=version
-        )
-        built["loads", version] = native_loads.build_native_loads_fmu(
-            default_receiver_path(), output_path=work / f"fmi{version}" / "AARWakeLoadsNative.fmu", fmi_version=version
-        )
-    built["point", "python"] = build_fmu(default_table_path(), work / "AARWake.fmu")
-    built["loads", "python"] = build_loads_fmu(default_receiver_path(), None, work / "AARWakeLoads.fmu")
+        built["point", version] = native_point_fmu(version)
+        built["loads", version] = native_loads_fmu("tornado", version)
+    built["point", "python"] = pythonfmu_fmu
+    built["loads", "python"] = pythonfmu_loads_fmu("tornado")
     return built
 
 

@@ -302,12 +302,9 @@ def test_a_python_without_numpy_is_named_with_the_fix(wrongly_named_fmu, tmp_pat
     assert "pip install numpy" in message and "damaged" in message and "not damaged" in message
 
 
-def test_the_loads_fmu_names_a_python_without_numpy_too(tmp_path):
+def test_the_loads_fmu_names_a_python_without_numpy_too(tmp_path, pythonfmu_loads_fmu):
     """The receiver-loads FMU's slave gives the same message (the one text, in the shared slave support)."""
-    from aarwake.fmus.loads import build_loads_fmu
-    from aarwake.shipped import default_receiver_path
-
-    fmu = build_loads_fmu(default_receiver_path(), None, tmp_path / "AARWakeLoads.fmu")
+    fmu = pythonfmu_loads_fmu("tornado")
     with zipfile.ZipFile(fmu) as zf:
         zf.extractall(tmp_path / "x")
     resources = tmp_path / "x" / "resources"

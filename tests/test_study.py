@@ -326,10 +326,8 @@ def test_single_point_error_grows_with_span_ratio(table, features):
 
 
 @pytest.mark.slow
-def test_fmu_and_direct_single_point_agree(tmp_path, table):
-    from aarwake.fmus.build import build_fmu
-
-    fmu = build_fmu(default_table_path(), tmp_path / "AARWake.fmu")
+def test_fmu_and_direct_single_point_agree(table, pythonfmu_fmu):
+    fmu = pythonfmu_fmu
     rng = np.random.default_rng(7)
     n = 12
     pos = np.stack((rng.uniform(-60, -30, n), rng.uniform(-30, 30, n), rng.uniform(-5, 10, n)), axis=1)

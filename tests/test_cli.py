@@ -289,6 +289,7 @@ def test_info_on_an_fmu(small_fmu, small_table, capsys):
     assert f"{nx} x {ny} x {nz}" in out
 
 
+@pytest.mark.slow  # draws all five figures; test_first_hour's plots keep the command in the fast tier
 def test_plot_writes_pngs(small_table, tmp_path, capsys):
     out_dir = tmp_path / "plots"
     argv = ["plot", "--table", str(small_table), "--out-dir", str(out_dir)]

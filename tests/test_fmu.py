@@ -126,8 +126,8 @@ def tables(horseshoe_path):
 
 
 @pytest.fixture(scope="session")
-def fmus(work, tables, solid_body_path):
-    """name -> FMU built from that table, built on first use."""
+def fmus(work, tables, solid_body_path, pythonfmu_fmu, native_point_fmu):
+    """name -> FMU built from that table, built on first use (the shipped table's: the session's shared builds)."""
     built = {}
     sources = dict(tables, solid_body=solid_body_path)
 
@@ -139,7 +139,12 @@ def fmus(work, tables, solid_body_path):
                     pytest.skip("no C compiler (CC or cc): the native FMU cannot be built")
                 from aarwake.fmus.native import build_native_fmu
 
-                built[name] = build_native_fmu(sources[table], work / table / "AARWakeNative.fmu")
+                if table == "shipped":
+                    built[name] = native_point_fmu(2)
+                else:
+                    built[name] = build_native_fmu(sources[table], work / table / "AARWakeNative.fmu")
+            elif name == "shipped":
+                built[name] = pythonfmu_fmu
             else:
                 built[name] = build_fmu(sources[name], work / name / "AARWake.fmu")
             return built[name]
@@ -479,7 +484,7 @@ def test_lateral_traverse_one_span_behind_matches_the_lattice_model(validation):
     assert p1.max() > 0.0 > p1.min()
 
 
-@pytest.fixture(params=BOTH_FMUS)
+@pytest.fixture(scope="module", params=BOTH_FMUS)
 def random_run(request, tables, fmus):
     """A trajectory of random positions (inside the grid) and attitudes, simulated once per table and FMU."""
     if request.param.partition(":")[0] not in tables:

@@ -364,7 +364,10 @@ def soak(fmu_path, steps):
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/statm")
-@pytest.mark.parametrize(("model", "steps"), [("AARWake", 12_000), ("AARWakeLoads", 6_000)])
+# the single-point FMU's run stays in the fast tier; the loads FMU's (seconds of its own) is slow
+@pytest.mark.parametrize(
+    ("model", "steps"), [("AARWake", 12_000), pytest.param("AARWakeLoads", 6_000, marks=pytest.mark.slow)]
+)
 def test_memory_stays_flat_over_steps_that_log_a_warning_every_fourth(fmus, model, steps):
     # measured: about 0.1 MB whatever the number of messages (the allocator's pages); without the slaves'
     # release of the binary's references the host grew besides by 0.43 (single point) and 0.48 (loads) kB a

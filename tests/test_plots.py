@@ -95,6 +95,7 @@ def test_wake_crossings_follow_the_generator_layout():
     np.testing.assert_allclose(z, [0.12, 0.12, 0.07])
 
 
+@pytest.mark.slow  # draws all five figures; test_first_hour's plots keep drawing in the fast tier
 def test_plots_write_readable_pngs(table, tmp_path):
     import matplotlib.image
 

@@ -115,6 +115,18 @@ def native_loads_fmu(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def receiver_lattices(tmp_path_factory):
+    """name -> (the receiver's .awl lattice file in the shipped table, the runtime's ReceiverLattice) of both receivers."""
+    from aarwake.runtime.table import load_table
+    from aarwake.shipped import default_table_path
+    from test_native_loads import write_lattices
+
+    if not default_table_path().is_file():
+        pytest.skip("the shipped table is not checked out")
+    return write_lattices(load_table(default_table_path()), tmp_path_factory.mktemp("shared_lattices"))
+
+
+@pytest.fixture(scope="session")
 def shipped_awt(tmp_path_factory):
     """landmarks (None: computed, False: none) -> the shipped table written as a native ``.awt`` file."""
     from aarwake.fmus import awt
@@ -122,9 +134,10 @@ def shipped_awt(tmp_path_factory):
     from aarwake.shipped import default_table_path
 
     folder = tmp_path_factory.mktemp("shared_awt")
-    get = _built_once(
-        lambda where, landmarks: awt.write_binary_table(
-            load_table(default_table_path()), where.with_suffix(".awt"), landmarks=landmarks
-        )
-    )
+
+    def write(where, landmarks):
+        where.mkdir(parents=True, exist_ok=True)
+        return awt.write_binary_table(load_table(default_table_path()), where / "wake_table.awt", landmarks=landmarks)
+
+    get = _built_once(write)
     return lambda landmarks=None: get(folder, landmarks)

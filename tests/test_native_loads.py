@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aarwake.fmus import awl, awt, native, native_loads
+from aarwake.fmus import awl, native, native_loads
 from aarwake.receiver.loads_model import receiver_lattice
 from aarwake.receiver.model import Receiver, flight_condition
 from aarwake.runtime import variables as declared
@@ -48,8 +48,8 @@ def shipped():
 
 
 @pytest.fixture(scope="module")
-def table_awt(shipped, work):
-    return awt.write_binary_table(shipped, work / "wake_table.awt", landmarks=False)
+def table_awt(shipped_awt):
+    return shipped_awt(False)  # the shipped table without landmarks, shared by the session
 
 
 def write_lattices(shipped, folder):
@@ -64,8 +64,8 @@ def write_lattices(shipped, folder):
 
 
 @pytest.fixture(scope="module")
-def lattices(shipped, work):
-    return write_lattices(shipped, work)
+def lattices(receiver_lattices):
+    return receiver_lattices  # write_lattices of the shipped table, once per session
 
 
 @pytest.fixture(scope="module")

@@ -36,7 +36,6 @@ from test_native_loads import (  # noqa: E402  (the helpers of the model's tests
     damaged,
     runtime_rows,
     states,
-    write_lattices,
 )
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler 'cc' on PATH")
@@ -53,8 +52,8 @@ def shipped():
 
 
 @pytest.fixture(scope="module")
-def lattices(shipped, work):
-    return write_lattices(shipped, work)
+def lattices(receiver_lattices):
+    return receiver_lattices  # write_lattices of the shipped table, once per session
 
 
 INPUTS = ("x", "y", "z", "phi", "theta", "psi", "p", "q", "r")

@@ -49,13 +49,14 @@ def _docs_c_host(work):
 
 
 @pytest.mark.slow
-def test_the_docs_c_host_runs_the_native_fmu(tmp_path, native_point_fmu):
+def test_the_docs_c_host_runs_the_native_fmu(tmp_path):
     """The host of docs/developer.md against AARWakeNative: the GUID and the binary's name come from
     its model description, no libpython ('-'); the outputs are the package's single point."""
+    from aarwake.fmus.native import build_native_fmu
     from aarwake.runtime.single_point import single_point_floats
 
     host = _docs_c_host(tmp_path)
-    fmu = native_point_fmu(2)
+    fmu = build_native_fmu(default_table_path(), tmp_path / "AARWakeNative.fmu")
     with zipfile.ZipFile(fmu) as zf:
         zf.extractall(tmp_path / "native")
     done = subprocess.run(

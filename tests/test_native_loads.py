@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aarwake.fmus import awl, awt, native, native_loads
+from aarwake.fmus import awl, native, native_loads
 from aarwake.receiver.loads_model import receiver_lattice
 from aarwake.receiver.model import Receiver, flight_condition
 from aarwake.runtime import variables as declared
@@ -48,8 +48,8 @@ def shipped():
 
 
 @pytest.fixture(scope="module")
-def table_awt(shipped, work):
-    return awt.write_binary_table(shipped, work / "wake_table.awt", landmarks=False)
+def table_awt(shipped_awt):
+    return shipped_awt(False)  # the shipped table without landmarks, shared by the session
 
 
 def write_lattices(shipped, folder):
@@ -64,8 +64,8 @@ def write_lattices(shipped, folder):
 
 
 @pytest.fixture(scope="module")
-def lattices(shipped, work):
-    return write_lattices(shipped, work)
+def lattices(receiver_lattices):
+    return receiver_lattices  # write_lattices of the shipped table, once per session
 
 
 @pytest.fixture(scope="module")
@@ -137,7 +137,8 @@ def harness_rows(harness, table_path, lattice_path, rows, V, rho):
     return got[:, :-1], got[:, -1] == 1
 
 
-@pytest.mark.parametrize("receiver", sorted(RECEIVERS))
+# the Tornado's 10,000 states stay in the fast tier; the C-130's (seconds more of the same check) are slow
+@pytest.mark.parametrize("receiver", [pytest.param("c130", marks=pytest.mark.slow), "tornado"])
 def test_the_c_model_agrees_with_the_runtime_at_10000_states(receiver, harness, lattices, shipped, table_awt):
     """Every output within the parity rule, in_table equal, inside, near and outside the grid, rates non-zero."""
     path, lattice = lattices[receiver]

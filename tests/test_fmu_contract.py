@@ -379,10 +379,12 @@ def test_memory_stays_flat_over_steps_that_log_a_warning_every_fourth(fmus, mode
 
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/statm")
-@pytest.mark.parametrize("model", ["AARWake", "AARWakeLoads"])
-def test_memory_stays_flat_over_a_million_steps_that_log_a_warning_every_fourth(fmus, model):
-    growth, warnings = soak(fmus[model], 1_000_000)
-    assert warnings >= 0.2 * 1_000_000
+# the single-point FMU a million steps; the loads FMU (6 times the step's cost) 150,000, whose 37,500
+# warnings would grow the host by 18 MB at the binary's 0.48 kB a message: far over the 1 MB bound
+@pytest.mark.parametrize(("model", "steps"), [("AARWake", 1_000_000), ("AARWakeLoads", 150_000)])
+def test_memory_stays_flat_over_many_steps_that_log_a_warning_every_fourth(fmus, model, steps):
+    growth, warnings = soak(fmus[model], steps)
+    assert warnings >= 0.2 * steps
     assert growth < 1_000_000
 
 

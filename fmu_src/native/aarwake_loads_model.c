@@ -1,7 +1,8 @@
 /* aarwake native FMU AARWakeLoadsNative: the receiver-loads model behind the generic FMI glue.
  *
- * Implements aarwake_model_api.h over aarwake_loads_model_lattice.c (the lattice and the step)
- * and aarwake_model.c (the table and the landmark distances). Behaviour and messages match the
+ * Implements aarwake_model_api.h over aarwake_loads_model_lattice.c (the lattice and the step),
+ * aarwake_model.c (the table and the landmark distances) and aarwake_model_common.c (the instance's
+ * lifecycle, as the single point's). Behaviour and messages match the
  * pythonfmu slave fmu_src/aarwake_loads_slave.py (docs/fmu.md): a broken embedded table or
  * lattice resource fails instantiation naming the file; at initialization the table in use
  * (embedded and shared, or the `table` parameter's own copy) must be of the lattice's Mach
@@ -12,6 +13,7 @@
  */
 #include "aarwake_loads_model_lattice.h"
 #include "aarwake_model.h"
+#include "aarwake_model_common.h"
 #include "aarwake_model_api.h"
 #include "aarwake_native_variables.h"
 #include "aarwake_parameters.h"
@@ -48,31 +50,17 @@ AW_STATIC_ASSERT(AW_VR_distance_kink_m == AW_VR_distance_tip_m + 1 && AW_VR_dist
 #define AW_REBUILD "rebuild it with 'python build_fmu.py --native --receiver FILE'"
 
 struct aw_model {
-    char *name;
-    aw_log *log;
+    aw_instance c; /* the name, the log, the `table` parameter and the table in use */
     double real[AW_N_VARIABLES];
     int boolean[AW_N_VARIABLES];
-    char *table_parameter; /* "" = the embedded table */
-    char *embedded_table;  /* resources/wake_table.awt */
     aw_lattice lattice;    /* resources/receiver_lattice.awl, read at instantiation */
     aw_loads_work work;    /* the step's kept cells and scratch, allocated at instantiation */
-    const aw_table *table; /* from initialize on: shared (table_shared) or own_table; NULL before */
-    int table_shared;
-    aw_table own_table;
-    char grid_text[256];   /* the grid's box as the outside-the-grid warning prints it */
     aw_hint hint;          /* the landmark distances' station */
     int was_inside;
     int distances_pending; /* the CG of the last evaluation awaits its distances (computed when read) */
 };
 
 static const char *const variable_names[AW_N_VARIABLES] = AW_VARIABLE_NAMES;
-
-static char *copy_string(const char *text) {
-    size_t n = strlen(text) + 1;
-    char *c = malloc(n);
-    if (c != NULL) memcpy(c, text, n);
-    return c;
-}
 
 static void set_starts(aw_model *s) {
     static const double starts[AW_N_VARIABLES] = AW_REAL_STARTS;
@@ -84,47 +72,32 @@ static void set_starts(aw_model *s) {
     if (s->work.block != NULL) aw_loads_work_forget(&s->work);
 }
 
-static void release_table(aw_model *s) {
-    if (s->table_shared) aw_shared_table_release(s->table);
-    else aw_table_free(&s->own_table);
-    s->table = NULL;
-    s->table_shared = 0;
-}
-
-/* the resources' file name, malloc'd */
-static char *resource(const char *resources_dir, const char *file) {
-    char *path = malloc(strlen(resources_dir) + strlen(file) + 2);
-    if (path != NULL) sprintf(path, "%s/%s", resources_dir, file);
-    return path;
-}
-
 aw_model *aw_model_instantiate(const char *instance_name, const char *resources_dir, aw_log *log) {
     aw_model *s = calloc(1, sizeof *s);
     if (s == NULL) return NULL;
-    s->log = log;
-    s->name = copy_string(instance_name);
-    s->table_parameter = copy_string("");
-    s->embedded_table = resource(resources_dir, AW_EMBEDDED_TABLE);
-    char *lattice_path = resource(resources_dir, AW_EMBEDDED_LATTICE), err[1536];
+    if (aw_instance_init(&s->c, instance_name, resources_dir, log) != 0) {
+        aw_model_free(s);
+        return NULL;
+    }
+    char *lattice_path = aw_resource_path(resources_dir, AW_EMBEDDED_LATTICE), err[1536];
     double V_ref, span;
-    if (s->name == NULL || s->table_parameter == NULL || s->embedded_table == NULL || lattice_path == NULL) {
+    if (lattice_path == NULL) {
         aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: out of memory", instance_name);
-        free(lattice_path);
         aw_model_free(s);
         return NULL;
     }
     /* a broken embedded table or lattice fails instantiation, as in the pythonfmu FMU */
-    int failed = aw_table_peek(s->embedded_table, &V_ref, &span, err, sizeof err) != 0
+    int failed = aw_table_peek(s->c.embedded_table, &V_ref, &span, err, sizeof err) != 0
                  || aw_lattice_load(lattice_path, &s->lattice, err, sizeof err) != 0;
     free(lattice_path);
     if (failed) {
         aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: %s; the FMU itself is damaged: " AW_REBUILD,
-                s->name, err);
+                s->c.name, err);
         aw_model_free(s);
         return NULL;
     }
     if (aw_loads_work_init(&s->work, &s->lattice) != 0) {
-        aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: out of memory", s->name);
+        aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: out of memory", s->c.name);
         aw_model_free(s);
         return NULL;
     }
@@ -134,48 +107,25 @@ aw_model *aw_model_instantiate(const char *instance_name, const char *resources_
 
 void aw_model_free(aw_model *s) {
     if (s == NULL) return;
-    release_table(s);
+    aw_instance_free(&s->c);
     aw_loads_work_free(&s->work);
     aw_lattice_free(&s->lattice);
-    free(s->table_parameter);
-    free(s->embedded_table);
-    free(s->name);
     free(s);
 }
 
 aw_status aw_model_reset(aw_model *s) {
-    char *empty = copy_string(""); /* the one allocation first: out of memory leaves the instance as it was */
-    if (empty == NULL) {
-        aw_logf(s->log, AW_ERROR, AW_NAME " '%s': reset: out of memory", s->name);
-        return AW_ERROR;
-    }
-    release_table(s);
-    free(s->table_parameter);
-    s->table_parameter = empty;
+    if (aw_instance_reset(&s->c) != AW_OK) return AW_ERROR; /* out of memory: the instance as it was */
     set_starts(s);
     return AW_OK;
-}
-
-static const char *when_text(int at_init, double t, char *buf, size_t size) {
-    if (at_init) snprintf(buf, size, "at initialization");
-    else snprintf(buf, size, "in the step from t = %.6g s", t);
-    return buf;
 }
 
 /* Outputs from the current inputs. 0, or 1 with the reason in why (nothing written then). */
 static int evaluate(aw_model *s, int at_init, double t, char *why, size_t size) {
     double *r = s->real;
     const double *in = r + AW_VR_x;
-    int n = 0;
-    why[0] = '\0';
-    for (int k = 0; k < AW_N_INPUTS; k++) {
-        if (!isfinite(in[k]))
-            n += snprintf(why + n, size > (size_t)n ? size - n : 0, "%s%s = %g", n ? ", " : "non-finite input ",
-                          variable_names[AW_VR_x + k], in[k]);
-    }
-    if (n) return 1;
+    if (aw_non_finite_inputs(in, AW_N_INPUTS, variable_names + AW_VR_x, why, size)) return 1;
     double out[AW_LOADS_REAL_OUTPUTS];
-    int inside = aw_loads_step(&s->lattice, s->table, &s->work, in, in[3], in[4], in[5], in + 6, r[AW_VR_V_tanker_used],
+    int inside = aw_loads_step(&s->lattice, s->c.table, &s->work, in, in[3], in[4], in[5], in + 6, r[AW_VR_V_tanker_used],
                                r[AW_VR_rho_used], out);
     for (int k = 0; k < AW_LOADS_REAL_OUTPUTS; k++) {
         if (!isfinite(out[k])) {
@@ -188,96 +138,73 @@ static int evaluate(aw_model *s, int at_init, double t, char *why, size_t size) 
     s->distances_pending = 1;
     if (!inside && s->was_inside) {
         char when[80];
-        aw_logf(s->log, AW_WARNING, AW_NAME " '%s' %s: part of the receiver at CG (%g, %g, %g) m lies outside the "
+        aw_logf(s->c.log, AW_WARNING, AW_NAME " '%s' %s: part of the receiver at CG (%g, %g, %g) m lies outside the "
                 "table's grid %s; those points use the nearest point of the grid's box until it returns (warned once "
-                "per excursion)", s->name, when_text(at_init, t, when, sizeof when), in[0], in[1], in[2], s->grid_text);
+                "per excursion)", s->c.name, aw_when_text(at_init, t, when, sizeof when), in[0], in[1], in[2], s->c.grid_text);
     }
     s->was_inside = inside;
     return 0;
 }
 
-static aw_status initialization_failed(aw_model *s, const char *problem) {
-    aw_logf(s->log, AW_ERROR, AW_NAME " '%s': initialization failed: %s", s->name, problem);
-    release_table(s);
-    return AW_ERROR;
-}
-
 aw_status aw_model_initialize(aw_model *s) {
     char err[1536], why[1800];
-    release_table(s);
-    const char *path = s->table_parameter[0] ? s->table_parameter : s->embedded_table;
-    if (s->table_parameter[0] == '\0') {
-        s->table = aw_shared_table_acquire(s->embedded_table, err, sizeof err);
-        s->table_shared = s->table != NULL;
-    } else if (aw_table_load(s->table_parameter, &s->own_table, err, sizeof err) == 0) {
-        s->table = &s->own_table;
-    }
-    if (s->table == NULL) {
-        snprintf(why, sizeof why, "cannot use the wake table: %s", err);
-        return initialization_failed(s, why);
-    }
-    const aw_table *g = s->table;
+    if (aw_use_table(&s->c) != AW_OK) return AW_ERROR;
+    const char *path = s->c.table_parameter[0] ? s->c.table_parameter : s->c.embedded_table;
+    const aw_table *g = s->c.table;
     if (isnan(g->mach)) {
         snprintf(why, sizeof why, "wake table %s: meta has no number 'mach' (the lattice needs the table's Mach number)",
                  path);
-        return initialization_failed(s, why);
+        return aw_initialization_failed(&s->c, why);
     }
     if (fabs(g->mach - s->lattice.mach) > 1e-9) {
         snprintf(why, sizeof why, "wake table %s is at Mach %g, the receiver lattice was built at Mach %g (its "
                  "Prandtl-Glauert factor is built in); rebuild the FMU with --table for this table", path, g->mach,
                  s->lattice.mach);
-        return initialization_failed(s, why);
+        return aw_initialization_failed(&s->c, why);
     }
-    snprintf(s->grid_text, sizeof s->grid_text, "x [%g, %g], y [%g, %g], z [%g, %g] m", g->axis[0][0],
-             g->axis[0][g->n[0] - 1], g->axis[1][0], g->axis[1][g->n[1] - 1], g->axis[2][0], g->axis[2][g->n[2] - 1]);
     /* V_tanker and rho keep what the host set (start 0: the table's); V_tanker_used and rho_used are in use */
     if (s->real[AW_VR_rho] == AW_FROM_TABLE && isnan(g->rho_kgpm3)) {
         snprintf(why, sizeof why, "wake table %s: meta has no 'rho_kgpm3'; set the parameter rho (kg/m3)", path);
-        return initialization_failed(s, why);
+        return aw_initialization_failed(&s->c, why);
     }
     double V, rho;
     if (aw_value_in_use("V_tanker", s->real[AW_VR_V_tanker], g->V_ref_mps, &V, why, sizeof why) != 0
         || aw_value_in_use("rho", s->real[AW_VR_rho], g->rho_kgpm3, &rho, why, sizeof why) != 0)
-        return initialization_failed(s, why);
+        return aw_initialization_failed(&s->c, why);
     s->real[AW_VR_V_tanker_used] = V;
     s->real[AW_VR_rho_used] = rho;
     if (fabs(V / g->V_ref_mps - 1.0) > 0.01)
-        aw_logf(s->log, AW_WARNING, AW_NAME " '%s': V_tanker = %g m/s is not the table's V_ref %g m/s; the lattice "
-                "keeps the table's Mach number %g", s->name, V, g->V_ref_mps, g->mach);
+        aw_logf(s->c.log, AW_WARNING, AW_NAME " '%s': V_tanker = %g m/s is not the table's V_ref %g m/s; the lattice "
+                "keeps the table's Mach number %g", s->c.name, V, g->V_ref_mps, g->mach);
     if (g->n_lm == 0)
-        aw_logf(s->log, AW_WARNING, AW_NAME " '%s' at initialization: %s; the table has no wake landmarks, so the "
-                "distance outputs are 0", s->name, g->no_landmarks_reason);
+        aw_logf(s->c.log, AW_WARNING, AW_NAME " '%s' at initialization: %s; the table has no wake landmarks, so the "
+                "distance outputs are 0", s->c.name, g->no_landmarks_reason);
     if (aw_loads_work_table(&s->work, g) != 0) /* cells of another table are no use; its bin maps */
-        aw_logf(s->log, AW_WARNING, AW_NAME " '%s' at initialization: out of memory for the table's bin maps; the "
-                "cells are searched by bisection (slower, the same numbers)", s->name);
+        aw_logf(s->c.log, AW_WARNING, AW_NAME " '%s' at initialization: out of memory for the table's bin maps; the "
+                "cells are searched by bisection (slower, the same numbers)", s->c.name);
     s->was_inside = 1;
     if (evaluate(s, 1, 0.0, err, sizeof err) != 0) {
         snprintf(why, sizeof why, "%s (the initial inputs and outputs must be finite)", err);
-        return initialization_failed(s, why);
+        return aw_initialization_failed(&s->c, why);
     }
     return AW_OK;
 }
 
 aw_status aw_model_do_step(aw_model *s, double t, double h) {
-    char why[1024], when[80];
+    char why[1024];
     (void)h; /* the wake is steady: the outputs are those of the inputs at the step's end */
-    if (evaluate(s, 0, t, why, sizeof why) != 0) {
-        aw_logf(s->log, AW_DISCARD, AW_NAME " '%s' %s: %s; step discarded, outputs keep their last values, the "
-                "simulation ends at t = %.6g s", s->name, when_text(0, t, when, sizeof when), why, t);
-        return AW_DISCARD;
-    }
-    return AW_OK;
+    return evaluate(s, 0, t, why, sizeof why) != 0 ? aw_discard_step(&s->c, t, why) : AW_OK;
 }
 
 /* ------------------------------------------------------------------ getting and setting */
 aw_status aw_model_get_real(aw_model *s, const unsigned vr[], size_t n, double value[]) {
-    if (s->distances_pending && s->table != NULL) {
+    if (s->distances_pending && s->c.table != NULL) {
         for (size_t k = 0; k < n; k++) {
             if (vr[k] >= AW_VR_distance_tip_m && vr[k] < AW_VR_distance_tip_m + AW_LANDMARK_REAL_OUTPUTS) {
                 /* the slave's _settle_distances: those of the last evaluated CG, 0 without landmarks */
                 double lm[AW_LANDMARK_REAL_OUTPUTS] = {0.0, 0.0, 0.0, 0.0};
                 const double *cg = s->real + AW_VR_x;
-                if (s->table->n_lm > 0) aw_landmark_distances(s->table, &s->hint, cg[0], cg[1], cg[2], lm);
+                if (s->c.table->n_lm > 0) aw_landmark_distances(s->c.table, &s->hint, cg[0], cg[1], cg[2], lm);
                 memcpy(s->real + AW_VR_distance_tip_m, lm, sizeof lm);
                 s->distances_pending = 0;
                 break;
@@ -312,21 +239,11 @@ aw_status aw_model_set_boolean(aw_model *s, const unsigned vr[], size_t n, const
 }
 
 aw_status aw_model_get_string(aw_model *s, const unsigned vr[], size_t n, const char *value[]) {
-    for (size_t k = 0; k < n; k++) value[k] = s->table_parameter; /* the one String */
-    (void)vr;
-    return AW_OK;
+    (void)vr; /* the one String */
+    return aw_get_table_parameter(&s->c, n, value);
 }
 
 aw_status aw_model_set_string(aw_model *s, const unsigned vr[], size_t n, const char *const value[]) {
     (void)vr;
-    for (size_t k = 0; k < n; k++) {
-        char *copy = copy_string(value[k]);
-        if (copy == NULL) {
-            aw_logf(s->log, AW_ERROR, AW_NAME " '%s': setting 'table': out of memory", s->name);
-            return AW_ERROR;
-        }
-        free(s->table_parameter);
-        s->table_parameter = copy;
-    }
-    return AW_OK;
+    return aw_set_table_parameter(&s->c, n, value);
 }

@@ -1,13 +1,15 @@
 /* aarwake native FMU AARWakeNative: the single-point wake model behind the generic FMI glue.
  *
  * Implements aarwake_model_api.h over aarwake_model.c (the table, Etkin's single point, the
- * landmarks and the region rule). Behaviour and messages match the pythonfmu slave
+ * landmarks and the region rule) and aarwake_model_common.c (the instance's lifecycle, as the loads
+ * model's). Behaviour and messages match the pythonfmu slave
  * fmu_src/aarwake_wake_slave.py (docs/fmu.md). The variables come from the generated
  * aarwake_native_variables.h (aarwake/runtime/variables.py); the static assertions below make a
  * change of the declared outputs a compile error here instead of a silent misalignment.
  */
 #include "aarwake_model_api.h"
 #include "aarwake_model.h"
+#include "aarwake_model_common.h"
 #include "aarwake_naming.h"
 #include "aarwake_parameters.h"
 #include "aarwake_native_variables.h"
@@ -51,31 +53,15 @@ AW_STATIC_ASSERT(AW_VR_y == AW_VR_x + 1 && AW_VR_z == AW_VR_x + 2 && AW_VR_phi =
 #define AW_NAME AW_MODEL_IDENTIFIER /* the messages' first word */
 
 struct aw_model {
-    char *name;
-    aw_log *log;
+    aw_instance c; /* the name, the log, the `table` parameter and the table in use */
     double real[AW_N_VARIABLES];
     int boolean[AW_N_VARIABLES];
-    char *table_parameter;   /* "" = the embedded table */
-    char *embedded_table;    /* resources/wake_table.awt */
-    /* the table in use from initialize on: the shared embedded one (table_shared) or the
-     * instance's own copy of its `table` parameter's file (own_table); NULL before */
-    const aw_table *table;
-    int table_shared;
-    aw_table own_table;
-    char grid_text[256];     /* the grid's box as the outside-the-grid warning prints it */
     aw_hint hint;
     int was_inside;
     int was_trusted;
 };
 
 static const char *const variable_names[AW_N_VARIABLES] = AW_VARIABLE_NAMES;
-
-static char *copy_string(const char *text) {
-    size_t n = strlen(text) + 1;
-    char *c = malloc(n);
-    if (c != NULL) memcpy(c, text, n);
-    return c;
-}
 
 static void set_starts(aw_model *s) {
     static const double starts[AW_N_VARIABLES] = AW_REAL_STARTS;
@@ -86,33 +72,19 @@ static void set_starts(aw_model *s) {
     memset(&s->hint, 0, sizeof s->hint);
 }
 
-/* let go of the instance's table (the shared copy or its own) */
-static void release_table(aw_model *s) {
-    if (s->table_shared) aw_shared_table_release(s->table);
-    else aw_table_free(&s->own_table);
-    s->table = NULL;
-    s->table_shared = 0;
-}
-
 aw_model *aw_model_instantiate(const char *instance_name, const char *resources_dir, aw_log *log) {
     aw_model *s = calloc(1, sizeof *s);
     if (s == NULL) return NULL;
-    s->log = log;
-    s->name = copy_string(instance_name);
-    s->table_parameter = copy_string("");
-    s->embedded_table = malloc(strlen(resources_dir) + sizeof "/" AW_EMBEDDED_TABLE);
-    if (s->name == NULL || s->table_parameter == NULL || s->embedded_table == NULL) {
-        aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: out of memory", instance_name);
+    if (aw_instance_init(&s->c, instance_name, resources_dir, log) != 0) {
         aw_model_free(s);
         return NULL;
     }
-    sprintf(s->embedded_table, "%s/%s", resources_dir, AW_EMBEDDED_TABLE);
     char err[1024];
     double V_ref, span;
     /* a broken embedded table fails instantiation, as in the pythonfmu FMU: the header is cheap */
-    if (aw_table_peek(s->embedded_table, &V_ref, &span, err, sizeof err) != 0) {
+    if (aw_table_peek(s->c.embedded_table, &V_ref, &span, err, sizeof err) != 0) {
         aw_logf(log, AW_ERROR, AW_NAME " '%s': instantiation failed: %s; the FMU itself is damaged: rebuild it with "
-                "'python build_fmu.py --native'", s->name, err);
+                "'python build_fmu.py --native'", s->c.name, err);
         aw_model_free(s);
         return NULL;
     }
@@ -122,32 +94,14 @@ aw_model *aw_model_instantiate(const char *instance_name, const char *resources_
 
 void aw_model_free(aw_model *s) {
     if (s == NULL) return;
-    release_table(s);
-    free(s->table_parameter);
-    free(s->embedded_table);
-    free(s->name);
+    aw_instance_free(&s->c);
     free(s);
 }
 
 aw_status aw_model_reset(aw_model *s) {
-    /* the one allocation first: out of memory leaves the instance as it was, its table kept */
-    char *empty = copy_string("");
-    if (empty == NULL) {
-        aw_logf(s->log, AW_ERROR, AW_NAME " '%s': reset: out of memory", s->name);
-        return AW_ERROR;
-    }
-    release_table(s);
-    free(s->table_parameter);
-    s->table_parameter = empty;
+    if (aw_instance_reset(&s->c) != AW_OK) return AW_ERROR; /* out of memory: the instance as it was */
     set_starts(s);
     return AW_OK;
-}
-
-/* "at initialization" or "in the step from t = T s", for the log */
-static const char *when_text(int at_init, double t, char *buf, size_t size) {
-    if (at_init) snprintf(buf, size, "at initialization");
-    else snprintf(buf, size, "in the step from t = %.6g s", t);
-    return buf;
 }
 
 /* Outputs from the current inputs. 0, or 1 with the reason in why (nothing written then).
@@ -155,16 +109,9 @@ static const char *when_text(int at_init, double t, char *buf, size_t size) {
 static int evaluate(aw_model *s, int at_init, double t, char *why, size_t size) {
     double *r = s->real;
     const double *in = r + AW_VR_x;
-    int n = 0;
-    why[0] = '\0';
-    for (int k = 0; k < AW_N_INPUTS; k++) {
-        if (!isfinite(in[k]))
-            n += snprintf(why + n, size > (size_t)n ? size - n : 0, "%s%s = %g", n ? ", " : "non-finite input ",
-                          variable_names[AW_VR_x + k], in[k]);
-    }
-    if (n) return 1;
+    if (aw_non_finite_inputs(in, AW_N_INPUTS, variable_names + AW_VR_x, why, size)) return 1;
     double out[AW_POINT_REAL_OUTPUTS], lm[AW_LANDMARK_REAL_OUTPUTS] = {0.0, 0.0, 0.0, 0.0};
-    int inside = aw_single_point(s->table, &s->hint, in[0], in[1], in[2], in[3], in[4], in[5], r[AW_VR_V_tanker_used],
+    int inside = aw_single_point(s->c.table, &s->hint, in[0], in[1], in[2], in[3], in[4], in[5], r[AW_VR_V_tanker_used],
                                 out);
     for (int k = 0; k < AW_POINT_REAL_OUTPUTS; k++) {
         if (!isfinite(out[k])) {
@@ -176,27 +123,27 @@ static int evaluate(aw_model *s, int at_init, double t, char *why, size_t size) 
     memcpy(r + AW_VR_u_w, out, sizeof out);
     s->boolean[AW_VR_in_table] = inside;
     /* the slave's _evaluate: distances 0 and not trusted for a table without landmarks */
-    if (s->table->n_lm > 0) aw_landmark_distances(s->table, &s->hint, in[0], in[1], in[2], lm);
+    if (s->c.table->n_lm > 0) aw_landmark_distances(s->c.table, &s->hint, in[0], in[1], in[2], lm);
     memcpy(r + AW_VR_distance_tip_m, lm, sizeof lm);
-    aw_reason reason = aw_untrusted_reason(s->table, in[0], lm, r[AW_VR_b_receiver], inside);
+    aw_reason reason = aw_untrusted_reason(s->c.table, in[0], lm, r[AW_VR_b_receiver], inside);
     s->boolean[AW_VR_single_point_trusted] = reason.code == AW_TRUSTED;
     /* the warnings, one per excursion (not a hot path): recorded always (the call returns
      * Warning), made only when the host wants them */
     int warn_trust = reason.code != AW_TRUSTED && s->was_trusted, warn_grid = !inside && s->was_inside;
     if (warn_trust || warn_grid) {
-        int made = aw_log_enabled(s->log, AW_WARNING);
+        int made = aw_log_enabled(s->c.log, AW_WARNING);
         char when[80], text[512];
-        if (made) when_text(at_init, t, when, sizeof when);
+        if (made) aw_when_text(at_init, t, when, sizeof when);
         if (warn_trust) {
-            if (made) aw_reason_text(s->table, reason, text, sizeof text);
-            aw_logf(s->log, AW_WARNING, AW_NAME " '%s' %s: receiver CG (%g, %g, %g) m: the single-point model is not "
+            if (made) aw_reason_text(s->c.table, reason, text, sizeof text);
+            aw_logf(s->c.log, AW_WARNING, AW_NAME " '%s' %s: receiver CG (%g, %g, %g) m: the single-point model is not "
                     "trusted here (%s; docs/accuracy.md); single_point_trusted is false until it leaves (warned once "
-                    "per excursion)", s->name, made ? when : "", in[0], in[1], in[2], made ? text : "");
+                    "per excursion)", s->c.name, made ? when : "", in[0], in[1], in[2], made ? text : "");
         }
         if (warn_grid)
-            aw_logf(s->log, AW_WARNING, AW_NAME " '%s' %s: receiver CG (%g, %g, %g) m is outside the table's grid %s; "
+            aw_logf(s->c.log, AW_WARNING, AW_NAME " '%s' %s: receiver CG (%g, %g, %g) m is outside the table's grid %s; "
                     "outputs use the nearest point of the grid's box until it returns (warned once per excursion)",
-                    s->name, made ? when : "", in[0], in[1], in[2], s->grid_text);
+                    s->c.name, made ? when : "", in[0], in[1], in[2], s->c.grid_text);
     }
     s->was_trusted = reason.code == AW_TRUSTED;
     s->was_inside = inside;
@@ -205,16 +152,16 @@ static int evaluate(aw_model *s, int at_init, double t, char *why, size_t size) 
 
 /* the slave's speed_warning: V_tanker more than 10 percent from the table's V_ref */
 static void speed_warning(aw_model *s, double V) {
-    const aw_table *t = s->table;
+    const aw_table *t = s->c.table;
     double V_ref = t->V_ref_mps, ratio = V / V_ref;
     if (fabs(ratio - 1.0) <= 0.10) return;
-    if (!aw_log_enabled(s->log, AW_WARNING)) {
-        aw_logf(s->log, AW_WARNING, "%s", ""); /* recorded, not made */
+    if (!aw_log_enabled(s->c.log, AW_WARNING)) {
+        aw_logf(s->c.log, AW_WARNING, "%s", ""); /* recorded, not made */
         return;
     }
     char text[1800];
     int n = snprintf(text, sizeof text, AW_NAME " '%s' at initialization: V_tanker = %g m/s is %.3g times the table's "
-                     "V_ref = %g m/s (more than 10 percent away; is it in m/s, not knots?)", s->name, V, V / V_ref,
+                     "V_ref = %g m/s (more than 10 percent away; is it in m/s, not knots?)", s->c.name, V, V / V_ref,
                      V_ref);
     size_t o = n > 0 && (size_t)n < sizeof text ? (size_t)n : sizeof text - 1;
     if (isnan(t->mach) || isnan(t->CL)) {
@@ -234,72 +181,47 @@ static void speed_warning(aw_model *s, double V) {
             snprintf(text + o, sizeof text - o, "No table can be made there (the model needs M < 0.95): check the "
                      "value and its unit");
     }
-    aw_logf(s->log, AW_WARNING, "%s", text);
-}
-
-static aw_status initialization_failed(aw_model *s, const char *problem) {
-    aw_logf(s->log, AW_ERROR, AW_NAME " '%s': initialization failed: %s", s->name, problem);
-    release_table(s);
-    return AW_ERROR;
+    aw_logf(s->c.log, AW_WARNING, "%s", text);
 }
 
 aw_status aw_model_initialize(aw_model *s) {
     char err[1024], why[1200];
-    release_table(s);
-    if (s->table_parameter[0] == '\0') { /* the embedded table: one copy for all the instances using it */
-        s->table = aw_shared_table_acquire(s->embedded_table, err, sizeof err);
-        s->table_shared = s->table != NULL;
-    } else if (aw_table_load(s->table_parameter, &s->own_table, err, sizeof err) == 0) {
-        s->table = &s->own_table;
-    }
-    if (s->table == NULL) {
-        snprintf(why, sizeof why, "cannot use the wake table: %s", err);
-        return initialization_failed(s, why);
-    }
-    const aw_table *g = s->table;
-    /* the one part of the outside-the-grid warning that is the table's, written once here: an
-     * excursion's warning then formats only its own numbers */
-    snprintf(s->grid_text, sizeof s->grid_text, "x [%g, %g], y [%g, %g], z [%g, %g] m", g->axis[0][0],
-             g->axis[0][g->n[0] - 1], g->axis[1][0], g->axis[1][g->n[1] - 1], g->axis[2][0], g->axis[2][g->n[2] - 1]);
+    if (aw_use_table(&s->c) != AW_OK) return AW_ERROR;
+    const aw_table *g = s->c.table;
     /* V_tanker keeps what the host set (its start 0: the table's V_ref); V_tanker_used is the value in use */
     double V;
     if (aw_value_in_use("V_tanker", s->real[AW_VR_V_tanker], g->V_ref_mps, &V, err, sizeof err) != 0) {
         snprintf(why, sizeof why, "%s (a speed in m/s)", err);
-        return initialization_failed(s, why);
+        return aw_initialization_failed(&s->c, why);
     }
     s->real[AW_VR_V_tanker_used] = V;
     speed_warning(s, V);
     char name_warning[2048];
-    if (aw_name_warning(s->name, s->table_parameter[0] ? s->table_parameter : s->embedded_table,
-                        s->table_parameter[0] ? NULL : AW_EMBEDDED_TABLE_SOURCE, g->mach, g->CL, name_warning,
+    if (aw_name_warning(s->c.name, s->c.table_parameter[0] ? s->c.table_parameter : s->c.embedded_table,
+                        s->c.table_parameter[0] ? NULL : AW_EMBEDDED_TABLE_SOURCE, g->mach, g->CL, name_warning,
                         sizeof name_warning))
-        aw_logf(s->log, AW_WARNING, "%s", name_warning);
+        aw_logf(s->c.log, AW_WARNING, "%s", name_warning);
     double b_R = s->real[AW_VR_b_receiver];
     if (!(isfinite(b_R) && b_R > 0.0)) {
         snprintf(why, sizeof why, "b_receiver must be the receiver's wing span, a positive finite length in m, got %.6g",
                  b_R);
-        return initialization_failed(s, why);
+        return aw_initialization_failed(&s->c, why);
     }
     if (g->n_lm == 0)
-        aw_logf(s->log, AW_WARNING, AW_NAME " '%s' at initialization: %s; the table has no wake landmarks, so "
-                "single_point_trusted is false everywhere and the distance outputs are 0", s->name,
+        aw_logf(s->c.log, AW_WARNING, AW_NAME " '%s' at initialization: %s; the table has no wake landmarks, so "
+                "single_point_trusted is false everywhere and the distance outputs are 0", s->c.name,
                 g->no_landmarks_reason);
     if (evaluate(s, 1, 0.0, err, sizeof err) != 0) {
         snprintf(why, sizeof why, "%s (the initial inputs and outputs must be finite)", err);
-        return initialization_failed(s, why);
+        return aw_initialization_failed(&s->c, why);
     }
     return AW_OK;
 }
 
 aw_status aw_model_do_step(aw_model *s, double t, double h) {
-    char why[1024], when[80];
+    char why[1024];
     (void)h; /* the wake is steady: the outputs are those of the inputs at the step's end */
-    if (evaluate(s, 0, t, why, sizeof why) != 0) {
-        aw_logf(s->log, AW_DISCARD, AW_NAME " '%s' %s: %s; step discarded, outputs keep their last values, the "
-                "simulation ends at t = %.6g s", s->name, when_text(0, t, when, sizeof when), why, t);
-        return AW_DISCARD;
-    }
-    return AW_OK;
+    return evaluate(s, 0, t, why, sizeof why) != 0 ? aw_discard_step(&s->c, t, why) : AW_OK;
 }
 
 #ifdef AW_TEST_HOOKS
@@ -342,21 +264,11 @@ aw_status aw_model_set_boolean(aw_model *s, const unsigned vr[], size_t n, const
 }
 
 aw_status aw_model_get_string(aw_model *s, const unsigned vr[], size_t n, const char *value[]) {
-    for (size_t k = 0; k < n; k++) value[k] = s->table_parameter; /* the one String */
-    (void)vr;
-    return AW_OK;
+    (void)vr; /* the one String */
+    return aw_get_table_parameter(&s->c, n, value);
 }
 
 aw_status aw_model_set_string(aw_model *s, const unsigned vr[], size_t n, const char *const value[]) {
     (void)vr;
-    for (size_t k = 0; k < n; k++) {
-        char *copy = copy_string(value[k]);
-        if (copy == NULL) {
-            aw_logf(s->log, AW_ERROR, AW_NAME " '%s': setting 'table': out of memory", s->name);
-            return AW_ERROR;
-        }
-        free(s->table_parameter);
-        s->table_parameter = copy;
-    }
-    return AW_OK;
+    return aw_set_table_parameter(&s->c, n, value);
 }

@@ -54,6 +54,7 @@ _MODULES = ("table", "loads", "variables", "slave_support", "landmarks")
 
 def load_runtime(resources):
     """The embedded runtime modules (:data:`_MODULES`), imported under a name private to ``resources``."""
+    # here, not in slave_support: nothing of the runtime imports before this, and a shared slave module would collide
     root = Path(resources) / RUNTIME_DIR
     init = root / "__init__.py"
     if not init.is_file():
@@ -79,6 +80,7 @@ def load_runtime(resources):
         raise support.MissingModule(support.missing_module_message(exc)) from exc
 
 
+# not slave_support's FmuInitializationError: it is raised when the runtime could not be loaded
 class _InstantiationError(RuntimeError):
     """Instantiation failed (its repr is its text: the binary logs the repr as the fmi2Fatal message)."""
 
@@ -137,22 +139,11 @@ class AARWakeLoads(Fmi2Slave):
         support.register_declared(
             self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability), variables, declared, starts
         )
+        # the CG whose distances are still to be computed is _lm_pending: at the first read of one of them
+        # (_settle_distances)
+        support.landmark_block(self, variables, declared, self._loads.LOADS_OUTPUTS, _MODEL, "the loads'")
+        support.init_step_state(self)
         vr = self._vr
-        landmark_outputs = variables.LANDMARK_OUTPUTS
-        lm0 = vr[landmark_outputs[0]]
-        if (
-            self._n_out != len(self._loads.LOADS_OUTPUTS)
-            or [vr[n] for n in landmark_outputs] != list(range(lm0, lm0 + len(landmark_outputs)))
-            or variables.names(declared, "output", "Real") != self._loads.LOADS_OUTPUTS + landmark_outputs
-        ):
-            raise support.FmuInitializationError(
-                f"{_MODEL}: the declared variables are not inputs, then the "
-                "loads' Real outputs, and the landmark outputs in one block"
-            )
-        self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
-        self._lm_vrs = frozenset(range(lm0, lm0 + len(landmark_outputs)))
-        # the CG whose distances are still to be computed: at the first read of one of them (_settle_distances)
-        self._lm_pending = None
         self._variables = variables
         self._vr_V, self._vr_rho = vr["V_tanker"], vr["rho"]
         self._vr_V_used, self._vr_rho_used = vr["V_tanker_used"], vr["rho_used"]
@@ -185,12 +176,7 @@ class AARWakeLoads(Fmi2Slave):
 
     # ------------------------------------------------------------------ FMI calls
     def exit_initialization_mode(self):
-        try:
-            problem = self._initialize()
-        except Exception as exc:  # anything unforeseen still reaches the host with its message
-            problem = f"{type(exc).__name__}: {exc}"
-        if problem is not None:
-            self._support.fail_initialization(self, _MODEL, problem)
+        self._support.exit_initialization(self, _MODEL)
 
     def _initialize(self):
         """Load the table in use, settle V_tanker and rho, compute the outputs; None, or what is wrong."""
@@ -199,11 +185,9 @@ class AARWakeLoads(Fmi2Slave):
                 f"the receiver resource {self._receiver_path} is missing; rebuild the FMU with "
                 "'python build_fmu.py --receiver FILE'"
             )
-        path = self.table if self.table else self._embedded_table
-        try:
-            self._table = self._table_module.load_table(path)
-        except Exception as exc:
-            return f"cannot use the wake table: {exc}"
+        path, problem = self._support.load_table_in_use(self)
+        if problem is not None:
+            return problem
         meta = self._table.meta
         built = self._lattice.mach
         try:
@@ -231,18 +215,15 @@ class AARWakeLoads(Fmi2Slave):
                 Fmi2Status.warning,
             )
         self._lookup = self._loads.VelocityLookup(self._table)
-        try:
-            self._landmarks, missing = self._support.table_landmarks_for(
-                self._landmarks_module, self._table, None if self.table else Path(self.resources) / LANDMARKS_FILE
-            )
-        except Exception as exc:
-            return f"cannot read the wake landmarks: {type(exc).__name__}: {exc}"
-        if missing is not None:
-            self.log(
-                f"{_MODEL} '{self.instance_name}' at initialization: {missing}; the table has no wake "
-                "landmarks, so the distance outputs are 0",
-                Fmi2Status.warning,
-            )
+        problem = self._support.load_landmarks(
+            self,
+            _MODEL,
+            None if self.table else Path(self.resources) / LANDMARKS_FILE,
+            "the distance outputs are 0",
+            Fmi2Status.warning,
+        )
+        if problem is not None:
+            return problem
         problem = self._evaluate(None)
         if problem is not None:
             return f"{problem} (the initial inputs and outputs must be finite)"
@@ -270,17 +251,7 @@ class AARWakeLoads(Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         # the single-point FMU's Discard contract (slave_support's docstring); no exception may escape
-        support = self._support
-        support.release_delivered_logs(self)
-        problem = support.refused_step(self, step_size)
-        if problem is None:
-            try:
-                problem = self._evaluate(current_time)
-            except Exception as exc:
-                problem = f"{type(exc).__name__}: {exc}"
-            if problem is None:
-                return True
-        return support.discard_step(self, _MODEL, current_time, problem, Fmi2Status.discard)
+        return self._support.do_step(self, _MODEL, current_time, step_size, Fmi2Status.discard)
 
     def _evaluate(self, step_start_s):
         """Outputs from the current inputs; None, or why not if an input or output is not finite."""
@@ -310,11 +281,10 @@ class AARWakeLoads(Fmi2Slave):
         self._lm_pending = (x, y, z)
         self.in_table = inside
         if not inside and self._was_inside:
-            (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m
-            when = "at initialization" if step_start_s is None else f"in the step from t = {step_start_s!r} s"
+            when = self._support.when_text(step_start_s)
             self.log(
                 f"{_MODEL} '{self.instance_name}' {when}: part of the receiver at CG ({x:g}, {y:g}, {z:g}) m "
-                f"lies outside the table's grid x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m; "
+                f"lies outside the table's grid {self._support.grid_box_text(self._table)}; "
                 "those points use the nearest point of the grid's box until it returns (warned once per "
                 "excursion)",
                 Fmi2Status.warning,

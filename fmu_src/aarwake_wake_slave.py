@@ -18,7 +18,7 @@ Behaviour (docs/fmu.md has the full account):
   writes the start values back changes nothing) are read at exitInitializationMode; a missing or corrupt table fails there
   (a missing or corrupt embedded table fails instantiation) with fmi2Fatal and one logged
   fmi2Fatal message naming the file and the problem (the text of the exception raised, see
-  :meth:`AARWake._fail_initialization` for why nothing is queued in the log before it);
+  :func:`aarwake.runtime.slave_support.fail_initialization` for why nothing is queued in the log before it);
 - a non-finite input or step size makes doStep return Discard with a logged reason, the outputs
   keeping their last (finite) values, and the FMU cannot go on (fmi2Terminated true, the last
   good time as fmi2LastSuccessfulTime: ``slave_support``'s Discard contract); no Python exception
@@ -65,6 +65,7 @@ def load_runtime(resources):
     They are imported as a package under a name private to this resources folder, so nothing
     installed in the host (an ``aarwake`` of another version) nor another FMU's copy is used.
     """
+    # here, not in slave_support: nothing of the runtime imports before this, and a shared slave module would collide
     root = Path(resources) / RUNTIME_DIR
     init = root / "__init__.py"
     if not init.is_file():
@@ -133,6 +134,7 @@ def speed_warning(instance_name, V_mps, meta):
     return text
 
 
+# not slave_support's FmuInitializationError: it is raised too when the runtime could not be loaded
 class AARWakeInitializationError(RuntimeError):
     """Instantiation or initialization failed; the message names the file or value and the problem.
 
@@ -183,7 +185,7 @@ class AARWake(Fmi2Slave):
             # a broken embedded table fails instantiation: read its meta now (cheap, no grid arrays)
             meta = self._table_module.read_table_meta(self._embedded_table)
         except Exception as exc:
-            # the binary logs this exception's repr as the fmi2Fatal message (see _fail_initialization)
+            # the binary logs this exception's repr as the fmi2Fatal message (see slave_support.fail_initialization)
             raise AARWakeInitializationError(
                 f"AARWake '{self.instance_name}': instantiation failed: {exc}; the FMU itself is damaged: "
                 "rebuild it with 'python build_fmu.py'"
@@ -196,27 +198,21 @@ class AARWake(Fmi2Slave):
         support.register_declared(
             self, (Real, Boolean, String, Fmi2Causality, Fmi2Variability), variables, declared, starts
         )
-        vr = self._vr
-        landmark_outputs = variables.LANDMARK_OUTPUTS
-        lm0 = vr[landmark_outputs[0]]
-        if (
-            self._n_out != len(self._single_point.POINT_OUTPUTS)
-            or [vr[n] for n in landmark_outputs] != list(range(lm0, lm0 + len(landmark_outputs)))
-            or variables.names(declared, "output", "Real") != self._single_point.POINT_OUTPUTS + landmark_outputs
-        ):
-            raise AARWakeInitializationError(
-                "AARWake: the declared variables are not inputs, then the single "
-                "point's Real outputs, and the landmark outputs in one block"
-            )
-        self._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
+        # the last evaluated CG (x, y, z, its Station) is _lm_pending: its distances go into the outputs at
+        # their first read
+        support.landmark_block(
+            self,
+            variables,
+            declared,
+            self._single_point.POINT_OUTPUTS,
+            "AARWake",
+            "the single point's",
+            AARWakeInitializationError,
+        )
         self._wake_vrs = self._output_vrs[: self._n_out]
-        self._lm_vrs = frozenset(range(lm0, lm0 + len(landmark_outputs)))
-        # the last evaluated CG (x, y, z, its Station): its distances go into the outputs at their first read
-        self._lm_pending = None
         self._station = None
-        # the Discard contract's state and the messages to release (slave_support)
-        self._terminated_at_s = None
-        self.__dict__.setdefault("_sent_logs", [])
+        support.init_step_state(self)
+        vr = self._vr
         self._variables = variables
         self._vr_in_table, self._vr_V_tanker, self._vr_V_used = vr["in_table"], vr["V_tanker"], vr["V_tanker_used"]
         self._vr_trusted, self._vr_b_receiver = vr["single_point_trusted"], vr["b_receiver"]
@@ -254,20 +250,13 @@ class AARWake(Fmi2Slave):
 
     # ------------------------------------------------------------------ FMI calls
     def exit_initialization_mode(self):
-        try:
-            problem = self._initialize()
-        except Exception as exc:  # anything unforeseen still reaches the host with its message
-            problem = f"{type(exc).__name__}: {exc}"
-        if problem is not None:
-            self._fail_initialization(problem)
+        self._support.exit_initialization(self, "AARWake", AARWakeInitializationError)
 
     def _initialize(self):
         """Load the table in use, settle V_tanker and compute the outputs; None, or what is wrong."""
-        path = self.table if self.table else self._embedded_table
-        try:
-            self._table = self._table_module.load_table(path)
-        except Exception as exc:
-            return f"cannot use the wake table: {exc}"
+        path, problem = self._support.load_table_in_use(self)
+        if problem is not None:
+            return problem
         # V_tanker keeps what the host set (its start 0: the table's V_ref); V_tanker_used is the value in use
         try:
             V = self._variables.value_in_use("V_tanker", self._real[self._vr_V_tanker], self._table.V_ref_mps)
@@ -280,7 +269,15 @@ class AARWake(Fmi2Slave):
         b_R = self._real[self._vr_b_receiver]
         if not (isinstance(b_R, float) and math.isfinite(b_R) and b_R > 0.0):
             return f"b_receiver must be the receiver's wing span, a positive finite length in m, got {b_R!r}"
-        problem = self._load_landmarks(path)
+        # the build's record for the embedded table, else the table's own keys or its segments (numpy, seconds);
+        # a table without a marched wake has none: single_point_trusted is then false and the distances 0
+        problem = self._support.load_landmarks(
+            self,
+            "AARWake",
+            None if self.table else Path(self.resources) / LANDMARKS_FILE,
+            "single_point_trusted is false everywhere and the distance outputs are 0",
+            Fmi2Status.warning,
+        )
         if problem is not None:
             return problem
         problem = self._evaluate(None)
@@ -306,63 +303,13 @@ class AARWake(Fmi2Slave):
             return None
         return f"AARWake '{self.instance_name}' at initialization: the wake table {path}: {problem}"
 
-    def _load_landmarks(self, path):
-        """The landmarks of the table in use: the build's record for the embedded table, the table's own
-        keys, or computed from its segments (numpy, seconds); a table without a marched wake has none
-        (a warning; single_point_trusted is then false and the distances 0). None, or what is wrong."""
-        try:
-            self._landmarks, missing = self._support.table_landmarks_for(
-                self._landmarks_module, self._table, None if self.table else Path(self.resources) / LANDMARKS_FILE
-            )
-        except Exception as exc:
-            return f"cannot read the wake landmarks: {type(exc).__name__}: {exc}"
-        if missing is not None:
-            self.log(
-                f"AARWake '{self.instance_name}' at initialization: {missing}; the table has no wake landmarks, "
-                "so single_point_trusted is false everywhere and the distance outputs are 0",
-                Fmi2Status.warning,
-            )
-        return None
-
-    def _fail_initialization(self, problem):
-        """Raise the problem, which pythonfmu's binary reports as the fmi2Fatal message.
-
-        pythonfmu 0.7.0's binary, when a call raises, first forwards the log queue to the host's
-        logger with the exception still set (calling the Python C API with an exception set,
-        which the API does not allow), then fetches the exception and logs its repr as the
-        fmi2Fatal message. What survives depends on the Python version (measured, C and fmpy
-        hosts): on 3.10 to 3.12 the queued messages arrive but the exception is gone by the
-        time it is fetched (the fmi2Fatal message says "unknown error"); on 3.13 a C logger gets
-        both, but a logger that runs Python (fmpy's, any ctypes callback) fails with SystemError
-        on the first message, ctypes clears the error, and the host gets only "unknown error".
-        With the queue empty the exception is fetched intact on every version and with either
-        logger, so every message queued in this call moves into the exception's text, the
-        queue is left empty, and the host gets one fmi2Fatal message with the whole reason.
-        """
-        self._support.fail_initialization(self, "AARWake", problem, AARWakeInitializationError)
-
     def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
         # every message through slave_support, which works around the binary's per-message leak
         self._support.log_message(self, super().log, msg, status)
 
     def do_step(self, current_time, step_size):
-        # the one Discard contract (slave_support's docstring): a bad step is Discard with its reason
-        # logged, the slave terminated; no exception may escape (it would be fmi2Fatal)
-        support = self._support
-        if self._sent_logs:
-            support.release_delivered_logs(self)
-        # (the checks spelt out here first: the step costs a few microseconds)
-        problem = None
-        if self._terminated_at_s is not None or not 0.0 < step_size < math.inf:
-            problem = support.refused_step(self, step_size)
-        if problem is None:
-            try:
-                problem = self._evaluate(current_time)
-            except Exception as exc:
-                problem = f"{type(exc).__name__}: {exc}"
-            if problem is None:
-                return True
-        return support.discard_step(self, "AARWake", current_time, problem, Fmi2Status.discard)
+        # the one Discard contract (slave_support's docstring): a bad step is Discard with its reason logged
+        return self._support.do_step(self, "AARWake", current_time, step_size, Fmi2Status.discard)
 
     def _evaluate(self, step_start_s):
         """Outputs from the current inputs; None, or the reason why not if an input or output is not finite.
@@ -400,18 +347,19 @@ class AARWake(Fmi2Slave):
         self.single_point_trusted = cause is None
         if cause is not None and self._was_trusted:
             reason = cause if lm is None else self._landmarks_module.untrusted_text(self._rule, cause)
+            when = self._support.when_text(step_start_s)
             self.log(
-                f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m: "
+                f"AARWake '{self.instance_name}' {when}: receiver CG ({x:g}, {y:g}, {z:g}) m: "
                 f"the single-point model is not trusted here ({reason}; docs/accuracy.md); "
                 "single_point_trusted is false until it leaves (warned once per excursion)",
                 Fmi2Status.warning,
             )
         self._was_trusted = cause is None
         if not inside and self._was_inside:
-            (xr, xs), (yr, ys), (zr, zs) = self._table.bounds_m
+            when = self._support.when_text(step_start_s)
             self.log(
-                f"AARWake '{self.instance_name}' {self._when(step_start_s)}: receiver CG ({x:g}, {y:g}, {z:g}) m "
-                f"is outside the table's grid x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m; "
+                f"AARWake '{self.instance_name}' {when}: receiver CG ({x:g}, {y:g}, {z:g}) m "
+                f"is outside the table's grid {self._support.grid_box_text(self._table)}; "
                 "outputs use the nearest point of the grid's box until it returns (warned once "
                 "per excursion)",
                 Fmi2Status.warning,
@@ -433,7 +381,3 @@ class AARWake(Fmi2Slave):
                 Fmi2Status.error,
             )
         self._real[self._lm_slice] = values
-
-    @staticmethod
-    def _when(step_start_s):
-        return "at initialization" if step_start_s is None else f"in the step from t = {step_start_s!r} s"

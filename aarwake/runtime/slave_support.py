@@ -11,8 +11,13 @@ import it from their own private copy.
   other set of Reals from that list;
 - :func:`fail_initialization`: the one way an instantiation or initialization failure reaches
   the host with its whole reason (pythonfmu 0.7.0 loses queued messages on its fatal path);
+  :func:`exit_initialization`: the slaves' exitInitializationMode through it;
+- :func:`load_table_in_use`, :func:`load_landmarks`: the table and landmarks an initialization takes;
 - :func:`step_size_problem`, :func:`nonfinite_inputs`: the step's input checks;
-  :func:`refused_step` and :func:`discard_step`: the one Discard contract (below);
+  :func:`refused_step` and :func:`discard_step`: the one Discard contract (below), and
+  :func:`do_step`, the slaves' doStep under it (:func:`init_step_state` its state);
+- :func:`landmark_block`: the declared landmark outputs' block;
+- :func:`when_text`, :func:`grid_box_text`: the words the slaves' warnings share;
 - :func:`log_message` and :func:`release_delivered_logs`: logging without the per-message leak of
   pythonfmu 0.7.0's binary (below);
 - :func:`guard_python_host_exit`: keeps pythonfmu 0.7.0's binary from corrupting a Python
@@ -59,6 +64,14 @@ __all__ = [
     "real_values",
     "table_landmarks_for",
     "fail_initialization",
+    "exit_initialization",
+    "load_table_in_use",
+    "load_landmarks",
+    "landmark_block",
+    "init_step_state",
+    "do_step",
+    "when_text",
+    "grid_box_text",
     "step_size_problem",
     "nonfinite_inputs",
     "refused_step",
@@ -88,11 +101,13 @@ class FmuInitializationError(RuntimeError):
 def fail_initialization(slave, model, problem, error=FmuInitializationError):
     """Raise ``problem`` as the fmi2Fatal message of ``slave`` (an FMU named ``model``), whole, as ``error``.
 
-    pythonfmu 0.7.0's binary, when a call raises, forwards the log queue with the exception still
-    set, and depending on the Python version and the host's logger either the queued messages or
-    the exception is lost (``fmu_src/aarwake_wake_slave.py``'s ``_fail_initialization`` has the
-    measurements). With the queue empty the exception arrives intact, so every message queued in
-    this call moves into the exception's text.
+    pythonfmu 0.7.0's binary, when a call raises, first forwards the log queue to the host's logger with
+    the exception still set (which the Python C API does not allow), then fetches the exception and logs its
+    repr as the fmi2Fatal message. Measured with C and fmpy hosts: on Python 3.10 to 3.12 the queued messages
+    arrive but the exception is gone (the fmi2Fatal message says "unknown error"); on 3.13 a C logger gets
+    both, but a logger that runs Python (fmpy's, any ctypes callback) fails with SystemError on the first
+    message and the host gets only "unknown error". With the queue empty the exception arrives intact on
+    every version and with either logger, so every message queued in this call moves into its text.
     """
     earlier = [message.msg for message in slave.log_queue]
     slave.log_queue.clear()
@@ -103,6 +118,81 @@ def fail_initialization(slave, model, problem, error=FmuInitializationError):
     # and again in fmi2FreeInstance; one extra reference each keeps the host from crashing later
     _KEEP_ALIVE_AFTER_FATAL.extend((slave, type(slave), slave.log_queue))
     raise error(text)
+
+
+def exit_initialization(slave, model, error=FmuInitializationError):
+    """The slaves' exit_initialization_mode: ``slave._initialize()`` (None, or what is wrong); a problem,
+    or any exception (it still reaches the host with its message), raised by :func:`fail_initialization`."""
+    try:
+        problem = slave._initialize()
+    except Exception as exc:
+        problem = f"{type(exc).__name__}: {exc}"
+    if problem is not None:
+        fail_initialization(slave, model, problem, error)
+
+
+def load_table_in_use(slave):
+    """The table in use (the ``table`` parameter's file, empty: the embedded ``slave._embedded_table``) into
+    ``slave._table``, read by the FMU's embedded table module ``slave._table_module``: (path, None), or
+    (path, what is wrong)."""
+    path = slave.table if slave.table else slave._embedded_table
+    try:
+        slave._table = slave._table_module.load_table(path)
+    except Exception as exc:
+        return path, f"cannot use the wake table: {exc}"
+    return path, None
+
+
+def load_landmarks(slave, model, record_path, consequence, warning_status):
+    """The landmarks of ``slave._table`` into ``slave._landmarks`` (:func:`table_landmarks_for`, with
+    ``slave._landmarks_module``); a table without a marched wake is warned about (status
+    ``warning_status``; ``consequence`` says what it means for the outputs). None, or what is wrong."""
+    try:
+        slave._landmarks, missing = table_landmarks_for(slave._landmarks_module, slave._table, record_path)
+    except Exception as exc:
+        return f"cannot read the wake landmarks: {type(exc).__name__}: {exc}"
+    if missing is not None:
+        slave.log(
+            f"{model} '{slave.instance_name}' at initialization: {missing}; the table has no wake landmarks, "
+            f"so {consequence}",
+            warning_status,
+        )
+    return None
+
+
+def landmark_block(
+    slave, variables_module, declared, computed_outputs, model, computed_by, error=FmuInitializationError
+):
+    """Check that the declared Real outputs are ``computed_outputs`` (the step's block) and then the landmark
+    outputs in one block of their own; set ``slave._lm_slice``, ``_lm_vrs`` and ``_lm_pending`` (None: no
+    CG awaits its distances). ``computed_by`` names the block's model in the error ("the loads'")."""
+    vr = slave._vr
+    landmark_outputs = variables_module.LANDMARK_OUTPUTS
+    lm0 = vr[landmark_outputs[0]]
+    block = range(lm0, lm0 + len(landmark_outputs))
+    if (
+        slave._n_out != len(computed_outputs)
+        or [vr[n] for n in landmark_outputs] != list(block)
+        or variables_module.names(declared, "output", "Real") != computed_outputs + landmark_outputs
+    ):
+        raise error(
+            f"{model}: the declared variables are not inputs, then {computed_by} Real outputs, and the landmark "
+            "outputs in one block"
+        )
+    slave._lm_slice = slice(lm0, lm0 + len(landmark_outputs))
+    slave._lm_vrs = frozenset(block)
+    slave._lm_pending = None
+
+
+def when_text(step_start_s):
+    """ "at initialization" (``step_start_s`` None) or "in the step from t = T s", for the log."""
+    return "at initialization" if step_start_s is None else f"in the step from t = {step_start_s!r} s"
+
+
+def grid_box_text(table):
+    """The table's grid box as the outside-the-grid warnings print it."""
+    (xr, xs), (yr, ys), (zr, zs) = table.bounds_m
+    return f"x [{xr:g}, {xs:g}], y [{yr:g}, {ys:g}], z [{zr:g}, {zs:g}] m"
 
 
 def step_size_problem(step_size):
@@ -136,6 +226,33 @@ def discard_step(slave, model, current_time, problem, status):
     if getattr(slave, "_terminated_at_s", None) is None:
         slave._terminated_at_s, slave._terminated_reason = current_time, problem
     return False
+
+
+def init_step_state(slave):
+    """The state :func:`do_step` keeps: not terminated (:func:`discard_step`), no message to release yet
+    (:func:`log_message`; one logged before this is kept)."""
+    slave._terminated_at_s = None
+    slave.__dict__.setdefault("_sent_logs", [])
+
+
+def do_step(slave, model, current_time, step_size, discard_status):
+    """The slaves' do_step under the one Discard contract: ``slave._evaluate(current_time)`` (None, or why the
+    step is unusable); True, or False (Discard, status ``discard_status``) with the reason logged. No
+    exception escapes (it would be fmi2Fatal)."""
+    if slave._sent_logs:
+        release_delivered_logs(slave)
+    problem = None
+    # the whole checks only when the quick ones fail: a step costs a few microseconds
+    if slave._terminated_at_s is not None or not (type(step_size) is float and 0.0 < step_size < math.inf):
+        problem = refused_step(slave, step_size)
+    if problem is None:
+        try:
+            problem = slave._evaluate(current_time)
+        except Exception as exc:
+            problem = f"{type(exc).__name__}: {exc}"
+        if problem is None:
+            return True
+    return discard_step(slave, model, current_time, problem, discard_status)
 
 
 #: the log category of each FMI status (pythonfmu's names, declared in the model description)
